@@ -1,0 +1,177 @@
+//! Asymmetric output cylinder (thesis 2.3.3.4, 2.4; equations (2.25), (2.26), (2.41)).
+//!
+//! The rod position Y is measured from mid-stroke, Y in [-stroke/2, stroke/2]. Chamber A
+//! (area ScylA, the smaller) pushes towards +Y, chamber B (ScylB) towards -Y:
+//!   m*Y'' = pA*ScylA - pB*ScylB - Fext - Ffr + F_stop                    (2.25)
+//!   dpA/dt = beta/VA * (QA - ScylA*Y' - Qleak),  VA = VdA + ScylA*(stroke/2 + Y)   (2.26)
+//!   dpB/dt = beta/VB * (QB + ScylB*Y' + Qleak),  VB = VdB + ScylB*(stroke/2 - Y)
+//!   Qleak = k_leak*(pA - pB)   (inter-chamber leakage Qf12 of Fig. 2.7, linear law)
+//! The chamber the distributor does not feed vents to Ratm through the orifice (2.41):
+//!   Q = C*pi*r_cyl^2*sqrt(2*(p - p_atm)/rho)
+//! Dead volumes, leakage coefficient, vent radius and stop values are not in Table 2.1
+//! (reconstructed defaults).
+
+use super::distributor::Connection;
+use super::fluid::Fluid;
+use super::hard_stop::HardStop;
+use super::load::Load;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cylinder {
+    /// Piston area of chamber A, ScylA [m2] (Table 2.1: 4.7124 cm2).
+    pub area_a: f64,
+    /// Piston area of chamber B, ScylB [m2] (Table 2.1: 9.6211 cm2).
+    pub area_b: f64,
+    /// Stroke [m] (Table 2.1: 58 cm).
+    pub stroke: f64,
+    /// Dead volume of each chamber and its line [m3] (reconstructed, default 2 cm3).
+    pub dead_volume: f64,
+    /// Radius r_cyl of the vent orifice to Ratm [m] (reconstructed, default 1 mm).
+    pub vent_radius: f64,
+    /// Discharge coefficient of the vent orifice (the thesis uses C = 0.62 in (2.41)).
+    pub vent_discharge_coefficient: f64,
+    /// Inter-chamber leakage coefficient [m3/(s.Pa)] (reconstructed, default 1e-13).
+    pub leakage_coefficient: f64,
+    /// Rod position at the start [m] from mid-stroke.
+    pub initial_position: f64,
+    /// Stops at the ends of the stroke.
+    pub stop: HardStop,
+}
+
+/// Cylinder state derivatives and the flows behind them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CylinderRates {
+    pub acceleration: f64,
+    pub p_a_rate: f64,
+    pub p_b_rate: f64,
+}
+
+impl Cylinder {
+    pub fn table_2_1() -> Self {
+        Self {
+            area_a: 4.7124e-4,
+            area_b: 9.6211e-4,
+            stroke: 0.58,
+            dead_volume: 2e-6,
+            vent_radius: 1e-3,
+            vent_discharge_coefficient: 0.62,
+            leakage_coefficient: 1e-13,
+            initial_position: 0.0,
+            stop: HardStop { stiffness: 1e7, damping: 2e3 },
+        }
+    }
+
+    /// Chamber volumes [m3] at rod position `y`.
+    #[inline]
+    pub fn chamber_volumes(&self, y: f64) -> (f64, f64) {
+        let half = 0.5 * self.stroke;
+        (self.dead_volume + self.area_a * (half + y), self.dead_volume + self.area_b * (half - y))
+    }
+
+    /// Hydraulic force on the rod [N], towards +Y: pA*ScylA - pB*ScylB (2.25).
+    #[inline]
+    pub fn hydraulic_force(&self, p_a: f64, p_b: f64) -> f64 {
+        p_a * self.area_a - p_b * self.area_b
+    }
+
+    /// Vent flow [m3/s] from a chamber at gauge pressure `p` to Ratm (2.41).
+    #[inline]
+    pub fn vent_flow(&self, fluid: &Fluid, p: f64) -> f64 {
+        let area = std::f64::consts::PI * self.vent_radius * self.vent_radius;
+        fluid.orifice_flow(self.vent_discharge_coefficient, area, p)
+    }
+
+    /// Net flows [m3/s] from the distributor into chambers A and B, given what it connects
+    /// and the pump's delivered flow `pump_flow` (>= 0).
+    #[inline]
+    pub fn port_flows(&self, fluid: &Fluid, connection: Connection, pump_flow: f64, p_a: f64, p_b: f64) -> (f64, f64) {
+        match connection {
+            Connection::FeedA => (pump_flow, -self.vent_flow(fluid, p_b)),
+            Connection::FeedB => (-self.vent_flow(fluid, p_a), pump_flow),
+            Connection::Closed => (0.0, 0.0),
+        }
+    }
+
+    /// Derivatives of the rod and chamber pressures.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn rates(
+        &self,
+        fluid: &Fluid,
+        load: &Load,
+        y: f64,
+        y_dot: f64,
+        p_a: f64,
+        p_b: f64,
+        q_a: f64,
+        q_b: f64,
+        external_force: f64,
+    ) -> CylinderRates {
+        let (v_a, v_b) = self.chamber_volumes(y);
+        let half = 0.5 * self.stroke;
+        let q_leak = self.leakage_coefficient * (p_a - p_b);
+        let force = self.hydraulic_force(p_a, p_b) - external_force - load.friction(y_dot)
+            + self.stop.force(y, y_dot, -half, half);
+        CylinderRates {
+            acceleration: force / load.mass,
+            p_a_rate: fluid.pressure_rate(v_a, q_a - q_leak, self.area_a * y_dot),
+            p_b_rate: fluid.pressure_rate(v_b, q_b + q_leak, -self.area_b * y_dot),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parts() -> (Fluid, Load, Cylinder) {
+        (Fluid::table_2_1(), Load::table_2_1(), Cylinder::table_2_1())
+    }
+
+    #[test]
+    fn force_balance_of_2_25() {
+        let (f, l, c) = parts();
+        let r = c.rates(&f, &l, 0.0, 0.0, 2e5, 1e5, 0.0, 0.0, 10.0);
+        let expected = (2e5 * 4.7124e-4 - 1e5 * 9.6211e-4 - 10.0) / 10.0;
+        assert!((r.acceleration - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn feeding_a_at_the_rod_speed_q_over_sa_keeps_pressure_constant() {
+        // Steady motion: Q = ScylA*Y' leaves nothing to compress (2.26).
+        let (f, mut l, mut c) = parts();
+        c.leakage_coefficient = 0.0;
+        l.mass = 10.0;
+        let q = 18.7e-6;
+        let v = q / c.area_a;
+        let r = c.rates(&f, &l, 0.1, v, 1e5, 0.5e5, q, -c.area_b * v, 0.0);
+        assert!(r.p_a_rate.abs() < 1e-6 && r.p_b_rate.abs() < 1e-6);
+    }
+
+    #[test]
+    fn vent_follows_2_41_and_the_distributor_connects_the_right_chamber() {
+        let (f, _, c) = parts();
+        let p = 0.45e5;
+        let q = c.vent_flow(&f, p);
+        let expected = 0.62 * std::f64::consts::PI * 1e-6 * (2.0 * p / 850.0).sqrt();
+        assert!((q / expected - 1.0).abs() < 1e-3);
+        let (qa, qb) = c.port_flows(&f, Connection::FeedA, 1e-5, 0.0, p);
+        assert_eq!(qa, 1e-5);
+        assert!((qb + q).abs() < 1e-18);
+        let (qa, qb) = c.port_flows(&f, Connection::FeedB, 1e-5, p, 0.0);
+        assert!((qa + q).abs() < 1e-18);
+        assert_eq!(qb, 1e-5);
+        assert_eq!(c.port_flows(&f, Connection::Closed, 1e-5, p, p), (0.0, 0.0));
+    }
+
+    #[test]
+    fn leakage_moves_oil_from_high_to_low_pressure() {
+        let (f, l, c) = parts();
+        let r = c.rates(&f, &l, 0.0, 0.0, 2e5, 0.0, 0.0, 0.0, 0.0);
+        let (va, vb) = c.chamber_volumes(0.0);
+        let q = 1e-13 * 2e5;
+        assert!((r.p_a_rate + 800e6 / va * q).abs() < 1e-6);
+        assert!((r.p_b_rate - 800e6 / vb * q).abs() < 1e-6);
+    }
+}

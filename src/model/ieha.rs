@@ -1,0 +1,239 @@
+//! The averaged IEHA (the thesis' Simulink model, section 2.4): servo micro-valve and
+//! carriage, averaged micro-pump, ideal passive distributor, asymmetric cylinder and load,
+//! assembled into one system of 8 ordinary differential equations.
+
+use super::distributor::Connection;
+use super::params::Parameters;
+use crate::solver::{Integrator, OdeSystem, StepError, StepGrid};
+use serde::{Deserialize, Serialize};
+
+/// Indices of the state vector.
+pub mod state {
+    /// Eccentricity E [m].
+    pub const E: usize = 0;
+    /// Eccentricity rate E' [m/s].
+    pub const E_DOT: usize = 1;
+    /// Carriage chamber pressures [Pa].
+    pub const P_CARRIAGE_A: usize = 2;
+    pub const P_CARRIAGE_B: usize = 3;
+    /// Rod position Y [m] from mid-stroke and velocity Y' [m/s].
+    pub const Y: usize = 4;
+    pub const Y_DOT: usize = 5;
+    /// Cylinder chamber pressures [Pa].
+    pub const P_A: usize = 6;
+    pub const P_B: usize = 7;
+    pub const COUNT: usize = 8;
+}
+
+/// Inputs from the environment.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    /// Spool position X [m]; the spool's own stops limit it to +/-Emax (2.6.1).
+    pub spool_position: f64,
+    /// External force Fext on the rod [N], opposing +Y (2.25).
+    pub load_force: f64,
+}
+
+/// The model's equations for given parameters and inputs (held constant over a step).
+pub struct Dynamics<'a> {
+    pub params: &'a Parameters,
+    pub inputs: &'a Inputs,
+}
+
+impl Dynamics<'_> {
+    /// Spool position after its stops.
+    #[inline]
+    fn spool(&self) -> f64 {
+        let e_max = self.params.carriage.e_max;
+        self.inputs.spool_position.clamp(-e_max, e_max)
+    }
+}
+
+impl OdeSystem for Dynamics<'_> {
+    fn dimension(&self) -> usize {
+        state::COUNT
+    }
+
+    fn scales(&self, _x: &[f64], scale: &mut [f64]) {
+        use state::*;
+        let p = self.params;
+        let pressure = p.valve.supply_pressure.max(1e5);
+        scale[E] = p.carriage.e_max;
+        scale[E_DOT] = p.carriage.e_max * 1e3; // Emax per millisecond
+        scale[P_CARRIAGE_A] = pressure;
+        scale[P_CARRIAGE_B] = pressure;
+        scale[Y] = p.cylinder.stroke;
+        scale[Y_DOT] = 0.1;
+        scale[P_A] = pressure;
+        scale[P_B] = pressure;
+    }
+
+    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        use state::*;
+        let p = self.params;
+        let (e, e_dot) = (x[E], x[E_DOT]);
+
+        // Servo valve with mechanical feedback u = X - E, carriage (2.10)-(2.14).
+        let valve = p.valve.flows(&p.fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
+        let carriage = p.carriage.rates(
+            &p.fluid,
+            e,
+            e_dot,
+            x[P_CARRIAGE_A],
+            x[P_CARRIAGE_B],
+            valve.into_a,
+            valve.into_b,
+            p.pump.carriage_force(),
+        );
+
+        // Averaged pump (2.9) through the ideal distributor into the cylinder (2.25)-(2.26).
+        let connection = Connection::from_eccentricity(e);
+        let pump_flow = p.pump.flow(e).abs();
+        let (q_a, q_b) = p.cylinder.port_flows(&p.fluid, connection, pump_flow, x[P_A], x[P_B]);
+        let cylinder =
+            p.cylinder.rates(&p.fluid, &p.load, x[Y], x[Y_DOT], x[P_A], x[P_B], q_a, q_b, self.inputs.load_force);
+
+        dx[E] = e_dot;
+        dx[E_DOT] = carriage.acceleration;
+        dx[P_CARRIAGE_A] = carriage.p_a_rate;
+        dx[P_CARRIAGE_B] = carriage.p_b_rate;
+        dx[Y] = x[Y_DOT];
+        dx[Y_DOT] = cylinder.acceleration;
+        dx[P_A] = cylinder.p_a_rate;
+        dx[P_B] = cylinder.p_b_rate;
+    }
+}
+
+/// Values the model reports, all derived from the state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outputs {
+    pub rod_position: f64,
+    pub rod_velocity: f64,
+    /// Hydraulic force on the rod pA*ScylA - pB*ScylB [N] (2.25).
+    pub rod_force: f64,
+    pub eccentricity: f64,
+    pub eccentricity_rate: f64,
+    pub carriage_p_a: f64,
+    pub carriage_p_b: f64,
+    /// Flow delivered by the pump [m3/s], |2*N*Sp*E*f| (2.9).
+    pub pump_flow: f64,
+    pub cylinder_p_a: f64,
+    pub cylinder_p_b: f64,
+    /// -1: chamber A fed, 0: closed, +1: chamber B fed.
+    pub distributor_position: f64,
+}
+
+/// The averaged IEHA with its state, stepping on a fixed internal grid.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Ieha {
+    pub params: Parameters,
+    pub inputs: Inputs,
+    x: Vec<f64>,
+    grid: StepGrid,
+    /// Solver workspace: rebuilt from `params.solver`, never part of the saved state.
+    #[serde(skip, default = "default_integrator")]
+    integrator: Integrator,
+}
+
+fn default_integrator() -> Integrator {
+    Integrator::new(crate::solver::Method::Sdirk2)
+}
+
+/// Bounds outside which a pressure can only come from a diverging integration: 10 kbar,
+/// and 10 bar below vacuum (the model has no cavitation law, so slightly sub-atmospheric
+/// values are the model's own, far lower ones are numerical).
+const MAX_PRESSURE: f64 = 1e9;
+const MIN_PRESSURE: f64 = -1e6;
+
+impl Ieha {
+    /// A model at rest at `start_time` with the given parameters (assumed valid).
+    pub fn new(params: Parameters, start_time: f64) -> Self {
+        let mut model = Self {
+            grid: StepGrid::new(start_time, params.solver.step),
+            integrator: Integrator::new(params.solver.method),
+            params,
+            inputs: Inputs::default(),
+            x: vec![0.0; state::COUNT],
+        };
+        model.restart(start_time);
+        model
+    }
+
+    /// Puts the model at rest at `start_time`: carriage centred with both chambers at the
+    /// null equilibrium Ps/2 (symmetric underlap), rod at its initial position, cylinder
+    /// chambers at atmospheric pressure.
+    pub fn restart(&mut self, start_time: f64) {
+        use state::*;
+        self.x.iter_mut().for_each(|v| *v = 0.0);
+        self.x[P_CARRIAGE_A] = 0.5 * self.params.valve.supply_pressure;
+        self.x[P_CARRIAGE_B] = 0.5 * self.params.valve.supply_pressure;
+        self.x[Y] = self.params.cylinder.initial_position;
+        self.grid = StepGrid::new(start_time, self.params.solver.step);
+        self.integrator = Integrator::new(self.params.solver.method);
+    }
+
+    pub fn state(&self) -> &[f64] {
+        &self.x
+    }
+
+    pub fn time(&self) -> f64 {
+        self.grid.time()
+    }
+
+    /// Integrates up to `t_end`. On failure the state is that of the last good internal
+    /// step; callers that need atomic steps keep a copy.
+    pub fn advance(&mut self, t_end: f64) -> Result<(), StepError> {
+        let Self { params, inputs, x, grid, integrator } = self;
+        if integrator.method() != params.solver.method {
+            *integrator = Integrator::new(params.solver.method);
+        }
+        let dynamics = Dynamics { params, inputs };
+        grid.advance(t_end, |t, dt| integrator.step(&dynamics, t, x, dt, &|x| check_state(params, x)))
+    }
+
+    pub fn outputs(&self) -> Outputs {
+        use state::*;
+        let (p, x) = (&self.params, &self.x);
+        Outputs {
+            rod_position: x[Y],
+            rod_velocity: x[Y_DOT],
+            rod_force: p.cylinder.hydraulic_force(x[P_A], x[P_B]),
+            eccentricity: x[E],
+            eccentricity_rate: x[E_DOT],
+            carriage_p_a: x[P_CARRIAGE_A],
+            carriage_p_b: x[P_CARRIAGE_B],
+            pump_flow: p.pump.flow(x[E]).abs(),
+            cylinder_p_a: x[P_A],
+            cylinder_p_b: x[P_B],
+            distributor_position: Connection::from_eccentricity(x[E]).position(),
+        }
+    }
+}
+
+/// Rejects states that no physical motion can reach: they mean the integration diverged.
+fn check_state(p: &Parameters, x: &[f64]) -> Result<(), String> {
+    use state::*;
+    let fail = |reason: String| Err(reason);
+    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+        return fail(format!("state {i} is not finite"));
+    }
+    for (name, i) in [
+        ("carriage chamber A", P_CARRIAGE_A),
+        ("carriage chamber B", P_CARRIAGE_B),
+        ("cylinder chamber A", P_A),
+        ("cylinder chamber B", P_B),
+    ] {
+        if !(MIN_PRESSURE..=MAX_PRESSURE).contains(&x[i]) {
+            return fail(format!("{name} pressure {:.4e} Pa is beyond any physical value", x[i]));
+        }
+    }
+    let (va, vb) = p.carriage.chamber_volumes(x[E]);
+    if va <= 0.0 || vb <= 0.0 {
+        return fail(format!("the carriage went through its stop (E = {:.4e} m)", x[E]));
+    }
+    let (va, vb) = p.cylinder.chamber_volumes(x[Y]);
+    if va <= 0.0 || vb <= 0.0 {
+        return fail(format!("the rod went through its end stop (Y = {:.4e} m)", x[Y]));
+    }
+    Ok(())
+}

@@ -1,0 +1,21 @@
+//! Physics of the Integrated Electro-Hydraulic Actuator, from the thesis "Modeling and
+//! Optimization of a Highly Integrated Electro-Hydraulic Energy Converter for Robotic
+//! Applications" (2013). SI units throughout, gauge pressures (relative to the atmospheric
+//! reservoir). Nothing here knows about FMI or C.
+//!
+//! Each equation carries its thesis number; equations lost in the text extraction and
+//! rebuilt from standard hydraulics are marked "reconstructed".
+
+pub mod carriage;
+pub mod cylinder;
+pub mod distributor;
+pub mod fluid;
+pub mod hard_stop;
+pub mod ieha;
+pub mod load;
+pub mod params;
+pub mod pump;
+pub mod servo_valve;
+
+pub use ieha::{Dynamics, Ieha, Inputs, Outputs};
+pub use params::Parameters;

@@ -1,0 +1,150 @@
+//! All parameters of the averaged IEHA, grouped by component, with the thesis' defaults.
+
+use super::carriage::Carriage;
+use super::cylinder::Cylinder;
+use super::fluid::Fluid;
+use super::load::Load;
+use super::pump::Pump;
+use super::servo_valve::ServoValve;
+use crate::solver::Method;
+use serde::{Deserialize, Serialize};
+
+/// How the model is integrated inside each communication step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolverSettings {
+    pub method: Method,
+    /// Internal (fixed) step [s].
+    pub step: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Parameters {
+    pub fluid: Fluid,
+    pub valve: ServoValve,
+    pub carriage: Carriage,
+    pub pump: Pump,
+    pub cylinder: Cylinder,
+    pub load: Load,
+    pub solver: SolverSettings,
+}
+
+impl Parameters {
+    /// Table 2.1 (toe actuator of HYDROiD), completed with the reconstructed values that
+    /// the table does not give (each documented where it is declared).
+    pub fn table_2_1() -> Self {
+        Self {
+            fluid: Fluid::table_2_1(),
+            valve: ServoValve::table_2_1(),
+            carriage: Carriage::table_2_1(),
+            pump: Pump::table_2_1(),
+            cylinder: Cylinder::table_2_1(),
+            load: Load::table_2_1(),
+            solver: SolverSettings { method: Method::Sdirk2, step: 1e-4 },
+        }
+    }
+
+    /// The parameter set that reproduces Fig. 2.9: the thesis' text implies N = 10 pistons
+    /// (ripple at "10 omega", piston spacing 2*pi/10), and a vent orifice of about 1 mm
+    /// radius gives the residual pressure difference of 0.45 bar.
+    pub fn fig_2_9() -> Self {
+        let mut p = Self::table_2_1();
+        p.pump.pistons = 10;
+        p.cylinder.vent_radius = 1.04e-3;
+        p
+    }
+
+    /// Every physical-range violation, as readable messages (empty when valid).
+    pub fn problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut positive = |name: &str, v: f64| {
+            if !(v > 0.0 && v.is_finite()) {
+                out.push(format!("{name} must be positive and finite (got {v})"));
+            }
+        };
+        positive("fluid.bulk_modulus", self.fluid.bulk_modulus);
+        positive("fluid.density", self.fluid.density);
+        positive("fluid.transition_pressure", self.fluid.transition_pressure);
+        positive("valve.supply_pressure", self.valve.supply_pressure);
+        positive("valve.radius", self.valve.radius);
+        positive("valve.discharge_coefficient", self.valve.discharge_coefficient);
+        positive("carriage.mass", self.carriage.mass);
+        positive("carriage.area", self.carriage.area);
+        positive("carriage.e_max", self.carriage.e_max);
+        positive("carriage.volume", self.carriage.volume);
+        positive("pump.piston_area", self.pump.piston_area);
+        positive("cylinder.area_a", self.cylinder.area_a);
+        positive("cylinder.area_b", self.cylinder.area_b);
+        positive("cylinder.stroke", self.cylinder.stroke);
+        positive("cylinder.dead_volume", self.cylinder.dead_volume);
+        positive("cylinder.vent_radius", self.cylinder.vent_radius);
+        positive("cylinder.vent_discharge_coefficient", self.cylinder.vent_discharge_coefficient);
+        positive("load.mass", self.load.mass);
+        positive("load.coulomb_velocity", self.load.coulomb_velocity);
+        positive("solver.step", self.solver.step);
+
+        let non_negative = [
+            ("valve.underlap", self.valve.underlap),
+            ("carriage.dead_volume", self.carriage.dead_volume),
+            ("carriage.damping", self.carriage.damping),
+            ("carriage.stop_stiffness", self.carriage.stop.stiffness),
+            ("carriage.stop_damping", self.carriage.stop.damping),
+            ("pump.speed", self.pump.speed),
+            ("cylinder.leakage_coefficient", self.cylinder.leakage_coefficient),
+            ("cylinder.stop_stiffness", self.cylinder.stop.stiffness),
+            ("cylinder.stop_damping", self.cylinder.stop.damping),
+            ("load.viscous_friction", self.load.viscous_friction),
+            ("load.coulomb_friction", self.load.coulomb_friction),
+        ];
+        for (name, v) in non_negative {
+            if !(v >= 0.0 && v.is_finite()) {
+                out.push(format!("{name} must be zero or positive and finite (got {v})"));
+            }
+        }
+        if !self.pump.supply_pressure.is_finite() {
+            out.push(format!("pump.supply_pressure must be finite (got {})", self.pump.supply_pressure));
+        }
+        if self.pump.pistons < 1 {
+            out.push("pump.pistons must be at least 1".into());
+        }
+        if self.carriage.min_chamber_volume() <= 0.0 {
+            out.push(format!(
+                "a carriage chamber would be empty at the stop: carriage.volume + carriage.dead_volume ({} m3) \
+                 must exceed carriage.area * carriage.e_max ({} m3)",
+                self.carriage.volume + self.carriage.dead_volume,
+                self.carriage.area * self.carriage.e_max
+            ));
+        }
+        let half = 0.5 * self.cylinder.stroke;
+        if self.cylinder.initial_position.is_nan() || self.cylinder.initial_position.abs() > half {
+            out.push(format!(
+                "cylinder.initial_position ({} m) must lie within +/- cylinder.stroke/2 ({half} m)",
+                self.cylinder.initial_position
+            ));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_defaults_are_valid() {
+        assert!(Parameters::table_2_1().problems().is_empty(), "{:?}", Parameters::table_2_1().problems());
+        assert!(Parameters::fig_2_9().problems().is_empty());
+    }
+
+    #[test]
+    fn each_violation_is_named() {
+        let mut p = Parameters::table_2_1();
+        p.load.mass = 0.0;
+        p.pump.pistons = 0;
+        p.cylinder.initial_position = 1.0;
+        p.fluid.density = f64::NAN;
+        let problems = p.problems().join("\n");
+        for name in ["load.mass", "pump.pistons", "cylinder.initial_position", "fluid.density"] {
+            assert!(problems.contains(name), "{name} missing in {problems}");
+        }
+    }
+}

@@ -1,0 +1,90 @@
+//! Fixed-step integrators, generic over any system of ordinary differential equations.
+//! Nothing here knows what the states mean.
+
+#![allow(clippy::needless_range_loop)] // index loops read like the formulas they implement
+
+mod grid;
+mod integrator;
+mod rk4;
+mod sdirk2;
+
+pub use grid::StepGrid;
+pub use integrator::{Integrator, Method};
+pub use rk4::Rk4;
+pub use sdirk2::Sdirk2;
+
+use nalgebra::DMatrix;
+
+/// A system x' = f(t, x) of fixed dimension.
+pub trait OdeSystem {
+    fn dimension(&self) -> usize;
+
+    fn derivatives(&self, t: f64, x: &[f64], dxdt: &mut [f64]);
+
+    /// Typical magnitude of each state, used to weigh Newton corrections and to size
+    /// finite-difference perturbations. Defaults to 1.
+    fn scales(&self, _x: &[f64], scale: &mut [f64]) {
+        scale.iter_mut().for_each(|s| *s = 1.0);
+    }
+
+    /// Writes the Jacobian df/dx into `jac` and returns true, or returns false to let the
+    /// integrator difference `derivatives` instead.
+    fn jacobian(&self, _t: f64, _x: &[f64], _jac: &mut DMatrix<f64>) -> bool {
+        false
+    }
+}
+
+/// Why an internal step could not be taken.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepError {
+    pub time: f64,
+    pub reason: String,
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "at t = {} s: {}", self.time, self.reason)
+    }
+}
+
+/// The Jacobian of `system` at (t, x): analytic if the system provides it, otherwise by
+/// forward differences with perturbations scaled to each state.
+pub fn jacobian<S: OdeSystem + ?Sized>(
+    system: &S,
+    t: f64,
+    x: &[f64],
+    f_x: &[f64],
+    jac: &mut DMatrix<f64>,
+    work: &mut JacobianWork,
+) {
+    let n = x.len();
+    if jac.nrows() != n || jac.ncols() != n {
+        *jac = DMatrix::zeros(n, n);
+    }
+    if system.jacobian(t, x, jac) {
+        return;
+    }
+    work.x.clear();
+    work.x.extend_from_slice(x);
+    work.f.resize(n, 0.0);
+    work.scale.resize(n, 1.0);
+    system.scales(x, &mut work.scale);
+    for j in 0..n {
+        let delta = f64::EPSILON.sqrt() * x[j].abs().max(work.scale[j]);
+        work.x[j] = x[j] + delta;
+        let delta = work.x[j] - x[j]; // the perturbation actually representable
+        system.derivatives(t, &work.x, &mut work.f);
+        for i in 0..n {
+            jac[(i, j)] = (work.f[i] - f_x[i]) / delta;
+        }
+        work.x[j] = x[j];
+    }
+}
+
+/// Scratch space for finite-difference Jacobians.
+#[derive(Clone, Debug, Default)]
+pub struct JacobianWork {
+    x: Vec<f64>,
+    f: Vec<f64>,
+    scale: Vec<f64>,
+}
