@@ -1,1 +1,814 @@
-fn main() {}
+//! Reads `modelDescription/modelDescription.xml`, the single source of truth for the FMU's
+//! variables, checks it, and generates:
+//! - `$OUT_DIR/model_description.rs`: the GUID, the log categories, the variable table and
+//!   one enum per FMI type whose variants are the variables of that type. The binding code
+//!   matches on these enums exhaustively, so a variable without a binding, or a binding
+//!   without a variable, does not compile.
+//! - `$OUT_DIR/modelDescription.xml`: the file to package, with GUID and version filled in.
+//!
+//! The GUID is derived from the content (SHA-256 of the source file), so the binary and the
+//! packaged XML always carry the same one, and any change of the interface changes it.
+
+use serde::Deserialize;
+use sha2::{Digest, Sha256};
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const SOURCE: &str = "modelDescription/modelDescription.xml";
+
+fn main() {
+    println!("cargo:rerun-if-changed={SOURCE}");
+    println!("cargo:rerun-if-changed=build.rs");
+    let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
+    let text = std::fs::read_to_string(SOURCE)
+        .unwrap_or_else(|e| fail(&format!("cannot read {SOURCE}: {e}")));
+    let text = text.replace("\r\n", "\n");
+    let md: ModelDescription = quick_xml::de::from_str(&text)
+        .unwrap_or_else(|e| fail(&format!("{SOURCE} is not a valid model description: {e}")));
+    if let Err(problems) = check(&md) {
+        fail(&format!(
+            "{SOURCE} is inconsistent:\n  - {}",
+            problems.join("\n  - ")
+        ));
+    }
+
+    let guid = guid_of(&text);
+    let version = std::env::var("CARGO_PKG_VERSION").expect("CARGO_PKG_VERSION");
+    if !text.contains("guid=\"@GUID@\"") {
+        fail(
+            "the fmiModelDescription element must carry guid=\"@GUID@\": build.rs fills in the content hash",
+        );
+    }
+    let resolved = text.replace("@GUID@", &guid).replace("@VERSION@", &version);
+    write(&out_dir.join("modelDescription.xml"), &resolved);
+    write(&out_dir.join("model_description.rs"), &generate(&md, &guid));
+    write(&out_dir.join("variables.md"), &variables_markdown(&md));
+    write(
+        &out_dir.join("index.html"),
+        &documentation_html(&md, &guid, &version),
+    );
+    // Lets a cdylib export exactly the FMI functions and nothing else.
+    let exports = out_dir.join("exports.map");
+    write(
+        &exports,
+        "{\n  global: fmi2*;\n  local: callback_log; *;\n};\n",
+    );
+    if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
+        println!(
+            "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
+            exports.display()
+        );
+    }
+}
+
+fn fail(message: &str) -> ! {
+    eprintln!("error: {message}");
+    std::process::exit(1)
+}
+
+fn write(path: &Path, content: &str) {
+    std::fs::write(path, content)
+        .unwrap_or_else(|e| fail(&format!("cannot write {}: {e}", path.display())));
+}
+
+/// `{8-4-4-4-12}` hex digits of the SHA-256 of the source text.
+fn guid_of(text: &str) -> String {
+    let d = Sha256::digest(text.as_bytes());
+    let h: String = d.iter().take(16).map(|b| format!("{b:02x}")).collect();
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &h[0..8],
+        &h[8..12],
+        &h[12..16],
+        &h[16..20],
+        &h[20..32]
+    )
+}
+
+// ---------------------------------------------------------------------------------------------
+// The part of the FMI 2.0 schema the build needs.
+
+#[derive(Deserialize)]
+struct ModelDescription {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: String,
+    #[serde(rename = "@modelName")]
+    model_name: String,
+    #[serde(rename = "@description")]
+    description: Option<String>,
+    #[serde(rename = "CoSimulation")]
+    co_simulation: CoSimulation,
+    #[serde(rename = "TypeDefinitions", default)]
+    type_definitions: TypeDefinitions,
+    #[serde(rename = "UnitDefinitions", default)]
+    unit_definitions: UnitDefinitions,
+    #[serde(rename = "LogCategories", default)]
+    log_categories: LogCategories,
+    #[serde(rename = "ModelVariables")]
+    model_variables: ModelVariables,
+    #[serde(rename = "ModelStructure")]
+    model_structure: ModelStructure,
+}
+
+#[derive(Deserialize)]
+struct CoSimulation {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: String,
+}
+
+#[derive(Deserialize, Default)]
+struct TypeDefinitions {
+    #[serde(rename = "SimpleType", default)]
+    types: Vec<SimpleType>,
+}
+
+#[derive(Deserialize)]
+struct SimpleType {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "Real")]
+    real: Option<RealType>,
+}
+
+#[derive(Deserialize)]
+struct RealType {
+    #[serde(rename = "@unit")]
+    unit: Option<String>,
+    #[serde(rename = "@displayUnit")]
+    display_unit: Option<String>,
+}
+
+#[derive(Deserialize, Default)]
+struct UnitDefinitions {
+    #[serde(rename = "Unit", default)]
+    units: Vec<Unit>,
+}
+
+#[derive(Deserialize)]
+struct Unit {
+    #[serde(rename = "@name")]
+    name: String,
+}
+
+#[derive(Deserialize, Default)]
+struct LogCategories {
+    #[serde(rename = "Category", default)]
+    categories: Vec<Category>,
+}
+
+#[derive(Deserialize)]
+struct Category {
+    #[serde(rename = "@name")]
+    name: String,
+}
+
+#[derive(Deserialize)]
+struct ModelVariables {
+    #[serde(rename = "ScalarVariable", default)]
+    variables: Vec<ScalarVariable>,
+}
+
+#[derive(Deserialize)]
+struct ScalarVariable {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@valueReference")]
+    value_reference: u32,
+    #[serde(rename = "@causality", default = "local")]
+    causality: String,
+    #[serde(rename = "@variability", default = "continuous")]
+    variability: String,
+    #[serde(rename = "@initial")]
+    initial: Option<String>,
+    #[serde(rename = "@description")]
+    description: Option<String>,
+    #[serde(rename = "Real")]
+    real: Option<Typed>,
+    #[serde(rename = "Integer")]
+    integer: Option<Typed>,
+    #[serde(rename = "Boolean")]
+    boolean: Option<Typed>,
+    #[serde(rename = "String")]
+    string: Option<Typed>,
+    #[serde(rename = "Enumeration")]
+    enumeration: Option<Typed>,
+}
+
+fn local() -> String {
+    "local".into()
+}
+fn continuous() -> String {
+    "continuous".into()
+}
+
+#[derive(Deserialize)]
+struct Typed {
+    #[serde(rename = "@declaredType")]
+    declared_type: Option<String>,
+    #[serde(rename = "@unit")]
+    unit: Option<String>,
+    #[serde(rename = "@start")]
+    start: Option<String>,
+    #[serde(rename = "@min")]
+    min: Option<String>,
+    #[serde(rename = "@max")]
+    max: Option<String>,
+}
+
+#[derive(Deserialize)]
+struct ModelStructure {
+    #[serde(rename = "Outputs", default)]
+    outputs: Unknowns,
+    #[serde(rename = "InitialUnknowns", default)]
+    initial_unknowns: Unknowns,
+}
+
+#[derive(Deserialize, Default)]
+struct Unknowns {
+    #[serde(rename = "Unknown", default)]
+    unknowns: Vec<UnknownRef>,
+}
+
+#[derive(Deserialize)]
+struct UnknownRef {
+    #[serde(rename = "@index")]
+    index: usize,
+    #[serde(rename = "@dependencies")]
+    dependencies: Option<String>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checks: what the FMI 2.0 standard requires and what tools trip on.
+
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
+enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Boolean => "Boolean",
+            Kind::String => "String",
+        }
+    }
+}
+
+impl ScalarVariable {
+    fn typed(&self) -> Result<(Kind, &Typed), String> {
+        let all = [
+            (Kind::Real, &self.real),
+            (Kind::Integer, &self.integer),
+            (Kind::Boolean, &self.boolean),
+            (Kind::String, &self.string),
+        ];
+        if self.enumeration.is_some() {
+            return Err(format!(
+                "{}: Enumeration variables are ignored by libcosim; use an Integer option with min/max",
+                self.name
+            ));
+        }
+        let mut found = all
+            .into_iter()
+            .filter_map(|(k, t)| t.as_ref().map(|t| (k, t)));
+        match (found.next(), found.next()) {
+            (Some(one), None) => Ok(one),
+            _ => Err(format!(
+                "{}: exactly one of Real, Integer, Boolean, String is required",
+                self.name
+            )),
+        }
+    }
+
+    /// The `initial` attribute, with the defaults of FMI 2.0 table 2.4.
+    fn initial(&self) -> Option<&str> {
+        if let Some(i) = self.initial.as_deref() {
+            return Some(i);
+        }
+        match (self.causality.as_str(), self.variability.as_str()) {
+            ("parameter", _) | (_, "constant") => Some("exact"),
+            ("calculatedParameter", _) | ("output", _) | ("local", _) => Some("calculated"),
+            _ => None, // input, independent
+        }
+    }
+}
+
+fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
+    let mut problems = Vec::new();
+    if md.fmi_version != "2.0" {
+        problems.push(format!("fmiVersion must be 2.0, found {}", md.fmi_version));
+    }
+    let identifier = &md.co_simulation.model_identifier;
+    if identifier.is_empty()
+        || !identifier
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_')
+    {
+        problems.push(format!(
+            "modelIdentifier '{identifier}' must be a C identifier"
+        ));
+    }
+    let types: BTreeMap<&str, &SimpleType> = md
+        .type_definitions
+        .types
+        .iter()
+        .map(|t| (t.name.as_str(), t))
+        .collect();
+    let units: BTreeSet<&str> = md
+        .unit_definitions
+        .units
+        .iter()
+        .map(|u| u.name.as_str())
+        .collect();
+    for t in &md.type_definitions.types {
+        if let Some(u) = t.real.as_ref().and_then(|r| r.unit.as_deref()) {
+            if !units.contains(u) {
+                problems.push(format!(
+                    "type {}: unit {u} is not in UnitDefinitions",
+                    t.name
+                ));
+            }
+        }
+    }
+    let mut categories = BTreeSet::new();
+    for c in &md.log_categories.categories {
+        if !categories.insert(c.name.as_str()) {
+            problems.push(format!("log category {} declared twice", c.name));
+        }
+    }
+
+    let vars = &md.model_variables.variables;
+    let mut names = BTreeSet::new();
+    let mut references = BTreeSet::new();
+    for v in vars {
+        if !names.insert(v.name.as_str()) {
+            problems.push(format!("{}: name declared twice", v.name));
+        }
+        let (kind, typed) = match v.typed() {
+            Ok(t) => t,
+            Err(e) => {
+                problems.push(e);
+                continue;
+            }
+        };
+        if !references.insert((kind, v.value_reference)) {
+            problems.push(format!(
+                "{}: value reference {} reused among {} variables",
+                v.name,
+                v.value_reference,
+                kind.name()
+            ));
+        }
+        if !v.name.split('.').all(|part| {
+            part.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+                && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        }) {
+            problems.push(format!(
+                "{}: not a structured name (a.b.c of identifiers)",
+                v.name
+            ));
+        }
+        if v.description.as_deref().unwrap_or("").is_empty() {
+            problems.push(format!("{}: every variable needs a description", v.name));
+        }
+        if let Some(t) = typed.declared_type.as_deref() {
+            if !types.contains_key(t) {
+                problems.push(format!(
+                    "{}: declaredType {t} is not in TypeDefinitions",
+                    v.name
+                ));
+            }
+        }
+        if let Some(u) = typed.unit.as_deref() {
+            if !units.contains(u) {
+                problems.push(format!("{}: unit {u} is not in UnitDefinitions", v.name));
+            }
+        }
+        let needs_start =
+            v.causality == "input" || matches!(v.initial(), Some("exact") | Some("approx"));
+        if needs_start != typed.start.is_some() {
+            problems.push(format!(
+                "{}: a start value is {} for causality {} and initial {:?}",
+                v.name,
+                if needs_start {
+                    "required"
+                } else {
+                    "not allowed"
+                },
+                v.causality,
+                v.initial()
+            ));
+        }
+        if v.causality == "input" && v.initial.is_some() {
+            problems.push(format!("{}: inputs must not declare initial", v.name));
+        }
+        if kind == Kind::Real {
+            for (what, value) in [
+                ("start", &typed.start),
+                ("min", &typed.min),
+                ("max", &typed.max),
+            ] {
+                if let Some(s) = value {
+                    if s.parse::<f64>().map(|x| !x.is_finite()).unwrap_or(true) {
+                        problems.push(format!("{}: {what} '{s}' is not a finite number", v.name));
+                    }
+                }
+            }
+        }
+        if let (Some(lo), Some(hi)) = (typed.min.as_deref(), typed.max.as_deref()) {
+            if lo.parse::<f64>().ok() > hi.parse::<f64>().ok() {
+                problems.push(format!("{}: min above max", v.name));
+            }
+        }
+    }
+
+    // ModelStructure (FMI 2.0 section 2.2.8): 1-based indices into ModelVariables.
+    let at = |i: usize| vars.get(i.wrapping_sub(1));
+    let listed = |u: &Unknowns| u.unknowns.iter().map(|u| u.index).collect::<Vec<_>>();
+    let expected_outputs: Vec<usize> = vars
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == "output")
+        .map(|(i, _)| i + 1)
+        .collect();
+    if listed(&md.model_structure.outputs) != expected_outputs {
+        problems.push(format!(
+            "ModelStructure/Outputs must list every output once, in index order: expected {expected_outputs:?}, found {:?}",
+            listed(&md.model_structure.outputs)
+        ));
+    }
+    let expected_initial: Vec<usize> = vars
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| {
+            (v.causality == "output" && matches!(v.initial(), Some("approx") | Some("calculated")))
+                || v.causality == "calculatedParameter"
+        })
+        .map(|(i, _)| i + 1)
+        .collect();
+    if listed(&md.model_structure.initial_unknowns) != expected_initial {
+        problems.push(format!(
+            "ModelStructure/InitialUnknowns must list the calculated outputs and parameters in index order: expected {expected_initial:?}, found {:?}",
+            listed(&md.model_structure.initial_unknowns)
+        ));
+    }
+    for (section, unknowns, may_depend_on) in [
+        ("Outputs", &md.model_structure.outputs, "an input"),
+        (
+            "InitialUnknowns",
+            &md.model_structure.initial_unknowns,
+            "an input or an exact parameter",
+        ),
+    ] {
+        for u in &unknowns.unknowns {
+            let Some(target) = at(u.index) else {
+                problems.push(format!("{section}: index {} is not a variable", u.index));
+                continue;
+            };
+            for d in u.dependencies.as_deref().unwrap_or("").split_whitespace() {
+                let dep = d.parse::<usize>().ok().and_then(at);
+                let ok = dep.is_some_and(|dv| {
+                    dv.causality == "input"
+                        || (section == "InitialUnknowns"
+                            && dv.causality == "parameter"
+                            && dv.initial() == Some("exact"))
+                });
+                if !ok {
+                    problems.push(format!(
+                        "{section}: {} depends on index {d}, which is not {may_depend_on}",
+                        target.name
+                    ));
+                }
+            }
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(problems)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Code generation.
+
+/// `cylinder.p_a` -> `CylinderPA`.
+fn variant_name(name: &str) -> String {
+    name.split(['.', '_'])
+        .filter(|p| !p.is_empty())
+        .map(|p| {
+            let mut c = p.chars();
+            c.next()
+                .map(|f| f.to_ascii_uppercase().to_string() + c.as_str())
+                .unwrap_or_default()
+        })
+        .collect()
+}
+
+fn rust_str(s: &str) -> String {
+    format!("{s:?}")
+}
+
+fn generate(md: &ModelDescription, guid: &str) -> String {
+    let mut out = String::new();
+    let vars = &md.model_variables.variables;
+    writeln!(out, "// @generated by build.rs from {SOURCE}. Do not edit.").unwrap();
+    writeln!(
+        out,
+        "use crate::fmi2::variables::{{Causality, Initial, Kind, Start, Variability, Variable}};"
+    )
+    .unwrap();
+    writeln!(
+        out,
+        "/// Content hash of the model description; checked by fmi2Instantiate."
+    )
+    .unwrap();
+    writeln!(out, "pub const GUID: &str = {};", rust_str(guid)).unwrap();
+    writeln!(
+        out,
+        "pub const MODEL_IDENTIFIER: &str = {};",
+        rust_str(&md.co_simulation.model_identifier)
+    )
+    .unwrap();
+    let cats: Vec<String> = md
+        .log_categories
+        .categories
+        .iter()
+        .map(|c| rust_str(&c.name))
+        .collect();
+    writeln!(
+        out,
+        "pub static LOG_CATEGORIES: &[&str] = &[{}];",
+        cats.join(", ")
+    )
+    .unwrap();
+
+    writeln!(out, "/// Every variable, in the order of ModelVariables.").unwrap();
+    writeln!(out, "pub static VARIABLES: &[Variable] = &[").unwrap();
+    for v in vars {
+        let (kind, typed) = v.typed().expect("checked");
+        let causality = match v.causality.as_str() {
+            "parameter" => "Parameter",
+            "calculatedParameter" => "CalculatedParameter",
+            "input" => "Input",
+            "output" => "Output",
+            "independent" => "Independent",
+            _ => "Local",
+        };
+        let variability = match v.variability.as_str() {
+            "constant" => "Constant",
+            "fixed" => "Fixed",
+            "tunable" => "Tunable",
+            "discrete" => "Discrete",
+            _ => "Continuous",
+        };
+        let initial = match v.initial() {
+            Some("exact") => "Initial::Exact",
+            Some("approx") => "Initial::Approx",
+            Some("calculated") => "Initial::Calculated",
+            _ => "Initial::None",
+        };
+        let start = match (kind, typed.start.as_deref()) {
+            (_, None) => "Start::None".to_string(),
+            (Kind::Real, Some(s)) => {
+                format!("Start::Real({:?})", s.parse::<f64>().expect("checked"))
+            }
+            (Kind::Integer, Some(s)) => format!(
+                "Start::Integer({})",
+                s.parse::<i32>()
+                    .unwrap_or_else(|_| fail(&format!("{}: bad Integer start", v.name)))
+            ),
+            (Kind::Boolean, Some(s)) => format!("Start::Boolean({})", matches!(s, "true" | "1")),
+            (Kind::String, Some(s)) => format!("Start::String({})", rust_str(s)),
+        };
+        let bound = |b: &Option<String>| match b {
+            Some(s) => format!(
+                "Some({:?})",
+                s.parse::<f64>()
+                    .unwrap_or_else(|_| fail(&format!("{}: bad bound {s}", v.name)))
+            ),
+            None => "None".into(),
+        };
+        writeln!(
+            out,
+            "    Variable {{ name: {}, value_reference: {}, kind: Kind::{}, causality: Causality::{causality}, variability: Variability::{variability}, initial: {initial}, start: {start}, min: {}, max: {} }},",
+            rust_str(&v.name),
+            v.value_reference,
+            kind.name(),
+            bound(&typed.min),
+            bound(&typed.max),
+        )
+        .unwrap();
+    }
+    writeln!(out, "];").unwrap();
+
+    for kind in [Kind::Real, Kind::Integer, Kind::Boolean, Kind::String] {
+        let of_kind: Vec<&ScalarVariable> = vars
+            .iter()
+            .filter(|v| v.typed().map(|(k, _)| k == kind).unwrap_or(false))
+            .collect();
+        let enum_name = format!("{}Variable", kind.name());
+        writeln!(
+            out,
+            "/// The {} variables; `match` on it to bind every one of them.",
+            kind.name()
+        )
+        .unwrap();
+        writeln!(out, "#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]").unwrap();
+        writeln!(out, "pub enum {enum_name} {{").unwrap();
+        for v in &of_kind {
+            writeln!(
+                out,
+                "    /// {}",
+                v.description.as_deref().unwrap_or("").replace('\n', " ")
+            )
+            .unwrap();
+            writeln!(out, "    {},", variant_name(&v.name)).unwrap();
+        }
+        writeln!(out, "}}").unwrap();
+        writeln!(out, "impl {enum_name} {{").unwrap();
+        writeln!(
+            out,
+            "    pub fn from_value_reference(vr: u32) -> Option<Self> {{"
+        )
+        .unwrap();
+        writeln!(out, "        match vr {{").unwrap();
+        for v in &of_kind {
+            writeln!(
+                out,
+                "            {} => Some(Self::{}),",
+                v.value_reference,
+                variant_name(&v.name)
+            )
+            .unwrap();
+        }
+        writeln!(out, "            _ => None,").unwrap();
+        writeln!(out, "        }}").unwrap();
+        writeln!(out, "    }}").unwrap();
+        writeln!(out, "    pub const fn value_reference(self) -> u32 {{").unwrap();
+        if of_kind.is_empty() {
+            writeln!(out, "        match self {{}}").unwrap();
+        } else {
+            writeln!(out, "        match self {{").unwrap();
+            for v in &of_kind {
+                writeln!(
+                    out,
+                    "            Self::{} => {},",
+                    variant_name(&v.name),
+                    v.value_reference
+                )
+                .unwrap();
+            }
+            writeln!(out, "        }}").unwrap();
+        }
+        writeln!(out, "    }}").unwrap();
+        writeln!(out, "}}").unwrap();
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------------------------
+// Documentation: the variable table, from the same parse as the bindings.
+
+struct Row {
+    name: String,
+    kind: &'static str,
+    causality: String,
+    variability: String,
+    unit: String,
+    start: String,
+    range: String,
+    description: String,
+}
+
+fn rows(md: &ModelDescription) -> Vec<Row> {
+    let types: BTreeMap<&str, &SimpleType> = md
+        .type_definitions
+        .types
+        .iter()
+        .map(|t| (t.name.as_str(), t))
+        .collect();
+    md.model_variables
+        .variables
+        .iter()
+        .map(|v| {
+            let (kind, typed) = v.typed().expect("checked");
+            let declared = typed
+                .declared_type
+                .as_deref()
+                .and_then(|t| types.get(t))
+                .and_then(|t| t.real.as_ref());
+            let unit = typed
+                .unit
+                .clone()
+                .or_else(|| declared.and_then(|d| d.unit.clone()))
+                .unwrap_or_default();
+            let unit = match declared.and_then(|d| d.display_unit.as_deref()) {
+                Some(display) if !unit.is_empty() => format!("{unit} ({display})"),
+                _ => unit,
+            };
+            let range = match (typed.min.as_deref(), typed.max.as_deref()) {
+                (None, None) => String::new(),
+                (lo, hi) => format!("{} .. {}", lo.unwrap_or(""), hi.unwrap_or(""))
+                    .trim()
+                    .to_string(),
+            };
+            Row {
+                name: v.name.clone(),
+                kind: kind.name(),
+                causality: v.causality.clone(),
+                variability: v.variability.clone(),
+                unit,
+                start: typed.start.clone().unwrap_or_default(),
+                range,
+                description: v.description.clone().unwrap_or_default(),
+            }
+        })
+        .collect()
+}
+
+/// The Markdown table of the README's "Variables" section (a test keeps the two equal).
+fn variables_markdown(md: &ModelDescription) -> String {
+    let mut out = String::from(
+        "| name | type | causality | variability | unit (display) | start | range | description |\n",
+    );
+    out.push_str("|---|---|---|---|---|---|---|---|\n");
+    for r in rows(md) {
+        writeln!(
+            out,
+            "| `{}` | {} | {} | {} | {} | {} | {} | {} |",
+            r.name,
+            r.kind,
+            r.causality,
+            r.variability,
+            r.unit,
+            r.start,
+            r.range,
+            r.description.replace('|', "\\|")
+        )
+        .unwrap();
+    }
+    out
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn documentation_html(md: &ModelDescription, guid: &str, version: &str) -> String {
+    let mut table = String::new();
+    for r in rows(md) {
+        writeln!(
+            table,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            html_escape(&r.name),
+            r.kind,
+            r.causality,
+            r.variability,
+            html_escape(&r.unit),
+            html_escape(&r.start),
+            html_escape(&r.range),
+            html_escape(&r.description)
+        )
+        .unwrap();
+    }
+    format!(
+        r#"<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{name} FMU</title>
+<style>body{{font-family:sans-serif;max-width:72em;margin:2em auto;line-height:1.4}}table{{border-collapse:collapse;font-size:90%}}td,th{{border:1px solid #ccc;padding:.25em .5em;vertical-align:top}}th{{background:#eee}}code{{white-space:nowrap}}</style></head>
+<body>
+<h1>{name}: Integrated Electro-Hydraulic Actuator, FMI 2.0 Co-Simulation</h1>
+<p>{description}</p>
+<p>Version {version}, GUID <code>{guid}</code>. One binary, <code>binaries/linux64/{identifier}.so</code>, exports the 34 functions of FMI 2.0
+Co-Simulation. It integrates the model with a fixed internal step (<code>solver.step</code>) inside each <code>fmi2DoStep</code>;
+any communication step is accepted. FMU states can be saved, restored and serialized.</p>
+<h2>Conventions</h2>
+<ul>
+<li>SI units; the display units (bar, cm, l/min, rpm) are for tools only.</li>
+<li>Pressures are gauge pressures, relative to the atmospheric reservoir.</li>
+<li>A spool position X &lt; 0 drives the eccentricity E &lt; 0, feeds cylinder chamber A and moves the rod towards +Y (thesis Fig. 2.9).</li>
+<li>Options are Integer parameters (some tools ignore FMI 2.0 enumerations); each value is explained in the description.</li>
+</ul>
+<h2>Step response (thesis Fig. 2.9)</h2>
+<p>Spool step X = -0.95 Emax at t = 0, free 10 kg load, Table 2.1 parameters, simulated with fmpy:</p>
+<p><img src="step_response.png" alt="Step response of the IEHA FMU" style="max-width:100%"></p>
+<h2>Variables</h2>
+<table><tr><th>name</th><th>type</th><th>causality</th><th>variability</th><th>unit (display)</th><th>start</th><th>range</th><th>description</th></tr>
+{table}</table>
+<p>Generated by build.rs from modelDescription.xml.</p>
+</body></html>
+"#,
+        name = html_escape(&md.model_name),
+        description = html_escape(md.description.as_deref().unwrap_or("")),
+        identifier = md.co_simulation.model_identifier,
+    )
+}

@@ -5,5 +5,10 @@
 //! - [`fmi2`]: a generic FMI 2.0 Co-Simulation layer, free of hydraulics;
 //! - [`fmu`]: the binding of the two, generated in part from `modelDescription.xml`.
 
+pub mod fmi2;
+pub mod fmu;
 pub mod model;
 pub mod solver;
+
+#[cfg(feature = "export")]
+export_fmi2!(crate::fmu::IehaFmu);

@@ -58,7 +58,10 @@ impl Cylinder {
             vent_discharge_coefficient: 0.62,
             leakage_coefficient: 1e-13,
             initial_position: 0.0,
-            stop: HardStop { stiffness: 1e7, damping: 2e3 },
+            stop: HardStop {
+                stiffness: 1e7,
+                damping: 2e3,
+            },
         }
     }
 
@@ -66,7 +69,10 @@ impl Cylinder {
     #[inline]
     pub fn chamber_volumes(&self, y: f64) -> (f64, f64) {
         let half = 0.5 * self.stroke;
-        (self.dead_volume + self.area_a * (half + y), self.dead_volume + self.area_b * (half - y))
+        (
+            self.dead_volume + self.area_a * (half + y),
+            self.dead_volume + self.area_b * (half - y),
+        )
     }
 
     /// Hydraulic force on the rod [N], towards +Y: pA*ScylA - pB*ScylB (2.25).
@@ -85,7 +91,14 @@ impl Cylinder {
     /// Net flows [m3/s] from the distributor into chambers A and B, given what it connects
     /// and the pump's delivered flow `pump_flow` (>= 0).
     #[inline]
-    pub fn port_flows(&self, fluid: &Fluid, connection: Connection, pump_flow: f64, p_a: f64, p_b: f64) -> (f64, f64) {
+    pub fn port_flows(
+        &self,
+        fluid: &Fluid,
+        connection: Connection,
+        pump_flow: f64,
+        p_a: f64,
+        p_b: f64,
+    ) -> (f64, f64) {
         match connection {
             Connection::FeedA => (pump_flow, -self.vent_flow(fluid, p_b)),
             Connection::FeedB => (-self.vent_flow(fluid, p_a), pump_flow),

@@ -74,7 +74,9 @@ impl OdeSystem for Dynamics<'_> {
         let (e, e_dot) = (x[E], x[E_DOT]);
 
         // Servo valve with mechanical feedback u = X - E, carriage (2.10)-(2.14).
-        let valve = p.valve.flows(&p.fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
+        let valve = p
+            .valve
+            .flows(&p.fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
         let carriage = p.carriage.rates(
             &p.fluid,
             e,
@@ -89,9 +91,20 @@ impl OdeSystem for Dynamics<'_> {
         // Averaged pump (2.9) through the ideal distributor into the cylinder (2.25)-(2.26).
         let connection = Connection::from_eccentricity(e);
         let pump_flow = p.pump.flow(e).abs();
-        let (q_a, q_b) = p.cylinder.port_flows(&p.fluid, connection, pump_flow, x[P_A], x[P_B]);
-        let cylinder =
-            p.cylinder.rates(&p.fluid, &p.load, x[Y], x[Y_DOT], x[P_A], x[P_B], q_a, q_b, self.inputs.load_force);
+        let (q_a, q_b) = p
+            .cylinder
+            .port_flows(&p.fluid, connection, pump_flow, x[P_A], x[P_B]);
+        let cylinder = p.cylinder.rates(
+            &p.fluid,
+            &p.load,
+            x[Y],
+            x[Y_DOT],
+            x[P_A],
+            x[P_B],
+            q_a,
+            q_b,
+            self.inputs.load_force,
+        );
 
         dx[E] = e_dot;
         dx[E_DOT] = carriage.acceleration;
@@ -183,12 +196,20 @@ impl Ieha {
     /// Integrates up to `t_end`. On failure the state is that of the last good internal
     /// step; callers that need atomic steps keep a copy.
     pub fn advance(&mut self, t_end: f64) -> Result<(), StepError> {
-        let Self { params, inputs, x, grid, integrator } = self;
+        let Self {
+            params,
+            inputs,
+            x,
+            grid,
+            integrator,
+        } = self;
         if integrator.method() != params.solver.method {
             *integrator = Integrator::new(params.solver.method);
         }
         let dynamics = Dynamics { params, inputs };
-        grid.advance(t_end, |t, dt| integrator.step(&dynamics, t, x, dt, &|x| check_state(params, x)))
+        grid.advance(t_end, |t, dt| {
+            integrator.step(&dynamics, t, x, dt, &|x| check_state(params, x))
+        })
     }
 
     pub fn outputs(&self) -> Outputs {
@@ -224,16 +245,25 @@ fn check_state(p: &Parameters, x: &[f64]) -> Result<(), String> {
         ("cylinder chamber B", P_B),
     ] {
         if !(MIN_PRESSURE..=MAX_PRESSURE).contains(&x[i]) {
-            return fail(format!("{name} pressure {:.4e} Pa is beyond any physical value", x[i]));
+            return fail(format!(
+                "{name} pressure {:.4e} Pa is beyond any physical value",
+                x[i]
+            ));
         }
     }
     let (va, vb) = p.carriage.chamber_volumes(x[E]);
     if va <= 0.0 || vb <= 0.0 {
-        return fail(format!("the carriage went through its stop (E = {:.4e} m)", x[E]));
+        return fail(format!(
+            "the carriage went through its stop (E = {:.4e} m)",
+            x[E]
+        ));
     }
     let (va, vb) = p.cylinder.chamber_volumes(x[Y]);
     if va <= 0.0 || vb <= 0.0 {
-        return fail(format!("the rod went through its end stop (Y = {:.4e} m)", x[Y]));
+        return fail(format!(
+            "the rod went through its end stop (Y = {:.4e} m)",
+            x[Y]
+        ));
     }
     Ok(())
 }

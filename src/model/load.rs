@@ -20,7 +20,12 @@ pub struct Load {
 
 impl Load {
     pub fn table_2_1() -> Self {
-        Self { mass: 10.0, viscous_friction: 0.0, coulomb_friction: 0.0, coulomb_velocity: 1e-3 }
+        Self {
+            mass: 10.0,
+            viscous_friction: 0.0,
+            coulomb_friction: 0.0,
+            coulomb_velocity: 1e-3,
+        }
     }
 
     /// Friction force Ffr [N] opposing the velocity `v` [m/s].
@@ -36,7 +41,12 @@ mod tests {
 
     #[test]
     fn friction_is_viscous_plus_coulomb() {
-        let l = Load { mass: 1.0, viscous_friction: 20.0, coulomb_friction: 5.0, coulomb_velocity: 1e-3 };
+        let l = Load {
+            mass: 1.0,
+            viscous_friction: 20.0,
+            coulomb_friction: 5.0,
+            coulomb_velocity: 1e-3,
+        };
         // Well above vc the Coulomb part is its full value.
         assert!((l.friction(0.1) - (2.0 + 5.0)).abs() < 1e-9);
         assert!((l.friction(-0.1) + 7.0).abs() < 1e-9);

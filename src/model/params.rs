@@ -39,7 +39,10 @@ impl Parameters {
             pump: Pump::table_2_1(),
             cylinder: Cylinder::table_2_1(),
             load: Load::table_2_1(),
-            solver: SolverSettings { method: Method::Sdirk2, step: 1e-4 },
+            solver: SolverSettings {
+                method: Method::Sdirk2,
+                step: 1e-4,
+            },
         }
     }
 
@@ -66,7 +69,10 @@ impl Parameters {
         positive("fluid.transition_pressure", self.fluid.transition_pressure);
         positive("valve.supply_pressure", self.valve.supply_pressure);
         positive("valve.radius", self.valve.radius);
-        positive("valve.discharge_coefficient", self.valve.discharge_coefficient);
+        positive(
+            "valve.discharge_coefficient",
+            self.valve.discharge_coefficient,
+        );
         positive("carriage.mass", self.carriage.mass);
         positive("carriage.area", self.carriage.area);
         positive("carriage.e_max", self.carriage.e_max);
@@ -77,7 +83,10 @@ impl Parameters {
         positive("cylinder.stroke", self.cylinder.stroke);
         positive("cylinder.dead_volume", self.cylinder.dead_volume);
         positive("cylinder.vent_radius", self.cylinder.vent_radius);
-        positive("cylinder.vent_discharge_coefficient", self.cylinder.vent_discharge_coefficient);
+        positive(
+            "cylinder.vent_discharge_coefficient",
+            self.cylinder.vent_discharge_coefficient,
+        );
         positive("load.mass", self.load.mass);
         positive("load.coulomb_velocity", self.load.coulomb_velocity);
         positive("solver.step", self.solver.step);
@@ -89,7 +98,10 @@ impl Parameters {
             ("carriage.stop_stiffness", self.carriage.stop.stiffness),
             ("carriage.stop_damping", self.carriage.stop.damping),
             ("pump.speed", self.pump.speed),
-            ("cylinder.leakage_coefficient", self.cylinder.leakage_coefficient),
+            (
+                "cylinder.leakage_coefficient",
+                self.cylinder.leakage_coefficient,
+            ),
             ("cylinder.stop_stiffness", self.cylinder.stop.stiffness),
             ("cylinder.stop_damping", self.cylinder.stop.damping),
             ("load.viscous_friction", self.load.viscous_friction),
@@ -97,11 +109,16 @@ impl Parameters {
         ];
         for (name, v) in non_negative {
             if !(v >= 0.0 && v.is_finite()) {
-                out.push(format!("{name} must be zero or positive and finite (got {v})"));
+                out.push(format!(
+                    "{name} must be zero or positive and finite (got {v})"
+                ));
             }
         }
         if !self.pump.supply_pressure.is_finite() {
-            out.push(format!("pump.supply_pressure must be finite (got {})", self.pump.supply_pressure));
+            out.push(format!(
+                "pump.supply_pressure must be finite (got {})",
+                self.pump.supply_pressure
+            ));
         }
         if self.pump.pistons < 1 {
             out.push("pump.pistons must be at least 1".into());
@@ -131,7 +148,11 @@ mod tests {
 
     #[test]
     fn the_defaults_are_valid() {
-        assert!(Parameters::table_2_1().problems().is_empty(), "{:?}", Parameters::table_2_1().problems());
+        assert!(
+            Parameters::table_2_1().problems().is_empty(),
+            "{:?}",
+            Parameters::table_2_1().problems()
+        );
         assert!(Parameters::fig_2_9().problems().is_empty());
     }
 
@@ -143,7 +164,12 @@ mod tests {
         p.cylinder.initial_position = 1.0;
         p.fluid.density = f64::NAN;
         let problems = p.problems().join("\n");
-        for name in ["load.mass", "pump.pistons", "cylinder.initial_position", "fluid.density"] {
+        for name in [
+            "load.mass",
+            "pump.pistons",
+            "cylinder.initial_position",
+            "fluid.density",
+        ] {
             assert!(problems.contains(name), "{name} missing in {problems}");
         }
     }

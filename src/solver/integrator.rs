@@ -1,7 +1,7 @@
 //! The integrator a model steps with: method selection and the retry policy shared by all
 //! methods.
 
-use super::{OdeSystem, Rk4, StepError, Sdirk2};
+use super::{OdeSystem, Rk4, Sdirk2, StepError};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -43,7 +43,12 @@ pub struct Integrator {
 
 impl Integrator {
     pub fn new(method: Method) -> Self {
-        Self { method, sdirk2: Sdirk2::default(), rk4: Rk4::default(), backup: Vec::new() }
+        Self {
+            method,
+            sdirk2: Sdirk2::default(),
+            rk4: Rk4::default(),
+            backup: Vec::new(),
+        }
     }
 
     pub fn method(&self) -> Method {
@@ -95,9 +100,10 @@ impl Integrator {
         .and_then(|()| accept(x));
         match attempt {
             Ok(()) => Ok(()),
-            Err(reason) if depth >= MAX_HALVINGS => {
-                Err(StepError { time: t, reason: format!("{reason} (step {h:e} s, after {depth} halvings)") })
-            }
+            Err(reason) if depth >= MAX_HALVINGS => Err(StepError {
+                time: t,
+                reason: format!("{reason} (step {h:e} s, after {depth} halvings)"),
+            }),
             Err(_) => {
                 x.copy_from_slice(&before);
                 self.step_or_split(system, t, x, 0.5 * h, accept, depth + 1)?;
@@ -143,7 +149,9 @@ mod tests {
         assert!((x[0] - (-0.1f64).exp()).abs() < 1e-8, "{x:?}");
 
         let mut x = [1.0];
-        let err = integrator.step(&Decay, 0.0, &mut x, 0.1, &|_: &[f64]| Err("never".into())).unwrap_err();
+        let err = integrator
+            .step(&Decay, 0.0, &mut x, 0.1, &|_: &[f64]| Err("never".into()))
+            .unwrap_err();
         assert!(err.reason.contains("never") && err.reason.contains("halvings"));
         assert_eq!(x, [1.0], "a failed step must leave the state untouched");
     }

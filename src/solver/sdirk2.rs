@@ -50,9 +50,21 @@ pub struct NoConvergence;
 
 impl Sdirk2 {
     /// Advances `x` from `t` to `t + h` in place; on failure `x` is left unchanged.
-    pub fn step<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &mut [f64], h: f64) -> Result<(), NoConvergence> {
+    pub fn step<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        x: &mut [f64],
+        h: f64,
+    ) -> Result<(), NoConvergence> {
         let n = x.len();
-        for v in [&mut self.f0, &mut self.f, &mut self.rhs, &mut self.z, &mut self.scale] {
+        for v in [
+            &mut self.f0,
+            &mut self.f,
+            &mut self.rhs,
+            &mut self.z,
+            &mut self.scale,
+        ] {
             v.resize(n, 0.0);
         }
         system.derivatives(t, x, &mut self.f0);
@@ -89,7 +101,14 @@ impl Sdirk2 {
     }
 
     /// Factorises the iteration matrix I - gamma*h*J(t, x); `f_x` is f(t, x).
-    fn factorise<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64], f_x: &[f64], h: f64) {
+    fn factorise<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        x: &[f64],
+        f_x: &[f64],
+        h: f64,
+    ) {
         let n = x.len();
         jacobian(system, t, x, f_x, &mut self.jac, &mut self.jac_work);
         let mut m = DMatrix::<f64>::identity(n, n);
@@ -107,14 +126,24 @@ impl Sdirk2 {
             sum += w * w;
         }
         let norm = sum.sqrt();
-        if norm.is_finite() { norm } else { f64::INFINITY }
+        if norm.is_finite() {
+            norm
+        } else {
+            f64::INFINITY
+        }
     }
 
     /// Solves u - gamma*h*f(t, u) = rhs for u, starting from `u`: Newton's method with a
     /// backtracking line search. Orifice flows grow like sqrt(dp), and plain Newton on a
     /// square root overshoots to the other side of zero and oscillates; halving the step
     /// until the residual falls restores convergence.
-    fn newton<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, h: f64, u: &mut [f64]) -> Result<(), NoConvergence> {
+    fn newton<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        u: &mut [f64],
+    ) -> Result<(), NoConvergence> {
         let n = u.len();
         self.g.resize(n, 0.0);
         self.trial.resize(n, 0.0);
@@ -126,11 +155,15 @@ impl Sdirk2 {
             for i in 0..n {
                 delta[i] = -self.g[i];
             }
-            let Some(lu) = self.lu.as_ref() else { return Err(NoConvergence) };
+            let Some(lu) = self.lu.as_ref() else {
+                return Err(NoConvergence);
+            };
             if !lu.solve_mut(&mut delta) {
                 return Err(NoConvergence);
             }
-            let step = (0..n).map(|i| delta[i].abs() / self.scale[i].max(u[i].abs())).fold(0.0, f64::max);
+            let step = (0..n)
+                .map(|i| delta[i].abs() / self.scale[i].max(u[i].abs()))
+                .fold(0.0, f64::max);
             if !step.is_finite() {
                 return Err(NoConvergence);
             }
@@ -190,7 +223,9 @@ mod tests {
     fn one_step_on_a_linear_problem_is_the_stability_function() {
         for z in [-0.1, -1.0, -30.0] {
             let mut x = [1.0];
-            Sdirk2::default().step(&Linear(z), 0.0, &mut x, 1.0).unwrap();
+            Sdirk2::default()
+                .step(&Linear(z), 0.0, &mut x, 1.0)
+                .unwrap();
             assert!((x[0] - stability(z)).abs() < 1e-12, "z={z}");
         }
         // Second order: R(z) = e^z + O(z^3).
@@ -202,7 +237,9 @@ mod tests {
     fn l_stable_stiff_modes_are_damped_not_reflected() {
         // R(z) ~ (1 - 2*gamma)/(gamma^2 * z) -> 0 (trapezoidal rule: -> -1, ringing).
         let mut x = [1.0];
-        Sdirk2::default().step(&Linear(-1e8), 0.0, &mut x, 1e-3).unwrap();
+        Sdirk2::default()
+            .step(&Linear(-1e8), 0.0, &mut x, 1e-3)
+            .unwrap();
         assert!((x[0] - stability(-1e5)).abs() < 1e-12);
         assert!(x[0].abs() < 1e-4);
         let z = -1e12;

@@ -1,1 +1,98 @@
-fn main() {}
+//! Builds, packages and checks the IEHA FMU. It only builds, packages and checks: the
+//! model and the FMI layer live in the `ieha` crate, the variables in modelDescription.xml.
+//!
+//!   cargo xtask fmu     build the release library, package and check target/fmu/ieha.fmu,
+//!                       run the Fig. 2.9 step demo (target/fmu/step_response.png)
+//!   cargo xtask test    everything above, then every Rust and Python test
+//!   cargo xtask check   check an existing FMU (layout, schema, exported symbols)
+
+mod check;
+mod package;
+mod python;
+mod system;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+pub type Result<T> = std::result::Result<T, String>;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("fmu") => fmu().map(|_| ()),
+        Some("test") => test(),
+        Some("check") => check::fmu(
+            &args
+                .get(1)
+                .map(PathBuf::from)
+                .unwrap_or_else(|| root().join("target/fmu/ieha.fmu")),
+        ),
+        _ => Err("usage: cargo xtask <fmu | test | check [path.fmu]>".into()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives in the workspace")
+        .to_path_buf()
+}
+
+/// Runs a command from the workspace root, echoing it; fails on a non-zero exit.
+pub fn run(cmd: &mut Command) -> Result<()> {
+    eprintln!("xtask: running {cmd:?}");
+    let status = cmd
+        .current_dir(root())
+        .status()
+        .map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{cmd:?} failed with {status}"))
+    }
+}
+
+/// Builds, packages, checks, runs the demo, and packages again with the demo's plot in the
+/// documentation. Returns the path of the FMU.
+fn fmu() -> Result<PathBuf> {
+    system::ensure_build_prerequisites()?;
+    let build = package::build_release()?;
+    let venv = python::ensure_venv()?;
+    let out_dir = root().join("target/fmu");
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let fmu = out_dir.join("ieha.fmu");
+    let plot = out_dir.join("step_response.png");
+
+    // First without the plot, which the demo makes by running this very FMU.
+    package::write_fmu(&build, None, &fmu, &venv)?;
+    run(Command::new(venv.python())
+        .arg("examples/step_demo.py")
+        .arg(&fmu)
+        .arg("--out")
+        .arg(&plot))?;
+    package::write_fmu(&build, Some(&plot), &fmu, &venv)?;
+    eprintln!("xtask: wrote {} and {}", fmu.display(), plot.display());
+    Ok(fmu)
+}
+
+fn test() -> Result<()> {
+    let fmu = fmu()?;
+    let venv = python::ensure_venv()?;
+    run(Command::new("cargo")
+        .args(["test", "--workspace", "--release"])
+        .env("IEHA_FMU", &fmu))?;
+    run(Command::new(venv.python())
+        .args(["-m", "pytest", "-q", "tests/python"])
+        .env("IEHA_FMU", &fmu))?;
+    eprintln!("xtask: all tests passed");
+    Ok(())
+}

@@ -1,0 +1,108 @@
+"""The step experiment of thesis Fig. 2.9, run on the packaged FMU with fmpy.
+
+Spool step X = -0.95*Emax at t = 0, free 10 kg load, 0.2 s. Two parameter sets: Table 2.1
+(the FMU's defaults, N = 20 pistons) and the set that reproduces Fig. 2.9 (N = 10, vent
+orifice radius 1.04 mm; see README). Writes a PNG with the panels of Fig. 2.9 and prints
+the figures the thesis quotes.
+
+    python examples/step_demo.py target/fmu/ieha.fmu --out target/fmu/step_response.png
+"""
+
+import argparse
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from fmpy import simulate_fmu  # noqa: E402
+
+E_MAX = 0.05e-2  # m, Table 2.1
+X_STEP = -0.95 * E_MAX
+OUTPUTS = [
+    "spool.position",
+    "carriage.eccentricity",
+    "carriage.velocity",
+    "pump.flow",
+    "cylinder.p_a",
+    "cylinder.p_b",
+    "rod.force",
+    "rod.velocity",
+    "rod.position",
+]
+SETS = {
+    "Table 2.1 (N = 20)": {},
+    "Fig. 2.9 set (N = 10, r_cyl = 1.04 mm)": {"pump.pistons": 10, "cylinder.vent_radius": 1.04e-3},
+}
+
+
+def run(fmu, extra, stop_time=0.2, interval=1e-4):
+    start = {"spool.position": X_STEP, **extra}
+    return simulate_fmu(
+        fmu, fmi_type="CoSimulation", stop_time=stop_time, output_interval=interval, start_values=start, output=OUTPUTS
+    )
+
+
+def summary(name, r):
+    t, e = r["time"], r["carriage.eccentricity"]
+    t63 = t[np.argmax(e / X_STEP >= 1 - math.exp(-1))]
+    steady = t >= 0.15
+    speed = np.mean(r["rod.velocity"][steady])
+    flow = np.mean(r["pump.flow"][steady])
+    dp = np.mean((r["cylinder.p_a"] - r["cylinder.p_b"])[steady])
+    print(
+        f"{name}: E reaches 63 % of X at {t63 * 1e3:.2f} ms; steady pump flow {flow * 6e4:.3f} l/min, "
+        f"rod speed {speed * 100:.2f} cm/s (flow/ScylA = {flow / 4.7124e-4 * 100:.2f} cm/s), "
+        f"pA - pB = {dp / 1e5:.3f} bar"
+    )
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("fmu")
+    parser.add_argument("--out", default="step_response.png")
+    args = parser.parse_args()
+
+    results = {name: run(args.fmu, extra) for name, extra in SETS.items()}
+    for name, r in results.items():
+        summary(name, r)
+
+    fig, axes = plt.subplots(4, 2, figsize=(11, 12))
+    panels = [
+        ("(a) X and E [cm], first 20 ms", lambda r: r["carriage.eccentricity"] * 100, 0.02),
+        ("(b) dE/dt [cm/s], first 20 ms", lambda r: r["carriage.velocity"] * 100, 0.02),
+        ("(d) pump flow [l/min]", lambda r: r["pump.flow"] * 6e4, None),
+        ("(e) pA - pB [bar]", lambda r: (r["cylinder.p_a"] - r["cylinder.p_b"]) / 1e5, None),
+        ("(f) hydraulic force on the rod [N]", lambda r: r["rod.force"], None),
+        ("(g) rod speed [cm/s]", lambda r: r["rod.velocity"] * 100, None),
+        ("(h) rod position [cm]", lambda r: r["rod.position"] * 100, None),
+        ("cylinder pressures pA, pB [bar]", None, None),
+    ]
+    styles = ["-", "--"]
+    for ax, (title, f, xmax) in zip(axes.flat, panels):
+        for style, (name, r) in zip(styles, results.items()):
+            t = r["time"]
+            if f is None:
+                ax.plot(t, r["cylinder.p_a"] / 1e5, style, color="C0", label=f"pA, {name}")
+                ax.plot(t, r["cylinder.p_b"] / 1e5, style, color="C3", label=f"pB, {name}")
+            else:
+                ax.plot(t, f(r), style, label=name)
+        if title.startswith("(a)"):
+            t = next(iter(results.values()))["time"]
+            ax.plot(t, np.full_like(t, X_STEP * 100), ":", color="k", label="X")
+        if xmax:
+            ax.set_xlim(0, xmax)
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("time [s]")
+        ax.grid(True, alpha=0.3)
+    axes.flat[0].legend(fontsize=7)
+    axes.flat[-1].legend(fontsize=6)
+    fig.suptitle("IEHA FMU: spool step X = -0.95 Emax, free 10 kg load (thesis Fig. 2.9)")
+    fig.tight_layout()
+    fig.savefig(args.out, dpi=90)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

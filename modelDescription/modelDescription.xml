@@ -1,0 +1,356 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  The single source of truth for the FMU's variables. build.rs reads this file, derives the
+  GUID from its content, checks the ModelStructure, and generates the value-reference
+  bindings the library is compiled against; the packaged modelDescription.xml is this file
+  with the GUID, version and generation date filled in.
+
+  Pressures are gauge pressures (relative to the atmospheric reservoir Ratm), SI units
+  throughout; display units (bar, cm, l/min, rpm) are for tools only.
+-->
+<fmiModelDescription
+  fmiVersion="2.0"
+  modelName="ieha"
+  guid="@GUID@"
+  description="Integrated Electro-Hydraulic Actuator (IEHA): servo micro-valve and carriage, averaged radial micro-pump, ideal passive distributor and asymmetric cylinder, after the thesis 'Modeling and Optimization of a Highly Integrated Electro-Hydraulic Energy Converter for Robotic Applications' (2013), section 2.4"
+  version="@VERSION@"
+  generationTool="ieha-fmu @VERSION@"
+  variableNamingConvention="structured"
+  numberOfEventIndicators="0">
+
+  <CoSimulation
+    modelIdentifier="ieha"
+    needsExecutionTool="false"
+    canHandleVariableCommunicationStepSize="true"
+    canInterpolateInputs="false"
+    maxOutputDerivativeOrder="0"
+    canRunAsynchronuously="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
+
+  <UnitDefinitions>
+    <Unit name="m"><BaseUnit m="1"/><DisplayUnit name="cm" factor="100"/><DisplayUnit name="mm" factor="1000"/></Unit>
+    <Unit name="m/s"><BaseUnit m="1" s="-1"/><DisplayUnit name="cm/s" factor="100"/></Unit>
+    <Unit name="m2"><BaseUnit m="2"/><DisplayUnit name="cm2" factor="1e4"/></Unit>
+    <Unit name="m3"><BaseUnit m="3"/><DisplayUnit name="cm3" factor="1e6"/></Unit>
+    <Unit name="m3/s"><BaseUnit m="3" s="-1"/><DisplayUnit name="l/min" factor="60000"/><DisplayUnit name="cm3/s" factor="1e6"/></Unit>
+    <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/><DisplayUnit name="bar" factor="1e-5"/><DisplayUnit name="MPa" factor="1e-6"/></Unit>
+    <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="kg"><BaseUnit kg="1"/><DisplayUnit name="g" factor="1000"/></Unit>
+    <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/></Unit>
+    <Unit name="rad/s"><BaseUnit rad="1" s="-1"/><DisplayUnit name="rpm" factor="9.549296585513721"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/><DisplayUnit name="ms" factor="1000"/></Unit>
+    <Unit name="N.s/m"><BaseUnit kg="1" s="-1"/></Unit>
+    <Unit name="N/m"><BaseUnit kg="1" s="-2"/></Unit>
+    <Unit name="m3/(s.Pa)"><BaseUnit kg="-1" m="4" s="1"/></Unit>
+  </UnitDefinitions>
+
+  <TypeDefinitions>
+    <SimpleType name="Position"><Real quantity="Length" unit="m" displayUnit="cm"/></SimpleType>
+    <SimpleType name="Velocity"><Real quantity="Velocity" unit="m/s" displayUnit="cm/s"/></SimpleType>
+    <SimpleType name="Area"><Real quantity="Area" unit="m2" displayUnit="cm2"/></SimpleType>
+    <SimpleType name="Volume"><Real quantity="Volume" unit="m3" displayUnit="cm3"/></SimpleType>
+    <SimpleType name="VolumeFlowRate"><Real quantity="VolumeFlowRate" unit="m3/s" displayUnit="l/min"/></SimpleType>
+    <SimpleType name="Pressure"><Real quantity="Pressure" unit="Pa" displayUnit="bar"/></SimpleType>
+    <SimpleType name="Force"><Real quantity="Force" unit="N"/></SimpleType>
+    <SimpleType name="Mass"><Real quantity="Mass" unit="kg"/></SimpleType>
+    <SimpleType name="Density"><Real quantity="Density" unit="kg/m3"/></SimpleType>
+    <SimpleType name="AngularVelocity"><Real quantity="AngularVelocity" unit="rad/s" displayUnit="rpm"/></SimpleType>
+    <SimpleType name="Time"><Real quantity="Time" unit="s" displayUnit="ms"/></SimpleType>
+    <SimpleType name="TranslationalDamping"><Real quantity="TranslationalDampingConstant" unit="N.s/m"/></SimpleType>
+    <SimpleType name="TranslationalStiffness"><Real quantity="TranslationalSpringConstant" unit="N/m"/></SimpleType>
+    <SimpleType name="LeakageCoefficient"><Real quantity="HydraulicConductance" unit="m3/(s.Pa)"/></SimpleType>
+  </TypeDefinitions>
+
+  <LogCategories>
+    <Category name="logStatusError" description="Errors: bad arguments, illegal call sequences, rejected values"/>
+    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logStatusDiscard" description="Discarded steps: why and at what time"/>
+    <Category name="logStatusFatal" description="Fatal errors"/>
+    <Category name="logCalls" description="Every FMI function call with its arguments (debug)"/>
+    <Category name="logEvents" description="Mode changes of the instance: initialization, termination, reset, state restore (debug)"/>
+  </LogCategories>
+
+  <DefaultExperiment startTime="0" stopTime="0.2" stepSize="1e-3"/>
+
+  <ModelVariables>
+  <!-- 1 -->
+  <ScalarVariable name="spool.position" valueReference="1" causality="input" variability="continuous"
+      description="Spool position X of the servo micro-valve from its null (the command); the spool stops limit it to +/-carriage.e_max. X &lt; 0 drives E &lt; 0, feeds cylinder chamber A and moves the rod towards +Y (Fig. 2.9)">
+    <Real declaredType="Position" start="0.0"/>
+  </ScalarVariable>
+  <!-- 2 -->
+  <ScalarVariable name="load.force" valueReference="2" causality="input" variability="continuous"
+      description="External force Fext on the rod, opposing +Y (2.25)">
+    <Real declaredType="Force" start="0.0"/>
+  </ScalarVariable>
+  <!-- 3 -->
+  <ScalarVariable name="rod.position" valueReference="10" causality="output" variability="continuous" initial="calculated"
+      description="Rod position Y from mid-stroke, +Y the direction chamber A pushes (2.25)">
+    <Real declaredType="Position"/>
+  </ScalarVariable>
+  <!-- 4 -->
+  <ScalarVariable name="rod.velocity" valueReference="11" causality="output" variability="continuous" initial="calculated"
+      description="Rod velocity dY/dt">
+    <Real declaredType="Velocity"/>
+  </ScalarVariable>
+  <!-- 5 -->
+  <ScalarVariable name="rod.force" valueReference="12" causality="output" variability="continuous" initial="calculated"
+      description="Hydraulic force on the rod pA*ScylA - pB*ScylB, towards +Y (2.25)">
+    <Real declaredType="Force"/>
+  </ScalarVariable>
+  <!-- 6 -->
+  <ScalarVariable name="carriage.eccentricity" valueReference="13" causality="output" variability="continuous" initial="calculated"
+      description="Pump eccentricity E, the carriage offset from the shaft; follows spool.position (mechanical feedback)">
+    <Real declaredType="Position"/>
+  </ScalarVariable>
+  <!-- 7 -->
+  <ScalarVariable name="carriage.velocity" valueReference="14" causality="output" variability="continuous" initial="calculated"
+      description="Eccentricity rate dE/dt (Fig. 2.9b)">
+    <Real declaredType="Velocity"/>
+  </ScalarVariable>
+  <!-- 8 -->
+  <ScalarVariable name="carriage.p_a" valueReference="15" causality="output" variability="continuous" initial="calculated"
+      description="Gauge pressure of carriage chamber A (the chamber that pushes E up)">
+    <Real declaredType="Pressure"/>
+  </ScalarVariable>
+  <!-- 9 -->
+  <ScalarVariable name="carriage.p_b" valueReference="16" causality="output" variability="continuous" initial="calculated"
+      description="Gauge pressure of carriage chamber B (the chamber that pushes E down)">
+    <Real declaredType="Pressure"/>
+  </ScalarVariable>
+  <!-- 10 -->
+  <ScalarVariable name="pump.flow" valueReference="17" causality="output" variability="continuous" initial="calculated"
+      description="Flow delivered by the micro-pump to the fed cylinder chamber, |2*N*Sp*E*f| (2.9); which chamber follows the sign of E">
+    <Real declaredType="VolumeFlowRate"/>
+  </ScalarVariable>
+  <!-- 11 -->
+  <ScalarVariable name="cylinder.p_a" valueReference="18" causality="output" variability="continuous" initial="calculated"
+      description="Gauge pressure of cylinder chamber A (area cylinder.area_a, pushes towards +Y)">
+    <Real declaredType="Pressure"/>
+  </ScalarVariable>
+  <!-- 12 -->
+  <ScalarVariable name="cylinder.p_b" valueReference="19" causality="output" variability="continuous" initial="calculated"
+      description="Gauge pressure of cylinder chamber B (area cylinder.area_b, pushes towards -Y)">
+    <Real declaredType="Pressure"/>
+  </ScalarVariable>
+  <!-- 13 -->
+  <ScalarVariable name="distributor.position" valueReference="20" causality="output" variability="continuous" initial="calculated"
+      description="Passive distributor position: -1 chamber A fed (E &lt; 0), 0 closed (E = 0), +1 chamber B fed (E &gt; 0); the ideal distributor switches by sign(E)">
+    <Real min="-1" max="1"/>
+  </ScalarVariable>
+  <!-- 14 -->
+  <ScalarVariable name="valve.supply_pressure" valueReference="100" causality="parameter" variability="fixed" initial="exact"
+      description="Servo-valve supply pressure Ps, gauge (Table 2.1: 10 bar)">
+    <Real declaredType="Pressure" start="1000000.0" min="0"/>
+  </ScalarVariable>
+  <!-- 15 -->
+  <ScalarVariable name="valve.radius" valueReference="101" causality="parameter" variability="fixed" initial="exact"
+      description="Micro-valve radius r_tig; port width 2*pi*r_tig (Table 2.1: 0.25 cm)">
+    <Real declaredType="Position" start="0.0025" min="0"/>
+  </ScalarVariable>
+  <!-- 16 -->
+  <ScalarVariable name="valve.discharge_coefficient" valueReference="102" causality="parameter" variability="fixed" initial="exact"
+      description="Discharge (vena contracta) coefficient C of the valve orifices (Table 2.1: 0.62)">
+    <Real start="0.62" min="0" max="1"/>
+  </ScalarVariable>
+  <!-- 17 -->
+  <ScalarVariable name="valve.underlap" valueReference="103" causality="parameter" variability="fixed" initial="exact"
+      description="Underlap of each spool edge (reconstructed: a zero-lap, zero-leak spool leaves the carriage loop undamped at null; 1 um keeps it stable)">
+    <Real declaredType="Position" start="1e-06" min="0"/>
+  </ScalarVariable>
+  <!-- 18 -->
+  <ScalarVariable name="carriage.mass" valueReference="110" causality="parameter" variability="fixed" initial="exact"
+      description="Carriage mass m_carr (Table 2.1: 0.091 kg)">
+    <Real declaredType="Mass" start="0.091" min="0"/>
+  </ScalarVariable>
+  <!-- 19 -->
+  <ScalarVariable name="carriage.area" valueReference="111" causality="parameter" variability="fixed" initial="exact"
+      description="Active area Scarr of each carriage chamber (Table 2.1: 1.644 cm2)">
+    <Real declaredType="Area" start="0.0001644" min="0"/>
+  </ScalarVariable>
+  <!-- 20 -->
+  <ScalarVariable name="carriage.e_max" valueReference="112" causality="parameter" variability="fixed" initial="exact"
+      description="Maximum eccentricity Emax, the carriage and spool stops (Table 2.1: 0.05 cm)">
+    <Real declaredType="Position" start="0.0005" min="0"/>
+  </ScalarVariable>
+  <!-- 21 -->
+  <ScalarVariable name="carriage.volume" valueReference="113" causality="parameter" variability="fixed" initial="exact"
+      description="Carriage chamber volume Vcarr at E = 0 (Table 2.1: 0.0822 cm3)">
+    <Real declaredType="Volume" start="8.22e-08" min="0"/>
+  </ScalarVariable>
+  <!-- 22 -->
+  <ScalarVariable name="carriage.dead_volume" valueReference="114" causality="parameter" variability="fixed" initial="exact"
+      description="Dead volume added to each carriage chamber (reconstructed: Table 2.1 has Vcarr = Scarr*Emax, an empty chamber at the stop)">
+    <Real declaredType="Volume" start="1e-08" min="0"/>
+  </ScalarVariable>
+  <!-- 23 -->
+  <ScalarVariable name="carriage.damping" valueReference="115" causality="parameter" variability="fixed" initial="exact"
+      description="Viscous damping of the carriage (not in the thesis)">
+    <Real declaredType="TranslationalDamping" start="0.0" min="0"/>
+  </ScalarVariable>
+  <!-- 24 -->
+  <ScalarVariable name="carriage.stop_stiffness" valueReference="116" causality="parameter" variability="fixed" initial="exact"
+      description="Stiffness of the carriage stops at +/-Emax (reconstructed hard stop)">
+    <Real declaredType="TranslationalStiffness" start="100000000.0" min="0"/>
+  </ScalarVariable>
+  <!-- 25 -->
+  <ScalarVariable name="carriage.stop_damping" valueReference="117" causality="parameter" variability="fixed" initial="exact"
+      description="Damping of the carriage stops (reconstructed hard stop)">
+    <Real declaredType="TranslationalDamping" start="2000.0" min="0"/>
+  </ScalarVariable>
+  <!-- 26 -->
+  <ScalarVariable name="pump.speed" valueReference="120" causality="parameter" variability="fixed" initial="exact"
+      description="Shaft speed omega of the micro-pump (Table 2.1: 3000 rpm)">
+    <Real declaredType="AngularVelocity" start="314.1592653589793" min="0"/>
+  </ScalarVariable>
+  <!-- 27 -->
+  <ScalarVariable name="pump.piston_area" valueReference="121" causality="parameter" variability="fixed" initial="exact"
+      description="Piston area Sp (Table 2.1: 0.197 cm2, Dp = 5 mm)">
+    <Real declaredType="Area" start="1.97e-05" min="0"/>
+  </ScalarVariable>
+  <!-- 28 -->
+  <ScalarVariable name="pump.supply_pressure" valueReference="122" causality="parameter" variability="fixed" initial="exact"
+      description="Pressure Prp of the supply reservoir Rp the pump draws from, gauge (Table 2.1: 1 MPa); no effect on the averaged motion">
+    <Real declaredType="Pressure" start="1000000.0"/>
+  </ScalarVariable>
+  <!-- 29 -->
+  <ScalarVariable name="cylinder.area_a" valueReference="130" causality="parameter" variability="fixed" initial="exact"
+      description="Piston area ScylA of chamber A (Table 2.1: 4.7124 cm2)">
+    <Real declaredType="Area" start="0.00047124" min="0"/>
+  </ScalarVariable>
+  <!-- 30 -->
+  <ScalarVariable name="cylinder.area_b" valueReference="131" causality="parameter" variability="fixed" initial="exact"
+      description="Piston area ScylB of chamber B (Table 2.1: 9.6211 cm2)">
+    <Real declaredType="Area" start="0.00096211" min="0"/>
+  </ScalarVariable>
+  <!-- 31 -->
+  <ScalarVariable name="cylinder.stroke" valueReference="132" causality="parameter" variability="fixed" initial="exact"
+      description="Cylinder stroke; rod.position spans +/-stroke/2 (Table 2.1: 58 cm)">
+    <Real declaredType="Position" start="0.58" min="0"/>
+  </ScalarVariable>
+  <!-- 32 -->
+  <ScalarVariable name="cylinder.dead_volume" valueReference="133" causality="parameter" variability="fixed" initial="exact"
+      description="Dead volume of each cylinder chamber and its line (reconstructed)">
+    <Real declaredType="Volume" start="2e-06" min="0"/>
+  </ScalarVariable>
+  <!-- 33 -->
+  <ScalarVariable name="cylinder.vent_radius" valueReference="134" causality="parameter" variability="fixed" initial="exact"
+      description="Radius r_cyl of the orifice venting the unfed chamber to Ratm (2.41; reconstructed value)">
+    <Real declaredType="Position" start="0.001" min="0"/>
+  </ScalarVariable>
+  <!-- 34 -->
+  <ScalarVariable name="cylinder.vent_discharge_coefficient" valueReference="135" causality="parameter" variability="fixed" initial="exact"
+      description="Discharge coefficient of the vent orifice (2.41)">
+    <Real start="0.62" min="0" max="1"/>
+  </ScalarVariable>
+  <!-- 35 -->
+  <ScalarVariable name="cylinder.leakage_coefficient" valueReference="136" causality="parameter" variability="fixed" initial="exact"
+      description="Inter-chamber leakage Qf12 = k*(pA - pB) (Fig. 2.7; reconstructed value)">
+    <Real declaredType="LeakageCoefficient" start="1e-13" min="0"/>
+  </ScalarVariable>
+  <!-- 36 -->
+  <ScalarVariable name="cylinder.initial_position" valueReference="137" causality="parameter" variability="fixed" initial="exact"
+      description="Rod position at the start, from mid-stroke">
+    <Real declaredType="Position" start="0.0"/>
+  </ScalarVariable>
+  <!-- 37 -->
+  <ScalarVariable name="cylinder.stop_stiffness" valueReference="138" causality="parameter" variability="fixed" initial="exact"
+      description="Stiffness of the rod end stops (reconstructed hard stop)">
+    <Real declaredType="TranslationalStiffness" start="10000000.0" min="0"/>
+  </ScalarVariable>
+  <!-- 38 -->
+  <ScalarVariable name="cylinder.stop_damping" valueReference="139" causality="parameter" variability="fixed" initial="exact"
+      description="Damping of the rod end stops (reconstructed hard stop)">
+    <Real declaredType="TranslationalDamping" start="2000.0" min="0"/>
+  </ScalarVariable>
+  <!-- 39 -->
+  <ScalarVariable name="fluid.bulk_modulus" valueReference="140" causality="parameter" variability="fixed" initial="exact"
+      description="Bulk modulus beta of the oil (Table 2.1: 800 MPa)">
+    <Real declaredType="Pressure" start="800000000.0" min="0"/>
+  </ScalarVariable>
+  <!-- 40 -->
+  <ScalarVariable name="fluid.density" valueReference="141" causality="parameter" variability="fixed" initial="exact"
+      description="Oil density rho (Table 2.1: 850 kg/m3)">
+    <Real declaredType="Density" start="850.0" min="0"/>
+  </ScalarVariable>
+  <!-- 41 -->
+  <ScalarVariable name="fluid.transition_pressure" valueReference="142" causality="parameter" variability="fixed" initial="exact"
+      description="Pressure drop below which orifices turn laminar (reconstructed; keeps the conductance finite at zero drop)">
+    <Real declaredType="Pressure" start="1000.0" min="0"/>
+  </ScalarVariable>
+  <!-- 42 -->
+  <ScalarVariable name="load.mass" valueReference="150" causality="parameter" variability="fixed" initial="exact"
+      description="Moving mass m of rod and load (Table 2.1: 10 kg)">
+    <Real declaredType="Mass" start="10.0" min="0"/>
+  </ScalarVariable>
+  <!-- 43 -->
+  <ScalarVariable name="load.viscous_friction" valueReference="151" causality="parameter" variability="fixed" initial="exact"
+      description="Viscous friction coefficient of the rod (not in the thesis; 0: free load)">
+    <Real declaredType="TranslationalDamping" start="0.0" min="0"/>
+  </ScalarVariable>
+  <!-- 44 -->
+  <ScalarVariable name="load.coulomb_friction" valueReference="152" causality="parameter" variability="fixed" initial="exact"
+      description="Coulomb friction force of the rod, smoothed as Fc*tanh(v/vc) (not in the thesis; 0: free load)">
+    <Real declaredType="Force" start="0.0" min="0"/>
+  </ScalarVariable>
+  <!-- 45 -->
+  <ScalarVariable name="load.coulomb_velocity" valueReference="153" causality="parameter" variability="fixed" initial="exact"
+      description="Velocity scale vc of the smoothed Coulomb friction">
+    <Real declaredType="Velocity" start="0.001" min="0"/>
+  </ScalarVariable>
+  <!-- 46 -->
+  <ScalarVariable name="solver.step" valueReference="160" causality="parameter" variability="fixed" initial="exact"
+      description="Internal fixed integration step; each communication step is cut into whole internal steps and an exact remainder">
+    <Real declaredType="Time" start="0.0001" min="0"/>
+  </ScalarVariable>
+  <!-- 47 -->
+  <ScalarVariable name="pump.pistons" valueReference="1" causality="parameter" variability="fixed" initial="exact"
+      description="Number of pistons N (Table 2.1: 20; the text of Fig. 2.9 implies 10)">
+    <Integer start="20" min="1" max="1000"/>
+  </ScalarVariable>
+  <!-- 48 -->
+  <ScalarVariable name="solver.method" valueReference="2" causality="parameter" variability="fixed" initial="exact"
+      description="Integration method: 0 = SDIRK2 (L-stable implicit, second order; the default, for the stiff hydraulics), 1 = RK4 (explicit, fourth order; a reference at steps below 5e-8 s)">
+    <Integer start="0" min="0" max="1"/>
+  </ScalarVariable>
+  <!-- 49 -->
+  <ScalarVariable name="storage.active" valueReference="1" causality="input" variability="discrete"
+      description="Energy storage mode (true: storage, ST = +1). Reserved: the storage mode is not implemented yet, and setting true is an error">
+    <Boolean start="false"/>
+  </ScalarVariable>
+  </ModelVariables>
+
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="3" dependencies=""/> <!-- rod.position -->
+      <Unknown index="4" dependencies=""/> <!-- rod.velocity -->
+      <Unknown index="5" dependencies=""/> <!-- rod.force -->
+      <Unknown index="6" dependencies=""/> <!-- carriage.eccentricity -->
+      <Unknown index="7" dependencies=""/> <!-- carriage.velocity -->
+      <Unknown index="8" dependencies=""/> <!-- carriage.p_a -->
+      <Unknown index="9" dependencies=""/> <!-- carriage.p_b -->
+      <Unknown index="10" dependencies=""/> <!-- pump.flow -->
+      <Unknown index="11" dependencies=""/> <!-- cylinder.p_a -->
+      <Unknown index="12" dependencies=""/> <!-- cylinder.p_b -->
+      <Unknown index="13" dependencies=""/> <!-- distributor.position -->
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="3" dependencies="36"/> <!-- rod.position -->
+      <Unknown index="4" dependencies=""/> <!-- rod.velocity -->
+      <Unknown index="5" dependencies=""/> <!-- rod.force -->
+      <Unknown index="6" dependencies=""/> <!-- carriage.eccentricity -->
+      <Unknown index="7" dependencies=""/> <!-- carriage.velocity -->
+      <Unknown index="8" dependencies="14"/> <!-- carriage.p_a -->
+      <Unknown index="9" dependencies="14"/> <!-- carriage.p_b -->
+      <Unknown index="10" dependencies=""/> <!-- pump.flow -->
+      <Unknown index="11" dependencies=""/> <!-- cylinder.p_a -->
+      <Unknown index="12" dependencies=""/> <!-- cylinder.p_b -->
+      <Unknown index="13" dependencies=""/> <!-- distributor.position -->
+    </InitialUnknowns>
+  </ModelStructure>
+
+</fmiModelDescription>

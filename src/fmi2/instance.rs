@@ -1,0 +1,742 @@
+//! One slave instance: the FMI 2.0 functions as safe Rust methods. Pointers have already
+//! been turned into slices and strings by [`super::ffi`]; every method checks the state
+//! machine first, validates all arguments before it changes anything, and reports problems
+//! through the host's logger.
+
+use super::logger::{Category, Logger, Status};
+use super::snapshot::{self, Snapshot};
+use super::state::{Function, InstanceState};
+use super::variables::{Kind, Variable, VariableIndex};
+use super::{Model, StepFailure};
+use fmi_sys::fmi2 as sys;
+use std::ffi::CString;
+
+/// Identifies a live instance behind an fmi2Component (best effort against stray pointers).
+const MAGIC: u64 = 0x4945_4841_464d_4932; // "IEHAFMI2"
+
+/// Master and FMU times that differ by less than this (relative to the time, or to the
+/// step) are the same communication point: masters accumulate time in different ways.
+const TIME_TOLERANCE: f64 = 1e-9;
+
+pub struct Instance<M: Model> {
+    magic: u64,
+    logger: Logger,
+    core: Snapshot<M>,
+    index: VariableIndex,
+    /// A value was set since the calculated values were last updated.
+    dirty: bool,
+    /// FMU states handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate, owned here until
+    /// freed; a pointer not in this list is never dereferenced.
+    fmu_states: Vec<*mut Snapshot<M>>,
+    /// Strings returned by fmi2GetString stay valid until the next call.
+    strings: Vec<CString>,
+}
+
+/// A value for a Set call, before it is stored.
+enum Value<'a> {
+    Real(f64),
+    Integer(i32),
+    /// As the C caller passed it: only fmi2True (1) and fmi2False (0) are accepted.
+    Boolean(sys::fmi2Boolean),
+    String(&'a str),
+}
+
+impl<M: Model> Instance<M> {
+    /// fmi2Instantiate for Co-Simulation; `None` (after a logged reason) if the arguments
+    /// do not describe an instance of this model.
+    #[allow(clippy::too_many_arguments)]
+    pub fn instantiate(
+        instance_name: Option<&str>,
+        fmu_type: sys::fmi2Type,
+        guid: Option<&str>,
+        _resource_location: Option<&str>,
+        logger: sys::fmi2CallbackLogger,
+        environment: sys::fmi2ComponentEnvironment,
+        _visible: bool,
+        logging_on: bool,
+    ) -> Option<Box<Self>> {
+        let bare = Logger::bare(logger, environment, instance_name.unwrap_or("?"));
+        let refuse = |message: String| {
+            bare.status(Status::Error, &format!("fmi2Instantiate: {message}"));
+            None
+        };
+        let Some(name) = instance_name.filter(|n| !n.is_empty()) else {
+            return refuse("instanceName is NULL, empty or not UTF-8".into());
+        };
+        if fmu_type != sys::fmi2Type_fmi2CoSimulation {
+            return refuse(format!(
+                "this FMU supports Co-Simulation only (fmuType = {fmu_type}, fmi2CoSimulation = {})",
+                sys::fmi2Type_fmi2CoSimulation
+            ));
+        }
+        match guid {
+            Some(g) if g == M::GUID => {}
+            Some(g) => {
+                return refuse(format!(
+                    "GUID '{g}' does not match the model's GUID {}: the modelDescription.xml and the binary are from different builds",
+                    M::GUID
+                ));
+            }
+            None => return refuse("fmuGUID is NULL or not UTF-8".into()),
+        }
+        let instance = Box::new(Self {
+            magic: MAGIC,
+            logger: Logger::new(logger, environment, name, logging_on, M::LOG_CATEGORIES),
+            core: fresh_core(M::new()),
+            index: VariableIndex::new(M::VARIABLES),
+            dirty: true,
+            fmu_states: Vec::new(),
+            strings: Vec::new(),
+        });
+        instance.logger.log(
+            Status::Ok,
+            Category::Events,
+            &format!(
+                "fmi2Instantiate: instance '{name}' of {}",
+                M::MODEL_IDENTIFIER
+            ),
+        );
+        Some(instance)
+    }
+
+    /// The instance behind an fmi2Component, if the pointer looks like one of ours.
+    ///
+    /// # Safety
+    /// `component` must be null or a pointer returned by [`Instance::instantiate`] (through
+    /// `Box::into_raw`) that has not been freed. A stray pointer with the right alignment
+    /// is caught by the magic number on a best-effort basis only.
+    pub unsafe fn from_component<'a>(component: sys::fmi2Component) -> Option<&'a mut Self> {
+        let ptr = component as *mut Self;
+        if ptr.is_null() || !(ptr as usize).is_multiple_of(std::mem::align_of::<Self>()) {
+            return None;
+        }
+        // SAFETY: non-null and aligned; per the contract above it points to a live instance.
+        let instance = unsafe { &mut *ptr };
+        (instance.magic == MAGIC).then_some(instance)
+    }
+
+    /// Marks the instance as freed, so a dangling second fmi2FreeInstance is recognised.
+    pub fn retire(&mut self) {
+        self.magic = 0;
+    }
+
+    pub fn state(&self) -> InstanceState {
+        self.core.state
+    }
+
+    pub fn model(&self) -> &M {
+        &self.core.model
+    }
+
+    pub fn time(&self) -> f64 {
+        self.core.time
+    }
+
+    pub fn logger(&self) -> &Logger {
+        &self.logger
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Status reporting.
+
+    /// Logs `message` as an error of `function`, moves the instance to the error state (as
+    /// the standard says for any fmi2Error) and returns the status.
+    pub fn fail(&mut self, function: Function, message: &str) -> Status {
+        self.logger
+            .status(Status::Error, &format!("{}: {message}", function.name()));
+        if self.core.state != InstanceState::Fatal {
+            self.core.state = InstanceState::Error;
+        }
+        Status::Error
+    }
+
+    /// A panic caught at the C boundary: a bug of this FMU, reported as an error.
+    pub fn internal_error(&mut self, function: Function, what: &str) -> Status {
+        self.fail(
+            function,
+            &format!("internal error ({what}); please report it. Reset the instance or free it"),
+        )
+    }
+
+    fn discard(&self, function: Function, message: &str) -> Status {
+        self.logger
+            .status(Status::Discard, &format!("{}: {message}", function.name()));
+        Status::Discard
+    }
+
+    fn trace(&self, message: impl FnOnce() -> String) {
+        if self.logger.is_enabled(Category::Calls) {
+            self.logger.log(Status::Ok, Category::Calls, &message());
+        }
+    }
+
+    fn event(&self, message: &str) {
+        self.logger.log(Status::Ok, Category::Events, message);
+    }
+
+    /// Checks that `function` may be called in the current state.
+    pub fn enter(&mut self, function: Function) -> Result<(), Status> {
+        if function.allowed_in(self.core.state) {
+            return Ok(());
+        }
+        let state = self.core.state;
+        Err(self.fail(
+            function,
+            &format!("illegal call sequence: not allowed in state {state:?}"),
+        ))
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Life cycle.
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
+        if let Err(s) = self.enter(Function::SetDebugLogging) {
+            return s;
+        }
+        match self.logger.set_debug_logging(on, categories) {
+            Ok(()) => Status::Ok,
+            Err(e) => self.fail(Function::SetDebugLogging, &e),
+        }
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Status {
+        let f = Function::SetupExperiment;
+        self.trace(|| format!("fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})"));
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        if !start_time.is_finite() {
+            return self.fail(f, &format!("startTime {start_time} is not a finite number"));
+        }
+        if let Some(stop) = stop_time {
+            if !(stop.is_finite() && stop >= start_time) {
+                return self.fail(
+                    f,
+                    &format!(
+                        "stopTime {stop} must be a finite number not below startTime {start_time}"
+                    ),
+                );
+            }
+        }
+        if let Some(tol) = tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
+                return self.fail(f, &format!("tolerance {tol} must be a positive number"));
+            }
+        }
+        self.core.start_time = start_time;
+        self.core.time = start_time;
+        self.core.last_successful_time = start_time;
+        self.core.stop_time = stop_time;
+        self.dirty = true;
+        Status::Ok
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        if let Err(s) = self.enter(Function::EnterInitializationMode) {
+            return s;
+        }
+        self.core.state = InstanceState::InitializationMode;
+        self.event("fmi2EnterInitializationMode: initialization mode");
+        Status::Ok
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        let f = Function::ExitInitializationMode;
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        let start = self.core.start_time;
+        if let Err(e) = self.core.model.exit_initialization(start) {
+            return self.fail(f, &e);
+        }
+        self.dirty = false;
+        self.core.time = start;
+        self.core.last_successful_time = start;
+        self.core.state = InstanceState::StepComplete;
+        self.event(&format!(
+            "fmi2ExitInitializationMode: ready to step from t = {start} s"
+        ));
+        Status::Ok
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        if let Err(s) = self.enter(Function::Terminate) {
+            return s;
+        }
+        self.core.state = InstanceState::Terminated;
+        self.event(&format!(
+            "fmi2Terminate: terminated at t = {} s",
+            self.core.time
+        ));
+        Status::Ok
+    }
+
+    pub fn reset(&mut self) -> Status {
+        if let Err(s) = self.enter(Function::Reset) {
+            return s;
+        }
+        self.core = fresh_core(M::new());
+        self.dirty = true;
+        self.event("fmi2Reset: back to the instantiated state with the start values");
+        Status::Ok
+    }
+
+    /// fmi2FreeInstance: releases every FMU state this instance still owns.
+    pub fn release_fmu_states(&mut self) {
+        for ptr in self.fmu_states.drain(..) {
+            // SAFETY: every pointer in the list came from Box::into_raw and is freed once.
+            drop(unsafe { Box::from_raw(ptr) });
+        }
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Getters and setters.
+
+    fn lookup(&self, kind: Kind, vr: u32) -> Option<&'static Variable> {
+        self.index.find(kind, vr).map(|i| &M::VARIABLES[i])
+    }
+
+    /// Common part of the getters: state, value references, up-to-date values.
+    fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
+        self.enter(f)?;
+        if let Some(&vr) = vrs.iter().find(|&&vr| self.lookup(kind, vr).is_none()) {
+            return Err(self.fail(
+                f,
+                &format!("unknown value reference {vr}: no {kind:?} variable has it"),
+            ));
+        }
+        if self.dirty && self.core.state == InstanceState::InitializationMode {
+            self.core.model.update_initial_values(self.core.start_time);
+            self.dirty = false;
+        }
+        Ok(())
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
+        let f = Function::GetReal;
+        if let Err(s) = self.prepare_get(f, Kind::Real, vrs) {
+            return s;
+        }
+        for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
+            let v = self.core.model.get_real(vr);
+            if !v.is_finite() {
+                *out = 0.0;
+                let name = self.lookup(Kind::Real, vr).map_or("?", |v| v.name);
+                return self.fail(
+                    f,
+                    &format!("internal error: {name} is not finite ({v}); 0 returned instead"),
+                );
+            }
+            *out = v;
+        }
+        Status::Ok
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
+        if let Err(s) = self.prepare_get(Function::GetInteger, Kind::Integer, vrs) {
+            return s;
+        }
+        for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
+            *out = self.core.model.get_integer(vr);
+        }
+        Status::Ok
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [sys::fmi2Boolean]) -> Status {
+        if let Err(s) = self.prepare_get(Function::GetBoolean, Kind::Boolean, vrs) {
+            return s;
+        }
+        for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
+            *out = self.core.model.get_boolean(vr) as sys::fmi2Boolean;
+        }
+        Status::Ok
+    }
+
+    /// The strings stay owned by the instance until its next fmi2GetString call.
+    pub fn get_string(&mut self, vrs: &[u32], values: &mut [sys::fmi2String]) -> Status {
+        if let Err(s) = self.prepare_get(Function::GetString, Kind::String, vrs) {
+            return s;
+        }
+        self.strings = vrs
+            .iter()
+            .map(|&vr| super::logger::c_string(self.core.model.get_string(vr)))
+            .collect();
+        for (s, out) in self.strings.iter().zip(values.iter_mut()) {
+            *out = s.as_ptr();
+        }
+        Status::Ok
+    }
+
+    /// Checks every value of a Set call (all or nothing), then stores them.
+    fn set<'v>(
+        &mut self,
+        f: Function,
+        kind: Kind,
+        vrs: &[u32],
+        value: impl Fn(usize) -> Value<'v>,
+    ) -> Status {
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            let Some(var) = self.lookup(kind, vr) else {
+                return self.fail(
+                    f,
+                    &format!("unknown value reference {vr}: no {kind:?} variable has it"),
+                );
+            };
+            if let Err(e) = var.settable_in(self.core.state) {
+                return self.fail(f, &e);
+            }
+            let checked = match value(i) {
+                Value::Real(x) if !x.is_finite() => {
+                    Err(format!("{} = {x} is not a finite number", var.name))
+                }
+                Value::Real(x) => var
+                    .check_range(x)
+                    .and_then(|()| self.core.model.check_real(vr, x)),
+                Value::Integer(n) => var
+                    .check_range(n as f64)
+                    .and_then(|()| self.core.model.check_integer(vr, n)),
+                Value::Boolean(b) if b != 0 && b != 1 => Err(format!(
+                    "{} = {b} is not an fmi2Boolean (fmi2True = 1, fmi2False = 0)",
+                    var.name
+                )),
+                Value::Boolean(b) => self.core.model.check_boolean(vr, b == 1),
+                Value::String(s) => self.core.model.check_string(vr, s),
+            };
+            if let Err(e) = checked {
+                return self.fail(f, &format!("{e}; no value of this call was set"));
+            }
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            match value(i) {
+                Value::Real(x) => self.core.model.set_real(vr, x),
+                Value::Integer(n) => self.core.model.set_integer(vr, n),
+                Value::Boolean(b) => self.core.model.set_boolean(vr, b == 1),
+                Value::String(s) => self.core.model.set_string(vr, s),
+            }
+        }
+        self.dirty = true;
+        Status::Ok
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        self.trace(|| format!("fmi2SetReal(vr={vrs:?}, value={values:?})"));
+        self.set(Function::SetReal, Kind::Real, vrs, |i| {
+            Value::Real(values[i])
+        })
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        self.trace(|| format!("fmi2SetInteger(vr={vrs:?}, value={values:?})"));
+        self.set(Function::SetInteger, Kind::Integer, vrs, |i| {
+            Value::Integer(values[i])
+        })
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[sys::fmi2Boolean]) -> Status {
+        self.trace(|| format!("fmi2SetBoolean(vr={vrs:?}, value={values:?})"));
+        self.set(Function::SetBoolean, Kind::Boolean, vrs, |i| {
+            Value::Boolean(values[i])
+        })
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Status {
+        self.set(Function::SetString, Kind::String, vrs, |i| {
+            Value::String(values[i])
+        })
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Co-simulation.
+
+    pub fn do_step(&mut self, current_time: f64, step: f64) -> Status {
+        let f = Function::DoStep;
+        self.trace(|| {
+            format!(
+                "fmi2DoStep(currentCommunicationPoint={current_time}, communicationStepSize={step})"
+            )
+        });
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        if !current_time.is_finite() || !step.is_finite() {
+            return self.fail(f, &format!("currentCommunicationPoint {current_time} and communicationStepSize {step} must be finite"));
+        }
+        if step <= 0.0 {
+            return self.fail(
+                f,
+                &format!("communicationStepSize must be positive, got {step}"),
+            );
+        }
+        let time = self.core.time;
+        let tolerance = TIME_TOLERANCE * time.abs().max(step).max(1e-6);
+        if (current_time - time).abs() > tolerance {
+            return self.fail(
+                f,
+                &format!("currentCommunicationPoint {current_time} s does not match the FMU's time {time} s (difference {:e} s)", current_time - time),
+            );
+        }
+        let end = current_time + step;
+        if let Some(stop) = self.core.stop_time {
+            if end > stop + tolerance {
+                return self.fail(f, &format!("the step ends at {end} s, past the stopTime {stop} s of fmi2SetupExperiment"));
+            }
+        }
+        let before = self.core.model.clone();
+        match self.core.model.do_step(current_time, step) {
+            Ok(()) => {
+                self.core.time = end;
+                self.core.last_successful_time = end;
+                Status::Ok
+            }
+            Err(StepFailure { time: at, reason }) => {
+                self.core.model = before;
+                self.core.state = InstanceState::StepFailed;
+                self.core.last_successful_time = current_time;
+                self.discard(
+                    f,
+                    &format!(
+                        "step from {current_time} s to {end} s discarded: {reason} (at t = {at} s). The FMU keeps its state at {current_time} s; restore a saved FMU state or terminate"
+                    ),
+                )
+            }
+        }
+    }
+
+    pub fn get_real_status(&mut self, kind: sys::fmi2StatusKind, value: &mut f64) -> Status {
+        let f = Function::GetRealStatus;
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        if kind == sys::fmi2StatusKind_fmi2LastSuccessfulTime {
+            *value = self.core.last_successful_time;
+            return Status::Ok;
+        }
+        self.discard(
+            f,
+            &format!(
+                "status kind {kind} has no Real value (only fmi2LastSuccessfulTime = {})",
+                sys::fmi2StatusKind_fmi2LastSuccessfulTime
+            ),
+        )
+    }
+
+    pub fn get_boolean_status(
+        &mut self,
+        kind: sys::fmi2StatusKind,
+        value: &mut sys::fmi2Boolean,
+    ) -> Status {
+        let f = Function::GetBooleanStatus;
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        if kind == sys::fmi2StatusKind_fmi2Terminated {
+            // The slave never asks the master to end the simulation.
+            *value = sys::fmi2False as sys::fmi2Boolean;
+            return Status::Ok;
+        }
+        self.discard(
+            f,
+            &format!(
+                "status kind {kind} has no Boolean value (only fmi2Terminated = {})",
+                sys::fmi2StatusKind_fmi2Terminated
+            ),
+        )
+    }
+
+    /// fmi2GetStatus, fmi2GetIntegerStatus, fmi2GetStringStatus: fmi2DoStep runs
+    /// synchronously, so there is never a pending step to report on.
+    pub fn get_other_status(&mut self, f: Function, kind: sys::fmi2StatusKind) -> Status {
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        self.discard(f, &format!("status kind {kind} is not available: fmi2DoStep runs synchronously and never returns fmi2Pending"))
+    }
+
+    /// The functions whose capability flag is false: the call is checked, then refused.
+    pub fn unsupported(&mut self, f: Function, flag: &str) -> Status {
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        self.fail(
+            f,
+            &format!("not supported by this FMU ({flag} in modelDescription.xml)"),
+        )
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // FMU states.
+
+    fn owns(&self, state: sys::fmi2FMUstate) -> Option<*mut Snapshot<M>> {
+        let ptr = state as *mut Snapshot<M>;
+        self.fmu_states.iter().copied().find(|&p| p == ptr)
+    }
+
+    /// Stores `snapshot` into the FMU state `*slot` (a new one if `*slot` is NULL).
+    fn store(
+        &mut self,
+        f: Function,
+        slot: &mut sys::fmi2FMUstate,
+        snapshot: Snapshot<M>,
+    ) -> Status {
+        if slot.is_null() {
+            let ptr = Box::into_raw(Box::new(snapshot));
+            self.fmu_states.push(ptr);
+            *slot = ptr as sys::fmi2FMUstate;
+            return Status::Ok;
+        }
+        match self.owns(*slot) {
+            // SAFETY: an FMU state of this instance, alive (it is in the list).
+            Some(ptr) => {
+                unsafe { *ptr = snapshot };
+                Status::Ok
+            }
+            None => self.fail(
+                f,
+                "*FMUstate is neither NULL nor an FMU state of this instance",
+            ),
+        }
+    }
+
+    fn snapshot_of(
+        &mut self,
+        f: Function,
+        state: sys::fmi2FMUstate,
+    ) -> Result<&Snapshot<M>, Status> {
+        match self.owns(state) {
+            // SAFETY: an FMU state of this instance, alive (it is in the list).
+            Some(ptr) => Ok(unsafe { &*ptr }),
+            None => Err(self.fail(
+                f,
+                "not an FMU state of this instance (NULL, freed, or from another instance)",
+            )),
+        }
+    }
+
+    pub fn get_fmu_state(&mut self, slot: &mut sys::fmi2FMUstate) -> Status {
+        let f = Function::GetFmuState;
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        let snapshot = self.core.clone();
+        self.store(f, slot, snapshot)
+    }
+
+    pub fn set_fmu_state(&mut self, state: sys::fmi2FMUstate) -> Status {
+        let f = Function::SetFmuState;
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        match self.snapshot_of(f, state) {
+            Ok(snapshot) => {
+                self.core = snapshot.clone();
+                self.dirty = true;
+                self.event(&format!(
+                    "fmi2SetFMUstate: restored t = {} s, state {:?}",
+                    self.core.time, self.core.state
+                ));
+                Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+
+    pub fn free_fmu_state(&mut self, slot: &mut sys::fmi2FMUstate) -> Status {
+        let f = Function::FreeFmuState;
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        if slot.is_null() {
+            return Status::Ok;
+        }
+        match self.owns(*slot) {
+            Some(ptr) => {
+                self.fmu_states.retain(|&p| p != ptr);
+                // SAFETY: from Box::into_raw, removed from the list, so freed exactly once.
+                drop(unsafe { Box::from_raw(ptr) });
+                *slot = std::ptr::null_mut();
+                Status::Ok
+            }
+            None => self.fail(
+                f,
+                "not an FMU state of this instance (already freed, or from another instance)",
+            ),
+        }
+    }
+
+    fn serialized(&mut self, f: Function, state: sys::fmi2FMUstate) -> Result<Vec<u8>, Status> {
+        let bytes = snapshot::serialize(self.snapshot_of(f, state)?, M::GUID, M::STATE_VERSION);
+        bytes.map_err(|e| self.fail(f, &e))
+    }
+
+    pub fn serialized_fmu_state_size(
+        &mut self,
+        state: sys::fmi2FMUstate,
+        size: &mut usize,
+    ) -> Status {
+        let f = Function::SerializedFmuStateSize;
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        match self.serialized(f, state) {
+            Ok(bytes) => {
+                *size = bytes.len();
+                Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+
+    pub fn serialize_fmu_state(&mut self, state: sys::fmi2FMUstate, buffer: &mut [u8]) -> Status {
+        let f = Function::SerializeFmuState;
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        match self.serialized(f, state) {
+            Ok(bytes) if bytes.len() <= buffer.len() => {
+                buffer[..bytes.len()].copy_from_slice(&bytes);
+                Status::Ok
+            }
+            Ok(bytes) => self.fail(
+                f,
+                &format!("buffer of {} bytes is too small for the {} bytes fmi2SerializedFMUstateSize reports", buffer.len(), bytes.len()),
+            ),
+            Err(s) => s,
+        }
+    }
+
+    pub fn deserialize_fmu_state(&mut self, bytes: &[u8], slot: &mut sys::fmi2FMUstate) -> Status {
+        let f = Function::DeserializeFmuState;
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        match snapshot::deserialize::<M>(bytes, M::GUID, M::STATE_VERSION) {
+            Ok(snapshot) => self.store(f, slot, snapshot),
+            Err(e) => self.fail(f, &e),
+        }
+    }
+}
+
+fn fresh_core<M>(model: M) -> Snapshot<M> {
+    Snapshot {
+        model,
+        state: InstanceState::Instantiated,
+        time: 0.0,
+        start_time: 0.0,
+        stop_time: None,
+        last_successful_time: 0.0,
+    }
+}
+
+impl<M: Model> Drop for Instance<M> {
+    fn drop(&mut self) {
+        self.release_fmu_states();
+    }
+}

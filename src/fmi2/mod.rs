@@ -1,0 +1,82 @@
+//! A generic FMI 2.0 Co-Simulation slave: the state machine, argument checks, logging,
+//! FMU states and their serialization, and the 34 C functions (see [`export_fmi2!`]).
+//! It knows nothing of what it simulates: a model plugs in by implementing [`Model`].
+
+#[doc(hidden)]
+pub mod ffi;
+pub mod instance;
+pub mod logger;
+pub mod snapshot;
+pub mod state;
+pub mod variables;
+
+pub use instance::Instance;
+pub use logger::{Category, Status};
+pub use state::InstanceState;
+pub use variables::{Causality, Initial, Kind, Start, Variability, Variable};
+
+use serde::{Serialize, de::DeserializeOwned};
+
+/// Why a model could not complete a communication step; the step is discarded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepFailure {
+    /// Simulation time at which the failure happened [s].
+    pub time: f64,
+    pub reason: String,
+}
+
+/// What a model provides to be run as an FMI 2.0 Co-Simulation slave.
+///
+/// The layer validates every call before it reaches the model: state machine, value
+/// references and their types, whether a variable may be set now, finite numbers and the
+/// declared min/max. Methods receive only value references of the right type.
+pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
+    /// Content hash of the model description, checked by fmi2Instantiate.
+    const GUID: &'static str;
+    const MODEL_IDENTIFIER: &'static str;
+    /// Every variable, in the order of ModelVariables.
+    const VARIABLES: &'static [Variable];
+    /// The declared LogCategories; must include every [`Category`] of this layer.
+    const LOG_CATEGORIES: &'static [&'static str];
+    /// Layout version of the serialized model; bump it when the serialized fields change.
+    const STATE_VERSION: u32;
+
+    /// A model with every start value applied.
+    fn new() -> Self;
+
+    fn get_real(&self, vr: u32) -> f64;
+    fn get_integer(&self, vr: u32) -> i32;
+    fn get_boolean(&self, vr: u32) -> bool;
+    fn get_string(&self, vr: u32) -> &str;
+
+    /// Model-specific check of a value before any value of the call is stored; the layer has
+    /// already checked finiteness and min/max.
+    fn check_real(&self, _vr: u32, _value: f64) -> Result<(), String> {
+        Ok(())
+    }
+    fn check_integer(&self, _vr: u32, _value: i32) -> Result<(), String> {
+        Ok(())
+    }
+    fn check_boolean(&self, _vr: u32, _value: bool) -> Result<(), String> {
+        Ok(())
+    }
+    fn check_string(&self, _vr: u32, _value: &str) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64);
+    fn set_integer(&mut self, vr: u32, value: i32);
+    fn set_boolean(&mut self, vr: u32, value: bool);
+    fn set_string(&mut self, vr: u32, value: &str);
+
+    /// Brings calculated values up to date with the parameters and inputs set so far, at
+    /// `start_time`, before the environment reads them during initialization.
+    fn update_initial_values(&mut self, start_time: f64);
+
+    /// Validates the configuration and puts the model at its initial state at `start_time`.
+    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String>;
+
+    /// Advances the model from `time` by `step` seconds. On failure the layer restores the
+    /// state it had at `time`.
+    fn do_step(&mut self, time: f64, step: f64) -> Result<(), StepFailure>;
+}

@@ -1,0 +1,212 @@
+//! Variable metadata as modelDescription.xml declares it (the binding's table is generated
+//! from the XML by build.rs), and the FMI 2.0 rules on when a variable may be set.
+
+use super::state::InstanceState;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+    /// Inputs and independent variables, which carry no `initial`.
+    None,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Start {
+    None,
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(&'static str),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Variable {
+    pub name: &'static str,
+    pub value_reference: u32,
+    pub kind: Kind,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Initial,
+    pub start: Start,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+impl Variable {
+    /// Whether `fmi2Set*` may write this variable in `state` (FMI 2.0 section 4.2.4, the
+    /// footnotes of the state table); `Err` says why not.
+    pub fn settable_in(&self, state: InstanceState) -> Result<(), String> {
+        use InstanceState::*;
+        let not_constant = self.variability != Variability::Constant;
+        let is_input = self.causality == Causality::Input;
+        let allowed = match state {
+            Instantiated => {
+                not_constant
+                    && (is_input || matches!(self.initial, Initial::Exact | Initial::Approx))
+            }
+            InitializationMode => not_constant && (is_input || self.initial == Initial::Exact),
+            StepComplete => {
+                is_input
+                    || (self.causality == Causality::Parameter
+                        && self.variability == Variability::Tunable)
+            }
+            _ => false,
+        };
+        if allowed {
+            return Ok(());
+        }
+        let rule = match state {
+            Instantiated => {
+                "only variables with a start value (initial exact or approx) and inputs"
+            }
+            InitializationMode => "only variables with initial=\"exact\" and inputs",
+            StepComplete => "only inputs and tunable parameters",
+            _ => "no variable",
+        };
+        Err(format!(
+            "variable '{}' (causality {:?}, variability {:?}) cannot be set in state {:?}: {rule} may be set there",
+            self.name, self.causality, self.variability, state
+        ))
+    }
+
+    /// Checks a value against the declared min/max; `Err` names the bound.
+    pub fn check_range(&self, value: f64) -> Result<(), String> {
+        if let Some(min) = self.min {
+            if value < min {
+                return Err(format!(
+                    "{} = {value} is below its minimum {min}",
+                    self.name
+                ));
+            }
+        }
+        if let Some(max) = self.max {
+            if value > max {
+                return Err(format!(
+                    "{} = {value} is above its maximum {max}",
+                    self.name
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Index of the variables of one FMI type by value reference.
+#[derive(Clone, Debug)]
+pub struct VariableIndex {
+    /// (value reference, position in the variable table), sorted by value reference.
+    by_reference: [Vec<(u32, usize)>; 4],
+}
+
+impl VariableIndex {
+    pub fn new(variables: &'static [Variable]) -> Self {
+        let mut by_reference: [Vec<(u32, usize)>; 4] = Default::default();
+        for (i, v) in variables.iter().enumerate() {
+            by_reference[Self::slot(v.kind)].push((v.value_reference, i));
+        }
+        for list in &mut by_reference {
+            list.sort_unstable();
+        }
+        Self { by_reference }
+    }
+
+    fn slot(kind: Kind) -> usize {
+        match kind {
+            Kind::Real => 0,
+            Kind::Integer => 1,
+            Kind::Boolean => 2,
+            Kind::String => 3,
+        }
+    }
+
+    /// Position in the variable table of the `kind` variable with value reference `vr`.
+    pub fn find(&self, kind: Kind, vr: u32) -> Option<usize> {
+        let list = &self.by_reference[Self::slot(kind)];
+        list.binary_search_by_key(&vr, |&(r, _)| r)
+            .ok()
+            .map(|i| list[i].1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const fn var(causality: Causality, variability: Variability, initial: Initial) -> Variable {
+        Variable {
+            name: "x",
+            value_reference: 1,
+            kind: Kind::Real,
+            causality,
+            variability,
+            initial,
+            start: Start::Real(0.0),
+            min: Some(-1.0),
+            max: Some(2.0),
+        }
+    }
+
+    #[test]
+    fn set_rules_follow_the_state_table_footnotes() {
+        use InstanceState::*;
+        let fixed = var(Causality::Parameter, Variability::Fixed, Initial::Exact);
+        let tunable = var(Causality::Parameter, Variability::Tunable, Initial::Exact);
+        let input = var(Causality::Input, Variability::Continuous, Initial::None);
+        let output = var(
+            Causality::Output,
+            Variability::Continuous,
+            Initial::Calculated,
+        );
+        for state in [Instantiated, InitializationMode] {
+            assert!(fixed.settable_in(state).is_ok());
+            assert!(input.settable_in(state).is_ok());
+            assert!(output.settable_in(state).is_err());
+        }
+        assert!(fixed.settable_in(StepComplete).is_err());
+        assert!(tunable.settable_in(StepComplete).is_ok());
+        assert!(input.settable_in(StepComplete).is_ok());
+        for state in [StepFailed, Terminated, Error] {
+            assert!(input.settable_in(state).is_err());
+        }
+        let approx = var(Causality::Local, Variability::Continuous, Initial::Approx);
+        assert!(approx.settable_in(Instantiated).is_ok());
+        assert!(approx.settable_in(InitializationMode).is_err());
+    }
+
+    #[test]
+    fn range_checks_name_the_bound() {
+        let v = var(Causality::Input, Variability::Continuous, Initial::None);
+        assert!(v.check_range(0.5).is_ok());
+        assert!(v.check_range(-1.5).unwrap_err().contains("minimum"));
+        assert!(v.check_range(2.5).unwrap_err().contains("maximum"));
+    }
+}

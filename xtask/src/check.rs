@@ -1,0 +1,178 @@
+//! Checks of the FMU before it is written: the model description against the FMI 2.0 XSD
+//! and an independent parser, the exported symbols of the binary, the archive layout.
+
+use crate::Result;
+use crate::python::{self, Venv};
+use std::collections::BTreeSet;
+use std::io::Read;
+use std::path::Path;
+use std::process::Command;
+use std::str::FromStr;
+
+/// The 34 functions of FMI 2.0 Co-Simulation (25 common, 9 co-simulation).
+pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// Validates the XML against fmpy's copy of the FMI 2.0 XSD and parses it with rust-fmi's
+/// schema crate; returns the model identifier.
+pub fn model_description(xml: &str, venv: &Venv) -> Result<String> {
+    let md = fmi_schema::fmi2::Fmi2ModelDescription::from_str(xml)
+        .map_err(|e| format!("modelDescription.xml does not parse as FMI 2.0 (fmi-schema): {e}"))?;
+    if md.fmi_version != "2.0" {
+        return Err(format!("fmiVersion is {}, expected 2.0", md.fmi_version));
+    }
+    if !md.guid.starts_with('{') || md.guid.contains('@') {
+        return Err(format!("GUID '{}' was not filled in by build.rs", md.guid));
+    }
+    if md.generation_date_and_time.is_none() {
+        return Err("generationDateAndTime is missing".into());
+    }
+    let cs = md.co_simulation.as_ref().ok_or("no CoSimulation element")?;
+    let identifier = cs.model_identifier.clone();
+
+    let schema = venv.fmi2_schema()?;
+    let dir = std::env::temp_dir().join(format!("ieha-xtask-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{e}"))?;
+    let file = dir.join("modelDescription.xml");
+    std::fs::write(&file, xml).map_err(|e| format!("{e}"))?;
+    let script = "import sys, lxml.etree as et\n\
+                  schema = et.XMLSchema(et.parse(sys.argv[1]))\n\
+                  doc = et.parse(sys.argv[2])\n\
+                  ok = schema.validate(doc)\n\
+                  [print(f'line {e.line}: {e.message}') for e in schema.error_log]\n\
+                  sys.exit(0 if ok else 1)\n";
+    let out = Command::new(venv.python())
+        .arg("-c")
+        .arg(script)
+        .arg(&schema)
+        .arg(&file)
+        .output();
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = out.map_err(|e| format!("cannot run the XSD validation: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "modelDescription.xml does not validate against the FMI 2.0 XSD:\n{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    Ok(identifier)
+}
+
+/// The binary must export exactly the 34 FMI functions: none missing (importers bind every
+/// symbol), nothing else (no accidental API).
+pub fn exports(binary: &[u8]) -> Result<()> {
+    use object::{Object, ObjectSymbol};
+    let file = object::File::parse(binary)
+        .map_err(|e| format!("the library is not a readable object file: {e}"))?;
+    let exported: BTreeSet<String> = file
+        .dynamic_symbols()
+        .filter(|s| s.is_definition() && s.is_global())
+        .filter_map(|s| s.name().ok().map(str::to_string))
+        .collect();
+    let wanted: BTreeSet<String> = FMI2_CS_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+    let missing: Vec<_> = wanted.difference(&exported).collect();
+    let extra: Vec<_> = exported.difference(&wanted).collect();
+    if !missing.is_empty() || !extra.is_empty() {
+        return Err(format!(
+            "exported symbols differ from FMI 2.0 CS: missing {missing:?}, extra {extra:?}"
+        ));
+    }
+    Ok(())
+}
+
+/// Layout of the archive: the standard's names, nothing outside the archive root.
+pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<()> {
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes))
+        .map_err(|e| format!("not a zip archive: {e}"))?;
+    let names: BTreeSet<String> = zip
+        .file_names()
+        .map(|n| n.map(|n| n.into_owned()))
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|e| format!("zip: {e}"))?;
+    let mut required = vec![
+        "modelDescription.xml".to_string(),
+        format!("binaries/linux64/{identifier}.so"),
+        "documentation/index.html".to_string(),
+    ];
+    if with_plot {
+        required.push("documentation/step_response.png".into());
+    }
+    for r in &required {
+        if !names.contains(r) {
+            return Err(format!("the FMU lacks {r}"));
+        }
+    }
+    if let Some(bad) = names
+        .iter()
+        .find(|n| n.starts_with('/') || n.split('/').any(|p| p == "..") || n.contains('\\'))
+    {
+        return Err(format!("archive entry '{bad}' escapes the FMU root"));
+    }
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .map_err(|e| format!("{e}"))?
+        .read_to_string(&mut xml)
+        .map_err(|e| format!("{e}"))?;
+    if !xml.contains(&format!("modelIdentifier=\"{identifier}\"")) {
+        return Err("the packaged modelDescription.xml names another modelIdentifier".into());
+    }
+    Ok(())
+}
+
+/// `cargo xtask check`: re-checks an FMU file.
+pub fn fmu(path: &Path) -> Result<()> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(&bytes[..]))
+        .map_err(|e| format!("not a zip archive: {e}"))?;
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .map_err(|e| format!("{e}"))?
+        .read_to_string(&mut xml)
+        .map_err(|e| format!("{e}"))?;
+    let venv = python::ensure_venv()?;
+    let identifier = model_description(&xml, &venv)?;
+    let mut binary = Vec::new();
+    zip.by_name(&format!("binaries/linux64/{identifier}.so"))
+        .map_err(|e| format!("{e}"))?
+        .read_to_end(&mut binary)
+        .map_err(|e| format!("{e}"))?;
+    exports(&binary)?;
+    archive(&bytes, &identifier, false)?;
+    eprintln!("xtask: {} passes the checks", path.display());
+    Ok(())
+}
