@@ -2,7 +2,7 @@
 
 Spool step X = -0.95*Emax at t = 0, free 10 kg load, 0.2 s. Two parameter sets: Table 2.1
 (the FMU's defaults, N = 20 pistons) and the set that reproduces Fig. 2.9 (N = 10, vent
-orifice radius 1.04 mm; see README). Writes a PNG with the panels of Fig. 2.9 and prints
+orifice radius 0.99 mm; see README). Writes a PNG with the panels of Fig. 2.9 and prints
 the figures the thesis quotes.
 
     python examples/step_demo.py target/fmu/ieha.fmu --out target/fmu/step_response.png
@@ -33,7 +33,7 @@ OUTPUTS = [
 ]
 SETS = {
     "Table 2.1 (N = 20)": {},
-    "Fig. 2.9 set (N = 10, r_cyl = 1.04 mm)": {"pump.pistons": 10, "cylinder.vent_radius": 1.04e-3},
+    "Fig. 2.9 set (N = 10, r_cyl = 0.99 mm)": {"pump.pistons": 10, "cylinder.vent_radius": 0.99e-3},
 }
 
 

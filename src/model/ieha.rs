@@ -267,3 +267,80 @@ fn check_state(p: &Parameters, x: &[f64]) -> Result<(), String> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    /// Jacobian of the carriage loop (states E, E', pA, pB of the carriage) at the null
+    /// equilibrium X = E = 0, by central differences, scaled by the state scales so that
+    /// the eigenvalue solver sees entries of comparable size.
+    fn carriage_loop_eigenvalues(underlap: f64) -> Vec<nalgebra::Complex<f64>> {
+        let mut params = Parameters::table_2_1();
+        params.valve.underlap = underlap;
+        let model = Ieha::new(params, 0.0);
+        let inputs = Inputs::default();
+        let d = Dynamics { params: &model.params, inputs: &inputs };
+        let x0 = model.state().to_vec();
+        let mut scale = vec![0.0; state::COUNT];
+        d.scales(&x0, &mut scale);
+        let n = 4;
+        let mut j = DMatrix::<f64>::zeros(n, n);
+        for col in 0..n {
+            let h = 1e-6 * scale[col];
+            let (mut xp, mut xm) = (x0.clone(), x0.clone());
+            xp[col] += h;
+            xm[col] -= h;
+            let (mut fp, mut fm) = (vec![0.0; state::COUNT], vec![0.0; state::COUNT]);
+            d.derivatives(0.0, &xp, &mut fp);
+            d.derivatives(0.0, &xm, &mut fm);
+            for row in 0..n {
+                j[(row, col)] = (fp[row] - fm[row]) / (2.0 * h) * scale[col] / scale[row];
+            }
+        }
+        j.complex_eigenvalues().iter().copied().collect()
+    }
+
+    #[test]
+    fn the_carriage_loop_is_stable_at_null_with_one_micron_of_underlap() {
+        let ev = carriage_loop_eigenvalues(1e-6);
+        assert!(ev.iter().all(|e| e.re < 0.0), "{ev:?}");
+        // The oil-spring pair: natural frequency sqrt(2*beta*Scarr^2/(V*m)) with
+        // V = Vcarr + Vdead, about 11.4 kHz. Its damping ratio is about 1.2 % at 1 um of
+        // underlap and crosses zero near 0.7 um: thin, but positive.
+        let p = Parameters::table_2_1();
+        let v = p.carriage.volume + p.carriage.dead_volume;
+        let omega = (2.0 * p.fluid.bulk_modulus * p.carriage.area.powi(2) / (v * p.carriage.mass)).sqrt();
+        let pair = ev.iter().max_by(|a, b| a.im.abs().total_cmp(&b.im.abs())).unwrap();
+        assert!((pair.norm() / omega - 1.0).abs() < 0.1, "{pair} vs {omega}");
+        let zeta = -pair.re / pair.norm();
+        assert!(zeta > 0.005 && zeta < 0.2, "damping ratio {zeta}");
+    }
+
+    #[test]
+    fn a_nearly_zero_lap_spool_makes_the_carriage_loop_unstable() {
+        // The pitfall of ieha-model.md: without null leakage the valve flow gain beats the
+        // damping of the oil-spring mode. An L-stable solver would hide it in a simulation.
+        let ev = carriage_loop_eigenvalues(0.1e-6);
+        assert!(ev.iter().any(|e| e.re > 0.0), "{ev:?}");
+    }
+
+    #[test]
+    fn the_fig_2_9_step_is_fast_and_settles_on_x() {
+        let mut model = Ieha::new(Parameters::table_2_1(), 0.0);
+        let x = -0.95 * model.params.carriage.e_max;
+        model.inputs.spool_position = x;
+        model.advance(1e-3).unwrap();
+        assert!(model.outputs().eccentricity / x > 1.0 - (-1.0f64).exp(), "63 % within 1 ms");
+        model.advance(0.2).unwrap();
+        let out = model.outputs();
+        assert!((out.eccentricity / x - 1.0).abs() < 1e-3);
+        // Chamber A fed: the rod moves towards +Y at Q/ScylA, less the leakage to chamber B.
+        let p = &model.params;
+        let leak = p.cylinder.leakage_coefficient * (out.cylinder_p_a - out.cylinder_p_b);
+        let expected = (out.pump_flow - leak) / p.cylinder.area_a;
+        assert!((out.rod_velocity / expected - 1.0).abs() < 1e-3, "{} vs {expected}", out.rod_velocity);
+        assert!(out.cylinder_p_a > out.cylinder_p_b);
+    }
+}

@@ -46,13 +46,15 @@ impl Parameters {
         }
     }
 
-    /// The parameter set that reproduces Fig. 2.9: the thesis' text implies N = 10 pistons
-    /// (ripple at "10 omega", piston spacing 2*pi/10), and a vent orifice of about 1 mm
-    /// radius gives the residual pressure difference of 0.45 bar.
+    /// The parameter set that reproduces Fig. 2.9. The thesis' text implies N = 10 pistons
+    /// (ripple at "10 omega", piston spacing 2*pi/10). The vent radius follows from the
+    /// residual pressure difference of 0.45 bar at steady speed v = Q/ScylA: the force
+    /// balance pA*ScylA = pB*ScylB gives pA - pB = pB*(ScylB/ScylA - 1), and (2.41) with
+    /// the vented flow ScylB*v gives r_cyl = 0.99 mm.
     pub fn fig_2_9() -> Self {
         let mut p = Self::table_2_1();
         p.pump.pistons = 10;
-        p.cylinder.vent_radius = 1.04e-3;
+        p.cylinder.vent_radius = 0.99e-3;
         p
     }
 

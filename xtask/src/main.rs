@@ -88,7 +88,7 @@ fn test() -> Result<()> {
     let fmu = fmu()?;
     let venv = python::ensure_venv()?;
     run(Command::new("cargo")
-        .args(["test", "--workspace", "--release"])
+        .args(["test", "--workspace"])
         .env("IEHA_FMU", &fmu))?;
     run(Command::new(venv.python())
         .args(["-m", "pytest", "-q", "tests/python"])
