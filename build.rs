@@ -299,6 +299,14 @@ impl ScalarVariable {
     }
 }
 
+fn types_by_name(md: &ModelDescription) -> BTreeMap<&str, &SimpleType> {
+    md.type_definitions
+        .types
+        .iter()
+        .map(|t| (t.name.as_str(), t))
+        .collect()
+}
+
 fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
     let mut problems = Vec::new();
     if md.fmi_version != "2.0" {
@@ -314,12 +322,7 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             "modelIdentifier '{identifier}' must be a C identifier"
         ));
     }
-    let types: BTreeMap<&str, &SimpleType> = md
-        .type_definitions
-        .types
-        .iter()
-        .map(|t| (t.name.as_str(), t))
-        .collect();
+    let types = types_by_name(md);
     let units: BTreeSet<&str> = md
         .unit_definitions
         .units
@@ -327,13 +330,13 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
         .map(|u| u.name.as_str())
         .collect();
     for t in &md.type_definitions.types {
-        if let Some(u) = t.real.as_ref().and_then(|r| r.unit.as_deref()) {
-            if !units.contains(u) {
-                problems.push(format!(
-                    "type {}: unit {u} is not in UnitDefinitions",
-                    t.name
-                ));
-            }
+        if let Some(u) = t.real.as_ref().and_then(|r| r.unit.as_deref())
+            && !units.contains(u)
+        {
+            problems.push(format!(
+                "type {}: unit {u} is not in UnitDefinitions",
+                t.name
+            ));
         }
     }
     let mut categories = BTreeSet::new();
@@ -377,18 +380,18 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
         if v.description.as_deref().unwrap_or("").is_empty() {
             problems.push(format!("{}: every variable needs a description", v.name));
         }
-        if let Some(t) = typed.declared_type.as_deref() {
-            if !types.contains_key(t) {
-                problems.push(format!(
-                    "{}: declaredType {t} is not in TypeDefinitions",
-                    v.name
-                ));
-            }
+        if let Some(t) = typed.declared_type.as_deref()
+            && !types.contains_key(t)
+        {
+            problems.push(format!(
+                "{}: declaredType {t} is not in TypeDefinitions",
+                v.name
+            ));
         }
-        if let Some(u) = typed.unit.as_deref() {
-            if !units.contains(u) {
-                problems.push(format!("{}: unit {u} is not in UnitDefinitions", v.name));
-            }
+        if let Some(u) = typed.unit.as_deref()
+            && !units.contains(u)
+        {
+            problems.push(format!("{}: unit {u} is not in UnitDefinitions", v.name));
         }
         let needs_start =
             v.causality == "input" || matches!(v.initial(), Some("exact") | Some("approx"));
@@ -414,17 +417,17 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
                 ("min", &typed.min),
                 ("max", &typed.max),
             ] {
-                if let Some(s) = value {
-                    if s.parse::<f64>().map(|x| !x.is_finite()).unwrap_or(true) {
-                        problems.push(format!("{}: {what} '{s}' is not a finite number", v.name));
-                    }
+                if let Some(s) = value
+                    && s.parse::<f64>().map(|x| !x.is_finite()).unwrap_or(true)
+                {
+                    problems.push(format!("{}: {what} '{s}' is not a finite number", v.name));
                 }
             }
         }
-        if let (Some(lo), Some(hi)) = (typed.min.as_deref(), typed.max.as_deref()) {
-            if lo.parse::<f64>().ok() > hi.parse::<f64>().ok() {
-                problems.push(format!("{}: min above max", v.name));
-            }
+        if let (Some(lo), Some(hi)) = (typed.min.as_deref(), typed.max.as_deref())
+            && lo.parse::<f64>().ok() > hi.parse::<f64>().ok()
+        {
+            problems.push(format!("{}: min above max", v.name));
         }
     }
 
@@ -688,12 +691,7 @@ struct Row {
 }
 
 fn rows(md: &ModelDescription) -> Vec<Row> {
-    let types: BTreeMap<&str, &SimpleType> = md
-        .type_definitions
-        .types
-        .iter()
-        .map(|t| (t.name.as_str(), t))
-        .collect();
+    let types = types_by_name(md);
     md.model_variables
         .variables
         .iter()

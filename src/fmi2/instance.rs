@@ -213,20 +213,20 @@ impl<M: Model> Instance<M> {
         if !start_time.is_finite() {
             return self.fail(f, &format!("startTime {start_time} is not a finite number"));
         }
-        if let Some(stop) = stop_time {
-            if !(stop.is_finite() && stop >= start_time) {
-                return self.fail(
-                    f,
-                    &format!(
-                        "stopTime {stop} must be a finite number not below startTime {start_time}"
-                    ),
-                );
-            }
+        if let Some(stop) = stop_time
+            && !(stop.is_finite() && stop >= start_time)
+        {
+            return self.fail(
+                f,
+                &format!(
+                    "stopTime {stop} must be a finite number not below startTime {start_time}"
+                ),
+            );
         }
-        if let Some(tol) = tolerance {
-            if !(tol.is_finite() && tol > 0.0) {
-                return self.fail(f, &format!("tolerance {tol} must be a positive number"));
-            }
+        if let Some(tol) = tolerance
+            && !(tol.is_finite() && tol > 0.0)
+        {
+            return self.fail(f, &format!("tolerance {tol} must be a positive number"));
         }
         self.core.start_time = start_time;
         self.core.time = start_time;
@@ -484,10 +484,15 @@ impl<M: Model> Instance<M> {
             );
         }
         let end = current_time + step;
-        if let Some(stop) = self.core.stop_time {
-            if end > stop + tolerance {
-                return self.fail(f, &format!("the step ends at {end} s, past the stopTime {stop} s of fmi2SetupExperiment"));
-            }
+        if let Some(stop) = self.core.stop_time
+            && end > stop + tolerance
+        {
+            return self.fail(
+                f,
+                &format!(
+                    "the step ends at {end} s, past the stopTime {stop} s of fmi2SetupExperiment"
+                ),
+            );
         }
         let before = self.core.model.clone();
         match self.core.model.do_step(current_time, step) {

@@ -100,21 +100,21 @@ impl Variable {
 
     /// Checks a value against the declared min/max; `Err` names the bound.
     pub fn check_range(&self, value: f64) -> Result<(), String> {
-        if let Some(min) = self.min {
-            if value < min {
-                return Err(format!(
-                    "{} = {value} is below its minimum {min}",
-                    self.name
-                ));
-            }
+        if let Some(min) = self.min
+            && value < min
+        {
+            return Err(format!(
+                "{} = {value} is below its minimum {min}",
+                self.name
+            ));
         }
-        if let Some(max) = self.max {
-            if value > max {
-                return Err(format!(
-                    "{} = {value} is above its maximum {max}",
-                    self.name
-                ));
-            }
+        if let Some(max) = self.max
+            && value > max
+        {
+            return Err(format!(
+                "{} = {value} is above its maximum {max}",
+                self.name
+            ));
         }
         Ok(())
     }

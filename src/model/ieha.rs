@@ -281,7 +281,10 @@ mod tests {
         params.valve.underlap = underlap;
         let model = Ieha::new(params, 0.0);
         let inputs = Inputs::default();
-        let d = Dynamics { params: &model.params, inputs: &inputs };
+        let d = Dynamics {
+            params: &model.params,
+            inputs: &inputs,
+        };
         let x0 = model.state().to_vec();
         let mut scale = vec![0.0; state::COUNT];
         d.scales(&x0, &mut scale);
@@ -311,8 +314,12 @@ mod tests {
         // underlap and crosses zero near 0.7 um: thin, but positive.
         let p = Parameters::table_2_1();
         let v = p.carriage.volume + p.carriage.dead_volume;
-        let omega = (2.0 * p.fluid.bulk_modulus * p.carriage.area.powi(2) / (v * p.carriage.mass)).sqrt();
-        let pair = ev.iter().max_by(|a, b| a.im.abs().total_cmp(&b.im.abs())).unwrap();
+        let omega =
+            (2.0 * p.fluid.bulk_modulus * p.carriage.area.powi(2) / (v * p.carriage.mass)).sqrt();
+        let pair = ev
+            .iter()
+            .max_by(|a, b| a.im.abs().total_cmp(&b.im.abs()))
+            .unwrap();
         assert!((pair.norm() / omega - 1.0).abs() < 0.1, "{pair} vs {omega}");
         let zeta = -pair.re / pair.norm();
         assert!(zeta > 0.005 && zeta < 0.2, "damping ratio {zeta}");
@@ -332,7 +339,10 @@ mod tests {
         let x = -0.95 * model.params.carriage.e_max;
         model.inputs.spool_position = x;
         model.advance(1e-3).unwrap();
-        assert!(model.outputs().eccentricity / x > 1.0 - (-1.0f64).exp(), "63 % within 1 ms");
+        assert!(
+            model.outputs().eccentricity / x > 1.0 - (-1.0f64).exp(),
+            "63 % within 1 ms"
+        );
         model.advance(0.2).unwrap();
         let out = model.outputs();
         assert!((out.eccentricity / x - 1.0).abs() < 1e-3);
@@ -340,7 +350,11 @@ mod tests {
         let p = &model.params;
         let leak = p.cylinder.leakage_coefficient * (out.cylinder_p_a - out.cylinder_p_b);
         let expected = (out.pump_flow - leak) / p.cylinder.area_a;
-        assert!((out.rod_velocity / expected - 1.0).abs() < 1e-3, "{} vs {expected}", out.rod_velocity);
+        assert!(
+            (out.rod_velocity / expected - 1.0).abs() < 1e-3,
+            "{} vs {expected}",
+            out.rod_velocity
+        );
         assert!(out.cylinder_p_a > out.cylinder_p_b);
     }
 }

@@ -66,10 +66,17 @@ impl Integrator {
         h: f64,
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
     ) -> Result<(), StepError> {
+        // The common case, one successful attempt, copies the state once and allocates nothing.
         let mut start = std::mem::take(&mut self.backup);
         start.clear();
         start.extend_from_slice(x);
-        let result = self.step_or_split(system, t, x, h, accept, 0);
+        let result = match self.attempt(system, t, x, h, accept) {
+            Ok(()) => Ok(()),
+            Err(_) => {
+                x.copy_from_slice(&start);
+                self.in_halves(system, t, x, h, accept, 1)
+            }
+        };
         if result.is_err() {
             x.copy_from_slice(&start);
         }
@@ -77,17 +84,16 @@ impl Integrator {
         result
     }
 
-    fn step_or_split<S: OdeSystem + ?Sized>(
+    /// One try of the method over [t, t + h], checked by `accept`.
+    fn attempt<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         t: f64,
         x: &mut [f64],
         h: f64,
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
-        depth: u32,
-    ) -> Result<(), StepError> {
-        let before = x.to_vec();
-        let attempt = match self.method {
+    ) -> Result<(), String> {
+        match self.method {
             Method::Sdirk2 => self
                 .sdirk2
                 .step(system, t, x, h)
@@ -96,20 +102,36 @@ impl Integrator {
                 self.rk4.step(system, t, x, h);
                 Ok(())
             }
-        }
-        .and_then(|()| accept(x));
-        match attempt {
-            Ok(()) => Ok(()),
-            Err(reason) if depth >= MAX_HALVINGS => Err(StepError {
-                time: t,
-                reason: format!("{reason} (step {h:e} s, after {depth} halvings)"),
-            }),
-            Err(_) => {
+        }?;
+        accept(x)
+    }
+
+    /// [t, t + h] as two halves, each retried in halves again when it fails, down to
+    /// `MAX_HALVINGS` levels. On error `x` is left wherever the last piece began.
+    fn in_halves<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        x: &mut [f64],
+        h: f64,
+        accept: &dyn Fn(&[f64]) -> Result<(), String>,
+        depth: u32,
+    ) -> Result<(), StepError> {
+        let half = 0.5 * h;
+        for t0 in [t, t + half] {
+            let before = x.to_vec();
+            if let Err(reason) = self.attempt(system, t0, x, half, accept) {
                 x.copy_from_slice(&before);
-                self.step_or_split(system, t, x, 0.5 * h, accept, depth + 1)?;
-                self.step_or_split(system, t + 0.5 * h, x, 0.5 * h, accept, depth + 1)
+                if depth >= MAX_HALVINGS {
+                    return Err(StepError {
+                        time: t0,
+                        reason: format!("{reason} (step {half:e} s, after {depth} halvings)"),
+                    });
+                }
+                self.in_halves(system, t0, x, half, accept, depth + 1)?;
             }
         }
+        Ok(())
     }
 }
 

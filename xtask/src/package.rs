@@ -111,10 +111,30 @@ pub fn write_fmu(build: &Build, plot: Option<&Path>, path: &Path, venv: &Venv) -
     Ok(())
 }
 
+/// The current UTC time as a zip timestamp (zip's default is 1980-01-01).
+fn zip_time() -> zip::DateTime {
+    let now = humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string();
+    let field = |range: std::ops::Range<usize>| {
+        now.get(range)
+            .and_then(|s| s.parse::<u16>().ok())
+            .unwrap_or(0)
+    };
+    zip::DateTime::from_date_and_time(
+        field(0..4),
+        field(5..7) as u8,
+        field(8..10) as u8,
+        field(11..13) as u8,
+        field(14..16) as u8,
+        field(17..19) as u8,
+    )
+    .unwrap_or_default()
+}
+
 fn zip_entries(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>> {
     let mut writer = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip_time())
         .unix_permissions(0o644);
     for (name, data) in entries {
         writer
