@@ -304,8 +304,8 @@
   </ScalarVariable>
   <!-- 46 -->
   <ScalarVariable name="solver.step" valueReference="160" causality="parameter" variability="fixed" initial="exact"
-      description="Internal fixed integration step; each communication step is cut into whole internal steps and an exact remainder">
-    <Real declaredType="Time" start="0.0001" min="0"/>
+      description="Internal fixed integration step (1e-9 .. 1e-2 s); each communication step is cut into whole internal steps and an exact remainder">
+    <Real declaredType="Time" start="0.0001" min="1e-9" max="0.01"/>
   </ScalarVariable>
   <!-- 47 -->
   <ScalarVariable name="pump.pistons" valueReference="1" causality="parameter" variability="fixed" initial="exact"

@@ -224,9 +224,13 @@ impl<M: Model> Instance<M> {
             );
         }
         if let Some(tol) = tolerance
-            && !(tol.is_finite() && tol > 0.0)
+            && !(tol.is_finite() && tol >= 0.0)
         {
-            return self.fail(f, &format!("tolerance {tol} must be a positive number"));
+            // The fixed-step solver does not use it; only a meaningless value is refused.
+            return self.fail(
+                f,
+                &format!("tolerance {tol} must be a finite number, zero or positive"),
+            );
         }
         self.core.start_time = start_time;
         self.core.time = start_time;
@@ -722,7 +726,27 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.enter(f) {
             return s;
         }
-        match snapshot::deserialize::<M>(bytes, M::GUID, M::STATE_VERSION) {
+        let decoded = snapshot::deserialize::<M>(bytes, M::GUID, M::STATE_VERSION).and_then(|s| {
+            use InstanceState::*;
+            let initialized = matches!(
+                s.state,
+                StepComplete | StepFailed | StepCanceled | Terminated
+            );
+            let times = [
+                s.time,
+                s.start_time,
+                s.last_successful_time,
+                s.stop_time.unwrap_or(0.0),
+            ];
+            if times.iter().any(|t| !t.is_finite()) {
+                return Err("serialized FMU state holds a time that is not finite".into());
+            }
+            s.model
+                .check_restored(initialized)
+                .map_err(|e| format!("serialized FMU state is not a valid state: {e}"))?;
+            Ok(s)
+        });
+        match decoded {
             Ok(snapshot) => self.store(f, slot, snapshot),
             Err(e) => self.fail(f, &e),
         }

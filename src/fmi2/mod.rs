@@ -79,4 +79,11 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// Advances the model from `time` by `step` seconds. On failure the layer restores the
     /// state it had at `time`.
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), StepFailure>;
+
+    /// Checks a model decoded from a serialized FMU state before it is accepted: the bytes
+    /// passed the format's checks, but may have been forged. It must accept every state the
+    /// model itself hands out; `initialized` is true for states of a running simulation
+    /// (step complete, failed, canceled or terminated), false before initialization ends
+    /// and in the error state.
+    fn check_restored(&self, initialized: bool) -> Result<(), String>;
 }

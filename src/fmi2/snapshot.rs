@@ -113,9 +113,9 @@ impl<'a> Reader<'a> {
             .filter(|&e| e <= self.bytes.len())
             .ok_or_else(|| {
                 format!(
-                    "serialized FMU state is truncated ({} bytes, needs more than {})",
+                    "serialized FMU state is truncated: {} bytes, at least {} needed",
                     self.bytes.len(),
-                    self.at
+                    self.at.saturating_add(n)
                 )
             })?;
         let slice = &self.bytes[self.at..end];

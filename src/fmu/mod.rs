@@ -235,7 +235,14 @@ impl fmi2::Model for IehaFmu {
             return Err(format!("invalid parameters: {}", problems.join("; ")));
         }
         self.model.restart(start_time);
-        Ok(())
+        self.model.check_initial_state()
+    }
+
+    fn check_restored(&self, initialized: bool) -> Result<(), String> {
+        // Parameters are not re-validated: a state saved in the error state may hold the
+        // very values fmi2ExitInitializationMode refused, and no parameter value can make
+        // the model panic (a bad one ends in a discarded step).
+        self.model.check_restored(initialized)
     }
 
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), StepFailure> {

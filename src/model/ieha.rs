@@ -3,7 +3,7 @@
 //! assembled into one system of 8 ordinary differential equations.
 
 use super::distributor::Connection;
-use super::params::Parameters;
+use super::params::{Parameters, SolverSettings};
 use crate::solver::{Integrator, OdeSystem, StepError, StepGrid};
 use serde::{Deserialize, Serialize};
 
@@ -210,6 +210,39 @@ impl Ieha {
         grid.advance(t_end, |t, dt| {
             integrator.step(&dynamics, t, x, dt, &|x| check_state(params, x))
         })
+    }
+
+    /// Checks a state that comes from outside (a deserialized FMU state): the right number
+    /// of finite states and inputs, a usable time grid, and, for a state of a running
+    /// simulation (`in_range`), the physical range every step result passes.
+    pub fn check_restored(&self, in_range: bool) -> Result<(), String> {
+        if self.x.len() != state::COUNT {
+            return Err(format!(
+                "{} states, the model has {}",
+                self.x.len(),
+                state::COUNT
+            ));
+        }
+        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
+            return Err(format!("state {i} is not finite"));
+        }
+        if !self.grid.is_valid() || !SolverSettings::STEP_RANGE.contains(&self.grid.step()) {
+            return Err("the solver's time grid is not valid".into());
+        }
+        if !self.inputs.spool_position.is_finite() || !self.inputs.load_force.is_finite() {
+            return Err("an input is not finite".into());
+        }
+        if in_range {
+            check_state(&self.params, &self.x)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// The initial state must lie in the range every step result is checked against.
+    pub fn check_initial_state(&self) -> Result<(), String> {
+        check_state(&self.params, &self.x)
+            .map_err(|e| format!("the initial state is outside the model's range: {e}"))
     }
 
     pub fn outputs(&self) -> Outputs {

@@ -17,6 +17,12 @@ pub struct SolverSettings {
     pub step: f64,
 }
 
+impl SolverSettings {
+    /// Steps outside this range are refused: below it a communication step could take
+    /// forever, above it the carriage response (0.5 ms) is not resolved at all.
+    pub const STEP_RANGE: std::ops::RangeInclusive<f64> = 1e-9..=1e-2;
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Parameters {
     pub fluid: Fluid,
@@ -91,7 +97,14 @@ impl Parameters {
         );
         positive("load.mass", self.load.mass);
         positive("load.coulomb_velocity", self.load.coulomb_velocity);
-        positive("solver.step", self.solver.step);
+        if !SolverSettings::STEP_RANGE.contains(&self.solver.step) {
+            out.push(format!(
+                "solver.step = {} s is outside {:e} .. {:e} s",
+                self.solver.step,
+                SolverSettings::STEP_RANGE.start(),
+                SolverSettings::STEP_RANGE.end()
+            ));
+        }
 
         let non_negative = [
             ("valve.underlap", self.valve.underlap),

@@ -41,6 +41,11 @@ impl StepGrid {
         self.time
     }
 
+    /// False for a grid that `new` cannot make (one decoded from forged bytes).
+    pub fn is_valid(&self) -> bool {
+        self.origin.is_finite() && self.time.is_finite() && self.step > 0.0
+    }
+
     pub fn step(&self) -> f64 {
         self.step
     }
