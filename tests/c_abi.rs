@@ -1,0 +1,3030 @@
+//! The FMU's C API attacked directly: binaries/linux64/ieha.so, extracted from the packaged
+//! FMU (target/fmu/ieha.fmu, or $IEHA_FMU), loaded through fmi-sys' bindgen loader and
+//! called with good, bad and hostile arguments, the way a careless or buggy importer might.
+//!
+//!     cargo xtask fmu && cargo test --release --test c_abi
+//!
+//! Every expectation is the FMI 2.0 standard's (or the brief's where the standard leaves the
+//! choice open): a wrong status is a failure, not something to adapt to. Log messages are
+//! captured through fmi-sys' C variadic `callback_logger_handler` and the `log` crate (see
+//! tests/common/mod.rs).
+
+mod common;
+
+use common::{Message, Rng};
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::schema::{Causality, ScalarVariableElement};
+use fmi::traits::FmiImport;
+use fmi_sys::fmi2 as sys;
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::ptr::{null, null_mut};
+use std::sync::OnceLock;
+
+const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
+const DISCARD: sys::fmi2Status = sys::fmi2Status_fmi2Discard;
+const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
+const FATAL: sys::fmi2Status = sys::fmi2Status_fmi2Fatal;
+const CS: sys::fmi2Type = sys::fmi2Type_fmi2CoSimulation;
+const ME: sys::fmi2Type = sys::fmi2Type_fmi2ModelExchange;
+const LAST_SUCCESSFUL_TIME: sys::fmi2StatusKind = sys::fmi2StatusKind_fmi2LastSuccessfulTime;
+/// The FMU refuses arrays longer than this (its documented bound); anything above is garbage.
+const HUGE: usize = (1 << 24) + 1;
+
+// -------------------------------------------------------------------------------------------
+// The library and its variables.
+
+/// A Real parameter of the model description: value reference, start, min, max.
+#[derive(Clone, Copy, Debug)]
+struct Param {
+    vr: u32,
+    start: f64,
+    min: Option<f64>,
+    max: Option<f64>,
+}
+
+struct Fmu {
+    /// Keeps the extracted FMU (and so the .so) on disk.
+    _import: Fmi2Import,
+    lib: sys::Fmi2Binding,
+    guid: CString,
+    resources: CString,
+    spool: u32,
+    load_force: u32,
+    /// The Real outputs, in the order of ModelVariables.
+    outputs: Vec<u32>,
+    params: Vec<Param>,
+    all_reals: Vec<u32>,
+    e_max: f64,
+    solver_step_vr: u32,
+    solver_method_vr: u32,
+    pistons_vr: u32,
+    storage_vr: u32,
+}
+
+// SAFETY: the binding is a table of function pointers into a library that stays loaded; the
+// FMU declares canBeInstantiatedOnlyOncePerProcess="false" and keeps no global state.
+unsafe impl Sync for Fmu {}
+unsafe impl Send for Fmu {}
+
+fn fmu() -> &'static Fmu {
+    static FMU: OnceLock<Fmu> = OnceLock::new();
+    FMU.get_or_init(|| {
+        common::install_logger();
+        let path = common::fmu_path();
+        let import = fmi::import::from_path::<Fmi2Import>(&path)
+            .unwrap_or_else(|e| panic!("cannot extract {}: {e}", path.display()));
+        let so = import.archive_path().join("binaries/linux64/ieha.so");
+        assert!(so.is_file(), "{} is not in the FMU", so.display());
+        // SAFETY: loading the FMU's library runs no initialisers of concern.
+        let lib = unsafe { sys::Fmi2Binding::new(&so) }
+            .unwrap_or_else(|e| panic!("cannot load {}: {e}", so.display()));
+        let md = import.model_description();
+        let var = |name: &str| {
+            md.model_variable_by_name(name)
+                .unwrap_or_else(|_| panic!("{name} not in modelDescription.xml"))
+        };
+        let real = |name: &str| {
+            let v = var(name);
+            assert!(matches!(v.elem, ScalarVariableElement::Real(_)), "{name}");
+            v.value_reference
+        };
+        // fmi-schema 0.8 does not keep a Real's min and max: read them from the XML.
+        let xml = std::fs::read_to_string(import.archive_path().join("modelDescription.xml"))
+            .expect("modelDescription.xml");
+        let bounds = real_bounds(&xml);
+        let mut params = Vec::new();
+        let mut outputs = Vec::new();
+        let mut all_reals = Vec::new();
+        for v in md.get_model_variables() {
+            if let ScalarVariableElement::Real(r) = &v.elem {
+                all_reals.push(v.value_reference);
+                match v.causality {
+                    Causality::Output => outputs.push(v.value_reference),
+                    Causality::Parameter => {
+                        let (min, max) = bounds
+                            .get(v.name.as_str())
+                            .copied()
+                            .unwrap_or_else(|| panic!("{}: no Real element", v.name));
+                        params.push(Param {
+                            vr: v.value_reference,
+                            start: r.start.expect("parameters have a start"),
+                            min,
+                            max,
+                        })
+                    }
+                    _ => {}
+                }
+            }
+        }
+        let e_max = match &var("carriage.e_max").elem {
+            ScalarVariableElement::Real(r) => r.start.unwrap(),
+            _ => unreachable!(),
+        };
+        Fmu {
+            guid: CString::new(md.guid.clone()).unwrap(),
+            resources: CString::new(import.canonical_resource_path_string()).unwrap(),
+            spool: real("spool.position"),
+            load_force: real("load.force"),
+            outputs,
+            params,
+            all_reals,
+            e_max,
+            solver_step_vr: real("solver.step"),
+            solver_method_vr: var("solver.method").value_reference,
+            pistons_vr: var("pump.pistons").value_reference,
+            storage_vr: var("storage.active").value_reference,
+            lib,
+            _import: import,
+        }
+    })
+}
+
+/// min and max of every Real variable, by name, from the text of modelDescription.xml.
+fn real_bounds(xml: &str) -> std::collections::HashMap<&str, (Option<f64>, Option<f64>)> {
+    fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+        let key = format!(" {name}=\"");
+        let at = tag.find(&key)? + key.len();
+        Some(&tag[at..at + tag[at..].find('"')?])
+    }
+    let mut out = std::collections::HashMap::new();
+    for chunk in xml.split("<ScalarVariable").skip(1) {
+        let end = chunk.find("</ScalarVariable>").unwrap_or(chunk.len());
+        let chunk = &chunk[..end];
+        let name = attr(chunk, "name").expect("a ScalarVariable without a name");
+        if let Some(at) = chunk.find("<Real") {
+            let tag = &chunk[at..at + chunk[at..].find('>').unwrap()];
+            let num = |a| attr(tag, a).map(|v: &str| v.parse::<f64>().expect("a number"));
+            out.insert(name, (num("min"), num("max")));
+        }
+    }
+    out
+}
+
+fn lib() -> &'static sys::Fmi2Binding {
+    &fmu().lib
+}
+
+fn callbacks() -> sys::fmi2CallbackFunctions {
+    sys::fmi2CallbackFunctions {
+        logger: Some(sys::logger::callback_logger_handler as _),
+        allocateMemory: Some(libc::calloc),
+        freeMemory: Some(libc::free),
+        stepFinished: None,
+        componentEnvironment: null_mut(),
+    }
+}
+
+/// fmi2Instantiate with the given raw arguments (the callback struct lives on this stack
+/// frame only: the FMU must copy what it needs).
+fn instantiate_raw(
+    name: *const c_char,
+    kind: sys::fmi2Type,
+    guid: *const c_char,
+    logging_on: bool,
+) -> sys::fmi2Component {
+    let cb = callbacks();
+    // SAFETY: valid C strings or NULL, a valid callback struct.
+    unsafe {
+        lib().fmi2Instantiate(
+            name,
+            kind,
+            guid,
+            fmu().resources.as_ptr(),
+            &cb,
+            0,
+            logging_on as sys::fmi2Boolean,
+        )
+    }
+}
+
+// -------------------------------------------------------------------------------------------
+// An instance, freed on drop.
+
+struct Inst {
+    c: sys::fmi2Component,
+    name: String,
+}
+
+impl Inst {
+    fn new(name: &str) -> Inst {
+        Self::with_logging(name, false)
+    }
+
+    fn with_logging(name: &str, logging_on: bool) -> Inst {
+        let cname = CString::new(name).unwrap();
+        let c = instantiate_raw(cname.as_ptr(), CS, fmu().guid.as_ptr(), logging_on);
+        assert!(!c.is_null(), "fmi2Instantiate({name}) returned NULL");
+        Inst {
+            c,
+            name: name.to_string(),
+        }
+    }
+
+    /// Instantiated, spool at `x_fraction`*e_max, initialized at t = 0 with `stop`.
+    fn ready(name: &str, x_fraction: f64, stop: Option<f64>) -> Inst {
+        let i = Inst::new(name);
+        i.init(x_fraction, stop);
+        i
+    }
+
+    fn init(&self, x_fraction: f64, stop: Option<f64>) {
+        let f = fmu();
+        assert_eq!(self.set_real(&[f.spool], &[x_fraction * f.e_max]), OK);
+        assert_eq!(self.setup(0.0, stop), OK, "fmi2SetupExperiment");
+        // SAFETY: a live component.
+        unsafe {
+            assert_eq!(lib().fmi2EnterInitializationMode(self.c), OK);
+            assert_eq!(lib().fmi2ExitInitializationMode(self.c), OK);
+        }
+    }
+
+    fn setup(&self, start: f64, stop: Option<f64>) -> sys::fmi2Status {
+        // SAFETY: a live component.
+        unsafe {
+            lib().fmi2SetupExperiment(
+                self.c,
+                0,
+                0.0,
+                start,
+                stop.is_some() as sys::fmi2Boolean,
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    fn set_real(&self, vrs: &[u32], values: &[f64]) -> sys::fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: arrays of vrs.len() elements.
+        unsafe { lib().fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    fn get_real(&self, vrs: &[u32]) -> (sys::fmi2Status, Vec<f64>) {
+        let mut values = vec![f64::NAN; vrs.len()];
+        // SAFETY: arrays of vrs.len() elements.
+        let s = unsafe { lib().fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        (s, values)
+    }
+
+    /// All outputs; fails the test unless fmi2GetReal returns fmi2OK.
+    fn outputs(&self) -> Vec<f64> {
+        let (s, v) = self.get_real(&fmu().outputs);
+        assert_eq!(s, OK, "{}: fmi2GetReal of the outputs", self.name);
+        v
+    }
+
+    fn output_bits(&self) -> Vec<u64> {
+        self.outputs().iter().map(|v| v.to_bits()).collect()
+    }
+
+    fn step(&self, t: f64, h: f64) -> sys::fmi2Status {
+        // SAFETY: a live component.
+        unsafe { lib().fmi2DoStep(self.c, t, h, 0) }
+    }
+
+    fn reset(&self) -> sys::fmi2Status {
+        // SAFETY: a live component.
+        unsafe { lib().fmi2Reset(self.c) }
+    }
+
+    fn get_state(&self) -> sys::fmi2FMUstate {
+        let mut s: sys::fmi2FMUstate = null_mut();
+        // SAFETY: a valid slot.
+        assert_eq!(unsafe { lib().fmi2GetFMUstate(self.c, &mut s) }, OK);
+        assert!(!s.is_null());
+        s
+    }
+
+    fn set_state(&self, s: sys::fmi2FMUstate) -> sys::fmi2Status {
+        // SAFETY: the FMU only compares the pointer with its own states.
+        unsafe { lib().fmi2SetFMUstate(self.c, s) }
+    }
+
+    fn free_state(&self, slot: &mut sys::fmi2FMUstate) -> sys::fmi2Status {
+        // SAFETY: a valid slot.
+        unsafe { lib().fmi2FreeFMUstate(self.c, slot) }
+    }
+
+    fn serialize(&self, s: sys::fmi2FMUstate) -> Vec<u8> {
+        let mut size = 0usize;
+        // SAFETY: valid out-pointer and buffer of `size` bytes.
+        unsafe {
+            assert_eq!(lib().fmi2SerializedFMUstateSize(self.c, s, &mut size), OK);
+            assert!(size > 0);
+            let mut buf = vec![0u8; size];
+            assert_eq!(
+                lib().fmi2SerializeFMUstate(self.c, s, buf.as_mut_ptr() as *mut c_char, size),
+                OK
+            );
+            buf
+        }
+    }
+
+    fn deserialize(&self, bytes: &[u8], slot: &mut sys::fmi2FMUstate) -> sys::fmi2Status {
+        // SAFETY: a buffer of bytes.len() bytes and a valid slot.
+        unsafe {
+            lib().fmi2DeSerializeFMUstate(
+                self.c,
+                bytes.as_ptr() as *const c_char,
+                bytes.len(),
+                slot,
+            )
+        }
+    }
+
+    fn last_successful_time(&self) -> (sys::fmi2Status, f64) {
+        let mut t = f64::NAN;
+        // SAFETY: a valid out-pointer.
+        let s = unsafe { lib().fmi2GetRealStatus(self.c, LAST_SUCCESSFUL_TIME, &mut t) };
+        (s, t)
+    }
+
+    /// Runs `n` steps of `h` from `t0`, reversing the spool at step `n/3`; returns the outputs
+    /// after every step, as bits.
+    fn run(&self, t0: f64, h: f64, n: usize) -> Vec<Vec<u64>> {
+        let f = fmu();
+        let mut trace = Vec::with_capacity(n);
+        for k in 0..n {
+            if k == n / 3 {
+                assert_eq!(self.set_real(&[f.spool], &[0.4 * f.e_max]), OK);
+            }
+            let t = t0 + k as f64 * h;
+            assert_eq!(self.step(t, h), OK, "{}: fmi2DoStep({t}, {h})", self.name);
+            trace.push(self.output_bits());
+        }
+        trace
+    }
+
+    fn log_count(&self) -> usize {
+        common::message_count(&self.name)
+    }
+
+    fn log_since(&self, n: usize) -> Vec<Message> {
+        common::messages_since(&self.name, n)
+    }
+}
+
+impl Drop for Inst {
+    fn drop(&mut self) {
+        // SAFETY: the component came from fmi2Instantiate and is freed once.
+        unsafe { lib().fmi2FreeInstance(self.c) }
+    }
+}
+
+/// Asserts that some message logged since `since` has status Error and contains every word.
+fn assert_logged_error(inst: &Inst, since: usize, words: &[&str]) {
+    let log = inst.log_since(since);
+    assert!(
+        log.iter()
+            .any(|m| m.level == log::Level::Error && words.iter().all(|w| m.text.contains(w))),
+        "{}: no error message containing {words:?}; got {log:#?}",
+        inst.name
+    );
+}
+
+/// After an fmi2Error: only gets, state functions, reset and free remain; fmi2Reset brings
+/// back an instance that reruns a reference scenario exactly like a fresh one.
+fn assert_recovers_after_error(inst: &Inst, what: &str) {
+    let f = fmu();
+    // The error state is sticky...
+    assert_eq!(
+        inst.step(0.0, 1e-3),
+        ERROR,
+        "{what}: fmi2DoStep in the error state"
+    );
+    assert_eq!(
+        inst.set_real(&[f.spool], &[0.0]),
+        ERROR,
+        "{what}: fmi2SetReal in the error state"
+    );
+    // ...values may still be read (for debugging)...
+    assert_eq!(
+        inst.get_real(&f.outputs).0,
+        OK,
+        "{what}: fmi2GetReal in the error state"
+    );
+    // ...and fmi2Reset gives a working instance back.
+    assert_eq!(inst.reset(), OK, "{what}: fmi2Reset after the error");
+    inst.init(-0.95, None);
+    let again = inst.run(0.0, 1e-3, 12);
+    assert_eq!(again, reference_run(), "{what}: the run after fmi2Reset");
+}
+
+/// The scenario of [`assert_recovers_after_error`] on a fresh instance.
+fn reference_run() -> Vec<Vec<u64>> {
+    static REFERENCE: OnceLock<Vec<Vec<u64>>> = OnceLock::new();
+    REFERENCE
+        .get_or_init(|| Inst::ready("reference", -0.95, None).run(0.0, 1e-3, 12))
+        .clone()
+}
+
+// -------------------------------------------------------------------------------------------
+// Exports.
+
+macro_rules! exported {
+    ($lib:expr; $($f:ident),* $(,)?) => {
+        vec![$((stringify!($f), $lib.$f.is_ok())),*]
+    };
+}
+
+#[test]
+fn all_34_functions_are_exported() {
+    let l = lib();
+    let symbols = exported!(l;
+        // Common (25)
+        fmi2GetTypesPlatform, fmi2GetVersion, fmi2SetDebugLogging, fmi2Instantiate,
+        fmi2FreeInstance, fmi2SetupExperiment, fmi2EnterInitializationMode,
+        fmi2ExitInitializationMode, fmi2Terminate, fmi2Reset, fmi2GetReal, fmi2GetInteger,
+        fmi2GetBoolean, fmi2GetString, fmi2SetReal, fmi2SetInteger, fmi2SetBoolean,
+        fmi2SetString, fmi2GetFMUstate, fmi2SetFMUstate, fmi2FreeFMUstate,
+        fmi2SerializedFMUstateSize, fmi2SerializeFMUstate, fmi2DeSerializeFMUstate,
+        fmi2GetDirectionalDerivative,
+        // Co-Simulation (9)
+        fmi2SetRealInputDerivatives, fmi2GetRealOutputDerivatives, fmi2DoStep,
+        fmi2CancelStep, fmi2GetStatus, fmi2GetRealStatus, fmi2GetIntegerStatus,
+        fmi2GetBooleanStatus, fmi2GetStringStatus,
+    );
+    assert_eq!(symbols.len(), 34);
+    let missing: Vec<&str> = symbols.iter().filter(|s| !s.1).map(|s| s.0).collect();
+    assert!(missing.is_empty(), "missing exports: {missing:?}");
+    // SAFETY: no arguments; static strings.
+    unsafe {
+        assert_eq!(CStr::from_ptr(l.fmi2GetVersion()).to_str(), Ok("2.0"));
+        assert_eq!(
+            CStr::from_ptr(l.fmi2GetTypesPlatform()).to_str(),
+            Ok("default")
+        );
+    }
+}
+
+#[test]
+fn free_instance_of_null_is_a_no_op() {
+    // SAFETY: NULL is explicitly allowed.
+    unsafe {
+        lib().fmi2FreeInstance(null_mut());
+        lib().fmi2FreeInstance(null_mut());
+    }
+    let i = Inst::ready("after-free-null", -0.95, None);
+    assert_eq!(i.step(0.0, 1e-3), OK);
+}
+
+// -------------------------------------------------------------------------------------------
+// NULL and stray components.
+
+/// Every function that takes a component, called with `c`; valid other arguments.
+fn call_all_with_component(c: sys::fmi2Component) -> Vec<(&'static str, sys::fmi2Status)> {
+    let l = lib();
+    let f = fmu();
+    let vr = [f.spool];
+    let mut real = [0.0f64];
+    let mut int = [0 as sys::fmi2Integer];
+    let mut boolean = [0 as sys::fmi2Boolean];
+    let mut string: [sys::fmi2String; 1] = [c"x".as_ptr()];
+    let order = [1 as sys::fmi2Integer];
+    let category = [c"logCalls".as_ptr()];
+    let mut state: sys::fmi2FMUstate = null_mut();
+    let mut size = 0usize;
+    let mut bytes = [0 as c_char; 16];
+    let mut status = OK;
+    let mut out = Vec::new();
+    // SAFETY: every pointer argument is valid; only the component is under test.
+    unsafe {
+        out.push((
+            "fmi2SetDebugLogging",
+            l.fmi2SetDebugLogging(c, 1, 1, category.as_ptr()),
+        ));
+        out.push((
+            "fmi2SetupExperiment",
+            l.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+        ));
+        out.push((
+            "fmi2EnterInitializationMode",
+            l.fmi2EnterInitializationMode(c),
+        ));
+        out.push((
+            "fmi2ExitInitializationMode",
+            l.fmi2ExitInitializationMode(c),
+        ));
+        out.push(("fmi2Terminate", l.fmi2Terminate(c)));
+        out.push(("fmi2Reset", l.fmi2Reset(c)));
+        out.push((
+            "fmi2GetReal",
+            l.fmi2GetReal(c, vr.as_ptr(), 1, real.as_mut_ptr()),
+        ));
+        out.push((
+            "fmi2GetInteger",
+            l.fmi2GetInteger(c, vr.as_ptr(), 1, int.as_mut_ptr()),
+        ));
+        out.push((
+            "fmi2GetBoolean",
+            l.fmi2GetBoolean(c, vr.as_ptr(), 1, boolean.as_mut_ptr()),
+        ));
+        out.push((
+            "fmi2GetString",
+            l.fmi2GetString(c, vr.as_ptr(), 1, string.as_mut_ptr()),
+        ));
+        out.push((
+            "fmi2SetReal",
+            l.fmi2SetReal(c, vr.as_ptr(), 1, real.as_ptr()),
+        ));
+        out.push((
+            "fmi2SetInteger",
+            l.fmi2SetInteger(c, vr.as_ptr(), 1, int.as_ptr()),
+        ));
+        out.push((
+            "fmi2SetBoolean",
+            l.fmi2SetBoolean(c, vr.as_ptr(), 1, boolean.as_ptr()),
+        ));
+        out.push((
+            "fmi2SetString",
+            l.fmi2SetString(c, vr.as_ptr(), 1, string.as_ptr()),
+        ));
+        out.push(("fmi2GetFMUstate", l.fmi2GetFMUstate(c, &mut state)));
+        out.push(("fmi2SetFMUstate", l.fmi2SetFMUstate(c, state)));
+        out.push(("fmi2FreeFMUstate", l.fmi2FreeFMUstate(c, &mut state)));
+        out.push((
+            "fmi2SerializedFMUstateSize",
+            l.fmi2SerializedFMUstateSize(c, state, &mut size),
+        ));
+        out.push((
+            "fmi2SerializeFMUstate",
+            l.fmi2SerializeFMUstate(c, state, bytes.as_mut_ptr(), bytes.len()),
+        ));
+        out.push((
+            "fmi2DeSerializeFMUstate",
+            l.fmi2DeSerializeFMUstate(c, bytes.as_ptr(), bytes.len(), &mut state),
+        ));
+        out.push((
+            "fmi2GetDirectionalDerivative",
+            l.fmi2GetDirectionalDerivative(
+                c,
+                vr.as_ptr(),
+                1,
+                vr.as_ptr(),
+                1,
+                real.as_ptr(),
+                real.as_mut_ptr(),
+            ),
+        ));
+        out.push((
+            "fmi2SetRealInputDerivatives",
+            l.fmi2SetRealInputDerivatives(c, vr.as_ptr(), 1, order.as_ptr(), real.as_ptr()),
+        ));
+        out.push((
+            "fmi2GetRealOutputDerivatives",
+            l.fmi2GetRealOutputDerivatives(c, vr.as_ptr(), 1, order.as_ptr(), real.as_mut_ptr()),
+        ));
+        out.push(("fmi2DoStep", l.fmi2DoStep(c, 0.0, 1e-3, 0)));
+        out.push(("fmi2CancelStep", l.fmi2CancelStep(c)));
+        out.push((
+            "fmi2GetStatus",
+            l.fmi2GetStatus(c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut status),
+        ));
+        out.push((
+            "fmi2GetRealStatus",
+            l.fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, real.as_mut_ptr()),
+        ));
+        out.push((
+            "fmi2GetIntegerStatus",
+            l.fmi2GetIntegerStatus(c, sys::fmi2StatusKind_fmi2DoStepStatus, int.as_mut_ptr()),
+        ));
+        out.push((
+            "fmi2GetBooleanStatus",
+            l.fmi2GetBooleanStatus(c, sys::fmi2StatusKind_fmi2Terminated, boolean.as_mut_ptr()),
+        ));
+        out.push((
+            "fmi2GetStringStatus",
+            l.fmi2GetStringStatus(
+                c,
+                sys::fmi2StatusKind_fmi2PendingStatus,
+                string.as_mut_ptr(),
+            ),
+        ));
+    }
+    assert_eq!(out.len(), 30, "34 functions minus 4 without a component");
+    assert!(
+        state.is_null(),
+        "no FMU state may come out of a call without an instance"
+    );
+    out
+}
+
+#[test]
+fn null_component_is_an_error_for_every_function() {
+    for (name, status) in call_all_with_component(null_mut()) {
+        assert_eq!(status, ERROR, "{name}(NULL, ...)");
+    }
+}
+
+/// Not required by the standard (a stray pointer is the caller's undefined behaviour), but
+/// the FMU documents a best-effort check: memory that is not an instance is refused.
+#[test]
+fn a_pointer_that_is_not_an_instance_is_refused() {
+    #[repr(C, align(4096))]
+    struct Page([u8; 1 << 16]);
+    let mut zeroed = Box::new(Page([0; 1 << 16]));
+    let base = zeroed.0.as_mut_ptr() as *mut c_void;
+    for (name, status) in call_all_with_component(base) {
+        assert_eq!(status, ERROR, "{name}(zeroed memory, ...)");
+    }
+    // SAFETY: inside the allocation; misaligned for any instance.
+    let misaligned = unsafe { base.byte_add(1) };
+    for (name, status) in call_all_with_component(misaligned) {
+        assert_eq!(status, ERROR, "{name}(misaligned pointer, ...)");
+    }
+    assert!(
+        zeroed.0.iter().all(|&b| b == 0),
+        "the FMU wrote into foreign memory"
+    );
+}
+
+// -------------------------------------------------------------------------------------------
+// fmi2Instantiate.
+
+#[test]
+fn instantiate_refuses_bad_arguments_and_says_why() {
+    let f = fmu();
+    let cb = callbacks();
+
+    // No callbacks: nowhere to report to, but no crash and no instance.
+    // SAFETY: valid strings, NULL callbacks.
+    let c = unsafe {
+        lib().fmi2Instantiate(
+            c"no-callbacks".as_ptr(),
+            CS,
+            f.guid.as_ptr(),
+            f.resources.as_ptr(),
+            null(),
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null(), "fmi2Instantiate with NULL callbacks");
+
+    // NULL, empty and non-UTF-8 names: refused, logged under a placeholder name.
+    let before = common::message_count("?");
+    assert!(instantiate_raw(null(), CS, f.guid.as_ptr(), true).is_null());
+    let log = common::messages_since("?", before);
+    assert!(
+        log.iter().any(|m| m.level == log::Level::Error
+            && m.text.contains("fmi2Instantiate")
+            && m.text.contains("instanceName")),
+        "NULL instanceName: {log:#?}"
+    );
+    let before_empty = common::message_count("");
+    assert!(instantiate_raw(c"".as_ptr(), CS, f.guid.as_ptr(), true).is_null());
+    assert!(
+        common::messages_since("", before_empty)
+            .iter()
+            .any(|m| m.text.contains("fmi2Instantiate") && m.text.contains("instanceName")),
+        "empty instanceName"
+    );
+    let bad_utf8 = CString::new(vec![0xffu8, 0xfe, b'x']).unwrap();
+    assert!(instantiate_raw(bad_utf8.as_ptr(), CS, f.guid.as_ptr(), true).is_null());
+
+    // Each refusal below is logged under the instance name it was given.
+    let refused = |name: &CStr, kind: sys::fmi2Type, guid: *const c_char, words: &[&str]| {
+        let target = name.to_str().unwrap();
+        let before = common::message_count(target);
+        let c = instantiate_raw(name.as_ptr(), kind, guid, false);
+        assert!(c.is_null(), "{target}: fmi2Instantiate must return NULL");
+        let log = common::messages_since(target, before);
+        assert!(
+            log.iter().any(|m| m.level == log::Level::Error
+                && m.text.contains("fmi2Instantiate")
+                && words.iter().all(|w| m.text.contains(w))),
+            "{target}: expected an error message with {words:?}, got {log:#?}"
+        );
+    };
+    refused(c"null-guid", CS, null(), &["GUID"]);
+    refused(
+        c"wrong-guid",
+        CS,
+        c"{00000000-0000-0000-0000-000000000000}".as_ptr(),
+        &["GUID", "{00000000-0000-0000-0000-000000000000}"],
+    );
+    // A GUID full of printf conversions: the logger callback may printf the message, so
+    // the FMU must escape it; the handler prints it back literally (or this crashes).
+    refused(
+        c"printf-guid",
+        CS,
+        c"%s%s%s%n%d%p".as_ptr(),
+        &["%s%s%s%n%d%p"],
+    );
+    refused(c"model-exchange", ME, f.guid.as_ptr(), &["Co-Simulation"]);
+    refused(c"type-7", 7, f.guid.as_ptr(), &["Co-Simulation"]);
+
+    // A NULL logger: refusals are silent, instances work.
+    let quiet = sys::fmi2CallbackFunctions { logger: None, ..cb };
+    // SAFETY: valid strings and callback struct.
+    unsafe {
+        let c = lib().fmi2Instantiate(
+            c"quiet".as_ptr(),
+            ME,
+            f.guid.as_ptr(),
+            f.resources.as_ptr(),
+            &quiet,
+            0,
+            1,
+        );
+        assert!(c.is_null());
+        let c = lib().fmi2Instantiate(
+            c"quiet".as_ptr(),
+            CS,
+            f.guid.as_ptr(),
+            f.resources.as_ptr(),
+            &quiet,
+            0,
+            1,
+        );
+        assert!(!c.is_null(), "a NULL logger is allowed");
+        assert_eq!(lib().fmi2DoStep(c, 0.0, 1e-3, 0), ERROR, "silently refused");
+        assert_eq!(lib().fmi2Reset(c), OK);
+        assert_eq!(lib().fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(lib().fmi2EnterInitializationMode(c), OK);
+        assert_eq!(lib().fmi2ExitInitializationMode(c), OK);
+        assert_eq!(lib().fmi2DoStep(c, 0.0, 1e-3, 0), OK);
+        lib().fmi2FreeInstance(c);
+    }
+
+    // A NULL fmuResourceLocation (this FMU has no resources): either answer, no crash.
+    // SAFETY: valid strings and callbacks; the location is NULL.
+    unsafe {
+        let c = lib().fmi2Instantiate(
+            c"no-resources".as_ptr(),
+            CS,
+            f.guid.as_ptr(),
+            null(),
+            &cb,
+            0,
+            0,
+        );
+        if !c.is_null() {
+            assert_eq!(lib().fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+            lib().fmi2FreeInstance(c);
+        }
+    }
+
+    // Two instances with the same name are two instances.
+    let a = Inst::ready("twin", -0.95, None);
+    let b = Inst::ready("twin", 0.5, None);
+    assert_ne!(a.c, b.c);
+    assert_eq!(a.step(0.0, 1e-3), OK);
+    assert_eq!(b.step(0.0, 1e-3), OK);
+    assert_ne!(a.outputs(), b.outputs());
+}
+
+// -------------------------------------------------------------------------------------------
+// Arrays: NULL pointers, lengths, value references.
+
+type GetSetCall = fn(sys::fmi2Component, *const u32, usize, *mut c_void) -> sys::fmi2Status;
+
+/// The eight get/set functions, each through an untyped value pointer, with one valid
+/// value reference of the right type.
+fn get_set_functions() -> Vec<(&'static str, GetSetCall, u32)> {
+    let f = fmu();
+    // SAFETY (all): forwarded; the tests pass buffers of at least `n` elements or NULL.
+    vec![
+        (
+            "fmi2GetReal",
+            |c, vr, n, v| unsafe { lib().fmi2GetReal(c, vr, n, v as _) },
+            f.spool,
+        ),
+        (
+            "fmi2GetInteger",
+            |c, vr, n, v| unsafe { lib().fmi2GetInteger(c, vr, n, v as _) },
+            f.pistons_vr,
+        ),
+        (
+            "fmi2GetBoolean",
+            |c, vr, n, v| unsafe { lib().fmi2GetBoolean(c, vr, n, v as _) },
+            f.storage_vr,
+        ),
+        (
+            "fmi2GetString",
+            |c, vr, n, v| unsafe { lib().fmi2GetString(c, vr, n, v as _) },
+            0,
+        ),
+        (
+            "fmi2SetReal",
+            |c, vr, n, v| unsafe { lib().fmi2SetReal(c, vr, n, v as _) },
+            f.spool,
+        ),
+        (
+            "fmi2SetInteger",
+            |c, vr, n, v| unsafe { lib().fmi2SetInteger(c, vr, n, v as _) },
+            f.pistons_vr,
+        ),
+        (
+            "fmi2SetBoolean",
+            |c, vr, n, v| unsafe { lib().fmi2SetBoolean(c, vr, n, v as _) },
+            f.storage_vr,
+        ),
+        (
+            "fmi2SetString",
+            |c, vr, n, v| unsafe { lib().fmi2SetString(c, vr, n, v as _) },
+            0,
+        ),
+    ]
+}
+
+/// A value buffer valid for every type: 8 zero bytes per element, or a string pointer.
+#[repr(C)]
+union AnyValue {
+    real: f64,
+    int: i32,
+    string: *const c_char,
+}
+
+#[test]
+fn null_arrays_are_errors_unless_empty() {
+    for (name, call, vr) in get_set_functions() {
+        // In the instantiated state sets are allowed, gets are not; in step-complete both.
+        let i = Inst::ready(&format!("null-{name}"), 0.0, None);
+        assert_eq!(
+            call(i.c, null(), 0, null_mut()),
+            OK,
+            "{name} with n = 0 and NULL arrays"
+        );
+        let vrs = [vr];
+        let mut value = [AnyValue {
+            string: c"".as_ptr(),
+        }];
+        // Pre-fill a plausible value so a set with NULL vr could not succeed by accident.
+        value[0] = match name {
+            "fmi2SetReal" => AnyValue { real: 0.0 },
+            "fmi2SetInteger" => AnyValue { int: 20 },
+            "fmi2SetBoolean" => AnyValue { int: 0 },
+            _ => AnyValue {
+                string: c"".as_ptr(),
+            },
+        };
+        let since = i.log_count();
+        assert_eq!(
+            call(i.c, null(), 1, value.as_mut_ptr() as *mut c_void),
+            ERROR,
+            "{name} with vr = NULL, n = 1"
+        );
+        // The model has no String variable, so for the String functions the value
+        // reference is wrong too: the message need not mention the NULL.
+        let words: &[&str] = if name.ends_with("String") {
+            &[name]
+        } else {
+            &[name, "NULL"]
+        };
+        assert_logged_error(&i, since, words);
+        assert_recovers_after_error(&i, &format!("{name} with vr = NULL"));
+
+        let since = i.log_count();
+        assert_eq!(
+            call(i.c, vrs.as_ptr(), 1, null_mut()),
+            ERROR,
+            "{name} with value = NULL, n = 1"
+        );
+        // The model has no String variable, so for the String functions the value
+        // reference is wrong too: the message need not mention the NULL.
+        let words: &[&str] = if name.ends_with("String") {
+            &[name]
+        } else {
+            &[name, "NULL"]
+        };
+        assert_logged_error(&i, since, words);
+        assert_recovers_after_error(&i, &format!("{name} with value = NULL"));
+        assert_eq!(
+            call(i.c, vrs.as_ptr(), 0, null_mut()),
+            OK,
+            "{name} n = 0, value NULL"
+        );
+        assert_eq!(
+            call(i.c, null(), 0, value.as_mut_ptr() as _),
+            OK,
+            "{name} n = 0, vr NULL"
+        );
+    }
+}
+
+#[test]
+fn other_null_out_pointers_are_errors() {
+    type Case = (&'static str, fn(&Inst) -> sys::fmi2Status);
+    // SAFETY (all): only the pointer named in the case is NULL.
+    let cases: Vec<Case> = vec![
+        ("fmi2SetDebugLogging", |i| unsafe {
+            lib().fmi2SetDebugLogging(i.c, 1, 1, null())
+        }),
+        ("fmi2GetFMUstate", |i| unsafe {
+            lib().fmi2GetFMUstate(i.c, null_mut())
+        }),
+        ("fmi2SerializedFMUstateSize", |i| unsafe {
+            let s = i.get_state();
+            lib().fmi2SerializedFMUstateSize(i.c, s, null_mut())
+        }),
+        ("fmi2SerializeFMUstate", |i| unsafe {
+            let s = i.get_state();
+            lib().fmi2SerializeFMUstate(i.c, s, null_mut(), 64)
+        }),
+        ("fmi2DeSerializeFMUstate", |i| unsafe {
+            let mut s: sys::fmi2FMUstate = null_mut();
+            lib().fmi2DeSerializeFMUstate(i.c, null(), 64, &mut s)
+        }),
+        ("fmi2DeSerializeFMUstate", |i| unsafe {
+            let s = i.get_state();
+            let bytes = i.serialize(s);
+            lib().fmi2DeSerializeFMUstate(i.c, bytes.as_ptr() as _, bytes.len(), null_mut())
+        }),
+        ("fmi2GetRealStatus", |i| unsafe {
+            lib().fmi2GetRealStatus(i.c, LAST_SUCCESSFUL_TIME, null_mut())
+        }),
+        ("fmi2GetBooleanStatus", |i| unsafe {
+            lib().fmi2GetBooleanStatus(i.c, sys::fmi2StatusKind_fmi2Terminated, null_mut())
+        }),
+        ("fmi2GetStatus", |i| unsafe {
+            lib().fmi2GetStatus(i.c, sys::fmi2StatusKind_fmi2DoStepStatus, null_mut())
+        }),
+        ("fmi2GetIntegerStatus", |i| unsafe {
+            lib().fmi2GetIntegerStatus(i.c, sys::fmi2StatusKind_fmi2DoStepStatus, null_mut())
+        }),
+        ("fmi2GetStringStatus", |i| unsafe {
+            lib().fmi2GetStringStatus(i.c, sys::fmi2StatusKind_fmi2PendingStatus, null_mut())
+        }),
+    ];
+    for (k, (name, case)) in cases.iter().enumerate() {
+        let i = Inst::ready(&format!("null-out-{k}"), -0.95, None);
+        assert_eq!(i.step(0.0, 1e-3), OK);
+        let since = i.log_count();
+        assert_eq!(case(&i), ERROR, "{name} with a NULL pointer");
+        assert_logged_error(&i, since, &[name]);
+        assert_recovers_after_error(&i, name);
+    }
+    // fmi2SetDebugLogging with no categories and no array switches all debug categories.
+    let i = Inst::ready("null-categories-empty", -0.95, None);
+    // SAFETY: n = 0.
+    assert_eq!(unsafe { lib().fmi2SetDebugLogging(i.c, 1, 0, null()) }, OK);
+    // fmi2FreeFMUstate with FMUstate itself NULL (not *FMUstate): the standard only says
+    // that a NULL state is ignored; either answer is acceptable, a crash is not.
+    // SAFETY: NULL slot.
+    let s = unsafe { lib().fmi2FreeFMUstate(i.c, null_mut()) };
+    assert!(s == OK || s == ERROR, "fmi2FreeFMUstate(c, NULL) = {s}");
+}
+
+#[test]
+fn implausible_lengths_are_errors() {
+    for (name, call, vr) in get_set_functions() {
+        for n in [HUGE, usize::MAX / 8, usize::MAX] {
+            let i = Inst::ready(&format!("huge-{name}-{n}"), 0.0, None);
+            let vrs = [vr];
+            let mut value = [AnyValue { real: 0.0 }];
+            let since = i.log_count();
+            assert_eq!(
+                call(i.c, vrs.as_ptr(), n, value.as_mut_ptr() as *mut c_void),
+                ERROR,
+                "{name} with n = {n}"
+            );
+            assert_logged_error(&i, since, &[name]);
+            assert_recovers_after_error(&i, &format!("{name} with n = {n}"));
+        }
+    }
+    let i = Inst::ready("huge-others", -0.95, None);
+    let s = i.get_state();
+    let mut small = [0 as c_char; 8];
+    let category = [c"logCalls".as_ptr()];
+    let mut out: sys::fmi2FMUstate = null_mut();
+    // SAFETY: the buffers are tiny; the lengths are garbage that must be refused unread.
+    unsafe {
+        assert_eq!(
+            lib().fmi2SetDebugLogging(i.c, 1, HUGE, category.as_ptr()),
+            ERROR
+        );
+        assert_recovers_after_error(&i, "fmi2SetDebugLogging with a huge n");
+        assert_eq!(
+            lib().fmi2SerializeFMUstate(i.c, s, small.as_mut_ptr(), usize::MAX),
+            ERROR
+        );
+        assert_eq!(
+            lib().fmi2DeSerializeFMUstate(i.c, small.as_ptr(), usize::MAX, &mut out),
+            ERROR
+        );
+    }
+    assert!(out.is_null());
+    assert_recovers_after_error(&i, "fmi2(De)SerializeFMUstate with a huge size");
+}
+
+#[test]
+fn unknown_value_references_are_errors() {
+    let f = fmu();
+    let max_real = *f.all_reals.iter().max().unwrap();
+    type Case = (&'static str, Box<dyn Fn(&Inst) -> sys::fmi2Status>);
+    let cases: Vec<Case> = vec![
+        ("fmi2GetReal", Box::new(|i: &Inst| i.get_real(&[999_999]).0)),
+        (
+            "fmi2GetReal",
+            Box::new(move |i: &Inst| i.get_real(&[f.outputs[0], max_real + 1]).0),
+        ),
+        (
+            "fmi2GetReal",
+            Box::new(|i: &Inst| i.get_real(&[u32::MAX]).0),
+        ),
+        (
+            "fmi2SetReal",
+            Box::new(|i: &Inst| i.set_real(&[999_999], &[0.0])),
+        ),
+        (
+            "fmi2SetReal",
+            Box::new(move |i: &Inst| i.set_real(&[f.spool, 4242], &[0.0, 0.0])),
+        ),
+        (
+            "fmi2GetInteger",
+            Box::new(|i: &Inst| {
+                let mut v = [0; 1];
+                // A Real's value reference is not an Integer's.
+                unsafe { lib().fmi2GetInteger(i.c, [100u32].as_ptr(), 1, v.as_mut_ptr()) }
+            }),
+        ),
+        (
+            "fmi2SetInteger",
+            Box::new(|i: &Inst| unsafe {
+                lib().fmi2SetInteger(i.c, [0u32].as_ptr(), 1, [20].as_ptr())
+            }),
+        ),
+        (
+            "fmi2GetBoolean",
+            Box::new(|i: &Inst| {
+                let mut v = [0; 1];
+                unsafe { lib().fmi2GetBoolean(i.c, [2u32].as_ptr(), 1, v.as_mut_ptr()) }
+            }),
+        ),
+        (
+            "fmi2SetBoolean",
+            Box::new(|i: &Inst| unsafe {
+                lib().fmi2SetBoolean(i.c, [0u32].as_ptr(), 1, [0].as_ptr())
+            }),
+        ),
+        (
+            "fmi2GetString",
+            Box::new(|i: &Inst| {
+                // The model has no String variable at all.
+                let mut v: [sys::fmi2String; 1] = [null()];
+                unsafe { lib().fmi2GetString(i.c, [1u32].as_ptr(), 1, v.as_mut_ptr()) }
+            }),
+        ),
+        (
+            "fmi2SetString",
+            Box::new(|i: &Inst| unsafe {
+                lib().fmi2SetString(i.c, [1u32].as_ptr(), 1, [c"x".as_ptr()].as_ptr())
+            }),
+        ),
+    ];
+    for (k, (name, case)) in cases.iter().enumerate() {
+        let i = Inst::ready(&format!("unknown-vr-{k}"), -0.95, None);
+        assert_eq!(i.step(0.0, 1e-3), OK);
+        let before = i.outputs();
+        let since = i.log_count();
+        assert_eq!(
+            case(&i),
+            ERROR,
+            "case {k}: {name} with an unknown value reference"
+        );
+        assert_logged_error(&i, since, &[name, "value reference"]);
+        assert_eq!(i.outputs(), before, "a refused call changed the outputs");
+        assert_recovers_after_error(&i, name);
+    }
+    // A refused fmi2SetReal sets none of its values (the valid one before the bad one too).
+    let i = Inst::ready("unknown-vr-atomic", -0.95, None);
+    assert_eq!(i.set_real(&[f.spool, 4242], &[0.3 * f.e_max, 0.0]), ERROR);
+    assert_eq!(
+        i.get_real(&[f.spool]).1[0],
+        -0.95 * f.e_max,
+        "partially applied"
+    );
+}
+
+// -------------------------------------------------------------------------------------------
+// fmi2SetDebugLogging.
+
+#[test]
+fn debug_logging_categories_are_checked_and_honoured() {
+    let i = Inst::ready("debug-logging", -0.95, None);
+    let set = |on: bool, categories: &[*const c_char]| {
+        // SAFETY: an array of categories.len() C strings (or NULLs under test).
+        unsafe {
+            lib().fmi2SetDebugLogging(
+                i.c,
+                on as sys::fmi2Boolean,
+                categories.len(),
+                categories.as_ptr(),
+            )
+        }
+    };
+    let bad_utf8 = CString::new(vec![b'l', b'o', b'g', 0xff, 0xfe]).unwrap();
+    let since = i.log_count();
+    assert_eq!(set(true, &[bad_utf8.as_ptr()]), ERROR, "non-UTF-8 category");
+    assert_logged_error(&i, since, &["fmi2SetDebugLogging"]);
+    assert_recovers_after_error(&i, "non-UTF-8 category");
+
+    assert_eq!(
+        set(true, &[c"logCalls".as_ptr(), null()]),
+        ERROR,
+        "NULL category"
+    );
+    assert_recovers_after_error(&i, "NULL category");
+
+    let since = i.log_count();
+    assert_eq!(set(true, &[c"%s%n%s".as_ptr()]), ERROR, "unknown category");
+    assert_logged_error(&i, since, &["fmi2SetDebugLogging", "'%s%n%s'"]);
+    assert_recovers_after_error(&i, "unknown category");
+
+    // loggingOn = fmi2False: a clean run says nothing at all.
+    let quiet = Inst::ready("debug-logging-off", -0.95, None);
+    assert_eq!(quiet.step(0.0, 1e-3), OK);
+    assert_eq!(
+        quiet.log_since(0).len(),
+        0,
+        "loggingOn = false, yet messages"
+    );
+    // loggingOn = fmi2True: the mode changes are reported (logEvents).
+    let chatty = Inst::with_logging("debug-logging-on", true);
+    chatty.init(-0.95, None);
+    let log = chatty.log_since(0);
+    for function in [
+        "fmi2Instantiate",
+        "fmi2EnterInitializationMode",
+        "fmi2ExitInitializationMode",
+    ] {
+        assert!(
+            log.iter()
+                .any(|m| m.level == log::Level::Info && m.text.contains(function)),
+            "loggingOn = true: no event from {function}: {log:#?}"
+        );
+    }
+
+    // A declared debug category switches on what it names: every call is traced.
+    let t = reference_run().len() as f64 * 1e-3;
+    assert_eq!(set(true, &[c"logCalls".as_ptr()]), OK);
+    let since = i.log_count();
+    assert_eq!(i.step(t, 1e-3), OK);
+    let log = i.log_since(since);
+    assert!(
+        log.iter().any(|m| m.text.contains("fmi2DoStep(")),
+        "logCalls on: fmi2DoStep is not traced: {log:#?}"
+    );
+    // ...and off again: nothing more is traced.
+    assert_eq!(set(false, &[]), OK);
+    let since = i.log_count();
+    assert_eq!(i.step(t + 1e-3, 1e-3), OK);
+    assert_eq!(i.log_since(since).len(), 0, "logging off, yet messages");
+}
+
+// -------------------------------------------------------------------------------------------
+// FMU states.
+
+#[test]
+fn freeing_a_state_twice_is_an_error_not_a_crash() {
+    let i = Inst::ready("double-free", -0.95, None);
+    assert_eq!(i.step(0.0, 1e-3), OK);
+    let mut s = i.get_state();
+    let mut copy = s;
+    assert_eq!(i.free_state(&mut s), OK);
+    assert!(s.is_null(), "fmi2FreeFMUstate returns NULL in its argument");
+    // *FMUstate == NULL: ignored.
+    assert_eq!(i.free_state(&mut s), OK, "fmi2FreeFMUstate of a NULL state");
+    let since = i.log_count();
+    assert_eq!(
+        i.free_state(&mut copy),
+        ERROR,
+        "second fmi2FreeFMUstate of the same state"
+    );
+    assert_logged_error(&i, since, &["fmi2FreeFMUstate"]);
+    assert_eq!(i.set_state(copy), ERROR, "fmi2SetFMUstate of a freed state");
+    assert_recovers_after_error(&i, "double fmi2FreeFMUstate");
+}
+
+#[test]
+fn states_of_other_instances_and_stray_pointers_are_refused() {
+    let a = Inst::ready("foreign-a", -0.95, None);
+    let b = Inst::ready("foreign-b", 0.5, None);
+    assert_eq!(a.step(0.0, 1e-3), OK);
+    assert_eq!(b.step(0.0, 1e-3), OK);
+    let sa = a.get_state();
+    let mut on_stack = [0u64; 32];
+    let stack_ptr = on_stack.as_mut_ptr() as sys::fmi2FMUstate;
+    let mut freed = b.get_state();
+    let freed_value = freed;
+    assert_eq!(b.free_state(&mut freed), OK);
+    for (what, s) in [
+        ("a state of another instance", sa),
+        ("a stack address", stack_ptr),
+        ("NULL", null_mut()),
+        ("a freed state", freed_value),
+        ("a small integer", 8usize as sys::fmi2FMUstate),
+    ] {
+        let since = b.log_count();
+        assert_eq!(b.set_state(s), ERROR, "fmi2SetFMUstate with {what}");
+        assert_logged_error(&b, since, &["fmi2SetFMUstate"]);
+        assert_recovers_after_error(&b, &format!("fmi2SetFMUstate with {what}"));
+        let mut size = 0;
+        // SAFETY: the FMU only compares the state pointer.
+        unsafe {
+            assert_eq!(
+                lib().fmi2SerializedFMUstateSize(b.c, s, &mut size),
+                ERROR,
+                "{what}"
+            );
+            let mut buf = [0 as c_char; 4096];
+            assert_eq!(
+                lib().fmi2SerializeFMUstate(b.c, s, buf.as_mut_ptr(), buf.len()),
+                ERROR,
+                "{what}"
+            );
+        }
+        if !s.is_null() {
+            let mut slot = s;
+            assert_eq!(
+                b.free_state(&mut slot),
+                ERROR,
+                "fmi2FreeFMUstate with {what}"
+            );
+            assert_eq!(
+                slot, s,
+                "a refused free must not touch the caller's pointer"
+            );
+            // fmi2GetFMUstate into a slot holding a foreign pointer must not write there.
+            let mut slot = s;
+            // SAFETY: a valid slot.
+            assert_eq!(
+                unsafe { lib().fmi2GetFMUstate(b.c, &mut slot) },
+                ERROR,
+                "{what}"
+            );
+        }
+        assert_eq!(b.reset(), OK);
+        b.init(0.5, None);
+    }
+    assert!(
+        on_stack.iter().all(|&w| w == 0),
+        "the FMU wrote through a stray pointer"
+    );
+    // A's state is still A's, and still works.
+    assert_eq!(a.set_state(sa), OK);
+    assert_eq!(a.step(1e-3, 1e-3), OK);
+}
+
+#[test]
+fn corrupt_serialized_states_are_refused() {
+    let i = Inst::ready("corrupt", -0.95, None);
+    assert_eq!(i.step(0.0, 1e-3), OK);
+    let s = i.get_state();
+    let good = i.serialize(s);
+    let mut rng = Rng::new(0x5eed_0fc0_ffee);
+
+    let refuse = |bytes: &[u8], what: &str| {
+        let mut out: sys::fmi2FMUstate = null_mut();
+        assert_eq!(
+            i.deserialize(bytes, &mut out),
+            ERROR,
+            "fmi2DeSerializeFMUstate of {what}"
+        );
+        assert!(
+            out.is_null(),
+            "{what}: a refused deserialization handed out a state"
+        );
+    };
+    let since = i.log_count();
+    refuse(&[], "an empty buffer");
+    assert_logged_error(&i, since, &["fmi2DeSerializeFMUstate"]);
+    // SAFETY: NULL with size 0 is an empty buffer too.
+    unsafe {
+        let mut out: sys::fmi2FMUstate = null_mut();
+        assert_eq!(
+            lib().fmi2DeSerializeFMUstate(i.c, null(), 0, &mut out),
+            ERROR
+        );
+        assert!(out.is_null());
+    }
+    for n in 0..good.len() {
+        refuse(
+            &good[..n],
+            &format!("the first {n} of {} bytes", good.len()),
+        );
+    }
+    for byte in 0..good.len() {
+        for bit in 0..8 {
+            let mut b = good.clone();
+            b[byte] ^= 1 << bit;
+            refuse(&b, &format!("a flip of bit {bit} of byte {byte}"));
+        }
+    }
+    for k in 0..200 {
+        let n = if k % 2 == 0 {
+            good.len()
+        } else {
+            rng.below(2 * good.len())
+        };
+        let mut b = rng.bytes(n);
+        if k % 3 == 0 && n >= 8 {
+            // Random bytes behind the right magic and header.
+            let keep = rng.below(good.len().min(n));
+            b[..keep].copy_from_slice(&good[..keep]);
+        }
+        refuse(&b, &format!("{n} random bytes (case {k})"));
+    }
+    // The good buffer still works after all that, into a new state and into an existing one.
+    let mut out: sys::fmi2FMUstate = null_mut();
+    assert_eq!(i.deserialize(&good, &mut out), OK);
+    assert!(!out.is_null());
+    let mut existing = out;
+    assert_eq!(i.deserialize(&good, &mut existing), OK);
+    assert_eq!(
+        existing, out,
+        "deserializing into an existing state reuses it"
+    );
+    assert_eq!(i.set_state(out), OK);
+    assert_eq!(i.step(1e-3, 1e-3), OK);
+}
+
+/// Whatever fmi2GetFMUstate returns can be serialized, and deserializing those bytes must
+/// give the same state back: the standard has no provision for an FMU refusing a state it
+/// serialized itself (and the in-memory copy of the same state restores fine).
+fn assert_own_state_round_trips(i: &Inst, what: &str) {
+    let s = i.get_state();
+    let bytes = i.serialize(s);
+    assert_eq!(i.set_state(s), OK, "{what}: the in-memory state restores");
+    let mut copy: sys::fmi2FMUstate = null_mut();
+    let since = i.log_count();
+    let status = i.deserialize(&bytes, &mut copy);
+    assert_eq!(
+        status,
+        OK,
+        "{what}: fmi2DeSerializeFMUstate of bytes fmi2SerializeFMUstate just produced: {:?}",
+        i.log_since(since)
+    );
+    assert_eq!(i.serialize(copy), bytes, "{what}");
+}
+
+/// Case 1: a state saved in the step-complete state right after fmi2ExitInitializationMode,
+/// with a supply pressure at the top of the model's range, round trips; a supply pressure
+/// whose initial carriage pressures (Ps/2) lie beyond that range is refused at
+/// fmi2ExitInitializationMode instead, so no state the FMU hands out can be refused later.
+#[test]
+fn an_initialized_state_with_a_high_supply_pressure_deserializes() {
+    let f = fmu();
+    let ps = f
+        .params
+        .iter()
+        .find(|p| p.start == 1e6 && p.min == Some(0.0))
+        .unwrap()
+        .vr;
+    let i = Inst::new("high-supply-round-trip");
+    assert_eq!(
+        i.set_real(&[ps], &[1.9e9]),
+        OK,
+        "valve.supply_pressure = 1.9e9 Pa"
+    );
+    i.init(-0.95, None);
+    assert_own_state_round_trips(&i, "after fmi2ExitInitializationMode");
+
+    let j = Inst::new("too-high-supply");
+    assert_eq!(
+        j.set_real(&[ps], &[3e9]),
+        OK,
+        "valve.supply_pressure = 3e9 Pa is within min = 0"
+    );
+    assert_eq!(j.setup(0.0, None), OK);
+    let since = j.log_count();
+    // SAFETY: a live component.
+    unsafe {
+        assert_eq!(lib().fmi2EnterInitializationMode(j.c), OK);
+        assert_eq!(
+            lib().fmi2ExitInitializationMode(j.c),
+            ERROR,
+            "initial pressure 1.5e9 Pa"
+        );
+    }
+    assert_logged_error(&j, since, &["fmi2ExitInitializationMode", "initial state"]);
+    assert_own_state_round_trips(&j, "in the error state after a refused initialization");
+}
+
+/// Case 2: a state saved in the error state after fmi2ExitInitializationMode refused the
+/// parameters (fmi2GetFMUstate is allowed there).
+#[test]
+fn a_state_saved_in_the_error_state_deserializes() {
+    let f = fmu();
+    let radius = f.params.iter().find(|p| p.start == 0.0025).unwrap().vr;
+    let i = Inst::new("error-state-round-trip");
+    assert_eq!(
+        i.set_real(&[radius], &[0.0]),
+        OK,
+        "valve.radius = 0 is within min = 0"
+    );
+    assert_eq!(i.setup(0.0, None), OK);
+    // SAFETY: a live component.
+    unsafe {
+        assert_eq!(lib().fmi2EnterInitializationMode(i.c), OK);
+        assert_eq!(
+            lib().fmi2ExitInitializationMode(i.c),
+            ERROR,
+            "invalid parameters"
+        );
+    }
+    assert_own_state_round_trips(&i, "in the error state");
+}
+
+#[test]
+fn a_serialized_state_moves_to_another_instance_bit_for_bit() {
+    let f = fmu();
+    let a = Inst::ready("move-from", -0.95, None);
+    let h = 1e-3;
+    for k in 0..30 {
+        assert_eq!(a.step(k as f64 * h, h), OK);
+    }
+    let sa = a.get_state();
+    let bytes = a.serialize(sa);
+    let t = 29.0 * h + h; // as the FMU accumulated it
+    let expected = a.run(t, h, 45);
+
+    // Into a fresh, never-initialized instance...
+    let b = Inst::new("move-to-fresh");
+    let mut sb: sys::fmi2FMUstate = null_mut();
+    assert_eq!(b.deserialize(&bytes, &mut sb), OK);
+    assert_eq!(b.serialize(sb), bytes, "serialize(deserialize(x)) != x");
+    assert_eq!(b.set_state(sb), OK);
+    assert_eq!(b.last_successful_time(), (OK, t));
+    assert_eq!(
+        b.run(t, h, 45),
+        expected,
+        "the moved state does not reproduce the run"
+    );
+
+    // ...and into one that is somewhere else entirely.
+    let c = Inst::ready("move-to-busy", 0.7, None);
+    assert_eq!(c.set_real(&[f.load_force], &[300.0]), OK);
+    for k in 0..7 {
+        assert_eq!(c.step(k as f64 * 2e-4, 2e-4), OK);
+    }
+    let mut sc: sys::fmi2FMUstate = null_mut();
+    assert_eq!(c.deserialize(&bytes, &mut sc), OK);
+    assert_eq!(c.set_state(sc), OK);
+    assert_eq!(
+        c.run(t, h, 45),
+        expected,
+        "the moved state does not reproduce the run"
+    );
+}
+
+#[test]
+fn get_step_set_round_trip_reproduces_outputs_exactly() {
+    let f = fmu();
+    let i = Inst::ready("round-trip", -0.95, None);
+    let h = 1e-3;
+    for k in 0..20 {
+        assert_eq!(i.step(k as f64 * h, h), OK);
+    }
+    let t = 20.0 * h;
+    let at_t = i.output_bits();
+    let s = i.get_state();
+    let first = i.run(t, h, 50);
+    for attempt in 0..3 {
+        assert_eq!(i.set_state(s), OK);
+        assert_eq!(i.output_bits(), at_t, "outputs right after fmi2SetFMUstate");
+        assert_eq!(
+            i.get_real(&[f.spool]).1[0],
+            -0.95 * f.e_max,
+            "inputs are restored"
+        );
+        assert_eq!(i.run(t, h, 50), first, "restore {attempt}");
+    }
+    // Update the same state in place at a later time, then restore that.
+    let mut slot = s;
+    // SAFETY: a valid slot holding one of this instance's states.
+    assert_eq!(unsafe { lib().fmi2GetFMUstate(i.c, &mut slot) }, OK);
+    assert_eq!(slot, s, "fmi2GetFMUstate into an existing state reuses it");
+    let t2 = t + 50.0 * h;
+    let second = i.run(t2, h, 10);
+    assert_eq!(i.set_state(s), OK);
+    assert_eq!(i.run(t2, h, 10), second);
+
+    // A state survives fmi2Reset and an fmi2Error, and restores the simulation from both.
+    assert_eq!(i.reset(), OK);
+    assert_eq!(i.set_state(s), OK);
+    assert_eq!(i.run(t2, h, 10), second, "restored after fmi2Reset");
+    assert_eq!(i.step(123.0, h), ERROR);
+    assert_eq!(
+        i.set_state(s),
+        OK,
+        "fmi2SetFMUstate is allowed in the error state"
+    );
+    assert_eq!(i.run(t2, h, 10), second, "restored after fmi2Error");
+}
+
+/// Masters accumulate time differently (t += h, k*h, integer nanoseconds as libcosim does):
+/// each is the same communication point within rounding, and the FMU accepts all of them.
+#[test]
+fn communication_points_are_compared_with_a_tolerance() {
+    let i = Inst::ready("master-time", -0.95, None);
+    let h = 1e-3;
+    let mut sum = 0.0;
+    for k in 0..1000u64 {
+        let candidates = [sum, k as f64 * h, (k * 1_000_000) as f64 * 1e-9];
+        let t = candidates[(k % 3) as usize];
+        assert_eq!(i.step(t, h), OK, "step {k}: t = {t} ({candidates:?})");
+        sum += h;
+    }
+    // A genuinely different time is still refused.
+    assert_eq!(
+        i.step(sum + 1e-6, h),
+        ERROR,
+        "a communication point 1 us off"
+    );
+}
+
+/// An FMU state serialized here is deserialized by a second process (this test binary run
+/// again, with other addresses): the bytes hold no pointers, and the run is the same.
+#[test]
+fn a_serialized_state_works_in_another_process() {
+    let dir = std::env::temp_dir().join(format!("ieha-c-abi-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (state_file, out_file) = (dir.join("state.bin"), dir.join("outputs.bin"));
+    let h = 1e-3;
+    let a = Inst::ready("cross-process", -0.95, None);
+    let mut t = 0.0;
+    for _ in 0..25 {
+        assert_eq!(a.step(t, h), OK);
+        t += h;
+    }
+    let s = a.get_state();
+    std::fs::write(&state_file, a.serialize(s)).unwrap();
+    let expected = a.run(t, h, 30);
+
+    let child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "child_process_runs_a_serialized_state",
+            "--nocapture",
+        ])
+        .args(["--test-threads", "1"])
+        .env("IEHA_FMU", common::fmu_path())
+        .env("IEHA_CHILD_STATE", &state_file)
+        .env("IEHA_CHILD_OUT", &out_file)
+        .env("IEHA_CHILD_TIME", t.to_bits().to_string())
+        .output()
+        .expect("cannot run the test binary again");
+    assert!(
+        child.status.success(),
+        "the child process failed:\n{}\n{}",
+        String::from_utf8_lossy(&child.stdout),
+        String::from_utf8_lossy(&child.stderr)
+    );
+    let bytes = std::fs::read(&out_file).expect("the child wrote no outputs");
+    let got: Vec<u64> = bytes
+        .chunks_exact(8)
+        .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    let expected: Vec<u64> = expected.concat();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(
+        got, expected,
+        "the other process did not reproduce the run bit for bit"
+    );
+}
+
+/// The second half of [`a_serialized_state_works_in_another_process`]; does nothing when
+/// run on its own.
+#[test]
+fn child_process_runs_a_serialized_state() {
+    let (Some(state_file), Some(out_file), Some(t)) = (
+        std::env::var_os("IEHA_CHILD_STATE"),
+        std::env::var_os("IEHA_CHILD_OUT"),
+        std::env::var("IEHA_CHILD_TIME").ok(),
+    ) else {
+        return;
+    };
+    let t = f64::from_bits(t.parse().unwrap());
+    let bytes = std::fs::read(state_file).unwrap();
+    let b = Inst::new("cross-process-child");
+    let mut s: sys::fmi2FMUstate = null_mut();
+    assert_eq!(b.deserialize(&bytes, &mut s), OK);
+    assert_eq!(b.set_state(s), OK);
+    let run = b.run(t, 1e-3, 30);
+    let out: Vec<u8> = run.concat().iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(out_file, out).unwrap();
+}
+
+// -------------------------------------------------------------------------------------------
+// Status functions.
+
+#[test]
+fn last_successful_time_is_the_end_of_the_last_good_step() {
+    let i = Inst::ready("last-time", -0.95, None);
+    assert_eq!(i.last_successful_time(), (OK, 0.0), "before any step");
+    let mut t = 0.0;
+    for h in [1e-3, 2.5e-4, 7e-5, 1e-3, 3.3e-3] {
+        assert_eq!(i.step(t, h), OK);
+        t += h;
+        assert_eq!(i.last_successful_time(), (OK, t), "after the step to {t}");
+    }
+    // Other kinds have no Real value; fmi2Terminated is false.
+    let mut v = 0.0;
+    let mut b: sys::fmi2Boolean = 7;
+    // SAFETY: valid out-pointers.
+    unsafe {
+        let s = lib().fmi2GetRealStatus(i.c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut v);
+        assert_eq!(s, DISCARD, "fmi2GetRealStatus(fmi2DoStepStatus)");
+        let s = lib().fmi2GetBooleanStatus(i.c, sys::fmi2StatusKind_fmi2Terminated, &mut b);
+        assert_eq!((s, b), (OK, 0), "fmi2GetBooleanStatus(fmi2Terminated)");
+        assert_eq!(lib().fmi2Terminate(i.c), OK);
+    }
+    assert_eq!(i.last_successful_time(), (OK, t), "after fmi2Terminate");
+    assert_eq!(
+        i.get_real(&fmu().outputs).0,
+        OK,
+        "final values after fmi2Terminate"
+    );
+    assert_eq!(i.step(t, 1e-3), ERROR, "fmi2DoStep after fmi2Terminate");
+    assert_eq!(i.reset(), OK);
+}
+
+/// A step the model cannot complete (the explicit RK4 at a step far beyond its stability
+/// limit) is discarded: fmi2Discard, the FMU keeps its state at the step's start, and the
+/// last successful time says so.
+#[test]
+fn a_failed_step_is_discarded_and_reported() {
+    let f = fmu();
+    let i = Inst::new("discard");
+    // SAFETY: arrays of one element.
+    unsafe {
+        assert_eq!(
+            lib().fmi2SetInteger(i.c, [f.solver_method_vr].as_ptr(), 1, [1].as_ptr()),
+            OK,
+            "solver.method = 1 (RK4)"
+        );
+    }
+    assert_eq!(i.set_real(&[f.solver_step_vr], &[1e-3]), OK);
+    i.init(-0.95, None);
+    let h = 1e-3;
+    let mut t = 0.0;
+    let mut status = OK;
+    let mut before = i.outputs();
+    for _ in 0..200 {
+        before = i.outputs();
+        status = i.step(t, h);
+        if status != OK {
+            break;
+        }
+        t += h;
+    }
+    assert_eq!(
+        status, DISCARD,
+        "RK4 at 1 ms never failed: the test needs another setup"
+    );
+    assert_eq!(i.last_successful_time(), (OK, t));
+    assert_eq!(
+        i.outputs(),
+        before,
+        "a discarded step must leave the state at its start"
+    );
+    let since = i.log_count();
+    let discarded = i.log_since(0);
+    assert!(
+        discarded
+            .iter()
+            .any(|m| m.level == log::Level::Trace && m.text.contains("fmi2DoStep")),
+        "the discard is not logged (fmi2Discard arrives at level Trace): {discarded:#?}"
+    );
+    // SAFETY: a live component.
+    assert_eq!(
+        unsafe { lib().fmi2Terminate(i.c) },
+        OK,
+        "fmi2Terminate after fmi2Discard"
+    );
+    assert_eq!(i.step(t, h), ERROR, "fmi2DoStep after fmi2Terminate");
+    assert_logged_error(&i, since, &["fmi2DoStep"]);
+    assert_eq!(i.reset(), OK);
+}
+
+#[test]
+fn unsupported_functions_are_errors_that_name_themselves() {
+    type Case = (&'static str, fn(sys::fmi2Component) -> sys::fmi2Status);
+    // SAFETY (all): valid arrays of one element.
+    let cases: [Case; 4] = [
+        ("fmi2GetDirectionalDerivative", |c| unsafe {
+            let (vr, dv) = ([10u32], [1.0]);
+            let mut out = [0.0];
+            lib().fmi2GetDirectionalDerivative(
+                c,
+                vr.as_ptr(),
+                1,
+                vr.as_ptr(),
+                1,
+                dv.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        }),
+        ("fmi2SetRealInputDerivatives", |c| unsafe {
+            lib().fmi2SetRealInputDerivatives(c, [1u32].as_ptr(), 1, [1].as_ptr(), [0.0].as_ptr())
+        }),
+        ("fmi2GetRealOutputDerivatives", |c| unsafe {
+            let mut out = [0.0];
+            lib().fmi2GetRealOutputDerivatives(
+                c,
+                [10u32].as_ptr(),
+                1,
+                [1].as_ptr(),
+                out.as_mut_ptr(),
+            )
+        }),
+        ("fmi2CancelStep", |c| unsafe { lib().fmi2CancelStep(c) }),
+    ];
+    for (name, call) in cases {
+        let i = Inst::ready(&format!("unsupported-{name}"), -0.95, None);
+        assert_eq!(i.step(0.0, 1e-3), OK);
+        let since = i.log_count();
+        assert_eq!(call(i.c), ERROR, "{name}");
+        assert_logged_error(&i, since, &[name]);
+        assert_recovers_after_error(&i, name);
+    }
+}
+
+// -------------------------------------------------------------------------------------------
+// Errors of every kind, and the way back.
+
+#[test]
+fn after_any_error_reset_restores_a_working_instance() {
+    let f = fmu();
+    let area_a = f
+        .params
+        .iter()
+        .find(|p| p.start == 0.00047124)
+        .map(|p| p.vr)
+        .unwrap();
+    type Case = (
+        &'static str,
+        &'static str,
+        Box<dyn Fn(&Inst) -> sys::fmi2Status>,
+    );
+    // (what, the function the message must name, the call); the instance has stepped
+    // 5 x 1 ms with stopTime 0.5 s.
+    let t = 5e-3;
+    let cases: Vec<Case> = vec![
+        (
+            "time behind the FMU",
+            "fmi2DoStep",
+            Box::new(move |i: &Inst| i.step(t - 1e-3, 1e-3)),
+        ),
+        (
+            "time ahead of the FMU",
+            "fmi2DoStep",
+            Box::new(move |i: &Inst| i.step(t + 1e-3, 1e-3)),
+        ),
+        (
+            "NaN time",
+            "fmi2DoStep",
+            Box::new(|i: &Inst| i.step(f64::NAN, 1e-3)),
+        ),
+        (
+            "NaN step",
+            "fmi2DoStep",
+            Box::new(move |i: &Inst| i.step(t, f64::NAN)),
+        ),
+        (
+            "infinite step",
+            "fmi2DoStep",
+            Box::new(move |i: &Inst| i.step(t, f64::INFINITY)),
+        ),
+        (
+            "zero step",
+            "fmi2DoStep",
+            Box::new(move |i: &Inst| i.step(t, 0.0)),
+        ),
+        (
+            "negative step",
+            "fmi2DoStep",
+            Box::new(move |i: &Inst| i.step(t, -1e-3)),
+        ),
+        (
+            "a step past stopTime",
+            "fmi2DoStep",
+            Box::new(move |i: &Inst| i.step(t, 1.0)),
+        ),
+        (
+            "NaN input",
+            "fmi2SetReal",
+            Box::new(move |i: &Inst| i.set_real(&[f.spool], &[f64::NAN])),
+        ),
+        (
+            "infinite input",
+            "fmi2SetReal",
+            Box::new(move |i: &Inst| i.set_real(&[f.load_force], &[f64::NEG_INFINITY])),
+        ),
+        (
+            "a fixed parameter after initialization",
+            "fmi2SetReal",
+            Box::new(move |i: &Inst| i.set_real(&[area_a], &[1e-4])),
+        ),
+        (
+            "an output",
+            "fmi2SetReal",
+            Box::new(move |i: &Inst| i.set_real(&[f.outputs[0]], &[0.0])),
+        ),
+        (
+            "an Integer parameter after initialization",
+            "fmi2SetInteger",
+            Box::new(move |i: &Inst| unsafe {
+                lib().fmi2SetInteger(i.c, [f.pistons_vr].as_ptr(), 1, [10].as_ptr())
+            }),
+        ),
+        (
+            "storage.active = true (not implemented)",
+            "fmi2SetBoolean",
+            Box::new(move |i: &Inst| unsafe {
+                lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [1].as_ptr())
+            }),
+        ),
+        (
+            "an fmi2Boolean that is neither 0 nor 1",
+            "fmi2SetBoolean",
+            Box::new(move |i: &Inst| unsafe {
+                lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [2].as_ptr())
+            }),
+        ),
+        (
+            "fmi2SetupExperiment after initialization",
+            "fmi2SetupExperiment",
+            Box::new(|i: &Inst| i.setup(0.0, None)),
+        ),
+        (
+            "fmi2EnterInitializationMode twice",
+            "fmi2EnterInitializationMode",
+            Box::new(|i: &Inst| unsafe { lib().fmi2EnterInitializationMode(i.c) }),
+        ),
+        (
+            "fmi2ExitInitializationMode twice",
+            "fmi2ExitInitializationMode",
+            Box::new(|i: &Inst| unsafe { lib().fmi2ExitInitializationMode(i.c) }),
+        ),
+        (
+            "a terminated instance stepped",
+            "fmi2DoStep",
+            Box::new(move |i: &Inst| unsafe {
+                assert_eq!(lib().fmi2Terminate(i.c), OK);
+                i.step(t, 1e-3)
+            }),
+        ),
+        (
+            "fmi2Terminate twice",
+            "fmi2Terminate",
+            Box::new(|i: &Inst| unsafe {
+                assert_eq!(lib().fmi2Terminate(i.c), OK);
+                lib().fmi2Terminate(i.c)
+            }),
+        ),
+        (
+            "a serialization buffer too small",
+            "fmi2SerializeFMUstate",
+            Box::new(|i: &Inst| unsafe {
+                let s = i.get_state();
+                let mut buf = [0 as c_char; 8];
+                lib().fmi2SerializeFMUstate(i.c, s, buf.as_mut_ptr(), buf.len())
+            }),
+        ),
+        (
+            "garbage to deserialize",
+            "fmi2DeSerializeFMUstate",
+            Box::new(|i: &Inst| {
+                let mut s = null_mut();
+                i.deserialize(b"FMI2STAT garbage", &mut s)
+            }),
+        ),
+        (
+            "fmi2CancelStep without a pending step",
+            "fmi2CancelStep",
+            Box::new(|i: &Inst| unsafe { lib().fmi2CancelStep(i.c) }),
+        ),
+    ];
+    for (what, function, call) in &cases {
+        let i = Inst::new(&format!("error-{what}"));
+        i.init(-0.95, Some(0.5));
+        for k in 0..5 {
+            assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+        }
+        let since = i.log_count();
+        assert_eq!(call(&i), ERROR, "{what}");
+        assert_logged_error(&i, since, &[function]);
+        assert_recovers_after_error(&i, what);
+    }
+
+    // Errors before the step-complete state.
+    let i = Inst::new("error-exit-initialization");
+    let radius = f.params.iter().find(|p| p.start == 0.0025).unwrap().vr;
+    assert_eq!(
+        i.set_real(&[radius], &[0.0]),
+        OK,
+        "valve.radius = 0 is within min = 0"
+    );
+    assert_eq!(i.setup(0.0, None), OK);
+    // SAFETY: a live component.
+    unsafe {
+        assert_eq!(lib().fmi2EnterInitializationMode(i.c), OK);
+        let since = i.log_count();
+        assert_eq!(
+            lib().fmi2ExitInitializationMode(i.c),
+            ERROR,
+            "invalid parameters"
+        );
+        assert_logged_error(&i, since, &["fmi2ExitInitializationMode", "valve.radius"]);
+    }
+    assert_recovers_after_error(&i, "fmi2ExitInitializationMode with invalid parameters");
+
+    type Early = (&'static str, fn(&Inst) -> sys::fmi2Status);
+    // SAFETY (all): a live component.
+    let early: [Early; 6] = [
+        ("fmi2DoStep before initialization", |i| i.step(0.0, 1e-3)),
+        ("fmi2GetReal in the instantiated state", |i| {
+            i.get_real(&[fmu().spool]).0
+        }),
+        ("fmi2Terminate before initialization", |i| unsafe {
+            lib().fmi2Terminate(i.c)
+        }),
+        ("fmi2ExitInitializationMode before entering", |i| unsafe {
+            lib().fmi2ExitInitializationMode(i.c)
+        }),
+        ("fmi2SetupExperiment with NaN start", |i| {
+            i.setup(f64::NAN, None)
+        }),
+        ("fmi2SetupExperiment with stop < start", |i| {
+            i.setup(1.0, Some(0.5))
+        }),
+    ];
+    let i = Inst::new("error-before-initialization");
+    for (what, call) in early {
+        let since = i.log_count();
+        assert_eq!(call(&i), ERROR, "{what}");
+        let function = what.split(' ').next().unwrap();
+        assert_logged_error(&i, since, &[function]);
+        assert_recovers_after_error(&i, what);
+        assert_eq!(i.reset(), OK);
+    }
+}
+
+// -------------------------------------------------------------------------------------------
+// Seeded random call sequences.
+
+/// The FMI 2.0 Co-Simulation states a test can reach (P and X are unreachable: fmi2DoStep
+/// never returns fmi2Pending).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum St {
+    I,
+    N,
+    C,
+    F,
+    T,
+    E,
+}
+
+/// What an FMU state (or the instance) holds that decides what later calls may do.
+#[derive(Clone, Copy, Debug)]
+struct Info {
+    st: St,
+    time: f64,
+    start: f64,
+    stop: Option<f64>,
+}
+
+const FRESH: Info = Info {
+    st: St::I,
+    time: 0.0,
+    start: 0.0,
+    stop: None,
+};
+
+struct Slot {
+    inst: Inst,
+    info: Info,
+    /// This instance's live FMU states and what they hold.
+    states: Vec<(sys::fmi2FMUstate, Info)>,
+}
+
+impl Slot {
+    fn owns(&self, s: sys::fmi2FMUstate) -> Option<usize> {
+        self.states
+            .iter()
+            .position(|(p, _)| *p == s && !s.is_null())
+    }
+}
+
+/// A set or get argument: a value reference and whether the FMU must accept it.
+#[derive(Clone, Copy)]
+enum Verdict {
+    Valid,
+    Invalid,
+    /// Depends on rules this test does not model (e.g. the model's own checks).
+    Either,
+}
+
+/// Probability that the random test picks a deliberately invalid argument for one choice.
+/// Any fmi2Error sends the instance to the error state until fmi2Reset, so a higher rate
+/// would leave few calls in the step-complete state.
+const BAD: f64 = 0.04;
+
+/// The random test's pointer choices for one array argument.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Arrays {
+    Valid,
+    NullVr,
+    NullValue,
+    Huge,
+}
+
+struct Fuzz {
+    rng: Rng,
+    slots: Vec<Slot>,
+    /// Serialized states, any instance's, with what they hold.
+    blobs: Vec<(Vec<u8>, Info)>,
+    /// Pointers of freed states (any instance), to hand back later.
+    freed: Vec<sys::fmi2FMUstate>,
+    generation: usize,
+    calls: usize,
+    ok: usize,
+    by_status: [usize; 5],
+    /// How often each interesting thing succeeded: the sequence must reach them.
+    coverage: std::collections::BTreeMap<&'static str, usize>,
+}
+
+impl Fuzz {
+    fn hit(&mut self, what: &'static str) {
+        *self.coverage.entry(what).or_default() += 1;
+    }
+
+    fn check_status(&mut self, what: &str, s: sys::fmi2Status) {
+        assert!(
+            s <= FATAL,
+            "call {}: {what} returned {s}, not an fmi2Status",
+            self.calls
+        );
+        self.by_status[s as usize] += 1;
+    }
+
+    /// Applies the standard's transitions: any fmi2Error leaves the instance in the error
+    /// state.
+    fn after(&mut self, k: usize, s: sys::fmi2Status) {
+        if s == ERROR {
+            self.slots[k].info.st = St::E;
+        }
+    }
+
+    /// After a call returned fmi2OK: in every state that allows fmi2GetReal, the outputs can
+    /// be read and are finite numbers.
+    fn outputs_are_finite(&mut self, k: usize, what: &str) {
+        let slot = &self.slots[k];
+        if slot.info.st == St::I {
+            return;
+        }
+        let (s, v) = slot.inst.get_real(&fmu().outputs);
+        assert_eq!(
+            s, OK,
+            "call {}: {what} returned fmi2OK, then fmi2GetReal of the outputs failed in state {:?}",
+            self.calls, slot.info.st
+        );
+        assert!(
+            v.iter().all(|x| x.is_finite()),
+            "call {}: outputs not finite after {what}: {v:?}",
+            self.calls
+        );
+    }
+
+    fn expect(&self, what: &str, s: sys::fmi2Status, allowed: &[sys::fmi2Status]) {
+        assert!(
+            allowed.contains(&s),
+            "call {}: {what} returned {s}, expected one of {allowed:?}",
+            self.calls
+        );
+    }
+
+    fn real_value(&mut self, st: St) -> (u32, f64, Verdict) {
+        let f = fmu();
+        let bad = self.rng.chance(BAD);
+        let r = &mut self.rng;
+        let settable_param = matches!(st, St::I | St::N);
+        let in_set_state = matches!(st, St::I | St::N | St::C);
+        if !bad {
+            if settable_param && r.chance(0.4) {
+                let p = *r.pick(&f.params);
+                // Physically sensible values near the start; solver.step stays near its
+                // start (or 1 ms, where RK4 fails) so a step never needs millions of
+                // internal steps.
+                let mut x = p.start * r.range(0.8, 1.25);
+                if p.vr == f.solver_step_vr && r.chance(0.5) {
+                    x = 1e-3;
+                }
+                if let Some(max) = p.max {
+                    x = x.min(max);
+                }
+                return (p.vr, x, Verdict::Valid);
+            }
+            let (vr, x) = if r.chance(0.5) {
+                (f.spool, r.range(-1.2, 1.2) * f.e_max)
+            } else {
+                (f.load_force, r.range(-500.0, 500.0))
+            };
+            let v = if in_set_state {
+                Verdict::Valid
+            } else {
+                Verdict::Invalid
+            };
+            return (vr, x, v);
+        }
+        match r.below(5) {
+            0 => {
+                // A parameter: invalid after initialization (all are fixed).
+                let p = *r.pick(&f.params);
+                let v = if settable_param {
+                    Verdict::Valid
+                } else {
+                    Verdict::Invalid
+                };
+                (p.vr, p.start, v)
+            }
+            1 => (*r.pick(&f.outputs), 0.0, Verdict::Invalid),
+            2 => (r.next_u64() as u32 | 0x1000, 0.0, Verdict::Invalid),
+            3 => {
+                let vr = if r.chance(0.5) {
+                    f.spool
+                } else {
+                    r.pick(&f.params).vr
+                };
+                let x = *r.pick(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
+                (vr, x, Verdict::Invalid)
+            }
+            _ => {
+                // Below a declared min = 0.
+                let candidates: Vec<Param> = f
+                    .params
+                    .iter()
+                    .copied()
+                    .filter(|p| p.min == Some(0.0))
+                    .collect();
+                let p = *r.pick(&candidates);
+                (p.vr, -r.range(1e-9, 1.0), Verdict::Invalid)
+            }
+        }
+    }
+
+    fn arrays(&mut self) -> Arrays {
+        if !self.rng.chance(BAD) {
+            return Arrays::Valid;
+        }
+        *self
+            .rng
+            .pick(&[Arrays::NullVr, Arrays::NullValue, Arrays::Huge])
+    }
+
+    /// The status a get/set must return given the verdicts of its values (`None`: both
+    /// fmi2OK and fmi2Error are acceptable).
+    fn verdict(
+        arrays: Arrays,
+        n: usize,
+        state_allows: bool,
+        verdicts: &[Verdict],
+    ) -> Option<sys::fmi2Status> {
+        if !state_allows {
+            return Some(ERROR);
+        }
+        if n == 0 && arrays != Arrays::Huge {
+            return Some(OK);
+        }
+        if arrays != Arrays::Valid {
+            return Some(ERROR);
+        }
+        if verdicts.iter().any(|v| matches!(v, Verdict::Invalid)) {
+            return Some(ERROR);
+        }
+        if verdicts.iter().all(|v| matches!(v, Verdict::Valid)) {
+            return Some(OK);
+        }
+        None
+    }
+
+    fn set_real(&mut self, k: usize) {
+        let st = self.slots[k].info.st;
+        let n = self.rng.below(4);
+        let mut vrs = Vec::new();
+        let mut values = Vec::new();
+        let mut verdicts = Vec::new();
+        for _ in 0..n {
+            let (vr, x, v) = self.real_value(st);
+            vrs.push(vr);
+            values.push(x);
+            verdicts.push(v);
+        }
+        let arrays = self.arrays();
+        let c = self.slots[k].inst.c;
+        let (vp, xp, len) = match arrays {
+            Arrays::Valid => (vrs.as_ptr(), values.as_ptr(), n),
+            Arrays::NullVr => (null(), values.as_ptr(), n.max(1)),
+            Arrays::NullValue => (vrs.as_ptr(), null(), n.max(1)),
+            Arrays::Huge => (vrs.as_ptr(), values.as_ptr(), HUGE),
+        };
+        // SAFETY: valid arrays of `n` elements, or NULL / a garbage length under test.
+        let s = unsafe { lib().fmi2SetReal(c, vp, len, xp) };
+        self.check_status("fmi2SetReal", s);
+        let n = if arrays == Arrays::Valid { n } else { len };
+        let allows = matches!(st, St::I | St::N | St::C);
+        if let Some(e) = Self::verdict(arrays, n, allows, &verdicts) {
+            self.expect(
+                &format!("fmi2SetReal({vrs:?}, {values:?}) [{arrays:?}] in {st:?}"),
+                s,
+                &[e],
+            );
+        } else {
+            self.expect("fmi2SetReal", s, &[OK, ERROR]);
+        }
+        self.after(k, s);
+    }
+
+    fn get_real(&mut self, k: usize) {
+        let f = fmu();
+        let st = self.slots[k].info.st;
+        let n = self.rng.below(5);
+        let mut vrs = Vec::new();
+        let mut verdicts = Vec::new();
+        for _ in 0..n {
+            let bad = self.rng.chance(BAD);
+            match if bad { 9 } else { self.rng.below(9) } {
+                0..=5 => {
+                    vrs.push(*self.rng.pick(&f.outputs));
+                    verdicts.push(Verdict::Valid);
+                }
+                6..=8 => {
+                    // Inputs and parameters: in initialization mode the standard only
+                    // promises outputs.
+                    vrs.push(*self.rng.pick(&f.all_reals));
+                    verdicts.push(if st == St::N {
+                        Verdict::Either
+                    } else {
+                        Verdict::Valid
+                    });
+                }
+                _ => {
+                    vrs.push(self.rng.next_u64() as u32 | 0x1000);
+                    verdicts.push(Verdict::Invalid);
+                }
+            }
+        }
+        let arrays = self.arrays();
+        let mut values = vec![f64::NAN; n];
+        let c = self.slots[k].inst.c;
+        let (vp, xp, len) = match arrays {
+            Arrays::Valid => (vrs.as_ptr(), values.as_mut_ptr(), n),
+            Arrays::NullVr => (null(), values.as_mut_ptr(), n.max(1)),
+            Arrays::NullValue => (vrs.as_ptr(), null_mut(), n.max(1)),
+            Arrays::Huge => (vrs.as_ptr(), values.as_mut_ptr(), HUGE),
+        };
+        // SAFETY: as in set_real.
+        let s = unsafe { lib().fmi2GetReal(c, vp, len, xp) };
+        self.check_status("fmi2GetReal", s);
+        let n = if arrays == Arrays::Valid { n } else { len };
+        let allows = st != St::I;
+        match Self::verdict(arrays, n, allows, &verdicts) {
+            Some(e) => self.expect(
+                &format!("fmi2GetReal({vrs:?}) [{arrays:?}] in {st:?}"),
+                s,
+                &[e],
+            ),
+            None => self.expect("fmi2GetReal", s, &[OK, ERROR]),
+        }
+        if s == OK && arrays == Arrays::Valid {
+            assert!(
+                values.iter().all(|v| v.is_finite()),
+                "call {}: fmi2GetReal({vrs:?}) = {values:?}",
+                self.calls
+            );
+        }
+        self.after(k, s);
+    }
+
+    fn integer_or_boolean(&mut self, k: usize, only_set: bool) {
+        let f = fmu();
+        let st = self.slots[k].info.st;
+        let bad = self.rng.chance(BAD);
+        let integer = self.rng.chance(0.6);
+        // Both Integer variables are fixed parameters: setting them after initialization is
+        // an error, so a valid sequence rarely tries.
+        let setting = (only_set || self.rng.chance(0.5)) && (bad || !(integer && st == St::C));
+        let (vr, value, verdict) = match (integer, bad) {
+            (true, false) => match self.rng.below(6) {
+                0..=3 => (f.pistons_vr, 5 + self.rng.below(36) as i32, Verdict::Valid),
+                4 => (f.solver_method_vr, 0, Verdict::Valid),
+                _ => (f.solver_method_vr, 1, Verdict::Valid),
+            },
+            (true, true) => match self.rng.below(2) {
+                0 => (
+                    *self.rng.pick(&[f.pistons_vr, f.solver_method_vr]),
+                    *self.rng.pick(&[0, -3, 1001, 2, i32::MIN]),
+                    Verdict::Either,
+                ),
+                _ => (self.rng.next_u64() as u32 | 0x1000, 1, Verdict::Invalid),
+            },
+            (false, false) => (f.storage_vr, 0, Verdict::Valid),
+            (false, true) => match self.rng.below(3) {
+                0 => (f.storage_vr, 1, Verdict::Invalid),
+                1 => (f.storage_vr, *self.rng.pick(&[2, -1, 255]), Verdict::Either),
+                _ => (self.rng.next_u64() as u32 | 0x1000, 0, Verdict::Invalid),
+            },
+        };
+        // pump.pistons = 0, -3 and solver.method = 2, -1 are below/above the declared
+        // min/max (1..1000, 0..1); 1001 too. Those are invalid by the description.
+        let verdict = match (integer, vr == f.pistons_vr, value) {
+            (true, true, v) if !(1..=1000).contains(&v) => Verdict::Invalid,
+            (true, false, v) if vr == f.solver_method_vr && !(0..=1).contains(&v) => {
+                Verdict::Invalid
+            }
+            _ => verdict,
+        };
+        let arrays = self.arrays();
+        let c = self.slots[k].inst.c;
+        let vrs = [vr];
+        let mut values = [value];
+        let (vp, len) = match arrays {
+            Arrays::NullVr => (null(), 1),
+            Arrays::Huge => (vrs.as_ptr(), HUGE),
+            _ => (vrs.as_ptr(), 1),
+        };
+        let null_value = arrays == Arrays::NullValue;
+        // SAFETY: arrays of one element, or NULL / garbage length under test.
+        let s = unsafe {
+            match (setting, integer) {
+                (true, true) => lib().fmi2SetInteger(
+                    c,
+                    vp,
+                    len,
+                    if null_value { null() } else { values.as_ptr() },
+                ),
+                (true, false) => lib().fmi2SetBoolean(
+                    c,
+                    vp,
+                    len,
+                    if null_value { null() } else { values.as_ptr() },
+                ),
+                (false, true) => lib().fmi2GetInteger(
+                    c,
+                    vp,
+                    len,
+                    if null_value {
+                        null_mut()
+                    } else {
+                        values.as_mut_ptr()
+                    },
+                ),
+                (false, false) => lib().fmi2GetBoolean(
+                    c,
+                    vp,
+                    len,
+                    if null_value {
+                        null_mut()
+                    } else {
+                        values.as_mut_ptr()
+                    },
+                ),
+            }
+        };
+        let what = format!(
+            "fmi2{}{}(vr {vr}, {value}) [{arrays:?}] in {st:?}",
+            if setting { "Set" } else { "Get" },
+            if integer { "Integer" } else { "Boolean" }
+        );
+        self.check_status(&what, s);
+        let (allows, verdict) = if setting {
+            // Both Integer variables are fixed parameters; storage.active is an input.
+            let allows = if integer {
+                matches!(st, St::I | St::N)
+            } else {
+                matches!(st, St::I | St::N | St::C)
+            };
+            (allows, verdict)
+        } else {
+            let valid_vr = !matches!(verdict, Verdict::Invalid)
+                || (integer && (vr == f.pistons_vr || vr == f.solver_method_vr))
+                || (!integer && vr == f.storage_vr);
+            let v = if !valid_vr {
+                Verdict::Invalid
+            } else if st == St::N {
+                Verdict::Either
+            } else {
+                Verdict::Valid
+            };
+            (st != St::I, v)
+        };
+        match Self::verdict(arrays, len, allows, &[verdict]) {
+            Some(e) => self.expect(&what, s, &[e]),
+            None => self.expect(&what, s, &[OK, ERROR]),
+        }
+        self.after(k, s);
+    }
+
+    fn do_step(&mut self, k: usize) {
+        let Info { st, time, stop, .. } = self.slots[k].info;
+        let r = &mut self.rng;
+        let (h, h_valid) = match if r.chance(BAD) { r.below(3) } else { 3 } {
+            0 => (0.0, false),
+            1 => (-r.range(1e-6, 1e-2), false),
+            2 => (
+                *r.pick(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]),
+                false,
+            ),
+            _ => (r.range(1e-5, 2e-3), true),
+        };
+        let (t, t_valid) = match if r.chance(BAD) {
+            r.below(3)
+        } else {
+            3 + r.below(5)
+        } {
+            0 => (time + 1e-3 + r.unit(), false),
+            1 => (time - 1e-3 - r.unit(), false),
+            2 => (f64::NAN, false),
+            // A master that accumulates time differently: within the tolerance.
+            3 => (time * (1.0 + 1e-12) + 1e-15, true),
+            _ => (time, true),
+        };
+        let c = self.slots[k].inst.c;
+        // SAFETY: a live component.
+        let s = unsafe { lib().fmi2DoStep(c, t, h, r.below(2) as sys::fmi2Boolean) };
+        let what = format!("fmi2DoStep({t}, {h}) at FMU time {time}, stop {stop:?}, in {st:?}");
+        self.check_status(&what, s);
+        if st != St::C || !h_valid || !t_valid {
+            self.expect(&what, s, &[ERROR]);
+        } else {
+            match stop {
+                Some(stop) if t + h > stop + 1e-6 => self.expect(&what, s, &[ERROR]),
+                Some(stop) if t + h > stop => self.expect(&what, s, &[OK, DISCARD, ERROR]),
+                _ => self.expect(&what, s, &[OK, DISCARD]),
+            }
+        }
+        if st == St::C && s == OK {
+            self.hit("fmi2DoStep OK");
+        }
+        match s {
+            OK => self.slots[k].info.time = t + h,
+            DISCARD => {
+                self.hit("fmi2DoStep discarded");
+                self.slots[k].info.st = St::F;
+            }
+            _ => self.after(k, s),
+        }
+    }
+
+    /// A state pointer to hand to the FMU: one of this instance's, another's, a freed one,
+    /// NULL or garbage.
+    fn some_state(&mut self, k: usize) -> sys::fmi2FMUstate {
+        let r = &mut self.rng;
+        let own = &self.slots[k].states;
+        match if r.chance(4.0 * BAD) {
+            6 + r.below(4)
+        } else {
+            0
+        } {
+            0 if !own.is_empty() => own[r.below(own.len())].0,
+            6 => {
+                let other = &self.slots[r.below(self.slots.len())].states;
+                if other.is_empty() {
+                    null_mut()
+                } else {
+                    other[r.below(other.len())].0
+                }
+            }
+            7 if !self.freed.is_empty() => self.freed[r.below(self.freed.len())],
+            8 => null_mut(),
+            _ => (r.next_u64() & !7) as usize as sys::fmi2FMUstate,
+        }
+    }
+
+    fn state_call(&mut self, k: usize) {
+        let st = self.slots[k].info.st;
+        let c = self.slots[k].inst.c;
+        match self.rng.below(6) {
+            0 => {
+                // fmi2GetFMUstate: into a new state, an existing one, or a foreign slot.
+                let mut slot = if self.rng.chance(0.7) || self.slots[k].states.is_empty() {
+                    null_mut()
+                } else {
+                    self.some_state(k)
+                };
+                let original = slot;
+                // SAFETY: a valid slot.
+                let s = unsafe { lib().fmi2GetFMUstate(c, &mut slot) };
+                let what = format!("fmi2GetFMUstate(*slot = {original:?}) in {st:?}");
+                self.check_status(&what, s);
+                let info = self.slots[k].info;
+                if original.is_null() {
+                    self.expect(&what, s, &[OK]);
+                    assert!(!slot.is_null());
+                    assert!(
+                        self.slots[k].owns(slot).is_none(),
+                        "fmi2GetFMUstate handed out a live state twice"
+                    );
+                    self.slots[k].states.push((slot, info));
+                    self.freed.retain(|&p| p != slot);
+                } else if let Some(j) = self.slots[k].owns(original) {
+                    self.expect(&what, s, &[OK]);
+                    assert_eq!(slot, original);
+                    self.slots[k].states[j].1 = info;
+                } else {
+                    self.expect(&what, s, &[ERROR]);
+                    assert_eq!(slot, original, "a refused fmi2GetFMUstate wrote the slot");
+                }
+                self.after(k, s);
+            }
+            1 => {
+                let state = self.some_state(k);
+                // SAFETY: the FMU only compares the pointer.
+                let s = unsafe { lib().fmi2SetFMUstate(c, state) };
+                let what = format!("fmi2SetFMUstate({state:?}) in {st:?}");
+                self.check_status(&what, s);
+                match self.slots[k].owns(state) {
+                    Some(j) => {
+                        self.expect(&what, s, &[OK]);
+                        self.slots[k].info = self.slots[k].states[j].1;
+                        self.hit("fmi2SetFMUstate OK");
+                    }
+                    None => {
+                        self.expect(&what, s, &[ERROR]);
+                        self.after(k, s);
+                    }
+                }
+            }
+            2 => {
+                let mut slot = if self.rng.chance(0.1) {
+                    null_mut()
+                } else {
+                    self.some_state(k)
+                };
+                let original = slot;
+                // SAFETY: a valid slot.
+                let s = unsafe { lib().fmi2FreeFMUstate(c, &mut slot) };
+                let what = format!("fmi2FreeFMUstate(*slot = {original:?}) in {st:?}");
+                self.check_status(&what, s);
+                if original.is_null() {
+                    self.expect(&what, s, &[OK]);
+                } else if let Some(j) = self.slots[k].owns(original) {
+                    self.expect(&what, s, &[OK]);
+                    assert!(slot.is_null());
+                    self.slots[k].states.remove(j);
+                    self.freed.push(original);
+                } else {
+                    self.expect(&what, s, &[ERROR]);
+                    self.after(k, s);
+                }
+            }
+            3 => {
+                // Serialize, sometimes into too small a buffer.
+                let state = self.some_state(k);
+                let mut size = 0usize;
+                // SAFETY: valid out-pointer.
+                let s = unsafe { lib().fmi2SerializedFMUstateSize(c, state, &mut size) };
+                let what = format!("fmi2SerializedFMUstateSize({state:?}) in {st:?}");
+                self.check_status(&what, s);
+                let Some(j) = self.slots[k].owns(state) else {
+                    self.expect(&what, s, &[ERROR]);
+                    self.after(k, s);
+                    return;
+                };
+                self.expect(&what, s, &[OK]);
+                let short = self.rng.chance(0.1);
+                let len = if short { self.rng.below(size) } else { size };
+                let mut buf = vec![0u8; len];
+                // SAFETY: a buffer of `len` bytes.
+                let s = unsafe {
+                    lib().fmi2SerializeFMUstate(c, state, buf.as_mut_ptr() as *mut c_char, len)
+                };
+                self.check_status("fmi2SerializeFMUstate", s);
+                if short {
+                    self.expect("fmi2SerializeFMUstate into a short buffer", s, &[ERROR]);
+                    self.after(k, s);
+                } else {
+                    self.expect("fmi2SerializeFMUstate", s, &[OK]);
+                    self.hit("fmi2SerializeFMUstate OK");
+                    let info = self.slots[k].states[j].1;
+                    if self.blobs.len() < 64 {
+                        self.blobs.push((buf, info));
+                    } else {
+                        let at = self.rng.below(64);
+                        self.blobs[at] = (buf, info);
+                    }
+                }
+            }
+            _ => {
+                // Deserialize a good, damaged or random buffer.
+                let (bytes, info, good) = if !self.blobs.is_empty() && self.rng.chance(0.7) {
+                    let (b, info) = self.blobs[self.rng.below(self.blobs.len())].clone();
+                    let mut b = b;
+                    let good = match self.rng.below(4) {
+                        0 => {
+                            let n = self.rng.below(b.len());
+                            b.truncate(n);
+                            false
+                        }
+                        1 => {
+                            let i = self.rng.below(b.len());
+                            b[i] ^= 1 << self.rng.below(8);
+                            false
+                        }
+                        _ => true,
+                    };
+                    (b, info, good)
+                } else {
+                    let n = self.rng.below(600);
+                    (self.rng.bytes(n), FRESH, false)
+                };
+                let mut slot = if self.rng.chance(0.85) {
+                    null_mut()
+                } else {
+                    self.some_state(k)
+                };
+                let original = slot;
+                // SAFETY: a buffer of bytes.len() bytes and a valid slot.
+                let s = unsafe {
+                    lib().fmi2DeSerializeFMUstate(c, bytes.as_ptr() as _, bytes.len(), &mut slot)
+                };
+                let what = format!(
+                    "fmi2DeSerializeFMUstate({} bytes, good: {good}, *slot = {original:?}) in {st:?}",
+                    bytes.len()
+                );
+                self.check_status(&what, s);
+                let owned = self.slots[k].owns(original);
+                if !good || (!original.is_null() && owned.is_none()) {
+                    self.expect(&what, s, &[ERROR]);
+                    assert_eq!(slot, original, "a refused deserialization wrote the slot");
+                    self.after(k, s);
+                } else {
+                    self.expect(&what, s, &[OK]);
+                    self.hit("fmi2DeSerializeFMUstate OK");
+                    match owned {
+                        Some(j) => self.slots[k].states[j].1 = info,
+                        None => {
+                            assert!(!slot.is_null());
+                            self.slots[k].states.push((slot, info));
+                            self.freed.retain(|&p| p != slot);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn life_cycle(&mut self, k: usize) {
+        let Info { st, .. } = self.slots[k].info;
+        let c = self.slots[k].inst.c;
+        // Out of order calls are errors; in the step-complete state they are rarer.
+        let op = if st == St::C && !self.rng.chance(4.0 * BAD) {
+            *self.rng.pick(&[5, 6, 6, 6, 6])
+        } else {
+            self.rng.below(7)
+        };
+        match op {
+            0 => {
+                // SAFETY: a live component.
+                let s = unsafe { lib().fmi2Reset(c) };
+                self.check_status("fmi2Reset", s);
+                self.expect(&format!("fmi2Reset in {st:?}"), s, &[OK]);
+                self.slots[k].info = FRESH;
+            }
+            1 => {
+                let start = *self.rng.pick(&[0.0, 0.0, 0.5, 3.25]);
+                let (stop, valid) = match self.rng.below(6) {
+                    0..=2 => (None, true),
+                    3 | 4 => (Some(start + self.rng.range(0.005, 0.05)), true),
+                    _ => (Some(start - 0.1), false),
+                };
+                let s = self.slots[k].inst.setup(start, stop);
+                let what = format!("fmi2SetupExperiment({start}, {stop:?}) in {st:?}");
+                self.check_status(&what, s);
+                if st == St::I && valid {
+                    self.expect(&what, s, &[OK]);
+                    let info = &mut self.slots[k].info;
+                    (info.start, info.time, info.stop) = (start, start, stop);
+                } else {
+                    self.expect(&what, s, &[ERROR]);
+                    self.after(k, s);
+                }
+            }
+            2 => {
+                // SAFETY: a live component.
+                let s = unsafe { lib().fmi2EnterInitializationMode(c) };
+                self.check_status("fmi2EnterInitializationMode", s);
+                let what = format!("fmi2EnterInitializationMode in {st:?}");
+                if st == St::I {
+                    self.expect(&what, s, &[OK]);
+                    self.slots[k].info.st = St::N;
+                } else {
+                    self.expect(&what, s, &[ERROR]);
+                    self.after(k, s);
+                }
+            }
+            3 | 4 => {
+                // SAFETY: a live component.
+                let s = unsafe { lib().fmi2ExitInitializationMode(c) };
+                let what = format!("fmi2ExitInitializationMode in {st:?}");
+                self.check_status(&what, s);
+                if st == St::N {
+                    // Random parameters may be inconsistent: then it is an error.
+                    self.expect(&what, s, &[OK, ERROR]);
+                    self.hit(if s == OK {
+                        "fmi2ExitInitializationMode OK"
+                    } else {
+                        "fmi2ExitInitializationMode refused"
+                    });
+                    if s == OK {
+                        let info = &mut self.slots[k].info;
+                        (info.st, info.time) = (St::C, info.start);
+                    }
+                } else {
+                    self.expect(&what, s, &[ERROR]);
+                }
+                self.after(k, s);
+            }
+            5 => {
+                // SAFETY: a live component.
+                let s = unsafe { lib().fmi2Terminate(c) };
+                let what = format!("fmi2Terminate in {st:?}");
+                self.check_status(&what, s);
+                if matches!(st, St::C | St::F) {
+                    self.expect(&what, s, &[OK]);
+                    self.slots[k].info.st = St::T;
+                } else {
+                    self.expect(&what, s, &[ERROR]);
+                    self.after(k, s);
+                }
+            }
+            _ => {
+                let kind = self.rng.below(5) as sys::fmi2StatusKind;
+                let mut t = f64::NAN;
+                // SAFETY: a valid out-pointer.
+                let s = unsafe { lib().fmi2GetRealStatus(c, kind, &mut t) };
+                let what = format!("fmi2GetRealStatus({kind}) in {st:?}");
+                self.check_status(&what, s);
+                if !matches!(st, St::C | St::F | St::T) {
+                    self.expect(&what, s, &[ERROR]);
+                } else if kind == LAST_SUCCESSFUL_TIME {
+                    self.expect(&what, s, &[OK]);
+                    let time = self.slots[k].info.time;
+                    assert!(
+                        (t - time).abs() <= 1e-9 * time.abs().max(1.0),
+                        "call {}: last successful time {t}, FMU time {time}",
+                        self.calls
+                    );
+                } else {
+                    self.expect(&what, s, &[DISCARD]);
+                }
+                self.after(k, s);
+            }
+        }
+    }
+
+    fn debug_logging(&mut self, k: usize) {
+        let c = self.slots[k].inst.c;
+        let bad = CString::new(vec![0xc3u8, 0x28]).unwrap();
+        let choices: [*const c_char; 5] = [
+            c"logEvents".as_ptr(),
+            c"logStatusDiscard".as_ptr(),
+            c"logNothing".as_ptr(),
+            bad.as_ptr(),
+            null(),
+        ];
+        let n = self.rng.below(3);
+        let cats: Vec<*const c_char> = (0..n)
+            .map(|_| {
+                let from = if self.rng.chance(0.7) {
+                    &choices[..2]
+                } else {
+                    &choices[..]
+                };
+                *self.rng.pick(from)
+            })
+            .collect();
+        let valid = cats.iter().all(|&p| p == choices[0] || p == choices[1]);
+        let on = self.rng.chance(0.5) as sys::fmi2Boolean;
+        // SAFETY: an array of n C strings or NULLs.
+        let s = unsafe { lib().fmi2SetDebugLogging(c, on, n, cats.as_ptr()) };
+        self.check_status("fmi2SetDebugLogging", s);
+        self.expect("fmi2SetDebugLogging", s, &[if valid { OK } else { ERROR }]);
+        self.after(k, s);
+    }
+
+    fn null_component(&mut self) {
+        let calls = call_all_with_component(null_mut());
+        let (name, s) = calls[self.rng.below(calls.len())];
+        self.check_status(name, s);
+        self.expect(&format!("{name}(NULL)"), s, &[ERROR]);
+    }
+
+    fn reinstantiate(&mut self, k: usize) {
+        self.generation += 1;
+        let name = format!("fuzz-{k}-{}", self.generation);
+        let old = std::mem::replace(
+            &mut self.slots[k],
+            Slot {
+                inst: Inst::new(&name),
+                info: FRESH,
+                states: Vec::new(),
+            },
+        );
+        // fmi2FreeInstance releases the old instance's states too.
+        self.freed.extend(old.states.iter().map(|s| s.0));
+        drop(old);
+    }
+
+    /// An instance that can no longer step is brought back through the whole life cycle,
+    /// every call a checked random call: fmi2Reset, random sets, fmi2SetupExperiment,
+    /// fmi2EnterInitializationMode, random sets, fmi2ExitInitializationMode.
+    fn guided_init(&mut self, k: usize) {
+        let st = self.slots[k].info.st;
+        let c = self.slots[k].inst.c;
+        self.calls += 1;
+        // SAFETY: a live component.
+        let s = unsafe { lib().fmi2Reset(c) };
+        self.check_status("fmi2Reset", s);
+        self.expect(&format!("fmi2Reset in {st:?}"), s, &[OK]);
+        self.slots[k].info = FRESH;
+        let phases: [&dyn Fn(&mut Fuzz); 3] = [
+            &|z: &mut Fuzz| {
+                let st = z.slots[k].info.st;
+                let s = z.slots[k].inst.setup(0.0, None);
+                z.check_status("fmi2SetupExperiment", s);
+                z.expect(
+                    &format!("fmi2SetupExperiment in {st:?}"),
+                    s,
+                    &[if st == St::I { OK } else { ERROR }],
+                );
+                z.after(k, s);
+            },
+            &|z: &mut Fuzz| {
+                let st = z.slots[k].info.st;
+                // SAFETY: a live component.
+                let s = unsafe { lib().fmi2EnterInitializationMode(z.slots[k].inst.c) };
+                z.check_status("fmi2EnterInitializationMode", s);
+                z.expect(
+                    &format!("fmi2EnterInitializationMode in {st:?}"),
+                    s,
+                    &[if st == St::I { OK } else { ERROR }],
+                );
+                if s == OK {
+                    z.slots[k].info.st = St::N;
+                }
+                z.after(k, s);
+            },
+            &|z: &mut Fuzz| {
+                let st = z.slots[k].info.st;
+                // SAFETY: a live component.
+                let s = unsafe { lib().fmi2ExitInitializationMode(z.slots[k].inst.c) };
+                z.check_status("fmi2ExitInitializationMode", s);
+                let what = format!("fmi2ExitInitializationMode in {st:?}");
+                if st == St::N {
+                    z.expect(&what, s, &[OK, ERROR]);
+                    z.hit(if s == OK {
+                        "fmi2ExitInitializationMode OK"
+                    } else {
+                        "fmi2ExitInitializationMode refused"
+                    });
+                } else {
+                    z.expect(&what, s, &[ERROR]);
+                }
+                if s == OK {
+                    let info = &mut z.slots[k].info;
+                    (info.st, info.time) = (St::C, info.start);
+                }
+                z.after(k, s);
+            },
+        ];
+        for (p, phase) in phases.iter().enumerate() {
+            if p != 2 {
+                // Random sets before the next phase (in I, then in N).
+                for _ in 0..self.rng.below(4) {
+                    self.calls += 1;
+                    if self.rng.chance(0.7) {
+                        self.set_real(k);
+                    } else {
+                        self.integer_or_boolean(k, true);
+                    }
+                }
+            }
+            self.calls += 1;
+            phase(self);
+        }
+        if self.slots[k].info.st == St::C {
+            self.outputs_are_finite(k, "fmi2ExitInitializationMode");
+        }
+    }
+
+    fn one_call(&mut self) {
+        self.calls += 1;
+        let k = self.rng.below(self.slots.len());
+        let before = self.by_status;
+        let what = match self.rng.below(100) {
+            0..=14 => {
+                self.set_real(k);
+                "fmi2SetReal"
+            }
+            15..=26 => {
+                self.get_real(k);
+                "fmi2GetReal"
+            }
+            27..=34 => {
+                self.integer_or_boolean(k, false);
+                "fmi2Set/GetInteger/Boolean"
+            }
+            35..=59 => {
+                self.do_step(k);
+                "fmi2DoStep"
+            }
+            60..=74 => {
+                self.state_call(k);
+                "an FMU state function"
+            }
+            75..=95 => {
+                self.life_cycle(k);
+                "a life-cycle or status function"
+            }
+            96..=97 => {
+                self.debug_logging(k);
+                "fmi2SetDebugLogging"
+            }
+            98 => {
+                self.null_component();
+                return;
+            }
+            _ => {
+                self.reinstantiate(k);
+                return;
+            }
+        };
+        if self.by_status[OK as usize] > before[OK as usize] {
+            self.ok += 1;
+            self.outputs_are_finite(k, what);
+        }
+    }
+}
+
+#[test]
+fn random_call_sequences_never_crash_or_lie() {
+    const CALLS: usize = 20_000;
+    let mut fuzz = Fuzz {
+        rng: Rng::new(0x1e4a_2013_f1a9),
+        slots: (0..3)
+            .map(|k| Slot {
+                inst: Inst::new(&format!("fuzz-{k}-0")),
+                info: FRESH,
+                states: Vec::new(),
+            })
+            .collect(),
+        blobs: Vec::new(),
+        freed: Vec::new(),
+        generation: 0,
+        calls: 0,
+        ok: 0,
+        by_status: [0; 5],
+        coverage: Default::default(),
+    };
+    // Bias towards the step-complete state, where the interesting calls are allowed: an
+    // instance that cannot step any more is taken through its life cycle again now and then.
+    while fuzz.calls < CALLS {
+        let k = fuzz.rng.below(fuzz.slots.len());
+        let stuck = matches!(fuzz.slots[k].info.st, St::I | St::E | St::T | St::F);
+        if stuck && fuzz.rng.chance(0.3) {
+            fuzz.guided_init(k);
+        } else {
+            fuzz.one_call();
+        }
+    }
+    let stepped = fuzz.by_status;
+    eprintln!(
+        "random calls: {} (fmi2OK {}, fmi2Discard {}, fmi2Error {}), {} live FMU states, {} blobs",
+        fuzz.calls,
+        stepped[0],
+        stepped[2],
+        stepped[3],
+        fuzz.slots.iter().map(|s| s.states.len()).sum::<usize>(),
+        fuzz.blobs.len()
+    );
+    eprintln!("coverage: {:?}", fuzz.coverage);
+    assert!(fuzz.calls >= CALLS);
+    for (what, at_least) in [
+        ("fmi2DoStep OK", 500),
+        ("fmi2DoStep discarded", 1),
+        ("fmi2SetFMUstate OK", 100),
+        ("fmi2SerializeFMUstate OK", 50),
+        ("fmi2DeSerializeFMUstate OK", 50),
+        ("fmi2ExitInitializationMode OK", 20),
+    ] {
+        let got = fuzz.coverage.get(what).copied().unwrap_or(0);
+        assert!(
+            got >= at_least,
+            "the sequence reached {what} only {got} times"
+        );
+    }
+    // The sequence must have exercised both sides.
+    assert!(
+        stepped[OK as usize] > CALLS / 5,
+        "too few fmi2OK: {stepped:?}"
+    );
+    assert!(
+        stepped[ERROR as usize] > CALLS / 10,
+        "too few fmi2Error: {stepped:?}"
+    );
+    assert_eq!(stepped[1], 0, "fmi2Warning was never expected");
+    assert_eq!(stepped[4], 0, "fmi2Fatal");
+}

@@ -1,0 +1,98 @@
+"""Fixtures of the Python test suite of the IEHA FMU (pytest + fmpy).
+
+The FMU under test is $IEHA_FMU, by default /work/main/target/fmu/ieha.fmu (built by
+`cargo xtask fmu`).
+
+  fmu_path           path of the .fmu (fails with "run cargo xtask fmu first" if it is absent)
+  fmu_dir            the FMU extracted once per session
+  model_description  fmpy's ModelDescription of the packaged modelDescription.xml
+  variables          name -> fmpy ScalarVariable
+  vr                 name -> value reference (names are unique; value references only per type:
+                     spool.position, pump.pistons and storage.active all have 1)
+  defaults           parameter name -> start value declared in the packaged XML
+  make_slave         factory of ieha_support.Slave (FMU2Slave + a logger recording
+                     (status, category, message) per instance); frees its slaves after the test
+  make_module_slave  the same, freed after the module (for runs shared by several tests)
+"""
+
+import os
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+
+from ieha_support import SlaveFactory
+
+DEFAULT_FMU = "/work/main/target/fmu/ieha.fmu"
+
+
+def fmu_file():
+    return Path(os.environ.get("IEHA_FMU", DEFAULT_FMU))
+
+
+def missing_fmu_message(path):
+    return (
+        f"the FMU {path} does not exist: run cargo xtask fmu first "
+        "(from /work/main), or point IEHA_FMU at an ieha.fmu"
+    )
+
+
+def pytest_sessionstart(session):
+    # One clear message instead of an error per test.
+    path = fmu_file()
+    if not path.is_file():
+        pytest.exit(missing_fmu_message(path), returncode=pytest.ExitCode.TESTS_FAILED)
+
+
+@pytest.fixture(scope="session")
+def fmu_path():
+    path = fmu_file()
+    if not path.is_file():
+        pytest.fail(missing_fmu_message(path), pytrace=False)
+    return path
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(fmu_path, tmp_path_factory):
+    return Path(extract(str(fmu_path), str(tmp_path_factory.mktemp("ieha_fmu"))))
+
+
+@pytest.fixture(scope="session")
+def model_description(fmu_dir):
+    return read_model_description(str(fmu_dir))
+
+
+@pytest.fixture(scope="session")
+def variables(model_description):
+    return {v.name: v for v in model_description.modelVariables}
+
+
+@pytest.fixture(scope="session")
+def vr(variables):
+    return {name: v.valueReference for name, v in variables.items()}
+
+
+@pytest.fixture
+def make_slave(fmu_dir, model_description):
+    factory = SlaveFactory(fmu_dir, model_description)
+    yield factory
+    factory.close()
+
+
+@pytest.fixture(scope="module")
+def make_module_slave(fmu_dir, model_description):
+    factory = SlaveFactory(fmu_dir, model_description)
+    yield factory
+    factory.close()
+
+
+@pytest.fixture(scope="session")
+def defaults(model_description):
+    """Start value of every parameter, as the packaged modelDescription.xml declares it."""
+    out = {}
+    for v in model_description.modelVariables:
+        if v.causality == "parameter":
+            out[v.name] = int(v.start) if v.type == "Integer" else float(v.start)
+    return out
+
+

@@ -1,0 +1,231 @@
+"""The packaged FMU as a file and at instantiation: schema validity, ModelStructure, capability
+flags, GUID.
+
+fmpy's validate_fmu only reads the XML (fmi2-notes.md): it catches neither a wrong GUID nor a
+missing binary, so the GUID checks instantiate the FMU.
+"""
+
+import hashlib
+import pathlib
+import re
+import zipfile
+from ctypes import byref
+
+import pytest
+from fmpy.fmi2 import fmi2CoSimulation, fmi2False, fmi2ModelExchange
+from fmpy.validation import validate_fmu
+from lxml import etree
+
+from ieha_support import ERROR, OK
+
+SOURCE_XML = pathlib.Path(__file__).resolve().parents[2] / "modelDescription" / "modelDescription.xml"
+
+
+@pytest.fixture(scope="module")
+def packaged_xml(fmu_path):
+    with zipfile.ZipFile(fmu_path) as z:
+        return etree.fromstring(z.read("modelDescription.xml"))
+
+
+def test_validate_fmu_finds_no_problem(fmu_path):
+    problems = validate_fmu(str(fmu_path))
+    assert problems == [], "validate_fmu: " + "\n".join(problems)
+
+
+def test_archive_holds_the_description_and_the_linux64_binary(fmu_path, model_description):
+    with zipfile.ZipFile(fmu_path) as z:
+        names = set(z.namelist())
+    assert "modelDescription.xml" in names
+    assert f"binaries/linux64/{model_description.coSimulation.modelIdentifier}.so" in names
+
+
+def test_co_simulation_only(model_description):
+    assert model_description.fmiVersion == "2.0"
+    assert model_description.coSimulation is not None
+    assert model_description.modelExchange is None
+    assert model_description.coSimulation.modelIdentifier == "ieha"
+
+
+def test_every_output_is_in_model_structure_outputs(model_description):
+    md = model_description
+    index = {id(v): i + 1 for i, v in enumerate(md.modelVariables)}  # 1-based, as in the XML
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    listed = [u.variable for u in md.outputs]
+    assert outputs, "the model has no outputs"
+    assert len(listed) == len({id(v) for v in listed}), "an output is listed twice"
+    assert {v.name for v in listed} == {v.name for v in outputs}
+    # Listed in the order of ModelVariables, as the standard's "ordered list" asks.
+    assert [index[id(v)] for v in listed] == sorted(index[id(v)] for v in listed)
+    # Co-Simulation: every output with initial="calculated" (or "approx") is an initial unknown.
+    calculated = {v.name for v in outputs if v.initial in ("calculated", "approx")}
+    assert calculated <= {u.variable.name for u in md.initialUnknowns}
+
+
+def test_declared_variable_names_the_brief_relies_on(variables):
+    expected = {
+        "spool.position": ("input", "Real"),
+        "load.force": ("input", "Real"),
+        "storage.active": ("input", "Boolean"),
+        "rod.position": ("output", "Real"),
+        "rod.velocity": ("output", "Real"),
+        "rod.force": ("output", "Real"),
+        "carriage.eccentricity": ("output", "Real"),
+        "carriage.velocity": ("output", "Real"),
+        "carriage.p_a": ("output", "Real"),
+        "carriage.p_b": ("output", "Real"),
+        "pump.flow": ("output", "Real"),
+        "cylinder.p_a": ("output", "Real"),
+        "cylinder.p_b": ("output", "Real"),
+        "distributor.position": ("output", "Real"),
+        "pump.pistons": ("parameter", "Integer"),
+        "solver.method": ("parameter", "Integer"),
+        "solver.step": ("parameter", "Real"),
+        "load.mass": ("parameter", "Real"),
+    }
+    for name, (causality, type_) in expected.items():
+        assert name in variables, name
+        assert (variables[name].causality, variables[name].type) == (causality, type_), name
+    params = [v for v in variables.values() if v.causality == "parameter"]
+    assert all(v.variability == "fixed" for v in params), "all parameters are fixed"
+
+
+@pytest.mark.parametrize(
+    "flag, value",
+    [
+        ("canHandleVariableCommunicationStepSize", "true"),
+        ("canGetAndSetFMUstate", "true"),
+        ("canSerializeFMUstate", "true"),
+        ("needsExecutionTool", "false"),
+        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+    ],
+)
+def test_capability_flags(packaged_xml, model_description, flag, value):
+    cs = packaged_xml.find("CoSimulation")
+    # Declared explicitly (the XSD default of every flag is false, so "true" must be written).
+    assert cs.get(flag) == value, f"{flag}={cs.get(flag)!r}"
+    assert getattr(model_description.coSimulation, flag) is (value == "true")
+
+
+def test_outputs_have_no_direct_feedthrough(make_slave, vr, model_description):
+    """Outputs declare dependencies="": no output depends directly on an input, so setting the
+    inputs between steps must not change any output before the next fmi2DoStep."""
+    outputs = [u.variable.name for u in model_description.outputs]
+    assert all(u.dependencies == [] for u in model_description.outputs)
+    s = make_slave()
+    s.initialize({"spool.position": -4e-4})
+    for i in range(20):
+        assert s.do_step(i * 1e-4, 1e-4) == OK
+    before = s.get_reals(outputs)
+    assert s.set_value("spool.position", 3e-4) == OK
+    assert s.set_value("load.force", 50.0) == OK
+    assert s.set_value("storage.active", False) == OK
+    assert s.get_reals(outputs) == before
+
+
+def _perturbed(v):
+    if v.type == "Integer":
+        return int(v.start) + 1 if v.max is None or int(v.start) + 1 <= int(v.max) else int(v.start) - 1
+    start = float(v.start)
+    return 1.1 * start if start != 0.0 else 0.01
+
+
+def test_initial_unknowns_depend_on_what_they_declare(make_slave, model_description):
+    """In initialization mode, changing one parameter or input changes exactly the initial
+    unknowns whose dependencies list it (dependencies="" : none). Parameters that change a
+    value they are not declared for mean a missing dependency."""
+    md = model_description
+    unknowns = [u.variable.name for u in md.initialUnknowns]
+    declared = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
+    knobs = [
+        v
+        for v in md.modelVariables
+        if v.causality in ("parameter", "input") and v.type in ("Real", "Integer")
+    ]
+    s = make_slave()
+    s.initialize()  # just to be sure a plain initialization works
+    problems = []
+    baseline = None
+    for v in [None] + knobs:
+        assert s.call("fmi2Reset") == OK
+        s.fmu.setupExperiment(startTime=0.0)
+        s.fmu.enterInitializationMode()
+        if v is not None:
+            assert s.set_value(v.name, _perturbed(v)) == OK, s.log_text()
+        values = dict(zip(unknowns, s.get_reals(unknowns)))
+        if v is None:
+            baseline = values
+            continue
+        changed = {n for n in unknowns if values[n] != baseline[n]}
+        expected = {n for n in unknowns if v.name in declared[n]}
+        if changed != expected:
+            problems.append(f"{v.name}: changes {sorted(changed)}, declared for {sorted(expected)}")
+    assert not problems, "\n".join(problems)
+    assert not s.errors(), s.log_text()
+
+
+def test_declared_initial_values_follow_from_the_parameters(make_slave):
+    """rod.position starts at cylinder.initial_position; with the carriage centred on a
+    symmetric underlapped spool, P->A and A->T are equal orifices, so each carriage chamber
+    sits at half the supply pressure; nothing moves and no flow is delivered at E = 0."""
+    s = make_slave()
+    s.fmu.setupExperiment(startTime=0.0)
+    s.fmu.enterInitializationMode()
+    assert s.set_value("cylinder.initial_position", 0.1) == OK
+    assert s.set_value("valve.supply_pressure", 2.0e6) == OK
+    names = ["rod.position", "carriage.p_a", "carriage.p_b", "carriage.eccentricity", "pump.flow",
+             "rod.velocity", "distributor.position"]
+    y, pa, pb, e, q, v, d = s.get_reals(names)
+    assert y == pytest.approx(0.1, rel=1e-12)
+    assert pa == pytest.approx(1.0e6, rel=1e-12)
+    assert pb == pytest.approx(1.0e6, rel=1e-12)
+    assert (e, q, v, d) == (0.0, 0.0, 0.0, 0.0)
+
+
+def test_guid_is_accepted(make_slave, model_description):
+    assert re.fullmatch(r"\{[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}\}",
+                        model_description.guid)
+    s = make_slave(logging_on=True)
+    assert s.fmu.component is not None
+    assert not s.errors(), s.log_text()
+    s.initialize()
+    assert s.do_step(0.0, 1e-3) == OK
+
+
+@pytest.mark.skipif(not SOURCE_XML.is_file(), reason="modelDescription source not available")
+def test_guid_is_the_content_hash_of_the_source_description(model_description):
+    """build.rs derives the GUID from the source modelDescription.xml (SHA-256, first 16 bytes
+    in GUID form): a mismatch means the FMU is stale (run cargo xtask fmu) or the GUID random."""
+    text = SOURCE_XML.read_text(encoding="utf-8").replace("\r\n", "\n")
+    h = hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
+    guid = "{%s-%s-%s-%s-%s}" % (h[0:8], h[8:12], h[12:16], h[16:20], h[20:32])
+    assert model_description.guid == guid, "the FMU is not built from the current modelDescription.xml"
+
+
+def test_wrong_guid_makes_instantiate_fail_with_a_logged_error(make_slave, model_description):
+    wrong = "{00000000-1111-2222-3333-444444444444}"
+    assert wrong != model_description.guid
+    s = make_slave("wrong_guid", guid=wrong, instantiate=False)
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        s.fmu.instantiate(callbacks=s.callbacks, loggingOn=False)
+    assert s.fmu.component is None
+    errors = s.errors()
+    assert errors, "fmi2Instantiate refused the GUID without logging why"
+    msg = errors[-1].message
+    assert "fmi2Instantiate" in msg and wrong in msg, msg
+    assert errors[-1].category == "logStatusError"
+    assert errors[-1].instance == "wrong_guid"
+
+
+def test_model_exchange_is_refused_with_a_logged_error(make_slave, model_description, fmu_dir):
+    s = make_slave("me", instantiate=False)
+    f = s.fmu
+    resources = (pathlib.Path(fmu_dir) / "resources").as_uri().encode()
+    for kind, refused in ((fmi2ModelExchange, True), (fmi2CoSimulation, False)):
+        component = f.fmi2Instantiate(b"me", kind, model_description.guid.encode(), resources,
+                                      byref(s.callbacks), fmi2False, fmi2False)
+        assert (component is None) == refused, kind
+        if component is not None:
+            f.fmi2FreeInstance(component)
+    errors = s.errors()
+    assert len(errors) == 1 and "Co-Simulation" in errors[0].message, s.log_text()
+    assert errors[0].status == ERROR
