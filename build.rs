@@ -21,44 +21,29 @@ fn main() {
     println!("cargo:rerun-if-changed={SOURCE}");
     println!("cargo:rerun-if-changed=build.rs");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
-    let text = std::fs::read_to_string(SOURCE)
-        .unwrap_or_else(|e| fail(&format!("cannot read {SOURCE}: {e}")));
+    let text = std::fs::read_to_string(SOURCE).unwrap_or_else(|e| fail(&format!("cannot read {SOURCE}: {e}")));
     let text = text.replace("\r\n", "\n");
     let md: ModelDescription = quick_xml::de::from_str(&text)
         .unwrap_or_else(|e| fail(&format!("{SOURCE} is not a valid model description: {e}")));
     if let Err(problems) = check(&md) {
-        fail(&format!(
-            "{SOURCE} is inconsistent:\n  - {}",
-            problems.join("\n  - ")
-        ));
+        fail(&format!("{SOURCE} is inconsistent:\n  - {}", problems.join("\n  - ")));
     }
 
     let guid = guid_of(&text);
     let version = std::env::var("CARGO_PKG_VERSION").expect("CARGO_PKG_VERSION");
     if !text.contains("guid=\"@GUID@\"") {
-        fail(
-            "the fmiModelDescription element must carry guid=\"@GUID@\": build.rs fills in the content hash",
-        );
+        fail("the fmiModelDescription element must carry guid=\"@GUID@\": build.rs fills in the content hash");
     }
     let resolved = text.replace("@GUID@", &guid).replace("@VERSION@", &version);
     write(&out_dir.join("modelDescription.xml"), &resolved);
     write(&out_dir.join("model_description.rs"), &generate(&md, &guid));
     write(&out_dir.join("variables.md"), &variables_markdown(&md));
-    write(
-        &out_dir.join("index.html"),
-        &documentation_html(&md, &guid, &version),
-    );
+    write(&out_dir.join("index.html"), &documentation_html(&md, &guid, &version));
     // Lets a cdylib export exactly the FMI functions and nothing else.
     let exports = out_dir.join("exports.map");
-    write(
-        &exports,
-        "{\n  global: fmi2*;\n  local: callback_log; *;\n};\n",
-    );
+    write(&exports, "{\n  global: fmi2*;\n  local: callback_log; *;\n};\n");
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
-        println!(
-            "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
-            exports.display()
-        );
+        println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", exports.display());
     }
 }
 
@@ -68,22 +53,14 @@ fn fail(message: &str) -> ! {
 }
 
 fn write(path: &Path, content: &str) {
-    std::fs::write(path, content)
-        .unwrap_or_else(|e| fail(&format!("cannot write {}: {e}", path.display())));
+    std::fs::write(path, content).unwrap_or_else(|e| fail(&format!("cannot write {}: {e}", path.display())));
 }
 
 /// `{8-4-4-4-12}` hex digits of the SHA-256 of the source text.
 fn guid_of(text: &str) -> String {
     let d = Sha256::digest(text.as_bytes());
     let h: String = d.iter().take(16).map(|b| format!("{b:02x}")).collect();
-    format!(
-        "{{{}-{}-{}-{}-{}}}",
-        &h[0..8],
-        &h[8..12],
-        &h[12..16],
-        &h[16..20],
-        &h[20..32]
-    )
+    format!("{{{}-{}-{}-{}-{}}}", &h[0..8], &h[8..12], &h[12..16], &h[16..20], &h[20..32])
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -274,15 +251,10 @@ impl ScalarVariable {
                 self.name
             ));
         }
-        let mut found = all
-            .into_iter()
-            .filter_map(|(k, t)| t.as_ref().map(|t| (k, t)));
+        let mut found = all.into_iter().filter_map(|(k, t)| t.as_ref().map(|t| (k, t)));
         match (found.next(), found.next()) {
             (Some(one), None) => Ok(one),
-            _ => Err(format!(
-                "{}: exactly one of Real, Integer, Boolean, String is required",
-                self.name
-            )),
+            _ => Err(format!("{}: exactly one of Real, Integer, Boolean, String is required", self.name)),
         }
     }
 
@@ -300,11 +272,7 @@ impl ScalarVariable {
 }
 
 fn types_by_name(md: &ModelDescription) -> BTreeMap<&str, &SimpleType> {
-    md.type_definitions
-        .types
-        .iter()
-        .map(|t| (t.name.as_str(), t))
-        .collect()
+    md.type_definitions.types.iter().map(|t| (t.name.as_str(), t)).collect()
 }
 
 fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
@@ -313,30 +281,16 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
         problems.push(format!("fmiVersion must be 2.0, found {}", md.fmi_version));
     }
     let identifier = &md.co_simulation.model_identifier;
-    if identifier.is_empty()
-        || !identifier
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_')
-    {
-        problems.push(format!(
-            "modelIdentifier '{identifier}' must be a C identifier"
-        ));
+    if identifier.is_empty() || !identifier.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        problems.push(format!("modelIdentifier '{identifier}' must be a C identifier"));
     }
     let types = types_by_name(md);
-    let units: BTreeSet<&str> = md
-        .unit_definitions
-        .units
-        .iter()
-        .map(|u| u.name.as_str())
-        .collect();
+    let units: BTreeSet<&str> = md.unit_definitions.units.iter().map(|u| u.name.as_str()).collect();
     for t in &md.type_definitions.types {
         if let Some(u) = t.real.as_ref().and_then(|r| r.unit.as_deref())
             && !units.contains(u)
         {
-            problems.push(format!(
-                "type {}: unit {u} is not in UnitDefinitions",
-                t.name
-            ));
+            problems.push(format!("type {}: unit {u} is not in UnitDefinitions", t.name));
         }
     }
     let mut categories = BTreeSet::new();
@@ -372,10 +326,7 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             part.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
                 && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
         }) {
-            problems.push(format!(
-                "{}: not a structured name (a.b.c of identifiers)",
-                v.name
-            ));
+            problems.push(format!("{}: not a structured name (a.b.c of identifiers)", v.name));
         }
         if v.description.as_deref().unwrap_or("").is_empty() {
             problems.push(format!("{}: every variable needs a description", v.name));
@@ -383,27 +334,19 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
         if let Some(t) = typed.declared_type.as_deref()
             && !types.contains_key(t)
         {
-            problems.push(format!(
-                "{}: declaredType {t} is not in TypeDefinitions",
-                v.name
-            ));
+            problems.push(format!("{}: declaredType {t} is not in TypeDefinitions", v.name));
         }
         if let Some(u) = typed.unit.as_deref()
             && !units.contains(u)
         {
             problems.push(format!("{}: unit {u} is not in UnitDefinitions", v.name));
         }
-        let needs_start =
-            v.causality == "input" || matches!(v.initial(), Some("exact") | Some("approx"));
+        let needs_start = v.causality == "input" || matches!(v.initial(), Some("exact") | Some("approx"));
         if needs_start != typed.start.is_some() {
             problems.push(format!(
                 "{}: a start value is {} for causality {} and initial {:?}",
                 v.name,
-                if needs_start {
-                    "required"
-                } else {
-                    "not allowed"
-                },
+                if needs_start { "required" } else { "not allowed" },
                 v.causality,
                 v.initial()
             ));
@@ -412,11 +355,7 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             problems.push(format!("{}: inputs must not declare initial", v.name));
         }
         if kind == Kind::Real {
-            for (what, value) in [
-                ("start", &typed.start),
-                ("min", &typed.min),
-                ("max", &typed.max),
-            ] {
+            for (what, value) in [("start", &typed.start), ("min", &typed.min), ("max", &typed.max)] {
                 if let Some(s) = value
                     && s.parse::<f64>().map(|x| !x.is_finite()).unwrap_or(true)
                 {
@@ -434,12 +373,8 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
     // ModelStructure (FMI 2.0 section 2.2.8): 1-based indices into ModelVariables.
     let at = |i: usize| vars.get(i.wrapping_sub(1));
     let listed = |u: &Unknowns| u.unknowns.iter().map(|u| u.index).collect::<Vec<_>>();
-    let expected_outputs: Vec<usize> = vars
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.causality == "output")
-        .map(|(i, _)| i + 1)
-        .collect();
+    let expected_outputs: Vec<usize> =
+        vars.iter().enumerate().filter(|(_, v)| v.causality == "output").map(|(i, _)| i + 1).collect();
     if listed(&md.model_structure.outputs) != expected_outputs {
         problems.push(format!(
             "ModelStructure/Outputs must list every output once, in index order: expected {expected_outputs:?}, found {:?}",
@@ -463,11 +398,7 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
     }
     for (section, unknowns, may_depend_on) in [
         ("Outputs", &md.model_structure.outputs, "an input"),
-        (
-            "InitialUnknowns",
-            &md.model_structure.initial_unknowns,
-            "an input or an exact parameter",
-        ),
+        ("InitialUnknowns", &md.model_structure.initial_unknowns, "an input or an exact parameter"),
     ] {
         for u in &unknowns.unknowns {
             let Some(target) = at(u.index) else {
@@ -483,19 +414,13 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
                             && dv.initial() == Some("exact"))
                 });
                 if !ok {
-                    problems.push(format!(
-                        "{section}: {} depends on index {d}, which is not {may_depend_on}",
-                        target.name
-                    ));
+                    problems
+                        .push(format!("{section}: {} depends on index {d}, which is not {may_depend_on}", target.name));
                 }
             }
         }
     }
-    if problems.is_empty() {
-        Ok(())
-    } else {
-        Err(problems)
-    }
+    if problems.is_empty() { Ok(()) } else { Err(problems) }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -507,9 +432,7 @@ fn variant_name(name: &str) -> String {
         .filter(|p| !p.is_empty())
         .map(|p| {
             let mut c = p.chars();
-            c.next()
-                .map(|f| f.to_ascii_uppercase().to_string() + c.as_str())
-                .unwrap_or_default()
+            c.next().map(|f| f.to_ascii_uppercase().to_string() + c.as_str()).unwrap_or_default()
         })
         .collect()
 }
@@ -522,35 +445,12 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     let mut out = String::new();
     let vars = &md.model_variables.variables;
     writeln!(out, "// @generated by build.rs from {SOURCE}. Do not edit.").unwrap();
-    writeln!(
-        out,
-        "use crate::fmi2::variables::{{Causality, Initial, Kind, Start, Variability, Variable}};"
-    )
-    .unwrap();
-    writeln!(
-        out,
-        "/// Content hash of the model description; checked by fmi2Instantiate."
-    )
-    .unwrap();
+    writeln!(out, "use crate::fmi2::variables::{{Causality, Initial, Kind, Start, Variability, Variable}};").unwrap();
+    writeln!(out, "/// Content hash of the model description; checked by fmi2Instantiate.").unwrap();
     writeln!(out, "pub const GUID: &str = {};", rust_str(guid)).unwrap();
-    writeln!(
-        out,
-        "pub const MODEL_IDENTIFIER: &str = {};",
-        rust_str(&md.co_simulation.model_identifier)
-    )
-    .unwrap();
-    let cats: Vec<String> = md
-        .log_categories
-        .categories
-        .iter()
-        .map(|c| rust_str(&c.name))
-        .collect();
-    writeln!(
-        out,
-        "pub static LOG_CATEGORIES: &[&str] = &[{}];",
-        cats.join(", ")
-    )
-    .unwrap();
+    writeln!(out, "pub const MODEL_IDENTIFIER: &str = {};", rust_str(&md.co_simulation.model_identifier)).unwrap();
+    let cats: Vec<String> = md.log_categories.categories.iter().map(|c| rust_str(&c.name)).collect();
+    writeln!(out, "pub static LOG_CATEGORIES: &[&str] = &[{}];", cats.join(", ")).unwrap();
 
     writeln!(out, "/// Every variable, in the order of ModelVariables.").unwrap();
     writeln!(out, "pub static VARIABLES: &[Variable] = &[").unwrap();
@@ -584,18 +484,15 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
             }
             (Kind::Integer, Some(s)) => format!(
                 "Start::Integer({})",
-                s.parse::<i32>()
-                    .unwrap_or_else(|_| fail(&format!("{}: bad Integer start", v.name)))
+                s.parse::<i32>().unwrap_or_else(|_| fail(&format!("{}: bad Integer start", v.name)))
             ),
             (Kind::Boolean, Some(s)) => format!("Start::Boolean({})", matches!(s, "true" | "1")),
             (Kind::String, Some(s)) => format!("Start::String({})", rust_str(s)),
         };
         let bound = |b: &Option<String>| match b {
-            Some(s) => format!(
-                "Some({:?})",
-                s.parse::<f64>()
-                    .unwrap_or_else(|_| fail(&format!("{}: bad bound {s}", v.name)))
-            ),
+            Some(s) => {
+                format!("Some({:?})", s.parse::<f64>().unwrap_or_else(|_| fail(&format!("{}: bad bound {s}", v.name))))
+            }
             None => "None".into(),
         };
         writeln!(
@@ -612,44 +509,22 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     writeln!(out, "];").unwrap();
 
     for kind in [Kind::Real, Kind::Integer, Kind::Boolean, Kind::String] {
-        let of_kind: Vec<&ScalarVariable> = vars
-            .iter()
-            .filter(|v| v.typed().map(|(k, _)| k == kind).unwrap_or(false))
-            .collect();
+        let of_kind: Vec<&ScalarVariable> =
+            vars.iter().filter(|v| v.typed().map(|(k, _)| k == kind).unwrap_or(false)).collect();
         let enum_name = format!("{}Variable", kind.name());
-        writeln!(
-            out,
-            "/// The {} variables; `match` on it to bind every one of them.",
-            kind.name()
-        )
-        .unwrap();
+        writeln!(out, "/// The {} variables; `match` on it to bind every one of them.", kind.name()).unwrap();
         writeln!(out, "#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]").unwrap();
         writeln!(out, "pub enum {enum_name} {{").unwrap();
         for v in &of_kind {
-            writeln!(
-                out,
-                "    /// {}",
-                v.description.as_deref().unwrap_or("").replace('\n', " ")
-            )
-            .unwrap();
+            writeln!(out, "    /// {}", v.description.as_deref().unwrap_or("").replace('\n', " ")).unwrap();
             writeln!(out, "    {},", variant_name(&v.name)).unwrap();
         }
         writeln!(out, "}}").unwrap();
         writeln!(out, "impl {enum_name} {{").unwrap();
-        writeln!(
-            out,
-            "    pub fn from_value_reference(vr: u32) -> Option<Self> {{"
-        )
-        .unwrap();
+        writeln!(out, "    pub fn from_value_reference(vr: u32) -> Option<Self> {{").unwrap();
         writeln!(out, "        match vr {{").unwrap();
         for v in &of_kind {
-            writeln!(
-                out,
-                "            {} => Some(Self::{}),",
-                v.value_reference,
-                variant_name(&v.name)
-            )
-            .unwrap();
+            writeln!(out, "            {} => Some(Self::{}),", v.value_reference, variant_name(&v.name)).unwrap();
         }
         writeln!(out, "            _ => None,").unwrap();
         writeln!(out, "        }}").unwrap();
@@ -660,13 +535,7 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
         } else {
             writeln!(out, "        match self {{").unwrap();
             for v in &of_kind {
-                writeln!(
-                    out,
-                    "            Self::{} => {},",
-                    variant_name(&v.name),
-                    v.value_reference
-                )
-                .unwrap();
+                writeln!(out, "            Self::{} => {},", variant_name(&v.name), v.value_reference).unwrap();
             }
             writeln!(out, "        }}").unwrap();
         }
@@ -697,25 +566,15 @@ fn rows(md: &ModelDescription) -> Vec<Row> {
         .iter()
         .map(|v| {
             let (kind, typed) = v.typed().expect("checked");
-            let declared = typed
-                .declared_type
-                .as_deref()
-                .and_then(|t| types.get(t))
-                .and_then(|t| t.real.as_ref());
-            let unit = typed
-                .unit
-                .clone()
-                .or_else(|| declared.and_then(|d| d.unit.clone()))
-                .unwrap_or_default();
+            let declared = typed.declared_type.as_deref().and_then(|t| types.get(t)).and_then(|t| t.real.as_ref());
+            let unit = typed.unit.clone().or_else(|| declared.and_then(|d| d.unit.clone())).unwrap_or_default();
             let unit = match declared.and_then(|d| d.display_unit.as_deref()) {
                 Some(display) if !unit.is_empty() => format!("{unit} ({display})"),
                 _ => unit,
             };
             let range = match (typed.min.as_deref(), typed.max.as_deref()) {
                 (None, None) => String::new(),
-                (lo, hi) => format!("{} .. {}", lo.unwrap_or(""), hi.unwrap_or(""))
-                    .trim()
-                    .to_string(),
+                (lo, hi) => format!("{} .. {}", lo.unwrap_or(""), hi.unwrap_or("")).trim().to_string(),
             };
             Row {
                 name: v.name.clone(),
@@ -733,9 +592,8 @@ fn rows(md: &ModelDescription) -> Vec<Row> {
 
 /// The Markdown table of the README's "Variables" section (a test keeps the two equal).
 fn variables_markdown(md: &ModelDescription) -> String {
-    let mut out = String::from(
-        "| name | type | causality | variability | unit (display) | start | range | description |\n",
-    );
+    let mut out =
+        String::from("| name | type | causality | variability | unit (display) | start | range | description |\n");
     out.push_str("|---|---|---|---|---|---|---|---|\n");
     for r in rows(md) {
         writeln!(
@@ -756,10 +614,7 @@ fn variables_markdown(md: &ModelDescription) -> String {
 }
 
 fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
 fn documentation_html(md: &ModelDescription, guid: &str, version: &str) -> String {

@@ -303,21 +303,36 @@
     <Real declaredType="Velocity" start="0.001" min="0"/>
   </ScalarVariable>
   <!-- 46 -->
+  <ScalarVariable name="load.wall_position" valueReference="154" causality="parameter" variability="fixed" initial="exact"
+      description="Rod position where the load meets a wall on its +Y side (the experiment of Fig. 2.22); beyond the stroke by default: no wall">
+    <Real declaredType="Position" start="1.0"/>
+  </ScalarVariable>
+  <!-- 47 -->
+  <ScalarVariable name="load.wall_stiffness" valueReference="155" causality="parameter" variability="fixed" initial="exact"
+      description="Stiffness of the spring between load and wall (Fig. 2.22: 5000 N/m; 0: no wall); the contact only pushes">
+    <Real declaredType="TranslationalStiffness" start="0.0" min="0"/>
+  </ScalarVariable>
+  <!-- 48 -->
+  <ScalarVariable name="load.wall_damping" valueReference="156" causality="parameter" variability="fixed" initial="exact"
+      description="Damping of the spring-damper between load and wall (Fig. 2.22: 20 N.s/m)">
+    <Real declaredType="TranslationalDamping" start="0.0" min="0"/>
+  </ScalarVariable>
+  <!-- 49 -->
   <ScalarVariable name="solver.step" valueReference="160" causality="parameter" variability="fixed" initial="exact"
       description="Internal fixed integration step (1e-9 .. 1e-2 s); each communication step is cut into whole internal steps and an exact remainder">
     <Real declaredType="Time" start="0.0001" min="1e-9" max="0.01"/>
   </ScalarVariable>
-  <!-- 47 -->
+  <!-- 50 -->
   <ScalarVariable name="pump.pistons" valueReference="1" causality="parameter" variability="fixed" initial="exact"
       description="Number of pistons N (Table 2.1: 20; the text of Fig. 2.9 implies 10)">
     <Integer start="20" min="1" max="1000"/>
   </ScalarVariable>
-  <!-- 48 -->
+  <!-- 51 -->
   <ScalarVariable name="solver.method" valueReference="2" causality="parameter" variability="fixed" initial="exact"
       description="Integration method: 0 = SDIRK2 (L-stable implicit, second order; the default, for the stiff hydraulics), 1 = RK4 (explicit, fourth order; a reference at steps below 5e-8 s)">
     <Integer start="0" min="0" max="1"/>
   </ScalarVariable>
-  <!-- 49 -->
+  <!-- 52 -->
   <ScalarVariable name="storage.active" valueReference="1" causality="input" variability="discrete"
       description="Energy storage mode (true: storage, ST = +1). Reserved: the storage mode is not implemented yet, and setting true is an error">
     <Boolean start="false"/>

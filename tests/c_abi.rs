@@ -76,12 +76,10 @@ fn fmu() -> &'static Fmu {
         let so = import.archive_path().join("binaries/linux64/ieha.so");
         assert!(so.is_file(), "{} is not in the FMU", so.display());
         // SAFETY: loading the FMU's library runs no initialisers of concern.
-        let lib = unsafe { sys::Fmi2Binding::new(&so) }
-            .unwrap_or_else(|e| panic!("cannot load {}: {e}", so.display()));
+        let lib = unsafe { sys::Fmi2Binding::new(&so) }.unwrap_or_else(|e| panic!("cannot load {}: {e}", so.display()));
         let md = import.model_description();
         let var = |name: &str| {
-            md.model_variable_by_name(name)
-                .unwrap_or_else(|_| panic!("{name} not in modelDescription.xml"))
+            md.model_variable_by_name(name).unwrap_or_else(|_| panic!("{name} not in modelDescription.xml"))
         };
         let real = |name: &str| {
             let v = var(name);
@@ -89,8 +87,8 @@ fn fmu() -> &'static Fmu {
             v.value_reference
         };
         // fmi-schema 0.8 does not keep a Real's min and max: read them from the XML.
-        let xml = std::fs::read_to_string(import.archive_path().join("modelDescription.xml"))
-            .expect("modelDescription.xml");
+        let xml =
+            std::fs::read_to_string(import.archive_path().join("modelDescription.xml")).expect("modelDescription.xml");
         let bounds = real_bounds(&xml);
         let mut params = Vec::new();
         let mut outputs = Vec::new();
@@ -184,17 +182,7 @@ fn instantiate_raw(
 ) -> sys::fmi2Component {
     let cb = callbacks();
     // SAFETY: valid C strings or NULL, a valid callback struct.
-    unsafe {
-        lib().fmi2Instantiate(
-            name,
-            kind,
-            guid,
-            fmu().resources.as_ptr(),
-            &cb,
-            0,
-            logging_on as sys::fmi2Boolean,
-        )
-    }
+    unsafe { lib().fmi2Instantiate(name, kind, guid, fmu().resources.as_ptr(), &cb, 0, logging_on as sys::fmi2Boolean) }
 }
 
 // -------------------------------------------------------------------------------------------
@@ -214,10 +202,7 @@ impl Inst {
         let cname = CString::new(name).unwrap();
         let c = instantiate_raw(cname.as_ptr(), CS, fmu().guid.as_ptr(), logging_on);
         assert!(!c.is_null(), "fmi2Instantiate({name}) returned NULL");
-        Inst {
-            c,
-            name: name.to_string(),
-        }
+        Inst { c, name: name.to_string() }
     }
 
     /// Instantiated, spool at `x_fraction`*e_max, initialized at t = 0 with `stop`.
@@ -241,14 +226,7 @@ impl Inst {
     fn setup(&self, start: f64, stop: Option<f64>) -> sys::fmi2Status {
         // SAFETY: a live component.
         unsafe {
-            lib().fmi2SetupExperiment(
-                self.c,
-                0,
-                0.0,
-                start,
-                stop.is_some() as sys::fmi2Boolean,
-                stop.unwrap_or(0.0),
-            )
+            lib().fmi2SetupExperiment(self.c, 0, 0.0, start, stop.is_some() as sys::fmi2Boolean, stop.unwrap_or(0.0))
         }
     }
 
@@ -311,24 +289,14 @@ impl Inst {
             assert_eq!(lib().fmi2SerializedFMUstateSize(self.c, s, &mut size), OK);
             assert!(size > 0);
             let mut buf = vec![0u8; size];
-            assert_eq!(
-                lib().fmi2SerializeFMUstate(self.c, s, buf.as_mut_ptr() as *mut c_char, size),
-                OK
-            );
+            assert_eq!(lib().fmi2SerializeFMUstate(self.c, s, buf.as_mut_ptr() as *mut c_char, size), OK);
             buf
         }
     }
 
     fn deserialize(&self, bytes: &[u8], slot: &mut sys::fmi2FMUstate) -> sys::fmi2Status {
         // SAFETY: a buffer of bytes.len() bytes and a valid slot.
-        unsafe {
-            lib().fmi2DeSerializeFMUstate(
-                self.c,
-                bytes.as_ptr() as *const c_char,
-                bytes.len(),
-                slot,
-            )
-        }
+        unsafe { lib().fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const c_char, bytes.len(), slot) }
     }
 
     fn last_successful_time(&self) -> (sys::fmi2Status, f64) {
@@ -374,8 +342,7 @@ impl Drop for Inst {
 fn assert_logged_error(inst: &Inst, since: usize, words: &[&str]) {
     let log = inst.log_since(since);
     assert!(
-        log.iter()
-            .any(|m| m.level == log::Level::Error && words.iter().all(|w| m.text.contains(w))),
+        log.iter().any(|m| m.level == log::Level::Error && words.iter().all(|w| m.text.contains(w))),
         "{}: no error message containing {words:?}; got {log:#?}",
         inst.name
     );
@@ -386,22 +353,10 @@ fn assert_logged_error(inst: &Inst, since: usize, words: &[&str]) {
 fn assert_recovers_after_error(inst: &Inst, what: &str) {
     let f = fmu();
     // The error state is sticky...
-    assert_eq!(
-        inst.step(0.0, 1e-3),
-        ERROR,
-        "{what}: fmi2DoStep in the error state"
-    );
-    assert_eq!(
-        inst.set_real(&[f.spool], &[0.0]),
-        ERROR,
-        "{what}: fmi2SetReal in the error state"
-    );
+    assert_eq!(inst.step(0.0, 1e-3), ERROR, "{what}: fmi2DoStep in the error state");
+    assert_eq!(inst.set_real(&[f.spool], &[0.0]), ERROR, "{what}: fmi2SetReal in the error state");
     // ...values may still be read (for debugging)...
-    assert_eq!(
-        inst.get_real(&f.outputs).0,
-        OK,
-        "{what}: fmi2GetReal in the error state"
-    );
+    assert_eq!(inst.get_real(&f.outputs).0, OK, "{what}: fmi2GetReal in the error state");
     // ...and fmi2Reset gives a working instance back.
     assert_eq!(inst.reset(), OK, "{what}: fmi2Reset after the error");
     inst.init(-0.95, None);
@@ -412,9 +367,7 @@ fn assert_recovers_after_error(inst: &Inst, what: &str) {
 /// The scenario of [`assert_recovers_after_error`] on a fresh instance.
 fn reference_run() -> Vec<Vec<u64>> {
     static REFERENCE: OnceLock<Vec<Vec<u64>>> = OnceLock::new();
-    REFERENCE
-        .get_or_init(|| Inst::ready("reference", -0.95, None).run(0.0, 1e-3, 12))
-        .clone()
+    REFERENCE.get_or_init(|| Inst::ready("reference", -0.95, None).run(0.0, 1e-3, 12)).clone()
 }
 
 // -------------------------------------------------------------------------------------------
@@ -449,10 +402,7 @@ fn all_34_functions_are_exported() {
     // SAFETY: no arguments; static strings.
     unsafe {
         assert_eq!(CStr::from_ptr(l.fmi2GetVersion()).to_str(), Ok("2.0"));
-        assert_eq!(
-            CStr::from_ptr(l.fmi2GetTypesPlatform()).to_str(),
-            Ok("default")
-        );
+        assert_eq!(CStr::from_ptr(l.fmi2GetTypesPlatform()).to_str(), Ok("default"));
     }
 }
 
@@ -488,82 +438,29 @@ fn call_all_with_component(c: sys::fmi2Component) -> Vec<(&'static str, sys::fmi
     let mut out = Vec::new();
     // SAFETY: every pointer argument is valid; only the component is under test.
     unsafe {
-        out.push((
-            "fmi2SetDebugLogging",
-            l.fmi2SetDebugLogging(c, 1, 1, category.as_ptr()),
-        ));
-        out.push((
-            "fmi2SetupExperiment",
-            l.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
-        ));
-        out.push((
-            "fmi2EnterInitializationMode",
-            l.fmi2EnterInitializationMode(c),
-        ));
-        out.push((
-            "fmi2ExitInitializationMode",
-            l.fmi2ExitInitializationMode(c),
-        ));
+        out.push(("fmi2SetDebugLogging", l.fmi2SetDebugLogging(c, 1, 1, category.as_ptr())));
+        out.push(("fmi2SetupExperiment", l.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0)));
+        out.push(("fmi2EnterInitializationMode", l.fmi2EnterInitializationMode(c)));
+        out.push(("fmi2ExitInitializationMode", l.fmi2ExitInitializationMode(c)));
         out.push(("fmi2Terminate", l.fmi2Terminate(c)));
         out.push(("fmi2Reset", l.fmi2Reset(c)));
-        out.push((
-            "fmi2GetReal",
-            l.fmi2GetReal(c, vr.as_ptr(), 1, real.as_mut_ptr()),
-        ));
-        out.push((
-            "fmi2GetInteger",
-            l.fmi2GetInteger(c, vr.as_ptr(), 1, int.as_mut_ptr()),
-        ));
-        out.push((
-            "fmi2GetBoolean",
-            l.fmi2GetBoolean(c, vr.as_ptr(), 1, boolean.as_mut_ptr()),
-        ));
-        out.push((
-            "fmi2GetString",
-            l.fmi2GetString(c, vr.as_ptr(), 1, string.as_mut_ptr()),
-        ));
-        out.push((
-            "fmi2SetReal",
-            l.fmi2SetReal(c, vr.as_ptr(), 1, real.as_ptr()),
-        ));
-        out.push((
-            "fmi2SetInteger",
-            l.fmi2SetInteger(c, vr.as_ptr(), 1, int.as_ptr()),
-        ));
-        out.push((
-            "fmi2SetBoolean",
-            l.fmi2SetBoolean(c, vr.as_ptr(), 1, boolean.as_ptr()),
-        ));
-        out.push((
-            "fmi2SetString",
-            l.fmi2SetString(c, vr.as_ptr(), 1, string.as_ptr()),
-        ));
+        out.push(("fmi2GetReal", l.fmi2GetReal(c, vr.as_ptr(), 1, real.as_mut_ptr())));
+        out.push(("fmi2GetInteger", l.fmi2GetInteger(c, vr.as_ptr(), 1, int.as_mut_ptr())));
+        out.push(("fmi2GetBoolean", l.fmi2GetBoolean(c, vr.as_ptr(), 1, boolean.as_mut_ptr())));
+        out.push(("fmi2GetString", l.fmi2GetString(c, vr.as_ptr(), 1, string.as_mut_ptr())));
+        out.push(("fmi2SetReal", l.fmi2SetReal(c, vr.as_ptr(), 1, real.as_ptr())));
+        out.push(("fmi2SetInteger", l.fmi2SetInteger(c, vr.as_ptr(), 1, int.as_ptr())));
+        out.push(("fmi2SetBoolean", l.fmi2SetBoolean(c, vr.as_ptr(), 1, boolean.as_ptr())));
+        out.push(("fmi2SetString", l.fmi2SetString(c, vr.as_ptr(), 1, string.as_ptr())));
         out.push(("fmi2GetFMUstate", l.fmi2GetFMUstate(c, &mut state)));
         out.push(("fmi2SetFMUstate", l.fmi2SetFMUstate(c, state)));
         out.push(("fmi2FreeFMUstate", l.fmi2FreeFMUstate(c, &mut state)));
-        out.push((
-            "fmi2SerializedFMUstateSize",
-            l.fmi2SerializedFMUstateSize(c, state, &mut size),
-        ));
-        out.push((
-            "fmi2SerializeFMUstate",
-            l.fmi2SerializeFMUstate(c, state, bytes.as_mut_ptr(), bytes.len()),
-        ));
-        out.push((
-            "fmi2DeSerializeFMUstate",
-            l.fmi2DeSerializeFMUstate(c, bytes.as_ptr(), bytes.len(), &mut state),
-        ));
+        out.push(("fmi2SerializedFMUstateSize", l.fmi2SerializedFMUstateSize(c, state, &mut size)));
+        out.push(("fmi2SerializeFMUstate", l.fmi2SerializeFMUstate(c, state, bytes.as_mut_ptr(), bytes.len())));
+        out.push(("fmi2DeSerializeFMUstate", l.fmi2DeSerializeFMUstate(c, bytes.as_ptr(), bytes.len(), &mut state)));
         out.push((
             "fmi2GetDirectionalDerivative",
-            l.fmi2GetDirectionalDerivative(
-                c,
-                vr.as_ptr(),
-                1,
-                vr.as_ptr(),
-                1,
-                real.as_ptr(),
-                real.as_mut_ptr(),
-            ),
+            l.fmi2GetDirectionalDerivative(c, vr.as_ptr(), 1, vr.as_ptr(), 1, real.as_ptr(), real.as_mut_ptr()),
         ));
         out.push((
             "fmi2SetRealInputDerivatives",
@@ -575,14 +472,8 @@ fn call_all_with_component(c: sys::fmi2Component) -> Vec<(&'static str, sys::fmi
         ));
         out.push(("fmi2DoStep", l.fmi2DoStep(c, 0.0, 1e-3, 0)));
         out.push(("fmi2CancelStep", l.fmi2CancelStep(c)));
-        out.push((
-            "fmi2GetStatus",
-            l.fmi2GetStatus(c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut status),
-        ));
-        out.push((
-            "fmi2GetRealStatus",
-            l.fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, real.as_mut_ptr()),
-        ));
+        out.push(("fmi2GetStatus", l.fmi2GetStatus(c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut status)));
+        out.push(("fmi2GetRealStatus", l.fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, real.as_mut_ptr())));
         out.push((
             "fmi2GetIntegerStatus",
             l.fmi2GetIntegerStatus(c, sys::fmi2StatusKind_fmi2DoStepStatus, int.as_mut_ptr()),
@@ -593,18 +484,11 @@ fn call_all_with_component(c: sys::fmi2Component) -> Vec<(&'static str, sys::fmi
         ));
         out.push((
             "fmi2GetStringStatus",
-            l.fmi2GetStringStatus(
-                c,
-                sys::fmi2StatusKind_fmi2PendingStatus,
-                string.as_mut_ptr(),
-            ),
+            l.fmi2GetStringStatus(c, sys::fmi2StatusKind_fmi2PendingStatus, string.as_mut_ptr()),
         ));
     }
     assert_eq!(out.len(), 30, "34 functions minus 4 without a component");
-    assert!(
-        state.is_null(),
-        "no FMU state may come out of a call without an instance"
-    );
+    assert!(state.is_null(), "no FMU state may come out of a call without an instance");
     out
 }
 
@@ -631,10 +515,7 @@ fn a_pointer_that_is_not_an_instance_is_refused() {
     for (name, status) in call_all_with_component(misaligned) {
         assert_eq!(status, ERROR, "{name}(misaligned pointer, ...)");
     }
-    assert!(
-        zeroed.0.iter().all(|&b| b == 0),
-        "the FMU wrote into foreign memory"
-    );
+    assert!(zeroed.0.iter().all(|&b| b == 0), "the FMU wrote into foreign memory");
 }
 
 // -------------------------------------------------------------------------------------------
@@ -648,15 +529,7 @@ fn instantiate_refuses_bad_arguments_and_says_why() {
     // No callbacks: nowhere to report to, but no crash and no instance.
     // SAFETY: valid strings, NULL callbacks.
     let c = unsafe {
-        lib().fmi2Instantiate(
-            c"no-callbacks".as_ptr(),
-            CS,
-            f.guid.as_ptr(),
-            f.resources.as_ptr(),
-            null(),
-            0,
-            0,
-        )
+        lib().fmi2Instantiate(c"no-callbacks".as_ptr(), CS, f.guid.as_ptr(), f.resources.as_ptr(), null(), 0, 0)
     };
     assert!(c.is_null(), "fmi2Instantiate with NULL callbacks");
 
@@ -704,12 +577,7 @@ fn instantiate_refuses_bad_arguments_and_says_why() {
     );
     // A GUID full of printf conversions: the logger callback may printf the message, so
     // the FMU must escape it; the handler prints it back literally (or this crashes).
-    refused(
-        c"printf-guid",
-        CS,
-        c"%s%s%s%n%d%p".as_ptr(),
-        &["%s%s%s%n%d%p"],
-    );
+    refused(c"printf-guid", CS, c"%s%s%s%n%d%p".as_ptr(), &["%s%s%s%n%d%p"]);
     refused(c"model-exchange", ME, f.guid.as_ptr(), &["Co-Simulation"]);
     refused(c"type-7", 7, f.guid.as_ptr(), &["Co-Simulation"]);
 
@@ -717,25 +585,9 @@ fn instantiate_refuses_bad_arguments_and_says_why() {
     let quiet = sys::fmi2CallbackFunctions { logger: None, ..cb };
     // SAFETY: valid strings and callback struct.
     unsafe {
-        let c = lib().fmi2Instantiate(
-            c"quiet".as_ptr(),
-            ME,
-            f.guid.as_ptr(),
-            f.resources.as_ptr(),
-            &quiet,
-            0,
-            1,
-        );
+        let c = lib().fmi2Instantiate(c"quiet".as_ptr(), ME, f.guid.as_ptr(), f.resources.as_ptr(), &quiet, 0, 1);
         assert!(c.is_null());
-        let c = lib().fmi2Instantiate(
-            c"quiet".as_ptr(),
-            CS,
-            f.guid.as_ptr(),
-            f.resources.as_ptr(),
-            &quiet,
-            0,
-            1,
-        );
+        let c = lib().fmi2Instantiate(c"quiet".as_ptr(), CS, f.guid.as_ptr(), f.resources.as_ptr(), &quiet, 0, 1);
         assert!(!c.is_null(), "a NULL logger is allowed");
         assert_eq!(lib().fmi2DoStep(c, 0.0, 1e-3, 0), ERROR, "silently refused");
         assert_eq!(lib().fmi2Reset(c), OK);
@@ -749,15 +601,7 @@ fn instantiate_refuses_bad_arguments_and_says_why() {
     // A NULL fmuResourceLocation (this FMU has no resources): either answer, no crash.
     // SAFETY: valid strings and callbacks; the location is NULL.
     unsafe {
-        let c = lib().fmi2Instantiate(
-            c"no-resources".as_ptr(),
-            CS,
-            f.guid.as_ptr(),
-            null(),
-            &cb,
-            0,
-            0,
-        );
+        let c = lib().fmi2Instantiate(c"no-resources".as_ptr(), CS, f.guid.as_ptr(), null(), &cb, 0, 0);
         if !c.is_null() {
             assert_eq!(lib().fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
             lib().fmi2FreeInstance(c);
@@ -784,46 +628,14 @@ fn get_set_functions() -> Vec<(&'static str, GetSetCall, u32)> {
     let f = fmu();
     // SAFETY (all): forwarded; the tests pass buffers of at least `n` elements or NULL.
     vec![
-        (
-            "fmi2GetReal",
-            |c, vr, n, v| unsafe { lib().fmi2GetReal(c, vr, n, v as _) },
-            f.spool,
-        ),
-        (
-            "fmi2GetInteger",
-            |c, vr, n, v| unsafe { lib().fmi2GetInteger(c, vr, n, v as _) },
-            f.pistons_vr,
-        ),
-        (
-            "fmi2GetBoolean",
-            |c, vr, n, v| unsafe { lib().fmi2GetBoolean(c, vr, n, v as _) },
-            f.storage_vr,
-        ),
-        (
-            "fmi2GetString",
-            |c, vr, n, v| unsafe { lib().fmi2GetString(c, vr, n, v as _) },
-            0,
-        ),
-        (
-            "fmi2SetReal",
-            |c, vr, n, v| unsafe { lib().fmi2SetReal(c, vr, n, v as _) },
-            f.spool,
-        ),
-        (
-            "fmi2SetInteger",
-            |c, vr, n, v| unsafe { lib().fmi2SetInteger(c, vr, n, v as _) },
-            f.pistons_vr,
-        ),
-        (
-            "fmi2SetBoolean",
-            |c, vr, n, v| unsafe { lib().fmi2SetBoolean(c, vr, n, v as _) },
-            f.storage_vr,
-        ),
-        (
-            "fmi2SetString",
-            |c, vr, n, v| unsafe { lib().fmi2SetString(c, vr, n, v as _) },
-            0,
-        ),
+        ("fmi2GetReal", |c, vr, n, v| unsafe { lib().fmi2GetReal(c, vr, n, v as _) }, f.spool),
+        ("fmi2GetInteger", |c, vr, n, v| unsafe { lib().fmi2GetInteger(c, vr, n, v as _) }, f.pistons_vr),
+        ("fmi2GetBoolean", |c, vr, n, v| unsafe { lib().fmi2GetBoolean(c, vr, n, v as _) }, f.storage_vr),
+        ("fmi2GetString", |c, vr, n, v| unsafe { lib().fmi2GetString(c, vr, n, v as _) }, 0),
+        ("fmi2SetReal", |c, vr, n, v| unsafe { lib().fmi2SetReal(c, vr, n, v as _) }, f.spool),
+        ("fmi2SetInteger", |c, vr, n, v| unsafe { lib().fmi2SetInteger(c, vr, n, v as _) }, f.pistons_vr),
+        ("fmi2SetBoolean", |c, vr, n, v| unsafe { lib().fmi2SetBoolean(c, vr, n, v as _) }, f.storage_vr),
+        ("fmi2SetString", |c, vr, n, v| unsafe { lib().fmi2SetString(c, vr, n, v as _) }, 0),
     ]
 }
 
@@ -840,65 +652,33 @@ fn null_arrays_are_errors_unless_empty() {
     for (name, call, vr) in get_set_functions() {
         // In the instantiated state sets are allowed, gets are not; in step-complete both.
         let i = Inst::ready(&format!("null-{name}"), 0.0, None);
-        assert_eq!(
-            call(i.c, null(), 0, null_mut()),
-            OK,
-            "{name} with n = 0 and NULL arrays"
-        );
+        assert_eq!(call(i.c, null(), 0, null_mut()), OK, "{name} with n = 0 and NULL arrays");
         let vrs = [vr];
-        let mut value = [AnyValue {
-            string: c"".as_ptr(),
-        }];
+        let mut value = [AnyValue { string: c"".as_ptr() }];
         // Pre-fill a plausible value so a set with NULL vr could not succeed by accident.
         value[0] = match name {
             "fmi2SetReal" => AnyValue { real: 0.0 },
             "fmi2SetInteger" => AnyValue { int: 20 },
             "fmi2SetBoolean" => AnyValue { int: 0 },
-            _ => AnyValue {
-                string: c"".as_ptr(),
-            },
+            _ => AnyValue { string: c"".as_ptr() },
         };
         let since = i.log_count();
-        assert_eq!(
-            call(i.c, null(), 1, value.as_mut_ptr() as *mut c_void),
-            ERROR,
-            "{name} with vr = NULL, n = 1"
-        );
+        assert_eq!(call(i.c, null(), 1, value.as_mut_ptr() as *mut c_void), ERROR, "{name} with vr = NULL, n = 1");
         // The model has no String variable, so for the String functions the value
         // reference is wrong too: the message need not mention the NULL.
-        let words: &[&str] = if name.ends_with("String") {
-            &[name]
-        } else {
-            &[name, "NULL"]
-        };
+        let words: &[&str] = if name.ends_with("String") { &[name] } else { &[name, "NULL"] };
         assert_logged_error(&i, since, words);
         assert_recovers_after_error(&i, &format!("{name} with vr = NULL"));
 
         let since = i.log_count();
-        assert_eq!(
-            call(i.c, vrs.as_ptr(), 1, null_mut()),
-            ERROR,
-            "{name} with value = NULL, n = 1"
-        );
+        assert_eq!(call(i.c, vrs.as_ptr(), 1, null_mut()), ERROR, "{name} with value = NULL, n = 1");
         // The model has no String variable, so for the String functions the value
         // reference is wrong too: the message need not mention the NULL.
-        let words: &[&str] = if name.ends_with("String") {
-            &[name]
-        } else {
-            &[name, "NULL"]
-        };
+        let words: &[&str] = if name.ends_with("String") { &[name] } else { &[name, "NULL"] };
         assert_logged_error(&i, since, words);
         assert_recovers_after_error(&i, &format!("{name} with value = NULL"));
-        assert_eq!(
-            call(i.c, vrs.as_ptr(), 0, null_mut()),
-            OK,
-            "{name} n = 0, value NULL"
-        );
-        assert_eq!(
-            call(i.c, null(), 0, value.as_mut_ptr() as _),
-            OK,
-            "{name} n = 0, vr NULL"
-        );
+        assert_eq!(call(i.c, vrs.as_ptr(), 0, null_mut()), OK, "{name} n = 0, value NULL");
+        assert_eq!(call(i.c, null(), 0, value.as_mut_ptr() as _), OK, "{name} n = 0, vr NULL");
     }
 }
 
@@ -907,12 +687,8 @@ fn other_null_out_pointers_are_errors() {
     type Case = (&'static str, fn(&Inst) -> sys::fmi2Status);
     // SAFETY (all): only the pointer named in the case is NULL.
     let cases: Vec<Case> = vec![
-        ("fmi2SetDebugLogging", |i| unsafe {
-            lib().fmi2SetDebugLogging(i.c, 1, 1, null())
-        }),
-        ("fmi2GetFMUstate", |i| unsafe {
-            lib().fmi2GetFMUstate(i.c, null_mut())
-        }),
+        ("fmi2SetDebugLogging", |i| unsafe { lib().fmi2SetDebugLogging(i.c, 1, 1, null()) }),
+        ("fmi2GetFMUstate", |i| unsafe { lib().fmi2GetFMUstate(i.c, null_mut()) }),
         ("fmi2SerializedFMUstateSize", |i| unsafe {
             let s = i.get_state();
             lib().fmi2SerializedFMUstateSize(i.c, s, null_mut())
@@ -930,15 +706,11 @@ fn other_null_out_pointers_are_errors() {
             let bytes = i.serialize(s);
             lib().fmi2DeSerializeFMUstate(i.c, bytes.as_ptr() as _, bytes.len(), null_mut())
         }),
-        ("fmi2GetRealStatus", |i| unsafe {
-            lib().fmi2GetRealStatus(i.c, LAST_SUCCESSFUL_TIME, null_mut())
-        }),
+        ("fmi2GetRealStatus", |i| unsafe { lib().fmi2GetRealStatus(i.c, LAST_SUCCESSFUL_TIME, null_mut()) }),
         ("fmi2GetBooleanStatus", |i| unsafe {
             lib().fmi2GetBooleanStatus(i.c, sys::fmi2StatusKind_fmi2Terminated, null_mut())
         }),
-        ("fmi2GetStatus", |i| unsafe {
-            lib().fmi2GetStatus(i.c, sys::fmi2StatusKind_fmi2DoStepStatus, null_mut())
-        }),
+        ("fmi2GetStatus", |i| unsafe { lib().fmi2GetStatus(i.c, sys::fmi2StatusKind_fmi2DoStepStatus, null_mut()) }),
         ("fmi2GetIntegerStatus", |i| unsafe {
             lib().fmi2GetIntegerStatus(i.c, sys::fmi2StatusKind_fmi2DoStepStatus, null_mut())
         }),
@@ -973,11 +745,7 @@ fn implausible_lengths_are_errors() {
             let vrs = [vr];
             let mut value = [AnyValue { real: 0.0 }];
             let since = i.log_count();
-            assert_eq!(
-                call(i.c, vrs.as_ptr(), n, value.as_mut_ptr() as *mut c_void),
-                ERROR,
-                "{name} with n = {n}"
-            );
+            assert_eq!(call(i.c, vrs.as_ptr(), n, value.as_mut_ptr() as *mut c_void), ERROR, "{name} with n = {n}");
             assert_logged_error(&i, since, &[name]);
             assert_recovers_after_error(&i, &format!("{name} with n = {n}"));
         }
@@ -989,19 +757,10 @@ fn implausible_lengths_are_errors() {
     let mut out: sys::fmi2FMUstate = null_mut();
     // SAFETY: the buffers are tiny; the lengths are garbage that must be refused unread.
     unsafe {
-        assert_eq!(
-            lib().fmi2SetDebugLogging(i.c, 1, HUGE, category.as_ptr()),
-            ERROR
-        );
+        assert_eq!(lib().fmi2SetDebugLogging(i.c, 1, HUGE, category.as_ptr()), ERROR);
         assert_recovers_after_error(&i, "fmi2SetDebugLogging with a huge n");
-        assert_eq!(
-            lib().fmi2SerializeFMUstate(i.c, s, small.as_mut_ptr(), usize::MAX),
-            ERROR
-        );
-        assert_eq!(
-            lib().fmi2DeSerializeFMUstate(i.c, small.as_ptr(), usize::MAX, &mut out),
-            ERROR
-        );
+        assert_eq!(lib().fmi2SerializeFMUstate(i.c, s, small.as_mut_ptr(), usize::MAX), ERROR);
+        assert_eq!(lib().fmi2DeSerializeFMUstate(i.c, small.as_ptr(), usize::MAX, &mut out), ERROR);
     }
     assert!(out.is_null());
     assert_recovers_after_error(&i, "fmi2(De)SerializeFMUstate with a huge size");
@@ -1014,22 +773,10 @@ fn unknown_value_references_are_errors() {
     type Case = (&'static str, Box<dyn Fn(&Inst) -> sys::fmi2Status>);
     let cases: Vec<Case> = vec![
         ("fmi2GetReal", Box::new(|i: &Inst| i.get_real(&[999_999]).0)),
-        (
-            "fmi2GetReal",
-            Box::new(move |i: &Inst| i.get_real(&[f.outputs[0], max_real + 1]).0),
-        ),
-        (
-            "fmi2GetReal",
-            Box::new(|i: &Inst| i.get_real(&[u32::MAX]).0),
-        ),
-        (
-            "fmi2SetReal",
-            Box::new(|i: &Inst| i.set_real(&[999_999], &[0.0])),
-        ),
-        (
-            "fmi2SetReal",
-            Box::new(move |i: &Inst| i.set_real(&[f.spool, 4242], &[0.0, 0.0])),
-        ),
+        ("fmi2GetReal", Box::new(move |i: &Inst| i.get_real(&[f.outputs[0], max_real + 1]).0)),
+        ("fmi2GetReal", Box::new(|i: &Inst| i.get_real(&[u32::MAX]).0)),
+        ("fmi2SetReal", Box::new(|i: &Inst| i.set_real(&[999_999], &[0.0]))),
+        ("fmi2SetReal", Box::new(move |i: &Inst| i.set_real(&[f.spool, 4242], &[0.0, 0.0]))),
         (
             "fmi2GetInteger",
             Box::new(|i: &Inst| {
@@ -1040,9 +787,7 @@ fn unknown_value_references_are_errors() {
         ),
         (
             "fmi2SetInteger",
-            Box::new(|i: &Inst| unsafe {
-                lib().fmi2SetInteger(i.c, [0u32].as_ptr(), 1, [20].as_ptr())
-            }),
+            Box::new(|i: &Inst| unsafe { lib().fmi2SetInteger(i.c, [0u32].as_ptr(), 1, [20].as_ptr()) }),
         ),
         (
             "fmi2GetBoolean",
@@ -1051,12 +796,7 @@ fn unknown_value_references_are_errors() {
                 unsafe { lib().fmi2GetBoolean(i.c, [2u32].as_ptr(), 1, v.as_mut_ptr()) }
             }),
         ),
-        (
-            "fmi2SetBoolean",
-            Box::new(|i: &Inst| unsafe {
-                lib().fmi2SetBoolean(i.c, [0u32].as_ptr(), 1, [0].as_ptr())
-            }),
-        ),
+        ("fmi2SetBoolean", Box::new(|i: &Inst| unsafe { lib().fmi2SetBoolean(i.c, [0u32].as_ptr(), 1, [0].as_ptr()) })),
         (
             "fmi2GetString",
             Box::new(|i: &Inst| {
@@ -1067,9 +807,7 @@ fn unknown_value_references_are_errors() {
         ),
         (
             "fmi2SetString",
-            Box::new(|i: &Inst| unsafe {
-                lib().fmi2SetString(i.c, [1u32].as_ptr(), 1, [c"x".as_ptr()].as_ptr())
-            }),
+            Box::new(|i: &Inst| unsafe { lib().fmi2SetString(i.c, [1u32].as_ptr(), 1, [c"x".as_ptr()].as_ptr()) }),
         ),
     ];
     for (k, (name, case)) in cases.iter().enumerate() {
@@ -1077,11 +815,7 @@ fn unknown_value_references_are_errors() {
         assert_eq!(i.step(0.0, 1e-3), OK);
         let before = i.outputs();
         let since = i.log_count();
-        assert_eq!(
-            case(&i),
-            ERROR,
-            "case {k}: {name} with an unknown value reference"
-        );
+        assert_eq!(case(&i), ERROR, "case {k}: {name} with an unknown value reference");
         assert_logged_error(&i, since, &[name, "value reference"]);
         assert_eq!(i.outputs(), before, "a refused call changed the outputs");
         assert_recovers_after_error(&i, name);
@@ -1089,11 +823,7 @@ fn unknown_value_references_are_errors() {
     // A refused fmi2SetReal sets none of its values (the valid one before the bad one too).
     let i = Inst::ready("unknown-vr-atomic", -0.95, None);
     assert_eq!(i.set_real(&[f.spool, 4242], &[0.3 * f.e_max, 0.0]), ERROR);
-    assert_eq!(
-        i.get_real(&[f.spool]).1[0],
-        -0.95 * f.e_max,
-        "partially applied"
-    );
+    assert_eq!(i.get_real(&[f.spool]).1[0], -0.95 * f.e_max, "partially applied");
 }
 
 // -------------------------------------------------------------------------------------------
@@ -1104,14 +834,7 @@ fn debug_logging_categories_are_checked_and_honoured() {
     let i = Inst::ready("debug-logging", -0.95, None);
     let set = |on: bool, categories: &[*const c_char]| {
         // SAFETY: an array of categories.len() C strings (or NULLs under test).
-        unsafe {
-            lib().fmi2SetDebugLogging(
-                i.c,
-                on as sys::fmi2Boolean,
-                categories.len(),
-                categories.as_ptr(),
-            )
-        }
+        unsafe { lib().fmi2SetDebugLogging(i.c, on as sys::fmi2Boolean, categories.len(), categories.as_ptr()) }
     };
     let bad_utf8 = CString::new(vec![b'l', b'o', b'g', 0xff, 0xfe]).unwrap();
     let since = i.log_count();
@@ -1119,11 +842,7 @@ fn debug_logging_categories_are_checked_and_honoured() {
     assert_logged_error(&i, since, &["fmi2SetDebugLogging"]);
     assert_recovers_after_error(&i, "non-UTF-8 category");
 
-    assert_eq!(
-        set(true, &[c"logCalls".as_ptr(), null()]),
-        ERROR,
-        "NULL category"
-    );
+    assert_eq!(set(true, &[c"logCalls".as_ptr(), null()]), ERROR, "NULL category");
     assert_recovers_after_error(&i, "NULL category");
 
     let since = i.log_count();
@@ -1134,23 +853,14 @@ fn debug_logging_categories_are_checked_and_honoured() {
     // loggingOn = fmi2False: a clean run says nothing at all.
     let quiet = Inst::ready("debug-logging-off", -0.95, None);
     assert_eq!(quiet.step(0.0, 1e-3), OK);
-    assert_eq!(
-        quiet.log_since(0).len(),
-        0,
-        "loggingOn = false, yet messages"
-    );
+    assert_eq!(quiet.log_since(0).len(), 0, "loggingOn = false, yet messages");
     // loggingOn = fmi2True: the mode changes are reported (logEvents).
     let chatty = Inst::with_logging("debug-logging-on", true);
     chatty.init(-0.95, None);
     let log = chatty.log_since(0);
-    for function in [
-        "fmi2Instantiate",
-        "fmi2EnterInitializationMode",
-        "fmi2ExitInitializationMode",
-    ] {
+    for function in ["fmi2Instantiate", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode"] {
         assert!(
-            log.iter()
-                .any(|m| m.level == log::Level::Info && m.text.contains(function)),
+            log.iter().any(|m| m.level == log::Level::Info && m.text.contains(function)),
             "loggingOn = true: no event from {function}: {log:#?}"
         );
     }
@@ -1161,10 +871,7 @@ fn debug_logging_categories_are_checked_and_honoured() {
     let since = i.log_count();
     assert_eq!(i.step(t, 1e-3), OK);
     let log = i.log_since(since);
-    assert!(
-        log.iter().any(|m| m.text.contains("fmi2DoStep(")),
-        "logCalls on: fmi2DoStep is not traced: {log:#?}"
-    );
+    assert!(log.iter().any(|m| m.text.contains("fmi2DoStep(")), "logCalls on: fmi2DoStep is not traced: {log:#?}");
     // ...and off again: nothing more is traced.
     assert_eq!(set(false, &[]), OK);
     let since = i.log_count();
@@ -1186,11 +893,7 @@ fn freeing_a_state_twice_is_an_error_not_a_crash() {
     // *FMUstate == NULL: ignored.
     assert_eq!(i.free_state(&mut s), OK, "fmi2FreeFMUstate of a NULL state");
     let since = i.log_count();
-    assert_eq!(
-        i.free_state(&mut copy),
-        ERROR,
-        "second fmi2FreeFMUstate of the same state"
-    );
+    assert_eq!(i.free_state(&mut copy), ERROR, "second fmi2FreeFMUstate of the same state");
     assert_logged_error(&i, since, &["fmi2FreeFMUstate"]);
     assert_eq!(i.set_state(copy), ERROR, "fmi2SetFMUstate of a freed state");
     assert_recovers_after_error(&i, "double fmi2FreeFMUstate");
@@ -1222,45 +925,23 @@ fn states_of_other_instances_and_stray_pointers_are_refused() {
         let mut size = 0;
         // SAFETY: the FMU only compares the state pointer.
         unsafe {
-            assert_eq!(
-                lib().fmi2SerializedFMUstateSize(b.c, s, &mut size),
-                ERROR,
-                "{what}"
-            );
+            assert_eq!(lib().fmi2SerializedFMUstateSize(b.c, s, &mut size), ERROR, "{what}");
             let mut buf = [0 as c_char; 4096];
-            assert_eq!(
-                lib().fmi2SerializeFMUstate(b.c, s, buf.as_mut_ptr(), buf.len()),
-                ERROR,
-                "{what}"
-            );
+            assert_eq!(lib().fmi2SerializeFMUstate(b.c, s, buf.as_mut_ptr(), buf.len()), ERROR, "{what}");
         }
         if !s.is_null() {
             let mut slot = s;
-            assert_eq!(
-                b.free_state(&mut slot),
-                ERROR,
-                "fmi2FreeFMUstate with {what}"
-            );
-            assert_eq!(
-                slot, s,
-                "a refused free must not touch the caller's pointer"
-            );
+            assert_eq!(b.free_state(&mut slot), ERROR, "fmi2FreeFMUstate with {what}");
+            assert_eq!(slot, s, "a refused free must not touch the caller's pointer");
             // fmi2GetFMUstate into a slot holding a foreign pointer must not write there.
             let mut slot = s;
             // SAFETY: a valid slot.
-            assert_eq!(
-                unsafe { lib().fmi2GetFMUstate(b.c, &mut slot) },
-                ERROR,
-                "{what}"
-            );
+            assert_eq!(unsafe { lib().fmi2GetFMUstate(b.c, &mut slot) }, ERROR, "{what}");
         }
         assert_eq!(b.reset(), OK);
         b.init(0.5, None);
     }
-    assert!(
-        on_stack.iter().all(|&w| w == 0),
-        "the FMU wrote through a stray pointer"
-    );
+    assert!(on_stack.iter().all(|&w| w == 0), "the FMU wrote through a stray pointer");
     // A's state is still A's, and still works.
     assert_eq!(a.set_state(sa), OK);
     assert_eq!(a.step(1e-3, 1e-3), OK);
@@ -1276,15 +957,8 @@ fn corrupt_serialized_states_are_refused() {
 
     let refuse = |bytes: &[u8], what: &str| {
         let mut out: sys::fmi2FMUstate = null_mut();
-        assert_eq!(
-            i.deserialize(bytes, &mut out),
-            ERROR,
-            "fmi2DeSerializeFMUstate of {what}"
-        );
-        assert!(
-            out.is_null(),
-            "{what}: a refused deserialization handed out a state"
-        );
+        assert_eq!(i.deserialize(bytes, &mut out), ERROR, "fmi2DeSerializeFMUstate of {what}");
+        assert!(out.is_null(), "{what}: a refused deserialization handed out a state");
     };
     let since = i.log_count();
     refuse(&[], "an empty buffer");
@@ -1292,17 +966,11 @@ fn corrupt_serialized_states_are_refused() {
     // SAFETY: NULL with size 0 is an empty buffer too.
     unsafe {
         let mut out: sys::fmi2FMUstate = null_mut();
-        assert_eq!(
-            lib().fmi2DeSerializeFMUstate(i.c, null(), 0, &mut out),
-            ERROR
-        );
+        assert_eq!(lib().fmi2DeSerializeFMUstate(i.c, null(), 0, &mut out), ERROR);
         assert!(out.is_null());
     }
     for n in 0..good.len() {
-        refuse(
-            &good[..n],
-            &format!("the first {n} of {} bytes", good.len()),
-        );
+        refuse(&good[..n], &format!("the first {n} of {} bytes", good.len()));
     }
     for byte in 0..good.len() {
         for bit in 0..8 {
@@ -1312,11 +980,7 @@ fn corrupt_serialized_states_are_refused() {
         }
     }
     for k in 0..200 {
-        let n = if k % 2 == 0 {
-            good.len()
-        } else {
-            rng.below(2 * good.len())
-        };
+        let n = if k % 2 == 0 { good.len() } else { rng.below(2 * good.len()) };
         let mut b = rng.bytes(n);
         if k % 3 == 0 && n >= 8 {
             // Random bytes behind the right magic and header.
@@ -1331,10 +995,7 @@ fn corrupt_serialized_states_are_refused() {
     assert!(!out.is_null());
     let mut existing = out;
     assert_eq!(i.deserialize(&good, &mut existing), OK);
-    assert_eq!(
-        existing, out,
-        "deserializing into an existing state reuses it"
-    );
+    assert_eq!(existing, out, "deserializing into an existing state reuses it");
     assert_eq!(i.set_state(out), OK);
     assert_eq!(i.step(1e-3, 1e-3), OK);
 }
@@ -1365,37 +1026,20 @@ fn assert_own_state_round_trips(i: &Inst, what: &str) {
 #[test]
 fn an_initialized_state_with_a_high_supply_pressure_deserializes() {
     let f = fmu();
-    let ps = f
-        .params
-        .iter()
-        .find(|p| p.start == 1e6 && p.min == Some(0.0))
-        .unwrap()
-        .vr;
+    let ps = f.params.iter().find(|p| p.start == 1e6 && p.min == Some(0.0)).unwrap().vr;
     let i = Inst::new("high-supply-round-trip");
-    assert_eq!(
-        i.set_real(&[ps], &[1.9e9]),
-        OK,
-        "valve.supply_pressure = 1.9e9 Pa"
-    );
+    assert_eq!(i.set_real(&[ps], &[1.9e9]), OK, "valve.supply_pressure = 1.9e9 Pa");
     i.init(-0.95, None);
     assert_own_state_round_trips(&i, "after fmi2ExitInitializationMode");
 
     let j = Inst::new("too-high-supply");
-    assert_eq!(
-        j.set_real(&[ps], &[3e9]),
-        OK,
-        "valve.supply_pressure = 3e9 Pa is within min = 0"
-    );
+    assert_eq!(j.set_real(&[ps], &[3e9]), OK, "valve.supply_pressure = 3e9 Pa is within min = 0");
     assert_eq!(j.setup(0.0, None), OK);
     let since = j.log_count();
     // SAFETY: a live component.
     unsafe {
         assert_eq!(lib().fmi2EnterInitializationMode(j.c), OK);
-        assert_eq!(
-            lib().fmi2ExitInitializationMode(j.c),
-            ERROR,
-            "initial pressure 1.5e9 Pa"
-        );
+        assert_eq!(lib().fmi2ExitInitializationMode(j.c), ERROR, "initial pressure 1.5e9 Pa");
     }
     assert_logged_error(&j, since, &["fmi2ExitInitializationMode", "initial state"]);
     assert_own_state_round_trips(&j, "in the error state after a refused initialization");
@@ -1408,20 +1052,12 @@ fn a_state_saved_in_the_error_state_deserializes() {
     let f = fmu();
     let radius = f.params.iter().find(|p| p.start == 0.0025).unwrap().vr;
     let i = Inst::new("error-state-round-trip");
-    assert_eq!(
-        i.set_real(&[radius], &[0.0]),
-        OK,
-        "valve.radius = 0 is within min = 0"
-    );
+    assert_eq!(i.set_real(&[radius], &[0.0]), OK, "valve.radius = 0 is within min = 0");
     assert_eq!(i.setup(0.0, None), OK);
     // SAFETY: a live component.
     unsafe {
         assert_eq!(lib().fmi2EnterInitializationMode(i.c), OK);
-        assert_eq!(
-            lib().fmi2ExitInitializationMode(i.c),
-            ERROR,
-            "invalid parameters"
-        );
+        assert_eq!(lib().fmi2ExitInitializationMode(i.c), ERROR, "invalid parameters");
     }
     assert_own_state_round_trips(&i, "in the error state");
 }
@@ -1446,11 +1082,7 @@ fn a_serialized_state_moves_to_another_instance_bit_for_bit() {
     assert_eq!(b.serialize(sb), bytes, "serialize(deserialize(x)) != x");
     assert_eq!(b.set_state(sb), OK);
     assert_eq!(b.last_successful_time(), (OK, t));
-    assert_eq!(
-        b.run(t, h, 45),
-        expected,
-        "the moved state does not reproduce the run"
-    );
+    assert_eq!(b.run(t, h, 45), expected, "the moved state does not reproduce the run");
 
     // ...and into one that is somewhere else entirely.
     let c = Inst::ready("move-to-busy", 0.7, None);
@@ -1461,11 +1093,7 @@ fn a_serialized_state_moves_to_another_instance_bit_for_bit() {
     let mut sc: sys::fmi2FMUstate = null_mut();
     assert_eq!(c.deserialize(&bytes, &mut sc), OK);
     assert_eq!(c.set_state(sc), OK);
-    assert_eq!(
-        c.run(t, h, 45),
-        expected,
-        "the moved state does not reproduce the run"
-    );
+    assert_eq!(c.run(t, h, 45), expected, "the moved state does not reproduce the run");
 }
 
 #[test]
@@ -1483,11 +1111,7 @@ fn get_step_set_round_trip_reproduces_outputs_exactly() {
     for attempt in 0..3 {
         assert_eq!(i.set_state(s), OK);
         assert_eq!(i.output_bits(), at_t, "outputs right after fmi2SetFMUstate");
-        assert_eq!(
-            i.get_real(&[f.spool]).1[0],
-            -0.95 * f.e_max,
-            "inputs are restored"
-        );
+        assert_eq!(i.get_real(&[f.spool]).1[0], -0.95 * f.e_max, "inputs are restored");
         assert_eq!(i.run(t, h, 50), first, "restore {attempt}");
     }
     // Update the same state in place at a later time, then restore that.
@@ -1505,11 +1129,7 @@ fn get_step_set_round_trip_reproduces_outputs_exactly() {
     assert_eq!(i.set_state(s), OK);
     assert_eq!(i.run(t2, h, 10), second, "restored after fmi2Reset");
     assert_eq!(i.step(123.0, h), ERROR);
-    assert_eq!(
-        i.set_state(s),
-        OK,
-        "fmi2SetFMUstate is allowed in the error state"
-    );
+    assert_eq!(i.set_state(s), OK, "fmi2SetFMUstate is allowed in the error state");
     assert_eq!(i.run(t2, h, 10), second, "restored after fmi2Error");
 }
 
@@ -1527,11 +1147,7 @@ fn communication_points_are_compared_with_a_tolerance() {
         sum += h;
     }
     // A genuinely different time is still refused.
-    assert_eq!(
-        i.step(sum + 1e-6, h),
-        ERROR,
-        "a communication point 1 us off"
-    );
+    assert_eq!(i.step(sum + 1e-6, h), ERROR, "a communication point 1 us off");
 }
 
 /// An FMU state serialized here is deserialized by a second process (this test binary run
@@ -1553,11 +1169,7 @@ fn a_serialized_state_works_in_another_process() {
     let expected = a.run(t, h, 30);
 
     let child = std::process::Command::new(std::env::current_exe().unwrap())
-        .args([
-            "--exact",
-            "child_process_runs_a_serialized_state",
-            "--nocapture",
-        ])
+        .args(["--exact", "child_process_runs_a_serialized_state", "--nocapture"])
         .args(["--test-threads", "1"])
         .env("IEHA_FMU", common::fmu_path())
         .env("IEHA_CHILD_STATE", &state_file)
@@ -1572,16 +1184,10 @@ fn a_serialized_state_works_in_another_process() {
         String::from_utf8_lossy(&child.stderr)
     );
     let bytes = std::fs::read(&out_file).expect("the child wrote no outputs");
-    let got: Vec<u64> = bytes
-        .chunks_exact(8)
-        .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
-        .collect();
+    let got: Vec<u64> = bytes.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect();
     let expected: Vec<u64> = expected.concat();
     let _ = std::fs::remove_dir_all(&dir);
-    assert_eq!(
-        got, expected,
-        "the other process did not reproduce the run bit for bit"
-    );
+    assert_eq!(got, expected, "the other process did not reproduce the run bit for bit");
 }
 
 /// The second half of [`a_serialized_state_works_in_another_process`]; does nothing when
@@ -1631,11 +1237,7 @@ fn last_successful_time_is_the_end_of_the_last_good_step() {
         assert_eq!(lib().fmi2Terminate(i.c), OK);
     }
     assert_eq!(i.last_successful_time(), (OK, t), "after fmi2Terminate");
-    assert_eq!(
-        i.get_real(&fmu().outputs).0,
-        OK,
-        "final values after fmi2Terminate"
-    );
+    assert_eq!(i.get_real(&fmu().outputs).0, OK, "final values after fmi2Terminate");
     assert_eq!(i.step(t, 1e-3), ERROR, "fmi2DoStep after fmi2Terminate");
     assert_eq!(i.reset(), OK);
 }
@@ -1669,30 +1271,17 @@ fn a_failed_step_is_discarded_and_reported() {
         }
         t += h;
     }
-    assert_eq!(
-        status, DISCARD,
-        "RK4 at 1 ms never failed: the test needs another setup"
-    );
+    assert_eq!(status, DISCARD, "RK4 at 1 ms never failed: the test needs another setup");
     assert_eq!(i.last_successful_time(), (OK, t));
-    assert_eq!(
-        i.outputs(),
-        before,
-        "a discarded step must leave the state at its start"
-    );
+    assert_eq!(i.outputs(), before, "a discarded step must leave the state at its start");
     let since = i.log_count();
     let discarded = i.log_since(0);
     assert!(
-        discarded
-            .iter()
-            .any(|m| m.level == log::Level::Trace && m.text.contains("fmi2DoStep")),
+        discarded.iter().any(|m| m.level == log::Level::Trace && m.text.contains("fmi2DoStep")),
         "the discard is not logged (fmi2Discard arrives at level Trace): {discarded:#?}"
     );
     // SAFETY: a live component.
-    assert_eq!(
-        unsafe { lib().fmi2Terminate(i.c) },
-        OK,
-        "fmi2Terminate after fmi2Discard"
-    );
+    assert_eq!(unsafe { lib().fmi2Terminate(i.c) }, OK, "fmi2Terminate after fmi2Discard");
     assert_eq!(i.step(t, h), ERROR, "fmi2DoStep after fmi2Terminate");
     assert_logged_error(&i, since, &["fmi2DoStep"]);
     assert_eq!(i.reset(), OK);
@@ -1706,28 +1295,14 @@ fn unsupported_functions_are_errors_that_name_themselves() {
         ("fmi2GetDirectionalDerivative", |c| unsafe {
             let (vr, dv) = ([10u32], [1.0]);
             let mut out = [0.0];
-            lib().fmi2GetDirectionalDerivative(
-                c,
-                vr.as_ptr(),
-                1,
-                vr.as_ptr(),
-                1,
-                dv.as_ptr(),
-                out.as_mut_ptr(),
-            )
+            lib().fmi2GetDirectionalDerivative(c, vr.as_ptr(), 1, vr.as_ptr(), 1, dv.as_ptr(), out.as_mut_ptr())
         }),
         ("fmi2SetRealInputDerivatives", |c| unsafe {
             lib().fmi2SetRealInputDerivatives(c, [1u32].as_ptr(), 1, [1].as_ptr(), [0.0].as_ptr())
         }),
         ("fmi2GetRealOutputDerivatives", |c| unsafe {
             let mut out = [0.0];
-            lib().fmi2GetRealOutputDerivatives(
-                c,
-                [10u32].as_ptr(),
-                1,
-                [1].as_ptr(),
-                out.as_mut_ptr(),
-            )
+            lib().fmi2GetRealOutputDerivatives(c, [10u32].as_ptr(), 1, [1].as_ptr(), out.as_mut_ptr())
         }),
         ("fmi2CancelStep", |c| unsafe { lib().fmi2CancelStep(c) }),
     ];
@@ -1747,107 +1322,44 @@ fn unsupported_functions_are_errors_that_name_themselves() {
 #[test]
 fn after_any_error_reset_restores_a_working_instance() {
     let f = fmu();
-    let area_a = f
-        .params
-        .iter()
-        .find(|p| p.start == 0.00047124)
-        .map(|p| p.vr)
-        .unwrap();
-    type Case = (
-        &'static str,
-        &'static str,
-        Box<dyn Fn(&Inst) -> sys::fmi2Status>,
-    );
+    let area_a = f.params.iter().find(|p| p.start == 0.00047124).map(|p| p.vr).unwrap();
+    type Case = (&'static str, &'static str, Box<dyn Fn(&Inst) -> sys::fmi2Status>);
     // (what, the function the message must name, the call); the instance has stepped
     // 5 x 1 ms with stopTime 0.5 s.
     let t = 5e-3;
     let cases: Vec<Case> = vec![
-        (
-            "time behind the FMU",
-            "fmi2DoStep",
-            Box::new(move |i: &Inst| i.step(t - 1e-3, 1e-3)),
-        ),
-        (
-            "time ahead of the FMU",
-            "fmi2DoStep",
-            Box::new(move |i: &Inst| i.step(t + 1e-3, 1e-3)),
-        ),
-        (
-            "NaN time",
-            "fmi2DoStep",
-            Box::new(|i: &Inst| i.step(f64::NAN, 1e-3)),
-        ),
-        (
-            "NaN step",
-            "fmi2DoStep",
-            Box::new(move |i: &Inst| i.step(t, f64::NAN)),
-        ),
-        (
-            "infinite step",
-            "fmi2DoStep",
-            Box::new(move |i: &Inst| i.step(t, f64::INFINITY)),
-        ),
-        (
-            "zero step",
-            "fmi2DoStep",
-            Box::new(move |i: &Inst| i.step(t, 0.0)),
-        ),
-        (
-            "negative step",
-            "fmi2DoStep",
-            Box::new(move |i: &Inst| i.step(t, -1e-3)),
-        ),
-        (
-            "a step past stopTime",
-            "fmi2DoStep",
-            Box::new(move |i: &Inst| i.step(t, 1.0)),
-        ),
-        (
-            "NaN input",
-            "fmi2SetReal",
-            Box::new(move |i: &Inst| i.set_real(&[f.spool], &[f64::NAN])),
-        ),
-        (
-            "infinite input",
-            "fmi2SetReal",
-            Box::new(move |i: &Inst| i.set_real(&[f.load_force], &[f64::NEG_INFINITY])),
-        ),
+        ("time behind the FMU", "fmi2DoStep", Box::new(move |i: &Inst| i.step(t - 1e-3, 1e-3))),
+        ("time ahead of the FMU", "fmi2DoStep", Box::new(move |i: &Inst| i.step(t + 1e-3, 1e-3))),
+        ("NaN time", "fmi2DoStep", Box::new(|i: &Inst| i.step(f64::NAN, 1e-3))),
+        ("NaN step", "fmi2DoStep", Box::new(move |i: &Inst| i.step(t, f64::NAN))),
+        ("infinite step", "fmi2DoStep", Box::new(move |i: &Inst| i.step(t, f64::INFINITY))),
+        ("zero step", "fmi2DoStep", Box::new(move |i: &Inst| i.step(t, 0.0))),
+        ("negative step", "fmi2DoStep", Box::new(move |i: &Inst| i.step(t, -1e-3))),
+        ("a step past stopTime", "fmi2DoStep", Box::new(move |i: &Inst| i.step(t, 1.0))),
+        ("NaN input", "fmi2SetReal", Box::new(move |i: &Inst| i.set_real(&[f.spool], &[f64::NAN]))),
+        ("infinite input", "fmi2SetReal", Box::new(move |i: &Inst| i.set_real(&[f.load_force], &[f64::NEG_INFINITY]))),
         (
             "a fixed parameter after initialization",
             "fmi2SetReal",
             Box::new(move |i: &Inst| i.set_real(&[area_a], &[1e-4])),
         ),
-        (
-            "an output",
-            "fmi2SetReal",
-            Box::new(move |i: &Inst| i.set_real(&[f.outputs[0]], &[0.0])),
-        ),
+        ("an output", "fmi2SetReal", Box::new(move |i: &Inst| i.set_real(&[f.outputs[0]], &[0.0]))),
         (
             "an Integer parameter after initialization",
             "fmi2SetInteger",
-            Box::new(move |i: &Inst| unsafe {
-                lib().fmi2SetInteger(i.c, [f.pistons_vr].as_ptr(), 1, [10].as_ptr())
-            }),
+            Box::new(move |i: &Inst| unsafe { lib().fmi2SetInteger(i.c, [f.pistons_vr].as_ptr(), 1, [10].as_ptr()) }),
         ),
         (
             "storage.active = true (not implemented)",
             "fmi2SetBoolean",
-            Box::new(move |i: &Inst| unsafe {
-                lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [1].as_ptr())
-            }),
+            Box::new(move |i: &Inst| unsafe { lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [1].as_ptr()) }),
         ),
         (
             "an fmi2Boolean that is neither 0 nor 1",
             "fmi2SetBoolean",
-            Box::new(move |i: &Inst| unsafe {
-                lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [2].as_ptr())
-            }),
+            Box::new(move |i: &Inst| unsafe { lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [2].as_ptr()) }),
         ),
-        (
-            "fmi2SetupExperiment after initialization",
-            "fmi2SetupExperiment",
-            Box::new(|i: &Inst| i.setup(0.0, None)),
-        ),
+        ("fmi2SetupExperiment after initialization", "fmi2SetupExperiment", Box::new(|i: &Inst| i.setup(0.0, None))),
         (
             "fmi2EnterInitializationMode twice",
             "fmi2EnterInitializationMode",
@@ -1912,21 +1424,13 @@ fn after_any_error_reset_restores_a_working_instance() {
     // Errors before the step-complete state.
     let i = Inst::new("error-exit-initialization");
     let radius = f.params.iter().find(|p| p.start == 0.0025).unwrap().vr;
-    assert_eq!(
-        i.set_real(&[radius], &[0.0]),
-        OK,
-        "valve.radius = 0 is within min = 0"
-    );
+    assert_eq!(i.set_real(&[radius], &[0.0]), OK, "valve.radius = 0 is within min = 0");
     assert_eq!(i.setup(0.0, None), OK);
     // SAFETY: a live component.
     unsafe {
         assert_eq!(lib().fmi2EnterInitializationMode(i.c), OK);
         let since = i.log_count();
-        assert_eq!(
-            lib().fmi2ExitInitializationMode(i.c),
-            ERROR,
-            "invalid parameters"
-        );
+        assert_eq!(lib().fmi2ExitInitializationMode(i.c), ERROR, "invalid parameters");
         assert_logged_error(&i, since, &["fmi2ExitInitializationMode", "valve.radius"]);
     }
     assert_recovers_after_error(&i, "fmi2ExitInitializationMode with invalid parameters");
@@ -1935,21 +1439,11 @@ fn after_any_error_reset_restores_a_working_instance() {
     // SAFETY (all): a live component.
     let early: [Early; 6] = [
         ("fmi2DoStep before initialization", |i| i.step(0.0, 1e-3)),
-        ("fmi2GetReal in the instantiated state", |i| {
-            i.get_real(&[fmu().spool]).0
-        }),
-        ("fmi2Terminate before initialization", |i| unsafe {
-            lib().fmi2Terminate(i.c)
-        }),
-        ("fmi2ExitInitializationMode before entering", |i| unsafe {
-            lib().fmi2ExitInitializationMode(i.c)
-        }),
-        ("fmi2SetupExperiment with NaN start", |i| {
-            i.setup(f64::NAN, None)
-        }),
-        ("fmi2SetupExperiment with stop < start", |i| {
-            i.setup(1.0, Some(0.5))
-        }),
+        ("fmi2GetReal in the instantiated state", |i| i.get_real(&[fmu().spool]).0),
+        ("fmi2Terminate before initialization", |i| unsafe { lib().fmi2Terminate(i.c) }),
+        ("fmi2ExitInitializationMode before entering", |i| unsafe { lib().fmi2ExitInitializationMode(i.c) }),
+        ("fmi2SetupExperiment with NaN start", |i| i.setup(f64::NAN, None)),
+        ("fmi2SetupExperiment with stop < start", |i| i.setup(1.0, Some(0.5))),
     ];
     let i = Inst::new("error-before-initialization");
     for (what, call) in early {
@@ -1986,12 +1480,7 @@ struct Info {
     stop: Option<f64>,
 }
 
-const FRESH: Info = Info {
-    st: St::I,
-    time: 0.0,
-    start: 0.0,
-    stop: None,
-};
+const FRESH: Info = Info { st: St::I, time: 0.0, start: 0.0, stop: None };
 
 struct Slot {
     inst: Inst,
@@ -2002,9 +1491,7 @@ struct Slot {
 
 impl Slot {
     fn owns(&self, s: sys::fmi2FMUstate) -> Option<usize> {
-        self.states
-            .iter()
-            .position(|(p, _)| *p == s && !s.is_null())
+        self.states.iter().position(|(p, _)| *p == s && !s.is_null())
     }
 }
 
@@ -2052,11 +1539,7 @@ impl Fuzz {
     }
 
     fn check_status(&mut self, what: &str, s: sys::fmi2Status) {
-        assert!(
-            s <= FATAL,
-            "call {}: {what} returned {s}, not an fmi2Status",
-            self.calls
-        );
+        assert!(s <= FATAL, "call {}: {what} returned {s}, not an fmi2Status", self.calls);
         self.by_status[s as usize] += 1;
     }
 
@@ -2081,19 +1564,11 @@ impl Fuzz {
             "call {}: {what} returned fmi2OK, then fmi2GetReal of the outputs failed in state {:?}",
             self.calls, slot.info.st
         );
-        assert!(
-            v.iter().all(|x| x.is_finite()),
-            "call {}: outputs not finite after {what}: {v:?}",
-            self.calls
-        );
+        assert!(v.iter().all(|x| x.is_finite()), "call {}: outputs not finite after {what}: {v:?}", self.calls);
     }
 
     fn expect(&self, what: &str, s: sys::fmi2Status, allowed: &[sys::fmi2Status]) {
-        assert!(
-            allowed.contains(&s),
-            "call {}: {what} returned {s}, expected one of {allowed:?}",
-            self.calls
-        );
+        assert!(allowed.contains(&s), "call {}: {what} returned {s}, expected one of {allowed:?}", self.calls);
     }
 
     fn real_value(&mut self, st: St) -> (u32, f64, Verdict) {
@@ -2122,43 +1597,26 @@ impl Fuzz {
             } else {
                 (f.load_force, r.range(-500.0, 500.0))
             };
-            let v = if in_set_state {
-                Verdict::Valid
-            } else {
-                Verdict::Invalid
-            };
+            let v = if in_set_state { Verdict::Valid } else { Verdict::Invalid };
             return (vr, x, v);
         }
         match r.below(5) {
             0 => {
                 // A parameter: invalid after initialization (all are fixed).
                 let p = *r.pick(&f.params);
-                let v = if settable_param {
-                    Verdict::Valid
-                } else {
-                    Verdict::Invalid
-                };
+                let v = if settable_param { Verdict::Valid } else { Verdict::Invalid };
                 (p.vr, p.start, v)
             }
             1 => (*r.pick(&f.outputs), 0.0, Verdict::Invalid),
             2 => (r.next_u64() as u32 | 0x1000, 0.0, Verdict::Invalid),
             3 => {
-                let vr = if r.chance(0.5) {
-                    f.spool
-                } else {
-                    r.pick(&f.params).vr
-                };
+                let vr = if r.chance(0.5) { f.spool } else { r.pick(&f.params).vr };
                 let x = *r.pick(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
                 (vr, x, Verdict::Invalid)
             }
             _ => {
                 // Below a declared min = 0.
-                let candidates: Vec<Param> = f
-                    .params
-                    .iter()
-                    .copied()
-                    .filter(|p| p.min == Some(0.0))
-                    .collect();
+                let candidates: Vec<Param> = f.params.iter().copied().filter(|p| p.min == Some(0.0)).collect();
                 let p = *r.pick(&candidates);
                 (p.vr, -r.range(1e-9, 1.0), Verdict::Invalid)
             }
@@ -2169,19 +1627,12 @@ impl Fuzz {
         if !self.rng.chance(BAD) {
             return Arrays::Valid;
         }
-        *self
-            .rng
-            .pick(&[Arrays::NullVr, Arrays::NullValue, Arrays::Huge])
+        *self.rng.pick(&[Arrays::NullVr, Arrays::NullValue, Arrays::Huge])
     }
 
     /// The status a get/set must return given the verdicts of its values (`None`: both
     /// fmi2OK and fmi2Error are acceptable).
-    fn verdict(
-        arrays: Arrays,
-        n: usize,
-        state_allows: bool,
-        verdicts: &[Verdict],
-    ) -> Option<sys::fmi2Status> {
+    fn verdict(arrays: Arrays, n: usize, state_allows: bool, verdicts: &[Verdict]) -> Option<sys::fmi2Status> {
         if !state_allows {
             return Some(ERROR);
         }
@@ -2226,11 +1677,7 @@ impl Fuzz {
         let n = if arrays == Arrays::Valid { n } else { len };
         let allows = matches!(st, St::I | St::N | St::C);
         if let Some(e) = Self::verdict(arrays, n, allows, &verdicts) {
-            self.expect(
-                &format!("fmi2SetReal({vrs:?}, {values:?}) [{arrays:?}] in {st:?}"),
-                s,
-                &[e],
-            );
+            self.expect(&format!("fmi2SetReal({vrs:?}, {values:?}) [{arrays:?}] in {st:?}"), s, &[e]);
         } else {
             self.expect("fmi2SetReal", s, &[OK, ERROR]);
         }
@@ -2254,11 +1701,7 @@ impl Fuzz {
                     // Inputs and parameters: in initialization mode the standard only
                     // promises outputs.
                     vrs.push(*self.rng.pick(&f.all_reals));
-                    verdicts.push(if st == St::N {
-                        Verdict::Either
-                    } else {
-                        Verdict::Valid
-                    });
+                    verdicts.push(if st == St::N { Verdict::Either } else { Verdict::Valid });
                 }
                 _ => {
                     vrs.push(self.rng.next_u64() as u32 | 0x1000);
@@ -2281,19 +1724,11 @@ impl Fuzz {
         let n = if arrays == Arrays::Valid { n } else { len };
         let allows = st != St::I;
         match Self::verdict(arrays, n, allows, &verdicts) {
-            Some(e) => self.expect(
-                &format!("fmi2GetReal({vrs:?}) [{arrays:?}] in {st:?}"),
-                s,
-                &[e],
-            ),
+            Some(e) => self.expect(&format!("fmi2GetReal({vrs:?}) [{arrays:?}] in {st:?}"), s, &[e]),
             None => self.expect("fmi2GetReal", s, &[OK, ERROR]),
         }
         if s == OK && arrays == Arrays::Valid {
-            assert!(
-                values.iter().all(|v| v.is_finite()),
-                "call {}: fmi2GetReal({vrs:?}) = {values:?}",
-                self.calls
-            );
+            assert!(values.iter().all(|v| v.is_finite()), "call {}: fmi2GetReal({vrs:?}) = {values:?}", self.calls);
         }
         self.after(k, s);
     }
@@ -2331,9 +1766,7 @@ impl Fuzz {
         // min/max (1..1000, 0..1); 1001 too. Those are invalid by the description.
         let verdict = match (integer, vr == f.pistons_vr, value) {
             (true, true, v) if !(1..=1000).contains(&v) => Verdict::Invalid,
-            (true, false, v) if vr == f.solver_method_vr && !(0..=1).contains(&v) => {
-                Verdict::Invalid
-            }
+            (true, false, v) if vr == f.solver_method_vr && !(0..=1).contains(&v) => Verdict::Invalid,
             _ => verdict,
         };
         let arrays = self.arrays();
@@ -2349,38 +1782,14 @@ impl Fuzz {
         // SAFETY: arrays of one element, or NULL / garbage length under test.
         let s = unsafe {
             match (setting, integer) {
-                (true, true) => lib().fmi2SetInteger(
-                    c,
-                    vp,
-                    len,
-                    if null_value { null() } else { values.as_ptr() },
-                ),
-                (true, false) => lib().fmi2SetBoolean(
-                    c,
-                    vp,
-                    len,
-                    if null_value { null() } else { values.as_ptr() },
-                ),
-                (false, true) => lib().fmi2GetInteger(
-                    c,
-                    vp,
-                    len,
-                    if null_value {
-                        null_mut()
-                    } else {
-                        values.as_mut_ptr()
-                    },
-                ),
-                (false, false) => lib().fmi2GetBoolean(
-                    c,
-                    vp,
-                    len,
-                    if null_value {
-                        null_mut()
-                    } else {
-                        values.as_mut_ptr()
-                    },
-                ),
+                (true, true) => lib().fmi2SetInteger(c, vp, len, if null_value { null() } else { values.as_ptr() }),
+                (true, false) => lib().fmi2SetBoolean(c, vp, len, if null_value { null() } else { values.as_ptr() }),
+                (false, true) => {
+                    lib().fmi2GetInteger(c, vp, len, if null_value { null_mut() } else { values.as_mut_ptr() })
+                }
+                (false, false) => {
+                    lib().fmi2GetBoolean(c, vp, len, if null_value { null_mut() } else { values.as_mut_ptr() })
+                }
             }
         };
         let what = format!(
@@ -2391,11 +1800,7 @@ impl Fuzz {
         self.check_status(&what, s);
         let (allows, verdict) = if setting {
             // Both Integer variables are fixed parameters; storage.active is an input.
-            let allows = if integer {
-                matches!(st, St::I | St::N)
-            } else {
-                matches!(st, St::I | St::N | St::C)
-            };
+            let allows = if integer { matches!(st, St::I | St::N) } else { matches!(st, St::I | St::N | St::C) };
             (allows, verdict)
         } else {
             let valid_vr = !matches!(verdict, Verdict::Invalid)
@@ -2423,17 +1828,10 @@ impl Fuzz {
         let (h, h_valid) = match if r.chance(BAD) { r.below(3) } else { 3 } {
             0 => (0.0, false),
             1 => (-r.range(1e-6, 1e-2), false),
-            2 => (
-                *r.pick(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]),
-                false,
-            ),
+            2 => (*r.pick(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]), false),
             _ => (r.range(1e-5, 2e-3), true),
         };
-        let (t, t_valid) = match if r.chance(BAD) {
-            r.below(3)
-        } else {
-            3 + r.below(5)
-        } {
+        let (t, t_valid) = match if r.chance(BAD) { r.below(3) } else { 3 + r.below(5) } {
             0 => (time + 1e-3 + r.unit(), false),
             1 => (time - 1e-3 - r.unit(), false),
             2 => (f64::NAN, false),
@@ -2473,19 +1871,11 @@ impl Fuzz {
     fn some_state(&mut self, k: usize) -> sys::fmi2FMUstate {
         let r = &mut self.rng;
         let own = &self.slots[k].states;
-        match if r.chance(4.0 * BAD) {
-            6 + r.below(4)
-        } else {
-            0
-        } {
+        match if r.chance(4.0 * BAD) { 6 + r.below(4) } else { 0 } {
             0 if !own.is_empty() => own[r.below(own.len())].0,
             6 => {
                 let other = &self.slots[r.below(self.slots.len())].states;
-                if other.is_empty() {
-                    null_mut()
-                } else {
-                    other[r.below(other.len())].0
-                }
+                if other.is_empty() { null_mut() } else { other[r.below(other.len())].0 }
             }
             7 if !self.freed.is_empty() => self.freed[r.below(self.freed.len())],
             8 => null_mut(),
@@ -2513,10 +1903,7 @@ impl Fuzz {
                 if original.is_null() {
                     self.expect(&what, s, &[OK]);
                     assert!(!slot.is_null());
-                    assert!(
-                        self.slots[k].owns(slot).is_none(),
-                        "fmi2GetFMUstate handed out a live state twice"
-                    );
+                    assert!(self.slots[k].owns(slot).is_none(), "fmi2GetFMUstate handed out a live state twice");
                     self.slots[k].states.push((slot, info));
                     self.freed.retain(|&p| p != slot);
                 } else if let Some(j) = self.slots[k].owns(original) {
@@ -2548,11 +1935,7 @@ impl Fuzz {
                 }
             }
             2 => {
-                let mut slot = if self.rng.chance(0.1) {
-                    null_mut()
-                } else {
-                    self.some_state(k)
-                };
+                let mut slot = if self.rng.chance(0.1) { null_mut() } else { self.some_state(k) };
                 let original = slot;
                 // SAFETY: a valid slot.
                 let s = unsafe { lib().fmi2FreeFMUstate(c, &mut slot) };
@@ -2588,9 +1971,7 @@ impl Fuzz {
                 let len = if short { self.rng.below(size) } else { size };
                 let mut buf = vec![0u8; len];
                 // SAFETY: a buffer of `len` bytes.
-                let s = unsafe {
-                    lib().fmi2SerializeFMUstate(c, state, buf.as_mut_ptr() as *mut c_char, len)
-                };
+                let s = unsafe { lib().fmi2SerializeFMUstate(c, state, buf.as_mut_ptr() as *mut c_char, len) };
                 self.check_status("fmi2SerializeFMUstate", s);
                 if short {
                     self.expect("fmi2SerializeFMUstate into a short buffer", s, &[ERROR]);
@@ -2630,16 +2011,10 @@ impl Fuzz {
                     let n = self.rng.below(600);
                     (self.rng.bytes(n), FRESH, false)
                 };
-                let mut slot = if self.rng.chance(0.85) {
-                    null_mut()
-                } else {
-                    self.some_state(k)
-                };
+                let mut slot = if self.rng.chance(0.85) { null_mut() } else { self.some_state(k) };
                 let original = slot;
                 // SAFETY: a buffer of bytes.len() bytes and a valid slot.
-                let s = unsafe {
-                    lib().fmi2DeSerializeFMUstate(c, bytes.as_ptr() as _, bytes.len(), &mut slot)
-                };
+                let s = unsafe { lib().fmi2DeSerializeFMUstate(c, bytes.as_ptr() as _, bytes.len(), &mut slot) };
                 let what = format!(
                     "fmi2DeSerializeFMUstate({} bytes, good: {good}, *slot = {original:?}) in {st:?}",
                     bytes.len()
@@ -2778,21 +2153,12 @@ impl Fuzz {
     fn debug_logging(&mut self, k: usize) {
         let c = self.slots[k].inst.c;
         let bad = CString::new(vec![0xc3u8, 0x28]).unwrap();
-        let choices: [*const c_char; 5] = [
-            c"logEvents".as_ptr(),
-            c"logStatusDiscard".as_ptr(),
-            c"logNothing".as_ptr(),
-            bad.as_ptr(),
-            null(),
-        ];
+        let choices: [*const c_char; 5] =
+            [c"logEvents".as_ptr(), c"logStatusDiscard".as_ptr(), c"logNothing".as_ptr(), bad.as_ptr(), null()];
         let n = self.rng.below(3);
         let cats: Vec<*const c_char> = (0..n)
             .map(|_| {
-                let from = if self.rng.chance(0.7) {
-                    &choices[..2]
-                } else {
-                    &choices[..]
-                };
+                let from = if self.rng.chance(0.7) { &choices[..2] } else { &choices[..] };
                 *self.rng.pick(from)
             })
             .collect();
@@ -2815,14 +2181,8 @@ impl Fuzz {
     fn reinstantiate(&mut self, k: usize) {
         self.generation += 1;
         let name = format!("fuzz-{k}-{}", self.generation);
-        let old = std::mem::replace(
-            &mut self.slots[k],
-            Slot {
-                inst: Inst::new(&name),
-                info: FRESH,
-                states: Vec::new(),
-            },
-        );
+        let old =
+            std::mem::replace(&mut self.slots[k], Slot { inst: Inst::new(&name), info: FRESH, states: Vec::new() });
         // fmi2FreeInstance releases the old instance's states too.
         self.freed.extend(old.states.iter().map(|s| s.0));
         drop(old);
@@ -2845,11 +2205,7 @@ impl Fuzz {
                 let st = z.slots[k].info.st;
                 let s = z.slots[k].inst.setup(0.0, None);
                 z.check_status("fmi2SetupExperiment", s);
-                z.expect(
-                    &format!("fmi2SetupExperiment in {st:?}"),
-                    s,
-                    &[if st == St::I { OK } else { ERROR }],
-                );
+                z.expect(&format!("fmi2SetupExperiment in {st:?}"), s, &[if st == St::I { OK } else { ERROR }]);
                 z.after(k, s);
             },
             &|z: &mut Fuzz| {
@@ -2857,11 +2213,7 @@ impl Fuzz {
                 // SAFETY: a live component.
                 let s = unsafe { lib().fmi2EnterInitializationMode(z.slots[k].inst.c) };
                 z.check_status("fmi2EnterInitializationMode", s);
-                z.expect(
-                    &format!("fmi2EnterInitializationMode in {st:?}"),
-                    s,
-                    &[if st == St::I { OK } else { ERROR }],
-                );
+                z.expect(&format!("fmi2EnterInitializationMode in {st:?}"), s, &[if st == St::I { OK } else { ERROR }]);
                 if s == OK {
                     z.slots[k].info.st = St::N;
                 }
@@ -2875,11 +2227,7 @@ impl Fuzz {
                 let what = format!("fmi2ExitInitializationMode in {st:?}");
                 if st == St::N {
                     z.expect(&what, s, &[OK, ERROR]);
-                    z.hit(if s == OK {
-                        "fmi2ExitInitializationMode OK"
-                    } else {
-                        "fmi2ExitInitializationMode refused"
-                    });
+                    z.hit(if s == OK { "fmi2ExitInitializationMode OK" } else { "fmi2ExitInitializationMode refused" });
                 } else {
                     z.expect(&what, s, &[ERROR]);
                 }
@@ -2965,11 +2313,7 @@ fn random_call_sequences_never_crash_or_lie() {
     let mut fuzz = Fuzz {
         rng: Rng::new(0x1e4a_2013_f1a9),
         slots: (0..3)
-            .map(|k| Slot {
-                inst: Inst::new(&format!("fuzz-{k}-0")),
-                info: FRESH,
-                states: Vec::new(),
-            })
+            .map(|k| Slot { inst: Inst::new(&format!("fuzz-{k}-0")), info: FRESH, states: Vec::new() })
             .collect(),
         blobs: Vec::new(),
         freed: Vec::new(),
@@ -3011,20 +2355,11 @@ fn random_call_sequences_never_crash_or_lie() {
         ("fmi2ExitInitializationMode OK", 20),
     ] {
         let got = fuzz.coverage.get(what).copied().unwrap_or(0);
-        assert!(
-            got >= at_least,
-            "the sequence reached {what} only {got} times"
-        );
+        assert!(got >= at_least, "the sequence reached {what} only {got} times");
     }
     // The sequence must have exercised both sides.
-    assert!(
-        stepped[OK as usize] > CALLS / 5,
-        "too few fmi2OK: {stepped:?}"
-    );
-    assert!(
-        stepped[ERROR as usize] > CALLS / 10,
-        "too few fmi2Error: {stepped:?}"
-    );
+    assert!(stepped[OK as usize] > CALLS / 5, "too few fmi2OK: {stepped:?}");
+    assert!(stepped[ERROR as usize] > CALLS / 10, "too few fmi2Error: {stepped:?}");
     assert_eq!(stepped[1], 0, "fmi2Warning was never expected");
     assert_eq!(stepped[4], 0, "fmi2Fatal");
 }

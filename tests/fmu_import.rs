@@ -14,19 +14,13 @@ use fmi::traits::FmiImport;
 fn load() -> Fmi2Import {
     common::install_logger();
     let path = common::fmu_path();
-    fmi::import::from_path::<Fmi2Import>(&path)
-        .unwrap_or_else(|e| panic!("cannot import {}: {e}", path.display()))
+    fmi::import::from_path::<Fmi2Import>(&path).unwrap_or_else(|e| panic!("cannot import {}: {e}", path.display()))
 }
 
 /// Value reference of the Real variable `name`.
 fn real_vr(md: &Fmi2ModelDescription, name: &str) -> u32 {
-    let v = md
-        .model_variable_by_name(name)
-        .unwrap_or_else(|_| panic!("{name} is not in the model description"));
-    assert!(
-        matches!(v.elem, ScalarVariableElement::Real(_)),
-        "{name} is not a Real"
-    );
+    let v = md.model_variable_by_name(name).unwrap_or_else(|_| panic!("{name} is not in the model description"));
+    assert!(matches!(v.elem, ScalarVariableElement::Real(_)), "{name} is not a Real");
     v.value_reference
 }
 
@@ -51,8 +45,7 @@ fn outputs(md: &Fmi2ModelDescription) -> Vec<(String, u32)> {
 
 fn get(inst: &mut InstanceCS, vrs: &[u32]) -> Vec<f64> {
     let mut values = vec![f64::NAN; vrs.len()];
-    inst.get_real(vrs, &mut values)
-        .unwrap_or_else(|e| panic!("fmi2GetReal {vrs:?}: {e:?}"));
+    inst.get_real(vrs, &mut values).unwrap_or_else(|e| panic!("fmi2GetReal {vrs:?}: {e:?}"));
     values
 }
 
@@ -78,43 +71,18 @@ fn model_description_is_the_ieha_co_simulation_fmu() {
 
     // The GUID: filled in at build time (not the @GUID@ placeholder), {8-4-4-4-12} hex.
     let guid = &md.guid;
-    assert!(
-        guid.starts_with('{') && guid.ends_with('}'),
-        "GUID {guid} is not braced"
-    );
+    assert!(guid.starts_with('{') && guid.ends_with('}'), "GUID {guid} is not braced");
     let groups: Vec<&str> = guid[1..guid.len() - 1].split('-').collect();
-    assert_eq!(
-        groups.iter().map(|g| g.len()).collect::<Vec<_>>(),
-        [8, 4, 4, 4, 12],
-        "GUID {guid}"
-    );
-    assert!(
-        groups
-            .iter()
-            .all(|g| g.chars().all(|c| c.is_ascii_hexdigit())),
-        "GUID {guid}"
-    );
+    assert_eq!(groups.iter().map(|g| g.len()).collect::<Vec<_>>(), [8, 4, 4, 4, 12], "GUID {guid}");
+    assert!(groups.iter().all(|g| g.chars().all(|c| c.is_ascii_hexdigit())), "GUID {guid}");
     // ...and the binary accepts exactly this GUID (fmi2Instantiate checks it).
     import
         .instantiate_cs("guid-check", false, false)
         .expect("fmi2Instantiate with the GUID of the packaged modelDescription.xml");
 
-    let names: Vec<&str> = md
-        .log_categories
-        .as_ref()
-        .expect("LogCategories")
-        .categories
-        .iter()
-        .map(|c| c.name.as_str())
-        .collect();
-    for c in [
-        "logStatusError",
-        "logStatusWarning",
-        "logStatusDiscard",
-        "logStatusFatal",
-        "logCalls",
-        "logEvents",
-    ] {
+    let names: Vec<&str> =
+        md.log_categories.as_ref().expect("LogCategories").categories.iter().map(|c| c.name.as_str()).collect();
+    for c in ["logStatusError", "logStatusWarning", "logStatusDiscard", "logStatusFatal", "logCalls", "logEvents"] {
         assert!(names.contains(&c), "log category {c} missing: {names:?}");
     }
     let de = md.default_experiment.as_ref().expect("DefaultExperiment");
@@ -153,22 +121,16 @@ fn fig_2_9_spool_step() {
     let area_vr = real_vr(md, "cylinder.area_a");
 
     let name = "fig-2-9";
-    let mut inst = import
-        .instantiate_cs(name, false, true)
-        .expect("fmi2Instantiate");
+    let mut inst = import.instantiate_cs(name, false, true).expect("fmi2Instantiate");
     // Parameters cannot be read before initialization (fmi2GetReal is not allowed in the
     // instantiated state), so X comes from the declared start of e_max, checked below
     // against the value the FMU reports.
     let e_max_declared = real_start(md, "carriage.e_max");
     let x = -0.95 * e_max_declared;
-    inst.set_real(&[spool], &[x])
-        .expect("set spool.position before initialization");
-    inst.setup_experiment(None, 0.0, Some(0.2))
-        .expect("fmi2SetupExperiment");
-    inst.enter_initialization_mode()
-        .expect("fmi2EnterInitializationMode");
-    inst.exit_initialization_mode()
-        .expect("fmi2ExitInitializationMode");
+    inst.set_real(&[spool], &[x]).expect("set spool.position before initialization");
+    inst.setup_experiment(None, 0.0, Some(0.2)).expect("fmi2SetupExperiment");
+    inst.enter_initialization_mode().expect("fmi2EnterInitializationMode");
+    inst.exit_initialization_mode().expect("fmi2ExitInitializationMode");
 
     let e_max = get1(&mut inst, e_max_vr);
     let area_a = get1(&mut inst, area_vr);
@@ -181,20 +143,13 @@ fn fig_2_9_spool_step() {
     let mut rod = vec![get1(&mut inst, y_vr)];
     for k in 0..n {
         let t = k as f64 * h;
-        inst.do_step(t, h, true)
-            .unwrap_or_else(|e| panic!("fmi2DoStep at t = {t}: {e:?}"));
+        inst.do_step(t, h, true).unwrap_or_else(|e| panic!("fmi2DoStep at t = {t}: {e:?}"));
         rod.push(get1(&mut inst, y_vr));
     }
-    assert_eq!(
-        inst.last_successful_time().expect("fmi2GetRealStatus"),
-        (n - 1) as f64 * h + h
-    );
+    assert_eq!(inst.last_successful_time().expect("fmi2GetRealStatus"), (n - 1) as f64 * h + h);
 
     let e = get1(&mut inst, e_vr);
-    assert!(
-        (e - x).abs() <= 0.02 * x.abs(),
-        "E = {e} m is not within 2 % of X = {x} m after 0.2 s"
-    );
+    assert!((e - x).abs() <= 0.02 * x.abs(), "E = {e} m is not within 2 % of X = {x} m after 0.2 s");
     let flow = get1(&mut inst, flow_vr);
     let v = get1(&mut inst, v_vr);
     let v_expected = flow / area_a;
@@ -203,32 +158,19 @@ fn fig_2_9_spool_step() {
         (v - v_expected).abs() <= 0.02 * v_expected,
         "rod.velocity = {v} m/s is not within 2 % of pump.flow/cylinder.area_a = {v_expected} m/s"
     );
-    assert_eq!(
-        get1(&mut inst, dist_vr),
-        -1.0,
-        "E < 0 feeds chamber A (distributor at -1)"
-    );
+    assert_eq!(get1(&mut inst, dist_vr), -1.0, "E < 0 feeds chamber A (distributor at -1)");
     // The rod moves towards +Y from the first communication point on, and never back.
     for (k, w) in rod.windows(2).enumerate() {
-        assert!(
-            w[1] > w[0],
-            "rod.position does not increase over step {k}: {} -> {}",
-            w[0],
-            w[1]
-        );
+        assert!(w[1] > w[0], "rod.position does not increase over step {k}: {} -> {}", w[0], w[1]);
     }
 
     // loggingOn = true: the instance reported its mode changes through the logger.
     let log = common::messages_of(name);
     assert!(
-        log.iter()
-            .any(|m| m.text.contains("fmi2ExitInitializationMode")),
+        log.iter().any(|m| m.text.contains("fmi2ExitInitializationMode")),
         "no event message from fmi2ExitInitializationMode: {log:?}"
     );
-    assert!(
-        log.iter().all(|m| m.level > log::Level::Warn),
-        "warnings or errors during a clean run: {log:?}"
-    );
+    assert!(log.iter().all(|m| m.level > log::Level::Warn), "warnings or errors during a clean run: {log:?}");
 }
 
 /// One run, as a scenario: what is set before initialization, the communication steps.
@@ -243,20 +185,8 @@ struct Scenario {
     reverse_at: usize,
 }
 
-const A: Scenario = Scenario {
-    x_fraction: -0.95,
-    load_force: 0.0,
-    step: 1e-3,
-    steps: 60,
-    reverse_at: 40,
-};
-const B: Scenario = Scenario {
-    x_fraction: 0.5,
-    load_force: 50.0,
-    step: 2.5e-4,
-    steps: 240,
-    reverse_at: 100,
-};
+const A: Scenario = Scenario { x_fraction: -0.95, load_force: 0.0, step: 1e-3, steps: 60, reverse_at: 40 };
+const B: Scenario = Scenario { x_fraction: 0.5, load_force: 50.0, step: 2.5e-4, steps: 240, reverse_at: 100 };
 
 /// A run in progress: the instance and what it produced so far.
 struct Run<'a> {
@@ -273,30 +203,16 @@ struct Run<'a> {
 impl<'a> Run<'a> {
     fn start(import: &'a Fmi2Import, name: &str, scenario: Scenario) -> Self {
         let md = import.model_description();
-        let mut inst = import
-            .instantiate_cs(name, false, false)
-            .expect("fmi2Instantiate");
+        let mut inst = import.instantiate_cs(name, false, false).expect("fmi2Instantiate");
         let spool = real_vr(md, "spool.position");
         let x = scenario.x_fraction * real_start(md, "carriage.e_max");
-        inst.set_real(
-            &[spool, real_vr(md, "load.force")],
-            &[x, scenario.load_force],
-        )
-        .expect("fmi2SetReal of the inputs");
+        inst.set_real(&[spool, real_vr(md, "load.force")], &[x, scenario.load_force])
+            .expect("fmi2SetReal of the inputs");
         inst.setup_experiment(None, 0.0, None).unwrap();
         inst.enter_initialization_mode().unwrap();
         inst.exit_initialization_mode().unwrap();
         let outputs: Vec<u32> = outputs(md).into_iter().map(|(_, vr)| vr).collect();
-        Run {
-            inst,
-            scenario,
-            k: 0,
-            outputs,
-            spool,
-            x,
-            trace: Vec::new(),
-            _md: md,
-        }
+        Run { inst, scenario, k: 0, outputs, spool, x, trace: Vec::new(), _md: md }
     }
 
     fn done(&self) -> bool {
@@ -309,16 +225,12 @@ impl<'a> Run<'a> {
             self.inst.set_real(&[self.spool], &[-self.x]).unwrap();
         }
         let t = self.k as f64 * s.step;
-        self.inst.do_step(t, s.step, true).unwrap_or_else(|e| {
-            panic!(
-                "{} fmi2DoStep at {t}: {e:?}",
-                fmi::traits::FmiInstance::name(&self.inst)
-            )
-        });
+        self.inst
+            .do_step(t, s.step, true)
+            .unwrap_or_else(|e| panic!("{} fmi2DoStep at {t}: {e:?}", fmi::traits::FmiInstance::name(&self.inst)));
         let values = get(&mut self.inst, &self.outputs);
         assert!(values.iter().all(|v| v.is_finite()), "{values:?}");
-        self.trace
-            .push(values.iter().map(|v| v.to_bits()).collect());
+        self.trace.push(values.iter().map(|v| v.to_bits()).collect());
         self.k += 1;
     }
 
@@ -333,10 +245,7 @@ impl<'a> Run<'a> {
 fn assert_same(name: &str, reference: &[Vec<u64>], got: &[Vec<u64>]) {
     assert_eq!(reference.len(), got.len(), "{name}: number of steps");
     for (k, (r, g)) in reference.iter().zip(got).enumerate() {
-        assert_eq!(
-            r, g,
-            "{name}: outputs differ (bit for bit) from the instance run alone at step {k}"
-        );
+        assert_eq!(r, g, "{name}: outputs differ (bit for bit) from the instance run alone at step {k}");
     }
 }
 
@@ -347,11 +256,7 @@ fn two_interleaved_instances_do_not_interfere() {
     let import = load();
     let alone_a = Run::start(&import, "alone-a", A).finish();
     let alone_b = Run::start(&import, "alone-b", B).finish();
-    assert_ne!(
-        alone_a.last(),
-        alone_b.last(),
-        "the scenarios must differ for the test to mean anything"
-    );
+    assert_ne!(alone_a.last(), alone_b.last(), "the scenarios must differ for the test to mean anything");
 
     let mut a = Run::start(&import, "together-a", A);
     let mut b = Run::start(&import, "together-b", B);
@@ -407,44 +312,21 @@ fn initialization_mode_sees_the_values_set_so_far() {
     let y = real_vr(md, "rod.position");
     let ps = real_vr(md, "valve.supply_pressure");
     let pca = real_vr(md, "carriage.p_a");
-    let mut inst = import
-        .instantiate_cs("initial-unknowns", false, false)
-        .unwrap();
-    inst.set_real(&[y0], &[0.1])
-        .expect("set in the instantiated state");
+    let mut inst = import.instantiate_cs("initial-unknowns", false, false).unwrap();
+    inst.set_real(&[y0], &[0.1]).expect("set in the instantiated state");
     inst.setup_experiment(None, 0.0, None).unwrap();
     inst.enter_initialization_mode().unwrap();
-    assert_eq!(
-        get1(&mut inst, y),
-        0.1,
-        "rod.position from initial_position set before"
-    );
-    inst.set_real(&[y0], &[0.05])
-        .expect("initial exact: settable in initialization mode");
-    assert_eq!(
-        get1(&mut inst, y),
-        0.05,
-        "rod.position after initial_position changed"
-    );
+    assert_eq!(get1(&mut inst, y), 0.1, "rod.position from initial_position set before");
+    inst.set_real(&[y0], &[0.05]).expect("initial exact: settable in initialization mode");
+    assert_eq!(get1(&mut inst, y), 0.05, "rod.position after initial_position changed");
     let p_default = get1(&mut inst, pca);
     let ps_default = get1(&mut inst, ps);
     inst.set_real(&[ps], &[2.0 * ps_default]).unwrap();
     let p_doubled = get1(&mut inst, pca);
-    assert_ne!(
-        p_default, p_doubled,
-        "carriage.p_a ignores valve.supply_pressure"
-    );
+    assert_ne!(p_default, p_doubled, "carriage.p_a ignores valve.supply_pressure");
     inst.exit_initialization_mode().unwrap();
-    assert_eq!(
-        get1(&mut inst, y),
-        0.05,
-        "rod.position after initialization"
-    );
-    assert_eq!(
-        get1(&mut inst, pca),
-        p_doubled,
-        "carriage.p_a after initialization"
-    );
+    assert_eq!(get1(&mut inst, y), 0.05, "rod.position after initialization");
+    assert_eq!(get1(&mut inst, pca), p_doubled, "carriage.p_a after initialization");
 }
 
 /// Communication steps that are not a multiple of solver.step: the remainder of every step
@@ -454,16 +336,11 @@ fn communication_steps_off_the_internal_grid_lose_no_time() {
     let import = load();
     let md = import.model_description();
     let solver_step = real_start(md, "solver.step");
-    let watch = [
-        real_vr(md, "rod.position"),
-        real_vr(md, "carriage.eccentricity"),
-        real_vr(md, "rod.velocity"),
-    ];
+    let watch = [real_vr(md, "rod.position"), real_vr(md, "carriage.eccentricity"), real_vr(md, "rod.velocity")];
     let run = |name: &str, h: f64, n: usize| {
         let mut inst = import.instantiate_cs(name, false, false).unwrap();
         let x = -0.95 * real_start(md, "carriage.e_max");
-        inst.set_real(&[real_vr(md, "spool.position")], &[x])
-            .unwrap();
+        inst.set_real(&[real_vr(md, "spool.position")], &[x]).unwrap();
         inst.setup_experiment(None, 0.0, None).unwrap();
         inst.enter_initialization_mode().unwrap();
         inst.exit_initialization_mode().unwrap();
@@ -479,14 +356,7 @@ fn communication_steps_off_the_internal_grid_lose_no_time() {
     let (t_off, off) = run("off-grid", h, 300);
     let (t_on, on) = run("on-grid", solver_step, 990);
     assert!((t_off - t_on).abs() < 1e-12, "{t_off} vs {t_on}");
-    for ((name, a), b) in ["rod.position", "carriage.eccentricity", "rod.velocity"]
-        .iter()
-        .zip(&off)
-        .zip(&on)
-    {
-        assert!(
-            (a - b).abs() <= 1e-4 * b.abs(),
-            "{name}: {a} with {h} s steps, {b} on the internal grid"
-        );
+    for ((name, a), b) in ["rod.position", "carriage.eccentricity", "rod.velocity"].iter().zip(&off).zip(&on) {
+        assert!((a - b).abs() <= 1e-4 * b.abs(), "{name}: {a} with {h} s steps, {b} on the internal grid");
     }
 }

@@ -6,14 +6,8 @@ fn readme_variable_table_matches_the_model_description() {
     let readme = include_str!("../README.md");
     let begin = "<!-- variables:begin -->\n";
     let end = "<!-- variables:end -->";
-    let start = readme
-        .find(begin)
-        .expect("README lacks the variables:begin marker")
-        + begin.len();
-    let stop = readme[start..]
-        .find(end)
-        .expect("README lacks the variables:end marker")
-        + start;
+    let start = readme.find(begin).expect("README lacks the variables:begin marker") + begin.len();
+    let stop = readme[start..].find(end).expect("README lacks the variables:end marker") + start;
     let in_readme = &readme[start..stop];
     if in_readme != generated {
         let first_difference = in_readme

@@ -51,10 +51,7 @@ unsafe fn with<M: Model>(
             // is still allocated and structurally valid (no unsafe code was interrupted).
             let instance = unsafe { &mut *instance_ptr };
             let text = panic_text(payload.as_ref());
-            catch_unwind(AssertUnwindSafe(|| {
-                instance.internal_error(function, &text)
-            }))
-            .map_or(ERROR, |s| s.raw())
+            catch_unwind(AssertUnwindSafe(|| instance.internal_error(function, &text))).map_or(ERROR, |s| s.raw())
         }
     }
 }
@@ -68,9 +65,7 @@ unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], S
         return Ok(&[]);
     }
     if n > MAX_ARRAY_LENGTH {
-        return Err(format!(
-            "{what}: length {n} is implausible (more than {MAX_ARRAY_LENGTH})"
-        ));
+        return Err(format!("{what}: length {n} is implausible (more than {MAX_ARRAY_LENGTH})"));
     }
     if ptr.is_null() {
         return Err(format!("{what} is NULL but its length is {n}"));
@@ -86,9 +81,7 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut 
         return Ok(&mut []);
     }
     if n > MAX_ARRAY_LENGTH {
-        return Err(format!(
-            "{what}: length {n} is implausible (more than {MAX_ARRAY_LENGTH})"
-        ));
+        return Err(format!("{what}: length {n} is implausible (more than {MAX_ARRAY_LENGTH})"));
     }
     if ptr.is_null() {
         return Err(format!("{what} is NULL but its length is {n}"));
@@ -146,8 +139,7 @@ pub unsafe fn instantiate<M: Model>(
         // logger and environment pointers are copied out of it.
         let callbacks = unsafe { &*functions };
         // SAFETY: C strings or NULL per the FMI contract.
-        let (name, guid, resources) =
-            unsafe { (text(instance_name), text(guid), text(resource_location)) };
+        let (name, guid, resources) = unsafe { (text(instance_name), text(guid), text(resource_location)) };
         Instance::<M>::instantiate(
             name,
             fmu_type,
@@ -334,10 +326,7 @@ pub unsafe fn fmu_state_slot<M: Model>(
 
 /// # Safety
 /// FMI contract of fmi2SetFMUstate.
-pub unsafe fn set_fmu_state<M: Model>(
-    c: sys::fmi2Component,
-    state: sys::fmi2FMUstate,
-) -> sys::fmi2Status {
+pub unsafe fn set_fmu_state<M: Model>(c: sys::fmi2Component, state: sys::fmi2FMUstate) -> sys::fmi2Status {
     // SAFETY: forwarded contract; the state pointer is only compared, never dereferenced
     // unless the instance owns it.
     unsafe { with::<M>(c, Function::SetFmuState, |i| i.set_fmu_state(state)) }
@@ -374,11 +363,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     // SAFETY: forwarded contract.
     unsafe {
         with::<M>(c, f, |i| {
-            let bytes = arg!(
-                i,
-                f,
-                slice_mut(buffer as *mut u8, size, "serializedState[]")
-            );
+            let bytes = arg!(i, f, slice_mut(buffer as *mut u8, size, "serializedState[]"));
             i.serialize_fmu_state(state, bytes)
         })
     }
@@ -408,11 +393,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 
 /// # Safety
 /// `c` is null or a live component of this FMU.
-pub unsafe fn unsupported<M: Model>(
-    c: sys::fmi2Component,
-    f: Function,
-    flag: &'static str,
-) -> sys::fmi2Status {
+pub unsafe fn unsupported<M: Model>(c: sys::fmi2Component, f: Function, flag: &'static str) -> sys::fmi2Status {
     // SAFETY: forwarded contract; the refused call's own arguments are not touched.
     unsafe { with::<M>(c, f, |i| i.unsupported(f, flag)) }
 }
@@ -526,11 +507,7 @@ macro_rules! export_fmi2 {
                 visible: sys::fmi2Boolean,
                 logging_on: sys::fmi2Boolean,
             ) -> sys::fmi2Component {
-                unsafe {
-                    ffi::instantiate::<M>(
-                        name, kind, guid, resources, functions, visible, logging_on,
-                    )
-                }
+                unsafe { ffi::instantiate::<M>(name, kind, guid, resources, functions, visible, logging_on) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2FreeInstance(c: sys::fmi2Component) {
@@ -545,20 +522,14 @@ macro_rules! export_fmi2 {
                 stop_defined: sys::fmi2Boolean,
                 stop: sys::fmi2Real,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
-                }
+                unsafe { ffi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(
-                c: sys::fmi2Component,
-            ) -> sys::fmi2Status {
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: sys::fmi2Component) -> sys::fmi2Status {
                 unsafe { ffi::simple::<M>(c, F::EnterInitializationMode) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(
-                c: sys::fmi2Component,
-            ) -> sys::fmi2Status {
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: sys::fmi2Component) -> sys::fmi2Status {
                 unsafe { ffi::simple::<M>(c, F::ExitInitializationMode) }
             }
             #[unsafe(no_mangle)]
@@ -576,9 +547,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut sys::fmi2Real,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::get::<M, sys::fmi2Real>(c, F::GetReal, vr, n, value, I::<M>::get_real)
-                }
+                unsafe { ffi::get::<M, sys::fmi2Real>(c, F::GetReal, vr, n, value, I::<M>::get_real) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetInteger(
@@ -587,16 +556,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut sys::fmi2Integer,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::get::<M, sys::fmi2Integer>(
-                        c,
-                        F::GetInteger,
-                        vr,
-                        n,
-                        value,
-                        I::<M>::get_integer,
-                    )
-                }
+                unsafe { ffi::get::<M, sys::fmi2Integer>(c, F::GetInteger, vr, n, value, I::<M>::get_integer) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetBoolean(
@@ -605,16 +565,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut sys::fmi2Boolean,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::get::<M, sys::fmi2Boolean>(
-                        c,
-                        F::GetBoolean,
-                        vr,
-                        n,
-                        value,
-                        I::<M>::get_boolean,
-                    )
-                }
+                unsafe { ffi::get::<M, sys::fmi2Boolean>(c, F::GetBoolean, vr, n, value, I::<M>::get_boolean) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetString(
@@ -623,16 +574,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut sys::fmi2String,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::get::<M, sys::fmi2String>(
-                        c,
-                        F::GetString,
-                        vr,
-                        n,
-                        value,
-                        I::<M>::get_string,
-                    )
-                }
+                unsafe { ffi::get::<M, sys::fmi2String>(c, F::GetString, vr, n, value, I::<M>::get_string) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetReal(
@@ -641,9 +583,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const sys::fmi2Real,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::set::<M, sys::fmi2Real>(c, F::SetReal, vr, n, value, I::<M>::set_real)
-                }
+                unsafe { ffi::set::<M, sys::fmi2Real>(c, F::SetReal, vr, n, value, I::<M>::set_real) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetInteger(
@@ -652,16 +592,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const sys::fmi2Integer,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::set::<M, sys::fmi2Integer>(
-                        c,
-                        F::SetInteger,
-                        vr,
-                        n,
-                        value,
-                        I::<M>::set_integer,
-                    )
-                }
+                unsafe { ffi::set::<M, sys::fmi2Integer>(c, F::SetInteger, vr, n, value, I::<M>::set_integer) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetBoolean(
@@ -670,16 +601,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const sys::fmi2Boolean,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::set::<M, sys::fmi2Boolean>(
-                        c,
-                        F::SetBoolean,
-                        vr,
-                        n,
-                        value,
-                        I::<M>::set_boolean,
-                    )
-                }
+                unsafe { ffi::set::<M, sys::fmi2Boolean>(c, F::SetBoolean, vr, n, value, I::<M>::set_boolean) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetString(
@@ -709,9 +631,7 @@ macro_rules! export_fmi2 {
                 c: sys::fmi2Component,
                 state: *mut sys::fmi2FMUstate,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::fmu_state_slot::<M>(c, F::FreeFmuState, state, I::<M>::free_fmu_state)
-                }
+                unsafe { ffi::fmu_state_slot::<M>(c, F::FreeFmuState, state, I::<M>::free_fmu_state) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
@@ -750,11 +670,7 @@ macro_rules! export_fmi2 {
                 _dv_unknown: *mut sys::fmi2Real,
             ) -> sys::fmi2Status {
                 unsafe {
-                    ffi::unsupported::<M>(
-                        c,
-                        F::GetDirectionalDerivative,
-                        "providesDirectionalDerivative=\"false\"",
-                    )
+                    ffi::unsupported::<M>(c, F::GetDirectionalDerivative, "providesDirectionalDerivative=\"false\"")
                 }
             }
             #[unsafe(no_mangle)]
@@ -765,13 +681,7 @@ macro_rules! export_fmi2 {
                 _order: *const sys::fmi2Integer,
                 _value: *const sys::fmi2Real,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::unsupported::<M>(
-                        c,
-                        F::SetRealInputDerivatives,
-                        "canInterpolateInputs=\"false\"",
-                    )
-                }
+                unsafe { ffi::unsupported::<M>(c, F::SetRealInputDerivatives, "canInterpolateInputs=\"false\"") }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
@@ -781,13 +691,7 @@ macro_rules! export_fmi2 {
                 _order: *const sys::fmi2Integer,
                 _value: *mut sys::fmi2Real,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::unsupported::<M>(
-                        c,
-                        F::GetRealOutputDerivatives,
-                        "maxOutputDerivativeOrder=\"0\"",
-                    )
-                }
+                unsafe { ffi::unsupported::<M>(c, F::GetRealOutputDerivatives, "maxOutputDerivativeOrder=\"0\"") }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2DoStep(
@@ -824,9 +728,7 @@ macro_rules! export_fmi2 {
                 kind: sys::fmi2StatusKind,
                 value: *mut sys::fmi2Integer,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::other_status::<M, sys::fmi2Integer>(c, F::GetIntegerStatus, kind, value)
-                }
+                unsafe { ffi::other_status::<M, sys::fmi2Integer>(c, F::GetIntegerStatus, kind, value) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
@@ -842,9 +744,7 @@ macro_rules! export_fmi2 {
                 kind: sys::fmi2StatusKind,
                 value: *mut sys::fmi2String,
             ) -> sys::fmi2Status {
-                unsafe {
-                    ffi::other_status::<M, sys::fmi2String>(c, F::GetStringStatus, kind, value)
-                }
+                unsafe { ffi::other_status::<M, sys::fmi2String>(c, F::GetStringStatus, kind, value) }
             }
 
             // The official function types (fmi2FunctionTypes.h): a signature that drifts

@@ -91,10 +91,7 @@ impl<M: Model> Instance<M> {
         instance.logger.log(
             Status::Ok,
             Category::Events,
-            &format!(
-                "fmi2Instantiate: instance '{name}' of {}",
-                M::MODEL_IDENTIFIER
-            ),
+            &format!("fmi2Instantiate: instance '{name}' of {}", M::MODEL_IDENTIFIER),
         );
         Some(instance)
     }
@@ -142,8 +139,7 @@ impl<M: Model> Instance<M> {
     /// Logs `message` as an error of `function`, moves the instance to the error state (as
     /// the standard says for any fmi2Error) and returns the status.
     pub fn fail(&mut self, function: Function, message: &str) -> Status {
-        self.logger
-            .status(Status::Error, &format!("{}: {message}", function.name()));
+        self.logger.status(Status::Error, &format!("{}: {message}", function.name()));
         if self.core.state != InstanceState::Fatal {
             self.core.state = InstanceState::Error;
         }
@@ -152,15 +148,11 @@ impl<M: Model> Instance<M> {
 
     /// A panic caught at the C boundary: a bug of this FMU, reported as an error.
     pub fn internal_error(&mut self, function: Function, what: &str) -> Status {
-        self.fail(
-            function,
-            &format!("internal error ({what}); please report it. Reset the instance or free it"),
-        )
+        self.fail(function, &format!("internal error ({what}); please report it. Reset the instance or free it"))
     }
 
     fn discard(&self, function: Function, message: &str) -> Status {
-        self.logger
-            .status(Status::Discard, &format!("{}: {message}", function.name()));
+        self.logger.status(Status::Discard, &format!("{}: {message}", function.name()));
         Status::Discard
     }
 
@@ -180,10 +172,7 @@ impl<M: Model> Instance<M> {
             return Ok(());
         }
         let state = self.core.state;
-        Err(self.fail(
-            function,
-            &format!("illegal call sequence: not allowed in state {state:?}"),
-        ))
+        Err(self.fail(function, &format!("illegal call sequence: not allowed in state {state:?}")))
     }
 
     // -----------------------------------------------------------------------------------------
@@ -199,14 +188,11 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    pub fn setup_experiment(
-        &mut self,
-        tolerance: Option<f64>,
-        start_time: f64,
-        stop_time: Option<f64>,
-    ) -> Status {
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64, stop_time: Option<f64>) -> Status {
         let f = Function::SetupExperiment;
-        self.trace(|| format!("fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})"));
+        self.trace(|| {
+            format!("fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})")
+        });
         if let Err(s) = self.enter(f) {
             return s;
         }
@@ -216,21 +202,13 @@ impl<M: Model> Instance<M> {
         if let Some(stop) = stop_time
             && !(stop.is_finite() && stop >= start_time)
         {
-            return self.fail(
-                f,
-                &format!(
-                    "stopTime {stop} must be a finite number not below startTime {start_time}"
-                ),
-            );
+            return self.fail(f, &format!("stopTime {stop} must be a finite number not below startTime {start_time}"));
         }
         if let Some(tol) = tolerance
             && !(tol.is_finite() && tol >= 0.0)
         {
             // The fixed-step solver does not use it; only a meaningless value is refused.
-            return self.fail(
-                f,
-                &format!("tolerance {tol} must be a finite number, zero or positive"),
-            );
+            return self.fail(f, &format!("tolerance {tol} must be a finite number, zero or positive"));
         }
         self.core.start_time = start_time;
         self.core.time = start_time;
@@ -262,9 +240,7 @@ impl<M: Model> Instance<M> {
         self.core.time = start;
         self.core.last_successful_time = start;
         self.core.state = InstanceState::StepComplete;
-        self.event(&format!(
-            "fmi2ExitInitializationMode: ready to step from t = {start} s"
-        ));
+        self.event(&format!("fmi2ExitInitializationMode: ready to step from t = {start} s"));
         Status::Ok
     }
 
@@ -273,10 +249,7 @@ impl<M: Model> Instance<M> {
             return s;
         }
         self.core.state = InstanceState::Terminated;
-        self.event(&format!(
-            "fmi2Terminate: terminated at t = {} s",
-            self.core.time
-        ));
+        self.event(&format!("fmi2Terminate: terminated at t = {} s", self.core.time));
         Status::Ok
     }
 
@@ -309,10 +282,7 @@ impl<M: Model> Instance<M> {
     fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
         self.enter(f)?;
         if let Some(&vr) = vrs.iter().find(|&&vr| self.lookup(kind, vr).is_none()) {
-            return Err(self.fail(
-                f,
-                &format!("unknown value reference {vr}: no {kind:?} variable has it"),
-            ));
+            return Err(self.fail(f, &format!("unknown value reference {vr}: no {kind:?} variable has it")));
         }
         if self.dirty && self.core.state == InstanceState::InitializationMode {
             self.core.model.update_initial_values(self.core.start_time);
@@ -331,10 +301,7 @@ impl<M: Model> Instance<M> {
             if !v.is_finite() {
                 *out = 0.0;
                 let name = self.lookup(Kind::Real, vr).map_or("?", |v| v.name);
-                return self.fail(
-                    f,
-                    &format!("internal error: {name} is not finite ({v}); 0 returned instead"),
-                );
+                return self.fail(f, &format!("internal error: {name} is not finite ({v}); 0 returned instead"));
             }
             *out = v;
         }
@@ -366,10 +333,7 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.prepare_get(Function::GetString, Kind::String, vrs) {
             return s;
         }
-        self.strings = vrs
-            .iter()
-            .map(|&vr| super::logger::c_string(self.core.model.get_string(vr)))
-            .collect();
+        self.strings = vrs.iter().map(|&vr| super::logger::c_string(self.core.model.get_string(vr))).collect();
         for (s, out) in self.strings.iter().zip(values.iter_mut()) {
             *out = s.as_ptr();
         }
@@ -377,40 +341,24 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks every value of a Set call (all or nothing), then stores them.
-    fn set<'v>(
-        &mut self,
-        f: Function,
-        kind: Kind,
-        vrs: &[u32],
-        value: impl Fn(usize) -> Value<'v>,
-    ) -> Status {
+    fn set<'v>(&mut self, f: Function, kind: Kind, vrs: &[u32], value: impl Fn(usize) -> Value<'v>) -> Status {
         if let Err(s) = self.enter(f) {
             return s;
         }
         for (i, &vr) in vrs.iter().enumerate() {
             let Some(var) = self.lookup(kind, vr) else {
-                return self.fail(
-                    f,
-                    &format!("unknown value reference {vr}: no {kind:?} variable has it"),
-                );
+                return self.fail(f, &format!("unknown value reference {vr}: no {kind:?} variable has it"));
             };
             if let Err(e) = var.settable_in(self.core.state) {
                 return self.fail(f, &e);
             }
             let checked = match value(i) {
-                Value::Real(x) if !x.is_finite() => {
-                    Err(format!("{} = {x} is not a finite number", var.name))
+                Value::Real(x) if !x.is_finite() => Err(format!("{} = {x} is not a finite number", var.name)),
+                Value::Real(x) => var.check_range(x).and_then(|()| self.core.model.check_real(vr, x)),
+                Value::Integer(n) => var.check_range(n as f64).and_then(|()| self.core.model.check_integer(vr, n)),
+                Value::Boolean(b) if b != 0 && b != 1 => {
+                    Err(format!("{} = {b} is not an fmi2Boolean (fmi2True = 1, fmi2False = 0)", var.name))
                 }
-                Value::Real(x) => var
-                    .check_range(x)
-                    .and_then(|()| self.core.model.check_real(vr, x)),
-                Value::Integer(n) => var
-                    .check_range(n as f64)
-                    .and_then(|()| self.core.model.check_integer(vr, n)),
-                Value::Boolean(b) if b != 0 && b != 1 => Err(format!(
-                    "{} = {b} is not an fmi2Boolean (fmi2True = 1, fmi2False = 0)",
-                    var.name
-                )),
                 Value::Boolean(b) => self.core.model.check_boolean(vr, b == 1),
                 Value::String(s) => self.core.model.check_string(vr, s),
             };
@@ -432,29 +380,21 @@ impl<M: Model> Instance<M> {
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
         self.trace(|| format!("fmi2SetReal(vr={vrs:?}, value={values:?})"));
-        self.set(Function::SetReal, Kind::Real, vrs, |i| {
-            Value::Real(values[i])
-        })
+        self.set(Function::SetReal, Kind::Real, vrs, |i| Value::Real(values[i]))
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         self.trace(|| format!("fmi2SetInteger(vr={vrs:?}, value={values:?})"));
-        self.set(Function::SetInteger, Kind::Integer, vrs, |i| {
-            Value::Integer(values[i])
-        })
+        self.set(Function::SetInteger, Kind::Integer, vrs, |i| Value::Integer(values[i]))
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[sys::fmi2Boolean]) -> Status {
         self.trace(|| format!("fmi2SetBoolean(vr={vrs:?}, value={values:?})"));
-        self.set(Function::SetBoolean, Kind::Boolean, vrs, |i| {
-            Value::Boolean(values[i])
-        })
+        self.set(Function::SetBoolean, Kind::Boolean, vrs, |i| Value::Boolean(values[i]))
     }
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Status {
-        self.set(Function::SetString, Kind::String, vrs, |i| {
-            Value::String(values[i])
-        })
+        self.set(Function::SetString, Kind::String, vrs, |i| Value::String(values[i]))
     }
 
     // -----------------------------------------------------------------------------------------
@@ -462,22 +402,18 @@ impl<M: Model> Instance<M> {
 
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Status {
         let f = Function::DoStep;
-        self.trace(|| {
-            format!(
-                "fmi2DoStep(currentCommunicationPoint={current_time}, communicationStepSize={step})"
-            )
-        });
+        self.trace(|| format!("fmi2DoStep(currentCommunicationPoint={current_time}, communicationStepSize={step})"));
         if let Err(s) = self.enter(f) {
             return s;
         }
         if !current_time.is_finite() || !step.is_finite() {
-            return self.fail(f, &format!("currentCommunicationPoint {current_time} and communicationStepSize {step} must be finite"));
-        }
-        if step <= 0.0 {
             return self.fail(
                 f,
-                &format!("communicationStepSize must be positive, got {step}"),
+                &format!("currentCommunicationPoint {current_time} and communicationStepSize {step} must be finite"),
             );
+        }
+        if step <= 0.0 {
+            return self.fail(f, &format!("communicationStepSize must be positive, got {step}"));
         }
         let time = self.core.time;
         let tolerance = TIME_TOLERANCE * time.abs().max(step).max(1e-6);
@@ -491,12 +427,8 @@ impl<M: Model> Instance<M> {
         if let Some(stop) = self.core.stop_time
             && end > stop + tolerance
         {
-            return self.fail(
-                f,
-                &format!(
-                    "the step ends at {end} s, past the stopTime {stop} s of fmi2SetupExperiment"
-                ),
-            );
+            return self
+                .fail(f, &format!("the step ends at {end} s, past the stopTime {stop} s of fmi2SetupExperiment"));
         }
         let before = self.core.model.clone();
         match self.core.model.do_step(current_time, step) {
@@ -537,11 +469,7 @@ impl<M: Model> Instance<M> {
         )
     }
 
-    pub fn get_boolean_status(
-        &mut self,
-        kind: sys::fmi2StatusKind,
-        value: &mut sys::fmi2Boolean,
-    ) -> Status {
+    pub fn get_boolean_status(&mut self, kind: sys::fmi2StatusKind, value: &mut sys::fmi2Boolean) -> Status {
         let f = Function::GetBooleanStatus;
         if let Err(s) = self.enter(f) {
             return s;
@@ -566,7 +494,12 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.enter(f) {
             return s;
         }
-        self.discard(f, &format!("status kind {kind} is not available: fmi2DoStep runs synchronously and never returns fmi2Pending"))
+        self.discard(
+            f,
+            &format!(
+                "status kind {kind} is not available: fmi2DoStep runs synchronously and never returns fmi2Pending"
+            ),
+        )
     }
 
     /// The functions whose capability flag is false: the call is checked, then refused.
@@ -574,10 +507,7 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.enter(f) {
             return s;
         }
-        self.fail(
-            f,
-            &format!("not supported by this FMU ({flag} in modelDescription.xml)"),
-        )
+        self.fail(f, &format!("not supported by this FMU ({flag} in modelDescription.xml)"))
     }
 
     // -----------------------------------------------------------------------------------------
@@ -589,12 +519,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Stores `snapshot` into the FMU state `*slot` (a new one if `*slot` is NULL).
-    fn store(
-        &mut self,
-        f: Function,
-        slot: &mut sys::fmi2FMUstate,
-        snapshot: Snapshot<M>,
-    ) -> Status {
+    fn store(&mut self, f: Function, slot: &mut sys::fmi2FMUstate, snapshot: Snapshot<M>) -> Status {
         if slot.is_null() {
             let ptr = Box::into_raw(Box::new(snapshot));
             self.fmu_states.push(ptr);
@@ -607,25 +532,15 @@ impl<M: Model> Instance<M> {
                 unsafe { *ptr = snapshot };
                 Status::Ok
             }
-            None => self.fail(
-                f,
-                "*FMUstate is neither NULL nor an FMU state of this instance",
-            ),
+            None => self.fail(f, "*FMUstate is neither NULL nor an FMU state of this instance"),
         }
     }
 
-    fn snapshot_of(
-        &mut self,
-        f: Function,
-        state: sys::fmi2FMUstate,
-    ) -> Result<&Snapshot<M>, Status> {
+    fn snapshot_of(&mut self, f: Function, state: sys::fmi2FMUstate) -> Result<&Snapshot<M>, Status> {
         match self.owns(state) {
             // SAFETY: an FMU state of this instance, alive (it is in the list).
             Some(ptr) => Ok(unsafe { &*ptr }),
-            None => Err(self.fail(
-                f,
-                "not an FMU state of this instance (NULL, freed, or from another instance)",
-            )),
+            None => Err(self.fail(f, "not an FMU state of this instance (NULL, freed, or from another instance)")),
         }
     }
 
@@ -647,10 +562,7 @@ impl<M: Model> Instance<M> {
             Ok(snapshot) => {
                 self.core = snapshot.clone();
                 self.dirty = true;
-                self.event(&format!(
-                    "fmi2SetFMUstate: restored t = {} s, state {:?}",
-                    self.core.time, self.core.state
-                ));
+                self.event(&format!("fmi2SetFMUstate: restored t = {} s, state {:?}", self.core.time, self.core.state));
                 Status::Ok
             }
             Err(s) => s,
@@ -673,10 +585,7 @@ impl<M: Model> Instance<M> {
                 *slot = std::ptr::null_mut();
                 Status::Ok
             }
-            None => self.fail(
-                f,
-                "not an FMU state of this instance (already freed, or from another instance)",
-            ),
+            None => self.fail(f, "not an FMU state of this instance (already freed, or from another instance)"),
         }
     }
 
@@ -685,11 +594,7 @@ impl<M: Model> Instance<M> {
         bytes.map_err(|e| self.fail(f, &e))
     }
 
-    pub fn serialized_fmu_state_size(
-        &mut self,
-        state: sys::fmi2FMUstate,
-        size: &mut usize,
-    ) -> Status {
+    pub fn serialized_fmu_state_size(&mut self, state: sys::fmi2FMUstate, size: &mut usize) -> Status {
         let f = Function::SerializedFmuStateSize;
         if let Err(s) = self.enter(f) {
             return s;
@@ -715,7 +620,11 @@ impl<M: Model> Instance<M> {
             }
             Ok(bytes) => self.fail(
                 f,
-                &format!("buffer of {} bytes is too small for the {} bytes fmi2SerializedFMUstateSize reports", buffer.len(), bytes.len()),
+                &format!(
+                    "buffer of {} bytes is too small for the {} bytes fmi2SerializedFMUstateSize reports",
+                    buffer.len(),
+                    bytes.len()
+                ),
             ),
             Err(s) => s,
         }
@@ -728,16 +637,8 @@ impl<M: Model> Instance<M> {
         }
         let decoded = snapshot::deserialize::<M>(bytes, M::GUID, M::STATE_VERSION).and_then(|s| {
             use InstanceState::*;
-            let initialized = matches!(
-                s.state,
-                StepComplete | StepFailed | StepCanceled | Terminated
-            );
-            let times = [
-                s.time,
-                s.start_time,
-                s.last_successful_time,
-                s.stop_time.unwrap_or(0.0),
-            ];
+            let initialized = matches!(s.state, StepComplete | StepFailed | StepCanceled | Terminated);
+            let times = [s.time, s.start_time, s.last_successful_time, s.stop_time.unwrap_or(0.0)];
             if times.iter().any(|t| !t.is_finite()) {
                 return Err("serialized FMU state holds a time that is not finite".into());
             }

@@ -45,14 +45,8 @@ pub enum Category {
 }
 
 impl Category {
-    pub const ALL: [Category; 6] = [
-        Category::Error,
-        Category::Warning,
-        Category::Discard,
-        Category::Fatal,
-        Category::Calls,
-        Category::Events,
-    ];
+    pub const ALL: [Category; 6] =
+        [Category::Error, Category::Warning, Category::Discard, Category::Fatal, Category::Calls, Category::Events];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -99,19 +93,11 @@ impl Logger {
         let categories = declared
             .iter()
             .map(|&name| {
-                let debug = Category::ALL
-                    .iter()
-                    .find(|c| c.name() == name)
-                    .is_none_or(|c| c.is_debug());
+                let debug = Category::ALL.iter().find(|c| c.name() == name).is_none_or(|c| c.is_debug());
                 (name, !debug || logging_on)
             })
             .collect();
-        Self {
-            callback,
-            environment,
-            instance_name: c_string(instance_name),
-            categories,
-        }
+        Self { callback, environment, instance_name: c_string(instance_name), categories }
     }
 
     /// A logger for messages before an instance exists (bad fmi2Instantiate arguments).
@@ -124,18 +110,12 @@ impl Logger {
             callback,
             environment,
             instance_name: c_string(instance_name),
-            categories: Category::ALL
-                .iter()
-                .filter(|c| !c.is_debug())
-                .map(|c| (c.name(), true))
-                .collect(),
+            categories: Category::ALL.iter().filter(|c| !c.is_debug()).map(|c| (c.name(), true)).collect(),
         }
     }
 
     pub fn is_enabled(&self, category: Category) -> bool {
-        self.categories
-            .iter()
-            .any(|&(name, on)| on && name == category.name())
+        self.categories.iter().any(|&(name, on)| on && name == category.name())
     }
 
     /// Writes `message` with `status` under the category that matches the status.
@@ -156,13 +136,7 @@ impl Logger {
         // NUL-terminated C string that outlives the call, and the message has no conversion
         // specifications left, so the variadic part is never read.
         unsafe {
-            callback(
-                self.environment,
-                self.instance_name.as_ptr(),
-                status.raw(),
-                category.as_ptr(),
-                text.as_ptr(),
-            )
+            callback(self.environment, self.instance_name.as_ptr(), status.raw(), category.as_ptr(), text.as_ptr())
         };
     }
 
@@ -172,25 +146,15 @@ impl Logger {
     pub fn set_debug_logging(&mut self, on: bool, names: &[String]) -> Result<(), String> {
         if names.is_empty() {
             for (name, enabled) in &mut self.categories {
-                if Category::ALL
-                    .iter()
-                    .find(|c| c.name() == *name)
-                    .is_none_or(|c| c.is_debug())
-                {
+                if Category::ALL.iter().find(|c| c.name() == *name).is_none_or(|c| c.is_debug()) {
                     *enabled = on;
                 }
             }
             return Ok(());
         }
-        if let Some(unknown) = names
-            .iter()
-            .find(|n| !self.categories.iter().any(|(c, _)| c == n))
-        {
+        if let Some(unknown) = names.iter().find(|n| !self.categories.iter().any(|(c, _)| c == n)) {
             let known: Vec<&str> = self.categories.iter().map(|(c, _)| *c).collect();
-            return Err(format!(
-                "unknown log category '{unknown}' (declared: {})",
-                known.join(", ")
-            ));
+            return Err(format!("unknown log category '{unknown}' (declared: {})", known.join(", ")));
         }
         for (name, enabled) in &mut self.categories {
             if names.iter().any(|n| n == name) {
@@ -221,11 +185,7 @@ pub(crate) mod capture {
             true
         }
         fn log(&self, record: &log::Record) {
-            MESSAGES.lock().unwrap().push((
-                record.target().to_string(),
-                record.level(),
-                record.args().to_string(),
-            ));
+            MESSAGES.lock().unwrap().push((record.target().to_string(), record.level(), record.args().to_string()));
         }
         fn flush(&self) {}
     }
@@ -241,13 +201,7 @@ pub(crate) mod capture {
 
     /// Messages logged so far by the instance called `name`.
     pub fn of(name: &str) -> Vec<(log::Level, String)> {
-        MESSAGES
-            .lock()
-            .unwrap()
-            .iter()
-            .filter(|m| m.0 == name)
-            .map(|m| (m.1, m.2.clone()))
-            .collect()
+        MESSAGES.lock().unwrap().iter().filter(|m| m.0 == name).map(|m| (m.1, m.2.clone())).collect()
     }
 }
 
@@ -255,44 +209,24 @@ pub(crate) mod capture {
 mod tests {
     use super::*;
 
-    const DECLARED: &[&str] = &[
-        "logStatusError",
-        "logStatusWarning",
-        "logStatusDiscard",
-        "logStatusFatal",
-        "logCalls",
-        "logEvents",
-    ];
+    const DECLARED: &[&str] =
+        &["logStatusError", "logStatusWarning", "logStatusDiscard", "logStatusFatal", "logCalls", "logEvents"];
 
     #[test]
     fn status_messages_are_on_debug_follows_logging_on_and_percent_survives() {
         let name = "logger-unit-test";
-        let mut log = Logger::new(
-            capture::install(),
-            std::ptr::null_mut(),
-            name,
-            false,
-            DECLARED,
-        );
+        let mut log = Logger::new(capture::install(), std::ptr::null_mut(), name, false, DECLARED);
         log.status(Status::Error, "100% wrong, %s %d");
         log.log(Status::Ok, Category::Calls, "hidden");
         log.set_debug_logging(true, &[]).unwrap();
         log.log(Status::Ok, Category::Calls, "shown");
-        assert!(
-            log.set_debug_logging(true, &["nope".into()])
-                .unwrap_err()
-                .contains("nope")
-        );
-        log.set_debug_logging(false, &["logStatusError".into()])
-            .unwrap();
+        assert!(log.set_debug_logging(true, &["nope".into()]).unwrap_err().contains("nope"));
+        log.set_debug_logging(false, &["logStatusError".into()]).unwrap();
         log.status(Status::Error, "muted");
         let seen = capture::of(name);
         assert_eq!(seen.len(), 2, "{seen:?}");
         // The printf-style handler got "%%" and printed "%": nothing was read from varargs.
-        assert_eq!(
-            seen[0],
-            (log::Level::Error, "100% wrong, %s %d".to_string())
-        );
+        assert_eq!(seen[0], (log::Level::Error, "100% wrong, %s %d".to_string()));
         assert_eq!(seen[1].1, "shown");
     }
 

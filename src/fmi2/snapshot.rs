@@ -26,18 +26,11 @@ const FORMAT_VERSION: u16 = 1;
 
 /// FNV-1a, 64 bit: detects accidental corruption (not an integrity guarantee).
 fn checksum(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    })
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
-pub fn serialize<M: Serialize>(
-    snapshot: &Snapshot<M>,
-    guid: &str,
-    state_version: u32,
-) -> Result<Vec<u8>, String> {
-    let payload = postcard::to_stdvec(snapshot)
-        .map_err(|e| format!("cannot serialize the FMU state: {e}"))?;
+pub fn serialize<M: Serialize>(snapshot: &Snapshot<M>, guid: &str, state_version: u32) -> Result<Vec<u8>, String> {
+    let payload = postcard::to_stdvec(snapshot).map_err(|e| format!("cannot serialize the FMU state: {e}"))?;
     let guid = guid.as_bytes();
     let mut out = Vec::with_capacity(payload.len() + guid.len() + 36);
     out.extend_from_slice(MAGIC);
@@ -52,11 +45,7 @@ pub fn serialize<M: Serialize>(
     Ok(out)
 }
 
-pub fn deserialize<M: DeserializeOwned>(
-    bytes: &[u8],
-    guid: &str,
-    state_version: u32,
-) -> Result<Snapshot<M>, String> {
+pub fn deserialize<M: DeserializeOwned>(bytes: &[u8], guid: &str, state_version: u32) -> Result<Snapshot<M>, String> {
     let mut reader = Reader { bytes, at: 0 };
     if reader.take(8)? != MAGIC {
         return Err("not a serialized FMU state of this FMI layer (wrong magic bytes)".into());
@@ -82,22 +71,17 @@ pub fn deserialize<M: DeserializeOwned>(
         ));
     }
     let payload_len = u64::from_le_bytes(reader.array()?);
-    let payload_len = usize::try_from(payload_len)
-        .map_err(|_| "serialized FMU state: payload length too large")?;
+    let payload_len = usize::try_from(payload_len).map_err(|_| "serialized FMU state: payload length too large")?;
     let payload = reader.take(payload_len)?;
     let body_end = reader.at;
     let sum = u64::from_le_bytes(reader.array()?);
     if reader.at != bytes.len() {
-        return Err(format!(
-            "serialized FMU state has {} trailing bytes",
-            bytes.len() - reader.at
-        ));
+        return Err(format!("serialized FMU state has {} trailing bytes", bytes.len() - reader.at));
     }
     if sum != checksum(&bytes[..body_end]) {
         return Err("serialized FMU state is corrupted (checksum mismatch)".into());
     }
-    postcard::from_bytes(payload)
-        .map_err(|e| format!("serialized FMU state cannot be decoded: {e}"))
+    postcard::from_bytes(payload).map_err(|e| format!("serialized FMU state cannot be decoded: {e}"))
 }
 
 struct Reader<'a> {
@@ -107,17 +91,13 @@ struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
-        let end = self
-            .at
-            .checked_add(n)
-            .filter(|&e| e <= self.bytes.len())
-            .ok_or_else(|| {
-                format!(
-                    "serialized FMU state is truncated: {} bytes, at least {} needed",
-                    self.bytes.len(),
-                    self.at.saturating_add(n)
-                )
-            })?;
+        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len()).ok_or_else(|| {
+            format!(
+                "serialized FMU state is truncated: {} bytes, at least {} needed",
+                self.bytes.len(),
+                self.at.saturating_add(n)
+            )
+        })?;
         let slice = &self.bytes[self.at..end];
         self.at = end;
         Ok(slice)
@@ -142,10 +122,7 @@ mod tests {
 
     fn sample() -> Snapshot<Toy> {
         Snapshot {
-            model: Toy {
-                x: vec![0.1, -3.7e-300, f64::MIN_POSITIVE, 1.0 / 3.0],
-                n: 7,
-            },
+            model: Toy { x: vec![0.1, -3.7e-300, f64::MIN_POSITIVE, 1.0 / 3.0], n: 7 },
             state: InstanceState::StepComplete,
             time: 0.123456789,
             start_time: 0.0,
@@ -170,19 +147,13 @@ mod tests {
     fn every_truncation_and_every_single_bit_flip_is_refused() {
         let bytes = serialize(&sample(), "{g}", 3).unwrap();
         for n in 0..bytes.len() {
-            assert!(
-                deserialize::<Toy>(&bytes[..n], "{g}", 3).is_err(),
-                "truncated to {n}"
-            );
+            assert!(deserialize::<Toy>(&bytes[..n], "{g}", 3).is_err(), "truncated to {n}");
         }
         for i in 0..bytes.len() {
             for bit in 0..8 {
                 let mut b = bytes.clone();
                 b[i] ^= 1 << bit;
-                assert!(
-                    deserialize::<Toy>(&b, "{g}", 3).is_err(),
-                    "flip at byte {i} bit {bit}"
-                );
+                assert!(deserialize::<Toy>(&b, "{g}", 3).is_err(), "flip at byte {i} bit {bit}");
             }
         }
     }
@@ -190,27 +161,11 @@ mod tests {
     #[test]
     fn foreign_states_are_refused_with_the_reason() {
         let bytes = serialize(&sample(), "{g}", 3).unwrap();
-        assert!(
-            deserialize::<Toy>(&bytes, "{other}", 3)
-                .unwrap_err()
-                .contains("GUID")
-        );
-        assert!(
-            deserialize::<Toy>(&bytes, "{g}", 4)
-                .unwrap_err()
-                .contains("version")
-        );
-        assert!(
-            deserialize::<Toy>(b"garbage garbage garbage", "{g}", 3)
-                .unwrap_err()
-                .contains("magic")
-        );
+        assert!(deserialize::<Toy>(&bytes, "{other}", 3).unwrap_err().contains("GUID"));
+        assert!(deserialize::<Toy>(&bytes, "{g}", 4).unwrap_err().contains("version"));
+        assert!(deserialize::<Toy>(b"garbage garbage garbage", "{g}", 3).unwrap_err().contains("magic"));
         let mut longer = bytes.clone();
         longer.push(0);
-        assert!(
-            deserialize::<Toy>(&longer, "{g}", 3)
-                .unwrap_err()
-                .contains("trailing")
-        );
+        assert!(deserialize::<Toy>(&longer, "{g}", 3).unwrap_err().contains("trailing"));
     }
 }

@@ -125,17 +125,11 @@ impl Function {
             SetRealInputDerivatives => {
                 matches!(state, Instantiated | InitializationMode | StepComplete)
             }
-            GetRealOutputDerivatives => matches!(
-                state,
-                StepComplete | StepFailed | StepCanceled | Terminated | Error
-            ),
+            GetRealOutputDerivatives => matches!(state, StepComplete | StepFailed | StepCanceled | Terminated | Error),
             DoStep => state == StepComplete,
             CancelStep => state == StepInProgress,
             GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => {
-                matches!(
-                    state,
-                    StepComplete | StepInProgress | StepFailed | Terminated
-                )
+                matches!(state, StepComplete | StepInProgress | StepFailed | Terminated)
             }
         }
     }
@@ -147,16 +141,8 @@ mod tests {
     use super::InstanceState::*;
     use super::*;
 
-    const STATES: [InstanceState; 8] = [
-        Instantiated,
-        InitializationMode,
-        StepComplete,
-        StepInProgress,
-        StepFailed,
-        StepCanceled,
-        Terminated,
-        Error,
-    ];
+    const STATES: [InstanceState; 8] =
+        [Instantiated, InitializationMode, StepComplete, StepInProgress, StepFailed, StepCanceled, Terminated, Error];
 
     /// The table of fmi2-notes.md (FMI 2.0.4, section 4.2.4), column order I N C P F X T E.
     #[test]
@@ -183,12 +169,7 @@ mod tests {
         ];
         for (f, marks) in table {
             for (state, mark) in STATES.iter().zip(marks.chars()) {
-                assert_eq!(
-                    f.allowed_in(*state),
-                    mark == 'x',
-                    "{} in {state:?}",
-                    f.name()
-                );
+                assert_eq!(f.allowed_in(*state), mark == 'x', "{} in {state:?}", f.name());
             }
             assert!(!f.allowed_in(Fatal));
         }

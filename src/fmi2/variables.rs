@@ -69,15 +69,10 @@ impl Variable {
         let not_constant = self.variability != Variability::Constant;
         let is_input = self.causality == Causality::Input;
         let allowed = match state {
-            Instantiated => {
-                not_constant
-                    && (is_input || matches!(self.initial, Initial::Exact | Initial::Approx))
-            }
+            Instantiated => not_constant && (is_input || matches!(self.initial, Initial::Exact | Initial::Approx)),
             InitializationMode => not_constant && (is_input || self.initial == Initial::Exact),
             StepComplete => {
-                is_input
-                    || (self.causality == Causality::Parameter
-                        && self.variability == Variability::Tunable)
+                is_input || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
             }
             _ => false,
         };
@@ -85,9 +80,7 @@ impl Variable {
             return Ok(());
         }
         let rule = match state {
-            Instantiated => {
-                "only variables with a start value (initial exact or approx) and inputs"
-            }
+            Instantiated => "only variables with a start value (initial exact or approx) and inputs",
             InitializationMode => "only variables with initial=\"exact\" and inputs",
             StepComplete => "only inputs and tunable parameters",
             _ => "no variable",
@@ -103,18 +96,12 @@ impl Variable {
         if let Some(min) = self.min
             && value < min
         {
-            return Err(format!(
-                "{} = {value} is below its minimum {min}",
-                self.name
-            ));
+            return Err(format!("{} = {value} is below its minimum {min}", self.name));
         }
         if let Some(max) = self.max
             && value > max
         {
-            return Err(format!(
-                "{} = {value} is above its maximum {max}",
-                self.name
-            ));
+            return Err(format!("{} = {value} is above its maximum {max}", self.name));
         }
         Ok(())
     }
@@ -151,9 +138,7 @@ impl VariableIndex {
     /// Position in the variable table of the `kind` variable with value reference `vr`.
     pub fn find(&self, kind: Kind, vr: u32) -> Option<usize> {
         let list = &self.by_reference[Self::slot(kind)];
-        list.binary_search_by_key(&vr, |&(r, _)| r)
-            .ok()
-            .map(|i| list[i].1)
+        list.binary_search_by_key(&vr, |&(r, _)| r).ok().map(|i| list[i].1)
     }
 }
 
@@ -181,11 +166,7 @@ mod tests {
         let fixed = var(Causality::Parameter, Variability::Fixed, Initial::Exact);
         let tunable = var(Causality::Parameter, Variability::Tunable, Initial::Exact);
         let input = var(Causality::Input, Variability::Continuous, Initial::None);
-        let output = var(
-            Causality::Output,
-            Variability::Continuous,
-            Initial::Calculated,
-        );
+        let output = var(Causality::Output, Variability::Continuous, Initial::Calculated);
         for state in [Instantiated, InitializationMode] {
             assert!(fixed.settable_in(state).is_ok());
             assert!(input.settable_in(state).is_ok());

@@ -8,9 +8,7 @@ use crate::fmi2::{self, Start, StepFailure};
 use crate::model::{Ieha, Parameters};
 use crate::solver::Method;
 use serde::{Deserialize, Serialize};
-use variables::{
-    BooleanVariable as B, IntegerVariable as I, RealVariable as R, StringVariable as S,
-};
+use variables::{BooleanVariable as B, IntegerVariable as I, RealVariable as R, StringVariable as S};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct IehaFmu {
@@ -36,9 +34,7 @@ impl fmi2::Model for IehaFmu {
     /// The start values of modelDescription.xml, applied over the thesis defaults (a test
     /// checks that the two agree).
     fn new() -> Self {
-        let mut fmu = Self {
-            model: Ieha::new(Parameters::table_2_1(), 0.0),
-        };
+        let mut fmu = Self { model: Ieha::new(Parameters::table_2_1(), 0.0) };
         for v in variables::VARIABLES {
             match v.start {
                 Start::Real(x) => fmu.set_real(v.value_reference, x),
@@ -103,6 +99,9 @@ impl fmi2::Model for IehaFmu {
             R::LoadViscousFriction => p.load.viscous_friction,
             R::LoadCoulombFriction => p.load.coulomb_friction,
             R::LoadCoulombVelocity => p.load.coulomb_velocity,
+            R::LoadWallPosition => p.load.wall_position,
+            R::LoadWallStiffness => p.load.wall.stiffness,
+            R::LoadWallDamping => p.load.wall.damping,
             R::SolverStep => p.solver.step,
         }
     }
@@ -159,6 +158,9 @@ impl fmi2::Model for IehaFmu {
             R::LoadViscousFriction => &mut p.load.viscous_friction,
             R::LoadCoulombFriction => &mut p.load.coulomb_friction,
             R::LoadCoulombVelocity => &mut p.load.coulomb_velocity,
+            R::LoadWallPosition => &mut p.load.wall_position,
+            R::LoadWallStiffness => &mut p.load.wall.stiffness,
+            R::LoadWallDamping => &mut p.load.wall.damping,
             R::SolverStep => &mut p.solver.step,
         };
         *field = x;
@@ -175,12 +177,10 @@ impl fmi2::Model for IehaFmu {
 
     fn check_integer(&self, vr: u32, n: i32) -> Result<(), String> {
         match I::from_value_reference(vr) {
-            Some(I::PumpPistons) if n < 1 => Err(format!(
-                "pump.pistons = {n}: a pump needs at least one piston"
-            )),
-            Some(I::SolverMethod) if Method::from_index(n).is_none() => Err(format!(
-                "solver.method = {n} is not an option (0: SDIRK2, 1: RK4)"
-            )),
+            Some(I::PumpPistons) if n < 1 => Err(format!("pump.pistons = {n}: a pump needs at least one piston")),
+            Some(I::SolverMethod) if Method::from_index(n).is_none() => {
+                Err(format!("solver.method = {n} is not an option (0: SDIRK2, 1: RK4)"))
+            }
             _ => Ok(()),
         }
     }
@@ -189,9 +189,7 @@ impl fmi2::Model for IehaFmu {
         let p = &mut self.model.params;
         match I::from_value_reference(vr) {
             Some(I::PumpPistons) => p.pump.pistons = n.max(1) as u32,
-            Some(I::SolverMethod) => {
-                p.solver.method = Method::from_index(n).unwrap_or(p.solver.method)
-            }
+            Some(I::SolverMethod) => p.solver.method = Method::from_index(n).unwrap_or(p.solver.method),
             None => {}
         }
     }
@@ -246,10 +244,7 @@ impl fmi2::Model for IehaFmu {
     }
 
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), StepFailure> {
-        self.model.advance(time + step).map_err(|e| StepFailure {
-            time: e.time,
-            reason: e.reason,
-        })
+        self.model.advance(time + step).map_err(|e| StepFailure { time: e.time, reason: e.reason })
     }
 }
 
@@ -268,10 +263,7 @@ mod tests {
     fn every_variable_reads_back_what_was_set() {
         let mut fmu = IehaFmu::new();
         for (i, v) in variables::VARIABLES.iter().enumerate() {
-            let settable = matches!(
-                v.causality,
-                fmi2::Causality::Parameter | fmi2::Causality::Input
-            );
+            let settable = matches!(v.causality, fmi2::Causality::Parameter | fmi2::Causality::Input);
             match v.kind {
                 Kind::Real if settable => {
                     let x = 1.5 + i as f64;
@@ -292,11 +284,7 @@ mod tests {
     #[test]
     fn the_layer_categories_are_declared() {
         for c in Category::ALL {
-            assert!(
-                variables::LOG_CATEGORIES.contains(&c.name()),
-                "{} missing from LogCategories",
-                c.name()
-            );
+            assert!(variables::LOG_CATEGORIES.contains(&c.name()), "{} missing from LogCategories", c.name());
         }
     }
 
@@ -304,11 +292,7 @@ mod tests {
     fn storage_mode_is_refused_until_it_exists() {
         let fmu = IehaFmu::new();
         let vr = B::StorageActive.value_reference();
-        assert!(
-            fmu.check_boolean(vr, true)
-                .unwrap_err()
-                .contains("not implemented")
-        );
+        assert!(fmu.check_boolean(vr, true).unwrap_err().contains("not implemented"));
         assert!(fmu.check_boolean(vr, false).is_ok());
     }
 }

@@ -49,10 +49,7 @@ impl Carriage {
             volume: 0.0822e-6,
             dead_volume: 0.01e-6,
             damping: 0.0,
-            stop: HardStop {
-                stiffness: 1e8,
-                damping: 2e3,
-            },
+            stop: HardStop { stiffness: 1e8, damping: 2e3 },
         }
     }
 

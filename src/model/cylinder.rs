@@ -2,7 +2,7 @@
 //!
 //! The rod position Y is measured from mid-stroke, Y in [-stroke/2, stroke/2]. Chamber A
 //! (area ScylA, the smaller) pushes towards +Y, chamber B (ScylB) towards -Y:
-//!   m*Y'' = pA*ScylA - pB*ScylB - Fext - Ffr + F_stop                    (2.25)
+//!   m*Y'' = pA*ScylA - pB*ScylB - Fext - Ffr + F_wall + F_stop             (2.25)
 //!   dpA/dt = beta/VA * (QA - ScylA*Y' - Qleak),  VA = VdA + ScylA*(stroke/2 + Y)   (2.26)
 //!   dpB/dt = beta/VB * (QB + ScylB*Y' + Qleak),  VB = VdB + ScylB*(stroke/2 - Y)
 //!   Qleak = k_leak*(pA - pB)   (inter-chamber leakage Qf12 of Fig. 2.7, linear law)
@@ -58,10 +58,7 @@ impl Cylinder {
             vent_discharge_coefficient: 0.62,
             leakage_coefficient: 1e-13,
             initial_position: 0.0,
-            stop: HardStop {
-                stiffness: 1e7,
-                damping: 2e3,
-            },
+            stop: HardStop { stiffness: 1e7, damping: 2e3 },
         }
     }
 
@@ -69,10 +66,7 @@ impl Cylinder {
     #[inline]
     pub fn chamber_volumes(&self, y: f64) -> (f64, f64) {
         let half = 0.5 * self.stroke;
-        (
-            self.dead_volume + self.area_a * (half + y),
-            self.dead_volume + self.area_b * (half - y),
-        )
+        (self.dead_volume + self.area_a * (half + y), self.dead_volume + self.area_b * (half - y))
     }
 
     /// Hydraulic force on the rod [N], towards +Y: pA*ScylA - pB*ScylB (2.25).
@@ -91,14 +85,7 @@ impl Cylinder {
     /// Net flows [m3/s] from the distributor into chambers A and B, given what it connects
     /// and the pump's delivered flow `pump_flow` (>= 0).
     #[inline]
-    pub fn port_flows(
-        &self,
-        fluid: &Fluid,
-        connection: Connection,
-        pump_flow: f64,
-        p_a: f64,
-        p_b: f64,
-    ) -> (f64, f64) {
+    pub fn port_flows(&self, fluid: &Fluid, connection: Connection, pump_flow: f64, p_a: f64, p_b: f64) -> (f64, f64) {
         match connection {
             Connection::FeedA => (pump_flow, -self.vent_flow(fluid, p_b)),
             Connection::FeedB => (-self.vent_flow(fluid, p_a), pump_flow),
@@ -125,6 +112,7 @@ impl Cylinder {
         let half = 0.5 * self.stroke;
         let q_leak = self.leakage_coefficient * (p_a - p_b);
         let force = self.hydraulic_force(p_a, p_b) - external_force - load.friction(y_dot)
+            + load.wall_force(y, y_dot)
             + self.stop.force(y, y_dot, -half, half);
         CylinderRates {
             acceleration: force / load.mass,

@@ -21,11 +21,7 @@ pub struct Fluid {
 impl Fluid {
     /// Table 2.1 values; the transition pressure is ours.
     pub fn table_2_1() -> Self {
-        Self {
-            bulk_modulus: 800e6,
-            density: 850.0,
-            transition_pressure: 1e3,
-        }
+        Self { bulk_modulus: 800e6, density: 850.0, transition_pressure: 1e3 }
     }
 
     /// Flow [m3/s] through a sharp-edged orifice of area `area` [m2] and discharge
@@ -68,10 +64,7 @@ mod tests {
             // Relative deviation from (2.41) is (1 + (pt/dp)^2)^(-1/4) - 1 ~ -(pt/dp)^2/4.
             let expected_dev = (1.0 + (f.transition_pressure / dp).powi(2)).powf(-0.25) - 1.0;
             let rel = q / turbulent(&f, cd, a, dp) - 1.0;
-            assert!(
-                (rel - expected_dev).abs() < 1e-12,
-                "dp={dp}: {rel} vs {expected_dev}"
-            );
+            assert!((rel - expected_dev).abs() < 1e-12, "dp={dp}: {rel} vs {expected_dev}");
             assert!(rel.abs() < 2.5e-4);
             assert_eq!(f.orifice_flow(cd, a, -dp), -q);
         }

@@ -34,10 +34,7 @@ mod tests {
 
     #[test]
     fn acts_only_inside_the_stops_and_never_pulls() {
-        let s = HardStop {
-            stiffness: 1e6,
-            damping: 100.0,
-        };
+        let s = HardStop { stiffness: 1e6, damping: 100.0 };
         assert_eq!(s.force(0.5, 3.0, -1.0, 1.0), 0.0);
         // 1 mm into the upper stop, at rest: -k*delta.
         assert!((s.force(1.001, 0.0, -1.0, 1.0) + 1e3).abs() < 1e-6);

@@ -74,9 +74,7 @@ impl OdeSystem for Dynamics<'_> {
         let (e, e_dot) = (x[E], x[E_DOT]);
 
         // Servo valve with mechanical feedback u = X - E, carriage (2.10)-(2.14).
-        let valve = p
-            .valve
-            .flows(&p.fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
+        let valve = p.valve.flows(&p.fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
         let carriage = p.carriage.rates(
             &p.fluid,
             e,
@@ -91,20 +89,9 @@ impl OdeSystem for Dynamics<'_> {
         // Averaged pump (2.9) through the ideal distributor into the cylinder (2.25)-(2.26).
         let connection = Connection::from_eccentricity(e);
         let pump_flow = p.pump.flow(e).abs();
-        let (q_a, q_b) = p
-            .cylinder
-            .port_flows(&p.fluid, connection, pump_flow, x[P_A], x[P_B]);
-        let cylinder = p.cylinder.rates(
-            &p.fluid,
-            &p.load,
-            x[Y],
-            x[Y_DOT],
-            x[P_A],
-            x[P_B],
-            q_a,
-            q_b,
-            self.inputs.load_force,
-        );
+        let (q_a, q_b) = p.cylinder.port_flows(&p.fluid, connection, pump_flow, x[P_A], x[P_B]);
+        let cylinder =
+            p.cylinder.rates(&p.fluid, &p.load, x[Y], x[Y_DOT], x[P_A], x[P_B], q_a, q_b, self.inputs.load_force);
 
         dx[E] = e_dot;
         dx[E_DOT] = carriage.acceleration;
@@ -196,20 +183,12 @@ impl Ieha {
     /// Integrates up to `t_end`. On failure the state is that of the last good internal
     /// step; callers that need atomic steps keep a copy.
     pub fn advance(&mut self, t_end: f64) -> Result<(), StepError> {
-        let Self {
-            params,
-            inputs,
-            x,
-            grid,
-            integrator,
-        } = self;
+        let Self { params, inputs, x, grid, integrator } = self;
         if integrator.method() != params.solver.method {
             *integrator = Integrator::new(params.solver.method);
         }
         let dynamics = Dynamics { params, inputs };
-        grid.advance(t_end, |t, dt| {
-            integrator.step(&dynamics, t, x, dt, &|x| check_state(params, x))
-        })
+        grid.advance(t_end, |t, dt| integrator.step(&dynamics, t, x, dt, &|x| check_state(params, x)))
     }
 
     /// Checks a state that comes from outside (a deserialized FMU state): the right number
@@ -217,11 +196,7 @@ impl Ieha {
     /// simulation (`in_range`), the physical range every step result passes.
     pub fn check_restored(&self, in_range: bool) -> Result<(), String> {
         if self.x.len() != state::COUNT {
-            return Err(format!(
-                "{} states, the model has {}",
-                self.x.len(),
-                state::COUNT
-            ));
+            return Err(format!("{} states, the model has {}", self.x.len(), state::COUNT));
         }
         if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
             return Err(format!("state {i} is not finite"));
@@ -232,17 +207,12 @@ impl Ieha {
         if !self.inputs.spool_position.is_finite() || !self.inputs.load_force.is_finite() {
             return Err("an input is not finite".into());
         }
-        if in_range {
-            check_state(&self.params, &self.x)
-        } else {
-            Ok(())
-        }
+        if in_range { check_state(&self.params, &self.x) } else { Ok(()) }
     }
 
     /// The initial state must lie in the range every step result is checked against.
     pub fn check_initial_state(&self) -> Result<(), String> {
-        check_state(&self.params, &self.x)
-            .map_err(|e| format!("the initial state is outside the model's range: {e}"))
+        check_state(&self.params, &self.x).map_err(|e| format!("the initial state is outside the model's range: {e}"))
     }
 
     pub fn outputs(&self) -> Outputs {
@@ -278,25 +248,16 @@ fn check_state(p: &Parameters, x: &[f64]) -> Result<(), String> {
         ("cylinder chamber B", P_B),
     ] {
         if !(MIN_PRESSURE..=MAX_PRESSURE).contains(&x[i]) {
-            return fail(format!(
-                "{name} pressure {:.4e} Pa is beyond any physical value",
-                x[i]
-            ));
+            return fail(format!("{name} pressure {:.4e} Pa is beyond any physical value", x[i]));
         }
     }
     let (va, vb) = p.carriage.chamber_volumes(x[E]);
     if va <= 0.0 || vb <= 0.0 {
-        return fail(format!(
-            "the carriage went through its stop (E = {:.4e} m)",
-            x[E]
-        ));
+        return fail(format!("the carriage went through its stop (E = {:.4e} m)", x[E]));
     }
     let (va, vb) = p.cylinder.chamber_volumes(x[Y]);
     if va <= 0.0 || vb <= 0.0 {
-        return fail(format!(
-            "the rod went through its end stop (Y = {:.4e} m)",
-            x[Y]
-        ));
+        return fail(format!("the rod went through its end stop (Y = {:.4e} m)", x[Y]));
     }
     Ok(())
 }
@@ -314,10 +275,7 @@ mod tests {
         params.valve.underlap = underlap;
         let model = Ieha::new(params, 0.0);
         let inputs = Inputs::default();
-        let d = Dynamics {
-            params: &model.params,
-            inputs: &inputs,
-        };
+        let d = Dynamics { params: &model.params, inputs: &inputs };
         let x0 = model.state().to_vec();
         let mut scale = vec![0.0; state::COUNT];
         d.scales(&x0, &mut scale);
@@ -347,12 +305,8 @@ mod tests {
         // underlap and crosses zero near 0.7 um: thin, but positive.
         let p = Parameters::table_2_1();
         let v = p.carriage.volume + p.carriage.dead_volume;
-        let omega =
-            (2.0 * p.fluid.bulk_modulus * p.carriage.area.powi(2) / (v * p.carriage.mass)).sqrt();
-        let pair = ev
-            .iter()
-            .max_by(|a, b| a.im.abs().total_cmp(&b.im.abs()))
-            .unwrap();
+        let omega = (2.0 * p.fluid.bulk_modulus * p.carriage.area.powi(2) / (v * p.carriage.mass)).sqrt();
+        let pair = ev.iter().max_by(|a, b| a.im.abs().total_cmp(&b.im.abs())).unwrap();
         assert!((pair.norm() / omega - 1.0).abs() < 0.1, "{pair} vs {omega}");
         let zeta = -pair.re / pair.norm();
         assert!(zeta > 0.005 && zeta < 0.2, "damping ratio {zeta}");
@@ -372,10 +326,7 @@ mod tests {
         let x = -0.95 * model.params.carriage.e_max;
         model.inputs.spool_position = x;
         model.advance(1e-3).unwrap();
-        assert!(
-            model.outputs().eccentricity / x > 1.0 - (-1.0f64).exp(),
-            "63 % within 1 ms"
-        );
+        assert!(model.outputs().eccentricity / x > 1.0 - (-1.0f64).exp(), "63 % within 1 ms");
         model.advance(0.2).unwrap();
         let out = model.outputs();
         assert!((out.eccentricity / x - 1.0).abs() < 1e-3);
@@ -383,11 +334,7 @@ mod tests {
         let p = &model.params;
         let leak = p.cylinder.leakage_coefficient * (out.cylinder_p_a - out.cylinder_p_b);
         let expected = (out.pump_flow - leak) / p.cylinder.area_a;
-        assert!(
-            (out.rod_velocity / expected - 1.0).abs() < 1e-3,
-            "{} vs {expected}",
-            out.rod_velocity
-        );
+        assert!((out.rod_velocity / expected - 1.0).abs() < 1e-3, "{} vs {expected}", out.rod_velocity);
         assert!(out.cylinder_p_a > out.cylinder_p_b);
     }
 }

@@ -3,7 +3,11 @@
 //! Ffr in (2.25) gathers "Coulomb and viscous friction" without a law or values; the
 //! Coulomb part is reconstructed as Fc*tanh(v/vc), a smooth sign that keeps the equations
 //! differentiable (vc is the velocity below which the friction fades out).
+//!
+//! The load may push against a wall through a spring-damper on its +Y side, the experiment
+//! of Fig. 2.22 (1 kg, 5000 N/m, 20 N.s/m); the contact only pushes, never pulls.
 
+use super::hard_stop::HardStop;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -16,6 +20,10 @@ pub struct Load {
     pub coulomb_friction: f64,
     /// Velocity scale of the smoothed Coulomb law [m/s].
     pub coulomb_velocity: f64,
+    /// Rod position [m] where the load touches the wall (contact for Y above it).
+    pub wall_position: f64,
+    /// Spring-damper between load and wall (zero stiffness and damping: no wall).
+    pub wall: HardStop,
 }
 
 impl Load {
@@ -25,6 +33,8 @@ impl Load {
             viscous_friction: 0.0,
             coulomb_friction: 0.0,
             coulomb_velocity: 1e-3,
+            wall_position: 1.0,
+            wall: HardStop { stiffness: 0.0, damping: 0.0 },
         }
     }
 
@@ -32,6 +42,12 @@ impl Load {
     #[inline]
     pub fn friction(&self, v: f64) -> f64 {
         self.viscous_friction * v + self.coulomb_friction * (v / self.coulomb_velocity).tanh()
+    }
+
+    /// Force of the wall on the load [N] (towards -Y while in contact).
+    #[inline]
+    pub fn wall_force(&self, y: f64, v: f64) -> f64 {
+        self.wall.force(y, v, f64::NEG_INFINITY, self.wall_position)
     }
 }
 
@@ -41,15 +57,20 @@ mod tests {
 
     #[test]
     fn friction_is_viscous_plus_coulomb() {
-        let l = Load {
-            mass: 1.0,
-            viscous_friction: 20.0,
-            coulomb_friction: 5.0,
-            coulomb_velocity: 1e-3,
-        };
+        let l = Load { viscous_friction: 20.0, coulomb_friction: 5.0, ..Load::table_2_1() };
         // Well above vc the Coulomb part is its full value.
         assert!((l.friction(0.1) - (2.0 + 5.0)).abs() < 1e-9);
         assert!((l.friction(-0.1) + 7.0).abs() < 1e-9);
         assert_eq!(l.friction(0.0), 0.0);
+    }
+
+    #[test]
+    fn the_wall_of_fig_2_22_is_a_spring_damper_that_only_pushes() {
+        let l = Load { wall_position: 0.01, wall: HardStop { stiffness: 5000.0, damping: 20.0 }, ..Load::table_2_1() };
+        assert_eq!(l.wall_force(0.005, 1.0), 0.0);
+        // 2 mm into the wall, moving in at 1 cm/s: -(5000*0.002 + 20*0.01).
+        assert!((l.wall_force(0.012, 0.01) + 10.2).abs() < 1e-12);
+        assert_eq!(l.wall_force(0.012, -10.0), 0.0);
+        assert_eq!(Load::table_2_1().wall_force(0.2, 1.0), 0.0, "no wall by default");
     }
 }

@@ -45,10 +45,7 @@ impl Parameters {
             pump: Pump::table_2_1(),
             cylinder: Cylinder::table_2_1(),
             load: Load::table_2_1(),
-            solver: SolverSettings {
-                method: Method::Sdirk2,
-                step: 1e-4,
-            },
+            solver: SolverSettings { method: Method::Sdirk2, step: 1e-4 },
         }
     }
 
@@ -61,6 +58,16 @@ impl Parameters {
         let mut p = Self::table_2_1();
         p.pump.pistons = 10;
         p.cylinder.vent_radius = 0.99e-3;
+        p
+    }
+
+    /// The experiment of Fig. 2.22: a 1 kg load pushing, from the start, against a wall
+    /// through a spring-damper of 5000 N/m and 20 N.s/m.
+    pub fn fig_2_22() -> Self {
+        let mut p = Self::table_2_1();
+        p.load.mass = 1.0;
+        p.load.wall_position = 0.0;
+        p.load.wall = super::hard_stop::HardStop { stiffness: 5000.0, damping: 20.0 };
         p
     }
 
@@ -77,10 +84,7 @@ impl Parameters {
         positive("fluid.transition_pressure", self.fluid.transition_pressure);
         positive("valve.supply_pressure", self.valve.supply_pressure);
         positive("valve.radius", self.valve.radius);
-        positive(
-            "valve.discharge_coefficient",
-            self.valve.discharge_coefficient,
-        );
+        positive("valve.discharge_coefficient", self.valve.discharge_coefficient);
         positive("carriage.mass", self.carriage.mass);
         positive("carriage.area", self.carriage.area);
         positive("carriage.e_max", self.carriage.e_max);
@@ -91,10 +95,7 @@ impl Parameters {
         positive("cylinder.stroke", self.cylinder.stroke);
         positive("cylinder.dead_volume", self.cylinder.dead_volume);
         positive("cylinder.vent_radius", self.cylinder.vent_radius);
-        positive(
-            "cylinder.vent_discharge_coefficient",
-            self.cylinder.vent_discharge_coefficient,
-        );
+        positive("cylinder.vent_discharge_coefficient", self.cylinder.vent_discharge_coefficient);
         positive("load.mass", self.load.mass);
         positive("load.coulomb_velocity", self.load.coulomb_velocity);
         if !SolverSettings::STEP_RANGE.contains(&self.solver.step) {
@@ -113,27 +114,24 @@ impl Parameters {
             ("carriage.stop_stiffness", self.carriage.stop.stiffness),
             ("carriage.stop_damping", self.carriage.stop.damping),
             ("pump.speed", self.pump.speed),
-            (
-                "cylinder.leakage_coefficient",
-                self.cylinder.leakage_coefficient,
-            ),
+            ("cylinder.leakage_coefficient", self.cylinder.leakage_coefficient),
             ("cylinder.stop_stiffness", self.cylinder.stop.stiffness),
             ("cylinder.stop_damping", self.cylinder.stop.damping),
             ("load.viscous_friction", self.load.viscous_friction),
             ("load.coulomb_friction", self.load.coulomb_friction),
+            ("load.wall_stiffness", self.load.wall.stiffness),
+            ("load.wall_damping", self.load.wall.damping),
         ];
         for (name, v) in non_negative {
             if !(v >= 0.0 && v.is_finite()) {
-                out.push(format!(
-                    "{name} must be zero or positive and finite (got {v})"
-                ));
+                out.push(format!("{name} must be zero or positive and finite (got {v})"));
             }
         }
+        if !self.load.wall_position.is_finite() {
+            out.push(format!("load.wall_position must be finite (got {})", self.load.wall_position));
+        }
         if !self.pump.supply_pressure.is_finite() {
-            out.push(format!(
-                "pump.supply_pressure must be finite (got {})",
-                self.pump.supply_pressure
-            ));
+            out.push(format!("pump.supply_pressure must be finite (got {})", self.pump.supply_pressure));
         }
         if self.pump.pistons < 1 {
             out.push("pump.pistons must be at least 1".into());
@@ -163,11 +161,7 @@ mod tests {
 
     #[test]
     fn the_defaults_are_valid() {
-        assert!(
-            Parameters::table_2_1().problems().is_empty(),
-            "{:?}",
-            Parameters::table_2_1().problems()
-        );
+        assert!(Parameters::table_2_1().problems().is_empty(), "{:?}", Parameters::table_2_1().problems());
         assert!(Parameters::fig_2_9().problems().is_empty());
     }
 
@@ -179,12 +173,7 @@ mod tests {
         p.cylinder.initial_position = 1.0;
         p.fluid.density = f64::NAN;
         let problems = p.problems().join("\n");
-        for name in [
-            "load.mass",
-            "pump.pistons",
-            "cylinder.initial_position",
-            "fluid.density",
-        ] {
+        for name in ["load.mass", "pump.pistons", "cylinder.initial_position", "fluid.density"] {
             assert!(problems.contains(name), "{name} missing in {problems}");
         }
     }

@@ -77,10 +77,8 @@ mod tests {
         // The averaged model's Fp = 0 rests on sum cos(theta) = 0 over a half revolution:
         // check it by quadrature rather than trusting the argument.
         let n = 100_000;
-        let half: f64 = (0..n)
-            .map(|i| ((i as f64 + 0.5) * std::f64::consts::PI / n as f64).cos())
-            .sum::<f64>()
-            / n as f64;
+        let half: f64 =
+            (0..n).map(|i| ((i as f64 + 0.5) * std::f64::consts::PI / n as f64).cos()).sum::<f64>() / n as f64;
         assert!(half.abs() < 1e-9);
         assert_eq!(Pump::table_2_1().carriage_force(), 0.0);
     }

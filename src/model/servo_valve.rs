@@ -34,12 +34,7 @@ pub struct ValveFlows {
 
 impl ServoValve {
     pub fn table_2_1() -> Self {
-        Self {
-            supply_pressure: 10e5,
-            radius: 0.25e-2,
-            discharge_coefficient: 0.62,
-            underlap: 1e-6,
-        }
+        Self { supply_pressure: 10e5, radius: 0.25e-2, discharge_coefficient: 0.62, underlap: 1e-6 }
     }
 
     /// Port width w = 2*pi*r_tig [m].
@@ -61,10 +56,7 @@ impl ServoValve {
         let q_at = fluid.orifice_flow(cd, negative_edges, p_a);
         let q_pb = fluid.orifice_flow(cd, negative_edges, ps - p_b);
         let q_bt = fluid.orifice_flow(cd, positive_edges, p_b);
-        ValveFlows {
-            into_a: q_pa - q_at,
-            into_b: q_pb - q_bt,
-        }
+        ValveFlows { into_a: q_pa - q_at, into_b: q_pb - q_bt }
     }
 }
 
@@ -89,12 +81,7 @@ mod tests {
         // Far from the laminar region: (2.10) Q = C*w*u*sqrt(2*dp/rho).
         let q_pa = 0.62 * a * (2.0 * (10e5 - pa) / 850.0).sqrt();
         let q_bt = 0.62 * a * (2.0 * pb / 850.0).sqrt();
-        assert!(
-            (q.into_a / q_pa - 1.0).abs() < 1e-5,
-            "{} vs {}",
-            q.into_a,
-            q_pa
-        );
+        assert!((q.into_a / q_pa - 1.0).abs() < 1e-5, "{} vs {}", q.into_a, q_pa);
         assert!((q.into_b / -q_bt - 1.0).abs() < 1e-5);
     }
 

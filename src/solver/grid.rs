@@ -25,16 +25,8 @@ impl StepGrid {
     /// (parameters are validated before any stepping) makes each communication step a single
     /// internal step instead of a division by zero.
     pub fn new(origin: f64, step: f64) -> Self {
-        let step = if step > 0.0 && step.is_finite() {
-            step
-        } else {
-            f64::INFINITY
-        };
-        Self {
-            origin,
-            step,
-            time: origin,
-        }
+        let step = if step > 0.0 && step.is_finite() { step } else { f64::INFINITY };
+        Self { origin, step, time: origin }
     }
 
     pub fn time(&self) -> f64 {
@@ -53,21 +45,12 @@ impl StepGrid {
     /// The internal steps (start time, size) that take the grid from its time to `t_end`,
     /// in order; `advance` applies them. Empty if `t_end` is not ahead of the grid time.
     pub fn steps_to(&self, t_end: f64) -> StepIter {
-        StepIter {
-            origin: self.origin,
-            step: self.step,
-            time: self.time,
-            end: t_end,
-        }
+        StepIter { origin: self.origin, step: self.step, time: self.time, end: t_end }
     }
 
     /// Runs `take_step(t, dt)` for every internal step up to `t_end`, moving the grid time
     /// along after each success; stops at the first error.
-    pub fn advance<E>(
-        &mut self,
-        t_end: f64,
-        mut take_step: impl FnMut(f64, f64) -> Result<(), E>,
-    ) -> Result<(), E> {
+    pub fn advance<E>(&mut self, t_end: f64, mut take_step: impl FnMut(f64, f64) -> Result<(), E>) -> Result<(), E> {
         let mut steps = self.steps_to(t_end);
         while let Some((t, dt)) = steps.next() {
             take_step(t, dt)?;
@@ -97,11 +80,7 @@ impl Iterator for StepIter {
         // Index of the first grid point strictly ahead of the current time.
         let k = ((self.time - self.origin) / self.step + StepGrid::SNAP).floor() + 1.0;
         let next_point = self.origin + k * self.step;
-        let target = if next_point <= self.end + tol {
-            next_point
-        } else {
-            self.end
-        };
+        let target = if next_point <= self.end + tol { next_point } else { self.end };
         let start = self.time;
         self.time = target;
         Some((start, target - start))

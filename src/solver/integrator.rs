@@ -43,12 +43,7 @@ pub struct Integrator {
 
 impl Integrator {
     pub fn new(method: Method) -> Self {
-        Self {
-            method,
-            sdirk2: Sdirk2::default(),
-            rk4: Rk4::default(),
-            backup: Vec::new(),
-        }
+        Self { method, sdirk2: Sdirk2::default(), rk4: Rk4::default(), backup: Vec::new() }
     }
 
     pub fn method(&self) -> Method {
@@ -94,10 +89,9 @@ impl Integrator {
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
     ) -> Result<(), String> {
         match self.method {
-            Method::Sdirk2 => self
-                .sdirk2
-                .step(system, t, x, h)
-                .map_err(|_| "Newton iterations did not converge".to_string()),
+            Method::Sdirk2 => {
+                self.sdirk2.step(system, t, x, h).map_err(|_| "Newton iterations did not converge".to_string())
+            }
             Method::Rk4 => {
                 self.rk4.step(system, t, x, h);
                 Ok(())
@@ -171,9 +165,7 @@ mod tests {
         assert!((x[0] - (-0.1f64).exp()).abs() < 1e-8, "{x:?}");
 
         let mut x = [1.0];
-        let err = integrator
-            .step(&Decay, 0.0, &mut x, 0.1, &|_: &[f64]| Err("never".into()))
-            .unwrap_err();
+        let err = integrator.step(&Decay, 0.0, &mut x, 0.1, &|_: &[f64]| Err("never".into())).unwrap_err();
         assert!(err.reason.contains("never") && err.reason.contains("halvings"));
         assert_eq!(x, [1.0], "a failed step must leave the state untouched");
     }

@@ -16,13 +16,7 @@ impl Rk4 {
     /// Advances `x` from `t` to `t + h` in place.
     pub fn step<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &mut [f64], h: f64) {
         let n = x.len();
-        for v in [
-            &mut self.k1,
-            &mut self.k2,
-            &mut self.k3,
-            &mut self.k4,
-            &mut self.stage,
-        ] {
+        for v in [&mut self.k1, &mut self.k2, &mut self.k3, &mut self.k4, &mut self.stage] {
             v.resize(n, 0.0);
         }
         system.derivatives(t, x, &mut self.k1);

@@ -58,13 +58,7 @@ impl Sdirk2 {
         h: f64,
     ) -> Result<(), NoConvergence> {
         let n = x.len();
-        for v in [
-            &mut self.f0,
-            &mut self.f,
-            &mut self.rhs,
-            &mut self.z,
-            &mut self.scale,
-        ] {
+        for v in [&mut self.f0, &mut self.f, &mut self.rhs, &mut self.z, &mut self.scale] {
             v.resize(n, 0.0);
         }
         system.derivatives(t, x, &mut self.f0);
@@ -101,14 +95,7 @@ impl Sdirk2 {
     }
 
     /// Factorises the iteration matrix I - gamma*h*J(t, x); `f_x` is f(t, x).
-    fn factorise<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        x: &[f64],
-        f_x: &[f64],
-        h: f64,
-    ) {
+    fn factorise<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64], f_x: &[f64], h: f64) {
         let n = x.len();
         jacobian(system, t, x, f_x, &mut self.jac, &mut self.jac_work);
         let mut m = DMatrix::<f64>::identity(n, n);
@@ -126,11 +113,7 @@ impl Sdirk2 {
             sum += w * w;
         }
         let norm = sum.sqrt();
-        if norm.is_finite() {
-            norm
-        } else {
-            f64::INFINITY
-        }
+        if norm.is_finite() { norm } else { f64::INFINITY }
     }
 
     /// Solves u - gamma*h*f(t, u) = rhs for u, starting from `u`: Newton's method with a
@@ -161,9 +144,7 @@ impl Sdirk2 {
             if !lu.solve_mut(&mut delta) {
                 return Err(NoConvergence);
             }
-            let step = (0..n)
-                .map(|i| delta[i].abs() / self.scale[i].max(u[i].abs()))
-                .fold(0.0, f64::max);
+            let step = (0..n).map(|i| delta[i].abs() / self.scale[i].max(u[i].abs())).fold(0.0, f64::max);
             if !step.is_finite() {
                 return Err(NoConvergence);
             }
@@ -223,9 +204,7 @@ mod tests {
     fn one_step_on_a_linear_problem_is_the_stability_function() {
         for z in [-0.1, -1.0, -30.0] {
             let mut x = [1.0];
-            Sdirk2::default()
-                .step(&Linear(z), 0.0, &mut x, 1.0)
-                .unwrap();
+            Sdirk2::default().step(&Linear(z), 0.0, &mut x, 1.0).unwrap();
             assert!((x[0] - stability(z)).abs() < 1e-12, "z={z}");
         }
         // Second order: R(z) = e^z + O(z^3).
@@ -237,9 +216,7 @@ mod tests {
     fn l_stable_stiff_modes_are_damped_not_reflected() {
         // R(z) ~ (1 - 2*gamma)/(gamma^2 * z) -> 0 (trapezoidal rule: -> -1, ringing).
         let mut x = [1.0];
-        Sdirk2::default()
-            .step(&Linear(-1e8), 0.0, &mut x, 1e-3)
-            .unwrap();
+        Sdirk2::default().step(&Linear(-1e8), 0.0, &mut x, 1e-3).unwrap();
         assert!((x[0] - stability(-1e5)).abs() < 1e-12);
         assert!(x[0].abs() < 1e-4);
         let z = -1e12;

@@ -43,18 +43,12 @@ impl log::Log for Capture {
         true
     }
     fn log(&self, record: &log::Record) {
-        let message = Message {
-            target: record.target().to_string(),
-            level: record.level(),
-            text: record.args().to_string(),
-        };
+        let message =
+            Message { target: record.target().to_string(), level: record.level(), text: record.args().to_string() };
         if std::env::var_os("IEHA_TEST_ECHO_LOG").is_some() {
             eprintln!("[{} {}] {}", message.level, message.target, message.text);
         }
-        MESSAGES
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .push(message);
+        MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).push(message);
     }
     fn flush(&self) {}
 }
@@ -71,23 +65,12 @@ pub fn install_logger() {
 /// Everything logged so far under the instance name `target`, oldest first. Tests run in
 /// parallel threads, so each test uses its own instance names.
 pub fn messages_of(target: &str) -> Vec<Message> {
-    MESSAGES
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .iter()
-        .filter(|m| m.target == target)
-        .cloned()
-        .collect()
+    MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).iter().filter(|m| m.target == target).cloned().collect()
 }
 
 /// Number of messages logged so far under `target` (to look only at what a call adds).
 pub fn message_count(target: &str) -> usize {
-    MESSAGES
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .iter()
-        .filter(|m| m.target == target)
-        .count()
+    MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).iter().filter(|m| m.target == target).count()
 }
 
 /// Messages logged under `target` after the first `since` of them.

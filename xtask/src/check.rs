@@ -75,12 +75,7 @@ pub fn model_description(xml: &str, venv: &Venv) -> Result<String> {
                   ok = schema.validate(doc)\n\
                   [print(f'line {e.line}: {e.message}') for e in schema.error_log]\n\
                   sys.exit(0 if ok else 1)\n";
-    let out = Command::new(venv.python())
-        .arg("-c")
-        .arg(script)
-        .arg(&schema)
-        .arg(&file)
-        .output();
+    let out = Command::new(venv.python()).arg("-c").arg(script).arg(&schema).arg(&file).output();
     let _ = std::fs::remove_dir_all(&dir);
     let out = out.map_err(|e| format!("cannot run the XSD validation: {e}"))?;
     if !out.status.success() {
@@ -97,8 +92,7 @@ pub fn model_description(xml: &str, venv: &Venv) -> Result<String> {
 /// symbol), nothing else (no accidental API).
 pub fn exports(binary: &[u8]) -> Result<()> {
     use object::{Object, ObjectSymbol};
-    let file = object::File::parse(binary)
-        .map_err(|e| format!("the library is not a readable object file: {e}"))?;
+    let file = object::File::parse(binary).map_err(|e| format!("the library is not a readable object file: {e}"))?;
     let exported: BTreeSet<String> = file
         .dynamic_symbols()
         .filter(|s| s.is_definition() && s.is_global())
@@ -108,17 +102,14 @@ pub fn exports(binary: &[u8]) -> Result<()> {
     let missing: Vec<_> = wanted.difference(&exported).collect();
     let extra: Vec<_> = exported.difference(&wanted).collect();
     if !missing.is_empty() || !extra.is_empty() {
-        return Err(format!(
-            "exported symbols differ from FMI 2.0 CS: missing {missing:?}, extra {extra:?}"
-        ));
+        return Err(format!("exported symbols differ from FMI 2.0 CS: missing {missing:?}, extra {extra:?}"));
     }
     Ok(())
 }
 
 /// Layout of the archive: the standard's names, nothing outside the archive root.
 pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<()> {
-    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes))
-        .map_err(|e| format!("not a zip archive: {e}"))?;
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| format!("not a zip archive: {e}"))?;
     let names: BTreeSet<String> = zip
         .file_names()
         .map(|n| n.map(|n| n.into_owned()))
@@ -137,9 +128,7 @@ pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<()> {
             return Err(format!("the FMU lacks {r}"));
         }
     }
-    if let Some(bad) = names
-        .iter()
-        .find(|n| n.starts_with('/') || n.split('/').any(|p| p == "..") || n.contains('\\'))
+    if let Some(bad) = names.iter().find(|n| n.starts_with('/') || n.split('/').any(|p| p == "..") || n.contains('\\'))
     {
         return Err(format!("archive entry '{bad}' escapes the FMU root"));
     }
@@ -157,8 +146,8 @@ pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<()> {
 /// `cargo xtask check`: re-checks an FMU file.
 pub fn fmu(path: &Path) -> Result<()> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(&bytes[..]))
-        .map_err(|e| format!("not a zip archive: {e}"))?;
+    let mut zip =
+        zip::ZipArchive::new(std::io::Cursor::new(&bytes[..])).map_err(|e| format!("not a zip archive: {e}"))?;
     let mut xml = String::new();
     zip.by_name("modelDescription.xml")
         .map_err(|e| format!("{e}"))?

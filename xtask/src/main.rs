@@ -21,12 +21,9 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("fmu") => fmu().map(|_| ()),
         Some("test") => test(),
-        Some("check") => check::fmu(
-            &args
-                .get(1)
-                .map(PathBuf::from)
-                .unwrap_or_else(|| root().join("target/fmu/ieha.fmu")),
-        ),
+        Some("check") => {
+            check::fmu(&args.get(1).map(PathBuf::from).unwrap_or_else(|| root().join("target/fmu/ieha.fmu")))
+        }
         _ => Err("usage: cargo xtask <fmu | test | check [path.fmu]>".into()),
     };
     match result {
@@ -40,24 +37,14 @@ fn main() -> ExitCode {
 
 /// The workspace root.
 pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask lives in the workspace")
-        .to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the workspace").to_path_buf()
 }
 
 /// Runs a command from the workspace root, echoing it; fails on a non-zero exit.
 pub fn run(cmd: &mut Command) -> Result<()> {
     eprintln!("xtask: running {cmd:?}");
-    let status = cmd
-        .current_dir(root())
-        .status()
-        .map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
-    if status.success() {
-        Ok(())
-    } else {
-        Err(format!("{cmd:?} failed with {status}"))
-    }
+    let status = cmd.current_dir(root()).status().map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("{cmd:?} failed with {status}")) }
 }
 
 /// Builds, packages, checks, runs the demo, and packages again with the demo's plot in the
@@ -67,18 +54,13 @@ fn fmu() -> Result<PathBuf> {
     let build = package::build_release()?;
     let venv = python::ensure_venv()?;
     let out_dir = root().join("target/fmu");
-    std::fs::create_dir_all(&out_dir)
-        .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
     let fmu = out_dir.join("ieha.fmu");
     let plot = out_dir.join("step_response.png");
 
     // First without the plot, which the demo makes by running this very FMU.
     package::write_fmu(&build, None, &fmu, &venv)?;
-    run(Command::new(venv.python())
-        .arg("examples/step_demo.py")
-        .arg(&fmu)
-        .arg("--out")
-        .arg(&plot))?;
+    run(Command::new(venv.python()).arg("examples/step_demo.py").arg(&fmu).arg("--out").arg(&plot))?;
     package::write_fmu(&build, Some(&plot), &fmu, &venv)?;
     eprintln!("xtask: wrote {} and {}", fmu.display(), plot.display());
     Ok(fmu)
@@ -87,12 +69,8 @@ fn fmu() -> Result<PathBuf> {
 fn test() -> Result<()> {
     let fmu = fmu()?;
     let venv = python::ensure_venv()?;
-    run(Command::new("cargo")
-        .args(["test", "--workspace"])
-        .env("IEHA_FMU", &fmu))?;
-    run(Command::new(venv.python())
-        .args(["-m", "pytest", "-q", "tests/python"])
-        .env("IEHA_FMU", &fmu))?;
+    run(Command::new("cargo").args(["test", "--workspace"]).env("IEHA_FMU", &fmu))?;
+    run(Command::new(venv.python()).args(["-m", "pytest", "-q", "tests/python"]).env("IEHA_FMU", &fmu))?;
     eprintln!("xtask: all tests passed");
     Ok(())
 }

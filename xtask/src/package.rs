@@ -17,16 +17,9 @@ pub struct Build {
 /// `cargo build --release -p ieha --lib`, reading cargo's JSON messages for the paths.
 pub fn build_release() -> Result<Build> {
     let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.args([
-        "build",
-        "--release",
-        "--package",
-        "ieha",
-        "--lib",
-        "--message-format=json-render-diagnostics",
-    ])
-    .current_dir(root())
-    .stdout(Stdio::piped());
+    cmd.args(["build", "--release", "--package", "ieha", "--lib", "--message-format=json-render-diagnostics"])
+        .current_dir(root())
+        .stdout(Stdio::piped());
     eprintln!("xtask: running {cmd:?}");
     let output = cmd.output().map_err(|e| format!("cannot run cargo: {e}"))?;
     if !output.status.success() {
@@ -38,28 +31,17 @@ pub fn build_release() -> Result<Build> {
         let Ok(msg) = serde_json::from_str::<serde_json::Value>(line) else {
             continue;
         };
-        let is_ieha = msg["package_id"]
-            .as_str()
-            .is_some_and(|id| id.contains("ieha"));
+        let is_ieha = msg["package_id"].as_str().is_some_and(|id| id.contains("ieha"));
         match msg["reason"].as_str() {
             Some("compiler-artifact")
-                if is_ieha
-                    && msg["target"]["kind"]
-                        .as_array()
-                        .is_some_and(|k| k.iter().any(|k| k == "cdylib")) =>
+                if is_ieha && msg["target"]["kind"].as_array().is_some_and(|k| k.iter().any(|k| k == "cdylib")) =>
             {
                 library = msg["filenames"]
                     .as_array()
-                    .and_then(|f| {
-                        f.iter()
-                            .filter_map(|f| f.as_str())
-                            .find(|f| f.ends_with(".so"))
-                    })
+                    .and_then(|f| f.iter().filter_map(|f| f.as_str()).find(|f| f.ends_with(".so")))
                     .map(PathBuf::from);
             }
-            Some("build-script-executed") if is_ieha => {
-                out_dir = msg["out_dir"].as_str().map(PathBuf::from)
-            }
+            Some("build-script-executed") if is_ieha => out_dir = msg["out_dir"].as_str().map(PathBuf::from),
             _ => {}
         }
     }
@@ -94,10 +76,7 @@ pub fn write_fmu(build: &Build, plot: Option<&Path>, path: &Path, venv: &Venv) -
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         ("modelDescription.xml".into(), xml.into_bytes()),
         (format!("binaries/linux64/{identifier}.so"), binary),
-        (
-            "documentation/index.html".into(),
-            read(&build.out_dir.join("index.html"))?,
-        ),
+        ("documentation/index.html".into(), read(&build.out_dir.join("index.html"))?),
     ];
     if let Some(plot) = plot {
         entries.push(("documentation/step_response.png".into(), read(plot)?));
@@ -105,8 +84,7 @@ pub fn write_fmu(build: &Build, plot: Option<&Path>, path: &Path, venv: &Venv) -
     let archive = zip_entries(&entries)?;
     check::archive(&archive, &identifier, plot.is_some())?;
     let partial = path.with_extension("fmu.partial");
-    std::fs::write(&partial, &archive)
-        .map_err(|e| format!("cannot write {}: {e}", partial.display()))?;
+    std::fs::write(&partial, &archive).map_err(|e| format!("cannot write {}: {e}", partial.display()))?;
     std::fs::rename(&partial, path).map_err(|e| format!("cannot move the FMU into place: {e}"))?;
     Ok(())
 }
@@ -114,11 +92,7 @@ pub fn write_fmu(build: &Build, plot: Option<&Path>, path: &Path, venv: &Venv) -
 /// The current UTC time as a zip timestamp (zip's default is 1980-01-01).
 fn zip_time() -> zip::DateTime {
     let now = humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string();
-    let field = |range: std::ops::Range<usize>| {
-        now.get(range)
-            .and_then(|s| s.parse::<u16>().ok())
-            .unwrap_or(0)
-    };
+    let field = |range: std::ops::Range<usize>| now.get(range).and_then(|s| s.parse::<u16>().ok()).unwrap_or(0);
     zip::DateTime::from_date_and_time(
         field(0..4),
         field(5..7) as u8,
@@ -137,13 +111,8 @@ fn zip_entries(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>> {
         .last_modified_time(zip_time())
         .unix_permissions(0o644);
     for (name, data) in entries {
-        writer
-            .start_file(name.as_str(), options)
-            .map_err(|e| format!("zip: {e}"))?;
+        writer.start_file(name.as_str(), options).map_err(|e| format!("zip: {e}"))?;
         writer.write_all(data).map_err(|e| format!("zip: {e}"))?;
     }
-    Ok(writer
-        .finish()
-        .map_err(|e| format!("zip: {e}"))?
-        .into_inner())
+    Ok(writer.finish().map_err(|e| format!("zip: {e}"))?.into_inner())
 }

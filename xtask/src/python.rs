@@ -24,21 +24,15 @@ impl Venv {
         if out.status.success() && path.exists() {
             Ok(path)
         } else {
-            Err(format!(
-                "fmpy's FMI 2.0 schema not found: {}",
-                String::from_utf8_lossy(&out.stderr)
-            ))
+            Err(format!("fmpy's FMI 2.0 schema not found: {}", String::from_utf8_lossy(&out.stderr)))
         }
     }
 }
 
 pub fn ensure_venv() -> Result<Venv> {
-    let venv = Venv {
-        dir: root().join(".venv"),
-    };
+    let venv = Venv { dir: root().join(".venv") };
     let requirements = root().join("requirements.txt");
-    let wanted = std::fs::read_to_string(&requirements)
-        .map_err(|e| format!("cannot read requirements.txt: {e}"))?;
+    let wanted = std::fs::read_to_string(&requirements).map_err(|e| format!("cannot read requirements.txt: {e}"))?;
     let stamp = venv.dir.join(".requirements.installed");
     if !venv.python().exists() {
         let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
@@ -46,17 +40,9 @@ pub fn ensure_venv() -> Result<Venv> {
     }
     if std::fs::read_to_string(&stamp).ok().as_deref() != Some(wanted.as_str()) {
         run(Command::new(venv.python())
-            .args([
-                "-m",
-                "pip",
-                "install",
-                "--quiet",
-                "--disable-pip-version-check",
-                "-r",
-            ])
+            .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"])
             .arg(&requirements))?;
-        std::fs::write(&stamp, &wanted)
-            .map_err(|e| format!("cannot write {}: {e}", stamp.display()))?;
+        std::fs::write(&stamp, &wanted).map_err(|e| format!("cannot write {}: {e}", stamp.display()))?;
     }
     Ok(venv)
 }

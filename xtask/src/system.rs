@@ -13,31 +13,16 @@ pub fn ensure_build_prerequisites() -> Result<()> {
     }
     let apt = Path::new("/usr/bin/apt-get").exists();
     if !apt {
-        return Err("libclang is missing (bindgen needs it to build fmi-sys): install clang/libclang, or set LIBCLANG_PATH".into());
+        return Err(
+            "libclang is missing (bindgen needs it to build fmi-sys): install clang/libclang, or set LIBCLANG_PATH"
+                .into(),
+        );
     }
-    eprintln!(
-        "xtask: libclang not found; installing Debian's libclang-dev (needed by bindgen for fmi-sys)"
-    );
-    let root = Command::new("id")
-        .arg("-u")
-        .output()
-        .map(|o| o.stdout == b"0\n")
-        .unwrap_or(false);
-    let (program, prefix): (&str, &[&str]) = if root {
-        ("apt-get", &[])
-    } else {
-        ("sudo", &["apt-get"])
-    };
-    for args in [
-        &["update", "-qq"][..],
-        &["install", "-y", "-qq", "libclang-dev"][..],
-    ] {
-        crate::run(
-            Command::new(program)
-                .args(prefix)
-                .args(args)
-                .env("DEBIAN_FRONTEND", "noninteractive"),
-        )?;
+    eprintln!("xtask: libclang not found; installing Debian's libclang-dev (needed by bindgen for fmi-sys)");
+    let root = Command::new("id").arg("-u").output().map(|o| o.stdout == b"0\n").unwrap_or(false);
+    let (program, prefix): (&str, &[&str]) = if root { ("apt-get", &[]) } else { ("sudo", &["apt-get"]) };
+    for args in [&["update", "-qq"][..], &["install", "-y", "-qq", "libclang-dev"][..]] {
+        crate::run(Command::new(program).args(prefix).args(args).env("DEBIAN_FRONTEND", "noninteractive"))?;
     }
     if libclang_present() {
         Ok(())
@@ -50,23 +35,13 @@ fn libclang_present() -> bool {
     if let Some(dir) = std::env::var_os("LIBCLANG_PATH") {
         return has_libclang(Path::new(&dir));
     }
-    let mut dirs: Vec<std::path::PathBuf> = [
-        "/usr/lib",
-        "/usr/lib64",
-        "/usr/local/lib",
-        "/usr/lib/x86_64-linux-gnu",
-        "/usr/lib/aarch64-linux-gnu",
-    ]
-    .iter()
-    .map(Into::into)
-    .collect();
+    let mut dirs: Vec<std::path::PathBuf> =
+        ["/usr/lib", "/usr/lib64", "/usr/local/lib", "/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu"]
+            .iter()
+            .map(Into::into)
+            .collect();
     if let Ok(entries) = std::fs::read_dir("/usr/lib") {
-        dirs.extend(
-            entries
-                .flatten()
-                .map(|e| e.path().join("lib"))
-                .filter(|p| p.to_string_lossy().contains("llvm")),
-        );
+        dirs.extend(entries.flatten().map(|e| e.path().join("lib")).filter(|p| p.to_string_lossy().contains("llvm")));
     }
     dirs.iter().any(|d| has_libclang(d))
 }
