@@ -5,6 +5,7 @@
 //!                       run the Fig. 2.9 step demo (target/fmu/step_response.png)
 //!   cargo xtask test    everything above, then every Rust and Python test
 //!   cargo xtask check   check an existing FMU (layout, schema, exported symbols)
+//!   cargo xtask readme  rewrite the README's variable table from modelDescription.xml
 
 mod check;
 mod package;
@@ -24,7 +25,7 @@ fn main() -> ExitCode {
         Some("check") => {
             check::fmu(&args.get(1).map(PathBuf::from).unwrap_or_else(|| root().join("target/fmu/ieha.fmu")))
         }
-        _ => Err("usage: cargo xtask <fmu | test | check [path.fmu]>".into()),
+        _ => Err("usage: cargo xtask <fmu | test | check [path.fmu] | readme>".into()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -52,6 +53,7 @@ pub fn run(cmd: &mut Command) -> Result<()> {
 fn fmu() -> Result<PathBuf> {
     system::ensure_build_prerequisites()?;
     let build = package::build_release()?;
+    readme_table(&build, false)?;
     let venv = python::ensure_venv()?;
     let out_dir = root().join("target/fmu");
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
@@ -64,6 +66,28 @@ fn fmu() -> Result<PathBuf> {
     package::write_fmu(&build, Some(&plot), &fmu, &venv)?;
     eprintln!("xtask: wrote {} and {}", fmu.display(), plot.display());
     Ok(fmu)
+}
+
+/// The README's variable table is build.rs' `variables.md`: rewrite it (`update`), or warn
+/// when it is stale (tests/readme.rs fails on a stale table).
+fn readme_table(build: &package::Build, update: bool) -> Result<()> {
+    let path = root().join("README.md");
+    let readme = std::fs::read_to_string(&path).map_err(|e| format!("cannot read README.md: {e}"))?;
+    let table = std::fs::read_to_string(build.out_dir.join("variables.md")).map_err(|e| format!("variables.md: {e}"))?;
+    let (begin, end) = ("<!-- variables:begin -->\n", "<!-- variables:end -->");
+    let start = readme.find(begin).ok_or("README.md lacks <!-- variables:begin -->")? + begin.len();
+    let stop = start + readme[start..].find(end).ok_or("README.md lacks <!-- variables:end -->")?;
+    if readme[start..stop] == table {
+        return Ok(());
+    }
+    if update {
+        let updated = format!("{}{table}{}", &readme[..start], &readme[stop..]);
+        std::fs::write(&path, updated).map_err(|e| format!("cannot write README.md: {e}"))?;
+        eprintln!("xtask: updated the README's variable table");
+    } else {
+        eprintln!("xtask: warning: the README's variable table is out of date; run `cargo xtask readme`");
+    }
+    Ok(())
 }
 
 fn test() -> Result<()> {
