@@ -319,20 +319,25 @@
   </ScalarVariable>
   <!-- 49 -->
   <ScalarVariable name="solver.step" valueReference="160" causality="parameter" variability="fixed" initial="exact"
-      description="Internal fixed integration step (1e-9 .. 1e-2 s); each communication step is cut into whole internal steps and an exact remainder">
-    <Real declaredType="Time" start="0.0001" min="1e-9" max="0.01"/>
+      description="Internal time grid (1e-9 .. 1e-2 s): the longest internal step. Each communication step is cut into whole grid steps and an exact remainder; a grid step is split into halves where Newton fails or the error estimate exceeds solver.tolerance">
+    <Real declaredType="Time" start="0.001" min="1e-9" max="0.01"/>
   </ScalarVariable>
   <!-- 50 -->
+  <ScalarVariable name="solver.tolerance" valueReference="161" causality="parameter" variability="fixed" initial="exact"
+      description="Error tolerance of SDIRK2 relative to each state's scale (E: e_max, pressures: valve.supply_pressure, rod: 1 mm and 1 cm/s); a grid step is halved (down to 1/64) until its error estimate meets it. 0: no error control, every grid step is one step">
+    <Real start="0.01" min="0" max="1"/>
+  </ScalarVariable>
+  <!-- 51 -->
   <ScalarVariable name="pump.pistons" valueReference="1" causality="parameter" variability="fixed" initial="exact"
       description="Number of pistons N (Table 2.1: 20; the text of Fig. 2.9 implies 10)">
     <Integer start="20" min="1" max="1000"/>
   </ScalarVariable>
-  <!-- 51 -->
+  <!-- 52 -->
   <ScalarVariable name="solver.method" valueReference="2" causality="parameter" variability="fixed" initial="exact"
       description="Integration method: 0 = SDIRK2 (L-stable implicit, second order; the default, for the stiff hydraulics), 1 = RK4 (explicit, fourth order; a reference at steps below 5e-8 s)">
     <Integer start="0" min="0" max="1"/>
   </ScalarVariable>
-  <!-- 52 -->
+  <!-- 53 -->
   <ScalarVariable name="storage.active" valueReference="1" causality="input" variability="discrete"
       description="Energy storage mode (true: storage, ST = +1). Reserved: the storage mode is not implemented yet, and setting true is an error">
     <Boolean start="false"/>

@@ -100,7 +100,8 @@ fn model_description_is_the_ieha_co_simulation_fmu() {
             v.name
         );
     }
-    assert_eq!(md.num_variables(), 49);
+    let declared = include_str!("../modelDescription/modelDescription.xml").matches("<ScalarVariable ").count();
+    assert_eq!(md.num_variables(), declared);
     assert_eq!(outputs(md).len(), 11);
     assert_eq!(md.model_structure.outputs.unknowns.len(), 11);
 }

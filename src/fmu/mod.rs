@@ -103,6 +103,7 @@ impl fmi2::Model for IehaFmu {
             R::LoadWallStiffness => p.load.wall.stiffness,
             R::LoadWallDamping => p.load.wall.damping,
             R::SolverStep => p.solver.step,
+            R::SolverTolerance => p.solver.tolerance,
         }
     }
 
@@ -162,6 +163,7 @@ impl fmi2::Model for IehaFmu {
             R::LoadWallStiffness => &mut p.load.wall.stiffness,
             R::LoadWallDamping => &mut p.load.wall.damping,
             R::SolverStep => &mut p.solver.step,
+            R::SolverTolerance => &mut p.solver.tolerance,
         };
         *field = x;
     }

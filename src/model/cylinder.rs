@@ -82,6 +82,14 @@ impl Cylinder {
         fluid.orifice_flow(self.vent_discharge_coefficient, area, p)
     }
 
+    /// The vent flow (2.41) and its derivative with respect to the chamber pressure.
+    #[inline]
+    pub fn vent_flow_partials(&self, fluid: &Fluid, p: f64) -> (f64, f64) {
+        let area = std::f64::consts::PI * self.vent_radius * self.vent_radius;
+        let o = fluid.orifice_flow_partials(self.vent_discharge_coefficient, area, p);
+        (o.flow, o.d_dp)
+    }
+
     /// Net flows [m3/s] from the distributor into chambers A and B, given what it connects
     /// and the pump's delivered flow `pump_flow` (>= 0).
     #[inline]

@@ -35,7 +35,24 @@ impl Fluid {
     #[inline]
     pub fn orifice_flow(&self, cd: f64, area: f64, dp: f64) -> f64 {
         let pt = self.transition_pressure;
-        cd * area * (2.0 / self.density).sqrt() * dp / (dp * dp + pt * pt).sqrt().sqrt()
+        // Same operation order as `orifice_flow_partials`, so both give the same bits.
+        cd * (2.0 / self.density).sqrt() * dp / (dp * dp + pt * pt).sqrt().sqrt() * area
+    }
+
+    /// The orifice flow with its partial derivatives (for the analytic Jacobian):
+    /// dq/d(dp) = Cd*A*sqrt(2/rho)*(dp^2/2 + pt^2)/(dp^2 + pt^2)^(5/4), dq/dA = q/A.
+    #[inline]
+    pub fn orifice_flow_partials(&self, cd: f64, area: f64, dp: f64) -> OrificeFlow {
+        let pt = self.transition_pressure;
+        let r = dp * dp + pt * pt;
+        let quarter = r.sqrt().sqrt(); // r^(1/4)
+        let k = cd * (2.0 / self.density).sqrt();
+        let per_area = k * dp / quarter;
+        OrificeFlow {
+            flow: per_area * area,
+            d_dp: k * area * (0.5 * dp * dp + pt * pt) / (r * quarter),
+            d_area: per_area,
+        }
     }
 
     /// Pressure rate [Pa/s] of a chamber of volume `volume` [m3] receiving the net flow
@@ -45,6 +62,15 @@ impl Fluid {
     pub fn pressure_rate(&self, volume: f64, net_inflow: f64, volume_rate: f64) -> f64 {
         self.bulk_modulus / volume * (net_inflow - volume_rate)
     }
+}
+
+/// An orifice flow [m3/s] and its derivatives with respect to the pressure drop [m3/(s.Pa)]
+/// and to the area [m/s].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrificeFlow {
+    pub flow: f64,
+    pub d_dp: f64,
+    pub d_area: f64,
 }
 
 #[cfg(test)]
@@ -79,6 +105,21 @@ mod tests {
         let g_expected = cd * a * (2.0 / f.density).sqrt() / f.transition_pressure.sqrt();
         assert!((g / g_expected - 1.0).abs() < 1e-9);
         assert_eq!(f.orifice_flow(cd, a, 0.0), 0.0);
+    }
+
+    #[test]
+    fn orifice_partials_match_the_law_and_its_differences() {
+        let f = Fluid::table_2_1();
+        let (cd, a) = (0.62, 3.0e-6);
+        for dp in [-2e5, -800.0, -1.0, 0.0, 3.0, 950.0, 4.5e4, 1e7] {
+            let o = f.orifice_flow_partials(cd, a, dp);
+            assert_eq!(o.flow, f.orifice_flow(cd, a, dp));
+            let h = 1e-6 * dp.abs().max(f.transition_pressure);
+            let fd = (f.orifice_flow(cd, a, dp + h) - f.orifice_flow(cd, a, dp - h)) / (2.0 * h);
+            assert!((o.d_dp - fd).abs() <= 1e-7 * fd.abs(), "dp={dp}: {} vs {fd}", o.d_dp);
+            let fa = (f.orifice_flow(cd, a * (1.0 + 1e-6), dp) - f.orifice_flow(cd, a * (1.0 - 1e-6), dp)) / (2e-6 * a);
+            assert!((o.d_area - fa).abs() <= 1e-7 * fa.abs().max(1e-30));
+        }
     }
 
     #[test]

@@ -26,6 +26,13 @@ impl HardStop {
             0.0
         }
     }
+
+    /// The force with its derivatives with respect to position and velocity.
+    #[inline]
+    pub fn force_partials(&self, x: f64, v: f64, lower: f64, upper: f64) -> (f64, f64, f64) {
+        let f = self.force(x, v, lower, upper);
+        if f == 0.0 { (0.0, 0.0, 0.0) } else { (f, -self.stiffness, -self.damping) }
+    }
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@
 use super::distributor::Connection;
 use super::params::{Parameters, SolverSettings};
 use crate::solver::{Integrator, OdeSystem, StepError, StepGrid};
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 /// Indices of the state vector.
@@ -54,6 +55,8 @@ impl OdeSystem for Dynamics<'_> {
         state::COUNT
     }
 
+    /// Typical magnitudes of the states: they weigh Newton's corrections and, times
+    /// `solver.tolerance`, set the error the integrator accepts per step.
     fn scales(&self, _x: &[f64], scale: &mut [f64]) {
         use state::*;
         let p = self.params;
@@ -62,8 +65,9 @@ impl OdeSystem for Dynamics<'_> {
         scale[E_DOT] = p.carriage.e_max * 1e3; // Emax per millisecond
         scale[P_CARRIAGE_A] = pressure;
         scale[P_CARRIAGE_B] = pressure;
-        scale[Y] = p.cylinder.stroke;
-        scale[Y_DOT] = 0.1;
+        // The rod's own motion sets its scales, not the stroke: 1 mm and 1 cm/s.
+        scale[Y] = 1e-3;
+        scale[Y_DOT] = 1e-2;
         scale[P_A] = pressure;
         scale[P_B] = pressure;
     }
@@ -102,6 +106,84 @@ impl OdeSystem for Dynamics<'_> {
         dx[P_A] = cylinder.p_a_rate;
         dx[P_B] = cylinder.p_b_rate;
     }
+
+    /// The analytic Jacobian of `derivatives`, entry by entry from the same equations (a
+    /// test compares it with central differences). Kinks (valve edges, stops, the
+    /// distributor switch) take the one-sided derivative of the side the state is on.
+    fn jacobian(&self, _t: f64, x: &[f64], j: &mut DMatrix<f64>) -> bool {
+        use state::*;
+        let p = self.params;
+        let (fluid, c, cyl, load) = (&p.fluid, &p.carriage, &p.cylinder, &p.load);
+        let beta = fluid.bulk_modulus;
+        let (e, e_dot) = (x[E], x[E_DOT]);
+        j.fill(0.0);
+
+        // Carriage (2.13)-(2.14): E' and E''.
+        let (valve, dvalve) = p.valve.flows_partials(fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
+        let (_, stop_de, stop_dv) = c.stop.force_partials(e, e_dot, -c.e_max, c.e_max);
+        j[(E, E_DOT)] = 1.0;
+        j[(E_DOT, E)] = stop_de / c.mass;
+        j[(E_DOT, E_DOT)] = (stop_dv - c.damping) / c.mass;
+        j[(E_DOT, P_CARRIAGE_A)] = c.area / c.mass;
+        j[(E_DOT, P_CARRIAGE_B)] = -c.area / c.mass;
+        // dpA/dt = beta/VA*(QA - S*E'), VA = V0 + S*E; u = X - E, so d/dE = -d/du.
+        let (va, vb) = c.chamber_volumes(e);
+        let net_a = valve.into_a - c.area * e_dot;
+        j[(P_CARRIAGE_A, E)] = -beta * c.area / (va * va) * net_a - beta / va * dvalve.a_du;
+        j[(P_CARRIAGE_A, E_DOT)] = -beta * c.area / va;
+        j[(P_CARRIAGE_A, P_CARRIAGE_A)] = beta / va * dvalve.a_dpa;
+        // dpB/dt = beta/VB*(QB + S*E'), VB = V0 - S*E.
+        let net_b = valve.into_b + c.area * e_dot;
+        j[(P_CARRIAGE_B, E)] = beta * c.area / (vb * vb) * net_b - beta / vb * dvalve.b_du;
+        j[(P_CARRIAGE_B, E_DOT)] = beta * c.area / vb;
+        j[(P_CARRIAGE_B, P_CARRIAGE_B)] = beta / vb * dvalve.b_dpb;
+
+        // Pump (2.9) and ideal distributor: d|Q|/dE into the fed chamber, the vent on the other.
+        let connection = Connection::from_eccentricity(e);
+        let pump_flow = p.pump.flow(e).abs();
+        let dflow_de = p.pump.flow(1.0) * e.signum();
+        let (mut qa, mut qb) = (0.0, 0.0);
+        let (mut dqa_de, mut dqb_de, mut dqa_dpa, mut dqb_dpb) = (0.0, 0.0, 0.0, 0.0);
+        match connection {
+            Connection::FeedA => {
+                let (vent, dvent) = cyl.vent_flow_partials(fluid, x[P_B]);
+                (qa, dqa_de, qb, dqb_dpb) = (pump_flow, dflow_de, -vent, -dvent);
+            }
+            Connection::FeedB => {
+                let (vent, dvent) = cyl.vent_flow_partials(fluid, x[P_A]);
+                (qa, dqa_dpa, qb, dqb_de) = (-vent, -dvent, pump_flow, dflow_de);
+            }
+            Connection::Closed => {}
+        }
+
+        // Rod (2.25).
+        let half = 0.5 * cyl.stroke;
+        let (_, wall_dy, wall_dv) = load.wall_force_partials(x[Y], x[Y_DOT]);
+        let (_, stop_dy, stop_dv) = cyl.stop.force_partials(x[Y], x[Y_DOT], -half, half);
+        j[(Y, Y_DOT)] = 1.0;
+        j[(Y_DOT, Y)] = (wall_dy + stop_dy) / load.mass;
+        j[(Y_DOT, Y_DOT)] = (wall_dv + stop_dv - load.friction_slope(x[Y_DOT])) / load.mass;
+        j[(Y_DOT, P_A)] = cyl.area_a / load.mass;
+        j[(Y_DOT, P_B)] = -cyl.area_b / load.mass;
+
+        // Chambers (2.26) with the leakage Qleak = k*(pA - pB).
+        let (vca, vcb) = cyl.chamber_volumes(x[Y]);
+        let k = cyl.leakage_coefficient;
+        let leak = k * (x[P_A] - x[P_B]);
+        let net_a = qa - leak - cyl.area_a * x[Y_DOT];
+        j[(P_A, E)] = beta / vca * dqa_de;
+        j[(P_A, Y)] = -beta * cyl.area_a / (vca * vca) * net_a;
+        j[(P_A, Y_DOT)] = -beta * cyl.area_a / vca;
+        j[(P_A, P_A)] = beta / vca * (dqa_dpa - k);
+        j[(P_A, P_B)] = beta / vca * k;
+        let net_b = qb + leak + cyl.area_b * x[Y_DOT];
+        j[(P_B, E)] = beta / vcb * dqb_de;
+        j[(P_B, Y)] = beta * cyl.area_b / (vcb * vcb) * net_b;
+        j[(P_B, Y_DOT)] = beta * cyl.area_b / vcb;
+        j[(P_B, P_B)] = beta / vcb * (dqb_dpb - k);
+        j[(P_B, P_A)] = beta / vcb * k;
+        true
+    }
 }
 
 /// Values the model reports, all derived from the state.
@@ -130,13 +212,9 @@ pub struct Ieha {
     pub inputs: Inputs,
     x: Vec<f64>,
     grid: StepGrid,
-    /// Solver workspace: rebuilt from `params.solver`, never part of the saved state.
-    #[serde(skip, default = "default_integrator")]
+    /// Integrator with what it carries between steps (Jacobian, subdivision depth); its
+    /// workspace is rebuilt on restore.
     integrator: Integrator,
-}
-
-fn default_integrator() -> Integrator {
-    Integrator::new(crate::solver::Method::Sdirk2)
 }
 
 /// Bounds outside which a pressure can only come from a diverging integration: 10 kbar,
@@ -150,7 +228,7 @@ impl Ieha {
     pub fn new(params: Parameters, start_time: f64) -> Self {
         let mut model = Self {
             grid: StepGrid::new(start_time, params.solver.step),
-            integrator: Integrator::new(params.solver.method),
+            integrator: Integrator::new(params.solver.method, params.solver.tolerance),
             params,
             inputs: Inputs::default(),
             x: vec![0.0; state::COUNT],
@@ -169,7 +247,7 @@ impl Ieha {
         self.x[P_CARRIAGE_B] = 0.5 * self.params.valve.supply_pressure;
         self.x[Y] = self.params.cylinder.initial_position;
         self.grid = StepGrid::new(start_time, self.params.solver.step);
-        self.integrator = Integrator::new(self.params.solver.method);
+        self.integrator = Integrator::new(self.params.solver.method, self.params.solver.tolerance);
     }
 
     pub fn state(&self) -> &[f64] {
@@ -180,12 +258,17 @@ impl Ieha {
         self.grid.time()
     }
 
+    /// Counters of the integrator since the last restart.
+    pub fn solver_stats(&self) -> crate::solver::IntegratorStats {
+        self.integrator.stats()
+    }
+
     /// Integrates up to `t_end`. On failure the state is that of the last good internal
     /// step; callers that need atomic steps keep a copy.
     pub fn advance(&mut self, t_end: f64) -> Result<(), StepError> {
         let Self { params, inputs, x, grid, integrator } = self;
-        if integrator.method() != params.solver.method {
-            *integrator = Integrator::new(params.solver.method);
+        if integrator.method() != params.solver.method || integrator.tolerance() != params.solver.tolerance {
+            *integrator = Integrator::new(params.solver.method, params.solver.tolerance);
         }
         let dynamics = Dynamics { params, inputs };
         grid.advance(t_end, |t, dt| integrator.step(&dynamics, t, x, dt, &|x| check_state(params, x)))
@@ -203,6 +286,9 @@ impl Ieha {
         }
         if !self.grid.is_valid() || !SolverSettings::STEP_RANGE.contains(&self.grid.step()) {
             return Err("the solver's time grid is not valid".into());
+        }
+        if !self.integrator.fits(state::COUNT) {
+            return Err("the solver's memory does not fit the model".into());
         }
         if !self.inputs.spool_position.is_finite() || !self.inputs.load_force.is_finite() {
             return Err("an input is not finite".into());
@@ -265,7 +351,63 @@ fn check_state(p: &Parameters, x: &[f64]) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::DMatrix;
+
+    /// States that visit every branch: both distributor sides, open and closed valve edges,
+    /// pressures in the laminar band and far from it, the stops, the wall, friction.
+    fn probe_states() -> Vec<(Parameters, Inputs, Vec<f64>)> {
+        use state::*;
+        let mut with_friction = Parameters::fig_2_22();
+        with_friction.load.viscous_friction = 30.0;
+        with_friction.load.coulomb_friction = 4.0;
+        let base = Parameters::table_2_1();
+        let e_max = base.carriage.e_max;
+        let mut out = Vec::new();
+        for (params, spool, x) in [
+            (base.clone(), -0.95, [-1e-4, -0.3, 2e4, 9.8e5, 0.01, 0.03, 3.3e5, 1.6e5]),
+            (base.clone(), 0.95, [2e-4, 0.1, 9.99e5, 300.0, -0.1, -0.02, 1.2e5, 2.4e5]),
+            (base.clone(), -0.9999, [-0.95 * e_max, -1e-5, 5.1e5, 4.9e5, 0.2, 0.04, 3.0e5, 1.7e5]),
+            (base.clone(), 1.0, [1.01 * e_max, 0.02, 6e5, 4e5, 0.2905, 0.01, 2e5, 500.0]),
+            (with_friction, -0.95, [-3e-4, -0.05, 3e5, 7e5, 0.002, 0.004, 2.5e6, 1e3]),
+        ] {
+            let inputs = Inputs { spool_position: spool * e_max, load_force: 3.0 };
+            let mut v = vec![0.0; COUNT];
+            v.copy_from_slice(&x);
+            out.push((params, inputs, v));
+        }
+        out
+    }
+
+    #[test]
+    fn the_analytic_jacobian_matches_central_differences() {
+        for (k, (params, inputs, x)) in probe_states().into_iter().enumerate() {
+            let d = Dynamics { params: &params, inputs: &inputs };
+            let n = state::COUNT;
+            let mut analytic = DMatrix::zeros(n, n);
+            assert!(d.jacobian(0.0, &x, &mut analytic));
+            let mut scale = vec![0.0; n];
+            d.scales(&x, &mut scale);
+            for col in 0..n {
+                let h = 1e-7 * scale[col];
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[col] += h;
+                xm[col] -= h;
+                let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+                d.derivatives(0.0, &xp, &mut fp);
+                d.derivatives(0.0, &xm, &mut fm);
+                for row in 0..n {
+                    let fd = (fp[row] - fm[row]) / (2.0 * h);
+                    let a = analytic[(row, col)];
+                    // Entries are compared relative to the largest of their row (scaled by
+                    // the column's state scale), the size that matters in a Newton step.
+                    let row_size = (0..n).map(|c| analytic[(row, c)].abs() * scale[c]).fold(1e-300, f64::max);
+                    assert!(
+                        (a - fd).abs() * scale[col] <= 1e-5 * row_size,
+                        "probe {k}: d f{row} / d x{col}: analytic {a:e}, differences {fd:e}"
+                    );
+                }
+            }
+        }
+    }
 
     /// Jacobian of the carriage loop (states E, E', pA, pB of the carriage) at the null
     /// equilibrium X = E = 0, by central differences, scaled by the state scales so that

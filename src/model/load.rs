@@ -41,7 +41,26 @@ impl Load {
     /// Friction force Ffr [N] opposing the velocity `v` [m/s].
     #[inline]
     pub fn friction(&self, v: f64) -> f64 {
+        if self.coulomb_friction == 0.0 {
+            return self.viscous_friction * v; // tanh is the costliest call of the model
+        }
         self.viscous_friction * v + self.coulomb_friction * (v / self.coulomb_velocity).tanh()
+    }
+
+    /// dFfr/dv [N.s/m].
+    #[inline]
+    pub fn friction_slope(&self, v: f64) -> f64 {
+        if self.coulomb_friction == 0.0 {
+            return self.viscous_friction;
+        }
+        let t = (v / self.coulomb_velocity).tanh();
+        self.viscous_friction + self.coulomb_friction / self.coulomb_velocity * (1.0 - t * t)
+    }
+
+    /// The wall force with its derivatives with respect to position and velocity.
+    #[inline]
+    pub fn wall_force_partials(&self, y: f64, v: f64) -> (f64, f64, f64) {
+        self.wall.force_partials(y, v, f64::NEG_INFINITY, self.wall_position)
     }
 
     /// Force of the wall on the load [N] (towards -Y while in contact).

@@ -13,8 +13,11 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SolverSettings {
     pub method: Method,
-    /// Internal (fixed) step [s].
+    /// Internal grid step [s]: the longest step the integrator takes.
     pub step: f64,
+    /// Error tolerance of the implicit method, relative to each state's scale (0: none,
+    /// every grid interval is one step).
+    pub tolerance: f64,
 }
 
 impl SolverSettings {
@@ -45,7 +48,7 @@ impl Parameters {
             pump: Pump::table_2_1(),
             cylinder: Cylinder::table_2_1(),
             load: Load::table_2_1(),
-            solver: SolverSettings { method: Method::Sdirk2, step: 1e-4 },
+            solver: SolverSettings { method: Method::Sdirk2, step: 1e-3, tolerance: 1e-2 },
         }
     }
 
@@ -121,6 +124,7 @@ impl Parameters {
             ("load.coulomb_friction", self.load.coulomb_friction),
             ("load.wall_stiffness", self.load.wall.stiffness),
             ("load.wall_damping", self.load.wall.damping),
+            ("solver.tolerance", self.solver.tolerance),
         ];
         for (name, v) in non_negative {
             if !(v >= 0.0 && v.is_finite()) {

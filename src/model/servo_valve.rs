@@ -60,6 +60,43 @@ impl ServoValve {
     }
 }
 
+/// Derivatives of the valve flows with respect to the opening u and the chamber pressures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ValvePartials {
+    pub a_du: f64,
+    pub a_dpa: f64,
+    pub b_du: f64,
+    pub b_dpb: f64,
+}
+
+impl ServoValve {
+    /// The flows of [`ServoValve::flows`] with their partial derivatives.
+    #[inline]
+    pub fn flows_partials(&self, fluid: &Fluid, u: f64, p_a: f64, p_b: f64) -> (ValveFlows, ValvePartials) {
+        let w = self.port_width();
+        let cd = self.discharge_coefficient;
+        let ps = self.supply_pressure;
+        let (positive, negative) = (self.underlap + u, self.underlap - u);
+        let area_pos = w * positive.max(0.0);
+        let area_neg = w * negative.max(0.0);
+        // d(area)/du: +w on the P->A, B->T edges while open, -w on the others.
+        let da_pos = if positive > 0.0 { w } else { 0.0 };
+        let da_neg = if negative > 0.0 { -w } else { 0.0 };
+        let pa = fluid.orifice_flow_partials(cd, area_pos, ps - p_a);
+        let at = fluid.orifice_flow_partials(cd, area_neg, p_a);
+        let pb = fluid.orifice_flow_partials(cd, area_neg, ps - p_b);
+        let bt = fluid.orifice_flow_partials(cd, area_pos, p_b);
+        let flows = ValveFlows { into_a: pa.flow - at.flow, into_b: pb.flow - bt.flow };
+        let partials = ValvePartials {
+            a_du: pa.d_area * da_pos - at.d_area * da_neg,
+            a_dpa: -pa.d_dp - at.d_dp,
+            b_du: pb.d_area * da_neg - bt.d_area * da_pos,
+            b_dpb: -pb.d_dp - bt.d_dp,
+        };
+        (flows, partials)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

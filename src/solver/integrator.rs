@@ -1,7 +1,17 @@
-//! The integrator a model steps with: method selection and the retry policy shared by all
-//! methods.
+//! The integrator a model steps with: method selection, and how an interval of the fixed
+//! time grid is covered.
+//!
+//! Every grid interval of length H (the `solver.step`) is covered by pieces of H/2^k. A
+//! piece whose error estimate exceeds the tolerance, whose Newton iterations fail, or whose
+//! result leaves the physical range is replaced by its two halves, down to H/2^MAX_DEPTH.
+//! The subdivision of an interval depends only on the state at its start and on the depth
+//! the previous interval ended with (kept in the saved state), never on where communication
+//! points fall: the grid stays fixed, and masters whose points lie on it get bit-identical
+//! results whatever their step pattern. With a tolerance of zero every interval is one
+//! step (pure fixed step), subdivided only on failure.
 
-use super::{OdeSystem, Rk4, Sdirk2, StepError};
+use super::sdirk2::{self, Sdirk2, Stats};
+use super::{OdeSystem, Rk4, StepError};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -30,29 +40,109 @@ impl Method {
     }
 }
 
-/// A failed attempt is retried as two half steps, down to 1/2^MAX_HALVINGS of the step.
-const MAX_HALVINGS: u32 = 6;
+/// Pieces are never shorter than H/2^MAX_DEPTH (about 1 us at H = 1 ms).
+pub const MAX_DEPTH: u32 = 10;
+/// The error estimate refines down to H/2^ERROR_DEPTH only (16 us at H = 1 ms); deeper
+/// levels are for failed Newton iterations. Below it, the estimate measures layers the
+/// outputs never see: after a step of an input, the chamber pressures jump within tens
+/// of nanoseconds, and their estimate stays of order one at any step.
+pub const ERROR_DEPTH: u32 = 6;
+/// An interval whose last piece had an error below this fraction of the tolerance lets the
+/// next interval start one level shallower.
+const COARSEN_BELOW: f64 = 0.1;
 
-#[derive(Clone, Debug)]
+/// Interval statistics (not part of the saved state).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IntegratorStats {
+    pub method: Stats,
+    pub intervals: u64,
+    pub pieces: u64,
+    pub rejected: u64,
+    pub deepest: u32,
+    /// Pieces at the deepest level accepted although their error estimate exceeded the
+    /// tolerance (the limit of the subdivision, reported rather than failed).
+    pub over_tolerance: u64,
+}
+
+/// The part of the integrator a saved state carries.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Saved {
+    method: Method,
+    tolerance: f64,
+    depth_hint: u32,
+    sdirk2: sdirk2::Memory,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(from = "Saved", into = "Saved")]
 pub struct Integrator {
     method: Method,
+    /// Relative to each state's scale; 0 disables the error control.
+    tolerance: f64,
+    depth_hint: u32,
     sdirk2: Sdirk2,
     rk4: Rk4,
-    backup: Vec<f64>,
+    stats: IntegratorStats,
+    weights: Vec<f64>,
+    start: Vec<f64>,
+    /// One buffer per subdivision level, so that rejecting a piece never allocates.
+    before: Vec<Vec<f64>>,
+    /// Depth and error of the last accepted piece: where the next interval starts.
+    last_piece: (u32, f64),
+}
+
+impl From<Saved> for Integrator {
+    fn from(s: Saved) -> Self {
+        let mut i = Integrator::new(s.method, s.tolerance);
+        i.depth_hint = s.depth_hint.min(MAX_DEPTH);
+        i.sdirk2.memory = s.sdirk2;
+        i
+    }
+}
+
+impl From<Integrator> for Saved {
+    fn from(i: Integrator) -> Self {
+        Saved { method: i.method, tolerance: i.tolerance, depth_hint: i.depth_hint, sdirk2: i.sdirk2.memory }
+    }
 }
 
 impl Integrator {
-    pub fn new(method: Method) -> Self {
-        Self { method, sdirk2: Sdirk2::default(), rk4: Rk4::default(), backup: Vec::new() }
+    pub fn new(method: Method, tolerance: f64) -> Self {
+        Self {
+            method,
+            tolerance: if tolerance.is_finite() && tolerance > 0.0 { tolerance } else { 0.0 },
+            depth_hint: 0,
+            sdirk2: Sdirk2::default(),
+            rk4: Rk4::default(),
+            stats: IntegratorStats::default(),
+            weights: Vec::new(),
+            start: Vec::new(),
+            before: Vec::new(),
+            last_piece: (0, 0.0),
+        }
     }
 
     pub fn method(&self) -> Method {
         self.method
     }
 
-    /// Advances `x` from `t` by `h`. A step whose Newton iterations fail, or whose result
-    /// `accept` refuses (a state out of its physical range), is retried in halves; if even
-    /// the smallest pieces fail, `x` is back at its value at `t` and the error says why.
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+
+    pub fn stats(&self) -> IntegratorStats {
+        IntegratorStats { method: self.sdirk2.stats, ..self.stats }
+    }
+
+    /// False for a memory that cannot belong to a system of dimension `n`.
+    pub fn fits(&self, n: usize) -> bool {
+        self.sdirk2.memory.fits(n) && self.depth_hint <= MAX_DEPTH
+    }
+
+    /// Advances `x` over the grid interval [t, t + h]. Pieces that fail (Newton, the error
+    /// estimate, or `accept`, which refuses states out of their physical range) are split;
+    /// if a piece fails at the deepest level, `x` is back at its value at `t` and the error
+    /// says why.
     pub fn step<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -61,25 +151,83 @@ impl Integrator {
         h: f64,
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
     ) -> Result<(), StepError> {
-        // The common case, one successful attempt, copies the state once and allocates nothing.
-        let mut start = std::mem::take(&mut self.backup);
+        let n = x.len();
+        self.stats.intervals += 1;
+        let mut start = std::mem::take(&mut self.start);
         start.clear();
         start.extend_from_slice(x);
-        let result = match self.attempt(system, t, x, h, accept) {
-            Ok(()) => Ok(()),
-            Err(_) => {
-                x.copy_from_slice(&start);
-                self.in_halves(system, t, x, h, accept, 1)
-            }
-        };
-        if result.is_err() {
-            x.copy_from_slice(&start);
+        if self.before.len() <= MAX_DEPTH as usize {
+            self.before.resize(MAX_DEPTH as usize + 1, Vec::new());
         }
-        self.backup = start;
+        if self.tolerance > 0.0 {
+            self.weights.resize(n, 1.0);
+            system.scales(x, &mut self.weights);
+            let tol = self.tolerance;
+            self.weights.iter_mut().for_each(|w| *w *= tol);
+        }
+        let depth = self.depth_hint;
+        let pieces = 1u64 << depth;
+        let piece = h / pieces as f64; // exact: a power of two
+        let mut result = Ok(());
+        for k in 0..pieces {
+            result = self.piece(system, t + k as f64 * piece, x, piece, depth, accept);
+            if result.is_err() {
+                break;
+            }
+        }
+        match &result {
+            Ok(()) => {
+                let (depth, error) = self.last_piece;
+                self.depth_hint = if error < COARSEN_BELOW { depth.saturating_sub(1) } else { depth };
+            }
+            Err(_) => x.copy_from_slice(&start),
+        }
+        self.start = start;
         result
     }
 
-    /// One try of the method over [t, t + h], checked by `accept`.
+    /// One piece [t, t + h] at subdivision level `depth`, split into halves on failure.
+    fn piece<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        x: &mut [f64],
+        h: f64,
+        depth: u32,
+        accept: &dyn Fn(&[f64]) -> Result<(), String>,
+    ) -> Result<(), StepError> {
+        let mut before = std::mem::take(&mut self.before[depth as usize]);
+        before.clear();
+        before.extend_from_slice(x);
+        self.stats.pieces += 1;
+        let outcome = self.attempt(system, t, x, h, accept);
+        let result = match outcome {
+            Ok(error) if error <= 1.0 || depth >= ERROR_DEPTH => {
+                if error > 1.0 {
+                    self.stats.over_tolerance += 1;
+                }
+                self.stats.deepest = self.stats.deepest.max(depth);
+                self.last_piece = (depth, error);
+                Ok(())
+            }
+            Err(reason) if depth == MAX_DEPTH => {
+                x.copy_from_slice(&before);
+                Err(StepError { time: t, reason: format!("{reason} (step {h:e} s, after {depth} halvings)") })
+            }
+            _ => {
+                self.stats.rejected += 1;
+                x.copy_from_slice(&before);
+                let half = 0.5 * h;
+                self.piece(system, t, x, half, depth + 1, accept)
+                    .and_then(|()| self.piece(system, t + half, x, half, depth + 1, accept))
+            }
+        };
+        self.before[depth as usize] = before;
+        result
+    }
+
+    /// One try of the method over [t, t + h]: its error estimate (0 without error control),
+    /// or why it failed.
     fn attempt<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -87,45 +235,21 @@ impl Integrator {
         x: &mut [f64],
         h: f64,
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
-    ) -> Result<(), String> {
-        match self.method {
+    ) -> Result<f64, String> {
+        let error = match self.method {
             Method::Sdirk2 => {
-                self.sdirk2.step(system, t, x, h).map_err(|_| "Newton iterations did not converge".to_string())
+                let weights = (self.tolerance > 0.0).then_some(&self.weights[..]);
+                self.sdirk2
+                    .step(system, t, x, h, weights)
+                    .map_err(|_| "Newton iterations did not converge".to_string())?
             }
             Method::Rk4 => {
                 self.rk4.step(system, t, x, h);
-                Ok(())
+                0.0
             }
-        }?;
-        accept(x)
-    }
-
-    /// [t, t + h] as two halves, each retried in halves again when it fails, down to
-    /// `MAX_HALVINGS` levels. On error `x` is left wherever the last piece began.
-    fn in_halves<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        x: &mut [f64],
-        h: f64,
-        accept: &dyn Fn(&[f64]) -> Result<(), String>,
-        depth: u32,
-    ) -> Result<(), StepError> {
-        let half = 0.5 * h;
-        for t0 in [t, t + half] {
-            let before = x.to_vec();
-            if let Err(reason) = self.attempt(system, t0, x, half, accept) {
-                x.copy_from_slice(&before);
-                if depth >= MAX_HALVINGS {
-                    return Err(StepError {
-                        time: t0,
-                        reason: format!("{reason} (step {half:e} s, after {depth} halvings)"),
-                    });
-                }
-                self.in_halves(system, t0, x, half, accept, depth + 1)?;
-            }
-        }
-        Ok(())
+        };
+        accept(x)?;
+        Ok(error)
     }
 }
 
@@ -145,7 +269,7 @@ mod tests {
 
     #[test]
     fn refused_results_are_retried_in_halves_then_reported() {
-        let mut integrator = Integrator::new(Method::Rk4);
+        let mut integrator = Integrator::new(Method::Rk4, 0.0);
         let mut x = [1.0];
         // Refuse the first three attempts: the step is taken as 1/8 + 1/8 + 1/4 + 1/2 of h.
         let refusals = std::cell::Cell::new(3);
@@ -168,5 +292,45 @@ mod tests {
         let err = integrator.step(&Decay, 0.0, &mut x, 0.1, &|_: &[f64]| Err("never".into())).unwrap_err();
         assert!(err.reason.contains("never") && err.reason.contains("halvings"));
         assert_eq!(x, [1.0], "a failed step must leave the state untouched");
+    }
+
+    /// x' = -50*(x - sin(t)): smooth, with a fast initial layer from x(0) = 1.
+    struct Layer;
+    impl OdeSystem for Layer {
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = -50.0 * (x[0] - t.sin());
+        }
+    }
+
+    fn exact_layer(t: f64) -> f64 {
+        // x = A e^{-50 t} + (50^2 sin t - 50 cos t)/(50^2 + 1), x(0) = 1.
+        let k = 50.0f64;
+        let particular = |t: f64| (k * k * t.sin() - k * t.cos()) / (k * k + 1.0);
+        (1.0 - particular(0.0)) * (-k * t).exp() + particular(t)
+    }
+
+    #[test]
+    fn error_control_subdivides_the_layer_and_coarsens_after_it() {
+        let run = |tolerance: f64| {
+            let mut integrator = Integrator::new(Method::Sdirk2, tolerance);
+            let mut x = [1.0];
+            let h = 0.05;
+            let mut worst = 0.0f64;
+            for k in 0..40 {
+                integrator.step(&Layer, k as f64 * h, &mut x, h, &|_: &[f64]| Ok(())).unwrap();
+                worst = worst.max((x[0] - exact_layer((k + 1) as f64 * h)).abs());
+            }
+            (worst, integrator.stats())
+        };
+        let (fixed, fixed_stats) = run(0.0);
+        let (controlled, stats) = run(1e-4);
+        assert_eq!(fixed_stats.pieces, 40);
+        assert!(stats.deepest >= 3, "the initial layer needs small pieces: {stats:?}");
+        assert!(controlled < fixed / 10.0, "error {controlled} vs fixed {fixed}");
+        // After the layer the pieces grow again: far fewer than the deepest level throughout.
+        assert!(stats.pieces < 40 * (1 << stats.deepest) / 4, "coarsens after the layer: {stats:?}");
     }
 }

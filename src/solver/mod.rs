@@ -3,13 +3,14 @@
 
 #![allow(clippy::needless_range_loop)] // index loops read like the formulas they implement
 
+mod dense;
 mod grid;
 mod integrator;
 mod rk4;
-mod sdirk2;
+pub mod sdirk2;
 
 pub use grid::StepGrid;
-pub use integrator::{Integrator, Method};
+pub use integrator::{Integrator, IntegratorStats, MAX_DEPTH, Method};
 pub use rk4::Rk4;
 pub use sdirk2::Sdirk2;
 

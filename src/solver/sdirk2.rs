@@ -2,46 +2,87 @@
 //! implicit Runge-Kutta method of Alexander (1977), gamma = 1 - sqrt(2)/2:
 //!   Y1 = y + gamma*h*f(t + gamma*h, Y1)
 //!   Y2 = y + (1 - gamma)*h*f(t + gamma*h, Y1) + gamma*h*f(t + h, Y2),   y(t + h) = Y2
-//! Both stages share the iteration matrix I - gamma*h*J. Each stage is itself L-stable, so
-//! the stiff pressure modes of hydraulic chambers (eigenvalues to -1e8 1/s) are damped in
-//! every stage; a trapezoidal first stage (TR-BDF2) makes them ring inside the step, which
-//! with orifice laws slows Newton down badly.
+//! Both stages share the iteration matrix M = I - gamma*h*J. Each stage is itself
+//! L-stable, so the stiff pressure modes of hydraulic chambers (eigenvalues to -1e8 1/s)
+//! are damped in every stage; a trapezoidal first stage (TR-BDF2) makes them ring inside
+//! the step, which with orifice laws slows Newton down badly.
 //!
-//! Each stage is solved by Newton's method on that matrix. The Jacobian is refreshed at the
-//! current iterate whenever the iterations contract slowly (orifice laws bend sharply near
-//! zero pressure drop, so the Jacobian at the start of a step can be far off by its end);
-//! if they still do not converge the step reports failure and the caller may retry with
-//! smaller steps.
+//! Each stage is solved by Newton's method with a backtracking line search (orifice flows
+//! grow like sqrt(dp); plain Newton on a square root overshoots and oscillates). The
+//! Jacobian and the factorisation of M are reused from step to step while Newton converges
+//! fast, and refreshed when it slows down or when gamma*h changes. The Jacobian in use is
+//! part of the method's [`Memory`], which belongs to the model's saved state: a restored
+//! state then continues with the very same matrices, and the results stay bit-identical.
+//!
+//! Error estimate: the embedded first-order solution y + h*k1 differs from y(t + h) by
+//! err = gamma*h*(k2 - k1); it is filtered through M^-1 (Shampine), which removes the
+//! spurious part of stiff components, and measured in a weighted RMS norm.
 
+use super::dense::DenseLu;
 use super::{JacobianWork, OdeSystem, jacobian};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
 
 const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
 
-/// Newton stops when every correction is below this fraction of its state's scale.
-const NEWTON_TOLERANCE: f64 = 1e-9;
+/// Newton stops when the remaining error, predicted from the last correction and the rate
+/// of contraction, is below this fraction of every state's scale: far below the truncation
+/// error of any useful step, and loose enough for one or two iterations per stage.
+const NEWTON_TOLERANCE: f64 = 1e-8;
 const MAX_NEWTON_ITERATIONS: usize = 15;
-/// A correction larger than this fraction of the previous one triggers a Jacobian refresh.
+/// A correction above this fraction of the previous one calls for a fresh Jacobian.
 const SLOW_CONTRACTION: f64 = 0.05;
 /// Smallest fraction of a Newton correction the line search tries.
 const MIN_DAMPING: f64 = 1.0 / 64.0;
 
-type Lu = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
+/// What the method carries from one step to the next; part of the saved model state.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Memory {
+    /// The Jacobian the current iteration matrix is built from (column-major, n*n), empty
+    /// until the first step.
+    jacobian: Vec<f64>,
+    /// f at the end of the last step, the slope that predicts the next stage 1 (empty
+    /// until the first step).
+    slope: Vec<f64>,
+}
+
+impl Memory {
+    /// True if the memory fits a system of dimension `n` (a forged state could hold any).
+    pub fn fits(&self, n: usize) -> bool {
+        (self.jacobian.is_empty() || self.jacobian.len() == n * n)
+            && (self.slope.is_empty() || self.slope.len() == n)
+            && self.jacobian.iter().chain(&self.slope).all(|v| v.is_finite())
+    }
+}
+
+/// Counters for benchmarks and diagnostics (not part of the saved state).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    pub steps: u64,
+    pub newton_iterations: u64,
+    pub rhs_evaluations: u64,
+    pub jacobians: u64,
+    pub factorisations: u64,
+    pub newton_failures: u64,
+}
 
 #[derive(Clone, Debug, Default)]
 pub struct Sdirk2 {
-    f0: Vec<f64>,
-    f: Vec<f64>,
-    rhs: Vec<f64>,
-    z: Vec<f64>,
-    scale: Vec<f64>,
+    pub memory: Memory,
+    pub stats: Stats,
+    /// gamma*h of the current factorisation, if any.
+    factored: Option<f64>,
+    lu: DenseLu,
     jac: DMatrix<f64>,
     jac_work: JacobianWork,
-    lu: Option<Lu>,
+    f: Vec<f64>,
+    rhs: Vec<f64>,
+    stage1: Vec<f64>,
+    stage2: Vec<f64>,
+    scale: Vec<f64>,
     g: Vec<f64>,
     trial: Vec<f64>,
-    /// Newton iterations of the last step (both stages), for diagnostics.
-    pub last_iterations: usize,
+    delta: Vec<f64>,
 }
 
 /// Newton's method did not converge.
@@ -49,63 +90,199 @@ pub struct Sdirk2 {
 pub struct NoConvergence;
 
 impl Sdirk2 {
-    /// Advances `x` from `t` to `t + h` in place; on failure `x` is left unchanged.
+    /// Advances `x` from `t` to `t + h` in place and returns the filtered error estimate
+    /// in the weighted RMS norm with weights `weights` (one per state; 1 means "at the
+    /// tolerance"), or 0 without weights. On failure `x` is left unchanged.
     pub fn step<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         t: f64,
         x: &mut [f64],
         h: f64,
-    ) -> Result<(), NoConvergence> {
+        weights: Option<&[f64]>,
+    ) -> Result<f64, NoConvergence> {
         let n = x.len();
-        for v in [&mut self.f0, &mut self.f, &mut self.rhs, &mut self.z, &mut self.scale] {
+        self.resize(n);
+        system.scales(x, &mut self.scale);
+        self.stats.steps += 1;
+        let reused = !self.memory.jacobian.is_empty() && self.memory.jacobian.len() == n * n;
+        if !reused {
+            self.refresh_jacobian(system, t, x);
+        }
+        // With a Jacobian from elsewhere (an earlier step, or an iterate of a failed attempt) a
+        // failure may be its fault: retry once with the Jacobian at this step's start.
+        match self.try_step(system, t, x, h) {
+            Ok(()) => {}
+            Err(NoConvergence) if reused => {
+                self.refresh_jacobian(system, t, x);
+                self.try_step(system, t, x, h).inspect_err(|_| self.stats.newton_failures += 1)?;
+            }
+            Err(e) => {
+                self.stats.newton_failures += 1;
+                return Err(e);
+            }
+        }
+        let error = weights.map_or(0.0, |w| self.error_estimate(x, h, w));
+        x.copy_from_slice(&self.stage2);
+        Ok(error)
+    }
+
+    fn resize(&mut self, n: usize) {
+        for v in [
+            &mut self.f,
+            &mut self.rhs,
+            &mut self.stage1,
+            &mut self.stage2,
+            &mut self.scale,
+            &mut self.g,
+            &mut self.trial,
+            &mut self.delta,
+        ] {
             v.resize(n, 0.0);
         }
-        system.derivatives(t, x, &mut self.f0);
-        system.scales(x, &mut self.scale);
-        let f0 = std::mem::take(&mut self.f0);
-        self.factorise(system, t, x, &f0, h);
-        self.f0 = f0;
-        self.last_iterations = 0;
+    }
 
-        // Stage 1: Y1 - gamma*h*f(Y1) = x, started from x (an explicit predictor would
-        // throw the stiff pressures far off: f is of order 1e12 Pa/s there).
+    /// The two stages into `stage1`, `stage2`; `x` untouched.
+    fn try_step<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64], h: f64) -> Result<(), NoConvergence> {
+        let n = x.len();
+        self.ensure_factorisation(n, GAMMA * h)?;
+        // Stage 1: Y1 - gamma*h*f(Y1) = x, started from the last step's slope carried on,
+        // or from x where that is worse (after a change of input, or at the first step).
         self.rhs.copy_from_slice(x);
-        self.z.copy_from_slice(x);
-        let mut z = std::mem::take(&mut self.z);
-        let stage1 = self.newton(system, t + GAMMA * h, h, &mut z);
-        if stage1.is_err() {
-            self.z = z;
-            return stage1;
-        }
-
+        let mut y1 = std::mem::take(&mut self.stage1);
+        let start = if self.memory.slope.len() == n {
+            let slope = std::mem::take(&mut self.memory.slope);
+            let norm = self.choose_start(system, t + GAMMA * h, h, &mut y1, |i| x[i] + GAMMA * h * slope[i], |i| x[i]);
+            self.memory.slope = slope;
+            norm
+        } else {
+            y1.copy_from_slice(x);
+            self.residual(system, t + GAMMA * h, h, &y1)
+        };
+        let stage1 = self.newton(system, t + GAMMA * h, h, &mut y1, start);
+        self.stage1 = y1;
+        stage1?;
         // Stage 2: Y2 - gamma*h*f(Y2) = x + (1 - gamma)*h*k1, with k1 = (Y1 - x)/(gamma*h)
-        // taken from stage 1's own equation (no extra evaluation, exact for stiff parts);
-        // started from Y1, where the stiff components already sit on their slow manifold.
-        let mut y = z.clone();
+        // from stage 1's own equation (no extra evaluation, exact for stiff parts). Started
+        // from the line through x and Y1 extended to t + h for the slow states, and from Y1
+        // for the stiff ones, already on their slow manifold (extended, they would overshoot
+        // by 1/gamma of their jump); or from Y1 throughout where that is closer.
         for i in 0..n {
-            let k1 = (z[i] - x[i]) / (GAMMA * h);
-            self.rhs[i] = x[i] + (1.0 - GAMMA) * h * k1;
+            self.rhs[i] = x[i] + (1.0 - GAMMA) / GAMMA * (self.stage1[i] - x[i]);
         }
-        let result = self.newton(system, t + h, h, &mut y);
-        self.z = z;
-        result?;
-        x.copy_from_slice(&y);
+        let mut y2 = std::mem::take(&mut self.stage2);
+        let stage1 = std::mem::take(&mut self.stage1);
+        // Which states are stiff at this step: |gamma*h*J_ii| > 1 (from the Jacobian in use).
+        let jac = std::mem::take(&mut self.memory.jacobian);
+        let stiff = |i: usize| (GAMMA * h * jac[i * n + i]).abs() > 1.0;
+        let start = self.choose_start(
+            system,
+            t + h,
+            h,
+            &mut y2,
+            |i| if stiff(i) { stage1[i] } else { x[i] + (stage1[i] - x[i]) / GAMMA },
+            |i| stage1[i],
+        );
+        self.memory.jacobian = jac;
+        self.stage1 = stage1;
+        let stage2 = self.newton(system, t + h, h, &mut y2, start);
+        self.stage2 = y2;
+        stage2?;
+        // f(Y2) = (Y2 - rhs)/(gamma*h) from the converged stage equation.
+        self.memory.slope.resize(n, 0.0);
+        for i in 0..n {
+            self.memory.slope[i] = (self.stage2[i] - self.rhs[i]) / (GAMMA * h);
+        }
         Ok(())
     }
 
-    /// Factorises the iteration matrix I - gamma*h*J(t, x); `f_x` is f(t, x).
-    fn factorise<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64], f_x: &[f64], h: f64) {
+    /// Starts Newton from `first` (a prediction), or from `second` if `first` does not look
+    /// close and `second` has the smaller residual. Leaves the start in `u`, its residual in
+    /// `self.g`, and returns the residual's norm. A start close to the solution saves
+    /// iterations; a bad one can make Newton fail where a shorter step would not.
+    fn choose_start<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        u: &mut [f64],
+        first: impl Fn(usize) -> f64,
+        second: impl Fn(usize) -> f64,
+    ) -> f64 {
+        const CLOSE: f64 = 1e-4;
+        for (i, v) in u.iter_mut().enumerate() {
+            *v = first(i);
+        }
+        let norm_first = self.residual(system, t, h, u);
+        if norm_first < CLOSE {
+            return norm_first;
+        }
+        let mut candidate = std::mem::take(&mut self.trial);
+        for (i, v) in candidate.iter_mut().enumerate() {
+            *v = second(i);
+        }
+        let norm_second = self.residual(system, t, h, &candidate);
+        let norm = if norm_second < norm_first {
+            u.copy_from_slice(&candidate);
+            norm_second
+        } else {
+            self.residual(system, t, h, u) // restore the residual of the first
+        };
+        self.trial = candidate;
+        norm
+    }
+
+    /// err = M^-1 * gamma*h*(k2 - k1), with h*k1 = (Y1 - x)/gamma and
+    /// h*k2 = (Y2 - x - (1 - gamma)*h*k1)/gamma, in the weighted RMS norm.
+    fn error_estimate(&mut self, x: &[f64], _h: f64, weights: &[f64]) -> f64 {
         let n = x.len();
-        jacobian(system, t, x, f_x, &mut self.jac, &mut self.jac_work);
-        let mut m = DMatrix::<f64>::identity(n, n);
-        m -= &self.jac * (GAMMA * h);
-        self.lu = Some(m.lu());
+        for i in 0..n {
+            let hk1 = (self.stage1[i] - x[i]) / GAMMA;
+            let hk2 = (self.stage2[i] - x[i] - (1.0 - GAMMA) * hk1) / GAMMA;
+            self.delta[i] = GAMMA * (hk2 - hk1);
+        }
+        if self.factored.is_some() {
+            self.lu.solve(&mut self.delta);
+        }
+        let sum: f64 = (0..n).map(|i| (self.delta[i] / weights[i]).powi(2)).sum();
+        let e = (sum / n as f64).sqrt();
+        if e.is_finite() { e } else { f64::INFINITY }
+    }
+
+    fn refresh_jacobian<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64]) {
+        let n = x.len();
+        system.derivatives(t, x, &mut self.f);
+        self.stats.rhs_evaluations += 1;
+        let f_x = std::mem::take(&mut self.f);
+        jacobian(system, t, x, &f_x, &mut self.jac, &mut self.jac_work);
+        self.f = f_x;
+        self.stats.jacobians += 1;
+        self.memory.jacobian.clear();
+        self.memory.jacobian.extend_from_slice(self.jac.as_slice());
+        debug_assert_eq!(self.memory.jacobian.len(), n * n);
+        self.factored = None;
+    }
+
+    /// Factorises M = I - gamma_h*J from the Jacobian in memory, unless the current
+    /// factorisation already is that one.
+    fn ensure_factorisation(&mut self, n: usize, gamma_h: f64) -> Result<(), NoConvergence> {
+        if self.factored == Some(gamma_h) {
+            return Ok(());
+        }
+        self.stats.factorisations += 1;
+        if self.lu.factor_iteration_matrix(n, &self.memory.jacobian, gamma_h) {
+            self.factored = Some(gamma_h);
+            Ok(())
+        } else {
+            self.factored = None;
+            Err(NoConvergence)
+        }
     }
 
     /// Residual G(u) = u - gamma*h*f(t, u) - rhs into `self.g`, and its weighted 2-norm.
     fn residual<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, h: f64, u: &[f64]) -> f64 {
         system.derivatives(t, u, &mut self.f);
+        self.stats.rhs_evaluations += 1;
         let mut sum = 0.0;
         for i in 0..u.len() {
             self.g[i] = u[i] - GAMMA * h * self.f[i] - self.rhs[i];
@@ -116,41 +293,41 @@ impl Sdirk2 {
         if norm.is_finite() { norm } else { f64::INFINITY }
     }
 
-    /// Solves u - gamma*h*f(t, u) = rhs for u, starting from `u`: Newton's method with a
-    /// backtracking line search. Orifice flows grow like sqrt(dp), and plain Newton on a
-    /// square root overshoots to the other side of zero and oscillates; halving the step
-    /// until the residual falls restores convergence.
+    /// Solves u - gamma*h*f(t, u) = rhs for u, starting from `u`: Newton's method on the
+    /// current factorisation with a backtracking line search. A damped or slowly
+    /// contracting iteration refreshes the Jacobian at the current iterate.
+    /// `norm` is the residual norm of the start `u`, whose residual is in `self.g`.
     fn newton<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         t: f64,
         h: f64,
         u: &mut [f64],
+        mut norm: f64,
     ) -> Result<(), NoConvergence> {
         let n = u.len();
-        self.g.resize(n, 0.0);
-        self.trial.resize(n, 0.0);
-        let mut delta = DVector::<f64>::zeros(n);
-        let mut norm = self.residual(system, t, h, u);
         let mut previous_step = f64::INFINITY;
+        let mut stalled = 0;
         for _ in 0..MAX_NEWTON_ITERATIONS {
-            self.last_iterations += 1;
+            self.stats.newton_iterations += 1;
             for i in 0..n {
-                delta[i] = -self.g[i];
+                self.delta[i] = -self.g[i];
             }
-            let Some(lu) = self.lu.as_ref() else {
-                return Err(NoConvergence);
-            };
-            if !lu.solve_mut(&mut delta) {
+            if self.factored.is_none() {
                 return Err(NoConvergence);
             }
-            let step = (0..n).map(|i| delta[i].abs() / self.scale[i].max(u[i].abs())).fold(0.0, f64::max);
+            self.lu.solve(&mut self.delta);
+            let step = (0..n).map(|i| self.delta[i].abs() / self.scale[i].max(u[i].abs())).fold(0.0, f64::max);
             if !step.is_finite() {
                 return Err(NoConvergence);
             }
-            if step < NEWTON_TOLERANCE {
+            // Remaining error after this correction: step * theta/(1 - theta) for a linear
+            // contraction theta, the step itself before a rate is known.
+            let theta = step / previous_step; // 0 at the first iteration: no rate known yet
+            let remaining = if theta > 0.0 && theta < 1.0 { step * theta / (1.0 - theta) } else { step };
+            if step < NEWTON_TOLERANCE || remaining < NEWTON_TOLERANCE {
                 for i in 0..n {
-                    u[i] += delta[i];
+                    u[i] += self.delta[i];
                 }
                 return Ok(());
             }
@@ -158,7 +335,7 @@ impl Sdirk2 {
             let mut trial = std::mem::take(&mut self.trial);
             let trial_norm = loop {
                 for i in 0..n {
-                    trial[i] = u[i] + lambda * delta[i];
+                    trial[i] = u[i] + lambda * self.delta[i];
                 }
                 let trial_norm = self.residual(system, t, h, &trial);
                 if trial_norm < norm || lambda <= MIN_DAMPING {
@@ -166,15 +343,23 @@ impl Sdirk2 {
                 }
                 lambda *= 0.5;
             };
-            u.copy_from_slice(&trial);
             self.trial = trial;
-            norm = trial_norm;
-            // A damped or slowly contracting iteration means the Jacobian no longer fits.
-            if lambda < 1.0 || step > SLOW_CONTRACTION * previous_step {
-                let f_u = self.f.clone(); // f(t, u) from the accepted residual
-                self.factorise(system, t, u, &f_u, h);
+            // No descent even at the smallest damping, or the residual hardly falling twice
+            // in a row: give up early, a shorter step does better than more iterations.
+            stalled = if trial_norm > 0.9 * norm { stalled + 1 } else { 0 };
+            if trial_norm >= norm || stalled >= 2 {
+                return Err(NoConvergence);
             }
-            previous_step = lambda * step;
+            u.copy_from_slice(&self.trial);
+            norm = trial_norm;
+            if lambda < 1.0 || step > SLOW_CONTRACTION * previous_step {
+                self.refresh_jacobian(system, t, u);
+                self.ensure_factorisation(n, GAMMA * h)?;
+                // The residual of `u` is still in `self.g`: refresh_jacobian evaluated f(u)
+                // into `self.f` only, so continue from the same residual.
+            }
+            // A rate of contraction is only meaningful between full Newton steps.
+            previous_step = if lambda < 1.0 { f64::INFINITY } else { step };
         }
         Err(NoConvergence)
     }
@@ -204,7 +389,7 @@ mod tests {
     fn one_step_on_a_linear_problem_is_the_stability_function() {
         for z in [-0.1, -1.0, -30.0] {
             let mut x = [1.0];
-            Sdirk2::default().step(&Linear(z), 0.0, &mut x, 1.0).unwrap();
+            Sdirk2::default().step(&Linear(z), 0.0, &mut x, 1.0, None).unwrap();
             assert!((x[0] - stability(z)).abs() < 1e-12, "z={z}");
         }
         // Second order: R(z) = e^z + O(z^3).
@@ -216,7 +401,7 @@ mod tests {
     fn l_stable_stiff_modes_are_damped_not_reflected() {
         // R(z) ~ (1 - 2*gamma)/(gamma^2 * z) -> 0 (trapezoidal rule: -> -1, ringing).
         let mut x = [1.0];
-        Sdirk2::default().step(&Linear(-1e8), 0.0, &mut x, 1e-3).unwrap();
+        Sdirk2::default().step(&Linear(-1e8), 0.0, &mut x, 1e-3, None).unwrap();
         assert!((x[0] - stability(-1e5)).abs() < 1e-12);
         assert!(x[0].abs() < 1e-4);
         let z = -1e12;
@@ -230,12 +415,25 @@ mod tests {
             let mut m = Sdirk2::default();
             let h = 1.0 / n as f64;
             for i in 0..n {
-                m.step(&Linear(-2.0), i as f64 * h, &mut x, h).unwrap();
+                m.step(&Linear(-2.0), i as f64 * h, &mut x, h, None).unwrap();
             }
             (x[0] - (-2.0f64).exp()).abs()
         };
         let ratio = err(40) / err(80);
         assert!((ratio - 4.0).abs() < 0.2, "ratio {ratio}");
+    }
+
+    #[test]
+    fn the_error_estimate_is_second_order_and_filters_stiff_modes() {
+        // Non-stiff: the estimate of one step is O(h^2) (the embedded method is first order).
+        let estimate = |lambda: f64, h: f64| {
+            let mut x = [1.0];
+            Sdirk2::default().step(&Linear(lambda), 0.0, &mut x, h, Some(&[1.0])).unwrap()
+        };
+        let ratio = estimate(-1.0, 0.02) / estimate(-1.0, 0.01);
+        assert!((ratio - 4.0).abs() < 0.3, "ratio {ratio}");
+        // Stiff: unfiltered, gamma*h*(k2 - k1) would be of order 1 here; filtered it is small.
+        assert!(estimate(-1e8, 1e-3) < 1e-4);
     }
 
     /// Van der Pol at mu = 1000: stiff and nonlinear; Newton must converge at steps far beyond
@@ -257,11 +455,33 @@ mod tests {
         let mut m = Sdirk2::default();
         let h = 1e-2;
         for i in 0..100 {
-            m.step(&VanDerPol, i as f64 * h, &mut x, h).unwrap();
+            m.step(&VanDerPol, i as f64 * h, &mut x, h, None).unwrap();
         }
         // On the slow manifold x0' = -x0/(mu*(x0^2 - 1)), about -6.7e-4 at x0 = 2: after one
         // time unit x0 is near 2 - 6.7e-4.
         let expected = 2.0 - 2.0 / (1000.0 * 3.0);
         assert!((x[0] - expected).abs() < 1e-4, "{x:?}");
+    }
+
+    #[test]
+    fn a_restored_memory_continues_bit_for_bit() {
+        // Run 30 steps; copy the method at step 10 the way a saved state does (memory only,
+        // no workspace) and continue both: the same bits.
+        let mut a = Sdirk2::default();
+        let mut x = [2.0, 0.0];
+        let h = 1e-2;
+        let mut saved = None;
+        for i in 0..30 {
+            if i == 10 {
+                saved = Some((Sdirk2 { memory: a.memory.clone(), ..Sdirk2::default() }, x));
+            }
+            a.step(&VanDerPol, i as f64 * h, &mut x, h, None).unwrap();
+        }
+        let (mut b, mut y) = saved.unwrap();
+        for i in 10..30 {
+            b.step(&VanDerPol, i as f64 * h, &mut y, h, None).unwrap();
+        }
+        assert_eq!(x[0].to_bits(), y[0].to_bits());
+        assert_eq!(x[1].to_bits(), y[1].to_bits());
     }
 }

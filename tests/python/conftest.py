@@ -1,6 +1,6 @@
 """Fixtures of the Python test suite of the IEHA FMU (pytest + fmpy).
 
-The FMU under test is $IEHA_FMU, by default /work/main/target/fmu/ieha.fmu (built by
+The FMU under test is $IEHA_FMU, by default target/fmu/ieha.fmu of this checkout (built by
 `cargo xtask fmu`).
 
   fmu_path           path of the .fmu (fails with "run cargo xtask fmu first" if it is absent)
@@ -21,19 +21,13 @@ from pathlib import Path
 import pytest
 from fmpy import extract, read_model_description
 
-from ieha_support import SlaveFactory
-
-DEFAULT_FMU = "/work/main/target/fmu/ieha.fmu"
-
-
-def fmu_file():
-    return Path(os.environ.get("IEHA_FMU", DEFAULT_FMU))
+from ieha_support import SlaveFactory, fmu_file
 
 
 def missing_fmu_message(path):
     return (
         f"the FMU {path} does not exist: run cargo xtask fmu first "
-        "(from /work/main), or point IEHA_FMU at an ieha.fmu"
+        "(from the repository root), or point IEHA_FMU at an ieha.fmu"
     )
 
 

@@ -2,7 +2,11 @@
 and small assertion helpers. The fixtures that use them are in conftest.py."""
 
 import math
+import os
 from collections import namedtuple
+from pathlib import Path
+
+
 
 import numpy as np
 from fmpy import calloc, free
@@ -16,6 +20,23 @@ from fmpy.fmi2 import (
     fmi2OK,
     fmi2True,
 )
+
+REPOSITORY = Path(__file__).resolve().parents[2]
+
+
+def fmu_file():
+    """$IEHA_FMU, or the FMU `cargo xtask fmu` writes in this checkout."""
+    return Path(os.environ.get("IEHA_FMU", REPOSITORY / "target" / "fmu" / "ieha.fmu"))
+
+
+def default_start(name):
+    """The start value the packaged modelDescription.xml declares for `name`."""
+    from fmpy import read_model_description
+
+    for v in read_model_description(str(fmu_file())).modelVariables:
+        if v.name == name:
+            return float(v.start)
+    raise KeyError(name)
 
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 STATUS_CATEGORIES = ("logStatusError", "logStatusWarning", "logStatusDiscard", "logStatusFatal")

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from fmpy.fmi2 import fmi2LastSuccessfulTime
 
-from ieha_support import ERROR, OK
+from ieha_support import ERROR, OK, default_start
 
 OUTPUTS = [
     "carriage.eccentricity",
@@ -32,7 +32,7 @@ OUTPUTS = [
     "cylinder.p_b",
 ]
 X = -4.75e-4  # the Fig. 2.9 step, -0.95*Emax
-H = 1e-4  # = the default solver.step
+H = default_start("solver.step")  # the internal grid the FMU ships with
 
 
 def steps_until(pattern, stop):
@@ -67,31 +67,35 @@ def test_varying_steps_match_constant_steps(make_slave):
     against constant 1e-4 s steps, over the 20 ms that hold the whole fast transient.
 
     Tolerance: the constant-step run is itself off the exact solution by its discretization
-    error, which we measure against a run with a 100 times finer internal step. The varying
-    run takes the same or shorter internal steps, so its distance to the constant-step run
-    must stay within that error (max over time, per output). A dropped or doubled remainder
-    would shift the whole response in time and exceed it by orders of magnitude."""
+    error, which we measure against a run with a 100 times finer internal grid. The varying
+    run takes the same or shorter internal steps, so its own error against that reference
+    must be of the same size: at most twice the constant-step error (max over time, per
+    output; the error control of each run makes the two errors differ, not grow). A dropped
+    or doubled remainder would shift the whole response in time and exceed it by orders of
+    magnitude."""
     stop = 0.02
     pattern = [1e-4, 3.7e-4, 1e-5, 2e-5]
     assert any(abs(h / H - round(h / H)) > 1e-6 for h in pattern)
-    constant, _ = run(make_slave, [H] * 200, name="constant")
+    n = round(stop / H)
+    constant, _ = run(make_slave, [H] * n, name="constant")
     varying, _ = run(make_slave, steps_until(pattern, stop), name="varying")
-    fine, _ = run(make_slave, [H] * 200, {"solver.step": 1e-6}, name="fine")
+    fine, _ = run(make_slave, [H] * n, {"solver.step": H / 100}, name="fine")
     assert varying["time"][-1] == pytest.approx(stop, abs=1e-12)
-    c, v, f = on_grid(constant, 5e-4), on_grid(varying, 5e-4), on_grid(fine, 5e-4)
+    meet = max(H, 5e-4)  # the pattern is 0.5 ms long; it meets the grid at multiples of both
+    c, v, f = on_grid(constant, meet), on_grid(varying, meet), on_grid(fine, meet)
     common = sorted(set(c) & set(v) & set(f))
-    assert len(common) == 41  # every 0.5 ms, where the pattern (0.5 ms long) meets the grid
+    assert len(common) == round(stop / meet) + 1
     problems = []
     for name in OUTPUTS:
         a = constant[name][[c[k] for k in common]]
         b = varying[name][[v[k] for k in common]]
         exact = fine[name][[f[k] for k in common]]
         scale = np.max(np.abs(exact))
-        differs = np.max(np.abs(a - b))
         error = np.max(np.abs(a - exact))
-        if not differs <= error + 1e-12 * scale:
-            problems.append(f"{name}: |varying - constant| = {differs / scale:.3g} of the range > "
-                            f"constant-step error {error / scale:.3g}")
+        varying_error = np.max(np.abs(b - exact))
+        if not varying_error <= 2 * error + 1e-12 * scale:
+            problems.append(f"{name}: varying-step error {varying_error / scale:.3g} of the range > "
+                            f"twice the constant-step error {error / scale:.3g}")
     assert not problems, "\n".join(problems)
 
 
@@ -113,19 +117,19 @@ def test_partial_steps_keep_time_exact(make_slave):
 
 @pytest.mark.parametrize(
     "pattern",
-    [[1e-3], [2e-4, 3e-4, 5e-4], [5e-4]],
-    ids=["1x1e-3", "2e-4+3e-4+5e-4", "2x5e-4"],
+    [[4 * H], [H, 3 * H], [2 * H]],
+    ids=["1x4H", "H+3H", "2x2H"],
 )
 def test_patterns_on_the_grid_are_bit_identical(make_slave, pattern):
-    """Communication points on the internal grid: the same internal steps are taken whatever
-    the pattern, so the outputs at the common points (every 1 ms) are bit-identical to those
-    of 10 x 1e-4 s."""
-    stop = 0.02
-    reference, _ = run(make_slave, [H] * 200, name="reference")
+    """Communication points on the internal grid (H = solver.step): the same internal steps
+    are taken whatever the pattern, so the outputs at the common points (every 4 H) are
+    bit-identical to those of steps of H."""
+    stop = 20 * H
+    reference, _ = run(make_slave, [H] * 20, name="reference")
     other, _ = run(make_slave, steps_until(pattern, stop), name="pattern")
-    ref_at, other_at = on_grid(reference, 1e-3), on_grid(other, 1e-3)
+    ref_at, other_at = on_grid(reference, 4 * H), on_grid(other, 4 * H)
     common = sorted(set(ref_at) & set(other_at))
-    assert len(common) == 21
+    assert len(common) == 6
     for name in OUTPUTS:
         a = reference[name][[ref_at[k] for k in common]]
         b = other[name][[other_at[k] for k in common]]
@@ -149,7 +153,7 @@ def test_start_time_does_not_matter(make_slave):
     steps = [H] * 100
     a, _ = run(make_slave, steps, name="from0")
     b, _ = run(make_slave, steps, name="from1", t0=1.0)
-    assert b["time"][-1] == pytest.approx(1.01, abs=1e-12)
+    assert b["time"][-1] == pytest.approx(1.0 + 100 * H, abs=1e-12)
     for name in OUTPUTS:
         scale = np.max(np.abs(a[name]))
         assert np.max(np.abs(a[name] - b[name])) <= 1e-9 * scale, name
@@ -225,9 +229,9 @@ def test_instances_in_parallel_threads(make_slave):
 
 
 def test_long_step_is_accepted(make_slave):
-    """A single communication step of the whole default experiment (0.2 s = 2000 internal
-    steps) equals the 1e-4 s run at its end, bit for bit."""
+    """A single communication step of the whole default experiment (0.2 s, 0.2/H internal
+    grid steps) equals the run in steps of H at its end, bit for bit."""
     one, _ = run(make_slave, [0.2], name="one")
-    many, _ = run(make_slave, [H] * 2000, name="many")
+    many, _ = run(make_slave, [H] * round(0.2 / H), name="many")
     for name in OUTPUTS:
         assert one[name][-1] == many[name][-1], name
