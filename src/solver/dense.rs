@@ -41,7 +41,7 @@ impl DenseLu {
                 }
             }
             self.pivots[k] = p;
-            if !(largest > 0.0) || !largest.is_finite() {
+            if largest == 0.0 || !largest.is_finite() {
                 return false;
             }
             if p != k {

@@ -74,7 +74,8 @@ fn fmu() -> Result<PathBuf> {
 fn readme_table(build: &package::Build, update: bool) -> Result<()> {
     let path = root().join("README.md");
     let readme = std::fs::read_to_string(&path).map_err(|e| format!("cannot read README.md: {e}"))?;
-    let table = std::fs::read_to_string(build.out_dir.join("variables.md")).map_err(|e| format!("variables.md: {e}"))?;
+    let table =
+        std::fs::read_to_string(build.out_dir.join("variables.md")).map_err(|e| format!("variables.md: {e}"))?;
     let (begin, end) = ("<!-- variables:begin -->\n", "<!-- variables:end -->");
     let start = readme.find(begin).ok_or("README.md lacks <!-- variables:begin -->")? + begin.len();
     let stop = start + readme[start..].find(end).ok_or("README.md lacks <!-- variables:end -->")?;
