@@ -72,6 +72,10 @@ struct ModelDescription {
     fmi_version: String,
     #[serde(rename = "@modelName")]
     model_name: String,
+    #[serde(rename = "@numberOfEventIndicators")]
+    number_of_event_indicators: Option<usize>,
+    #[serde(rename = "ModelExchange")]
+    model_exchange: Option<CoSimulation>,
     #[serde(rename = "@description")]
     description: Option<String>,
     #[serde(rename = "CoSimulation")]
@@ -191,12 +195,17 @@ struct Typed {
     min: Option<String>,
     #[serde(rename = "@max")]
     max: Option<String>,
+    /// Index of the state this variable is the derivative of (Model Exchange).
+    #[serde(rename = "@derivative")]
+    derivative: Option<usize>,
 }
 
 #[derive(Deserialize)]
 struct ModelStructure {
     #[serde(rename = "Outputs", default)]
     outputs: Unknowns,
+    #[serde(rename = "Derivatives", default)]
+    derivatives: Unknowns,
     #[serde(rename = "InitialUnknowns", default)]
     initial_unknowns: Unknowns,
 }
@@ -322,7 +331,8 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
                 kind.name()
             ));
         }
-        if !v.name.split('.').all(|part| {
+        let plain = v.name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')).unwrap_or(&v.name);
+        if !plain.split('.').all(|part| {
             part.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
                 && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
         }) {
@@ -381,23 +391,54 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             listed(&md.model_structure.outputs)
         ));
     }
+    // Model Exchange: the continuous states are the variables whose derivatives are listed.
+    let derivative_of = |v: &ScalarVariable| v.real.as_ref().and_then(|r| r.derivative);
+    let mut with_derivative: Vec<usize> =
+        vars.iter().enumerate().filter(|(_, v)| derivative_of(v).is_some()).map(|(i, _)| i + 1).collect();
+    let mut derivatives = listed(&md.model_structure.derivatives);
+    let states: BTreeSet<usize> = derivatives.iter().filter_map(|&i| at(i).and_then(derivative_of)).collect();
+    derivatives.sort_unstable();
+    with_derivative.sort_unstable();
+    if derivatives != with_derivative {
+        problems.push(format!(
+            "ModelStructure/Derivatives must list every variable with a derivative attribute once: {with_derivative:?} vs {derivatives:?}"
+        ));
+    }
+    for &i in &with_derivative {
+        let state = at(i).and_then(derivative_of).and_then(at);
+        if !state.is_some_and(|s| s.real.is_some() && s.variability == "continuous") {
+            problems.push(format!(
+                "{}: its derivative attribute does not name a continuous Real variable",
+                vars[i - 1].name
+            ));
+        }
+    }
+    if md.model_exchange.is_some() == states.is_empty() {
+        problems.push(
+            "a ModelExchange element needs continuous states, and continuous states a ModelExchange element".into(),
+        );
+    }
     let expected_initial: Vec<usize> = vars
         .iter()
         .enumerate()
-        .filter(|(_, v)| {
-            (v.causality == "output" && matches!(v.initial(), Some("approx") | Some("calculated")))
+        .filter(|(i, v)| {
+            let calculated = matches!(v.initial(), Some("approx") | Some("calculated"));
+            (v.causality == "output" && calculated)
                 || v.causality == "calculatedParameter"
+                || (states.contains(&(i + 1)) && calculated)
+                || derivative_of(v).is_some()
         })
         .map(|(i, _)| i + 1)
         .collect();
     if listed(&md.model_structure.initial_unknowns) != expected_initial {
         problems.push(format!(
-            "ModelStructure/InitialUnknowns must list the calculated outputs and parameters in index order: expected {expected_initial:?}, found {:?}",
+            "ModelStructure/InitialUnknowns must list the calculated outputs, states, derivatives and parameters in index order: expected {expected_initial:?}, found {:?}",
             listed(&md.model_structure.initial_unknowns)
         ));
     }
     for (section, unknowns, may_depend_on) in [
-        ("Outputs", &md.model_structure.outputs, "an input"),
+        ("Outputs", &md.model_structure.outputs, "an input or a continuous state"),
+        ("Derivatives", &md.model_structure.derivatives, "an input or a continuous state"),
         ("InitialUnknowns", &md.model_structure.initial_unknowns, "an input or an exact parameter"),
     ] {
         for u in &unknowns.unknowns {
@@ -406,12 +447,15 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
                 continue;
             };
             for d in u.dependencies.as_deref().unwrap_or("").split_whitespace() {
-                let dep = d.parse::<usize>().ok().and_then(at);
+                let index = d.parse::<usize>().ok();
+                let dep = index.and_then(at);
                 let ok = dep.is_some_and(|dv| {
                     dv.causality == "input"
-                        || (section == "InitialUnknowns"
-                            && dv.causality == "parameter"
-                            && dv.initial() == Some("exact"))
+                        || if section == "InitialUnknowns" {
+                            dv.causality == "parameter" && dv.initial() == Some("exact")
+                        } else {
+                            index.is_some_and(|i| states.contains(&i))
+                        }
                 });
                 if !ok {
                     problems
@@ -426,9 +470,9 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
 // ---------------------------------------------------------------------------------------------
 // Code generation.
 
-/// `cylinder.p_a` -> `CylinderPA`.
+/// `cylinder.p_a` -> `CylinderPA`, `der(rod.velocity)` -> `DerRodVelocity`.
 fn variant_name(name: &str) -> String {
-    name.split(['.', '_'])
+    name.split(['.', '_', '(', ')', ','])
         .filter(|p| !p.is_empty())
         .map(|p| {
             let mut c = p.chars();
@@ -449,6 +493,21 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     writeln!(out, "/// Content hash of the model description; checked by fmi2Instantiate.").unwrap();
     writeln!(out, "pub const GUID: &str = {};", rust_str(guid)).unwrap();
     writeln!(out, "pub const MODEL_IDENTIFIER: &str = {};", rust_str(&md.co_simulation.model_identifier)).unwrap();
+    writeln!(out, "/// Model Exchange is offered beside Co-Simulation.").unwrap();
+    writeln!(out, "pub const MODEL_EXCHANGE: bool = {};", md.model_exchange.is_some()).unwrap();
+    writeln!(out, "pub const EVENT_INDICATORS: usize = {};", md.number_of_event_indicators.unwrap_or(0)).unwrap();
+    let states: Vec<u32> = md
+        .model_structure
+        .derivatives
+        .unknowns
+        .iter()
+        .filter_map(|u| vars.get(u.index - 1)?.real.as_ref()?.derivative)
+        .map(|s| vars[s - 1].value_reference)
+        .collect();
+    writeln!(out, "/// Value references of the continuous states, in the order of ModelStructure/Derivatives.")
+        .unwrap();
+    writeln!(out, "pub const STATE_VALUE_REFERENCES: [u32; {}] = {states:?};", states.len()).unwrap();
+    writeln!(out, "pub const CONTINUOUS_STATES: usize = {};", states.len()).unwrap();
     let cats: Vec<String> = md.log_categories.categories.iter().map(|c| rust_str(&c.name)).collect();
     writeln!(out, "pub static LOG_CATEGORIES: &[&str] = &[{}];", cats.join(", ")).unwrap();
 

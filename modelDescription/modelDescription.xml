@@ -16,7 +16,17 @@
   version="@VERSION@"
   generationTool="ieha-fmu @VERSION@"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+
+  <ModelExchange
+    modelIdentifier="ieha"
+    needsExecutionTool="false"
+    completedIntegratorStepNotNeeded="true"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
 
   <CoSimulation
     modelIdentifier="ieha"
@@ -34,6 +44,8 @@
   <UnitDefinitions>
     <Unit name="m"><BaseUnit m="1"/><DisplayUnit name="cm" factor="100"/><DisplayUnit name="mm" factor="1000"/></Unit>
     <Unit name="m/s"><BaseUnit m="1" s="-1"/><DisplayUnit name="cm/s" factor="100"/></Unit>
+    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
+    <Unit name="Pa/s"><BaseUnit kg="1" m="-1" s="-3"/><DisplayUnit name="bar/s" factor="1e-5"/></Unit>
     <Unit name="m2"><BaseUnit m="2"/><DisplayUnit name="cm2" factor="1e4"/></Unit>
     <Unit name="m3"><BaseUnit m="3"/><DisplayUnit name="cm3" factor="1e6"/></Unit>
     <Unit name="m3/s"><BaseUnit m="3" s="-1"/><DisplayUnit name="l/min" factor="60000"/><DisplayUnit name="cm3/s" factor="1e6"/></Unit>
@@ -51,6 +63,8 @@
   <TypeDefinitions>
     <SimpleType name="Position"><Real quantity="Length" unit="m" displayUnit="cm"/></SimpleType>
     <SimpleType name="Velocity"><Real quantity="Velocity" unit="m/s" displayUnit="cm/s"/></SimpleType>
+    <SimpleType name="Acceleration"><Real quantity="Acceleration" unit="m/s2"/></SimpleType>
+    <SimpleType name="PressureRate"><Real quantity="PressureRate" unit="Pa/s" displayUnit="bar/s"/></SimpleType>
     <SimpleType name="Area"><Real quantity="Area" unit="m2" displayUnit="cm2"/></SimpleType>
     <SimpleType name="Volume"><Real quantity="Volume" unit="m3" displayUnit="cm3"/></SimpleType>
     <SimpleType name="VolumeFlowRate"><Real quantity="VolumeFlowRate" unit="m3/s" displayUnit="l/min"/></SimpleType>
@@ -94,8 +108,8 @@
   </ScalarVariable>
   <!-- 4 -->
   <ScalarVariable name="rod.velocity" valueReference="11" causality="output" variability="continuous" initial="calculated"
-      description="Rod velocity dY/dt">
-    <Real declaredType="Velocity"/>
+      description="Rod velocity dY/dt (for Model Exchange, the derivative of rod.position)">
+    <Real declaredType="Velocity" derivative="3"/>
   </ScalarVariable>
   <!-- 5 -->
   <ScalarVariable name="rod.force" valueReference="12" causality="output" variability="continuous" initial="calculated"
@@ -109,8 +123,8 @@
   </ScalarVariable>
   <!-- 7 -->
   <ScalarVariable name="carriage.velocity" valueReference="14" causality="output" variability="continuous" initial="calculated"
-      description="Eccentricity rate dE/dt (Fig. 2.9b)">
-    <Real declaredType="Velocity"/>
+      description="Eccentricity rate dE/dt (Fig. 2.9b; for Model Exchange, the derivative of carriage.eccentricity)">
+    <Real declaredType="Velocity" derivative="6"/>
   </ScalarVariable>
   <!-- 8 -->
   <ScalarVariable name="carriage.p_a" valueReference="15" causality="output" variability="continuous" initial="calculated"
@@ -324,8 +338,8 @@
   </ScalarVariable>
   <!-- 50 -->
   <ScalarVariable name="solver.tolerance" valueReference="161" causality="parameter" variability="fixed" initial="exact"
-      description="Error tolerance of SDIRK2 relative to each state's scale (E: e_max, pressures: valve.supply_pressure, rod: 1 mm and 1 cm/s); a grid step is halved (down to 1/64) until its error estimate meets it. 0: no error control, every grid step is one step">
-    <Real start="0.01" min="0" max="1"/>
+      description="Error tolerance of SDIRK2 relative to each state's scale (E: e_max, carriage pressures: valve.supply_pressure, rod: 1 mm, 1 cm/s and 1 bar); a grid step is halved (down to 1/64) until its error estimate meets it. 0: no error control, every grid step is one step">
+    <Real start="0.001" min="0" max="1"/>
   </ScalarVariable>
   <!-- 51 -->
   <ScalarVariable name="pump.pistons" valueReference="1" causality="parameter" variability="fixed" initial="exact"
@@ -342,22 +356,65 @@
       description="Energy storage mode (true: storage, ST = +1). Reserved: the storage mode is not implemented yet, and setting true is an error">
     <Boolean start="false"/>
   </ScalarVariable>
+  <!-- 54 -->
+  <ScalarVariable name="der(carriage.velocity)" valueReference="30" causality="local" variability="continuous" initial="calculated"
+      description="Carriage acceleration (2.13), the derivative of the state carriage.velocity (Model Exchange)">
+    <Real declaredType="Acceleration" derivative="7"/>
+  </ScalarVariable>
+  <!-- 55 -->
+  <ScalarVariable name="der(carriage.p_a)" valueReference="31" causality="local" variability="continuous" initial="calculated"
+      description="Pressure rate of carriage chamber A (2.14), the derivative of the state carriage.p_a (Model Exchange)">
+    <Real declaredType="PressureRate" derivative="8"/>
+  </ScalarVariable>
+  <!-- 56 -->
+  <ScalarVariable name="der(carriage.p_b)" valueReference="32" causality="local" variability="continuous" initial="calculated"
+      description="Pressure rate of carriage chamber B (2.14), the derivative of the state carriage.p_b (Model Exchange)">
+    <Real declaredType="PressureRate" derivative="9"/>
+  </ScalarVariable>
+  <!-- 57 -->
+  <ScalarVariable name="der(rod.velocity)" valueReference="33" causality="local" variability="continuous" initial="calculated"
+      description="Rod acceleration (2.25), the derivative of the state rod.velocity (Model Exchange)">
+    <Real declaredType="Acceleration" derivative="4"/>
+  </ScalarVariable>
+  <!-- 58 -->
+  <ScalarVariable name="der(cylinder.p_a)" valueReference="34" causality="local" variability="continuous" initial="calculated"
+      description="Pressure rate of cylinder chamber A (2.26), the derivative of the state cylinder.p_a (Model Exchange)">
+    <Real declaredType="PressureRate" derivative="11"/>
+  </ScalarVariable>
+  <!-- 59 -->
+  <ScalarVariable name="der(cylinder.p_b)" valueReference="35" causality="local" variability="continuous" initial="calculated"
+      description="Pressure rate of cylinder chamber B (2.26), the derivative of the state cylinder.p_b (Model Exchange)">
+    <Real declaredType="PressureRate" derivative="12"/>
+  </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
+    <!-- Dependencies name the knowns an unknown depends on directly: inputs and, for Model
+         Exchange, the continuous states. No output depends on an input directly. -->
     <Outputs>
-      <Unknown index="3" dependencies=""/> <!-- rod.position -->
-      <Unknown index="4" dependencies=""/> <!-- rod.velocity -->
-      <Unknown index="5" dependencies=""/> <!-- rod.force -->
-      <Unknown index="6" dependencies=""/> <!-- carriage.eccentricity -->
-      <Unknown index="7" dependencies=""/> <!-- carriage.velocity -->
-      <Unknown index="8" dependencies=""/> <!-- carriage.p_a -->
-      <Unknown index="9" dependencies=""/> <!-- carriage.p_b -->
-      <Unknown index="10" dependencies=""/> <!-- pump.flow -->
-      <Unknown index="11" dependencies=""/> <!-- cylinder.p_a -->
-      <Unknown index="12" dependencies=""/> <!-- cylinder.p_b -->
-      <Unknown index="13" dependencies=""/> <!-- distributor.position -->
+      <Unknown index="3" dependencies="3"/> <!-- rod.position -->
+      <Unknown index="4" dependencies="4"/> <!-- rod.velocity -->
+      <Unknown index="5" dependencies="11 12"/> <!-- rod.force -->
+      <Unknown index="6" dependencies="6"/> <!-- carriage.eccentricity -->
+      <Unknown index="7" dependencies="7"/> <!-- carriage.velocity -->
+      <Unknown index="8" dependencies="8"/> <!-- carriage.p_a -->
+      <Unknown index="9" dependencies="9"/> <!-- carriage.p_b -->
+      <Unknown index="10" dependencies="6"/> <!-- pump.flow -->
+      <Unknown index="11" dependencies="11"/> <!-- cylinder.p_a -->
+      <Unknown index="12" dependencies="12"/> <!-- cylinder.p_b -->
+      <Unknown index="13" dependencies="6"/> <!-- distributor.position -->
     </Outputs>
+    <!-- The continuous states, in this order: E, dE/dt, carriage pA, pB, Y, dY/dt, cylinder pA, pB. -->
+    <Derivatives>
+      <Unknown index="7" dependencies="7"/> <!-- der(carriage.eccentricity) = carriage.velocity -->
+      <Unknown index="54" dependencies="6 7 8 9"/> <!-- der(carriage.velocity) -->
+      <Unknown index="55" dependencies="1 6 7 8"/> <!-- der(carriage.p_a) -->
+      <Unknown index="56" dependencies="1 6 7 9"/> <!-- der(carriage.p_b) -->
+      <Unknown index="4" dependencies="4"/> <!-- der(rod.position) = rod.velocity -->
+      <Unknown index="57" dependencies="2 3 4 11 12"/> <!-- der(rod.velocity) -->
+      <Unknown index="58" dependencies="3 4 6 11 12"/> <!-- der(cylinder.p_a) -->
+      <Unknown index="59" dependencies="3 4 6 11 12"/> <!-- der(cylinder.p_b) -->
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="3" dependencies="36"/> <!-- rod.position -->
       <Unknown index="4" dependencies=""/> <!-- rod.velocity -->
@@ -370,6 +427,12 @@
       <Unknown index="11" dependencies=""/> <!-- cylinder.p_a -->
       <Unknown index="12" dependencies=""/> <!-- cylinder.p_b -->
       <Unknown index="13" dependencies=""/> <!-- distributor.position -->
+      <Unknown index="54"/> <!-- der(carriage.velocity): depends on the parameters and inputs -->
+      <Unknown index="55"/> <!-- der(carriage.p_a): depends on the parameters and inputs -->
+      <Unknown index="56"/> <!-- der(carriage.p_b): depends on the parameters and inputs -->
+      <Unknown index="57"/> <!-- der(rod.velocity): depends on the parameters and inputs -->
+      <Unknown index="58"/> <!-- der(cylinder.p_a): depends on the parameters and inputs -->
+      <Unknown index="59"/> <!-- der(cylinder.p_b): depends on the parameters and inputs -->
     </InitialUnknowns>
   </ModelStructure>
 

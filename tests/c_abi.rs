@@ -578,15 +578,20 @@ fn instantiate_refuses_bad_arguments_and_says_why() {
     // A GUID full of printf conversions: the logger callback may printf the message, so
     // the FMU must escape it; the handler prints it back literally (or this crashes).
     refused(c"printf-guid", CS, c"%s%s%s%n%d%p".as_ptr(), &["%s%s%s%n%d%p"]);
-    refused(c"model-exchange", ME, f.guid.as_ptr(), &["Co-Simulation"]);
-    refused(c"type-7", 7, f.guid.as_ptr(), &["Co-Simulation"]);
+    refused(c"model-exchange-bad-guid", ME, c"{bad}".as_ptr(), &["GUID"]);
+    refused(c"type-7", 7, f.guid.as_ptr(), &["fmuType 7"]);
 
     // A NULL logger: refusals are silent, instances work.
     let quiet = sys::fmi2CallbackFunctions { logger: None, ..cb };
     // SAFETY: valid strings and callback struct.
     unsafe {
-        let c = lib().fmi2Instantiate(c"quiet".as_ptr(), ME, f.guid.as_ptr(), f.resources.as_ptr(), &quiet, 0, 1);
+        let c = lib().fmi2Instantiate(c"quiet".as_ptr(), 7, f.guid.as_ptr(), f.resources.as_ptr(), &quiet, 0, 1);
         assert!(c.is_null());
+        // Model Exchange is offered by the same binary.
+        let c = lib().fmi2Instantiate(c"quiet-me".as_ptr(), ME, f.guid.as_ptr(), f.resources.as_ptr(), &quiet, 0, 1);
+        assert!(!c.is_null(), "Model Exchange instance");
+        assert_eq!(lib().fmi2DoStep(c, 0.0, 1e-3, 0), ERROR, "fmi2DoStep is not a Model Exchange function");
+        lib().fmi2FreeInstance(c);
         let c = lib().fmi2Instantiate(c"quiet".as_ptr(), CS, f.guid.as_ptr(), f.resources.as_ptr(), &quiet, 0, 1);
         assert!(!c.is_null(), "a NULL logger is allowed");
         assert_eq!(lib().fmi2DoStep(c, 0.0, 1e-3, 0), ERROR, "silently refused");

@@ -59,7 +59,8 @@ fn model_description_is_the_ieha_co_simulation_fmu() {
     let md = import.model_description();
     assert_eq!(md.fmi_version, "2.0");
     assert_eq!(md.model_name, "ieha");
-    assert!(md.model_exchange.is_none(), "the FMU is Co-Simulation only");
+    let me = md.model_exchange.as_ref().expect("a ModelExchange element");
+    assert_eq!(me.model_identifier, "ieha", "one binary serves both interfaces");
     let cs = md.co_simulation.as_ref().expect("a CoSimulation element");
     assert_eq!(cs.model_identifier, "ieha");
     assert_eq!(cs.can_get_and_set_fmu_state, Some(true));

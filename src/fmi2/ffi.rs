@@ -230,6 +230,8 @@ pub unsafe fn simple<M: Model>(c: sys::fmi2Component, f: Function) -> sys::fmi2S
             Function::Terminate => i.terminate(),
             Function::Reset => i.reset(),
             Function::CancelStep => i.unsupported(f, "canRunAsynchronuously=\"false\""),
+            Function::EnterEventMode => i.switch_mode(f, crate::fmi2::InstanceState::EventMode),
+            Function::EnterContinuousTimeMode => i.switch_mode(f, crate::fmi2::InstanceState::ContinuousTimeMode),
             _ => i.internal_error(f, "not a function without arguments"),
         })
     }
@@ -398,6 +400,83 @@ pub unsafe fn unsupported<M: Model>(c: sys::fmi2Component, f: Function, flag: &'
     unsafe { with::<M>(c, f, |i| i.unsupported(f, flag)) }
 }
 
+/// fmi2NewDiscreteStates.
+///
+/// # Safety
+/// `c` is null or a live component of this FMU; `info` is null or writable.
+pub unsafe fn new_discrete_states<M: Model>(c: sys::fmi2Component, info: *mut sys::fmi2EventInfo) -> sys::fmi2Status {
+    let f = Function::NewDiscreteStates;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with::<M>(c, f, |i| {
+            if info.is_null() {
+                return i.fail(f, "fmi2EventInfo is NULL");
+            }
+            i.new_discrete_states(&mut *info)
+        })
+    }
+}
+
+/// # Safety
+/// `c` is null or a live component of this FMU; the two flags are null or writable.
+pub unsafe fn completed_integrator_step<M: Model>(
+    c: sys::fmi2Component,
+    enter_event_mode: *mut sys::fmi2Boolean,
+    terminate: *mut sys::fmi2Boolean,
+) -> sys::fmi2Status {
+    let f = Function::CompletedIntegratorStep;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with::<M>(c, f, |i| {
+            if enter_event_mode.is_null() || terminate.is_null() {
+                return i.fail(f, "enterEventMode or terminateSimulation is NULL");
+            }
+            i.completed_integrator_step(&mut *enter_event_mode, &mut *terminate)
+        })
+    }
+}
+
+/// # Safety
+/// `c` is null or a live component of this FMU.
+pub unsafe fn set_time<M: Model>(c: sys::fmi2Component, time: f64) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { with::<M>(c, Function::SetTime, |i| i.set_time(time)) }
+}
+
+/// fmi2SetContinuousStates.
+///
+/// # Safety
+/// `x` points to `n` values (or is unused if n = 0).
+pub unsafe fn set_continuous_states<M: Model>(c: sys::fmi2Component, x: *const f64, n: usize) -> sys::fmi2Status {
+    let f = Function::SetContinuousStates;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with::<M>(c, f, |i| {
+            let x = arg!(i, f, slice(x, n, "x[]"));
+            i.set_continuous_states(x)
+        })
+    }
+}
+
+/// fmi2GetDerivatives, fmi2GetEventIndicators, fmi2GetContinuousStates,
+/// fmi2GetNominalsOfContinuousStates: an array of `n` values out.
+///
+/// # Safety
+/// `out` points to `n` writable values (or is unused if n = 0).
+pub unsafe fn get_array<M: Model>(c: sys::fmi2Component, f: Function, out: *mut f64, n: usize) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with::<M>(c, f, |i| {
+            let out = arg!(i, f, slice_mut(out, n, "the output array"));
+            match f {
+                Function::GetDerivatives => i.get_derivatives(out),
+                Function::GetEventIndicators => i.get_event_indicators(out),
+                _ => i.get_states(f, out),
+            }
+        })
+    }
+}
+
 /// # Safety
 /// FMI contract of fmi2DoStep.
 pub unsafe fn do_step<M: Model>(c: sys::fmi2Component, time: f64, step: f64) -> sys::fmi2Status {
@@ -464,7 +543,9 @@ pub unsafe fn boolean_status<M: Model>(
     }
 }
 
-/// Exports the 34 functions of the FMI 2.0 Co-Simulation C API for a [`Model`] type.
+/// Exports the FMI 2.0 C API for a [`Model`] type: the 34 functions of Co-Simulation and the
+/// 10 of Model Exchange (a model without Model Exchange refuses fmi2ModelExchange at
+/// fmi2Instantiate, so those are never reached).
 ///
 /// Invoke it once, in the crate that builds the FMU's cdylib. Each export only forwards:
 /// all checks live in [`crate::fmi2::ffi`] and the instance. The
@@ -674,6 +755,74 @@ macro_rules! export_fmi2 {
                 }
             }
             #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: sys::fmi2Component) -> sys::fmi2Status {
+                unsafe { ffi::simple::<M>(c, F::EnterEventMode) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: sys::fmi2Component,
+                info: *mut sys::fmi2EventInfo,
+            ) -> sys::fmi2Status {
+                unsafe { ffi::new_discrete_states::<M>(c, info) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: sys::fmi2Component) -> sys::fmi2Status {
+                unsafe { ffi::simple::<M>(c, F::EnterContinuousTimeMode) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: sys::fmi2Component,
+                _no_set_fmu_state_prior: sys::fmi2Boolean,
+                enter_event_mode: *mut sys::fmi2Boolean,
+                terminate: *mut sys::fmi2Boolean,
+            ) -> sys::fmi2Status {
+                unsafe { ffi::completed_integrator_step::<M>(c, enter_event_mode, terminate) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(c: sys::fmi2Component, time: sys::fmi2Real) -> sys::fmi2Status {
+                unsafe { ffi::set_time::<M>(c, time) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: sys::fmi2Component,
+                x: *const sys::fmi2Real,
+                n: usize,
+            ) -> sys::fmi2Status {
+                unsafe { ffi::set_continuous_states::<M>(c, x, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: sys::fmi2Component,
+                dx: *mut sys::fmi2Real,
+                n: usize,
+            ) -> sys::fmi2Status {
+                unsafe { ffi::get_array::<M>(c, F::GetDerivatives, dx, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: sys::fmi2Component,
+                z: *mut sys::fmi2Real,
+                n: usize,
+            ) -> sys::fmi2Status {
+                unsafe { ffi::get_array::<M>(c, F::GetEventIndicators, z, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: sys::fmi2Component,
+                x: *mut sys::fmi2Real,
+                n: usize,
+            ) -> sys::fmi2Status {
+                unsafe { ffi::get_array::<M>(c, F::GetContinuousStates, x, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: sys::fmi2Component,
+                x: *mut sys::fmi2Real,
+                n: usize,
+            ) -> sys::fmi2Status {
+                unsafe { ffi::get_array::<M>(c, F::GetNominalsOfContinuousStates, x, n) }
+            }
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
                 c: sys::fmi2Component,
                 _vr: *const sys::fmi2ValueReference,
@@ -774,6 +923,16 @@ macro_rules! export_fmi2 {
             let _: sys::fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
             let _: sys::fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
             let _: sys::fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
+            let _: sys::fmi2EnterEventModeTYPE = Some(fmi2EnterEventMode);
+            let _: sys::fmi2NewDiscreteStatesTYPE = Some(fmi2NewDiscreteStates);
+            let _: sys::fmi2EnterContinuousTimeModeTYPE = Some(fmi2EnterContinuousTimeMode);
+            let _: sys::fmi2CompletedIntegratorStepTYPE = Some(fmi2CompletedIntegratorStep);
+            let _: sys::fmi2SetTimeTYPE = Some(fmi2SetTime);
+            let _: sys::fmi2SetContinuousStatesTYPE = Some(fmi2SetContinuousStates);
+            let _: sys::fmi2GetDerivativesTYPE = Some(fmi2GetDerivatives);
+            let _: sys::fmi2GetEventIndicatorsTYPE = Some(fmi2GetEventIndicators);
+            let _: sys::fmi2GetContinuousStatesTYPE = Some(fmi2GetContinuousStates);
+            let _: sys::fmi2GetNominalsOfContinuousStatesTYPE = Some(fmi2GetNominalsOfContinuousStates);
             let _: sys::fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
             let _: sys::fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
             let _: sys::fmi2DoStepTYPE = Some(fmi2DoStep);

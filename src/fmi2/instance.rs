@@ -5,7 +5,7 @@
 
 use super::logger::{Category, Logger, Status};
 use super::snapshot::{self, Snapshot};
-use super::state::{Function, InstanceState};
+use super::state::{Function, InstanceState, Interface};
 use super::variables::{Kind, Variable, VariableIndex};
 use super::{Model, StepFailure};
 use fmi_sys::fmi2 as sys;
@@ -30,6 +30,7 @@ pub struct Instance<M: Model> {
     fmu_states: Vec<*mut Snapshot<M>>,
     /// Strings returned by fmi2GetString stay valid until the next call.
     strings: Vec<CString>,
+    interface: Interface,
 }
 
 /// A value for a Set call, before it is stored.
@@ -42,7 +43,7 @@ enum Value<'a> {
 }
 
 impl<M: Model> Instance<M> {
-    /// fmi2Instantiate for Co-Simulation; `None` (after a logged reason) if the arguments
+    /// fmi2Instantiate; `None` (after a logged reason) if the arguments
     /// do not describe an instance of this model.
     #[allow(clippy::too_many_arguments)]
     pub fn instantiate(
@@ -63,12 +64,18 @@ impl<M: Model> Instance<M> {
         let Some(name) = instance_name.filter(|n| !n.is_empty()) else {
             return refuse("instanceName is NULL, empty or not UTF-8".into());
         };
-        if fmu_type != sys::fmi2Type_fmi2CoSimulation {
-            return refuse(format!(
-                "this FMU supports Co-Simulation only (fmuType = {fmu_type}, fmi2CoSimulation = {})",
-                sys::fmi2Type_fmi2CoSimulation
-            ));
-        }
+        let interface = match fmu_type {
+            sys::fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
+            sys::fmi2Type_fmi2ModelExchange if M::MODEL_EXCHANGE => Interface::ModelExchange,
+            sys::fmi2Type_fmi2ModelExchange => return refuse("this FMU supports Co-Simulation only".into()),
+            other => {
+                return refuse(format!(
+                    "fmuType {other} is neither fmi2ModelExchange ({}) nor fmi2CoSimulation ({})",
+                    sys::fmi2Type_fmi2ModelExchange,
+                    sys::fmi2Type_fmi2CoSimulation
+                ));
+            }
+        };
         match guid {
             Some(g) if g == M::GUID => {}
             Some(g) => {
@@ -87,11 +94,12 @@ impl<M: Model> Instance<M> {
             dirty: true,
             fmu_states: Vec::new(),
             strings: Vec::new(),
+            interface,
         });
         instance.logger.log(
             Status::Ok,
             Category::Events,
-            &format!("fmi2Instantiate: instance '{name}' of {}", M::MODEL_IDENTIFIER),
+            &format!("fmi2Instantiate: instance '{name}' of {} for {interface}", M::MODEL_IDENTIFIER),
         );
         Some(instance)
     }
@@ -166,8 +174,19 @@ impl<M: Model> Instance<M> {
         self.logger.log(Status::Ok, Category::Events, message);
     }
 
-    /// Checks that `function` may be called in the current state.
+    pub fn interface(&self) -> Interface {
+        self.interface
+    }
+
+    /// Checks that `function` belongs to the instance's interface and may be called in the
+    /// current state.
     pub fn enter(&mut self, function: Function) -> Result<(), Status> {
+        if let Some(other) = function.interface().filter(|&i| i != self.interface) {
+            let mine = self.interface;
+            return Err(
+                self.fail(function, &format!("a {other} function, but the instance was instantiated for {mine}"))
+            );
+        }
         if function.allowed_in(self.core.state) {
             return Ok(());
         }
@@ -239,8 +258,11 @@ impl<M: Model> Instance<M> {
         self.dirty = false;
         self.core.time = start;
         self.core.last_successful_time = start;
-        self.core.state = InstanceState::StepComplete;
-        self.event(&format!("fmi2ExitInitializationMode: ready to step from t = {start} s"));
+        self.core.state = match self.interface {
+            Interface::CoSimulation => InstanceState::StepComplete,
+            Interface::ModelExchange => InstanceState::EventMode,
+        };
+        self.event(&format!("fmi2ExitInitializationMode: {:?} at t = {start} s", self.core.state));
         Status::Ok
     }
 
@@ -511,6 +533,111 @@ impl<M: Model> Instance<M> {
     }
 
     // -----------------------------------------------------------------------------------------
+    // Model Exchange.
+
+    /// fmi2EnterEventMode and fmi2EnterContinuousTimeMode.
+    pub fn switch_mode(&mut self, f: Function, to: InstanceState) -> Status {
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        self.core.state = to;
+        Status::Ok
+    }
+
+    /// fmi2NewDiscreteStates: the model has no discrete states and no time events, so an
+    /// event iteration ends at once.
+    pub fn new_discrete_states(&mut self, info: &mut sys::fmi2EventInfo) -> Status {
+        if let Err(s) = self.enter(Function::NewDiscreteStates) {
+            return s;
+        }
+        *info = sys::fmi2EventInfo::default();
+        Status::Ok
+    }
+
+    pub fn completed_integrator_step(
+        &mut self,
+        enter_event_mode: &mut sys::fmi2Boolean,
+        terminate: &mut sys::fmi2Boolean,
+    ) -> Status {
+        if let Err(s) = self.enter(Function::CompletedIntegratorStep) {
+            return s;
+        }
+        (*enter_event_mode, *terminate) = (0, 0);
+        Status::Ok
+    }
+
+    pub fn set_time(&mut self, time: f64) -> Status {
+        let f = Function::SetTime;
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        if !time.is_finite() {
+            return self.fail(f, &format!("time {time} is not a finite number"));
+        }
+        self.core.time = time;
+        Status::Ok
+    }
+
+    /// Checks that a state array has the model's length.
+    fn state_count(&mut self, f: Function, n: usize, expected: usize) -> Result<(), Status> {
+        if n == expected {
+            Ok(())
+        } else {
+            Err(self.fail(f, &format!("the array has {n} elements, the model has {expected}")))
+        }
+    }
+
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Status {
+        let f = Function::SetContinuousStates;
+        if let Err(s) = self.enter(f).and_then(|()| self.state_count(f, x.len(), M::CONTINUOUS_STATES)) {
+            return s;
+        }
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return self.fail(f, &format!("state {i} = {} is not a finite number; no state was set", x[i]));
+        }
+        self.core.model.set_continuous_states(x);
+        Status::Ok
+    }
+
+    /// fmi2GetDerivatives; a derivative that cannot be evaluated (the states lie outside
+    /// the model's domain) is reported as fmi2Discard, which asks the integrator for a
+    /// shorter step, and returned as 0.
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Status {
+        let f = Function::GetDerivatives;
+        if let Err(s) = self.enter(f).and_then(|()| self.state_count(f, dx.len(), M::CONTINUOUS_STATES)) {
+            return s;
+        }
+        self.core.model.get_derivatives(self.core.time, dx);
+        if let Some(i) = dx.iter().position(|v| !v.is_finite()) {
+            dx.iter_mut().for_each(|v| *v = 0.0);
+            return self.discard(f, &format!("the derivative of state {i} is not finite at t = {} s", self.core.time));
+        }
+        Status::Ok
+    }
+
+    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Status {
+        let f = Function::GetEventIndicators;
+        if let Err(s) = self.enter(f).and_then(|()| self.state_count(f, z.len(), M::EVENT_INDICATORS)) {
+            return s;
+        }
+        self.core.model.get_event_indicators(self.core.time, z);
+        Status::Ok
+    }
+
+    /// fmi2GetContinuousStates and fmi2GetNominalsOfContinuousStates.
+    pub fn get_states(&mut self, f: Function, x: &mut [f64]) -> Status {
+        if let Err(s) = self.enter(f).and_then(|()| self.state_count(f, x.len(), M::CONTINUOUS_STATES)) {
+            return s;
+        }
+        if f == Function::GetNominalsOfContinuousStates {
+            self.core.model.get_nominal_states(x);
+        } else {
+            self.core.model.get_continuous_states(x);
+        }
+        Status::Ok
+    }
+
+    // -----------------------------------------------------------------------------------------
     // FMU states.
 
     fn owns(&self, state: sys::fmi2FMUstate) -> Option<*mut Snapshot<M>> {
@@ -637,7 +764,10 @@ impl<M: Model> Instance<M> {
         }
         let decoded = snapshot::deserialize::<M>(bytes, M::GUID, M::STATE_VERSION).and_then(|s| {
             use InstanceState::*;
-            let initialized = matches!(s.state, StepComplete | StepFailed | StepCanceled | Terminated);
+            let initialized = matches!(
+                s.state,
+                EventMode | ContinuousTimeMode | StepComplete | StepFailed | StepCanceled | Terminated
+            );
             let times = [s.time, s.start_time, s.last_successful_time, s.stop_time.unwrap_or(0.0)];
             if times.iter().any(|t| !t.is_finite()) {
                 return Err("serialized FMU state holds a time that is not finite".into());

@@ -12,7 +12,7 @@ pub mod variables;
 
 pub use instance::Instance;
 pub use logger::{Category, Status};
-pub use state::InstanceState;
+pub use state::{InstanceState, Interface};
 pub use variables::{Causality, Initial, Kind, Start, Variability, Variable};
 
 use serde::{Serialize, de::DeserializeOwned};
@@ -79,6 +79,26 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// Advances the model from `time` by `step` seconds. On failure the layer restores the
     /// state it had at `time`.
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), StepFailure>;
+
+    /// Whether the model offers FMI 2.0 Model Exchange beside Co-Simulation; then
+    /// `CONTINUOUS_STATES` states in the order of ModelStructure/Derivatives, and
+    /// `EVENT_INDICATORS` zero-crossing functions.
+    const MODEL_EXCHANGE: bool = false;
+    const CONTINUOUS_STATES: usize = 0;
+    const EVENT_INDICATORS: usize = 0;
+
+    /// Model Exchange: the continuous states into `x` (`CONTINUOUS_STATES` long).
+    fn get_continuous_states(&self, _x: &mut [f64]) {}
+    /// Model Exchange: new values of the continuous states (finite, checked by the layer).
+    fn set_continuous_states(&mut self, _x: &[f64]) {}
+    /// Model Exchange: the time derivatives of the states at `time`.
+    fn get_derivatives(&self, _time: f64, _dx: &mut [f64]) {}
+    /// Model Exchange: the event indicators at `time`; an event is a change of sign.
+    fn get_event_indicators(&self, _time: f64, _z: &mut [f64]) {}
+    /// Model Exchange: typical magnitudes of the states.
+    fn get_nominal_states(&self, nominal: &mut [f64]) {
+        nominal.iter_mut().for_each(|n| *n = 1.0);
+    }
 
     /// Checks a model decoded from a serialized FMU state before it is accepted: the bytes
     /// passed the format's checks, but may have been forged. It must accept every state the

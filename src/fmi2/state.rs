@@ -1,13 +1,32 @@
-//! The FMI 2.0 Co-Simulation state machine (FMI 2.0.4 section 4.2.4) and which function may
-//! be called in which state.
+//! The FMI 2.0 state machines, Co-Simulation (FMI 2.0.4 section 4.2.4) and Model Exchange
+//! (section 3.2.3), and which function may be called in which state.
 
 use serde::{Deserialize, Serialize};
 
-/// The states of a slave instance. "Start and end" is the absence of an instance.
+/// Which of the two interfaces an instance was created for (fmi2Instantiate's fmuType).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Interface {
+    ModelExchange,
+    CoSimulation,
+}
+
+impl std::fmt::Display for Interface {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Interface::ModelExchange => "Model Exchange",
+            Interface::CoSimulation => "Co-Simulation",
+        })
+    }
+}
+
+/// The states of an instance. "Start and end" is the absence of an instance. Event and
+/// continuous-time mode belong to Model Exchange, the step states to Co-Simulation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum InstanceState {
     Instantiated,
     InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
     StepComplete,
     /// Only reachable through an asynchronous fmi2DoStep (returning fmi2Pending), which this
     /// layer never does; kept so the state table stays the standard's.
@@ -45,6 +64,18 @@ pub enum Function {
     SerializeFmuState,
     DeserializeFmuState,
     GetDirectionalDerivative,
+    // Model Exchange.
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetDerivatives,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetNominalsOfContinuousStates,
+    // Co-Simulation.
     SetRealInputDerivatives,
     GetRealOutputDerivatives,
     DoStep,
@@ -83,6 +114,16 @@ impl Function {
             SerializeFmuState => "fmi2SerializeFMUstate",
             DeserializeFmuState => "fmi2DeSerializeFMUstate",
             GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
+            EnterEventMode => "fmi2EnterEventMode",
+            NewDiscreteStates => "fmi2NewDiscreteStates",
+            EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
+            CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
+            SetTime => "fmi2SetTime",
+            SetContinuousStates => "fmi2SetContinuousStates",
+            GetDerivatives => "fmi2GetDerivatives",
+            GetEventIndicators => "fmi2GetEventIndicators",
+            GetContinuousStates => "fmi2GetContinuousStates",
+            GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
             SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
             GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
             DoStep => "fmi2DoStep",
@@ -95,8 +136,36 @@ impl Function {
         }
     }
 
-    /// Whether the standard allows the call in `state` (the x marks of the state table;
-    /// which variables a get or set may touch is checked per variable).
+    /// The interface a function belongs to; `None` for the common ones.
+    pub fn interface(self) -> Option<Interface> {
+        use Function::*;
+        match self {
+            EnterEventMode
+            | NewDiscreteStates
+            | EnterContinuousTimeMode
+            | CompletedIntegratorStep
+            | SetTime
+            | SetContinuousStates
+            | GetDerivatives
+            | GetEventIndicators
+            | GetContinuousStates
+            | GetNominalsOfContinuousStates => Some(Interface::ModelExchange),
+            SetRealInputDerivatives
+            | GetRealOutputDerivatives
+            | DoStep
+            | CancelStep
+            | GetStatus
+            | GetRealStatus
+            | GetIntegerStatus
+            | GetBooleanStatus
+            | GetStringStatus => Some(Interface::CoSimulation),
+            _ => None,
+        }
+    }
+
+    /// Whether the standard allows the call in `state` (the x marks of the state tables;
+    /// which variables a get or set may touch is checked per variable). The states of one
+    /// interface never occur in an instance of the other.
     pub fn allowed_in(self, state: InstanceState) -> bool {
         use Function::*;
         use InstanceState::*;
@@ -115,16 +184,29 @@ impl Function {
             | DeserializeFmuState => state != StepInProgress,
             SetupExperiment | EnterInitializationMode => state == Instantiated,
             ExitInitializationMode => state == InitializationMode,
-            Terminate => matches!(state, StepComplete | StepFailed),
+            Terminate => matches!(state, EventMode | ContinuousTimeMode | StepComplete | StepFailed),
             GetReal | GetInteger | GetBoolean | GetString | GetDirectionalDerivative => {
                 !matches!(state, Instantiated | StepInProgress)
             }
-            SetReal | SetInteger | SetBoolean | SetString => {
-                matches!(state, Instantiated | InitializationMode | StepComplete)
+            SetReal => {
+                matches!(state, Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepComplete)
             }
-            SetRealInputDerivatives => {
-                matches!(state, Instantiated | InitializationMode | StepComplete)
+            // Discrete values change at events only, never in continuous-time mode.
+            SetInteger | SetBoolean | SetString => {
+                matches!(state, Instantiated | InitializationMode | EventMode | StepComplete)
             }
+            EnterEventMode => matches!(state, EventMode | ContinuousTimeMode),
+            NewDiscreteStates | EnterContinuousTimeMode => state == EventMode,
+            CompletedIntegratorStep | SetContinuousStates => state == ContinuousTimeMode,
+            SetTime => matches!(state, EventMode | ContinuousTimeMode),
+            GetEventIndicators | GetContinuousStates => {
+                matches!(state, InitializationMode | EventMode | ContinuousTimeMode | Terminated | Error)
+            }
+            GetDerivatives => matches!(state, EventMode | ContinuousTimeMode | Terminated | Error),
+            GetNominalsOfContinuousStates => {
+                matches!(state, Instantiated | EventMode | ContinuousTimeMode | Terminated | Error)
+            }
+            SetRealInputDerivatives => matches!(state, Instantiated | InitializationMode | StepComplete),
             GetRealOutputDerivatives => matches!(state, StepComplete | StepFailed | StepCanceled | Terminated | Error),
             DoStep => state == StepComplete,
             CancelStep => state == StepInProgress,
@@ -141,12 +223,13 @@ mod tests {
     use super::InstanceState::*;
     use super::*;
 
-    const STATES: [InstanceState; 8] =
+    /// Co-Simulation states, column order I N C P F X T E.
+    const CS_STATES: [InstanceState; 8] =
         [Instantiated, InitializationMode, StepComplete, StepInProgress, StepFailed, StepCanceled, Terminated, Error];
 
-    /// The table of fmi2-notes.md (FMI 2.0.4, section 4.2.4), column order I N C P F X T E.
+    /// The table of fmi2-notes.md (FMI 2.0.4, section 4.2.4).
     #[test]
-    fn allowed_calls_match_the_standard_table() {
+    fn co_simulation_calls_match_the_standard_table() {
         let table: &[(Function, &str)] = &[
             (SetDebugLogging, "xxxxxxxx"),
             (FreeInstance, "xxx.xxxx"),
@@ -168,10 +251,53 @@ mod tests {
             (GetBooleanStatus, "..xxx.x."),
         ];
         for (f, marks) in table {
-            for (state, mark) in STATES.iter().zip(marks.chars()) {
+            for (state, mark) in CS_STATES.iter().zip(marks.chars()) {
                 assert_eq!(f.allowed_in(*state), mark == 'x', "{} in {state:?}", f.name());
             }
             assert!(!f.allowed_in(Fatal));
         }
+    }
+
+    /// Model Exchange states, column order: instantiated, initialization, event mode,
+    /// continuous-time mode, terminated, error (FMI 2.0.4, section 3.2.3).
+    const ME_STATES: [InstanceState; 6] =
+        [Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error];
+
+    #[test]
+    fn model_exchange_calls_match_the_standard_table() {
+        let table: &[(Function, &str)] = &[
+            (SetDebugLogging, "xxxxxx"),
+            (FreeInstance, "xxxxxx"),
+            (SetupExperiment, "x....."),
+            (ExitInitializationMode, ".x...."),
+            (Terminate, "..xx.."),
+            (GetReal, ".xxxxx"),
+            (SetReal, "xxxx.."),
+            (SetInteger, "xxx..."),
+            (SetBoolean, "xxx..."),
+            (EnterEventMode, "..xx.."),
+            (NewDiscreteStates, "..x..."),
+            (EnterContinuousTimeMode, "..x..."),
+            (CompletedIntegratorStep, "...x.."),
+            (SetTime, "..xx.."),
+            (SetContinuousStates, "...x.."),
+            (GetEventIndicators, ".xxxxx"),
+            (GetContinuousStates, ".xxxxx"),
+            (GetDerivatives, "..xxxx"),
+            (GetNominalsOfContinuousStates, "x.xxxx"),
+            (GetFmuState, "xxxxxx"),
+        ];
+        for (f, marks) in table {
+            for (state, mark) in ME_STATES.iter().zip(marks.chars()) {
+                assert_eq!(f.allowed_in(*state), mark == 'x', "{} in {state:?}", f.name());
+            }
+        }
+    }
+
+    #[test]
+    fn each_interface_owns_its_functions() {
+        assert_eq!(DoStep.interface(), Some(Interface::CoSimulation));
+        assert_eq!(GetDerivatives.interface(), Some(Interface::ModelExchange));
+        assert_eq!(GetReal.interface(), None);
     }
 }

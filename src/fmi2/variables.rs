@@ -71,9 +71,11 @@ impl Variable {
         let allowed = match state {
             Instantiated => not_constant && (is_input || matches!(self.initial, Initial::Exact | Initial::Approx)),
             InitializationMode => not_constant && (is_input || self.initial == Initial::Exact),
-            StepComplete => {
+            StepComplete | EventMode => {
                 is_input || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
             }
+            // Between events only continuous inputs may change.
+            ContinuousTimeMode => is_input && self.variability == Variability::Continuous,
             _ => false,
         };
         if allowed {
@@ -82,7 +84,8 @@ impl Variable {
         let rule = match state {
             Instantiated => "only variables with a start value (initial exact or approx) and inputs",
             InitializationMode => "only variables with initial=\"exact\" and inputs",
-            StepComplete => "only inputs and tunable parameters",
+            StepComplete | EventMode => "only inputs and tunable parameters",
+            ContinuousTimeMode => "only continuous inputs",
             _ => "no variable",
         };
         Err(format!(

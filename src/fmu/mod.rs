@@ -5,6 +5,7 @@
 pub mod variables;
 
 use crate::fmi2::{self, Start, StepFailure};
+use crate::model::ieha::state;
 use crate::model::{Ieha, Parameters};
 use crate::solver::Method;
 use serde::{Deserialize, Serialize};
@@ -29,7 +30,33 @@ impl fmi2::Model for IehaFmu {
     const MODEL_IDENTIFIER: &'static str = variables::MODEL_IDENTIFIER;
     const VARIABLES: &'static [fmi2::Variable] = variables::VARIABLES;
     const LOG_CATEGORIES: &'static [&'static str] = variables::LOG_CATEGORIES;
-    const STATE_VERSION: u32 = 1;
+    const STATE_VERSION: u32 = 2;
+    const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
+    const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
+    const EVENT_INDICATORS: usize = variables::EVENT_INDICATORS;
+
+    /// The state vector of the model is the ME state vector: the XML lists the states in
+    /// the model's order (a test checks it).
+    fn get_continuous_states(&self, x: &mut [f64]) {
+        x.copy_from_slice(self.model.state());
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        self.model.set_state(x);
+    }
+
+    fn get_derivatives(&self, time: f64, dx: &mut [f64]) {
+        self.model.derivatives(time, dx);
+    }
+
+    /// The ideal distributor switches with the sign of E.
+    fn get_event_indicators(&self, _time: f64, z: &mut [f64]) {
+        z[0] = self.model.state()[state::E];
+    }
+
+    fn get_nominal_states(&self, nominal: &mut [f64]) {
+        self.model.state_scales(nominal);
+    }
 
     /// The start values of modelDescription.xml, applied over the thesis defaults (a test
     /// checks that the two agree).
@@ -53,6 +80,11 @@ impl fmi2::Model for IehaFmu {
             return f64::NAN;
         };
         let (p, inputs, out) = (&self.model.params, &self.model.inputs, self.model.outputs());
+        let derivative = |i: usize| {
+            let mut dx = [0.0; state::COUNT];
+            self.model.derivatives(self.model.time(), &mut dx);
+            dx[i]
+        };
         match v {
             R::SpoolPosition => inputs.spool_position,
             R::LoadForce => inputs.load_force,
@@ -104,6 +136,12 @@ impl fmi2::Model for IehaFmu {
             R::LoadWallDamping => p.load.wall.damping,
             R::SolverStep => p.solver.step,
             R::SolverTolerance => p.solver.tolerance,
+            R::DerCarriageVelocity => derivative(state::E_DOT),
+            R::DerCarriagePA => derivative(state::P_CARRIAGE_A),
+            R::DerCarriagePB => derivative(state::P_CARRIAGE_B),
+            R::DerRodVelocity => derivative(state::Y_DOT),
+            R::DerCylinderPA => derivative(state::P_A),
+            R::DerCylinderPB => derivative(state::P_B),
         }
     }
 
@@ -115,7 +153,7 @@ impl fmi2::Model for IehaFmu {
         let field = match v {
             R::SpoolPosition => &mut inputs.spool_position,
             R::LoadForce => &mut inputs.load_force,
-            // Outputs: the layer refuses to set them.
+            // Outputs and derivatives: the layer refuses to set them.
             R::RodPosition
             | R::RodVelocity
             | R::RodForce
@@ -126,7 +164,13 @@ impl fmi2::Model for IehaFmu {
             | R::PumpFlow
             | R::CylinderPA
             | R::CylinderPB
-            | R::DistributorPosition => return,
+            | R::DistributorPosition
+            | R::DerCarriageVelocity
+            | R::DerCarriagePA
+            | R::DerCarriagePB
+            | R::DerRodVelocity
+            | R::DerCylinderPA
+            | R::DerCylinderPB => return,
             R::ValveSupplyPressure => &mut p.valve.supply_pressure,
             R::ValveRadius => &mut p.valve.radius,
             R::ValveDischargeCoefficient => &mut p.valve.discharge_coefficient,
@@ -281,6 +325,37 @@ mod tests {
                 Kind::String => {}
             }
         }
+    }
+
+    #[test]
+    fn the_xml_lists_the_states_in_the_model_order() {
+        let expected = [
+            (state::E, R::CarriageEccentricity),
+            (state::E_DOT, R::CarriageVelocity),
+            (state::P_CARRIAGE_A, R::CarriagePA),
+            (state::P_CARRIAGE_B, R::CarriagePB),
+            (state::Y, R::RodPosition),
+            (state::Y_DOT, R::RodVelocity),
+            (state::P_A, R::CylinderPA),
+            (state::P_B, R::CylinderPB),
+        ];
+        assert_eq!(variables::CONTINUOUS_STATES, state::COUNT);
+        for (index, variable) in expected {
+            assert_eq!(variables::STATE_VALUE_REFERENCES[index], variable.value_reference());
+        }
+        assert_eq!(variables::EVENT_INDICATORS, 1);
+    }
+
+    #[test]
+    fn derivative_variables_are_the_model_derivatives() {
+        let mut fmu = IehaFmu::new();
+        fmu.model.inputs.spool_position = -4e-4;
+        fmu.model.advance(1e-3).unwrap();
+        let mut dx = [0.0; state::COUNT];
+        fmu.get_derivatives(fmu.model.time(), &mut dx);
+        assert_eq!(fmu.get_real(R::DerCarriagePA.value_reference()), dx[state::P_CARRIAGE_A]);
+        assert_eq!(fmu.get_real(R::DerRodVelocity.value_reference()), dx[state::Y_DOT]);
+        assert_eq!(fmu.get_real(R::CarriageVelocity.value_reference()), dx[state::E]);
     }
 
     #[test]

@@ -65,11 +65,13 @@ impl OdeSystem for Dynamics<'_> {
         scale[E_DOT] = p.carriage.e_max * 1e3; // Emax per millisecond
         scale[P_CARRIAGE_A] = pressure;
         scale[P_CARRIAGE_B] = pressure;
-        // The rod's own motion sets its scales, not the stroke: 1 mm and 1 cm/s.
+        // The rod's own motion sets its scales, not the stroke: 1 mm and 1 cm/s, and 1 bar
+        // for the cylinder pressures (a free load runs at a few bar, which the force needs
+        // to a fraction of a newton).
         scale[Y] = 1e-3;
         scale[Y_DOT] = 1e-2;
-        scale[P_A] = pressure;
-        scale[P_B] = pressure;
+        scale[P_A] = 1e5;
+        scale[P_B] = 1e5;
     }
 
     fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
@@ -252,6 +254,21 @@ impl Ieha {
 
     pub fn state(&self) -> &[f64] {
         &self.x
+    }
+
+    /// Replaces the state (Model Exchange: the environment integrates it).
+    pub fn set_state(&mut self, x: &[f64]) {
+        self.x.copy_from_slice(x);
+    }
+
+    /// The time derivatives of the state at `t`.
+    pub fn derivatives(&self, t: f64, dx: &mut [f64]) {
+        Dynamics { params: &self.params, inputs: &self.inputs }.derivatives(t, &self.x, dx);
+    }
+
+    /// Typical magnitudes of the states.
+    pub fn state_scales(&self, scale: &mut [f64]) {
+        Dynamics { params: &self.params, inputs: &self.inputs }.scales(&self.x, scale);
     }
 
     pub fn time(&self) -> f64 {

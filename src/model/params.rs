@@ -48,7 +48,7 @@ impl Parameters {
             pump: Pump::table_2_1(),
             cylinder: Cylinder::table_2_1(),
             load: Load::table_2_1(),
-            solver: SolverSettings { method: Method::Sdirk2, step: 1e-3, tolerance: 1e-2 },
+            solver: SolverSettings { method: Method::Sdirk2, step: 1e-3, tolerance: 1e-3 },
         }
     }
 

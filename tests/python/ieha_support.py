@@ -12,6 +12,7 @@ import numpy as np
 from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
+    FMU2Model,
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
     fmi2CallbackFreeMemoryTYPE,
@@ -61,7 +62,7 @@ class Slave:
     `call(fname, ...)` calls an fmi2 function on the instance and returns its status instead
     of raising (fmpy raises FMICallException for any status above fmi2Warning)."""
 
-    def __init__(self, fmu_dir, md, name, guid=None, logging_on=False, instantiate=True):
+    def __init__(self, fmu_dir, md, name, guid=None, logging_on=False, instantiate=True, model_exchange=False):
         self.name = name
         self.md = md
         self.variables = {v.name: v for v in md.modelVariables}
@@ -72,10 +73,12 @@ class Slave:
         self.callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self.fmu = FMU2Slave(
+        # fmpy's FMU2Model instantiates with fmi2ModelExchange, FMU2Slave with fmi2CoSimulation.
+        kind, interface = (FMU2Model, md.modelExchange) if model_exchange else (FMU2Slave, md.coSimulation)
+        self.fmu = kind(
             guid=md.guid if guid is None else guid,
             unzipDirectory=str(fmu_dir),
-            modelIdentifier=md.coSimulation.modelIdentifier,
+            modelIdentifier=interface.modelIdentifier,
             instanceName=name,
         )
         self.freed = False

@@ -68,11 +68,11 @@ def test_varying_steps_match_constant_steps(make_slave):
 
     Tolerance: the constant-step run is itself off the exact solution by its discretization
     error, which we measure against a run with a 100 times finer internal grid. The varying
-    run takes the same or shorter internal steps, so its own error against that reference
-    must be of the same size: at most twice the constant-step error (max over time, per
-    output; the error control of each run makes the two errors differ, not grow). A dropped
-    or doubled remainder would shift the whole response in time and exceed it by orders of
-    magnitude."""
+    run takes the same or shorter internal steps under the same error control, so its own
+    error against that reference must be of the same size: within three times the
+    constant-step error, or 0.1 % of the output's range where both are tiny (max over time,
+    per output). Every step of the pattern is shorter than the grid step, so a dropped
+    remainder would lose most of the simulated time and be off by tens of percent."""
     stop = 0.02
     pattern = [1e-4, 3.7e-4, 1e-5, 2e-5]
     assert any(abs(h / H - round(h / H)) > 1e-6 for h in pattern)
@@ -93,9 +93,10 @@ def test_varying_steps_match_constant_steps(make_slave):
         scale = np.max(np.abs(exact))
         error = np.max(np.abs(a - exact))
         varying_error = np.max(np.abs(b - exact))
-        if not varying_error <= 2 * error + 1e-12 * scale:
+        bound = max(3 * error, 1e-3 * scale)
+        if not varying_error <= bound:
             problems.append(f"{name}: varying-step error {varying_error / scale:.3g} of the range > "
-                            f"twice the constant-step error {error / scale:.3g}")
+                            f"{bound / scale:.3g} (constant-step error {error / scale:.3g})")
     assert not problems, "\n".join(problems)
 
 

@@ -39,11 +39,10 @@ def test_archive_holds_the_description_and_the_linux64_binary(fmu_path, model_de
     assert f"binaries/linux64/{model_description.coSimulation.modelIdentifier}.so" in names
 
 
-def test_co_simulation_only(model_description):
+def test_both_interfaces_share_one_binary(model_description):
     assert model_description.fmiVersion == "2.0"
-    assert model_description.coSimulation is not None
-    assert model_description.modelExchange is None
     assert model_description.coSimulation.modelIdentifier == "ieha"
+    assert model_description.modelExchange.modelIdentifier == "ieha"
 
 
 def test_every_output_is_in_model_structure_outputs(model_description):
@@ -107,10 +106,11 @@ def test_capability_flags(packaged_xml, model_description, flag, value):
 
 
 def test_outputs_have_no_direct_feedthrough(make_slave, vr, model_description):
-    """Outputs declare dependencies="": no output depends directly on an input, so setting the
+    """Outputs depend on continuous states only, never directly on an input, so setting the
     inputs between steps must not change any output before the next fmi2DoStep."""
     outputs = [u.variable.name for u in model_description.outputs]
-    assert all(u.dependencies == [] for u in model_description.outputs)
+    for u in model_description.outputs:
+        assert all(d.causality != "input" for d in u.dependencies), u.variable.name
     s = make_slave()
     s.initialize({"spool.position": -4e-4})
     for i in range(20):
@@ -134,8 +134,9 @@ def test_initial_unknowns_depend_on_what_they_declare(make_slave, model_descript
     unknowns whose dependencies list it (dependencies="" : none). Parameters that change a
     value they are not declared for mean a missing dependency."""
     md = model_description
-    unknowns = [u.variable.name for u in md.initialUnknowns]
-    declared = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
+    # Derivatives (Model Exchange) declare no dependencies: they depend on everything.
+    unknowns = [u.variable.name for u in md.initialUnknowns if u.dependencies is not None]
+    declared = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns if u.dependencies is not None}
     knobs = [
         v
         for v in md.modelVariables
@@ -216,16 +217,16 @@ def test_wrong_guid_makes_instantiate_fail_with_a_logged_error(make_slave, model
     assert errors[-1].instance == "wrong_guid"
 
 
-def test_model_exchange_is_refused_with_a_logged_error(make_slave, model_description, fmu_dir):
-    s = make_slave("me", instantiate=False)
+def test_both_interface_types_instantiate_and_others_are_refused(make_slave, model_description, fmu_dir):
+    s = make_slave("kinds", instantiate=False)
     f = s.fmu
     resources = (pathlib.Path(fmu_dir) / "resources").as_uri().encode()
-    for kind, refused in ((fmi2ModelExchange, True), (fmi2CoSimulation, False)):
-        component = f.fmi2Instantiate(b"me", kind, model_description.guid.encode(), resources,
+    for kind, refused in ((fmi2ModelExchange, False), (fmi2CoSimulation, False), (7, True)):
+        component = f.fmi2Instantiate(b"kinds", kind, model_description.guid.encode(), resources,
                                       byref(s.callbacks), fmi2False, fmi2False)
         assert (component is None) == refused, kind
         if component is not None:
             f.fmi2FreeInstance(component)
     errors = s.errors()
-    assert len(errors) == 1 and "Co-Simulation" in errors[0].message, s.log_text()
+    assert len(errors) == 1 and "fmuType 7" in errors[0].message, s.log_text()
     assert errors[0].status == ERROR

@@ -47,9 +47,29 @@ pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
     "fmi2GetStringStatus",
 ];
 
+/// The 10 functions of FMI 2.0 Model Exchange that Co-Simulation does not have.
+pub const FMI2_ME_FUNCTIONS: [&str; 10] = [
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
+];
+
+/// What the checks learn from the model description.
+pub struct Described {
+    pub identifier: String,
+    pub model_exchange: bool,
+}
+
 /// Validates the XML against fmpy's copy of the FMI 2.0 XSD and parses it with rust-fmi's
-/// schema crate; returns the model identifier.
-pub fn model_description(xml: &str, venv: &Venv) -> Result<String> {
+/// schema crate.
+pub fn model_description(xml: &str, venv: &Venv) -> Result<Described> {
     let md = fmi_schema::fmi2::Fmi2ModelDescription::from_str(xml)
         .map_err(|e| format!("modelDescription.xml does not parse as FMI 2.0 (fmi-schema): {e}"))?;
     if md.fmi_version != "2.0" {
@@ -63,6 +83,12 @@ pub fn model_description(xml: &str, venv: &Venv) -> Result<String> {
     }
     let cs = md.co_simulation.as_ref().ok_or("no CoSimulation element")?;
     let identifier = cs.model_identifier.clone();
+    if let Some(me) = &md.model_exchange
+        && me.model_identifier != identifier
+    {
+        return Err("ModelExchange and CoSimulation must share the modelIdentifier: one binary serves both".into());
+    }
+    let model_exchange = md.model_exchange.is_some();
 
     let schema = venv.fmi2_schema()?;
     let dir = std::env::temp_dir().join(format!("ieha-xtask-{}", std::process::id()));
@@ -85,12 +111,13 @@ pub fn model_description(xml: &str, venv: &Venv) -> Result<String> {
             String::from_utf8_lossy(&out.stderr)
         ));
     }
-    Ok(identifier)
+    Ok(Described { identifier, model_exchange })
 }
 
-/// The binary must export exactly the 34 FMI functions: none missing (importers bind every
-/// symbol), nothing else (no accidental API).
-pub fn exports(binary: &[u8]) -> Result<()> {
+/// The binary must export exactly the FMI functions: the 34 of Co-Simulation and, with
+/// Model Exchange, its 10 more. None missing (importers bind every symbol), nothing else but
+/// the Model Exchange functions, which the generic layer always emits.
+pub fn exports(binary: &[u8], model_exchange: bool) -> Result<()> {
     use object::{Object, ObjectSymbol};
     let file = object::File::parse(binary).map_err(|e| format!("the library is not a readable object file: {e}"))?;
     let exported: BTreeSet<String> = file
@@ -98,9 +125,11 @@ pub fn exports(binary: &[u8]) -> Result<()> {
         .filter(|s| s.is_definition() && s.is_global())
         .filter_map(|s| s.name().ok().map(str::to_string))
         .collect();
-    let wanted: BTreeSet<String> = FMI2_CS_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+    let me: &[&str] = if model_exchange { &FMI2_ME_FUNCTIONS } else { &[] };
+    let wanted: BTreeSet<String> = FMI2_CS_FUNCTIONS.iter().chain(me).map(|s| s.to_string()).collect();
+    let allowed: BTreeSet<String> = FMI2_CS_FUNCTIONS.iter().chain(&FMI2_ME_FUNCTIONS).map(|s| s.to_string()).collect();
     let missing: Vec<_> = wanted.difference(&exported).collect();
-    let extra: Vec<_> = exported.difference(&wanted).collect();
+    let extra: Vec<_> = exported.difference(&allowed).collect();
     if !missing.is_empty() || !extra.is_empty() {
         return Err(format!("exported symbols differ from FMI 2.0 CS: missing {missing:?}, extra {extra:?}"));
     }
@@ -154,13 +183,14 @@ pub fn fmu(path: &Path) -> Result<()> {
         .read_to_string(&mut xml)
         .map_err(|e| format!("{e}"))?;
     let venv = python::ensure_venv()?;
-    let identifier = model_description(&xml, &venv)?;
+    let described = model_description(&xml, &venv)?;
+    let identifier = described.identifier;
     let mut binary = Vec::new();
     zip.by_name(&format!("binaries/linux64/{identifier}.so"))
         .map_err(|e| format!("{e}"))?
         .read_to_end(&mut binary)
         .map_err(|e| format!("{e}"))?;
-    exports(&binary)?;
+    exports(&binary, described.model_exchange)?;
     archive(&bytes, &identifier, false)?;
     eprintln!("xtask: {} passes the checks", path.display());
     Ok(())

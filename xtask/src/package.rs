@@ -70,9 +70,10 @@ fn model_description(build: &Build) -> Result<String> {
 /// Assembles, checks, and only then writes the FMU to `path`.
 pub fn write_fmu(build: &Build, plot: Option<&Path>, path: &Path, venv: &Venv) -> Result<()> {
     let xml = model_description(build)?;
-    let identifier = check::model_description(&xml, venv)?;
+    let described = check::model_description(&xml, venv)?;
+    let identifier = described.identifier;
     let binary = read(&build.library)?;
-    check::exports(&binary)?;
+    check::exports(&binary, described.model_exchange)?;
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         ("modelDescription.xml".into(), xml.into_bytes()),
         (format!("binaries/linux64/{identifier}.so"), binary),
