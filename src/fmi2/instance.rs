@@ -452,7 +452,6 @@ impl<M: Model> Instance<M> {
             return self
                 .fail(f, &format!("the step ends at {end} s, past the stopTime {stop} s of fmi2SetupExperiment"));
         }
-        let before = self.core.model.clone();
         match self.core.model.do_step(current_time, step) {
             Ok(()) => {
                 self.core.time = end;
@@ -460,7 +459,6 @@ impl<M: Model> Instance<M> {
                 Status::Ok
             }
             Err(StepFailure { time: at, reason }) => {
-                self.core.model = before;
                 self.core.state = InstanceState::StepFailed;
                 self.core.last_successful_time = current_time;
                 self.discard(

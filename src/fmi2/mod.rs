@@ -76,8 +76,9 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// Validates the configuration and puts the model at its initial state at `start_time`.
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String>;
 
-    /// Advances the model from `time` by `step` seconds. On failure the layer restores the
-    /// state it had at `time`.
+    /// Advances the model from `time` by `step` seconds. All or nothing: on failure the model
+    /// must be in the state it had at `time` (the layer then discards the step; copying the
+    /// whole model per step for that would cost the host at every call).
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), StepFailure>;
 
     /// Whether the model offers FMI 2.0 Model Exchange beside Co-Simulation; then

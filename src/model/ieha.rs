@@ -4,7 +4,7 @@
 
 use super::distributor::Connection;
 use super::params::{Parameters, SolverSettings};
-use crate::solver::{Integrator, OdeSystem, StepError, StepGrid};
+use crate::solver::{Checkpoint, Integrator, OdeSystem, StepError, StepGrid};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -217,6 +217,16 @@ pub struct Ieha {
     /// Integrator with what it carries between steps (Jacobian, subdivision depth); its
     /// workspace is rebuilt on restore.
     integrator: Integrator,
+    /// Where `advance` returns to when it fails (reused buffers, not saved).
+    #[serde(skip)]
+    undo: Undo,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Undo {
+    x: Vec<f64>,
+    grid: Option<StepGrid>,
+    integrator: Checkpoint,
 }
 
 /// Bounds outside which a pressure can only come from a diverging integration: 10 kbar,
@@ -234,6 +244,7 @@ impl Ieha {
             params,
             inputs: Inputs::default(),
             x: vec![0.0; state::COUNT],
+            undo: Undo::default(),
         };
         model.restart(start_time);
         model
@@ -280,15 +291,26 @@ impl Ieha {
         self.integrator.stats()
     }
 
-    /// Integrates up to `t_end`. On failure the state is that of the last good internal
-    /// step; callers that need atomic steps keep a copy.
+    /// Integrates up to `t_end`. All or nothing: on failure the model is back where it
+    /// was, integrator memory included, so retrying gives the same result.
     pub fn advance(&mut self, t_end: f64) -> Result<(), StepError> {
-        let Self { params, inputs, x, grid, integrator } = self;
+        let Self { params, inputs, x, grid, integrator, undo } = self;
         if integrator.method() != params.solver.method || integrator.tolerance() != params.solver.tolerance {
             *integrator = Integrator::new(params.solver.method, params.solver.tolerance);
         }
+        undo.x.clone_from(x);
+        undo.grid = Some(grid.clone());
+        integrator.checkpoint(&mut undo.integrator);
         let dynamics = Dynamics { params, inputs };
-        grid.advance(t_end, |t, dt| integrator.step(&dynamics, t, x, dt, &|x| check_state(params, x)))
+        let result = grid.advance(t_end, |t, dt| integrator.step(&dynamics, t, x, dt, &|x| check_state(params, x)));
+        if result.is_err() {
+            x.clone_from(&undo.x);
+            if let Some(g) = undo.grid.take() {
+                *grid = g;
+            }
+            integrator.rollback(&undo.integrator);
+        }
+        result
     }
 
     /// Checks a state that comes from outside (a deserialized FMU state): the right number
@@ -477,6 +499,21 @@ mod tests {
         // damping of the oil-spring mode. An L-stable solver would hide it in a simulation.
         let ev = carriage_loop_eigenvalues(0.1e-6);
         assert!(ev.iter().any(|e| e.re > 0.0), "{ev:?}");
+    }
+
+    #[test]
+    fn a_failed_advance_leaves_the_model_as_it_was() {
+        // RK4 on pieces of 1e-2/1024 s is far beyond its stability limit (about 5e-8 s).
+        let mut p = Parameters::table_2_1();
+        p.solver.method = crate::solver::Method::Rk4;
+        p.solver.step = 1e-2;
+        let mut model = Ieha::new(p, 0.0);
+        model.inputs.spool_position = -0.95 * model.params.carriage.e_max;
+        let before = (model.state().to_vec(), model.time());
+        let first = model.advance(1e-2).unwrap_err();
+        assert_eq!((model.state().to_vec(), model.time()), before);
+        let second = model.advance(1e-2).unwrap_err();
+        assert_eq!(first, second, "a retry from the same state fails the same way");
     }
 
     #[test]

@@ -106,7 +106,27 @@ impl From<Integrator> for Saved {
     }
 }
 
+/// What [`Integrator::rollback`] needs to undo steps: the carried memory, kept in reusable
+/// buffers so that taking a checkpoint per communication step does not allocate.
+#[derive(Clone, Debug, Default)]
+pub struct Checkpoint {
+    depth_hint: u32,
+    sdirk2: sdirk2::Memory,
+}
+
 impl Integrator {
+    /// Copies what the next steps change into `checkpoint`.
+    pub fn checkpoint(&self, checkpoint: &mut Checkpoint) {
+        checkpoint.depth_hint = self.depth_hint;
+        checkpoint.sdirk2.clone_from(&self.sdirk2.memory);
+    }
+
+    /// Returns to `checkpoint`: the next steps are those a run from there would take.
+    pub fn rollback(&mut self, checkpoint: &Checkpoint) {
+        self.depth_hint = checkpoint.depth_hint;
+        self.sdirk2.restore(&checkpoint.sdirk2);
+    }
+
     pub fn new(method: Method, tolerance: f64) -> Self {
         Self {
             method,

@@ -10,7 +10,7 @@ mod rk4;
 pub mod sdirk2;
 
 pub use grid::StepGrid;
-pub use integrator::{Integrator, IntegratorStats, MAX_DEPTH, Method};
+pub use integrator::{Checkpoint, Integrator, IntegratorStats, MAX_DEPTH, Method};
 pub use rk4::Rk4;
 pub use sdirk2::Sdirk2;
 

@@ -90,6 +90,13 @@ pub struct Sdirk2 {
 pub struct NoConvergence;
 
 impl Sdirk2 {
+    /// Takes `memory` as the memory to continue from, dropping the factorisation of the
+    /// Jacobian it replaces.
+    pub fn restore(&mut self, memory: &Memory) {
+        self.memory.clone_from(memory);
+        self.factored = None;
+    }
+
     /// Advances `x` from `t` to `t + h` in place and returns the filtered error estimate
     /// in the weighted RMS norm with weights `weights` (one per state; 1 means "at the
     /// tolerance"), or 0 without weights. On failure `x` is left unchanged.
