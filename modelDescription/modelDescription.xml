@@ -51,6 +51,8 @@
     <Unit name="m3/s"><BaseUnit m="3" s="-1"/><DisplayUnit name="l/min" factor="60000"/><DisplayUnit name="cm3/s" factor="1e6"/></Unit>
     <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/><DisplayUnit name="bar" factor="1e-5"/><DisplayUnit name="MPa" factor="1e-6"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="W"><BaseUnit kg="1" m="2" s="-3"/></Unit>
+    <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
     <Unit name="kg"><BaseUnit kg="1"/><DisplayUnit name="g" factor="1000"/></Unit>
     <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/></Unit>
     <Unit name="rad/s"><BaseUnit rad="1" s="-1"/><DisplayUnit name="rpm" factor="9.549296585513721"/></Unit>
@@ -70,6 +72,8 @@
     <SimpleType name="VolumeFlowRate"><Real quantity="VolumeFlowRate" unit="m3/s" displayUnit="l/min"/></SimpleType>
     <SimpleType name="Pressure"><Real quantity="Pressure" unit="Pa" displayUnit="bar"/></SimpleType>
     <SimpleType name="Force"><Real quantity="Force" unit="N"/></SimpleType>
+    <SimpleType name="Power"><Real quantity="Power" unit="W"/></SimpleType>
+    <SimpleType name="Energy"><Real quantity="Energy" unit="J"/></SimpleType>
     <SimpleType name="Mass"><Real quantity="Mass" unit="kg"/></SimpleType>
     <SimpleType name="Density"><Real quantity="Density" unit="kg/m3"/></SimpleType>
     <SimpleType name="AngularVelocity"><Real quantity="AngularVelocity" unit="rad/s" displayUnit="rpm"/></SimpleType>
@@ -228,7 +232,7 @@
   </ScalarVariable>
   <!-- 28 -->
   <ScalarVariable name="pump.supply_pressure" valueReference="122" causality="parameter" variability="fixed" initial="exact"
-      description="Pressure Prp of the supply reservoir Rp the pump draws from, gauge (Table 2.1: 1 MPa); no effect on the averaged motion">
+      description="Pressure Prp of the supply accumulator Rp at the start, gauge (Table 2.1: 1 MPa); it sets the initial fluid volume of Rp. No effect on the averaged motion, only on the shaft power">
     <Real declaredType="Pressure" start="1000000.0"/>
   </ScalarVariable>
   <!-- 29 -->
@@ -353,7 +357,7 @@
   </ScalarVariable>
   <!-- 53 -->
   <ScalarVariable name="storage.active" valueReference="1" causality="input" variability="discrete"
-      description="Energy storage mode (true: storage, ST = +1). Reserved: the storage mode is not implemented yet, and setting true is an error">
+      description="Energy storage mode (chapter 4): true = storage (ST = +1): the active distributor holds the cylinder and the pump moves fluid from Ratm into the accumulator Rp; false = normal (ST = -1): the pump draws from Rp and feeds the cylinder">
     <Boolean start="false"/>
   </ScalarVariable>
   <!-- 54 -->
@@ -386,11 +390,116 @@
       description="Pressure rate of cylinder chamber B (2.26), the derivative of the state cylinder.p_b (Model Exchange)">
     <Real declaredType="PressureRate" derivative="12"/>
   </ScalarVariable>
+  <!-- 60 -->
+  <ScalarVariable name="load.position" valueReference="3" causality="input" variability="continuous"
+      description="Rod position imposed by a host in kinematic load mode (load.mode = 1); read at the start of every communication step (Co-Simulation)">
+    <Real declaredType="Position" start="0.0"/>
+  </ScalarVariable>
+  <!-- 61 -->
+  <ScalarVariable name="load.velocity" valueReference="4" causality="input" variability="continuous"
+      description="Rod velocity imposed by a host in kinematic load mode (load.mode = 1); the rod moves at it during the communication step">
+    <Real declaredType="Velocity" start="0.0"/>
+  </ScalarVariable>
+  <!-- 62 -->
+  <ScalarVariable name="accumulator.pressure" valueReference="21" causality="output" variability="continuous" initial="calculated"
+      description="Gauge pressure of the accumulator Rp, (p + p_atm)*(V0 - Vf)^n = (p0 + p_atm)*V0^n (reconstructed polytropic law)">
+    <Real declaredType="Pressure"/>
+  </ScalarVariable>
+  <!-- 63 -->
+  <ScalarVariable name="accumulator.volume" valueReference="22" causality="output" variability="continuous" initial="calculated"
+      description="Fluid volume Vf in the accumulator Rp. Once Rp is empty the pump draws from Ratm through a makeup check valve (reconstructed)">
+    <Real declaredType="Volume"/>
+  </ScalarVariable>
+  <!-- 64 -->
+  <ScalarVariable name="reservoir.volume" valueReference="23" causality="output" variability="continuous" initial="calculated"
+      description="Fluid volume in the atmospheric reservoir Ratm">
+    <Real declaredType="Volume"/>
+  </ScalarVariable>
+  <!-- 65 -->
+  <ScalarVariable name="power.shaft" valueReference="24" causality="output" variability="continuous" initial="calculated"
+      description="Power into the pump shaft, |Q|*(p_delivery - p_intake) of the ideal pump: normal mode p_fed - p_Rp, storage mode p_Rp - 0; p_intake = 0 once Rp is empty and the makeup valve feeds the pump (negative when Rp drives the load)">
+    <Real declaredType="Power"/>
+  </ScalarVariable>
+  <!-- 66 -->
+  <ScalarVariable name="power.hydraulic" valueReference="25" causality="output" variability="continuous" initial="calculated"
+      description="Hydraulic power into the cylinder through its ports, pA*QA + pB*QB">
+    <Real declaredType="Power" derivative="68"/>
+  </ScalarVariable>
+  <!-- 67 -->
+  <ScalarVariable name="energy.shaft" valueReference="26" causality="output" variability="continuous" initial="calculated"
+      description="Energy into the pump shaft since the start: energy.delivered plus what the pump stored in or took from the gas of Rp">
+    <Real declaredType="Energy"/>
+  </ScalarVariable>
+  <!-- 68 -->
+  <ScalarVariable name="energy.hydraulic" valueReference="27" causality="output" variability="continuous" initial="calculated"
+      description="Hydraulic energy into the cylinder since the start (the integral of power.hydraulic)">
+    <Real declaredType="Energy"/>
+  </ScalarVariable>
+  <!-- 69 -->
+  <ScalarVariable name="energy.dissipated" valueReference="28" causality="output" variability="continuous" initial="calculated"
+      description="Energy dissipated since the start in the vent orifice (2.41), the inter-chamber leakage, the load friction and the damping of the wall and the end stops (in kinematic mode: only the hydraulic losses)">
+    <Real declaredType="Energy"/>
+  </ScalarVariable>
+  <!-- 70 -->
+  <ScalarVariable name="energy.delivered" valueReference="40" causality="local" variability="continuous" initial="calculated"
+      description="Energy the pump delivered into the cylinder line since the start, the integral of |Q|*p_fed (a state of Model Exchange)">
+    <Real declaredType="Energy"/>
+  </ScalarVariable>
+  <!-- 71 -->
+  <ScalarVariable name="der(accumulator.volume)" valueReference="41" causality="local" variability="continuous" initial="calculated"
+      description="Fluid volume rate of Rp (Model Exchange)">
+    <Real declaredType="VolumeFlowRate" derivative="63"/>
+  </ScalarVariable>
+  <!-- 72 -->
+  <ScalarVariable name="der(reservoir.volume)" valueReference="42" causality="local" variability="continuous" initial="calculated"
+      description="Fluid volume rate of Ratm (Model Exchange)">
+    <Real declaredType="VolumeFlowRate" derivative="64"/>
+  </ScalarVariable>
+  <!-- 73 -->
+  <ScalarVariable name="der(energy.delivered)" valueReference="43" causality="local" variability="continuous" initial="calculated"
+      description="Power the pump delivers into the cylinder line, |Q|*p_fed (Model Exchange)">
+    <Real declaredType="Power" derivative="70"/>
+  </ScalarVariable>
+  <!-- 74 -->
+  <ScalarVariable name="der(energy.dissipated)" valueReference="44" causality="local" variability="continuous" initial="calculated"
+      description="Power dissipated in the vent, the leakage and the load friction (Model Exchange)">
+    <Real declaredType="Power" derivative="69"/>
+  </ScalarVariable>
+  <!-- 75 -->
+  <ScalarVariable name="accumulator.precharge_pressure" valueReference="170" causality="parameter" variability="fixed" initial="exact"
+      description="Precharge pressure p0 of the accumulator Rp, gauge, at zero fluid volume (reconstructed: the thesis&#x27; Tables 4.2 and 4.4 are lost)">
+    <Real declaredType="Pressure" start="500000.0" min="0"/>
+  </ScalarVariable>
+  <!-- 76 -->
+  <ScalarVariable name="accumulator.gas_volume" valueReference="171" causality="parameter" variability="fixed" initial="exact"
+      description="Gas volume V0 of the accumulator Rp at the precharge pressure (reconstructed)">
+    <Real declaredType="Volume" start="0.0001" min="0"/>
+  </ScalarVariable>
+  <!-- 77 -->
+  <ScalarVariable name="accumulator.polytropic_exponent" valueReference="172" causality="parameter" variability="fixed" initial="exact"
+      description="Polytropic exponent n of the gas of Rp (1: isothermal, 1.4: adiabatic nitrogen)">
+    <Real start="1.4" min="1" max="2"/>
+  </ScalarVariable>
+  <!-- 78 -->
+  <ScalarVariable name="reservoir.initial_volume" valueReference="173" causality="parameter" variability="fixed" initial="exact"
+      description="Fluid volume in the atmospheric reservoir Ratm at the start (reconstructed)">
+    <Real declaredType="Volume" start="0.0005" min="0"/>
+  </ScalarVariable>
+  <!-- 79 -->
+  <ScalarVariable name="fluid.atmospheric_pressure" valueReference="174" causality="parameter" variability="fixed" initial="exact"
+      description="Absolute atmospheric pressure, for the gas law of Rp (all other pressures are gauge)">
+    <Real declaredType="Pressure" start="101325.0" min="0"/>
+  </ScalarVariable>
+  <!-- 80 -->
+  <ScalarVariable name="load.mode" valueReference="3" causality="parameter" variability="fixed" initial="exact"
+      description="Who owns the rod&#x27;s motion: 0 = mass (the FMU integrates load.mass under rod.force, load.force, friction and contacts), 1 = kinematic (a host imposes load.position and load.velocity at every communication step and reads rod.force; Co-Simulation only)">
+    <Integer start="0" min="0" max="1"/>
+  </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
     <!-- Dependencies name the knowns an unknown depends on directly: inputs and, for Model
-         Exchange, the continuous states. No output depends on an input directly. -->
+         Exchange, the continuous states. No output depends on a continuous input directly. -->
     <Outputs>
       <Unknown index="3" dependencies="3"/> <!-- rod.position -->
       <Unknown index="4" dependencies="4"/> <!-- rod.velocity -->
@@ -402,22 +511,36 @@
       <Unknown index="10" dependencies="6"/> <!-- pump.flow -->
       <Unknown index="11" dependencies="11"/> <!-- cylinder.p_a -->
       <Unknown index="12" dependencies="12"/> <!-- cylinder.p_b -->
-      <Unknown index="13" dependencies="6"/> <!-- distributor.position -->
+      <Unknown index="13" dependencies="6 53"/> <!-- distributor.position -->
+      <Unknown index="62" dependencies="63"/> <!-- accumulator.pressure -->
+      <Unknown index="63" dependencies="63"/> <!-- accumulator.volume -->
+      <Unknown index="64" dependencies="64"/> <!-- reservoir.volume -->
+      <Unknown index="65" dependencies="6 11 12 53 63"/> <!-- power.shaft -->
+      <Unknown index="66" dependencies="6 11 12 53"/> <!-- power.hydraulic -->
+      <Unknown index="67" dependencies="63 70"/> <!-- energy.shaft -->
+      <Unknown index="68" dependencies="68"/> <!-- energy.hydraulic -->
+      <Unknown index="69" dependencies="69"/> <!-- energy.dissipated -->
     </Outputs>
-    <!-- The continuous states, in this order: E, dE/dt, carriage pA, pB, Y, dY/dt, cylinder pA, pB. -->
+    <!-- The continuous states, in this order: E, dE/dt, carriage pA, pB, Y, dY/dt, cylinder pA, pB,
+         then the fluid volumes of Rp and Ratm and the energies delivered, hydraulic, dissipated. -->
     <Derivatives>
-      <Unknown index="7" dependencies="7"/> <!-- der(carriage.eccentricity) = carriage.velocity -->
+      <Unknown index="7" dependencies="7"/> <!-- carriage.velocity -->
       <Unknown index="54" dependencies="6 7 8 9"/> <!-- der(carriage.velocity) -->
       <Unknown index="55" dependencies="1 6 7 8"/> <!-- der(carriage.p_a) -->
       <Unknown index="56" dependencies="1 6 7 9"/> <!-- der(carriage.p_b) -->
-      <Unknown index="4" dependencies="4"/> <!-- der(rod.position) = rod.velocity -->
+      <Unknown index="4" dependencies="4"/> <!-- rod.velocity -->
       <Unknown index="57" dependencies="2 3 4 11 12"/> <!-- der(rod.velocity) -->
-      <Unknown index="58" dependencies="3 4 6 11 12"/> <!-- der(cylinder.p_a) -->
-      <Unknown index="59" dependencies="3 4 6 11 12"/> <!-- der(cylinder.p_b) -->
+      <Unknown index="58" dependencies="3 4 6 11 12 53"/> <!-- der(cylinder.p_a) -->
+      <Unknown index="59" dependencies="3 4 6 11 12 53"/> <!-- der(cylinder.p_b) -->
+      <Unknown index="71" dependencies="6 53"/> <!-- der(accumulator.volume) -->
+      <Unknown index="72" dependencies="6 11 12 53"/> <!-- der(reservoir.volume) -->
+      <Unknown index="73" dependencies="6 11 12 53"/> <!-- der(energy.delivered) -->
+      <Unknown index="66" dependencies="6 11 12 53"/> <!-- power.hydraulic -->
+      <Unknown index="74" dependencies="4 6 11 12 53"/> <!-- der(energy.dissipated) -->
     </Derivatives>
     <InitialUnknowns>
-      <Unknown index="3" dependencies="36"/> <!-- rod.position -->
-      <Unknown index="4" dependencies=""/> <!-- rod.velocity -->
+      <Unknown index="3" dependencies="36 60 80"/> <!-- rod.position -->
+      <Unknown index="4" dependencies="61 80"/> <!-- rod.velocity -->
       <Unknown index="5" dependencies=""/> <!-- rod.force -->
       <Unknown index="6" dependencies=""/> <!-- carriage.eccentricity -->
       <Unknown index="7" dependencies=""/> <!-- carriage.velocity -->
@@ -433,6 +556,19 @@
       <Unknown index="57"/> <!-- der(rod.velocity): depends on the parameters and inputs -->
       <Unknown index="58"/> <!-- der(cylinder.p_a): depends on the parameters and inputs -->
       <Unknown index="59"/> <!-- der(cylinder.p_b): depends on the parameters and inputs -->
+      <Unknown index="62" dependencies="28"/> <!-- accumulator.pressure -->
+      <Unknown index="63" dependencies="28 75 76 77 79"/> <!-- accumulator.volume -->
+      <Unknown index="64" dependencies="78"/> <!-- reservoir.volume -->
+      <Unknown index="65" dependencies=""/> <!-- power.shaft -->
+      <Unknown index="66" dependencies=""/> <!-- power.hydraulic -->
+      <Unknown index="67" dependencies=""/> <!-- energy.shaft -->
+      <Unknown index="68" dependencies=""/> <!-- energy.hydraulic -->
+      <Unknown index="69" dependencies=""/> <!-- energy.dissipated -->
+      <Unknown index="70" dependencies=""/> <!-- energy.delivered -->
+      <Unknown index="71"/> <!-- der(accumulator.volume): depends on the parameters and inputs -->
+      <Unknown index="72"/> <!-- der(reservoir.volume): depends on the parameters and inputs -->
+      <Unknown index="73"/> <!-- der(energy.delivered): depends on the parameters and inputs -->
+      <Unknown index="74"/> <!-- der(energy.dissipated): depends on the parameters and inputs -->
     </InitialUnknowns>
   </ModelStructure>
 

@@ -101,10 +101,12 @@ fn model_description_is_the_ieha_co_simulation_fmu() {
             v.name
         );
     }
-    let declared = include_str!("../modelDescription/modelDescription.xml").matches("<ScalarVariable ").count();
-    assert_eq!(md.num_variables(), declared);
-    assert_eq!(outputs(md).len(), 11);
-    assert_eq!(md.model_structure.outputs.unknowns.len(), 11);
+    let xml = include_str!("../modelDescription/modelDescription.xml");
+    assert_eq!(md.num_variables(), xml.matches("<ScalarVariable ").count());
+    let declared_outputs = xml.matches("causality=\"output\"").count();
+    assert!(declared_outputs >= 20, "{declared_outputs} outputs");
+    assert_eq!(outputs(md).len(), declared_outputs);
+    assert_eq!(md.model_structure.outputs.unknowns.len(), declared_outputs);
 }
 
 /// Thesis Fig. 2.9: a spool step X = -0.95*Emax at t = 0 with the free 10 kg load of

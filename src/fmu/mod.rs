@@ -5,7 +5,8 @@
 pub mod variables;
 
 use crate::fmi2::{self, Start, StepFailure};
-use crate::model::ieha::state;
+use crate::model::ieha::{quadrature, state};
+use crate::model::load::LoadMode;
 use crate::model::{Ieha, Parameters};
 use crate::solver::Method;
 use serde::{Deserialize, Serialize};
@@ -22,27 +23,24 @@ impl IehaFmu {
     }
 }
 
-const STORAGE_NOT_AVAILABLE: &str = "storage.active = true: the energy storage mode (thesis chapter 4) is not \
-     implemented in this version; only the normal mode (false) is available";
-
 impl fmi2::Model for IehaFmu {
     const GUID: &'static str = variables::GUID;
     const MODEL_IDENTIFIER: &'static str = variables::MODEL_IDENTIFIER;
     const VARIABLES: &'static [fmi2::Variable] = variables::VARIABLES;
     const LOG_CATEGORIES: &'static [&'static str] = variables::LOG_CATEGORIES;
-    const STATE_VERSION: u32 = 2;
+    const STATE_VERSION: u32 = 3;
     const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
     const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
     const EVENT_INDICATORS: usize = variables::EVENT_INDICATORS;
 
-    /// The state vector of the model is the ME state vector: the XML lists the states in
-    /// the model's order (a test checks it).
+    /// The model's states then its quadratures are the ME state vector: the XML lists them
+    /// in this order (a test checks it).
     fn get_continuous_states(&self, x: &mut [f64]) {
-        x.copy_from_slice(self.model.state());
+        self.model.continuous_states(x);
     }
 
     fn set_continuous_states(&mut self, x: &[f64]) {
-        self.model.set_state(x);
+        self.model.set_continuous_states(x);
     }
 
     fn get_derivatives(&self, time: f64, dx: &mut [f64]) {
@@ -81,13 +79,34 @@ impl fmi2::Model for IehaFmu {
         };
         let (p, inputs, out) = (&self.model.params, &self.model.inputs, self.model.outputs());
         let derivative = |i: usize| {
-            let mut dx = [0.0; state::COUNT];
+            let mut dx = [0.0; Ieha::CONTINUOUS_STATES];
             self.model.derivatives(self.model.time(), &mut dx);
             dx[i]
         };
+        let quadrature = |i: usize| self.model.quadratures()[i];
         match v {
             R::SpoolPosition => inputs.spool_position,
             R::LoadForce => inputs.load_force,
+            R::LoadPosition => inputs.load_position,
+            R::LoadVelocity => inputs.load_velocity,
+            R::AccumulatorPressure => out.accumulator_pressure,
+            R::AccumulatorVolume => out.accumulator_volume,
+            R::ReservoirVolume => out.reservoir_volume,
+            R::PowerShaft => out.shaft_power,
+            R::PowerHydraulic => out.hydraulic_power,
+            R::EnergyShaft => out.shaft_energy,
+            R::EnergyHydraulic => out.hydraulic_energy,
+            R::EnergyDissipated => out.dissipated_energy,
+            R::EnergyDelivered => quadrature(quadrature::DELIVERED_ENERGY),
+            R::DerAccumulatorVolume => derivative(state::COUNT + quadrature::ACCUMULATOR_VOLUME),
+            R::DerReservoirVolume => derivative(state::COUNT + quadrature::RESERVOIR_VOLUME),
+            R::DerEnergyDelivered => derivative(state::COUNT + quadrature::DELIVERED_ENERGY),
+            R::DerEnergyDissipated => derivative(state::COUNT + quadrature::DISSIPATED_ENERGY),
+            R::AccumulatorPrechargePressure => p.accumulator.precharge_pressure,
+            R::AccumulatorGasVolume => p.accumulator.gas_volume,
+            R::AccumulatorPolytropicExponent => p.accumulator.polytropic_exponent,
+            R::ReservoirInitialVolume => p.reservoir_initial_volume,
+            R::FluidAtmosphericPressure => p.fluid.atmospheric_pressure,
             R::RodPosition => out.rod_position,
             R::RodVelocity => out.rod_velocity,
             R::RodForce => out.rod_force,
@@ -113,7 +132,7 @@ impl fmi2::Model for IehaFmu {
             R::CarriageStopDamping => p.carriage.stop.damping,
             R::PumpSpeed => p.pump.speed,
             R::PumpPistonArea => p.pump.piston_area,
-            R::PumpSupplyPressure => p.pump.supply_pressure,
+            R::PumpSupplyPressure => p.accumulator.initial_pressure,
             R::CylinderAreaA => p.cylinder.area_a,
             R::CylinderAreaB => p.cylinder.area_b,
             R::CylinderStroke => p.cylinder.stroke,
@@ -153,6 +172,8 @@ impl fmi2::Model for IehaFmu {
         let field = match v {
             R::SpoolPosition => &mut inputs.spool_position,
             R::LoadForce => &mut inputs.load_force,
+            R::LoadPosition => &mut inputs.load_position,
+            R::LoadVelocity => &mut inputs.load_velocity,
             // Outputs and derivatives: the layer refuses to set them.
             R::RodPosition
             | R::RodVelocity
@@ -170,7 +191,20 @@ impl fmi2::Model for IehaFmu {
             | R::DerCarriagePB
             | R::DerRodVelocity
             | R::DerCylinderPA
-            | R::DerCylinderPB => return,
+            | R::DerCylinderPB
+            | R::AccumulatorPressure
+            | R::AccumulatorVolume
+            | R::ReservoirVolume
+            | R::PowerShaft
+            | R::PowerHydraulic
+            | R::EnergyShaft
+            | R::EnergyHydraulic
+            | R::EnergyDissipated
+            | R::EnergyDelivered
+            | R::DerAccumulatorVolume
+            | R::DerReservoirVolume
+            | R::DerEnergyDelivered
+            | R::DerEnergyDissipated => return,
             R::ValveSupplyPressure => &mut p.valve.supply_pressure,
             R::ValveRadius => &mut p.valve.radius,
             R::ValveDischargeCoefficient => &mut p.valve.discharge_coefficient,
@@ -185,7 +219,12 @@ impl fmi2::Model for IehaFmu {
             R::CarriageStopDamping => &mut p.carriage.stop.damping,
             R::PumpSpeed => &mut p.pump.speed,
             R::PumpPistonArea => &mut p.pump.piston_area,
-            R::PumpSupplyPressure => &mut p.pump.supply_pressure,
+            R::PumpSupplyPressure => &mut p.accumulator.initial_pressure,
+            R::AccumulatorPrechargePressure => &mut p.accumulator.precharge_pressure,
+            R::AccumulatorGasVolume => &mut p.accumulator.gas_volume,
+            R::AccumulatorPolytropicExponent => &mut p.accumulator.polytropic_exponent,
+            R::ReservoirInitialVolume => &mut p.reservoir_initial_volume,
+            R::FluidAtmosphericPressure => &mut p.fluid.atmospheric_pressure,
             R::CylinderAreaA => &mut p.cylinder.area_a,
             R::CylinderAreaB => &mut p.cylinder.area_b,
             R::CylinderStroke => &mut p.cylinder.stroke,
@@ -217,6 +256,7 @@ impl fmi2::Model for IehaFmu {
         match I::from_value_reference(vr) {
             Some(I::PumpPistons) => p.pump.pistons as i32,
             Some(I::SolverMethod) => p.solver.method.index(),
+            Some(I::LoadMode) => p.load.mode.index(),
             None => 0,
         }
     }
@@ -227,6 +267,9 @@ impl fmi2::Model for IehaFmu {
             Some(I::SolverMethod) if Method::from_index(n).is_none() => {
                 Err(format!("solver.method = {n} is not an option (0: SDIRK2, 1: RK4)"))
             }
+            Some(I::LoadMode) if LoadMode::from_index(n).is_none() => {
+                Err(format!("load.mode = {n} is not an option (0: mass, 1: kinematic)"))
+            }
             _ => Ok(()),
         }
     }
@@ -236,25 +279,24 @@ impl fmi2::Model for IehaFmu {
         match I::from_value_reference(vr) {
             Some(I::PumpPistons) => p.pump.pistons = n.max(1) as u32,
             Some(I::SolverMethod) => p.solver.method = Method::from_index(n).unwrap_or(p.solver.method),
+            Some(I::LoadMode) => p.load.mode = LoadMode::from_index(n).unwrap_or(p.load.mode),
             None => {}
         }
     }
 
     fn get_boolean(&self, vr: u32) -> bool {
         match B::from_value_reference(vr) {
-            // Only the normal mode exists; true is refused when set.
-            Some(B::StorageActive) | None => false,
+            Some(B::StorageActive) => self.model.inputs.storage_active,
+            None => false,
         }
     }
 
-    fn check_boolean(&self, vr: u32, b: bool) -> Result<(), String> {
+    fn set_boolean(&mut self, vr: u32, b: bool) {
         match B::from_value_reference(vr) {
-            Some(B::StorageActive) if b => Err(STORAGE_NOT_AVAILABLE.into()),
-            _ => Ok(()),
+            Some(B::StorageActive) => self.model.inputs.storage_active = b,
+            None => {}
         }
     }
-
-    fn set_boolean(&mut self, _vr: u32, _b: bool) {}
 
     fn get_string(&self, vr: u32) -> &str {
         match S::from_value_reference(vr) {
@@ -339,9 +381,19 @@ mod tests {
             (state::P_A, R::CylinderPA),
             (state::P_B, R::CylinderPB),
         ];
-        assert_eq!(variables::CONTINUOUS_STATES, state::COUNT);
+        assert_eq!(variables::CONTINUOUS_STATES, Ieha::CONTINUOUS_STATES);
         for (index, variable) in expected {
             assert_eq!(variables::STATE_VALUE_REFERENCES[index], variable.value_reference());
+        }
+        let quadratures = [
+            (quadrature::ACCUMULATOR_VOLUME, R::AccumulatorVolume),
+            (quadrature::RESERVOIR_VOLUME, R::ReservoirVolume),
+            (quadrature::DELIVERED_ENERGY, R::EnergyDelivered),
+            (quadrature::HYDRAULIC_ENERGY, R::EnergyHydraulic),
+            (quadrature::DISSIPATED_ENERGY, R::EnergyDissipated),
+        ];
+        for (index, variable) in quadratures {
+            assert_eq!(variables::STATE_VALUE_REFERENCES[state::COUNT + index], variable.value_reference());
         }
         assert_eq!(variables::EVENT_INDICATORS, 1);
     }
@@ -351,7 +403,7 @@ mod tests {
         let mut fmu = IehaFmu::new();
         fmu.model.inputs.spool_position = -4e-4;
         fmu.model.advance(1e-3).unwrap();
-        let mut dx = [0.0; state::COUNT];
+        let mut dx = [0.0; Ieha::CONTINUOUS_STATES];
         fmu.get_derivatives(fmu.model.time(), &mut dx);
         assert_eq!(fmu.get_real(R::DerCarriagePA.value_reference()), dx[state::P_CARRIAGE_A]);
         assert_eq!(fmu.get_real(R::DerRodVelocity.value_reference()), dx[state::Y_DOT]);
@@ -366,10 +418,10 @@ mod tests {
     }
 
     #[test]
-    fn storage_mode_is_refused_until_it_exists() {
-        let fmu = IehaFmu::new();
+    fn the_storage_input_switches_the_model() {
+        let mut fmu = IehaFmu::new();
         let vr = B::StorageActive.value_reference();
-        assert!(fmu.check_boolean(vr, true).unwrap_err().contains("not implemented"));
-        assert!(fmu.check_boolean(vr, false).is_ok());
+        fmu.set_boolean(vr, true);
+        assert!(fmu.model.inputs.storage_active && fmu.get_boolean(vr));
     }
 }

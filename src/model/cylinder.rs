@@ -3,8 +3,9 @@
 //! The rod position Y is measured from mid-stroke, Y in [-stroke/2, stroke/2]. Chamber A
 //! (area ScylA, the smaller) pushes towards +Y, chamber B (ScylB) towards -Y:
 //!   m*Y'' = pA*ScylA - pB*ScylB - Fext - Ffr + F_wall + F_stop             (2.25)
-//!   dpA/dt = beta/VA * (QA - ScylA*Y' - Qleak),  VA = VdA + ScylA*(stroke/2 + Y)   (2.26)
-//!   dpB/dt = beta/VB * (QB + ScylB*Y' + Qleak),  VB = VdB + ScylB*(stroke/2 - Y)
+//!   dpA/dt = beta/VA * (QA - Qleak - (1 + pA/beta)*ScylA*Y'),  VA = VdA + ScylA*(stroke/2 + Y)  (2.26)
+//!   dpB/dt = beta/VB * (QB + Qleak + (1 + pB/beta)*ScylB*Y'),  VB = VdB + ScylB*(stroke/2 - Y)
+//!   (the mass-conserving form of (2.26), see `Fluid::pressure_rate_conserving`)
 //!   Qleak = k_leak*(pA - pB)   (inter-chamber leakage Qf12 of Fig. 2.7, linear law)
 //! The chamber the distributor does not feed vents to Ratm through the orifice (2.41):
 //!   Q = C*pi*r_cyl^2*sqrt(2*(p - p_atm)/rho)
@@ -124,8 +125,8 @@ impl Cylinder {
             + self.stop.force(y, y_dot, -half, half);
         CylinderRates {
             acceleration: force / load.mass,
-            p_a_rate: fluid.pressure_rate(v_a, q_a - q_leak, self.area_a * y_dot),
-            p_b_rate: fluid.pressure_rate(v_b, q_b + q_leak, -self.area_b * y_dot),
+            p_a_rate: fluid.pressure_rate_conserving(v_a, q_a - q_leak, self.area_a * y_dot, p_a),
+            p_b_rate: fluid.pressure_rate_conserving(v_b, q_b + q_leak, -self.area_b * y_dot, p_b),
         }
     }
 }
@@ -148,14 +149,17 @@ mod tests {
 
     #[test]
     fn feeding_a_at_the_rod_speed_q_over_sa_keeps_pressure_constant() {
-        // Steady motion: Q = ScylA*Y' leaves nothing to compress (2.26).
+        // Steady motion: a fluid volume Q enters as much as the chamber grows, measured at
+        // atmospheric density: Q = (1 + p/beta)*ScylA*Y' leaves nothing to compress (2.26).
         let (f, mut l, mut c) = parts();
         c.leakage_coefficient = 0.0;
         l.mass = 10.0;
-        let q = 18.7e-6;
-        let v = q / c.area_a;
-        let r = c.rates(&f, &l, 0.1, v, 1e5, 0.5e5, q, -c.area_b * v, 0.0);
-        assert!(r.p_a_rate.abs() < 1e-6 && r.p_b_rate.abs() < 1e-6);
+        let (pa, pb) = (1e5, 0.5e5);
+        let v = 18.7e-6 / c.area_a;
+        let qa = (1.0 + pa / f.bulk_modulus) * c.area_a * v;
+        let qb = -(1.0 + pb / f.bulk_modulus) * c.area_b * v;
+        let r = c.rates(&f, &l, 0.1, v, pa, pb, qa, qb, 0.0);
+        assert!(r.p_a_rate.abs() < 1e-6 && r.p_b_rate.abs() < 1e-6, "{r:?}");
     }
 
     #[test]

@@ -16,12 +16,14 @@ pub struct Fluid {
     /// [`Fluid::orifice_flow`]). Not in the thesis; 1e3 Pa changes the flow by less than
     /// 0.02 % above 0.1 bar and keeps the conductance finite at zero drop.
     pub transition_pressure: f64,
+    /// Absolute pressure of the atmosphere [Pa], for the gas law of the accumulator.
+    pub atmospheric_pressure: f64,
 }
 
 impl Fluid {
     /// Table 2.1 values; the transition pressure is ours.
     pub fn table_2_1() -> Self {
-        Self { bulk_modulus: 800e6, density: 850.0, transition_pressure: 1e3 }
+        Self { bulk_modulus: 800e6, density: 850.0, transition_pressure: 1e3, atmospheric_pressure: 101_325.0 }
     }
 
     /// Flow [m3/s] through a sharp-edged orifice of area `area` [m2] and discharge
@@ -37,6 +39,16 @@ impl Fluid {
         let pt = self.transition_pressure;
         // Same operation order as `orifice_flow_partials`, so both give the same bits.
         cd * (2.0 / self.density).sqrt() * dp / (dp * dp + pt * pt).sqrt().sqrt() * area
+    }
+
+    /// The same for a chamber whose fluid volume must be conserved exactly (the power
+    /// circuit, where volumes are checked against each other): the chamber holds
+    /// V*(1 + p/beta) of fluid at atmospheric density, whose rate is the net inflow, so
+    /// dp/dt = beta/V * (Q - (1 + p/beta)*dV/dt). It differs from (2.26) by p/beta, under
+    /// 0.2 % at 10 bar (reconstructed).
+    #[inline]
+    pub fn pressure_rate_conserving(&self, volume: f64, net_inflow: f64, volume_rate: f64, p: f64) -> f64 {
+        self.bulk_modulus / volume * (net_inflow - (1.0 + p / self.bulk_modulus) * volume_rate)
     }
 
     /// The orifice flow with its partial derivatives (for the analytic Jacobian):

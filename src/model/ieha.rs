@@ -1,192 +1,12 @@
-//! The averaged IEHA (the thesis' Simulink model, section 2.4): servo micro-valve and
-//! carriage, averaged micro-pump, ideal passive distributor, asymmetric cylinder and load,
-//! assembled into one system of 8 ordinary differential equations.
+//! The IEHA model with its state, stepping on a fixed internal grid: the equations are in
+//! [`super::dynamics`], this file holds the state, the stepping, the checks and the outputs.
 
-use super::distributor::Connection;
+use super::dynamics::{Dynamics, Inputs};
+pub use super::dynamics::{quadrature, state};
+use super::load::LoadMode;
 use super::params::{Parameters, SolverSettings};
 use crate::solver::{Checkpoint, Integrator, OdeSystem, StepError, StepGrid};
-use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
-
-/// Indices of the state vector.
-pub mod state {
-    /// Eccentricity E [m].
-    pub const E: usize = 0;
-    /// Eccentricity rate E' [m/s].
-    pub const E_DOT: usize = 1;
-    /// Carriage chamber pressures [Pa].
-    pub const P_CARRIAGE_A: usize = 2;
-    pub const P_CARRIAGE_B: usize = 3;
-    /// Rod position Y [m] from mid-stroke and velocity Y' [m/s].
-    pub const Y: usize = 4;
-    pub const Y_DOT: usize = 5;
-    /// Cylinder chamber pressures [Pa].
-    pub const P_A: usize = 6;
-    pub const P_B: usize = 7;
-    pub const COUNT: usize = 8;
-}
-
-/// Inputs from the environment.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Inputs {
-    /// Spool position X [m]; the spool's own stops limit it to +/-Emax (2.6.1).
-    pub spool_position: f64,
-    /// External force Fext on the rod [N], opposing +Y (2.25).
-    pub load_force: f64,
-}
-
-/// The model's equations for given parameters and inputs (held constant over a step).
-pub struct Dynamics<'a> {
-    pub params: &'a Parameters,
-    pub inputs: &'a Inputs,
-}
-
-impl Dynamics<'_> {
-    /// Spool position after its stops.
-    #[inline]
-    fn spool(&self) -> f64 {
-        let e_max = self.params.carriage.e_max;
-        self.inputs.spool_position.clamp(-e_max, e_max)
-    }
-}
-
-impl OdeSystem for Dynamics<'_> {
-    fn dimension(&self) -> usize {
-        state::COUNT
-    }
-
-    /// Typical magnitudes of the states: they weigh Newton's corrections and, times
-    /// `solver.tolerance`, set the error the integrator accepts per step.
-    fn scales(&self, _x: &[f64], scale: &mut [f64]) {
-        use state::*;
-        let p = self.params;
-        let pressure = p.valve.supply_pressure.max(1e5);
-        scale[E] = p.carriage.e_max;
-        scale[E_DOT] = p.carriage.e_max * 1e3; // Emax per millisecond
-        scale[P_CARRIAGE_A] = pressure;
-        scale[P_CARRIAGE_B] = pressure;
-        // The rod's own motion sets its scales, not the stroke: 1 mm and 1 cm/s, and 1 bar
-        // for the cylinder pressures (a free load runs at a few bar, which the force needs
-        // to a fraction of a newton).
-        scale[Y] = 1e-3;
-        scale[Y_DOT] = 1e-2;
-        scale[P_A] = 1e5;
-        scale[P_B] = 1e5;
-    }
-
-    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        use state::*;
-        let p = self.params;
-        let (e, e_dot) = (x[E], x[E_DOT]);
-
-        // Servo valve with mechanical feedback u = X - E, carriage (2.10)-(2.14).
-        let valve = p.valve.flows(&p.fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
-        let carriage = p.carriage.rates(
-            &p.fluid,
-            e,
-            e_dot,
-            x[P_CARRIAGE_A],
-            x[P_CARRIAGE_B],
-            valve.into_a,
-            valve.into_b,
-            p.pump.carriage_force(),
-        );
-
-        // Averaged pump (2.9) through the ideal distributor into the cylinder (2.25)-(2.26).
-        let connection = Connection::from_eccentricity(e);
-        let pump_flow = p.pump.flow(e).abs();
-        let (q_a, q_b) = p.cylinder.port_flows(&p.fluid, connection, pump_flow, x[P_A], x[P_B]);
-        let cylinder =
-            p.cylinder.rates(&p.fluid, &p.load, x[Y], x[Y_DOT], x[P_A], x[P_B], q_a, q_b, self.inputs.load_force);
-
-        dx[E] = e_dot;
-        dx[E_DOT] = carriage.acceleration;
-        dx[P_CARRIAGE_A] = carriage.p_a_rate;
-        dx[P_CARRIAGE_B] = carriage.p_b_rate;
-        dx[Y] = x[Y_DOT];
-        dx[Y_DOT] = cylinder.acceleration;
-        dx[P_A] = cylinder.p_a_rate;
-        dx[P_B] = cylinder.p_b_rate;
-    }
-
-    /// The analytic Jacobian of `derivatives`, entry by entry from the same equations (a
-    /// test compares it with central differences). Kinks (valve edges, stops, the
-    /// distributor switch) take the one-sided derivative of the side the state is on.
-    fn jacobian(&self, _t: f64, x: &[f64], j: &mut DMatrix<f64>) -> bool {
-        use state::*;
-        let p = self.params;
-        let (fluid, c, cyl, load) = (&p.fluid, &p.carriage, &p.cylinder, &p.load);
-        let beta = fluid.bulk_modulus;
-        let (e, e_dot) = (x[E], x[E_DOT]);
-        j.fill(0.0);
-
-        // Carriage (2.13)-(2.14): E' and E''.
-        let (valve, dvalve) = p.valve.flows_partials(fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
-        let (_, stop_de, stop_dv) = c.stop.force_partials(e, e_dot, -c.e_max, c.e_max);
-        j[(E, E_DOT)] = 1.0;
-        j[(E_DOT, E)] = stop_de / c.mass;
-        j[(E_DOT, E_DOT)] = (stop_dv - c.damping) / c.mass;
-        j[(E_DOT, P_CARRIAGE_A)] = c.area / c.mass;
-        j[(E_DOT, P_CARRIAGE_B)] = -c.area / c.mass;
-        // dpA/dt = beta/VA*(QA - S*E'), VA = V0 + S*E; u = X - E, so d/dE = -d/du.
-        let (va, vb) = c.chamber_volumes(e);
-        let net_a = valve.into_a - c.area * e_dot;
-        j[(P_CARRIAGE_A, E)] = -beta * c.area / (va * va) * net_a - beta / va * dvalve.a_du;
-        j[(P_CARRIAGE_A, E_DOT)] = -beta * c.area / va;
-        j[(P_CARRIAGE_A, P_CARRIAGE_A)] = beta / va * dvalve.a_dpa;
-        // dpB/dt = beta/VB*(QB + S*E'), VB = V0 - S*E.
-        let net_b = valve.into_b + c.area * e_dot;
-        j[(P_CARRIAGE_B, E)] = beta * c.area / (vb * vb) * net_b - beta / vb * dvalve.b_du;
-        j[(P_CARRIAGE_B, E_DOT)] = beta * c.area / vb;
-        j[(P_CARRIAGE_B, P_CARRIAGE_B)] = beta / vb * dvalve.b_dpb;
-
-        // Pump (2.9) and ideal distributor: d|Q|/dE into the fed chamber, the vent on the other.
-        let connection = Connection::from_eccentricity(e);
-        let pump_flow = p.pump.flow(e).abs();
-        let dflow_de = p.pump.flow(1.0) * e.signum();
-        let (mut qa, mut qb) = (0.0, 0.0);
-        let (mut dqa_de, mut dqb_de, mut dqa_dpa, mut dqb_dpb) = (0.0, 0.0, 0.0, 0.0);
-        match connection {
-            Connection::FeedA => {
-                let (vent, dvent) = cyl.vent_flow_partials(fluid, x[P_B]);
-                (qa, dqa_de, qb, dqb_dpb) = (pump_flow, dflow_de, -vent, -dvent);
-            }
-            Connection::FeedB => {
-                let (vent, dvent) = cyl.vent_flow_partials(fluid, x[P_A]);
-                (qa, dqa_dpa, qb, dqb_de) = (-vent, -dvent, pump_flow, dflow_de);
-            }
-            Connection::Closed => {}
-        }
-
-        // Rod (2.25).
-        let half = 0.5 * cyl.stroke;
-        let (_, wall_dy, wall_dv) = load.wall_force_partials(x[Y], x[Y_DOT]);
-        let (_, stop_dy, stop_dv) = cyl.stop.force_partials(x[Y], x[Y_DOT], -half, half);
-        j[(Y, Y_DOT)] = 1.0;
-        j[(Y_DOT, Y)] = (wall_dy + stop_dy) / load.mass;
-        j[(Y_DOT, Y_DOT)] = (wall_dv + stop_dv - load.friction_slope(x[Y_DOT])) / load.mass;
-        j[(Y_DOT, P_A)] = cyl.area_a / load.mass;
-        j[(Y_DOT, P_B)] = -cyl.area_b / load.mass;
-
-        // Chambers (2.26) with the leakage Qleak = k*(pA - pB).
-        let (vca, vcb) = cyl.chamber_volumes(x[Y]);
-        let k = cyl.leakage_coefficient;
-        let leak = k * (x[P_A] - x[P_B]);
-        let net_a = qa - leak - cyl.area_a * x[Y_DOT];
-        j[(P_A, E)] = beta / vca * dqa_de;
-        j[(P_A, Y)] = -beta * cyl.area_a / (vca * vca) * net_a;
-        j[(P_A, Y_DOT)] = -beta * cyl.area_a / vca;
-        j[(P_A, P_A)] = beta / vca * (dqa_dpa - k);
-        j[(P_A, P_B)] = beta / vca * k;
-        let net_b = qb + leak + cyl.area_b * x[Y_DOT];
-        j[(P_B, E)] = beta / vcb * dqb_de;
-        j[(P_B, Y)] = beta * cyl.area_b / (vcb * vcb) * net_b;
-        j[(P_B, Y_DOT)] = beta * cyl.area_b / vcb;
-        j[(P_B, P_B)] = beta / vcb * (dqb_dpb - k);
-        j[(P_B, P_A)] = beta / vcb * k;
-        true
-    }
-}
 
 /// Values the model reports, all derived from the state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -205,6 +25,19 @@ pub struct Outputs {
     pub cylinder_p_b: f64,
     /// -1: chamber A fed, 0: closed, +1: chamber B fed.
     pub distributor_position: f64,
+    /// Gauge pressure [Pa] and fluid volume [m3] of the accumulator Rp.
+    pub accumulator_pressure: f64,
+    pub accumulator_volume: f64,
+    /// Fluid volume of the atmospheric reservoir Ratm [m3].
+    pub reservoir_volume: f64,
+    /// Power into the pump's shaft [W]: |Q|*(p_delivery - p_intake) of the ideal pump.
+    pub shaft_power: f64,
+    /// Hydraulic power into the cylinder through its ports [W].
+    pub hydraulic_power: f64,
+    /// Energies since the start [J]: into the shaft, into the cylinder, dissipated.
+    pub shaft_energy: f64,
+    pub hydraulic_energy: f64,
+    pub dissipated_energy: f64,
 }
 
 /// The averaged IEHA with its state, stepping on a fixed internal grid.
@@ -213,6 +46,8 @@ pub struct Ieha {
     pub params: Parameters,
     pub inputs: Inputs,
     x: Vec<f64>,
+    /// Quadratures: fluid volumes of Rp and Ratm, energies (see [`quadrature`]).
+    q: Vec<f64>,
     grid: StepGrid,
     /// Integrator with what it carries between steps (Jacobian, subdivision depth); its
     /// workspace is rebuilt on restore.
@@ -225,6 +60,7 @@ pub struct Ieha {
 #[derive(Clone, Debug, Default)]
 struct Undo {
     x: Vec<f64>,
+    q: Vec<f64>,
     grid: Option<StepGrid>,
     integrator: Checkpoint,
 }
@@ -244,6 +80,7 @@ impl Ieha {
             params,
             inputs: Inputs::default(),
             x: vec![0.0; state::COUNT],
+            q: vec![0.0; quadrature::COUNT],
             undo: Undo::default(),
         };
         model.restart(start_time);
@@ -251,35 +88,85 @@ impl Ieha {
     }
 
     /// Puts the model at rest at `start_time`: carriage centred with both chambers at the
-    /// null equilibrium Ps/2 (symmetric underlap), rod at its initial position, cylinder
-    /// chambers at atmospheric pressure.
+    /// null equilibrium Ps/2 (symmetric underlap), rod at its initial position (the host's,
+    /// in kinematic mode), cylinder chambers at atmospheric pressure, Rp at its initial
+    /// pressure, no energy spent.
     pub fn restart(&mut self, start_time: f64) {
         use state::*;
+        let p = &self.params;
         self.x.iter_mut().for_each(|v| *v = 0.0);
-        self.x[P_CARRIAGE_A] = 0.5 * self.params.valve.supply_pressure;
-        self.x[P_CARRIAGE_B] = 0.5 * self.params.valve.supply_pressure;
-        self.x[Y] = self.params.cylinder.initial_position;
+        self.x[P_CARRIAGE_A] = 0.5 * p.valve.supply_pressure;
+        self.x[P_CARRIAGE_B] = 0.5 * p.valve.supply_pressure;
+        self.x[Y] = p.cylinder.initial_position;
+        if p.load.mode == LoadMode::Kinematic {
+            (self.x[Y], self.x[Y_DOT]) = (self.inputs.load_position, self.inputs.load_velocity);
+        }
+        self.q.iter_mut().for_each(|v| *v = 0.0);
+        self.q[quadrature::ACCUMULATOR_VOLUME] = self.initial_accumulator_volume();
+        self.q[quadrature::RESERVOIR_VOLUME] = p.reservoir_initial_volume;
         self.grid = StepGrid::new(start_time, self.params.solver.step);
         self.integrator = Integrator::new(self.params.solver.method, self.params.solver.tolerance);
     }
 
+    fn dynamics(&self) -> Dynamics<'_> {
+        Dynamics { params: &self.params, inputs: &self.inputs }
+    }
+
+    fn initial_accumulator_volume(&self) -> f64 {
+        let a = &self.params.accumulator;
+        a.fluid_volume(a.initial_pressure, self.params.fluid.atmospheric_pressure)
+    }
+
+    /// The states of the Newton iterations.
     pub fn state(&self) -> &[f64] {
         &self.x
     }
 
-    /// Replaces the state (Model Exchange: the environment integrates it).
-    pub fn set_state(&mut self, x: &[f64]) {
-        self.x.copy_from_slice(x);
+    /// The quadratures (see [`quadrature`]).
+    pub fn quadratures(&self) -> &[f64] {
+        &self.q
     }
 
-    /// The time derivatives of the state at `t`.
-    pub fn derivatives(&self, t: f64, dx: &mut [f64]) {
-        Dynamics { params: &self.params, inputs: &self.inputs }.derivatives(t, &self.x, dx);
+    /// Number of continuous states seen from outside: the states, then the quadratures
+    /// (Model Exchange integrates both).
+    pub const CONTINUOUS_STATES: usize = state::COUNT + quadrature::COUNT;
+
+    /// All continuous states: the states, then the quadratures.
+    pub fn continuous_states(&self, out: &mut [f64]) {
+        out[..state::COUNT].copy_from_slice(&self.x);
+        out[state::COUNT..].copy_from_slice(&self.q);
     }
 
-    /// Typical magnitudes of the states.
-    pub fn state_scales(&self, scale: &mut [f64]) {
-        Dynamics { params: &self.params, inputs: &self.inputs }.scales(&self.x, scale);
+    /// Replaces all continuous states (Model Exchange: the environment integrates them).
+    pub fn set_continuous_states(&mut self, all: &[f64]) {
+        self.x.copy_from_slice(&all[..state::COUNT]);
+        self.q.copy_from_slice(&all[state::COUNT..]);
+    }
+
+    /// The time derivatives of all continuous states at `t`.
+    pub fn derivatives(&self, t: f64, out: &mut [f64]) {
+        let d = self.dynamics();
+        let (dx, dq) = out.split_at_mut(state::COUNT);
+        d.derivatives(t, &self.x, dx);
+        d.quadrature_rates(t, &self.x, dq);
+        // The makeup check valve, in the form a variable-step solver can integrate.
+        use quadrature::*;
+        if self.q[ACCUMULATOR_VOLUME] <= 0.0 && dq[ACCUMULATOR_VOLUME] < 0.0 {
+            dq[RESERVOIR_VOLUME] += dq[ACCUMULATOR_VOLUME];
+            dq[ACCUMULATOR_VOLUME] = 0.0;
+        }
+    }
+
+    /// Typical magnitudes of all continuous states.
+    pub fn state_scales(&self, out: &mut [f64]) {
+        let (sx, sq) = out.split_at_mut(state::COUNT);
+        self.dynamics().scales(&self.x, sx);
+        let volume = self.params.accumulator.gas_volume;
+        sq[quadrature::ACCUMULATOR_VOLUME] = volume;
+        sq[quadrature::RESERVOIR_VOLUME] = volume;
+        for e in [quadrature::DELIVERED_ENERGY, quadrature::HYDRAULIC_ENERGY, quadrature::DISSIPATED_ENERGY] {
+            sq[e] = 1.0;
+        }
     }
 
     pub fn time(&self) -> f64 {
@@ -292,19 +179,29 @@ impl Ieha {
     }
 
     /// Integrates up to `t_end`. All or nothing: on failure the model is back where it
-    /// was, integrator memory included, so retrying gives the same result.
+    /// was, integrator memory included, so retrying gives the same result. In kinematic
+    /// mode the rod starts the step where the host put it.
     pub fn advance(&mut self, t_end: f64) -> Result<(), StepError> {
-        let Self { params, inputs, x, grid, integrator, undo } = self;
+        let Self { params, inputs, x, q, grid, integrator, undo } = self;
         if integrator.method() != params.solver.method || integrator.tolerance() != params.solver.tolerance {
             *integrator = Integrator::new(params.solver.method, params.solver.tolerance);
         }
         undo.x.clone_from(x);
+        undo.q.clone_from(q);
         undo.grid = Some(grid.clone());
         integrator.checkpoint(&mut undo.integrator);
+        if params.load.mode == LoadMode::Kinematic {
+            move_rod_keeping_fluid(params, x, inputs.load_position, inputs.load_velocity);
+        }
         let dynamics = Dynamics { params, inputs };
-        let result = grid.advance(t_end, |t, dt| integrator.step(&dynamics, t, x, dt, &|x| check_state(params, x)));
+        let result = grid.advance(t_end, |t, dt| {
+            integrator.step(&dynamics, t, x, q, dt, &|x| check_state(params, x))?;
+            replenish(q);
+            check_quadratures(params, q).map_err(|reason| StepError { time: t + dt, reason })
+        });
         if result.is_err() {
             x.clone_from(&undo.x);
+            q.clone_from(&undo.q);
             if let Some(g) = undo.grid.take() {
                 *grid = g;
             }
@@ -317,10 +214,16 @@ impl Ieha {
     /// of finite states and inputs, a usable time grid, and, for a state of a running
     /// simulation (`in_range`), the physical range every step result passes.
     pub fn check_restored(&self, in_range: bool) -> Result<(), String> {
-        if self.x.len() != state::COUNT {
-            return Err(format!("{} states, the model has {}", self.x.len(), state::COUNT));
+        if self.x.len() != state::COUNT || self.q.len() != quadrature::COUNT {
+            return Err(format!(
+                "{} states and {} quadratures, the model has {} and {}",
+                self.x.len(),
+                self.q.len(),
+                state::COUNT,
+                quadrature::COUNT
+            ));
         }
-        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
+        if let Some(i) = self.x.iter().chain(&self.q).position(|v| !v.is_finite()) {
             return Err(format!("state {i} is not finite"));
         }
         if !self.grid.is_valid() || !SolverSettings::STEP_RANGE.contains(&self.grid.step()) {
@@ -329,10 +232,15 @@ impl Ieha {
         if !self.integrator.fits(state::COUNT) {
             return Err("the solver's memory does not fit the model".into());
         }
-        if !self.inputs.spool_position.is_finite() || !self.inputs.load_force.is_finite() {
+        let i = &self.inputs;
+        if ![i.spool_position, i.load_force, i.load_position, i.load_velocity].iter().all(|v| v.is_finite()) {
             return Err("an input is not finite".into());
         }
-        if in_range { check_state(&self.params, &self.x) } else { Ok(()) }
+        if in_range {
+            check_state(&self.params, &self.x)?;
+            check_quadratures(&self.params, &self.q)?;
+        }
+        Ok(())
     }
 
     /// The initial state must lie in the range every step result is checked against.
@@ -341,9 +249,27 @@ impl Ieha {
     }
 
     pub fn outputs(&self) -> Outputs {
+        use quadrature::*;
         use state::*;
-        let (p, x) = (&self.params, &self.x);
+        let (p, x, q) = (&self.params, &self.x, &self.q);
+        let circuit = self.dynamics().circuit(x);
+        let p_atm = p.fluid.atmospheric_pressure;
+        let fluid = q[ACCUMULATOR_VOLUME].max(0.0);
+        let accumulator_pressure = p.accumulator.pressure(fluid, p_atm);
+        let gas_energy = p.accumulator.stored_energy(self.initial_accumulator_volume(), fluid, p_atm);
+        // The pump's intake: Rp, or Ratm through the makeup valve once Rp is empty.
+        let intake_pressure = if fluid <= 0.0 && circuit.accumulator_rate < 0.0 { 0.0 } else { accumulator_pressure };
         Outputs {
+            accumulator_pressure,
+            accumulator_volume: fluid,
+            reservoir_volume: q[RESERVOIR_VOLUME],
+            // |Q|*p_fed minus what Rp pushes in (normal), or |Q|*p_Rp into Rp (storage):
+            // both are p_Rp times the accumulator's volume rate added to the delivered power.
+            shaft_power: circuit.delivered_power + intake_pressure * circuit.accumulator_rate,
+            hydraulic_power: circuit.q_a * x[P_A] + circuit.q_b * x[P_B],
+            shaft_energy: q[DELIVERED_ENERGY] + gas_energy,
+            hydraulic_energy: q[HYDRAULIC_ENERGY],
+            dissipated_energy: q[DISSIPATED_ENERGY],
             rod_position: x[Y],
             rod_velocity: x[Y_DOT],
             rod_force: p.cylinder.hydraulic_force(x[P_A], x[P_B]),
@@ -351,12 +277,59 @@ impl Ieha {
             eccentricity_rate: x[E_DOT],
             carriage_p_a: x[P_CARRIAGE_A],
             carriage_p_b: x[P_CARRIAGE_B],
-            pump_flow: p.pump.flow(x[E]).abs(),
+            pump_flow: circuit.pump_flow,
             cylinder_p_a: x[P_A],
             cylinder_p_b: x[P_B],
-            distributor_position: Connection::from_eccentricity(x[E]).position(),
+            distributor_position: circuit.connection.position(),
         }
     }
+}
+
+/// Puts the rod where a host says it is (kinematic mode). The chambers keep the fluid they
+/// hold, V*(1 + p/beta), so their pressures follow the volume the host's motion swept: a
+/// host that samples its motion coarsely moves the pressures by the volume it skipped,
+/// instead of creating or losing fluid at every step.
+fn move_rod_keeping_fluid(p: &Parameters, x: &mut [f64], position: f64, velocity: f64) {
+    use state::*;
+    let beta = p.fluid.bulk_modulus;
+    let (old_a, old_b) = p.cylinder.chamber_volumes(x[Y]);
+    let (new_a, new_b) = p.cylinder.chamber_volumes(position);
+    if new_a > 0.0 && new_b > 0.0 {
+        x[P_A] = old_a / new_a * (beta + x[P_A]) - beta;
+        x[P_B] = old_b / new_b * (beta + x[P_B]) - beta;
+    }
+    (x[Y], x[Y_DOT]) = (position, velocity);
+}
+
+/// The makeup check valve between Ratm and the pump's intake (reconstructed, the usual
+/// replenishing valve of a closed circuit): once Rp is empty the pump draws from Ratm at
+/// atmospheric pressure instead of stopping. Applied after each internal step, which is
+/// exact: the volumes do not act back on the motion, so only the account of where the
+/// deficit came from changes.
+fn replenish(q: &mut [f64]) {
+    use quadrature::*;
+    if q[ACCUMULATOR_VOLUME] < 0.0 {
+        q[RESERVOIR_VOLUME] += q[ACCUMULATOR_VOLUME];
+        q[ACCUMULATOR_VOLUME] = 0.0;
+    }
+}
+
+/// Rp can be filled past any physical pressure in storage mode, and Ratm can run dry: the
+/// averaged model has no law for a stalled motor or a cavitating intake.
+fn check_quadratures(p: &Parameters, q: &[f64]) -> Result<(), String> {
+    let (acc, res) = (q[quadrature::ACCUMULATOR_VOLUME], q[quadrature::RESERVOIR_VOLUME]);
+    if acc > 0.99 * p.accumulator.gas_volume {
+        return Err(format!(
+            "the accumulator Rp is full ({:.4e} m3 of fluid in {:.4e} m3; pressure {:.4e} Pa)",
+            acc,
+            p.accumulator.gas_volume,
+            p.accumulator.pressure(acc, p.fluid.atmospheric_pressure)
+        ));
+    }
+    if res < 0.0 {
+        return Err("the atmospheric reservoir Ratm ran dry (larger reservoir.initial_volume)".into());
+    }
+    Ok(())
 }
 
 /// Rejects states that no physical motion can reach: they mean the integration diverged.
@@ -390,116 +363,6 @@ fn check_state(p: &Parameters, x: &[f64]) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// States that visit every branch: both distributor sides, open and closed valve edges,
-    /// pressures in the laminar band and far from it, the stops, the wall, friction.
-    fn probe_states() -> Vec<(Parameters, Inputs, Vec<f64>)> {
-        use state::*;
-        let mut with_friction = Parameters::fig_2_22();
-        with_friction.load.viscous_friction = 30.0;
-        with_friction.load.coulomb_friction = 4.0;
-        let base = Parameters::table_2_1();
-        let e_max = base.carriage.e_max;
-        let mut out = Vec::new();
-        for (params, spool, x) in [
-            (base.clone(), -0.95, [-1e-4, -0.3, 2e4, 9.8e5, 0.01, 0.03, 3.3e5, 1.6e5]),
-            (base.clone(), 0.95, [2e-4, 0.1, 9.99e5, 300.0, -0.1, -0.02, 1.2e5, 2.4e5]),
-            (base.clone(), -0.9999, [-0.95 * e_max, -1e-5, 5.1e5, 4.9e5, 0.2, 0.04, 3.0e5, 1.7e5]),
-            (base.clone(), 1.0, [1.01 * e_max, 0.02, 6e5, 4e5, 0.2905, 0.01, 2e5, 500.0]),
-            (with_friction, -0.95, [-3e-4, -0.05, 3e5, 7e5, 0.002, 0.004, 2.5e6, 1e3]),
-        ] {
-            let inputs = Inputs { spool_position: spool * e_max, load_force: 3.0 };
-            let mut v = vec![0.0; COUNT];
-            v.copy_from_slice(&x);
-            out.push((params, inputs, v));
-        }
-        out
-    }
-
-    #[test]
-    fn the_analytic_jacobian_matches_central_differences() {
-        for (k, (params, inputs, x)) in probe_states().into_iter().enumerate() {
-            let d = Dynamics { params: &params, inputs: &inputs };
-            let n = state::COUNT;
-            let mut analytic = DMatrix::zeros(n, n);
-            assert!(d.jacobian(0.0, &x, &mut analytic));
-            let mut scale = vec![0.0; n];
-            d.scales(&x, &mut scale);
-            for col in 0..n {
-                let h = 1e-7 * scale[col];
-                let (mut xp, mut xm) = (x.clone(), x.clone());
-                xp[col] += h;
-                xm[col] -= h;
-                let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-                d.derivatives(0.0, &xp, &mut fp);
-                d.derivatives(0.0, &xm, &mut fm);
-                for row in 0..n {
-                    let fd = (fp[row] - fm[row]) / (2.0 * h);
-                    let a = analytic[(row, col)];
-                    // Entries are compared relative to the largest of their row (scaled by
-                    // the column's state scale), the size that matters in a Newton step.
-                    let row_size = (0..n).map(|c| analytic[(row, c)].abs() * scale[c]).fold(1e-300, f64::max);
-                    assert!(
-                        (a - fd).abs() * scale[col] <= 1e-5 * row_size,
-                        "probe {k}: d f{row} / d x{col}: analytic {a:e}, differences {fd:e}"
-                    );
-                }
-            }
-        }
-    }
-
-    /// Jacobian of the carriage loop (states E, E', pA, pB of the carriage) at the null
-    /// equilibrium X = E = 0, by central differences, scaled by the state scales so that
-    /// the eigenvalue solver sees entries of comparable size.
-    fn carriage_loop_eigenvalues(underlap: f64) -> Vec<nalgebra::Complex<f64>> {
-        let mut params = Parameters::table_2_1();
-        params.valve.underlap = underlap;
-        let model = Ieha::new(params, 0.0);
-        let inputs = Inputs::default();
-        let d = Dynamics { params: &model.params, inputs: &inputs };
-        let x0 = model.state().to_vec();
-        let mut scale = vec![0.0; state::COUNT];
-        d.scales(&x0, &mut scale);
-        let n = 4;
-        let mut j = DMatrix::<f64>::zeros(n, n);
-        for col in 0..n {
-            let h = 1e-6 * scale[col];
-            let (mut xp, mut xm) = (x0.clone(), x0.clone());
-            xp[col] += h;
-            xm[col] -= h;
-            let (mut fp, mut fm) = (vec![0.0; state::COUNT], vec![0.0; state::COUNT]);
-            d.derivatives(0.0, &xp, &mut fp);
-            d.derivatives(0.0, &xm, &mut fm);
-            for row in 0..n {
-                j[(row, col)] = (fp[row] - fm[row]) / (2.0 * h) * scale[col] / scale[row];
-            }
-        }
-        j.complex_eigenvalues().iter().copied().collect()
-    }
-
-    #[test]
-    fn the_carriage_loop_is_stable_at_null_with_one_micron_of_underlap() {
-        let ev = carriage_loop_eigenvalues(1e-6);
-        assert!(ev.iter().all(|e| e.re < 0.0), "{ev:?}");
-        // The oil-spring pair: natural frequency sqrt(2*beta*Scarr^2/(V*m)) with
-        // V = Vcarr + Vdead, about 11.4 kHz. Its damping ratio is about 1.2 % at 1 um of
-        // underlap and crosses zero near 0.7 um: thin, but positive.
-        let p = Parameters::table_2_1();
-        let v = p.carriage.volume + p.carriage.dead_volume;
-        let omega = (2.0 * p.fluid.bulk_modulus * p.carriage.area.powi(2) / (v * p.carriage.mass)).sqrt();
-        let pair = ev.iter().max_by(|a, b| a.im.abs().total_cmp(&b.im.abs())).unwrap();
-        assert!((pair.norm() / omega - 1.0).abs() < 0.1, "{pair} vs {omega}");
-        let zeta = -pair.re / pair.norm();
-        assert!(zeta > 0.005 && zeta < 0.2, "damping ratio {zeta}");
-    }
-
-    #[test]
-    fn a_nearly_zero_lap_spool_makes_the_carriage_loop_unstable() {
-        // The pitfall of ieha-model.md: without null leakage the valve flow gain beats the
-        // damping of the oil-spring mode. An L-stable solver would hide it in a simulation.
-        let ev = carriage_loop_eigenvalues(0.1e-6);
-        assert!(ev.iter().any(|e| e.re > 0.0), "{ev:?}");
-    }
 
     #[test]
     fn a_failed_advance_leaves_the_model_as_it_was() {

@@ -10,8 +10,36 @@
 use super::hard_stop::HardStop;
 use serde::{Deserialize, Serialize};
 
+/// Who owns the rod's motion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LoadMode {
+    /// The FMU integrates the load mass (2.25).
+    Mass,
+    /// A host (a multibody simulator) imposes the rod's position and velocity; the FMU
+    /// returns the hydraulic force.
+    Kinematic,
+}
+
+impl LoadMode {
+    pub fn from_index(i: i32) -> Option<Self> {
+        match i {
+            0 => Some(LoadMode::Mass),
+            1 => Some(LoadMode::Kinematic),
+            _ => None,
+        }
+    }
+
+    pub fn index(self) -> i32 {
+        match self {
+            LoadMode::Mass => 0,
+            LoadMode::Kinematic => 1,
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Load {
+    pub mode: LoadMode,
     /// Moving mass m [kg] (Table 2.1: 10 kg).
     pub mass: f64,
     /// Viscous friction coefficient [N.s/m] (not in the thesis; default 0: free load).
@@ -29,6 +57,7 @@ pub struct Load {
 impl Load {
     pub fn table_2_1() -> Self {
         Self {
+            mode: LoadMode::Mass,
             mass: 10.0,
             viscous_friction: 0.0,
             coulomb_friction: 0.0,

@@ -6,9 +6,11 @@
 //! Each equation carries its thesis number; equations lost in the text extraction and
 //! rebuilt from standard hydraulics are marked "reconstructed".
 
+pub mod accumulator;
 pub mod carriage;
 pub mod cylinder;
 pub mod distributor;
+pub mod dynamics;
 pub mod fluid;
 pub mod hard_stop;
 pub mod ieha;
@@ -17,5 +19,6 @@ pub mod params;
 pub mod pump;
 pub mod servo_valve;
 
-pub use ieha::{Dynamics, Ieha, Inputs, Outputs};
+pub use dynamics::{Dynamics, Inputs};
+pub use ieha::{Ieha, Outputs};
 pub use params::Parameters;

@@ -1,5 +1,6 @@
 //! All parameters of the averaged IEHA, grouped by component, with the thesis' defaults.
 
+use super::accumulator::Accumulator;
 use super::carriage::Carriage;
 use super::cylinder::Cylinder;
 use super::fluid::Fluid;
@@ -34,6 +35,9 @@ pub struct Parameters {
     pub pump: Pump,
     pub cylinder: Cylinder,
     pub load: Load,
+    pub accumulator: Accumulator,
+    /// Fluid volume in the atmospheric reservoir Ratm at the start [m3] (reconstructed).
+    pub reservoir_initial_volume: f64,
     pub solver: SolverSettings,
 }
 
@@ -48,6 +52,8 @@ impl Parameters {
             pump: Pump::table_2_1(),
             cylinder: Cylinder::table_2_1(),
             load: Load::table_2_1(),
+            accumulator: Accumulator::table_2_1(),
+            reservoir_initial_volume: 500e-6,
             solver: SolverSettings { method: Method::Sdirk2, step: 1e-3, tolerance: 1e-3 },
         }
     }
@@ -134,8 +140,15 @@ impl Parameters {
         if !self.load.wall_position.is_finite() {
             out.push(format!("load.wall_position must be finite (got {})", self.load.wall_position));
         }
-        if !self.pump.supply_pressure.is_finite() {
-            out.push(format!("pump.supply_pressure must be finite (got {})", self.pump.supply_pressure));
+        out.extend(self.accumulator.problems());
+        if !(self.reservoir_initial_volume >= 0.0 && self.reservoir_initial_volume.is_finite()) {
+            out.push(format!(
+                "reservoir.initial_volume must be zero or positive (got {})",
+                self.reservoir_initial_volume
+            ));
+        }
+        if !(self.fluid.atmospheric_pressure > 0.0 && self.fluid.atmospheric_pressure.is_finite()) {
+            out.push(format!("fluid.atmospheric_pressure must be positive (got {})", self.fluid.atmospheric_pressure));
         }
         if self.pump.pistons < 1 {
             out.push("pump.pistons must be at least 1".into());

@@ -23,8 +23,6 @@ pub struct Pump {
     pub pistons: u32,
     /// Piston area Sp [m2] (Table 2.1: 0.197 cm2, Dp = 5 mm).
     pub piston_area: f64,
-    /// Pressure of the supply reservoir Rp the pump draws from, Prp [Pa] (Table 2.1: 1 MPa).
-    pub supply_pressure: f64,
 }
 
 impl Pump {
@@ -33,7 +31,6 @@ impl Pump {
             speed: 3000.0 * 2.0 * std::f64::consts::PI / 60.0,
             pistons: 20,
             piston_area: 0.197e-4,
-            supply_pressure: 1e6,
         }
     }
 

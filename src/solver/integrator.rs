@@ -89,6 +89,9 @@ pub struct Integrator {
     before: Vec<Vec<f64>>,
     /// Depth and error of the last accepted piece: where the next interval starts.
     last_piece: (u32, f64),
+    /// Quadrature rates at a stage, and the quadratures at the start of the interval.
+    rates: Vec<f64>,
+    q_start: Vec<f64>,
 }
 
 impl From<Saved> for Integrator {
@@ -139,6 +142,8 @@ impl Integrator {
             start: Vec::new(),
             before: Vec::new(),
             last_piece: (0, 0.0),
+            rates: Vec::new(),
+            q_start: Vec::new(),
         }
     }
 
@@ -159,15 +164,17 @@ impl Integrator {
         self.sdirk2.memory.fits(n) && self.depth_hint <= MAX_DEPTH
     }
 
-    /// Advances `x` over the grid interval [t, t + h]. Pieces that fail (Newton, the error
-    /// estimate, or `accept`, which refuses states out of their physical range) are split;
-    /// if a piece fails at the deepest level, `x` is back at its value at `t` and the error
-    /// says why.
+    /// Advances `x` over the grid interval [t, t + h], and the quadratures `q` of
+    /// [`OdeSystem::quadratures`] with it. Pieces that fail (Newton, the error estimate, or
+    /// `accept`, which refuses states out of their physical range) are split; if a piece
+    /// fails at the deepest level, `x` and `q` are back at their values at `t` and the
+    /// error says why.
     pub fn step<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         t: f64,
         x: &mut [f64],
+        q: &mut [f64],
         h: f64,
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
     ) -> Result<(), StepError> {
@@ -176,6 +183,9 @@ impl Integrator {
         let mut start = std::mem::take(&mut self.start);
         start.clear();
         start.extend_from_slice(x);
+        self.q_start.clear();
+        self.q_start.extend_from_slice(q);
+        self.rates.resize(q.len(), 0.0);
         if self.before.len() <= MAX_DEPTH as usize {
             self.before.resize(MAX_DEPTH as usize + 1, Vec::new());
         }
@@ -190,7 +200,7 @@ impl Integrator {
         let piece = h / pieces as f64; // exact: a power of two
         let mut result = Ok(());
         for k in 0..pieces {
-            result = self.piece(system, t + k as f64 * piece, x, piece, depth, accept);
+            result = self.piece(system, t + k as f64 * piece, x, q, piece, depth, accept);
             if result.is_err() {
                 break;
             }
@@ -200,18 +210,24 @@ impl Integrator {
                 let (depth, error) = self.last_piece;
                 self.depth_hint = if error < COARSEN_BELOW { depth.saturating_sub(1) } else { depth };
             }
-            Err(_) => x.copy_from_slice(&start),
+            Err(_) => {
+                x.copy_from_slice(&start);
+                q.copy_from_slice(&self.q_start);
+            }
         }
         self.start = start;
         result
     }
 
     /// One piece [t, t + h] at subdivision level `depth`, split into halves on failure.
+    /// The quadratures advance with accepted pieces only.
+    #[allow(clippy::too_many_arguments)]
     fn piece<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         t: f64,
         x: &mut [f64],
+        q: &mut [f64],
         h: f64,
         depth: u32,
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
@@ -228,6 +244,7 @@ impl Integrator {
                 }
                 self.stats.deepest = self.stats.deepest.max(depth);
                 self.last_piece = (depth, error);
+                self.integrate_quadratures(system, t, h, q);
                 Ok(())
             }
             Err(reason) if depth == MAX_DEPTH => {
@@ -238,12 +255,32 @@ impl Integrator {
                 self.stats.rejected += 1;
                 x.copy_from_slice(&before);
                 let half = 0.5 * h;
-                self.piece(system, t, x, half, depth + 1, accept)
-                    .and_then(|()| self.piece(system, t + half, x, half, depth + 1, accept))
+                self.piece(system, t, x, q, half, depth + 1, accept)
+                    .and_then(|()| self.piece(system, t + half, x, q, half, depth + 1, accept))
             }
         };
         self.before[depth as usize] = before;
         result
+    }
+
+    /// q += h * sum_i b_i g(t + c_i h, Y_i) over the stages of the step just taken: the
+    /// method's own quadrature, of its order.
+    fn integrate_quadratures<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, h: f64, q: &mut [f64]) {
+        if q.is_empty() {
+            return;
+        }
+        let mut rates = std::mem::take(&mut self.rates);
+        let mut add = |c: f64, b: f64, y: &[f64]| {
+            system.quadrature_rates(t + c * h, y, &mut rates);
+            for (qi, ri) in q.iter_mut().zip(&rates) {
+                *qi += h * b * ri;
+            }
+        };
+        match self.method {
+            Method::Sdirk2 => self.sdirk2.stages().into_iter().for_each(|(c, b, y)| add(c, b, y)),
+            Method::Rk4 => self.rk4.stages().for_each(|(c, b, y)| add(c, b, y)),
+        }
+        self.rates = rates;
     }
 
     /// One try of the method over [t, t + h]: its error estimate (0 without error control),
@@ -294,7 +331,7 @@ mod tests {
         // Refuse the first three attempts: the step is taken as 1/8 + 1/8 + 1/4 + 1/2 of h.
         let refusals = std::cell::Cell::new(3);
         let attempts = std::cell::Cell::new(0);
-        let ok = integrator.step(&Decay, 0.0, &mut x, 0.1, &|_: &[f64]| {
+        let ok = integrator.step(&Decay, 0.0, &mut x, &mut [], 0.1, &|_: &[f64]| {
             attempts.set(attempts.get() + 1);
             if refusals.get() > 0 {
                 refusals.set(refusals.get() - 1);
@@ -309,7 +346,7 @@ mod tests {
         assert!((x[0] - (-0.1f64).exp()).abs() < 1e-8, "{x:?}");
 
         let mut x = [1.0];
-        let err = integrator.step(&Decay, 0.0, &mut x, 0.1, &|_: &[f64]| Err("never".into())).unwrap_err();
+        let err = integrator.step(&Decay, 0.0, &mut x, &mut [], 0.1, &|_: &[f64]| Err("never".into())).unwrap_err();
         assert!(err.reason.contains("never") && err.reason.contains("halvings"));
         assert_eq!(x, [1.0], "a failed step must leave the state untouched");
     }
@@ -332,6 +369,40 @@ mod tests {
         (1.0 - particular(0.0)) * (-k * t).exp() + particular(t)
     }
 
+    /// x' = -x with the quadrature q' = x: q(t) = 1 - e^-t exactly.
+    struct DecayWithArea;
+    impl OdeSystem for DecayWithArea {
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = -x[0];
+        }
+        fn quadratures(&self) -> usize {
+            1
+        }
+        fn quadrature_rates(&self, _t: f64, x: &[f64], dq: &mut [f64]) {
+            dq[0] = x[0];
+        }
+    }
+
+    #[test]
+    fn quadratures_follow_with_the_order_of_the_method() {
+        for (method, order) in [(Method::Sdirk2, 2.0), (Method::Rk4, 4.0)] {
+            let error = |n: usize| {
+                let mut integrator = Integrator::new(method, 0.0);
+                let (mut x, mut q) = ([1.0], [0.0]);
+                let h = 1.0 / n as f64;
+                for k in 0..n {
+                    integrator.step(&DecayWithArea, k as f64 * h, &mut x, &mut q, h, &|_: &[f64]| Ok(())).unwrap();
+                }
+                (q[0] - (1.0 - (-1.0f64).exp())).abs()
+            };
+            let ratio = error(10) / error(20);
+            assert!((ratio.log2() - order).abs() < 0.3, "{method:?}: ratio {ratio}");
+        }
+    }
+
     #[test]
     fn error_control_subdivides_the_layer_and_coarsens_after_it() {
         let run = |tolerance: f64| {
@@ -340,7 +411,7 @@ mod tests {
             let h = 0.05;
             let mut worst = 0.0f64;
             for k in 0..40 {
-                integrator.step(&Layer, k as f64 * h, &mut x, h, &|_: &[f64]| Ok(())).unwrap();
+                integrator.step(&Layer, k as f64 * h, &mut x, &mut [], h, &|_: &[f64]| Ok(())).unwrap();
                 worst = worst.max((x[0] - exact_layer((k + 1) as f64 * h)).abs());
             }
             (worst, integrator.stats())

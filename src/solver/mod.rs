@@ -33,6 +33,16 @@ pub trait OdeSystem {
     fn jacobian(&self, _t: f64, _x: &[f64], _jac: &mut DMatrix<f64>) -> bool {
         false
     }
+
+    /// Quantities integrated along the solution that do not act back on it (fluid volumes
+    /// that only accumulate, energies): q' = g(t, x). They stay out of the Newton
+    /// iterations and the matrices; the integrator applies its own quadrature weights to
+    /// the stage values.
+    fn quadratures(&self) -> usize {
+        0
+    }
+
+    fn quadrature_rates(&self, _t: f64, _x: &[f64], _dq: &mut [f64]) {}
 }
 
 /// Why an internal step could not be taken.

@@ -9,32 +9,47 @@ pub struct Rk4 {
     k2: Vec<f64>,
     k3: Vec<f64>,
     k4: Vec<f64>,
-    stage: Vec<f64>,
+    /// The states of the four stages of the last step (for quadratures).
+    stages: [Vec<f64>; 4],
 }
+
+/// Nodes and weights of the four stages.
+const NODES: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
+const WEIGHTS: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
 
 impl Rk4 {
     /// Advances `x` from `t` to `t + h` in place.
     pub fn step<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &mut [f64], h: f64) {
         let n = x.len();
-        for v in [&mut self.k1, &mut self.k2, &mut self.k3, &mut self.k4, &mut self.stage] {
+        for v in [&mut self.k1, &mut self.k2, &mut self.k3, &mut self.k4] {
             v.resize(n, 0.0);
         }
-        system.derivatives(t, x, &mut self.k1);
-        for i in 0..n {
-            self.stage[i] = x[i] + 0.5 * h * self.k1[i];
+        let [s1, s2, s3, s4] = &mut self.stages;
+        for v in [&mut *s1, &mut *s2, &mut *s3, &mut *s4] {
+            v.resize(n, 0.0);
         }
-        system.derivatives(t + 0.5 * h, &self.stage, &mut self.k2);
+        s1.copy_from_slice(x);
+        system.derivatives(t, s1, &mut self.k1);
         for i in 0..n {
-            self.stage[i] = x[i] + 0.5 * h * self.k2[i];
+            s2[i] = x[i] + 0.5 * h * self.k1[i];
         }
-        system.derivatives(t + 0.5 * h, &self.stage, &mut self.k3);
+        system.derivatives(t + 0.5 * h, s2, &mut self.k2);
         for i in 0..n {
-            self.stage[i] = x[i] + h * self.k3[i];
+            s3[i] = x[i] + 0.5 * h * self.k2[i];
         }
-        system.derivatives(t + h, &self.stage, &mut self.k4);
+        system.derivatives(t + 0.5 * h, s3, &mut self.k3);
+        for i in 0..n {
+            s4[i] = x[i] + h * self.k3[i];
+        }
+        system.derivatives(t + h, s4, &mut self.k4);
         for i in 0..n {
             x[i] += h / 6.0 * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
         }
+    }
+
+    /// (node, weight, stage state) of the last step, for quadratures with the method's weights.
+    pub fn stages(&self) -> impl Iterator<Item = (f64, f64, &[f64])> {
+        NODES.iter().zip(WEIGHTS).zip(&self.stages).map(|((&c, b), y)| (c, b, &y[..]))
     }
 }
 

@@ -90,6 +90,12 @@ pub struct Sdirk2 {
 pub struct NoConvergence;
 
 impl Sdirk2 {
+    /// (node, weight, stage state) of the last successful step: the method's own quadrature
+    /// (b = (1 - gamma, gamma), c = (gamma, 1)).
+    pub fn stages(&self) -> [(f64, f64, &[f64]); 2] {
+        [(GAMMA, 1.0 - GAMMA, &self.stage1), (1.0, GAMMA, &self.stage2)]
+    }
+
     /// Takes `memory` as the memory to continue from, dropping the factorisation of the
     /// Jacobian it replaces.
     pub fn restore(&mut self, memory: &Memory) {

@@ -21,6 +21,12 @@ STATES = [
     "rod.velocity",
     "cylinder.p_a",
     "cylinder.p_b",
+    # Quadratures: integrated along the solution, never acting back on it.
+    "accumulator.volume",
+    "reservoir.volume",
+    "energy.delivered",
+    "energy.hydraulic",
+    "energy.dissipated",
 ]
 
 
@@ -144,7 +150,7 @@ def test_model_exchange_state_machine(make_slave):
     f.getEventIndicators(z, 1)
     assert z[0] == -1e-4  # the distributor switches where E changes sign
     assert s.call("fmi2SetContinuousStates", x, n - 1) == ERROR
-    assert "8" in s.errors()[-1].message
+    assert str(n) in s.errors()[-1].message
 
 
 def test_bad_states_are_refused_and_change_nothing(make_slave):

@@ -69,10 +69,10 @@ CASES = [
      ["fmi2SetInteger", "solver.method", "maximum 1"]),
     ("Integer below min", at_instantiated, lambda s: s.set_value("pump.pistons", 0),
      ["fmi2SetInteger", "pump.pistons", "minimum 1"]),
-    ("storage.active = true", at_step_complete, lambda s: s.set_value("storage.active", True),
-     ["fmi2SetBoolean", "storage.active"]),
-    ("storage.active = true before initialization", at_instantiated,
-     lambda s: s.set_value("storage.active", True), ["fmi2SetBoolean", "storage.active"]),
+    ("load.mode above max", at_initialization, lambda s: s.set_value("load.mode", 2),
+     ["fmi2SetInteger", "load.mode", "maximum 1"]),
+    ("load.mode after initialization", at_step_complete, lambda s: s.set_value("load.mode", 1),
+     ["fmi2SetInteger", "load.mode"]),
     ("set an output", at_initialization, set_real("rod.position", 0.1),
      ["fmi2SetReal", "rod.position"]),
     ("unknown Real value reference in setReal", at_step_complete,
@@ -194,14 +194,18 @@ def test_setters_are_all_or_nothing(make_slave):
     assert s.get_reals(["spool.position", "load.force"]) == [-2e-4, 5.0]
 
 
-def test_inputs_and_storage_false_are_settable_between_steps(make_slave):
+def test_inputs_are_settable_between_steps(make_slave):
     s = make_slave()
     t = at_step_complete(s)
     assert s.set_value("spool.position", 2e-4) == OK
     assert s.set_value("load.force", -3.0) == OK
-    assert s.set_value("storage.active", False) == OK
-    assert s.fmu.getBoolean(s.vrs(["storage.active"])) == [0]
-    assert s.do_step(t, H) == OK
+    assert s.set_value("load.position", 0.01) == OK
+    assert s.set_value("load.velocity", -0.02) == OK
+    for storage in (True, False):
+        assert s.set_value("storage.active", storage) == OK
+        assert s.fmu.getBoolean(s.vrs(["storage.active"])) == [int(storage)]
+        assert s.do_step(t, H) == OK
+        t += H
     assert not s.errors(), s.log_text()
 
 

@@ -6,6 +6,7 @@ missing binary, so the GUID checks instantiate the FMU.
 """
 
 import hashlib
+import math
 import pathlib
 import re
 import zipfile
@@ -105,21 +106,32 @@ def test_capability_flags(packaged_xml, model_description, flag, value):
     assert getattr(model_description.coSimulation, flag) is (value == "true")
 
 
-def test_outputs_have_no_direct_feedthrough(make_slave, vr, model_description):
-    """Outputs depend on continuous states only, never directly on an input, so setting the
-    inputs between steps must not change any output before the next fmi2DoStep."""
-    outputs = [u.variable.name for u in model_description.outputs]
-    for u in model_description.outputs:
-        assert all(d.causality != "input" for d in u.dependencies), u.variable.name
+def test_only_the_declared_outputs_feed_through_an_input(make_slave, model_description):
+    """Outputs depend on the continuous states, and directly on an input only where the
+    ModelStructure says so: the active distributor (storage.active) switches the circuit at
+    once. Setting the inputs between steps changes exactly those outputs before the next
+    fmi2DoStep."""
+    md = model_description
+    outputs = [u.variable.name for u in md.outputs]
+    feedthrough = {u.variable.name: {d.name for d in u.dependencies if d.causality == "input"} for u in md.outputs}
+    assert {n for n, d in feedthrough.items() if d} == {"distributor.position", "power.shaft", "power.hydraulic"}
+    assert all(d <= {"storage.active"} for d in feedthrough.values()), feedthrough
     s = make_slave()
     s.initialize({"spool.position": -4e-4})
     for i in range(20):
         assert s.do_step(i * 1e-4, 1e-4) == OK
-    before = s.get_reals(outputs)
-    assert s.set_value("spool.position", 3e-4) == OK
-    assert s.set_value("load.force", 50.0) == OK
-    assert s.set_value("storage.active", False) == OK
-    assert s.get_reals(outputs) == before
+    before = dict(zip(outputs, s.get_reals(outputs)))
+    for name, value in [("spool.position", 3e-4), ("load.force", 50.0), ("load.position", 0.1),
+                        ("load.velocity", 0.2), ("storage.active", False)]:
+        assert s.set_value(name, value) == OK
+    assert dict(zip(outputs, s.get_reals(outputs))) == before
+    assert s.set_value("storage.active", True) == OK
+    after = dict(zip(outputs, s.get_reals(outputs)))
+    changed = {n for n in outputs if after[n] != before[n]}
+    assert changed == {n for n, d in feedthrough.items() if d}
+    # Storage: the cylinder is cut off and the pump charges Rp, |Q|*p_Rp into the shaft.
+    assert after["distributor.position"] == 0.0 and after["power.hydraulic"] == 0.0
+    assert after["power.shaft"] == pytest.approx(after["pump.flow"] * after["accumulator.pressure"], rel=1e-12)
 
 
 def _perturbed(v):
@@ -127,6 +139,15 @@ def _perturbed(v):
         return int(v.start) + 1 if v.max is None or int(v.start) + 1 <= int(v.max) else int(v.start) - 1
     start = float(v.start)
     return 1.1 * start if start != 0.0 else 0.01
+
+
+# Knobs whose effect shows only in another mode: they are perturbed in that context (the
+# baseline is taken in the same context).
+CONTEXT = {
+    "load.position": {"load.mode": 1},
+    "load.velocity": {"load.mode": 1},
+    "load.mode": {"load.position": 0.05, "load.velocity": 0.01},
+}
 
 
 def test_initial_unknowns_depend_on_what_they_declare(make_slave, model_description):
@@ -144,19 +165,26 @@ def test_initial_unknowns_depend_on_what_they_declare(make_slave, model_descript
     ]
     s = make_slave()
     s.initialize()  # just to be sure a plain initialization works
-    problems = []
-    baseline = None
-    for v in [None] + knobs:
+
+    def initial_values(context, knob=None):
         assert s.call("fmi2Reset") == OK
         s.fmu.setupExperiment(startTime=0.0)
         s.fmu.enterInitializationMode()
-        if v is not None:
-            assert s.set_value(v.name, _perturbed(v)) == OK, s.log_text()
-        values = dict(zip(unknowns, s.get_reals(unknowns)))
-        if v is None:
-            baseline = values
-            continue
-        changed = {n for n in unknowns if values[n] != baseline[n]}
+        for name, value in context.items():
+            assert s.set_value(name, value) == OK, s.log_text()
+        if knob is not None:
+            assert s.set_value(knob.name, _perturbed(knob)) == OK, s.log_text()
+        return dict(zip(unknowns, s.get_reals(unknowns)))
+
+    problems = []
+    plain = initial_values({})
+    for v in knobs:
+        context = CONTEXT.get(v.name, {})
+        baseline = initial_values(context) if context else plain
+        values = initial_values(context, v)
+        # A 10 % change of a parameter a value depends on moves it by far more than 1e-12;
+        # less is rounding (the accumulator's pressure goes through its volume and back).
+        changed = {n for n in unknowns if not math.isclose(values[n], baseline[n], rel_tol=1e-12, abs_tol=0.0)}
         expected = {n for n in unknowns if v.name in declared[n]}
         if changed != expected:
             problems.append(f"{v.name}: changes {sorted(changed)}, declared for {sorted(expected)}")

@@ -1,0 +1,447 @@
+//! The equations of the averaged IEHA (the thesis' Simulink model, section 2.4) with the
+//! energy-storage circuit of chapter 4: servo micro-valve and carriage, averaged micro-pump,
+//! ideal passive distributor, the active (storage) distributor, the accumulator Rp and the
+//! atmospheric reservoir Ratm, the asymmetric cylinder and its load.
+//!
+//! Eight states enter the Newton iterations; the fluid volumes of Rp and Ratm and the
+//! energies are quadratures (integrals along the solution that never act back on it in the
+//! averaged model: the pump is an ideal flow source, so the pressure of Rp changes the power,
+//! not the motion).
+
+use super::distributor::Connection;
+use super::load::LoadMode;
+use super::params::Parameters;
+use crate::solver::OdeSystem;
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// Indices of the state vector.
+pub mod state {
+    /// Eccentricity E [m].
+    pub const E: usize = 0;
+    /// Eccentricity rate E' [m/s].
+    pub const E_DOT: usize = 1;
+    /// Carriage chamber pressures [Pa].
+    pub const P_CARRIAGE_A: usize = 2;
+    pub const P_CARRIAGE_B: usize = 3;
+    /// Rod position Y [m] from mid-stroke and velocity Y' [m/s].
+    pub const Y: usize = 4;
+    pub const Y_DOT: usize = 5;
+    /// Cylinder chamber pressures [Pa].
+    pub const P_A: usize = 6;
+    pub const P_B: usize = 7;
+    pub const COUNT: usize = 8;
+}
+
+/// Indices of the quadratures.
+pub mod quadrature {
+    /// Fluid volume in the accumulator Rp [m3].
+    pub const ACCUMULATOR_VOLUME: usize = 0;
+    /// Fluid volume in the atmospheric reservoir Ratm [m3].
+    pub const RESERVOIR_VOLUME: usize = 1;
+    /// Energy the pump delivered to the cylinder line, the integral of |Q|*p_fed [J]; the
+    /// shaft energy is this plus the energy the pump took from or gave to the gas of Rp.
+    pub const DELIVERED_ENERGY: usize = 2;
+    /// Hydraulic energy into the cylinder through its ports [J].
+    pub const HYDRAULIC_ENERGY: usize = 3;
+    /// Energy dissipated in the vent orifice, the inter-chamber leakage, the load friction
+    /// and the damping of the wall and the end stops [J].
+    pub const DISSIPATED_ENERGY: usize = 4;
+    pub const COUNT: usize = 5;
+}
+
+/// Inputs from the environment.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    /// Spool position X [m]; the spool's own stops limit it to +/-Emax (2.6.1).
+    pub spool_position: f64,
+    /// External force Fext on the rod [N], opposing +Y (2.25).
+    pub load_force: f64,
+    /// The active distributor in the storage position (ST = +1): the cylinder is held and
+    /// the pump moves fluid from Ratm into Rp (chapter 4).
+    pub storage_active: bool,
+    /// Rod position and velocity imposed by a host in kinematic load mode [m, m/s].
+    pub load_position: f64,
+    pub load_velocity: f64,
+}
+
+/// Where the pump's flow goes, and what the cylinder ports see.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Circuit {
+    /// What the passive distributor (behind the active one) connects to the cylinder.
+    pub connection: Connection,
+    /// Flow the pump delivers, |2*N*Sp*E*f| (2.9) [m3/s].
+    pub pump_flow: f64,
+    /// Flow into cylinder chambers A and B through their ports [m3/s].
+    pub q_a: f64,
+    pub q_b: f64,
+    /// Flow out of the vented chamber into Ratm [m3/s] and that chamber's pressure.
+    pub vent_flow: f64,
+    pub vent_pressure: f64,
+    /// Fluid volume rates of Rp and Ratm [m3/s].
+    pub accumulator_rate: f64,
+    pub reservoir_rate: f64,
+    /// |Q|*p_fed [W]: zero in storage mode, where the pump delivers into Rp.
+    pub delivered_power: f64,
+}
+
+/// The model's equations for given parameters and inputs (held constant over a step).
+pub struct Dynamics<'a> {
+    pub params: &'a Parameters,
+    pub inputs: &'a Inputs,
+}
+
+impl Dynamics<'_> {
+    /// Spool position after its stops.
+    #[inline]
+    fn spool(&self) -> f64 {
+        let e_max = self.params.carriage.e_max;
+        self.inputs.spool_position.clamp(-e_max, e_max)
+    }
+
+    fn kinematic(&self) -> bool {
+        self.params.load.mode == LoadMode::Kinematic
+    }
+
+    /// The pump, the distributors and the vent at the state `x`.
+    #[inline]
+    pub fn circuit(&self, x: &[f64]) -> Circuit {
+        use state::*;
+        let p = self.params;
+        let pump_flow = p.pump.flow(x[E]).abs();
+        if self.inputs.storage_active {
+            // Storage (ST = +1): the active distributor holds the cylinder; the pump draws
+            // from Ratm and delivers into Rp.
+            return Circuit {
+                connection: Connection::Closed,
+                pump_flow,
+                q_a: 0.0,
+                q_b: 0.0,
+                vent_flow: 0.0,
+                vent_pressure: 0.0,
+                accumulator_rate: pump_flow,
+                reservoir_rate: -pump_flow,
+                delivered_power: 0.0,
+            };
+        }
+        // Normal (ST = -1): Rp -> pump -> the chamber the passive distributor feeds, the
+        // other one vents to Ratm (2.41).
+        let connection = Connection::from_eccentricity(x[E]);
+        let (q_a, q_b) = p.cylinder.port_flows(&p.fluid, connection, pump_flow, x[P_A], x[P_B]);
+        let (vent_flow, vent_pressure, fed_pressure, fed_flow) = match connection {
+            Connection::FeedA => (-q_b, x[P_B], x[P_A], pump_flow),
+            Connection::FeedB => (-q_a, x[P_A], x[P_B], pump_flow),
+            Connection::Closed => (0.0, 0.0, 0.0, 0.0),
+        };
+        Circuit {
+            connection,
+            pump_flow: fed_flow,
+            q_a,
+            q_b,
+            vent_flow,
+            vent_pressure,
+            accumulator_rate: -fed_flow,
+            reservoir_rate: vent_flow,
+            delivered_power: fed_flow * fed_pressure,
+        }
+    }
+}
+
+impl OdeSystem for Dynamics<'_> {
+    fn dimension(&self) -> usize {
+        state::COUNT
+    }
+
+    /// Typical magnitudes of the states: they weigh Newton's corrections and, times
+    /// `solver.tolerance`, set the error the integrator accepts per step.
+    fn scales(&self, _x: &[f64], scale: &mut [f64]) {
+        use state::*;
+        let p = self.params;
+        let pressure = p.valve.supply_pressure.max(1e5);
+        scale[E] = p.carriage.e_max;
+        scale[E_DOT] = p.carriage.e_max * 1e3; // Emax per millisecond
+        scale[P_CARRIAGE_A] = pressure;
+        scale[P_CARRIAGE_B] = pressure;
+        // The rod's own motion sets its scales, not the stroke: 1 mm and 1 cm/s, and 1 bar
+        // for the cylinder pressures (a free load runs at a few bar, which the force needs
+        // to a fraction of a newton).
+        scale[Y] = 1e-3;
+        scale[Y_DOT] = 1e-2;
+        scale[P_A] = 1e5;
+        scale[P_B] = 1e5;
+    }
+
+    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        use state::*;
+        let p = self.params;
+        let (e, e_dot) = (x[E], x[E_DOT]);
+
+        // Servo valve with mechanical feedback u = X - E, carriage (2.10)-(2.14).
+        let valve = p.valve.flows(&p.fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
+        let carriage = p.carriage.rates(
+            &p.fluid,
+            e,
+            e_dot,
+            x[P_CARRIAGE_A],
+            x[P_CARRIAGE_B],
+            valve.into_a,
+            valve.into_b,
+            p.pump.carriage_force(),
+        );
+
+        // Averaged pump (2.9) through the distributors into the cylinder (2.25)-(2.26).
+        let circuit = self.circuit(x);
+        let cylinder = p.cylinder.rates(
+            &p.fluid,
+            &p.load,
+            x[Y],
+            x[Y_DOT],
+            x[P_A],
+            x[P_B],
+            circuit.q_a,
+            circuit.q_b,
+            self.inputs.load_force,
+        );
+
+        dx[E] = e_dot;
+        dx[E_DOT] = carriage.acceleration;
+        dx[P_CARRIAGE_A] = carriage.p_a_rate;
+        dx[P_CARRIAGE_B] = carriage.p_b_rate;
+        dx[Y] = x[Y_DOT];
+        // Kinematic load: the host owns the motion; the velocity holds over the step.
+        dx[Y_DOT] = if self.kinematic() { 0.0 } else { cylinder.acceleration };
+        dx[P_A] = cylinder.p_a_rate;
+        dx[P_B] = cylinder.p_b_rate;
+    }
+
+    /// The analytic Jacobian of `derivatives`, entry by entry from the same equations (a
+    /// test compares it with central differences). Kinks (valve edges, stops, the
+    /// distributor switch) take the one-sided derivative of the side the state is on.
+    fn jacobian(&self, _t: f64, x: &[f64], j: &mut DMatrix<f64>) -> bool {
+        use state::*;
+        let p = self.params;
+        let (fluid, c, cyl, load) = (&p.fluid, &p.carriage, &p.cylinder, &p.load);
+        let beta = fluid.bulk_modulus;
+        let (e, e_dot) = (x[E], x[E_DOT]);
+        j.fill(0.0);
+
+        // Carriage (2.13)-(2.14): E' and E''.
+        let (valve, dvalve) = p.valve.flows_partials(fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
+        let (_, stop_de, stop_dv) = c.stop.force_partials(e, e_dot, -c.e_max, c.e_max);
+        j[(E, E_DOT)] = 1.0;
+        j[(E_DOT, E)] = stop_de / c.mass;
+        j[(E_DOT, E_DOT)] = (stop_dv - c.damping) / c.mass;
+        j[(E_DOT, P_CARRIAGE_A)] = c.area / c.mass;
+        j[(E_DOT, P_CARRIAGE_B)] = -c.area / c.mass;
+        // dpA/dt = beta/VA*(QA - S*E'), VA = V0 + S*E; u = X - E, so d/dE = -d/du.
+        let (va, vb) = c.chamber_volumes(e);
+        let net_a = valve.into_a - c.area * e_dot;
+        j[(P_CARRIAGE_A, E)] = -beta * c.area / (va * va) * net_a - beta / va * dvalve.a_du;
+        j[(P_CARRIAGE_A, E_DOT)] = -beta * c.area / va;
+        j[(P_CARRIAGE_A, P_CARRIAGE_A)] = beta / va * dvalve.a_dpa;
+        // dpB/dt = beta/VB*(QB + S*E'), VB = V0 - S*E.
+        let net_b = valve.into_b + c.area * e_dot;
+        j[(P_CARRIAGE_B, E)] = beta * c.area / (vb * vb) * net_b - beta / vb * dvalve.b_du;
+        j[(P_CARRIAGE_B, E_DOT)] = beta * c.area / vb;
+        j[(P_CARRIAGE_B, P_CARRIAGE_B)] = beta / vb * dvalve.b_dpb;
+
+        // Pump (2.9) and the distributors: d|Q|/dE into the fed chamber, the vent on the other.
+        let circuit = self.circuit(x);
+        let dflow_de = p.pump.flow(1.0) * e.signum();
+        let (mut dqa_de, mut dqb_de, mut dqa_dpa, mut dqb_dpb) = (0.0, 0.0, 0.0, 0.0);
+        match circuit.connection {
+            Connection::FeedA => {
+                dqa_de = dflow_de;
+                dqb_dpb = -cyl.vent_flow_partials(fluid, x[P_B]).1;
+            }
+            Connection::FeedB => {
+                dqb_de = dflow_de;
+                dqa_dpa = -cyl.vent_flow_partials(fluid, x[P_A]).1;
+            }
+            Connection::Closed => {}
+        }
+
+        // Rod (2.25); in kinematic mode the host owns it.
+        let half = 0.5 * cyl.stroke;
+        j[(Y, Y_DOT)] = 1.0;
+        if !self.kinematic() {
+            let (_, wall_dy, wall_dv) = load.wall_force_partials(x[Y], x[Y_DOT]);
+            let (_, stop_dy, stop_dv) = cyl.stop.force_partials(x[Y], x[Y_DOT], -half, half);
+            j[(Y_DOT, Y)] = (wall_dy + stop_dy) / load.mass;
+            j[(Y_DOT, Y_DOT)] = (wall_dv + stop_dv - load.friction_slope(x[Y_DOT])) / load.mass;
+            j[(Y_DOT, P_A)] = cyl.area_a / load.mass;
+            j[(Y_DOT, P_B)] = -cyl.area_b / load.mass;
+        }
+
+        // Chambers (2.26), mass-conserving form: dp/dt = beta/V*(Qnet - (1 + p/beta)*dV/dt),
+        // with the leakage Qleak = k*(pA - pB).
+        let (vca, vcb) = cyl.chamber_volumes(x[Y]);
+        let k = cyl.leakage_coefficient;
+        let leak = k * (x[P_A] - x[P_B]);
+        let (rate_a, rate_b) = (cyl.area_a * x[Y_DOT], -cyl.area_b * x[Y_DOT]);
+        let rhs_a = (beta / vca) * (circuit.q_a - leak - (1.0 + x[P_A] / beta) * rate_a);
+        let rhs_b = (beta / vcb) * (circuit.q_b + leak - (1.0 + x[P_B] / beta) * rate_b);
+        j[(P_A, E)] = beta / vca * dqa_de;
+        j[(P_A, Y)] = -rhs_a / vca * cyl.area_a;
+        j[(P_A, Y_DOT)] = -(beta + x[P_A]) / vca * cyl.area_a;
+        j[(P_A, P_A)] = beta / vca * (dqa_dpa - k) - rate_a / vca;
+        j[(P_A, P_B)] = beta / vca * k;
+        j[(P_B, E)] = beta / vcb * dqb_de;
+        j[(P_B, Y)] = rhs_b / vcb * cyl.area_b;
+        j[(P_B, Y_DOT)] = (beta + x[P_B]) / vcb * cyl.area_b;
+        j[(P_B, P_B)] = beta / vcb * (dqb_dpb - k) - rate_b / vcb;
+        j[(P_B, P_A)] = beta / vcb * k;
+        true
+    }
+
+    fn quadratures(&self) -> usize {
+        quadrature::COUNT
+    }
+
+    fn quadrature_rates(&self, _t: f64, x: &[f64], dq: &mut [f64]) {
+        use quadrature::*;
+        use state::*;
+        let p = self.params;
+        let circuit = self.circuit(x);
+        let leak = p.cylinder.leakage_coefficient * (x[P_A] - x[P_B]);
+        // The load's losses (friction, the damping of the wall and of the end stops) are the
+        // host's in kinematic mode.
+        let load_losses = if self.kinematic() {
+            0.0
+        } else {
+            let (y, v, half) = (x[Y], x[Y_DOT], 0.5 * p.cylinder.stroke);
+            p.load.friction(v) * v
+                + p.load.wall.dissipated_power(y, v, f64::NEG_INFINITY, p.load.wall_position)
+                + p.cylinder.stop.dissipated_power(y, v, -half, half)
+        };
+        dq[ACCUMULATOR_VOLUME] = circuit.accumulator_rate;
+        dq[RESERVOIR_VOLUME] = circuit.reservoir_rate;
+        dq[DELIVERED_ENERGY] = circuit.delivered_power;
+        dq[HYDRAULIC_ENERGY] = circuit.q_a * x[P_A] + circuit.q_b * x[P_B];
+        dq[DISSIPATED_ENERGY] = circuit.vent_flow * circuit.vent_pressure + leak * (x[P_A] - x[P_B]) + load_losses;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// States that visit every branch: both distributor sides, open and closed valve edges,
+    /// pressures in the laminar band and far from it, the stops, the wall, friction, storage
+    /// mode and a kinematic load.
+    fn probe_states() -> Vec<(Parameters, Inputs, Vec<f64>)> {
+        use state::*;
+        let mut with_friction = Parameters::fig_2_22();
+        with_friction.load.viscous_friction = 30.0;
+        with_friction.load.coulomb_friction = 4.0;
+        let base = Parameters::table_2_1();
+        let e_max = base.carriage.e_max;
+        let mut out = Vec::new();
+        for (params, spool, x) in [
+            (base.clone(), -0.95, [-1e-4, -0.3, 2e4, 9.8e5, 0.01, 0.03, 3.3e5, 1.6e5]),
+            (base.clone(), 0.95, [2e-4, 0.1, 9.99e5, 300.0, -0.1, -0.02, 1.2e5, 2.4e5]),
+            (base.clone(), -0.9999, [-0.95 * e_max, -1e-5, 5.1e5, 4.9e5, 0.2, 0.04, 3.0e5, 1.7e5]),
+            (base.clone(), 1.0, [1.01 * e_max, 0.02, 6e5, 4e5, 0.2905, 0.01, 2e5, 500.0]),
+            (with_friction, -0.95, [-3e-4, -0.05, 3e5, 7e5, 0.002, 0.004, 2.5e6, 1e3]),
+        ] {
+            let inputs = Inputs { spool_position: spool * e_max, load_force: 3.0, ..Default::default() };
+            let mut v = vec![0.0; COUNT];
+            v.copy_from_slice(&x);
+            out.push((params, inputs, v));
+        }
+        // Storage mode (cylinder held) and a host-driven rod.
+        let (_, mut storage, mut kinematic) = out[0].clone();
+        storage.storage_active = true;
+        out.push((base.clone(), storage, kinematic.clone()));
+        let mut params = base;
+        params.load.mode = LoadMode::Kinematic;
+        kinematic[Y_DOT] = -0.02;
+        out.push((params, out[1].1.clone(), kinematic));
+        out
+    }
+
+    #[test]
+    fn the_analytic_jacobian_matches_central_differences() {
+        for (k, (params, inputs, x)) in probe_states().into_iter().enumerate() {
+            let d = Dynamics { params: &params, inputs: &inputs };
+            let n = state::COUNT;
+            let mut analytic = DMatrix::zeros(n, n);
+            assert!(d.jacobian(0.0, &x, &mut analytic));
+            let mut scale = vec![0.0; n];
+            d.scales(&x, &mut scale);
+            for col in 0..n {
+                let h = 1e-7 * scale[col];
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[col] += h;
+                xm[col] -= h;
+                let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+                d.derivatives(0.0, &xp, &mut fp);
+                d.derivatives(0.0, &xm, &mut fm);
+                for row in 0..n {
+                    let fd = (fp[row] - fm[row]) / (2.0 * h);
+                    let a = analytic[(row, col)];
+                    // Entries are compared relative to the largest of their row (scaled by
+                    // the column's state scale), the size that matters in a Newton step.
+                    let row_size = (0..n).map(|c| analytic[(row, c)].abs() * scale[c]).fold(1e-300, f64::max);
+                    assert!(
+                        (a - fd).abs() * scale[col] <= 1e-5 * row_size,
+                        "probe {k}: d f{row} / d x{col}: analytic {a:e}, differences {fd:e}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Jacobian of the carriage loop (states E, E', pA, pB of the carriage) at the null
+    /// equilibrium X = E = 0, by central differences, scaled by the state scales so that
+    /// the eigenvalue solver sees entries of comparable size.
+    fn carriage_loop_eigenvalues(underlap: f64) -> Vec<nalgebra::Complex<f64>> {
+        let mut params = Parameters::table_2_1();
+        params.valve.underlap = underlap;
+        let model = super::super::ieha::Ieha::new(params, 0.0);
+        let inputs = Inputs::default();
+        let d = Dynamics { params: &model.params, inputs: &inputs };
+        let x0 = model.state().to_vec();
+        let mut scale = vec![0.0; state::COUNT];
+        d.scales(&x0, &mut scale);
+        let n = 4;
+        let mut j = DMatrix::<f64>::zeros(n, n);
+        for col in 0..n {
+            let h = 1e-6 * scale[col];
+            let (mut xp, mut xm) = (x0.clone(), x0.clone());
+            xp[col] += h;
+            xm[col] -= h;
+            let (mut fp, mut fm) = (vec![0.0; state::COUNT], vec![0.0; state::COUNT]);
+            d.derivatives(0.0, &xp, &mut fp);
+            d.derivatives(0.0, &xm, &mut fm);
+            for row in 0..n {
+                j[(row, col)] = (fp[row] - fm[row]) / (2.0 * h) * scale[col] / scale[row];
+            }
+        }
+        j.complex_eigenvalues().iter().copied().collect()
+    }
+
+    #[test]
+    fn the_carriage_loop_is_stable_at_null_with_one_micron_of_underlap() {
+        let ev = carriage_loop_eigenvalues(1e-6);
+        assert!(ev.iter().all(|e| e.re < 0.0), "{ev:?}");
+        // The oil-spring pair: natural frequency sqrt(2*beta*Scarr^2/(V*m)) with
+        // V = Vcarr + Vdead, about 11.4 kHz. Its damping ratio is about 1.2 % at 1 um of
+        // underlap and crosses zero near 0.7 um: thin, but positive.
+        let p = Parameters::table_2_1();
+        let v = p.carriage.volume + p.carriage.dead_volume;
+        let omega = (2.0 * p.fluid.bulk_modulus * p.carriage.area.powi(2) / (v * p.carriage.mass)).sqrt();
+        let pair = ev.iter().max_by(|a, b| a.im.abs().total_cmp(&b.im.abs())).unwrap();
+        assert!((pair.norm() / omega - 1.0).abs() < 0.1, "{pair} vs {omega}");
+        let zeta = -pair.re / pair.norm();
+        assert!(zeta > 0.005 && zeta < 0.2, "damping ratio {zeta}");
+    }
+
+    #[test]
+    fn a_nearly_zero_lap_spool_makes_the_carriage_loop_unstable() {
+        // The pitfall of ieha-model.md: without null leakage the valve flow gain beats the
+        // damping of the oil-spring mode. An L-stable solver would hide it in a simulation.
+        let ev = carriage_loop_eigenvalues(0.1e-6);
+        assert!(ev.iter().any(|e| e.re > 0.0), "{ev:?}");
+    }
+}
