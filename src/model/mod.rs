@@ -16,6 +16,8 @@ pub mod hard_stop;
 pub mod ieha;
 pub mod load;
 pub mod params;
+pub mod piston_friction;
+pub mod piston_leakage;
 pub mod pump;
 pub mod servo_valve;
 
