@@ -16,6 +16,7 @@ pub mod hard_stop;
 pub mod ieha;
 pub mod load;
 pub mod params;
+pub mod passive_distributor;
 pub mod piston_friction;
 pub mod piston_leakage;
 pub mod pump;
