@@ -1355,11 +1355,6 @@ fn after_any_error_reset_restores_a_working_instance() {
             Box::new(move |i: &Inst| unsafe { lib().fmi2SetInteger(i.c, [f.pistons_vr].as_ptr(), 1, [10].as_ptr()) }),
         ),
         (
-            "storage.active = true (not implemented)",
-            "fmi2SetBoolean",
-            Box::new(move |i: &Inst| unsafe { lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [1].as_ptr()) }),
-        ),
-        (
             "an fmi2Boolean that is neither 0 nor 1",
             "fmi2SetBoolean",
             Box::new(move |i: &Inst| unsafe { lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [2].as_ptr()) }),
@@ -1762,7 +1757,7 @@ impl Fuzz {
             },
             (false, false) => (f.storage_vr, 0, Verdict::Valid),
             (false, true) => match self.rng.below(3) {
-                0 => (f.storage_vr, 1, Verdict::Invalid),
+                0 => (f.storage_vr, 1, Verdict::Valid),
                 1 => (f.storage_vr, *self.rng.pick(&[2, -1, 255]), Verdict::Either),
                 _ => (self.rng.next_u64() as u32 | 0x1000, 0, Verdict::Invalid),
             },
