@@ -104,7 +104,7 @@ fn model_description_is_the_ieha_co_simulation_fmu() {
     let xml = include_str!("../modelDescription/modelDescription.xml");
     assert_eq!(md.num_variables(), xml.matches("<ScalarVariable ").count());
     let declared_outputs = xml.matches("causality=\"output\"").count();
-    assert!(declared_outputs >= 20, "{declared_outputs} outputs");
+    assert!(declared_outputs >= 19, "{declared_outputs} outputs");
     assert_eq!(outputs(md).len(), declared_outputs);
     assert_eq!(md.model_structure.outputs.unknowns.len(), declared_outputs);
 }

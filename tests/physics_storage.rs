@@ -61,11 +61,14 @@ fn storage_mode_holds_the_rod_and_charges_rp_by_the_polytropic_law() {
     };
     assert!((invariant(&end) / invariant(&start) - 1.0).abs() < 1e-12);
     assert!(end.accumulator_pressure > 1.5 * start.accumulator_pressure, "{} Pa", end.accumulator_pressure);
-    // The shaft does the charging: |Q|*p_Rp, and its energy is what the gas now holds.
+    // The shaft does the charging: |Q|*p_Rp plus the pistons' friction, and its energy is
+    // what the gas now holds plus what friction took (the only loss with the rod held).
     let q = end.pump_flow;
-    assert!((end.shaft_power / (q * end.accumulator_pressure) - 1.0).abs() < 1e-12);
+    assert!(end.friction_power > 0.0);
+    assert!(((end.shaft_power - end.friction_power) / (q * end.accumulator_pressure) - 1.0).abs() < 1e-12);
     let stored = a.stored_energy(start.accumulator_volume, end.accumulator_volume, P_ATM);
-    assert!((end.shaft_energy / stored - 1.0).abs() < 1e-9, "{} J vs {stored} J", end.shaft_energy);
+    let expected = stored + end.dissipated_energy;
+    assert!((end.shaft_energy / expected - 1.0).abs() < 1e-9, "{} J vs {expected} J", end.shaft_energy);
     assert_eq!(end.hydraulic_energy, 0.0);
 }
 
@@ -196,17 +199,25 @@ fn a_charged_accumulator_supplies_its_pressure_and_cuts_the_shaft_power() {
     // The same motion: the averaged pump is a flow source, whatever its intake pressure.
     assert!((charged.rod_velocity / uncharged.rod_velocity - 1.0).abs() < 1e-6);
     assert!((charged.cylinder_p_a / working - 1.0).abs() < 0.01, "pA = {} Pa", charged.cylinder_p_a);
-    // Shaft power |Q|*(pA - pRp) against |Q|*pA: the accumulator's share of the pressure.
-    let share = 1.0 - charged.shaft_power / uncharged.shaft_power;
+    // Hydraulic shaft power |Q|*(pA - pRp) against |Q|*pA: the accumulator's share of the
+    // pressure. The pistons' friction grows with the intake pressure too (chapter 3's
+    // balance) and takes back part of the saving.
+    let hydraulic = |o: &Outputs| o.shaft_power - o.friction_power;
+    let share = 1.0 - hydraulic(&charged) / hydraulic(&uncharged);
     let expected = charged.accumulator_pressure / charged.cylinder_p_a;
     assert!((share - expected).abs() < 1e-9, "{share} vs {expected}");
+    let saving = 1.0 - charged.shaft_power / uncharged.shaft_power;
     println!(
-        "Rp at {:.1} bar supplies {:.1} % of the {:.1} bar working pressure",
+        "Rp at {:.1} bar supplies {:.1} % of the {:.1} bar working pressure; with the pistons' friction ({:.1} W against {:.1} W) the shaft saves {:.1} %",
         charged.accumulator_pressure / 1e5,
         share * 100.0,
-        charged.cylinder_p_a / 1e5
+        charged.cylinder_p_a / 1e5,
+        charged.friction_power,
+        uncharged.friction_power,
+        saving * 100.0
     );
     assert!((share - 0.67).abs() < 0.02, "the accumulator supplies {:.1} % of the pressure", share * 100.0);
+    assert!(saving > 0.0 && saving < share && charged.friction_power > uncharged.friction_power);
 }
 
 #[test]
@@ -220,8 +231,8 @@ fn an_empty_accumulator_hands_the_intake_over_to_ratm() {
     let o = model.outputs();
     assert_eq!(o.accumulator_volume, 0.0);
     assert!((total_fluid(&model) - initial).abs() < 1e-12, "fluid is still conserved");
-    // The pump now lifts from atmospheric pressure: its shaft power is |Q|*pA.
-    assert!((o.shaft_power / (o.pump_flow * o.cylinder_p_a) - 1.0).abs() < 1e-9);
+    // The pump now lifts from atmospheric pressure: its shaft power is |Q|*pA (and friction).
+    assert!(((o.shaft_power - o.friction_power) / (o.pump_flow * o.cylinder_p_a) - 1.0).abs() < 1e-9);
     assert!(o.rod_velocity > 0.0);
 }
 

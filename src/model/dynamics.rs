@@ -11,6 +11,9 @@
 use super::distributor::Connection;
 use super::load::LoadMode;
 use super::params::Parameters;
+use super::piston_friction::{FrictionLaw, PistonFriction};
+use super::piston_leakage::PistonLeakage;
+use super::pump_circuit::Layout;
 use crate::solver::OdeSystem;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -85,10 +88,44 @@ pub struct Circuit {
     pub delivered_power: f64,
 }
 
+/// What follows from the parameters and is costly enough to prepare once: the state
+/// layout, the loss models of chapter 3 with the reduced friction law fitted to the full
+/// balance (0.3 ms), the pistons' phases.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Context {
+    pub layout: Layout,
+    pub leakage: PistonLeakage,
+    pub friction: PistonFriction,
+    pub friction_law: FrictionLaw,
+    /// (cos, sin) of the phase 2*pi*i/N of each piston of the per-piston pump.
+    pub phases: Vec<(f64, f64)>,
+}
+
+impl Context {
+    pub fn new(p: &Parameters) -> Self {
+        let layout = Layout::of(p);
+        let friction = p.piston_friction();
+        let n = layout.pistons;
+        Self {
+            layout,
+            leakage: p.piston_leakage(),
+            friction_law: FrictionLaw::fit(&friction),
+            friction,
+            phases: (0..n)
+                .map(|i| (std::f64::consts::TAU * i as f64 / n as f64).sin_cos())
+                .map(|(s, c)| (c, s))
+                .collect(),
+        }
+    }
+}
+
 /// The model's equations for given parameters and inputs (held constant over a step).
 pub struct Dynamics<'a> {
     pub params: &'a Parameters,
     pub inputs: &'a Inputs,
+    pub context: &'a Context,
+    /// Gauge pressure of Rp over the step [Pa] (see `pump_circuit.rs`).
+    pub rp_pressure: f64,
 }
 
 impl Dynamics<'_> {
@@ -147,9 +184,68 @@ impl Dynamics<'_> {
     }
 }
 
+impl Dynamics<'_> {
+    /// The carriage with its valve, and the cylinder with its load, given the circuit's
+    /// flows into the cylinder chambers and the pistons' force and added mass on the ring.
+    #[inline]
+    fn mechanics(&self, x: &[f64], dx: &mut [f64], piston_force: f64, added_mass: f64, q_a: f64, q_b: f64) {
+        use state::*;
+        let p = self.params;
+        let (e, e_dot) = (x[E], x[E_DOT]);
+
+        // Servo valve with mechanical feedback u = X - E, carriage (2.10)-(2.14).
+        let valve = p.valve.flows(&p.fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
+        let carriage = p.carriage.rates(
+            &p.fluid,
+            e,
+            e_dot,
+            x[P_CARRIAGE_A],
+            x[P_CARRIAGE_B],
+            valve.into_a,
+            valve.into_b,
+            p.pump.carriage_force() + piston_force,
+        );
+        // The cylinder (2.25)-(2.26).
+        let cylinder =
+            p.cylinder.rates(&p.fluid, &p.load, x[Y], x[Y_DOT], x[P_A], x[P_B], q_a, q_b, self.inputs.load_force);
+
+        dx[E] = e_dot;
+        dx[E_DOT] = if added_mass == 0.0 {
+            carriage.acceleration
+        } else {
+            carriage.acceleration * p.carriage.mass / (p.carriage.mass + added_mass)
+        };
+        dx[P_CARRIAGE_A] = carriage.p_a_rate;
+        dx[P_CARRIAGE_B] = carriage.p_b_rate;
+        dx[Y] = x[Y_DOT];
+        // Kinematic load: the host owns the motion; the velocity holds over the step.
+        dx[Y_DOT] = if self.kinematic() { 0.0 } else { cylinder.acceleration };
+        dx[P_A] = cylinder.p_a_rate;
+        dx[P_B] = cylinder.p_b_rate;
+    }
+
+    /// The load's losses (friction, the damping of the wall and of the end stops), the
+    /// host's in kinematic mode, and the cylinder's inter-chamber leakage [W].
+    #[inline]
+    fn cylinder_losses(&self, x: &[f64]) -> f64 {
+        use state::*;
+        let p = self.params;
+        let leak = p.cylinder.leakage_coefficient * (x[P_A] - x[P_B]);
+        let load = if self.kinematic() {
+            0.0
+        } else {
+            let (y, v, half) = (x[Y], x[Y_DOT], 0.5 * p.cylinder.stroke);
+            p.load.friction(v) * v
+                + p.load.wall.dissipated_power(y, v, f64::NEG_INFINITY, p.load.wall_position)
+                + p.cylinder.stop.dissipated_power(y, v, -half, half)
+        };
+        leak * (x[P_A] - x[P_B]) + load
+    }
+}
+
 impl OdeSystem for Dynamics<'_> {
     fn dimension(&self) -> usize {
-        state::COUNT
+        self.context.layout.count()
     }
 
     /// Typical magnitudes of the states: they weigh Newton's corrections and, times
@@ -169,55 +265,41 @@ impl OdeSystem for Dynamics<'_> {
         scale[Y_DOT] = 1e-2;
         scale[P_A] = 1e5;
         scale[P_B] = 1e5;
+        let layout = self.context.layout;
+        if layout.dynamic_distributor {
+            let stroke = p.distributor.actuator().stroke;
+            scale[Layout::SPOOL] = stroke;
+            scale[Layout::SPOOL_RATE] = stroke * 1e2; // a stroke in 10 ms
+        }
+        // The pump's lines and chambers swing by bars at every port change: 10 bar is their
+        // scale (the accuracy the ripple needs: 1 % of it at the default tolerance).
+        if layout.has_lines() {
+            scale[layout.line_a()] = 1e6;
+            scale[layout.line_b()] = 1e6;
+        }
+        // A piston's liquid: what 10 bar compresses into its mean chamber volume.
+        let chamber = p.pistons.dead_volume + p.pump.piston_area * p.carriage.e_max;
+        scale[layout.first_piston()..layout.count()].iter_mut().for_each(|s| *s = chamber * 1e6 / p.fluid.bulk_modulus);
     }
 
-    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        use state::*;
-        let p = self.params;
-        let (e, e_dot) = (x[E], x[E_DOT]);
-
-        // Servo valve with mechanical feedback u = X - E, carriage (2.10)-(2.14).
-        let valve = p.valve.flows(&p.fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
-        let carriage = p.carriage.rates(
-            &p.fluid,
-            e,
-            e_dot,
-            x[P_CARRIAGE_A],
-            x[P_CARRIAGE_B],
-            valve.into_a,
-            valve.into_b,
-            p.pump.carriage_force(),
-        );
-
-        // Averaged pump (2.9) through the distributors into the cylinder (2.25)-(2.26).
-        let circuit = self.circuit(x);
-        let cylinder = p.cylinder.rates(
-            &p.fluid,
-            &p.load,
-            x[Y],
-            x[Y_DOT],
-            x[P_A],
-            x[P_B],
-            circuit.q_a,
-            circuit.q_b,
-            self.inputs.load_force,
-        );
-
-        dx[E] = e_dot;
-        dx[E_DOT] = carriage.acceleration;
-        dx[P_CARRIAGE_A] = carriage.p_a_rate;
-        dx[P_CARRIAGE_B] = carriage.p_b_rate;
-        dx[Y] = x[Y_DOT];
-        // Kinematic load: the host owns the motion; the velocity holds over the step.
-        dx[Y_DOT] = if self.kinematic() { 0.0 } else { cylinder.acceleration };
-        dx[P_A] = cylinder.p_a_rate;
-        dx[P_B] = cylinder.p_b_rate;
+    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        if self.context.layout.is_averaged() {
+            // Averaged pump (2.9) through the ideal distributors.
+            let circuit = self.circuit(x);
+            self.mechanics(x, dx, 0.0, 0.0, circuit.q_a, circuit.q_b);
+        } else {
+            let ev = self.evaluate(t, x, Some(dx), false);
+            self.mechanics(x, dx, ev.carriage_force, ev.added_mass, ev.q_a, ev.q_b);
+        }
     }
 
     /// The analytic Jacobian of `derivatives`, entry by entry from the same equations (a
     /// test compares it with central differences). Kinks (valve edges, stops, the
     /// distributor switch) take the one-sided derivative of the side the state is on.
     fn jacobian(&self, _t: f64, x: &[f64], j: &mut DMatrix<f64>) -> bool {
+        if !self.context.layout.is_averaged() {
+            return false; // the detailed forms use differences
+        }
         use state::*;
         let p = self.params;
         let (fluid, c, cyl, load) = (&p.fluid, &p.carriage, &p.cylinder, &p.load);
@@ -298,27 +380,37 @@ impl OdeSystem for Dynamics<'_> {
         quadrature::COUNT
     }
 
-    fn quadrature_rates(&self, _t: f64, x: &[f64], dq: &mut [f64]) {
+    /// The piston chambers, last in the state: each depends on its ports' lines and the
+    /// carriage only.
+    fn local_states(&self) -> usize {
+        self.context.layout.pistons
+    }
+
+    fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
+        self.solve_pistons(t, x, c, rhs, scale);
+    }
+
+    fn quadrature_rates(&self, t: f64, x: &[f64], dq: &mut [f64]) {
         use quadrature::*;
         use state::*;
-        let p = self.params;
-        let circuit = self.circuit(x);
-        let leak = p.cylinder.leakage_coefficient * (x[P_A] - x[P_B]);
-        // The load's losses (friction, the damping of the wall and of the end stops) are the
-        // host's in kinematic mode.
-        let load_losses = if self.kinematic() {
-            0.0
+        let cylinder_losses = self.cylinder_losses(x);
+        if self.context.layout.is_averaged() {
+            let circuit = self.circuit(x);
+            let (side_a, side_b) = self.ideal_side_pressures(x);
+            let friction = self.averaged_friction(x[E], side_a, side_b);
+            dq[ACCUMULATOR_VOLUME] = circuit.accumulator_rate;
+            dq[RESERVOIR_VOLUME] = circuit.reservoir_rate;
+            dq[DELIVERED_ENERGY] = circuit.delivered_power + friction;
+            dq[HYDRAULIC_ENERGY] = circuit.q_a * x[P_A] + circuit.q_b * x[P_B];
+            dq[DISSIPATED_ENERGY] = circuit.vent_flow * circuit.vent_pressure + cylinder_losses + friction;
         } else {
-            let (y, v, half) = (x[Y], x[Y_DOT], 0.5 * p.cylinder.stroke);
-            p.load.friction(v) * v
-                + p.load.wall.dissipated_power(y, v, f64::NEG_INFINITY, p.load.wall_position)
-                + p.cylinder.stop.dissipated_power(y, v, -half, half)
-        };
-        dq[ACCUMULATOR_VOLUME] = circuit.accumulator_rate;
-        dq[RESERVOIR_VOLUME] = circuit.reservoir_rate;
-        dq[DELIVERED_ENERGY] = circuit.delivered_power;
-        dq[HYDRAULIC_ENERGY] = circuit.q_a * x[P_A] + circuit.q_b * x[P_B];
-        dq[DISSIPATED_ENERGY] = circuit.vent_flow * circuit.vent_pressure + leak * (x[P_A] - x[P_B]) + load_losses;
+            let ev = self.evaluate(t, x, None, true);
+            dq[ACCUMULATOR_VOLUME] = ev.accumulator_rate;
+            dq[RESERVOIR_VOLUME] = ev.reservoir_rate;
+            dq[DELIVERED_ENERGY] = ev.shaft_power + ev.friction_power - self.rp_pressure * ev.accumulator_rate;
+            dq[HYDRAULIC_ENERGY] = ev.q_a * x[P_A] + ev.q_b * x[P_B];
+            dq[DISSIPATED_ENERGY] = ev.dissipated_power + cylinder_losses + ev.friction_power;
+        }
     }
 }
 
@@ -363,7 +455,8 @@ mod tests {
     #[test]
     fn the_analytic_jacobian_matches_central_differences() {
         for (k, (params, inputs, x)) in probe_states().into_iter().enumerate() {
-            let d = Dynamics { params: &params, inputs: &inputs };
+            let context = Context::new(&params);
+            let d = Dynamics { params: &params, inputs: &inputs, context: &context, rp_pressure: 1e6 };
             let n = state::COUNT;
             let mut analytic = DMatrix::zeros(n, n);
             assert!(d.jacobian(0.0, &x, &mut analytic));
@@ -400,7 +493,8 @@ mod tests {
         params.valve.underlap = underlap;
         let model = super::super::ieha::Ieha::new(params, 0.0);
         let inputs = Inputs::default();
-        let d = Dynamics { params: &model.params, inputs: &inputs };
+        let context = Context::new(&model.params);
+        let d = Dynamics { params: &model.params, inputs: &inputs, context: &context, rp_pressure: 1e6 };
         let x0 = model.state().to_vec();
         let mut scale = vec![0.0; state::COUNT];
         d.scales(&x0, &mut scale);

@@ -16,14 +16,28 @@ pub struct Fluid {
     /// [`Fluid::orifice_flow`]). Not in the thesis; 1e3 Pa changes the flow by less than
     /// 0.02 % above 0.1 bar and keeps the conductance finite at zero drop.
     pub transition_pressure: f64,
-    /// Absolute pressure of the atmosphere [Pa], for the gas law of the accumulator.
+    /// Absolute pressure of the atmosphere [Pa], for the gas law of the accumulator and the
+    /// cavitation law.
     pub atmospheric_pressure: f64,
+    /// Volume fraction of undissolved air at atmospheric pressure (reconstructed, 1e-6):
+    /// the cavitation law of the piston chambers and pump lines, see [`Fluid::content`].
+    pub air_fraction: f64,
+    /// Dynamic viscosity mu [Pa.s] (not in the thesis; 0.0208 derived from Fig. 3.4 in
+    /// `piston_leakage.rs`): the laminar leaks past the pistons.
+    pub viscosity: f64,
 }
 
 impl Fluid {
     /// Table 2.1 values; the transition pressure is ours.
     pub fn table_2_1() -> Self {
-        Self { bulk_modulus: 800e6, density: 850.0, transition_pressure: 1e3, atmospheric_pressure: 101_325.0 }
+        Self {
+            bulk_modulus: 800e6,
+            density: 850.0,
+            transition_pressure: 1e3,
+            atmospheric_pressure: 101_325.0,
+            air_fraction: 1e-6,
+            viscosity: 0.0208,
+        }
     }
 
     /// Flow [m3/s] through a sharp-edged orifice of area `area` [m2] and discharge
@@ -65,6 +79,63 @@ impl Fluid {
             d_dp: k * area * (0.5 * dp * dp + pt * pt) / (r * quarter),
             d_area: per_area,
         }
+    }
+
+    /// Liquid held per unit volume of a chamber at the gauge pressure `p`, as a volume at
+    /// atmospheric density, and its derivative [1/Pa] (reconstructed cavitation law). Oil
+    /// of bulk modulus beta carrying a volume fraction alpha of free air at atmospheric
+    /// pressure, the air isothermal: h = (1 + p/beta)/(1 + a), a = alpha*p_atm/p_abs.
+    /// Far above vacuum h = 1 + p/beta (the mass-conserving form of the cylinder chambers,
+    /// 0.8 % softer at 1 bar absolute with alpha = 1e-6, 0.01 % at 10 bar); near vacuum the
+    /// air takes the volume, h falls to 0 and an expanding chamber that nothing feeds
+    /// approaches vacuum without crossing it (p_abs decays like exp(-integral V'/V)).
+    /// Below 1e-9 of an atmosphere (where the air holds all but 1e-3 of the volume) h
+    /// continues as h_f/(1 + k*depth), positive with a positive slope, so that Newton's
+    /// iterates that overshoot stay defined and a compressed chamber still gains pressure.
+    #[inline]
+    pub fn content(&self, p: f64) -> (f64, f64) {
+        let floor = 1e-9 * self.atmospheric_pressure;
+        let p_abs = p + self.atmospheric_pressure;
+        let q = p_abs.max(floor);
+        let liquid = 1.0 + (q - self.atmospheric_pressure) / self.bulk_modulus;
+        let a = self.air_fraction * self.atmospheric_pressure / q;
+        let h = liquid / (1.0 + a);
+        let slope = 1.0 / (self.bulk_modulus * (1.0 + a)) + liquid * a / (q * (1.0 + a) * (1.0 + a));
+        if p_abs >= floor {
+            (h, slope)
+        } else {
+            // h/(1 + k*depth) below the floor: positive, with h and h' continuous there, and
+            // never rounding to zero (an exponential would, 0.1 Pa below vacuum).
+            let k = slope / h;
+            let r = 1.0 / (1.0 + k * (floor - p_abs));
+            (h * r, slope * r * r)
+        }
+    }
+
+    /// The gauge pressure [Pa] of a chamber holding `c` times its volume of liquid (as a
+    /// volume at atmospheric density): the inverse of [`Fluid::content`] above its floor.
+    /// (1 + (p_abs - p_atm)/beta)*p_abs = c*(p_abs + alpha*p_atm) is a quadratic in p_abs
+    /// whose positive root is taken in the form that does not cancel. Chambers whose state
+    /// is their liquid content use it: the pressure then follows the state smoothly through
+    /// cavitation and its collapse, where Newton's method on the pressure itself fails
+    /// (its compliance changes by orders of magnitude within a few hundred pascals).
+    #[inline]
+    pub fn pressure_of_content(&self, c: f64) -> f64 {
+        let (beta, p_atm) = (self.bulk_modulus, self.atmospheric_pressure);
+        // p_abs^2/beta + b*p_abs - c*alpha*p_atm = 0
+        let b = 1.0 - p_atm / beta - c;
+        let k = c * self.air_fraction * p_atm;
+        let root = (b * b + 4.0 * k / beta).max(0.0).sqrt();
+        let p_abs = if b < 0.0 { 0.5 * beta * (root - b) } else { 2.0 * k / (b + root) };
+        p_abs - p_atm
+    }
+
+    /// Pressure rate [Pa/s] of a chamber under the cavitation law of [`Fluid::content`]:
+    /// d(V*h(p))/dt = Q, so dp/dt = (Q - h*dV/dt)/(V*h'(p)).
+    #[inline]
+    pub fn chamber_pressure_rate(&self, volume: f64, net_inflow: f64, volume_rate: f64, p: f64) -> f64 {
+        let (h, slope) = self.content(p);
+        (net_inflow - h * volume_rate) / (volume * slope)
     }
 
     /// Pressure rate [Pa/s] of a chamber of volume `volume` [m3] receiving the net flow
@@ -132,6 +203,62 @@ mod tests {
             let fa = (f.orifice_flow(cd, a * (1.0 + 1e-6), dp) - f.orifice_flow(cd, a * (1.0 - 1e-6), dp)) / (2e-6 * a);
             assert!((o.d_area - fa).abs() <= 1e-7 * fa.abs().max(1e-30));
         }
+    }
+
+    #[test]
+    fn the_cavitation_law_is_oil_above_vacuum_and_keeps_the_pressure_above_it() {
+        let f = Fluid::table_2_1();
+        // Far above vacuum: the mass-conserving oil law, to the air's share.
+        let (h, slope) = f.content(50e5);
+        assert!((h / (1.0 + 50e5 / f.bulk_modulus) - 1.0).abs() < 1e-7);
+        assert!((slope * f.bulk_modulus - 1.0).abs() < 1e-3);
+        let rate = f.chamber_pressure_rate(1e-6, 1e-6, 0.25e-6, 50e5);
+        assert!((rate / f.pressure_rate_conserving(1e-6, 1e-6, 0.25e-6, 50e5) - 1.0).abs() < 1e-3);
+        // Near vacuum the mixture is soft: at 1 % of an atmosphere, 80 times the oil alone.
+        let near = f.content(-0.99 * f.atmospheric_pressure).1;
+        assert!(near * f.bulk_modulus > 50.0, "{near:e}");
+        // h' is the derivative of h, across the continuation below 1e-9 atm too.
+        for p in [-101_000.0, -101_324.95, -101_325.0 - 1e-5, -5e4, 0.0, 2e6] {
+            let dp = (1e-3 * (p + f.atmospheric_pressure).abs()).max(1e-6);
+            let numeric = (f.content(p + dp).0 - f.content(p - dp).0) / (2.0 * dp);
+            let (_, slope) = f.content(p);
+            assert!((numeric / slope - 1.0).abs() < 1e-4, "p={p}: {numeric:e} vs {slope:e}");
+        }
+        // A chamber growing 50-fold that nothing feeds, by implicit Euler steps from 1 bar:
+        // the liquid decompresses at once, then the air takes the volume and the absolute
+        // pressure falls like 1/V, towards vacuum without crossing it.
+        let (v0, v_dot, dt) = (1e-8, 1e-8 / 1e-3, 1e-3);
+        let mut p = 0.0;
+        for k in 0..50 {
+            let v = v0 + v_dot * dt * (k + 1) as f64;
+            // The implicit Euler equation is monotonic in the new pressure: bisection.
+            let g = |next: f64| next - p - dt * f.chamber_pressure_rate(v, 0.0, v_dot, next);
+            let (mut low, mut high) = (-f.atmospheric_pressure - 1.0, p);
+            assert!(g(low) < 0.0 && g(high) >= 0.0);
+            for _ in 0..200 {
+                let mid = 0.5 * (low + high);
+                if g(mid) < 0.0 { low = mid } else { high = mid }
+            }
+            p = high;
+            assert!(p + f.atmospheric_pressure > -1e-3, "step {k}: {p}");
+        }
+        assert!(p + f.atmospheric_pressure < 1.0, "reached {p} Pa");
+    }
+
+    #[test]
+    fn the_pressure_of_a_content_inverts_the_content_law() {
+        let f = Fluid::table_2_1();
+        for p in [-101_325.0 + 1e-3, -101_000.0, -1e5, -5e4, 0.0, 1e5, 5e6, 3e7] {
+            let back = f.pressure_of_content(f.content(p).0);
+            assert!((back - p).abs() < 1e-9 * f.bulk_modulus * 1e-7 + 1e-9 * p.abs(), "p={p}: {back}");
+        }
+        // Without air the law is the oil's alone, and vacuum the floor.
+        let oil = Fluid { air_fraction: 0.0, ..Fluid::table_2_1() };
+        assert!((oil.pressure_of_content(1.0 + 1e6 / oil.bulk_modulus) - 1e6).abs() < 1e-6);
+        assert_eq!(oil.pressure_of_content(0.5), -oil.atmospheric_pressure);
+        // With air, an empty chamber sits at vacuum and a little liquid lifts it smoothly.
+        assert!((f.pressure_of_content(0.0) + f.atmospheric_pressure).abs() < 1e-9);
+        assert!(f.pressure_of_content(1e-3) > f.pressure_of_content(0.0));
     }
 
     #[test]

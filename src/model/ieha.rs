@@ -1,10 +1,11 @@
 //! The IEHA model with its state, stepping on a fixed internal grid: the equations are in
 //! [`super::dynamics`], this file holds the state, the stepping, the checks and the outputs.
 
-use super::dynamics::{Dynamics, Inputs};
+use super::dynamics::{Context, Dynamics, Inputs};
 pub use super::dynamics::{quadrature, state};
 use super::load::LoadMode;
 use super::params::{Parameters, SolverSettings};
+use super::pump_circuit::Layout;
 use crate::solver::{Checkpoint, Integrator, OdeSystem, StepError, StepGrid};
 use serde::{Deserialize, Serialize};
 
@@ -34,6 +35,14 @@ pub struct Outputs {
     pub shaft_power: f64,
     /// Hydraulic power into the cylinder through its ports [W].
     pub hydraulic_power: f64,
+    /// Piston-rotor friction power [W] (chapter 3): the reduced law for the averaged pump,
+    /// the force balance of every piston for the per-piston one.
+    pub friction_power: f64,
+    /// Leak past the pistons into the case [m3/s] (0 for the averaged pump).
+    pub pump_leakage: f64,
+    /// Pressure in the chamber of piston 0 [Pa]; for the averaged pump, the pressure of the
+    /// side its port is open to.
+    pub piston_pressure: f64,
     /// Energies since the start [J]: into the shaft, into the cylinder, dissipated.
     pub shaft_energy: f64,
     pub hydraulic_energy: f64,
@@ -45,6 +54,8 @@ pub struct Outputs {
 pub struct Ieha {
     pub params: Parameters,
     pub inputs: Inputs,
+    /// What the parameters imply (state layout, loss models); rebuilt by `restart`.
+    context: Context,
     x: Vec<f64>,
     /// Quadratures: fluid volumes of Rp and Ratm, energies (see [`quadrature`]).
     q: Vec<f64>,
@@ -75,7 +86,8 @@ impl Ieha {
     /// A model at rest at `start_time` with the given parameters (assumed valid).
     pub fn new(params: Parameters, start_time: f64) -> Self {
         let mut model = Self {
-            grid: StepGrid::new(start_time, params.solver.step),
+            context: Context::new(&params),
+            grid: StepGrid::new(start_time, params.internal_step()),
             integrator: Integrator::new(params.solver.method, params.solver.tolerance),
             params,
             inputs: Inputs::default(),
@@ -90,11 +102,20 @@ impl Ieha {
     /// Puts the model at rest at `start_time`: carriage centred with both chambers at the
     /// null equilibrium Ps/2 (symmetric underlap), rod at its initial position (the host's,
     /// in kinematic mode), cylinder chambers at atmospheric pressure, Rp at its initial
-    /// pressure, no energy spent.
+    /// pressure and the pistons and pump lines with it (last connected to Rp), the
+    /// distributor closed, no energy spent. Takes the parameters as they are now.
     pub fn restart(&mut self, start_time: f64) {
         use state::*;
+        if self.context != Context::new(&self.params) {
+            self.context = Context::new(&self.params);
+        }
         let p = &self.params;
-        self.x.iter_mut().for_each(|v| *v = 0.0);
+        self.x.clear();
+        self.x.resize(self.context.layout.count(), 0.0);
+        let layout = self.context.layout;
+        if layout.has_lines() {
+            self.x[layout.line_a()..].iter_mut().for_each(|v| *v = p.accumulator.initial_pressure);
+        }
         self.x[P_CARRIAGE_A] = 0.5 * p.valve.supply_pressure;
         self.x[P_CARRIAGE_B] = 0.5 * p.valve.supply_pressure;
         self.x[Y] = p.cylinder.initial_position;
@@ -104,12 +125,29 @@ impl Ieha {
         self.q.iter_mut().for_each(|v| *v = 0.0);
         self.q[quadrature::ACCUMULATOR_VOLUME] = self.initial_accumulator_volume();
         self.q[quadrature::RESERVOIR_VOLUME] = p.reservoir_initial_volume;
-        self.grid = StepGrid::new(start_time, self.params.solver.step);
+        self.grid = StepGrid::new(start_time, self.params.internal_step());
         self.integrator = Integrator::new(self.params.solver.method, self.params.solver.tolerance);
+        // The pistons hold their chamber's volume of liquid at the initial pressure.
+        let (first, content) =
+            (layout.first_piston(), self.params.fluid.content(self.params.accumulator.initial_pressure).0);
+        for i in 0..layout.pistons {
+            self.x[first + i] = self.dynamics().piston_volume(start_time, &self.x, i) * content;
+        }
     }
 
-    fn dynamics(&self) -> Dynamics<'_> {
-        Dynamics { params: &self.params, inputs: &self.inputs }
+    /// The equations at the current parameters, inputs and Rp pressure.
+    pub fn dynamics(&self) -> Dynamics<'_> {
+        Dynamics {
+            params: &self.params,
+            inputs: &self.inputs,
+            context: &self.context,
+            rp_pressure: rp_pressure(&self.params, &self.inputs, &self.q),
+        }
+    }
+
+    /// The state layout the parameters imply.
+    pub fn layout(&self) -> Layout {
+        self.context.layout
     }
 
     fn initial_accumulator_volume(&self) -> f64 {
@@ -182,7 +220,7 @@ impl Ieha {
     /// was, integrator memory included, so retrying gives the same result. In kinematic
     /// mode the rod starts the step where the host put it.
     pub fn advance(&mut self, t_end: f64) -> Result<(), StepError> {
-        let Self { params, inputs, x, q, grid, integrator, undo } = self;
+        let Self { params, inputs, context, x, q, grid, integrator, undo } = self;
         if integrator.method() != params.solver.method || integrator.tolerance() != params.solver.tolerance {
             *integrator = Integrator::new(params.solver.method, params.solver.tolerance);
         }
@@ -193,9 +231,9 @@ impl Ieha {
         if params.load.mode == LoadMode::Kinematic {
             move_rod_keeping_fluid(params, x, inputs.load_position, inputs.load_velocity);
         }
-        let dynamics = Dynamics { params, inputs };
         let result = grid.advance(t_end, |t, dt| {
-            integrator.step(&dynamics, t, x, q, dt, &|x| check_state(params, x))?;
+            let dynamics = Dynamics { params, inputs, context, rp_pressure: rp_pressure(params, inputs, q) };
+            integrator.step(&dynamics, t, x, q, dt, &|x| check_state(params, context, x))?;
             replenish(q);
             check_quadratures(params, q).map_err(|reason| StepError { time: t + dt, reason })
         });
@@ -214,12 +252,16 @@ impl Ieha {
     /// of finite states and inputs, a usable time grid, and, for a state of a running
     /// simulation (`in_range`), the physical range every step result passes.
     pub fn check_restored(&self, in_range: bool) -> Result<(), String> {
-        if self.x.len() != state::COUNT || self.q.len() != quadrature::COUNT {
+        if self.context != Context::new(&self.params) {
+            return Err("the state's derived data (layout, loss models) does not follow from its parameters".into());
+        }
+        let n = self.context.layout.count();
+        if self.x.len() != n || self.q.len() != quadrature::COUNT {
             return Err(format!(
                 "{} states and {} quadratures, the model has {} and {}",
                 self.x.len(),
                 self.q.len(),
-                state::COUNT,
+                n,
                 quadrature::COUNT
             ));
         }
@@ -229,7 +271,7 @@ impl Ieha {
         if !self.grid.is_valid() || !SolverSettings::STEP_RANGE.contains(&self.grid.step()) {
             return Err("the solver's time grid is not valid".into());
         }
-        if !self.integrator.fits(state::COUNT) {
+        if !self.integrator.fits(n) {
             return Err("the solver's memory does not fit the model".into());
         }
         let i = &self.inputs;
@@ -237,7 +279,7 @@ impl Ieha {
             return Err("an input is not finite".into());
         }
         if in_range {
-            check_state(&self.params, &self.x)?;
+            check_state(&self.params, &self.context, &self.x)?;
             check_quadratures(&self.params, &self.q)?;
         }
         Ok(())
@@ -245,28 +287,36 @@ impl Ieha {
 
     /// The initial state must lie in the range every step result is checked against.
     pub fn check_initial_state(&self) -> Result<(), String> {
-        check_state(&self.params, &self.x).map_err(|e| format!("the initial state is outside the model's range: {e}"))
+        check_state(&self.params, &self.context, &self.x)
+            .map_err(|e| format!("the initial state is outside the model's range: {e}"))
     }
 
     pub fn outputs(&self) -> Outputs {
         use quadrature::*;
         use state::*;
         let (p, x, q) = (&self.params, &self.x, &self.q);
-        let circuit = self.dynamics().circuit(x);
+        let t = self.time();
+        let ev = self.dynamics().evaluate(t, x, None, true);
         let p_atm = p.fluid.atmospheric_pressure;
         let fluid = q[ACCUMULATOR_VOLUME].max(0.0);
-        let accumulator_pressure = p.accumulator.pressure(fluid, p_atm);
         let gas_energy = p.accumulator.stored_energy(self.initial_accumulator_volume(), fluid, p_atm);
-        // The pump's intake: Rp, or Ratm through the makeup valve once Rp is empty.
-        let intake_pressure = if fluid <= 0.0 && circuit.accumulator_rate < 0.0 { 0.0 } else { accumulator_pressure };
+        let layout = self.context.layout;
+        let piston_pressure = if layout.pistons > 0 {
+            self.dynamics().piston_pressure(t, x, 0)
+        } else if (p.pump.speed * t).sin() > 0.0 {
+            ev.side_a
+        } else {
+            ev.side_b
+        };
         Outputs {
-            accumulator_pressure,
+            accumulator_pressure: p.accumulator.pressure(fluid, p_atm),
             accumulator_volume: fluid,
             reservoir_volume: q[RESERVOIR_VOLUME],
-            // |Q|*p_fed minus what Rp pushes in (normal), or |Q|*p_Rp into Rp (storage):
-            // both are p_Rp times the accumulator's volume rate added to the delivered power.
-            shaft_power: circuit.delivered_power + intake_pressure * circuit.accumulator_rate,
-            hydraulic_power: circuit.q_a * x[P_A] + circuit.q_b * x[P_B],
+            shaft_power: ev.shaft_power + ev.friction_power,
+            hydraulic_power: ev.q_a * x[P_A] + ev.q_b * x[P_B],
+            friction_power: ev.friction_power,
+            pump_leakage: ev.leakage,
+            piston_pressure,
             shaft_energy: q[DELIVERED_ENERGY] + gas_energy,
             hydraulic_energy: q[HYDRAULIC_ENERGY],
             dissipated_energy: q[DISSIPATED_ENERGY],
@@ -277,11 +327,22 @@ impl Ieha {
             eccentricity_rate: x[E_DOT],
             carriage_p_a: x[P_CARRIAGE_A],
             carriage_p_b: x[P_CARRIAGE_B],
-            pump_flow: circuit.pump_flow,
+            pump_flow: ev.pump_flow,
             cylinder_p_a: x[P_A],
             cylinder_p_b: x[P_B],
-            distributor_position: circuit.connection.position(),
+            distributor_position: ev.distributor_position,
         }
+    }
+}
+
+/// Pressure of Rp as the pump sees it [Pa]: the gas law at its fluid volume, or atmospheric
+/// once it is empty and the pump draws from it (the makeup valve opens).
+fn rp_pressure(p: &Parameters, inputs: &Inputs, q: &[f64]) -> f64 {
+    let fluid = q[quadrature::ACCUMULATOR_VOLUME];
+    if fluid <= 0.0 && !inputs.storage_active {
+        0.0
+    } else {
+        p.accumulator.pressure(fluid.max(0.0), p.fluid.atmospheric_pressure)
     }
 }
 
@@ -333,7 +394,7 @@ fn check_quadratures(p: &Parameters, q: &[f64]) -> Result<(), String> {
 }
 
 /// Rejects states that no physical motion can reach: they mean the integration diverged.
-fn check_state(p: &Parameters, x: &[f64]) -> Result<(), String> {
+fn check_state(p: &Parameters, context: &Context, x: &[f64]) -> Result<(), String> {
     use state::*;
     let fail = |reason: String| Err(reason);
     if let Some(i) = x.iter().position(|v| !v.is_finite()) {
@@ -356,6 +417,30 @@ fn check_state(p: &Parameters, x: &[f64]) -> Result<(), String> {
     let (va, vb) = p.cylinder.chamber_volumes(x[Y]);
     if va <= 0.0 || vb <= 0.0 {
         return fail(format!("the rod went through its end stop (Y = {:.4e} m)", x[Y]));
+    }
+    let layout = context.layout;
+    if layout.dynamic_distributor {
+        let stroke = p.distributor.actuator().stroke;
+        if x[Layout::SPOOL].abs() > 2.0 * stroke {
+            return fail(format!("the distributor went through its stop ({:.4e})", x[Layout::SPOOL]));
+        }
+    }
+    if layout.has_lines() {
+        for i in [layout.line_a(), layout.line_b()] {
+            if !(MIN_PRESSURE..=MAX_PRESSURE).contains(&x[i]) {
+                return fail(format!("a pump line's pressure {:.4e} Pa is beyond any physical value", x[i]));
+            }
+        }
+    }
+    // A piston chamber's liquid: at most what MAX_PRESSURE packs into the largest chamber.
+    let largest = p.pistons.dead_volume + 2.0 * p.pump.piston_area * p.carriage.e_max;
+    let most = largest * p.fluid.content(MAX_PRESSURE).0;
+    if let Some(i) = (layout.first_piston()..layout.count()).find(|&i| !(x[i] > -most && x[i] < most)) {
+        return fail(format!(
+            "piston {} holds {:.4e} m3 of liquid, beyond any physical value",
+            i - layout.first_piston(),
+            x[i]
+        ));
     }
     Ok(())
 }

@@ -19,7 +19,9 @@ pub mod params;
 pub mod passive_distributor;
 pub mod piston_friction;
 pub mod piston_leakage;
+pub mod piston_pump;
 pub mod pump;
+pub mod pump_circuit;
 pub mod servo_valve;
 
 pub use dynamics::{Dynamics, Inputs};

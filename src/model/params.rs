@@ -5,6 +5,10 @@ use super::carriage::Carriage;
 use super::cylinder::Cylinder;
 use super::fluid::Fluid;
 use super::load::Load;
+use super::passive_distributor::PassiveDistributor;
+use super::piston_friction::PistonFriction;
+use super::piston_leakage::PistonLeakage;
+use super::piston_pump::PistonPump;
 use super::pump::Pump;
 use super::servo_valve::ServoValve;
 use crate::solver::Method;
@@ -27,8 +31,50 @@ impl SolverSettings {
     pub const STEP_RANGE: std::ops::RangeInclusive<f64> = 1e-9..=1e-2;
 }
 
+/// How the pump is modelled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PumpModel {
+    /// The flow source 2*N*Sp*E*f of the thesis' Simulink model (2.9).
+    Averaged,
+    /// N pistons with their own chambers, ports, leakage and force on the carriage.
+    Pistons,
+}
+
+/// The structural options: which form of each component the model uses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelOptions {
+    pub pump: PumpModel,
+    /// The passive distributor with its own dynamics ([`PassiveDistributor`], the kind
+    /// chosen there) instead of the ideal switch by sign(E).
+    pub dynamic_distributor: bool,
+}
+
+impl ModelOptions {
+    /// The thesis' Simulink model: averaged pump, ideal distributor.
+    pub fn averaged() -> Self {
+        Self { pump: PumpModel::Averaged, dynamic_distributor: false }
+    }
+
+    pub fn is_averaged(&self) -> bool {
+        self.pump == PumpModel::Averaged && !self.dynamic_distributor
+    }
+}
+
+/// The piston losses of chapter 3 that the FMU exposes; the rest of the geometry of
+/// [`PistonLeakage`] and [`PistonFriction`] keeps the chapter's prototype values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PumpLosses {
+    /// Radial clearance cl between piston and slot [m] (chapter 3: 10 um).
+    pub clearance: f64,
+    /// Piston length lp [m] (Table 2.1: 0.27 cm).
+    pub piston_length: f64,
+    /// Piston-rotor friction coefficient mu_pr (chapter 3: 0.1).
+    pub friction_coefficient: f64,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Parameters {
+    pub model: ModelOptions,
     pub fluid: Fluid,
     pub valve: ServoValve,
     pub carriage: Carriage,
@@ -38,6 +84,11 @@ pub struct Parameters {
     pub accumulator: Accumulator,
     /// Fluid volume in the atmospheric reservoir Ratm at the start [m3] (reconstructed).
     pub reservoir_initial_volume: f64,
+    /// The per-piston pump (used with [`PumpModel::Pistons`]).
+    pub pistons: PistonPump,
+    pub losses: PumpLosses,
+    /// The dynamic passive distributor (used with `model.dynamic_distributor`).
+    pub distributor: PassiveDistributor,
     pub solver: SolverSettings,
 }
 
@@ -46,6 +97,7 @@ impl Parameters {
     /// the table does not give (each documented where it is declared).
     pub fn table_2_1() -> Self {
         Self {
+            model: ModelOptions::averaged(),
             fluid: Fluid::table_2_1(),
             valve: ServoValve::table_2_1(),
             carriage: Carriage::table_2_1(),
@@ -54,6 +106,9 @@ impl Parameters {
             load: Load::table_2_1(),
             accumulator: Accumulator::table_2_1(),
             reservoir_initial_volume: 500e-6,
+            pistons: PistonPump::table_2_1(),
+            losses: PumpLosses { clearance: 10e-6, piston_length: 2.7e-3, friction_coefficient: 0.1 },
+            distributor: PassiveDistributor::table_2_1(),
             solver: SolverSettings { method: Method::Sdirk2, step: 1e-3, tolerance: 1e-3 },
         }
     }
@@ -81,6 +136,51 @@ impl Parameters {
     }
 
     /// Every physical-range violation, as readable messages (empty when valid).
+    /// The internal grid step [s]: `solver.step`, and with the per-piston pump at most a
+    /// quarter of the time a piston's orifice takes to cross the inter-channel gap (the
+    /// port ramps of (2.42)-(2.46)), so that no step jumps over a port's opening.
+    pub fn internal_step(&self) -> f64 {
+        let omega = self.pump.speed.abs();
+        if self.model.pump == PumpModel::Pistons && omega > 0.0 {
+            self.solver.step.min((0.25 * self.pistons.port_angle / omega).max(*SolverSettings::STEP_RANGE.start()))
+        } else {
+            self.solver.step
+        }
+    }
+
+    /// The annular leakage of the pistons (3.2) for these parameters: the slot radius from
+    /// `pump.piston_area`, the stroke from `carriage.e_max`, the oil's viscosity.
+    pub fn piston_leakage(&self) -> PistonLeakage {
+        let prototype = PistonLeakage::table_2_1();
+        let r = (self.pump.piston_area / std::f64::consts::PI).sqrt();
+        // The rounded tip's axial length: a cap of the prototype's 6 mm radius on this piston.
+        let tip_radius: f64 = 6e-3;
+        PistonLeakage {
+            clearance: self.losses.clearance,
+            viscosity: self.fluid.viscosity,
+            slot_radius: r,
+            piston_length: self.losses.piston_length,
+            tip_length: tip_radius - (tip_radius * tip_radius - (r * r).min(tip_radius * tip_radius)).sqrt(),
+            max_eccentricity: self.carriage.e_max,
+            ..prototype
+        }
+    }
+
+    /// The piston-rotor friction balance of chapter 3 for these parameters.
+    pub fn piston_friction(&self) -> PistonFriction {
+        let prototype = PistonFriction::table_2_1();
+        PistonFriction {
+            piston_diameter: 2.0 * (self.pump.piston_area / std::f64::consts::PI).sqrt(),
+            piston_length: self.losses.piston_length,
+            piston_mass: self.pistons.piston_mass,
+            centre_of_mass_height: 0.5 * self.losses.piston_length,
+            max_eccentricity: self.carriage.e_max,
+            clearance: self.losses.clearance,
+            mu_rotor: self.losses.friction_coefficient,
+            ..prototype
+        }
+    }
+
     pub fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();
         let mut positive = |name: &str, v: f64| {
@@ -141,6 +241,42 @@ impl Parameters {
             out.push(format!("load.wall_position must be finite (got {})", self.load.wall_position));
         }
         out.extend(self.accumulator.problems());
+        out.extend(self.pistons.problems());
+        positive_named(&mut out, "fluid.viscosity", self.fluid.viscosity);
+        positive_named(&mut out, "pump.clearance", self.losses.clearance);
+        if !(self.losses.piston_length > 2.0 * self.carriage.e_max && self.losses.piston_length.is_finite()) {
+            out.push(format!(
+                "pump.piston_length ({} m) must exceed the stroke 2*carriage.e_max ({} m): the piston would leave its slot",
+                self.losses.piston_length,
+                2.0 * self.carriage.e_max
+            ));
+        }
+        if !(self.losses.friction_coefficient >= 0.0 && self.losses.friction_coefficient < 1.0) {
+            out.push(format!(
+                "pump.friction_coefficient must lie in 0 .. 1 (got {})",
+                self.losses.friction_coefficient
+            ));
+        }
+        if !(self.fluid.air_fraction >= 0.0 && self.fluid.air_fraction < 0.1) {
+            out.push(format!("fluid.air_fraction must lie in 0 .. 0.1 (got {})", self.fluid.air_fraction));
+        }
+        if self.model.pump == PumpModel::Pistons && self.pump.pistons < 3 {
+            out.push(format!(
+                "the per-piston pump needs at least 3 pistons (pump.pistons = {}): its force on the carriage assumes an even spread",
+                self.pump.pistons
+            ));
+        }
+        let d = self.distributor.actuator();
+        for (name, v) in [
+            ("distributor.inertia", d.inertia),
+            ("distributor.displacement", d.displacement),
+            ("distributor.area", self.distributor.full_area.rp_to_pump_a),
+        ] {
+            positive_named(&mut out, name, v);
+        }
+        if !(d.damping >= 0.0 && d.damping.is_finite()) {
+            out.push(format!("distributor.damping must be zero or positive (got {})", d.damping));
+        }
         if !(self.reservoir_initial_volume >= 0.0 && self.reservoir_initial_volume.is_finite()) {
             out.push(format!(
                 "reservoir.initial_volume must be zero or positive (got {})",
@@ -172,9 +308,30 @@ impl Parameters {
     }
 }
 
+fn positive_named(out: &mut Vec<String>, name: &str, v: f64) {
+    if !(v > 0.0 && v.is_finite()) {
+        out.push(format!("{name} must be positive and finite (got {v})"));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_loss_models_follow_the_parameters_and_match_chapter_3_at_the_defaults() {
+        let p = Parameters::table_2_1();
+        let (leak, friction) = (p.piston_leakage(), p.piston_friction());
+        // Table 2.1's Sp = 0.197 cm2 is pi*(2.5 mm)^2 rounded: the radius differs by 0.2 %.
+        let prototype = PistonLeakage::table_2_1();
+        assert!((leak.slot_radius / prototype.slot_radius - 1.0).abs() < 3e-3);
+        assert!((leak.tip_length / prototype.tip_length - 1.0).abs() < 1e-2);
+        assert_eq!((leak.clearance, leak.viscosity), (10e-6, 0.0208));
+        assert!((friction.piston_diameter / PistonFriction::table_2_1().piston_diameter - 1.0).abs() < 3e-3);
+        let mut q = p.clone();
+        q.losses.clearance = 8e-6;
+        assert_eq!((q.piston_leakage().clearance, q.piston_friction().clearance), (8e-6, 8e-6));
+    }
 
     #[test]
     fn the_defaults_are_valid() {

@@ -43,6 +43,59 @@ pub trait OdeSystem {
     }
 
     fn quadrature_rates(&self, _t: f64, _x: &[f64], _dq: &mut [f64]) {}
+
+    /// The number of trailing states that are *local*: the rate of each depends only on
+    /// itself and on the leading states, and no local state enters another local's rate
+    /// (the chambers of a piston pump, each on its port lines). The implicit method has
+    /// each local's stage equation solved exactly at every Newton iterate
+    /// ([`OdeSystem::solve_locals`]): stiff, strongly nonlinear locals then no longer make
+    /// the coupled Newton iteration cycle. 0: none.
+    fn local_states(&self) -> usize {
+        0
+    }
+
+    /// Solves u_i - c*f_i(t, u) = rhs_i for every local state i, in place in `x`, the
+    /// leading states held; `scale` as from [`OdeSystem::scales`]. A system with locals
+    /// implements it with [`solve_increasing`], computing once what the locals share.
+    fn solve_locals(&self, _t: f64, _x: &mut [f64], _c: f64, _rhs: &[f64], _scale: &[f64]) {}
+}
+
+/// The root of g(u) = u - c*f(u) - rhs, for an `f` that does not increase with u (g then
+/// increases), from `start`: Newton's steps kept inside a bracket of the root, bisection
+/// when they leave it, an outward search of growing reach until the root is bracketed.
+/// `rate` returns f(u) and df/du. Converges whatever the start; stops at a change below
+/// `tolerance` or after 60 iterations.
+pub fn solve_increasing(mut rate: impl FnMut(f64) -> (f64, f64), c: f64, rhs: f64, start: f64, tolerance: f64) -> f64 {
+    let (mut low, mut high) = (f64::NEG_INFINITY, f64::INFINITY);
+    let mut u = start;
+    let mut reach = tolerance.max(f64::MIN_POSITIVE) * 1e6;
+    for _ in 0..60 {
+        let (f, df) = rate(u);
+        let g = u - c * f - rhs;
+        if g == 0.0 || !g.is_finite() {
+            return u;
+        }
+        if g > 0.0 {
+            high = high.min(u)
+        } else {
+            low = low.max(u)
+        }
+        let slope = 1.0 - c * df;
+        let mut next = if slope > 0.0 { u - g / slope } else { f64::NAN };
+        if !(next > low && next < high) {
+            next = if low.is_finite() && high.is_finite() {
+                0.5 * (low + high)
+            } else {
+                reach *= 4.0;
+                if g > 0.0 { u - reach } else { u + reach }
+            };
+        }
+        if (next - u).abs() <= tolerance {
+            return next;
+        }
+        u = next;
+    }
+    u
 }
 
 /// Why an internal step could not be taken.

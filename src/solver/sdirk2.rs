@@ -292,6 +292,11 @@ impl Sdirk2 {
         }
     }
 
+    /// Has the system solve its local states' stage equations at the iterate `u`.
+    fn relax_locals<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, h: f64, u: &mut [f64]) {
+        system.solve_locals(t, u, GAMMA * h, &self.rhs, &self.scale);
+    }
+
     /// Residual G(u) = u - gamma*h*f(t, u) - rhs into `self.g`, and its weighted 2-norm.
     fn residual<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, h: f64, u: &[f64]) -> f64 {
         system.derivatives(t, u, &mut self.f);
@@ -321,6 +326,12 @@ impl Sdirk2 {
         let n = u.len();
         let mut previous_step = f64::INFINITY;
         let mut stalled = 0;
+        let mut refreshed_here = false;
+        let has_locals = system.local_states() > 0;
+        if has_locals {
+            self.relax_locals(system, t, h, u);
+            norm = self.residual(system, t, h, u);
+        }
         for _ in 0..MAX_NEWTON_ITERATIONS {
             self.stats.newton_iterations += 1;
             for i in 0..n {
@@ -350,6 +361,9 @@ impl Sdirk2 {
                 for i in 0..n {
                     trial[i] = u[i] + lambda * self.delta[i];
                 }
+                if has_locals {
+                    self.relax_locals(system, t, h, &mut trial);
+                }
                 let trial_norm = self.residual(system, t, h, &trial);
                 if trial_norm < norm || lambda <= MIN_DAMPING {
                     break trial_norm;
@@ -357,12 +371,24 @@ impl Sdirk2 {
                 lambda *= 0.5;
             };
             self.trial = trial;
-            // No descent even at the smallest damping, or the residual hardly falling twice
-            // in a row: give up early, a shorter step does better than more iterations.
+            // No descent even at the smallest damping: the Jacobian no longer describes the
+            // iterate (a port opened, a contact closed since it was taken). Take it again
+            // here, once per failure, before giving up.
+            if trial_norm >= norm && !refreshed_here {
+                self.refresh_jacobian(system, t, u);
+                self.ensure_factorisation(n, GAMMA * h)?;
+                norm = self.residual(system, t, h, u);
+                refreshed_here = true;
+                previous_step = f64::INFINITY;
+                continue;
+            }
+            // Still no descent, or the residual hardly falling twice in a row: give up
+            // early, a shorter step does better than more iterations.
             stalled = if trial_norm > 0.9 * norm { stalled + 1 } else { 0 };
             if trial_norm >= norm || stalled >= 2 {
                 return Err(NoConvergence);
             }
+            refreshed_here = false;
             u.copy_from_slice(&self.trial);
             norm = trial_norm;
             if lambda < 1.0 || step > SLOW_CONTRACTION * previous_step {

@@ -129,9 +129,10 @@ def test_only_the_declared_outputs_feed_through_an_input(make_slave, model_descr
     after = dict(zip(outputs, s.get_reals(outputs)))
     changed = {n for n in outputs if after[n] != before[n]}
     assert changed == {n for n, d in feedthrough.items() if d}
-    # Storage: the cylinder is cut off and the pump charges Rp, |Q|*p_Rp into the shaft.
+    # Storage: the cylinder is cut off and the pump charges Rp, |Q|*p_Rp into the shaft
+    # plus the pistons' friction.
     assert after["distributor.position"] == 0.0 and after["power.hydraulic"] == 0.0
-    assert after["power.shaft"] == pytest.approx(after["pump.flow"] * after["accumulator.pressure"], rel=1e-12)
+    assert after["power.shaft"] > after["pump.flow"] * after["accumulator.pressure"]
 
 
 def _perturbed(v):

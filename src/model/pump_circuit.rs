@@ -1,0 +1,416 @@
+//! The power circuit in its detailed forms: the per-piston pump (`piston_pump.rs`) and/or
+//! the dynamic passive distributor (`passive_distributor.rs`), between Rp, Ratm and the
+//! cylinder. The averaged pump with the ideal distributor keeps its own, faster code in
+//! `dynamics.rs`; this file is everything else.
+//!
+//! # Nodes
+//! The pump has two sides, A and B (E > 0: takes in on A, delivers on B). Each side is a
+//! line of volume `pump.line_volume` with its own pressure (muPA, muPB), and the passive
+//! distributor's six orifices join the lines to Rp, Ratm and the cylinder chambers. The
+//! distributor's position is its own state (dynamic) or follows sign(E) at once (ideal). The
+//! ideal switch is regularised over |E| < 1 % of Emax (reconstructed): with pistons whose
+//! ports stay open, a switch at exactly E = 0 would connect Rp to the cylinder through the
+//! pump at the first rounding error of E, and no Newton iteration converges across that.
+//! Only the averaged pump with the ideal distributor has no lines: its flow vanishes at
+//! E = 0, a side *is* the node it is switched to, and that case keeps the thesis' exact
+//! switch (`dynamics.rs`, the ideal nodes below for its outputs).
+//!
+//! # Storage (chapter 4, reconstructed)
+//! The active distributor holds the cylinder and joins the pump's intake side to Ratm and its
+//! delivery side to Rp through two orifices of the passive distributor's full area, opened
+//! over the same 1 % of Emax; the passive distributor, bypassed, passes nothing.
+//!
+//! # Rp
+//! Rp's pressure enters the equations only here (the averaged pump is a flow source). It is
+//! taken at the start of each internal step: its fluid volume is a quadrature, and it moves
+//! by under 0.1 % per millisecond at the default sizes.
+
+use super::distributor::Connection;
+use super::dynamics::{Dynamics, state};
+use super::params::PumpModel;
+use super::piston_pump::port_flow;
+use crate::solver::solve_increasing;
+use serde::{Deserialize, Serialize};
+
+/// Where the states of the detailed forms sit, after the eight of the averaged model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Layout {
+    /// Pistons with their own chamber pressure (0: the averaged pump).
+    pub pistons: usize,
+    pub dynamic_distributor: bool,
+}
+
+impl Layout {
+    /// Displacement of the distributor's moving part [rad or m] and its rate (dynamic
+    /// distributor only).
+    pub const SPOOL: usize = state::COUNT;
+    pub const SPOOL_RATE: usize = state::COUNT + 1;
+
+    /// Whether the pump has its lines muPA, muPB (everything but the averaged model).
+    pub fn has_lines(&self) -> bool {
+        !self.is_averaged()
+    }
+
+    /// Index of the pressure of pump line A [Pa]; line B follows.
+    pub fn line_a(&self) -> usize {
+        if self.dynamic_distributor { Self::SPOOL_RATE + 1 } else { state::COUNT }
+    }
+
+    pub fn line_b(&self) -> usize {
+        self.line_a() + 1
+    }
+
+    pub fn of(p: &super::params::Parameters) -> Self {
+        let pistons = if p.model.pump == PumpModel::Pistons { p.pump.pistons as usize } else { 0 };
+        Self { pistons, dynamic_distributor: p.model.dynamic_distributor }
+    }
+
+    /// The averaged model (no state beyond the first eight).
+    pub fn is_averaged(&self) -> bool {
+        self.pistons == 0 && !self.dynamic_distributor
+    }
+
+    /// Index of the first piston's state: the liquid its chamber holds, as a volume at
+    /// atmospheric density [m3] (its pressure follows from [`super::fluid::Fluid::pressure_of_content`]).
+    pub fn first_piston(&self) -> usize {
+        if self.has_lines() { self.line_b() + 1 } else { state::COUNT }
+    }
+
+    pub fn count(&self) -> usize {
+        self.first_piston() + self.pistons
+    }
+
+    /// Whether the state at `i` is a liquid content rather than a pressure.
+    pub fn is_content(&self, i: usize) -> bool {
+        i >= self.first_piston() && self.pistons > 0
+    }
+}
+
+/// What the detailed circuit computes at one state, for the derivatives, the quadratures
+/// and the outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Evaluation {
+    /// Net flows into cylinder chambers A and B [m3/s].
+    pub q_a: f64,
+    pub q_b: f64,
+    /// Flow the pump delivers into its delivery side [m3/s].
+    pub pump_flow: f64,
+    /// Pressures of the pump's sides A and B [Pa].
+    pub side_a: f64,
+    pub side_b: f64,
+    /// Fluid volume rates of Rp and Ratm [m3/s].
+    pub accumulator_rate: f64,
+    pub reservoir_rate: f64,
+    /// Hydraulic power the shaft puts into the fluid [W] (friction not included).
+    pub shaft_power: f64,
+    /// Power lost in the ports, the piston leaks, the distributor's orifices and the
+    /// damping of its moving part, and the vent [W].
+    pub dissipated_power: f64,
+    /// Leak past the pistons into the case (Ratm) [m3/s].
+    pub leakage: f64,
+    /// Force of the pistons on the carriage along E [N] and the mass they add to it [kg].
+    pub carriage_force: f64,
+    pub added_mass: f64,
+    /// Distributor position -1..1.
+    pub distributor_position: f64,
+    /// Piston-rotor friction power [W] (only when asked for: it costs a force balance per
+    /// piston).
+    pub friction_power: f64,
+}
+
+/// The nodes a pump side can be switched to by the ideal distributors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Node {
+    Rp,
+    Atm,
+    CylinderA,
+    CylinderB,
+}
+
+/// The ideal distributors' switch: which node each pump side is, by the sign of E.
+fn ideal_nodes(e: f64, storage: bool) -> (Node, Node) {
+    match (Connection::from_eccentricity(e), storage) {
+        (Connection::FeedB, false) => (Node::Rp, Node::CylinderB),
+        (Connection::FeedA, false) => (Node::CylinderA, Node::Rp),
+        (Connection::Closed, false) => (Node::Rp, Node::Rp),
+        (Connection::FeedB, true) => (Node::Atm, Node::Rp),
+        (Connection::FeedA, true) => (Node::Rp, Node::Atm),
+        (Connection::Closed, true) => (Node::Atm, Node::Atm),
+    }
+}
+
+impl Dynamics<'_> {
+    /// Pressures of the pump's sides A and B under the ideal distributors.
+    #[inline]
+    pub fn ideal_side_pressures(&self, x: &[f64]) -> (f64, f64) {
+        let (a, b) = ideal_nodes(x[state::E], self.inputs.storage_active);
+        (self.node_pressure(a, x), self.node_pressure(b, x))
+    }
+
+    /// Piston-rotor friction of the averaged pump [W]: the reduced law of chapter 3
+    /// (`piston_friction.rs`) at the pressures of the delivery and the intake side.
+    #[inline]
+    pub fn averaged_friction(&self, e: f64, side_a: f64, side_b: f64) -> f64 {
+        let (delivery, intake) = if e > 0.0 {
+            (side_b, side_a)
+        } else if e < 0.0 {
+            (side_a, side_b)
+        } else {
+            return 0.0;
+        };
+        let p = self.params;
+        self.context.friction_law.mean_power(p.pump.pistons, e, p.pump.speed, delivery, intake)
+    }
+
+    fn node_pressure(&self, node: Node, x: &[f64]) -> f64 {
+        match node {
+            Node::Rp => self.rp_pressure,
+            Node::Atm => 0.0,
+            Node::CylinderA => x[state::P_A],
+            Node::CylinderB => x[state::P_B],
+        }
+    }
+
+    /// The detailed circuit at (t, x). With `dx`, writes the rates of the piston, line and
+    /// distributor states; with `friction`, evaluates the piston friction.
+    pub fn evaluate(&self, t: f64, x: &[f64], mut dx: Option<&mut [f64]>, friction: bool) -> Evaluation {
+        use state::*;
+        let p = self.params;
+        let layout = self.context.layout;
+        let fluid = &p.fluid;
+        let (e, e_dot) = (x[E], x[E_DOT]);
+        let storage = self.inputs.storage_active;
+        let mut ev = Evaluation::default();
+
+        // The pump's sides.
+        let ideal = if layout.has_lines() { None } else { Some(ideal_nodes(e, storage)) };
+        (ev.side_a, ev.side_b) = match ideal {
+            Some((a, b)) => (self.node_pressure(a, x), self.node_pressure(b, x)),
+            None => (x[layout.line_a()], x[layout.line_b()]),
+        };
+
+        // The pump: flows into its sides.
+        let (mut into_a, mut into_b) = (0.0, 0.0);
+        if layout.pistons == 0 {
+            // The averaged flow source (2.9), from side A to side B for E > 0.
+            let q = p.pump.flow(e);
+            (into_a, into_b) = (-q, q);
+            ev.shaft_power = q * (ev.side_b - ev.side_a);
+            if friction {
+                ev.friction_power = self.averaged_friction(e, ev.side_a, ev.side_b);
+            }
+        } else {
+            let omega = p.pump.speed;
+            let (pistons, sp, e_max) = (&p.pistons, p.pump.piston_area, p.carriage.e_max);
+            let leak_model = &self.context.leakage;
+            let angle = (omega * t).rem_euclid(std::f64::consts::TAU);
+            let (s0, c0) = angle.sin_cos();
+            let first = layout.first_piston();
+            let mut pressure_moment = 0.0;
+            for (i, &(cp, sp_phase)) in self.context.phases.iter().enumerate() {
+                // theta_i = omega*t + 2*pi*i/N by the angle-addition formulas.
+                let (c, s) = (c0 * cp - s0 * sp_phase, s0 * cp + c0 * sp_phase);
+                // The state is the liquid the chamber holds (see `Layout::first_piston`).
+                let (volume, _) = pistons.chamber(sp, e_max, e, e_dot, omega, c, s);
+                let pi = fluid.pressure_of_content(x[first + i] / volume);
+                let (open_a, open_b) = pistons.openings(s);
+                let q_in_a = port_flow(fluid, pistons, open_a, ev.side_a, pi);
+                let q_in_b = port_flow(fluid, pistons, open_b, ev.side_b, pi);
+                let stroke = -e * c;
+                let leak = leak_model.leakage(stroke, pi);
+                if let Some(dx) = dx.as_deref_mut() {
+                    dx[first + i] = q_in_a + q_in_b - leak;
+                }
+                into_a -= q_in_a;
+                into_b -= q_in_b;
+                ev.leakage += leak;
+                pressure_moment += pi * c;
+                // The shaft turns the pistons: its part of dV/dt is Sp*E*omega*sin(theta).
+                ev.shaft_power -= pi * sp * e * omega * s;
+                ev.dissipated_power += q_in_a * (ev.side_a - pi) + q_in_b * (ev.side_b - pi) + leak * pi;
+                if friction {
+                    let theta = angle + std::f64::consts::TAU * i as f64 / layout.pistons as f64;
+                    ev.friction_power += self.context.friction.friction_power(theta, e, e_dot, omega, pi);
+                }
+            }
+            let n = layout.pistons as f64;
+            // (2.22), (2.48)-(2.49) summed over evenly spread pistons (piston_pump.rs).
+            ev.carriage_force = -sp * pressure_moment + n * pistons.piston_mass * omega * omega * e;
+            ev.added_mass = 0.5 * n * pistons.piston_mass;
+        }
+        ev.pump_flow = into_a.max(into_b).max(0.0);
+
+        match ideal {
+            Some((node_a, node_b)) => {
+                ev.distributor_position = if storage { 0.0 } else { Connection::from_eccentricity(e).position() };
+                for (node, q) in [(node_a, into_a), (node_b, into_b)] {
+                    match node {
+                        Node::Rp => ev.accumulator_rate += q,
+                        Node::Atm => ev.reservoir_rate += q,
+                        Node::CylinderA => ev.q_a += q,
+                        Node::CylinderB => ev.q_b += q,
+                    }
+                }
+                // The chamber the pump does not feed vents through (2.41).
+                let vented = match (node_a, node_b) {
+                    (Node::CylinderA, _) => Some(P_B),
+                    (_, Node::CylinderB) => Some(P_A),
+                    _ => None,
+                };
+                if let Some(i) = vented {
+                    let q = p.cylinder.vent_flow(fluid, x[i]);
+                    if i == P_A {
+                        ev.q_a -= q
+                    } else {
+                        ev.q_b -= q
+                    }
+                    ev.reservoir_rate += q;
+                    ev.dissipated_power += q * x[i];
+                }
+            }
+            None => {
+                let d = &p.distributor;
+                let (line_a, line_b) = (ev.side_a, ev.side_b);
+                // The distributor's displacement: its state, or sign(E) regularised.
+                let switch = (e / (IDEAL_SWITCH_BAND * p.carriage.e_max)).clamp(-1.0, 1.0);
+                let (s, v) = if layout.dynamic_distributor {
+                    (x[Layout::SPOOL], x[Layout::SPOOL_RATE])
+                } else {
+                    (switch * d.stroke(), 0.0)
+                };
+                ev.distributor_position = if storage && !layout.dynamic_distributor { 0.0 } else { d.position(s) };
+                if storage {
+                    // The active distributor: intake line to Ratm, delivery line to Rp
+                    // (E > 0: A takes in), opened with |E| over the band.
+                    let area = d.full_area.rp_to_pump_a * switch.abs();
+                    let cd = d.discharge_coefficient;
+                    let (intake, delivery) = if e >= 0.0 { (line_a, line_b) } else { (line_b, line_a) };
+                    let from_atm = fluid.orifice_flow(cd, area, -intake);
+                    let to_rp = fluid.orifice_flow(cd, area, delivery - self.rp_pressure);
+                    if e >= 0.0 {
+                        into_a += from_atm;
+                        into_b -= to_rp;
+                    } else {
+                        into_b += from_atm;
+                        into_a -= to_rp;
+                    }
+                    ev.reservoir_rate -= from_atm;
+                    ev.accumulator_rate += to_rp;
+                    ev.dissipated_power += from_atm * (0.0 - intake) + to_rp * (delivery - self.rp_pressure);
+                } else {
+                    let f = d.flows(fluid, s, line_a, line_b, self.rp_pressure, x[P_A], x[P_B]);
+                    into_a += f.into_pump_a;
+                    into_b += f.into_pump_b;
+                    ev.q_a = f.into_cylinder_a;
+                    ev.q_b = f.into_cylinder_b;
+                    ev.accumulator_rate = f.into_rp;
+                    ev.reservoir_rate = f.into_atm;
+                    // What the orifices take: the pressure times the flow into them, summed.
+                    ev.dissipated_power -= line_a * f.into_pump_a
+                        + line_b * f.into_pump_b
+                        + self.rp_pressure * f.into_rp
+                        + x[P_A] * f.into_cylinder_a
+                        + x[P_B] * f.into_cylinder_b;
+                }
+                let (mut rate_a, mut rate_b) = (0.0, 0.0);
+                if layout.dynamic_distributor {
+                    let a = d.actuator();
+                    ev.dissipated_power += a.damping * v * v + a.stop.dissipated_power(s, v, -a.stroke, a.stroke);
+                    (rate_a, rate_b) = d.volume_rate(v);
+                    if let Some(dx) = dx.as_deref_mut() {
+                        dx[Layout::SPOOL] = v;
+                        dx[Layout::SPOOL_RATE] = d.acceleration(s, v, line_a, line_b);
+                    }
+                }
+                if let Some(dx) = dx.as_deref_mut() {
+                    let (volume_a, volume_b) = line_volumes(self, s);
+                    dx[layout.line_a()] = fluid.chamber_pressure_rate(volume_a, into_a, rate_a, line_a);
+                    dx[layout.line_b()] = fluid.chamber_pressure_rate(volume_b, into_b, rate_b, line_b);
+                }
+            }
+        }
+        ev.reservoir_rate += ev.leakage;
+        ev
+    }
+}
+
+impl Dynamics<'_> {
+    /// Solves each piston's stage equation m - c*Q(m) = rhs for its liquid content m, the
+    /// lines and the carriage held (`OdeSystem::solve_locals`). Q, the net inflow through
+    /// the ports less the leak, falls as m (the pressure) rises, so the equation has one
+    /// root, found by [`solve_increasing`]; what does not depend on m (angle, volume,
+    /// openings, the leak's conductance) is computed once per piston.
+    pub fn solve_pistons(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
+        let p = self.params;
+        let layout = self.context.layout;
+        let (fluid, pistons) = (&p.fluid, &p.pistons);
+        let e = x[state::E];
+        let (side_a, side_b) = (x[layout.line_a()], x[layout.line_b()]);
+        let angle = (p.pump.speed * t).rem_euclid(std::f64::consts::TAU);
+        let (s0, c0) = angle.sin_cos();
+        let first = layout.first_piston();
+        for (k, &(cp, sp)) in self.context.phases.iter().enumerate() {
+            let (cos, sin) = (c0 * cp - s0 * sp, s0 * cp + c0 * sp);
+            let volume = pistons.chamber(p.pump.piston_area, p.carriage.e_max, e, 0.0, 0.0, cos, sin).0;
+            let (open_a, open_b) = pistons.openings(sin);
+            let leak_conductance = self.context.leakage.leakage_partials(-e * cos, 1.0).d_dp;
+            let rate = |content: f64| {
+                let pressure = fluid.pressure_of_content(content / volume);
+                let dp_dcontent = 1.0 / (volume * fluid.content(pressure).1);
+                let (mut flow, mut conductance) = (-leak_conductance * pressure, leak_conductance);
+                for (open, side) in [(open_a, side_a), (open_b, side_b)] {
+                    if open > 0.0 {
+                        let o = fluid.orifice_flow_partials(
+                            pistons.discharge_coefficient,
+                            pistons.port_area * open,
+                            side - pressure,
+                        );
+                        flow += o.flow;
+                        conductance += o.d_dp;
+                    }
+                }
+                (flow, -conductance * dp_dcontent)
+            };
+            let i = first + k;
+            x[i] = solve_increasing(rate, c, rhs[i], x[i], 1e-10 * scale[i]);
+        }
+    }
+
+    /// Pressure [Pa] in the chamber of piston `i` at (t, x).
+    pub fn piston_pressure(&self, t: f64, x: &[f64], i: usize) -> f64 {
+        let p = self.params;
+        let (c, s) = piston_angle(self, t, i);
+        let volume = p.pistons.chamber(p.pump.piston_area, p.carriage.e_max, x[state::E], 0.0, 0.0, c, s).0;
+        p.fluid.pressure_of_content(x[self.context.layout.first_piston() + i] / volume)
+    }
+
+    /// Volume [m3] of the chamber of piston `i` at (t, x).
+    pub fn piston_volume(&self, t: f64, x: &[f64], i: usize) -> f64 {
+        let p = self.params;
+        let (c, s) = piston_angle(self, t, i);
+        p.pistons.chamber(p.pump.piston_area, p.carriage.e_max, x[state::E], 0.0, 0.0, c, s).0
+    }
+}
+
+/// (cos, sin) of the angle of piston `i` at `t`.
+fn piston_angle(d: &Dynamics, t: f64, i: usize) -> (f64, f64) {
+    let angle = (d.params.pump.speed * t).rem_euclid(std::f64::consts::TAU);
+    let (s0, c0) = angle.sin_cos();
+    let (cp, sp) = d.context.phases[i];
+    (c0 * cp - s0 * sp, s0 * cp + c0 * sp)
+}
+
+/// Volumes of the pump lines A and B [m3] at the distributor displacement `s`: the moving
+/// part takes D*s from A and gives it to B ([`super::passive_distributor::PassiveDistributor::volume_rate`]).
+pub fn line_volumes(d: &Dynamics, s: f64) -> (f64, f64) {
+    let v0 = d.params.pistons.line_volume;
+    if !d.context.layout.dynamic_distributor {
+        return (v0, v0);
+    }
+    let swept = d.params.distributor.actuator().displacement * s;
+    (v0 - swept, v0 + swept)
+}
+
+/// Fraction of Emax over which the ideal switch and the active distributor open
+/// (reconstructed regularisation, see the module doc).
+pub const IDEAL_SWITCH_BAND: f64 = 0.01;
