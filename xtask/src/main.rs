@@ -6,7 +6,10 @@
 //!   cargo xtask test    everything above, then every Rust and Python test
 //!   cargo xtask check   check an existing FMU (layout, schema, exported symbols)
 //!   cargo xtask readme  rewrite the README's variable table from modelDescription.xml
+//!   cargo xtask bench   build what the benchmarks need, run them all, print the table
+//!                       (target/bench/results.csv)
 
+mod bench;
 mod check;
 mod package;
 mod python;
@@ -22,11 +25,12 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("fmu") => fmu().map(|_| ()),
         Some("test") => test(),
+        Some("bench") => bench::bench(),
         Some("readme") => package::build_release().and_then(|b| readme_table(&b, true)),
         Some("check") => {
             check::fmu(&args.get(1).map(PathBuf::from).unwrap_or_else(|| root().join("target/fmu/ieha.fmu")))
         }
-        _ => Err("usage: cargo xtask <fmu | test | check [path.fmu] | readme>".into()),
+        _ => Err("usage: cargo xtask <fmu | test | bench | check [path.fmu] | readme>".into()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

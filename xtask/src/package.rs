@@ -105,7 +105,7 @@ fn zip_time() -> zip::DateTime {
     .unwrap_or_default()
 }
 
-fn zip_entries(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>> {
+pub(crate) fn zip_entries(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>> {
     let mut writer = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)

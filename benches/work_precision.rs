@@ -1,0 +1,587 @@
+//! Work-precision of the averaged IEHA, from the `ieha` rlib: for the Fig. 2.9 step and the
+//! Fig. 2.22 wall push, each method and setting against a reference, at 1 ms communication
+//! points (the biped use case) and at 0.1 ms points, with the wall time of the 1 ms run as a
+//! real-time factor and the solver's counters. Also the cost against the number of pistons.
+//!
+//! The reference: fmpy's CVODE on the FMU's Model Exchange interface at rtol 1e-10
+//! (bench/reference.py, run by `cargo xtask bench` when the FMU has Model Exchange; it writes
+//! `<out>/reference/cvode_<case>.csv`). Without those files, our own RK4 at 2.5e-8 s, and the
+//! table says so.
+//!
+//!   cargo xtask bench                                  (everything, with the table)
+//!   cargo bench --bench work_precision                 (this part; rows in target/bench/parts)
+//!   cargo bench --bench work_precision -- --cases F    (only write the experiments for reference.py)
+
+mod common;
+
+use common::*;
+use ieha::model::{Ieha, Parameters};
+use ieha::solver::{IntegratorStats, Method};
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Duration;
+
+/// Spacing of the reference samples [s]: every 0.1 ms.
+const SAMPLE: f64 = 1e-4;
+/// The fallback reference: RK4 at this step.
+const RK4_REFERENCE_STEP: f64 = 2.5e-8;
+/// RK4 timings run on this shorter horizon (its errors use the full one).
+const RK4_TIMING_HORIZON: f64 = 0.02;
+/// Mean pump flow over the last 50 ms.
+const FLOW_WINDOW: f64 = 0.05;
+
+/// The outputs compared, sampled at communication points k*comm, k = 0..=n.
+#[derive(Clone, Debug, Default)]
+struct Series {
+    e: Vec<f64>,
+    y: Vec<f64>,
+    q: Vec<f64>,
+    pa: Vec<f64>,
+    pb: Vec<f64>,
+}
+
+impl Series {
+    fn push(&mut self, m: &Ieha) {
+        let o = m.outputs();
+        self.e.push(o.eccentricity);
+        self.y.push(o.rod_position);
+        self.q.push(o.pump_flow);
+        self.pa.push(o.cylinder_p_a);
+        self.pb.push(o.cylinder_p_b);
+    }
+    fn len(&self) -> usize {
+        self.e.len()
+    }
+}
+
+#[derive(Clone, Debug)]
+struct Config {
+    method: Method,
+    step: f64,
+    tolerance: f64,
+}
+
+impl Config {
+    fn label(&self) -> String {
+        match self.method {
+            Method::Sdirk2 if self.tolerance > 0.0 => format!("SDIRK2 h={:e} tol={:e}", self.step, self.tolerance),
+            Method::Sdirk2 => format!("SDIRK2 fixed h={:e}", self.step),
+            Method::Rk4 => format!("RK4 h={:e}", self.step),
+        }
+    }
+    fn is_default(&self) -> bool {
+        let d = Parameters::table_2_1().solver;
+        self.method == d.method && self.step == d.step && self.tolerance == d.tolerance
+    }
+    fn apply(&self, params: &Parameters) -> Parameters {
+        let mut p = params.clone();
+        p.solver.method = self.method;
+        p.solver.step = self.step;
+        p.solver.tolerance = self.tolerance;
+        p
+    }
+}
+
+fn configs() -> Vec<Config> {
+    let sdirk = |step, tolerance| Config { method: Method::Sdirk2, step, tolerance };
+    let rk4 = |step| Config { method: Method::Rk4, step, tolerance: 0.0 };
+    vec![
+        sdirk(1e-3, 1e-1),
+        sdirk(1e-3, 1e-2), // the default
+        sdirk(1e-3, 1e-3),
+        sdirk(5e-4, 1e-2),
+        sdirk(2e-4, 1e-2),
+        sdirk(1e-4, 1e-2),
+        sdirk(1e-3, 0.0),
+        sdirk(5e-4, 0.0),
+        sdirk(2e-4, 0.0),
+        sdirk(1e-4, 0.0),
+        rk4(5e-8),
+        rk4(4e-8),
+        rk4(RK4_REFERENCE_STEP),
+    ]
+}
+
+/// Runs the spool step from rest with communication points every `comm` up to `horizon`.
+fn simulate(params: &Parameters, spool: f64, comm: f64, horizon: f64) -> Result<(Series, IntegratorStats), String> {
+    let mut m = Ieha::new(params.clone(), 0.0);
+    m.inputs.spool_position = spool;
+    let n = (horizon / comm).round() as usize;
+    let mut s = Series::default();
+    s.push(&m);
+    for k in 1..=n {
+        m.advance(k as f64 * comm).map_err(|e| format!("failed {e}"))?;
+        s.push(&m);
+    }
+    Ok((s, m.solver_stats()))
+}
+
+/// The same loop, timed: advance and read the outputs at each point, nothing stored.
+fn timed_run(params: &Parameters, spool: f64, comm: f64, horizon: f64) -> Duration {
+    let n = (horizon / comm).round() as usize;
+    let start = std::time::Instant::now();
+    let mut m = Ieha::new(params.clone(), 0.0);
+    m.inputs.spool_position = spool;
+    for k in 1..=n {
+        m.advance(k as f64 * comm).expect("the error run passed");
+        std::hint::black_box(m.outputs());
+    }
+    start.elapsed()
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Metrics {
+    /// max |E - E_ref| over the samples, % of |X|.
+    e_pct: f64,
+    /// |Y(T) - Y_ref(T)| / |Y_ref(T)|.
+    rod_end: f64,
+    /// Mean pump flow over the samples of the last 50 ms, relative.
+    flow: f64,
+    /// max |p - p_ref| over the samples, % of the reference's range (max - min).
+    pa_pct: f64,
+    pb_pct: f64,
+}
+
+/// Compares a run sampled every `comm` with the reference sampled every SAMPLE.
+fn compare(run: &Series, comm: f64, reference: &Series, x: f64) -> Metrics {
+    let stride = (comm / SAMPLE).round() as usize;
+    let n = run.len() - 1;
+    assert!(n * stride < reference.len(), "the reference is shorter than the run");
+    let at = |k: usize| k * stride;
+    let max_err = |a: &[f64], b: &[f64]| (0..=n).map(|k| (a[k] - b[at(k)]).abs()).fold(0.0, f64::max);
+    let range = |v: &[f64]| {
+        let (lo, hi) = v[..=at(n)].iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &p| (l.min(p), h.max(p)));
+        (hi - lo).max(f64::MIN_POSITIVE)
+    };
+    let horizon = n as f64 * comm;
+    let window: Vec<usize> = (0..=n).filter(|&k| k as f64 * comm > horizon - FLOW_WINDOW + 1e-9).collect();
+    let mean = |v: &[f64], idx: &mut dyn Iterator<Item = usize>| {
+        let (sum, count) = idx.fold((0.0, 0usize), |(s, c), i| (s + v[i], c + 1));
+        sum / count.max(1) as f64
+    };
+    let q = mean(&run.q, &mut window.iter().copied());
+    let q_ref = mean(&reference.q, &mut window.iter().map(|&k| at(k)));
+    let y_ref = reference.y[at(n)];
+    Metrics {
+        e_pct: 100.0 * max_err(&run.e, &reference.e) / x.abs(),
+        rod_end: (run.y[n] - y_ref).abs() / y_ref.abs().max(f64::MIN_POSITIVE),
+        flow: (q - q_ref).abs() / q_ref.abs().max(f64::MIN_POSITIVE),
+        pa_pct: 100.0 * max_err(&run.pa, &reference.pa) / range(&reference.pa),
+        pb_pct: 100.0 * max_err(&run.pb, &reference.pb) / range(&reference.pb),
+    }
+}
+
+/// The reference of one case and where it comes from.
+struct Reference {
+    series: Series,
+    source: String,
+    is_cvode: bool,
+}
+
+/// Reads bench/reference.py's CSV: a header naming the outputs, rows every SAMPLE from 0.
+fn read_cvode(path: &Path, stop_time: f64) -> Result<Series, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().ok_or("empty file")?.split(',').map(str::trim).collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| format!("no column {name}"));
+    let (ct, ce, cy, cq, ca, cb) = (
+        column("time")?,
+        column("carriage.eccentricity")?,
+        column("rod.position")?,
+        column("pump.flow")?,
+        column("cylinder.p_a")?,
+        column("cylinder.p_b")?,
+    );
+    let mut s = Series::default();
+    for (k, line) in lines.enumerate() {
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|f| f.trim().parse::<f64>().map_err(|e| format!("row {k}: {e}")))
+            .collect::<Result<_, _>>()?;
+        if v.len() != header.len() {
+            return Err(format!("row {k} has {} fields, the header {}", v.len(), header.len()));
+        }
+        if (v[ct] - k as f64 * SAMPLE).abs() > 1e-9 {
+            return Err(format!("row {k} is at t = {} s, expected {} s", v[ct], k as f64 * SAMPLE));
+        }
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(format!("row {k} holds a value that is not finite"));
+        }
+        s.e.push(v[ce]);
+        s.y.push(v[cy]);
+        s.q.push(v[cq]);
+        s.pa.push(v[ca]);
+        s.pb.push(v[cb]);
+    }
+    let wanted = (stop_time / SAMPLE).round() as usize + 1;
+    if s.len() < wanted {
+        return Err(format!("{} rows, the run needs {wanted}", s.len()));
+    }
+    Ok(s)
+}
+
+/// CVODE's wall time for `case` from reference.py's cvode_timing.csv.
+fn cvode_wall_time(dir: &Path, case: &str) -> Option<f64> {
+    let text = std::fs::read_to_string(dir.join("cvode_timing.csv")).ok()?;
+    text.lines().find_map(|l| {
+        let f: Vec<&str> = l.split(',').collect();
+        (f.first() == Some(&case)).then(|| f.get(2)?.parse().ok()).flatten()
+    })
+}
+
+/// The CVODE reference if reference.py produced it, else our RK4 at 2.5e-8 s.
+fn reference(case: &Case, dir: &Path) -> Reference {
+    let path = dir.join(format!("cvode_{}.csv", case.name));
+    let why_not = if path.exists() {
+        match read_cvode(&path, case.stop_time) {
+            Ok(series) => {
+                let wall = cvode_wall_time(dir, case.name)
+                    .map(|w| {
+                        format!(
+                            "; CVODE took {} s of wall time for {} s (through fmpy's Python callbacks)",
+                            sig(w),
+                            case.stop_time
+                        )
+                    })
+                    .unwrap_or_default();
+                return Reference {
+                    series,
+                    source: format!("fmpy CVODE (BDF) on the FMU's Model Exchange interface, rtol 1e-10{wall}"),
+                    is_cvode: true,
+                };
+            }
+            Err(e) => format!("{} is unusable: {e}", path.display()),
+        }
+    } else {
+        std::fs::read_to_string(dir.join("cvode_status.txt"))
+            .map(|s| s.trim().to_string())
+            .unwrap_or_else(|_| "bench/reference.py did not run".into())
+    };
+    let rk4 = Config { method: Method::Rk4, step: RK4_REFERENCE_STEP, tolerance: 0.0 };
+    let (series, _) = simulate(&rk4.apply(&case.params), case.spool, SAMPLE, case.stop_time)
+        .unwrap_or_else(|e| panic!("{}: the RK4 reference run failed: {e}", case.name));
+    Reference {
+        series,
+        source: format!("FALLBACK own RK4 h=2.5e-8 s (not independent; CVODE: {why_not})"),
+        is_cvode: false,
+    }
+}
+
+/// One work-precision result.
+struct Point {
+    case: usize,
+    config: Config,
+    /// (metrics, stats) at 1 ms and at 0.1 ms communication points, or why the run failed.
+    at_1ms: Result<(Metrics, IntegratorStats), String>,
+    at_01ms: Result<(Metrics, IntegratorStats), String>,
+    timing: Option<Timing>,
+    timing_horizon: f64,
+}
+
+fn stats_note(s: &IntegratorStats, method: Method) -> String {
+    match method {
+        Method::Sdirk2 => format!(
+            "pieces {} rej {} jac {} lu {} rhs {}",
+            s.pieces, s.rejected, s.method.jacobians, s.method.factorisations, s.method.rhs_evaluations
+        ),
+        Method::Rk4 => format!("pieces {} rhs {}", s.pieces, 4 * s.pieces),
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--cases") {
+        let path = args.get(i + 1).expect("--cases needs a file name");
+        write_cases(Path::new(path));
+        return;
+    }
+    if bench_mode() { full() } else { smoke() }
+}
+
+/// The experiments for bench/reference.py: case, stop time, variable, start value.
+fn write_cases(path: &Path) {
+    let cases = cases();
+    check_cases(&cases);
+    let mut text = String::from("case,stop_time,variable,value\n");
+    for c in &cases {
+        for (name, value) in &c.start_values {
+            let _ = writeln!(text, "{},{:e},{name},{value:e}", c.name, c.stop_time);
+        }
+    }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).expect("cannot create the cases' directory");
+    }
+    std::fs::write(path, text).unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
+    eprintln!("bench: wrote {}", path.display());
+}
+
+/// `cargo test`: every piece once on short horizons; no timing, nothing written.
+fn smoke() {
+    let cases = cases();
+    check_cases(&cases);
+    let case = &cases[0];
+    let rk4 = Config { method: Method::Rk4, step: RK4_REFERENCE_STEP, tolerance: 0.0 };
+    let (reference, _) = simulate(&rk4.apply(&case.params), case.spool, SAMPLE, 2e-4).unwrap();
+    for config in [configs()[1].clone(), Config { method: Method::Sdirk2, step: 1e-4, tolerance: 0.0 }] {
+        let (run, stats) = simulate(&config.apply(&case.params), case.spool, SAMPLE, 2e-4).unwrap();
+        let m = compare(&run, SAMPLE, &reference, case.spool);
+        assert!(m.e_pct.is_finite() && m.rod_end.is_finite() && m.pa_pct.is_finite(), "{m:?}");
+        assert!(stats.pieces > 0);
+    }
+    // The CSV reader on a file shaped like reference.py's.
+    let dir = std::env::temp_dir().join(format!("ieha-wp-smoke-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("cvode_x.csv");
+    let mut text = String::from("time,carriage.eccentricity,rod.position,pump.flow,cylinder.p_a,cylinder.p_b\n");
+    for k in 0..=3 {
+        let _ = writeln!(text, "{:e},{},{},{},{},{}", k as f64 * SAMPLE, -1e-5 * k as f64, 1e-6, 1e-6, 2e5, 1e5);
+    }
+    std::fs::write(&file, text).unwrap();
+    let s = read_cvode(&file, 3e-4).unwrap();
+    assert_eq!(s.len(), 4);
+    assert!(read_cvode(&file, 1e-3).is_err(), "too short a file must be refused");
+    let _ = std::fs::remove_dir_all(&dir);
+    println!("work_precision smoke run: 1 passed, 0 failed");
+}
+
+fn full() {
+    let out = out_dir();
+    let ref_dir = out.join("reference");
+    let cases = cases();
+    check_cases(&cases);
+
+    // References (in parallel: untimed), then every error run, then the timings alone.
+    eprintln!("bench: references");
+    let references: Vec<Reference> =
+        parallel(cases.iter().map(|c| Box::new(|| reference(c, &ref_dir)) as Box<dyn FnOnce() -> _ + Send>).collect());
+    for (case, r) in cases.iter().zip(&references) {
+        if !r.is_cvode {
+            eprintln!("bench: WARNING {}: {}", case.name, r.source);
+        }
+        // Keep the reference used, for plots and checks.
+        write_series(&ref_dir.join(format!("used_{}.csv", case.name)), &r.series, SAMPLE);
+    }
+
+    eprintln!("bench: work-precision error runs");
+    let mut jobs: Vec<Box<dyn FnOnce() -> Point + Send>> = Vec::new();
+    for (ci, case) in cases.iter().enumerate() {
+        for config in configs() {
+            let reference = &references[ci].series;
+            jobs.push(Box::new(move || {
+                let params = config.apply(&case.params);
+                let run = |comm: f64| {
+                    simulate(&params, case.spool, comm, case.stop_time)
+                        .map(|(s, stats)| (compare(&s, comm, reference, case.spool), stats))
+                };
+                Point { case: ci, at_1ms: run(1e-3), at_01ms: run(1e-4), config, timing: None, timing_horizon: 0.0 }
+            }));
+        }
+    }
+    let mut points = parallel(jobs);
+
+    eprintln!("bench: work-precision timings (1 ms communication points, one core)");
+    pin_to_one_core();
+    for p in &mut points {
+        if p.at_1ms.is_err() {
+            continue;
+        }
+        let case = &cases[p.case];
+        let params = p.config.apply(&case.params);
+        let (horizon, timing) = match p.config.method {
+            Method::Rk4 => (
+                RK4_TIMING_HORIZON,
+                time_repeated(3, 3, Duration::ZERO, || {
+                    timed_run(&params, case.spool, 1e-3, RK4_TIMING_HORIZON);
+                }),
+            ),
+            Method::Sdirk2 => (
+                case.stop_time,
+                time_repeated(7, 400, Duration::from_millis(400), || {
+                    timed_run(&params, case.spool, 1e-3, case.stop_time);
+                }),
+            ),
+        };
+        p.timing = Some(timing);
+        p.timing_horizon = horizon;
+    }
+
+    let mut rows = Vec::new();
+    for (ci, (case, r)) in cases.iter().zip(&references).enumerate() {
+        // Two independent solutions of the same equations: how far apart they are.
+        let cross = points
+            .iter()
+            .find(|p| p.case == ci && p.config.method == Method::Rk4 && p.config.step == RK4_REFERENCE_STEP)
+            .and_then(|p| p.at_01ms.as_ref().ok())
+            .filter(|_| r.is_cvode)
+            .map(|(m, _)| {
+                format!(
+                    "; our RK4 h=2.5e-8 s agrees with it to {} % of |X| in E, {} in the rod position, {} % of the range in p",
+                    sig(m.e_pct),
+                    sig(m.rod_end),
+                    sig(m.pa_pct.max(m.pb_pct))
+                )
+            })
+            .unwrap_or_default();
+        rows.push(Row::new("reference", case.name, case.description).note(format!("{}{cross}", r.source)));
+    }
+    for p in &points {
+        rows.push(point_row(&cases[p.case], p, &references[p.case]));
+    }
+    rows.extend(pistons(&cases[0]));
+    write_rows("work_precision", &rows);
+    write_detail(&out.join("work_precision.csv"), &cases, &points, &references);
+}
+
+/// The row of the results table for one point; the verdict against issue 3's target for
+/// the averaged model (E within 1 % of |X|, rod within 0.1 %, 1000x real time).
+fn point_row(case: &Case, p: &Point, reference: &Reference) -> Row {
+    let default = if p.config.is_default() { " (default)" } else { "" };
+    let mut row = Row::new("work-precision", case.name, &format!("{}{default}", p.config.label()));
+    let is_reference = !reference.is_cvode && p.config.method == Method::Rk4 && p.config.step == RK4_REFERENCE_STEP;
+    match (&p.at_1ms, &p.at_01ms) {
+        (Ok((m1, stats)), at_01) => {
+            row.e_err_1ms = Some(m1.e_pct);
+            row.rod_end = Some(m1.rod_end);
+            row.flow = Some(m1.flow);
+            row.pressure = Some(m1.pa_pct.max(m1.pb_pct));
+            let mut note = stats_note(stats, p.config.method);
+            match at_01 {
+                Ok((m01, _)) => row.e_err_01ms = Some(m01.e_pct),
+                Err(e) => note = format!("0.1 ms run {e}; {note}"),
+            }
+            if let Some(t) = p.timing {
+                row = row.value(p.timing_horizon / t.best.as_secs_f64(), "x real time");
+                if p.config.method == Method::Rk4 {
+                    note = format!("{note}; timed on {} ms", p.timing_horizon * 1e3);
+                }
+            }
+            if is_reference {
+                note = format!("the fallback reference itself (0 up to the grid's rounding); {note}");
+            }
+            let accurate = m1.e_pct < 1.0 && at_01.as_ref().is_ok_and(|(m, _)| m.e_pct < 1.0) && m1.rod_end < 1e-3;
+            let fast = row.value.is_some_and(|v| v >= 1000.0);
+            row.target = format!(
+                "E<1% rod<0.1% >=1000x: accuracy {}, speed {}",
+                if accurate { "met" } else { "MISSED" },
+                if fast { "met" } else { "MISSED" }
+            );
+            row.note = note;
+        }
+        (Err(e), _) => row.note = format!("1 ms run {e}"),
+    }
+    row
+}
+
+/// Cost against the number of pistons: the averaged model at its defaults (the count only
+/// scales the pump flow), and the per-piston model, which does not exist yet.
+fn pistons(case: &Case) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for n in [10u32, 20, 40] {
+        let mut params = case.params.clone();
+        params.pump.pistons = n;
+        let label = format!("averaged model, N = {n}, SDIRK2 defaults");
+        let row = Row::new("pistons", "fig2.9 step, Table 2.1 otherwise", &label);
+        let row = match simulate(&params, case.spool, 1e-3, case.stop_time) {
+            Ok((_, stats)) => {
+                let t = time_repeated(7, 400, Duration::from_millis(300), || {
+                    timed_run(&params, case.spool, 1e-3, case.stop_time);
+                });
+                row.value(case.stop_time / t.best.as_secs_f64(), "x real time").note(format!(
+                    "{}; N only scales the pump flow 2 N Sp E f: same equations and cost per step, the step count follows the faster rod",
+                    stats_note(&stats, Method::Sdirk2)
+                ))
+            }
+            Err(e) => row.note(format!("run {e}")),
+        };
+        rows.push(row);
+    }
+    for n in [10, 20, 40] {
+        rows.push(
+            Row::new("pistons", "per-piston pump model", &format!("N = {n}"))
+                .target(if n == 20 { ">=10x real time, piston pressure within 2 %, ripple within 5 %" } else { "" })
+                .note("not implemented yet (a later issue): no measurement"),
+        );
+    }
+    rows
+}
+
+fn write_series(path: &Path, s: &Series, dt: f64) {
+    let mut text = String::from("time,carriage.eccentricity,rod.position,pump.flow,cylinder.p_a,cylinder.p_b\n");
+    for k in 0..s.len() {
+        let _ =
+            writeln!(text, "{:e},{:e},{:e},{:e},{:e},{:e}", k as f64 * dt, s.e[k], s.y[k], s.q[k], s.pa[k], s.pb[k]);
+    }
+    if let Some(dir) = path.parent() {
+        let _ = std::fs::create_dir_all(dir);
+    }
+    std::fs::write(path, text).unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
+}
+
+/// Every metric and counter of every run.
+fn write_detail(path: &Path, cases: &[Case], points: &[Point], references: &[Reference]) {
+    let mut text = String::from(
+        "case,method,step_s,tolerance,comm_s,horizon_s,status,E_err_pctX,rod_end_rel,flow_last50ms_rel,pA_err_pct_range,pB_err_pct_range,\
+         wall_best_s,wall_median_s,timed_runs,timing_horizon_s,rtf_best,rtf_median,pieces,rejected,deepest,over_tolerance,\
+         sdirk2_steps,newton_iterations,newton_failures,jacobians,factorisations,rhs_evaluations,reference\n",
+    );
+    for p in points {
+        let case = &cases[p.case];
+        for (comm, result) in [(1e-3, &p.at_1ms), (1e-4, &p.at_01ms)] {
+            let method = match p.config.method {
+                Method::Sdirk2 => "SDIRK2",
+                Method::Rk4 => "RK4",
+            };
+            let _ = write!(
+                text,
+                "{},{method},{:e},{:e},{comm:e},{:e},",
+                case.name, p.config.step, p.config.tolerance, case.stop_time
+            );
+            match result {
+                Ok((m, s)) => {
+                    let _ =
+                        write!(text, "ok,{:e},{:e},{:e},{:e},{:e},", m.e_pct, m.rod_end, m.flow, m.pa_pct, m.pb_pct);
+                    match (comm == 1e-3).then_some(p.timing).flatten() {
+                        Some(t) => {
+                            let _ = write!(
+                                text,
+                                "{:e},{:e},{},{:e},{:e},{:e},",
+                                t.best.as_secs_f64(),
+                                t.median.as_secs_f64(),
+                                t.runs,
+                                p.timing_horizon,
+                                p.timing_horizon / t.best.as_secs_f64(),
+                                p.timing_horizon / t.median.as_secs_f64()
+                            );
+                        }
+                        None => text.push_str(",,,,,,"),
+                    }
+                    let rhs = match p.config.method {
+                        Method::Sdirk2 => s.method.rhs_evaluations,
+                        Method::Rk4 => 4 * s.pieces,
+                    };
+                    let _ = write!(
+                        text,
+                        "{},{},{},{},{},{},{},{},{},{},",
+                        s.pieces,
+                        s.rejected,
+                        s.deepest,
+                        s.over_tolerance,
+                        s.method.steps,
+                        s.method.newton_iterations,
+                        s.method.newton_failures,
+                        s.method.jacobians,
+                        s.method.factorisations,
+                        rhs
+                    );
+                }
+                Err(e) => {
+                    // The status, then 21 empty fields.
+                    let _ = write!(text, "{}{}", csv_field(e), ",".repeat(22));
+                }
+            }
+            let _ = writeln!(text, "{}", csv_field(&references[p.case].source));
+        }
+    }
+    std::fs::write(path, text).unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
+    eprintln!("bench: wrote {}", path.display());
+}

@@ -1,0 +1,449 @@
+//! `cargo xtask bench`: builds and packages what the benchmarks need, runs them all, prints
+//! one table and writes it to target/bench/results.csv.
+//!
+//! 1. the IEHA FMU (target/bench/fmu/ieha.fmu, the checks of `cargo xtask fmu`) and the
+//!    floor FMU (fmus/null, packaged with its hand-written modelDescription.xml through the
+//!    same checks; target/bench/fmu/null.fmu);
+//! 2. the experiments (`cargo bench --bench work_precision -- --cases`), and the reference
+//!    (bench/reference.py: fmpy's CVODE on the Model Exchange interface) if the FMU has
+//!    Model Exchange; otherwise the benchmark falls back to its own RK4 and says so;
+//! 3. the benchmark targets: work_precision, fmi_host (dlopen host: overhead, real time,
+//!    memory), bench/fmpy_overhead.py, and the criterion micro-benchmarks (short
+//!    measurement times; their medians go into the table).
+//!
+//! The results stay in target/bench (parts/*.csv per target, work_precision.csv with every
+//! counter, reference/, criterion/). Nothing here asserts a timing.
+
+use crate::python::{self, Venv};
+use crate::{Result, check, package, root, run, system};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+/// Criterion settings for `cargo xtask bench`: enough for stable medians, short enough
+/// for the whole command to stay within a few minutes.
+const CRITERION_ARGS: [&str; 5] = ["--warm-up-time", "0.5", "--measurement-time", "2", "--noplot"];
+
+pub fn bench() -> Result<()> {
+    let started = std::time::Instant::now();
+    system::ensure_build_prerequisites()?;
+    let venv = python::ensure_venv()?;
+    let out = root().join("target/bench");
+    for stale in ["parts", "reference", "criterion"] {
+        let _ = std::fs::remove_dir_all(out.join(stale));
+    }
+    let fmu_dir = out.join("fmu");
+    std::fs::create_dir_all(&fmu_dir).map_err(|e| format!("cannot create {}: {e}", fmu_dir.display()))?;
+    let load_at_start = load_average();
+
+    // 1. The two FMUs.
+    let build = package::build_release()?;
+    let ieha_fmu = fmu_dir.join("ieha.fmu");
+    package::write_fmu(&build, None, &ieha_fmu, &venv)?;
+    let ieha_xml = read_entry(&ieha_fmu, "modelDescription.xml")?;
+    let model_exchange = ieha_xml.contains("<ModelExchange");
+    let null_fmu = fmu_dir.join("null.fmu");
+    package_null_fmu(&null_fmu, &venv)?;
+    eprintln!("xtask: packaged {} and {}", ieha_fmu.display(), null_fmu.display());
+
+    // Every benchmark target built before anything is timed.
+    run(cargo_bench(&out).args(["--bench", "work_precision", "--bench", "fmi_host", "--bench", "micro", "--no-run"]))?;
+
+    // 2. The experiments and the independent reference.
+    let cases = out.join("cases.csv");
+    run(cargo_bench(&out).args(["--bench", "work_precision", "--", "--cases"]).arg(&cases))?;
+    let reference_dir = out.join("reference");
+    std::fs::create_dir_all(&reference_dir).map_err(|e| format!("{e}"))?;
+    let status = if model_exchange {
+        let result =
+            run(Command::new(venv.python()).arg("bench/reference.py").arg(&ieha_fmu).arg(&cases).arg(&reference_dir));
+        match result {
+            Ok(()) => None,
+            Err(e) => Some(format!("bench/reference.py failed: {e}")),
+        }
+    } else {
+        Some("the FMU declares no ModelExchange interface".to_string())
+    };
+    if let Some(why) = &status {
+        eprintln!("xtask: warning: no CVODE reference ({why}); the work-precision part falls back to its own RK4");
+        std::fs::write(reference_dir.join("cvode_status.txt"), why).map_err(|e| format!("{e}"))?;
+    }
+
+    // 3. The benchmarks, one after the other (never two timings at once).
+    run(cargo_bench(&out).args(["--bench", "work_precision"]))?;
+    run(cargo_bench(&out)
+        .args(["--bench", "fmi_host"])
+        .env("IEHA_BENCH_IEHA_FMU", &ieha_fmu)
+        .env("IEHA_BENCH_NULL_FMU", &null_fmu))?;
+    run(Command::new(venv.python())
+        .arg("bench/fmpy_overhead.py")
+        .arg(&ieha_fmu)
+        .arg(&null_fmu)
+        .arg(out.join("parts/fmpy.csv")))?;
+    run(cargo_bench(&out)
+        .args(["--bench", "micro", "--"])
+        .args(CRITERION_ARGS)
+        .env("CRITERION_HOME", out.join("criterion")))?;
+
+    // The table.
+    let mut rows = machine_rows(load_at_start, model_exchange)?;
+    let mut parts = Vec::new();
+    for part in ["work_precision", "fmi_host", "fmpy"] {
+        parts.extend(read_part(&out.join("parts").join(format!("{part}.csv")))?);
+    }
+    let order = ["reference", "work-precision", "realtime", "fmi-overhead", "memory", "pistons"];
+    for section in order {
+        rows.extend(parts.iter().filter(|r| r[0] == section).cloned());
+    }
+    rows.extend(parts.iter().filter(|r| !order.contains(&r[0].as_str())).cloned());
+    rows.extend(criterion_rows(&out.join("criterion"))?);
+    rows.push(row(&[
+        "machine",
+        "load average at the end",
+        &load_average(),
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        &format!("cargo xtask bench took {:.0} s", started.elapsed().as_secs_f64()),
+    ]));
+    let csv_path = out.join("results.csv");
+    write_csv(&csv_path, &rows)?;
+    print_table(&rows);
+    eprintln!("xtask: wrote {} (detail: target/bench/work_precision.csv, target/bench/parts/)", csv_path.display());
+    Ok(())
+}
+
+fn cargo_bench(out: &Path) -> Command {
+    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    cmd.args(["bench", "--package", "ieha"]).env("IEHA_BENCH_OUT", out);
+    cmd
+}
+
+/// The floor FMU: `cargo build --release -p null-fmu` alone (so `ieha` is built without its
+/// "export" feature), its hand-written model description with the generation date, and the
+/// checks every FMU of this repository passes (XSD, fmi-schema, exported symbols, layout).
+fn package_null_fmu(path: &Path, venv: &Venv) -> Result<()> {
+    let crate_dir = root().join("fmus/null");
+    let library = build_cdylib("null-fmu", "null")?;
+    let source = std::fs::read_to_string(crate_dir.join("modelDescription.xml")).map_err(|e| format!("{e}"))?;
+    let guid = source
+        .split("guid=\"")
+        .nth(1)
+        .and_then(|s| s.split('"').next())
+        .ok_or("fmus/null/modelDescription.xml has no guid")?;
+    let lib_rs = std::fs::read_to_string(crate_dir.join("src/lib.rs")).map_err(|e| format!("{e}"))?;
+    if !lib_rs.contains(&format!("const GUID: &'static str = \"{guid}\";")) {
+        return Err(format!("fmus/null: the GUID {guid} of modelDescription.xml is not NullFmu::GUID in src/lib.rs"));
+    }
+    let now = humantime::format_rfc3339_seconds(std::time::SystemTime::now());
+    let tag = "<fmiModelDescription";
+    let xml = source.replacen(tag, &format!("{tag}\n  generationDateAndTime=\"{now}\""), 1);
+    let described = check::model_description(&xml, venv)?;
+    let binary = std::fs::read(&library).map_err(|e| format!("cannot read {}: {e}", library.display()))?;
+    check::exports(&binary, described.model_exchange)?;
+    let identifier = described.identifier;
+    let documentation = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>null</title></head><body>\
+        <p>The importer's floor of <code>cargo xtask bench</code>: an FMI 2.0 Co-Simulation FMU on the \
+        IEHA's FMI layer, with ten constant Real outputs and an fmi2DoStep that does no work.</p></body></html>\n";
+    let entries = vec![
+        ("modelDescription.xml".to_string(), xml.into_bytes()),
+        (format!("binaries/linux64/{identifier}.so"), binary),
+        ("documentation/index.html".to_string(), documentation.as_bytes().to_vec()),
+    ];
+    let archive = package::zip_entries(&entries)?;
+    check::archive(&archive, &identifier, false)?;
+    std::fs::write(path, archive).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// `cargo build --release -p <package> --lib`; the path of its cdylib (library `lib_name`).
+fn build_cdylib(package: &str, lib_name: &str) -> Result<PathBuf> {
+    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    cmd.args(["build", "--release", "--package", package, "--lib", "--message-format=json-render-diagnostics"])
+        .current_dir(root())
+        .stdout(Stdio::piped());
+    eprintln!("xtask: running {cmd:?}");
+    let output = cmd.output().map_err(|e| format!("cannot run cargo: {e}"))?;
+    if !output.status.success() {
+        return Err(format!("cargo build of {package} failed"));
+    }
+    String::from_utf8_lossy(&output.stdout)
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == lib_name)
+        .filter_map(|m| {
+            m["filenames"].as_array()?.iter().filter_map(|f| f.as_str()).find(|f| f.ends_with(".so")).map(PathBuf::from)
+        })
+        .next_back()
+        .ok_or_else(|| format!("cargo did not report the cdylib of {package}"))
+}
+
+fn read_entry(fmu: &Path, name: &str) -> Result<String> {
+    use std::io::Read;
+    let file = std::fs::File::open(fmu).map_err(|e| format!("cannot open {}: {e}", fmu.display()))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let mut text = String::new();
+    zip.by_name(name).map_err(|e| format!("{e}"))?.read_to_string(&mut text).map_err(|e| format!("{e}"))?;
+    Ok(text)
+}
+
+// ---------------------------------------------------------------------------------------------
+// The table: the columns of benches/common/mod.rs (HEADER).
+
+const HEADER: [&str; 12] = [
+    "section",
+    "case",
+    "configuration",
+    "value",
+    "unit",
+    "E_err_1ms_pctX",
+    "E_err_0.1ms_pctX",
+    "rod_end_rel",
+    "flow_last50ms_rel",
+    "p_cyl_err_pct_range",
+    "target",
+    "note",
+];
+
+fn row(fields: &[&str]) -> Vec<String> {
+    fields.iter().map(|s| s.to_string()).collect()
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "?".into())
+}
+
+fn command_output(program: &str, args: &[&str]) -> String {
+    Command::new(program)
+        .args(args)
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "?".into())
+}
+
+fn machine_rows(load_at_start: String, model_exchange: bool) -> Result<Vec<Vec<String>>> {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let cpu = cpuinfo
+        .lines()
+        .find_map(|l| l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, v)| v.trim().to_string()))
+        .unwrap_or_else(|| "?".into());
+    let logical = cpuinfo.lines().filter(|l| l.starts_with("processor")).count();
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let now = humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string();
+    let rustc = command_output("rustc", &["--version"]);
+    let commit = command_output("git", &["-C", &root().to_string_lossy(), "rev-parse", "--short", "HEAD"]);
+    let dirty = !command_output("git", &["-C", &root().to_string_lossy(), "status", "--porcelain"]).is_empty();
+    let reference = if model_exchange {
+        "fmpy CVODE on Model Exchange, rtol 1e-10 (unless a reference row says FALLBACK)"
+    } else {
+        "FALLBACK: own RK4 at 2.5e-8 s (the FMU has no Model Exchange)"
+    };
+    let text = |case: &str, note: &str| row(&["machine", case, "", "", "", "", "", "", "", "", "", note]);
+    Ok(vec![
+        text("cpu", &cpu),
+        row(&[
+            "machine",
+            "cores",
+            "",
+            &cores.to_string(),
+            "usable",
+            "",
+            "",
+            "",
+            "",
+            "",
+            "",
+            &format!("{logical} logical in /proc/cpuinfo; timings pinned to one core"),
+        ]),
+        text("rustc", &rustc),
+        text("date (UTC)", &now),
+        text("commit", &format!("{commit}{}", if dirty { " + uncommitted changes" } else { "" })),
+        text("load average at the start", &load_at_start),
+        text("reference", reference),
+    ])
+}
+
+/// The rows of one part file (a missing part is an error: its target did not run).
+fn read_part(path: &Path) -> Result<Vec<Vec<String>>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut lines = parse_csv(&text).into_iter();
+    let header = lines.next().ok_or_else(|| format!("{} is empty", path.display()))?;
+    if header != HEADER {
+        return Err(format!("{}: unexpected columns {header:?}", path.display()));
+    }
+    let rows: Vec<Vec<String>> = lines.collect();
+    if let Some(bad) = rows.iter().find(|r| r.len() != HEADER.len()) {
+        return Err(format!("{}: a row with {} fields: {bad:?}", path.display(), bad.len()));
+    }
+    Ok(rows)
+}
+
+/// A small CSV reader: quoted fields with doubled quotes, no line breaks inside fields.
+fn parse_csv(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .filter(|l| !l.is_empty())
+        .map(|line| {
+            let mut fields = Vec::new();
+            let mut field = String::new();
+            let mut quoted = false;
+            let mut chars = line.chars().peekable();
+            while let Some(c) = chars.next() {
+                match (c, quoted) {
+                    ('"', true) if chars.peek() == Some(&'"') => {
+                        field.push('"');
+                        chars.next();
+                    }
+                    ('"', _) => quoted = !quoted,
+                    (',', false) => fields.push(std::mem::take(&mut field)),
+                    _ => field.push(c),
+                }
+            }
+            fields.push(field);
+            fields
+        })
+        .collect()
+}
+
+/// The medians of the criterion benchmarks, in the order of benches/micro.rs.
+fn criterion_rows(dir: &Path) -> Result<Vec<Vec<String>>> {
+    let order = ["rhs", "jacobian", "sdirk2", "rk4", "Ieha::advance", "fmi2DoStep", "fmi2GetReal"];
+    let mut found = Vec::new();
+    let entries = std::fs::read_dir(dir).map_err(|e| format!("no criterion results in {}: {e}", dir.display()))?;
+    for entry in entries.flatten() {
+        let new = entry.path().join("new");
+        let (Ok(meta), Ok(estimates)) =
+            (std::fs::read_to_string(new.join("benchmark.json")), std::fs::read_to_string(new.join("estimates.json")))
+        else {
+            continue;
+        };
+        let (Ok(meta), Ok(estimates)) =
+            (serde_json::from_str::<serde_json::Value>(&meta), serde_json::from_str::<serde_json::Value>(&estimates))
+        else {
+            continue;
+        };
+        let title = meta["title"].as_str().unwrap_or("?").to_string();
+        let median = &estimates["median"];
+        let (Some(point), Some(lo), Some(hi)) = (
+            median["point_estimate"].as_f64(),
+            median["confidence_interval"]["lower_bound"].as_f64(),
+            median["confidence_interval"]["upper_bound"].as_f64(),
+        ) else {
+            continue;
+        };
+        let rank = order.iter().position(|p| title.starts_with(p)).unwrap_or(order.len());
+        found.push((rank, title, point, lo, hi));
+    }
+    if found.is_empty() {
+        return Err(format!("no criterion estimates under {}", dir.display()));
+    }
+    found.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
+    Ok(found
+        .into_iter()
+        .map(|(_, title, point, lo, hi)| {
+            let note = format!("criterion median, 95 % CI {} .. {} ns", short(lo), short(hi));
+            row(&["micro", "criterion", &title, &format!("{point:e}"), "ns", "", "", "", "", "", "", &note])
+        })
+        .collect())
+}
+
+fn write_csv(path: &Path, rows: &[Vec<String>]) -> Result<()> {
+    let field = |s: &String| {
+        if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.clone() }
+    };
+    let mut text = HEADER.join(",");
+    text.push('\n');
+    for r in rows {
+        text.push_str(&r.iter().map(field).collect::<Vec<_>>().join(","));
+        text.push('\n');
+    }
+    std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// Three significant digits for the printed table (the CSV keeps full precision).
+fn short(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e5).contains(&a) {
+        let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+/// Prints the table as Markdown (it pastes into the README as it is).
+fn print_table(rows: &[Vec<String>]) {
+    let titles = [
+        "section",
+        "case",
+        "configuration",
+        "value",
+        "unit",
+        "E err 1ms %|X|",
+        "E err 0.1ms %|X|",
+        "rod end rel",
+        "flow rel",
+        "p err % range",
+        "target",
+        "note",
+    ];
+    let cells: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            r.iter()
+                .enumerate()
+                .map(|(i, f)| match (i, f.parse::<f64>()) {
+                    (3 | 5..=9, Ok(v)) => short(v),
+                    _ => f.replace('|', "/"),
+                })
+                .collect()
+        })
+        .collect();
+    let mut widths: Vec<usize> = titles.iter().map(|t| t.len()).collect();
+    for r in &cells {
+        for (w, c) in widths.iter_mut().zip(r) {
+            *w = (*w).max(c.chars().count());
+        }
+    }
+    let line = |fields: &[String]| {
+        let padded: Vec<String> =
+            fields.iter().zip(&widths).map(|(f, w)| format!("{f}{}", " ".repeat(w - f.chars().count()))).collect();
+        println!("| {} |", padded.join(" | "));
+    };
+    println!();
+    line(&titles.map(String::from));
+    line(&widths.iter().map(|w| "-".repeat(*w)).collect::<Vec<_>>());
+    for r in &cells {
+        line(r);
+    }
+    println!();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_fields_with_commas_and_quotes_round_trip() {
+        let rows = parse_csv("a,\"b, c\",\"say \"\"x\"\"\",\nplain\n");
+        assert_eq!(rows[0], ["a", "b, c", "say \"x\"", ""]);
+        assert_eq!(rows[1], ["plain"]);
+    }
+
+    #[test]
+    fn short_numbers_keep_three_digits() {
+        assert_eq!(short(1234.6), "1235");
+        assert_eq!(short(0.012345), "0.0123");
+        assert_eq!(short(3.2e-7), "3.20e-7");
+        assert_eq!(short(0.0), "0");
+    }
+}
