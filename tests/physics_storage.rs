@@ -17,12 +17,12 @@ fn run(model: &mut Ieha, t_end: f64, h: f64, mut each: impl FnMut(&Ieha)) {
     }
 }
 
-/// Fluid held by the cylinder chambers, at atmospheric density: V*(1 + p/beta) each.
+/// Liquid held by the cylinder chambers, at atmospheric density: V*h(p) each (1 + p/beta
+/// far above vacuum, `Fluid::content`).
 fn cylinder_fluid(model: &Ieha) -> f64 {
     let (p, o) = (&model.params, model.outputs());
     let (va, vb) = p.cylinder.chamber_volumes(o.rod_position);
-    let beta = p.fluid.bulk_modulus;
-    va * (1.0 + o.cylinder_p_a / beta) + vb * (1.0 + o.cylinder_p_b / beta)
+    va * p.fluid.content(o.cylinder_p_a).0 + vb * p.fluid.content(o.cylinder_p_b).0
 }
 
 /// All the fluid of the power circuit: Rp, Ratm and the cylinder.
@@ -93,29 +93,38 @@ fn cycle_parameters() -> Parameters {
     p.load.coulomb_friction = 5.0;
     p.load.wall_position = 0.01;
     // A well-damped wall, so that its loss is large enough for the energy balance to see.
-    p.load.wall = ieha::model::hard_stop::HardStop { stiffness: 5000.0, damping: 500.0 };
+    p.load.wall = ieha::model::hard_stop::HardStop::new(5000.0, 500.0);
     p
 }
 
 #[test]
 fn fluid_volume_is_conserved_across_rp_ratm_and_the_cylinder() {
-    let p = cycle_parameters();
-    let initial = total_fluid(&Ieha::new(p.clone(), 0.0));
-    let mut worst: f64 = 0.0;
-    let mut through_pump = 0.0;
-    let model = cycle(p, |m| {
-        worst = worst.max((total_fluid(m) - initial).abs());
-        through_pump += m.outputs().pump_flow * 1e-3;
-    });
+    // The largest drift of the total over the cycle, and the fluid the pump moved.
+    let drift = |tolerance: f64| {
+        let mut p = cycle_parameters();
+        p.solver.tolerance = tolerance;
+        let initial = total_fluid(&Ieha::new(p.clone(), 0.0));
+        let (mut worst, mut through_pump) = (0.0f64, 0.0);
+        let model = cycle(p, |m| {
+            worst = worst.max((total_fluid(m) - initial).abs());
+            through_pump += m.outputs().pump_flow * 1e-3;
+        });
+        let o = model.outputs();
+        assert!(o.accumulator_volume > 0.0 && o.reservoir_volume > 0.0);
+        (worst, through_pump)
+    };
     // Every flow leaves one volume and enters another in the same equation; what is left
-    // is the integrator's error on V(Y)*p/beta, bilinear in the states (a Runge-Kutta
-    // method keeps linear invariants only): measured 5e-8 of the fluid that moved.
-    println!("fluid drift {worst:e} m3 for {through_pump:e} m3 through the pump");
-    assert!(through_pump > 10e-6, "the cycle moved {through_pump:e} m3");
-    assert!(worst < 1e-6 * through_pump, "drift {worst:e} m3 for {through_pump:e} m3 moved");
-    // The rod moved both ways and pushed the wall: the test covers the paths it claims.
-    let o = model.outputs();
-    assert!(o.accumulator_volume > 0.0 && o.reservoir_volume > 0.0);
+    // is the integrator's error on V(Y)*h(p), nonlinear in the states (a Runge-Kutta method
+    // keeps linear invariants only), largest where a chamber dips towards vacuum at the
+    // reversal and h bends. An integration error shrinks with the tolerance; a flow left
+    // out of the account would not. Measured: 2.3e-5 of the moved fluid at 1e-3, 9e-7 at 1e-5.
+    let (coarse, moved) = drift(1e-3);
+    let (fine, _) = drift(1e-5);
+    println!("fluid drift {coarse:e} m3 at tolerance 1e-3, {fine:e} m3 at 1e-5, for {moved:e} m3 through the pump");
+    assert!(moved > 10e-6, "the cycle moved {moved:e} m3");
+    assert!(coarse < 1e-4 * moved, "drift {coarse:e} m3 for {moved:e} m3 moved");
+    assert!(fine < 0.1 * coarse, "the drift does not shrink with the tolerance: {fine:e} against {coarse:e}");
+    assert!(fine < 2e-6 * moved);
 }
 
 /// Energy held in the state: the gas of Rp, the compressed oil of the cylinder chambers,

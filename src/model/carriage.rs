@@ -49,7 +49,7 @@ impl Carriage {
             volume: 0.0822e-6,
             dead_volume: 0.01e-6,
             damping: 0.0,
-            stop: HardStop { stiffness: 1e8, damping: 2e3 },
+            stop: HardStop { smoothing: 1e-8, ..HardStop::new(1e8, 2e3) },
         }
     }
 
@@ -124,6 +124,8 @@ mod tests {
     fn stops_push_back_beyond_emax() {
         let (f, c) = (Fluid::table_2_1(), Carriage::table_2_1());
         let r = c.rates(&f, c.e_max + 1e-6, 0.0, 5e5, 5e5, 0.0, 0.0, 0.0);
-        assert!((r.acceleration + 1e8 * 1e-6 / 0.091).abs() < 1e-6);
+        // k*(d - s/2): the contact builds up over its first 10 nm (`hard_stop.rs`).
+        let s = c.stop.smoothing;
+        assert!((r.acceleration + 1e8 * (1e-6 - 0.5 * s) / 0.091).abs() < 1e-6);
     }
 }

@@ -3,16 +3,20 @@
 //! The rod position Y is measured from mid-stroke, Y in [-stroke/2, stroke/2]. Chamber A
 //! (area ScylA, the smaller) pushes towards +Y, chamber B (ScylB) towards -Y:
 //!   m*Y'' = pA*ScylA - pB*ScylB - Fext - Ffr + F_wall + F_stop             (2.25)
-//!   dpA/dt = beta/VA * (QA - Qleak - (1 + pA/beta)*ScylA*Y'),  VA = VdA + ScylA*(stroke/2 + Y)  (2.26)
-//!   dpB/dt = beta/VB * (QB + Qleak + (1 + pB/beta)*ScylB*Y'),  VB = VdB + ScylB*(stroke/2 - Y)
-//!   (the mass-conserving form of (2.26), see `Fluid::pressure_rate_conserving`)
+//!   dpA/dt = (QA - Qleak - h(pA)*ScylA*Y')/(VA*h'(pA)),  VA = VdA + ScylA*(stroke/2 + Y)  (2.26)
+//!   dpB/dt = (QB + Qleak + h(pB)*ScylB*Y')/(VB*h'(pB)),  VB = VdB + ScylB*(stroke/2 - Y)
+//!   (the mass-conserving form of (2.26) with the cavitation law of `Fluid::content`: far
+//!   above vacuum h = 1 + p/beta and this is beta/V*(Q - (1 + p/beta)*dV/dt); a chamber
+//!   pulled open by its load approaches vacuum instead of crossing it)
 //!   Qleak = k_leak*(pA - pB)   (inter-chamber leakage Qf12 of Fig. 2.7, linear law)
 //! The chamber the distributor does not feed vents to Ratm through the orifice (2.41):
 //!   Q = C*pi*r_cyl^2*sqrt(2*(p - p_atm)/rho)
-//! Dead volumes, leakage coefficient, vent radius and stop values are not in Table 2.1
-//! (reconstructed defaults).
+//! Each chamber has a relief valve to Ratm (reconstructed, the usual protection of a
+//! hydraulic circuit; the thesis has none): Q = g*(p - p_relief) above its cracking
+//! pressure. Without it a rod held at an end stop by the pump builds pressure without bound.
+//! Dead volumes, leakage coefficient, vent radius, relief valve and stop values are not in
+//! Table 2.1 (reconstructed defaults).
 
-use super::distributor::Connection;
 use super::fluid::Fluid;
 use super::hard_stop::HardStop;
 use super::load::Load;
@@ -36,6 +40,11 @@ pub struct Cylinder {
     pub leakage_coefficient: f64,
     /// Rod position at the start [m] from mid-stroke.
     pub initial_position: f64,
+    /// Cracking pressure of the chambers' relief valves [Pa] (reconstructed: 100 bar).
+    pub relief_pressure: f64,
+    /// Flow gain of the relief valves above their cracking pressure [m3/(s.Pa)]
+    /// (reconstructed: 2e-11, the full pump flow of Table 2.1 at 10 bar over cracking).
+    pub relief_gain: f64,
     /// Stops at the ends of the stroke.
     pub stop: HardStop,
 }
@@ -59,7 +68,9 @@ impl Cylinder {
             vent_discharge_coefficient: 0.62,
             leakage_coefficient: 1e-13,
             initial_position: 0.0,
-            stop: HardStop { stiffness: 1e7, damping: 2e3 },
+            relief_pressure: 100e5,
+            relief_gain: 2e-11,
+            stop: HardStop { smoothing: 1e-6, ..HardStop::new(1e7, 2e3) },
         }
     }
 
@@ -91,14 +102,14 @@ impl Cylinder {
         (o.flow, o.d_dp)
     }
 
-    /// Net flows [m3/s] from the distributor into chambers A and B, given what it connects
-    /// and the pump's delivered flow `pump_flow` (>= 0).
+    /// Flow [m3/s] through a chamber's relief valve to Ratm at its pressure `p`, and its
+    /// derivative.
     #[inline]
-    pub fn port_flows(&self, fluid: &Fluid, connection: Connection, pump_flow: f64, p_a: f64, p_b: f64) -> (f64, f64) {
-        match connection {
-            Connection::FeedA => (pump_flow, -self.vent_flow(fluid, p_b)),
-            Connection::FeedB => (-self.vent_flow(fluid, p_a), pump_flow),
-            Connection::Closed => (0.0, 0.0),
+    pub fn relief_flow(&self, p: f64) -> (f64, f64) {
+        if p > self.relief_pressure {
+            (self.relief_gain * (p - self.relief_pressure), self.relief_gain)
+        } else {
+            (0.0, 0.0)
         }
     }
 
@@ -125,8 +136,8 @@ impl Cylinder {
             + self.stop.force(y, y_dot, -half, half);
         CylinderRates {
             acceleration: force / load.mass,
-            p_a_rate: fluid.pressure_rate_conserving(v_a, q_a - q_leak, self.area_a * y_dot, p_a),
-            p_b_rate: fluid.pressure_rate_conserving(v_b, q_b + q_leak, -self.area_b * y_dot, p_b),
+            p_a_rate: fluid.chamber_pressure_rate(v_a, q_a - q_leak, self.area_a * y_dot, p_a),
+            p_b_rate: fluid.chamber_pressure_rate(v_b, q_b + q_leak, -self.area_b * y_dot, p_b),
         }
     }
 }
@@ -156,26 +167,29 @@ mod tests {
         l.mass = 10.0;
         let (pa, pb) = (1e5, 0.5e5);
         let v = 18.7e-6 / c.area_a;
-        let qa = (1.0 + pa / f.bulk_modulus) * c.area_a * v;
-        let qb = -(1.0 + pb / f.bulk_modulus) * c.area_b * v;
+        let qa = f.content(pa).0 * c.area_a * v;
+        let qb = -f.content(pb).0 * c.area_b * v;
         let r = c.rates(&f, &l, 0.1, v, pa, pb, qa, qb, 0.0);
         assert!(r.p_a_rate.abs() < 1e-6 && r.p_b_rate.abs() < 1e-6, "{r:?}");
     }
 
     #[test]
-    fn vent_follows_2_41_and_the_distributor_connects_the_right_chamber() {
+    fn vent_follows_2_41() {
         let (f, _, c) = parts();
         let p = 0.45e5;
         let q = c.vent_flow(&f, p);
         let expected = 0.62 * std::f64::consts::PI * 1e-6 * (2.0 * p / 850.0).sqrt();
         assert!((q / expected - 1.0).abs() < 1e-3);
-        let (qa, qb) = c.port_flows(&f, Connection::FeedA, 1e-5, 0.0, p);
-        assert_eq!(qa, 1e-5);
-        assert!((qb + q).abs() < 1e-18);
-        let (qa, qb) = c.port_flows(&f, Connection::FeedB, 1e-5, p, 0.0);
-        assert!((qa + q).abs() < 1e-18);
-        assert_eq!(qb, 1e-5);
-        assert_eq!(c.port_flows(&f, Connection::Closed, 1e-5, p, p), (0.0, 0.0));
+    }
+
+    #[test]
+    fn the_relief_valve_opens_above_its_cracking_pressure() {
+        let c = Cylinder::table_2_1();
+        assert_eq!(c.relief_flow(0.99 * c.relief_pressure), (0.0, 0.0));
+        let (q, slope) = c.relief_flow(c.relief_pressure + 10e5);
+        assert!((q - 2e-11 * 10e5).abs() < 1e-18 && slope == c.relief_gain);
+        // 10 bar over cracking passes the full pump flow of Table 2.1 (19.7 cm3/s at Emax).
+        assert!(q > 19.7e-6);
     }
 
     #[test]
@@ -184,7 +198,9 @@ mod tests {
         let r = c.rates(&f, &l, 0.0, 0.0, 2e5, 0.0, 0.0, 0.0, 0.0);
         let (va, vb) = c.chamber_volumes(0.0);
         let q = 1e-13 * 2e5;
-        assert!((r.p_a_rate + 800e6 / va * q).abs() < 1e-6);
-        assert!((r.p_b_rate - 800e6 / vb * q).abs() < 1e-6);
+        // dp/dt = Q/(V*h'(p)): 800 MPa/V far above vacuum.
+        assert!((r.p_a_rate + q / (va * f.content(2e5).1)).abs() < 1e-6);
+        assert!((r.p_b_rate - q / (vb * f.content(0.0).1)).abs() < 1e-6);
+        assert!((r.p_a_rate / (-800e6 / va * q) - 1.0).abs() < 1e-3);
     }
 }

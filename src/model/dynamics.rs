@@ -78,14 +78,27 @@ pub struct Circuit {
     /// Flow into cylinder chambers A and B through their ports [m3/s].
     pub q_a: f64,
     pub q_b: f64,
-    /// Flow out of the vented chamber into Ratm [m3/s] and that chamber's pressure.
-    pub vent_flow: f64,
-    pub vent_pressure: f64,
     /// Fluid volume rates of Rp and Ratm [m3/s].
     pub accumulator_rate: f64,
     pub reservoir_rate: f64,
     /// |Q|*p_fed [W]: zero in storage mode, where the pump delivers into Rp.
     pub delivered_power: f64,
+    /// Power lost in the vent orifices and the relief valves [W].
+    pub dissipated_power: f64,
+    /// Open fractions of the vents of chambers A and B (see [`vent_openings`]).
+    pub vent_a: f64,
+    pub vent_b: f64,
+}
+
+/// Open fractions of the vents (2.41) of chambers A and B at the eccentricity `e`: the
+/// chamber the pump does not feed vents, A for E > 0 and B for E < 0, fully beyond 1 % of
+/// Emax (`pump_circuit::IDEAL_SWITCH_BAND`) and in proportion below (reconstructed: the
+/// ideal switch at exactly E = 0 would move a loaded chamber's vent across in no time,
+/// and no Newton iteration converges across that jump).
+#[inline]
+pub fn vent_openings(e: f64, e_max: f64) -> (f64, f64) {
+    let s = (e / (super::pump_circuit::IDEAL_SWITCH_BAND * e_max)).clamp(-1.0, 1.0);
+    (s.max(0.0), (-s).max(0.0))
 }
 
 /// What follows from the parameters and is costly enough to prepare once: the state
@@ -97,6 +110,9 @@ pub struct Context {
     pub leakage: PistonLeakage,
     pub friction: PistonFriction,
     pub friction_law: FrictionLaw,
+    /// Conductance [m3/(s.Pa)] of the passive distributor's gap leak (3.4) between the pump
+    /// lines (`piston_leakage.rs`, Fig. 3.5), at the pump's clearance and the oil's viscosity.
+    pub distributor_leak: f64,
     /// (cos, sin) of the phase 2*pi*i/N of each piston of the per-piston pump.
     pub phases: Vec<(f64, f64)>,
 }
@@ -110,6 +126,12 @@ impl Context {
             layout,
             leakage: p.piston_leakage(),
             friction_law: FrictionLaw::fit(&friction),
+            distributor_leak: super::piston_leakage::DistributorLeakage {
+                gap: p.losses.clearance,
+                viscosity: p.fluid.viscosity,
+                ..super::piston_leakage::DistributorLeakage::table_2_1()
+            }
+            .conductance(),
             friction,
             phases: (0..n)
                 .map(|i| (std::f64::consts::TAU * i as f64 / n as f64).sin_cos())
@@ -145,42 +167,59 @@ impl Dynamics<'_> {
     pub fn circuit(&self, x: &[f64]) -> Circuit {
         use state::*;
         let p = self.params;
+        let (fluid, cyl) = (&p.fluid, &p.cylinder);
         let pump_flow = p.pump.flow(x[E]).abs();
+        // The relief valves act in every mode.
+        let (relief_a, relief_b) = (cyl.relief_flow(x[P_A]).0, cyl.relief_flow(x[P_B]).0);
+        let mut c = Circuit {
+            connection: Connection::Closed,
+            pump_flow,
+            q_a: -relief_a,
+            q_b: -relief_b,
+            accumulator_rate: 0.0,
+            reservoir_rate: relief_a + relief_b,
+            delivered_power: 0.0,
+            dissipated_power: relief_a * x[P_A] + relief_b * x[P_B],
+            vent_a: 0.0,
+            vent_b: 0.0,
+        };
         if self.inputs.storage_active {
             // Storage (ST = +1): the active distributor holds the cylinder; the pump draws
             // from Ratm and delivers into Rp.
-            return Circuit {
-                connection: Connection::Closed,
-                pump_flow,
-                q_a: 0.0,
-                q_b: 0.0,
-                vent_flow: 0.0,
-                vent_pressure: 0.0,
-                accumulator_rate: pump_flow,
-                reservoir_rate: -pump_flow,
-                delivered_power: 0.0,
-            };
+            c.accumulator_rate = pump_flow;
+            c.reservoir_rate -= pump_flow;
+            return c;
         }
         // Normal (ST = -1): Rp -> pump -> the chamber the passive distributor feeds, the
         // other one vents to Ratm (2.41).
-        let connection = Connection::from_eccentricity(x[E]);
-        let (q_a, q_b) = p.cylinder.port_flows(&p.fluid, connection, pump_flow, x[P_A], x[P_B]);
-        let (vent_flow, vent_pressure, fed_pressure, fed_flow) = match connection {
-            Connection::FeedA => (-q_b, x[P_B], x[P_A], pump_flow),
-            Connection::FeedB => (-q_a, x[P_A], x[P_B], pump_flow),
-            Connection::Closed => (0.0, 0.0, 0.0, 0.0),
+        c.connection = Connection::from_eccentricity(x[E]);
+        let fed_pressure = match c.connection {
+            Connection::FeedA => {
+                c.q_a += pump_flow;
+                x[P_A]
+            }
+            Connection::FeedB => {
+                c.q_b += pump_flow;
+                x[P_B]
+            }
+            Connection::Closed => 0.0,
         };
-        Circuit {
-            connection,
-            pump_flow: fed_flow,
-            q_a,
-            q_b,
-            vent_flow,
-            vent_pressure,
-            accumulator_rate: -fed_flow,
-            reservoir_rate: vent_flow,
-            delivered_power: fed_flow * fed_pressure,
+        (c.vent_a, c.vent_b) = vent_openings(x[E], p.carriage.e_max);
+        for (open, i) in [(c.vent_a, P_A), (c.vent_b, P_B)] {
+            if open > 0.0 {
+                let q = open * cyl.vent_flow(fluid, x[i]);
+                if i == P_A {
+                    c.q_a -= q
+                } else {
+                    c.q_b -= q
+                }
+                c.reservoir_rate += q;
+                c.dissipated_power += q * x[i];
+            }
         }
+        c.accumulator_rate = -pump_flow;
+        c.delivered_power = pump_flow * fed_pressure;
+        c
     }
 }
 
@@ -327,21 +366,31 @@ impl OdeSystem for Dynamics<'_> {
         j[(P_CARRIAGE_B, E_DOT)] = beta * c.area / vb;
         j[(P_CARRIAGE_B, P_CARRIAGE_B)] = beta / vb * dvalve.b_dpb;
 
-        // Pump (2.9) and the distributors: d|Q|/dE into the fed chamber, the vent on the other.
+        // Pump (2.9) and the distributors: d|Q|/dE into the fed chamber; the vents, opened
+        // with |E| over the switch band; the relief valves.
         let circuit = self.circuit(x);
         let dflow_de = p.pump.flow(1.0) * e.signum();
         let (mut dqa_de, mut dqb_de, mut dqa_dpa, mut dqb_dpb) = (0.0, 0.0, 0.0, 0.0);
-        match circuit.connection {
-            Connection::FeedA => {
-                dqa_de = dflow_de;
-                dqb_dpb = -cyl.vent_flow_partials(fluid, x[P_B]).1;
+        if !self.inputs.storage_active {
+            match circuit.connection {
+                Connection::FeedA => dqa_de = dflow_de,
+                Connection::FeedB => dqb_de = dflow_de,
+                Connection::Closed => {}
             }
-            Connection::FeedB => {
-                dqb_de = dflow_de;
-                dqa_dpa = -cyl.vent_flow_partials(fluid, x[P_A]).1;
+            let band = super::pump_circuit::IDEAL_SWITCH_BAND * c.e_max;
+            let inside = e.abs() < band;
+            let (vent_a, dvent_a) = cyl.vent_flow_partials(fluid, x[P_A]);
+            let (vent_b, dvent_b) = cyl.vent_flow_partials(fluid, x[P_B]);
+            dqa_dpa -= circuit.vent_a * dvent_a;
+            dqb_dpb -= circuit.vent_b * dvent_b;
+            if inside && e > 0.0 {
+                dqa_de -= vent_a / band;
+            } else if inside && e < 0.0 {
+                dqb_de += vent_b / band;
             }
-            Connection::Closed => {}
         }
+        dqa_dpa -= cyl.relief_flow(x[P_A]).1;
+        dqb_dpb -= cyl.relief_flow(x[P_B]).1;
 
         // Rod (2.25); in kinematic mode the host owns it.
         let half = 0.5 * cyl.stroke;
@@ -355,24 +404,27 @@ impl OdeSystem for Dynamics<'_> {
             j[(Y_DOT, P_B)] = -cyl.area_b / load.mass;
         }
 
-        // Chambers (2.26), mass-conserving form: dp/dt = beta/V*(Qnet - (1 + p/beta)*dV/dt),
-        // with the leakage Qleak = k*(pA - pB).
+        // Chambers (2.26), mass-conserving with the cavitation law: dp/dt = (Qnet -
+        // h(p)*dV/dt)/(V*h'(p)), with the leakage Qleak = k*(pA - pB).
         let (vca, vcb) = cyl.chamber_volumes(x[Y]);
         let k = cyl.leakage_coefficient;
         let leak = k * (x[P_A] - x[P_B]);
         let (rate_a, rate_b) = (cyl.area_a * x[Y_DOT], -cyl.area_b * x[Y_DOT]);
-        let rhs_a = (beta / vca) * (circuit.q_a - leak - (1.0 + x[P_A] / beta) * rate_a);
-        let rhs_b = (beta / vcb) * (circuit.q_b + leak - (1.0 + x[P_B] / beta) * rate_b);
-        j[(P_A, E)] = beta / vca * dqa_de;
-        j[(P_A, Y)] = -rhs_a / vca * cyl.area_a;
-        j[(P_A, Y_DOT)] = -(beta + x[P_A]) / vca * cyl.area_a;
-        j[(P_A, P_A)] = beta / vca * (dqa_dpa - k) - rate_a / vca;
-        j[(P_A, P_B)] = beta / vca * k;
-        j[(P_B, E)] = beta / vcb * dqb_de;
-        j[(P_B, Y)] = rhs_b / vcb * cyl.area_b;
-        j[(P_B, Y_DOT)] = (beta + x[P_B]) / vcb * cyl.area_b;
-        j[(P_B, P_B)] = beta / vcb * (dqb_dpb - k) - rate_b / vcb;
-        j[(P_B, P_A)] = beta / vcb * k;
+        let (ha, ha1, ha2) = fluid.content_partials(x[P_A]);
+        let (hb, hb1, hb2) = fluid.content_partials(x[P_B]);
+        let net_a = circuit.q_a - leak - ha * rate_a;
+        let net_b = circuit.q_b + leak - hb * rate_b;
+        let (ga, gb) = (1.0 / (vca * ha1), 1.0 / (vcb * hb1));
+        j[(P_A, E)] = ga * dqa_de;
+        j[(P_A, Y)] = -net_a * ga / vca * cyl.area_a;
+        j[(P_A, Y_DOT)] = -ga * ha * cyl.area_a;
+        j[(P_A, P_A)] = ga * (dqa_dpa - k - ha1 * rate_a) - net_a * ga * ha2 / ha1;
+        j[(P_A, P_B)] = ga * k;
+        j[(P_B, E)] = gb * dqb_de;
+        j[(P_B, Y)] = net_b * gb / vcb * cyl.area_b;
+        j[(P_B, Y_DOT)] = gb * hb * cyl.area_b;
+        j[(P_B, P_B)] = gb * (dqb_dpb - k - hb1 * rate_b) - net_b * gb * hb2 / hb1;
+        j[(P_B, P_A)] = gb * k;
         true
     }
 
@@ -402,7 +454,7 @@ impl OdeSystem for Dynamics<'_> {
             dq[RESERVOIR_VOLUME] = circuit.reservoir_rate;
             dq[DELIVERED_ENERGY] = circuit.delivered_power + friction;
             dq[HYDRAULIC_ENERGY] = circuit.q_a * x[P_A] + circuit.q_b * x[P_B];
-            dq[DISSIPATED_ENERGY] = circuit.vent_flow * circuit.vent_pressure + cylinder_losses + friction;
+            dq[DISSIPATED_ENERGY] = circuit.dissipated_power + cylinder_losses + friction;
         } else {
             let ev = self.evaluate(t, x, None, true);
             dq[ACCUMULATOR_VOLUME] = ev.accumulator_rate;
@@ -435,6 +487,9 @@ mod tests {
             (base.clone(), -0.9999, [-0.95 * e_max, -1e-5, 5.1e5, 4.9e5, 0.2, 0.04, 3.0e5, 1.7e5]),
             (base.clone(), 1.0, [1.01 * e_max, 0.02, 6e5, 4e5, 0.2905, 0.01, 2e5, 500.0]),
             (with_friction, -0.95, [-3e-4, -0.05, 3e5, 7e5, 0.002, 0.004, 2.5e6, 1e3]),
+            // Inside the ideal switch's band, a chamber near vacuum, one over its relief.
+            (base.clone(), 0.1, [2e-6, 0.01, 5e5, 5e5, 0.05, -0.01, -1.0e5, 1.05e7]),
+            (base.clone(), -0.1, [-3e-6, -0.01, 5e5, 5e5, 0.05, 0.01, 1.05e7, -1.01e5]),
         ] {
             let inputs = Inputs { spool_position: spool * e_max, load_force: 3.0, ..Default::default() };
             let mut v = vec![0.0; COUNT];
@@ -450,6 +505,26 @@ mod tests {
         kinematic[Y_DOT] = -0.02;
         out.push((params, out[1].1.clone(), kinematic));
         out
+    }
+
+    #[test]
+    fn the_averaged_circuit_is_the_detailed_one_without_lines() {
+        // `circuit` (the fast path of the averaged model) and `evaluate` (the outputs, and
+        // every other form) must describe the same circuit.
+        for (params, inputs, x) in probe_states() {
+            let context = Context::new(&params);
+            let d = Dynamics { params: &params, inputs: &inputs, context: &context, rp_pressure: 1e6 };
+            let c = d.circuit(&x);
+            let ev = d.evaluate(0.0, &x, None, false);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()) + 1e-18;
+            assert!(close(c.q_a, ev.q_a) && close(c.q_b, ev.q_b), "{c:?} {ev:?}");
+            assert!(close(c.accumulator_rate, ev.accumulator_rate) && close(c.reservoir_rate, ev.reservoir_rate));
+            assert!(close(c.pump_flow, ev.pump_flow));
+            assert!(close(c.dissipated_power, ev.dissipated_power));
+            // The shaft: what the pump delivers less what Rp gives it.
+            assert!(close(c.delivered_power + d.rp_pressure * c.accumulator_rate, ev.shaft_power));
+            assert_eq!(c.connection.position(), ev.distributor_position);
+        }
     }
 
     #[test]

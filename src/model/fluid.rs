@@ -94,21 +94,35 @@ impl Fluid {
     /// iterates that overshoot stay defined and a compressed chamber still gains pressure.
     #[inline]
     pub fn content(&self, p: f64) -> (f64, f64) {
+        let (h, slope, _) = self.content_partials(p);
+        (h, slope)
+    }
+
+    /// [`Fluid::content`] with its second derivative h'' [1/Pa2] (for analytic Jacobians).
+    #[inline]
+    pub fn content_partials(&self, p: f64) -> (f64, f64, f64) {
         let floor = 1e-9 * self.atmospheric_pressure;
         let p_abs = p + self.atmospheric_pressure;
         let q = p_abs.max(floor);
-        let liquid = 1.0 + (q - self.atmospheric_pressure) / self.bulk_modulus;
+        let beta = self.bulk_modulus;
+        let liquid = 1.0 + (q - self.atmospheric_pressure) / beta;
         let a = self.air_fraction * self.atmospheric_pressure / q;
-        let h = liquid / (1.0 + a);
-        let slope = 1.0 / (self.bulk_modulus * (1.0 + a)) + liquid * a / (q * (1.0 + a) * (1.0 + a));
+        let inv = 1.0 / (1.0 + a);
+        let h = liquid * inv;
+        // d(1/(1 + a))/dp = a/(q*(1 + a)^2), since da/dp = -a/q.
+        let d_inv = a / q * inv * inv;
+        let slope = inv / beta + liquid * d_inv;
+        // d(d_inv)/dp = d_inv*(-2/q + 2*a/(q*(1 + a))).
+        let dd_inv = d_inv * (-2.0 + 2.0 * a * inv) / q;
+        let second = 2.0 * d_inv / beta + liquid * dd_inv;
         if p_abs >= floor {
-            (h, slope)
+            (h, slope, second)
         } else {
             // h/(1 + k*depth) below the floor: positive, with h and h' continuous there, and
             // never rounding to zero (an exponential would, 0.1 Pa below vacuum).
             let k = slope / h;
             let r = 1.0 / (1.0 + k * (floor - p_abs));
-            (h * r, slope * r * r)
+            (h * r, slope * r * r, 2.0 * k * slope * r * r * r)
         }
     }
 
@@ -243,6 +257,21 @@ mod tests {
             assert!(p + f.atmospheric_pressure > -1e-3, "step {k}: {p}");
         }
         assert!(p + f.atmospheric_pressure < 1.0, "reached {p} Pa");
+    }
+
+    #[test]
+    fn the_second_derivative_of_the_content_is_the_slope_of_its_first() {
+        let f = Fluid::table_2_1();
+        // (Below the floor, 1e-4 Pa absolute, the differences lose digits to rounding at
+        // 1e5 Pa: 1e-3 there.)
+        for (p, tolerance) in
+            [(-101_325.01, 1e-3), (-101_320.0, 1e-5), (-101_000.0, 1e-5), (-5e4, 1e-5), (0.0, 1e-5), (2e6, 1e-5)]
+        {
+            let dp = (1e-4 * (p + f.atmospheric_pressure).abs()).max(1e-6);
+            let numeric = (f.content(p + dp).1 - f.content(p - dp).1) / (2.0 * dp);
+            let (_, _, second) = f.content_partials(p);
+            assert!((numeric - second).abs() <= tolerance * second.abs() + 1e-30, "p={p}: {numeric:e} vs {second:e}");
+        }
     }
 
     #[test]

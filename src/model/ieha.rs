@@ -346,18 +346,18 @@ fn rp_pressure(p: &Parameters, inputs: &Inputs, q: &[f64]) -> f64 {
     }
 }
 
-/// Puts the rod where a host says it is (kinematic mode). The chambers keep the fluid they
-/// hold, V*(1 + p/beta), so their pressures follow the volume the host's motion swept: a
-/// host that samples its motion coarsely moves the pressures by the volume it skipped,
-/// instead of creating or losing fluid at every step.
+/// Puts the rod where a host says it is (kinematic mode). The chambers keep the liquid
+/// they hold, V*h(p) (`Fluid::content`), so their pressures follow the volume the host's
+/// motion swept: a host that samples its motion coarsely moves the pressures by the volume
+/// it skipped, instead of creating or losing fluid at every step.
 fn move_rod_keeping_fluid(p: &Parameters, x: &mut [f64], position: f64, velocity: f64) {
     use state::*;
-    let beta = p.fluid.bulk_modulus;
+    let fluid = &p.fluid;
     let (old_a, old_b) = p.cylinder.chamber_volumes(x[Y]);
     let (new_a, new_b) = p.cylinder.chamber_volumes(position);
     if new_a > 0.0 && new_b > 0.0 {
-        x[P_A] = old_a / new_a * (beta + x[P_A]) - beta;
-        x[P_B] = old_b / new_b * (beta + x[P_B]) - beta;
+        x[P_A] = fluid.pressure_of_content(old_a * fluid.content(x[P_A]).0 / new_a);
+        x[P_B] = fluid.pressure_of_content(old_b * fluid.content(x[P_B]).0 / new_b);
     }
     (x[Y], x[Y_DOT]) = (position, velocity);
 }

@@ -63,7 +63,7 @@ impl Load {
             coulomb_friction: 0.0,
             coulomb_velocity: 1e-3,
             wall_position: 1.0,
-            wall: HardStop { stiffness: 0.0, damping: 0.0 },
+            wall: HardStop::new(0.0, 0.0),
         }
     }
 
@@ -114,7 +114,7 @@ mod tests {
 
     #[test]
     fn the_wall_of_fig_2_22_is_a_spring_damper_that_only_pushes() {
-        let l = Load { wall_position: 0.01, wall: HardStop { stiffness: 5000.0, damping: 20.0 }, ..Load::table_2_1() };
+        let l = Load { wall_position: 0.01, wall: HardStop::new(5000.0, 20.0), ..Load::table_2_1() };
         assert_eq!(l.wall_force(0.005, 1.0), 0.0);
         // 2 mm into the wall, moving in at 1 cm/s: -(5000*0.002 + 20*0.01).
         assert!((l.wall_force(0.012, 0.01) + 10.2).abs() < 1e-12);

@@ -131,7 +131,7 @@ impl Parameters {
         let mut p = Self::table_2_1();
         p.load.mass = 1.0;
         p.load.wall_position = 0.0;
-        p.load.wall = super::hard_stop::HardStop { stiffness: 5000.0, damping: 20.0 };
+        p.load.wall = super::hard_stop::HardStop::new(5000.0, 20.0);
         p
     }
 

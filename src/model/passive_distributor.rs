@@ -45,7 +45,9 @@
 //!   into "ADE/ABC = AT/AH = (AH - h)/AH", the ratio of the heights; the area ratio is its square,
 //!   which is what (2.68) keeps.
 //!
-//! Beyond the stroke (in the stops) the areas stay at A_full with a zero derivative.
+//! Beyond the stroke (in the stops) the areas stay at A_full with a zero derivative. The
+//! clamp of u to [0, 1] has its ends rounded over 1 % of the stroke ([`smooth_unit`],
+//! reconstructed), so that the openings are C1 where the butterfly meets its stops.
 //!
 //! # Flows
 //! Each path follows [`Fluid::orifice_flow`] ((2.10), (2.41) with the laminar transition) with
@@ -141,6 +143,32 @@ impl OpeningLaw {
     }
 }
 
+/// Half-width of the rounding of the opening's ends (reconstructed, 1 % of the stroke).
+pub const OPENING_ROUNDING: f64 = 0.01;
+
+/// The normalised opening u clamped to [0, 1] with rounded ends, and its derivative: C1
+/// where the plain clamp has kinks (at u = 0 and at the stroke, where the butterfly also
+/// meets its stop; Newton's iterations stall on such a kink when it is crossed fast). It is
+/// u in [e, 1 - e], 0 below -e, 1 above 1 + e, and parabolic in between (e =
+/// [`OPENING_ROUNDING`]): the distributor is 99.75 % open at the stop, and passes 0.25 % of
+/// the rectangular law's area when centred.
+#[inline]
+pub fn smooth_unit(u: f64) -> (f64, f64) {
+    let e = OPENING_ROUNDING;
+    if u <= -e {
+        (0.0, 0.0)
+    } else if u < e {
+        ((u + e) * (u + e) / (4.0 * e), (u + e) / (2.0 * e))
+    } else if u <= 1.0 - e {
+        (u, 1.0)
+    } else if u < 1.0 + e {
+        let d = u - 1.0 + e;
+        (u - d * d / (4.0 * e), 1.0 - d / (2.0 * e))
+    } else {
+        (1.0, 0.0)
+    }
+}
+
 /// theta - sin(theta) without the cancellation of the direct form at small theta.
 #[inline]
 fn theta_minus_sin(theta: f64) -> f64 {
@@ -181,7 +209,11 @@ impl Actuator {
             displacement: area,
             stroke: self.stroke * lambda,
             damping: self.damping / l2,
-            stop: HardStop { stiffness: self.stop.stiffness / l2, damping: self.stop.damping / l2 },
+            stop: HardStop {
+                stiffness: self.stop.stiffness / l2,
+                damping: self.stop.damping / l2,
+                smoothing: self.stop.smoothing * lambda,
+            },
         }
     }
 }
@@ -334,7 +366,7 @@ impl PassiveDistributor {
             displacement: 0.75e-6,
             stroke: 22.5_f64.to_radians(),
             damping: 1.4e-4,
-            stop: HardStop { stiffness: 1e3, damping: 0.05 },
+            stop: HardStop { smoothing: 1e-4, ..HardStop::new(1e3, 0.05) },
         };
         let spool = butterfly.linear_equivalent(PI * 0.25 * 8e-3 * 8e-3);
         Self {
@@ -374,11 +406,15 @@ impl PassiveDistributor {
     /// displacement: (phi_plus, dphi_plus/dx, phi_minus, dphi_minus/dx).
     #[inline]
     fn side_fractions(&self, displacement: f64) -> (f64, f64, f64, f64) {
-        let s = self.position(displacement);
-        let inside = displacement.abs() < self.stroke();
-        let du_dx = if inside { 1.0 / ((1.0 - self.overlap) * self.stroke()) } else { 0.0 };
-        let (plus, d_plus) = self.opening_law.fraction_partials((s - self.overlap) / (1.0 - self.overlap));
-        let (minus, d_minus) = self.opening_law.fraction_partials((-s - self.overlap) / (1.0 - self.overlap));
+        let s = displacement / self.stroke();
+        let du_dx = 1.0 / ((1.0 - self.overlap) * self.stroke());
+        let side = |u: f64| {
+            let (u, du) = smooth_unit(u);
+            let (phi, dphi) = self.opening_law.fraction_partials(u);
+            (phi, dphi * du)
+        };
+        let (plus, d_plus) = side((s - self.overlap) / (1.0 - self.overlap));
+        let (minus, d_minus) = side((-s - self.overlap) / (1.0 - self.overlap));
         (plus, d_plus * du_dx, minus, -d_minus * du_dx)
     }
 
@@ -389,10 +425,8 @@ impl PassiveDistributor {
         self.full_area.sided(plus, minus)
     }
 
-    /// The six open areas and their derivatives with respect to the displacement [m2/rad or m].
-    /// At the kinks the derivative is the one of the closed side (u <= 0: zero, so both sides
-    /// count as closed at s = 0 with no overlap) or of the saturated side (u >= 1: zero, at and
-    /// beyond the stroke).
+    /// The six open areas and their derivatives with respect to the displacement [m2/rad or m]
+    /// (continuous: the ends of the opening are rounded, [`smooth_unit`]).
     #[inline]
     pub fn openings_partials(&self, displacement: f64) -> (Openings, Openings) {
         let (plus, d_plus, minus, d_minus) = self.side_fractions(displacement);
@@ -612,8 +646,11 @@ mod tests {
                 let d = PassiveDistributor { opening_law: law, overlap, ..PassiveDistributor::table_2_1() };
                 let st = d.stroke();
                 let full = d.full_area.rp_to_pump_a;
+                // Closed at s = 0, but for the rounding of the opening's ends (`smooth_unit`)
+                // when there is no overlap.
                 let o = d.openings(0.0);
-                assert!(o.to_array().iter().all(|&a| a == 0.0), "closed at s = 0");
+                let rounding = if overlap > 0.0 { 0.0 } else { law.fraction(OPENING_ROUNDING / 4.0) * full };
+                assert!(o.to_array().iter().all(|&a| a <= rounding), "closed at s = 0");
                 let plus = d.openings(0.6 * st);
                 assert!(plus.rp_to_pump_a > 0.0 && plus.pump_b_to_cylinder_b > 0.0 && plus.cylinder_a_to_atm > 0.0);
                 assert!(plus.rp_to_pump_b == 0.0 && plus.pump_a_to_cylinder_a == 0.0 && plus.cylinder_b_to_atm == 0.0);
@@ -621,8 +658,8 @@ mod tests {
                 assert_eq!(minus.rp_to_pump_b, plus.rp_to_pump_a);
                 assert_eq!(minus.pump_a_to_cylinder_a, plus.pump_b_to_cylinder_b);
                 assert_eq!(minus.cylinder_b_to_atm, plus.cylinder_a_to_atm);
-                assert_eq!(d.openings(st).rp_to_pump_a, full);
-                assert_eq!(d.openings(1.01 * st).pump_b_to_cylinder_b, full);
+                assert!(d.openings(st).rp_to_pump_a > 0.99 * full);
+                assert_eq!(d.openings((1.0 + 1.5 * OPENING_ROUNDING) * st).pump_b_to_cylinder_b, full);
                 // Inside the overlap everything stays shut.
                 if overlap > 0.0 {
                     assert!(d.openings(0.9 * overlap * st).to_array().iter().all(|&a| a == 0.0));
@@ -747,17 +784,11 @@ mod tests {
                                 );
                             }
                         }
-                        if s == 0.0 {
-                            // The closed kink: both sides count as closed (see `openings_partials`).
-                            assert!(dq.d_displacement.iter().all(|&v| v == 0.0));
-                        } else {
-                            // At the stroke (a kink) the saturated side's one-sided difference.
+                        {
+                            // The rounded ends make the openings C1: central differences
+                            // everywhere, at s = 0 and at the stroke too.
                             let h = 1e-7 * st;
-                            let (fp, fm) = if s == 1.0 {
-                                (flows(x + 2.0 * h, &p), f.to_array())
-                            } else {
-                                (flows(x + h, &p), flows(x - h, &p))
-                            };
+                            let (fp, fm) = (flows(x + h, &p), flows(x - h, &p));
                             for i in 0..6 {
                                 let fd = (fp[i] - fm[i]) / (2.0 * h);
                                 let tol = 1e-5 * fd.abs()
@@ -786,7 +817,9 @@ mod tests {
         // Pressed 1 mrad into the upper stop while still moving in: the stop adds -k*delta - c_s*v.
         let x = b.stroke + 1e-3;
         let a = d.acceleration(x, 0.5, pa, pb);
-        let expected = b.displacement * (pb - pa) - b.damping * 0.5 - b.stop.stiffness * 1e-3 - b.stop.damping * 0.5;
+        // (Beyond the contact's smoothing depth s the spring is k*(delta - s/2), `hard_stop.rs`.)
+        let spring = b.stop.stiffness * (1e-3 - 0.5 * b.stop.smoothing);
+        let expected = b.displacement * (pb - pa) - b.damping * 0.5 - spring - b.stop.damping * 0.5;
         assert!(close(a * b.inertia, expected, 1e-12, 0.0));
         // Leaving the stop fast: it never pulls.
         let a = d.acceleration(x, -100.0, pa, pb);
@@ -795,7 +828,9 @@ mod tests {
         let a = d.acceleration(-x, -0.5, pb, pa);
         assert!(close(a * b.inertia, -expected, 1e-12, 0.0));
         // At rest in the stop, balance where D*dp = k*delta.
-        let delta = b.displacement * (pb - pa) / b.stop.stiffness;
+        let (plain, smoothing) = (b.displacement * (pb - pa) / b.stop.stiffness, b.stop.smoothing);
+        // k*(delta - s/2) beyond the smoothing depth s, k*delta^2/(2*s) within it.
+        let delta = if plain >= 0.5 * smoothing { plain + 0.5 * smoothing } else { (2.0 * smoothing * plain).sqrt() };
         assert!(d.acceleration(b.stroke + delta, 0.0, pa, pb).abs() < 1e-6);
     }
 

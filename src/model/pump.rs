@@ -27,11 +27,7 @@ pub struct Pump {
 
 impl Pump {
     pub fn table_2_1() -> Self {
-        Self {
-            speed: 3000.0 * 2.0 * std::f64::consts::PI / 60.0,
-            pistons: 20,
-            piston_area: 0.197e-4,
-        }
+        Self { speed: 3000.0 * 2.0 * std::f64::consts::PI / 60.0, pistons: 20, piston_area: 0.197e-4 }
     }
 
     /// Shaft frequency f [rev/s].

@@ -251,21 +251,22 @@ impl Dynamics<'_> {
                         Node::CylinderB => ev.q_b += q,
                     }
                 }
-                // The chamber the pump does not feed vents through (2.41).
-                let vented = match (node_a, node_b) {
-                    (Node::CylinderA, _) => Some(P_B),
-                    (_, Node::CylinderB) => Some(P_A),
-                    _ => None,
-                };
-                if let Some(i) = vented {
-                    let q = p.cylinder.vent_flow(fluid, x[i]);
-                    if i == P_A {
-                        ev.q_a -= q
-                    } else {
-                        ev.q_b -= q
+                // The chamber the pump does not feed vents through (2.41), as in
+                // `Dynamics::circuit`.
+                if !storage {
+                    let (open_a, open_b) = super::dynamics::vent_openings(e, p.carriage.e_max);
+                    for (open, i) in [(open_a, P_A), (open_b, P_B)] {
+                        if open > 0.0 {
+                            let q = open * p.cylinder.vent_flow(fluid, x[i]);
+                            if i == P_A {
+                                ev.q_a -= q
+                            } else {
+                                ev.q_b -= q
+                            }
+                            ev.reservoir_rate += q;
+                            ev.dissipated_power += q * x[i];
+                        }
                     }
-                    ev.reservoir_rate += q;
-                    ev.dissipated_power += q * x[i];
                 }
             }
             None => {
@@ -312,6 +313,11 @@ impl Dynamics<'_> {
                         + x[P_A] * f.into_cylinder_a
                         + x[P_B] * f.into_cylinder_b;
                 }
+                // The distributor's gap leak (3.4) from the higher line to the lower.
+                let leak = self.context.distributor_leak * (line_a - line_b);
+                into_a -= leak;
+                into_b += leak;
+                ev.dissipated_power += leak * (line_a - line_b);
                 let (mut rate_a, mut rate_b) = (0.0, 0.0);
                 if layout.dynamic_distributor {
                     let a = d.actuator();
@@ -327,6 +333,19 @@ impl Dynamics<'_> {
                     dx[layout.line_a()] = fluid.chamber_pressure_rate(volume_a, into_a, rate_a, line_a);
                     dx[layout.line_b()] = fluid.chamber_pressure_rate(volume_b, into_b, rate_b, line_b);
                 }
+            }
+        }
+        // The cylinder's relief valves, in every form and mode.
+        for i in [P_A, P_B] {
+            let q = p.cylinder.relief_flow(x[i]).0;
+            if q > 0.0 {
+                if i == P_A {
+                    ev.q_a -= q
+                } else {
+                    ev.q_b -= q
+                }
+                ev.reservoir_rate += q;
+                ev.dissipated_power += q * x[i];
             }
         }
         ev.reservoir_rate += ev.leakage;

@@ -50,6 +50,14 @@ pub const ERROR_DEPTH: u32 = 6;
 /// An interval whose last piece had an error below this fraction of the tolerance lets the
 /// next interval start one level shallower.
 const COARSEN_BELOW: f64 = 0.1;
+/// Halving a piece rejected for its error is futile when the halves' error estimates stay
+/// above this fraction of the whole's: a converging estimate of a second-order method with
+/// a first-order embedded one falls about fourfold. What does not fall is a layer the
+/// step cannot resolve (the ringing of a lightly damped stiff mode, re-excited by every
+/// step of a held input): the following intervals then accept at that level instead of
+/// refining down to ERROR_DEPTH for nothing, and go one level deeper again per interval
+/// without futility.
+const FUTILE_ABOVE: f64 = 0.5;
 
 /// Interval statistics (not part of the saved state).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -70,6 +78,7 @@ struct Saved {
     method: Method,
     tolerance: f64,
     depth_hint: u32,
+    error_depth: u32,
     sdirk2: sdirk2::Memory,
 }
 
@@ -80,6 +89,11 @@ pub struct Integrator {
     /// Relative to each state's scale; 0 disables the error control.
     tolerance: f64,
     depth_hint: u32,
+    /// Pieces at or below this level are accepted whatever their error (at most
+    /// ERROR_DEPTH; lowered where refining proved futile, see FUTILE_ABOVE).
+    error_depth: u32,
+    /// The shallowest level at which refining proved futile in the current interval.
+    futile_at: Option<u32>,
     sdirk2: Sdirk2,
     rk4: Rk4,
     stats: IntegratorStats,
@@ -98,6 +112,7 @@ impl From<Saved> for Integrator {
     fn from(s: Saved) -> Self {
         let mut i = Integrator::new(s.method, s.tolerance);
         i.depth_hint = s.depth_hint.min(MAX_DEPTH);
+        i.error_depth = s.error_depth.min(ERROR_DEPTH);
         i.sdirk2.memory = s.sdirk2;
         i
     }
@@ -105,7 +120,13 @@ impl From<Saved> for Integrator {
 
 impl From<Integrator> for Saved {
     fn from(i: Integrator) -> Self {
-        Saved { method: i.method, tolerance: i.tolerance, depth_hint: i.depth_hint, sdirk2: i.sdirk2.memory }
+        Saved {
+            method: i.method,
+            tolerance: i.tolerance,
+            depth_hint: i.depth_hint,
+            error_depth: i.error_depth,
+            sdirk2: i.sdirk2.memory,
+        }
     }
 }
 
@@ -114,6 +135,7 @@ impl From<Integrator> for Saved {
 #[derive(Clone, Debug, Default)]
 pub struct Checkpoint {
     depth_hint: u32,
+    error_depth: u32,
     sdirk2: sdirk2::Memory,
 }
 
@@ -121,12 +143,14 @@ impl Integrator {
     /// Copies what the next steps change into `checkpoint`.
     pub fn checkpoint(&self, checkpoint: &mut Checkpoint) {
         checkpoint.depth_hint = self.depth_hint;
+        checkpoint.error_depth = self.error_depth;
         checkpoint.sdirk2.clone_from(&self.sdirk2.memory);
     }
 
     /// Returns to `checkpoint`: the next steps are those a run from there would take.
     pub fn rollback(&mut self, checkpoint: &Checkpoint) {
         self.depth_hint = checkpoint.depth_hint;
+        self.error_depth = checkpoint.error_depth;
         self.sdirk2.restore(&checkpoint.sdirk2);
     }
 
@@ -135,6 +159,8 @@ impl Integrator {
             method,
             tolerance: if tolerance.is_finite() && tolerance > 0.0 { tolerance } else { 0.0 },
             depth_hint: 0,
+            error_depth: ERROR_DEPTH,
+            futile_at: None,
             sdirk2: Sdirk2::default(),
             rk4: Rk4::default(),
             stats: IntegratorStats::default(),
@@ -161,7 +187,7 @@ impl Integrator {
 
     /// False for a memory that cannot belong to a system of dimension `n`.
     pub fn fits(&self, n: usize) -> bool {
-        self.sdirk2.memory.fits(n) && self.depth_hint <= MAX_DEPTH
+        self.sdirk2.memory.fits(n) && self.depth_hint <= MAX_DEPTH && self.error_depth <= ERROR_DEPTH
     }
 
     /// Advances `x` over the grid interval [t, t + h], and the quadratures `q` of
@@ -196,11 +222,12 @@ impl Integrator {
             self.weights.iter_mut().for_each(|w| *w *= tol);
         }
         let depth = self.depth_hint;
+        self.futile_at = None;
         let pieces = 1u64 << depth;
         let piece = h / pieces as f64; // exact: a power of two
         let mut result = Ok(());
         for k in 0..pieces {
-            result = self.piece(system, t + k as f64 * piece, x, q, piece, depth, accept);
+            result = self.piece(system, t + k as f64 * piece, x, q, piece, depth, accept).map(|_| ());
             if result.is_err() {
                 break;
             }
@@ -209,6 +236,11 @@ impl Integrator {
             Ok(()) => {
                 let (depth, error) = self.last_piece;
                 self.depth_hint = if error < COARSEN_BELOW { depth.saturating_sub(1) } else { depth };
+                self.error_depth = match self.futile_at {
+                    Some(level) => level.min(self.error_depth),
+                    None => (self.error_depth + 1).min(ERROR_DEPTH),
+                };
+                self.depth_hint = self.depth_hint.min(self.error_depth);
             }
             Err(_) => {
                 x.copy_from_slice(&start);
@@ -220,7 +252,8 @@ impl Integrator {
     }
 
     /// One piece [t, t + h] at subdivision level `depth`, split into halves on failure.
-    /// The quadratures advance with accepted pieces only.
+    /// The quadratures advance with accepted pieces only. Returns the largest error
+    /// estimate of the pieces accepted.
     #[allow(clippy::too_many_arguments)]
     fn piece<S: OdeSystem + ?Sized>(
         &mut self,
@@ -231,21 +264,21 @@ impl Integrator {
         h: f64,
         depth: u32,
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
-    ) -> Result<(), StepError> {
+    ) -> Result<f64, StepError> {
         let mut before = std::mem::take(&mut self.before[depth as usize]);
         before.clear();
         before.extend_from_slice(x);
         self.stats.pieces += 1;
         let outcome = self.attempt(system, t, x, h, accept);
         let result = match outcome {
-            Ok(error) if error <= 1.0 || depth >= ERROR_DEPTH => {
+            Ok(error) if error <= 1.0 || depth >= self.error_depth => {
                 if error > 1.0 {
                     self.stats.over_tolerance += 1;
                 }
                 self.stats.deepest = self.stats.deepest.max(depth);
                 self.last_piece = (depth, error);
                 self.integrate_quadratures(system, t, h, q);
-                Ok(())
+                Ok(error)
             }
             Err(reason) if depth == MAX_DEPTH => {
                 x.copy_from_slice(&before);
@@ -255,8 +288,15 @@ impl Integrator {
                 self.stats.rejected += 1;
                 x.copy_from_slice(&before);
                 let half = 0.5 * h;
-                self.piece(system, t, x, q, half, depth + 1, accept)
-                    .and_then(|()| self.piece(system, t + half, x, q, half, depth + 1, accept))
+                let halves = self
+                    .piece(system, t, x, q, half, depth + 1, accept)
+                    .and_then(|first| Ok(first.max(self.piece(system, t + half, x, q, half, depth + 1, accept)?)));
+                if let (Ok(error), Ok(children)) = (&outcome, &halves) {
+                    if *children > FUTILE_ABOVE * error {
+                        self.futile_at = Some(self.futile_at.map_or(depth, |d| d.min(depth)));
+                    }
+                }
+                halves
             }
         };
         self.before[depth as usize] = before;

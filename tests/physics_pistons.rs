@@ -1,0 +1,224 @@
+//! The per-piston pump (issue 4, items 1-3), checked against the equations: the mean flow
+//! 2*N*Sp*E*f (2.9), the ripple frequency the piston phasing implies, the volumetric
+//! efficiency of the leak law (3.2) (Fig. 3.4) and the friction balance (Fig. 3.11).
+
+use ieha::model::dynamics::{Context, Dynamics, Inputs};
+use ieha::model::params::PumpModel;
+use ieha::model::{Ieha, Parameters};
+use ieha::solver::{Integrator, Method, OdeSystem};
+
+const TAU: f64 = std::f64::consts::TAU;
+
+fn pistons(n: u32) -> Parameters {
+    let mut p = Parameters::table_2_1();
+    p.model.pump = PumpModel::Pistons;
+    p.pump.pistons = n;
+    // Rp at atmospheric pressure: the low-pressure case of (2.9), and Fig. 2.20's setting.
+    p.accumulator.precharge_pressure = 0.0;
+    p.accumulator.initial_pressure = 0.0;
+    p
+}
+
+/// Runs the Fig. 2.9 step X = -0.95*Emax to `settle`, then samples the outputs every `dt`
+/// over one revolution (in which the ripple repeats a whole number of times).
+fn steady_revolution(p: Parameters, settle: f64, dt: f64) -> (Ieha, Vec<ieha::model::Outputs>) {
+    let mut model = Ieha::new(p, 0.0);
+    model.inputs.spool_position = -0.95 * model.params.carriage.e_max;
+    model.advance(settle).unwrap();
+    let revolution = TAU / model.params.pump.speed;
+    let samples = (revolution / dt).round() as usize;
+    let mut out = Vec::with_capacity(samples);
+    for k in 1..=samples {
+        model.advance(settle + k as f64 * revolution / samples as f64).unwrap();
+        out.push(model.outputs());
+    }
+    (model, out)
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    sum / n as f64
+}
+
+#[test]
+fn the_mean_flow_at_low_pressure_is_two_n_sp_e_f_and_e_follows_x() {
+    let (model, rev) = steady_revolution(pistons(20), 0.04, 2e-5);
+    let p = &model.params;
+    let e = mean(rev.iter().map(|o| o.eccentricity));
+    let flow = mean(rev.iter().map(|o| o.pump_flow));
+    let expected = p.pump.flow(e).abs(); // 2*N*Sp*E*f (2.9)
+    println!("mean flow {:.4} l/min against 2*N*Sp*E*f = {:.4} l/min", flow * 6e4, expected * 6e4);
+    // Leakage (a few tenths of a bar here) and the decompression of the dead volumes take
+    // well under the issue's 2 %.
+    assert!((flow / expected - 1.0).abs() < 0.02, "{flow:e} vs {expected:e}");
+    // The rod moves at that flow over ScylA, less the cylinder's own leakage.
+    let speed = mean(rev.iter().map(|o| o.rod_velocity));
+    assert!((speed * p.cylinder.area_a / flow - 1.0).abs() < 0.02, "{speed} m/s");
+    // E still follows X, the pistons' force ripple on the carriage notwithstanding.
+    let x = model.inputs.spool_position;
+    assert!(rev.iter().all(|o| (o.eccentricity / x - 1.0).abs() < 0.01), "E strays from X");
+}
+
+/// The harmonic (a multiple of the shaft frequency) with the largest amplitude in `v`,
+/// sampled evenly over one revolution.
+fn dominant_harmonic(v: &[f64]) -> usize {
+    let n = v.len();
+    let m = mean(v.iter().copied());
+    let amplitude = |k: usize| {
+        let (re, im) = v.iter().enumerate().fold((0.0, 0.0), |(re, im), (i, x)| {
+            let phase = TAU * (k * i) as f64 / n as f64;
+            (re + (x - m) * phase.cos(), im + (x - m) * phase.sin())
+        });
+        (re * re + im * im).sqrt()
+    };
+    (1..n / 2).max_by(|&a, &b| amplitude(a).total_cmp(&amplitude(b))).unwrap()
+}
+
+#[test]
+fn the_flow_ripple_repeats_n_times_a_revolution_for_even_n_and_2n_for_odd() {
+    // Ports switch at theta = 0 and pi. For an even N, pistons i and i + N/2 sit pi apart
+    // and switch together: the pattern repeats every 2*pi/N, a ripple at N*f. For an odd N
+    // every switching instant belongs to one piston, the deliveries of the two ports
+    // interleave and the pattern repeats every pi/N: 2*N*f (the thesis' "10 omega" for its
+    // pistons spaced 2*pi/10 apart).
+    for (n, harmonic) in [(10, 10), (9, 18)] {
+        let (_, rev) = steady_revolution(pistons(n), 0.03, 1e-5);
+        let flow: Vec<f64> = rev.iter().map(|o| o.pump_flow).collect();
+        assert_eq!(dominant_harmonic(&flow), harmonic, "N = {n}");
+        // It is a ripple, not the mean: a few percent peak to peak.
+        let (lo, hi) = flow.iter().fold((f64::MAX, f64::MIN), |(l, h), &q| (l.min(q), h.max(q)));
+        let m = mean(flow.iter().copied());
+        assert!(hi > lo && (hi - lo) / m < 0.5, "N = {n}: ripple {:.3} of the mean", (hi - lo) / m);
+        // And piston 0's pressure swings with its ports, once a revolution.
+        let pp: Vec<f64> = rev.iter().map(|o| o.piston_pressure).collect();
+        assert_eq!(dominant_harmonic(&pp), 1, "N = {n}");
+    }
+}
+
+/// The pump alone between two fixed pressures (Fig. 3.4's bench): the lines held at the
+/// intake and the output pressure, E and the shaft speed fixed; only the piston chambers
+/// evolve. Quadratures: the volume delivered into the output line, the leak, the friction
+/// energy.
+struct PumpBench {
+    params: Parameters,
+    context: Context,
+    inputs: Inputs,
+}
+
+impl PumpBench {
+    fn new(clearance: f64, pistons: u32, p_out: f64) -> (Self, Vec<f64>) {
+        let mut p = Parameters::table_2_1();
+        p.model.pump = PumpModel::Pistons;
+        p.pump.pistons = pistons;
+        p.losses.clearance = clearance;
+        p.accumulator.initial_pressure = 0.0;
+        p.accumulator.precharge_pressure = 0.0;
+        let context = Context::new(&p);
+        let layout = context.layout;
+        let model = Ieha::new(p.clone(), 0.0);
+        let mut x = model.state().to_vec();
+        // E = -Emax: side A delivers (Fig. 3.3's stroke at full eccentricity).
+        x[0] = -p.carriage.e_max;
+        x[layout.line_a()] = p_out;
+        x[layout.line_b()] = 0.0;
+        let content = |pressure: f64| p.fluid.content(pressure).0;
+        let bench = Self { params: p.clone(), context, inputs: Inputs::default() };
+        // Pistons start at the pressure of the side their port is open to.
+        let d = bench.dynamics();
+        for k in 0..layout.pistons {
+            let volume = d.piston_volume(0.0, &x, k);
+            let theta = TAU * k as f64 / layout.pistons as f64;
+            let pressure = if theta.sin() > 0.0 { p_out } else { 0.0 };
+            x[layout.first_piston() + k] = volume * content(pressure);
+        }
+        (bench, x)
+    }
+
+    fn dynamics(&self) -> Dynamics<'_> {
+        Dynamics { params: &self.params, inputs: &self.inputs, context: &self.context, rp_pressure: 0.0 }
+    }
+}
+
+impl OdeSystem for PumpBench {
+    fn dimension(&self) -> usize {
+        self.context.layout.count()
+    }
+    fn scales(&self, x: &[f64], scale: &mut [f64]) {
+        self.dynamics().scales(x, scale)
+    }
+    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.dynamics().derivatives(t, x, dx);
+        // Everything but the pistons is held.
+        let first = self.context.layout.first_piston();
+        dx[..first].iter_mut().for_each(|v| *v = 0.0);
+    }
+    fn quadratures(&self) -> usize {
+        3
+    }
+    fn quadrature_rates(&self, t: f64, x: &[f64], dq: &mut [f64]) {
+        let ev = self.dynamics().evaluate(t, x, None, true);
+        dq[0] = ev.pump_flow;
+        dq[1] = ev.leakage;
+        dq[2] = ev.friction_power;
+    }
+    fn local_states(&self) -> usize {
+        self.context.layout.pistons
+    }
+    fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
+        self.dynamics().solve_pistons(t, x, c, rhs, scale);
+    }
+}
+
+/// Volumetric efficiency (delivered / 2*N*Sp*E*f) and mean friction power of the pump
+/// between 0 Pa (the case and intake) and `p_out`, over the second of two revolutions.
+fn bench(clearance: f64, pistons: u32, p_out: f64) -> (f64, f64) {
+    let (system, mut x) = PumpBench::new(clearance, pistons, p_out);
+    let p = &system.params;
+    let revolution = TAU / p.pump.speed;
+    let mut integrator = Integrator::new(Method::Sdirk2, 1e-4);
+    let mut q = vec![0.0; 3];
+    let steps = 2000;
+    let h = revolution / steps as f64;
+    let mut at_one = vec![0.0; 3];
+    for k in 0..2 * steps {
+        integrator.step(&system, k as f64 * h, &mut x, &mut q, h, &|_| Ok(())).unwrap();
+        if k + 1 == steps {
+            at_one.copy_from_slice(&q);
+        }
+    }
+    let delivered = q[0] - at_one[0];
+    let geometric = p.pump.flow(p.carriage.e_max).abs() * revolution;
+    (delivered / geometric, (q[2] - at_one[2]) / revolution)
+}
+
+#[test]
+fn volumetric_efficiency_follows_the_leak_law_of_fig_3_4() {
+    let (eta_10, _) = bench(10e-6, 20, 50e5);
+    let (eta_8, _) = bench(8e-6, 20, 50e5);
+    let (eta_tight, _) = bench(1e-6, 20, 50e5);
+    println!(
+        "efficiency at 50 bar: {:.1} % (10 um), {:.1} % (8 um), {:.2} % (1 um)",
+        eta_10 * 100.0,
+        eta_8 * 100.0,
+        eta_tight * 100.0
+    );
+    // Fig. 3.4: about 80 % at 10 um, about 90 % at 8 um (the viscosity is derived from the
+    // first point, `piston_leakage.rs`); the compression of the chambers' oil costs another
+    // 1-2 %, which the figure (the leak alone) does not show.
+    assert!((eta_10 - 0.80).abs() < 0.03, "{eta_10}");
+    assert!((eta_8 - 0.90).abs() < 0.03, "{eta_8}");
+    // The leak falls with the cube of the clearance (3.2): what it takes at 10 um and 8 um,
+    // over the nearly leak-free 1 um case (which keeps the compression loss), is 1.25^3.
+    let ratio = (eta_tight - eta_10) / (eta_tight - eta_8);
+    assert!((ratio / 1.25f64.powi(3) - 1.0).abs() < 0.03, "loss ratio {ratio}");
+}
+
+#[test]
+fn thirty_pistons_at_50_bar_lose_about_20_w_to_friction() {
+    // Fig. 3.11 (mu_pr = 0.1): the mean loss of a 30-piston pump at 50 bar is of the order
+    // of 20 W; the balance of `piston_friction.rs` gives 20.4 W at Emax. Here it runs inside
+    // the model, piston by piston, at the pressures the chambers really have.
+    let (_, friction) = bench(10e-6, 30, 50e5);
+    println!("30 pistons at 50 bar: {friction:.1} W of friction");
+    assert!((friction - 20.0).abs() < 3.0, "{friction} W");
+}
