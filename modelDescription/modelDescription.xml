@@ -12,7 +12,7 @@
   fmiVersion="2.0"
   modelName="ieha"
   guid="@GUID@"
-  description="Integrated Electro-Hydraulic Actuator (IEHA): servo micro-valve and carriage, averaged radial micro-pump, ideal passive distributor and asymmetric cylinder, after the thesis 'Modeling and Optimization of a Highly Integrated Electro-Hydraulic Energy Converter for Robotic Applications' (2013), section 2.4"
+  description="Integrated Electro-Hydraulic Actuator (IEHA): servo micro-valve and carriage, radial micro-pump (averaged, or piston by piston: model.pump), passive distributor (ideal, or dynamic rotary or linear: model.distributor), asymmetric cylinder, energy storage in an accumulator, after the thesis 'Modeling and Optimization of a Highly Integrated Electro-Hydraulic Energy Converter for Robotic Applications' (2013), sections 2.4, 2.6, 3 and 4"
   version="@VERSION@"
   generationTool="ieha-fmu @VERSION@"
   variableNamingConvention="structured"
@@ -60,6 +60,11 @@
     <Unit name="N.s/m"><BaseUnit kg="1" s="-1"/></Unit>
     <Unit name="N/m"><BaseUnit kg="1" s="-2"/></Unit>
     <Unit name="m3/(s.Pa)"><BaseUnit kg="-1" m="4" s="1"/></Unit>
+    <Unit name="rad"><BaseUnit rad="1"/><DisplayUnit name="deg" factor="57.29577951308232"/></Unit>
+    <Unit name="kg.m2"><BaseUnit kg="1" m="2"/><DisplayUnit name="g.cm2" factor="1e7"/></Unit>
+    <Unit name="m3/rad"><BaseUnit m="3" rad="-1"/><DisplayUnit name="cm3/rad" factor="1e6"/></Unit>
+    <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
+    <Unit name="Pa.s"><BaseUnit kg="1" m="-1" s="-1"/><DisplayUnit name="mPa.s" factor="1000"/></Unit>
   </UnitDefinitions>
 
   <TypeDefinitions>
@@ -81,6 +86,11 @@
     <SimpleType name="TranslationalDamping"><Real quantity="TranslationalDampingConstant" unit="N.s/m"/></SimpleType>
     <SimpleType name="TranslationalStiffness"><Real quantity="TranslationalSpringConstant" unit="N/m"/></SimpleType>
     <SimpleType name="LeakageCoefficient"><Real quantity="HydraulicConductance" unit="m3/(s.Pa)"/></SimpleType>
+    <SimpleType name="Angle"><Real quantity="Angle" unit="rad" displayUnit="deg"/></SimpleType>
+    <SimpleType name="MomentOfInertia"><Real quantity="MomentOfInertia" unit="kg.m2"/></SimpleType>
+    <SimpleType name="RotaryDisplacement"><Real quantity="RotaryDisplacement" unit="m3/rad" displayUnit="cm3/rad"/></SimpleType>
+    <SimpleType name="RotationalDamping"><Real quantity="RotationalDampingConstant" unit="N.m.s/rad"/></SimpleType>
+    <SimpleType name="DynamicViscosity"><Real quantity="DynamicViscosity" unit="Pa.s" displayUnit="mPa.s"/></SimpleType>
   </TypeDefinitions>
 
   <LogCategories>
@@ -142,7 +152,7 @@
   </ScalarVariable>
   <!-- 10 -->
   <ScalarVariable name="pump.flow" valueReference="17" causality="output" variability="continuous" initial="calculated"
-      description="Flow delivered by the micro-pump to the fed cylinder chamber, |2*N*Sp*E*f| (2.9); which chamber follows the sign of E">
+      description="Flow the micro-pump delivers into its delivery side: |2*N*Sp*E*f| (2.9) for the averaged pump, the sum of the port flows of the pistons for the per-piston one (model.pump = 1); the passive distributor takes it to the chamber the sign of E selects">
     <Real declaredType="VolumeFlowRate"/>
   </ScalarVariable>
   <!-- 11 -->
@@ -157,7 +167,7 @@
   </ScalarVariable>
   <!-- 13 -->
   <ScalarVariable name="distributor.position" valueReference="20" causality="output" variability="continuous" initial="calculated"
-      description="Passive distributor position: -1 chamber A fed (E &lt; 0), 0 closed (E = 0), +1 chamber B fed (E &gt; 0); the ideal distributor switches by sign(E)">
+      description="Passive distributor position s: -1 chamber A fed (E &lt; 0), 0 closed, +1 chamber B fed (E &gt; 0). The ideal distributor (model.distributor = 0) switches by sign(E), with the per-piston pump over |E| &lt; 1 % of Emax (reconstructed regularisation), and reads 0 in storage mode; the dynamic one (1, 2) reports its displacement over its stroke (2.23)-(2.24)">
     <Real min="-1" max="1"/>
   </ScalarVariable>
   <!-- 14 -->
@@ -232,7 +242,7 @@
   </ScalarVariable>
   <!-- 28 -->
   <ScalarVariable name="pump.supply_pressure" valueReference="122" causality="parameter" variability="fixed" initial="exact"
-      description="Pressure Prp of the supply accumulator Rp at the start, gauge (Table 2.1: 1 MPa); it sets the initial fluid volume of Rp. No effect on the averaged motion, only on the shaft power">
+      description="Pressure Prp of the supply accumulator Rp at the start, gauge (Table 2.1: 1 MPa); it sets the initial fluid volume of Rp and the initial pressure of the pump lines and piston chambers. No effect on the averaged motion (an ideal flow source), only on the shaft power; with the detailed models (model.pump, model.distributor) Rp&#x27;s pressure enters the circuit">
     <Real declaredType="Pressure" start="1000000.0"/>
   </ScalarVariable>
   <!-- 29 -->
@@ -337,7 +347,7 @@
   </ScalarVariable>
   <!-- 49 -->
   <ScalarVariable name="solver.step" valueReference="160" causality="parameter" variability="fixed" initial="exact"
-      description="Internal time grid (1e-9 .. 1e-2 s): the longest internal step. Each communication step is cut into whole grid steps and an exact remainder; a grid step is split into halves where Newton fails or the error estimate exceeds solver.tolerance">
+      description="Internal time grid (1e-9 .. 1e-2 s): the longest internal step. Each communication step is cut into whole grid steps and an exact remainder; a grid step is split into halves where Newton fails or the error estimate exceeds solver.tolerance. With the per-piston pump (model.pump = 1) the grid is at most a quarter of the time a piston orifice takes to cross the inter-channel gap, 0.25*pump.port_angle/pump.speed (0.16 ms by default)">
     <Real declaredType="Time" start="0.001" min="1e-9" max="0.01"/>
   </ScalarVariable>
   <!-- 50 -->
@@ -347,7 +357,7 @@
   </ScalarVariable>
   <!-- 51 -->
   <ScalarVariable name="pump.pistons" valueReference="1" causality="parameter" variability="fixed" initial="exact"
-      description="Number of pistons N (Table 2.1: 20; the text of Fig. 2.9 implies 10)">
+      description="Number of pistons N (Table 2.1: 20; the text of Fig. 2.9 implies 10); the per-piston pump (model.pump = 1) needs at least 3 and integrates one chamber per piston">
     <Integer start="20" min="1" max="1000"/>
   </ScalarVariable>
   <!-- 52 -->
@@ -417,7 +427,7 @@
   </ScalarVariable>
   <!-- 65 -->
   <ScalarVariable name="power.shaft" valueReference="24" causality="output" variability="continuous" initial="calculated"
-      description="Power into the pump shaft, |Q|*(p_delivery - p_intake) of the ideal pump: normal mode p_fed - p_Rp, storage mode p_Rp - 0; p_intake = 0 once Rp is empty and the makeup valve feeds the pump (negative when Rp drives the load)">
+      description="Power into the pump shaft: what the pump puts into the fluid plus pump.friction_power. Averaged pump: |Q|*(p_delivery - p_intake), normal mode p_fed - p_Rp, storage mode p_Rp - 0, p_intake = 0 once Rp is empty and the makeup valve feeds the pump (negative when Rp drives the load); per-piston pump: the sum over the pistons of -p_i*Sp*E*omega*sin(theta_i), the shaft&#x27;s part of each chamber&#x27;s volume rate">
     <Real declaredType="Power"/>
   </ScalarVariable>
   <!-- 66 -->
@@ -427,7 +437,7 @@
   </ScalarVariable>
   <!-- 67 -->
   <ScalarVariable name="energy.shaft" valueReference="26" causality="output" variability="continuous" initial="calculated"
-      description="Energy into the pump shaft since the start: energy.delivered plus what the pump stored in or took from the gas of Rp">
+      description="Energy into the pump shaft since the start (the integral of power.shaft): energy.delivered plus what the pump stored in or took from the gas of Rp">
     <Real declaredType="Energy"/>
   </ScalarVariable>
   <!-- 68 -->
@@ -437,12 +447,12 @@
   </ScalarVariable>
   <!-- 69 -->
   <ScalarVariable name="energy.dissipated" valueReference="28" causality="output" variability="continuous" initial="calculated"
-      description="Energy dissipated since the start in the vent orifice (2.41), the inter-chamber leakage, the load friction and the damping of the wall and the end stops (in kinematic mode: only the hydraulic losses)">
+      description="Energy dissipated since the start in the vent orifice (2.41), the inter-chamber leakage, the relief valves, the load friction, the damping of the wall and the end stops and the piston friction (pump.friction_power); with the detailed models (model.pump, model.distributor) also in the piston ports and leaks, the distributor&#x27;s orifices and gap leak and the damping of its moving part (in kinematic mode the load&#x27;s share is the host&#x27;s)">
     <Real declaredType="Energy"/>
   </ScalarVariable>
   <!-- 70 -->
   <ScalarVariable name="energy.delivered" valueReference="40" causality="local" variability="continuous" initial="calculated"
-      description="Energy the pump delivered into the cylinder line since the start, the integral of |Q|*p_fed (a state of Model Exchange)">
+      description="Energy the pump delivered since the start beyond what the gas of Rp gave it, the integral of der(energy.delivered) (a state of Model Exchange)">
     <Real declaredType="Energy"/>
   </ScalarVariable>
   <!-- 71 -->
@@ -457,12 +467,12 @@
   </ScalarVariable>
   <!-- 73 -->
   <ScalarVariable name="der(energy.delivered)" valueReference="43" causality="local" variability="continuous" initial="calculated"
-      description="Power the pump delivers into the cylinder line, |Q|*p_fed (Model Exchange)">
+      description="Power the pump delivers beyond what the gas of Rp gives it: |Q|*p_fed + pump.friction_power for the averaged pump, power.shaft - p_Rp*d(accumulator.volume)/dt for the detailed models (Model Exchange)">
     <Real declaredType="Power" derivative="70"/>
   </ScalarVariable>
   <!-- 74 -->
   <ScalarVariable name="der(energy.dissipated)" valueReference="44" causality="local" variability="continuous" initial="calculated"
-      description="Power dissipated in the vent, the leakage and the load friction (Model Exchange)">
+      description="Power dissipated, the rate of energy.dissipated: vent, leakage, relief valves, load friction, wall and end stops, piston friction (Model Exchange)">
     <Real declaredType="Power" derivative="69"/>
   </ScalarVariable>
   <!-- 75 -->
@@ -487,7 +497,7 @@
   </ScalarVariable>
   <!-- 79 -->
   <ScalarVariable name="fluid.atmospheric_pressure" valueReference="174" causality="parameter" variability="fixed" initial="exact"
-      description="Absolute atmospheric pressure, for the gas law of Rp (all other pressures are gauge)">
+      description="Absolute atmospheric pressure, for the gas law of Rp and the cavitation law of the chambers (all other pressures are gauge)">
     <Real declaredType="Pressure" start="101325.0" min="0"/>
   </ScalarVariable>
   <!-- 80 -->
@@ -495,11 +505,126 @@
       description="Who owns the rod&#x27;s motion: 0 = mass (the FMU integrates load.mass under rod.force, load.force, friction and contacts), 1 = kinematic (a host imposes load.position and load.velocity at every communication step and reads rod.force; Co-Simulation only)">
     <Integer start="0" min="0" max="1"/>
   </ScalarVariable>
+  <!-- 81 -->
+  <ScalarVariable name="model.pump" valueReference="4" causality="parameter" variability="fixed" initial="exact"
+      description="Pump model: 0 = averaged (the default; the flow source 2*N*Sp*E*f of the thesis&#x27; Simulink model (2.9), with the piston friction of chapter 3 by its reduced mean law), 1 = pistons (the SimHydraulics model, 2.6.2: N pistons with their own compressible chambers, ports (2.42)-(2.46), annular leakage (3.2), friction balance (3.5)-(3.22) and force on the carriage (2.22), (2.48)-(2.49), and the pump lines muPA, muPB; much slower, about 0.2x real time). 1 is Co-Simulation only: fmi2ExitInitializationMode refuses it for Model Exchange">
+    <Integer start="0" min="0" max="1"/>
+  </ScalarVariable>
+  <!-- 82 -->
+  <ScalarVariable name="model.distributor" valueReference="5" causality="parameter" variability="fixed" initial="exact"
+      description="Passive distributor model: 0 = ideal (the default; switched by sign(E), Fig. 2.7), 1 = rotary butterfly (2.6.3.2, the prototype) moved by the pressure difference of the pump lines (2.23)-(2.24), 2 = linear spool of 8 mm diameter (2.6.3.1) with the same characteristics (reconstructed: same swept volume, mass, damping and stops scaled so that it moves like the butterfly). 1 and 2 add the pump lines and are Co-Simulation only: fmi2ExitInitializationMode refuses them for Model Exchange">
+    <Integer start="0" min="0" max="2"/>
+  </ScalarVariable>
+  <!-- 83 -->
+  <ScalarVariable name="distributor.opening_law" valueReference="6" causality="parameter" variability="fixed" initial="exact"
+      description="Shape of the six orifices of the passive distributor (used by model.distributor = 1, 2, and by the regularised ideal switch of the per-piston pump): 0 = circular, a hole sliding over a hole (2.59)-(2.64) (the default; reconstructed: the overlap grows linearly over the stroke), 1 = rectangular (2.58), (2.65), 2 = triangular (2.66)-(2.68) (reconstructed: the area ratio is the square of the height ratio)">
+    <Integer start="0" min="0" max="2"/>
+  </ScalarVariable>
+  <!-- 84 -->
+  <ScalarVariable name="distributor.inertia" valueReference="190" causality="parameter" variability="fixed" initial="exact"
+      description="Moment of inertia I_pd of the rotary butterfly (2.24) (reconstructed: a steel rotor of 20 mm diameter and 10 mm length). The linear spool (model.distributor = 2) follows with the mass I_pd*(S/D_pd)^2 for its 8 mm bore S">
+    <Real declaredType="MomentOfInertia" start="1.2e-06" min="0"/>
+  </ScalarVariable>
+  <!-- 85 -->
+  <ScalarVariable name="distributor.displacement" valueReference="191" causality="parameter" variability="fixed" initial="exact"
+      description="Displacement D_pd of the butterfly (2.24): its torque per pressure difference of the pump lines, and the volume it takes from one line and gives to the other per radian (reconstructed: the 20 ms switch of Fig. 2.20). The linear spool keeps the same swept volume over its stroke">
+    <Real declaredType="RotaryDisplacement" start="7.5e-07" min="0"/>
+  </ScalarVariable>
+  <!-- 86 -->
+  <ScalarVariable name="distributor.damping" valueReference="192" causality="parameter" variability="fixed" initial="exact"
+      description="Viscous damping of the butterfly (reconstructed: shear in a 10 um clearance; the thesis neglects friction); the linear spool&#x27;s damping follows">
+    <Real declaredType="RotationalDamping" start="0.00014" min="0"/>
+  </ScalarVariable>
+  <!-- 87 -->
+  <ScalarVariable name="distributor.area" valueReference="193" causality="parameter" variability="fixed" initial="exact"
+      description="Area of each of the six orifices of the passive distributor when fully open (reconstructed: a 3.57 mm hole, 0.04 bar at the full pump flow); also the area of the active distributor&#x27;s orifices in storage mode with the detailed models (model.pump, model.distributor)">
+    <Real declaredType="Area" start="1e-05" min="0"/>
+  </ScalarVariable>
+  <!-- 88 -->
+  <ScalarVariable name="pump.port_angle" valueReference="180" causality="parameter" variability="fixed" initial="exact"
+      description="Angle theta_pO of a piston&#x27;s orifice on the pintle, (2.42)-(2.46) (reconstructed: 0.2 rad); per-piston pump only. It bounds the internal step (see solver.step)">
+    <Real declaredType="Angle" start="0.2" min="0" max="1"/>
+  </ScalarVariable>
+  <!-- 89 -->
+  <ScalarVariable name="pump.gap_angle" valueReference="181" causality="parameter" variability="fixed" initial="exact"
+      description="Angle theta_g of the inter-channel gaps of the pintle at theta = 0 and pi, (2.43)-(2.44) (the thesis: equal to pump.port_angle, Fig. 2.21); a wider gap closes both ports around the dead centres. Must lie between pump.port_angle and 1 rad; per-piston pump only">
+    <Real declaredType="Angle" start="0.2" min="0" max="1"/>
+  </ScalarVariable>
+  <!-- 90 -->
+  <ScalarVariable name="pump.port_area" valueReference="182" causality="parameter" variability="fixed" initial="exact"
+      description="Area of a fully open piston orifice (reconstructed: 1 mm diameter); each open port is an orifice (2.10) with the discharge coefficient 0.62. Per-piston pump only">
+    <Real declaredType="Area" start="7.853981633974482e-07" min="0"/>
+  </ScalarVariable>
+  <!-- 91 -->
+  <ScalarVariable name="pump.dead_volume" valueReference="183" causality="parameter" variability="fixed" initial="exact"
+      description="Dead volume of each piston chamber, left at the inner dead centre (reconstructed: Sp times the 0.8 mm of dead length that chapter 3&#x27;s carriage radius of 7.5 mm leaves). Per-piston pump only">
+    <Real declaredType="Volume" start="1.576e-08" min="0"/>
+  </ScalarVariable>
+  <!-- 92 -->
+  <ScalarVariable name="pump.piston_mass" valueReference="184" causality="parameter" variability="fixed" initial="exact"
+      description="Piston mass m_p (Table 2.1: 0.45 g): the centrifugal and inertia forces in the friction balance (3.8)-(3.10), and with the per-piston pump the pistons&#x27; force and added mass on the carriage (2.22), (2.48)-(2.49)">
+    <Real declaredType="Mass" start="0.00045" min="0"/>
+  </ScalarVariable>
+  <!-- 93 -->
+  <ScalarVariable name="pump.line_volume" valueReference="185" causality="parameter" variability="fixed" initial="exact"
+      description="Volume of each pump line muPA, muPB between the pump and the passive distributor (reconstructed: 0.5 cm3); only the detailed models (model.pump = 1 or model.distributor != 0) have the lines">
+    <Real declaredType="Volume" start="5e-07" min="0"/>
+  </ScalarVariable>
+  <!-- 94 -->
+  <ScalarVariable name="pump.clearance" valueReference="186" causality="parameter" variability="fixed" initial="exact"
+      description="Radial clearance cl between a piston and its rotor slot (chapter 3: 10 um): the annular leak (3.2) of the per-piston pump, the piston tilt (3.1) of the friction balance, and the gap of the distributor&#x27;s leak (3.4) between the pump lines of the detailed models">
+    <Real declaredType="Position" start="1e-05" min="0"/>
+  </ScalarVariable>
+  <!-- 95 -->
+  <ScalarVariable name="pump.piston_length" valueReference="187" causality="parameter" variability="fixed" initial="exact"
+      description="Piston length lp (Table 2.1: 0.27 cm): the leak passage length (3.2) (reconstructed passage law of Fig. 3.3) and the friction balance (3.3); must exceed the stroke 2*carriage.e_max">
+    <Real declaredType="Position" start="0.0027" min="0"/>
+  </ScalarVariable>
+  <!-- 96 -->
+  <ScalarVariable name="pump.friction_coefficient" valueReference="188" causality="parameter" variability="fixed" initial="exact"
+      description="Piston-rotor friction coefficient mu_pr (chapter 3: 0.1) of the slot reactions (3.12)-(3.13); must lie below 1">
+    <Real start="0.1" min="0" max="1"/>
+  </ScalarVariable>
+  <!-- 97 -->
+  <ScalarVariable name="fluid.viscosity" valueReference="143" causality="parameter" variability="fixed" initial="exact"
+      description="Dynamic viscosity mu of the oil (not in the thesis; 0.0208 Pa.s derived from the volumetric efficiency of Fig. 3.4): the laminar leaks past the pistons (3.2) and through the distributor&#x27;s gap (3.4)">
+    <Real declaredType="DynamicViscosity" start="0.0208" min="0"/>
+  </ScalarVariable>
+  <!-- 98 -->
+  <ScalarVariable name="fluid.air_fraction" valueReference="144" causality="parameter" variability="fixed" initial="exact"
+      description="Volume fraction of undissolved air at atmospheric pressure (reconstructed, 1e-6): the cavitation law that keeps a chamber pulled open, a trapped piston or a pump line above vacuum; must lie below 0.1">
+    <Real start="1e-06" min="0" max="0.1"/>
+  </ScalarVariable>
+  <!-- 99 -->
+  <ScalarVariable name="cylinder.relief_pressure" valueReference="200" causality="parameter" variability="fixed" initial="exact"
+      description="Cracking pressure of the relief valve from each cylinder chamber to Ratm, gauge (reconstructed: 100 bar; the thesis has none): without it a rod held at an end stop or a wall by the pump would build pressure without bound">
+    <Real declaredType="Pressure" start="10000000.0" min="0"/>
+  </ScalarVariable>
+  <!-- 100 -->
+  <ScalarVariable name="pump.leakage" valueReference="50" causality="output" variability="continuous" initial="calculated"
+      description="Leak past the pistons into the pump case (Ratm), the sum over the pistons of the laminar annular flow (3.2) at each chamber&#x27;s pressure and passage length (reconstructed passage law, Fig. 3.3); 0 for the averaged pump, which has no piston chambers">
+    <Real declaredType="VolumeFlowRate"/>
+  </ScalarVariable>
+  <!-- 101 -->
+  <ScalarVariable name="pump.piston_pressure" valueReference="51" causality="output" variability="continuous" initial="calculated"
+      description="Gauge pressure in the chamber of piston 0 (the piston at the shaft angle omega*t) of the per-piston pump; for the averaged pump, the pressure of the pump side that piston&#x27;s port would be open to: side A while sin(omega*t) &gt; 0, side B otherwise (reconstructed)">
+    <Real declaredType="Pressure"/>
+  </ScalarVariable>
+  <!-- 102 -->
+  <ScalarVariable name="pump.friction_power" valueReference="52" causality="output" variability="continuous" initial="calculated"
+      description="Piston-rotor friction power (3.22)-(3.23) of chapter 3: for the averaged pump the reduced mean law fitted to the full balance (reconstructed fit) at the delivery and intake pressures, for the per-piston pump the force balance of every piston at its chamber pressure. Part of power.shaft and of energy.dissipated">
+    <Real declaredType="Power"/>
+  </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
     <!-- Dependencies name the knowns an unknown depends on directly: inputs and, for Model
-         Exchange, the continuous states. No output depends on a continuous input directly. -->
+         Exchange, the continuous states. No output depends on a continuous input directly, in
+         any configuration: only storage.active switches the circuit at once. The state
+         dependencies are those of the averaged model with the ideal distributor, the only one
+         Model Exchange runs (fmi2ExitInitializationMode refuses model.pump != 0 and
+         model.distributor != 0 there): the states of the pistons, the pump lines and the
+         dynamic distributor are internal to Co-Simulation, where they are not knowns. -->
     <Outputs>
       <Unknown index="3" dependencies="3"/> <!-- rod.position -->
       <Unknown index="4" dependencies="4"/> <!-- rod.velocity -->
@@ -520,6 +645,9 @@
       <Unknown index="67" dependencies="63 70"/> <!-- energy.shaft -->
       <Unknown index="68" dependencies="68"/> <!-- energy.hydraulic -->
       <Unknown index="69" dependencies="69"/> <!-- energy.dissipated -->
+      <Unknown index="100" dependencies=""/> <!-- pump.leakage: 0 for the averaged pump -->
+      <Unknown index="101" dependencies="6 11 12 53 63"/> <!-- pump.piston_pressure -->
+      <Unknown index="102" dependencies="6 11 12 53 63"/> <!-- pump.friction_power -->
     </Outputs>
     <!-- The continuous states, in this order: E, dE/dt, carriage pA, pB, Y, dY/dt, cylinder pA, pB,
          then the fluid volumes of Rp and Ratm and the energies delivered, hydraulic, dissipated. -->
@@ -532,11 +660,11 @@
       <Unknown index="57" dependencies="2 3 4 11 12"/> <!-- der(rod.velocity) -->
       <Unknown index="58" dependencies="3 4 6 11 12 53"/> <!-- der(cylinder.p_a) -->
       <Unknown index="59" dependencies="3 4 6 11 12 53"/> <!-- der(cylinder.p_b) -->
-      <Unknown index="71" dependencies="6 53"/> <!-- der(accumulator.volume) -->
-      <Unknown index="72" dependencies="6 11 12 53"/> <!-- der(reservoir.volume) -->
-      <Unknown index="73" dependencies="6 11 12 53"/> <!-- der(energy.delivered) -->
+      <Unknown index="71" dependencies="6 53 63"/> <!-- der(accumulator.volume): 63 for the makeup valve -->
+      <Unknown index="72" dependencies="6 11 12 53 63"/> <!-- der(reservoir.volume): 63 for the makeup valve -->
+      <Unknown index="73" dependencies="6 11 12 53 63"/> <!-- der(energy.delivered): the friction sees p_Rp -->
       <Unknown index="66" dependencies="6 11 12 53"/> <!-- power.hydraulic -->
-      <Unknown index="74" dependencies="4 6 11 12 53"/> <!-- der(energy.dissipated) -->
+      <Unknown index="74" dependencies="3 4 6 11 12 53 63"/> <!-- der(energy.dissipated): 3 for the wall and the stops, 63 for the friction -->
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="3" dependencies="36 60 80"/> <!-- rod.position -->
@@ -569,6 +697,9 @@
       <Unknown index="72"/> <!-- der(reservoir.volume): depends on the parameters and inputs -->
       <Unknown index="73"/> <!-- der(energy.delivered): depends on the parameters and inputs -->
       <Unknown index="74"/> <!-- der(energy.dissipated): depends on the parameters and inputs -->
+      <Unknown index="100"/> <!-- pump.leakage: the per-piston pump's chambers start at Rp's pressure and leak at once -->
+      <Unknown index="101"/> <!-- pump.piston_pressure: piston 0's chamber, or a side of the averaged pump -->
+      <Unknown index="102" dependencies=""/> <!-- pump.friction_power: 0 at E = 0, where no piston slides -->
     </InitialUnknowns>
   </ModelStructure>
 

@@ -59,6 +59,8 @@ struct Fmu {
     solver_method_vr: u32,
     pistons_vr: u32,
     storage_vr: u32,
+    model_pump_vr: u32,
+    model_distributor_vr: u32,
 }
 
 // SAFETY: the binding is a table of function pointers into a library that stays loaded; the
@@ -131,6 +133,8 @@ fn fmu() -> &'static Fmu {
             solver_method_vr: var("solver.method").value_reference,
             pistons_vr: var("pump.pistons").value_reference,
             storage_vr: var("storage.active").value_reference,
+            model_pump_vr: var("model.pump").value_reference,
+            model_distributor_vr: var("model.distributor").value_reference,
             lib,
             _import: import,
         }
@@ -2362,4 +2366,88 @@ fn random_call_sequences_never_crash_or_lie() {
     assert!(stepped[ERROR as usize] > CALLS / 10, "too few fmi2Error: {stepped:?}");
     assert_eq!(stepped[1], 0, "fmi2Warning was never expected");
     assert_eq!(stepped[4], 0, "fmi2Fatal");
+}
+
+// -------------------------------------------------------------------------------------------
+// The structural options.
+
+fn set_integer(inst: &Inst, vr: u32, n: i32) -> sys::fmi2Status {
+    // SAFETY: arrays of one element.
+    unsafe { lib().fmi2SetInteger(inst.c, &vr, 1, &n) }
+}
+
+/// fmi2GetReal of many values at once (one evaluation of the model for the call) gives,
+/// bit for bit, what one call per value gives: in initialization mode, after steps, with the
+/// averaged and the per-piston pump.
+#[test]
+fn a_batched_get_real_is_the_values_one_by_one() {
+    let f = fmu();
+    for pump in [0, 1] {
+        let inst = Inst::new(&format!("batch-{pump}"));
+        assert_eq!(set_integer(&inst, f.model_pump_vr, pump), OK);
+        assert_eq!(inst.setup(0.0, None), OK);
+        assert_eq!(inst.set_real(&[f.spool], &[-0.95 * f.e_max]), OK);
+        // SAFETY: a live component.
+        assert_eq!(unsafe { lib().fmi2EnterInitializationMode(inst.c) }, OK);
+        let compare = |when: &str| {
+            let (s, batch) = inst.get_real(&f.all_reals);
+            assert_eq!(s, OK, "{when}");
+            for (&vr, value) in f.all_reals.iter().zip(&batch) {
+                let (s, one) = inst.get_real(&[vr]);
+                assert_eq!(s, OK);
+                assert_eq!(one[0].to_bits(), value.to_bits(), "model.pump = {pump}, {when}: vr {vr}");
+            }
+            // Reversed, with repeats.
+            let mixed: Vec<u32> = f.all_reals.iter().rev().chain(&f.outputs).copied().collect();
+            let (s, values) = inst.get_real(&mixed);
+            assert_eq!(s, OK);
+            for (&vr, value) in mixed.iter().zip(&values) {
+                assert_eq!(inst.get_real(&[vr]).1[0].to_bits(), value.to_bits(), "{when}: vr {vr}");
+            }
+        };
+        compare("initialization mode");
+        // SAFETY: a live component.
+        assert_eq!(unsafe { lib().fmi2ExitInitializationMode(inst.c) }, OK);
+        for k in 0..3 {
+            assert_eq!(inst.step(k as f64 * 1e-3, 1e-3), OK);
+        }
+        compare("after 3 ms");
+    }
+}
+
+/// Model Exchange integrates the 13 states of the averaged model: fmi2ExitInitializationMode
+/// refuses the per-piston pump and the dynamic distributor with fmi2Error and the reason;
+/// the error state's getters still answer, and fmi2Reset brings the averaged model back.
+#[test]
+fn model_exchange_refuses_the_detailed_models() {
+    let f = fmu();
+    for (vr, n, name) in [
+        (f.model_pump_vr, 1, "model.pump = 1"),
+        (f.model_distributor_vr, 1, "model.distributor = 1"),
+        (f.model_distributor_vr, 2, "model.distributor = 2"),
+    ] {
+        let cname = CString::new("me-detailed").unwrap();
+        let c = instantiate_raw(cname.as_ptr(), ME, f.guid.as_ptr(), false);
+        assert!(!c.is_null());
+        let inst = Inst { c, name: "me-detailed".into() };
+        assert_eq!(set_integer(&inst, vr, n), OK);
+        assert_eq!(inst.setup(0.0, None), OK);
+        let since = inst.log_count();
+        // SAFETY: a live component, and arrays of the declared sizes.
+        unsafe {
+            assert_eq!(lib().fmi2EnterInitializationMode(c), OK);
+            assert_eq!(inst.get_real(&f.outputs).0, OK, "{name}: initial values");
+            assert_eq!(lib().fmi2ExitInitializationMode(c), ERROR, "{name}");
+            assert_logged_error(&inst, since, &["fmi2ExitInitializationMode", name, "Co-Simulation", "13"]);
+            let mut x = [0.0; 13];
+            assert_eq!(lib().fmi2GetContinuousStates(c, x.as_mut_ptr(), 13), OK, "{name}");
+            assert_eq!(lib().fmi2GetDerivatives(c, x.as_mut_ptr(), 13), OK, "{name}");
+            assert_eq!(lib().fmi2GetNominalsOfContinuousStates(c, x.as_mut_ptr(), 13), OK, "{name}");
+            assert!(inst.log_since(since).iter().all(|m| !m.text.contains("internal error")), "{name}");
+            assert_eq!(inst.reset(), OK);
+            assert_eq!(inst.setup(0.0, None), OK);
+            assert_eq!(lib().fmi2EnterInitializationMode(c), OK);
+            assert_eq!(lib().fmi2ExitInitializationMode(c), OK, "{name}: the averaged model after fmi2Reset");
+        }
+    }
 }

@@ -252,6 +252,9 @@ impl<M: Model> Instance<M> {
             return s;
         }
         let start = self.core.start_time;
+        if let Err(e) = self.core.model.check_interface(self.interface) {
+            return self.fail(f, &format!("the model as configured cannot run under {}: {e}", self.interface));
+        }
         if let Err(e) = self.core.model.exit_initialization(start) {
             return self.fail(f, &e);
         }
@@ -318,14 +321,20 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.prepare_get(f, Kind::Real, vrs) {
             return s;
         }
+        // One call for all values: the model shares what they have in common.
+        let n = vrs.len().min(values.len());
+        let (vrs, values) = (&vrs[..n], &mut values[..n]);
+        self.core.model.get_reals(vrs, values);
+        let mut first_bad = None;
         for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
-            let v = self.core.model.get_real(vr);
-            if !v.is_finite() {
+            if !out.is_finite() {
+                first_bad.get_or_insert((vr, *out));
                 *out = 0.0;
-                let name = self.lookup(Kind::Real, vr).map_or("?", |v| v.name);
-                return self.fail(f, &format!("internal error: {name} is not finite ({v}); 0 returned instead"));
             }
-            *out = v;
+        }
+        if let Some((vr, v)) = first_bad {
+            let name = self.lookup(Kind::Real, vr).map_or("?", |v| v.name);
+            return self.fail(f, &format!("internal error: {name} is not finite ({v}); 0 returned instead"));
         }
         Status::Ok
     }
@@ -573,6 +582,7 @@ impl<M: Model> Instance<M> {
             return self.fail(f, &format!("time {time} is not a finite number"));
         }
         self.core.time = time;
+        self.core.model.set_time(time);
         Status::Ok
     }
 
@@ -760,12 +770,30 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.enter(f) {
             return s;
         }
+        let interface = self.interface;
         let decoded = snapshot::deserialize::<M>(bytes, M::GUID, M::STATE_VERSION).and_then(|s| {
             use InstanceState::*;
             let initialized = matches!(
                 s.state,
                 EventMode | ContinuousTimeMode | StepComplete | StepFailed | StepCanceled | Terminated
             );
+            // The modes of the other interface: such a state would leave this instance where
+            // none of its functions may be called.
+            let foreign = match interface {
+                Interface::CoSimulation => matches!(s.state, EventMode | ContinuousTimeMode),
+                Interface::ModelExchange => matches!(s.state, StepComplete | StepFailed | StepCanceled),
+            };
+            if foreign {
+                return Err(format!(
+                    "serialized FMU state is in {:?}, a mode of the other interface than {interface}",
+                    s.state
+                ));
+            }
+            if initialized {
+                s.model
+                    .check_interface(interface)
+                    .map_err(|e| format!("serialized FMU state cannot run under {interface}: {e}"))?;
+            }
             let times = [s.time, s.start_time, s.last_successful_time, s.stop_time.unwrap_or(0.0)];
             if times.iter().any(|t| !t.is_finite()) {
                 return Err("serialized FMU state holds a time that is not finite".into());

@@ -45,6 +45,17 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     fn new() -> Self;
 
     fn get_real(&self, vr: u32) -> f64;
+
+    /// fmi2GetReal: `out[i]` = the value of `vrs[i]`, for a whole call at once. The layer calls
+    /// it once per fmi2GetReal, after checking every value reference (all are Real
+    /// variables) and with `out` as long as `vrs`. Override it when values share work (one
+    /// evaluation of the model for all its outputs); it must give exactly what
+    /// [`Model::get_real`] gives for each value reference.
+    fn get_reals(&self, vrs: &[u32], out: &mut [f64]) {
+        for (&vr, value) in vrs.iter().zip(out.iter_mut()) {
+            *value = self.get_real(vr);
+        }
+    }
     fn get_integer(&self, vr: u32) -> i32;
     fn get_boolean(&self, vr: u32) -> bool;
     fn get_string(&self, vr: u32) -> &str;
@@ -73,6 +84,16 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// `start_time`, before the environment reads them during initialization.
     fn update_initial_values(&mut self, start_time: f64);
 
+    /// Whether the model, as its parameters configure it now, can run under `interface`; an
+    /// `Err` names what to change. fmi2ExitInitializationMode calls it before
+    /// [`Model::exit_initialization`] and refuses the call (fmi2Error, logged) on `Err`;
+    /// fmi2DeSerializeFMUstate refuses the state of a running simulation that fails it. For
+    /// a model whose Model Exchange interface (a fixed number of states) covers only some
+    /// configurations. The default accepts every configuration under both interfaces.
+    fn check_interface(&self, _interface: Interface) -> Result<(), String> {
+        Ok(())
+    }
+
     /// Validates the configuration and puts the model at its initial state at `start_time`.
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String>;
 
@@ -88,6 +109,10 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     const CONTINUOUS_STATES: usize = 0;
     const EVENT_INDICATORS: usize = 0;
 
+    /// Model Exchange: the time fmi2SetTime gave (finite, checked by the layer), for values
+    /// that depend on time explicitly; the derivatives and event indicators get it as an
+    /// argument anyway.
+    fn set_time(&mut self, _time: f64) {}
     /// Model Exchange: the continuous states into `x` (`CONTINUOUS_STATES` long).
     fn get_continuous_states(&self, _x: &mut [f64]) {}
     /// Model Exchange: new values of the continuous states (finite, checked by the layer).

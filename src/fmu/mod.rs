@@ -4,10 +4,13 @@
 
 pub mod variables;
 
-use crate::fmi2::{self, Start, StepFailure};
+use crate::fmi2::{self, Interface, Start, StepFailure};
 use crate::model::ieha::{quadrature, state};
 use crate::model::load::LoadMode;
-use crate::model::{Ieha, Parameters};
+use crate::model::params::PumpModel;
+use crate::model::passive_distributor::{Kind as DistributorKind, OpeningLaw, Openings, PassiveDistributor};
+use crate::model::pump_circuit::Layout;
+use crate::model::{Ieha, Outputs, Parameters};
 use crate::solver::Method;
 use serde::{Deserialize, Serialize};
 use variables::{BooleanVariable as B, IntegerVariable as I, RealVariable as R, StringVariable as S};
@@ -15,109 +18,108 @@ use variables::{BooleanVariable as B, IntegerVariable as I, RealVariable as R, S
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct IehaFmu {
     model: Ieha,
+    /// Model Exchange: the time of the last fmi2SetTime since initialization (the model's
+    /// own clock is its Co-Simulation grid, which Model Exchange does not advance).
+    clock: Option<f64>,
+}
+
+/// Piston area of the linear spool, a bore of 8 mm (2.6.3.1).
+const SPOOL_AREA: f64 = std::f64::consts::PI * 0.25 * 8e-3 * 8e-3;
+
+/// The linear spool "with the same characteristics as the rotary distributor" (2.6.3.1):
+/// rebuilt from the butterfly after every change of it.
+fn follow_butterfly(d: &mut PassiveDistributor) {
+    d.spool = d.butterfly.linear_equivalent(SPOOL_AREA);
+}
+
+/// What the values of one fmi2GetReal call share, computed on first use.
+#[derive(Default)]
+struct Shared {
+    outputs: Option<Outputs>,
+    derivatives: Option<[f64; Ieha::CONTINUOUS_STATES]>,
 }
 
 impl IehaFmu {
     pub fn model(&self) -> &Ieha {
         &self.model
     }
-}
 
-impl fmi2::Model for IehaFmu {
-    const GUID: &'static str = variables::GUID;
-    const MODEL_IDENTIFIER: &'static str = variables::MODEL_IDENTIFIER;
-    const VARIABLES: &'static [fmi2::Variable] = variables::VARIABLES;
-    const LOG_CATEGORIES: &'static [&'static str] = variables::LOG_CATEGORIES;
-    const STATE_VERSION: u32 = 3;
-    const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
-    const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
-    const EVENT_INDICATORS: usize = variables::EVENT_INDICATORS;
-
-    /// The model's states then its quadratures are the ME state vector: the XML lists them
-    /// in this order (a test checks it).
-    fn get_continuous_states(&self, x: &mut [f64]) {
-        self.model.continuous_states(x);
+    /// The time the values refer to: fmi2SetTime's in Model Exchange, else the model's.
+    fn time(&self) -> f64 {
+        self.clock.unwrap_or_else(|| self.model.time())
     }
 
-    fn set_continuous_states(&mut self, x: &[f64]) {
-        self.model.set_continuous_states(x);
+    fn outputs<'a>(&self, shared: &'a mut Shared) -> &'a Outputs {
+        shared.outputs.get_or_insert_with(|| self.model.outputs_at(self.time()))
     }
 
-    fn get_derivatives(&self, time: f64, dx: &mut [f64]) {
-        self.model.derivatives(time, dx);
+    fn derivative(&self, shared: &mut Shared, i: usize) -> f64 {
+        shared.derivatives.get_or_insert_with(|| self.interface_derivatives(self.time()))[i]
     }
 
-    /// The ideal distributor switches with the sign of E.
-    fn get_event_indicators(&self, _time: f64, z: &mut [f64]) {
-        z[0] = self.model.state()[state::E];
+    /// The derivatives of the interface's states (the first eight states, then the
+    /// quadratures) at `t`.
+    fn interface_derivatives(&self, t: f64) -> [f64; Ieha::CONTINUOUS_STATES] {
+        let mut out = [0.0; Ieha::CONTINUOUS_STATES];
+        self.model.derivatives(t, &mut out);
+        out
     }
 
-    fn get_nominal_states(&self, nominal: &mut [f64]) {
-        self.model.state_scales(nominal);
-    }
-
-    /// The start values of modelDescription.xml, applied over the thesis defaults (a test
-    /// checks that the two agree).
-    fn new() -> Self {
-        let mut fmu = Self { model: Ieha::new(Parameters::table_2_1(), 0.0) };
-        for v in variables::VARIABLES {
-            match v.start {
-                Start::Real(x) => fmu.set_real(v.value_reference, x),
-                Start::Integer(n) => fmu.set_integer(v.value_reference, n),
-                Start::Boolean(b) => fmu.set_boolean(v.value_reference, b),
-                Start::String(s) => fmu.set_string(v.value_reference, s),
-                Start::None => {}
-            }
-        }
-        fmu.model.restart(0.0);
-        fmu
-    }
-
-    fn get_real(&self, vr: u32) -> f64 {
-        let Some(v) = R::from_value_reference(vr) else {
-            return f64::NAN;
-        };
-        let (p, inputs, out) = (&self.model.params, &self.model.inputs, self.model.outputs());
-        let derivative = |i: usize| {
-            let mut dx = [0.0; Ieha::CONTINUOUS_STATES];
-            self.model.derivatives(self.model.time(), &mut dx);
-            dx[i]
-        };
-        let quadrature = |i: usize| self.model.quadratures()[i];
+    /// The value of the Real variable `v`. State-only values are read from the state;
+    /// the others come from one evaluation of the outputs, or of the derivatives, shared by
+    /// all the values of a call.
+    fn real(&self, v: R, shared: &mut Shared) -> f64 {
+        use quadrature::*;
+        use state::*;
+        let (p, inputs) = (&self.model.params, &self.model.inputs);
+        let (x, q) = (self.model.state(), self.model.quadratures());
         match v {
             R::SpoolPosition => inputs.spool_position,
             R::LoadForce => inputs.load_force,
             R::LoadPosition => inputs.load_position,
             R::LoadVelocity => inputs.load_velocity,
-            R::AccumulatorPressure => out.accumulator_pressure,
-            R::AccumulatorVolume => out.accumulator_volume,
-            R::ReservoirVolume => out.reservoir_volume,
-            R::PowerShaft => out.shaft_power,
-            R::PowerHydraulic => out.hydraulic_power,
-            R::EnergyShaft => out.shaft_energy,
-            R::EnergyHydraulic => out.hydraulic_energy,
-            R::EnergyDissipated => out.dissipated_energy,
-            R::EnergyDelivered => quadrature(quadrature::DELIVERED_ENERGY),
-            R::DerAccumulatorVolume => derivative(state::COUNT + quadrature::ACCUMULATOR_VOLUME),
-            R::DerReservoirVolume => derivative(state::COUNT + quadrature::RESERVOIR_VOLUME),
-            R::DerEnergyDelivered => derivative(state::COUNT + quadrature::DELIVERED_ENERGY),
-            R::DerEnergyDissipated => derivative(state::COUNT + quadrature::DISSIPATED_ENERGY),
+            // The state itself.
+            R::RodPosition => x[Y],
+            R::RodVelocity => x[Y_DOT],
+            R::RodForce => p.cylinder.hydraulic_force(x[P_A], x[P_B]),
+            R::CarriageEccentricity => x[E],
+            R::CarriageVelocity => x[E_DOT],
+            R::CarriagePA => x[P_CARRIAGE_A],
+            R::CarriagePB => x[P_CARRIAGE_B],
+            R::CylinderPA => x[P_A],
+            R::CylinderPB => x[P_B],
+            R::ReservoirVolume => q[RESERVOIR_VOLUME],
+            R::EnergyHydraulic => q[HYDRAULIC_ENERGY],
+            R::EnergyDissipated => q[DISSIPATED_ENERGY],
+            R::EnergyDelivered => q[DELIVERED_ENERGY],
+            // One evaluation of the outputs.
+            R::AccumulatorPressure => self.outputs(shared).accumulator_pressure,
+            R::AccumulatorVolume => self.outputs(shared).accumulator_volume,
+            R::PowerShaft => self.outputs(shared).shaft_power,
+            R::PowerHydraulic => self.outputs(shared).hydraulic_power,
+            R::EnergyShaft => self.outputs(shared).shaft_energy,
+            R::PumpFlow => self.outputs(shared).pump_flow,
+            R::DistributorPosition => self.outputs(shared).distributor_position,
+            R::PumpLeakage => self.outputs(shared).pump_leakage,
+            R::PumpFrictionPower => self.outputs(shared).friction_power,
+            R::PumpPistonPressure => self.outputs(shared).piston_pressure,
+            // One evaluation of the derivatives.
+            R::DerCarriageVelocity => self.derivative(shared, E_DOT),
+            R::DerCarriagePA => self.derivative(shared, P_CARRIAGE_A),
+            R::DerCarriagePB => self.derivative(shared, P_CARRIAGE_B),
+            R::DerRodVelocity => self.derivative(shared, Y_DOT),
+            R::DerCylinderPA => self.derivative(shared, P_A),
+            R::DerCylinderPB => self.derivative(shared, P_B),
+            R::DerAccumulatorVolume => self.derivative(shared, state::COUNT + ACCUMULATOR_VOLUME),
+            R::DerReservoirVolume => self.derivative(shared, state::COUNT + RESERVOIR_VOLUME),
+            R::DerEnergyDelivered => self.derivative(shared, state::COUNT + DELIVERED_ENERGY),
+            R::DerEnergyDissipated => self.derivative(shared, state::COUNT + DISSIPATED_ENERGY),
+            // Parameters.
             R::AccumulatorPrechargePressure => p.accumulator.precharge_pressure,
             R::AccumulatorGasVolume => p.accumulator.gas_volume,
             R::AccumulatorPolytropicExponent => p.accumulator.polytropic_exponent,
             R::ReservoirInitialVolume => p.reservoir_initial_volume,
             R::FluidAtmosphericPressure => p.fluid.atmospheric_pressure,
-            R::RodPosition => out.rod_position,
-            R::RodVelocity => out.rod_velocity,
-            R::RodForce => out.rod_force,
-            R::CarriageEccentricity => out.eccentricity,
-            R::CarriageVelocity => out.eccentricity_rate,
-            R::CarriagePA => out.carriage_p_a,
-            R::CarriagePB => out.carriage_p_b,
-            R::PumpFlow => out.pump_flow,
-            R::CylinderPA => out.cylinder_p_a,
-            R::CylinderPB => out.cylinder_p_b,
-            R::DistributorPosition => out.distributor_position,
             R::ValveSupplyPressure => p.valve.supply_pressure,
             R::ValveRadius => p.valve.radius,
             R::ValveDischargeCoefficient => p.valve.discharge_coefficient,
@@ -133,6 +135,19 @@ impl fmi2::Model for IehaFmu {
             R::PumpSpeed => p.pump.speed,
             R::PumpPistonArea => p.pump.piston_area,
             R::PumpSupplyPressure => p.accumulator.initial_pressure,
+            R::PumpPortAngle => p.pistons.port_angle,
+            R::PumpGapAngle => p.pistons.gap_angle,
+            R::PumpPortArea => p.pistons.port_area,
+            R::PumpDeadVolume => p.pistons.dead_volume,
+            R::PumpPistonMass => p.pistons.piston_mass,
+            R::PumpLineVolume => p.pistons.line_volume,
+            R::PumpClearance => p.losses.clearance,
+            R::PumpPistonLength => p.losses.piston_length,
+            R::PumpFrictionCoefficient => p.losses.friction_coefficient,
+            R::DistributorInertia => p.distributor.butterfly.inertia,
+            R::DistributorDisplacement => p.distributor.butterfly.displacement,
+            R::DistributorDamping => p.distributor.butterfly.damping,
+            R::DistributorArea => p.distributor.full_area.rp_to_pump_a,
             R::CylinderAreaA => p.cylinder.area_a,
             R::CylinderAreaB => p.cylinder.area_b,
             R::CylinderStroke => p.cylinder.stroke,
@@ -141,11 +156,14 @@ impl fmi2::Model for IehaFmu {
             R::CylinderVentDischargeCoefficient => p.cylinder.vent_discharge_coefficient,
             R::CylinderLeakageCoefficient => p.cylinder.leakage_coefficient,
             R::CylinderInitialPosition => p.cylinder.initial_position,
+            R::CylinderReliefPressure => p.cylinder.relief_pressure,
             R::CylinderStopStiffness => p.cylinder.stop.stiffness,
             R::CylinderStopDamping => p.cylinder.stop.damping,
             R::FluidBulkModulus => p.fluid.bulk_modulus,
             R::FluidDensity => p.fluid.density,
             R::FluidTransitionPressure => p.fluid.transition_pressure,
+            R::FluidViscosity => p.fluid.viscosity,
+            R::FluidAirFraction => p.fluid.air_fraction,
             R::LoadMass => p.load.mass,
             R::LoadViscousFriction => p.load.viscous_friction,
             R::LoadCoulombFriction => p.load.coulomb_friction,
@@ -155,12 +173,180 @@ impl fmi2::Model for IehaFmu {
             R::LoadWallDamping => p.load.wall.damping,
             R::SolverStep => p.solver.step,
             R::SolverTolerance => p.solver.tolerance,
-            R::DerCarriageVelocity => derivative(state::E_DOT),
-            R::DerCarriagePA => derivative(state::P_CARRIAGE_A),
-            R::DerCarriagePB => derivative(state::P_CARRIAGE_B),
-            R::DerRodVelocity => derivative(state::Y_DOT),
-            R::DerCylinderPA => derivative(state::P_A),
-            R::DerCylinderPB => derivative(state::P_B),
+        }
+    }
+}
+
+/// The Integer options: the parameter value as the model holds it, and back.
+fn pump_model_index(m: PumpModel) -> i32 {
+    match m {
+        PumpModel::Averaged => 0,
+        PumpModel::Pistons => 1,
+    }
+}
+
+fn pump_model_from_index(n: i32) -> Option<PumpModel> {
+    match n {
+        0 => Some(PumpModel::Averaged),
+        1 => Some(PumpModel::Pistons),
+        _ => None,
+    }
+}
+
+/// model.distributor: 0 ideal, 1 rotary, 2 linear.
+fn distributor_index(p: &Parameters) -> i32 {
+    match (p.model.dynamic_distributor, p.distributor.kind) {
+        (false, _) => 0,
+        (true, DistributorKind::Rotary) => 1,
+        (true, DistributorKind::Linear) => 2,
+    }
+}
+
+/// (dynamic, kind) of a model.distributor value; the ideal distributor keeps the default
+/// kind, which it does not use, so that the parameters follow from the value alone.
+fn distributor_from_index(n: i32) -> Option<(bool, DistributorKind)> {
+    match n {
+        0 => Some((false, DistributorKind::Rotary)),
+        1 => Some((true, DistributorKind::Rotary)),
+        2 => Some((true, DistributorKind::Linear)),
+        _ => None,
+    }
+}
+
+fn opening_law_index(law: OpeningLaw) -> i32 {
+    match law {
+        OpeningLaw::Circular => 0,
+        OpeningLaw::Rectangular => 1,
+        OpeningLaw::Triangular => 2,
+    }
+}
+
+fn opening_law_from_index(n: i32) -> Option<OpeningLaw> {
+    match n {
+        0 => Some(OpeningLaw::Circular),
+        1 => Some(OpeningLaw::Rectangular),
+        2 => Some(OpeningLaw::Triangular),
+        _ => None,
+    }
+}
+
+impl fmi2::Model for IehaFmu {
+    const GUID: &'static str = variables::GUID;
+    const MODEL_IDENTIFIER: &'static str = variables::MODEL_IDENTIFIER;
+    const VARIABLES: &'static [fmi2::Variable] = variables::VARIABLES;
+    const LOG_CATEGORIES: &'static [&'static str] = variables::LOG_CATEGORIES;
+    /// 4: the parameters of the detailed models and the Model Exchange clock.
+    const STATE_VERSION: u32 = 4;
+    const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
+    const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
+    const EVENT_INDICATORS: usize = variables::EVENT_INDICATORS;
+
+    /// Model Exchange integrates the states the XML declares, those of the averaged model
+    /// with the ideal distributor; the per-piston pump and the dynamic distributor have
+    /// states of their own (a number that depends on pump.pistons), so they are
+    /// Co-Simulation only.
+    fn check_interface(&self, interface: Interface) -> Result<(), String> {
+        let p = &self.model.params;
+        if interface == Interface::CoSimulation {
+            return Ok(());
+        }
+        if p.load.mode == LoadMode::Kinematic {
+            return Err("load.mode = 1 (kinematic) needs Co-Simulation: the host sets the rod's motion at each \
+                        communication step, which Model Exchange does not have"
+                .into());
+        }
+        if p.model.is_averaged() {
+            return Ok(());
+        }
+        let mut detailed = Vec::new();
+        if p.model.pump != PumpModel::Averaged {
+            detailed.push(format!("model.pump = {} (per-piston pump)", pump_model_index(p.model.pump)));
+        }
+        if p.model.dynamic_distributor {
+            detailed.push(format!("model.distributor = {} (dynamic distributor)", distributor_index(p)));
+        }
+        Err(format!(
+            "Model Exchange runs only the averaged model with the ideal distributor (model.pump = 0, model.distributor = 0), \
+             whose {} continuous states modelDescription.xml declares; with {} the model has {} states. \
+             Use Co-Simulation, or set model.pump = 0 and model.distributor = 0",
+            Ieha::CONTINUOUS_STATES,
+            detailed.join(" and "),
+            Layout::of(p).count() + quadrature::COUNT
+        ))
+    }
+
+    /// The model's first eight states then its quadratures are the ME state vector: the XML
+    /// lists them in this order (a test checks it). The detailed layouts, which Model
+    /// Exchange refuses (`check_interface`), are reached only before initialization or in
+    /// the error state: they show the same part of their state and ignore new values.
+    fn get_continuous_states(&self, x: &mut [f64]) {
+        if self.model.layout().is_averaged() {
+            self.model.continuous_states(x);
+        } else {
+            x[..state::COUNT].copy_from_slice(&self.model.state()[..state::COUNT]);
+            x[state::COUNT..].copy_from_slice(self.model.quadratures());
+        }
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        if self.model.layout().is_averaged() {
+            self.model.set_continuous_states(x);
+        }
+    }
+
+    fn get_derivatives(&self, time: f64, dx: &mut [f64]) {
+        dx.copy_from_slice(&self.interface_derivatives(time));
+    }
+
+    /// The ideal distributor switches with the sign of E.
+    fn get_event_indicators(&self, _time: f64, z: &mut [f64]) {
+        z[0] = self.model.state()[state::E];
+    }
+
+    fn get_nominal_states(&self, nominal: &mut [f64]) {
+        if self.model.layout().is_averaged() {
+            self.model.state_scales(nominal);
+        } else {
+            nominal.iter_mut().for_each(|n| *n = 1.0);
+        }
+    }
+
+    fn set_time(&mut self, time: f64) {
+        self.clock = Some(time);
+    }
+
+    /// The start values of modelDescription.xml, applied over the thesis defaults (a test
+    /// checks that the two agree).
+    fn new() -> Self {
+        let mut fmu = Self { model: Ieha::new(Parameters::table_2_1(), 0.0), clock: None };
+        for v in variables::VARIABLES {
+            match v.start {
+                Start::Real(x) => fmu.set_real(v.value_reference, x),
+                Start::Integer(n) => fmu.set_integer(v.value_reference, n),
+                Start::Boolean(b) => fmu.set_boolean(v.value_reference, b),
+                Start::String(s) => fmu.set_string(v.value_reference, s),
+                Start::None => {}
+            }
+        }
+        fmu.model.restart(0.0);
+        fmu
+    }
+
+    fn get_real(&self, vr: u32) -> f64 {
+        match R::from_value_reference(vr) {
+            Some(v) => self.real(v, &mut Shared::default()),
+            None => f64::NAN,
+        }
+    }
+
+    /// One evaluation of the outputs (and of the derivatives) for the whole call, at most.
+    fn get_reals(&self, vrs: &[u32], out: &mut [f64]) {
+        let mut shared = Shared::default();
+        for (&vr, value) in vrs.iter().zip(out.iter_mut()) {
+            *value = match R::from_value_reference(vr) {
+                Some(v) => self.real(v, &mut shared),
+                None => f64::NAN,
+            };
         }
     }
 
@@ -204,7 +390,10 @@ impl fmi2::Model for IehaFmu {
             | R::DerAccumulatorVolume
             | R::DerReservoirVolume
             | R::DerEnergyDelivered
-            | R::DerEnergyDissipated => return,
+            | R::DerEnergyDissipated
+            | R::PumpLeakage
+            | R::PumpPistonPressure
+            | R::PumpFrictionPower => return,
             R::ValveSupplyPressure => &mut p.valve.supply_pressure,
             R::ValveRadius => &mut p.valve.radius,
             R::ValveDischargeCoefficient => &mut p.valve.discharge_coefficient,
@@ -220,6 +409,23 @@ impl fmi2::Model for IehaFmu {
             R::PumpSpeed => &mut p.pump.speed,
             R::PumpPistonArea => &mut p.pump.piston_area,
             R::PumpSupplyPressure => &mut p.accumulator.initial_pressure,
+            R::PumpPortAngle => &mut p.pistons.port_angle,
+            R::PumpGapAngle => &mut p.pistons.gap_angle,
+            R::PumpPortArea => &mut p.pistons.port_area,
+            R::PumpDeadVolume => &mut p.pistons.dead_volume,
+            R::PumpPistonMass => &mut p.pistons.piston_mass,
+            R::PumpLineVolume => &mut p.pistons.line_volume,
+            R::PumpClearance => &mut p.losses.clearance,
+            R::PumpPistonLength => &mut p.losses.piston_length,
+            R::PumpFrictionCoefficient => &mut p.losses.friction_coefficient,
+            R::DistributorInertia => &mut p.distributor.butterfly.inertia,
+            R::DistributorDisplacement => &mut p.distributor.butterfly.displacement,
+            R::DistributorDamping => &mut p.distributor.butterfly.damping,
+            // The same area on all six paths.
+            R::DistributorArea => {
+                p.distributor.full_area = Openings::uniform(x);
+                return;
+            }
             R::AccumulatorPrechargePressure => &mut p.accumulator.precharge_pressure,
             R::AccumulatorGasVolume => &mut p.accumulator.gas_volume,
             R::AccumulatorPolytropicExponent => &mut p.accumulator.polytropic_exponent,
@@ -233,11 +439,14 @@ impl fmi2::Model for IehaFmu {
             R::CylinderVentDischargeCoefficient => &mut p.cylinder.vent_discharge_coefficient,
             R::CylinderLeakageCoefficient => &mut p.cylinder.leakage_coefficient,
             R::CylinderInitialPosition => &mut p.cylinder.initial_position,
+            R::CylinderReliefPressure => &mut p.cylinder.relief_pressure,
             R::CylinderStopStiffness => &mut p.cylinder.stop.stiffness,
             R::CylinderStopDamping => &mut p.cylinder.stop.damping,
             R::FluidBulkModulus => &mut p.fluid.bulk_modulus,
             R::FluidDensity => &mut p.fluid.density,
             R::FluidTransitionPressure => &mut p.fluid.transition_pressure,
+            R::FluidViscosity => &mut p.fluid.viscosity,
+            R::FluidAirFraction => &mut p.fluid.air_fraction,
             R::LoadMass => &mut p.load.mass,
             R::LoadViscousFriction => &mut p.load.viscous_friction,
             R::LoadCoulombFriction => &mut p.load.coulomb_friction,
@@ -249,6 +458,9 @@ impl fmi2::Model for IehaFmu {
             R::SolverTolerance => &mut p.solver.tolerance,
         };
         *field = x;
+        if matches!(v, R::DistributorInertia | R::DistributorDisplacement | R::DistributorDamping) {
+            follow_butterfly(&mut self.model.params.distributor);
+        }
     }
 
     fn get_integer(&self, vr: u32) -> i32 {
@@ -257,6 +469,9 @@ impl fmi2::Model for IehaFmu {
             Some(I::PumpPistons) => p.pump.pistons as i32,
             Some(I::SolverMethod) => p.solver.method.index(),
             Some(I::LoadMode) => p.load.mode.index(),
+            Some(I::ModelPump) => pump_model_index(p.model.pump),
+            Some(I::ModelDistributor) => distributor_index(p),
+            Some(I::DistributorOpeningLaw) => opening_law_index(p.distributor.opening_law),
             None => 0,
         }
     }
@@ -270,6 +485,15 @@ impl fmi2::Model for IehaFmu {
             Some(I::LoadMode) if LoadMode::from_index(n).is_none() => {
                 Err(format!("load.mode = {n} is not an option (0: mass, 1: kinematic)"))
             }
+            Some(I::ModelPump) if pump_model_from_index(n).is_none() => {
+                Err(format!("model.pump = {n} is not an option (0: averaged, 1: pistons)"))
+            }
+            Some(I::ModelDistributor) if distributor_from_index(n).is_none() => {
+                Err(format!("model.distributor = {n} is not an option (0: ideal, 1: rotary, 2: linear)"))
+            }
+            Some(I::DistributorOpeningLaw) if opening_law_from_index(n).is_none() => Err(format!(
+                "distributor.opening_law = {n} is not an option (0: circular, 1: rectangular, 2: triangular)"
+            )),
             _ => Ok(()),
         }
     }
@@ -280,6 +504,15 @@ impl fmi2::Model for IehaFmu {
             Some(I::PumpPistons) => p.pump.pistons = n.max(1) as u32,
             Some(I::SolverMethod) => p.solver.method = Method::from_index(n).unwrap_or(p.solver.method),
             Some(I::LoadMode) => p.load.mode = LoadMode::from_index(n).unwrap_or(p.load.mode),
+            Some(I::ModelPump) => p.model.pump = pump_model_from_index(n).unwrap_or(p.model.pump),
+            Some(I::ModelDistributor) => {
+                if let Some((dynamic, kind)) = distributor_from_index(n) {
+                    (p.model.dynamic_distributor, p.distributor.kind) = (dynamic, kind);
+                }
+            }
+            Some(I::DistributorOpeningLaw) => {
+                p.distributor.opening_law = opening_law_from_index(n).unwrap_or(p.distributor.opening_law)
+            }
             None => {}
         }
     }
@@ -312,6 +545,7 @@ impl fmi2::Model for IehaFmu {
     }
 
     fn update_initial_values(&mut self, start_time: f64) {
+        self.clock = None;
         self.model.restart(start_time);
     }
 
@@ -320,11 +554,15 @@ impl fmi2::Model for IehaFmu {
         if !problems.is_empty() {
             return Err(format!("invalid parameters: {}", problems.join("; ")));
         }
+        self.clock = None;
         self.model.restart(start_time);
         self.model.check_initial_state()
     }
 
     fn check_restored(&self, initialized: bool) -> Result<(), String> {
+        if self.clock.is_some_and(|t| !t.is_finite()) {
+            return Err("the Model Exchange time is not finite".into());
+        }
         // Parameters are not re-validated: a state saved in the error state may hold the
         // very values fmi2ExitInitializationMode refused, and no parameter value can make
         // the model panic (a bad one ends in a discarded step).
@@ -345,6 +583,178 @@ mod tests {
     fn xml_start_values_are_the_thesis_defaults() {
         let from_xml = IehaFmu::new();
         assert_eq!(from_xml.model.params, Parameters::table_2_1());
+        // Variable by variable, read from the Rust defaults without any start value applied:
+        // a start that reaches no field (or the wrong one) shows here.
+        let defaults = IehaFmu { model: Ieha::new(Parameters::table_2_1(), 0.0), clock: None };
+        for v in variables::VARIABLES.iter().filter(|v| v.causality == fmi2::Causality::Parameter) {
+            match v.start {
+                Start::Real(x) => assert_eq!(defaults.get_real(v.value_reference), x, "{}", v.name),
+                Start::Integer(n) => assert_eq!(defaults.get_integer(v.value_reference), n, "{}", v.name),
+                _ => panic!("{}: a parameter without a Real or Integer start", v.name),
+            }
+        }
+    }
+
+    /// The model in each configuration the options offer, after 2 ms of a spool step (in
+    /// storage mode for the last one).
+    fn configurations() -> Vec<(&'static str, IehaFmu)> {
+        let options = [
+            ("averaged", 0, 0, false),
+            ("pistons", 1, 0, false),
+            ("rotary distributor", 0, 1, false),
+            ("linear distributor", 0, 2, false),
+            ("pistons and rotary distributor", 1, 1, false),
+            ("averaged, storage", 0, 0, true),
+            ("pistons, storage", 1, 0, true),
+        ];
+        options
+            .into_iter()
+            .map(|(name, pump, distributor, storage)| {
+                let mut fmu = IehaFmu::new();
+                fmu.set_integer(I::ModelPump.value_reference(), pump);
+                fmu.set_integer(I::ModelDistributor.value_reference(), distributor);
+                fmu.set_boolean(B::StorageActive.value_reference(), storage);
+                fmu.set_real(R::SpoolPosition.value_reference(), -0.95 * fmu.model.params.carriage.e_max);
+                fmu.exit_initialization(0.0).unwrap();
+                fmu.do_step(0.0, 2e-3).unwrap_or_else(|e| panic!("{name}: {e:?}"));
+                (name, fmu)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn get_reals_gives_what_get_real_gives_for_every_variable() {
+        let reals: Vec<u32> =
+            variables::VARIABLES.iter().filter(|v| v.kind == Kind::Real).map(|v| v.value_reference).collect();
+        for (name, mut fmu) in configurations() {
+            for clock in [None, Some(fmu.model.time() + 1.234e-3)] {
+                fmu.clock = clock;
+                let one_by_one: Vec<u64> = reals.iter().map(|&vr| fmu.get_real(vr).to_bits()).collect();
+                let mut batch = vec![0.0; reals.len()];
+                fmu.get_reals(&reals, &mut batch);
+                for ((&vr, a), b) in reals.iter().zip(&one_by_one).zip(&batch) {
+                    assert_eq!(*a, b.to_bits(), "{name}: vr {vr}");
+                }
+                // Any order, repeats, and a value reference the layer would have refused.
+                let mixed: Vec<u32> =
+                    reals.iter().rev().chain(reals.iter().step_by(3)).copied().chain([9999]).collect();
+                let mut out = vec![0.0; mixed.len()];
+                fmu.get_reals(&mixed, &mut out);
+                for (&vr, x) in mixed.iter().zip(&out) {
+                    assert_eq!(x.to_bits(), fmu.get_real(vr).to_bits(), "{name}: vr {vr}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn state_read_values_are_the_outputs() {
+        for (name, fmu) in configurations() {
+            let out = fmu.model.outputs();
+            let read = |v: R| fmu.get_real(v.value_reference());
+            for (v, expected) in [
+                (R::RodPosition, out.rod_position),
+                (R::RodVelocity, out.rod_velocity),
+                (R::RodForce, out.rod_force),
+                (R::CarriageEccentricity, out.eccentricity),
+                (R::CarriageVelocity, out.eccentricity_rate),
+                (R::CarriagePA, out.carriage_p_a),
+                (R::CarriagePB, out.carriage_p_b),
+                (R::CylinderPA, out.cylinder_p_a),
+                (R::CylinderPB, out.cylinder_p_b),
+                (R::ReservoirVolume, out.reservoir_volume),
+                (R::EnergyHydraulic, out.hydraulic_energy),
+                (R::EnergyDissipated, out.dissipated_energy),
+                (R::PumpLeakage, out.pump_leakage),
+                (R::PumpPistonPressure, out.piston_pressure),
+                (R::PumpFrictionPower, out.friction_power),
+            ] {
+                assert_eq!(read(v).to_bits(), expected.to_bits(), "{name}: {v:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_derivative_variables_work_in_every_layout() {
+        use crate::solver::OdeSystem;
+        for (name, fmu) in configurations() {
+            let x = fmu.model.state();
+            let mut dx = vec![0.0; x.len()];
+            fmu.model.dynamics().derivatives(fmu.model.time(), x, &mut dx);
+            assert_eq!(fmu.get_real(R::DerCarriagePA.value_reference()), dx[state::P_CARRIAGE_A], "{name}");
+            assert_eq!(fmu.get_real(R::DerCylinderPA.value_reference()), dx[state::P_A], "{name}");
+            let mut interface = [0.0; Ieha::CONTINUOUS_STATES];
+            fmu.get_derivatives(fmu.model.time(), &mut interface);
+            assert!(interface.iter().all(|d| d.is_finite()), "{name}: {interface:?}");
+            // The Model Exchange functions do not fail on a layout Model Exchange refuses.
+            let (mut states, mut nominal) = ([0.0; Ieha::CONTINUOUS_STATES], [0.0; Ieha::CONTINUOUS_STATES]);
+            fmu.get_continuous_states(&mut states);
+            fmu.get_nominal_states(&mut nominal);
+            assert_eq!(states[state::P_A], x[state::P_A], "{name}");
+        }
+    }
+
+    #[test]
+    fn model_exchange_refuses_the_detailed_models() {
+        for (name, fmu) in configurations() {
+            assert_eq!(fmu.check_interface(Interface::CoSimulation), Ok(()), "{name}");
+            let me = fmu.check_interface(Interface::ModelExchange);
+            if fmu.model.params.model.is_averaged() {
+                assert_eq!(me, Ok(()), "{name}");
+            } else {
+                let e = me.unwrap_err();
+                assert!(e.contains("Model Exchange") && e.contains("Co-Simulation"), "{name}: {e}");
+                let p = &fmu.model.params.model;
+                assert_eq!(e.contains("model.pump = 1 ("), p.pump == PumpModel::Pistons, "{name}: {e}");
+                let distributor = format!("model.distributor = {} (", distributor_index(&fmu.model.params));
+                assert_eq!(e.contains(&distributor), p.dynamic_distributor, "{name}: {e}");
+                let states = format!("has {} states", fmu.model.state().len() + quadrature::COUNT);
+                assert!(e.contains(&states), "{name}: {e}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_options_map_to_the_model() {
+        let mut fmu = IehaFmu::new();
+        let set = |fmu: &mut IehaFmu, v: I, n: i32| {
+            assert_eq!(fmu.check_integer(v.value_reference(), n), Ok(()));
+            fmu.set_integer(v.value_reference(), n);
+            assert_eq!(fmu.get_integer(v.value_reference()), n);
+        };
+        set(&mut fmu, I::ModelPump, 1);
+        assert_eq!(fmu.model.params.model.pump, PumpModel::Pistons);
+        set(&mut fmu, I::ModelDistributor, 2);
+        assert!(
+            fmu.model.params.model.dynamic_distributor && fmu.model.params.distributor.kind == DistributorKind::Linear
+        );
+        set(&mut fmu, I::ModelDistributor, 1);
+        assert!(
+            fmu.model.params.model.dynamic_distributor && fmu.model.params.distributor.kind == DistributorKind::Rotary
+        );
+        set(&mut fmu, I::ModelDistributor, 0);
+        assert!(!fmu.model.params.model.dynamic_distributor);
+        for (n, law) in [(1, OpeningLaw::Rectangular), (2, OpeningLaw::Triangular), (0, OpeningLaw::Circular)] {
+            set(&mut fmu, I::DistributorOpeningLaw, n);
+            assert_eq!(fmu.model.params.distributor.opening_law, law);
+        }
+        for (v, n) in [(I::ModelPump, 2), (I::ModelDistributor, 3), (I::DistributorOpeningLaw, -1)] {
+            assert!(fmu.check_integer(v.value_reference(), n).is_err(), "{v:?} = {n}");
+        }
+        // The butterfly's parameters carry over to the linear spool (2.6.3.1).
+        for (v, x) in [(R::DistributorInertia, 2e-6), (R::DistributorDisplacement, 1e-6), (R::DistributorDamping, 3e-4)]
+        {
+            fmu.set_real(v.value_reference(), x);
+            let d = &fmu.model.params.distributor;
+            assert_eq!(d.spool, d.butterfly.linear_equivalent(SPOOL_AREA), "{v:?}");
+        }
+        fmu.set_real(R::DistributorArea.value_reference(), 2e-5);
+        assert_eq!(fmu.model.params.distributor.full_area, Openings::uniform(2e-5));
+        assert_eq!(Parameters::table_2_1().distributor.spool, {
+            let mut d = Parameters::table_2_1().distributor;
+            follow_butterfly(&mut d);
+            d.spool
+        });
     }
 
     #[test]

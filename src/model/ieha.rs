@@ -165,27 +165,36 @@ impl Ieha {
         &self.q
     }
 
-    /// Number of continuous states seen from outside: the states, then the quadratures
-    /// (Model Exchange integrates both).
+    /// Number of continuous states seen from outside: the eight states of the averaged
+    /// model, then the quadratures (Model Exchange integrates them; the detailed forms have
+    /// more states, which only Co-Simulation runs).
     pub const CONTINUOUS_STATES: usize = state::COUNT + quadrature::COUNT;
 
-    /// All continuous states: the states, then the quadratures.
+    /// The continuous states seen from outside: the first eight states, then the quadratures.
     pub fn continuous_states(&self, out: &mut [f64]) {
-        out[..state::COUNT].copy_from_slice(&self.x);
+        out[..state::COUNT].copy_from_slice(&self.x[..state::COUNT]);
         out[state::COUNT..].copy_from_slice(&self.q);
     }
 
-    /// Replaces all continuous states (Model Exchange: the environment integrates them).
+    /// Replaces the continuous states seen from outside (Model Exchange: the environment
+    /// integrates them).
     pub fn set_continuous_states(&mut self, all: &[f64]) {
-        self.x.copy_from_slice(&all[..state::COUNT]);
+        self.x[..state::COUNT].copy_from_slice(&all[..state::COUNT]);
         self.q.copy_from_slice(&all[state::COUNT..]);
     }
 
-    /// The time derivatives of all continuous states at `t`.
+    /// The time derivatives of the continuous states seen from outside at `t`, in any form
+    /// of the model.
     pub fn derivatives(&self, t: f64, out: &mut [f64]) {
         let d = self.dynamics();
         let (dx, dq) = out.split_at_mut(state::COUNT);
-        d.derivatives(t, &self.x, dx);
+        if self.x.len() == state::COUNT {
+            d.derivatives(t, &self.x, dx);
+        } else {
+            let mut all = vec![0.0; self.x.len()];
+            d.derivatives(t, &self.x, &mut all);
+            dx.copy_from_slice(&all[..state::COUNT]);
+        }
         d.quadrature_rates(t, &self.x, dq);
         // The makeup check valve, in the form a variable-step solver can integrate.
         use quadrature::*;
@@ -195,10 +204,12 @@ impl Ieha {
         }
     }
 
-    /// Typical magnitudes of all continuous states.
+    /// Typical magnitudes of the continuous states seen from outside.
     pub fn state_scales(&self, out: &mut [f64]) {
         let (sx, sq) = out.split_at_mut(state::COUNT);
-        self.dynamics().scales(&self.x, sx);
+        let mut all = vec![0.0; self.x.len()];
+        self.dynamics().scales(&self.x, &mut all);
+        sx.copy_from_slice(&all[..state::COUNT]);
         let volume = self.params.accumulator.gas_volume;
         sq[quadrature::ACCUMULATOR_VOLUME] = volume;
         sq[quadrature::RESERVOIR_VOLUME] = volume;
@@ -292,10 +303,15 @@ impl Ieha {
     }
 
     pub fn outputs(&self) -> Outputs {
+        self.outputs_at(self.time())
+    }
+
+    /// The outputs of the current state at the time `t` (Model Exchange: the environment's
+    /// time; the pistons' angles depend on it).
+    pub fn outputs_at(&self, t: f64) -> Outputs {
         use quadrature::*;
         use state::*;
         let (p, x, q) = (&self.params, &self.x, &self.q);
-        let t = self.time();
         let ev = self.dynamics().evaluate(t, x, None, true);
         let p_atm = p.fluid.atmospheric_pressure;
         let fluid = q[ACCUMULATOR_VOLUME].max(0.0);

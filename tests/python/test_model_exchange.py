@@ -171,3 +171,76 @@ def test_bad_states_are_refused_and_change_nothing(make_slave):
     f.getContinuousStates(y, n)
     assert list(y) == before
     assert s.call("fmi2SetTime", float("inf")) == ERROR
+
+
+# Probe states for the ModelStructure check, in the order of STATES: both distributor sides,
+# an empty Rp (the makeup valve), a chamber over its relief pressure, the rod in its end stop.
+PROBES = [
+    ({}, [-1e-4, -0.3, 2e4, 9.8e5, 0.01, 0.03, 3.3e5, 1.6e5, 3e-5, 5e-4, 1.0, 2.0, 3.0]),
+    ({}, [2e-4, 0.1, 9.99e5, 300.0, -0.1, -0.02, 1.2e5, 2.4e5, 3e-5, 5e-4, 1.0, 2.0, 3.0]),
+    ({}, [-1e-4, -0.3, 2e4, 9.8e5, 0.01, 0.03, 3.3e5, 1.6e5, 0.0, 5e-4, 1.0, 2.0, 3.0]),
+    ({}, [-2e-4, 0.0, 5e5, 5e5, 0.2905, 0.01, 1.05e7, 2e5, 3e-5, 5e-4, 1.0, 2.0, 3.0]),
+    ({"storage.active": True}, [-1e-4, -0.3, 2e4, 9.8e5, 0.01, 0.03, 3.3e5, 1.6e5, 3e-5, 5e-4, 1.0, 2.0, 3.0]),
+    # Fig. 2.22: the load against its wall, with friction.
+    ({"load.mass": 1.0, "load.wall_position": 0.0, "load.wall_stiffness": 5000.0, "load.wall_damping": 20.0,
+      "load.viscous_friction": 30.0, "load.coulomb_friction": 4.0},
+     [-3e-4, -0.05, 3e5, 7e5, 0.002, 0.004, 2.5e6, 1e3, 3e-5, 5e-4, 1.0, 2.0, 3.0]),
+]
+# Absolute part of each state's perturbation (a relative 1e-3 is added).
+NUDGE = [1e-7, 1e-3, 1e3, 1e3, 1e-5, 1e-4, 1e3, 1e3, 1e-7, 1e-7, 1e-2, 1e-2, 1e-2]
+INPUTS = {"spool.position": 1e-5, "load.force": 1.0, "load.position": 1e-3, "load.velocity": 1e-3}
+
+
+@pytest.mark.parametrize("probe", range(len(PROBES)))
+def test_model_exchange_dependencies_cover_every_influence(make_slave, model_description, probe):
+    """The ModelStructure of Model Exchange against the equations: nudging one state or one
+    input changes only the derivatives and outputs whose dependencies list it. (A listed
+    dependency need not show at every state: the vent of the fed chamber, a stop not
+    touched.)"""
+    md = model_description
+    options, state = PROBES[probe]
+    s = make_slave("me-structure", model_exchange=True)
+    f = s.fmu
+    s.initialize({"spool.position": X, **options})
+    f.newDiscreteStates()
+    f.enterContinuousTimeMode()
+    n = len(STATES)
+    derivatives = [u.variable.name for u in md.derivatives]
+    outputs = [u.variable.name for u in md.outputs]
+    declared = {u.variable.name: {d.name for d in u.dependencies} for u in list(md.derivatives) + list(md.outputs)}
+    assert all(u.dependencies is not None for u in list(md.derivatives) + list(md.outputs))
+
+    def evaluate(x):
+        buffer = (c_double * n)(*x)
+        f.setContinuousStates(buffer, n)
+        dx = (c_double * n)()
+        f.getDerivatives(dx, n)
+        return dict(zip(derivatives, dx)) | dict(zip(outputs, s.get_reals(outputs)))
+
+    base = evaluate(state)
+    problems = []
+
+    def compare(known, values):
+        for name, value in values.items():
+            if value != base[name] and known not in declared[name]:
+                problems.append(f"{name} changes with {known}, which its dependencies do not list")
+
+    for i, name in enumerate(STATES):
+        x = list(state)
+        x[i] += 1e-3 * abs(x[i]) + NUDGE[i]
+        compare(name, evaluate(x))
+    evaluate(state)
+    for name, delta in INPUTS.items():
+        value = s.get_reals([name])[0]
+        assert s.set_value(name, value + delta) == OK
+        compare(name, evaluate(state))
+        assert s.set_value(name, value) == OK
+    # The discrete input, in event mode.
+    f.enterEventMode()
+    storage = options.get("storage.active", False)
+    assert s.set_value("storage.active", not storage) == OK
+    dx = (c_double * n)()
+    f.getDerivatives(dx, n)
+    compare("storage.active", dict(zip(derivatives, dx)) | dict(zip(outputs, s.get_reals(outputs))))
+    assert not problems, "\n".join(problems)
+    assert not s.errors(), s.log_text()

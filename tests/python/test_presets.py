@@ -18,8 +18,8 @@ packaged defaults overridden by the preset), never copied from a run:
                          |Q|*(pA - p_Rp) (equal for the ideal pump; its losses add)
 Scenario runs give the spool as smootherstep ramps over 4 periods of the oil column (the rod
 mass on chamber A's oil): the small, stiff chambers of the monopod and knee sets ring at a
-step with +/- v*sqrt(beta*m/V) and the model, which has no cavitation law, discards steps
-below -10 bar (presets/README.md, "Limits of the model").
+step with +/- v*sqrt(beta*m/V), which would drive a chamber to vacuum (the cavitation law
+of the cylinder chambers holds it there; presets/README.md, "Limits of the model").
 The robot-level numbers of the monopod and the knee (body mass, spring, hop height, knee
 inertia, lever arm, gait timing) are the design assumptions of presets/README.md; the tests
 check that the preset's actuator meets them.
@@ -182,7 +182,7 @@ RUNS = {
     "toe_table_2_1": dict(fraction=0.95, ramp=0, start=0.0, stop=0.3),
     "fig_2_9": dict(fraction=0.95, ramp=0, start=0.0, stop=0.3),
     # Small, stiff chambers: a step would ring the oil column with +/- v*sqrt(beta*m/V)
-    # (48 bar for the monopod, about 400 bar for the knee) and drive chamber A below vacuum;
+    # (48 bar for the monopod, about 400 bar for the knee) and take chamber A to vacuum;
     # a smootherstep over 4 periods leaves a ring far below 1 bar.
     "monopod_leg": dict(fraction=0.95, ramp=4, start=-0.95, stop=None),
     "biped_knee": dict(fraction=0.5, ramp=4, start=-0.95, stop=None),
@@ -491,16 +491,25 @@ def test_monopod_charged_accumulator_supplies_two_thirds_of_the_push_pressure(mo
     assert drop / MONOPOD["working_pressure"] < 0.015
 
 
+def liquid_content(p, pressure):
+    """The model's liquid per unit volume at the gauge `pressure` (src/model/fluid.rs,
+    Fluid::content): oil of bulk modulus beta with a volume fraction alpha of free air at
+    atmospheric pressure, isothermal: (1 + p/beta)/(1 + alpha*p_atm/p_abs)."""
+    beta, alpha, p_atm = p["fluid.bulk_modulus"], p["fluid.air_fraction"], p["fluid.atmospheric_pressure"]
+    p_abs = np.maximum(np.asarray(pressure) + p_atm, 1e-9 * p_atm)
+    return (1 + (p_abs - p_atm) / beta) / (1 + alpha * p_atm / p_abs)
+
+
 def held_chambers_exchange_only_leakage(p, r, mask):
-    """In storage mode the active distributor blocks both ports: the fluid of each chamber,
-    V*(1 + p/beta) at atmospheric density (2.26), changes only by the leakage k*(pA - pB)
-    from A to B. Returns the largest mismatch over `mask` (a contiguous run of samples) as a
+    """In storage mode the active distributor blocks both ports: the liquid of each chamber,
+    V*h(p) at atmospheric density (2.26 in the model's mass-conserving form, with its
+    cavitation law h), changes only by the leakage k*(pA - pB) from A to B. Returns the largest mismatch over `mask` (a contiguous run of samples) as a
     fraction of the volume that leaked (or of 1e-12 m3 if that is smaller)."""
     idx = np.nonzero(mask)[0]
     y, pa, pb, t = (r[key][idx] for key in ("rod.position", "cylinder.p_a", "cylinder.p_b", "time"))
     half, beta, k = p["cylinder.stroke"] / 2, p["fluid.bulk_modulus"], p["cylinder.leakage_coefficient"]
-    content_a = (p["cylinder.dead_volume"] + p["cylinder.area_a"] * (half + y)) * (1 + pa / beta)
-    content_b = (p["cylinder.dead_volume"] + p["cylinder.area_b"] * (half - y)) * (1 + pb / beta)
+    content_a = (p["cylinder.dead_volume"] + p["cylinder.area_a"] * (half + y)) * liquid_content(p, pa)
+    content_b = (p["cylinder.dead_volume"] + p["cylinder.area_b"] * (half - y)) * liquid_content(p, pb)
     leak = k * (pa - pb)
     leaked = np.concatenate([[0.0], np.cumsum(0.5 * (leak[1:] + leak[:-1]) * np.diff(t))])
     scale = max(np.max(np.abs(leaked)), 1e-12)

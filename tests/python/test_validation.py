@@ -81,6 +81,12 @@ def test_declared_variable_names_the_brief_relies_on(variables):
         "solver.method": ("parameter", "Integer"),
         "solver.step": ("parameter", "Real"),
         "load.mass": ("parameter", "Real"),
+        "model.pump": ("parameter", "Integer"),
+        "model.distributor": ("parameter", "Integer"),
+        "distributor.opening_law": ("parameter", "Integer"),
+        "pump.leakage": ("output", "Real"),
+        "pump.piston_pressure": ("output", "Real"),
+        "pump.friction_power": ("output", "Real"),
     }
     for name, (causality, type_) in expected.items():
         assert name in variables, name
@@ -106,20 +112,29 @@ def test_capability_flags(packaged_xml, model_description, flag, value):
     assert getattr(model_description.coSimulation, flag) is (value == "true")
 
 
-def test_only_the_declared_outputs_feed_through_an_input(make_slave, model_description):
+# The outputs storage.active switches at once (the active distributor), and the only input any
+# output depends on directly.
+FEEDTHROUGH = {"distributor.position", "power.shaft", "power.hydraulic", "pump.friction_power", "pump.piston_pressure"}
+
+
+@pytest.mark.parametrize("options", [{}, {"model.pump": 1}, {"model.distributor": 1}],
+                         ids=["averaged", "pistons", "rotary distributor"])
+def test_only_the_declared_outputs_feed_through_an_input(make_slave, model_description, options):
     """Outputs depend on the continuous states, and directly on an input only where the
     ModelStructure says so: the active distributor (storage.active) switches the circuit at
     once. Setting the inputs between steps changes exactly those outputs before the next
-    fmi2DoStep."""
+    fmi2DoStep (the averaged model), or some of them (the detailed models, where the pump's
+    sides are states of their own: one ModelStructure serves every configuration)."""
     md = model_description
     outputs = [u.variable.name for u in md.outputs]
+    assert all(u.dependencies is not None for u in md.outputs), "an output declares no dependencies"
     feedthrough = {u.variable.name: {d.name for d in u.dependencies if d.causality == "input"} for u in md.outputs}
-    assert {n for n, d in feedthrough.items() if d} == {"distributor.position", "power.shaft", "power.hydraulic"}
+    assert {n for n, d in feedthrough.items() if d} == FEEDTHROUGH
     assert all(d <= {"storage.active"} for d in feedthrough.values()), feedthrough
     s = make_slave()
-    s.initialize({"spool.position": -4e-4})
+    s.initialize({"spool.position": -4e-4, **options})
     for i in range(20):
-        assert s.do_step(i * 1e-4, 1e-4) == OK
+        assert s.do_step(i * 1e-4, 1e-4) == OK, s.log_text()
     before = dict(zip(outputs, s.get_reals(outputs)))
     for name, value in [("spool.position", 3e-4), ("load.force", 50.0), ("load.position", 0.1),
                         ("load.velocity", 0.2), ("storage.active", False)]:
@@ -128,11 +143,16 @@ def test_only_the_declared_outputs_feed_through_an_input(make_slave, model_descr
     assert s.set_value("storage.active", True) == OK
     after = dict(zip(outputs, s.get_reals(outputs)))
     changed = {n for n in outputs if after[n] != before[n]}
-    assert changed == {n for n, d in feedthrough.items() if d}
-    # Storage: the cylinder is cut off and the pump charges Rp, |Q|*p_Rp into the shaft
-    # plus the pistons' friction.
+    if options:
+        assert changed and changed <= FEEDTHROUGH, changed
+        return
+    assert changed == FEEDTHROUGH
+    # Storage: the cylinder is cut off and the ideal pump charges Rp, |Q|*p_Rp into the
+    # shaft plus the pistons' friction (at the delivery pressure p_Rp).
     assert after["distributor.position"] == 0.0 and after["power.hydraulic"] == 0.0
-    assert after["power.shaft"] > after["pump.flow"] * after["accumulator.pressure"]
+    assert after["pump.friction_power"] > 0.0
+    assert after["power.shaft"] == pytest.approx(
+        after["pump.flow"] * after["accumulator.pressure"] + after["pump.friction_power"], rel=1e-12)
 
 
 def _perturbed(v):
@@ -148,6 +168,15 @@ CONTEXT = {
     "load.position": {"load.mode": 1},
     "load.velocity": {"load.mode": 1},
     "load.mode": {"load.position": 0.05, "load.velocity": 0.01},
+    # The parameters of the detailed models, in them (the pistons start at Rp's pressure, the
+    # distributor closed: none of the declared initial values may move).
+    **{name: {"model.pump": 1} for name in ("pump.port_angle", "pump.gap_angle", "pump.port_area",
+                                            "pump.dead_volume", "pump.piston_mass", "pump.clearance",
+                                            "pump.piston_length", "pump.friction_coefficient",
+                                            "fluid.viscosity", "fluid.air_fraction")},
+    **{name: {"model.distributor": 1} for name in ("distributor.opening_law", "distributor.inertia",
+                                                   "distributor.displacement", "distributor.damping",
+                                                   "distributor.area", "pump.line_volume")},
 }
 
 
