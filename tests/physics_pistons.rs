@@ -2,10 +2,9 @@
 //! 2*N*Sp*E*f (2.9), the ripple frequency the piston phasing implies, the volumetric
 //! efficiency of the leak law (3.2) (Fig. 3.4) and the friction balance (Fig. 3.11).
 
-use ieha::model::dynamics::{Context, Dynamics, Inputs};
 use ieha::model::params::PumpModel;
+use ieha::model::pump_bench::PumpBench;
 use ieha::model::{Ieha, Parameters};
-use ieha::solver::{Integrator, Method, OdeSystem};
 
 const TAU: f64 = std::f64::consts::TAU;
 
@@ -95,100 +94,14 @@ fn the_flow_ripple_repeats_n_times_a_revolution_for_even_n_and_2n_for_odd() {
     }
 }
 
-/// The pump alone between two fixed pressures (Fig. 3.4's bench): the lines held at the
-/// intake and the output pressure, E and the shaft speed fixed; only the piston chambers
-/// evolve. Quadratures: the volume delivered into the output line, the leak, the friction
-/// energy.
-struct PumpBench {
-    params: Parameters,
-    context: Context,
-    inputs: Inputs,
-}
-
-impl PumpBench {
-    fn new(clearance: f64, pistons: u32, p_out: f64) -> (Self, Vec<f64>) {
-        let mut p = Parameters::table_2_1();
-        p.model.pump = PumpModel::Pistons;
-        p.pump.pistons = pistons;
-        p.losses.clearance = clearance;
-        p.accumulator.initial_pressure = 0.0;
-        p.accumulator.precharge_pressure = 0.0;
-        let context = Context::new(&p);
-        let layout = context.layout;
-        let model = Ieha::new(p.clone(), 0.0);
-        let mut x = model.state().to_vec();
-        // E = -Emax: side A delivers (Fig. 3.3's stroke at full eccentricity).
-        x[0] = -p.carriage.e_max;
-        x[layout.line_a()] = p_out;
-        x[layout.line_b()] = 0.0;
-        let content = |pressure: f64| p.fluid.content(pressure).0;
-        let bench = Self { params: p.clone(), context, inputs: Inputs::default() };
-        // Pistons start at the pressure of the side their port is open to.
-        let d = bench.dynamics();
-        for k in 0..layout.pistons {
-            let volume = d.piston_volume(0.0, &x, k);
-            let theta = TAU * k as f64 / layout.pistons as f64;
-            let pressure = if theta.sin() > 0.0 { p_out } else { 0.0 };
-            x[layout.first_piston() + k] = volume * content(pressure);
-        }
-        (bench, x)
-    }
-
-    fn dynamics(&self) -> Dynamics<'_> {
-        Dynamics { params: &self.params, inputs: &self.inputs, context: &self.context, rp_pressure: 0.0 }
-    }
-}
-
-impl OdeSystem for PumpBench {
-    fn dimension(&self) -> usize {
-        self.context.layout.count()
-    }
-    fn scales(&self, x: &[f64], scale: &mut [f64]) {
-        self.dynamics().scales(x, scale)
-    }
-    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        self.dynamics().derivatives(t, x, dx);
-        // Everything but the pistons is held.
-        let first = self.context.layout.first_piston();
-        dx[..first].iter_mut().for_each(|v| *v = 0.0);
-    }
-    fn quadratures(&self) -> usize {
-        3
-    }
-    fn quadrature_rates(&self, t: f64, x: &[f64], dq: &mut [f64]) {
-        let ev = self.dynamics().evaluate(t, x, None, true);
-        dq[0] = ev.pump_flow;
-        dq[1] = ev.leakage;
-        dq[2] = ev.friction_power;
-    }
-    fn local_states(&self) -> usize {
-        self.context.layout.pistons
-    }
-    fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
-        self.dynamics().solve_pistons(t, x, c, rhs, scale);
-    }
-}
-
-/// Volumetric efficiency (delivered / 2*N*Sp*E*f) and mean friction power of the pump
-/// between 0 Pa (the case and intake) and `p_out`, over the second of two revolutions.
+/// Volumetric efficiency and mean friction power of the pump between 0 Pa (the case and
+/// intake) and `p_out` (`ieha::model::pump_bench`, Fig. 3.4's bench).
 fn bench(clearance: f64, pistons: u32, p_out: f64) -> (f64, f64) {
-    let (system, mut x) = PumpBench::new(clearance, pistons, p_out);
-    let p = &system.params;
-    let revolution = TAU / p.pump.speed;
-    let mut integrator = Integrator::new(Method::Sdirk2, 1e-4);
-    let mut q = vec![0.0; 3];
-    let steps = 2000;
-    let h = revolution / steps as f64;
-    let mut at_one = vec![0.0; 3];
-    for k in 0..2 * steps {
-        integrator.step(&system, k as f64 * h, &mut x, &mut q, h, &|_| Ok(())).unwrap();
-        if k + 1 == steps {
-            at_one.copy_from_slice(&q);
-        }
-    }
-    let delivered = q[0] - at_one[0];
-    let geometric = p.pump.flow(p.carriage.e_max).abs() * revolution;
-    (delivered / geometric, (q[2] - at_one[2]) / revolution)
+    let mut p = Parameters::table_2_1();
+    p.pump.pistons = pistons;
+    p.losses.clearance = clearance;
+    let r = PumpBench::run(p, p_out, 2000);
+    (r.volumetric_efficiency, r.friction_power)
 }
 
 #[test]

@@ -21,6 +21,7 @@ pub mod piston_friction;
 pub mod piston_leakage;
 pub mod piston_pump;
 pub mod pump;
+pub mod pump_bench;
 pub mod pump_circuit;
 pub mod servo_valve;
 

@@ -8,6 +8,8 @@
 //!   cargo xtask readme  rewrite the README's variable table from modelDescription.xml
 //!   cargo xtask bench   build what the benchmarks need, run them all, print the table
 //!                       (target/bench/results.csv)
+//!   cargo xtask plots   the figures of the physics checks (Fig. 2.20-2.22, 3.4, 3.11,
+//!                       4.11) from the packaged FMU and the pump bench, into docs/
 
 mod bench;
 mod check;
@@ -26,11 +28,12 @@ fn main() -> ExitCode {
         Some("fmu") => fmu().map(|_| ()),
         Some("test") => test(),
         Some("bench") => bench::bench(),
+        Some("plots") => plots(),
         Some("readme") => package::build_release().and_then(|b| readme_table(&b, true)),
         Some("check") => {
             check::fmu(&args.get(1).map(PathBuf::from).unwrap_or_else(|| root().join("target/fmu/ieha.fmu")))
         }
-        _ => Err("usage: cargo xtask <fmu | test | bench | check [path.fmu] | readme>".into()),
+        _ => Err("usage: cargo xtask <fmu | test | bench | plots | check [path.fmu] | readme>".into()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -71,6 +74,17 @@ fn fmu() -> Result<PathBuf> {
     package::write_fmu(&build, Some(&plot), &fmu, &venv)?;
     eprintln!("xtask: wrote {} and {}", fmu.display(), plot.display());
     Ok(fmu)
+}
+
+/// The figures of the physics checks: the pump bench (a Rust example, the per-piston model
+/// held between two pressures) as CSV, then `docs/figures.py` on the packaged FMU.
+fn plots() -> Result<()> {
+    let fmu = fmu()?;
+    let venv = python::ensure_venv()?;
+    let csv = root().join("target/plots/pump_bench.csv");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    run(Command::new(cargo).args(["run", "--release", "--example", "pump_bench", "--"]).arg(&csv))?;
+    run(Command::new(venv.python()).arg("docs/figures.py").arg(&fmu).arg(&csv).arg(root().join("docs")))
 }
 
 /// The README's variable table is build.rs' `variables.md`: rewrite it (`update`), or warn
