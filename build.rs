@@ -16,10 +16,13 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 const SOURCE: &str = "modelDescription/modelDescription.xml";
+/// The equation table, shared by the README and the documentation page.
+const EQUATIONS: &str = "docs/equations.md";
 
 fn main() {
     println!("cargo:rerun-if-changed={SOURCE}");
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed={EQUATIONS}");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
     let text = std::fs::read_to_string(SOURCE).unwrap_or_else(|e| fail(&format!("cannot read {SOURCE}: {e}")));
     let text = text.replace("\r\n", "\n");
@@ -38,7 +41,9 @@ fn main() {
     write(&out_dir.join("modelDescription.xml"), &resolved);
     write(&out_dir.join("model_description.rs"), &generate(&md, &guid));
     write(&out_dir.join("variables.md"), &variables_markdown(&md));
-    write(&out_dir.join("index.html"), &documentation_html(&md, &guid, &version));
+    let equations =
+        std::fs::read_to_string(EQUATIONS).unwrap_or_else(|e| fail(&format!("cannot read {EQUATIONS}: {e}")));
+    write(&out_dir.join("index.html"), &documentation_html(&md, &guid, &version, &markdown_table_html(&equations)));
     // Lets a cdylib export exactly the FMI functions and nothing else.
     let exports = out_dir.join("exports.map");
     write(&exports, "{\n  global: fmi2*;\n  local: callback_log; *;\n};\n");
@@ -676,7 +681,58 @@ fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-fn documentation_html(md: &ModelDescription, guid: &str, version: &str) -> String {
+/// A Markdown pipe table (header, separator, rows) as an HTML table: cells split on `|`
+/// but not on `\|`, with `code` and *emphasis* kept.
+fn markdown_table_html(markdown: &str) -> String {
+    fn inline(cell: &str) -> String {
+        let mut html = String::new();
+        let (mut code, mut em) = (false, false);
+        for c in html_escape(cell.trim()).replace("\\|", "|").chars() {
+            match c {
+                '`' => {
+                    html.push_str(if code { "</code>" } else { "<code>" });
+                    code = !code;
+                }
+                '*' if !code => {
+                    html.push_str(if em { "</em>" } else { "<em>" });
+                    em = !em;
+                }
+                _ => html.push(c),
+            }
+        }
+        html
+    }
+    fn cells(line: &str) -> Vec<String> {
+        let line = line.trim().trim_start_matches('|');
+        let line = line.strip_suffix('|').unwrap_or(line);
+        let (mut out, mut cell, mut escaped) = (Vec::new(), String::new(), false);
+        for c in line.chars() {
+            if c == '|' && !escaped {
+                out.push(inline(&cell));
+                cell.clear();
+            } else {
+                cell.push(c);
+            }
+            escaped = c == '\\';
+        }
+        out.push(inline(&cell));
+        out
+    }
+    let mut lines = markdown.lines().filter(|l| l.trim_start().starts_with('|'));
+    let mut html = String::from("<table>");
+    if let Some(header) = lines.next() {
+        let row: String = cells(header).iter().map(|c| format!("<th>{c}</th>")).collect();
+        writeln!(html, "<tr>{row}</tr>").unwrap();
+    }
+    for line in lines.skip(1) {
+        let row: String = cells(line).iter().map(|c| format!("<td>{c}</td>")).collect();
+        writeln!(html, "<tr>{row}</tr>").unwrap();
+    }
+    html.push_str("</table>");
+    html
+}
+
+fn documentation_html(md: &ModelDescription, guid: &str, version: &str, equations: &str) -> String {
     let mut table = String::new();
     for r in rows(md) {
         writeln!(
@@ -713,6 +769,9 @@ any communication step is accepted. FMU states can be saved, restored and serial
 <h2>Step response (thesis Fig. 2.9)</h2>
 <p>Spool step X = -0.95 Emax at t = 0, free 10 kg load, Table 2.1 parameters, simulated with fmpy:</p>
 <p><img src="step_response.png" alt="Step response of the IEHA FMU" style="max-width:100%"></p>
+<h2>Equations</h2>
+<p>Equation numbers are those of the thesis; <em>reconstructed</em> marks what its text extraction lost and standard hydraulics rebuilt.</p>
+{equations}
 <h2>Variables</h2>
 <table><tr><th>name</th><th>type</th><th>causality</th><th>variability</th><th>unit (display)</th><th>start</th><th>range</th><th>description</th></tr>
 {table}</table>

@@ -295,6 +295,13 @@ fn main() {
         write_cases(Path::new(path));
         return;
     }
+    if args.iter().any(|a| a == "--pistons") {
+        // Only the cost against the number of pistons, printed (a quick look).
+        for row in pistons(&cases()[0]) {
+            println!("{}: {} x real time; {}", row.configuration, row.value.map(sig).unwrap_or_default(), row.note);
+        }
+        return;
+    }
     if bench_mode() { full() } else { smoke() }
 }
 
@@ -473,7 +480,7 @@ fn point_row(case: &Case, p: &Point, reference: &Reference) -> Row {
 }
 
 /// Cost against the number of pistons: the averaged model at its defaults (the count only
-/// scales the pump flow), and the per-piston model, which does not exist yet.
+/// scales the pump flow), and the per-piston model, whose cost grows with the count.
 fn pistons(case: &Case) -> Vec<Row> {
     let mut rows = Vec::new();
     for n in [10u32, 20, 40] {
@@ -495,14 +502,76 @@ fn pistons(case: &Case) -> Vec<Row> {
         };
         rows.push(row);
     }
-    for n in [10, 20, 40] {
-        rows.push(
-            Row::new("pistons", "per-piston pump model", &format!("N = {n}"))
-                .target(if n == 20 { ">=10x real time, piston pressure within 2 %, ripple within 5 %" } else { "" })
-                .note("not implemented yet (a later issue): no measurement"),
-        );
+    for n in [10u32, 20, 40] {
+        rows.push(per_piston(case, n));
     }
     rows
+}
+
+/// Per-piston pump (`model.pump` = 1) with N pistons on the spool step: the real-time
+/// factor at the default solver settings (1 ms communication points, 50 ms), and piston 0's
+/// pressure and the pump-flow ripple over 20-40 ms against the same model at a 1000 times
+/// tighter tolerance. That reference is our solver, not an independent one: Model
+/// Exchange refuses the detailed models (their port switching needs the Co-Simulation
+/// grid), and explicit RK4 would need steps below 1e-10 s (pressure modes near 1e10 1/s).
+fn per_piston(case: &Case, n: u32) -> Row {
+    const HORIZON: f64 = 0.05;
+    const WINDOW: (f64, f64) = (0.02, 0.04);
+    const SAMPLE: f64 = 1e-5;
+    let mut params = case.params.clone();
+    params.model.pump = ieha::model::params::PumpModel::Pistons;
+    params.pump.pistons = n;
+    let row = Row::new("pistons", "per-piston pump model, fig2.9 step", &format!("N = {n}, SDIRK2 defaults")).target(
+        if n == 20 { ">=10x real time, piston 0 pressure within 2 % of its range, ripple within 5 %" } else { "" },
+    );
+    // The piston pressure and pump flow sampled every 10 us in the window.
+    let sampled = |params: &Parameters| -> Result<(Vec<f64>, Vec<f64>, IntegratorStats), String> {
+        let mut m = Ieha::new(params.clone(), 0.0);
+        m.inputs.spool_position = case.spool;
+        m.advance(WINDOW.0).map_err(|e| format!("failed {e}"))?;
+        let (mut p0, mut q) = (Vec::new(), Vec::new());
+        let steps = ((WINDOW.1 - WINDOW.0) / SAMPLE).round() as usize;
+        for k in 1..=steps {
+            m.advance(WINDOW.0 + k as f64 * SAMPLE).map_err(|e| format!("failed {e}"))?;
+            let o = m.outputs();
+            p0.push(o.piston_pressure);
+            q.push(o.pump_flow);
+        }
+        Ok((p0, q, m.solver_stats()))
+    };
+    let mut tight = params.clone();
+    tight.solver.tolerance *= 1e-3;
+    let (run, reference) = match (sampled(&params), sampled(&tight)) {
+        (Ok(r), Ok(t)) => (r, t),
+        (Err(e), _) | (_, Err(e)) => return row.note(format!("run {e}")),
+    };
+    let range = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min);
+    let p_error = run.0.iter().zip(&reference.0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let p_pct = 100.0 * p_error / range(&reference.0);
+    let ripple_pct = 100.0 * (range(&run.1) / range(&reference.1) - 1.0).abs();
+    let t = time_repeated(3, 20, Duration::from_secs(3), || {
+        timed_run(&params, case.spool, 1e-3, HORIZON);
+    });
+    let factor = HORIZON / t.best.as_secs_f64();
+    let mut row = row.value(factor, "x real time");
+    row.pressure = Some(p_pct);
+    row.flow = Some(ripple_pct / 100.0);
+    if n == 20 {
+        let accurate = p_pct < 2.0 && ripple_pct < 5.0;
+        row.target = format!(
+            "{}: accuracy {}, speed {}",
+            row.target,
+            if accurate { "met" } else { "MISSED" },
+            if factor >= 10.0 { "met" } else { "MISSED" }
+        );
+    }
+    row.note(format!(
+        "piston 0 pressure error {} % of its range, ripple (peak to peak) {} % off, against tolerance {:e} (our solver, not independent); {}",
+        sig(p_pct),
+        sig(ripple_pct),
+        tight.solver.tolerance,
+        stats_note(&run.2, Method::Sdirk2)
+    ))
 }
 
 fn write_series(path: &Path, s: &Series, dt: f64) {

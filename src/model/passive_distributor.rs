@@ -51,8 +51,9 @@
 //!
 //! # Flows
 //! Each path follows [`Fluid::orifice_flow`] ((2.10), (2.41) with the laminar transition) with
-//! the discharge coefficient 0.62 of Table 2.1; Ratm is at 0 Pa gauge. No leakage: the
-//! distributor's gap leak of chapter 3 ((3.4), 97 % volumetric efficiency at 50 bar) is left out.
+//! the discharge coefficient 0.62 of Table 2.1; Ratm is at 0 Pa gauge. The distributor's gap
+//! leak of chapter 3 ((3.4), 97 % volumetric efficiency at 50 bar) is not here but in the pump
+//! circuit, between the two lines (`pump_circuit.rs`).
 //!
 //! # Working pressure below Rp (2.6.3.1)
 //! Fed at s = +1, pump side A sits near p_Rp and side B near the cylinder pressure, so the

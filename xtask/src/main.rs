@@ -87,25 +87,35 @@ fn plots() -> Result<()> {
     run(Command::new(venv.python()).arg("docs/figures.py").arg(&fmu).arg(&csv).arg(root().join("docs")))
 }
 
-/// The README's variable table is build.rs' `variables.md`: rewrite it (`update`), or warn
-/// when it is stale (tests/readme.rs fails on a stale table).
+/// The README's generated blocks: the variable table (build.rs' `variables.md`) and the
+/// equation table (`docs/equations.md`). Rewrite them (`update`), or warn when one is stale
+/// (tests/readme.rs fails on a stale block).
 fn readme_table(build: &package::Build, update: bool) -> Result<()> {
     let path = root().join("README.md");
-    let readme = std::fs::read_to_string(&path).map_err(|e| format!("cannot read README.md: {e}"))?;
-    let table =
-        std::fs::read_to_string(build.out_dir.join("variables.md")).map_err(|e| format!("variables.md: {e}"))?;
-    let (begin, end) = ("<!-- variables:begin -->\n", "<!-- variables:end -->");
-    let start = readme.find(begin).ok_or("README.md lacks <!-- variables:begin -->")? + begin.len();
-    let stop = start + readme[start..].find(end).ok_or("README.md lacks <!-- variables:end -->")?;
-    if readme[start..stop] == table {
+    let mut readme = std::fs::read_to_string(&path).map_err(|e| format!("cannot read README.md: {e}"))?;
+    let sources = [("variables", build.out_dir.join("variables.md")), ("equations", root().join("docs/equations.md"))];
+    let mut stale = Vec::new();
+    for (name, source) in sources {
+        let content = std::fs::read_to_string(&source).map_err(|e| format!("{}: {e}", source.display()))?;
+        let (begin, end) = (format!("<!-- {name}:begin -->\n"), format!("<!-- {name}:end -->"));
+        let start = readme.find(&begin).ok_or(format!("README.md lacks {begin}"))? + begin.len();
+        let stop = start + readme[start..].find(&end).ok_or(format!("README.md lacks {end}"))?;
+        if readme[start..stop] != content {
+            readme.replace_range(start..stop, &content);
+            stale.push(name);
+        }
+    }
+    if stale.is_empty() {
         return Ok(());
     }
     if update {
-        let updated = format!("{}{table}{}", &readme[..start], &readme[stop..]);
-        std::fs::write(&path, updated).map_err(|e| format!("cannot write README.md: {e}"))?;
-        eprintln!("xtask: updated the README's variable table");
+        std::fs::write(&path, readme).map_err(|e| format!("cannot write README.md: {e}"))?;
+        eprintln!("xtask: updated the README's {} block(s)", stale.join(" and "));
     } else {
-        eprintln!("xtask: warning: the README's variable table is out of date; run `cargo xtask readme`");
+        eprintln!(
+            "xtask: warning: the README's {} block(s) are out of date; run `cargo xtask readme`",
+            stale.join(" and ")
+        );
     }
     Ok(())
 }
