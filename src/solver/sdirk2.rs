@@ -34,6 +34,9 @@ const MAX_NEWTON_ITERATIONS: usize = 15;
 const SLOW_CONTRACTION: f64 = 0.05;
 /// Smallest fraction of a Newton correction the line search tries.
 const MIN_DAMPING: f64 = 1.0 / 64.0;
+/// A step of lambda times the Newton correction is good enough when it lowers the residual
+/// norm by at least this fraction of lambda (a full step: by a tenth).
+const SUFFICIENT_DECREASE: f64 = 0.1;
 
 /// What the method carries from one step to the next; part of the saved model state.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -311,6 +314,26 @@ impl Sdirk2 {
         if norm.is_finite() { norm } else { f64::INFINITY }
     }
 
+    /// The iterate u + lambda*delta (its locals solved) into `trial`; returns its residual
+    /// norm, its residual in `self.g`.
+    fn trial_point<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        u: &[f64],
+        lambda: f64,
+        trial: &mut [f64],
+    ) -> f64 {
+        for i in 0..u.len() {
+            trial[i] = u[i] + lambda * self.delta[i];
+        }
+        if system.local_states() > 0 {
+            self.relax_locals(system, t, h, trial);
+        }
+        self.residual(system, t, h, trial)
+    }
+
     /// Solves u - gamma*h*f(t, u) = rhs for u, starting from `u`: Newton's method on the
     /// current factorisation with a backtracking line search. A damped or slowly
     /// contracting iteration refreshes the Jacobian at the current iterate.
@@ -355,18 +378,32 @@ impl Sdirk2 {
                 }
                 return Ok(());
             }
+            // Backtracking: the longest step that lowers the residual by a fair share of
+            // what the linearisation promises (Armijo). Across the kink of an orifice law
+            // near zero drop a full step can land as far on the other side, lowering the
+            // residual a little at each of many cycling iterations; a shorter step lands
+            // near the root. If no step achieves that, the one that lowered the residual
+            // most is taken (the rule before: any decrease), and the stall check below
+            // decides.
             let mut lambda = 1.0;
+            let mut lowest: Option<(f64, f64)> = None; // (residual norm, lambda)
             let mut trial = std::mem::take(&mut self.trial);
             let trial_norm = loop {
-                for i in 0..n {
-                    trial[i] = u[i] + lambda * self.delta[i];
-                }
-                if has_locals {
-                    self.relax_locals(system, t, h, &mut trial);
-                }
-                let trial_norm = self.residual(system, t, h, &trial);
-                if trial_norm < norm || lambda <= MIN_DAMPING {
+                let trial_norm = self.trial_point(system, t, h, u, lambda, &mut trial);
+                if trial_norm <= (1.0 - SUFFICIENT_DECREASE * lambda) * norm {
                     break trial_norm;
+                }
+                if trial_norm < lowest.map_or(norm, |(lowest, _)| lowest) {
+                    lowest = Some((trial_norm, lambda));
+                }
+                if lambda <= MIN_DAMPING {
+                    match lowest {
+                        Some((_, best)) if best != lambda => {
+                            lambda = best;
+                            break self.trial_point(system, t, h, u, lambda, &mut trial);
+                        }
+                        _ => break trial_norm,
+                    }
                 }
                 lambda *= 0.5;
             };
