@@ -244,6 +244,15 @@ impl Parameters {
         out.extend(self.pistons.problems());
         positive_named(&mut out, "fluid.viscosity", self.fluid.viscosity);
         positive_named(&mut out, "pump.clearance", self.losses.clearance);
+        // The annular gap of (3.2) and the tilt of (3.1) are those of a thin film around the
+        // piston: a clearance as wide as the piston's radius leaves no piston.
+        let piston_radius = (self.pump.piston_area / std::f64::consts::PI).sqrt();
+        if self.losses.clearance >= piston_radius {
+            out.push(format!(
+                "pump.clearance ({} m) must be smaller than the piston radius sqrt(pump.piston_area/pi) ({} m)",
+                self.losses.clearance, piston_radius
+            ));
+        }
         if !(self.losses.piston_length > 2.0 * self.carriage.e_max && self.losses.piston_length.is_finite()) {
             out.push(format!(
                 "pump.piston_length ({} m) must exceed the stroke 2*carriage.e_max ({} m): the piston would leave its slot",
@@ -337,6 +346,24 @@ mod tests {
     fn the_defaults_are_valid() {
         assert!(Parameters::table_2_1().problems().is_empty(), "{:?}", Parameters::table_2_1().problems());
         assert!(Parameters::fig_2_9().problems().is_empty());
+    }
+
+    #[test]
+    fn a_clearance_not_smaller_than_the_piston_radius_is_refused() {
+        let mut p = Parameters::table_2_1();
+        let radius = (p.pump.piston_area / std::f64::consts::PI).sqrt(); // 2.5 mm
+        for clearance in [radius, 1.2 * radius, 1.0] {
+            p.losses.clearance = clearance;
+            let problems = p.problems();
+            assert_eq!(problems.len(), 1, "{problems:?}");
+            assert!(problems[0].starts_with("pump.clearance") && problems[0].contains("piston radius"), "{problems:?}");
+        }
+        // Wide, but still a gap around a piston: accepted.
+        p.losses.clearance = 0.5 * radius;
+        assert!(p.problems().is_empty(), "{:?}", p.problems());
+        // A smaller piston moves the bound with it.
+        p.pump.piston_area *= 0.01;
+        assert!(p.problems().join(" ").contains("pump.clearance"));
     }
 
     #[test]
