@@ -243,7 +243,7 @@
   <!-- 28 -->
   <ScalarVariable name="pump.supply_pressure" valueReference="122" causality="parameter" variability="fixed" initial="exact"
       description="Pressure Prp of the supply accumulator Rp at the start, gauge (Table 2.1: 1 MPa); it sets the initial fluid volume of Rp and the initial pressure of the pump lines and piston chambers. No effect on the averaged motion (an ideal flow source), only on the shaft power; with the detailed models (model.pump, model.distributor) Rp&#x27;s pressure enters the circuit">
-    <Real declaredType="Pressure" start="1000000.0"/>
+    <Real declaredType="Pressure" start="1000000.0" min="0"/>
   </ScalarVariable>
   <!-- 29 -->
   <ScalarVariable name="cylinder.area_a" valueReference="130" causality="parameter" variability="fixed" initial="exact"
