@@ -334,7 +334,13 @@ impl<M: Model> Instance<M> {
         }
         if let Some((vr, v)) = first_bad {
             let name = self.lookup(Kind::Real, vr).map_or("?", |v| v.name);
-            return self.fail(f, &format!("internal error: {name} is not finite ({v}); 0 returned instead"));
+            let problems = self.core.model.parameter_problems();
+            let message = if problems.is_empty() {
+                format!("internal error: {name} is not finite ({v}); 0 returned instead")
+            } else {
+                format!("{name} is not finite ({v}): invalid parameters: {}; 0 returned instead", problems.join("; "))
+            };
+            return self.fail(f, &message);
         }
         Status::Ok
     }

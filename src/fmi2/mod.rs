@@ -97,6 +97,13 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// Validates the configuration and puts the model at its initial state at `start_time`.
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String>;
 
+    /// What is wrong with the parameters as they are now (empty: nothing), the check
+    /// [`Model::exit_initialization`] makes. Used to explain a value that is not finite
+    /// before that check has refused the parameters.
+    fn parameter_problems(&self) -> Vec<String> {
+        Vec::new()
+    }
+
     /// Advances the model from `time` by `step` seconds. All or nothing: on failure the model
     /// must be in the state it had at `time` (the layer then discards the step; copying the
     /// whole model per step for that would cost the host at every call).

@@ -549,6 +549,10 @@ impl fmi2::Model for IehaFmu {
         self.model.restart(start_time);
     }
 
+    fn parameter_problems(&self) -> Vec<String> {
+        self.model.params.problems()
+    }
+
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
         let problems = self.model.params.problems();
         if !problems.is_empty() {

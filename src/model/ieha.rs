@@ -263,7 +263,10 @@ impl Ieha {
     /// of finite states and inputs, a usable time grid, and, for a state of a running
     /// simulation (`in_range`), the physical range every step result passes.
     pub fn check_restored(&self, in_range: bool) -> Result<(), String> {
-        if self.context != Context::new(&self.params) {
+        // Bit for bit: parameters that fmi2ExitInitializationMode would refuse (a zero piston
+        // area) give NaN in the derived data, and NaN != NaN; a state saved with them before
+        // the refusal must still restore.
+        if postcard::to_stdvec(&self.context).ok() != postcard::to_stdvec(&Context::new(&self.params)).ok() {
             return Err("the state's derived data (layout, loss models) does not follow from its parameters".into());
         }
         let n = self.context.layout.count();
@@ -276,7 +279,9 @@ impl Ieha {
                 quadrature::COUNT
             ));
         }
-        if let Some(i) = self.x.iter().chain(&self.q).position(|v| !v.is_finite()) {
+        // Before initialization the states are recomputed from the parameters before they
+        // are used (and such parameters may make them NaN); a running simulation's are its own.
+        if in_range && let Some(i) = self.x.iter().chain(&self.q).position(|v| !v.is_finite()) {
             return Err(format!("state {i} is not finite"));
         }
         if !self.grid.is_valid() || !SolverSettings::STEP_RANGE.contains(&self.grid.step()) {
