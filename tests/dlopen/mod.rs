@@ -1,0 +1,402 @@
+//! The packaged FMU's binary loaded the way tests/c_abi.rs loads it (binaries/linux64/ieha.so
+//! extracted from target/fmu/ieha.fmu or $IEHA_FMU, bound with fmi-sys' loader), with the
+//! variables looked up by name in its model description, and an instance wrapper whose
+//! methods are the C calls. Shared by tests/robustness.rs and tests/long_run.rs.
+//!
+//! FMU states read back: a serialized FMU state is decoded with the crate's own format
+//! (`ieha::fmi2::snapshot`), so a test can compare two states field by field and read the
+//! whole model state (every piston, the pump lines), which no output exposes. That needs
+//! the test's build of the crate and the packaged binary to be the same model: the GUIDs
+//! must agree (rebuild the FMU with `cargo xtask fmu` after changing the model).
+
+#![allow(dead_code)]
+
+use crate::common;
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::schema::{Causality, ScalarVariableElement};
+use fmi::traits::FmiImport;
+use fmi_sys::fmi2 as sys;
+use ieha::fmi2::Model;
+use ieha::fmi2::snapshot::{self, Snapshot};
+use ieha::fmu::IehaFmu;
+use std::collections::HashMap;
+use std::ffi::{CString, c_char};
+use std::ptr::null_mut;
+use std::sync::OnceLock;
+
+pub const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
+pub const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
+pub const CS: sys::fmi2Type = sys::fmi2Type_fmi2CoSimulation;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+    Boolean,
+}
+
+/// One variable of the model description.
+#[derive(Clone, Debug)]
+pub struct Var {
+    pub name: String,
+    pub kind: Kind,
+    pub vr: u32,
+    pub causality: Causality,
+    pub start: Option<f64>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+pub struct Fmu {
+    /// Keeps the extracted FMU (and so the .so) on disk.
+    _import: Fmi2Import,
+    pub lib: sys::Fmi2Binding,
+    pub guid: CString,
+    resources: CString,
+    /// Every variable, in the order of ModelVariables.
+    pub vars: Vec<Var>,
+    by_name: HashMap<String, usize>,
+}
+
+// SAFETY: the binding is a table of function pointers into a library that stays loaded; the
+// FMU declares canBeInstantiatedOnlyOncePerProcess="false" and keeps no global state.
+unsafe impl Sync for Fmu {}
+unsafe impl Send for Fmu {}
+
+pub fn fmu() -> &'static Fmu {
+    static FMU: OnceLock<Fmu> = OnceLock::new();
+    FMU.get_or_init(|| {
+        common::install_logger();
+        let path = common::fmu_path();
+        let import = fmi::import::from_path::<Fmi2Import>(&path)
+            .unwrap_or_else(|e| panic!("cannot extract {}: {e}", path.display()));
+        let so = import.archive_path().join("binaries/linux64/ieha.so");
+        assert!(so.is_file(), "{} is not in the FMU", so.display());
+        // SAFETY: loading the FMU's library runs no initialisers of concern.
+        let lib = unsafe { sys::Fmi2Binding::new(&so) }.unwrap_or_else(|e| panic!("cannot load {}: {e}", so.display()));
+        let md = import.model_description();
+        // fmi-schema 0.8 does not keep min and max: read them from the XML text.
+        let xml =
+            std::fs::read_to_string(import.archive_path().join("modelDescription.xml")).expect("modelDescription.xml");
+        let bounds = bounds(&xml);
+        let mut vars = Vec::new();
+        for v in md.get_model_variables() {
+            let (kind, start) = match &v.elem {
+                ScalarVariableElement::Real(r) => (Kind::Real, r.start),
+                ScalarVariableElement::Integer(i) => (Kind::Integer, i.start.map(f64::from)),
+                ScalarVariableElement::Boolean(b) => (Kind::Boolean, b.start.map(|b| b as i32 as f64)),
+                other => panic!("{}: unexpected type {other:?}", v.name),
+            };
+            let (min, max) = bounds.get(v.name.as_str()).copied().unwrap_or((None, None));
+            vars.push(Var {
+                name: v.name.clone(),
+                kind,
+                vr: v.value_reference,
+                causality: v.causality.clone(),
+                start,
+                min,
+                max,
+            });
+        }
+        let by_name = vars.iter().enumerate().map(|(i, v)| (v.name.clone(), i)).collect();
+        Fmu {
+            guid: CString::new(md.guid.clone()).unwrap(),
+            resources: CString::new(import.canonical_resource_path_string()).unwrap(),
+            vars,
+            by_name,
+            lib,
+            _import: import,
+        }
+    })
+}
+
+/// min and max of every variable, by name, from the text of modelDescription.xml.
+fn bounds(xml: &str) -> HashMap<&str, (Option<f64>, Option<f64>)> {
+    fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+        let key = format!(" {name}=\"");
+        let at = tag.find(&key)? + key.len();
+        Some(&tag[at..at + tag[at..].find('"')?])
+    }
+    let mut out = HashMap::new();
+    for chunk in xml.split("<ScalarVariable").skip(1) {
+        let end = chunk.find("</ScalarVariable>").unwrap_or(chunk.len());
+        let chunk = &chunk[..end];
+        let name = attr(chunk, "name").expect("a ScalarVariable without a name");
+        for element in ["<Real", "<Integer"] {
+            if let Some(at) = chunk.find(element) {
+                let tag = &chunk[at..at + chunk[at..].find('>').unwrap()];
+                let num = |a| attr(tag, a).map(|v: &str| v.parse::<f64>().expect("a number"));
+                out.insert(name, (num("min"), num("max")));
+            }
+        }
+    }
+    out
+}
+
+impl Fmu {
+    pub fn var(&self, name: &str) -> &Var {
+        &self.vars[*self.by_name.get(name).unwrap_or_else(|| panic!("{name} is not in modelDescription.xml"))]
+    }
+
+    pub fn vr(&self, name: &str) -> u32 {
+        self.var(name).vr
+    }
+
+    /// The start value of `name` (parameters and inputs have one).
+    pub fn start(&self, name: &str) -> f64 {
+        self.var(name).start.unwrap_or_else(|| panic!("{name} has no start value"))
+    }
+
+    /// Value references of every variable of `kind`, in the order of ModelVariables.
+    pub fn all(&self, kind: Kind) -> Vec<u32> {
+        self.vars.iter().filter(|v| v.kind == kind).map(|v| v.vr).collect()
+    }
+
+    /// Value references of the Real outputs.
+    pub fn outputs(&self) -> Vec<u32> {
+        self.vars.iter().filter(|v| v.kind == Kind::Real && v.causality == Causality::Output).map(|v| v.vr).collect()
+    }
+}
+
+pub fn lib() -> &'static sys::Fmi2Binding {
+    &fmu().lib
+}
+
+fn callbacks() -> sys::fmi2CallbackFunctions {
+    sys::fmi2CallbackFunctions {
+        logger: Some(sys::logger::callback_logger_handler as _),
+        allocateMemory: Some(libc::calloc),
+        freeMemory: Some(libc::free),
+        stepFinished: None,
+        componentEnvironment: null_mut(),
+    }
+}
+
+/// Decodes a serialized FMU state of the packaged FMU with this build's state format.
+pub fn decode(bytes: &[u8]) -> Snapshot<IehaFmu> {
+    let f = fmu();
+    let guid = f.guid.to_str().unwrap();
+    assert_eq!(
+        guid,
+        ieha::fmu::variables::GUID,
+        "the packaged FMU is not this build of the model: rebuild it with cargo xtask fmu"
+    );
+    snapshot::deserialize(bytes, guid, <IehaFmu as Model>::STATE_VERSION)
+        .unwrap_or_else(|e| panic!("cannot decode the FMU's serialized state: {e}"))
+}
+
+/// The bytes of `snapshot` in the FMU's format (what fmi2SerializeFMUstate would give).
+pub fn encode(snapshot: &Snapshot<IehaFmu>) -> Vec<u8> {
+    snapshot::serialize(snapshot, fmu().guid.to_str().unwrap(), <IehaFmu as Model>::STATE_VERSION).unwrap()
+}
+
+// -------------------------------------------------------------------------------------------
+// An instance, freed on drop.
+
+pub struct Inst {
+    pub c: sys::fmi2Component,
+    pub name: String,
+}
+
+// SAFETY: an instance is used by one thread at a time (moved, never shared).
+unsafe impl Send for Inst {}
+
+impl Inst {
+    pub fn new(name: &str) -> Inst {
+        let cname = CString::new(name).unwrap();
+        let cb = callbacks();
+        // SAFETY: valid C strings, a valid callback struct (the FMU copies what it keeps).
+        let c = unsafe {
+            lib().fmi2Instantiate(cname.as_ptr(), CS, fmu().guid.as_ptr(), fmu().resources.as_ptr(), &cb, 0, 0)
+        };
+        assert!(!c.is_null(), "fmi2Instantiate({name}) returned NULL");
+        Inst { c, name: name.to_string() }
+    }
+
+    pub fn setup(&self, start: f64, stop: Option<f64>) -> sys::fmi2Status {
+        // SAFETY: a live component.
+        unsafe {
+            lib().fmi2SetupExperiment(self.c, 0, 0.0, start, stop.is_some() as sys::fmi2Boolean, stop.unwrap_or(0.0))
+        }
+    }
+
+    pub fn setup_raw(&self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> sys::fmi2Status {
+        // SAFETY: a live component.
+        unsafe {
+            lib().fmi2SetupExperiment(
+                self.c,
+                tolerance.is_some() as sys::fmi2Boolean,
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some() as sys::fmi2Boolean,
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    pub fn enter_initialization(&self) -> sys::fmi2Status {
+        // SAFETY: a live component.
+        unsafe { lib().fmi2EnterInitializationMode(self.c) }
+    }
+
+    pub fn exit_initialization(&self) -> sys::fmi2Status {
+        // SAFETY: a live component.
+        unsafe { lib().fmi2ExitInitializationMode(self.c) }
+    }
+
+    /// fmi2SetupExperiment(0, stop), enter and exit the initialization mode: all fmi2OK.
+    pub fn initialize(&self, stop: Option<f64>) {
+        assert_eq!(self.setup(0.0, stop), OK, "{}: fmi2SetupExperiment", self.name);
+        assert_eq!(self.enter_initialization(), OK, "{}: fmi2EnterInitializationMode", self.name);
+        assert_eq!(self.exit_initialization(), OK, "{}: fmi2ExitInitializationMode", self.name);
+    }
+
+    pub fn set_real(&self, vrs: &[u32], values: &[f64]) -> sys::fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: arrays of vrs.len() elements.
+        unsafe { lib().fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    pub fn set_integer(&self, vrs: &[u32], values: &[i32]) -> sys::fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: arrays of vrs.len() elements.
+        unsafe { lib().fmi2SetInteger(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    pub fn set_boolean(&self, vrs: &[u32], values: &[bool]) -> sys::fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        let values: Vec<sys::fmi2Boolean> = values.iter().map(|&b| b as sys::fmi2Boolean).collect();
+        // SAFETY: arrays of vrs.len() elements.
+        unsafe { lib().fmi2SetBoolean(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    /// Sets the variable `name` (Real, Integer or Boolean) to `value`.
+    pub fn set(&self, name: &str, value: f64) -> sys::fmi2Status {
+        let v = fmu().var(name);
+        match v.kind {
+            Kind::Real => self.set_real(&[v.vr], &[value]),
+            Kind::Integer => self.set_integer(&[v.vr], &[value as i32]),
+            Kind::Boolean => self.set_boolean(&[v.vr], &[value != 0.0]),
+        }
+    }
+
+    /// Sets `name`, which must succeed.
+    pub fn set_ok(&self, name: &str, value: f64) {
+        assert_eq!(self.set(name, value), OK, "{}: setting {name} = {value}", self.name);
+    }
+
+    pub fn get_real(&self, vrs: &[u32]) -> (sys::fmi2Status, Vec<f64>) {
+        let mut values = vec![f64::NAN; vrs.len()];
+        // SAFETY: arrays of vrs.len() elements.
+        let s = unsafe { lib().fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        (s, values)
+    }
+
+    pub fn real(&self, name: &str) -> f64 {
+        let (s, v) = self.get_real(&[fmu().vr(name)]);
+        assert_eq!(s, OK, "{}: fmi2GetReal({name})", self.name);
+        v[0]
+    }
+
+    /// Every Real (but the derivatives), Integer and Boolean value, as bits; fails unless
+    /// the getters return fmi2OK. The derivatives are left out: before
+    /// fmi2ExitInitializationMode has checked the parameters, a zero mass makes them infinite
+    /// (and fmi2GetReal refuses them, naming the parameter).
+    pub fn values(&self) -> Vec<u64> {
+        let f = fmu();
+        let reals: Vec<u32> =
+            f.vars.iter().filter(|v| v.kind == Kind::Real && !v.name.starts_with("der(")).map(|v| v.vr).collect();
+        let (s, reals) = self.get_real(&reals);
+        assert_eq!(s, OK, "{}: fmi2GetReal of every Real", self.name);
+        let ints = f.all(Kind::Integer);
+        let mut int_values = vec![0; ints.len()];
+        let bools = f.all(Kind::Boolean);
+        let mut bool_values = vec![0; bools.len()];
+        // SAFETY: arrays of the lengths passed.
+        unsafe {
+            assert_eq!(lib().fmi2GetInteger(self.c, ints.as_ptr(), ints.len(), int_values.as_mut_ptr()), OK);
+            assert_eq!(lib().fmi2GetBoolean(self.c, bools.as_ptr(), bools.len(), bool_values.as_mut_ptr()), OK);
+        }
+        reals.iter().map(|v| v.to_bits()).chain(int_values.iter().chain(&bool_values).map(|&n| n as u64)).collect()
+    }
+
+    /// The Real outputs, as bits.
+    pub fn output_bits(&self) -> Vec<u64> {
+        let (s, v) = self.get_real(&fmu().outputs());
+        assert_eq!(s, OK, "{}: fmi2GetReal of the outputs", self.name);
+        v.iter().map(|v| v.to_bits()).collect()
+    }
+
+    pub fn step(&self, t: f64, h: f64) -> sys::fmi2Status {
+        // SAFETY: a live component.
+        unsafe { lib().fmi2DoStep(self.c, t, h, 0) }
+    }
+
+    pub fn reset(&self) -> sys::fmi2Status {
+        // SAFETY: a live component.
+        unsafe { lib().fmi2Reset(self.c) }
+    }
+
+    /// fmi2GetFMUstate into `slot` (a new state if NULL, else that state overwritten).
+    pub fn get_state_into(&self, slot: &mut sys::fmi2FMUstate) {
+        // SAFETY: a valid slot.
+        assert_eq!(unsafe { lib().fmi2GetFMUstate(self.c, slot) }, OK, "{}: fmi2GetFMUstate", self.name);
+    }
+
+    pub fn free_state(&self, slot: &mut sys::fmi2FMUstate) {
+        // SAFETY: a valid slot.
+        assert_eq!(unsafe { lib().fmi2FreeFMUstate(self.c, slot) }, OK, "{}: fmi2FreeFMUstate", self.name);
+    }
+
+    /// fmi2SerializeFMUstate of `state` into `buffer` (resized to fit).
+    pub fn serialize_into(&self, state: sys::fmi2FMUstate, buffer: &mut Vec<u8>) {
+        let mut size = 0usize;
+        // SAFETY: a valid out-pointer, a buffer of `size` bytes.
+        unsafe {
+            assert_eq!(lib().fmi2SerializedFMUstateSize(self.c, state, &mut size), OK, "{}", self.name);
+            buffer.resize(size, 0);
+            let status = lib().fmi2SerializeFMUstate(self.c, state, buffer.as_mut_ptr() as *mut c_char, size);
+            assert_eq!(status, OK, "{}: fmi2SerializeFMUstate", self.name);
+        }
+    }
+
+    /// The instance's FMU state right now, serialized (the state is freed again).
+    pub fn state_bytes(&self) -> Vec<u8> {
+        let mut s = null_mut();
+        self.get_state_into(&mut s);
+        let mut bytes = Vec::new();
+        self.serialize_into(s, &mut bytes);
+        self.free_state(&mut s);
+        bytes
+    }
+
+    /// Restores a serialized FMU state (fmi2DeSerializeFMUstate, fmi2SetFMUstate).
+    pub fn restore(&self, bytes: &[u8]) -> sys::fmi2Status {
+        let mut s = null_mut();
+        // SAFETY: a buffer of bytes.len() bytes and a valid slot.
+        let status =
+            unsafe { lib().fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const c_char, bytes.len(), &mut s) };
+        if status != OK {
+            return status;
+        }
+        // SAFETY: a state of this instance.
+        let status = unsafe { lib().fmi2SetFMUstate(self.c, s) };
+        self.free_state(&mut s);
+        status
+    }
+
+    pub fn log_count(&self) -> usize {
+        common::message_count(&self.name)
+    }
+
+    pub fn log_since(&self, n: usize) -> Vec<common::Message> {
+        common::messages_since(&self.name, n)
+    }
+}
+
+impl Drop for Inst {
+    fn drop(&mut self) {
+        // SAFETY: the component came from fmi2Instantiate and is freed once.
+        unsafe { lib().fmi2FreeInstance(self.c) }
+    }
+}
