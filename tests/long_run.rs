@@ -131,8 +131,8 @@ fn sixty_seconds_of_storage_switching_conserve_fluid_and_energy_in_flat_memory()
     let mut memory_at_10 = 0;
     for k in 0..steps {
         let phase = k / HALF_PERIOD;
-        let storage = phase % 2 == 0;
-        if k % HALF_PERIOD == 0 {
+        let storage = phase.is_multiple_of(2);
+        if k.is_multiple_of(HALF_PERIOD) {
             if storage {
                 let sign = if y > 0.0 { 1.0 } else { -1.0 };
                 assert_eq!(i.set_real(&[spool_vr], &[sign * 0.9 * e_max]), OK);

@@ -562,6 +562,10 @@ struct Patterned {
     state: Vec<u8>,
 }
 
+/// What the patterns of one configuration share: a name, the settings, the patterns, the
+/// spacing of their common points and the length of the run.
+type Group<'a> = (&'a str, &'a [(&'static str, f64)], Vec<Vec<f64>>, f64, f64);
+
 #[test]
 fn patterns_that_take_the_same_internal_steps_are_bit_identical() {
     // (settings, the internal grid step, patterns whose points all lie on that grid, the
@@ -570,7 +574,7 @@ fn patterns_that_take_the_same_internal_steps_are_bit_identical() {
     let half_grid: &[(&str, f64)] = &[("solver.step", 5e-4)];
     let pistons: &[(&str, f64)] = &[("model.pump", 1.0), ("pump.pistons", 10.0), ("solver.step", 1e-4)];
     let distributor: &[(&str, f64)] = &[("model.distributor", 1.0), ("solver.step", 5e-4)];
-    let groups: [(&str, &[(&str, f64)], Vec<Vec<f64>>, f64, f64); 4] = [
+    let groups: [Group; 4] = [
         // The default grid of 1 ms: 1 ms, 2 ms, 4 ms and 1 + 3 + 2 ms meet every 12 ms.
         (
             "averaged, 1 ms grid",
