@@ -137,11 +137,19 @@ impl Ieha {
 
     /// The equations at the current parameters, inputs and Rp pressure.
     pub fn dynamics(&self) -> Dynamics<'_> {
+        self.dynamics_with(&self.q)
+    }
+
+    /// The equations at the current parameters and inputs, with the Rp pressure of the
+    /// quadratures `q` instead of the model's own, as `advance` builds them for an internal
+    /// step from `q`: for an outside integrator that carries its own (x, q) (the SciPy
+    /// reference of the benchmarks, bench/reference_ffi).
+    pub fn dynamics_with(&self, q: &[f64]) -> Dynamics<'_> {
         Dynamics {
             params: &self.params,
             inputs: &self.inputs,
             context: &self.context,
-            rp_pressure: rp_pressure(&self.params, &self.inputs, &self.q),
+            rp_pressure: rp_pressure(&self.params, &self.inputs, q),
         }
     }
 
@@ -186,19 +194,26 @@ impl Ieha {
     /// The time derivatives of the continuous states seen from outside at `t`, in any form
     /// of the model.
     pub fn derivatives(&self, t: f64, out: &mut [f64]) {
-        let d = self.dynamics();
         let (dx, dq) = out.split_at_mut(state::COUNT);
         if self.x.len() == state::COUNT {
-            d.derivatives(t, &self.x, dx);
+            self.rates_at(t, &self.x, &self.q, dx, dq);
         } else {
             let mut all = vec![0.0; self.x.len()];
-            d.derivatives(t, &self.x, &mut all);
+            self.rates_at(t, &self.x, &self.q, &mut all, dq);
             dx.copy_from_slice(&all[..state::COUNT]);
         }
-        d.quadrature_rates(t, &self.x, dq);
-        // The makeup check valve, in the form a variable-step solver can integrate.
+    }
+
+    /// The rates of all the states (`dx`, as long as [`Ieha::state`]) and of the quadratures
+    /// at an outside state (t, x, q): Rp's pressure from `q` ([`Ieha::dynamics_with`]), and
+    /// the makeup check valve in the form a variable-step solver can integrate.
+    pub fn rates_at(&self, t: f64, x: &[f64], q: &[f64], dx: &mut [f64], dq: &mut [f64]) {
+        let d = self.dynamics_with(q);
+        d.derivatives(t, x, dx);
+        d.quadrature_rates(t, x, dq);
+        // The makeup check valve (`replenish`), continuous.
         use quadrature::*;
-        if self.q[ACCUMULATOR_VOLUME] <= 0.0 && dq[ACCUMULATOR_VOLUME] < 0.0 {
+        if q[ACCUMULATOR_VOLUME] <= 0.0 && dq[ACCUMULATOR_VOLUME] < 0.0 {
             dq[RESERVOIR_VOLUME] += dq[ACCUMULATOR_VOLUME];
             dq[ACCUMULATOR_VOLUME] = 0.0;
         }
@@ -210,6 +225,12 @@ impl Ieha {
         let mut all = vec![0.0; self.x.len()];
         self.dynamics().scales(&self.x, &mut all);
         sx.copy_from_slice(&all[..state::COUNT]);
+        self.quadrature_scales(sq);
+    }
+
+    /// Typical magnitudes of the quadratures: the gas volume of Rp for the fluid volumes,
+    /// 1 J for the energies.
+    pub fn quadrature_scales(&self, sq: &mut [f64]) {
         let volume = self.params.accumulator.gas_volume;
         sq[quadrature::ACCUMULATOR_VOLUME] = volume;
         sq[quadrature::RESERVOIR_VOLUME] = volume;
@@ -309,16 +330,23 @@ impl Ieha {
     /// The outputs of the current state at the time `t` (Model Exchange: the environment's
     /// time; the pistons' angles depend on it).
     pub fn outputs_at(&self, t: f64) -> Outputs {
+        self.outputs_of(t, &self.x, &self.q)
+    }
+
+    /// The outputs of an outside state (t, x, q) (an outside integrator's; Rp's pressure
+    /// from `q` as in [`Ieha::dynamics_with`]).
+    pub fn outputs_of(&self, t: f64, x: &[f64], q: &[f64]) -> Outputs {
         use quadrature::*;
         use state::*;
-        let (p, x, q) = (&self.params, &self.x, &self.q);
-        let ev = self.dynamics().evaluate(t, x, None, true);
+        let p = &self.params;
+        let dynamics = self.dynamics_with(q);
+        let ev = dynamics.evaluate(t, x, None, true);
         let p_atm = p.fluid.atmospheric_pressure;
         let fluid = q[ACCUMULATOR_VOLUME].max(0.0);
         let gas_energy = p.accumulator.stored_energy(self.initial_accumulator_volume(), fluid, p_atm);
         let layout = self.context.layout;
         let piston_pressure = if layout.pistons > 0 {
-            self.dynamics().piston_pressure(t, x, 0)
+            dynamics.piston_pressure(t, x, 0)
         } else if (p.pump.speed * t).sin() > 0.0 {
             ev.side_a
         } else {
