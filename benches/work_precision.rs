@@ -6,11 +6,16 @@
 //! The reference: fmpy's CVODE on the FMU's Model Exchange interface at rtol 1e-10
 //! (bench/reference.py, run by `cargo xtask bench` when the FMU has Model Exchange; it writes
 //! `<out>/reference/cvode_<case>.csv`). Without those files, our own RK4 at 2.5e-8 s, and the
-//! table says so.
+//! table says so. The per-piston model, which Model Exchange cannot carry, has its own
+//! independent reference: SciPy's Radau on the same equations (bench/reference_pistons.py
+//! through bench/reference_ffi, `<out>/reference/pistons_<N>.csv`); without it, our own
+//! solver at a 1000 times tighter tolerance, and the row says so.
 //!
 //!   cargo xtask bench                                  (everything, with the table)
 //!   cargo bench --bench work_precision                 (this part; rows in target/bench/parts)
 //!   cargo bench --bench work_precision -- --cases F    (only write the experiments for reference.py)
+//!   cargo bench --bench work_precision -- --pistons    (only the piston rows, printed; they use
+//!                                                       the SciPy reference if it is there)
 
 mod common;
 
@@ -347,6 +352,18 @@ fn smoke() {
     let s = read_cvode(&file, 3e-4).unwrap();
     assert_eq!(s.len(), 4);
     assert!(read_cvode(&file, 1e-3).is_err(), "too short a file must be refused");
+    // The reader of reference_pistons.py's CSV, and the metrics of a run against itself.
+    let mut text = String::from("time,piston0.pressure,pump.flow,rod.position\n");
+    let rows = ((PISTON_WINDOW.1 - PISTON_WINDOW.0) / PISTON_SAMPLE).round() as usize;
+    for k in 0..=rows {
+        let t = PISTON_WINDOW.0 + k as f64 * PISTON_SAMPLE;
+        let _ = writeln!(text, "{t:e},{},{},0", 1e6 * (1e3 * t).sin(), 1e-6 * (2.0 + (2e3 * t).cos()));
+    }
+    let samples = parse_piston_csv(&text).unwrap();
+    assert_eq!(samples.p0.len(), rows + 1);
+    assert_eq!(piston_metrics(&samples, &samples), (0.0, 0.0));
+    let cut = text.lines().take(rows).collect::<Vec<_>>().join("\n");
+    assert!(parse_piston_csv(&cut).is_err(), "a window short of a row must be refused");
     let _ = std::fs::remove_dir_all(&dir);
     println!("work_precision smoke run: 1 passed, 0 failed");
 }
@@ -510,68 +527,194 @@ fn pistons(case: &Case) -> Vec<Row> {
 
 /// Per-piston pump (`model.pump` = 1) with N pistons on the spool step: the real-time
 /// factor at the default solver settings (1 ms communication points, 50 ms), and piston 0's
-/// pressure and the pump-flow ripple over 20-40 ms against the same model at a 1000 times
-/// tighter tolerance. That reference is our solver, not an independent one: Model
-/// Exchange refuses the detailed models (their port switching needs the Co-Simulation
-/// grid), and explicit RK4 would need steps below 1e-10 s (pressure modes near 1e10 1/s).
+/// pressure and the pump-flow ripple over 20-40 ms against the independent reference:
+/// SciPy's Radau on the same equations (bench/reference_pistons.py through the C API of
+/// bench/reference_ffi; `<out>/reference/pistons_<N>.csv`), when it is there. Also, as a
+/// second figure, against the same model at a 1000 times tighter tolerance (our own
+/// solver, not independent), and how far that tight run itself is from SciPy's. (Model
+/// Exchange cannot carry the per-piston model for CVODE, and explicit RK4 would need
+/// steps below 1e-10 s: pressure modes near 1e10 1/s.)
 fn per_piston(case: &Case, n: u32) -> Row {
-    const HORIZON: f64 = 0.05;
-    const WINDOW: (f64, f64) = (0.02, 0.04);
-    const SAMPLE: f64 = 1e-5;
     let mut params = case.params.clone();
     params.model.pump = ieha::model::params::PumpModel::Pistons;
     params.pump.pistons = n;
     let row = Row::new("pistons", "per-piston pump model, fig2.9 step", &format!("N = {n}, SDIRK2 defaults")).target(
         if n == 20 { ">=10x real time, piston 0 pressure within 2 % of its range, ripple within 5 %" } else { "" },
     );
-    // The piston pressure and pump flow sampled every 10 us in the window.
-    let sampled = |params: &Parameters| -> Result<(Vec<f64>, Vec<f64>, IntegratorStats), String> {
-        let mut m = Ieha::new(params.clone(), 0.0);
-        m.inputs.spool_position = case.spool;
-        m.advance(WINDOW.0).map_err(|e| format!("failed {e}"))?;
-        let (mut p0, mut q) = (Vec::new(), Vec::new());
-        let steps = ((WINDOW.1 - WINDOW.0) / SAMPLE).round() as usize;
-        for k in 1..=steps {
-            m.advance(WINDOW.0 + k as f64 * SAMPLE).map_err(|e| format!("failed {e}"))?;
-            let o = m.outputs();
-            p0.push(o.piston_pressure);
-            q.push(o.pump_flow);
-        }
-        Ok((p0, q, m.solver_stats()))
-    };
     let mut tight = params.clone();
     tight.solver.tolerance *= 1e-3;
-    let (run, reference) = match (sampled(&params), sampled(&tight)) {
+    let (run, own) = match (piston_samples(&params, case.spool), piston_samples(&tight, case.spool)) {
         (Ok(r), Ok(t)) => (r, t),
         (Err(e), _) | (_, Err(e)) => return row.note(format!("run {e}")),
     };
-    let range = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min);
-    let p_error = run.0.iter().zip(&reference.0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let p_pct = 100.0 * p_error / range(&reference.0);
-    let ripple_pct = 100.0 * (range(&run.1) / range(&reference.1) - 1.0).abs();
+    let scipy = read_piston_reference(&out_dir().join("reference"), n);
+    let (p_own, ripple_own) = piston_metrics(&run, &own);
     let t = time_repeated(3, 20, Duration::from_secs(3), || {
-        timed_run(&params, case.spool, 1e-3, HORIZON);
+        timed_run(&params, case.spool, 1e-3, PISTON_HORIZON);
     });
-    let factor = HORIZON / t.best.as_secs_f64();
+    let factor = PISTON_HORIZON / t.best.as_secs_f64();
     let mut row = row.value(factor, "x real time");
+    let own_note = format!("tolerance {:e} (our solver, not independent)", tight.solver.tolerance);
+    let (p_pct, ripple_pct, note) = match &scipy {
+        Ok(r) => {
+            let (p, ripple) = piston_metrics(&run, &r.samples);
+            let (p_tight, ripple_tight) = piston_metrics(&own, &r.samples);
+            let at_1ms = match piston_error_at_1ms(&params, case.spool, &r.samples) {
+                Ok(e) => format!("{} %", sig(e)),
+                Err(e) => format!("run {e}"),
+            };
+            let note = format!(
+                "piston 0 pressure error {} % of its range, ripple (peak to peak) {} % off (sampled every 10 us: 10 us communication steps), against {}; \
+                 with the 1 ms communication steps of the timing, the pressure error at those points: {at_1ms}; \
+                 against {own_note}: {} %, {} %; that tight run itself is {} %, {} % from SciPy",
+                sig(p),
+                sig(ripple),
+                r.source,
+                sig(p_own),
+                sig(ripple_own),
+                sig(p_tight),
+                sig(ripple_tight)
+            );
+            (p, ripple, note)
+        }
+        Err(why) => {
+            let note = format!(
+                "piston 0 pressure error {} % of its range, ripple (peak to peak) {} % off, against {own_note}; no SciPy reference: {why}",
+                sig(p_own),
+                sig(ripple_own)
+            );
+            (p_own, ripple_own, note)
+        }
+    };
     row.pressure = Some(p_pct);
     row.flow = Some(ripple_pct / 100.0);
     if n == 20 {
         let accurate = p_pct < 2.0 && ripple_pct < 5.0;
         row.target = format!(
-            "{}: accuracy {}, speed {}",
+            "{}: accuracy {}{}, speed {}",
             row.target,
             if accurate { "met" } else { "MISSED" },
+            if scipy.is_ok() { "" } else { " (against our own solver only)" },
             if factor >= 10.0 { "met" } else { "MISSED" }
         );
     }
-    row.note(format!(
-        "piston 0 pressure error {} % of its range, ripple (peak to peak) {} % off, against tolerance {:e} (our solver, not independent); {}",
-        sig(p_pct),
-        sig(ripple_pct),
-        tight.solver.tolerance,
-        stats_note(&run.2, Method::Sdirk2)
-    ))
+    row.note(format!("{note}; {}", stats_note(&run.stats, Method::Sdirk2)))
+}
+
+/// The per-piston runs' timing horizon, their sampled window and its spacing [s].
+const PISTON_HORIZON: f64 = 0.05;
+const PISTON_WINDOW: (f64, f64) = (0.02, 0.04);
+const PISTON_SAMPLE: f64 = 1e-5;
+
+/// Piston 0's pressure and the pump flow at PISTON_WINDOW.0 + k*PISTON_SAMPLE, k = 0..=n.
+struct PistonSamples {
+    p0: Vec<f64>,
+    q: Vec<f64>,
+    stats: IntegratorStats,
+}
+
+fn piston_samples(params: &Parameters, spool: f64) -> Result<PistonSamples, String> {
+    let mut m = Ieha::new(params.clone(), 0.0);
+    m.inputs.spool_position = spool;
+    m.advance(PISTON_WINDOW.0).map_err(|e| format!("failed {e}"))?;
+    let (mut p0, mut q) = (Vec::new(), Vec::new());
+    let steps = ((PISTON_WINDOW.1 - PISTON_WINDOW.0) / PISTON_SAMPLE).round() as usize;
+    for k in 0..=steps {
+        if k > 0 {
+            m.advance(PISTON_WINDOW.0 + k as f64 * PISTON_SAMPLE).map_err(|e| format!("failed {e}"))?;
+        }
+        let o = m.outputs();
+        p0.push(o.piston_pressure);
+        q.push(o.pump_flow);
+    }
+    Ok(PistonSamples { p0, q, stats: m.solver_stats() })
+}
+
+/// Piston 0's pressure error [% of the reference's range] at the 1 ms communication
+/// points of the window (what a host stepping at 1 ms reads; the timed runs step so).
+fn piston_error_at_1ms(params: &Parameters, spool: f64, reference: &PistonSamples) -> Result<f64, String> {
+    let stride = (1e-3 / PISTON_SAMPLE).round() as usize;
+    let mut m = Ieha::new(params.clone(), 0.0);
+    m.inputs.spool_position = spool;
+    let (first, last) = ((PISTON_WINDOW.0 / 1e-3).round() as usize, (PISTON_WINDOW.1 / 1e-3).round() as usize);
+    let mut error: f64 = 0.0;
+    for k in 1..=last {
+        m.advance(k as f64 * 1e-3).map_err(|e| format!("failed {e}"))?;
+        if k >= first {
+            error = error.max((m.outputs().piston_pressure - reference.p0[(k - first) * stride]).abs());
+        }
+    }
+    let range = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min);
+    Ok(100.0 * error / range(&reference.p0))
+}
+
+/// (max |p0 - p0_ref| in % of the reference's range, |peak-to-peak flow / the reference's
+/// - 1| in %) over the window.
+fn piston_metrics(run: &PistonSamples, reference: &PistonSamples) -> (f64, f64) {
+    let range = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min);
+    let p_error = run.p0.iter().zip(&reference.p0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    (100.0 * p_error / range(&reference.p0), 100.0 * (range(&run.q) / range(&reference.q) - 1.0).abs())
+}
+
+/// SciPy's reference for N pistons and what it was.
+struct PistonReference {
+    samples: PistonSamples,
+    source: String,
+}
+
+/// Reads bench/reference_pistons.py's pistons_<N>.csv (a header naming the outputs, rows
+/// every PISTON_SAMPLE over PISTON_WINDOW) and its line of pistons_timing.csv.
+fn read_piston_reference(dir: &Path, n: u32) -> Result<PistonReference, String> {
+    let path = dir.join(format!("pistons_{n}.csv"));
+    if !path.exists() {
+        return Err(std::fs::read_to_string(dir.join("pistons_status.txt"))
+            .map(|s| s.trim().to_string())
+            .unwrap_or_else(|_| format!("no {} (bench/reference_pistons.py did not run)", path.display())));
+    }
+    let samples = parse_piston_csv(&std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?)
+        .map_err(|e| format!("{} is unusable: {e}", path.display()))?;
+    let timing = std::fs::read_to_string(dir.join("pistons_timing.csv")).unwrap_or_default();
+    let mut lines = timing.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let row = lines.map(|l| l.split(',').collect::<Vec<_>>()).find(|f| f.first() == Some(&n.to_string().as_str()));
+    let field = |name: &str| Some(row.as_ref()?.get(header.iter().position(|h| *h == name)?)?.to_string());
+    let source = match (field("method"), field("rtol"), field("wall_s"), field("steps"), field("our_jacobian")) {
+        (Some(method), Some(rtol), Some(wall), Some(steps), Some(jac)) => format!(
+            "SciPy {method} rtol {rtol}, atol rtol x the state scales (independent; {} s of wall time for 40 ms, {steps} steps, Jacobian {})",
+            wall.parse::<f64>().map(sig).unwrap_or(wall),
+            if jac == "True" { "ours" } else { "SciPy's" }
+        ),
+        _ => "SciPy (bench/reference_pistons.py; no timing line)".to_string(),
+    };
+    Ok(PistonReference { samples, source })
+}
+
+fn parse_piston_csv(text: &str) -> Result<PistonSamples, String> {
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let header: Vec<&str> = lines.next().ok_or("empty file")?.split(',').map(str::trim).collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| format!("no column {name}"));
+    let (ct, cp, cq) = (column("time")?, column("piston0.pressure")?, column("pump.flow")?);
+    let (mut p0, mut q) = (Vec::new(), Vec::new());
+    for (k, line) in lines.enumerate() {
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|f| f.trim().parse::<f64>().map_err(|e| format!("row {k}: {e}")))
+            .collect::<Result<_, _>>()?;
+        if v.len() != header.len() || v.iter().any(|x| !x.is_finite()) {
+            return Err(format!("row {k} is not {} finite numbers", header.len()));
+        }
+        let t = PISTON_WINDOW.0 + k as f64 * PISTON_SAMPLE;
+        if (v[ct] - t).abs() > 1e-9 {
+            return Err(format!("row {k} is at t = {} s, expected {t} s", v[ct]));
+        }
+        p0.push(v[cp]);
+        q.push(v[cq]);
+    }
+    let wanted = ((PISTON_WINDOW.1 - PISTON_WINDOW.0) / PISTON_SAMPLE).round() as usize + 1;
+    if p0.len() != wanted {
+        return Err(format!("{} rows, the window has {wanted}", p0.len()));
+    }
+    Ok(PistonSamples { p0, q, stats: IntegratorStats::default() })
 }
 
 fn write_series(path: &Path, s: &Series, dt: f64) {
