@@ -6,7 +6,10 @@
 //!    same checks; target/bench/fmu/null.fmu);
 //! 2. the experiments (`cargo bench --bench work_precision -- --cases`), and the reference
 //!    (bench/reference.py: fmpy's CVODE on the Model Exchange interface) if the FMU has
-//!    Model Exchange; otherwise the benchmark falls back to its own RK4 and says so;
+//!    Model Exchange; otherwise the benchmark falls back to its own RK4 and says so. The
+//!    per-piston model's reference: bench/reference_pistons.py (SciPy's Radau on the
+//!    model's equations through the cdylib of bench/reference_ffi); if it fails, the
+//!    piston rows compare against our own solver at a tighter tolerance and say so;
 //! 3. the benchmark targets: work_precision, fmi_host (dlopen host: overhead, real time,
 //!    memory), bench/fmpy_overhead.py, and the criterion micro-benchmarks (short
 //!    measurement times; their medians go into the table).
@@ -68,6 +71,12 @@ pub fn bench() -> Result<()> {
         std::fs::write(reference_dir.join("cvode_status.txt"), why).map_err(|e| format!("{e}"))?;
     }
 
+    // The per-piston model's reference (Model Exchange cannot carry it): SciPy's Radau.
+    if let Err(why) = piston_reference(&reference_dir, &venv) {
+        eprintln!("xtask: warning: no SciPy reference for the per-piston model ({why}); its rows fall back");
+        std::fs::write(reference_dir.join("pistons_status.txt"), why).map_err(|e| format!("{e}"))?;
+    }
+
     // 3. The benchmarks, one after the other (never two timings at once).
     run(cargo_bench(&out).args(["--bench", "work_precision"]))?;
     run(cargo_bench(&out)
@@ -115,6 +124,14 @@ pub fn bench() -> Result<()> {
     print_table(&rows);
     eprintln!("xtask: wrote {} (detail: target/bench/work_precision.csv, target/bench/parts/)", csv_path.display());
     Ok(())
+}
+
+/// bench/reference_pistons.py on the release cdylib of bench/reference_ffi, into `dir`
+/// (pistons_<N>.csv for N = 10, 20, 40, pistons_timing.csv).
+fn piston_reference(dir: &Path, venv: &Venv) -> Result<()> {
+    let library = build_cdylib("ieha-reference-ffi", "ieha_reference_ffi")?;
+    run(Command::new(venv.python()).arg("bench/reference_pistons.py").arg(&library).arg(dir))
+        .map_err(|e| format!("bench/reference_pistons.py failed: {e}"))
 }
 
 fn cargo_bench(out: &Path) -> Command {
@@ -241,7 +258,7 @@ fn machine_rows(load_at_start: String, model_exchange: bool) -> Result<Vec<Vec<S
     let commit = command_output("git", &["-C", &root().to_string_lossy(), "rev-parse", "--short", "HEAD"]);
     let dirty = !command_output("git", &["-C", &root().to_string_lossy(), "status", "--porcelain"]).is_empty();
     let reference = if model_exchange {
-        "fmpy CVODE on Model Exchange, rtol 1e-10 (unless a reference row says FALLBACK)"
+        "fmpy CVODE on Model Exchange, rtol 1e-10 (unless a reference row says FALLBACK); per-piston rows: SciPy Radau rtol 1e-8 (unless their note says otherwise)"
     } else {
         "FALLBACK: own RK4 at 2.5e-8 s (the FMU has no Model Exchange)"
     };
