@@ -5,6 +5,7 @@
 pub mod variables;
 
 use crate::fmi2::{self, Interface, Start, StepFailure};
+use crate::model::dynamics::cylinder_pressures;
 use crate::model::ieha::{quadrature, state};
 use crate::model::load::LoadMode;
 use crate::model::params::PumpModel;
@@ -81,13 +82,16 @@ impl IehaFmu {
             // The state itself.
             R::RodPosition => x[Y],
             R::RodVelocity => x[Y_DOT],
-            R::RodForce => p.cylinder.hydraulic_force(x[P_A], x[P_B]),
+            R::RodForce => {
+                let (p_a, p_b) = cylinder_pressures(p, x);
+                p.cylinder.hydraulic_force(p_a, p_b)
+            }
             R::CarriageEccentricity => x[E],
             R::CarriageVelocity => x[E_DOT],
             R::CarriagePA => x[P_CARRIAGE_A],
             R::CarriagePB => x[P_CARRIAGE_B],
-            R::CylinderPA => x[P_A],
-            R::CylinderPB => x[P_B],
+            R::CylinderPA => cylinder_pressures(p, x).0,
+            R::CylinderPB => cylinder_pressures(p, x).1,
             R::ReservoirVolume => q[RESERVOIR_VOLUME],
             R::EnergyHydraulic => q[HYDRAULIC_ENERGY],
             R::EnergyDissipated => q[DISSIPATED_ENERGY],
@@ -108,8 +112,9 @@ impl IehaFmu {
             R::DerCarriagePA => self.derivative(shared, P_CARRIAGE_A),
             R::DerCarriagePB => self.derivative(shared, P_CARRIAGE_B),
             R::DerRodVelocity => self.derivative(shared, Y_DOT),
-            R::DerCylinderPA => self.derivative(shared, P_A),
-            R::DerCylinderPB => self.derivative(shared, P_B),
+            // Model Exchange's states are the chambers' pressures, the model's their contents.
+            R::DerCylinderPA => self.derivative(shared, M_A),
+            R::DerCylinderPB => self.derivative(shared, M_B),
             R::DerAccumulatorVolume => self.derivative(shared, state::COUNT + ACCUMULATOR_VOLUME),
             R::DerReservoirVolume => self.derivative(shared, state::COUNT + RESERVOIR_VOLUME),
             R::DerEnergyDelivered => self.derivative(shared, state::COUNT + DELIVERED_ENERGY),
@@ -235,8 +240,9 @@ impl fmi2::Model for IehaFmu {
     const MODEL_IDENTIFIER: &'static str = variables::MODEL_IDENTIFIER;
     const VARIABLES: &'static [fmi2::Variable] = variables::VARIABLES;
     const LOG_CATEGORIES: &'static [&'static str] = variables::LOG_CATEGORIES;
-    /// 4: the parameters of the detailed models and the Model Exchange clock.
-    const STATE_VERSION: u32 = 4;
+    /// 4: the parameters of the detailed models and the Model Exchange clock; 5: the
+    /// cylinder chambers' liquid contents where their pressures were.
+    const STATE_VERSION: u32 = 5;
     const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
     const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
     const EVENT_INDICATORS: usize = variables::EVENT_INDICATORS;
@@ -280,12 +286,7 @@ impl fmi2::Model for IehaFmu {
     /// Exchange refuses (`check_interface`), are reached only before initialization or in
     /// the error state: they show the same part of their state and ignore new values.
     fn get_continuous_states(&self, x: &mut [f64]) {
-        if self.model.layout().is_averaged() {
-            self.model.continuous_states(x);
-        } else {
-            x[..state::COUNT].copy_from_slice(&self.model.state()[..state::COUNT]);
-            x[state::COUNT..].copy_from_slice(self.model.quadratures());
-        }
+        self.model.continuous_states(x);
     }
 
     fn set_continuous_states(&mut self, x: &[f64]) {
@@ -682,15 +683,17 @@ mod tests {
             let mut dx = vec![0.0; x.len()];
             fmu.model.dynamics().derivatives(fmu.model.time(), x, &mut dx);
             assert_eq!(fmu.get_real(R::DerCarriagePA.value_reference()), dx[state::P_CARRIAGE_A], "{name}");
-            assert_eq!(fmu.get_real(R::DerCylinderPA.value_reference()), dx[state::P_A], "{name}");
             let mut interface = [0.0; Ieha::CONTINUOUS_STATES];
             fmu.get_derivatives(fmu.model.time(), &mut interface);
             assert!(interface.iter().all(|d| d.is_finite()), "{name}: {interface:?}");
+            // The chambers' pressure rates (the model integrates their contents).
+            assert_eq!(fmu.get_real(R::DerCylinderPA.value_reference()), interface[state::M_A], "{name}");
+            assert_eq!(interface[state::P_CARRIAGE_A], dx[state::P_CARRIAGE_A], "{name}");
             // The Model Exchange functions do not fail on a layout Model Exchange refuses.
             let (mut states, mut nominal) = ([0.0; Ieha::CONTINUOUS_STATES], [0.0; Ieha::CONTINUOUS_STATES]);
             fmu.get_continuous_states(&mut states);
             fmu.get_nominal_states(&mut nominal);
-            assert_eq!(states[state::P_A], x[state::P_A], "{name}");
+            assert_eq!(states[state::M_A], fmu.get_real(R::CylinderPA.value_reference()), "{name}");
         }
     }
 
@@ -788,8 +791,8 @@ mod tests {
             (state::P_CARRIAGE_B, R::CarriagePB),
             (state::Y, R::RodPosition),
             (state::Y_DOT, R::RodVelocity),
-            (state::P_A, R::CylinderPA),
-            (state::P_B, R::CylinderPB),
+            (state::M_A, R::CylinderPA),
+            (state::M_B, R::CylinderPB),
         ];
         assert_eq!(variables::CONTINUOUS_STATES, Ieha::CONTINUOUS_STATES);
         for (index, variable) in expected {

@@ -3,11 +3,19 @@
 //! The rod position Y is measured from mid-stroke, Y in [-stroke/2, stroke/2]. Chamber A
 //! (area ScylA, the smaller) pushes towards +Y, chamber B (ScylB) towards -Y:
 //!   m*Y'' = pA*ScylA - pB*ScylB - Fext - Ffr + F_wall + F_stop             (2.25)
-//!   dpA/dt = (QA - Qleak - h(pA)*ScylA*Y')/(VA*h'(pA)),  VA = VdA + ScylA*(stroke/2 + Y)  (2.26)
-//!   dpB/dt = (QB + Qleak + h(pB)*ScylB*Y')/(VB*h'(pB)),  VB = VdB + ScylB*(stroke/2 - Y)
-//!   (the mass-conserving form of (2.26) with the cavitation law of `Fluid::content`: far
-//!   above vacuum h = 1 + p/beta and this is beta/V*(Q - (1 + p/beta)*dV/dt); a chamber
-//!   pulled open by its load approaches vacuum instead of crossing it)
+//!   dmA/dt = QA - Qleak - ScylA*Y',  VA = VdA + ScylA*(stroke/2 + Y)        (2.26)
+//!   dmB/dt = QB + Qleak + ScylB*Y',  VB = VdB + ScylB*(stroke/2 - Y)
+//!   pA = p(mA/VA), pB = p(mB/VB)
+//!   (the mass-conserving form of (2.26) with the cavitation law of `Fluid::content`: the
+//!   state of a chamber is the liquid it holds beyond its own volume, m = V*(h(p) - 1) as a
+//!   volume at atmospheric density, and its pressure `Fluid::pressure_of_excess(m/V)`; the
+//!   liquid itself, m + V, changes by the net inflow only. In pressure form this is
+//!   dp/dt = (Q - h(p)*dV/dt)/(V*h'(p)), far above vacuum beta/V*(Q - (1 + p/beta)*dV/dt).
+//!   A chamber pulled open by its load approaches vacuum instead of crossing it, and the
+//!   implicit stage equations stay monotone in m where, in p, the compliance changes by
+//!   orders of magnitude within a few kPa of vacuum. V*(h - 1) rather than V*h keeps the
+//!   state's digits on the pressure: V*h is V to 1e-4 at 10 bar, and Newton's iterations
+//!   stop at a relative correction of 1e-8, which would be kilopascals)
 //!   Qleak = k_leak*(pA - pB)   (inter-chamber leakage Qf12 of Fig. 2.7, linear law)
 //! The chamber the distributor does not feed vents to Ratm through the orifice (2.41):
 //!   Q = C*pi*r_cyl^2*sqrt(2*(p - p_atm)/rho)
@@ -49,12 +57,13 @@ pub struct Cylinder {
     pub stop: HardStop,
 }
 
-/// Cylinder state derivatives and the flows behind them.
+/// Cylinder state derivatives: the rod's acceleration and the rates of the chambers' liquid
+/// beyond their volumes (net inflow less volume growth) [m3/s].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CylinderRates {
     pub acceleration: f64,
-    pub p_a_rate: f64,
-    pub p_b_rate: f64,
+    pub excess_a_rate: f64,
+    pub excess_b_rate: f64,
 }
 
 impl Cylinder {
@@ -113,12 +122,29 @@ impl Cylinder {
         }
     }
 
-    /// Derivatives of the rod and chamber pressures.
+    /// Gauge pressures [Pa] of the chambers holding `m_a`, `m_b` of liquid beyond their
+    /// volumes [m3 at atmospheric density] with the rod at `y` (the states, see the module
+    /// doc).
+    #[inline]
+    pub fn pressures(&self, fluid: &Fluid, y: f64, m_a: f64, m_b: f64) -> (f64, f64) {
+        let (v_a, v_b) = self.chamber_volumes(y);
+        (fluid.pressure_of_excess(m_a / v_a).0, fluid.pressure_of_excess(m_b / v_b).0)
+    }
+
+    /// The liquid beyond their volumes [m3 at atmospheric density] the chambers hold at the
+    /// pressures `p_a`, `p_b` with the rod at `y`: the inverse of [`Cylinder::pressures`].
+    #[inline]
+    pub fn excess_contents(&self, fluid: &Fluid, y: f64, p_a: f64, p_b: f64) -> (f64, f64) {
+        let (v_a, v_b) = self.chamber_volumes(y);
+        (v_a * fluid.excess_content(p_a), v_b * fluid.excess_content(p_b))
+    }
+
+    /// Derivatives of the rod and of the chambers' liquid beyond their volumes, at the
+    /// chamber pressures `p_a`, `p_b`.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn rates(
         &self,
-        fluid: &Fluid,
         load: &Load,
         y: f64,
         y_dot: f64,
@@ -128,7 +154,6 @@ impl Cylinder {
         q_b: f64,
         external_force: f64,
     ) -> CylinderRates {
-        let (v_a, v_b) = self.chamber_volumes(y);
         let half = 0.5 * self.stroke;
         let q_leak = self.leakage_coefficient * (p_a - p_b);
         let force = self.hydraulic_force(p_a, p_b) - external_force - load.friction(y_dot)
@@ -136,9 +161,32 @@ impl Cylinder {
             + self.stop.force(y, y_dot, -half, half);
         CylinderRates {
             acceleration: force / load.mass,
-            p_a_rate: fluid.chamber_pressure_rate(v_a, q_a - q_leak, self.area_a * y_dot, p_a),
-            p_b_rate: fluid.chamber_pressure_rate(v_b, q_b + q_leak, -self.area_b * y_dot, p_b),
+            excess_a_rate: q_a - q_leak - self.area_a * y_dot,
+            excess_b_rate: q_b + q_leak + self.area_b * y_dot,
         }
+    }
+
+    /// The chamber pressure rates [Pa/s] of the rates `rates` (Model Exchange, whose states
+    /// are the pressures): with m = V*(h - 1), dp/dt = (dm/dt - (h(p) - 1)*dV/dt)/(V*h'(p)),
+    /// the (Q - h*dV/dt)/(V*h') of the module doc.
+    #[inline]
+    pub fn pressure_rates(
+        &self,
+        fluid: &Fluid,
+        y: f64,
+        y_dot: f64,
+        p_a: f64,
+        p_b: f64,
+        rates: &CylinderRates,
+    ) -> (f64, f64) {
+        let (v_a, v_b) = self.chamber_volumes(y);
+        let rate = |v: f64, excess_rate: f64, v_dot: f64, p: f64| {
+            (excess_rate - fluid.excess_content(p) * v_dot) / (v * fluid.content(p).1)
+        };
+        (
+            rate(v_a, rates.excess_a_rate, self.area_a * y_dot, p_a),
+            rate(v_b, rates.excess_b_rate, -self.area_b * y_dot, p_b),
+        )
     }
 }
 
@@ -152,8 +200,8 @@ mod tests {
 
     #[test]
     fn force_balance_of_2_25() {
-        let (f, l, c) = parts();
-        let r = c.rates(&f, &l, 0.0, 0.0, 2e5, 1e5, 0.0, 0.0, 10.0);
+        let (_, l, c) = parts();
+        let r = c.rates(&l, 0.0, 0.0, 2e5, 1e5, 0.0, 0.0, 10.0);
         let expected = (2e5 * 4.7124e-4 - 1e5 * 9.6211e-4 - 10.0) / 10.0;
         assert!((r.acceleration - expected).abs() < 1e-12);
     }
@@ -169,8 +217,15 @@ mod tests {
         let v = 18.7e-6 / c.area_a;
         let qa = f.content(pa).0 * c.area_a * v;
         let qb = -f.content(pb).0 * c.area_b * v;
-        let r = c.rates(&f, &l, 0.1, v, pa, pb, qa, qb, 0.0);
-        assert!(r.p_a_rate.abs() < 1e-6 && r.p_b_rate.abs() < 1e-6, "{r:?}");
+        let r = c.rates(&l, 0.1, v, pa, pb, qa, qb, 0.0);
+        let (ra, rb) = c.pressure_rates(&f, 0.1, v, pa, pb, &r);
+        assert!(ra.abs() < 1e-6 && rb.abs() < 1e-6, "{r:?}");
+        // The liquid beyond the volumes: the flows less the volume rates; the pressures follow
+        // from it over the volumes.
+        assert_eq!((r.excess_a_rate, r.excess_b_rate), (qa - c.area_a * v, qb + c.area_b * v));
+        let (ma, mb) = c.excess_contents(&f, 0.1, pa, pb);
+        let (back_a, back_b) = c.pressures(&f, 0.1, ma, mb);
+        assert!((back_a - pa).abs() < 1e-6 && (back_b - pb).abs() < 1e-6);
     }
 
     #[test]
@@ -195,12 +250,14 @@ mod tests {
     #[test]
     fn leakage_moves_oil_from_high_to_low_pressure() {
         let (f, l, c) = parts();
-        let r = c.rates(&f, &l, 0.0, 0.0, 2e5, 0.0, 0.0, 0.0, 0.0);
+        let r = c.rates(&l, 0.0, 0.0, 2e5, 0.0, 0.0, 0.0, 0.0);
         let (va, vb) = c.chamber_volumes(0.0);
         let q = 1e-13 * 2e5;
+        assert_eq!((r.excess_a_rate, r.excess_b_rate), (-q, q));
         // dp/dt = Q/(V*h'(p)): 800 MPa/V far above vacuum.
-        assert!((r.p_a_rate + q / (va * f.content(2e5).1)).abs() < 1e-6);
-        assert!((r.p_b_rate - q / (vb * f.content(0.0).1)).abs() < 1e-6);
-        assert!((r.p_a_rate / (-800e6 / va * q) - 1.0).abs() < 1e-3);
+        let (ra, rb) = c.pressure_rates(&f, 0.0, 0.0, 2e5, 0.0, &r);
+        assert!((ra + q / (va * f.content(2e5).1)).abs() < 1e-6);
+        assert!((rb - q / (vb * f.content(0.0).1)).abs() < 1e-6);
+        assert!((ra / (-800e6 / va * q) - 1.0).abs() < 1e-3);
     }
 }

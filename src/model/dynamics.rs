@@ -30,9 +30,12 @@ pub mod state {
     /// Rod position Y [m] from mid-stroke and velocity Y' [m/s].
     pub const Y: usize = 4;
     pub const Y_DOT: usize = 5;
-    /// Cylinder chamber pressures [Pa].
-    pub const P_A: usize = 6;
-    pub const P_B: usize = 7;
+    /// Liquid held by the cylinder chambers A and B beyond their volumes, V*(h(p) - 1) as
+    /// volumes at atmospheric density [m3] (`Fluid::content`, `cylinder.rs`): their
+    /// pressures follow from [`super::cylinder_pressures`]. Model Exchange shows them as
+    /// pressures.
+    pub const M_A: usize = 6;
+    pub const M_B: usize = 7;
     pub const COUNT: usize = 8;
 }
 
@@ -88,6 +91,14 @@ pub struct Circuit {
     /// Open fractions of the vents of chambers A and B (see [`vent_openings`]).
     pub vent_a: f64,
     pub vent_b: f64,
+}
+
+/// Gauge pressures [Pa] of the cylinder chambers A and B at the state `x`: the chambers'
+/// liquid beyond their volumes, over the volumes at the rod position, through the
+/// cavitation law. The one place the model turns the states `M_A`, `M_B` into pressures.
+#[inline]
+pub fn cylinder_pressures(p: &Parameters, x: &[f64]) -> (f64, f64) {
+    p.cylinder.pressures(&p.fluid, x[state::Y], x[state::M_A], x[state::M_B])
 }
 
 /// Open fractions of the vents (2.41) of chambers A and B at the eccentricity `e`: the
@@ -162,15 +173,28 @@ impl Dynamics<'_> {
         self.params.load.mode == LoadMode::Kinematic
     }
 
+    /// Gauge pressures of the cylinder chambers at the state `x` (see [`cylinder_pressures`]).
+    #[inline]
+    pub fn cylinder_pressures(&self, x: &[f64]) -> (f64, f64) {
+        cylinder_pressures(self.params, x)
+    }
+
     /// The pump, the distributors and the vent at the state `x`.
     #[inline]
     pub fn circuit(&self, x: &[f64]) -> Circuit {
+        let (p_a, p_b) = self.cylinder_pressures(x);
+        self.circuit_at(x, p_a, p_b)
+    }
+
+    /// [`Dynamics::circuit`] with the cylinder pressures `p_a`, `p_b` of `x` given.
+    #[inline]
+    fn circuit_at(&self, x: &[f64], p_a: f64, p_b: f64) -> Circuit {
         use state::*;
         let p = self.params;
         let (fluid, cyl) = (&p.fluid, &p.cylinder);
         let pump_flow = p.pump.flow(x[E]).abs();
         // The relief valves act in every mode.
-        let (relief_a, relief_b) = (cyl.relief_flow(x[P_A]).0, cyl.relief_flow(x[P_B]).0);
+        let (relief_a, relief_b) = (cyl.relief_flow(p_a).0, cyl.relief_flow(p_b).0);
         let mut c = Circuit {
             connection: Connection::Closed,
             pump_flow,
@@ -179,7 +203,7 @@ impl Dynamics<'_> {
             accumulator_rate: 0.0,
             reservoir_rate: relief_a + relief_b,
             delivered_power: 0.0,
-            dissipated_power: relief_a * x[P_A] + relief_b * x[P_B],
+            dissipated_power: relief_a * p_a + relief_b * p_b,
             vent_a: 0.0,
             vent_b: 0.0,
         };
@@ -196,25 +220,25 @@ impl Dynamics<'_> {
         let fed_pressure = match c.connection {
             Connection::FeedA => {
                 c.q_a += pump_flow;
-                x[P_A]
+                p_a
             }
             Connection::FeedB => {
                 c.q_b += pump_flow;
-                x[P_B]
+                p_b
             }
             Connection::Closed => 0.0,
         };
         (c.vent_a, c.vent_b) = vent_openings(x[E], p.carriage.e_max);
-        for (open, i) in [(c.vent_a, P_A), (c.vent_b, P_B)] {
+        for (open, pressure, is_a) in [(c.vent_a, p_a, true), (c.vent_b, p_b, false)] {
             if open > 0.0 {
-                let q = open * cyl.vent_flow(fluid, x[i]);
-                if i == P_A {
+                let q = open * cyl.vent_flow(fluid, pressure);
+                if is_a {
                     c.q_a -= q
                 } else {
                     c.q_b -= q
                 }
                 c.reservoir_rate += q;
-                c.dissipated_power += q * x[i];
+                c.dissipated_power += q * pressure;
             }
         }
         c.accumulator_rate = -pump_flow;
@@ -225,9 +249,20 @@ impl Dynamics<'_> {
 
 impl Dynamics<'_> {
     /// The carriage with its valve, and the cylinder with its load, given the circuit's
-    /// flows into the cylinder chambers and the pistons' force and added mass on the ring.
+    /// flows into the cylinder chambers, the chambers' pressures and the pistons' force and
+    /// added mass on the ring.
     #[inline]
-    fn mechanics(&self, x: &[f64], dx: &mut [f64], piston_force: f64, added_mass: f64, q_a: f64, q_b: f64) {
+    #[allow(clippy::too_many_arguments)]
+    fn mechanics(
+        &self,
+        x: &[f64],
+        dx: &mut [f64],
+        piston_force: f64,
+        added_mass: f64,
+        q_a: f64,
+        q_b: f64,
+        (p_a, p_b): (f64, f64),
+    ) {
         use state::*;
         let p = self.params;
         let (e, e_dot) = (x[E], x[E_DOT]);
@@ -245,8 +280,7 @@ impl Dynamics<'_> {
             p.pump.carriage_force() + piston_force,
         );
         // The cylinder (2.25)-(2.26).
-        let cylinder =
-            p.cylinder.rates(&p.fluid, &p.load, x[Y], x[Y_DOT], x[P_A], x[P_B], q_a, q_b, self.inputs.load_force);
+        let cylinder = p.cylinder.rates(&p.load, x[Y], x[Y_DOT], p_a, p_b, q_a, q_b, self.inputs.load_force);
 
         dx[E] = e_dot;
         dx[E_DOT] = if added_mass == 0.0 {
@@ -259,17 +293,18 @@ impl Dynamics<'_> {
         dx[Y] = x[Y_DOT];
         // Kinematic load: the host owns the motion; the velocity holds over the step.
         dx[Y_DOT] = if self.kinematic() { 0.0 } else { cylinder.acceleration };
-        dx[P_A] = cylinder.p_a_rate;
-        dx[P_B] = cylinder.p_b_rate;
+        // The chambers' liquid beyond their volumes: what flows in less the volume's growth.
+        dx[M_A] = cylinder.excess_a_rate;
+        dx[M_B] = cylinder.excess_b_rate;
     }
 
     /// The load's losses (friction, the damping of the wall and of the end stops), the
     /// host's in kinematic mode, and the cylinder's inter-chamber leakage [W].
     #[inline]
-    fn cylinder_losses(&self, x: &[f64]) -> f64 {
+    fn cylinder_losses(&self, x: &[f64], p_a: f64, p_b: f64) -> f64 {
         use state::*;
         let p = self.params;
-        let leak = p.cylinder.leakage_coefficient * (x[P_A] - x[P_B]);
+        let leak = p.cylinder.leakage_coefficient * (p_a - p_b);
         let load = if self.kinematic() {
             0.0
         } else {
@@ -278,7 +313,7 @@ impl Dynamics<'_> {
                 + p.load.wall.dissipated_power(y, v, f64::NEG_INFINITY, p.load.wall_position)
                 + p.cylinder.stop.dissipated_power(y, v, -half, half)
         };
-        leak * (x[P_A] - x[P_B]) + load
+        leak * (p_a - p_b) + load
     }
 }
 
@@ -289,7 +324,7 @@ impl OdeSystem for Dynamics<'_> {
 
     /// Typical magnitudes of the states: they weigh Newton's corrections and, times
     /// `solver.tolerance`, set the error the integrator accepts per step.
-    fn scales(&self, _x: &[f64], scale: &mut [f64]) {
+    fn scales(&self, x: &[f64], scale: &mut [f64]) {
         use state::*;
         let p = self.params;
         let pressure = p.valve.supply_pressure.max(1e5);
@@ -297,13 +332,15 @@ impl OdeSystem for Dynamics<'_> {
         scale[E_DOT] = p.carriage.e_max * 1e3; // Emax per millisecond
         scale[P_CARRIAGE_A] = pressure;
         scale[P_CARRIAGE_B] = pressure;
-        // The rod's own motion sets its scales, not the stroke: 1 mm and 1 cm/s, and 1 bar
-        // for the cylinder pressures (a free load runs at a few bar, which the force needs
-        // to a fraction of a newton).
+        // The rod's own motion sets its scales, not the stroke: 1 mm and 1 cm/s, and for the
+        // chambers' contents what 1 bar compresses into their volumes at the rod's position
+        // (a free load runs at a few bar, which the force needs to a fraction of a newton).
         scale[Y] = 1e-3;
         scale[Y_DOT] = 1e-2;
-        scale[P_A] = 1e5;
-        scale[P_B] = 1e5;
+        let cyl = &p.cylinder;
+        let (va, vb) = cyl.chamber_volumes(x[Y]);
+        scale[M_A] = va.max(cyl.dead_volume) * 1e5 / p.fluid.bulk_modulus;
+        scale[M_B] = vb.max(cyl.dead_volume) * 1e5 / p.fluid.bulk_modulus;
         let layout = self.context.layout;
         if layout.dynamic_distributor {
             let stroke = p.distributor.actuator().stroke;
@@ -324,11 +361,12 @@ impl OdeSystem for Dynamics<'_> {
     fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         if self.context.layout.is_averaged() {
             // Averaged pump (2.9) through the ideal distributors.
-            let circuit = self.circuit(x);
-            self.mechanics(x, dx, 0.0, 0.0, circuit.q_a, circuit.q_b);
+            let (p_a, p_b) = self.cylinder_pressures(x);
+            let circuit = self.circuit_at(x, p_a, p_b);
+            self.mechanics(x, dx, 0.0, 0.0, circuit.q_a, circuit.q_b, (p_a, p_b));
         } else {
             let ev = self.evaluate(t, x, Some(dx), false);
-            self.mechanics(x, dx, ev.carriage_force, ev.added_mass, ev.q_a, ev.q_b);
+            self.mechanics(x, dx, ev.carriage_force, ev.added_mass, ev.q_a, ev.q_b, (ev.p_a, ev.p_b));
         }
     }
 
@@ -366,9 +404,18 @@ impl OdeSystem for Dynamics<'_> {
         j[(P_CARRIAGE_B, E_DOT)] = beta * c.area / vb;
         j[(P_CARRIAGE_B, P_CARRIAGE_B)] = beta / vb * dvalve.b_dpb;
 
+        // The chambers' pressures p = P(m/V) (`Fluid::pressure_of_excess`): dp/dm = P'/V,
+        // dp/dY = -P'*m/V^2*dV/dY, with dVA/dY = ScylA and dVB/dY = -ScylB.
+        let (vca, vcb) = cyl.chamber_volumes(x[Y]);
+        let (p_a, dpa_dc) = fluid.pressure_of_excess(x[M_A] / vca);
+        let (p_b, dpb_dc) = fluid.pressure_of_excess(x[M_B] / vcb);
+        let (dpa_dm, dpb_dm) = (dpa_dc / vca, dpb_dc / vcb);
+        let dpa_dy = -dpa_dm * x[M_A] / vca * cyl.area_a;
+        let dpb_dy = dpb_dm * x[M_B] / vcb * cyl.area_b;
+
         // Pump (2.9) and the distributors: d|Q|/dE into the fed chamber; the vents, opened
         // with |E| over the switch band; the relief valves.
-        let circuit = self.circuit(x);
+        let circuit = self.circuit_at(x, p_a, p_b);
         let dflow_de = p.pump.flow(1.0) * e.signum();
         let (mut dqa_de, mut dqb_de, mut dqa_dpa, mut dqb_dpb) = (0.0, 0.0, 0.0, 0.0);
         if !self.inputs.storage_active {
@@ -379,8 +426,8 @@ impl OdeSystem for Dynamics<'_> {
             }
             let band = super::pump_circuit::IDEAL_SWITCH_BAND * c.e_max;
             let inside = e.abs() < band;
-            let (vent_a, dvent_a) = cyl.vent_flow_partials(fluid, x[P_A]);
-            let (vent_b, dvent_b) = cyl.vent_flow_partials(fluid, x[P_B]);
+            let (vent_a, dvent_a) = cyl.vent_flow_partials(fluid, p_a);
+            let (vent_b, dvent_b) = cyl.vent_flow_partials(fluid, p_b);
             dqa_dpa -= circuit.vent_a * dvent_a;
             dqb_dpb -= circuit.vent_b * dvent_b;
             if inside && e > 0.0 {
@@ -389,8 +436,8 @@ impl OdeSystem for Dynamics<'_> {
                 dqb_de += vent_b / band;
             }
         }
-        dqa_dpa -= cyl.relief_flow(x[P_A]).1;
-        dqb_dpb -= cyl.relief_flow(x[P_B]).1;
+        dqa_dpa -= cyl.relief_flow(p_a).1;
+        dqb_dpb -= cyl.relief_flow(p_b).1;
 
         // Rod (2.25); in kinematic mode the host owns it.
         let half = 0.5 * cyl.stroke;
@@ -398,33 +445,28 @@ impl OdeSystem for Dynamics<'_> {
         if !self.kinematic() {
             let (_, wall_dy, wall_dv) = load.wall_force_partials(x[Y], x[Y_DOT]);
             let (_, stop_dy, stop_dv) = cyl.stop.force_partials(x[Y], x[Y_DOT], -half, half);
-            j[(Y_DOT, Y)] = (wall_dy + stop_dy) / load.mass;
+            let pressure_dy = cyl.area_a * dpa_dy - cyl.area_b * dpb_dy;
+            j[(Y_DOT, Y)] = (wall_dy + stop_dy + pressure_dy) / load.mass;
             j[(Y_DOT, Y_DOT)] = (wall_dv + stop_dv - load.friction_slope(x[Y_DOT])) / load.mass;
-            j[(Y_DOT, P_A)] = cyl.area_a / load.mass;
-            j[(Y_DOT, P_B)] = -cyl.area_b / load.mass;
+            j[(Y_DOT, M_A)] = cyl.area_a * dpa_dm / load.mass;
+            j[(Y_DOT, M_B)] = -cyl.area_b * dpb_dm / load.mass;
         }
 
-        // Chambers (2.26), mass-conserving with the cavitation law: dp/dt = (Qnet -
-        // h(p)*dV/dt)/(V*h'(p)), with the leakage Qleak = k*(pA - pB).
-        let (vca, vcb) = cyl.chamber_volumes(x[Y]);
+        // Chambers (2.26): dmA/dt = QA(E, pA) - Qleak - ScylA*Y', dmB/dt = QB(E, pB) + Qleak
+        // + ScylB*Y', with the leakage Qleak = k*(pA - pB); the pressures through the partials
+        // above.
         let k = cyl.leakage_coefficient;
-        let leak = k * (x[P_A] - x[P_B]);
-        let (rate_a, rate_b) = (cyl.area_a * x[Y_DOT], -cyl.area_b * x[Y_DOT]);
-        let (ha, ha1, ha2) = fluid.content_partials(x[P_A]);
-        let (hb, hb1, hb2) = fluid.content_partials(x[P_B]);
-        let net_a = circuit.q_a - leak - ha * rate_a;
-        let net_b = circuit.q_b + leak - hb * rate_b;
-        let (ga, gb) = (1.0 / (vca * ha1), 1.0 / (vcb * hb1));
-        j[(P_A, E)] = ga * dqa_de;
-        j[(P_A, Y)] = -net_a * ga / vca * cyl.area_a;
-        j[(P_A, Y_DOT)] = -ga * ha * cyl.area_a;
-        j[(P_A, P_A)] = ga * (dqa_dpa - k - ha1 * rate_a) - net_a * ga * ha2 / ha1;
-        j[(P_A, P_B)] = ga * k;
-        j[(P_B, E)] = gb * dqb_de;
-        j[(P_B, Y)] = net_b * gb / vcb * cyl.area_b;
-        j[(P_B, Y_DOT)] = gb * hb * cyl.area_b;
-        j[(P_B, P_B)] = gb * (dqb_dpb - k - hb1 * rate_b) - net_b * gb * hb2 / hb1;
-        j[(P_B, P_A)] = gb * k;
+        let (ga, gb) = (dqa_dpa - k, dqb_dpb - k);
+        j[(M_A, E)] = dqa_de;
+        j[(M_A, Y)] = ga * dpa_dy + k * dpb_dy;
+        j[(M_A, M_A)] = ga * dpa_dm;
+        j[(M_A, M_B)] = k * dpb_dm;
+        j[(M_A, Y_DOT)] = -cyl.area_a;
+        j[(M_B, E)] = dqb_de;
+        j[(M_B, Y)] = gb * dpb_dy + k * dpa_dy;
+        j[(M_B, M_B)] = gb * dpb_dm;
+        j[(M_B, M_A)] = k * dpa_dm;
+        j[(M_B, Y_DOT)] = cyl.area_b;
         true
     }
 
@@ -445,22 +487,24 @@ impl OdeSystem for Dynamics<'_> {
     fn quadrature_rates(&self, t: f64, x: &[f64], dq: &mut [f64]) {
         use quadrature::*;
         use state::*;
-        let cylinder_losses = self.cylinder_losses(x);
         if self.context.layout.is_averaged() {
-            let circuit = self.circuit(x);
-            let (side_a, side_b) = self.ideal_side_pressures(x);
+            let (p_a, p_b) = self.cylinder_pressures(x);
+            let cylinder_losses = self.cylinder_losses(x, p_a, p_b);
+            let circuit = self.circuit_at(x, p_a, p_b);
+            let (side_a, side_b) = self.ideal_side_pressures_at(x, p_a, p_b);
             let friction = self.averaged_friction(x[E], side_a, side_b);
             dq[ACCUMULATOR_VOLUME] = circuit.accumulator_rate;
             dq[RESERVOIR_VOLUME] = circuit.reservoir_rate;
             dq[DELIVERED_ENERGY] = circuit.delivered_power + friction;
-            dq[HYDRAULIC_ENERGY] = circuit.q_a * x[P_A] + circuit.q_b * x[P_B];
+            dq[HYDRAULIC_ENERGY] = circuit.q_a * p_a + circuit.q_b * p_b;
             dq[DISSIPATED_ENERGY] = circuit.dissipated_power + cylinder_losses + friction;
         } else {
             let ev = self.evaluate(t, x, None, true);
+            let cylinder_losses = self.cylinder_losses(x, ev.p_a, ev.p_b);
             dq[ACCUMULATOR_VOLUME] = ev.accumulator_rate;
             dq[RESERVOIR_VOLUME] = ev.reservoir_rate;
             dq[DELIVERED_ENERGY] = ev.shaft_power + ev.friction_power - self.rp_pressure * ev.accumulator_rate;
-            dq[HYDRAULIC_ENERGY] = ev.q_a * x[P_A] + ev.q_b * x[P_B];
+            dq[HYDRAULIC_ENERGY] = ev.q_a * ev.p_a + ev.q_b * ev.p_b;
             dq[DISSIPATED_ENERGY] = ev.dissipated_power + cylinder_losses + ev.friction_power;
         }
     }
@@ -494,6 +538,8 @@ mod tests {
             let inputs = Inputs { spool_position: spool * e_max, load_force: 3.0, ..Default::default() };
             let mut v = vec![0.0; COUNT];
             v.copy_from_slice(&x);
+            // The chambers' pressures as the contents they hold at the rod's position.
+            (v[M_A], v[M_B]) = params.cylinder.excess_contents(&params.fluid, v[Y], x[M_A], x[M_B]);
             out.push((params, inputs, v));
         }
         // Storage mode (cylinder held) and a host-driven rod.

@@ -144,6 +144,38 @@ impl Fluid {
         p_abs - p_atm
     }
 
+    /// h(p) - 1 [-]: the liquid a chamber holds beyond its own volume, per unit volume
+    /// (`Fluid::content`), without the cancellation of 1 + p/beta - 1: (p/beta - a)/(1 + a)
+    /// above the law's floor. Chambers whose state is V*(h - 1) keep the digits of their
+    /// pressure (the state of the cylinder chambers).
+    #[inline]
+    pub fn excess_content(&self, p: f64) -> f64 {
+        let floor = 1e-9 * self.atmospheric_pressure;
+        let p_abs = p + self.atmospheric_pressure;
+        if p_abs < floor {
+            return self.content(p).0 - 1.0;
+        }
+        let a = self.air_fraction * self.atmospheric_pressure / p_abs;
+        (p / self.bulk_modulus - a) / (1.0 + a)
+    }
+
+    /// The gauge pressure [Pa] of a chamber holding 1 + `e` times its volume of liquid, and
+    /// its derivative dp/de [Pa]: [`Fluid::pressure_of_content`] of 1 + e, with the
+    /// quadratic's linear coefficient b = -p_atm/beta - e taken from e directly (1 - c
+    /// would lose the digits of the pressure). Differentiating the quadratic,
+    /// dp/de = (p_abs + alpha*p_atm)/(2*p_abs/beta + b), whose denominator is the root
+    /// already taken (1/h'(p) wherever the content law holds).
+    #[inline]
+    pub fn pressure_of_excess(&self, e: f64) -> (f64, f64) {
+        let (beta, p_atm) = (self.bulk_modulus, self.atmospheric_pressure);
+        let b = -p_atm / beta - e;
+        let k = (1.0 + e) * self.air_fraction * p_atm;
+        let root = (b * b + 4.0 * k / beta).max(0.0).sqrt();
+        let p_abs = if b < 0.0 { 0.5 * beta * (root - b) } else { 2.0 * k / (b + root) };
+        let slope = if root > 0.0 { (p_abs + self.air_fraction * p_atm) / root } else { beta };
+        (p_abs - p_atm, slope)
+    }
+
     /// Pressure rate [Pa/s] of a chamber under the cavitation law of [`Fluid::content`]:
     /// d(V*h(p))/dt = Q, so dp/dt = (Q - h*dV/dt)/(V*h'(p)).
     #[inline]
@@ -288,6 +320,30 @@ mod tests {
         // With air, an empty chamber sits at vacuum and a little liquid lifts it smoothly.
         assert!((f.pressure_of_content(0.0) + f.atmospheric_pressure).abs() < 1e-9);
         assert!(f.pressure_of_content(1e-3) > f.pressure_of_content(0.0));
+    }
+
+    #[test]
+    fn the_pressure_of_an_excess_inverts_it_with_its_slope() {
+        let f = Fluid::table_2_1();
+        // From a chamber a tenth full of liquid (the air at a few pascals) to 300 bar, and
+        // an empty chamber (a Newton iterate beyond it).
+        for p in [-101_325.0 + 1e-3, -101_320.0, -101_000.0, -5e4, -1.0, 0.0, 1e-3, 1e5, 5e6, 3e7] {
+            let e = f.excess_content(p);
+            assert!((e - (f.content(p).0 - 1.0)).abs() < 1e-15, "p={p}");
+            let (back, _) = f.pressure_of_excess(e);
+            // Without the cancellation of 1 - c: to the digits of the pressure itself.
+            assert!((back - p).abs() <= 1e-12 * p.abs().max(f.atmospheric_pressure) * 10.0, "p={p}: {back}");
+        }
+        for e in [-1.001, -0.9, -0.1, -2e-4, -1.25e-4, 0.0, 1e5 / f.bulk_modulus, 3e7 / f.bulk_modulus] {
+            let (p, slope) = f.pressure_of_excess(e);
+            // (Near vacuum the pressure is -p_atm plus pascals: a wider step for its rounding.)
+            let (de, tolerance) = if e < -1e-3 { (1e-6, 1e-3) } else { (1e-10, 1e-5) };
+            let numeric = (f.pressure_of_excess(e + de).0 - f.pressure_of_excess(e - de).0) / (2.0 * de);
+            assert!((numeric / slope - 1.0).abs() < tolerance, "e={e}: {numeric:e} vs {slope:e}");
+            if p + f.atmospheric_pressure > 1.0 {
+                assert!((slope * f.content(p).1 - 1.0).abs() < 1e-9, "e={e}");
+            }
+        }
     }
 
     #[test]

@@ -122,6 +122,8 @@ impl Ieha {
         if p.load.mode == LoadMode::Kinematic {
             (self.x[Y], self.x[Y_DOT]) = (self.inputs.load_position, self.inputs.load_velocity);
         }
+        // The cylinder chambers hold their volumes of liquid at atmospheric pressure.
+        (self.x[M_A], self.x[M_B]) = p.cylinder.excess_contents(&p.fluid, self.x[Y], 0.0, 0.0);
         self.q.iter_mut().for_each(|v| *v = 0.0);
         self.q[quadrature::ACCUMULATOR_VOLUME] = self.initial_accumulator_volume();
         self.q[quadrature::RESERVOIR_VOLUME] = p.reservoir_initial_volume;
@@ -170,17 +172,25 @@ impl Ieha {
     /// more states, which only Co-Simulation runs).
     pub const CONTINUOUS_STATES: usize = state::COUNT + quadrature::COUNT;
 
-    /// The continuous states seen from outside: the first eight states, then the quadratures.
+    /// The continuous states seen from outside: the first eight states, then the
+    /// quadratures, with the cylinder chambers as their pressures (the XML's cylinder.p_a
+    /// and cylinder.p_b) where the model integrates their liquid contents.
     pub fn continuous_states(&self, out: &mut [f64]) {
-        out[..state::COUNT].copy_from_slice(&self.x[..state::COUNT]);
-        out[state::COUNT..].copy_from_slice(&self.q);
+        use state::*;
+        out[..COUNT].copy_from_slice(&self.x[..COUNT]);
+        (out[M_A], out[M_B]) = super::dynamics::cylinder_pressures(&self.params, &self.x);
+        out[COUNT..].copy_from_slice(&self.q);
     }
 
     /// Replaces the continuous states seen from outside (Model Exchange: the environment
-    /// integrates them).
+    /// integrates them); the chambers' pressures become the contents they imply at the
+    /// new rod position.
     pub fn set_continuous_states(&mut self, all: &[f64]) {
-        self.x[..state::COUNT].copy_from_slice(&all[..state::COUNT]);
-        self.q.copy_from_slice(&all[state::COUNT..]);
+        use state::*;
+        self.x[..COUNT].copy_from_slice(&all[..COUNT]);
+        let p = &self.params;
+        (self.x[M_A], self.x[M_B]) = p.cylinder.excess_contents(&p.fluid, all[Y], all[M_A], all[M_B]);
+        self.q.copy_from_slice(&all[COUNT..]);
     }
 
     /// The time derivatives of the continuous states seen from outside at `t`, in any form
@@ -194,6 +204,18 @@ impl Ieha {
             let mut all = vec![0.0; self.x.len()];
             d.derivatives(t, &self.x, &mut all);
             dx.copy_from_slice(&all[..state::COUNT]);
+        }
+        // The chambers in pressure form: dp/dt = (Q - h(p)*dV/dt)/(V*h'(p)).
+        {
+            use state::*;
+            let (x, cyl) = (&self.x, &self.params.cylinder);
+            let (p_a, p_b) = d.cylinder_pressures(x);
+            let rates = super::cylinder::CylinderRates {
+                acceleration: dx[Y_DOT],
+                excess_a_rate: dx[M_A],
+                excess_b_rate: dx[M_B],
+            };
+            (dx[M_A], dx[M_B]) = cyl.pressure_rates(&self.params.fluid, x[Y], x[Y_DOT], p_a, p_b, &rates);
         }
         d.quadrature_rates(t, &self.x, dq);
         // The makeup check valve, in the form a variable-step solver can integrate.
@@ -210,6 +232,8 @@ impl Ieha {
         let mut all = vec![0.0; self.x.len()];
         self.dynamics().scales(&self.x, &mut all);
         sx.copy_from_slice(&all[..state::COUNT]);
+        // The chambers' pressures, 1 bar (the model's scale of their contents).
+        (sx[state::M_A], sx[state::M_B]) = (1e5, 1e5);
         let volume = self.params.accumulator.gas_volume;
         sq[quadrature::ACCUMULATOR_VOLUME] = volume;
         sq[quadrature::RESERVOIR_VOLUME] = volume;
@@ -329,7 +353,7 @@ impl Ieha {
             accumulator_volume: fluid,
             reservoir_volume: q[RESERVOIR_VOLUME],
             shaft_power: ev.shaft_power + ev.friction_power,
-            hydraulic_power: ev.q_a * x[P_A] + ev.q_b * x[P_B],
+            hydraulic_power: ev.q_a * ev.p_a + ev.q_b * ev.p_b,
             friction_power: ev.friction_power,
             pump_leakage: ev.leakage,
             piston_pressure,
@@ -338,14 +362,14 @@ impl Ieha {
             dissipated_energy: q[DISSIPATED_ENERGY],
             rod_position: x[Y],
             rod_velocity: x[Y_DOT],
-            rod_force: p.cylinder.hydraulic_force(x[P_A], x[P_B]),
+            rod_force: p.cylinder.hydraulic_force(ev.p_a, ev.p_b),
             eccentricity: x[E],
             eccentricity_rate: x[E_DOT],
             carriage_p_a: x[P_CARRIAGE_A],
             carriage_p_b: x[P_CARRIAGE_B],
             pump_flow: ev.pump_flow,
-            cylinder_p_a: x[P_A],
-            cylinder_p_b: x[P_B],
+            cylinder_p_a: ev.p_a,
+            cylinder_p_b: ev.p_b,
             distributor_position: ev.distributor_position,
         }
     }
@@ -363,18 +387,16 @@ fn rp_pressure(p: &Parameters, inputs: &Inputs, q: &[f64]) -> f64 {
 }
 
 /// Puts the rod where a host says it is (kinematic mode). The chambers keep the liquid
-/// they hold, V*h(p) (`Fluid::content`), so their pressures follow the volume the host's
-/// motion swept: a host that samples its motion coarsely moves the pressures by the volume
-/// it skipped, instead of creating or losing fluid at every step.
+/// they hold, m + V (their states `state::M_A`, `state::M_B` are m = V*(h - 1)), so their
+/// pressures follow the volume the host's motion swept: a host that samples its motion
+/// coarsely moves the pressures by the volume it skipped, instead of creating or losing
+/// fluid at every step.
 fn move_rod_keeping_fluid(p: &Parameters, x: &mut [f64], position: f64, velocity: f64) {
     use state::*;
-    let fluid = &p.fluid;
     let (old_a, old_b) = p.cylinder.chamber_volumes(x[Y]);
     let (new_a, new_b) = p.cylinder.chamber_volumes(position);
-    if new_a > 0.0 && new_b > 0.0 {
-        x[P_A] = fluid.pressure_of_content(old_a * fluid.content(x[P_A]).0 / new_a);
-        x[P_B] = fluid.pressure_of_content(old_b * fluid.content(x[P_B]).0 / new_b);
-    }
+    x[M_A] += old_a - new_a;
+    x[M_B] += old_b - new_b;
     (x[Y], x[Y_DOT]) = (position, velocity);
 }
 
@@ -416,23 +438,24 @@ fn check_state(p: &Parameters, context: &Context, x: &[f64]) -> Result<(), Strin
     if let Some(i) = x.iter().position(|v| !v.is_finite()) {
         return fail(format!("state {i} is not finite"));
     }
-    for (name, i) in [
-        ("carriage chamber A", P_CARRIAGE_A),
-        ("carriage chamber B", P_CARRIAGE_B),
-        ("cylinder chamber A", P_A),
-        ("cylinder chamber B", P_B),
+    let (va, vb) = p.cylinder.chamber_volumes(x[Y]);
+    if va <= 0.0 || vb <= 0.0 {
+        return fail(format!("the rod went through its end stop (Y = {:.4e} m)", x[Y]));
+    }
+    let (p_a, p_b) = super::dynamics::cylinder_pressures(p, x);
+    for (name, pressure) in [
+        ("carriage chamber A", x[P_CARRIAGE_A]),
+        ("carriage chamber B", x[P_CARRIAGE_B]),
+        ("cylinder chamber A", p_a),
+        ("cylinder chamber B", p_b),
     ] {
-        if !(MIN_PRESSURE..=MAX_PRESSURE).contains(&x[i]) {
-            return fail(format!("{name} pressure {:.4e} Pa is beyond any physical value", x[i]));
+        if !(MIN_PRESSURE..=MAX_PRESSURE).contains(&pressure) {
+            return fail(format!("{name} pressure {pressure:.4e} Pa is beyond any physical value"));
         }
     }
     let (va, vb) = p.carriage.chamber_volumes(x[E]);
     if va <= 0.0 || vb <= 0.0 {
         return fail(format!("the carriage went through its stop (E = {:.4e} m)", x[E]));
-    }
-    let (va, vb) = p.cylinder.chamber_volumes(x[Y]);
-    if va <= 0.0 || vb <= 0.0 {
-        return fail(format!("the rod went through its end stop (Y = {:.4e} m)", x[Y]));
     }
     let layout = context.layout;
     if layout.dynamic_distributor {

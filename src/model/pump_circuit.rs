@@ -90,6 +90,9 @@ impl Layout {
 /// and the outputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Evaluation {
+    /// Gauge pressures of cylinder chambers A and B [Pa] (from their contents).
+    pub p_a: f64,
+    pub p_b: f64,
     /// Net flows into cylinder chambers A and B [m3/s].
     pub q_a: f64,
     pub q_b: f64,
@@ -143,8 +146,15 @@ impl Dynamics<'_> {
     /// Pressures of the pump's sides A and B under the ideal distributors.
     #[inline]
     pub fn ideal_side_pressures(&self, x: &[f64]) -> (f64, f64) {
+        let (p_a, p_b) = self.cylinder_pressures(x);
+        self.ideal_side_pressures_at(x, p_a, p_b)
+    }
+
+    /// The same with the cylinder pressures `p_a`, `p_b` of `x` given.
+    #[inline]
+    pub fn ideal_side_pressures_at(&self, x: &[f64], p_a: f64, p_b: f64) -> (f64, f64) {
         let (a, b) = ideal_nodes(x[state::E], self.inputs.storage_active);
-        (self.node_pressure(a, x), self.node_pressure(b, x))
+        (self.node_pressure(a, p_a, p_b), self.node_pressure(b, p_a, p_b))
     }
 
     /// Piston-rotor friction of the averaged pump [W]: the reduced law of chapter 3
@@ -162,12 +172,12 @@ impl Dynamics<'_> {
         self.context.friction_law.mean_power(p.pump.pistons, e, p.pump.speed, delivery, intake)
     }
 
-    fn node_pressure(&self, node: Node, x: &[f64]) -> f64 {
+    fn node_pressure(&self, node: Node, p_a: f64, p_b: f64) -> f64 {
         match node {
             Node::Rp => self.rp_pressure,
             Node::Atm => 0.0,
-            Node::CylinderA => x[state::P_A],
-            Node::CylinderB => x[state::P_B],
+            Node::CylinderA => p_a,
+            Node::CylinderB => p_b,
         }
     }
 
@@ -181,11 +191,13 @@ impl Dynamics<'_> {
         let (e, e_dot) = (x[E], x[E_DOT]);
         let storage = self.inputs.storage_active;
         let mut ev = Evaluation::default();
+        (ev.p_a, ev.p_b) = self.cylinder_pressures(x);
+        let (p_a, p_b) = (ev.p_a, ev.p_b);
 
         // The pump's sides.
         let ideal = if layout.has_lines() { None } else { Some(ideal_nodes(e, storage)) };
         (ev.side_a, ev.side_b) = match ideal {
-            Some((a, b)) => (self.node_pressure(a, x), self.node_pressure(b, x)),
+            Some((a, b)) => (self.node_pressure(a, p_a, p_b), self.node_pressure(b, p_a, p_b)),
             None => (x[layout.line_a()], x[layout.line_b()]),
         };
 
@@ -255,16 +267,16 @@ impl Dynamics<'_> {
                 // `Dynamics::circuit`.
                 if !storage {
                     let (open_a, open_b) = super::dynamics::vent_openings(e, p.carriage.e_max);
-                    for (open, i) in [(open_a, P_A), (open_b, P_B)] {
+                    for (open, pressure, is_a) in [(open_a, p_a, true), (open_b, p_b, false)] {
                         if open > 0.0 {
-                            let q = open * p.cylinder.vent_flow(fluid, x[i]);
-                            if i == P_A {
+                            let q = open * p.cylinder.vent_flow(fluid, pressure);
+                            if is_a {
                                 ev.q_a -= q
                             } else {
                                 ev.q_b -= q
                             }
                             ev.reservoir_rate += q;
-                            ev.dissipated_power += q * x[i];
+                            ev.dissipated_power += q * pressure;
                         }
                     }
                 }
@@ -299,7 +311,7 @@ impl Dynamics<'_> {
                     ev.accumulator_rate += to_rp;
                     ev.dissipated_power += from_atm * (0.0 - intake) + to_rp * (delivery - self.rp_pressure);
                 } else {
-                    let f = d.flows(fluid, s, line_a, line_b, self.rp_pressure, x[P_A], x[P_B]);
+                    let f = d.flows(fluid, s, line_a, line_b, self.rp_pressure, p_a, p_b);
                     into_a += f.into_pump_a;
                     into_b += f.into_pump_b;
                     ev.q_a = f.into_cylinder_a;
@@ -310,8 +322,8 @@ impl Dynamics<'_> {
                     ev.dissipated_power -= line_a * f.into_pump_a
                         + line_b * f.into_pump_b
                         + self.rp_pressure * f.into_rp
-                        + x[P_A] * f.into_cylinder_a
-                        + x[P_B] * f.into_cylinder_b;
+                        + p_a * f.into_cylinder_a
+                        + p_b * f.into_cylinder_b;
                 }
                 // The distributor's gap leak (3.4) from the higher line to the lower.
                 let leak = self.context.distributor_leak * (line_a - line_b);
@@ -336,16 +348,16 @@ impl Dynamics<'_> {
             }
         }
         // The cylinder's relief valves, in every form and mode.
-        for i in [P_A, P_B] {
-            let q = p.cylinder.relief_flow(x[i]).0;
+        for (pressure, is_a) in [(p_a, true), (p_b, false)] {
+            let q = p.cylinder.relief_flow(pressure).0;
             if q > 0.0 {
-                if i == P_A {
+                if is_a {
                     ev.q_a -= q
                 } else {
                     ev.q_b -= q
                 }
                 ev.reservoir_rate += q;
-                ev.dissipated_power += q * x[i];
+                ev.dissipated_power += q * pressure;
             }
         }
         ev.reservoir_rate += ev.leakage;
