@@ -3,19 +3,21 @@
 //! The rod position Y is measured from mid-stroke, Y in [-stroke/2, stroke/2]. Chamber A
 //! (area ScylA, the smaller) pushes towards +Y, chamber B (ScylB) towards -Y:
 //!   m*Y'' = pA*ScylA - pB*ScylB - Fext - Ffr + F_wall + F_stop             (2.25)
-//!   dmA/dt = QA - Qleak - ScylA*Y',  VA = VdA + ScylA*(stroke/2 + Y)        (2.26)
-//!   dmB/dt = QB + Qleak + ScylB*Y',  VB = VdB + ScylB*(stroke/2 - Y)
+//!   dmA/dt = QA - Qleak - h0*ScylA*Y',  VA = VdA + ScylA*(stroke/2 + Y)     (2.26)
+//!   dmB/dt = QB + Qleak + h0*ScylB*Y',  VB = VdB + ScylB*(stroke/2 - Y)
 //!   pA = p(mA/VA), pB = p(mB/VB)
 //!   (the mass-conserving form of (2.26) with the cavitation law of `Fluid::content`: the
-//!   state of a chamber is the liquid it holds beyond its own volume, m = V*(h(p) - 1) as a
-//!   volume at atmospheric density, and its pressure `Fluid::pressure_of_excess(m/V)`; the
-//!   liquid itself, m + V, changes by the net inflow only. In pressure form this is
+//!   state of a chamber is the liquid it holds beyond what its volume holds at atmospheric
+//!   pressure, m = V*(h(p) - h0) as a volume at atmospheric density (h0 = h(0) =
+//!   1/(1 + alpha)), and its pressure `Fluid::pressure_of_excess(m/V)`; the liquid itself,
+//!   m + h0*V, changes by the net inflow only. In pressure form this is
 //!   dp/dt = (Q - h(p)*dV/dt)/(V*h'(p)), far above vacuum beta/V*(Q - (1 + p/beta)*dV/dt).
 //!   A chamber pulled open by its load approaches vacuum instead of crossing it, and the
 //!   implicit stage equations stay monotone in m where, in p, the compliance changes by
-//!   orders of magnitude within a few kPa of vacuum. V*(h - 1) rather than V*h keeps the
-//!   state's digits on the pressure: V*h is V to 1e-4 at 10 bar, and Newton's iterations
-//!   stop at a relative correction of 1e-8, which would be kilopascals)
+//!   orders of magnitude within a few kPa of vacuum. V*(h - h0) rather than V*h keeps the
+//!   state's digits on the pressure (V*h is V to 1e-4 at 10 bar, and Newton's iterations
+//!   stop at a relative correction of 1e-8, which would be kilopascals) and makes
+//!   atmospheric pressure exactly 0)
 //!   Qleak = k_leak*(pA - pB)   (inter-chamber leakage Qf12 of Fig. 2.7, linear law)
 //! The chamber the distributor does not feed vents to Ratm through the orifice (2.41):
 //!   Q = C*pi*r_cyl^2*sqrt(2*(p - p_atm)/rho)
@@ -58,7 +60,7 @@ pub struct Cylinder {
 }
 
 /// Cylinder state derivatives: the rod's acceleration and the rates of the chambers' liquid
-/// beyond their volumes (net inflow less volume growth) [m3/s].
+/// beyond h0 times their volumes (net inflow less h0 times the volume growth) [m3/s].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CylinderRates {
     pub acceleration: f64,
@@ -122,29 +124,31 @@ impl Cylinder {
         }
     }
 
-    /// Gauge pressures [Pa] of the chambers holding `m_a`, `m_b` of liquid beyond their
-    /// volumes [m3 at atmospheric density] with the rod at `y` (the states, see the module
-    /// doc).
+    /// Gauge pressures [Pa] of the chambers holding `m_a`, `m_b` of liquid beyond what
+    /// their volumes hold at atmospheric pressure [m3 at atmospheric density] with the rod
+    /// at `y` (the states, see the module doc).
     #[inline]
     pub fn pressures(&self, fluid: &Fluid, y: f64, m_a: f64, m_b: f64) -> (f64, f64) {
         let (v_a, v_b) = self.chamber_volumes(y);
         (fluid.pressure_of_excess(m_a / v_a).0, fluid.pressure_of_excess(m_b / v_b).0)
     }
 
-    /// The liquid beyond their volumes [m3 at atmospheric density] the chambers hold at the
-    /// pressures `p_a`, `p_b` with the rod at `y`: the inverse of [`Cylinder::pressures`].
+    /// The liquid beyond what their volumes hold at atmospheric pressure [m3 at atmospheric
+    /// density] the chambers hold at the pressures `p_a`, `p_b` with the rod at `y`: the
+    /// inverse of [`Cylinder::pressures`].
     #[inline]
     pub fn excess_contents(&self, fluid: &Fluid, y: f64, p_a: f64, p_b: f64) -> (f64, f64) {
         let (v_a, v_b) = self.chamber_volumes(y);
         (v_a * fluid.excess_content(p_a), v_b * fluid.excess_content(p_b))
     }
 
-    /// Derivatives of the rod and of the chambers' liquid beyond their volumes, at the
-    /// chamber pressures `p_a`, `p_b`.
+    /// Derivatives of the rod and of the chambers' states (liquid beyond h0 times their
+    /// volumes), at the chamber pressures `p_a`, `p_b`.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn rates(
         &self,
+        fluid: &Fluid,
         load: &Load,
         y: f64,
         y_dot: f64,
@@ -155,19 +159,20 @@ impl Cylinder {
         external_force: f64,
     ) -> CylinderRates {
         let half = 0.5 * self.stroke;
+        let h0 = fluid.atmospheric_content();
         let q_leak = self.leakage_coefficient * (p_a - p_b);
         let force = self.hydraulic_force(p_a, p_b) - external_force - load.friction(y_dot)
             + load.wall_force(y, y_dot)
             + self.stop.force(y, y_dot, -half, half);
         CylinderRates {
             acceleration: force / load.mass,
-            excess_a_rate: q_a - q_leak - self.area_a * y_dot,
-            excess_b_rate: q_b + q_leak + self.area_b * y_dot,
+            excess_a_rate: q_a - q_leak - h0 * self.area_a * y_dot,
+            excess_b_rate: q_b + q_leak + h0 * self.area_b * y_dot,
         }
     }
 
     /// The chamber pressure rates [Pa/s] of the rates `rates` (Model Exchange, whose states
-    /// are the pressures): with m = V*(h - 1), dp/dt = (dm/dt - (h(p) - 1)*dV/dt)/(V*h'(p)),
+    /// are the pressures): with m = V*(h - h0), dp/dt = (dm/dt - (h(p) - h0)*dV/dt)/(V*h'(p)),
     /// the (Q - h*dV/dt)/(V*h') of the module doc.
     #[inline]
     pub fn pressure_rates(
@@ -200,8 +205,8 @@ mod tests {
 
     #[test]
     fn force_balance_of_2_25() {
-        let (_, l, c) = parts();
-        let r = c.rates(&l, 0.0, 0.0, 2e5, 1e5, 0.0, 0.0, 10.0);
+        let (f, l, c) = parts();
+        let r = c.rates(&f, &l, 0.0, 0.0, 2e5, 1e5, 0.0, 0.0, 10.0);
         let expected = (2e5 * 4.7124e-4 - 1e5 * 9.6211e-4 - 10.0) / 10.0;
         assert!((r.acceleration - expected).abs() < 1e-12);
     }
@@ -217,12 +222,13 @@ mod tests {
         let v = 18.7e-6 / c.area_a;
         let qa = f.content(pa).0 * c.area_a * v;
         let qb = -f.content(pb).0 * c.area_b * v;
-        let r = c.rates(&l, 0.1, v, pa, pb, qa, qb, 0.0);
+        let r = c.rates(&f, &l, 0.1, v, pa, pb, qa, qb, 0.0);
         let (ra, rb) = c.pressure_rates(&f, 0.1, v, pa, pb, &r);
         assert!(ra.abs() < 1e-6 && rb.abs() < 1e-6, "{r:?}");
         // The liquid beyond the volumes: the flows less the volume rates; the pressures follow
         // from it over the volumes.
-        assert_eq!((r.excess_a_rate, r.excess_b_rate), (qa - c.area_a * v, qb + c.area_b * v));
+        let h0 = f.atmospheric_content();
+        assert_eq!((r.excess_a_rate, r.excess_b_rate), (qa - h0 * c.area_a * v, qb + h0 * c.area_b * v));
         let (ma, mb) = c.excess_contents(&f, 0.1, pa, pb);
         let (back_a, back_b) = c.pressures(&f, 0.1, ma, mb);
         assert!((back_a - pa).abs() < 1e-6 && (back_b - pb).abs() < 1e-6);
@@ -250,7 +256,7 @@ mod tests {
     #[test]
     fn leakage_moves_oil_from_high_to_low_pressure() {
         let (f, l, c) = parts();
-        let r = c.rates(&l, 0.0, 0.0, 2e5, 0.0, 0.0, 0.0, 0.0);
+        let r = c.rates(&f, &l, 0.0, 0.0, 2e5, 0.0, 0.0, 0.0, 0.0);
         let (va, vb) = c.chamber_volumes(0.0);
         let q = 1e-13 * 2e5;
         assert_eq!((r.excess_a_rate, r.excess_b_rate), (-q, q));

@@ -30,10 +30,10 @@ pub mod state {
     /// Rod position Y [m] from mid-stroke and velocity Y' [m/s].
     pub const Y: usize = 4;
     pub const Y_DOT: usize = 5;
-    /// Liquid held by the cylinder chambers A and B beyond their volumes, V*(h(p) - 1) as
-    /// volumes at atmospheric density [m3] (`Fluid::content`, `cylinder.rs`): their
-    /// pressures follow from [`super::cylinder_pressures`]. Model Exchange shows them as
-    /// pressures.
+    /// Liquid held by the cylinder chambers A and B beyond what their volumes hold at
+    /// atmospheric pressure, V*(h(p) - h(0)) as volumes at atmospheric density [m3]
+    /// (`Fluid::content`, `cylinder.rs`): their pressures follow from
+    /// [`super::cylinder_pressures`]. Model Exchange shows them as pressures.
     pub const M_A: usize = 6;
     pub const M_B: usize = 7;
     pub const COUNT: usize = 8;
@@ -94,8 +94,8 @@ pub struct Circuit {
 }
 
 /// Gauge pressures [Pa] of the cylinder chambers A and B at the state `x`: the chambers'
-/// liquid beyond their volumes, over the volumes at the rod position, through the
-/// cavitation law. The one place the model turns the states `M_A`, `M_B` into pressures.
+/// liquid beyond what their volumes hold at atmospheric pressure, over the volumes at the
+/// rod position, through the cavitation law. The one place the model turns the states `M_A`, `M_B` into pressures.
 #[inline]
 pub fn cylinder_pressures(p: &Parameters, x: &[f64]) -> (f64, f64) {
     p.cylinder.pressures(&p.fluid, x[state::Y], x[state::M_A], x[state::M_B])
@@ -280,7 +280,7 @@ impl Dynamics<'_> {
             p.pump.carriage_force() + piston_force,
         );
         // The cylinder (2.25)-(2.26).
-        let cylinder = p.cylinder.rates(&p.load, x[Y], x[Y_DOT], p_a, p_b, q_a, q_b, self.inputs.load_force);
+        let cylinder = p.cylinder.rates(&p.fluid, &p.load, x[Y], x[Y_DOT], p_a, p_b, q_a, q_b, self.inputs.load_force);
 
         dx[E] = e_dot;
         dx[E_DOT] = if added_mass == 0.0 {
@@ -293,7 +293,8 @@ impl Dynamics<'_> {
         dx[Y] = x[Y_DOT];
         // Kinematic load: the host owns the motion; the velocity holds over the step.
         dx[Y_DOT] = if self.kinematic() { 0.0 } else { cylinder.acceleration };
-        // The chambers' liquid beyond their volumes: what flows in less the volume's growth.
+        // The chambers' liquid beyond h(0) times their volumes: what flows in less h(0)
+        // times the volume's growth.
         dx[M_A] = cylinder.excess_a_rate;
         dx[M_B] = cylinder.excess_b_rate;
     }
@@ -452,21 +453,22 @@ impl OdeSystem for Dynamics<'_> {
             j[(Y_DOT, M_B)] = -cyl.area_b * dpb_dm / load.mass;
         }
 
-        // Chambers (2.26): dmA/dt = QA(E, pA) - Qleak - ScylA*Y', dmB/dt = QB(E, pB) + Qleak
-        // + ScylB*Y', with the leakage Qleak = k*(pA - pB); the pressures through the partials
-        // above.
+        // Chambers (2.26): dmA/dt = QA(E, pA) - Qleak - h0*ScylA*Y', dmB/dt = QB(E, pB) +
+        // Qleak + h0*ScylB*Y', with the leakage Qleak = k*(pA - pB); the pressures through
+        // the partials above.
         let k = cyl.leakage_coefficient;
         let (ga, gb) = (dqa_dpa - k, dqb_dpb - k);
+        let h0 = fluid.atmospheric_content();
         j[(M_A, E)] = dqa_de;
         j[(M_A, Y)] = ga * dpa_dy + k * dpb_dy;
         j[(M_A, M_A)] = ga * dpa_dm;
         j[(M_A, M_B)] = k * dpb_dm;
-        j[(M_A, Y_DOT)] = -cyl.area_a;
+        j[(M_A, Y_DOT)] = -h0 * cyl.area_a;
         j[(M_B, E)] = dqb_de;
         j[(M_B, Y)] = gb * dpb_dy + k * dpa_dy;
         j[(M_B, M_B)] = gb * dpb_dm;
         j[(M_B, M_A)] = k * dpa_dm;
-        j[(M_B, Y_DOT)] = cyl.area_b;
+        j[(M_B, Y_DOT)] = h0 * cyl.area_b;
         true
     }
 

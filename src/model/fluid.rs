@@ -144,36 +144,45 @@ impl Fluid {
         p_abs - p_atm
     }
 
-    /// h(p) - 1 [-]: the liquid a chamber holds beyond its own volume, per unit volume
-    /// (`Fluid::content`), without the cancellation of 1 + p/beta - 1: (p/beta - a)/(1 + a)
-    /// above the law's floor. Chambers whose state is V*(h - 1) keep the digits of their
-    /// pressure (the state of the cylinder chambers).
+    /// h(0) = 1/(1 + alpha): the liquid a chamber holds per unit volume at atmospheric
+    /// pressure (`Fluid::content`).
     #[inline]
-    pub fn excess_content(&self, p: f64) -> f64 {
-        let floor = 1e-9 * self.atmospheric_pressure;
-        let p_abs = p + self.atmospheric_pressure;
-        if p_abs < floor {
-            return self.content(p).0 - 1.0;
-        }
-        let a = self.air_fraction * self.atmospheric_pressure / p_abs;
-        (p / self.bulk_modulus - a) / (1.0 + a)
+    pub fn atmospheric_content(&self) -> f64 {
+        1.0 / (1.0 + self.air_fraction)
     }
 
-    /// The gauge pressure [Pa] of a chamber holding 1 + `e` times its volume of liquid, and
-    /// its derivative dp/de [Pa]: [`Fluid::pressure_of_content`] of 1 + e, with the
-    /// quadratic's linear coefficient b = -p_atm/beta - e taken from e directly (1 - c
-    /// would lose the digits of the pressure). Differentiating the quadratic,
-    /// dp/de = (p_abs + alpha*p_atm)/(2*p_abs/beta + b), whose denominator is the root
-    /// already taken (1/h'(p) wherever the content law holds).
+    /// h(p) - h(0) [-]: the liquid a chamber holds per unit volume beyond what it holds at
+    /// atmospheric pressure (`Fluid::content`), without the cancellation of the difference:
+    /// with g the gauge pressure and P = p_atm, h(g) - h(0) = g*(alpha + (1 + alpha)*(g +
+    /// P)/beta)/((1 + alpha)*(g + P*(1 + alpha))) above the law's floor, exactly 0 at g = 0.
+    /// Chambers whose state is V*(h - h(0)) keep the digits of their pressure (the cylinder
+    /// chambers).
     #[inline]
-    pub fn pressure_of_excess(&self, e: f64) -> (f64, f64) {
-        let (beta, p_atm) = (self.bulk_modulus, self.atmospheric_pressure);
-        let b = -p_atm / beta - e;
-        let k = (1.0 + e) * self.air_fraction * p_atm;
+    pub fn excess_content(&self, p: f64) -> f64 {
+        let (beta, p_atm, alpha) = (self.bulk_modulus, self.atmospheric_pressure, self.air_fraction);
+        let p_abs = p + p_atm;
+        if p_abs < 1e-9 * p_atm {
+            return self.content(p).0 - self.atmospheric_content();
+        }
+        p * (alpha + (1.0 + alpha) * p_abs / beta) / ((1.0 + alpha) * (p_abs + alpha * p_atm))
+    }
+
+    /// The gauge pressure g [Pa] of a chamber holding h(0) + `d` times its volume of liquid,
+    /// and its derivative dg/dd [Pa]: the inverse of [`Fluid::excess_content`] above the
+    /// law's floor. With c = h(0) + d, the law (1 + g/beta)*(g + P) = c*(g + P*(1 + alpha))
+    /// is the quadratic g^2/beta + B*g - K = 0, B = alpha/(1 + alpha) + P/beta - d,
+    /// K = d*P*(1 + alpha), whose root is taken in the form that does not cancel (exactly 0
+    /// at d = 0). Differentiating it, dg/dd = (g + P*(1 + alpha))/(2*g/beta + B), whose
+    /// denominator is the square root already taken (1/h'(g) wherever the law holds).
+    #[inline]
+    pub fn pressure_of_excess(&self, d: f64) -> (f64, f64) {
+        let (beta, p_atm, alpha) = (self.bulk_modulus, self.atmospheric_pressure, self.air_fraction);
+        let b = alpha / (1.0 + alpha) + p_atm / beta - d;
+        let k = d * p_atm * (1.0 + alpha);
         let root = (b * b + 4.0 * k / beta).max(0.0).sqrt();
-        let p_abs = if b < 0.0 { 0.5 * beta * (root - b) } else { 2.0 * k / (b + root) };
-        let slope = if root > 0.0 { (p_abs + self.air_fraction * p_atm) / root } else { beta };
-        (p_abs - p_atm, slope)
+        let g = if b < 0.0 { 0.5 * beta * (root - b) } else { 2.0 * k / (b + root) };
+        let slope = if root > 0.0 { (g + p_atm * (1.0 + alpha)) / root } else { beta };
+        (g, slope)
     }
 
     /// Pressure rate [Pa/s] of a chamber under the cavitation law of [`Fluid::content`]:
@@ -325,23 +334,25 @@ mod tests {
     #[test]
     fn the_pressure_of_an_excess_inverts_it_with_its_slope() {
         let f = Fluid::table_2_1();
+        let h0 = f.atmospheric_content();
+        assert_eq!((f.excess_content(0.0), f.pressure_of_excess(0.0).0), (0.0, 0.0));
+        for p in [-101_325.0 + 1e-3, -101_320.0, -101_000.0, -5e4, -1.0, 1e-3, 1e5, 5e6, 3e7] {
+            let d = f.excess_content(p);
+            assert!((d - (f.content(p).0 - h0)).abs() < 1e-15, "p={p}");
+            let (back, _) = f.pressure_of_excess(d);
+            // Without the cancellation of h - h(0): to the digits of the pressure itself.
+            assert!((back - p).abs() <= 1e-14 * p.abs().max(1.0), "p={p}: {back}");
+        }
         // From a chamber a tenth full of liquid (the air at a few pascals) to 300 bar, and
         // an empty chamber (a Newton iterate beyond it).
-        for p in [-101_325.0 + 1e-3, -101_320.0, -101_000.0, -5e4, -1.0, 0.0, 1e-3, 1e5, 5e6, 3e7] {
-            let e = f.excess_content(p);
-            assert!((e - (f.content(p).0 - 1.0)).abs() < 1e-15, "p={p}");
-            let (back, _) = f.pressure_of_excess(e);
-            // Without the cancellation of 1 - c: to the digits of the pressure itself.
-            assert!((back - p).abs() <= 1e-12 * p.abs().max(f.atmospheric_pressure) * 10.0, "p={p}: {back}");
-        }
-        for e in [-1.001, -0.9, -0.1, -2e-4, -1.25e-4, 0.0, 1e5 / f.bulk_modulus, 3e7 / f.bulk_modulus] {
-            let (p, slope) = f.pressure_of_excess(e);
+        for d in [-1.001, -0.9, -0.1, -2e-4, -1.25e-4, -1e-9, 0.0, 1e5 / f.bulk_modulus, 3e7 / f.bulk_modulus] {
+            let (p, slope) = f.pressure_of_excess(d);
             // (Near vacuum the pressure is -p_atm plus pascals: a wider step for its rounding.)
-            let (de, tolerance) = if e < -1e-3 { (1e-6, 1e-3) } else { (1e-10, 1e-5) };
-            let numeric = (f.pressure_of_excess(e + de).0 - f.pressure_of_excess(e - de).0) / (2.0 * de);
-            assert!((numeric / slope - 1.0).abs() < tolerance, "e={e}: {numeric:e} vs {slope:e}");
+            let (dd, tolerance) = if d < -1e-3 { (1e-6, 1e-3) } else { (1e-10, 1e-5) };
+            let numeric = (f.pressure_of_excess(d + dd).0 - f.pressure_of_excess(d - dd).0) / (2.0 * dd);
+            assert!((numeric / slope - 1.0).abs() < tolerance, "d={d}: {numeric:e} vs {slope:e}");
             if p + f.atmospheric_pressure > 1.0 {
-                assert!((slope * f.content(p).1 - 1.0).abs() < 1e-9, "e={e}");
+                assert!((slope * f.content(p).1 - 1.0).abs() < 1e-9, "d={d}");
             }
         }
     }

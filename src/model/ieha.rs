@@ -387,16 +387,17 @@ fn rp_pressure(p: &Parameters, inputs: &Inputs, q: &[f64]) -> f64 {
 }
 
 /// Puts the rod where a host says it is (kinematic mode). The chambers keep the liquid
-/// they hold, m + V (their states `state::M_A`, `state::M_B` are m = V*(h - 1)), so their
+/// they hold, m + h0*V (their states `state::M_A`, `state::M_B` are m = V*(h - h0)), so their
 /// pressures follow the volume the host's motion swept: a host that samples its motion
 /// coarsely moves the pressures by the volume it skipped, instead of creating or losing
 /// fluid at every step.
 fn move_rod_keeping_fluid(p: &Parameters, x: &mut [f64], position: f64, velocity: f64) {
     use state::*;
+    let h0 = p.fluid.atmospheric_content();
     let (old_a, old_b) = p.cylinder.chamber_volumes(x[Y]);
     let (new_a, new_b) = p.cylinder.chamber_volumes(position);
-    x[M_A] += old_a - new_a;
-    x[M_B] += old_b - new_b;
+    x[M_A] += h0 * (old_a - new_a);
+    x[M_B] += h0 * (old_b - new_b);
     (x[Y], x[Y_DOT]) = (position, velocity);
 }
 

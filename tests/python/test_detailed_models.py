@@ -164,7 +164,9 @@ def test_the_pump_outputs_in_model_exchange_follow_the_time(make_slave):
         f.setTime(t)
         readings.append(s.get_reals(["pump.piston_pressure", "cylinder.p_a", "accumulator.pressure"]))
     (a_side, p_a, _), (b_side, _, p_rp) = readings
-    assert a_side == p_a == 3e5
+    # The model holds the chamber's liquid: the pressure comes back through the cavitation
+    # law, to rounding.
+    assert a_side == p_a and abs(p_a - 3e5) <= 1e-12 * 3e5
     assert b_side == p_rp
 
 

@@ -292,32 +292,40 @@ def test_state_of_another_instance_is_refused(make_slave):
     assert b.get_reals(OUTPUTS) == a.get_reals(OUTPUTS)
 
 
-STATE_OUTPUTS = [  # the model's 8 states, in the order of src/model/ieha.rs (state::*)
+# The model's first 6 states, in the order of src/model/ieha.rs (state::*), readable as
+# outputs; the last two, the cylinder chambers' liquid contents, follow them.
+STATE_OUTPUTS = [
     "carriage.eccentricity",
     "carriage.velocity",
     "carriage.p_a",
     "carriage.p_b",
     "rod.position",
     "rod.velocity",
-    "cylinder.p_a",
-    "cylinder.p_b",
 ]
+STATES = 8
 
 
 class LayoutChanged(LookupError):
     """The forged-state test cannot find the state vector: the serialized layout changed."""
 
 
+def state_vector(s, data):
+    """Where the state vector is in a serialized state, and its values. It is found by its
+    content: postcard writes a Vec<f64> as a varint length and the little-endian doubles,
+    and its first six states are readable as outputs."""
+    prefix = bytes([STATES]) + struct.pack("<6d", *s.get_reals(STATE_OUTPUTS))
+    if data.count(prefix) != 1:
+        raise LayoutChanged("state vector not found once in the serialized state")
+    i = data.index(prefix)
+    return i, list(struct.unpack_from(f"<{STATES}d", data, i + 1))
+
+
 def forge_state_vector(s, data, values):
     """A well-framed buffer (right GUID, lengths and checksum) whose state vector is replaced
-    by `values`. The vector is found by its content: postcard writes a Vec<f64> as a varint
-    length and the little-endian doubles, and the current states are readable as outputs."""
-    current = s.get_reals(STATE_OUTPUTS)
+    by `values`."""
+    i, current = state_vector(s, data)
     blob = bytes([len(current)]) + struct.pack(f"<{len(current)}d", *current)
-    if data.count(blob) != 1:
-        raise LayoutChanged("state vector not found once in the serialized state")
     new = bytes([len(values)]) + struct.pack(f"<{len(values)}d", *values)
-    i = data.index(blob)
     (guid_len,) = struct.unpack_from("<H", data, 10)
     at = 12 + guid_len + 4  # magic, format, GUID length, GUID, state version, payload length
     (payload_len,) = struct.unpack_from("<Q", data, at)
@@ -333,7 +341,7 @@ def test_forged_state_with_the_original_vector_is_accepted(make_slave):
     s = make_slave()
     start(s)
     data = serialize(s, s.fmu.getFMUstate())
-    forged = forge_state_vector(s, data, s.get_reals(STATE_OUTPUTS))
+    forged = forge_state_vector(s, data, state_vector(s, data)[1])
     assert forged == data
 
 
@@ -342,6 +350,7 @@ def test_forged_state_with_the_original_vector_is_accepted(make_slave):
     [
         pytest.param(lambda v: v[:7], id="seven-states"),
         pytest.param(lambda v: [float("nan")] + list(v[1:]), id="nan-state"),
+        # Chamber A's liquid content: 2e9 m3 in a chamber of cubic centimetres.
         pytest.param(lambda v: list(v[:6]) + [2e9] + list(v[7:]), id="pressure-beyond-physics"),
     ],
 )
@@ -352,7 +361,7 @@ def test_state_with_a_wrong_dimension_is_refused(make_slave, forge):
     s = make_slave()
     start(s)
     data = serialize(s, s.fmu.getFMUstate())
-    forged = forge_state_vector(s, data, forge(s.get_reals(STATE_OUTPUTS)))
+    forged = forge_state_vector(s, data, forge(state_vector(s, data)[1]))
     other = make_slave("receiver")
     other.initialize()
     status, state = deserialize(other, forged)
