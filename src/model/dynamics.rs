@@ -349,10 +349,13 @@ impl OdeSystem for Dynamics<'_> {
             scale[Layout::SPOOL_RATE] = stroke * 1e2; // a stroke in 10 ms
         }
         // The pump's lines and chambers swing by bars at every port change: 10 bar is their
-        // scale (the accuracy the ripple needs: 1 % of it at the default tolerance).
+        // scale (the accuracy the ripple needs: 1 % of it at the default tolerance), for the
+        // lines what it compresses into their volumes.
         if layout.has_lines() {
-            scale[layout.line_a()] = 1e6;
-            scale[layout.line_b()] = 1e6;
+            let (va, vb) = super::pump_circuit::line_volumes(p, layout, x);
+            let least = 0.01 * p.pistons.line_volume;
+            scale[layout.line_a()] = va.max(least) * 1e6 / p.fluid.bulk_modulus;
+            scale[layout.line_b()] = vb.max(least) * 1e6 / p.fluid.bulk_modulus;
         }
         // A piston's liquid: what 10 bar compresses into its mean chamber volume.
         let chamber = p.pistons.dead_volume + p.pump.piston_area * p.carriage.e_max;

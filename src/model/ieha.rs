@@ -114,7 +114,9 @@ impl Ieha {
         self.x.resize(self.context.layout.count(), 0.0);
         let layout = self.context.layout;
         if layout.has_lines() {
-            self.x[layout.line_a()..].iter_mut().for_each(|v| *v = p.accumulator.initial_pressure);
+            let p0 = p.accumulator.initial_pressure;
+            (self.x[layout.line_a()], self.x[layout.line_b()]) =
+                super::pump_circuit::line_states(p, layout, &self.x, p0, p0);
         }
         self.x[P_CARRIAGE_A] = 0.5 * p.valve.supply_pressure;
         self.x[P_CARRIAGE_B] = 0.5 * p.valve.supply_pressure;
@@ -466,9 +468,14 @@ fn check_state(p: &Parameters, context: &Context, x: &[f64]) -> Result<(), Strin
         }
     }
     if layout.has_lines() {
-        for i in [layout.line_a(), layout.line_b()] {
-            if !(MIN_PRESSURE..=MAX_PRESSURE).contains(&x[i]) {
-                return fail(format!("a pump line's pressure {:.4e} Pa is beyond any physical value", x[i]));
+        let (va, vb) = super::pump_circuit::line_volumes(p, layout, x);
+        if va <= 0.0 || vb <= 0.0 {
+            return fail(format!("the distributor swept a pump line empty ({:.4e})", x[Layout::SPOOL]));
+        }
+        let (pa, pb) = super::pump_circuit::line_pressures(p, layout, x);
+        for pressure in [pa, pb] {
+            if !(MIN_PRESSURE..=MAX_PRESSURE).contains(&pressure) {
+                return fail(format!("a pump line's pressure {pressure:.4e} Pa is beyond any physical value"));
             }
         }
     }

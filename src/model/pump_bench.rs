@@ -42,8 +42,7 @@ impl PumpBench {
         let layout = context.layout;
         let mut x = Ieha::new(params.clone(), 0.0).state().to_vec();
         x[0] = -params.carriage.e_max;
-        x[layout.line_a()] = p_out;
-        x[layout.line_b()] = 0.0;
+        (x[layout.line_a()], x[layout.line_b()]) = super::pump_circuit::line_states(&params, layout, &x, p_out, 0.0);
         let bench = Self { params, context, inputs: Inputs::default() };
         let d = bench.dynamics();
         for k in 0..layout.pistons {

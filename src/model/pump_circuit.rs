@@ -51,7 +51,9 @@ impl Layout {
         !self.is_averaged()
     }
 
-    /// Index of the pressure of pump line A [Pa]; line B follows.
+    /// Index of pump line A's state, the liquid it holds beyond what its volume holds at
+    /// atmospheric pressure, V*(h(p) - h(0)) [m3] as the cylinder chambers' (its pressure
+    /// from [`line_pressures`]); line B follows.
     pub fn line_a(&self) -> usize {
         if self.dynamic_distributor { Self::SPOOL_RATE + 1 } else { state::COUNT }
     }
@@ -198,7 +200,7 @@ impl Dynamics<'_> {
         let ideal = if layout.has_lines() { None } else { Some(ideal_nodes(e, storage)) };
         (ev.side_a, ev.side_b) = match ideal {
             Some((a, b)) => (self.node_pressure(a, p_a, p_b), self.node_pressure(b, p_a, p_b)),
-            None => (x[layout.line_a()], x[layout.line_b()]),
+            None => line_pressures(p, layout, x),
         };
 
         // The pump: flows into its sides.
@@ -341,9 +343,10 @@ impl Dynamics<'_> {
                     }
                 }
                 if let Some(dx) = dx.as_deref_mut() {
-                    let (volume_a, volume_b) = line_volumes(self, s);
-                    dx[layout.line_a()] = fluid.chamber_pressure_rate(volume_a, into_a, rate_a, line_a);
-                    dx[layout.line_b()] = fluid.chamber_pressure_rate(volume_b, into_b, rate_b, line_b);
+                    // The lines' liquid: the inflow less h(0) times the volume's growth.
+                    let h0 = fluid.atmospheric_content();
+                    dx[layout.line_a()] = into_a - h0 * rate_a;
+                    dx[layout.line_b()] = into_b - h0 * rate_b;
                 }
             }
         }
@@ -376,7 +379,7 @@ impl Dynamics<'_> {
         let layout = self.context.layout;
         let (fluid, pistons) = (&p.fluid, &p.pistons);
         let e = x[state::E];
-        let (side_a, side_b) = (x[layout.line_a()], x[layout.line_b()]);
+        let (side_a, side_b) = line_pressures(p, layout, x);
         let angle = (p.pump.speed * t).rem_euclid(std::f64::consts::TAU);
         let (s0, c0) = angle.sin_cos();
         let first = layout.first_piston();
@@ -431,15 +434,32 @@ fn piston_angle(d: &Dynamics, t: f64, i: usize) -> (f64, f64) {
     (c0 * cp - s0 * sp, s0 * cp + c0 * sp)
 }
 
-/// Volumes of the pump lines A and B [m3] at the distributor displacement `s`: the moving
-/// part takes D*s from A and gives it to B ([`super::passive_distributor::PassiveDistributor::volume_rate`]).
-pub fn line_volumes(d: &Dynamics, s: f64) -> (f64, f64) {
-    let v0 = d.params.pistons.line_volume;
-    if !d.context.layout.dynamic_distributor {
+/// Volumes of the pump lines A and B [m3] at the state `x`: the distributor's moving part
+/// takes D*s from A and gives it to B at its displacement s
+/// ([`super::passive_distributor::PassiveDistributor::volume_rate`]).
+pub fn line_volumes(p: &super::params::Parameters, layout: Layout, x: &[f64]) -> (f64, f64) {
+    let v0 = p.pistons.line_volume;
+    if !layout.dynamic_distributor {
         return (v0, v0);
     }
-    let swept = d.params.distributor.actuator().displacement * s;
+    let swept = p.distributor.actuator().displacement * x[Layout::SPOOL];
     (v0 - swept, v0 + swept)
+}
+
+/// Gauge pressures [Pa] of the pump lines A and B at the state `x` (layouts with lines):
+/// their liquid over their volumes through the cavitation law (`Fluid::pressure_of_excess`).
+#[inline]
+pub fn line_pressures(p: &super::params::Parameters, layout: Layout, x: &[f64]) -> (f64, f64) {
+    let (va, vb) = line_volumes(p, layout, x);
+    let fluid = &p.fluid;
+    (fluid.pressure_of_excess(x[layout.line_a()] / va).0, fluid.pressure_of_excess(x[layout.line_b()] / vb).0)
+}
+
+/// The lines' states holding them at the pressures `p_a`, `p_b` at the state `x`: the
+/// inverse of [`line_pressures`].
+pub fn line_states(p: &super::params::Parameters, layout: Layout, x: &[f64], p_a: f64, p_b: f64) -> (f64, f64) {
+    let (va, vb) = line_volumes(p, layout, x);
+    (va * p.fluid.excess_content(p_a), vb * p.fluid.excess_content(p_b))
 }
 
 /// Fraction of Emax over which the ideal switch and the active distributor open
