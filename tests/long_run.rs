@@ -24,7 +24,9 @@ mod dlopen;
 
 use dlopen::{Inst, OK, fmu};
 use ieha::model::Ieha;
+use ieha::model::dynamics::cylinder_pressures;
 use ieha::model::ieha::state;
+use ieha::model::pump_circuit::line_pressures;
 use std::ptr::null_mut;
 use std::time::Instant;
 
@@ -49,9 +51,10 @@ fn fluid(m: &Ieha) -> f64 {
     let (p, x, q, layout) = (&m.params, m.state(), m.quadratures(), m.layout());
     let f = &p.fluid;
     let (va, vb) = p.cylinder.chamber_volumes(x[state::Y]);
-    let lines = p.pistons.line_volume * (f.content(x[layout.line_a()]).0 + f.content(x[layout.line_b()]).0);
+    let ((pa, pb), (la, lb)) = (cylinder_pressures(p, x), line_pressures(p, layout, x));
+    let lines = p.pistons.line_volume * (f.content(la).0 + f.content(lb).0);
     let pistons: f64 = x[layout.first_piston()..layout.count()].iter().sum();
-    q[0] + q[1] + va * f.content(x[state::P_A]).0 + vb * f.content(x[state::P_B]).0 + lines + pistons
+    q[0] + q[1] + va * f.content(pa).0 + vb * f.content(pb).0 + lines + pistons
 }
 
 /// Energy held in the state [J]: the gas of Rp (since the start), the compressed oil of the
@@ -63,6 +66,7 @@ fn stored(m: &Ieha, initial_accumulator_volume: f64) -> f64 {
     let beta = p.fluid.bulk_modulus;
     let (va, vb) = p.cylinder.chamber_volumes(x[state::Y]);
     let half = 0.5 * p.cylinder.stroke;
+    let ((pa, pb), (la, lb)) = (cylinder_pressures(p, x), line_pressures(p, layout, x));
     let t = m.time();
     let pistons: f64 =
         (0..layout.pistons).map(|i| d.piston_volume(t, x, i) * d.piston_pressure(t, x, i).powi(2) / (2.0 * beta)).sum();
@@ -70,8 +74,8 @@ fn stored(m: &Ieha, initial_accumulator_volume: f64) -> f64 {
         initial_accumulator_volume,
         m.outputs().accumulator_volume,
         p.fluid.atmospheric_pressure,
-    ) + (va * x[state::P_A].powi(2) + vb * x[state::P_B].powi(2)) / (2.0 * beta)
-        + p.pistons.line_volume * (x[layout.line_a()].powi(2) + x[layout.line_b()].powi(2)) / (2.0 * beta)
+    ) + (va * pa.powi(2) + vb * pb.powi(2)) / (2.0 * beta)
+        + p.pistons.line_volume * (la.powi(2) + lb.powi(2)) / (2.0 * beta)
         + pistons
         + 0.5 * p.load.mass * x[state::Y_DOT].powi(2)
         + p.load.wall.stored_energy(x[state::Y], f64::NEG_INFINITY, p.load.wall_position)
@@ -95,7 +99,8 @@ fn piston_force(m: &Ieha) -> f64 {
 fn largest_pressure(m: &Ieha) -> f64 {
     let (x, layout, d) = (m.state(), m.layout(), m.dynamics());
     let pistons = (0..layout.pistons).map(|i| d.piston_pressure(m.time(), x, i).abs()).fold(0.0, f64::max);
-    [x[state::P_A], x[state::P_B], x[layout.line_a()], x[layout.line_b()]].iter().fold(pistons, |a, v| a.max(v.abs()))
+    let ((pa, pb), (la, lb)) = (cylinder_pressures(&m.params, x), line_pressures(&m.params, layout, x));
+    [pa, pb, la, lb].iter().fold(pistons, |a, v| a.max(v.abs()))
 }
 
 #[test]
