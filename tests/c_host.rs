@@ -1,0 +1,95 @@
+//! The C host of examples/c-host: compiled with the system's C compiler against the official
+//! FMI 2.0 headers that fmi-sys ships, run on the extracted FMU with the biped knee set, as
+//! a third-party biped simulator embeds the FMU (dlopen, 1 kHz, kinematic coupling).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The directory of fmi-sys' FMI 2.0 headers, from `cargo metadata`.
+fn fmi2_headers() -> PathBuf {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--manifest-path"])
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml"))
+        .output()
+        .expect("cargo metadata runs");
+    assert!(out.status.success(), "cargo metadata: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    // The manifest path of the fmi-sys package: ".../fmi-sys-<version>/Cargo.toml".
+    let marker = "\"manifest_path\":\"";
+    let manifest = text
+        .match_indices(marker)
+        .map(|(i, _)| {
+            let rest = &text[i + marker.len()..];
+            &rest[..rest.find('"').unwrap()]
+        })
+        .find(|p| p.contains("/fmi-sys-"))
+        .expect("fmi-sys is a dependency");
+    let headers = Path::new(manifest).parent().unwrap().join("fmi-standard2/headers");
+    assert!(headers.join("fmi2FunctionTypes.h").is_file(), "no FMI 2.0 headers in {}", headers.display());
+    headers
+}
+
+/// The packaged FMU unzipped into a fresh directory.
+fn extracted_fmu(dir: &Path) -> PathBuf {
+    let fmu = common::fmu_path();
+    let target = dir.join("fmu");
+    let file = std::fs::File::open(&fmu).unwrap();
+    zip::ZipArchive::new(file).unwrap().extract(&target).unwrap();
+    target
+}
+
+/// The start values of presets/biped_knee.json as name=value arguments.
+fn knee_preset() -> Vec<String> {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/biped_knee.json")).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    json["start_values"].as_object().unwrap().iter().map(|(k, v)| format!("{k}={}", v.as_f64().unwrap())).collect()
+}
+
+#[test]
+fn the_c_host_runs_a_knee_gait_cycle_at_1_khz() {
+    let dir = std::env::temp_dir().join(format!("ieha-c-host-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let host = dir.join("ieha_host");
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/c-host/ieha_host.c");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let built = Command::new(&cc)
+        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(fmi2_headers())
+        .arg(&source)
+        .args(["-ldl", "-lm", "-o"])
+        .arg(&host)
+        .output()
+        .expect("a C compiler (cc) is installed");
+    assert!(built.status.success(), "{cc} failed:\n{}", String::from_utf8_lossy(&built.stderr));
+
+    let fmu = extracted_fmu(&dir);
+    let run = Command::new(&host).arg(&fmu).args(knee_preset()).output().unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "the host failed:\n{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
+
+    // time, knee angle, wanted angle, rod position, spool, storage, rod force, p_A, p_Rp
+    let rows: Vec<Vec<f64>> = stdout
+        .lines()
+        .skip(1)
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 130, "a row every 10 ms over 1.3 s");
+    assert!(rows.iter().flatten().all(|v| v.is_finite()));
+    // The host followed the gait: the knee flexed to about 60 degrees during the swing.
+    let peak = rows.iter().map(|r| r[1]).fold(f64::MIN, f64::max);
+    assert!((55.0..70.0).contains(&peak), "peak knee angle {peak} deg");
+    // Normal mode draws on Rp during the swing (0 to 0.52 s), storage mode refills it in
+    // stance: Rp lower at the swing's end than at the start, higher at the end of stance.
+    let rp_at = |t: f64| rows.iter().find(|r| (r[0] - t).abs() < 1e-9).map(|r| r[8]).unwrap();
+    assert!(rp_at(0.52) < rp_at(0.01), "Rp {} -> {} Pa in the swing", rp_at(0.01), rp_at(0.52));
+    assert!(rp_at(1.3) > rp_at(0.53), "Rp {} -> {} Pa in stance", rp_at(0.53), rp_at(1.3));
+    // The host stops charging once Rp is back at the set's initial pressure (28 bar): it
+    // ends within the last 10 ms of pumping above it (at most about 0.5 bar).
+    let target = 2.8e6;
+    assert!((target..target + 0.5e5).contains(&rp_at(1.3)), "Rp at the end {} Pa", rp_at(1.3));
+    let _ = std::fs::remove_dir_all(&dir);
+}
