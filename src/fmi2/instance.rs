@@ -789,6 +789,11 @@ impl<M: Model> Instance<M> {
                     s.state
                 ));
             }
+            // fmi2GetFMUstate is allowed in neither, so no FMU state is ever taken there; a
+            // forged one would leave the instance where not even fmi2Reset may be called.
+            if matches!(s.state, StepInProgress | Fatal) {
+                return Err(format!("serialized FMU state is in {:?}, a state no FMU state can be taken in", s.state));
+            }
             if initialized {
                 s.model
                     .check_interface(interface)
