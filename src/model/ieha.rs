@@ -263,7 +263,11 @@ impl Ieha {
     /// of finite states and inputs, a usable time grid, and, for a state of a running
     /// simulation (`in_range`), the physical range every step result passes.
     pub fn check_restored(&self, in_range: bool) -> Result<(), String> {
-        if self.context != Context::new(&self.params) {
+        // A running simulation steps with the derived data, so they must follow from its
+        // parameters. Before one runs (and in the error state) they may lag behind
+        // parameters set since, as in the instance the state was taken from: `restart`
+        // rebuilds them before the first step, and the lengths are checked below.
+        if in_range && self.context != Context::new(&self.params) {
             return Err("the state's derived data (layout, loss models) does not follow from its parameters".into());
         }
         let n = self.context.layout.count();
