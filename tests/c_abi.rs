@@ -4,6 +4,11 @@
 //!
 //!     cargo xtask fmu && cargo test --release --test c_abi
 //!
+//! The random test (`random_call_sequences_never_crash_or_lie`) makes 100 000 calls from a
+//! fixed seed; IEHA_FUZZ_SEED and IEHA_FUZZ_CALLS (decimal or 0x-hex) change both, and it
+//! prints them first, so a failure is reproduced with the same two variables. Under valgrind
+//! (`cargo xtask memcheck`) it makes 20 000.
+//!
 //! Every expectation is the FMI 2.0 standard's (or the brief's where the standard leaves the
 //! choice open): a wrong status is a failure, not something to adapt to. Log messages are
 //! captured through fmi-sys' C variadic `callback_logger_handler` and the `log` crate (see
@@ -16,6 +21,9 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::schema::{Causality, ScalarVariableElement};
 use fmi::traits::FmiImport;
 use fmi_sys::fmi2 as sys;
+use ieha::fmi2::InstanceState;
+use ieha::fmi2::snapshot::{self, Snapshot};
+use ieha::fmu::IehaFmu;
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
@@ -61,6 +69,10 @@ struct Fmu {
     storage_vr: u32,
     model_pump_vr: u32,
     model_distributor_vr: u32,
+    /// The Real locals (initial="calculated"): never settable.
+    locals: Vec<u32>,
+    /// The Integer variables (all fixed parameters): value reference, declared min and max.
+    integers: Vec<(u32, i32, i32)>,
 }
 
 // SAFETY: the binding is a table of function pointers into a library that stays loaded; the
@@ -91,15 +103,23 @@ fn fmu() -> &'static Fmu {
         // fmi-schema 0.8 does not keep a Real's min and max: read them from the XML.
         let xml =
             std::fs::read_to_string(import.archive_path().join("modelDescription.xml")).expect("modelDescription.xml");
-        let bounds = real_bounds(&xml);
+        let bounds = numeric_bounds(&xml);
         let mut params = Vec::new();
         let mut outputs = Vec::new();
         let mut all_reals = Vec::new();
+        let mut locals = Vec::new();
+        let mut integers = Vec::new();
         for v in md.get_model_variables() {
+            if let ScalarVariableElement::Integer(_) = &v.elem {
+                let (min, max) = bounds.get(v.name.as_str()).copied().unwrap_or_default();
+                let (min, max) = (min.expect("Integer min"), max.expect("Integer max"));
+                integers.push((v.value_reference, min as i32, max as i32));
+            }
             if let ScalarVariableElement::Real(r) = &v.elem {
                 all_reals.push(v.value_reference);
                 match v.causality {
                     Causality::Output => outputs.push(v.value_reference),
+                    Causality::Local => locals.push(v.value_reference),
                     Causality::Parameter => {
                         let (min, max) = bounds
                             .get(v.name.as_str())
@@ -135,14 +155,17 @@ fn fmu() -> &'static Fmu {
             storage_vr: var("storage.active").value_reference,
             model_pump_vr: var("model.pump").value_reference,
             model_distributor_vr: var("model.distributor").value_reference,
+            locals,
+            integers,
             lib,
             _import: import,
         }
     })
 }
 
-/// min and max of every Real variable, by name, from the text of modelDescription.xml.
-fn real_bounds(xml: &str) -> std::collections::HashMap<&str, (Option<f64>, Option<f64>)> {
+/// min and max of every Real and Integer variable, by name, from the text of
+/// modelDescription.xml.
+fn numeric_bounds(xml: &str) -> std::collections::HashMap<&str, (Option<f64>, Option<f64>)> {
     fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
         let key = format!(" {name}=\"");
         let at = tag.find(&key)? + key.len();
@@ -153,7 +176,7 @@ fn real_bounds(xml: &str) -> std::collections::HashMap<&str, (Option<f64>, Optio
         let end = chunk.find("</ScalarVariable>").unwrap_or(chunk.len());
         let chunk = &chunk[..end];
         let name = attr(chunk, "name").expect("a ScalarVariable without a name");
-        if let Some(at) = chunk.find("<Real") {
+        if let Some(at) = chunk.find("<Real").or_else(|| chunk.find("<Integer")) {
             let tag = &chunk[at..at + chunk[at..].find('>').unwrap()];
             let num = |a| attr(tag, a).map(|v: &str| v.parse::<f64>().expect("a number"));
             out.insert(name, (num("min"), num("max")));
@@ -424,76 +447,77 @@ fn free_instance_of_null_is_a_no_op() {
 // -------------------------------------------------------------------------------------------
 // NULL and stray components.
 
-/// Every function that takes a component, called with `c`; valid other arguments.
-fn call_all_with_component(c: sys::fmi2Component) -> Vec<(&'static str, sys::fmi2Status)> {
-    let l = lib();
-    let f = fmu();
-    let vr = [f.spool];
-    let mut real = [0.0f64];
-    let mut int = [0 as sys::fmi2Integer];
-    let mut boolean = [0 as sys::fmi2Boolean];
-    let mut string: [sys::fmi2String; 1] = [c"x".as_ptr()];
-    let order = [1 as sys::fmi2Integer];
-    let category = [c"logCalls".as_ptr()];
-    let mut state: sys::fmi2FMUstate = null_mut();
-    let mut size = 0usize;
-    let mut bytes = [0 as c_char; 16];
-    let mut status = OK;
-    let mut out = Vec::new();
-    // SAFETY: every pointer argument is valid; only the component is under test.
-    unsafe {
-        out.push(("fmi2SetDebugLogging", l.fmi2SetDebugLogging(c, 1, 1, category.as_ptr())));
-        out.push(("fmi2SetupExperiment", l.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0)));
-        out.push(("fmi2EnterInitializationMode", l.fmi2EnterInitializationMode(c)));
-        out.push(("fmi2ExitInitializationMode", l.fmi2ExitInitializationMode(c)));
-        out.push(("fmi2Terminate", l.fmi2Terminate(c)));
-        out.push(("fmi2Reset", l.fmi2Reset(c)));
-        out.push(("fmi2GetReal", l.fmi2GetReal(c, vr.as_ptr(), 1, real.as_mut_ptr())));
-        out.push(("fmi2GetInteger", l.fmi2GetInteger(c, vr.as_ptr(), 1, int.as_mut_ptr())));
-        out.push(("fmi2GetBoolean", l.fmi2GetBoolean(c, vr.as_ptr(), 1, boolean.as_mut_ptr())));
-        out.push(("fmi2GetString", l.fmi2GetString(c, vr.as_ptr(), 1, string.as_mut_ptr())));
-        out.push(("fmi2SetReal", l.fmi2SetReal(c, vr.as_ptr(), 1, real.as_ptr())));
-        out.push(("fmi2SetInteger", l.fmi2SetInteger(c, vr.as_ptr(), 1, int.as_ptr())));
-        out.push(("fmi2SetBoolean", l.fmi2SetBoolean(c, vr.as_ptr(), 1, boolean.as_ptr())));
-        out.push(("fmi2SetString", l.fmi2SetString(c, vr.as_ptr(), 1, string.as_ptr())));
-        out.push(("fmi2GetFMUstate", l.fmi2GetFMUstate(c, &mut state)));
-        out.push(("fmi2SetFMUstate", l.fmi2SetFMUstate(c, state)));
-        out.push(("fmi2FreeFMUstate", l.fmi2FreeFMUstate(c, &mut state)));
-        out.push(("fmi2SerializedFMUstateSize", l.fmi2SerializedFMUstateSize(c, state, &mut size)));
-        out.push(("fmi2SerializeFMUstate", l.fmi2SerializeFMUstate(c, state, bytes.as_mut_ptr(), bytes.len())));
-        out.push(("fmi2DeSerializeFMUstate", l.fmi2DeSerializeFMUstate(c, bytes.as_ptr(), bytes.len(), &mut state)));
-        out.push((
-            "fmi2GetDirectionalDerivative",
-            l.fmi2GetDirectionalDerivative(c, vr.as_ptr(), 1, vr.as_ptr(), 1, real.as_ptr(), real.as_mut_ptr()),
-        ));
-        out.push((
-            "fmi2SetRealInputDerivatives",
-            l.fmi2SetRealInputDerivatives(c, vr.as_ptr(), 1, order.as_ptr(), real.as_ptr()),
-        ));
-        out.push((
-            "fmi2GetRealOutputDerivatives",
-            l.fmi2GetRealOutputDerivatives(c, vr.as_ptr(), 1, order.as_ptr(), real.as_mut_ptr()),
-        ));
-        out.push(("fmi2DoStep", l.fmi2DoStep(c, 0.0, 1e-3, 0)));
-        out.push(("fmi2CancelStep", l.fmi2CancelStep(c)));
-        out.push(("fmi2GetStatus", l.fmi2GetStatus(c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut status)));
-        out.push(("fmi2GetRealStatus", l.fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, real.as_mut_ptr())));
-        out.push((
-            "fmi2GetIntegerStatus",
-            l.fmi2GetIntegerStatus(c, sys::fmi2StatusKind_fmi2DoStepStatus, int.as_mut_ptr()),
-        ));
-        out.push((
-            "fmi2GetBooleanStatus",
-            l.fmi2GetBooleanStatus(c, sys::fmi2StatusKind_fmi2Terminated, boolean.as_mut_ptr()),
-        ));
-        out.push((
-            "fmi2GetStringStatus",
-            l.fmi2GetStringStatus(c, sys::fmi2StatusKind_fmi2PendingStatus, string.as_mut_ptr()),
-        ));
+type ComponentCall = (&'static str, fn(sys::fmi2Component) -> sys::fmi2Status);
+
+/// Every function that takes a component (30 of the 34), each with valid other arguments,
+/// for a component that is not an instance: no FMU state may come out of such a call.
+fn component_calls() -> [ComponentCall; 30] {
+    fn vr() -> [u32; 1] {
+        [fmu().spool]
     }
-    assert_eq!(out.len(), 30, "34 functions minus 4 without a component");
-    assert!(state.is_null(), "no FMU state may come out of a call without an instance");
-    out
+    const STATUS: sys::fmi2StatusKind = sys::fmi2StatusKind_fmi2DoStepStatus;
+    // SAFETY (all): every pointer argument is valid; only the component is under test.
+    [
+        ("fmi2SetDebugLogging", |c| unsafe { lib().fmi2SetDebugLogging(c, 1, 1, [c"logCalls".as_ptr()].as_ptr()) }),
+        ("fmi2SetupExperiment", |c| unsafe { lib().fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) }),
+        ("fmi2EnterInitializationMode", |c| unsafe { lib().fmi2EnterInitializationMode(c) }),
+        ("fmi2ExitInitializationMode", |c| unsafe { lib().fmi2ExitInitializationMode(c) }),
+        ("fmi2Terminate", |c| unsafe { lib().fmi2Terminate(c) }),
+        ("fmi2Reset", |c| unsafe { lib().fmi2Reset(c) }),
+        ("fmi2GetReal", |c| unsafe { lib().fmi2GetReal(c, vr().as_ptr(), 1, [0.0].as_mut_ptr()) }),
+        ("fmi2GetInteger", |c| unsafe { lib().fmi2GetInteger(c, vr().as_ptr(), 1, [0].as_mut_ptr()) }),
+        ("fmi2GetBoolean", |c| unsafe { lib().fmi2GetBoolean(c, vr().as_ptr(), 1, [0].as_mut_ptr()) }),
+        ("fmi2GetString", |c| unsafe { lib().fmi2GetString(c, vr().as_ptr(), 1, [c"x".as_ptr()].as_mut_ptr()) }),
+        ("fmi2SetReal", |c| unsafe { lib().fmi2SetReal(c, vr().as_ptr(), 1, [0.0].as_ptr()) }),
+        ("fmi2SetInteger", |c| unsafe { lib().fmi2SetInteger(c, vr().as_ptr(), 1, [0].as_ptr()) }),
+        ("fmi2SetBoolean", |c| unsafe { lib().fmi2SetBoolean(c, vr().as_ptr(), 1, [0].as_ptr()) }),
+        ("fmi2SetString", |c| unsafe { lib().fmi2SetString(c, vr().as_ptr(), 1, [c"x".as_ptr()].as_ptr()) }),
+        ("fmi2GetFMUstate", |c| unsafe {
+            let mut state: sys::fmi2FMUstate = null_mut();
+            let s = lib().fmi2GetFMUstate(c, &mut state);
+            assert!(state.is_null(), "fmi2GetFMUstate without an instance handed out a state");
+            s
+        }),
+        ("fmi2SetFMUstate", |c| unsafe { lib().fmi2SetFMUstate(c, null_mut()) }),
+        ("fmi2FreeFMUstate", |c| unsafe { lib().fmi2FreeFMUstate(c, &mut null_mut()) }),
+        ("fmi2SerializedFMUstateSize", |c| unsafe { lib().fmi2SerializedFMUstateSize(c, null_mut(), &mut 0) }),
+        ("fmi2SerializeFMUstate", |c| unsafe {
+            let mut bytes = [0 as c_char; 16];
+            lib().fmi2SerializeFMUstate(c, null_mut(), bytes.as_mut_ptr(), bytes.len())
+        }),
+        ("fmi2DeSerializeFMUstate", |c| unsafe {
+            let mut state: sys::fmi2FMUstate = null_mut();
+            let s = lib().fmi2DeSerializeFMUstate(c, [0 as c_char; 16].as_ptr(), 16, &mut state);
+            assert!(state.is_null(), "fmi2DeSerializeFMUstate without an instance handed out a state");
+            s
+        }),
+        ("fmi2GetDirectionalDerivative", |c| unsafe {
+            let v = vr();
+            lib().fmi2GetDirectionalDerivative(c, v.as_ptr(), 1, v.as_ptr(), 1, [0.0].as_ptr(), [0.0].as_mut_ptr())
+        }),
+        ("fmi2SetRealInputDerivatives", |c| unsafe {
+            lib().fmi2SetRealInputDerivatives(c, vr().as_ptr(), 1, [1].as_ptr(), [0.0].as_ptr())
+        }),
+        ("fmi2GetRealOutputDerivatives", |c| unsafe {
+            lib().fmi2GetRealOutputDerivatives(c, vr().as_ptr(), 1, [1].as_ptr(), [0.0].as_mut_ptr())
+        }),
+        ("fmi2DoStep", |c| unsafe { lib().fmi2DoStep(c, 0.0, 1e-3, 0) }),
+        ("fmi2CancelStep", |c| unsafe { lib().fmi2CancelStep(c) }),
+        ("fmi2GetStatus", |c| unsafe { lib().fmi2GetStatus(c, STATUS, &mut 0) }),
+        ("fmi2GetRealStatus", |c| unsafe { lib().fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, &mut 0.0) }),
+        ("fmi2GetIntegerStatus", |c| unsafe { lib().fmi2GetIntegerStatus(c, STATUS, &mut 0) }),
+        ("fmi2GetBooleanStatus", |c| unsafe {
+            lib().fmi2GetBooleanStatus(c, sys::fmi2StatusKind_fmi2Terminated, &mut 0)
+        }),
+        ("fmi2GetStringStatus", |c| unsafe {
+            lib().fmi2GetStringStatus(c, sys::fmi2StatusKind_fmi2PendingStatus, &mut null())
+        }),
+    ]
+}
+
+/// Every function that takes a component, called with `c`.
+fn call_all_with_component(c: sys::fmi2Component) -> Vec<(&'static str, sys::fmi2Status)> {
+    component_calls().iter().map(|&(name, call)| (name, call(c))).collect()
 }
 
 #[test]
@@ -1071,6 +1095,58 @@ fn a_state_saved_in_the_error_state_deserializes() {
     assert_own_state_round_trips(&i, "in the error state");
 }
 
+/// A parameter that changes the model's derived data (the piston area: leakage and friction
+/// laws), set before initialization: a state taken then, or in the error state that follows
+/// a refused call, round trips although the derived data are only rebuilt at
+/// initialization (found by the random test, seed 0x1e4a2013f1a9).
+#[test]
+fn a_state_taken_after_a_parameter_change_before_initialization_deserializes() {
+    let f = fmu();
+    let piston_area = f.params.iter().find(|p| p.start == 1.97e-05).unwrap().vr;
+    let i = Inst::new("parameter-change-round-trip");
+    assert_eq!(i.set_real(&[piston_area], &[2.2e-5]), OK);
+    assert_own_state_round_trips(&i, "instantiated, after a parameter change");
+    assert_eq!(i.setup(0.0, None), OK);
+    // SAFETY: a live component.
+    assert_eq!(unsafe { lib().fmi2EnterInitializationMode(i.c) }, OK);
+    assert_eq!(i.set_real(&[piston_area], &[2.4e-5]), OK);
+    assert_own_state_round_trips(&i, "in initialization mode, after a parameter change");
+    assert_eq!(i.step(0.0, 1e-3), ERROR, "fmi2DoStep in initialization mode");
+    assert_own_state_round_trips(&i, "in the error state, after a parameter change");
+}
+
+/// A well-formed serialized state whose state-machine state is one no FMU state is taken in
+/// (a Model Exchange mode, a step in progress, a fatal error) is refused: restored, it
+/// would leave the instance where not even fmi2Reset may be called (found by the random
+/// test, seed 0x1e4a2013f1a9).
+#[test]
+fn a_forged_state_in_an_unreachable_state_is_refused() {
+    let i = Inst::ready("forged-mode", -0.95, None);
+    assert_eq!(i.step(0.0, 1e-3), OK);
+    let s = i.get_state();
+    let mut snapshot = decode(&i.serialize(s)).expect("the FMU's own state decodes");
+    for to in [
+        InstanceState::StepInProgress,
+        InstanceState::Fatal,
+        InstanceState::EventMode,
+        InstanceState::ContinuousTimeMode,
+    ] {
+        snapshot.state = to;
+        let bytes = snapshot::serialize(&snapshot, guid(), STATE_VERSION).unwrap();
+        let mut out: sys::fmi2FMUstate = null_mut();
+        let since = i.log_count();
+        assert_eq!(i.deserialize(&bytes, &mut out), ERROR, "a state in {to:?}");
+        assert!(out.is_null());
+        assert_logged_error(&i, since, &["fmi2DeSerializeFMUstate", &format!("{to:?}")]);
+        assert_eq!(i.reset(), OK);
+        i.init(-0.95, None);
+    }
+    snapshot.state = InstanceState::Terminated;
+    let bytes = snapshot::serialize(&snapshot, guid(), STATE_VERSION).unwrap();
+    let mut out: sys::fmi2FMUstate = null_mut();
+    assert_eq!(i.deserialize(&bytes, &mut out), OK, "a state in Terminated");
+}
+
 #[test]
 fn a_serialized_state_moves_to_another_instance_bit_for_bit() {
     let f = fmu();
@@ -1463,6 +1539,45 @@ fn after_any_error_reset_restores_a_working_instance() {
 // -------------------------------------------------------------------------------------------
 // Seeded random call sequences.
 
+/// The 34 functions of FMI 2.0 Co-Simulation (fmi2-notes.md): the random test counts its
+/// calls of each, and must have called every one.
+const FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
 /// The FMI 2.0 Co-Simulation states a test can reach (P and X are unreachable: fmi2DoStep
 /// never returns fmi2Pending).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -1475,6 +1590,26 @@ enum St {
     E,
 }
 
+impl St {
+    /// The state an FMU state holds, as the FMU's own serialization names it.
+    fn of(s: InstanceState) -> Option<St> {
+        match s {
+            InstanceState::Instantiated => Some(St::I),
+            InstanceState::InitializationMode => Some(St::N),
+            InstanceState::StepComplete => Some(St::C),
+            InstanceState::StepFailed => Some(St::F),
+            InstanceState::Terminated => Some(St::T),
+            InstanceState::Error => Some(St::E),
+            _ => None,
+        }
+    }
+
+    /// A state of a running simulation (the model went through fmi2ExitInitializationMode).
+    fn initialized(self) -> bool {
+        matches!(self, St::C | St::F | St::T)
+    }
+}
+
 /// What an FMU state (or the instance) holds that decides what later calls may do.
 #[derive(Clone, Copy, Debug)]
 struct Info {
@@ -1482,18 +1617,41 @@ struct Info {
     time: f64,
     start: f64,
     stop: Option<f64>,
+    /// fmi2LastSuccessfulTime.
+    last: f64,
 }
 
-const FRESH: Info = Info { st: St::I, time: 0.0, start: 0.0, stop: None };
+impl Info {
+    fn of(s: &Snapshot<IehaFmu>) -> Option<Info> {
+        let st = St::of(s.state)?;
+        Some(Info { st, time: s.time, start: s.start_time, stop: s.stop_time, last: s.last_successful_time })
+    }
+}
+
+const FRESH: Info = Info { st: St::I, time: 0.0, start: 0.0, stop: None, last: 0.0 };
 
 struct Slot {
     inst: Inst,
     info: Info,
     /// This instance's live FMU states and what they hold.
     states: Vec<(sys::fmi2FMUstate, Info)>,
+    /// Whether the status categories logStatusError and logStatusDiscard are on
+    /// (fmi2SetDebugLogging may switch them off).
+    errors_logged: bool,
+    discards_logged: bool,
 }
 
 impl Slot {
+    fn new(name: &str, logging_on: bool) -> Slot {
+        Slot {
+            inst: Inst::with_logging(name, logging_on),
+            info: FRESH,
+            states: Vec::new(),
+            errors_logged: true,
+            discards_logged: true,
+        }
+    }
+
     fn owns(&self, s: sys::fmi2FMUstate) -> Option<usize> {
         self.states.iter().position(|(p, _)| *p == s && !s.is_null())
     }
@@ -1517,9 +1675,75 @@ const BAD: f64 = 0.04;
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Arrays {
     Valid,
+    /// n = 0 and both arrays NULL: a call that does nothing.
+    Empty,
     NullVr,
     NullValue,
-    Huge,
+    /// A length no array of the call has (the FMU must refuse it without reading).
+    Huge(usize),
+}
+
+/// Lengths no caller can mean.
+const HUGE_LENGTHS: [usize; 4] = [HUGE, 1 << 40, usize::MAX / 8, usize::MAX];
+
+/// Text that is not UTF-8 (a lone continuation byte, an overlong encoding, a truncated
+/// sequence), for instance names, categories and string values.
+fn not_utf8(rng: &mut Rng) -> CString {
+    let tails: [&[u8]; 4] = [b"\x80", b"\xc0\xaf", b"\xe2\x82", b"\xff\xfe"];
+    let mut bytes = b"fuzz-".to_vec();
+    bytes.extend_from_slice(tails[rng.below(tails.len())]);
+    bytes.extend_from_slice(format!("-{}", rng.below(1000)).as_bytes());
+    CString::new(bytes).unwrap()
+}
+
+/// The frame of fmi2SerializeFMUstate (src/fmi2/snapshot.rs: magic, format version, GUID,
+/// the model's state version, payload, FNV-1a checksum), written independently of the FMU
+/// so the test can forge well-formed buffers around any payload.
+fn frame(payload: &[u8], guid: &[u8], state_version: u32) -> Vec<u8> {
+    let mut out = b"FMI2STAT".to_vec();
+    out.extend_from_slice(&1u16.to_le_bytes());
+    out.extend_from_slice(&(guid.len() as u16).to_le_bytes());
+    out.extend_from_slice(guid);
+    out.extend_from_slice(&state_version.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(payload);
+    let sum = out.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3));
+    out.extend_from_slice(&sum.to_le_bytes());
+    out
+}
+
+fn guid() -> &'static str {
+    fmu().guid.to_str().unwrap()
+}
+
+const STATE_VERSION: u32 = <IehaFmu as ieha::fmi2::Model>::STATE_VERSION;
+
+/// Decodes a serialized FMU state the way the FMU does (same format, same model type).
+fn decode(bytes: &[u8]) -> Result<Snapshot<IehaFmu>, String> {
+    snapshot::deserialize::<IehaFmu>(bytes, guid(), STATE_VERSION)
+}
+
+/// What a buffer handed to fmi2DeSerializeFMUstate must give.
+#[derive(Clone, Copy, Debug)]
+enum Expect {
+    Refused,
+    Accepted(Info),
+    /// Well-formed, but whether the model accepts its contents is the model's business.
+    Maybe(Info),
+}
+
+/// The seed and call count of the random test: $IEHA_FUZZ_SEED and $IEHA_FUZZ_CALLS
+/// (decimal or 0x-hexadecimal), or the defaults.
+fn env_number(name: &str, default: u64) -> u64 {
+    let Ok(text) = std::env::var(name) else {
+        return default;
+    };
+    let t = text.trim().replace('_', "");
+    let parsed = match t.strip_prefix("0x").or_else(|| t.strip_prefix("0X")) {
+        Some(hex) => u64::from_str_radix(hex, 16),
+        None => t.parse(),
+    };
+    parsed.unwrap_or_else(|_| panic!("{name}={text} is not a number"))
 }
 
 struct Fuzz {
@@ -1530,21 +1754,119 @@ struct Fuzz {
     /// Pointers of freed states (any instance), to hand back later.
     freed: Vec<sys::fmi2FMUstate>,
     generation: usize,
+    /// Calls of the FMU's functions so far.
     calls: usize,
-    ok: usize,
     by_status: [usize; 5],
-    /// How often each interesting thing succeeded: the sequence must reach them.
+    /// Calls per function, in the order of [`FUNCTIONS`].
+    per_function: [usize; 34],
+    /// How often each interesting thing happened: the sequence must reach them.
     coverage: std::collections::BTreeMap<&'static str, usize>,
+    /// The instance the current calls go to (name; whether its error and discard messages
+    /// are on), for the log check; `None` for a call without an instance.
+    target: Option<(String, bool, bool)>,
+    /// Where the part of the captured log that the last call may have written starts.
+    log_mark: usize,
+    /// Wall time per kind of operation.
+    elapsed: std::collections::BTreeMap<&'static str, std::time::Duration>,
+    /// Zeroed memory passed as a component: not an instance, and never written.
+    stray: Box<[u64; 8192]>,
+    /// The instance that forged FMU states are tried on.
+    probe: Inst,
 }
 
 impl Fuzz {
+    fn new(seed: u64) -> Fuzz {
+        let mut fuzz = Fuzz {
+            rng: Rng::new(seed),
+            slots: Vec::new(),
+            blobs: Vec::new(),
+            freed: Vec::new(),
+            generation: 0,
+            calls: 0,
+            by_status: [0; 5],
+            per_function: [0; 34],
+            coverage: Default::default(),
+            target: None,
+            log_mark: 0,
+            elapsed: Default::default(),
+            stray: Box::new([0; 8192]),
+            probe: Inst::new("fuzz-forged"),
+        };
+        fuzz.count("fmi2Instantiate");
+        for k in 0..3 {
+            fuzz.count("fmi2Instantiate");
+            fuzz.slots.push(Slot::new(&format!("fuzz-{k}-0"), false));
+        }
+        fuzz
+    }
+
     fn hit(&mut self, what: &'static str) {
         *self.coverage.entry(what).or_default() += 1;
     }
 
+    /// Counts a call of the function `what` names first; returns the function's name.
+    fn count(&mut self, what: &str) -> &'static str {
+        let name = what.split(|c: char| !c.is_ascii_alphanumeric()).next().unwrap_or("");
+        let Some(i) = FUNCTIONS.iter().position(|&f| f == name) else {
+            panic!("{what}: not one of the 34 functions");
+        };
+        self.per_function[i] += 1;
+        self.calls += 1;
+        FUNCTIONS[i]
+    }
+
+    /// The following calls go to slot `k`'s instance.
+    fn aim(&mut self, k: usize) {
+        let s = &self.slots[k];
+        self.target = Some((s.inst.name.clone(), s.errors_logged, s.discards_logged));
+        self.log_mark = common::log_position();
+    }
+
+    /// The following calls go to no instance (a NULL or stray component).
+    fn aim_nowhere(&mut self) {
+        self.target = None;
+        self.log_mark = common::log_position();
+    }
+
+    /// Counts the call, checks that `s` is an fmi2Status, and that an fmi2Error or
+    /// fmi2Discard came with a message that names the function (unless the host switched
+    /// the status' category off: then with none).
     fn check_status(&mut self, what: &str, s: sys::fmi2Status) {
+        let name = self.count(what);
         assert!(s <= FATAL, "call {}: {what} returned {s}, not an fmi2Status", self.calls);
         self.by_status[s as usize] += 1;
+        if matches!(s, DISCARD | ERROR | FATAL)
+            && let Some((target, errors_on, discards_on)) = self.target.clone()
+        {
+            let (level, on) =
+                if s == DISCARD { (log::Level::Trace, discards_on) } else { (log::Level::Error, errors_on) };
+            let log = common::messages_after(self.log_mark);
+            let mine: Vec<&Message> = log.iter().filter(|m| m.target == *target && m.level == level).collect();
+            let prefix = format!("{name}: ");
+            if on {
+                assert!(
+                    mine.iter().any(|m| m.text.starts_with(&prefix) && m.text.len() > prefix.len() + 8),
+                    "call {}: {what} returned {s} without a message that names {name} (instance '{target}'): {mine:#?}",
+                    self.calls
+                );
+            } else {
+                assert!(mine.is_empty(), "call {}: {what}: its category is off, yet {mine:#?}", self.calls);
+                self.hit("a status message the host switched off stayed silent");
+            }
+            // A caught panic is a bug whatever the instance holds. Outputs that are not
+            // finite are one too, unless the state was forged: the FMU does not re-validate
+            // the parameters of a restored state, and some values (an accumulator.gas_volume
+            // of 1e304, within its declared range) overflow; it says so and returns 0.
+            let panic = mine.iter().find(|m| m.text.contains("please report it"));
+            assert!(panic.is_none(), "call {}: {what}: {panic:?}", self.calls);
+            let internal = mine.iter().find(|m| m.text.contains("internal error"));
+            if internal.is_some() && target == self.probe.name {
+                self.hit("a forged state whose outputs are not finite (reported)");
+            } else {
+                assert!(internal.is_none(), "call {}: {what}: {internal:?}", self.calls);
+            }
+        }
+        self.log_mark = common::log_position();
     }
 
     /// Applies the standard's transitions: any fmi2Error leaves the instance in the error
@@ -1558,15 +1880,16 @@ impl Fuzz {
     /// After a call returned fmi2OK: in every state that allows fmi2GetReal, the outputs can
     /// be read and are finite numbers.
     fn outputs_are_finite(&mut self, k: usize, what: &str) {
-        let slot = &self.slots[k];
-        if slot.info.st == St::I {
+        let st = self.slots[k].info.st;
+        if st == St::I {
             return;
         }
-        let (s, v) = slot.inst.get_real(&fmu().outputs);
+        let (s, v) = self.slots[k].inst.get_real(&fmu().outputs);
+        self.check_status("fmi2GetReal", s);
         assert_eq!(
             s, OK,
-            "call {}: {what} returned fmi2OK, then fmi2GetReal of the outputs failed in state {:?}",
-            self.calls, slot.info.st
+            "call {}: {what} returned fmi2OK, then fmi2GetReal of the outputs failed in state {st:?}",
+            self.calls
         );
         assert!(v.iter().all(|x| x.is_finite()), "call {}: outputs not finite after {what}: {v:?}", self.calls);
     }
@@ -1575,13 +1898,30 @@ impl Fuzz {
         assert!(allowed.contains(&s), "call {}: {what} returned {s}, expected one of {allowed:?}", self.calls);
     }
 
-    fn real_value(&mut self, st: St) -> (u32, f64, Verdict) {
+    /// A value reference that no variable of the asked type has.
+    fn unknown_vr(&mut self, kind_max: u32) -> u32 {
+        match self.rng.below(4) {
+            0 => kind_max + 1,
+            1 => u32::MAX,
+            2 => 999_999,
+            _ => self.rng.next_u64() as u32 | 0x1000,
+        }
+    }
+
+    /// A Real to set: value reference, value, verdict and, for a deliberate attack, its name.
+    fn real_value(&mut self, st: St) -> (u32, f64, Verdict, Option<&'static str>) {
         let f = fmu();
         let bad = self.rng.chance(BAD);
-        let r = &mut self.rng;
         let settable_param = matches!(st, St::I | St::N);
         let in_set_state = matches!(st, St::I | St::N | St::C);
+        if !bad && st == St::C && self.rng.chance(0.02) {
+            // The attack the standard's footnote 6 names: a fixed parameter after
+            // initialization (every parameter of this model is fixed).
+            let p = *self.rng.pick(&f.params);
+            return (p.vr, p.start, Verdict::Invalid, Some("a fixed parameter set after initialization"));
+        }
         if !bad {
+            let r = &mut self.rng;
             if settable_param && r.chance(0.4) {
                 let p = *r.pick(&f.params);
                 // Physically sensible values near the start; solver.step stays near its
@@ -1594,7 +1934,7 @@ impl Fuzz {
                 if let Some(max) = p.max {
                     x = x.min(max);
                 }
-                return (p.vr, x, Verdict::Valid);
+                return (p.vr, x, Verdict::Valid, None);
             }
             let (vr, x) = if r.chance(0.5) {
                 (f.spool, r.range(-1.2, 1.2) * f.e_max)
@@ -1602,27 +1942,32 @@ impl Fuzz {
                 (f.load_force, r.range(-500.0, 500.0))
             };
             let v = if in_set_state { Verdict::Valid } else { Verdict::Invalid };
-            return (vr, x, v);
+            return (vr, x, v, None);
         }
-        match r.below(5) {
+        let max_vr = *f.all_reals.iter().max().unwrap();
+        match self.rng.below(6) {
             0 => {
-                // A parameter: invalid after initialization (all are fixed).
-                let p = *r.pick(&f.params);
-                let v = if settable_param { Verdict::Valid } else { Verdict::Invalid };
-                (p.vr, p.start, v)
+                // A parameter: all are fixed, so settable before initialization ends only.
+                let p = *self.rng.pick(&f.params);
+                if settable_param {
+                    (p.vr, p.start, Verdict::Valid, None)
+                } else {
+                    (p.vr, p.start, Verdict::Invalid, Some("a fixed parameter set after initialization"))
+                }
             }
-            1 => (*r.pick(&f.outputs), 0.0, Verdict::Invalid),
-            2 => (r.next_u64() as u32 | 0x1000, 0.0, Verdict::Invalid),
-            3 => {
-                let vr = if r.chance(0.5) { f.spool } else { r.pick(&f.params).vr };
-                let x = *r.pick(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
-                (vr, x, Verdict::Invalid)
+            1 => (*self.rng.pick(&f.outputs), 0.0, Verdict::Invalid, Some("an output set")),
+            2 => (*self.rng.pick(&f.locals), 0.0, Verdict::Invalid, Some("a calculated local set")),
+            3 => (self.unknown_vr(max_vr), 0.0, Verdict::Invalid, Some("an unknown Real value reference")),
+            4 => {
+                let vr = if self.rng.chance(0.5) { f.spool } else { self.rng.pick(&f.params).vr };
+                let x = *self.rng.pick(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
+                (vr, x, Verdict::Invalid, Some("a Real that is not finite"))
             }
             _ => {
                 // Below a declared min = 0.
                 let candidates: Vec<Param> = f.params.iter().copied().filter(|p| p.min == Some(0.0)).collect();
-                let p = *r.pick(&candidates);
-                (p.vr, -r.range(1e-9, 1.0), Verdict::Invalid)
+                let p = *self.rng.pick(&candidates);
+                (p.vr, -self.rng.range(1e-9, 1.0), Verdict::Invalid, Some("a Real below its minimum"))
             }
         }
     }
@@ -1631,7 +1976,23 @@ impl Fuzz {
         if !self.rng.chance(BAD) {
             return Arrays::Valid;
         }
-        *self.rng.pick(&[Arrays::NullVr, Arrays::NullValue, Arrays::Huge])
+        match self.rng.below(4) {
+            0 => Arrays::Empty,
+            1 => Arrays::NullVr,
+            2 => Arrays::NullValue,
+            _ => Arrays::Huge(*self.rng.pick(&HUGE_LENGTHS)),
+        }
+    }
+
+    /// The name of an attack through the arrays, for the coverage table.
+    fn arrays_attack(arrays: Arrays) -> Option<&'static str> {
+        match arrays {
+            Arrays::Valid => None,
+            Arrays::Empty => Some("nvr = 0 with NULL arrays"),
+            Arrays::NullVr => Some("vr[] NULL"),
+            Arrays::NullValue => Some("value[] NULL"),
+            Arrays::Huge(_) => Some("a huge nvr"),
+        }
     }
 
     /// The status a get/set must return given the verdicts of its values (`None`: both
@@ -1640,11 +2001,11 @@ impl Fuzz {
         if !state_allows {
             return Some(ERROR);
         }
-        if n == 0 && arrays != Arrays::Huge {
-            return Some(OK);
-        }
-        if arrays != Arrays::Valid {
-            return Some(ERROR);
+        match arrays {
+            Arrays::Empty => return Some(OK),
+            Arrays::NullVr | Arrays::NullValue | Arrays::Huge(_) => return Some(ERROR),
+            Arrays::Valid if n == 0 => return Some(OK),
+            Arrays::Valid => {}
         }
         if verdicts.iter().any(|v| matches!(v, Verdict::Invalid)) {
             return Some(ERROR);
@@ -1655,35 +2016,55 @@ impl Fuzz {
         None
     }
 
+    /// Records the attacks of a call that the FMU refused.
+    fn refused(&mut self, s: sys::fmi2Status, attacks: &[Option<&'static str>]) {
+        if s == ERROR {
+            for a in attacks.iter().flatten() {
+                self.hit(a);
+            }
+        }
+    }
+
     fn set_real(&mut self, k: usize) {
         let st = self.slots[k].info.st;
         let n = self.rng.below(4);
         let mut vrs = Vec::new();
         let mut values = Vec::new();
         let mut verdicts = Vec::new();
+        let mut attacks = Vec::new();
         for _ in 0..n {
-            let (vr, x, v) = self.real_value(st);
+            let (vr, x, v, attack) = self.real_value(st);
             vrs.push(vr);
             values.push(x);
             verdicts.push(v);
+            attacks.push(attack);
         }
         let arrays = self.arrays();
         let c = self.slots[k].inst.c;
         let (vp, xp, len) = match arrays {
             Arrays::Valid => (vrs.as_ptr(), values.as_ptr(), n),
+            Arrays::Empty => (null(), null(), 0),
             Arrays::NullVr => (null(), values.as_ptr(), n.max(1)),
             Arrays::NullValue => (vrs.as_ptr(), null(), n.max(1)),
-            Arrays::Huge => (vrs.as_ptr(), values.as_ptr(), HUGE),
+            Arrays::Huge(h) => (vrs.as_ptr(), values.as_ptr(), h),
         };
         // SAFETY: valid arrays of `n` elements, or NULL / a garbage length under test.
         let s = unsafe { lib().fmi2SetReal(c, vp, len, xp) };
         self.check_status("fmi2SetReal", s);
-        let n = if arrays == Arrays::Valid { n } else { len };
         let allows = matches!(st, St::I | St::N | St::C);
         if let Some(e) = Self::verdict(arrays, n, allows, &verdicts) {
             self.expect(&format!("fmi2SetReal({vrs:?}, {values:?}) [{arrays:?}] in {st:?}"), s, &[e]);
         } else {
             self.expect("fmi2SetReal", s, &[OK, ERROR]);
+        }
+        if allows && matches!(arrays, Arrays::Valid) {
+            self.refused(s, &attacks);
+        }
+        if allows {
+            self.refused(s, &[Self::arrays_attack(arrays)]);
+        }
+        if s == OK && arrays == Arrays::Empty {
+            self.hit("nvr = 0 with NULL arrays");
         }
         self.after(k, s);
     }
@@ -1694,6 +2075,7 @@ impl Fuzz {
         let n = self.rng.below(5);
         let mut vrs = Vec::new();
         let mut verdicts = Vec::new();
+        let mut attack = None;
         for _ in 0..n {
             let bad = self.rng.chance(BAD);
             match if bad { 9 } else { self.rng.below(9) } {
@@ -1708,8 +2090,10 @@ impl Fuzz {
                     verdicts.push(if st == St::N { Verdict::Either } else { Verdict::Valid });
                 }
                 _ => {
-                    vrs.push(self.rng.next_u64() as u32 | 0x1000);
+                    let max_vr = *f.all_reals.iter().max().unwrap();
+                    vrs.push(self.unknown_vr(max_vr));
                     verdicts.push(Verdict::Invalid);
+                    attack = Some("an unknown Real value reference");
                 }
             }
         }
@@ -1718,18 +2102,22 @@ impl Fuzz {
         let c = self.slots[k].inst.c;
         let (vp, xp, len) = match arrays {
             Arrays::Valid => (vrs.as_ptr(), values.as_mut_ptr(), n),
+            Arrays::Empty => (null(), null_mut(), 0),
             Arrays::NullVr => (null(), values.as_mut_ptr(), n.max(1)),
             Arrays::NullValue => (vrs.as_ptr(), null_mut(), n.max(1)),
-            Arrays::Huge => (vrs.as_ptr(), values.as_mut_ptr(), HUGE),
+            Arrays::Huge(h) => (vrs.as_ptr(), values.as_mut_ptr(), h),
         };
         // SAFETY: as in set_real.
         let s = unsafe { lib().fmi2GetReal(c, vp, len, xp) };
         self.check_status("fmi2GetReal", s);
-        let n = if arrays == Arrays::Valid { n } else { len };
         let allows = st != St::I;
         match Self::verdict(arrays, n, allows, &verdicts) {
             Some(e) => self.expect(&format!("fmi2GetReal({vrs:?}) [{arrays:?}] in {st:?}"), s, &[e]),
             None => self.expect("fmi2GetReal", s, &[OK, ERROR]),
+        }
+        if allows {
+            let array_attack = Self::arrays_attack(arrays);
+            self.refused(s, &[if arrays == Arrays::Valid { attack } else { array_attack }]);
         }
         if s == OK && arrays == Arrays::Valid {
             assert!(values.iter().all(|v| v.is_finite()), "call {}: fmi2GetReal({vrs:?}) = {values:?}", self.calls);
@@ -1742,47 +2130,76 @@ impl Fuzz {
         let st = self.slots[k].info.st;
         let bad = self.rng.chance(BAD);
         let integer = self.rng.chance(0.6);
-        // Both Integer variables are fixed parameters: setting them after initialization is
+        // Every Integer variable is a fixed parameter: setting one after initialization is
         // an error, so a valid sequence rarely tries.
-        let setting = (only_set || self.rng.chance(0.5)) && (bad || !(integer && st == St::C));
-        let (vr, value, verdict) = match (integer, bad) {
-            (true, false) => match self.rng.below(6) {
-                0..=3 => (f.pistons_vr, 5 + self.rng.below(36) as i32, Verdict::Valid),
-                4 => (f.solver_method_vr, 0, Verdict::Valid),
-                _ => (f.solver_method_vr, 1, Verdict::Valid),
+        let setting = (only_set || self.rng.chance(0.5)) && (bad || !(integer && st == St::C) || self.rng.chance(0.03));
+        let mut attack = None;
+        let (vr, value) = match (integer, bad) {
+            (true, false) => match self.rng.below(10) {
+                0..=4 => (f.pistons_vr, 5 + self.rng.below(36) as i32),
+                5 | 6 => (f.solver_method_vr, self.rng.below(2) as i32),
+                // The other options (pump and distributor models, load mode, opening law),
+                // mostly at their start value 0: the detailed models cost more per step.
+                _ => {
+                    let options: Vec<(u32, i32, i32)> = f
+                        .integers
+                        .iter()
+                        .copied()
+                        .filter(|i| i.0 != f.pistons_vr && i.0 != f.solver_method_vr)
+                        .collect();
+                    let (vr, min, max) = *self.rng.pick(&options);
+                    let n =
+                        if self.rng.chance(0.3) { min + self.rng.below((max - min + 1) as usize) as i32 } else { 0 };
+                    (vr, n)
+                }
             },
             (true, true) => match self.rng.below(2) {
-                0 => (
-                    *self.rng.pick(&[f.pistons_vr, f.solver_method_vr]),
-                    *self.rng.pick(&[0, -3, 1001, 2, i32::MIN]),
-                    Verdict::Either,
-                ),
-                _ => (self.rng.next_u64() as u32 | 0x1000, 1, Verdict::Invalid),
+                0 => {
+                    let (vr, _, _) = *self.rng.pick(&f.integers);
+                    (vr, *self.rng.pick(&[0, -3, 1001, 2, 3, i32::MIN, i32::MAX]))
+                }
+                _ => {
+                    attack = Some("an unknown Integer value reference");
+                    (self.unknown_vr(100), 1)
+                }
             },
-            (false, false) => (f.storage_vr, 0, Verdict::Valid),
+            (false, false) => (f.storage_vr, 0),
             (false, true) => match self.rng.below(3) {
-                0 => (f.storage_vr, 1, Verdict::Valid),
-                1 => (f.storage_vr, *self.rng.pick(&[2, -1, 255]), Verdict::Either),
-                _ => (self.rng.next_u64() as u32 | 0x1000, 0, Verdict::Invalid),
+                0 => (f.storage_vr, 1),
+                1 => {
+                    attack = Some("an fmi2Boolean neither 0 nor 1");
+                    (f.storage_vr, *self.rng.pick(&[2, -1, 255]))
+                }
+                _ => {
+                    attack = Some("an unknown Boolean value reference");
+                    (self.unknown_vr(100), 0)
+                }
             },
         };
-        // pump.pistons = 0, -3 and solver.method = 2, -1 are below/above the declared
-        // min/max (1..1000, 0..1); 1001 too. Those are invalid by the description.
-        let verdict = match (integer, vr == f.pistons_vr, value) {
-            (true, true, v) if !(1..=1000).contains(&v) => Verdict::Invalid,
-            (true, false, v) if vr == f.solver_method_vr && !(0..=1).contains(&v) => Verdict::Invalid,
-            _ => verdict,
+        let known = if integer { f.integers.iter().find(|i| i.0 == vr).copied() } else { None };
+        let verdict = match (integer, known) {
+            (true, None) => Verdict::Invalid,
+            (true, Some((_, min, max))) if !(min..=max).contains(&value) => {
+                attack = Some("an Integer outside its declared range");
+                Verdict::Invalid
+            }
+            (false, _) if vr != f.storage_vr || !(0..=1).contains(&value) => Verdict::Invalid,
+            _ => Verdict::Valid,
         };
+        if setting && integer && known.is_some() && st == St::C {
+            attack = Some("a fixed Integer parameter set after initialization");
+        }
         let arrays = self.arrays();
         let c = self.slots[k].inst.c;
         let vrs = [vr];
         let mut values = [value];
         let (vp, len) = match arrays {
             Arrays::NullVr => (null(), 1),
-            Arrays::Huge => (vrs.as_ptr(), HUGE),
+            Arrays::Empty => (null(), 0),
+            Arrays::Huge(h) => (vrs.as_ptr(), h),
             _ => (vrs.as_ptr(), 1),
         };
-        let null_value = arrays == Arrays::NullValue;
+        let null_value = matches!(arrays, Arrays::NullValue | Arrays::Empty);
         // SAFETY: arrays of one element, or NULL / garbage length under test.
         let s = unsafe {
             match (setting, integer) {
@@ -1803,25 +2220,32 @@ impl Fuzz {
         );
         self.check_status(&what, s);
         let (allows, verdict) = if setting {
-            // Both Integer variables are fixed parameters; storage.active is an input.
-            let allows = if integer { matches!(st, St::I | St::N) } else { matches!(st, St::I | St::N | St::C) };
-            (allows, verdict)
+            // The state machine allows fmi2Set* in I, N and C; in C only inputs may be set
+            // (storage.active), not the Integer variables: all are fixed parameters.
+            let verdict = if integer && st == St::C { Verdict::Invalid } else { verdict };
+            (matches!(st, St::I | St::N | St::C), verdict)
         } else {
-            let valid_vr = !matches!(verdict, Verdict::Invalid)
-                || (integer && (vr == f.pistons_vr || vr == f.solver_method_vr))
-                || (!integer && vr == f.storage_vr);
-            let v = if !valid_vr {
+            let known = if integer { known.is_some() } else { vr == f.storage_vr };
+            let v = if !known {
                 Verdict::Invalid
             } else if st == St::N {
                 Verdict::Either
             } else {
                 Verdict::Valid
             };
+            if known {
+                attack = None;
+            }
             (st != St::I, v)
         };
-        match Self::verdict(arrays, len, allows, &[verdict]) {
+        match Self::verdict(arrays, 1, allows, &[verdict]) {
             Some(e) => self.expect(&what, s, &[e]),
             None => self.expect(&what, s, &[OK, ERROR]),
+        }
+        if arrays == Arrays::Valid {
+            self.refused(s, &[attack]);
+        } else if allows {
+            self.refused(s, &[Self::arrays_attack(arrays)]);
         }
         self.after(k, s);
     }
@@ -1861,10 +2285,10 @@ impl Fuzz {
             self.hit("fmi2DoStep OK");
         }
         match s {
-            OK => self.slots[k].info.time = t + h,
+            OK => (self.slots[k].info.time, self.slots[k].info.last) = (t + h, t + h),
             DISCARD => {
                 self.hit("fmi2DoStep discarded");
-                self.slots[k].info.st = St::F;
+                (self.slots[k].info.st, self.slots[k].info.last) = (St::F, t);
             }
             _ => self.after(k, s),
         }
@@ -1887,6 +2311,109 @@ impl Fuzz {
         }
     }
 
+    /// A buffer for fmi2DeSerializeFMUstate: a good one, or one damaged, forged or foreign
+    /// in one of many ways; and what the FMU must make of it.
+    fn some_buffer(&mut self) -> (Vec<u8>, Expect, &'static str) {
+        if self.blobs.is_empty() || self.rng.chance(0.15) {
+            let n = self.rng.below(600);
+            let mut b = self.rng.bytes(n);
+            if n >= 8 && self.rng.chance(0.5) {
+                b[..8].copy_from_slice(b"FMI2STAT");
+            }
+            return (b, Expect::Refused, "random bytes");
+        }
+        let (b, info) = self.blobs[self.rng.below(self.blobs.len())].clone();
+        let header = 24 + guid().len();
+        let payload = &b[header..b.len() - 8];
+        let r = &mut self.rng;
+        match r.below(13) {
+            0 => {
+                let n = r.below(b.len());
+                (b[..n].to_vec(), Expect::Refused, "a truncated state")
+            }
+            1 => {
+                let mut b = b;
+                let i = r.below(b.len());
+                b[i] ^= 1 << r.below(8);
+                (b, Expect::Refused, "a state with a flipped bit")
+            }
+            2 => {
+                let mut b = b;
+                let n = 1 + r.below(16);
+                b.extend(r.bytes(n));
+                (b, Expect::Refused, "a state with trailing bytes")
+            }
+            3 => {
+                let other = format!("{{{:08x}-0000-4000-8000-{:012x}}}", r.next_u64() as u32, r.next_u64() >> 16);
+                (frame(payload, other.as_bytes(), STATE_VERSION), Expect::Refused, "another model's state")
+            }
+            4 => (frame(payload, guid().as_bytes(), STATE_VERSION + 1), Expect::Refused, "a newer state version"),
+            5 | 6 => {
+                // Another type behind a well-formed frame: what the FMU may accept is what
+                // decodes as its model.
+                let s = decode(&b).unwrap();
+                let foreign = Snapshot {
+                    model: {
+                        let n = r.below(64);
+                        r.bytes(n)
+                    },
+                    state: s.state,
+                    time: s.time,
+                    start_time: s.start_time,
+                    stop_time: s.stop_time,
+                    last_successful_time: s.last_successful_time,
+                };
+                let bytes = snapshot::serialize(&foreign, guid(), STATE_VERSION).unwrap();
+                let expect = match decode(&bytes).ok().as_ref().and_then(Info::of) {
+                    Some(info) => Expect::Maybe(info),
+                    None => Expect::Refused,
+                };
+                (bytes, expect, "a foreign payload in a good frame")
+            }
+            7..=9 => {
+                // The state machine's state rewritten: to another state of a running
+                // simulation (or of one not yet running) it is a state the FMU could have
+                // handed out; to a mode of Model Exchange, a step in progress or a fatal
+                // error, never.
+                let mut s = decode(&b).unwrap();
+                use InstanceState::*;
+                let to = *r.pick(&[
+                    Instantiated,
+                    InitializationMode,
+                    StepComplete,
+                    StepFailed,
+                    Terminated,
+                    Error,
+                    EventMode,
+                    ContinuousTimeMode,
+                    StepInProgress,
+                    Fatal,
+                ]);
+                s.state = to;
+                let bytes = snapshot::serialize(&s, guid(), STATE_VERSION).unwrap();
+                let expect = match St::of(to) {
+                    None => Expect::Refused,
+                    Some(st) if st.initialized() == info.st.initialized() => Expect::Accepted(Info { st, ..info }),
+                    Some(st) => Expect::Maybe(Info { st, ..info }),
+                };
+                (bytes, expect, "a forged state machine state")
+            }
+            10 => {
+                let mut s = decode(&b).unwrap();
+                let bad = *r.pick(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
+                match r.below(4) {
+                    0 => s.time = bad,
+                    1 => s.start_time = bad,
+                    2 => s.last_successful_time = bad,
+                    _ => s.stop_time = Some(bad),
+                }
+                let bytes = snapshot::serialize(&s, guid(), STATE_VERSION).unwrap();
+                (bytes, Expect::Refused, "a forged time that is not finite")
+            }
+            _ => (b, Expect::Accepted(info), "a good state"),
+        }
+    }
+
     fn state_call(&mut self, k: usize) {
         let st = self.slots[k].info.st;
         let c = self.slots[k].inst.c;
@@ -1899,12 +2426,16 @@ impl Fuzz {
                     self.some_state(k)
                 };
                 let original = slot;
-                // SAFETY: a valid slot.
-                let s = unsafe { lib().fmi2GetFMUstate(c, &mut slot) };
-                let what = format!("fmi2GetFMUstate(*slot = {original:?}) in {st:?}");
+                let null_slot = self.rng.chance(BAD / 4.0);
+                // SAFETY: a valid slot, or NULL under test.
+                let s = unsafe { lib().fmi2GetFMUstate(c, if null_slot { null_mut() } else { &mut slot }) };
+                let what = format!("fmi2GetFMUstate(*slot = {original:?}, NULL slot {null_slot}) in {st:?}");
                 self.check_status(&what, s);
                 let info = self.slots[k].info;
-                if original.is_null() {
+                if null_slot {
+                    self.expect(&what, s, &[ERROR]);
+                    self.hit("fmi2GetFMUstate(c, NULL)");
+                } else if original.is_null() {
                     self.expect(&what, s, &[OK]);
                     assert!(!slot.is_null());
                     assert!(self.slots[k].owns(slot).is_none(), "fmi2GetFMUstate handed out a live state twice");
@@ -1954,6 +2485,9 @@ impl Fuzz {
                     self.freed.push(original);
                 } else {
                     self.expect(&what, s, &[ERROR]);
+                    if self.freed.contains(&original) {
+                        self.hit("a freed FMU state freed again");
+                    }
                     self.after(k, s);
                 }
             }
@@ -1984,6 +2518,24 @@ impl Fuzz {
                     self.expect("fmi2SerializeFMUstate", s, &[OK]);
                     self.hit("fmi2SerializeFMUstate OK");
                     let info = self.slots[k].states[j].1;
+                    // What the FMU wrote is what this test thinks the state holds.
+                    let held = decode(&buf).unwrap_or_else(|e| panic!("call {}: own state: {e}", self.calls));
+                    assert_eq!(
+                        St::of(held.state),
+                        Some(info.st),
+                        "call {}: the state's state machine state",
+                        self.calls
+                    );
+                    assert_eq!(held.time.to_bits(), info.time.to_bits(), "call {}: the state's time", self.calls);
+                    let last = held.last_successful_time;
+                    assert!(
+                        (last - info.last).abs() <= 1e-9 * last.abs().max(1.0),
+                        "call {}: {last} {info:?}",
+                        self.calls
+                    );
+                    // The test's own writer of the frame agrees with the FMU's, byte for byte.
+                    let header = 24 + guid().len();
+                    assert_eq!(frame(&buf[header..buf.len() - 8], guid().as_bytes(), STATE_VERSION), buf);
                     if self.blobs.len() < 64 {
                         self.blobs.push((buf, info));
                     } else {
@@ -1993,52 +2545,48 @@ impl Fuzz {
                 }
             }
             _ => {
-                // Deserialize a good, damaged or random buffer.
-                let (bytes, info, good) = if !self.blobs.is_empty() && self.rng.chance(0.7) {
-                    let (b, info) = self.blobs[self.rng.below(self.blobs.len())].clone();
-                    let mut b = b;
-                    let good = match self.rng.below(4) {
-                        0 => {
-                            let n = self.rng.below(b.len());
-                            b.truncate(n);
-                            false
-                        }
-                        1 => {
-                            let i = self.rng.below(b.len());
-                            b[i] ^= 1 << self.rng.below(8);
-                            false
-                        }
-                        _ => true,
-                    };
-                    (b, info, good)
-                } else {
-                    let n = self.rng.below(600);
-                    (self.rng.bytes(n), FRESH, false)
-                };
+                // Deserialize a good, damaged, forged or foreign buffer.
+                let (bytes, expect, kind) = self.some_buffer();
                 let mut slot = if self.rng.chance(0.85) { null_mut() } else { self.some_state(k) };
                 let original = slot;
                 // SAFETY: a buffer of bytes.len() bytes and a valid slot.
                 let s = unsafe { lib().fmi2DeSerializeFMUstate(c, bytes.as_ptr() as _, bytes.len(), &mut slot) };
                 let what = format!(
-                    "fmi2DeSerializeFMUstate({} bytes, good: {good}, *slot = {original:?}) in {st:?}",
+                    "fmi2DeSerializeFMUstate({} bytes, {kind}, {expect:?}, *slot = {original:?}) in {st:?}",
                     bytes.len()
                 );
                 self.check_status(&what, s);
                 let owned = self.slots[k].owns(original);
-                if !good || (!original.is_null() && owned.is_none()) {
+                let foreign_slot = !original.is_null() && owned.is_none();
+                let info = match expect {
+                    _ if foreign_slot => None,
+                    Expect::Refused => None,
+                    Expect::Accepted(info) => {
+                        self.expect(&what, s, &[OK]);
+                        Some(info)
+                    }
+                    Expect::Maybe(info) => {
+                        self.expect(&what, s, &[OK, ERROR]);
+                        self.hit(if s == OK { "a forged state accepted" } else { "a forged state refused" });
+                        (s == OK).then_some(info)
+                    }
+                };
+                let Some(info) = info else {
                     self.expect(&what, s, &[ERROR]);
                     assert_eq!(slot, original, "a refused deserialization wrote the slot");
+                    if !foreign_slot {
+                        self.hit(kind);
+                    }
                     self.after(k, s);
-                } else {
-                    self.expect(&what, s, &[OK]);
-                    self.hit("fmi2DeSerializeFMUstate OK");
-                    match owned {
-                        Some(j) => self.slots[k].states[j].1 = info,
-                        None => {
-                            assert!(!slot.is_null());
-                            self.slots[k].states.push((slot, info));
-                            self.freed.retain(|&p| p != slot);
-                        }
+                    return;
+                };
+                self.hit("fmi2DeSerializeFMUstate OK");
+                match owned {
+                    Some(j) => self.slots[k].states[j].1 = info,
+                    None => {
+                        assert!(!slot.is_null());
+                        self.slots[k].states.push((slot, info));
+                        self.freed.retain(|&p| p != slot);
                     }
                 }
             }
@@ -2075,7 +2623,7 @@ impl Fuzz {
                 if st == St::I && valid {
                     self.expect(&what, s, &[OK]);
                     let info = &mut self.slots[k].info;
-                    (info.start, info.time, info.stop) = (start, start, stop);
+                    (info.start, info.time, info.stop, info.last) = (start, start, stop, start);
                 } else {
                     self.expect(&what, s, &[ERROR]);
                     self.after(k, s);
@@ -2109,7 +2657,7 @@ impl Fuzz {
                     });
                     if s == OK {
                         let info = &mut self.slots[k].info;
-                        (info.st, info.time) = (St::C, info.start);
+                        (info.st, info.time, info.last) = (St::C, info.start, info.start);
                     }
                 } else {
                     self.expect(&what, s, &[ERROR]);
@@ -2131,19 +2679,20 @@ impl Fuzz {
             }
             _ => {
                 let kind = self.rng.below(5) as sys::fmi2StatusKind;
+                let null_value = self.rng.chance(BAD);
                 let mut t = f64::NAN;
-                // SAFETY: a valid out-pointer.
-                let s = unsafe { lib().fmi2GetRealStatus(c, kind, &mut t) };
-                let what = format!("fmi2GetRealStatus({kind}) in {st:?}");
+                // SAFETY: a valid out-pointer, or NULL under test.
+                let s = unsafe { lib().fmi2GetRealStatus(c, kind, if null_value { null_mut() } else { &mut t }) };
+                let what = format!("fmi2GetRealStatus({kind}, NULL value {null_value}) in {st:?}");
                 self.check_status(&what, s);
-                if !matches!(st, St::C | St::F | St::T) {
+                if !matches!(st, St::C | St::F | St::T) || null_value {
                     self.expect(&what, s, &[ERROR]);
                 } else if kind == LAST_SUCCESSFUL_TIME {
                     self.expect(&what, s, &[OK]);
-                    let time = self.slots[k].info.time;
+                    let last = self.slots[k].info.last;
                     assert!(
-                        (t - time).abs() <= 1e-9 * time.abs().max(1.0),
-                        "call {}: last successful time {t}, FMU time {time}",
+                        (t - last).abs() <= 1e-9 * last.abs().max(1.0),
+                        "call {}: last successful time {t}, expected {last}",
                         self.calls
                     );
                 } else {
@@ -2154,39 +2703,353 @@ impl Fuzz {
         }
     }
 
+    /// The functions of no use to this model: String access (it has no String variable),
+    /// the unsupported capabilities, and the asynchronous status queries. All with random
+    /// and hostile arguments.
+    fn other_functions(&mut self, k: usize) {
+        let st = self.slots[k].info.st;
+        let c = self.slots[k].inst.c;
+        let f = fmu();
+        let r = &mut self.rng;
+        let n = *r.pick(&[0, 1, 1, 2, HUGE, usize::MAX]);
+        let vrs: Vec<u32> = (0..2).map(|_| *r.pick(&[0, 1, 2, f.spool, u32::MAX])).collect();
+        let vp = if r.chance(0.2) { null() } else { vrs.as_ptr() };
+        let status_kind = if r.chance(0.9) { r.below(4) as sys::fmi2StatusKind } else { r.next_u64() as u32 };
+        let null_out = r.chance(0.1);
+        let which = r.below(9);
+        match which {
+            0 => {
+                let mut values: [sys::fmi2String; 2] = [null(); 2];
+                let out = if r.chance(0.2) { null_mut() } else { values.as_mut_ptr() };
+                // SAFETY: arrays of 2 elements, or NULL, or a length that must be refused.
+                let s = unsafe { lib().fmi2GetString(c, vp, n, out) };
+                let what = format!("fmi2GetString(n = {n}) in {st:?}");
+                self.check_status(&what, s);
+                let allowed = st != St::I;
+                self.expect(&what, s, &[if allowed && n == 0 { OK } else { ERROR }]);
+                if allowed && n > 0 {
+                    self.hit("a String value reference (the model has none)");
+                }
+                self.after(k, s);
+            }
+            1 => {
+                let bad = not_utf8(r);
+                let choices: [*const c_char; 4] = [c"x".as_ptr(), c"%s%n%s".as_ptr(), bad.as_ptr(), null()];
+                let values: Vec<*const c_char> = (0..2).map(|_| *r.pick(&choices)).collect();
+                let xp = if r.chance(0.2) { null() } else { values.as_ptr() };
+                let len = n;
+                // SAFETY: arrays of 2 elements, or NULL, or a length that must be refused.
+                let s = unsafe { lib().fmi2SetString(c, vp, len, xp) };
+                let what = format!("fmi2SetString(n = {len}) in {st:?}");
+                self.check_status(&what, s);
+                let allowed = matches!(st, St::I | St::N | St::C);
+                self.expect(&what, s, &[if allowed && len == 0 { OK } else { ERROR }]);
+                if len > 0 && len <= 2 && !xp.is_null() && values[..len].contains(&bad.as_ptr()) {
+                    self.hit("a String value that is not UTF-8");
+                }
+                self.after(k, s);
+            }
+            2 => {
+                let mut out = [0.0; 2];
+                let dv = [1.0; 2];
+                // SAFETY: arrays of 2 elements or NULL; the function is unsupported and must not
+                // read them (the lengths may be garbage).
+                let s = unsafe {
+                    lib().fmi2GetDirectionalDerivative(
+                        c,
+                        vp,
+                        n,
+                        vp,
+                        n,
+                        dv.as_ptr(),
+                        if null_out { null_mut() } else { out.as_mut_ptr() },
+                    )
+                };
+                self.check_status(&format!("fmi2GetDirectionalDerivative(n = {n}) in {st:?}"), s);
+                self.expect("fmi2GetDirectionalDerivative (providesDirectionalDerivative=false)", s, &[ERROR]);
+                self.after(k, s);
+            }
+            3 => {
+                let order = [1, 2];
+                let values = [0.0; 2];
+                // SAFETY: as above.
+                let s = unsafe { lib().fmi2SetRealInputDerivatives(c, vp, n, order.as_ptr(), values.as_ptr()) };
+                self.check_status(&format!("fmi2SetRealInputDerivatives(n = {n}) in {st:?}"), s);
+                self.expect("fmi2SetRealInputDerivatives (canInterpolateInputs=false)", s, &[ERROR]);
+                self.after(k, s);
+            }
+            4 => {
+                let order = [1, 2];
+                let mut values = [0.0; 2];
+                // SAFETY: as above.
+                let s = unsafe { lib().fmi2GetRealOutputDerivatives(c, vp, n, order.as_ptr(), values.as_mut_ptr()) };
+                self.check_status(&format!("fmi2GetRealOutputDerivatives(n = {n}) in {st:?}"), s);
+                self.expect("fmi2GetRealOutputDerivatives (maxOutputDerivativeOrder=0)", s, &[ERROR]);
+                self.after(k, s);
+            }
+            5 => {
+                // SAFETY: a live component.
+                let s = unsafe { lib().fmi2CancelStep(c) };
+                self.check_status(&format!("fmi2CancelStep in {st:?}"), s);
+                self.expect("fmi2CancelStep (no asynchronous step)", s, &[ERROR]);
+                self.after(k, s);
+            }
+            _ => {
+                let mut status = OK;
+                let mut integer = 0;
+                let mut boolean = 7;
+                let mut string: sys::fmi2String = c"untouched".as_ptr();
+                // SAFETY: valid out-pointers, or NULL under test.
+                let (name, s) = unsafe {
+                    match which {
+                        6 => (
+                            "fmi2GetStatus",
+                            lib().fmi2GetStatus(c, status_kind, if null_out { null_mut() } else { &mut status }),
+                        ),
+                        7 => (
+                            "fmi2GetIntegerStatus",
+                            lib().fmi2GetIntegerStatus(
+                                c,
+                                status_kind,
+                                if null_out { null_mut() } else { &mut integer },
+                            ),
+                        ),
+                        _ if r.chance(0.5) => (
+                            "fmi2GetBooleanStatus",
+                            lib().fmi2GetBooleanStatus(
+                                c,
+                                status_kind,
+                                if null_out { null_mut() } else { &mut boolean },
+                            ),
+                        ),
+                        _ => (
+                            "fmi2GetStringStatus",
+                            lib().fmi2GetStringStatus(c, status_kind, if null_out { null_mut() } else { &mut string }),
+                        ),
+                    }
+                };
+                let what = format!("{name}({status_kind}, NULL value {null_out}) in {st:?}");
+                self.check_status(&what, s);
+                let allowed = matches!(st, St::C | St::F | St::T);
+                let terminated = name == "fmi2GetBooleanStatus" && status_kind == sys::fmi2StatusKind_fmi2Terminated;
+                let e = match (allowed && !null_out, terminated) {
+                    (false, _) => ERROR,
+                    (true, true) => OK,
+                    // fmi2DoStep never returns fmi2Pending: nothing to report.
+                    (true, false) => DISCARD,
+                };
+                self.expect(&what, s, &[e]);
+                if s == OK {
+                    assert_eq!(boolean, 0, "fmi2Terminated: the slave never asks to end the simulation");
+                }
+                if s != OK {
+                    assert_eq!(string, c"untouched".as_ptr(), "{what} wrote its output");
+                }
+                self.after(k, s);
+            }
+        }
+    }
+
     fn debug_logging(&mut self, k: usize) {
         let c = self.slots[k].inst.c;
-        let bad = CString::new(vec![0xc3u8, 0x28]).unwrap();
-        let choices: [*const c_char; 5] =
-            [c"logEvents".as_ptr(), c"logStatusDiscard".as_ptr(), c"logNothing".as_ptr(), bad.as_ptr(), null()];
+        let bad = not_utf8(&mut self.rng);
+        let valid: [*const c_char; 6] = [
+            c"logEvents".as_ptr(),
+            c"logStatusDiscard".as_ptr(),
+            c"logCalls".as_ptr(),
+            c"logStatusWarning".as_ptr(),
+            c"logStatusFatal".as_ptr(),
+            c"logStatusError".as_ptr(),
+        ];
+        let invalid: [*const c_char; 4] = [c"logNothing".as_ptr(), c"%s%n%s".as_ptr(), bad.as_ptr(), null()];
         let n = self.rng.below(3);
         let cats: Vec<*const c_char> = (0..n)
-            .map(|_| {
-                let from = if self.rng.chance(0.7) { &choices[..2] } else { &choices[..] };
-                *self.rng.pick(from)
+            .map(|_| match self.rng.below(100) {
+                // logStatusError rarely: when it is off, errors pass silently.
+                0..=2 => valid[5],
+                3..=84 => *self.rng.pick(&valid[..5]),
+                _ => *self.rng.pick(&invalid),
             })
             .collect();
-        let valid = cats.iter().all(|&p| p == choices[0] || p == choices[1]);
-        let on = self.rng.chance(0.5) as sys::fmi2Boolean;
-        // SAFETY: an array of n C strings or NULLs.
-        let s = unsafe { lib().fmi2SetDebugLogging(c, on, n, cats.as_ptr()) };
+        let ok = cats.iter().all(|p| valid.contains(p));
+        let on = self.rng.chance(0.6);
+        let huge = self.rng.chance(BAD / 2.0);
+        // SAFETY: an array of n C strings or NULLs, or a length that must be refused.
+        let s =
+            unsafe { lib().fmi2SetDebugLogging(c, on as sys::fmi2Boolean, if huge { HUGE } else { n }, cats.as_ptr()) };
         self.check_status("fmi2SetDebugLogging", s);
-        self.expect("fmi2SetDebugLogging", s, &[if valid { OK } else { ERROR }]);
+        self.expect("fmi2SetDebugLogging", s, &[if ok && !huge { OK } else { ERROR }]);
+        if cats.contains(&bad.as_ptr()) && !huge {
+            self.hit("a log category that is not UTF-8");
+        }
+        if s == OK {
+            let slot = &mut self.slots[k];
+            if cats.contains(&valid[5]) {
+                slot.errors_logged = on;
+            }
+            if cats.contains(&valid[1]) {
+                slot.discards_logged = on;
+            }
+        }
         self.after(k, s);
     }
 
+    /// One function called with a NULL component, or memory that is not an instance.
     fn null_component(&mut self) {
-        let calls = call_all_with_component(null_mut());
-        let (name, s) = calls[self.rng.below(calls.len())];
+        self.aim_nowhere();
+        let calls = component_calls();
+        let (name, call) = calls[self.rng.below(calls.len())];
+        let stray = self.rng.chance(0.3);
+        let c = if stray { self.stray.as_mut_ptr() as sys::fmi2Component } else { null_mut() };
+        let s = call(c);
         self.check_status(name, s);
-        self.expect(&format!("{name}(NULL)"), s, &[ERROR]);
+        self.expect(&format!("{name}({})", if stray { "not an instance" } else { "NULL" }), s, &[ERROR]);
+    }
+
+    /// The functions without a component, and fmi2FreeInstance(NULL).
+    fn constant_functions(&mut self) {
+        self.aim_nowhere();
+        // SAFETY: no arguments; static strings; NULL is allowed.
+        unsafe {
+            match self.rng.below(3) {
+                0 => {
+                    self.count("fmi2GetTypesPlatform");
+                    assert_eq!(CStr::from_ptr(lib().fmi2GetTypesPlatform()).to_str(), Ok("default"));
+                }
+                1 => {
+                    self.count("fmi2GetVersion");
+                    assert_eq!(CStr::from_ptr(lib().fmi2GetVersion()).to_str(), Ok("2.0"));
+                }
+                _ => {
+                    self.count("fmi2FreeInstance");
+                    lib().fmi2FreeInstance(null_mut());
+                }
+            }
+        }
+    }
+
+    /// fmi2Instantiate with a hostile argument: no instance, and a message under the name
+    /// the FMU was given (or "?" when it has none).
+    fn instantiate_attack(&mut self) {
+        self.aim_nowhere();
+        let f = fmu();
+        self.generation += 1;
+        let name = CString::new(format!("fuzz-instantiate-{}", self.generation)).unwrap();
+        let bad = not_utf8(&mut self.rng);
+        let wrong_guid = CString::new(format!("{{{:016x}}}", self.rng.next_u64())).unwrap();
+        let callbacks = callbacks();
+        let cb: *const sys::fmi2CallbackFunctions = &callbacks;
+        let case = self.rng.below(9);
+        let (name_ptr, kind, guid_ptr, cbs, target, what): (_, _, _, _, &str, &'static str) = match case {
+            0 => (null(), CS, f.guid.as_ptr(), cb, "?", "instanceName NULL"),
+            1 => (c"".as_ptr(), CS, f.guid.as_ptr(), cb, "", "instanceName empty"),
+            2 => (bad.as_ptr(), CS, f.guid.as_ptr(), cb, "?", "an instanceName that is not UTF-8"),
+            3 => (name.as_ptr(), CS, wrong_guid.as_ptr(), cb, name.to_str().unwrap(), "a wrong GUID"),
+            4 => (name.as_ptr(), CS, null(), cb, name.to_str().unwrap(), "a NULL GUID"),
+            5 => (name.as_ptr(), CS, bad.as_ptr(), cb, name.to_str().unwrap(), "a GUID that is not UTF-8"),
+            6 => (
+                name.as_ptr(),
+                2 + self.rng.below(100) as u32,
+                f.guid.as_ptr(),
+                cb,
+                name.to_str().unwrap(),
+                "an fmuType that is neither",
+            ),
+            7 => (name.as_ptr(), CS, f.guid.as_ptr(), null(), "", "callbacks NULL"),
+            _ => (name.as_ptr(), ME, f.guid.as_ptr(), cb, name.to_str().unwrap(), "Model Exchange"),
+        };
+        self.count("fmi2Instantiate");
+        let mark = common::log_position();
+        // SAFETY: C strings or NULL, a callback struct or NULL.
+        let c = unsafe { lib().fmi2Instantiate(name_ptr, kind, guid_ptr, f.resources.as_ptr(), cbs, 0, 0) };
+        if case == 8 {
+            assert!(!c.is_null(), "fmi2Instantiate for Model Exchange");
+            self.count("fmi2FreeInstance");
+            // SAFETY: a live instance, freed once.
+            unsafe { lib().fmi2FreeInstance(c) };
+            return;
+        }
+        assert!(c.is_null(), "call {}: fmi2Instantiate with {what} returned an instance", self.calls);
+        if case != 7 {
+            let log = common::messages_after(mark);
+            assert!(
+                log.iter().any(|m| m.target == target
+                    && m.level == log::Level::Error
+                    && m.text.starts_with("fmi2Instantiate: ")),
+                "call {}: fmi2Instantiate with {what}: no message under '{target}': {log:#?}",
+                self.calls
+            );
+        }
+        self.hit(what);
+    }
+
+    /// A serialized state with bits flipped in its payload and the checksum made right
+    /// again (forged, not damaged): the FMU must refuse what does not decode as its model,
+    /// and may accept or refuse the rest; what it accepts must neither crash it, nor make
+    /// it panic, lie or hang. Tried on an instance of its own: restored, read, stepped a
+    /// little, freed, and the instance reset.
+    fn forged_probe(&mut self) {
+        if self.blobs.is_empty() {
+            return self.constant_functions();
+        }
+        let (b, _) = self.blobs[self.rng.below(self.blobs.len())].clone();
+        let header = 24 + guid().len();
+        let mut p = b[header..b.len() - 8].to_vec();
+        for _ in 0..1 + self.rng.below(3) {
+            let i = self.rng.below(p.len());
+            p[i] ^= 1 << self.rng.below(8);
+        }
+        let bytes = frame(&p, guid().as_bytes(), STATE_VERSION);
+        let info = decode(&bytes).ok().as_ref().and_then(Info::of);
+        self.target = Some((self.probe.name.clone(), true, true));
+        self.log_mark = common::log_position();
+        let c = self.probe.c;
+        let mut state: sys::fmi2FMUstate = null_mut();
+        // SAFETY: a buffer of bytes.len() bytes and a valid slot.
+        let s = unsafe { lib().fmi2DeSerializeFMUstate(c, bytes.as_ptr() as _, bytes.len(), &mut state) };
+        let what = format!("fmi2DeSerializeFMUstate of a forged payload holding {info:?}");
+        self.check_status(&what, s);
+        self.expect(&what, s, if info.is_some() { &[OK, ERROR] } else { &[ERROR] });
+        self.hit(if s == OK { "a forged payload accepted" } else { "a forged payload refused" });
+        if let Some(info) = info
+            && s == OK
+        {
+            // SAFETY: a live component and its own FMU state.
+            unsafe {
+                let s = lib().fmi2SetFMUstate(c, state);
+                self.check_status("fmi2SetFMUstate (forged)", s);
+                self.expect("fmi2SetFMUstate of an accepted forged state", s, &[OK]);
+                if info.st != St::I {
+                    let (s, _) = self.probe.get_real(&fmu().outputs);
+                    self.check_status("fmi2GetReal (forged)", s);
+                    self.expect("fmi2GetReal of a forged state's outputs", s, &[OK, ERROR]);
+                }
+                let s = lib().fmi2DoStep(c, info.time, 1e-5, 0);
+                self.check_status(&format!("fmi2DoStep of a forged state {info:?}"), s);
+                self.expect("fmi2DoStep of a forged state", s, &[OK, DISCARD, ERROR]);
+                let s = lib().fmi2FreeFMUstate(c, &mut state);
+                self.check_status("fmi2FreeFMUstate (forged)", s);
+                self.expect("fmi2FreeFMUstate of a forged state", s, &[OK]);
+            }
+        }
+        // SAFETY: a live component.
+        let s = unsafe { lib().fmi2Reset(c) };
+        self.check_status("fmi2Reset (forged)", s);
+        self.expect("fmi2Reset after a forged state", s, &[OK]);
     }
 
     fn reinstantiate(&mut self, k: usize) {
         self.generation += 1;
-        let name = format!("fuzz-{k}-{}", self.generation);
-        let old =
-            std::mem::replace(&mut self.slots[k], Slot { inst: Inst::new(&name), info: FRESH, states: Vec::new() });
+        // Sometimes a name beyond ASCII (valid UTF-8), sometimes with logging on.
+        let name = if self.rng.chance(0.2) {
+            format!("fuzz-{k}-{}-ünïcödé-%s", self.generation)
+        } else {
+            format!("fuzz-{k}-{}", self.generation)
+        };
+        let logging_on = self.rng.chance(0.2);
+        self.count("fmi2FreeInstance");
+        self.count("fmi2Instantiate");
+        let old = std::mem::replace(&mut self.slots[k], Slot::new(&name, logging_on));
         // fmi2FreeInstance releases the old instance's states too.
         self.freed.extend(old.states.iter().map(|s| s.0));
         drop(old);
@@ -2196,9 +3059,9 @@ impl Fuzz {
     /// every call a checked random call: fmi2Reset, random sets, fmi2SetupExperiment,
     /// fmi2EnterInitializationMode, random sets, fmi2ExitInitializationMode.
     fn guided_init(&mut self, k: usize) {
+        self.aim(k);
         let st = self.slots[k].info.st;
         let c = self.slots[k].inst.c;
-        self.calls += 1;
         // SAFETY: a live component.
         let s = unsafe { lib().fmi2Reset(c) };
         self.check_status("fmi2Reset", s);
@@ -2237,7 +3100,7 @@ impl Fuzz {
                 }
                 if s == OK {
                     let info = &mut z.slots[k].info;
-                    (info.st, info.time) = (St::C, info.start);
+                    (info.st, info.time, info.last) = (St::C, info.start, info.start);
                 }
                 z.after(k, s);
             },
@@ -2246,7 +3109,6 @@ impl Fuzz {
             if p != 2 {
                 // Random sets before the next phase (in I, then in N).
                 for _ in 0..self.rng.below(4) {
-                    self.calls += 1;
                     if self.rng.chance(0.7) {
                         self.set_real(k);
                     } else {
@@ -2254,7 +3116,6 @@ impl Fuzz {
                     }
                 }
             }
-            self.calls += 1;
             phase(self);
         }
         if self.slots[k].info.st == St::C {
@@ -2263,40 +3124,56 @@ impl Fuzz {
     }
 
     fn one_call(&mut self) {
-        self.calls += 1;
         let k = self.rng.below(self.slots.len());
-        let before = self.by_status;
+        self.aim(k);
+        let before = self.by_status[OK as usize];
         let what = match self.rng.below(100) {
-            0..=14 => {
+            0..=13 => {
                 self.set_real(k);
                 "fmi2SetReal"
             }
-            15..=26 => {
+            14..=24 => {
                 self.get_real(k);
                 "fmi2GetReal"
             }
-            27..=34 => {
+            25..=32 => {
                 self.integer_or_boolean(k, false);
                 "fmi2Set/GetInteger/Boolean"
             }
-            35..=59 => {
+            33..=56 => {
                 self.do_step(k);
                 "fmi2DoStep"
             }
-            60..=74 => {
+            57..=70 => {
                 self.state_call(k);
                 "an FMU state function"
             }
-            75..=95 => {
+            71..=89 => {
                 self.life_cycle(k);
                 "a life-cycle or status function"
             }
-            96..=97 => {
+            90..=93 => {
+                self.other_functions(k);
+                "String, unsupported and status functions"
+            }
+            94..=95 => {
                 self.debug_logging(k);
                 "fmi2SetDebugLogging"
             }
-            98 => {
+            96 => {
                 self.null_component();
+                return;
+            }
+            97 => {
+                self.constant_functions();
+                return;
+            }
+            98 => {
+                if self.rng.chance(0.5) {
+                    self.instantiate_attack();
+                } else {
+                    self.forged_probe();
+                }
                 return;
             }
             _ => {
@@ -2304,8 +3181,8 @@ impl Fuzz {
                 return;
             }
         };
-        if self.by_status[OK as usize] > before[OK as usize] {
-            self.ok += 1;
+        if self.by_status[OK as usize] > before {
+            self.aim(k);
             self.outputs_are_finite(k, what);
         }
     }
@@ -2313,59 +3190,101 @@ impl Fuzz {
 
 #[test]
 fn random_call_sequences_never_crash_or_lie() {
-    const CALLS: usize = 20_000;
-    let mut fuzz = Fuzz {
-        rng: Rng::new(0x1e4a_2013_f1a9),
-        slots: (0..3)
-            .map(|k| Slot { inst: Inst::new(&format!("fuzz-{k}-0")), info: FRESH, states: Vec::new() })
-            .collect(),
-        blobs: Vec::new(),
-        freed: Vec::new(),
-        generation: 0,
-        calls: 0,
-        ok: 0,
-        by_status: [0; 5],
-        coverage: Default::default(),
-    };
+    let seed = env_number("IEHA_FUZZ_SEED", 0x1e4a_2013_f1a9);
+    let calls = env_number("IEHA_FUZZ_CALLS", 100_000) as usize;
+    eprintln!(
+        "random calls: seed {seed:#x}, {calls} calls (reproduce with IEHA_FUZZ_SEED={seed:#x} IEHA_FUZZ_CALLS={calls})"
+    );
+    let mut fuzz = Fuzz::new(seed);
     // Bias towards the step-complete state, where the interesting calls are allowed: an
     // instance that cannot step any more is taken through its life cycle again now and then.
-    while fuzz.calls < CALLS {
+    while fuzz.calls < calls {
         let k = fuzz.rng.below(fuzz.slots.len());
         let stuck = matches!(fuzz.slots[k].info.st, St::I | St::E | St::T | St::F);
-        if stuck && fuzz.rng.chance(0.3) {
+        let started = std::time::Instant::now();
+        let kind = if stuck && fuzz.rng.chance(0.3) {
             fuzz.guided_init(k);
+            "guided initialization"
         } else {
             fuzz.one_call();
-        }
+            "random call"
+        };
+        *fuzz.elapsed.entry(kind).or_default() += started.elapsed();
     }
-    let stepped = fuzz.by_status;
+    let by = fuzz.by_status;
     eprintln!(
-        "random calls: {} (fmi2OK {}, fmi2Discard {}, fmi2Error {}), {} live FMU states, {} blobs",
+        "random calls: {} (fmi2OK {}, fmi2Warning {}, fmi2Discard {}, fmi2Error {}, fmi2Fatal {}; {} without a status), \
+         {} live FMU states, {} blobs",
         fuzz.calls,
-        stepped[0],
-        stepped[2],
-        stepped[3],
+        by[0],
+        by[1],
+        by[2],
+        by[3],
+        by[4],
+        fuzz.calls - by.iter().sum::<usize>(),
         fuzz.slots.iter().map(|s| s.states.len()).sum::<usize>(),
         fuzz.blobs.len()
     );
-    eprintln!("coverage: {:?}", fuzz.coverage);
-    assert!(fuzz.calls >= CALLS);
+    eprintln!("calls per function:");
+    for (name, n) in FUNCTIONS.iter().zip(fuzz.per_function) {
+        eprintln!("  {name:<30} {n:>7}");
+    }
+    eprintln!("coverage:");
+    for (what, n) in &fuzz.coverage {
+        eprintln!("  {what:<55} {n:>7}");
+    }
+    eprintln!("time: {:?}", fuzz.elapsed);
+    assert!(fuzz.calls >= calls);
+    let never: Vec<&str> = FUNCTIONS.iter().zip(fuzz.per_function).filter(|p| p.1 == 0).map(|p| *p.0).collect();
+    assert!(never.is_empty(), "never called: {never:?}");
+    // At the default 100 000 calls each is reached many times over; the thresholds scale
+    // with IEHA_FUZZ_CALLS (and only mean something from about 20 000 calls).
+    let scaled = |n: usize| (n * calls / 100_000).max(1);
     for (what, at_least) in [
-        ("fmi2DoStep OK", 500),
-        ("fmi2DoStep discarded", 1),
-        ("fmi2SetFMUstate OK", 100),
-        ("fmi2SerializeFMUstate OK", 50),
-        ("fmi2DeSerializeFMUstate OK", 50),
-        ("fmi2ExitInitializationMode OK", 20),
+        ("fmi2DoStep OK", 2000),
+        ("fmi2DoStep discarded", 20),
+        ("fmi2SetFMUstate OK", 200),
+        ("fmi2SerializeFMUstate OK", 200),
+        ("fmi2DeSerializeFMUstate OK", 150),
+        ("fmi2ExitInitializationMode OK", 1500),
+        ("fmi2ExitInitializationMode refused", 50),
+        ("a fixed parameter set after initialization", 40),
+        ("a fixed Integer parameter set after initialization", 10),
+        ("an output set", 50),
+        ("a calculated local set", 50),
+        ("an unknown Real value reference", 150),
+        ("an unknown Integer value reference", 30),
+        ("a huge nvr", 100),
+        ("vr[] NULL", 100),
+        ("value[] NULL", 100),
+        ("nvr = 0 with NULL arrays", 50),
+        ("a String value reference (the model has none)", 50),
+        ("a log category that is not UTF-8", 10),
+        ("a String value that is not UTF-8", 5),
+        ("an instanceName that is not UTF-8", 5),
+        ("a wrong GUID", 5),
+        ("a freed FMU state freed again", 10),
+        ("a truncated state", 40),
+        ("a state with a flipped bit", 40),
+        ("another model's state", 40),
+        ("a newer state version", 40),
+        ("a foreign payload in a good frame", 80),
+        ("a forged state machine state", 40),
+        ("a forged time that is not finite", 40),
+        ("a forged payload refused", 20),
+        ("a forged payload accepted", 20),
+        ("random bytes", 100),
+        ("a status message the host switched off stayed silent", 100),
     ] {
         let got = fuzz.coverage.get(what).copied().unwrap_or(0);
-        assert!(got >= at_least, "the sequence reached {what} only {got} times");
+        assert!(got >= scaled(at_least), "the sequence reached {what} only {got} times");
     }
     // The sequence must have exercised both sides.
-    assert!(stepped[OK as usize] > CALLS / 5, "too few fmi2OK: {stepped:?}");
-    assert!(stepped[ERROR as usize] > CALLS / 10, "too few fmi2Error: {stepped:?}");
-    assert_eq!(stepped[1], 0, "fmi2Warning was never expected");
-    assert_eq!(stepped[4], 0, "fmi2Fatal");
+    assert!(by[OK as usize] > calls / 5, "too few fmi2OK: {by:?}");
+    assert!(by[ERROR as usize] > calls / 10, "too few fmi2Error: {by:?}");
+    assert_eq!(by[1], 0, "fmi2Warning was never expected");
+    assert_eq!(by[4], 0, "fmi2Fatal");
+    assert!(fuzz.stray.iter().all(|&w| w == 0), "the FMU wrote into memory that is not an instance");
 }
 
 // -------------------------------------------------------------------------------------------

@@ -78,6 +78,18 @@ pub fn messages_since(target: &str, since: usize) -> Vec<Message> {
     messages_of(target).into_iter().skip(since).collect()
 }
 
+/// Position in the log of everything captured so far, every instance's (for
+/// [`messages_after`]: cheaper than a scan per instance when a test checks every call).
+pub fn log_position() -> usize {
+    MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).len()
+}
+
+/// Every message, any instance's, captured after `position` (from [`log_position`]).
+pub fn messages_after(position: usize) -> Vec<Message> {
+    let all = MESSAGES.lock().unwrap_or_else(|e| e.into_inner());
+    all.get(position..).unwrap_or_default().to_vec()
+}
+
 /// xorshift64* with a fixed seed: the same sequence on every run and every machine.
 #[derive(Clone, Debug)]
 pub struct Rng(u64);
