@@ -3,7 +3,10 @@
 //!
 //!   cargo xtask fmu     build the release library, package and check target/fmu/ieha.fmu,
 //!                       run the Fig. 2.9 step demo (target/fmu/step_response.png)
-//!   cargo xtask test    everything above, then every Rust and Python test
+//!   cargo xtask test    everything above, then every Rust and Python test, then the
+//!                       memcheck below (IEHA_SKIP_MEMCHECK=1 skips it)
+//!   cargo xtask memcheck  build the FMU, run the C-ABI attack tests and fmpy tests under
+//!                       valgrind (no invalid reads or writes, no definite leaks)
 //!   cargo xtask check   check an existing FMU (layout, schema, exported symbols)
 //!   cargo xtask readme  rewrite the README's variable table from modelDescription.xml
 //!   cargo xtask bench   build what the benchmarks need, run them all, print the table
@@ -13,6 +16,7 @@
 
 mod bench;
 mod check;
+mod memcheck;
 mod package;
 mod python;
 mod system;
@@ -27,13 +31,14 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("fmu") => fmu().map(|_| ()),
         Some("test") => test(),
+        Some("memcheck") => memcheck::memcheck(),
         Some("bench") => bench::bench(),
         Some("plots") => plots(),
         Some("readme") => package::build_release().and_then(|b| readme_table(&b, true)),
         Some("check") => {
             check::fmu(&args.get(1).map(PathBuf::from).unwrap_or_else(|| root().join("target/fmu/ieha.fmu")))
         }
-        _ => Err("usage: cargo xtask <fmu | test | bench | plots | check [path.fmu] | readme>".into()),
+        _ => Err("usage: cargo xtask <fmu | test | memcheck | bench | plots | check [path.fmu] | readme>".into()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -115,6 +120,11 @@ fn test() -> Result<()> {
     let venv = python::ensure_venv()?;
     run(Command::new("cargo").args(["test", "--workspace"]).env("IEHA_FMU", &fmu))?;
     run(Command::new(venv.python()).args(["-m", "pytest", "-q", "tests/python"]).env("IEHA_FMU", &fmu))?;
+    if std::env::var_os("IEHA_SKIP_MEMCHECK").is_some_and(|v| v == "1") {
+        eprintln!("xtask: IEHA_SKIP_MEMCHECK=1: memcheck skipped");
+    } else {
+        memcheck::run(&fmu)?;
+    }
     eprintln!("xtask: all tests passed");
     Ok(())
 }

@@ -19,11 +19,7 @@ pub fn ensure_build_prerequisites() -> Result<()> {
         );
     }
     eprintln!("xtask: libclang not found; installing Debian's libclang-dev (needed by bindgen for fmi-sys)");
-    let root = Command::new("id").arg("-u").output().map(|o| o.stdout == b"0\n").unwrap_or(false);
-    let (program, prefix): (&str, &[&str]) = if root { ("apt-get", &[]) } else { ("sudo", &["apt-get"]) };
-    for args in [&["update", "-qq"][..], &["install", "-y", "-qq", "libclang-dev"][..]] {
-        crate::run(Command::new(program).args(prefix).args(args).env("DEBIAN_FRONTEND", "noninteractive"))?;
-    }
+    apt_install("libclang-dev")?;
     if libclang_present() {
         Ok(())
     } else {
@@ -55,4 +51,32 @@ fn has_libclang(dir: &Path) -> bool {
             })
         })
         .unwrap_or(false)
+}
+
+/// `cargo xtask memcheck` runs the tests under valgrind. If it is missing and Debian's apt is
+/// available, installs Debian's valgrind package (as root, or through sudo).
+pub fn ensure_valgrind() -> Result<()> {
+    if valgrind_present() {
+        return Ok(());
+    }
+    if !Path::new("/usr/bin/apt-get").exists() {
+        return Err("valgrind is missing (cargo xtask memcheck needs it): install valgrind".into());
+    }
+    eprintln!("xtask: valgrind not found; installing Debian's valgrind (for cargo xtask memcheck)");
+    apt_install("valgrind")?;
+    if valgrind_present() { Ok(()) } else { Err("valgrind was installed but does not run".into()) }
+}
+
+fn valgrind_present() -> bool {
+    Command::new("valgrind").arg("--version").output().is_ok_and(|o| o.status.success())
+}
+
+/// `apt-get install` of one Debian package, as root or through sudo.
+fn apt_install(package: &str) -> Result<()> {
+    let root = Command::new("id").arg("-u").output().map(|o| o.stdout == b"0\n").unwrap_or(false);
+    let (program, prefix): (&str, &[&str]) = if root { ("apt-get", &[]) } else { ("sudo", &["apt-get"]) };
+    for args in [&["update", "-qq"][..], &["install", "-y", "-qq", package][..]] {
+        crate::run(Command::new(program).args(prefix).args(args).env("DEBIAN_FRONTEND", "noninteractive"))?;
+    }
+    Ok(())
 }

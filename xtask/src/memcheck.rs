@@ -1,0 +1,269 @@
+//! `cargo xtask memcheck`: the C-ABI attack tests and the fmpy tests under valgrind's
+//! memcheck, on the packaged FMU.
+//!
+//! 1. `tests/c_abi.rs`, built with `cargo test --release --test c_abi --no-run`, run as
+//!
+//!        IEHA_FMU=target/fmu/ieha.fmu IEHA_FUZZ_CALLS=20000 \
+//!        valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
+//!                 --track-origins=no --trace-children=no --xml=yes --xml-file=... \
+//!                 target/release/deps/c_abi-<hash> --test-threads=1 --nocapture
+//!
+//!    Every error counts (the harness is ours too). The one test that starts a second
+//!    process (a serialized state restored there) runs that process natively.
+//! 2. pytest on the fmpy tests (all but one, see [`PYTEST_ARGS`]), under the same valgrind
+//!    options (without --error-exitcode) and `PYTHONMALLOC=malloc`. CPython and the
+//!    extension modules it loads have reports of their own, so only the errors and definite
+//!    leaks with a stack frame in the FMU's binary (`binaries/linux64/ieha.so`, which fmpy
+//!    loads with ctypes) count; the rest is printed as a number.
+//!
+//! Fails on any counted error, any counted definite leak, or a failing test. The XML reports
+//! stay in target/memcheck/.
+
+use crate::{Result, python, root, system};
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+/// Random calls of the attack test under valgrind (natively it makes 100 000).
+const FUZZ_CALLS: &str = "20000";
+
+/// The fmpy tests run under valgrind: all of them (the state machines, FMU states, stepping,
+/// logging, the detailed models, Model Exchange with CVODE, the physics checks, the presets,
+/// the schema), but the one that flips every bit of a serialized state through fmpy: under
+/// valgrind it alone takes five minutes, and tests/c_abi.rs flips every bit through the C
+/// ABI under valgrind too.
+const PYTEST_ARGS: &[&str] = &["tests/python", "-k", "not test_every_single_bit_flip_is_refused"];
+
+/// The options of both runs.
+const VALGRIND: &[&str] = &[
+    "--leak-check=full",
+    "--errors-for-leak-kinds=definite",
+    "--track-origins=no",
+    "--trace-children=no",
+    "--xml=yes",
+];
+
+/// What a valgrind XML report holds: distinct errors by kind, definite leaks.
+#[derive(Debug, Default)]
+struct Report {
+    /// Distinct errors (valgrind's `<unique>`), by kind, leaks excluded.
+    errors: BTreeMap<String, usize>,
+    definite_leaks: usize,
+    definite_bytes: u64,
+}
+
+impl Report {
+    fn error_count(&self) -> usize {
+        self.errors.values().sum()
+    }
+
+    fn count(&self, kind: &str) -> usize {
+        self.errors.get(kind).copied().unwrap_or(0)
+    }
+
+    fn describe(&self) -> String {
+        let others: usize = self
+            .errors
+            .iter()
+            .filter(|(k, _)| !matches!(k.as_str(), "InvalidRead" | "InvalidWrite"))
+            .map(|e| e.1)
+            .sum();
+        format!(
+            "{} invalid reads, {} invalid writes, {others} other errors {:?}, {} definite leaks ({} bytes)",
+            self.count("InvalidRead"),
+            self.count("InvalidWrite"),
+            self.errors
+                .iter()
+                .filter(|(k, _)| !matches!(k.as_str(), "InvalidRead" | "InvalidWrite"))
+                .collect::<Vec<_>>(),
+            self.definite_leaks,
+            self.definite_bytes
+        )
+    }
+
+    /// Adds the errors of one XML report; with `only`, just those whose stacks name it.
+    fn add(&mut self, xml: &str, only: Option<&str>) -> usize {
+        let mut skipped = 0;
+        for block in xml.split("<error>").skip(1) {
+            let block = block.split("</error>").next().unwrap_or(block);
+            if only.is_some_and(|obj| !block.contains(obj)) {
+                skipped += 1;
+                continue;
+            }
+            let kind = between(block, "<kind>", "</kind>").unwrap_or("?");
+            match kind {
+                "Leak_DefinitelyLost" => {
+                    self.definite_leaks += 1;
+                    self.definite_bytes += between(block, "<leakedbytes>", "</leakedbytes>")
+                        .and_then(|b| b.trim().parse::<u64>().ok())
+                        .unwrap_or(0);
+                }
+                k if k.starts_with("Leak_") => {} // possibly lost, still reachable: not errors
+                k => *self.errors.entry(k.to_string()).or_default() += 1,
+            }
+        }
+        skipped
+    }
+}
+
+fn between<'a>(text: &'a str, open: &str, close: &str) -> Option<&'a str> {
+    let start = text.find(open)? + open.len();
+    Some(&text[start..start + text[start..].find(close)?])
+}
+
+/// Builds the FMU, then runs both parts; fails unless both are clean.
+pub fn memcheck() -> Result<()> {
+    let fmu = crate::fmu()?;
+    run(&fmu)
+}
+
+/// Both parts on an already packaged FMU.
+pub fn run(fmu: &Path) -> Result<()> {
+    system::ensure_valgrind()?;
+    let venv = python::ensure_venv()?;
+    let out = root().join("target/memcheck");
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let started = Instant::now();
+
+    // 1. The attack tests.
+    let exe = c_abi_binary()?;
+    let mut cmd = Command::new("valgrind");
+    cmd.arg("--error-exitcode=1")
+        .args(VALGRIND)
+        .arg(format!("--xml-file={}", out.join("c_abi.%p.xml").display()))
+        .arg(&exe)
+        .args(["--test-threads=1", "--nocapture"])
+        .env("IEHA_FMU", fmu)
+        .env("IEHA_FUZZ_CALLS", FUZZ_CALLS)
+        .current_dir(root())
+        .stderr(Stdio::piped());
+    eprintln!("xtask: running {cmd:?}");
+    let mut child = cmd.spawn().map_err(|e| format!("cannot start valgrind: {e}"))?;
+    // The test's own summary line says how many random calls it made.
+    let mut fuzz_line = None;
+    for line in BufReader::new(child.stderr.take().expect("piped")).lines().map_while(|l| l.ok()) {
+        eprintln!("{line}");
+        if line.starts_with("random calls: ") && line.as_bytes().get(14).is_some_and(u8::is_ascii_digit) {
+            fuzz_line = Some(line);
+        }
+    }
+    let status = child.wait().map_err(|e| format!("valgrind: {e}"))?;
+    let c_abi_time = started.elapsed();
+    let mut c_abi = Report::default();
+    for xml in reports(&out, "c_abi.")? {
+        c_abi.add(&xml, None);
+    }
+
+    // 2. The fmpy tests.
+    let python_started = Instant::now();
+    let mut cmd = Command::new("valgrind");
+    cmd.args(VALGRIND)
+        .arg(format!("--xml-file={}", out.join("python.%p.xml").display()))
+        .arg(venv.python())
+        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
+        .args(PYTEST_ARGS)
+        .env("IEHA_FMU", fmu)
+        .env("PYTHONMALLOC", "malloc")
+        .current_dir(root());
+    eprintln!("xtask: running {cmd:?}");
+    let python_status = cmd.status().map_err(|e| format!("cannot start valgrind: {e}"))?;
+    let python_time = python_started.elapsed();
+    let mut python = Report::default();
+    let mut not_ours = 0;
+    for xml in reports(&out, "python.")? {
+        not_ours += python.add(&xml, Some("ieha.so"));
+    }
+
+    let calls = fuzz_line.as_deref().and_then(|l| l.strip_prefix("random calls: ")).unwrap_or("?");
+    eprintln!("xtask: memcheck summary (valgrind, reports in {}):", out.display());
+    eprintln!("xtask:   tests/c_abi.rs, random calls: {calls}");
+    eprintln!("xtask:   tests/c_abi.rs: {}; {:.0} s", c_abi.describe(), c_abi_time.as_secs_f64());
+    eprintln!(
+        "xtask:   fmpy tests, errors involving ieha.so: {}; {not_ours} reports of CPython and its \
+         modules not counted; {:.0} s",
+        python.describe(),
+        python_time.as_secs_f64()
+    );
+    let mut problems = Vec::new();
+    if !status.success() {
+        problems.push(format!("the attack tests under valgrind exited with {status}"));
+    }
+    if fuzz_line.is_none() {
+        problems.push("the random test did not report its calls".to_string());
+    }
+    if c_abi.error_count() + c_abi.definite_leaks > 0 {
+        problems.push(format!("the attack tests: {}", c_abi.describe()));
+    }
+    if !python_status.success() {
+        problems.push(format!("the fmpy tests under valgrind exited with {python_status}"));
+    }
+    if python.error_count() + python.definite_leaks > 0 {
+        problems.push(format!("the fmpy tests: {}", python.describe()));
+    }
+    if problems.is_empty() {
+        eprintln!("xtask: memcheck clean in {:.0} s", started.elapsed().as_secs_f64());
+        Ok(())
+    } else {
+        Err(format!("memcheck: {}", problems.join("; ")))
+    }
+}
+
+/// The release build of tests/c_abi.rs, from cargo's JSON messages.
+fn c_abi_binary() -> Result<PathBuf> {
+    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    cmd.args(["test", "--release", "--test", "c_abi", "--no-run", "--message-format=json-render-diagnostics"])
+        .current_dir(root())
+        .stdout(Stdio::piped());
+    eprintln!("xtask: running {cmd:?}");
+    let output = cmd.output().map_err(|e| format!("cannot run cargo: {e}"))?;
+    if !output.status.success() {
+        return Err("cargo test --release --test c_abi --no-run failed".into());
+    }
+    String::from_utf8_lossy(&output.stdout)
+        .lines()
+        .filter_map(|line| serde_json::from_str::<serde_json::Value>(line).ok())
+        .filter(|msg| msg["reason"] == "compiler-artifact" && msg["target"]["name"] == "c_abi")
+        .find_map(|msg| msg["executable"].as_str().map(PathBuf::from))
+        .ok_or_else(|| "cargo did not report the c_abi test executable".into())
+}
+
+/// The XML reports in `dir` whose names start with `prefix` (one per process).
+fn reports(dir: &Path, prefix: &str) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?.flatten() {
+        if entry.file_name().to_string_lossy().starts_with(prefix) {
+            out.push(std::fs::read_to_string(entry.path()).map_err(|e| format!("{}: {e}", entry.path().display()))?);
+        }
+    }
+    if out.is_empty() {
+        return Err(format!("valgrind wrote no {prefix}*.xml report in {}", dir.display()));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const XML: &str = "<valgrindoutput>\
+        <error><unique>0x1</unique><kind>InvalidRead</kind><stack><frame><obj>/tmp/x/binaries/linux64/ieha.so</obj></frame></stack></error>\
+        <error><unique>0x2</unique><kind>UninitCondition</kind><stack><frame><obj>/usr/lib/libpython3.so</obj></frame></stack></error>\
+        <error><unique>0x3</unique><kind>Leak_DefinitelyLost</kind><xwhat><leakedbytes>48</leakedbytes></xwhat>\
+        <stack><frame><obj>/tmp/x/binaries/linux64/ieha.so</obj></frame></stack></error>\
+        <error><unique>0x4</unique><kind>Leak_PossiblyLost</kind><stack><frame><obj>ieha.so</obj></frame></stack></error>\
+        </valgrindoutput>";
+
+    #[test]
+    fn reports_count_kinds_and_filter_by_object() {
+        let mut all = Report::default();
+        assert_eq!(all.add(XML, None), 0);
+        assert_eq!((all.count("InvalidRead"), all.count("UninitCondition"), all.error_count()), (1, 1, 2));
+        assert_eq!((all.definite_leaks, all.definite_bytes), (1, 48));
+        let mut ours = Report::default();
+        assert_eq!(ours.add(XML, Some("ieha.so")), 1);
+        assert_eq!((ours.error_count(), ours.definite_leaks), (1, 1));
+    }
+}
