@@ -311,10 +311,14 @@ impl Ieha {
     /// of finite states and inputs, a usable time grid, and, for a state of a running
     /// simulation (`in_range`), the physical range every step result passes.
     pub fn check_restored(&self, in_range: bool) -> Result<(), String> {
-        // Bit for bit: parameters that fmi2ExitInitializationMode would refuse (a zero piston
-        // area) give NaN in the derived data, and NaN != NaN; a state saved with them before
-        // the refusal must still restore.
-        if postcard::to_stdvec(&self.context).ok() != postcard::to_stdvec(&Context::new(&self.params)).ok() {
+        // A running simulation steps with the derived data, so they must follow from its
+        // parameters. Before one runs (and in the error state) they may lag behind
+        // parameters set since, as in the instance the state was taken from: `restart`
+        // rebuilds them before the first step, and the lengths are checked below. Bit for
+        // bit: parameters that fmi2ExitInitializationMode would refuse (a zero piston area)
+        // give NaN in the derived data, and NaN != NaN.
+        if in_range && postcard::to_stdvec(&self.context).ok() != postcard::to_stdvec(&Context::new(&self.params)).ok()
+        {
             return Err("the state's derived data (layout, loss models) does not follow from its parameters".into());
         }
         let n = self.context.layout.count();
