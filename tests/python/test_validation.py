@@ -9,6 +9,8 @@ import hashlib
 import math
 import pathlib
 import re
+import subprocess
+import sys
 import zipfile
 from ctypes import byref
 
@@ -31,6 +33,22 @@ def packaged_xml(fmu_path):
 def test_validate_fmu_finds_no_problem(fmu_path):
     problems = validate_fmu(str(fmu_path))
     assert problems == [], "validate_fmu: " + "\n".join(problems)
+
+
+def test_fmu_manipulation_toolbox_check_passes(fmu_path, tmp_path):
+    """The FMU Manipulation Toolbox's conformity and semantic checks (`fmutool -check`, a
+    second, independent validator). It reports in its log, so the verdict lines are read
+    and no ERROR or WARNING line may appear."""
+    fmutool = pathlib.Path(sys.executable).with_name("fmutool")
+    copy = tmp_path / "ieha.fmu"  # fmutool works on its input's directory
+    copy.write_bytes(fmu_path.read_bytes())
+    run = subprocess.run([str(fmutool), "-input", str(copy), "-check"], capture_output=True, text=True, timeout=120)
+    log = run.stdout + run.stderr
+    assert run.returncode == 0, log
+    assert "seems to be compliant with FMI-2.0" in log, log
+    assert "No semantic error against the FMI-2 standard" in log, log
+    bad = [line for line in log.splitlines() if re.match(r"^(ERROR|WARNING)\b", line)]
+    assert bad == [], log
 
 
 def test_archive_holds_the_description_and_the_linux64_binary(fmu_path, model_description):
