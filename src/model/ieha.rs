@@ -106,8 +106,9 @@ impl Ieha {
     /// distributor closed, no energy spent. Takes the parameters as they are now.
     pub fn restart(&mut self, start_time: f64) {
         use state::*;
-        if self.context != Context::new(&self.params) {
-            self.context = Context::new(&self.params);
+        let context = Context::reusing(&self.params, Some(&self.context));
+        if self.context != context {
+            self.context = context;
         }
         let p = &self.params;
         self.x.clear();
