@@ -507,7 +507,7 @@
   </ScalarVariable>
   <!-- 81 -->
   <ScalarVariable name="model.pump" valueReference="4" causality="parameter" variability="fixed" initial="exact"
-      description="Pump model: 0 = averaged (the default; the flow source 2*N*Sp*E*f of the thesis&#x27; Simulink model (2.9), with the piston friction of chapter 3 by its reduced mean law), 1 = pistons (the SimHydraulics model, 2.6.2: N pistons with their own compressible chambers, ports (2.42)-(2.46), annular leakage (3.2), friction balance (3.5)-(3.22) and force on the carriage (2.22), (2.48)-(2.49), and the pump lines muPA, muPB; much slower: about 0.15x real time with 20 pistons, 0.4x with 10). 1 is Co-Simulation only: fmi2ExitInitializationMode refuses it for Model Exchange">
+      description="Pump model: 0 = averaged (the default; the flow source 2*N*Sp*E*f of the thesis&#x27; Simulink model (2.9), with the piston friction of chapter 3 by its reduced mean law), 1 = pistons (the SimHydraulics model, 2.6.2: N pistons with their own compressible chambers, ports (2.42)-(2.46), annular leakage (3.2), friction balance (3.5)-(3.22) and force on the carriage (2.22), (2.48)-(2.49), and the pump lines muPA, muPB; much slower: about 0.2x real time with 20 pistons, 0.6x with 10). 1 is Co-Simulation only: fmi2ExitInitializationMode refuses it for Model Exchange">
     <Integer start="0" min="0" max="1"/>
   </ScalarVariable>
   <!-- 82 -->
