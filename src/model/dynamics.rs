@@ -130,31 +130,22 @@ pub struct Context {
 
 impl Context {
     /// What `p` implies, with the friction law fitted to its balance (about 1 ms: 10^4
-    /// balances), unless it is Table 2.1's.
+    /// balances).
     pub fn new(p: &Parameters) -> Self {
         Self::reusing(p, None)
     }
 
     /// What `p` implies, taking `previous`'s fitted friction law where it was fitted to the
     /// same balance: restarts and initializations that leave the piston parameters alone
-    /// cost no fit. The law of Table 2.1's balance is fitted once per process (an
-    /// immutable constant computed on first use, the same in every instance, so no state
-    /// is shared between instances): instantiating at the defaults costs no fit either.
+    /// cost no fit (an instance fits once, when it is created; no law is shared between
+    /// instances, which keep no global state).
     pub fn reusing(p: &Parameters, previous: Option<&Context>) -> Self {
-        static TABLE_2_1: std::sync::OnceLock<(PistonFriction, FrictionLaw)> = std::sync::OnceLock::new();
         let layout = Layout::of(p);
         let friction = p.piston_friction();
         let n = layout.pistons;
         let friction_law = match previous {
             Some(c) if c.friction == friction => c.friction_law.clone(),
-            _ => {
-                let (default, law) = TABLE_2_1.get_or_init(|| {
-                    let default = Parameters::table_2_1().piston_friction();
-                    let law = FrictionLaw::fit(&default);
-                    (default, law)
-                });
-                if *default == friction { law.clone() } else { FrictionLaw::fit(&friction) }
-            }
+            _ => FrictionLaw::fit(&friction),
         };
         Self {
             layout,
