@@ -3,6 +3,7 @@
 //! Rp's pressure is above the working pressure (2.6.3.1).
 
 use ieha::model::passive_distributor::{Kind, OpeningLaw};
+use ieha::model::pump_circuit::Layout;
 use ieha::model::{Ieha, Outputs, Parameters};
 
 fn dynamic(kind: Kind, law: OpeningLaw, rp_pressure: f64) -> Parameters {
@@ -99,4 +100,56 @@ fn every_opening_law_and_the_linear_spool_switch_the_distributor() {
     // The triangular law opens fastest near closed, so the cylinder takes flow earlier and
     // less is left to move the butterfly: it arrives last; the circular law first.
     assert!(arrivals[0] <= arrivals[1] && arrivals[1] <= arrivals[2], "{arrivals:?}");
+}
+
+#[test]
+fn in_storage_the_bypassed_distributor_is_held_and_the_pump_charges_rp() {
+    // Storage (pump_circuit.rs, "Storage", reconstructed): the active distributor bypasses
+    // the passive one, whose butterfly/spool is held by a viscous lock. Left free, the
+    // reversed line pressures threw it into its far stop at about 300 rad/s and fmi2DoStep
+    // gave up 1 ms after the switch. Table 2.1's Rp (10 bar), the Fig. 2.9 step.
+    for kind in [Kind::Rotary, Kind::Linear] {
+        let (mut model, _) = step(dynamic(kind, OpeningLaw::Circular, 10e5), 0.1, 1e-3);
+        model.inputs.storage_active = true;
+        let start = (model.time(), model.outputs());
+        let spool_at_switch = model.state()[Layout::SPOOL];
+        let (mut fastest, mut rp_max) = (0.0_f64, start.1.accumulator_pressure);
+        for k in 1..=200 {
+            model.advance(0.1 + k as f64 * 1e-3).unwrap_or_else(|e| panic!("{kind:?}, storage step {k}: {e:?}"));
+            fastest = fastest.max(model.state()[Layout::SPOOL_RATE].abs());
+            rp_max = rp_max.max(model.outputs().accumulator_pressure);
+        }
+        let end = (model.time(), model.outputs());
+        // Held: the line pressures, which lie between Ratm's and Rp's (plus the orifices'
+        // drops at this flow, under 0.1 bar), drive it at no more than D*dp/c through the lock.
+        let d = &model.params.distributor;
+        let a = d.actuator();
+        let creep = a.displacement * (rp_max + 0.1e5) / (a.damping + d.storage_lock_damping());
+        println!(
+            "{kind:?}: fastest {fastest:.3e} (creep bound {creep:.3e}), Rp {:.2} -> {:.2} bar",
+            start.1.accumulator_pressure / 1e5,
+            end.1.accumulator_pressure / 1e5
+        );
+        assert!(fastest <= creep, "{kind:?}: {fastest} > {creep}");
+        // Rp takes the displacement flow 2*N*Sp*|E|*f (2.9) of the averaged pump, less what
+        // the creeping butterfly's chamber swallows (D*|d theta|/dt) and the distributor's
+        // gap leak (3.4): 97 % efficiency at 50 bar, so under 1 % at 10 bar.
+        let span = end.0 - start.0;
+        let charged = (end.1.accumulator_volume - start.1.accumulator_volume) / span;
+        let swallowed = a.displacement * (model.state()[Layout::SPOOL] - spool_at_switch).abs() / span;
+        let displaced = model.params.pump.flow(end.1.eccentricity).abs();
+        let leak = (displaced - swallowed - charged) / displaced;
+        println!(
+            "{kind:?}: Rp takes {charged:.4e} m3/s of {displaced:.4e}, the butterfly {swallowed:.3e}: {:.2} % leak",
+            leak * 100.0
+        );
+        assert!((0.0..0.01).contains(&leak), "{kind:?}: leak {leak}");
+        assert!(end.1.accumulator_pressure > start.1.accumulator_pressure);
+        // Back to normal: the butterfly is free again and every step succeeds.
+        model.inputs.storage_active = false;
+        for k in 1..=100 {
+            model.advance(0.3 + k as f64 * 1e-3).unwrap_or_else(|e| panic!("{kind:?}, normal step {k}: {e:?}"));
+        }
+        assert!(model.outputs().rod_velocity > 0.0);
+    }
 }

@@ -688,24 +688,34 @@ fn runs_repeat_bit_for_bit_in_new_instances_and_after_reset() {
     }
 }
 
-/// Found while writing these tests: with a dynamic passive distributor, storage mode leaves
+/// Found while writing these tests: with a dynamic passive distributor, storage mode left
 /// the butterfly free between two lines joined to Rp and Ratm through wide orifices; the
-/// lines' pressure difference drives it at some 300 rad/s into its stop, and Newton's
-/// iterations fail there even on pieces of 1 us: fmi2DoStep returns fmi2Discard about a
-/// millisecond after storage.active is set (the same without the Armijo line search).
+/// lines' pressure difference drove it at some 300 rad/s into its stop, Newton's iterations
+/// failed there even on pieces of 1 us, and fmi2DoStep returned fmi2Discard about a
+/// millisecond after storage.active was set. Storage now holds the bypassed butterfly
+/// (pump_circuit.rs, "Storage"; tests/physics_distributor.rs checks the hold). Both pumps,
+/// both distributors, through normal, storage and normal again, at the host's 1 ms step.
 #[test]
-#[ignore = "known bug: storage mode with model.distributor = 1 or 2 ends in fmi2Discard"]
 fn storage_mode_with_a_dynamic_distributor_runs() {
-    for distributor in [1.0, 2.0] {
-        let i = Inst::new(&format!("storage with distributor {distributor}"));
-        i.set_ok("model.distributor", distributor);
-        i.set_ok("spool.position", -0.95 * e_max());
-        i.initialize(None);
-        for k in 0..60 {
-            if k == 20 {
-                i.set_ok("storage.active", 1.0);
+    for pump in [0.0, 1.0] {
+        for distributor in [1.0, 2.0] {
+            let what = format!("model.pump = {pump}, model.distributor = {distributor}");
+            let i = Inst::new(&what);
+            i.set_ok("model.pump", pump);
+            i.set_ok("model.distributor", distributor);
+            i.set_ok("spool.position", -0.95 * e_max());
+            i.initialize(None);
+            for k in 0..400 {
+                match k {
+                    100 => i.set_ok("storage.active", 1.0),
+                    300 => i.set_ok("storage.active", 0.0),
+                    _ => {}
+                }
+                assert_eq!(i.step(k as f64 * H, H), OK, "{what}: step {k}");
             }
-            assert_eq!(i.step(k as f64 * H, H), OK, "model.distributor = {distributor}: step {k}");
+            let (status, outputs) = i.get_real(&fmu().outputs());
+            assert_eq!(status, OK);
+            assert!(outputs.iter().all(|y| y.is_finite()), "{what}: {outputs:?}");
         }
     }
 }

@@ -181,6 +181,13 @@ fn theta_minus_sin(theta: f64) -> f64 {
     }
 }
 
+/// Time constant [s] of the storage-mode lock ([`PassiveDistributor::storage_lock_damping`]).
+/// 1 us: with the default butterfly, 10 bar across the lines (intake at Ratm, delivery at
+/// Rp) move it at D_pd*dp*t/I_pd = 0.63 rad/s instead of slamming it into the far stop at
+/// 300 rad/s: it reaches that stop gently, in about a second. The stiff mode it adds (1e6 1/s)
+/// is what the L-stable method takes in its stride; RK4 needs h < 2.8 us in storage then.
+pub const STORAGE_LOCK_TIME: f64 = 1e-6;
+
 /// The moving part: butterfly (rotary) or spool (linear). Units: rotary [kg.m2], [m3/rad],
 /// [rad], [N.m.s/rad], stop in [N.m/rad] and [N.m.s/rad]; linear [kg], [m2], [m], [N.s/m],
 /// stop in [N/m] and [N.s/m].
@@ -440,6 +447,16 @@ impl PassiveDistributor {
         let a = self.actuator();
         let drive = a.displacement * (p_pump_b - p_pump_a) - a.damping * velocity;
         (drive + a.stop.force(displacement, velocity, -a.stroke, a.stroke)) / a.inertia
+    }
+
+    /// Viscous damping [N.m.s/rad or N.s/m] that holds the butterfly/spool in storage mode
+    /// (reconstructed, see `pump_circuit.rs`, "Storage"): the active distributor shuts the
+    /// orifices' far side and the oil trapped behind them can only creep past the vane, so
+    /// the motion decays with the time constant [`STORAGE_LOCK_TIME`]. Added to the normal
+    /// damping; the line pressures still act on it, so it creeps at D*dp/c_lock.
+    #[inline]
+    pub fn storage_lock_damping(&self) -> f64 {
+        self.actuator().inertia / STORAGE_LOCK_TIME
     }
 
     /// [`PassiveDistributor::acceleration`] with its partial derivatives.

@@ -18,7 +18,15 @@
 //! # Storage (chapter 4, reconstructed)
 //! The active distributor holds the cylinder and joins the pump's intake side to Ratm and its
 //! delivery side to Rp through two orifices of the passive distributor's full area, opened
-//! over the same 1 % of Emax; the passive distributor, bypassed, passes nothing.
+//! over the same 1 % of Emax; the passive distributor, bypassed, passes nothing. A dynamic
+//! distributor's butterfly is held where it is: left free, the reversed line pressures (intake
+//! at Ratm, delivery at Rp) would throw it across its stroke into the far stop at about
+//! 300 rad/s, a slam the real valve, its chambers shut by the active distributor, does not
+//! see, and one that no fixed-step Newton iteration gets through. The hold is a viscous lock
+//! (`PassiveDistributor::storage_lock_damping`, 1 us time constant): under the 10 bar between
+//! the lines the butterfly creeps at 0.63 rad/s towards the stop they push it to, and resumes
+//! its own dynamics when the mode returns to normal (reconstructed: the thesis shows no
+//! distributor motion in storage).
 //!
 //! # Rp
 //! Rp's pressure enters the equations only here (the averaged pump is a flow source). It is
@@ -335,11 +343,14 @@ impl Dynamics<'_> {
                 let (mut rate_a, mut rate_b) = (0.0, 0.0);
                 if layout.dynamic_distributor {
                     let a = d.actuator();
-                    ev.dissipated_power += a.damping * v * v + a.stop.dissipated_power(s, v, -a.stroke, a.stroke);
+                    // Bypassed in storage, the butterfly is held (module doc, "Storage").
+                    let lock = if storage { d.storage_lock_damping() } else { 0.0 };
+                    ev.dissipated_power +=
+                        (a.damping + lock) * v * v + a.stop.dissipated_power(s, v, -a.stroke, a.stroke);
                     (rate_a, rate_b) = d.volume_rate(v);
                     if let Some(dx) = dx.as_deref_mut() {
                         dx[Layout::SPOOL] = v;
-                        dx[Layout::SPOOL_RATE] = d.acceleration(s, v, line_a, line_b);
+                        dx[Layout::SPOOL_RATE] = d.acceleration(s, v, line_a, line_b) - lock * v / a.inertia;
                     }
                 }
                 if let Some(dx) = dx.as_deref_mut() {
