@@ -7,6 +7,10 @@
 
   Pressures are gauge pressures (relative to the atmospheric reservoir Ratm), SI units
   throughout; display units (bar, cm, l/min, rpm) are for tools only.
+
+  min/max bound what is physical for a hydraulic actuator, generously (1000 bar, 10 GPa of
+  bulk modulus, 1e4 rad/s, 1 m2, 1 m3, 1e5 kg): a value outside them is refused by
+  fmi2SetReal with a message, instead of overflowing the equations (issue 5).
 -->
 <fmiModelDescription
   fmiVersion="2.0"
@@ -173,12 +177,12 @@
   <!-- 14 -->
   <ScalarVariable name="valve.supply_pressure" valueReference="100" causality="parameter" variability="fixed" initial="exact"
       description="Servo-valve supply pressure Ps, gauge (Table 2.1: 10 bar)">
-    <Real declaredType="Pressure" start="1000000.0" min="0"/>
+    <Real declaredType="Pressure" start="1000000.0" min="0" max="1e8"/>
   </ScalarVariable>
   <!-- 15 -->
   <ScalarVariable name="valve.radius" valueReference="101" causality="parameter" variability="fixed" initial="exact"
       description="Micro-valve radius r_tig; port width 2*pi*r_tig (Table 2.1: 0.25 cm)">
-    <Real declaredType="Position" start="0.0025" min="0"/>
+    <Real declaredType="Position" start="0.0025" min="0" max="1"/>
   </ScalarVariable>
   <!-- 16 -->
   <ScalarVariable name="valve.discharge_coefficient" valueReference="102" causality="parameter" variability="fixed" initial="exact"
@@ -188,32 +192,32 @@
   <!-- 17 -->
   <ScalarVariable name="valve.underlap" valueReference="103" causality="parameter" variability="fixed" initial="exact"
       description="Underlap of each spool edge (reconstructed: a zero-lap, zero-leak spool leaves the carriage loop undamped at null; 1 um keeps it stable)">
-    <Real declaredType="Position" start="1e-06" min="0"/>
+    <Real declaredType="Position" start="1e-06" min="0" max="1"/>
   </ScalarVariable>
   <!-- 18 -->
   <ScalarVariable name="carriage.mass" valueReference="110" causality="parameter" variability="fixed" initial="exact"
       description="Carriage mass m_carr (Table 2.1: 0.091 kg)">
-    <Real declaredType="Mass" start="0.091" min="0"/>
+    <Real declaredType="Mass" start="0.091" min="0" max="1e3"/>
   </ScalarVariable>
   <!-- 19 -->
   <ScalarVariable name="carriage.area" valueReference="111" causality="parameter" variability="fixed" initial="exact"
       description="Active area Scarr of each carriage chamber (Table 2.1: 1.644 cm2)">
-    <Real declaredType="Area" start="0.0001644" min="0"/>
+    <Real declaredType="Area" start="0.0001644" min="0" max="1"/>
   </ScalarVariable>
   <!-- 20 -->
   <ScalarVariable name="carriage.e_max" valueReference="112" causality="parameter" variability="fixed" initial="exact"
       description="Maximum eccentricity Emax, the carriage and spool stops (Table 2.1: 0.05 cm)">
-    <Real declaredType="Position" start="0.0005" min="0"/>
+    <Real declaredType="Position" start="0.0005" min="0" max="1"/>
   </ScalarVariable>
   <!-- 21 -->
   <ScalarVariable name="carriage.volume" valueReference="113" causality="parameter" variability="fixed" initial="exact"
       description="Carriage chamber volume Vcarr at E = 0 (Table 2.1: 0.0822 cm3)">
-    <Real declaredType="Volume" start="8.22e-08" min="0"/>
+    <Real declaredType="Volume" start="8.22e-08" min="0" max="1"/>
   </ScalarVariable>
   <!-- 22 -->
   <ScalarVariable name="carriage.dead_volume" valueReference="114" causality="parameter" variability="fixed" initial="exact"
       description="Dead volume added to each carriage chamber (reconstructed: Table 2.1 has Vcarr = Scarr*Emax, an empty chamber at the stop)">
-    <Real declaredType="Volume" start="1e-08" min="0"/>
+    <Real declaredType="Volume" start="1e-08" min="0" max="1"/>
   </ScalarVariable>
   <!-- 23 -->
   <ScalarVariable name="carriage.damping" valueReference="115" causality="parameter" variability="fixed" initial="exact"
@@ -233,42 +237,42 @@
   <!-- 26 -->
   <ScalarVariable name="pump.speed" valueReference="120" causality="parameter" variability="fixed" initial="exact"
       description="Shaft speed omega of the micro-pump (Table 2.1: 3000 rpm)">
-    <Real declaredType="AngularVelocity" start="314.1592653589793" min="0"/>
+    <Real declaredType="AngularVelocity" start="314.1592653589793" min="0" max="1e4"/>
   </ScalarVariable>
   <!-- 27 -->
   <ScalarVariable name="pump.piston_area" valueReference="121" causality="parameter" variability="fixed" initial="exact"
       description="Piston area Sp (Table 2.1: 0.197 cm2, Dp = 5 mm)">
-    <Real declaredType="Area" start="1.97e-05" min="0"/>
+    <Real declaredType="Area" start="1.97e-05" min="0" max="1"/>
   </ScalarVariable>
   <!-- 28 -->
   <ScalarVariable name="pump.supply_pressure" valueReference="122" causality="parameter" variability="fixed" initial="exact"
       description="Pressure Prp of the supply accumulator Rp at the start, gauge (Table 2.1: 1 MPa); it sets the initial fluid volume of Rp and the initial pressure of the pump lines and piston chambers. No effect on the averaged motion (an ideal flow source), only on the shaft power; with the detailed models (model.pump, model.distributor) Rp&#x27;s pressure enters the circuit">
-    <Real declaredType="Pressure" start="1000000.0" min="0"/>
+    <Real declaredType="Pressure" start="1000000.0" min="0" max="1e8"/>
   </ScalarVariable>
   <!-- 29 -->
   <ScalarVariable name="cylinder.area_a" valueReference="130" causality="parameter" variability="fixed" initial="exact"
       description="Piston area ScylA of chamber A (Table 2.1: 4.7124 cm2)">
-    <Real declaredType="Area" start="0.00047124" min="0"/>
+    <Real declaredType="Area" start="0.00047124" min="0" max="1"/>
   </ScalarVariable>
   <!-- 30 -->
   <ScalarVariable name="cylinder.area_b" valueReference="131" causality="parameter" variability="fixed" initial="exact"
       description="Piston area ScylB of chamber B (Table 2.1: 9.6211 cm2)">
-    <Real declaredType="Area" start="0.00096211" min="0"/>
+    <Real declaredType="Area" start="0.00096211" min="0" max="1"/>
   </ScalarVariable>
   <!-- 31 -->
   <ScalarVariable name="cylinder.stroke" valueReference="132" causality="parameter" variability="fixed" initial="exact"
       description="Cylinder stroke; rod.position spans +/-stroke/2 (Table 2.1: 58 cm)">
-    <Real declaredType="Position" start="0.58" min="0"/>
+    <Real declaredType="Position" start="0.58" min="0" max="10"/>
   </ScalarVariable>
   <!-- 32 -->
   <ScalarVariable name="cylinder.dead_volume" valueReference="133" causality="parameter" variability="fixed" initial="exact"
       description="Dead volume of each cylinder chamber and its line (reconstructed)">
-    <Real declaredType="Volume" start="2e-06" min="0"/>
+    <Real declaredType="Volume" start="2e-06" min="0" max="1"/>
   </ScalarVariable>
   <!-- 33 -->
   <ScalarVariable name="cylinder.vent_radius" valueReference="134" causality="parameter" variability="fixed" initial="exact"
       description="Radius r_cyl of the orifice venting the unfed chamber to Ratm (2.41; reconstructed value)">
-    <Real declaredType="Position" start="0.001" min="0"/>
+    <Real declaredType="Position" start="0.001" min="0" max="1"/>
   </ScalarVariable>
   <!-- 34 -->
   <ScalarVariable name="cylinder.vent_discharge_coefficient" valueReference="135" causality="parameter" variability="fixed" initial="exact"
@@ -278,7 +282,7 @@
   <!-- 35 -->
   <ScalarVariable name="cylinder.leakage_coefficient" valueReference="136" causality="parameter" variability="fixed" initial="exact"
       description="Inter-chamber leakage Qf12 = k*(pA - pB) (Fig. 2.7; reconstructed value)">
-    <Real declaredType="LeakageCoefficient" start="1e-13" min="0"/>
+    <Real declaredType="LeakageCoefficient" start="1e-13" min="0" max="1e-8"/>
   </ScalarVariable>
   <!-- 36 -->
   <ScalarVariable name="cylinder.initial_position" valueReference="137" causality="parameter" variability="fixed" initial="exact"
@@ -298,22 +302,22 @@
   <!-- 39 -->
   <ScalarVariable name="fluid.bulk_modulus" valueReference="140" causality="parameter" variability="fixed" initial="exact"
       description="Bulk modulus beta of the oil (Table 2.1: 800 MPa)">
-    <Real declaredType="Pressure" start="800000000.0" min="0"/>
+    <Real declaredType="Pressure" start="800000000.0" min="0" max="1e10"/>
   </ScalarVariable>
   <!-- 40 -->
   <ScalarVariable name="fluid.density" valueReference="141" causality="parameter" variability="fixed" initial="exact"
       description="Oil density rho (Table 2.1: 850 kg/m3)">
-    <Real declaredType="Density" start="850.0" min="0"/>
+    <Real declaredType="Density" start="850.0" min="0" max="2e4"/>
   </ScalarVariable>
   <!-- 41 -->
   <ScalarVariable name="fluid.transition_pressure" valueReference="142" causality="parameter" variability="fixed" initial="exact"
       description="Pressure drop below which orifices turn laminar (reconstructed; keeps the conductance finite at zero drop)">
-    <Real declaredType="Pressure" start="1000.0" min="0"/>
+    <Real declaredType="Pressure" start="1000.0" min="0" max="1e6"/>
   </ScalarVariable>
   <!-- 42 -->
   <ScalarVariable name="load.mass" valueReference="150" causality="parameter" variability="fixed" initial="exact"
       description="Moving mass m of rod and load (Table 2.1: 10 kg)">
-    <Real declaredType="Mass" start="10.0" min="0"/>
+    <Real declaredType="Mass" start="10.0" min="0" max="1e5"/>
   </ScalarVariable>
   <!-- 43 -->
   <ScalarVariable name="load.viscous_friction" valueReference="151" causality="parameter" variability="fixed" initial="exact"
@@ -478,12 +482,12 @@
   <!-- 75 -->
   <ScalarVariable name="accumulator.precharge_pressure" valueReference="170" causality="parameter" variability="fixed" initial="exact"
       description="Precharge pressure p0 of the accumulator Rp, gauge, at zero fluid volume (reconstructed: the thesis&#x27; Tables 4.2 and 4.4 are lost)">
-    <Real declaredType="Pressure" start="500000.0" min="0"/>
+    <Real declaredType="Pressure" start="500000.0" min="0" max="1e8"/>
   </ScalarVariable>
   <!-- 76 -->
   <ScalarVariable name="accumulator.gas_volume" valueReference="171" causality="parameter" variability="fixed" initial="exact"
       description="Gas volume V0 of the accumulator Rp at the precharge pressure (reconstructed)">
-    <Real declaredType="Volume" start="0.0001" min="0"/>
+    <Real declaredType="Volume" start="0.0001" min="0" max="1"/>
   </ScalarVariable>
   <!-- 77 -->
   <ScalarVariable name="accumulator.polytropic_exponent" valueReference="172" causality="parameter" variability="fixed" initial="exact"
@@ -493,12 +497,12 @@
   <!-- 78 -->
   <ScalarVariable name="reservoir.initial_volume" valueReference="173" causality="parameter" variability="fixed" initial="exact"
       description="Fluid volume in the atmospheric reservoir Ratm at the start (reconstructed)">
-    <Real declaredType="Volume" start="0.0005" min="0"/>
+    <Real declaredType="Volume" start="0.0005" min="0" max="1"/>
   </ScalarVariable>
   <!-- 79 -->
   <ScalarVariable name="fluid.atmospheric_pressure" valueReference="174" causality="parameter" variability="fixed" initial="exact"
       description="Absolute atmospheric pressure, for the gas law of Rp and the cavitation law of the chambers (all other pressures are gauge)">
-    <Real declaredType="Pressure" start="101325.0" min="0"/>
+    <Real declaredType="Pressure" start="101325.0" min="0" max="1e6"/>
   </ScalarVariable>
   <!-- 80 -->
   <ScalarVariable name="load.mode" valueReference="3" causality="parameter" variability="fixed" initial="exact"
@@ -523,12 +527,12 @@
   <!-- 84 -->
   <ScalarVariable name="distributor.inertia" valueReference="190" causality="parameter" variability="fixed" initial="exact"
       description="Moment of inertia I_pd of the rotary butterfly (2.24) (reconstructed: a steel rotor of 20 mm diameter and 10 mm length). The linear spool (model.distributor = 2) follows with the mass I_pd*(S/D_pd)^2 for its 8 mm bore S">
-    <Real declaredType="MomentOfInertia" start="1.2e-06" min="0"/>
+    <Real declaredType="MomentOfInertia" start="1.2e-06" min="0" max="1"/>
   </ScalarVariable>
   <!-- 85 -->
   <ScalarVariable name="distributor.displacement" valueReference="191" causality="parameter" variability="fixed" initial="exact"
       description="Displacement D_pd of the butterfly (2.24): its torque per pressure difference of the pump lines, and the volume it takes from one line and gives to the other per radian (reconstructed: the 20 ms switch of Fig. 2.20). The linear spool keeps the same swept volume over its stroke">
-    <Real declaredType="RotaryDisplacement" start="7.5e-07" min="0"/>
+    <Real declaredType="RotaryDisplacement" start="7.5e-07" min="0" max="1e-3"/>
   </ScalarVariable>
   <!-- 86 -->
   <ScalarVariable name="distributor.damping" valueReference="192" causality="parameter" variability="fixed" initial="exact"
@@ -538,7 +542,7 @@
   <!-- 87 -->
   <ScalarVariable name="distributor.area" valueReference="193" causality="parameter" variability="fixed" initial="exact"
       description="Area of each of the six orifices of the passive distributor when fully open (reconstructed: a 3.57 mm hole, 0.04 bar at the full pump flow); also the area of the active distributor&#x27;s orifices in storage mode with the detailed models (model.pump, model.distributor)">
-    <Real declaredType="Area" start="1e-05" min="0"/>
+    <Real declaredType="Area" start="1e-05" min="0" max="1"/>
   </ScalarVariable>
   <!-- 88 -->
   <ScalarVariable name="pump.port_angle" valueReference="180" causality="parameter" variability="fixed" initial="exact"
@@ -553,32 +557,32 @@
   <!-- 90 -->
   <ScalarVariable name="pump.port_area" valueReference="182" causality="parameter" variability="fixed" initial="exact"
       description="Area of a fully open piston orifice (reconstructed: 1 mm diameter); each open port is an orifice (2.10) with the discharge coefficient 0.62. Per-piston pump only">
-    <Real declaredType="Area" start="7.853981633974482e-07" min="0"/>
+    <Real declaredType="Area" start="7.853981633974482e-07" min="0" max="1"/>
   </ScalarVariable>
   <!-- 91 -->
   <ScalarVariable name="pump.dead_volume" valueReference="183" causality="parameter" variability="fixed" initial="exact"
       description="Dead volume of each piston chamber, left at the inner dead centre (reconstructed: Sp times the 0.8 mm of dead length that chapter 3&#x27;s carriage radius of 7.5 mm leaves). Per-piston pump only">
-    <Real declaredType="Volume" start="1.576e-08" min="0"/>
+    <Real declaredType="Volume" start="1.576e-08" min="0" max="1"/>
   </ScalarVariable>
   <!-- 92 -->
   <ScalarVariable name="pump.piston_mass" valueReference="184" causality="parameter" variability="fixed" initial="exact"
       description="Piston mass m_p (Table 2.1: 0.45 g): the centrifugal and inertia forces in the friction balance (3.8)-(3.10), and with the per-piston pump the pistons&#x27; force and added mass on the carriage (2.22), (2.48)-(2.49)">
-    <Real declaredType="Mass" start="0.00045" min="0"/>
+    <Real declaredType="Mass" start="0.00045" min="0" max="1e3"/>
   </ScalarVariable>
   <!-- 93 -->
   <ScalarVariable name="pump.line_volume" valueReference="185" causality="parameter" variability="fixed" initial="exact"
       description="Volume of each pump line muPA, muPB between the pump and the passive distributor (reconstructed: 0.5 cm3); only the detailed models (model.pump = 1 or model.distributor != 0) have the lines">
-    <Real declaredType="Volume" start="5e-07" min="0"/>
+    <Real declaredType="Volume" start="5e-07" min="0" max="1"/>
   </ScalarVariable>
   <!-- 94 -->
   <ScalarVariable name="pump.clearance" valueReference="186" causality="parameter" variability="fixed" initial="exact"
       description="Radial clearance cl between a piston and its rotor slot (chapter 3: 10 um): the annular leak (3.2) of the per-piston pump, the piston tilt (3.1) of the friction balance, and the gap of the distributor&#x27;s leak (3.4) between the pump lines of the detailed models">
-    <Real declaredType="Position" start="1e-05" min="0"/>
+    <Real declaredType="Position" start="1e-05" min="0" max="1e-3"/>
   </ScalarVariable>
   <!-- 95 -->
   <ScalarVariable name="pump.piston_length" valueReference="187" causality="parameter" variability="fixed" initial="exact"
       description="Piston length lp (Table 2.1: 0.27 cm): the leak passage length (3.2) (reconstructed passage law of Fig. 3.3) and the friction balance (3.3); must exceed the stroke 2*carriage.e_max">
-    <Real declaredType="Position" start="0.0027" min="0"/>
+    <Real declaredType="Position" start="0.0027" min="0" max="1"/>
   </ScalarVariable>
   <!-- 96 -->
   <ScalarVariable name="pump.friction_coefficient" valueReference="188" causality="parameter" variability="fixed" initial="exact"
@@ -588,7 +592,7 @@
   <!-- 97 -->
   <ScalarVariable name="fluid.viscosity" valueReference="143" causality="parameter" variability="fixed" initial="exact"
       description="Dynamic viscosity mu of the oil (not in the thesis; 0.0208 Pa.s derived from the volumetric efficiency of Fig. 3.4): the laminar leaks past the pistons (3.2) and through the distributor&#x27;s gap (3.4)">
-    <Real declaredType="DynamicViscosity" start="0.0208" min="0"/>
+    <Real declaredType="DynamicViscosity" start="0.0208" min="0" max="10"/>
   </ScalarVariable>
   <!-- 98 -->
   <ScalarVariable name="fluid.air_fraction" valueReference="144" causality="parameter" variability="fixed" initial="exact"
@@ -598,7 +602,7 @@
   <!-- 99 -->
   <ScalarVariable name="cylinder.relief_pressure" valueReference="200" causality="parameter" variability="fixed" initial="exact"
       description="Cracking pressure of the relief valve from each cylinder chamber to Ratm, gauge (reconstructed: 100 bar; the thesis has none): without it a rod held at an end stop or a wall by the pump would build pressure without bound">
-    <Real declaredType="Pressure" start="10000000.0" min="0"/>
+    <Real declaredType="Pressure" start="10000000.0" min="0" max="1e8"/>
   </ScalarVariable>
   <!-- 100 -->
   <ScalarVariable name="pump.leakage" valueReference="50" causality="output" variability="continuous" initial="calculated"

@@ -1053,29 +1053,26 @@ fn assert_own_state_round_trips(i: &Inst, what: &str) {
 }
 
 /// Case 1: a state saved in the step-complete state right after fmi2ExitInitializationMode,
-/// with a supply pressure at the top of the model's range, round trips; a supply pressure
-/// whose initial carriage pressures (Ps/2) lie beyond that range is refused at
-/// fmi2ExitInitializationMode instead, so no state the FMU hands out can be refused later.
+/// with the supply pressure at its declared maximum (1000 bar), round trips; a supply
+/// pressure above it, which once made initial carriage pressures (Ps/2) beyond the model's
+/// range and was refused only at fmi2ExitInitializationMode, is now refused by fmi2SetReal
+/// (fmi2Error), and the state saved after that round trips too: no state the FMU hands out
+/// can be refused later.
 #[test]
 fn an_initialized_state_with_a_high_supply_pressure_deserializes() {
     let f = fmu();
-    let ps = f.params.iter().find(|p| p.start == 1e6 && p.min == Some(0.0)).unwrap().vr;
+    let supply = f.params.iter().find(|p| p.start == 1e6 && p.min == Some(0.0)).unwrap();
+    let (ps, ps_max) = (supply.vr, supply.max.expect("valve.supply_pressure declares a max"));
     let i = Inst::new("high-supply-round-trip");
-    assert_eq!(i.set_real(&[ps], &[1.9e9]), OK, "valve.supply_pressure = 1.9e9 Pa");
+    assert_eq!(i.set_real(&[ps], &[ps_max]), OK, "valve.supply_pressure = {ps_max} Pa");
     i.init(-0.95, None);
     assert_own_state_round_trips(&i, "after fmi2ExitInitializationMode");
 
     let j = Inst::new("too-high-supply");
-    assert_eq!(j.set_real(&[ps], &[3e9]), OK, "valve.supply_pressure = 3e9 Pa is within min = 0");
-    assert_eq!(j.setup(0.0, None), OK);
     let since = j.log_count();
-    // SAFETY: a live component.
-    unsafe {
-        assert_eq!(lib().fmi2EnterInitializationMode(j.c), OK);
-        assert_eq!(lib().fmi2ExitInitializationMode(j.c), ERROR, "initial pressure 1.5e9 Pa");
-    }
-    assert_logged_error(&j, since, &["fmi2ExitInitializationMode", "initial state"]);
-    assert_own_state_round_trips(&j, "in the error state after a refused initialization");
+    assert_eq!(j.set_real(&[ps], &[3e9]), ERROR, "valve.supply_pressure = 3e9 Pa is above max");
+    assert_logged_error(&j, since, &["fmi2SetReal", "above its maximum"]);
+    assert_own_state_round_trips(&j, "in the error state after the refused value");
 }
 
 /// Case 2: a state saved in the error state after fmi2ExitInitializationMode refused the

@@ -738,3 +738,60 @@ fn a_value_that_invalid_parameters_make_infinite_is_refused_naming_them() {
     );
     assert!(i.log_since(since).iter().all(|m| !m.text.contains("internal error")));
 }
+
+/// Issue 5, item 3: every Real parameter at each end of its declared range (or at +/-1e300
+/// where the XML declares none) either runs the Fig. 2.9 step for 50 ms with finite outputs,
+/// or is refused (fmi2SetReal or fmi2ExitInitializationMode: fmi2Error), or ends in
+/// fmi2Discard; each refusal and discard with a message. Never a crash, never a NaN: the
+/// maxima declared in modelDescription.xml are what keeps the equations from overflowing
+/// (accumulator.gas_volume = 1e304 once gave an infinite stored energy).
+#[test]
+fn every_parameter_at_the_ends_of_its_range_runs_or_is_refused_with_a_message() {
+    let f = fmu();
+    let (mut ran, mut refused, mut discarded) = (Vec::new(), Vec::new(), Vec::new());
+    // solver.step and solver.tolerance are the integrator's settings, not physics (their
+    // ends only make a run long: 1e-9 s steps): tests/c_abi.rs covers them.
+    let physical = |v: &&dlopen::Var| !v.name.starts_with("solver.");
+    for v in
+        f.vars.iter().filter(|v| v.kind == Kind::Real && v.causality == dlopen::Causality::Parameter).filter(physical)
+    {
+        for value in [v.min.unwrap_or(-1e300), v.max.unwrap_or(1e300)] {
+            let what = format!("{} = {value:e}", v.name);
+            let i = Inst::new(&what);
+            let since = i.log_count();
+            let mut status = i.set_real(&[v.vr], &[value]);
+            if status == OK {
+                i.set_ok("spool.position", -0.95 * e_max());
+                assert_eq!(i.setup(0.0, None), OK, "{what}");
+                assert_eq!(i.enter_initialization(), OK, "{what}");
+                status = i.exit_initialization();
+            }
+            if status != OK {
+                assert_eq!(status, ERROR, "{what}");
+                assert!(!i.log_since(since).is_empty(), "{what}: refused without a message");
+                refused.push(what);
+                continue;
+            }
+            let mut k = 0;
+            while k < 50 && status == OK {
+                status = i.step(k as f64 * H, H);
+                k += 1;
+            }
+            if status == OK {
+                let (status, outputs) = i.get_real(&f.outputs());
+                assert_eq!(status, OK, "{what}: {:?}", i.log_since(since));
+                assert!(outputs.iter().all(|y| y.is_finite()), "{what}: {outputs:?}");
+                ran.push(what);
+            } else {
+                assert_eq!(status, dlopen::DISCARD, "{what}: {:?}", i.log_since(since));
+                assert!(i.log_since(since).iter().any(|m| m.text.contains("discarded")), "{what}");
+                // Outputs stay readable and finite at the last good communication point.
+                let (_, outputs) = i.get_real(&f.outputs());
+                assert!(outputs.iter().all(|y| y.is_finite()), "{what}: {outputs:?}");
+                discarded.push(what);
+            }
+        }
+    }
+    println!("ran {}, refused {}, discarded {}: {discarded:?}", ran.len(), refused.len(), discarded.len());
+    assert!(ran.len() > refused.len() + discarded.len());
+}

@@ -13,7 +13,8 @@
 
 use crate::common;
 use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::schema::{Causality, ScalarVariableElement};
+pub use fmi::fmi2::schema::Causality;
+use fmi::fmi2::schema::ScalarVariableElement;
 use fmi::traits::FmiImport;
 use fmi_sys::fmi2 as sys;
 use ieha::fmi2::Model;
@@ -26,6 +27,7 @@ use std::sync::OnceLock;
 
 pub const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
 pub const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
+pub const DISCARD: sys::fmi2Status = sys::fmi2Status_fmi2Discard;
 pub const CS: sys::fmi2Type = sys::fmi2Type_fmi2CoSimulation;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
