@@ -233,8 +233,13 @@ fn cases() -> Vec<Case> {
     cases.push(exit_case(vec![("carriage.area", 0.0)], &["carriage.area must be positive", "(got 0)"]));
     cases.push(exit_case(vec![("pump.piston_area", 0.0)], &["pump.piston_area must be positive", "(got 0)"]));
     cases.push(exit_case(vec![("load.mass", 0.0)], &["load.mass must be positive", "(got 0)"]));
-    cases.push(exit_case(vec![("pump.clearance", 3e-3)], &["pump.clearance (0.003 m)", "piston radius"]));
-    cases.push(exit_case(vec![("pump.clearance", 1.0)], &["pump.clearance (1 m)", "piston radius"]));
+    // Within its declared max (1 mm), the clearance can still exceed a small piston's radius
+    // (1e-6 m2: 0.56 mm); above the max, fmi2SetReal refuses it at once.
+    cases.push(exit_case(
+        vec![("pump.piston_area", 1e-6), ("pump.clearance", 9e-4)],
+        &["pump.clearance (0.0009 m)", "piston radius"],
+    ));
+    cases.push(set_case(Stage::Instantiated, "pump.clearance", 3e-3, "is above its maximum 0.001"));
     cases.push(exit_case(vec![("model.pump", 1.0), ("pump.pistons", 2.0)], &["pump.pistons = 2", "at least 3"]));
     cases.push(exit_case(vec![("cylinder.initial_position", 0.3)], &["cylinder.initial_position (0.3 m)"]));
     cases.push(exit_case(
