@@ -1,0 +1,104 @@
+"""Client side: a Dask cluster (local or an existing scheduler), the FMU shipped to the workers
+once, one task per grid point, the rows gathered into a table."""
+
+import contextlib
+import csv
+import logging
+import os
+import sys
+import time
+import uuid
+
+import cloudpickle
+
+from . import worker
+from .worker import FmuBlob, run_point
+
+# Pickle the worker module by value: a remote worker then needs dask, numpy and fmpy, not
+# this package.
+cloudpickle.register_pickle_by_value(worker)
+
+
+@contextlib.contextmanager
+def dask_client(scheduler=None, workers=None):
+    """A distributed.Client on `scheduler` (tcp://host:8786), or on a LocalCluster of
+    `workers` processes (default: the cores) with one thread each: an FMU instance is never
+    shared between threads, and one process per core keeps the GIL out of the way."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        with Client(scheduler) as client:
+            yield client
+        return
+    n = workers or os.cpu_count() or 1
+    with LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        scheduler_kwargs={"dashboard": False},  # no web server on a shared machine
+        silence_logs=logging.ERROR,
+    ) as cluster, Client(cluster) as client:
+        yield client
+
+
+def run_sweep(client, fmu_path, points, progress=True):
+    """Run every point of `points` (dicts for worker.run_point) on `client`; rows in grid
+    order. The FMU's bytes are scattered once to every worker (broadcast), not sent per task."""
+    from distributed import progress as dask_progress
+    from distributed import wait
+
+    blob = FmuBlob.from_file(fmu_path)
+    started = time.perf_counter()
+    shipped = client.scatter(blob, broadcast=True)
+    # pure=False: two equal points are two runs; retries=0: a failure is a row, not a retry.
+    run = uuid.uuid4().hex[:8]
+    futures = client.map(run_point, points, blob=shipped, pure=False,
+                         key=[f"ieha-point-{run}-{p['index']}" for p in points])
+    if progress:
+        dask_progress(futures)  # dask.distributed's text progress bar, on stdout
+        print(file=sys.stdout)
+    wait(futures)
+    rows = []
+    for point, future in zip(points, futures):
+        if future.status == "finished":
+            rows.append(future.result())
+        else:
+            # A task that died outside run_point (a worker killed, a pickling failure) is
+            # still a row.
+            exc = future.exception()
+            rows.append({"index": point["index"], **point.get("labels", {}), "status": "error",
+                         "error": f"task failed: {type(exc).__name__}: {exc}"})
+    elapsed = time.perf_counter() - started
+    return rows, elapsed
+
+
+def columns_of(rows):
+    cols = []
+    for r in rows:
+        for k in r:
+            if k not in cols:
+                cols.append(k)
+    # status and error last, easier to read
+    return [c for c in cols if c not in ("status", "error")] + ["status", "error"]
+
+
+def write_table(rows, out_dir, stem):
+    """CSV always; Parquet too when pyarrow is importable (it is not a requirement)."""
+    os.makedirs(out_dir, exist_ok=True)
+    cols = columns_of(rows)
+    path = os.path.join(out_dir, f"{stem}.csv")
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols, restval="")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    written = [path]
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return written
+    table = pa.Table.from_pylist([{c: r.get(c) for c in cols} for r in rows])
+    pq.write_table(table, os.path.join(out_dir, f"{stem}.parquet"))
+    written.append(os.path.join(out_dir, f"{stem}.parquet"))
+    return written
