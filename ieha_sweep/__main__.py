@@ -51,7 +51,8 @@ def parser():
     common.add_argument("--workers", type=int, help="LocalCluster worker processes (default: the cores), one thread each")
     common.add_argument("--set", dest="extra", action="append", type=assignment, default=[], metavar="NAME=VALUE",
                         help="a start value for every point (repeatable), e.g. --set pump.pistons=10")
-    common.add_argument("--no-progress", action="store_true", help="no progress bar")
+    common.add_argument("--no-progress", action="store_true",
+                        help="no progress bar (dask.distributed's text bar; shown by default when stdout is a terminal)")
     sub = p.add_subparsers(dest="study", required=True)
 
     e = sub.add_parser("efficiency", parents=[common],
@@ -117,7 +118,7 @@ def main(argv=None):
     with runner.dask_client(args.scheduler, args.workers) as client:
         n_workers = len(client.scheduler_info()["workers"])
         print(f"{len(points)} points on {n_workers} workers ({args.scheduler or 'LocalCluster'})")
-        rows, elapsed = runner.run_sweep(client, fmu, points, progress=not args.no_progress)
+        rows, elapsed = runner.run_sweep(client, fmu, points, progress=not args.no_progress and sys.stdout.isatty())
     derive(rows)
     written = runner.write_table(rows, args.out, stem)
     png = os.path.join(args.out, f"{stem}.png")

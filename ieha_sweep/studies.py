@@ -193,6 +193,11 @@ def plot_efficiency(rows, path):
             top = max(ref, key=lambda r: r["output_pressure_pa"])
             c0, l0 = cls[-1], 1 - top["volumetric_efficiency"]
             ax[1].loglog([c * 1e6 for c in cls], [l0 * (c / c0) ** 3 for c in cls], "k--", lw=1, label="cl^3")
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+    ax[1].set_xticks([c * 1e6 for c in cls])
+    ax[1].xaxis.set_major_formatter(ScalarFormatter())
+    ax[1].xaxis.set_minor_formatter(NullFormatter())
     ax[1].set_xlabel("clearance [um]")
     ax[1].set_ylabel("1 - efficiency (loss)")
     ax[1].set_title("volumetric loss against clearance (slope 3: leak ~ cl^3)")

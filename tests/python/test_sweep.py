@@ -4,6 +4,7 @@ averaged model, one point that fails on purpose, and the CLI against the same cl
 
 import csv
 import math
+import os
 import sys
 
 import pytest
@@ -13,6 +14,14 @@ from ieha_support import REPOSITORY
 sys.path.insert(0, str(REPOSITORY))
 from ieha_sweep import __main__ as cli  # noqa: E402
 from ieha_sweep import runner, studies  # noqa: E402
+
+# Under `cargo xtask memcheck` (valgrind, --trace-children=no) the FMU runs in the Dask
+# worker processes, which valgrind does not trace: the traced process would check only
+# Dask's event loop, slowly. Valgrind marks its client's environment with these two.
+pytestmark = pytest.mark.skipif(
+    os.environ.get("GLIBCXX_FORCE_NEW") == "1" and os.environ.get("GLIBCPP_FORCE_NEW") == "1",
+    reason="under valgrind: the sweep's FMU runs are in untraced worker processes",
+)
 
 CLEARANCES = [6e-6, 8e-6, 10e-6]
 PRESSURES = [2e6, 5e6]
