@@ -14,9 +14,25 @@ import cloudpickle
 from . import worker
 from .worker import FmuBlob, run_point
 
-# Pickle the worker module by value: a remote worker then needs dask, numpy and fmpy, not
-# this package.
+# Pickle the worker module by value: a remote worker (and the scheduler, which unpickles
+# the task graph) then needs dask, numpy and fmpy, not this package.
 cloudpickle.register_pickle_by_value(worker)
+
+
+class _ByValue:
+    """A function that pickles as cloudpickle's bytes of it. distributed pickles a task
+    graph with plain pickle first, which names a module function by reference (and the
+    scheduler then fails with "No module named 'ieha_sweep'"); the registration above only
+    applies once cloudpickle is the one pickling. Unpickled, it is the function itself."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def __call__(self, *args, **kwargs):
+        return self.fn(*args, **kwargs)
+
+    def __reduce__(self):
+        return cloudpickle.loads, (cloudpickle.dumps(self.fn),)
 
 
 @contextlib.contextmanager
@@ -52,7 +68,7 @@ def run_sweep(client, fmu_path, points, progress=True):
     shipped = client.scatter(blob, broadcast=True)
     # pure=False: two equal points are two runs; retries=0: a failure is a row, not a retry.
     run = uuid.uuid4().hex[:8]
-    futures = client.map(run_point, points, blob=shipped, pure=False,
+    futures = client.map(_ByValue(run_point), points, blob=shipped, pure=False,
                          key=[f"ieha-point-{run}-{p['index']}" for p in points])
     if progress:
         dask_progress(futures)  # dask.distributed's text progress bar, on stdout

@@ -187,3 +187,28 @@ def test_cli_help(capsys):
         cli.main(["--help"])
     assert e.value.code == 0
     assert "speed-map" in capsys.readouterr().out
+
+
+def test_the_task_needs_no_ieha_sweep_on_the_other_side(tmp_path):
+    # A remote scheduler unpickles the task graph and a remote worker runs it without this
+    # package: the task function must unpickle (through distributed's own pickler) in a
+    # Python that cannot import ieha_sweep.
+    import subprocess
+
+    from distributed.protocol import pickle as dask_pickle
+
+    from ieha_sweep.worker import run_point
+
+    payload = tmp_path / "task.pickle"
+    # inside a container, as in a task graph (a module function alone on top would be
+    # cloudpickled anyway: distributed checks the top object's module only)
+    payload.write_bytes(dask_pickle.dumps([runner._ByValue(run_point)]))
+    probe = ("import pickle, sys\n"
+             "try:\n    import ieha_sweep\n    sys.exit('ieha_sweep is importable here: no test')\n"
+             "except ImportError:\n    pass\n"
+             f"(f,) = pickle.loads(open({str(payload)!r}, 'rb').read())\n"
+             "print(f.__name__)\n")
+    done = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True,
+                          env={"PATH": os.environ.get("PATH", "")})
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "run_point"
