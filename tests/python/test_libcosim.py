@@ -1,0 +1,68 @@
+"""The FMU runs unchanged in libcosim (Open Simulation Platform, PyPI libcosimpy), issue 6
+item 4: the Fig. 2.9 step (X = -0.95*Emax from t = 0, free 10 kg load, 0.2 s, the Fig. 2.9
+parameter set of presets/fig_2_9.json) with a fixed 1 ms communication step, once through
+fmpy's FMU2Slave and once as a single-FMU libcosim execution (examples/cosim_libcosim.py),
+compared at every communication point.
+
+Tolerance: both masters call the same ieha.so with the same parameters, the same input and
+the same communication points (libcosim's integer nanoseconds give 1e-3 s exactly, as
+fmpy's step does), and the FMU is deterministic (README: masters whose communication points
+fall on the internal grid get bit-identical results). So they must agree to rounding:
+1e-12 of each signal's range. Anything larger means the masters drove the FMU differently
+(another step, start value or call order)."""
+
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from ieha_support import REPOSITORY
+
+sys.path.insert(0, str(REPOSITORY / "examples"))
+libcosimpy = pytest.importorskip("libcosimpy")
+from cosim_libcosim import run_fixed_step  # noqa: E402
+
+H, STOP = 1e-3, 0.2
+SIGNALS = ["rod.position", "carriage.eccentricity", "pump.flow"]
+
+
+def start_values(defaults):
+    with open(REPOSITORY / "presets" / "fig_2_9.json") as f:
+        preset = json.load(f)["start_values"]
+    return {**preset, "spool.position": -0.95 * defaults["carriage.e_max"]}
+
+
+@pytest.fixture(scope="module")
+def runs(fmu_path, make_module_slave, defaults):
+    values = start_values(defaults)
+    fmpy_run = make_module_slave("fmpy").simulate(STOP, H, SIGNALS, start_values=values)
+    cosim = run_fixed_step({"ieha": fmu_path}, H, STOP, start_values={"ieha": values}, outputs={"ieha": SIGNALS})
+    return fmpy_run, cosim
+
+
+def test_libcosim_runs_the_whole_step_response(runs):
+    fmpy_run, cosim = runs
+    assert cosim["status_time"] == pytest.approx(STOP, abs=1e-12)
+    assert len(cosim["time"]) == len(fmpy_run["time"]) - 1 == round(STOP / H)
+    np.testing.assert_allclose(cosim["time"], fmpy_run["time"][1:], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", SIGNALS)
+def test_libcosim_and_fmpy_agree_to_rounding(runs, name):
+    fmpy_run, cosim = runs
+    a, b = fmpy_run[name][1:], cosim["ieha"][name]
+    scale = np.max(np.abs(a)) - min(0.0, np.min(a))
+    assert scale > 0, f"{name} did not move: the step was not applied"
+    worst = np.max(np.abs(a - b))
+    assert worst <= 1e-12 * scale, f"{name}: libcosim differs from fmpy by {worst:.3e} (range {scale:.3e})"
+
+
+def test_both_runs_are_the_fig_2_9_step(runs, defaults):
+    # Not a comparison of the masters: a check that both ran the experiment asked for, E at
+    # the spool position within 1 % after the first 10 ms, the rod moving towards +Y.
+    _, cosim = runs
+    x = -0.95 * defaults["carriage.e_max"]
+    e = cosim["ieha"]["carriage.eccentricity"][cosim["time"] >= 0.01]
+    assert np.all(np.abs(e - x) < 0.01 * abs(x))
+    assert cosim["ieha"]["rod.position"][-1] > 0
