@@ -76,7 +76,7 @@ OUTPUTS = [
     "rod.position", "rod.velocity", "rod.force", "cylinder.p_a", "cylinder.p_b",
     "accumulator.pressure", "accumulator.volume", "reservoir.volume", "pump.flow",
     "power.shaft", "energy.shaft", "energy.hydraulic", "energy.dissipated",
-    "distributor.position", "carriage.eccentricity",
+    "distributor.position", "carriage.eccentricity", "pump.friction_power",
 ]
 
 
@@ -184,7 +184,8 @@ def run(fmu, cycles=4, storage=True, start_values=None, h=H, stop_time=None):
     strategy); False keeps it in normal mode (the knee is still locked in stance).
     start_values: the parameter set (default presets/biped_knee.json).
     Returns a dict of numpy arrays at the communication points (t = 0, h, 2h, ...): the FMU's
-    OUTPUTS, the host's 'time', 'angle', 'wanted', 'wanted_rate', 'stance', 'storage',
+    OUTPUTS, the host's 'time', 'angle', 'wanted', 'wanted_rate', 'stance' (the step that
+    ended at the sample ran with the knee locked), 'storage' (it ran in storage mode),
     'spool', 'needed_pressure', and 'params' (every parameter's value)."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
@@ -251,6 +252,7 @@ def run(fmu, cycles=4, storage=True, start_values=None, h=H, stop_time=None):
             if stance and t + h > phase_end + 1e-9:
                 stance, swing_start = False, t
             tau_s = t + h - swing_start
+            locked = stance  # the phase this step runs in (a knee strike ends a swing step)
             active = False
             if stance:
                 # In stance the storage mode puts back into Rp what the swing drew, spread
@@ -304,7 +306,7 @@ def run(fmu, cycles=4, storage=True, start_values=None, h=H, stop_time=None):
             rp = row[OUTPUTS.index("accumulator.pressure")]
             v_rp = row[OUTPUTS.index("accumulator.volume")]
             p_a, p_b = row[OUTPUTS.index("cylinder.p_a")], row[OUTPUTS.index("cylinder.p_b")]
-            record(angle, x, stance, active, tau_s)
+            record(angle, x, locked, active, tau_s)
         slave.terminate()
     finally:
         slave.freeInstance()
