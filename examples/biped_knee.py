@@ -10,9 +10,11 @@ Gait (synthetic, computed, not measured data): a "ballistic" swing (Mochon and M
 with a knee strike (McGeer, "Passive walking with knees", IEEE ICRA 1990: the knee extends
 passively and locks at full extension). The actuator pushes the knee into flexion with a
 torque pulse tau0 sin^2(pi t/0.11 s), tau0 set so that the shank, coasting under gravity,
-peaks at 60 degrees of flexion; it falls back and strikes full extension after 0.53 s, where
-the knee lock engages for a stance of 0.78 s (the C host's) in storage mode: the pump
-recharges Rp up to its start pressure. The wanted angle is this motion of the host's own
+peaks at 60 degrees of flexion (tau0 = 4.2 N.m); it falls back and strikes full extension
+after 0.55 s, where the knee lock engages for a stance of 0.78 s (the C host's) in storage
+mode: the pump puts back into Rp what the swing drew, spread over the stance, up to Rp's
+start pressure. The controller commands the pump flow of the wanted rod speed, corrects the
+angle error over 20 ms and damps the oil column with a pressure feedback. The wanted angle is this motion of the host's own
 shank model (1.0 kg, 0.034 kg.m2, 0.158 kg.m, thigh vertical). Why not the C host's
 smootherstep swing (60 degrees in 0.25 s, back in 0.27 s): its decelerations (97 rad/s2) need
 the rod to be braked, and this circuit cannot brake. The pump is a flow source behind an
