@@ -19,8 +19,10 @@ import pytest
 
 from ieha_support import REPOSITORY
 
+# libcosimpy is pinned in requirements.txt: a missing package fails here, it is not skipped.
+import libcosimpy  # noqa: E402, F401
+
 sys.path.insert(0, str(REPOSITORY / "examples"))
-libcosimpy = pytest.importorskip("libcosimpy")
 from cosim_libcosim import run_fixed_step  # noqa: E402
 
 H, STOP = 1e-3, 0.2
