@@ -2,7 +2,10 @@
 //! model and the FMI layer live in the `ieha` crate, the variables in modelDescription.xml.
 //!
 //!   cargo xtask fmu     build the release library, package and check target/fmu/ieha.fmu,
-//!                       run the Fig. 2.9 step demo (target/fmu/step_response.png)
+//!                       run the Fig. 2.9 step demo (target/fmu/step_response.png); build,
+//!                       package and check the monopod FMU (target/fmu/monopod.fmu)
+//!   cargo xtask monopod the hopping-monopod co-simulation (examples/monopod.py, three runs,
+//!                       plots into target/monopod/)
 //!   cargo xtask test    everything above, then every Rust and Python test, then the
 //!                       memcheck below (IEHA_SKIP_MEMCHECK=1 skips it)
 //!   cargo xtask memcheck  build the FMU, run the C-ABI attack tests and fmpy tests under
@@ -17,6 +20,7 @@
 mod bench;
 mod check;
 mod memcheck;
+mod monopod;
 mod package;
 mod python;
 mod system;
@@ -34,11 +38,15 @@ fn main() -> ExitCode {
         Some("memcheck") => memcheck::memcheck(),
         Some("bench") => bench::bench(),
         Some("plots") => plots(),
+        Some("monopod") => monopod_example(),
         Some("readme") => package::build_release().and_then(|b| readme_table(&b, true)),
         Some("check") => {
             check::fmu(&args.get(1).map(PathBuf::from).unwrap_or_else(|| root().join("target/fmu/ieha.fmu")))
         }
-        _ => Err("usage: cargo xtask <fmu | test | memcheck | bench | plots | check [path.fmu] | readme>".into()),
+        _ => {
+            Err("usage: cargo xtask <fmu | test | memcheck | bench | plots | monopod | check [path.fmu] | readme>"
+                .into())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -78,7 +86,22 @@ fn fmu() -> Result<PathBuf> {
     run(Command::new(venv.python()).arg("examples/step_demo.py").arg(&fmu).arg("--out").arg(&plot))?;
     package::write_fmu(&build, Some(&plot), &fmu, &venv)?;
     eprintln!("xtask: wrote {} and {}", fmu.display(), plot.display());
+    monopod::fmu(&venv)?;
     Ok(fmu)
+}
+
+/// The full monopod example: both FMUs, then the three runs of examples/monopod.py.
+fn monopod_example() -> Result<()> {
+    let fmu = fmu()?;
+    let venv = python::ensure_venv()?;
+    run(Command::new(venv.python())
+        .arg("examples/monopod.py")
+        .arg("--ieha")
+        .arg(&fmu)
+        .arg("--monopod")
+        .arg(root().join("target/fmu/monopod.fmu"))
+        .arg("--out")
+        .arg(root().join("target/monopod")))
 }
 
 /// The figures of the physics checks: the pump bench (a Rust example, the per-piston model
@@ -129,7 +152,12 @@ fn test() -> Result<()> {
     let fmu = fmu()?;
     let venv = python::ensure_venv()?;
     run(Command::new("cargo").args(["test", "--workspace"]).env("IEHA_FMU", &fmu))?;
-    run(Command::new(venv.python()).args(["-m", "pytest", "-q", "tests/python"]).env("IEHA_FMU", &fmu))?;
+    // tests/python includes the monopod and libcosim tests (test_monopod*.py), which find the
+    // second FMU through MONOPOD_FMU.
+    run(Command::new(venv.python())
+        .args(["-m", "pytest", "-q", "tests/python"])
+        .env("IEHA_FMU", &fmu)
+        .env("MONOPOD_FMU", root().join("target/fmu/monopod.fmu")))?;
     if std::env::var_os("IEHA_SKIP_MEMCHECK").is_some_and(|v| v == "1") {
         eprintln!("xtask: IEHA_SKIP_MEMCHECK=1: memcheck skipped");
     } else {
