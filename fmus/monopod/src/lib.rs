@@ -21,7 +21,8 @@
 //!   F_s = contact force >= 0, and no damper pulls the foot back.
 //!
 //! Integration, on a fixed internal grid of `solver.step` (0.1 ms; whole steps plus the exact
-//! remainder of a communication step), split by what each part needs:
+//! remainder of a communication step, ends within 1e-9 of a step snapped onto the grid),
+//! split by what each part needs:
 //! - the ground equation is linear in p on each side of the switch, and stiff when c_c is
 //!   small against k + k_c (c_c = 0 makes it algebraic: two springs in series). It is solved
 //!   exactly over the step for the approach a(t) varying linearly between the two ends
@@ -151,6 +152,8 @@ pub struct Monopod {
     rod_position: f64,
     rod_velocity: f64,
     accumulator_pressure: f64,
+    /// Start time: the origin of the internal grid.
+    origin: f64,
     state: State,
     ctl: Controller,
 }
@@ -327,6 +330,7 @@ impl Monopod {
     }
 
     fn initialize(&mut self, time: f64) {
+        self.origin = time;
         self.state = self.initial_state(time);
         let contact = self.compression(&self.state) > 0.0;
         self.ctl = Controller {
@@ -385,6 +389,7 @@ impl fmi2::Model for Monopod {
             rod_position: Real::RodPosition.start(),
             rod_velocity: Real::RodVelocity.start(),
             accumulator_pressure: Real::AccumulatorPressure.start(),
+            origin: 0.0,
             state: State { time: 0.0, z: 0.0, v: 0.0, p: 0.0, y: 0.0 },
             ctl: Controller {
                 phase: Phase::Flight,
@@ -528,23 +533,30 @@ impl fmi2::Model for Monopod {
     }
 
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), StepFailure> {
-        // Whole grid steps and an exact remainder; the rod moves linearly from its input.
+        // Internal steps end on the grid origin + k h, the last one on the communication point;
+        // an end within 1e-9 h of a grid point snaps onto it (the rule of the IEHA's
+        // src/solver/grid.rs). Masters whose points fall on the grid up to rounding (libcosim
+        // passes durations computed from integer nanoseconds) take the very same internal
+        // steps as one passing exact multiples: results bit-identical, whatever the master.
+        const SNAP: f64 = 1e-9;
         let (y0, yd) = (self.rod_position, self.rod_velocity);
         let saved = (self.state, self.ctl.clone());
-        let mut elapsed = 0.0;
-        let mut s = self.state;
-        // The state's rod jumps to the new input at the communication point.
-        s.y = y0;
-        s.time = time;
-        self.state = s;
-        while elapsed < step * (1.0 - 1e-12) {
-            let h = self.par.step.min(step - elapsed);
-            elapsed += h;
-            let next = self.substep(&self.state, h, y0 + yd * elapsed);
-            self.state = next;
-            self.control(time + elapsed);
+        let (origin, h) = (self.origin, self.par.step);
+        let t_end = time + step;
+        let tol = SNAP * h.min(t_end - origin).abs();
+        // The rod jumps to the new input at the communication point, then moves linearly.
+        let t_comm = self.state.time;
+        self.state.y = y0;
+        while t_end - self.state.time > tol {
+            let t = self.state.time;
+            let k = ((t - origin) / h + SNAP).floor() + 1.0;
+            let next = origin + k * h;
+            let target = if next <= t_end + tol { next } else { t_end };
+            let mut s = self.substep(&self.state, target - t, y0 + yd * (target - t_comm));
+            s.time = target;
+            self.state = s;
+            self.control(target);
         }
-        self.state.time = time + step;
         let s = self.state;
         if [s.z, s.v, s.p].iter().all(|x| x.is_finite()) {
             Ok(())
@@ -556,7 +568,7 @@ impl fmi2::Model for Monopod {
 
     fn check_restored(&self, _initialized: bool) -> Result<(), String> {
         let s = &self.state;
-        if [s.time, s.z, s.v, s.p, s.y].iter().all(|x| x.is_finite()) && s.p >= 0.0 {
+        if [self.origin, s.time, s.z, s.v, s.p, s.y].iter().all(|x| x.is_finite()) && s.p >= 0.0 {
             Ok(())
         } else {
             Err("the monopod state is not finite, or the ground deformation is negative".into())
