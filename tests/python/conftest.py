@@ -13,6 +13,8 @@ The FMU under test is $IEHA_FMU, by default target/fmu/ieha.fmu of this checkout
   make_slave         factory of ieha_support.Slave (FMU2Slave + a logger recording
                      (status, category, message) per instance); frees its slaves after the test
   make_module_slave  the same, freed after the module (for runs shared by several tests)
+  monopod_fmu        path of the monopod FMU ($MONOPOD_FMU, by default target/fmu/monopod.fmu,
+                     also built by `cargo xtask fmu`), for test_monopod*.py and test_libcosim.py
 """
 
 import os
@@ -21,7 +23,7 @@ from pathlib import Path
 import pytest
 from fmpy import extract, read_model_description
 
-from ieha_support import SlaveFactory, fmu_file
+from ieha_support import SlaveFactory, fmu_file, monopod_fmu_file
 
 
 def missing_fmu_message(path):
@@ -43,6 +45,15 @@ def fmu_path():
     path = fmu_file()
     if not path.is_file():
         pytest.fail(missing_fmu_message(path), pytrace=False)
+    return path
+
+
+@pytest.fixture(scope="session")
+def monopod_fmu():
+    path = monopod_fmu_file()
+    if not path.is_file():
+        pytest.fail(f"the monopod FMU {path} does not exist: run cargo xtask fmu first, or point MONOPOD_FMU at one",
+                    pytrace=False)
     return path
 
 

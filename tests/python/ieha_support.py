@@ -30,6 +30,11 @@ def fmu_file():
     return Path(os.environ.get("IEHA_FMU", REPOSITORY / "target" / "fmu" / "ieha.fmu"))
 
 
+def monopod_fmu_file():
+    """$MONOPOD_FMU, or the monopod FMU `cargo xtask fmu` writes in this checkout."""
+    return Path(os.environ.get("MONOPOD_FMU", REPOSITORY / "target" / "fmu" / "monopod.fmu"))
+
+
 def default_start(name):
     """The start value the packaged modelDescription.xml declares for `name`."""
     from fmpy import read_model_description
