@@ -33,8 +33,17 @@ const FUZZ_CALLS: &str = "20000";
 /// logging, the detailed models, Model Exchange with CVODE, the physics checks, the presets,
 /// the schema), but the one that flips every bit of a serialized state through fmpy: under
 /// valgrind it alone takes five minutes, and tests/c_abi.rs flips every bit through the C
-/// ABI under valgrind too.
-const PYTEST_ARGS: &[&str] = &["tests/python", "-k", "not test_every_single_bit_flip_is_refused"];
+/// ABI under valgrind too. The monopod and libcosim tests are left out as well: they call
+/// the IEHA through the same fmpy paths as the rest (only ieha.so's frames count), and under
+/// valgrind their coupled runs would add minutes to CI; libcosim brings its own threads.
+const PYTEST_ARGS: &[&str] = &[
+    "tests/python",
+    "-k",
+    "not test_every_single_bit_flip_is_refused",
+    "--ignore=tests/python/test_monopod.py",
+    "--ignore=tests/python/test_monopod_hops.py",
+    "--ignore=tests/python/test_libcosim.py",
+];
 
 /// The options of both runs.
 const VALGRIND: &[&str] = &[
