@@ -108,3 +108,64 @@ def test_contact_is_unilateral_and_dissipative(monopod_fmu, start):
 def test_passive_controller_holds_the_actuator(monopod_fmu):
     r = run(monopod_fmu, 0.5)
     assert np.all(r["storage.active"]) and np.all(r["spool.position"] == 0)
+
+
+def test_fmu_manipulation_toolbox_check_passes(monopod_fmu, tmp_path):
+    """`fmutool -check`, as test_validation.py runs it on the IEHA FMU."""
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    fmutool = Path(sys.executable).with_name("fmutool")
+    copy = tmp_path / "monopod.fmu"
+    copy.write_bytes(monopod_fmu.read_bytes())
+    run = subprocess.run([str(fmutool), "-input", str(copy), "-check"], capture_output=True, text=True, timeout=120)
+    log = run.stdout + run.stderr
+    assert run.returncode == 0, log
+    assert "seems to be compliant with FMI-2.0" in log, log
+    assert "No semantic error against the FMI-2 standard" in log, log
+    assert [line for line in log.splitlines() if re.match(r"^(ERROR|WARNING)\b", line)] == [], log
+
+
+def test_serialized_state_continues_bit_for_bit(monopod_fmu):
+    """The FMU state holds the mechanics and the controller (phase, ramp, push origin): a
+    state serialized mid-stance and restored into a fresh instance continues exactly."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(monopod_fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = extract(str(monopod_fmu))
+    reals = [vr[k] for k in ("body.height", "body.velocity", "spring.force", "spool.position")]
+
+    def new():
+        s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="monopod", instanceName="m")
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.setInteger([vr["controller.mode"]], [1])
+        s.exitInitializationMode()
+        return s
+
+    def advance(s, t0, n, rod_velocity):
+        out = []
+        for i in range(n):
+            # A rod that moves, so the push and its ramps happen.
+            s.setReal([vr["rod.velocity"], vr["rod.position"]], [rod_velocity, rod_velocity * i * 1e-3])
+            s.doStep(t0 + i * 1e-3, 1e-3)
+            out.append(s.getReal(reals) + s.getInteger([vr["controller.phase"]]))
+        return np.array(out)
+
+    a = new()
+    advance(a, 0.0, 200, 0.0)
+    blob = a.serializeFMUstate(a.getFMUstate())
+    first = advance(a, 0.2, 150, 0.3)
+    b = new()
+    b.setFMUstate(b.deSerializeFMUstate(blob))
+    second = advance(b, 0.2, 150, 0.3)
+    assert np.array_equal(first, second)
+    assert len(set(first[:, -1])) >= 2, "the controller changed phase in the continued run"
+    for s in (a, b):
+        s.terminate()
+        s.freeInstance()
