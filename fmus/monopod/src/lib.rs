@@ -263,7 +263,7 @@ impl Monopod {
                     // The inactive phase: the cylinder held in storage mode, and the pump
                     // refills Rp once per flight.
                     c.storage = true;
-                    if !c.charged && s.v < 0.0 && self.accumulator_pressure < par.charge_pressure {
+                    if !c.charged && self.accumulator_pressure < par.charge_pressure {
                         c.phase = Phase::Charge;
                         to(c, par.spool, ramp);
                     }
