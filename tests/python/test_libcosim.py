@@ -129,3 +129,29 @@ def test_the_ssd_sets_the_ieha_preset(ssp_runs, fmu_path, monopod_fmu):
     c, _ = ssp_runs["storage"]
     push = np.ptp(c["rod.position"][1:])
     assert 4e-3 < push < 7e-3, push
+
+
+def test_the_ssd_is_the_python_masters_system(fmu_path, monopod_fmu):
+    """monopod.ssd restates the preset and the connections: they must be presets/monopod_leg.json
+    and examples/monopod.py's CONNECTIONS, and every connector a variable of its FMU with
+    the matching causality (checked without libcosim)."""
+    from lxml import etree
+
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+    doc = etree.parse(str(ROOT / "examples/monopod/monopod.ssd"))
+    preset = json.loads((ROOT / "presets/monopod_leg.json").read_text())["start_values"]
+    ieha = doc.find(".//ssd:Component[@name='ieha']", ns)
+    values = {p.get("name"): float(p[0].get("value")) for p in ieha.iterfind(".//ssv:Parameter", ns)}
+    assert values == {k: float(v) for k, v in preset.items()}
+    connections = sorted((c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+                         for c in doc.iterfind(".//ssd:Connection", ns))
+    assert connections == sorted(master.CONNECTIONS)
+    for component in doc.iterfind(".//ssd:Component", ns):
+        from fmpy import read_model_description
+
+        fmu = {"ieha": fmu_path, "monopod": monopod_fmu}[component.get("name")]
+        assert component.get("source") == f"../../target/fmu/{component.get('name')}.fmu"
+        names = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+        for connector in component.iterfind(".//ssd:Connector", ns):
+            assert names[connector.get("name")].causality == connector.get("kind"), connector.get("name")
