@@ -169,3 +169,18 @@ def test_serialized_state_continues_bit_for_bit(monopod_fmu):
     for s in (a, b):
         s.terminate()
         s.freeInstance()
+
+
+def test_undamped_ground_is_a_series_spring_and_keeps_the_energy(monopod_fmu, start):
+    """contact.damping = 0, the stiff limit of the foot's equation (lambda = infinite): the
+    ground is a spring in series with the leg, k_c p = k d at every instant, and nothing
+    dissipates: the hops neither die nor grow (Verlet's energy error stays O(h^2), no drift)."""
+    r = run(monopod_fmu, 3.0, 1e-3, **{"contact.damping": 0.0})
+    kc = start["contact.stiffness"]
+    on = r["contact.active"]
+    assert np.count_nonzero(np.diff(on.astype(int)) == 1) >= 5
+    assert np.allclose(kc * r["contact.penetration"][on], r["spring.force"][on], rtol=1e-9, atol=1e-9)
+    assert np.all(r["contact.penetration"][~on] == 0)
+    e = r["energy.mechanical"]
+    # Measured 2.3e-7 of it at h = 0.1 ms, 8.8e-7 at 0.2 ms: second order, bounded.
+    assert np.max(np.abs(e - e[0])) < 2e-6 * e[0], np.max(np.abs(e - e[0]))
