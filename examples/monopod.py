@@ -36,7 +36,7 @@ The controller lives in the monopod FMU (so the SSP system is complete); this ma
 chooses its mode (`controller.mode`) and uses its outputs. Driven by the contact, the body's
 velocity, the rod position and Rp's pressure, with 12.5 ms smootherstep spool ramps (4
 periods of the oil column, presets/README.md):
-  touchdown -> stance going down (spool 0: the blocked chambers hold the rod)
+  touchdown -> stance going down (spool 0: no pump flow, the vents closed, the oil holds the rod)
   -> maximum compression (body velocity >= 0) -> push: spool to -0.95 Emax, chamber A fed,
      the rod extends 5 mm and compresses the spring further (Fig. 4.4, 4.7)
   -> hold (the small spool that feeds only the leakage) -> take-off

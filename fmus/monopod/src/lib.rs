@@ -37,8 +37,8 @@
 //! The hop controller (outputs `spool.position` and `storage.active`, to the IEHA's inputs),
 //! driven by the contact, the body's velocity, the rod position and, for the storage strategy,
 //! the accumulator pressure; all commands are smootherstep ramps of `controller.ramp`:
-//! 0 flight -> touchdown -> 1 stance going down (spool 0, the cylinder held by its blocked
-//! chambers) -> maximum compression (body velocity >= 0) -> 2 push (spool to -spool, A fed,
+//! 0 flight -> touchdown -> 1 stance going down (spool 0: no pump flow, and the averaged
+//! distributor's vents stay closed near E = 0, so the oil holds the rod) -> maximum compression (body velocity >= 0) -> 2 push (spool to -spool, A fed,
 //! the rod extends and compresses the spring further) until the rod has gone
 //! `controller.push` (less the distance the stopping ramp still runs) -> 3 hold (spool at
 //! -hold_spool, feeding only the leakage) -> take-off -> 4 spool over (storage.active holds
