@@ -111,3 +111,13 @@ def test_jacobi_and_gauss_seidel_give_the_same_hops(fmu_path, monopod_fmu, summa
     diff = np.abs(gs["apex"][:n] - j["apex"][:n])
     assert np.all(diff > 1e-5), diff
     assert np.all(diff < 1.5e-3 * np.arange(1, n + 1)), diff
+
+
+@pytest.mark.parametrize("script", ["examples/monopod.py", "examples/monopod/run_libcosim.py"])
+def test_the_examples_explain_themselves(script):
+    import subprocess
+
+    run = subprocess.run([sys.executable, str(Path(master.ROOT) / script), "--help"], capture_output=True, text=True,
+                         timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert "usage:" in run.stdout and "--ieha" in run.stdout
