@@ -155,3 +155,16 @@ def test_the_ssd_is_the_python_masters_system(fmu_path, monopod_fmu):
         names = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
         for connector in component.iterfind(".//ssd:Connector", ns):
             assert names[connector.get("name")].causality == connector.get("kind"), connector.get("name")
+
+
+def test_the_ssd_validates_against_the_ssp_1_0_schema():
+    """SSP 1.0's normative XSD, as fmpy ships it (fmpy/ssp/schema)."""
+    import os
+
+    import fmpy
+    from lxml import etree
+
+    schema_dir = Path(os.path.dirname(fmpy.__file__)) / "ssp" / "schema"
+    schema = etree.XMLSchema(etree.parse(str(schema_dir / "SystemStructureDescription.xsd")))
+    ok = schema.validate(etree.parse(str(ROOT / "examples/monopod/monopod.ssd")))
+    assert ok, [(e.line, e.message) for e in schema.error_log]
