@@ -796,6 +796,13 @@ knee gait cycle at 1 kHz, printing the rod force: <code>cc -std=c99 -I &lt;FMI 2
 then <code>./ieha_host &lt;extracted fmu&gt; name=value ...</code> (start values, e.g. the knee set).</li>
 <li><b>libcosim</b> (Open Simulation Platform, PyPI libcosimpy): <code>examples/cosim_libcosim.py</code> loads FMUs, sets start values by
 name and runs a fixed-step execution; the tests run the Fig. 2.9 step in it and in fmpy and find them identical.</li>
+<li><b>Hopping monopod</b> (thesis 4.2, Fig. 4.4-4.11): a second FMU (<code>target/fmu/monopod.fmu</code>: body, leg spring in series
+with the actuator, ground contact, a hop controller) coupled by force to this one at 1 ms by a Python master, passive, normal and
+storage runs: <code>cargo xtask monopod</code>; the same system as an SSP 1.0 description run by libcosim:
+<code>.venv/bin/python examples/monopod/run_libcosim.py --compare</code>.</li>
+<li><b>Design sweeps</b> on Dask (a local cluster, or a scheduler by address): volumetric efficiency over clearance x output
+pressure (Fig. 3.4) and the rod speed map over eccentricity x load: <code>.venv/bin/python -m ieha_sweep efficiency --out target/sweeps</code>,
+<code>.venv/bin/python -m ieha_sweep speed-map --out target/sweeps</code>.</li>
 <li><b>Figures</b> of chapters 2-4 (distributor, per-piston pump, wall push, pump bench, storage): <code>cargo xtask plots</code>.</li>
 </ul>
 <p>Coupling a multibody host: with <code>load.mode</code> = 1 set <code>load.position</code> [m] and <code>load.velocity</code> [m/s]

@@ -8,7 +8,8 @@ import zipfile
 import pytest
 
 EXAMPLES = ["examples/step_demo.py", "examples/biped_knee.py", "examples/c-host/ieha_host.c",
-            "examples/cosim_libcosim.py", "cargo xtask plots"]
+            "examples/cosim_libcosim.py", "cargo xtask monopod", "examples/monopod/run_libcosim.py",
+            "python -m ieha_sweep efficiency", "cargo xtask plots"]
 
 
 class Page(html.parser.HTMLParser):
