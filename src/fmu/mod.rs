@@ -241,8 +241,9 @@ impl fmi2::Model for IehaFmu {
     const VARIABLES: &'static [fmi2::Variable] = variables::VARIABLES;
     const LOG_CATEGORIES: &'static [&'static str] = variables::LOG_CATEGORIES;
     /// 4: the parameters of the detailed models and the Model Exchange clock; 5: the
-    /// cylinder chambers' liquid contents where their pressures were.
-    const STATE_VERSION: u32 = 5;
+    /// cylinder chambers' liquid contents where their pressures were; 6: the solver's
+    /// Jacobian in bordered form for the per-piston model (and its layout).
+    const STATE_VERSION: u32 = 6;
     const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
     const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
     const EVENT_INDICATORS: usize = variables::EVENT_INDICATORS;

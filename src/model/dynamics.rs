@@ -503,6 +503,16 @@ impl OdeSystem for Dynamics<'_> {
         self.solve_pistons(t, x, c, rhs, scale);
     }
 
+    /// The pistons' columns analytic (`Dynamics::piston_partials`); the solver differences
+    /// the few leading columns and eliminates the pistons.
+    fn local_partials(&self, t: f64, x: &[f64], diagonal: &mut [f64], coupling: &mut [f64]) -> bool {
+        if self.context.layout.pistons == 0 {
+            return false;
+        }
+        self.piston_partials(t, x, diagonal, coupling);
+        true
+    }
+
     fn quadrature_rates(&self, t: f64, x: &[f64], dq: &mut [f64]) {
         use quadrature::*;
         use state::*;

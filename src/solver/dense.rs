@@ -28,6 +28,16 @@ impl DenseLu {
         self.factor()
     }
 
+    /// Factors the row-major n x n matrix `a`; false if singular.
+    pub fn factor_row_major(&mut self, n: usize, a: &[f64]) -> bool {
+        debug_assert_eq!(a.len(), n * n);
+        self.n = n;
+        self.a.clear();
+        self.a.extend_from_slice(a);
+        self.pivots.resize(n, 0);
+        self.factor()
+    }
+
     fn factor(&mut self) -> bool {
         let (n, a) = (self.n, &mut self.a);
         for k in 0..n {

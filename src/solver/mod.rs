@@ -3,7 +3,8 @@
 
 #![allow(clippy::needless_range_loop)] // index loops read like the formulas they implement
 
-mod dense;
+pub mod bordered;
+pub mod dense;
 mod grid;
 mod integrator;
 mod rk4;
@@ -58,6 +59,18 @@ pub trait OdeSystem {
     /// leading states held; `scale` as from [`OdeSystem::scales`]. A system with locals
     /// implements it with [`solve_increasing`], computing once what the locals share.
     fn solve_locals(&self, _t: f64, _x: &mut [f64], _c: f64, _rhs: &[f64], _scale: &[f64]) {}
+
+    /// For a system with locals (g = n - [`OdeSystem::local_states`] leading states): the
+    /// partial derivatives with respect to the locals, analytic. For local k (state g + k):
+    /// d f_{g+k} / d x_{g+k} into `diagonal[k]`, and d f_j / d x_{g+k} for every leading j
+    /// into `coupling[k*g + j]` (both zeroed before the call). Returns true if written; the
+    /// integrator then differences only the g leading columns (g evaluations of
+    /// `derivatives`, each row of a local read off them) and eliminates the locals from its
+    /// linear systems ([`bordered`]), so a Jacobian and a solve cost grow linearly with the
+    /// number of locals. False (the default): a dense Jacobian and LU.
+    fn local_partials(&self, _t: f64, _x: &[f64], _diagonal: &mut [f64], _coupling: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// The root of g(u) = u - c*f(u) - rhs, for an `f` that does not increase with u (g then
@@ -143,6 +156,52 @@ pub fn jacobian<S: OdeSystem + ?Sized>(
         }
         work.x[j] = x[j];
     }
+}
+
+/// The bordered Jacobian of a system with `layout.locals` local states into `jac` (the flat
+/// storage of [`bordered::Layout`]): the leading columns by forward differences, as
+/// [`jacobian`] takes them, the locals' columns from [`OdeSystem::local_partials`]. False
+/// if the system does not provide those (`jac` is then undefined).
+pub fn bordered_jacobian<S: OdeSystem + ?Sized>(
+    system: &S,
+    t: f64,
+    x: &[f64],
+    f_x: &[f64],
+    layout: bordered::Layout,
+    jac: &mut Vec<f64>,
+    work: &mut JacobianWork,
+) -> bool {
+    let (n, g) = (layout.n, layout.leading());
+    debug_assert_eq!(x.len(), n);
+    jac.clear();
+    jac.resize(layout.len(), 0.0);
+    {
+        let (head, diagonal) = jac.split_at_mut(layout.diagonal());
+        let coupling = &mut head[layout.border()..layout.rows()];
+        if !system.local_partials(t, x, diagonal, coupling) {
+            return false;
+        }
+    }
+    work.x.clear();
+    work.x.extend_from_slice(x);
+    work.f.resize(n, 0.0);
+    work.scale.resize(n, 1.0);
+    system.scales(x, &mut work.scale);
+    let rows = layout.rows();
+    for j in 0..g {
+        let delta = f64::EPSILON.sqrt() * x[j].abs().max(work.scale[j]);
+        work.x[j] = x[j] + delta;
+        let delta = work.x[j] - x[j]; // the perturbation actually representable
+        system.derivatives(t, &work.x, &mut work.f);
+        for i in 0..g {
+            jac[j * g + i] = (work.f[i] - f_x[i]) / delta;
+        }
+        for k in 0..layout.locals {
+            jac[rows + k * g + j] = (work.f[g + k] - f_x[g + k]) / delta;
+        }
+        work.x[j] = x[j];
+    }
+    true
 }
 
 /// Scratch space for finite-difference Jacobians.

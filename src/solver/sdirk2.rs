@@ -18,8 +18,9 @@
 //! err = gamma*h*(k2 - k1); it is filtered through M^-1 (Shampine), which removes the
 //! spurious part of stiff components, and measured in a weighted RMS norm.
 
+use super::bordered::{self, BorderedLu};
 use super::dense::DenseLu;
-use super::{JacobianWork, OdeSystem, jacobian};
+use super::{JacobianWork, OdeSystem, bordered_jacobian, jacobian};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -41,20 +42,35 @@ const SUFFICIENT_DECREASE: f64 = 0.1;
 /// What the method carries from one step to the next; part of the saved model state.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Memory {
-    /// The Jacobian the current iteration matrix is built from (column-major, n*n), empty
-    /// until the first step.
+    /// The Jacobian the current iteration matrix is built from, empty until the first step:
+    /// column-major n*n if `locals` is 0, else the bordered storage of
+    /// [`bordered::Layout`] (a system with that many local states and their partials).
     jacobian: Vec<f64>,
     /// f at the end of the last step, the slope that predicts the next stage 1 (empty
     /// until the first step).
     slope: Vec<f64>,
+    /// The number of local states `jacobian` is stored for (0: dense).
+    locals: usize,
 }
 
 impl Memory {
     /// True if the memory fits a system of dimension `n` (a forged state could hold any).
     pub fn fits(&self, n: usize) -> bool {
-        (self.jacobian.is_empty() || self.jacobian.len() == n * n)
+        self.jacobian_fits(n)
             && (self.slope.is_empty() || self.slope.len() == n)
             && self.jacobian.iter().chain(&self.slope).all(|v| v.is_finite())
+    }
+
+    /// The Jacobian is empty or of the size its layout has for dimension `n`.
+    fn jacobian_fits(&self, n: usize) -> bool {
+        let size = if self.locals == 0 {
+            Some(n * n)
+        } else if self.locals < n {
+            Some(bordered::Layout { n, locals: self.locals }.len())
+        } else {
+            None
+        };
+        size.is_some_and(|size| self.jacobian.is_empty() || self.jacobian.len() == size)
     }
 }
 
@@ -76,6 +92,7 @@ pub struct Sdirk2 {
     /// gamma*h of the current factorisation, if any.
     factored: Option<f64>,
     lu: DenseLu,
+    bordered: BorderedLu,
     jac: DMatrix<f64>,
     jac_work: JacobianWork,
     f: Vec<f64>,
@@ -121,7 +138,7 @@ impl Sdirk2 {
         self.resize(n);
         system.scales(x, &mut self.scale);
         self.stats.steps += 1;
-        let reused = !self.memory.jacobian.is_empty() && self.memory.jacobian.len() == n * n;
+        let reused = !self.memory.jacobian.is_empty() && self.memory.jacobian_fits(n);
         if !reused {
             self.refresh_jacobian(system, t, x);
         }
@@ -190,7 +207,8 @@ impl Sdirk2 {
         let stage1 = std::mem::take(&mut self.stage1);
         // Which states are stiff at this step: |gamma*h*J_ii| > 1 (from the Jacobian in use).
         let jac = std::mem::take(&mut self.memory.jacobian);
-        let stiff = |i: usize| (GAMMA * h * jac[i * n + i]).abs() > 1.0;
+        let layout = bordered::Layout { n, locals: self.memory.locals };
+        let stiff = |i: usize| (GAMMA * h * layout.entry(&jac, i, i)).abs() > 1.0;
         let start = self.choose_start(
             system,
             t + h,
@@ -258,7 +276,7 @@ impl Sdirk2 {
             self.delta[i] = GAMMA * (hk2 - hk1);
         }
         if self.factored.is_some() {
-            self.lu.solve(&mut self.delta);
+            self.solve_linear();
         }
         let sum: f64 = (0..n).map(|i| (self.delta[i] / weights[i]).powi(2)).sum();
         let e = (sum / n as f64).sqrt();
@@ -270,13 +288,33 @@ impl Sdirk2 {
         system.derivatives(t, x, &mut self.f);
         self.stats.rhs_evaluations += 1;
         let f_x = std::mem::take(&mut self.f);
+        self.stats.jacobians += 1;
+        self.factored = None;
+        // Local states with their partials: the bordered form (linear in their number).
+        let locals = system.local_states();
+        if locals > 0 && locals < n {
+            let layout = bordered::Layout { n, locals };
+            if bordered_jacobian(system, t, x, &f_x, layout, &mut self.memory.jacobian, &mut self.jac_work) {
+                self.memory.locals = locals;
+                self.f = f_x;
+                return;
+            }
+        }
         jacobian(system, t, x, &f_x, &mut self.jac, &mut self.jac_work);
         self.f = f_x;
-        self.stats.jacobians += 1;
+        self.memory.locals = 0;
         self.memory.jacobian.clear();
         self.memory.jacobian.extend_from_slice(self.jac.as_slice());
         debug_assert_eq!(self.memory.jacobian.len(), n * n);
-        self.factored = None;
+    }
+
+    /// delta = M^-1 delta on the current factorisation.
+    fn solve_linear(&mut self) {
+        if self.memory.locals == 0 {
+            self.lu.solve(&mut self.delta);
+        } else {
+            self.bordered.solve(&mut self.delta);
+        }
     }
 
     /// Factorises M = I - gamma_h*J from the Jacobian in memory, unless the current
@@ -286,7 +324,13 @@ impl Sdirk2 {
             return Ok(());
         }
         self.stats.factorisations += 1;
-        if self.lu.factor_iteration_matrix(n, &self.memory.jacobian, gamma_h) {
+        let factored = if self.memory.locals == 0 {
+            self.lu.factor_iteration_matrix(n, &self.memory.jacobian, gamma_h)
+        } else {
+            let layout = bordered::Layout { n, locals: self.memory.locals };
+            self.bordered.factor_iteration_matrix(layout, &self.memory.jacobian, gamma_h)
+        };
+        if factored {
             self.factored = Some(gamma_h);
             Ok(())
         } else {
@@ -363,7 +407,7 @@ impl Sdirk2 {
             if self.factored.is_none() {
                 return Err(NoConvergence);
             }
-            self.lu.solve(&mut self.delta);
+            self.solve_linear();
             let step = (0..n).map(|i| self.delta[i].abs() / self.scale[i].max(u[i].abs())).fold(0.0, f64::max);
             if !step.is_finite() {
                 return Err(NoConvergence);
