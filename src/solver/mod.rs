@@ -74,12 +74,20 @@ pub trait OdeSystem {
 }
 
 /// The root of g(u) = u - c*f(u) - rhs, for an `f` that does not increase with u (g then
-/// increases), from `start`: Newton's steps kept inside a bracket of the root, bisection
-/// when they leave it, an outward search of growing reach until the root is bracketed.
+/// increases), from `start`: Newton's steps kept inside a bracket of the root; where they
+/// leave it, the secant through the bracket's ends (false position, Illinois variant: the
+/// residual of an end kept twice in a row is halved), bisection if even that falls outside;
+/// an outward search of growing reach until the root is bracketed. On the sign-square-root
+/// shape of an orifice law about its root Newton cycles between the two sides (it lands
+/// where it started, mirrored); the secant through the two lands near the root, where
+/// bisection would take a halving per factor two of the pressure drop.
 /// `rate` returns f(u) and df/du. Converges whatever the start; stops at a change below
 /// `tolerance` or after 60 iterations.
 pub fn solve_increasing(mut rate: impl FnMut(f64) -> (f64, f64), c: f64, rhs: f64, start: f64, tolerance: f64) -> f64 {
     let (mut low, mut high) = (f64::NEG_INFINITY, f64::INFINITY);
+    let (mut g_low, mut g_high) = (0.0, 0.0);
+    // Which end the last iterate replaced: -1 low, 1 high, 0 none yet.
+    let mut last_end = 0;
     let mut u = start;
     let mut reach = tolerance.max(f64::MIN_POSITIVE) * 1e6;
     for _ in 0..60 {
@@ -89,15 +97,28 @@ pub fn solve_increasing(mut rate: impl FnMut(f64) -> (f64, f64), c: f64, rhs: f6
             return u;
         }
         if g > 0.0 {
-            high = high.min(u)
+            if u < high {
+                (high, g_high) = (u, g);
+            }
+            if last_end == 1 {
+                g_low *= 0.5;
+            }
+            last_end = 1;
         } else {
-            low = low.max(u)
+            if u > low {
+                (low, g_low) = (u, g);
+            }
+            if last_end == -1 {
+                g_high *= 0.5;
+            }
+            last_end = -1;
         }
         let slope = 1.0 - c * df;
         let mut next = if slope > 0.0 { u - g / slope } else { f64::NAN };
         if !(next > low && next < high) {
             next = if low.is_finite() && high.is_finite() {
-                0.5 * (low + high)
+                let secant = (low * g_high - high * g_low) / (g_high - g_low);
+                if secant > low && secant < high { secant } else { 0.5 * (low + high) }
             } else {
                 reach *= 4.0;
                 if g > 0.0 { u - reach } else { u + reach }
