@@ -1144,6 +1144,41 @@ fn a_forged_state_in_an_unreachable_state_is_refused() {
     assert_eq!(i.deserialize(&bytes, &mut out), OK, "a state in Terminated");
 }
 
+/// A well-formed serialized state whose times are not those of one simulation is refused:
+/// the communication time moved away from the model's clock (the master's next
+/// currentCommunicationPoint would be checked against one time while the model runs at
+/// another), or a start time or last successful time after the communication time.
+#[test]
+fn a_forged_state_with_inconsistent_times_is_refused() {
+    let i = Inst::ready("forged-time", -0.95, None);
+    for k in 0..5 {
+        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+    }
+    let s = i.get_state();
+    let own = decode(&i.serialize(s)).expect("the FMU's own state decodes");
+    let forgeries: [(&str, fn(&mut Snapshot<IehaFmu>), &str); 3] = [
+        ("time moved by 0.5 s", |s| s.time += 0.5, "but its model at"),
+        ("start time after the time", |s| s.start_time = s.time + 1.0, "before its start time"),
+        ("last successful time after the time", |s| s.last_successful_time = s.time + 1.0, "last successful time"),
+    ];
+    for (what, forge, words) in forgeries {
+        let mut snapshot = own.clone();
+        forge(&mut snapshot);
+        let bytes = snapshot::serialize(&snapshot, guid(), STATE_VERSION).unwrap();
+        let mut out: sys::fmi2FMUstate = null_mut();
+        let since = i.log_count();
+        assert_eq!(i.deserialize(&bytes, &mut out), ERROR, "{what}");
+        assert!(out.is_null(), "{what}");
+        assert_logged_error(&i, since, &["fmi2DeSerializeFMUstate", words]);
+        assert_eq!(i.reset(), OK);
+        i.init(-0.95, None);
+    }
+    // The untouched state still deserializes.
+    let bytes = snapshot::serialize(&own, guid(), STATE_VERSION).unwrap();
+    let mut out: sys::fmi2FMUstate = null_mut();
+    assert_eq!(i.deserialize(&bytes, &mut out), OK);
+}
+
 #[test]
 fn a_serialized_state_moves_to_another_instance_bit_for_bit() {
     let f = fmu();

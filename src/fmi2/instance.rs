@@ -809,6 +809,25 @@ impl<M: Model> Instance<M> {
             if times.iter().any(|t| !t.is_finite()) {
                 return Err("serialized FMU state holds a time that is not finite".into());
             }
+            // The times must be those of one simulation: started at start_time, last step
+            // ended no later than now, and the model's clock at the communication point.
+            let tolerance = TIME_TOLERANCE * s.time.abs().max(1e-6);
+            if s.start_time > s.time + tolerance || s.last_successful_time > s.time + tolerance {
+                return Err(format!(
+                    "serialized FMU state is at {} s, before its start time {} s or its last successful time {} s",
+                    s.time, s.start_time, s.last_successful_time
+                ));
+            }
+            if initialized
+                && matches!(interface, Interface::CoSimulation)
+                && let Some(clock) = s.model.time()
+                && (clock - s.time).abs() > tolerance
+            {
+                return Err(format!(
+                    "serialized FMU state is at {} s but its model at {clock} s: they must agree",
+                    s.time
+                ));
+            }
             s.model
                 .check_restored(initialized)
                 .map_err(|e| format!("serialized FMU state is not a valid state: {e}"))?;

@@ -139,4 +139,11 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// (step complete, failed, canceled or terminated), false before initialization ends
     /// and in the error state.
     fn check_restored(&self, initialized: bool) -> Result<(), String>;
+
+    /// The model's own clock in Co-Simulation, if it keeps one. A restored state must agree
+    /// with the layer's communication time: a forged state could otherwise run the model at
+    /// one time while the master's communication points are checked against another.
+    fn time(&self) -> Option<f64> {
+        None
+    }
 }

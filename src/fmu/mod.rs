@@ -575,6 +575,10 @@ impl fmi2::Model for IehaFmu {
         self.model.check_restored(initialized)
     }
 
+    fn time(&self) -> Option<f64> {
+        Some(self.model.time())
+    }
+
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), StepFailure> {
         self.model.advance(time + step).map_err(|e| StepFailure { time: e.time, reason: e.reason })
     }
