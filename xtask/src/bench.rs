@@ -18,9 +18,9 @@
 //! counter, reference/, criterion/). Nothing here asserts a timing.
 
 use crate::python::{self, Venv};
-use crate::{Result, check, package, root, run, system};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use crate::{Result, package, root, run, system};
+use std::path::Path;
+use std::process::Command;
 
 /// Criterion settings for `cargo xtask bench`: enough for stable medians, short enough
 /// for the whole command to stay within a few minutes.
@@ -129,7 +129,7 @@ pub fn bench() -> Result<()> {
 /// bench/reference_pistons.py on the release cdylib of bench/reference_ffi, into `dir`
 /// (pistons_<N>.csv for N = 10, 20, 40, pistons_timing.csv).
 fn piston_reference(dir: &Path, venv: &Venv) -> Result<()> {
-    let library = build_cdylib("ieha-reference-ffi", "ieha_reference_ffi")?;
+    let (library, _) = package::build_cdylib("ieha-reference-ffi", "ieha_reference_ffi")?;
     run(Command::new(venv.python()).arg("bench/reference_pistons.py").arg(&library).arg(dir))
         .map_err(|e| format!("bench/reference_pistons.py failed: {e}"))
 }
@@ -140,12 +140,11 @@ fn cargo_bench(out: &Path) -> Command {
     cmd
 }
 
-/// The floor FMU: `cargo build --release -p null-fmu` alone (so `ieha` is built without its
-/// "export" feature), its hand-written model description with the generation date, and the
-/// checks every FMU of this repository passes (XSD, fmi-schema, exported symbols, layout).
+/// The floor FMU: fmus/null's cdylib and its hand-written model description, whose GUID
+/// must be NullFmu::GUID in src/lib.rs, packaged like every small FMU here.
 fn package_null_fmu(path: &Path, venv: &Venv) -> Result<()> {
     let crate_dir = root().join("fmus/null");
-    let library = build_cdylib("null-fmu", "null")?;
+    let (library, _) = package::build_cdylib("null-fmu", "null")?;
     let source = std::fs::read_to_string(crate_dir.join("modelDescription.xml")).map_err(|e| format!("{e}"))?;
     let guid = source
         .split("guid=\"")
@@ -156,46 +155,10 @@ fn package_null_fmu(path: &Path, venv: &Venv) -> Result<()> {
     if !lib_rs.contains(&format!("const GUID: &'static str = \"{guid}\";")) {
         return Err(format!("fmus/null: the GUID {guid} of modelDescription.xml is not NullFmu::GUID in src/lib.rs"));
     }
-    let now = humantime::format_rfc3339_seconds(std::time::SystemTime::now());
-    let tag = "<fmiModelDescription";
-    let xml = source.replacen(tag, &format!("{tag}\n  generationDateAndTime=\"{now}\""), 1);
-    let described = check::model_description(&xml, venv)?;
-    let binary = std::fs::read(&library).map_err(|e| format!("cannot read {}: {e}", library.display()))?;
-    check::exports(&binary, described.model_exchange)?;
-    let identifier = described.identifier;
     let documentation = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>null</title></head><body>\
         <p>The importer's floor of <code>cargo xtask bench</code>: an FMI 2.0 Co-Simulation FMU on the \
         IEHA's FMI layer, with ten constant Real outputs and an fmi2DoStep that does no work.</p></body></html>\n";
-    let entries = vec![
-        ("modelDescription.xml".to_string(), xml.into_bytes()),
-        (format!("binaries/linux64/{identifier}.so"), binary),
-        ("documentation/index.html".to_string(), documentation.as_bytes().to_vec()),
-    ];
-    let archive = package::zip_entries(&entries)?;
-    check::archive(&archive, &identifier, false)?;
-    std::fs::write(path, archive).map_err(|e| format!("cannot write {}: {e}", path.display()))
-}
-
-/// `cargo build --release -p <package> --lib`; the path of its cdylib (library `lib_name`).
-fn build_cdylib(package: &str, lib_name: &str) -> Result<PathBuf> {
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.args(["build", "--release", "--package", package, "--lib", "--message-format=json-render-diagnostics"])
-        .current_dir(root())
-        .stdout(Stdio::piped());
-    eprintln!("xtask: running {cmd:?}");
-    let output = cmd.output().map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !output.status.success() {
-        return Err(format!("cargo build of {package} failed"));
-    }
-    String::from_utf8_lossy(&output.stdout)
-        .lines()
-        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == lib_name)
-        .filter_map(|m| {
-            m["filenames"].as_array()?.iter().filter_map(|f| f.as_str()).find(|f| f.ends_with(".so")).map(PathBuf::from)
-        })
-        .next_back()
-        .ok_or_else(|| format!("cargo did not report the cdylib of {package}"))
+    package::write_small_fmu(source, &library, documentation, path, venv)
 }
 
 fn read_entry(fmu: &Path, name: &str) -> Result<String> {

@@ -14,41 +14,44 @@ pub struct Build {
     pub out_dir: PathBuf,
 }
 
-/// `cargo build --release -p ieha --lib`, reading cargo's JSON messages for the paths.
+/// `cargo build --release -p ieha --lib`: the FMU's library and its build.rs output.
 pub fn build_release() -> Result<Build> {
+    let (library, out_dir) = build_cdylib("ieha", "ieha")?;
+    let out_dir = out_dir.ok_or("cargo did not report the output directory of ieha's build.rs")?;
+    Ok(Build { library, out_dir })
+}
+
+/// `cargo build --release -p <package> --lib` alone (so a crate that reuses the FMI layer
+/// gets `ieha` without its "export" feature), reading cargo's JSON messages: the cdylib of
+/// the library target `lib_name`, and the output directory of that package's build script
+/// if it has one (the build scripts of its dependencies report theirs too: matched by the
+/// package id of the library's artifact).
+pub fn build_cdylib(package: &str, lib_name: &str) -> Result<(PathBuf, Option<PathBuf>)> {
     let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.args(["build", "--release", "--package", "ieha", "--lib", "--message-format=json-render-diagnostics"])
+    cmd.args(["build", "--release", "--package", package, "--lib", "--message-format=json-render-diagnostics"])
         .current_dir(root())
         .stdout(Stdio::piped());
     eprintln!("xtask: running {cmd:?}");
     let output = cmd.output().map_err(|e| format!("cannot run cargo: {e}"))?;
     if !output.status.success() {
-        return Err("cargo build of the ieha library failed".into());
+        return Err(format!("cargo build of {package} failed"));
     }
-    let mut library = None;
-    let mut out_dir = None;
-    for line in String::from_utf8_lossy(&output.stdout).lines() {
-        let Ok(msg) = serde_json::from_str::<serde_json::Value>(line) else {
-            continue;
-        };
-        let is_ieha = msg["package_id"].as_str().is_some_and(|id| id.contains("ieha"));
-        match msg["reason"].as_str() {
-            Some("compiler-artifact")
-                if is_ieha && msg["target"]["kind"].as_array().is_some_and(|k| k.iter().any(|k| k == "cdylib")) =>
-            {
-                library = msg["filenames"]
-                    .as_array()
-                    .and_then(|f| f.iter().filter_map(|f| f.as_str()).find(|f| f.ends_with(".so")))
-                    .map(PathBuf::from);
-            }
-            Some("build-script-executed") if is_ieha => out_dir = msg["out_dir"].as_str().map(PathBuf::from),
-            _ => {}
-        }
-    }
-    match (library, out_dir) {
-        (Some(library), Some(out_dir)) => Ok(Build { library, out_dir }),
-        _ => Err("cargo did not report the ieha cdylib and its build-script output".into()),
-    }
+    let messages: Vec<serde_json::Value> =
+        String::from_utf8_lossy(&output.stdout).lines().filter_map(|l| serde_json::from_str(l).ok()).collect();
+    let (library, id) = messages
+        .iter()
+        .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == lib_name)
+        .filter_map(|m| {
+            let so = m["filenames"].as_array()?.iter().filter_map(|f| f.as_str()).find(|f| f.ends_with(".so"))?;
+            Some((PathBuf::from(so), m["package_id"].clone()))
+        })
+        .next_back()
+        .ok_or_else(|| format!("cargo did not report the cdylib of {package}"))?;
+    let out_dir = messages
+        .iter()
+        .filter(|m| m["reason"] == "build-script-executed" && m["package_id"] == id)
+        .find_map(|m| m["out_dir"].as_str().map(PathBuf::from));
+    Ok((library, out_dir))
 }
 
 fn read(path: &Path) -> Result<Vec<u8>> {
@@ -59,6 +62,11 @@ fn read(path: &Path) -> Result<Vec<u8>> {
 fn model_description(build: &Build) -> Result<String> {
     let xml = String::from_utf8(read(&build.out_dir.join("modelDescription.xml"))?)
         .map_err(|_| "modelDescription.xml is not UTF-8")?;
+    stamped(xml)
+}
+
+/// `xml` with the generation time, which the sources leave out (it would change the GUID).
+fn stamped(xml: String) -> Result<String> {
     let now = humantime::format_rfc3339_seconds(std::time::SystemTime::now());
     let tag = "<fmiModelDescription";
     if !xml.contains(tag) || xml.contains("generationDateAndTime") {
@@ -84,10 +92,33 @@ pub fn write_fmu(build: &Build, plot: Option<&Path>, path: &Path, venv: &Venv) -
     }
     let archive = zip_entries(&entries)?;
     check::archive(&archive, &identifier, plot.is_some())?;
+    write_atomically(path, &archive)
+}
+
+/// A small FMU of this workspace on the generic FMI layer (fmus/null, fmus/monopod): its
+/// model description (without a generation date), its cdylib and a one-page documentation,
+/// through the checks every FMU here passes (fmpy's XSD, fmi-schema, the exported symbols,
+/// the archive layout), written to `path` only when they pass.
+pub fn write_small_fmu(xml: String, library: &Path, documentation: &str, path: &Path, venv: &Venv) -> Result<()> {
+    let xml = stamped(xml)?;
+    let described = check::model_description(&xml, venv)?;
+    let binary = read(library)?;
+    check::exports(&binary, described.model_exchange)?;
+    let identifier = described.identifier;
+    let entries = vec![
+        ("modelDescription.xml".to_string(), xml.into_bytes()),
+        (format!("binaries/linux64/{identifier}.so"), binary),
+        ("documentation/index.html".to_string(), documentation.as_bytes().to_vec()),
+    ];
+    let archive = zip_entries(&entries)?;
+    check::archive(&archive, &identifier, false)?;
+    write_atomically(path, &archive)
+}
+
+fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     let partial = path.with_extension("fmu.partial");
-    std::fs::write(&partial, &archive).map_err(|e| format!("cannot write {}: {e}", partial.display()))?;
-    std::fs::rename(&partial, path).map_err(|e| format!("cannot move the FMU into place: {e}"))?;
-    Ok(())
+    std::fs::write(&partial, bytes).map_err(|e| format!("cannot write {}: {e}", partial.display()))?;
+    std::fs::rename(&partial, path).map_err(|e| format!("cannot move {} into place: {e}", path.display()))
 }
 
 /// The current UTC time as a zip timestamp (zip's default is 1980-01-01).
