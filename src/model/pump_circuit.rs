@@ -417,7 +417,18 @@ impl Dynamics<'_> {
                 (flow, -conductance * dp_dcontent)
             };
             let i = first + k;
-            x[i] = solve_increasing(rate, c, rhs[i], x[i], 1e-10 * scale[i]);
+            let tolerance = 1e-10 * scale[i].max(x[i].abs());
+            // One port open (the gap is wider than a port: never both).
+            let (open, side) = if open_a > 0.0 { (open_a, side_a) } else { (open_b, side_b) };
+            x[i] = if open > 0.0 && open_a * open_b == 0.0 {
+                let ka = pistons.discharge_coefficient * (2.0 / fluid.density).sqrt() * (pistons.port_area * open);
+                match solve_through_port(fluid, volume, leak_conductance, ka, side, c, rhs[i], x[i], tolerance) {
+                    Ok(content) => content,
+                    Err(start) => solve_increasing(rate, c, rhs[i], start, tolerance),
+                }
+            } else {
+                solve_increasing(rate, c, rhs[i], x[i], tolerance)
+            };
         }
     }
 
@@ -481,6 +492,79 @@ impl Dynamics<'_> {
         p.pistons.chamber(p.pump.piston_area, p.carriage.e_max, x[state::E], 0.0, 0.0, c, s).0
     }
 }
+
+/// The stage equation m - c*Q(m) = rhs of a piston whose chamber is open to one port (of
+/// Cd A sqrt(2/rho) = `ka`, on a side at `side`), solved in the port's flow rather than in
+/// the content m: with w = Q_port/ka = dp/(dp^2 + pt^2)^(1/4) (the regularised orifice law,
+/// dp = side - p), the law inverts in closed form, dp = w sqrt((w^2 + S)/2), S = sqrt(w^4 +
+/// 4 pt^2), and with u = c*ka*w (a content) the equation reads
+///   u - [V h(p(u)) + c G_leak p(u) - rhs] = 0,
+/// whose bracket term falls with u, by kappa = V h'(p) |dp/dw| / (c ka) per unit of u: where
+/// the port dominates the chamber's compliance (kappa < 1, the open port at Newton's steps)
+/// it is nearly linear in u and Newton no longer meets the square-root shape that made it
+/// cycle in m. Where kappa >= 1 (a port barely open, a cavitating chamber whose content
+/// changes at an almost constant pressure) a tolerance on u is a looser one on m, and the
+/// content is the better variable: `Err(start)` then gives the caller a start for its solve
+/// in m (the root in u if found). `Ok`: the content V h(p) at the root.
+#[allow(clippy::too_many_arguments)]
+fn solve_through_port(
+    fluid: &super::fluid::Fluid,
+    volume: f64,
+    leak_conductance: f64,
+    ka: f64,
+    side: f64,
+    c: f64,
+    rhs: f64,
+    start: f64,
+    tolerance: f64,
+) -> Result<f64, f64> {
+    let pt = fluid.transition_pressure;
+    let cka = c * ka;
+    // Pressure drop dp(w) of the port passing ka*w, and d dp/dw = 2 T^(3/2)/S.
+    let drop = |w: f64| {
+        let w2 = w * w;
+        let s = (w2 * w2 + 4.0 * pt * pt).sqrt();
+        let t = 0.5 * (w2 + s);
+        let root = t.sqrt();
+        (w * root, 2.0 * t * root / s)
+    };
+    // kappa at the pressure p with d dp/dw there.
+    let kappa = |pressure: f64, ddp_dw: f64| volume * fluid.content(pressure).1 * ddp_dw / cka;
+    let p0 = fluid.pressure_of_content(start / volume);
+    let dp0 = side - p0;
+    let r0 = dp0 * dp0 + pt * pt;
+    let quarter = r0.sqrt().sqrt();
+    // d dp/dw = r^(5/4)/(dp^2/2 + pt^2), the inverse of the orifice law's d w/d dp.
+    let k0 = kappa(p0, r0 * quarter / (0.5 * dp0 * dp0 + pt * pt));
+    if !(k0 < KAPPA_LIMIT) {
+        return Err(start);
+    }
+    let rate = |u: f64| {
+        let (dp, ddp_dw) = drop(u / cka);
+        let pressure = side - dp;
+        let (h, slope) = fluid.content(pressure);
+        let dp_du = -ddp_dw / cka; // dp/du of the chamber pressure
+        (volume * h + c * leak_conductance * pressure - rhs, (volume * slope + c * leak_conductance) * dp_du)
+    };
+    // The start: the port's flow at the start's pressure; the tolerance on m as one on u.
+    let weight = k0.max(1.0);
+    let mut u = solve_increasing(rate, 1.0, 0.0, cka * dp0 / quarter, tolerance / weight);
+    let (mut dp, ddp_dw) = drop(u / cka);
+    let k = kappa(side - dp, ddp_dw);
+    if !(k < KAPPA_LIMIT) {
+        return Err(volume * fluid.content(side - dp).0);
+    }
+    if k > 2.0 * weight {
+        // The root is where m moves faster with u than at the start: finish at its weight.
+        u = solve_increasing(rate, 1.0, 0.0, u, tolerance / k);
+        dp = drop(u / cka).0;
+    }
+    Ok(volume * fluid.content(side - dp).0)
+}
+
+/// Above this kappa (`solve_through_port`: m's sensitivity to the port's flow, 1e3 in a
+/// cavitating chamber at 1e5 and more) the piston's stage equation is solved in its content.
+const KAPPA_LIMIT: f64 = 1e3;
 
 /// (cos, sin) of the angle of piston `i` at `t`.
 fn piston_angle(d: &Dynamics, t: f64, i: usize) -> (f64, f64) {
