@@ -418,7 +418,7 @@ impl Dynamics<'_> {
             };
             let i = first + k;
             let tolerance = 1e-10 * scale[i].max(x[i].abs());
-            // One port open (the gap is wider than a port: never both).
+            // One port open (the gap is at least a port wide, `PistonPump::problems`: never both).
             let (open, side) = if open_a > 0.0 { (open_a, side_a) } else { (open_b, side_b) };
             x[i] = if open > 0.0 && open_a * open_b == 0.0 {
                 let ka = pistons.discharge_coefficient * (2.0 / fluid.density).sqrt() * (pistons.port_area * open);
