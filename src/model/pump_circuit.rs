@@ -536,7 +536,10 @@ fn solve_through_port(
     let quarter = r0.sqrt().sqrt();
     // d dp/dw = r^(5/4)/(dp^2/2 + pt^2), the inverse of the orifice law's d w/d dp.
     let k0 = kappa(p0, r0 * quarter / (0.5 * dp0 * dp0 + pt * pt));
-    if !(k0 < KAPPA_LIMIT) {
+    // Near vacuum (and below it, where `Fluid::content` continues past the inverse that
+    // `Fluid::pressure_of_content` takes) the content is the variable.
+    let band = CAVITATION_BAND * fluid.atmospheric_pressure - fluid.atmospheric_pressure;
+    if !(k0 < KAPPA_LIMIT) || p0 < band {
         return Err(start);
     }
     let rate = |u: f64| {
@@ -551,7 +554,7 @@ fn solve_through_port(
     let mut u = solve_increasing(rate, 1.0, 0.0, cka * dp0 / quarter, tolerance / weight);
     let (mut dp, ddp_dw) = drop(u / cka);
     let k = kappa(side - dp, ddp_dw);
-    if !(k < KAPPA_LIMIT) {
+    if !(k < KAPPA_LIMIT) || side - dp < band {
         return Err(volume * fluid.content(side - dp).0);
     }
     if k > 2.0 * weight {
@@ -565,6 +568,10 @@ fn solve_through_port(
 /// Above this kappa (`solve_through_port`: m's sensitivity to the port's flow, 1e3 in a
 /// cavitating chamber at 1e5 and more) the piston's stage equation is solved in its content.
 const KAPPA_LIMIT: f64 = 1e3;
+
+/// Absolute pressure, as a fraction of the atmosphere's, below which the piston's stage
+/// equation is solved in its content (`solve_through_port`).
+const CAVITATION_BAND: f64 = 0.1;
 
 /// (cos, sin) of the angle of piston `i` at `t`.
 fn piston_angle(d: &Dynamics, t: f64, i: usize) -> (f64, f64) {
