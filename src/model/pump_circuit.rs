@@ -775,3 +775,52 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod port_solve_tests {
+    use super::super::Parameters;
+    use super::*;
+
+    #[test]
+    fn the_solve_in_the_ports_flow_finds_the_root_of_the_solve_in_the_content() {
+        // One open port (half open) on sides from atmosphere to 50 bar, stage coefficients of
+        // steps from 0.1 us to 10 us, starts on either side of the root, and right-hand sides
+        // that put the root near the side's pressure and up to 10 bar off it, vacuum included
+        // (where the content is the variable: Err).
+        let p = Parameters::table_2_1();
+        let (fluid, pistons) = (&p.fluid, &p.pistons);
+        let volume = pistons.dead_volume + p.pump.piston_area * p.carriage.e_max;
+        let leak = 1e-13;
+        let area = pistons.port_area * 0.5;
+        let ka = pistons.discharge_coefficient * (2.0 / fluid.density).sqrt() * area;
+        let (mut ok, mut total) = (0, 0);
+        for c in [1e-7, 1e-6, 1e-5] {
+            for side in [0.0, 1e5, 1e6, 5e6] {
+                for p_start in [-1e5, 0.0, 1e5, 2e6, 6e6] {
+                    let start = volume * fluid.content(p_start).0;
+                    for shift in [-1e6, -1e3, 0.0, 1e3, 1e6] {
+                        let rhs = volume * fluid.content(side + shift).0;
+                        let rate = |content: f64| {
+                            let pressure = fluid.pressure_of_content(content / volume);
+                            let dp_dcontent = 1.0 / (volume * fluid.content(pressure).1);
+                            let o = fluid.orifice_flow_partials(pistons.discharge_coefficient, area, side - pressure);
+                            (o.flow - leak * pressure, -(o.d_dp + leak) * dp_dcontent)
+                        };
+                        let tolerance = 1e-10 * volume;
+                        let reference = solve_increasing(rate, c, rhs, start, 1e-6 * tolerance);
+                        total += 1;
+                        if let Ok(m) = solve_through_port(fluid, volume, leak, ka, side, c, rhs, start, tolerance) {
+                            ok += 1;
+                            assert!(
+                                (m - reference).abs() <= 10.0 * tolerance,
+                                "c {c:e}, side {side:e}, start {p_start:e}, shift {shift:e}: {m:e} against {reference:e}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        // Most of them in the port's flow.
+        assert!(2 * ok > total, "{ok} of {total}");
+    }
+}
