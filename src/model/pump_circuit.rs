@@ -417,7 +417,18 @@ impl Dynamics<'_> {
                 (flow, -conductance * dp_dcontent)
             };
             let i = first + k;
-            x[i] = solve_increasing(rate, c, rhs[i], x[i], 1e-10 * scale[i]);
+            let tolerance = 1e-10 * scale[i].max(x[i].abs());
+            // One port open (the gap is at least a port wide, `PistonPump::problems`: never both).
+            let (open, side) = if open_a > 0.0 { (open_a, side_a) } else { (open_b, side_b) };
+            x[i] = if open > 0.0 && open_a * open_b == 0.0 {
+                let ka = pistons.discharge_coefficient * (2.0 / fluid.density).sqrt() * (pistons.port_area * open);
+                match solve_through_port(fluid, volume, leak_conductance, ka, side, c, rhs[i], x[i], tolerance) {
+                    Ok(content) => content,
+                    Err(start) => solve_increasing(rate, c, rhs[i], start, tolerance),
+                }
+            } else {
+                solve_increasing(rate, c, rhs[i], x[i], tolerance)
+            };
         }
     }
 
@@ -481,6 +492,86 @@ impl Dynamics<'_> {
         p.pistons.chamber(p.pump.piston_area, p.carriage.e_max, x[state::E], 0.0, 0.0, c, s).0
     }
 }
+
+/// The stage equation m - c*Q(m) = rhs of a piston whose chamber is open to one port (of
+/// Cd A sqrt(2/rho) = `ka`, on a side at `side`), solved in the port's flow rather than in
+/// the content m: with w = Q_port/ka = dp/(dp^2 + pt^2)^(1/4) (the regularised orifice law,
+/// dp = side - p), the law inverts in closed form, dp = w sqrt((w^2 + S)/2), S = sqrt(w^4 +
+/// 4 pt^2), and with u = c*ka*w (a content) the equation reads
+///   u - [V h(p(u)) + c G_leak p(u) - rhs] = 0,
+/// whose bracket term falls with u, by kappa = V h'(p) |dp/dw| / (c ka) per unit of u: where
+/// the port dominates the chamber's compliance (kappa < 1, the open port at Newton's steps)
+/// it is nearly linear in u and Newton no longer meets the square-root shape that made it
+/// cycle in m. Where kappa >= 1 (a port barely open, a cavitating chamber whose content
+/// changes at an almost constant pressure) a tolerance on u is a looser one on m, and the
+/// content is the better variable: `Err(start)` then gives the caller a start for its solve
+/// in m (the root in u if found). `Ok`: the content V h(p) at the root.
+#[allow(clippy::too_many_arguments)]
+fn solve_through_port(
+    fluid: &super::fluid::Fluid,
+    volume: f64,
+    leak_conductance: f64,
+    ka: f64,
+    side: f64,
+    c: f64,
+    rhs: f64,
+    start: f64,
+    tolerance: f64,
+) -> Result<f64, f64> {
+    let pt = fluid.transition_pressure;
+    let cka = c * ka;
+    // Pressure drop dp(w) of the port passing ka*w, and d dp/dw = 2 T^(3/2)/S.
+    let drop = |w: f64| {
+        let w2 = w * w;
+        let s = (w2 * w2 + 4.0 * pt * pt).sqrt();
+        let t = 0.5 * (w2 + s);
+        let root = t.sqrt();
+        (w * root, 2.0 * t * root / s)
+    };
+    // kappa at the pressure p with d dp/dw there.
+    let kappa = |pressure: f64, ddp_dw: f64| volume * fluid.content(pressure).1 * ddp_dw / cka;
+    let p0 = fluid.pressure_of_content(start / volume);
+    let dp0 = side - p0;
+    let r0 = dp0 * dp0 + pt * pt;
+    let quarter = r0.sqrt().sqrt();
+    // d dp/dw = r^(5/4)/(dp^2/2 + pt^2), the inverse of the orifice law's d w/d dp.
+    let k0 = kappa(p0, r0 * quarter / (0.5 * dp0 * dp0 + pt * pt));
+    // Near vacuum (and below it, where `Fluid::content` continues past the inverse that
+    // `Fluid::pressure_of_content` takes) the content is the variable.
+    let band = CAVITATION_BAND * fluid.atmospheric_pressure - fluid.atmospheric_pressure;
+    if !(k0 < KAPPA_LIMIT) || p0 < band {
+        return Err(start);
+    }
+    let rate = |u: f64| {
+        let (dp, ddp_dw) = drop(u / cka);
+        let pressure = side - dp;
+        let (h, slope) = fluid.content(pressure);
+        let dp_du = -ddp_dw / cka; // dp/du of the chamber pressure
+        (volume * h + c * leak_conductance * pressure - rhs, (volume * slope + c * leak_conductance) * dp_du)
+    };
+    // The start: the port's flow at the start's pressure; the tolerance on m as one on u.
+    let weight = k0.max(1.0);
+    let mut u = solve_increasing(rate, 1.0, 0.0, cka * dp0 / quarter, tolerance / weight);
+    let (mut dp, ddp_dw) = drop(u / cka);
+    let k = kappa(side - dp, ddp_dw);
+    if !(k < KAPPA_LIMIT) || side - dp < band {
+        return Err(volume * fluid.content(side - dp).0);
+    }
+    if k > 2.0 * weight {
+        // The root is where m moves faster with u than at the start: finish at its weight.
+        u = solve_increasing(rate, 1.0, 0.0, u, tolerance / k);
+        dp = drop(u / cka).0;
+    }
+    Ok(volume * fluid.content(side - dp).0)
+}
+
+/// Above this kappa (`solve_through_port`: m's sensitivity to the port's flow, 1e3 in a
+/// cavitating chamber at 1e5 and more) the piston's stage equation is solved in its content.
+const KAPPA_LIMIT: f64 = 1e3;
+
+/// Absolute pressure, as a fraction of the atmosphere's, below which the piston's stage
+/// equation is solved in its content (`solve_through_port`).
+const CAVITATION_BAND: f64 = 0.1;
 
 /// (cos, sin) of the angle of piston `i` at `t`.
 fn piston_angle(d: &Dynamics, t: f64, i: usize) -> (f64, f64) {
@@ -682,5 +773,54 @@ mod tests {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod port_solve_tests {
+    use super::super::Parameters;
+    use super::*;
+
+    #[test]
+    fn the_solve_in_the_ports_flow_finds_the_root_of_the_solve_in_the_content() {
+        // One open port (half open) on sides from atmosphere to 50 bar, stage coefficients of
+        // steps from 0.1 us to 10 us, starts on either side of the root, and right-hand sides
+        // that put the root near the side's pressure and up to 10 bar off it, vacuum included
+        // (where the content is the variable: Err).
+        let p = Parameters::table_2_1();
+        let (fluid, pistons) = (&p.fluid, &p.pistons);
+        let volume = pistons.dead_volume + p.pump.piston_area * p.carriage.e_max;
+        let leak = 1e-13;
+        let area = pistons.port_area * 0.5;
+        let ka = pistons.discharge_coefficient * (2.0 / fluid.density).sqrt() * area;
+        let (mut ok, mut total) = (0, 0);
+        for c in [1e-7, 1e-6, 1e-5] {
+            for side in [0.0, 1e5, 1e6, 5e6] {
+                for p_start in [-1e5, 0.0, 1e5, 2e6, 6e6] {
+                    let start = volume * fluid.content(p_start).0;
+                    for shift in [-1e6, -1e3, 0.0, 1e3, 1e6] {
+                        let rhs = volume * fluid.content(side + shift).0;
+                        let rate = |content: f64| {
+                            let pressure = fluid.pressure_of_content(content / volume);
+                            let dp_dcontent = 1.0 / (volume * fluid.content(pressure).1);
+                            let o = fluid.orifice_flow_partials(pistons.discharge_coefficient, area, side - pressure);
+                            (o.flow - leak * pressure, -(o.d_dp + leak) * dp_dcontent)
+                        };
+                        let tolerance = 1e-10 * volume;
+                        let reference = solve_increasing(rate, c, rhs, start, 1e-6 * tolerance);
+                        total += 1;
+                        if let Ok(m) = solve_through_port(fluid, volume, leak, ka, side, c, rhs, start, tolerance) {
+                            ok += 1;
+                            assert!(
+                                (m - reference).abs() <= 10.0 * tolerance,
+                                "c {c:e}, side {side:e}, start {p_start:e}, shift {shift:e}: {m:e} against {reference:e}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        // Most of them in the port's flow.
+        assert!(2 * ok > total, "{ok} of {total}");
     }
 }
