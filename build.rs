@@ -5,15 +5,20 @@
 //!   matches on these enums exhaustively, so a variable without a binding, or a binding
 //!   without a variable, does not compile.
 //! - `$OUT_DIR/modelDescription.xml`: the file to package, with GUID and version filled in.
+//! - `$OUT_DIR/variables.md` and `$OUT_DIR/index.html`: the README's variable table and the
+//!   documentation page.
 //!
 //! The GUID is derived from the content (SHA-256 of the source file), so the binary and the
 //! packaged XML always carry the same one, and any change of the interface changes it.
+//! The parse, the GUID and the bindings are the workspace crate `fmi2-build`, shared with
+//! fmus/monopod; what is the IEHA's own (units and types, Model Exchange, the documentation)
+//! is here.
 
-use serde::Deserialize;
-use sha2::{Digest, Sha256};
+use fmi2_build::model::{ModelDescription, ScalarVariable, SimpleType};
+use fmi2_build::{Bindings, Kind, fail, guid_of, write};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 const SOURCE: &str = "modelDescription/modelDescription.xml";
 /// The equation table, shared by the README and the documentation page.
@@ -24,20 +29,14 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed={EQUATIONS}");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
-    let text = std::fs::read_to_string(SOURCE).unwrap_or_else(|e| fail(&format!("cannot read {SOURCE}: {e}")));
-    let text = text.replace("\r\n", "\n");
-    let md: ModelDescription = quick_xml::de::from_str(&text)
-        .unwrap_or_else(|e| fail(&format!("{SOURCE} is not a valid model description: {e}")));
+    let (text, md) = fmi2_build::load(SOURCE);
     if let Err(problems) = check(&md) {
         fail(&format!("{SOURCE} is inconsistent:\n  - {}", problems.join("\n  - ")));
     }
 
     let guid = guid_of(&text);
     let version = std::env::var("CARGO_PKG_VERSION").expect("CARGO_PKG_VERSION");
-    if !text.contains("guid=\"@GUID@\"") {
-        fail("the fmiModelDescription element must carry guid=\"@GUID@\": build.rs fills in the content hash");
-    }
-    let resolved = text.replace("@GUID@", &guid).replace("@VERSION@", &version);
+    let resolved = fmi2_build::resolve(&text, &guid, &version);
     write(&out_dir.join("modelDescription.xml"), &resolved);
     write(&out_dir.join("model_description.rs"), &generate(&md, &guid));
     write(&out_dir.join("variables.md"), &variables_markdown(&md));
@@ -52,245 +51,16 @@ fn main() {
     }
 }
 
-fn fail(message: &str) -> ! {
-    eprintln!("error: {message}");
-    std::process::exit(1)
-}
-
-fn write(path: &Path, content: &str) {
-    std::fs::write(path, content).unwrap_or_else(|e| fail(&format!("cannot write {}: {e}", path.display())));
-}
-
-/// `{8-4-4-4-12}` hex digits of the SHA-256 of the source text.
-fn guid_of(text: &str) -> String {
-    let d = Sha256::digest(text.as_bytes());
-    let h: String = d.iter().take(16).map(|b| format!("{b:02x}")).collect();
-    format!("{{{}-{}-{}-{}-{}}}", &h[0..8], &h[8..12], &h[12..16], &h[16..20], &h[20..32])
-}
-
 // ---------------------------------------------------------------------------------------------
-// The part of the FMI 2.0 schema the build needs.
-
-#[derive(Deserialize)]
-struct ModelDescription {
-    #[serde(rename = "@fmiVersion")]
-    fmi_version: String,
-    #[serde(rename = "@modelName")]
-    model_name: String,
-    #[serde(rename = "@numberOfEventIndicators")]
-    number_of_event_indicators: Option<usize>,
-    #[serde(rename = "ModelExchange")]
-    model_exchange: Option<CoSimulation>,
-    #[serde(rename = "@description")]
-    description: Option<String>,
-    #[serde(rename = "CoSimulation")]
-    co_simulation: CoSimulation,
-    #[serde(rename = "TypeDefinitions", default)]
-    type_definitions: TypeDefinitions,
-    #[serde(rename = "UnitDefinitions", default)]
-    unit_definitions: UnitDefinitions,
-    #[serde(rename = "LogCategories", default)]
-    log_categories: LogCategories,
-    #[serde(rename = "ModelVariables")]
-    model_variables: ModelVariables,
-    #[serde(rename = "ModelStructure")]
-    model_structure: ModelStructure,
-}
-
-#[derive(Deserialize)]
-struct CoSimulation {
-    #[serde(rename = "@modelIdentifier")]
-    model_identifier: String,
-}
-
-#[derive(Deserialize, Default)]
-struct TypeDefinitions {
-    #[serde(rename = "SimpleType", default)]
-    types: Vec<SimpleType>,
-}
-
-#[derive(Deserialize)]
-struct SimpleType {
-    #[serde(rename = "@name")]
-    name: String,
-    #[serde(rename = "Real")]
-    real: Option<RealType>,
-}
-
-#[derive(Deserialize)]
-struct RealType {
-    #[serde(rename = "@unit")]
-    unit: Option<String>,
-    #[serde(rename = "@displayUnit")]
-    display_unit: Option<String>,
-}
-
-#[derive(Deserialize, Default)]
-struct UnitDefinitions {
-    #[serde(rename = "Unit", default)]
-    units: Vec<Unit>,
-}
-
-#[derive(Deserialize)]
-struct Unit {
-    #[serde(rename = "@name")]
-    name: String,
-}
-
-#[derive(Deserialize, Default)]
-struct LogCategories {
-    #[serde(rename = "Category", default)]
-    categories: Vec<Category>,
-}
-
-#[derive(Deserialize)]
-struct Category {
-    #[serde(rename = "@name")]
-    name: String,
-}
-
-#[derive(Deserialize)]
-struct ModelVariables {
-    #[serde(rename = "ScalarVariable", default)]
-    variables: Vec<ScalarVariable>,
-}
-
-#[derive(Deserialize)]
-struct ScalarVariable {
-    #[serde(rename = "@name")]
-    name: String,
-    #[serde(rename = "@valueReference")]
-    value_reference: u32,
-    #[serde(rename = "@causality", default = "local")]
-    causality: String,
-    #[serde(rename = "@variability", default = "continuous")]
-    variability: String,
-    #[serde(rename = "@initial")]
-    initial: Option<String>,
-    #[serde(rename = "@description")]
-    description: Option<String>,
-    #[serde(rename = "Real")]
-    real: Option<Typed>,
-    #[serde(rename = "Integer")]
-    integer: Option<Typed>,
-    #[serde(rename = "Boolean")]
-    boolean: Option<Typed>,
-    #[serde(rename = "String")]
-    string: Option<Typed>,
-    #[serde(rename = "Enumeration")]
-    enumeration: Option<Typed>,
-}
-
-fn local() -> String {
-    "local".into()
-}
-fn continuous() -> String {
-    "continuous".into()
-}
-
-#[derive(Deserialize)]
-struct Typed {
-    #[serde(rename = "@declaredType")]
-    declared_type: Option<String>,
-    #[serde(rename = "@unit")]
-    unit: Option<String>,
-    #[serde(rename = "@start")]
-    start: Option<String>,
-    #[serde(rename = "@min")]
-    min: Option<String>,
-    #[serde(rename = "@max")]
-    max: Option<String>,
-    /// Index of the state this variable is the derivative of (Model Exchange).
-    #[serde(rename = "@derivative")]
-    derivative: Option<usize>,
-}
-
-#[derive(Deserialize)]
-struct ModelStructure {
-    #[serde(rename = "Outputs", default)]
-    outputs: Unknowns,
-    #[serde(rename = "Derivatives", default)]
-    derivatives: Unknowns,
-    #[serde(rename = "InitialUnknowns", default)]
-    initial_unknowns: Unknowns,
-}
-
-#[derive(Deserialize, Default)]
-struct Unknowns {
-    #[serde(rename = "Unknown", default)]
-    unknowns: Vec<UnknownRef>,
-}
-
-#[derive(Deserialize)]
-struct UnknownRef {
-    #[serde(rename = "@index")]
-    index: usize,
-    #[serde(rename = "@dependencies")]
-    dependencies: Option<String>,
-}
-
-// ---------------------------------------------------------------------------------------------
-// Checks: what the FMI 2.0 standard requires and what tools trip on.
-
-#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
-enum Kind {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
-
-impl Kind {
-    fn name(self) -> &'static str {
-        match self {
-            Kind::Real => "Real",
-            Kind::Integer => "Integer",
-            Kind::Boolean => "Boolean",
-            Kind::String => "String",
-        }
-    }
-}
-
-impl ScalarVariable {
-    fn typed(&self) -> Result<(Kind, &Typed), String> {
-        let all = [
-            (Kind::Real, &self.real),
-            (Kind::Integer, &self.integer),
-            (Kind::Boolean, &self.boolean),
-            (Kind::String, &self.string),
-        ];
-        if self.enumeration.is_some() {
-            return Err(format!(
-                "{}: Enumeration variables are ignored by libcosim; use an Integer option with min/max",
-                self.name
-            ));
-        }
-        let mut found = all.into_iter().filter_map(|(k, t)| t.as_ref().map(|t| (k, t)));
-        match (found.next(), found.next()) {
-            (Some(one), None) => Ok(one),
-            _ => Err(format!("{}: exactly one of Real, Integer, Boolean, String is required", self.name)),
-        }
-    }
-
-    /// The `initial` attribute, with the defaults of FMI 2.0 table 2.4.
-    fn initial(&self) -> Option<&str> {
-        if let Some(i) = self.initial.as_deref() {
-            return Some(i);
-        }
-        match (self.causality.as_str(), self.variability.as_str()) {
-            ("parameter", _) | (_, "constant") => Some("exact"),
-            ("calculatedParameter", _) | ("output", _) | ("local", _) => Some("calculated"),
-            _ => None, // input, independent
-        }
-    }
-}
+// Checks: what the FMI 2.0 standard requires and what tools trip on, beyond those of
+// `fmi2_build::check` (types, value references, start values, numbers, ModelStructure/Outputs).
 
 fn types_by_name(md: &ModelDescription) -> BTreeMap<&str, &SimpleType> {
     md.type_definitions.types.iter().map(|t| (t.name.as_str(), t)).collect()
 }
 
 fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
-    let mut problems = Vec::new();
+    let mut problems = fmi2_build::check(md);
     if md.fmi_version != "2.0" {
         problems.push(format!("fmiVersion must be 2.0, found {}", md.fmi_version));
     }
@@ -316,26 +86,12 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
 
     let vars = &md.model_variables.variables;
     let mut names = BTreeSet::new();
-    let mut references = BTreeSet::new();
     for v in vars {
         if !names.insert(v.name.as_str()) {
             problems.push(format!("{}: name declared twice", v.name));
         }
-        let (kind, typed) = match v.typed() {
-            Ok(t) => t,
-            Err(e) => {
-                problems.push(e);
-                continue;
-            }
-        };
-        if !references.insert((kind, v.value_reference)) {
-            problems.push(format!(
-                "{}: value reference {} reused among {} variables",
-                v.name,
-                v.value_reference,
-                kind.name()
-            ));
-        }
+        // A variable without one type is a problem of fmi2_build::check.
+        let Ok((_, typed)) = v.typed() else { continue };
         let plain = v.name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')).unwrap_or(&v.name);
         if !plain.split('.').all(|part| {
             part.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
@@ -356,51 +112,18 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
         {
             problems.push(format!("{}: unit {u} is not in UnitDefinitions", v.name));
         }
-        let needs_start = v.causality == "input" || matches!(v.initial(), Some("exact") | Some("approx"));
-        if needs_start != typed.start.is_some() {
-            problems.push(format!(
-                "{}: a start value is {} for causality {} and initial {:?}",
-                v.name,
-                if needs_start { "required" } else { "not allowed" },
-                v.causality,
-                v.initial()
-            ));
-        }
         if v.causality == "input" && v.initial.is_some() {
             problems.push(format!("{}: inputs must not declare initial", v.name));
-        }
-        if kind == Kind::Real {
-            for (what, value) in [("start", &typed.start), ("min", &typed.min), ("max", &typed.max)] {
-                if let Some(s) = value
-                    && s.parse::<f64>().map(|x| !x.is_finite()).unwrap_or(true)
-                {
-                    problems.push(format!("{}: {what} '{s}' is not a finite number", v.name));
-                }
-            }
-        }
-        if let (Some(lo), Some(hi)) = (typed.min.as_deref(), typed.max.as_deref())
-            && lo.parse::<f64>().ok() > hi.parse::<f64>().ok()
-        {
-            problems.push(format!("{}: min above max", v.name));
         }
     }
 
     // ModelStructure (FMI 2.0 section 2.2.8): 1-based indices into ModelVariables.
     let at = |i: usize| vars.get(i.wrapping_sub(1));
-    let listed = |u: &Unknowns| u.unknowns.iter().map(|u| u.index).collect::<Vec<_>>();
-    let expected_outputs: Vec<usize> =
-        vars.iter().enumerate().filter(|(_, v)| v.causality == "output").map(|(i, _)| i + 1).collect();
-    if listed(&md.model_structure.outputs) != expected_outputs {
-        problems.push(format!(
-            "ModelStructure/Outputs must list every output once, in index order: expected {expected_outputs:?}, found {:?}",
-            listed(&md.model_structure.outputs)
-        ));
-    }
     // Model Exchange: the continuous states are the variables whose derivatives are listed.
     let derivative_of = |v: &ScalarVariable| v.real.as_ref().and_then(|r| r.derivative);
     let mut with_derivative: Vec<usize> =
         vars.iter().enumerate().filter(|(_, v)| derivative_of(v).is_some()).map(|(i, _)| i + 1).collect();
-    let mut derivatives = listed(&md.model_structure.derivatives);
+    let mut derivatives = md.model_structure.derivatives.indices();
     let states: BTreeSet<usize> = derivatives.iter().filter_map(|&i| at(i).and_then(derivative_of)).collect();
     derivatives.sort_unstable();
     with_derivative.sort_unstable();
@@ -435,10 +158,10 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
         })
         .map(|(i, _)| i + 1)
         .collect();
-    if listed(&md.model_structure.initial_unknowns) != expected_initial {
+    if md.model_structure.initial_unknowns.indices() != expected_initial {
         problems.push(format!(
             "ModelStructure/InitialUnknowns must list the calculated outputs, states, derivatives and parameters in index order: expected {expected_initial:?}, found {:?}",
-            listed(&md.model_structure.initial_unknowns)
+            md.model_structure.initial_unknowns.indices()
         ));
     }
     for (section, unknowns, may_depend_on) in [
@@ -473,34 +196,14 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Code generation.
-
-/// `cylinder.p_a` -> `CylinderPA`, `der(rod.velocity)` -> `DerRodVelocity`.
-fn variant_name(name: &str) -> String {
-    name.split(['.', '_', '(', ')', ','])
-        .filter(|p| !p.is_empty())
-        .map(|p| {
-            let mut c = p.chars();
-            c.next().map(|f| f.to_ascii_uppercase().to_string() + c.as_str()).unwrap_or_default()
-        })
-        .collect()
-}
-
-fn rust_str(s: &str) -> String {
-    format!("{s:?}")
-}
+// Code generation: the shared bindings, with the IEHA's Model Exchange constants.
 
 fn generate(md: &ModelDescription, guid: &str) -> String {
-    let mut out = String::new();
     let vars = &md.model_variables.variables;
-    writeln!(out, "// @generated by build.rs from {SOURCE}. Do not edit.").unwrap();
-    writeln!(out, "use crate::fmi2::variables::{{Causality, Initial, Kind, Start, Variability, Variable}};").unwrap();
-    writeln!(out, "/// Content hash of the model description; checked by fmi2Instantiate.").unwrap();
-    writeln!(out, "pub const GUID: &str = {};", rust_str(guid)).unwrap();
-    writeln!(out, "pub const MODEL_IDENTIFIER: &str = {};", rust_str(&md.co_simulation.model_identifier)).unwrap();
-    writeln!(out, "/// Model Exchange is offered beside Co-Simulation.").unwrap();
-    writeln!(out, "pub const MODEL_EXCHANGE: bool = {};", md.model_exchange.is_some()).unwrap();
-    writeln!(out, "pub const EVENT_INDICATORS: usize = {};", md.number_of_event_indicators.unwrap_or(0)).unwrap();
+    let mut extra = String::new();
+    writeln!(extra, "/// Model Exchange is offered beside Co-Simulation.").unwrap();
+    writeln!(extra, "pub const MODEL_EXCHANGE: bool = {};", md.model_exchange.is_some()).unwrap();
+    writeln!(extra, "pub const EVENT_INDICATORS: usize = {};", md.number_of_event_indicators.unwrap_or(0)).unwrap();
     let states: Vec<u32> = md
         .model_structure
         .derivatives
@@ -509,104 +212,19 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
         .filter_map(|u| vars.get(u.index - 1)?.real.as_ref()?.derivative)
         .map(|s| vars[s - 1].value_reference)
         .collect();
-    writeln!(out, "/// Value references of the continuous states, in the order of ModelStructure/Derivatives.")
+    writeln!(extra, "/// Value references of the continuous states, in the order of ModelStructure/Derivatives.")
         .unwrap();
-    writeln!(out, "pub const STATE_VALUE_REFERENCES: [u32; {}] = {states:?};", states.len()).unwrap();
-    writeln!(out, "pub const CONTINUOUS_STATES: usize = {};", states.len()).unwrap();
-    let cats: Vec<String> = md.log_categories.categories.iter().map(|c| rust_str(&c.name)).collect();
-    writeln!(out, "pub static LOG_CATEGORIES: &[&str] = &[{}];", cats.join(", ")).unwrap();
-
-    writeln!(out, "/// Every variable, in the order of ModelVariables.").unwrap();
-    writeln!(out, "pub static VARIABLES: &[Variable] = &[").unwrap();
-    for v in vars {
-        let (kind, typed) = v.typed().expect("checked");
-        let causality = match v.causality.as_str() {
-            "parameter" => "Parameter",
-            "calculatedParameter" => "CalculatedParameter",
-            "input" => "Input",
-            "output" => "Output",
-            "independent" => "Independent",
-            _ => "Local",
-        };
-        let variability = match v.variability.as_str() {
-            "constant" => "Constant",
-            "fixed" => "Fixed",
-            "tunable" => "Tunable",
-            "discrete" => "Discrete",
-            _ => "Continuous",
-        };
-        let initial = match v.initial() {
-            Some("exact") => "Initial::Exact",
-            Some("approx") => "Initial::Approx",
-            Some("calculated") => "Initial::Calculated",
-            _ => "Initial::None",
-        };
-        let start = match (kind, typed.start.as_deref()) {
-            (_, None) => "Start::None".to_string(),
-            (Kind::Real, Some(s)) => {
-                format!("Start::Real({:?})", s.parse::<f64>().expect("checked"))
-            }
-            (Kind::Integer, Some(s)) => format!(
-                "Start::Integer({})",
-                s.parse::<i32>().unwrap_or_else(|_| fail(&format!("{}: bad Integer start", v.name)))
-            ),
-            (Kind::Boolean, Some(s)) => format!("Start::Boolean({})", matches!(s, "true" | "1")),
-            (Kind::String, Some(s)) => format!("Start::String({})", rust_str(s)),
-        };
-        let bound = |b: &Option<String>| match b {
-            Some(s) => {
-                format!("Some({:?})", s.parse::<f64>().unwrap_or_else(|_| fail(&format!("{}: bad bound {s}", v.name))))
-            }
-            None => "None".into(),
-        };
-        writeln!(
-            out,
-            "    Variable {{ name: {}, value_reference: {}, kind: Kind::{}, causality: Causality::{causality}, variability: Variability::{variability}, initial: {initial}, start: {start}, min: {}, max: {} }},",
-            rust_str(&v.name),
-            v.value_reference,
-            kind.name(),
-            bound(&typed.min),
-            bound(&typed.max),
-        )
-        .unwrap();
-    }
-    writeln!(out, "];").unwrap();
-
-    for kind in [Kind::Real, Kind::Integer, Kind::Boolean, Kind::String] {
-        let of_kind: Vec<&ScalarVariable> =
-            vars.iter().filter(|v| v.typed().map(|(k, _)| k == kind).unwrap_or(false)).collect();
-        let enum_name = format!("{}Variable", kind.name());
-        writeln!(out, "/// The {} variables; `match` on it to bind every one of them.", kind.name()).unwrap();
-        writeln!(out, "#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]").unwrap();
-        writeln!(out, "pub enum {enum_name} {{").unwrap();
-        for v in &of_kind {
-            writeln!(out, "    /// {}", v.description.as_deref().unwrap_or("").replace('\n', " ")).unwrap();
-            writeln!(out, "    {},", variant_name(&v.name)).unwrap();
-        }
-        writeln!(out, "}}").unwrap();
-        writeln!(out, "impl {enum_name} {{").unwrap();
-        writeln!(out, "    pub fn from_value_reference(vr: u32) -> Option<Self> {{").unwrap();
-        writeln!(out, "        match vr {{").unwrap();
-        for v in &of_kind {
-            writeln!(out, "            {} => Some(Self::{}),", v.value_reference, variant_name(&v.name)).unwrap();
-        }
-        writeln!(out, "            _ => None,").unwrap();
-        writeln!(out, "        }}").unwrap();
-        writeln!(out, "    }}").unwrap();
-        writeln!(out, "    pub const fn value_reference(self) -> u32 {{").unwrap();
-        if of_kind.is_empty() {
-            writeln!(out, "        match self {{}}").unwrap();
-        } else {
-            writeln!(out, "        match self {{").unwrap();
-            for v in &of_kind {
-                writeln!(out, "            Self::{} => {},", variant_name(&v.name), v.value_reference).unwrap();
-            }
-            writeln!(out, "        }}").unwrap();
-        }
-        writeln!(out, "    }}").unwrap();
-        writeln!(out, "}}").unwrap();
-    }
-    out
+    writeln!(extra, "pub const STATE_VALUE_REFERENCES: [u32; {}] = {states:?};", states.len()).unwrap();
+    writeln!(extra, "pub const CONTINUOUS_STATES: usize = {};", states.len()).unwrap();
+    let bindings = Bindings {
+        source: SOURCE,
+        fmi2: "crate::fmi2::variables",
+        kinds: &[Kind::Real, Kind::Integer, Kind::Boolean, Kind::String],
+        enum_suffix: "Variable",
+        start_values: false,
+        extra: &extra,
+    };
+    fmi2_build::generate(md, guid, &bindings)
 }
 
 // ---------------------------------------------------------------------------------------------

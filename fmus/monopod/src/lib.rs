@@ -51,6 +51,8 @@
 use ieha::fmi2::{self, StepFailure, Variable};
 use serde::{Deserialize, Serialize};
 
+// The generated accessors this FMU does not call (`value_reference`, `Boolean::start`).
+#[allow(dead_code)]
 mod md {
     include!(concat!(env!("OUT_DIR"), "/model_description.rs"));
 }
@@ -361,7 +363,7 @@ impl Monopod {
 impl fmi2::Model for Monopod {
     const GUID: &'static str = md::GUID;
     const MODEL_IDENTIFIER: &'static str = md::MODEL_IDENTIFIER;
-    const VARIABLES: &'static [Variable] = &md::VARIABLES;
+    const VARIABLES: &'static [Variable] = md::VARIABLES;
     const LOG_CATEGORIES: &'static [&'static str] = md::LOG_CATEGORIES;
     const STATE_VERSION: u32 = 1;
 
@@ -406,7 +408,7 @@ impl fmi2::Model for Monopod {
     }
 
     fn get_real(&self, vr: u32) -> f64 {
-        let Some(var) = Real::from_vr(vr) else { return f64::NAN };
+        let Some(var) = Real::from_value_reference(vr) else { return f64::NAN };
         let p = &self.par;
         let s = &self.state;
         match var {
@@ -440,7 +442,7 @@ impl fmi2::Model for Monopod {
     }
 
     fn get_integer(&self, vr: u32) -> i32 {
-        match Integer::from_vr(vr) {
+        match Integer::from_value_reference(vr) {
             Some(Integer::ControllerMode) => self.par.mode,
             Some(Integer::ControllerPhase) => self.ctl.phase as i32,
             Some(Integer::HopCount) => self.ctl.hops,
@@ -449,7 +451,7 @@ impl fmi2::Model for Monopod {
     }
 
     fn get_boolean(&self, vr: u32) -> bool {
-        match Boolean::from_vr(vr) {
+        match Boolean::from_value_reference(vr) {
             Some(Boolean::StorageActive) => self.ctl.storage,
             Some(Boolean::ContactActive) => self.compression(&self.state) > 0.0,
             None => false,
@@ -461,7 +463,7 @@ impl fmi2::Model for Monopod {
     }
 
     fn set_real(&mut self, vr: u32, value: f64) {
-        let Some(var) = Real::from_vr(vr) else { return };
+        let Some(var) = Real::from_value_reference(vr) else { return };
         let p = &mut self.par;
         match var {
             Real::BodyMass => p.mass = value,
@@ -496,7 +498,7 @@ impl fmi2::Model for Monopod {
     }
 
     fn set_integer(&mut self, vr: u32, value: i32) {
-        if let Some(Integer::ControllerMode) = Integer::from_vr(vr) {
+        if let Some(Integer::ControllerMode) = Integer::from_value_reference(vr) {
             self.par.mode = value;
         }
     }
