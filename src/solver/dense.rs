@@ -20,10 +20,13 @@ impl DenseLu {
         self.n = n;
         self.a.resize(n * n, 0.0);
         self.pivots.resize(n, 0);
-        for i in 0..n {
-            for j in 0..n {
-                self.a[i * n + j] = if i == j { 1.0 } else { 0.0 } - c * jac[j * n + i];
-            }
+        // The sizes of the models' iteration matrices get their own copies of the loops,
+        // with constant bounds (unrolled, no bounds checks); the same operations in the
+        // same order, so the same bits.
+        match n {
+            8 => iteration_matrix(8, &mut self.a, jac, c),
+            10 => iteration_matrix(10, &mut self.a, jac, c),
+            _ => iteration_matrix(n, &mut self.a, jac, c),
         }
         self.factor()
     }
@@ -39,60 +42,94 @@ impl DenseLu {
     }
 
     fn factor(&mut self) -> bool {
-        let (n, a) = (self.n, &mut self.a);
-        for k in 0..n {
-            let mut p = k;
-            let mut largest = a[k * n + k].abs();
-            for i in k + 1..n {
-                let v = a[i * n + k].abs();
-                if v > largest {
-                    largest = v;
-                    p = i;
-                }
-            }
-            self.pivots[k] = p;
-            if largest == 0.0 || !largest.is_finite() {
-                return false;
-            }
-            if p != k {
-                for j in 0..n {
-                    a.swap(k * n + j, p * n + j);
-                }
-            }
-            let inverse = 1.0 / a[k * n + k];
-            for i in k + 1..n {
-                let l = a[i * n + k] * inverse;
-                a[i * n + k] = l;
-                if l != 0.0 {
-                    for j in k + 1..n {
-                        a[i * n + j] -= l * a[k * n + j];
-                    }
-                }
-            }
+        let (n, a, pivots) = (self.n, &mut self.a[..], &mut self.pivots[..]);
+        match n {
+            8 => factor(8, a, pivots),
+            10 => factor(10, a, pivots),
+            _ => factor(n, a, pivots),
         }
-        true
     }
 
     /// Solves M x = b in place.
     pub fn solve(&self, b: &mut [f64]) {
-        let (n, a) = (self.n, &self.a);
-        for k in 0..n {
-            b.swap(k, self.pivots[k]);
+        let (n, a, pivots) = (self.n, &self.a[..], &self.pivots[..]);
+        match n {
+            8 => solve(8, a, pivots, b),
+            10 => solve(10, a, pivots, b),
+            _ => solve(n, a, pivots, b),
         }
-        for i in 0..n {
-            let mut s = b[i];
-            for j in 0..i {
-                s -= a[i * n + j] * b[j];
+    }
+}
+
+/// a = I - c*J (row-major) from the column-major `jac`. Inlined into each size's branch,
+/// where `n` is a constant.
+#[inline(always)]
+fn iteration_matrix(n: usize, a: &mut [f64], jac: &[f64], c: f64) {
+    let (a, jac) = (&mut a[..n * n], &jac[..n * n]);
+    for i in 0..n {
+        for j in 0..n {
+            a[i * n + j] = if i == j { 1.0 } else { 0.0 } - c * jac[j * n + i];
+        }
+    }
+}
+
+/// In-place LU with partial pivoting of the row-major n x n `a`; false if singular.
+#[inline(always)]
+fn factor(n: usize, a: &mut [f64], pivots: &mut [usize]) -> bool {
+    let (a, pivots) = (&mut a[..n * n], &mut pivots[..n]);
+    for k in 0..n {
+        let mut p = k;
+        let mut largest = a[k * n + k].abs();
+        for i in k + 1..n {
+            let v = a[i * n + k].abs();
+            if v > largest {
+                largest = v;
+                p = i;
             }
-            b[i] = s;
         }
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            for j in i + 1..n {
-                s -= a[i * n + j] * b[j];
+        pivots[k] = p;
+        if largest == 0.0 || !largest.is_finite() {
+            return false;
+        }
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
             }
-            b[i] = s / a[i * n + i];
         }
+        let inverse = 1.0 / a[k * n + k];
+        for i in k + 1..n {
+            let l = a[i * n + k] * inverse;
+            a[i * n + k] = l;
+            if l != 0.0 {
+                for j in k + 1..n {
+                    a[i * n + j] -= l * a[k * n + j];
+                }
+            }
+        }
+    }
+    true
+}
+
+/// Solves (LU) x = b in place from [`factor`]'s result.
+#[inline(always)]
+fn solve(n: usize, a: &[f64], pivots: &[usize], b: &mut [f64]) {
+    let (a, pivots, b) = (&a[..n * n], &pivots[..n], &mut b[..n]);
+    for k in 0..n {
+        b.swap(k, pivots[k]);
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for j in 0..i {
+            s -= a[i * n + j] * b[j];
+        }
+        b[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for j in i + 1..n {
+            s -= a[i * n + j] * b[j];
+        }
+        b[i] = s / a[i * n + i];
     }
 }
 
