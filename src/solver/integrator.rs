@@ -58,6 +58,14 @@ const COARSEN_BELOW: f64 = 0.1;
 /// refining down to ERROR_DEPTH for nothing, and go one level deeper again per interval
 /// without futility.
 const FUTILE_ABOVE: f64 = 0.5;
+/// A piece whose error, predicted from the last piece accepted in the same interval at a
+/// deeper level (fourfold per level: local error O(h^2) of the embedded first-order
+/// solution), is above this is split without being tried: inside a transient the tree
+/// otherwise tries every second half at its own level, twice or four times the size just
+/// accepted, and rejects it (or its Newton fails, the costliest outcome), for nothing.
+const PRESPLIT_ABOVE: f64 = 1.0;
+/// The growth of the error estimate per level of a piece's size.
+const ERROR_GROWTH_PER_LEVEL: f64 = 4.0;
 
 /// Interval statistics (not part of the saved state).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -103,6 +111,8 @@ pub struct Integrator {
     before: Vec<Vec<f64>>,
     /// Depth and error of the last accepted piece: where the next interval starts.
     last_piece: (u32, f64),
+    /// (depth, error) of the last piece accepted in the current interval, if any.
+    accepted_here: Option<(u32, f64)>,
     /// Quadrature rates at a stage, and the quadratures at the start of the interval.
     rates: Vec<f64>,
     q_start: Vec<f64>,
@@ -168,6 +178,7 @@ impl Integrator {
             start: Vec::new(),
             before: Vec::new(),
             last_piece: (0, 0.0),
+            accepted_here: None,
             rates: Vec::new(),
             q_start: Vec::new(),
         }
@@ -223,6 +234,7 @@ impl Integrator {
         }
         let depth = self.depth_hint;
         self.futile_at = None;
+        self.accepted_here = None;
         let pieces = 1u64 << depth;
         let piece = h / pieces as f64; // exact: a power of two
         let mut result = Ok(());
@@ -268,8 +280,17 @@ impl Integrator {
         let mut before = std::mem::take(&mut self.before[depth as usize]);
         before.clear();
         before.extend_from_slice(x);
-        self.stats.pieces += 1;
-        let outcome = self.attempt(system, t, x, h, accept);
+        let presplit = self.tolerance > 0.0
+            && depth < self.error_depth
+            && self.accepted_here.is_some_and(|(d, e)| {
+                d > depth && e * ERROR_GROWTH_PER_LEVEL.powi((d - depth) as i32) > PRESPLIT_ABOVE
+            });
+        let outcome = if presplit {
+            Err(String::new())
+        } else {
+            self.stats.pieces += 1;
+            self.attempt(system, t, x, h, accept)
+        };
         let result = match outcome {
             Ok(error) if error <= 1.0 || depth >= self.error_depth => {
                 if error > 1.0 {
@@ -277,6 +298,7 @@ impl Integrator {
                 }
                 self.stats.deepest = self.stats.deepest.max(depth);
                 self.last_piece = (depth, error);
+                self.accepted_here = Some((depth, error));
                 self.integrate_quadratures(system, t, h, q);
                 Ok(error)
             }
@@ -285,7 +307,9 @@ impl Integrator {
                 Err(StepError { time: t, reason: format!("{reason} (step {h:e} s, after {depth} halvings)") })
             }
             _ => {
-                self.stats.rejected += 1;
+                if !presplit {
+                    self.stats.rejected += 1;
+                }
                 x.copy_from_slice(&before);
                 let half = 0.5 * h;
                 let halves = self
