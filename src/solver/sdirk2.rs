@@ -30,6 +30,12 @@ const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
 /// of contraction, is below this fraction of every state's scale: far below the truncation
 /// error of any useful step, and loose enough for one or two iterations per stage.
 const NEWTON_TOLERANCE: f64 = 1e-8;
+/// The same for a system without local states (the averaged model): 1e-6 of the scales is
+/// still a thousandth of the default tolerance (1e-3), and saves a fifth of its Newton
+/// iterations (inside the first millisecond of a step response: four or five per stage at
+/// 1e-8). Its accuracy against CVODE is unchanged (README, "Performance"). The per-piston
+/// model keeps 1e-8: its reference comparison was not rerun at a looser one.
+const DENSE_NEWTON_TOLERANCE: f64 = 1e-6;
 const MAX_NEWTON_ITERATIONS: usize = 15;
 /// A correction above this fraction of the previous one calls for a fresh Jacobian.
 const SLOW_CONTRACTION: f64 = 0.05;
@@ -395,6 +401,7 @@ impl Sdirk2 {
         let mut stalled = 0;
         let mut refreshed_here = false;
         let has_locals = system.local_states() > 0;
+        let tolerance = if has_locals { NEWTON_TOLERANCE } else { DENSE_NEWTON_TOLERANCE };
         if has_locals {
             self.relax_locals(system, t, h, u);
             norm = self.residual(system, t, h, u);
@@ -416,7 +423,7 @@ impl Sdirk2 {
             // contraction theta, the step itself before a rate is known.
             let theta = step / previous_step; // 0 at the first iteration: no rate known yet
             let remaining = if theta > 0.0 && theta < 1.0 { step * theta / (1.0 - theta) } else { step };
-            if step < NEWTON_TOLERANCE || remaining < NEWTON_TOLERANCE {
+            if step < tolerance || remaining < tolerance {
                 for i in 0..n {
                     u[i] += self.delta[i];
                 }
