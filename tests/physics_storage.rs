@@ -239,7 +239,8 @@ fn an_empty_accumulator_hands_the_intake_over_to_ratm() {
     run(&mut model, 0.5, 1e-3, |_| {});
     let o = model.outputs();
     assert_eq!(o.accumulator_volume, 0.0);
-    assert!((total_fluid(&model) - initial).abs() < 1e-12, "fluid is still conserved");
+    let drift = total_fluid(&model) - initial;
+    assert!(drift.abs() < 1e-12, "fluid is still conserved (drift {drift:e}, initial {initial:e})");
     // The pump now lifts from atmospheric pressure: its shaft power is |Q|*pA (and friction).
     assert!(((o.shaft_power - o.friction_power) / (o.pump_flow * o.cylinder_p_a) - 1.0).abs() < 1e-9);
     assert!(o.rod_velocity > 0.0);

@@ -30,12 +30,14 @@ const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
 /// of contraction, is below this fraction of every state's scale: far below the truncation
 /// error of any useful step, and loose enough for one or two iterations per stage.
 const NEWTON_TOLERANCE: f64 = 1e-8;
-/// The same for a system without local states (the averaged model): 1e-6 of the scales is
-/// still a thousandth of the default tolerance (1e-3), and saves a fifth of its Newton
+/// The same for a system without local states (the averaged model): 1e-7 of the scales is
+/// still far below the default tolerance (1e-3) and saves a tenth of its Newton
 /// iterations (inside the first millisecond of a step response: four or five per stage at
-/// 1e-8). Its accuracy against CVODE is unchanged (README, "Performance"). The per-piston
-/// model keeps 1e-8: its reference comparison was not rerun at a looser one.
-const DENSE_NEWTON_TOLERANCE: f64 = 1e-6;
+/// 1e-8); its accuracy against CVODE is unchanged (README, "Performance"). 1e-6 saved a
+/// fifth but let the conserved fluid drift by 1e-12 m3 in 0.5 s (tests/physics_storage.rs
+/// holds it below that; at 1e-7: 1.7e-13). The per-piston model keeps 1e-8: its reference
+/// comparison was not rerun at a looser one.
+const DENSE_NEWTON_TOLERANCE: f64 = 1e-7;
 const MAX_NEWTON_ITERATIONS: usize = 15;
 /// A correction above this fraction of the previous one calls for a fresh Jacobian.
 const SLOW_CONTRACTION: f64 = 0.05;
