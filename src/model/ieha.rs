@@ -77,8 +77,10 @@ struct Undo {
 }
 
 /// Bounds outside which a pressure can only come from a diverging integration: 10 kbar,
-/// and 10 bar below vacuum (the model has no cavitation law, so slightly sub-atmospheric
-/// values are the model's own, far lower ones are numerical).
+/// and 10 bar below atmospheric. The cylinder chambers and pump lines follow the cavitation
+/// law (their pressure tends to vacuum as their liquid content falls); the carriage chambers
+/// are plain pressure states without it, so slightly sub-atmospheric values are theirs, far
+/// lower ones are numerical.
 const MAX_PRESSURE: f64 = 1e9;
 const MIN_PRESSURE: f64 = -1e6;
 
