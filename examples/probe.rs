@@ -1,0 +1,149 @@
+//! Probes of the solver's cost and accuracy, for README "Performance". Counts and
+//! instruction totals are deterministic, unlike times on a shared machine: measure a change
+//! with them, and time only by interleaving two builds and comparing ratios.
+//!
+//!   cargo build --release --example probe
+//!   target/release/examples/probe averaged [SECONDS]       the Fig. 2.9 step of the averaged
+//!       model at the defaults (default 0.5 s) with the solver's counters; under
+//!       `valgrind --tool=callgrind`, SECONDS = 0.5 minus SECONDS = 0 is the stepping's
+//!       instruction count without the instantiation
+//!   target/release/examples/probe pistons [N] [REPEAT] [MS]   the same step with N pistons
+//!       (default 20) for MS ms (default 50), REPEAT times (default 1): counters per
+//!       simulated second and the best wall-clock real-time factor
+//!   target/release/examples/probe rtf [REPEATS]            wall-clock real-time factor of the
+//!       averaged model's 0.2 s step (best and median of REPEATS, default 100)
+//!   target/release/examples/probe accuracy FILE [TOLERANCE]  the averaged model against a stored
+//!       CVODE reference (bench/reference.py's `cvode_fig2.9-table2.1.csv`, rows every 0.1 ms):
+//!       the metrics of benches/work_precision.rs; TOLERANCE 0 is the fixed grid
+//!
+//! To compare commits, copy this file into the older checkout.
+
+use ieha::model::params::PumpModel;
+use ieha::model::{Ieha, Parameters};
+use ieha::solver::IntegratorStats;
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let arg = |i: usize| args.get(i).map(String::as_str);
+    let number = |i: usize, default: f64| arg(i).map_or(default, |a| a.parse().expect("a number"));
+    match arg(0) {
+        Some("averaged") => averaged(number(1, 0.5)),
+        Some("pistons") => pistons(number(1, 20.0) as u32, number(2, 1.0) as usize, number(3, 50.0) as usize),
+        Some("rtf") => rtf(number(1, 100.0) as usize),
+        Some("accuracy") => accuracy(arg(1).expect("the CVODE CSV"), arg(2).map(|t| t.parse().expect("a tolerance"))),
+        _ => eprintln!(
+            "usage: probe averaged [SECONDS] | pistons [N] [REPEAT] [MS] | rtf [REPEATS] | accuracy FILE [TOLERANCE]"
+        ),
+    }
+}
+
+/// The Fig. 2.9 step: spool at -0.95 Emax from rest.
+fn fig_2_9(params: Parameters) -> Ieha {
+    let mut model = Ieha::new(params, 0.0);
+    model.inputs.spool_position = -0.95 * model.params.carriage.e_max;
+    model
+}
+
+fn print_per_second(s: &IntegratorStats, seconds: f64) {
+    let per = |v: u64| v as f64 / seconds;
+    println!(
+        "per simulated second: pieces {:.0}, rejected {:.0}, steps {:.0}, newton iterations {:.0}, rhs {:.0}, jacobians {:.0}, factorisations {:.0}, newton failures {:.0}",
+        per(s.pieces),
+        per(s.rejected),
+        per(s.method.steps),
+        per(s.method.newton_iterations),
+        per(s.method.rhs_evaluations),
+        per(s.method.jacobians),
+        per(s.method.factorisations),
+        per(s.method.newton_failures)
+    );
+}
+
+fn averaged(seconds: f64) {
+    let mut model = fig_2_9(Parameters::table_2_1());
+    let n = (seconds / 1e-3).round() as usize;
+    for k in 1..=n {
+        model.advance(k as f64 * 1e-3).unwrap();
+        if k == 1 {
+            println!("first ms: {:?}", model.solver_stats());
+        }
+    }
+    println!("rod {:e}", model.outputs().rod_position);
+    if n > 0 {
+        print_per_second(&model.solver_stats(), seconds);
+    }
+}
+
+fn pistons(n: u32, repeat: usize, ms: usize) {
+    let mut params = Parameters::table_2_1();
+    params.model.pump = PumpModel::Pistons;
+    params.pump.pistons = n;
+    let horizon = ms as f64 * 1e-3;
+    let (mut best, mut last) = (f64::INFINITY, None);
+    for _ in 0..repeat.max(1) {
+        let start = Instant::now();
+        let mut model = fig_2_9(params.clone());
+        for k in 1..=ms {
+            model.advance(k as f64 * 1e-3).expect("step");
+        }
+        best = best.min(start.elapsed().as_secs_f64());
+        last = Some(model);
+    }
+    let model = last.unwrap();
+    let o = model.outputs();
+    println!(
+        "N = {n}: rod {:e}, p_a {:e}; {:.3}x real time (best of {repeat})",
+        o.rod_position,
+        o.cylinder_p_a,
+        horizon / best
+    );
+    print_per_second(&model.solver_stats(), horizon);
+}
+
+fn rtf(repeats: usize) {
+    let repeats = repeats.max(1);
+    let mut times = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
+        let mut model = fig_2_9(Parameters::table_2_1());
+        let start = Instant::now();
+        for k in 1..=200 {
+            model.advance(k as f64 * 1e-3).unwrap();
+            std::hint::black_box(model.outputs());
+        }
+        times.push(start.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    println!("real-time factor: best {:.0}x, median {:.0}x", 0.2 / times[0], 0.2 / times[repeats / 2]);
+}
+
+fn accuracy(path: &str, tolerance: Option<f64>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap_or_else(|| panic!("no column {n}"));
+    let (ce, cy) = (col("carriage.eccentricity"), col("rod.position"));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let mut params = Parameters::table_2_1();
+    if let Some(tolerance) = tolerance {
+        params.solver.tolerance = tolerance; // 0: no error control
+    }
+    let mut model = fig_2_9(params);
+    let x = model.inputs.spool_position;
+    let (mut e_max, mut e_first, mut y_end) = (0.0f64, 0.0, 0.0);
+    for k in 1..=200 {
+        model.advance(k as f64 * 1e-3).unwrap();
+        let o = model.outputs();
+        let r = &rows[10 * k];
+        let e = 100.0 * (o.eccentricity - r[ce]).abs() / x.abs();
+        e_max = e_max.max(e);
+        if k == 1 {
+            e_first = e;
+        }
+        y_end = (o.rod_position - r[cy]).abs() / r[cy].abs();
+    }
+    println!(
+        "E error {e_max:.3e} % of |X| (at 1 ms: {e_first:.3e} %), rod error at 0.2 s {y_end:.3e}, rod {:e}",
+        model.outputs().rod_position
+    );
+}
