@@ -43,6 +43,7 @@ const PYTEST_ARGS: &[&str] = &[
     "--ignore=tests/python/test_monopod.py",
     "--ignore=tests/python/test_monopod_hops.py",
     "--ignore=tests/python/test_libcosim.py",
+    "--ignore=tests/python/test_libcosim_monopod.py",
 ];
 
 /// The options of both runs.
