@@ -3,15 +3,16 @@
 //! with them, and time only by interleaving two builds and comparing ratios.
 //!
 //!   cargo build --release --example probe
-//!   target/release/examples/probe averaged [SECONDS]       the Fig. 2.9 step of the averaged
-//!       model at the defaults (default 0.5 s) with the solver's counters; under
+//!   target/release/examples/probe averaged [SECONDS] [TOLERANCE]   the Fig. 2.9 step of the
+//!       averaged model at the defaults (default 0.5 s; TOLERANCE 0 is the fixed grid) with
+//!       the solver's counters; under
 //!       `valgrind --tool=callgrind`, SECONDS = 0.5 minus SECONDS = 0 is the stepping's
 //!       instruction count without the instantiation
 //!   target/release/examples/probe pistons [N] [REPEAT] [MS]   the same step with N pistons
 //!       (default 20) for MS ms (default 50), REPEAT times (default 1): counters per
 //!       simulated second and the best wall-clock real-time factor
-//!   target/release/examples/probe rtf [REPEATS]            wall-clock real-time factor of the
-//!       averaged model's 0.2 s step (best and median of REPEATS, default 100)
+//!   target/release/examples/probe rtf [REPEATS] [TOLERANCE]   wall-clock real-time factor of
+//!       the averaged model's 0.2 s step (best and median of REPEATS, default 100)
 //!   target/release/examples/probe accuracy FILE [TOLERANCE]  the averaged model against a stored
 //!       CVODE reference (bench/reference.py's `cvode_fig2.9-table2.1.csv`, rows every 0.1 ms):
 //!       the metrics of benches/work_precision.rs; TOLERANCE 0 is the fixed grid
@@ -28,12 +29,12 @@ fn main() {
     let arg = |i: usize| args.get(i).map(String::as_str);
     let number = |i: usize, default: f64| arg(i).map_or(default, |a| a.parse().expect("a number"));
     match arg(0) {
-        Some("averaged") => averaged(number(1, 0.5)),
+        Some("averaged") => averaged(number(1, 0.5), arg(2).map(|t| t.parse().expect("a tolerance"))),
         Some("pistons") => pistons(number(1, 20.0) as u32, number(2, 1.0) as usize, number(3, 50.0) as usize),
-        Some("rtf") => rtf(number(1, 100.0) as usize),
+        Some("rtf") => rtf(number(1, 100.0) as usize, arg(2).map(|t| t.parse().expect("a tolerance"))),
         Some("accuracy") => accuracy(arg(1).expect("the CVODE CSV"), arg(2).map(|t| t.parse().expect("a tolerance"))),
         _ => eprintln!(
-            "usage: probe averaged [SECONDS] | pistons [N] [REPEAT] [MS] | rtf [REPEATS] | accuracy FILE [TOLERANCE]"
+            "usage: probe averaged [SECONDS] [TOLERANCE] | pistons [N] [REPEAT] [MS] | rtf [REPEATS] [TOLERANCE] | accuracy FILE [TOLERANCE]"
         ),
     }
 }
@@ -60,8 +61,12 @@ fn print_per_second(s: &IntegratorStats, seconds: f64) {
     );
 }
 
-fn averaged(seconds: f64) {
-    let mut model = fig_2_9(Parameters::table_2_1());
+fn averaged(seconds: f64, tolerance: Option<f64>) {
+    let mut params = Parameters::table_2_1();
+    if let Some(tolerance) = tolerance {
+        params.solver.tolerance = tolerance; // 0: no error control
+    }
+    let mut model = fig_2_9(params);
     let n = (seconds / 1e-3).round() as usize;
     for k in 1..=n {
         model.advance(k as f64 * 1e-3).unwrap();
@@ -101,11 +106,15 @@ fn pistons(n: u32, repeat: usize, ms: usize) {
     print_per_second(&model.solver_stats(), horizon);
 }
 
-fn rtf(repeats: usize) {
+fn rtf(repeats: usize, tolerance: Option<f64>) {
     let repeats = repeats.max(1);
     let mut times = Vec::with_capacity(repeats);
+    let mut params = Parameters::table_2_1();
+    if let Some(tolerance) = tolerance {
+        params.solver.tolerance = tolerance;
+    }
     for _ in 0..repeats {
-        let mut model = fig_2_9(Parameters::table_2_1());
+        let mut model = fig_2_9(params.clone());
         let start = Instant::now();
         for k in 1..=200 {
             model.advance(k as f64 * 1e-3).unwrap();

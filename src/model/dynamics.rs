@@ -14,7 +14,7 @@ use super::params::Parameters;
 use super::piston_friction::{FrictionLaw, PistonFriction};
 use super::piston_leakage::PistonLeakage;
 use super::pump_circuit::Layout;
-use crate::solver::OdeSystem;
+use crate::solver::{OdeSystem, solve_increasing};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -313,6 +313,35 @@ impl Dynamics<'_> {
         dx[M_B] = cylinder.excess_b_rate;
     }
 
+    /// Solves the stage equations p - c*p'(p) = rhs of the two carriage chambers, the
+    /// carriage's position and speed held (`OdeSystem::solve_locals`). A chamber's rate
+    /// beta/V (Q_valve(p) - dV/dt) of (2.12)-(2.14) depends on no other state's pressure
+    /// and falls as its pressure rises (both its orifices pass less), so each equation has
+    /// one root, found by [`solve_increasing`]. After a spool step one chamber drains
+    /// towards the tank through a square-root orifice: found by the coupled Newton
+    /// iteration, that pressure took six to ten iterations per stage, each with a fresh
+    /// Jacobian; solved here, Newton iterates on the carriage's motion alone.
+    fn solve_carriage_pressures(&self, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
+        use state::*;
+        let p = self.params;
+        let (fluid, carriage) = (&p.fluid, &p.carriage);
+        let beta = fluid.bulk_modulus;
+        let u = self.spool() - x[E];
+        let (v_a, v_b) = carriage.chamber_volumes(x[E]);
+        let swept = carriage.area * x[E_DOT]; // dV_A/dt = -dV_B/dt
+        let rate_a = |p_a: f64| {
+            let (q, dq) = p.valve.into_a_partials(fluid, u, p_a);
+            (beta / v_a * (q - swept), beta / v_a * dq)
+        };
+        let rate_b = |p_b: f64| {
+            let (q, dq) = p.valve.into_b_partials(fluid, u, p_b);
+            (beta / v_b * (q + swept), beta / v_b * dq)
+        };
+        let (a, b) = (x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
+        x[P_CARRIAGE_A] = solve_increasing(rate_a, c, rhs[P_CARRIAGE_A], a, 1e-10 * scale[P_CARRIAGE_A].max(a.abs()));
+        x[P_CARRIAGE_B] = solve_increasing(rate_b, c, rhs[P_CARRIAGE_B], b, 1e-10 * scale[P_CARRIAGE_B].max(b.abs()));
+    }
+
     /// The load's losses (friction, the damping of the wall and of the end stops), the
     /// host's in kinematic mode, and the cylinder's inter-chamber leakage [W].
     #[inline]
@@ -500,7 +529,17 @@ impl OdeSystem for Dynamics<'_> {
     }
 
     fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
-        self.solve_pistons(t, x, c, rhs, scale);
+        if self.context.layout.is_averaged() {
+            self.solve_carriage_pressures(x, c, rhs, scale);
+        } else {
+            self.solve_pistons(t, x, c, rhs, scale);
+        }
+    }
+
+    /// The averaged model has no locals, but its carriage chambers are solved alone: see
+    /// [`Dynamics::solve_carriage_pressures`].
+    fn solves_locals(&self) -> bool {
+        self.context.layout.is_averaged() || self.local_states() > 0
     }
 
     /// The pistons' columns analytic (`Dynamics::piston_partials`); the solver differences

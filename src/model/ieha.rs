@@ -293,9 +293,11 @@ impl Ieha {
         if params.load.mode == LoadMode::Kinematic {
             move_rod_keeping_fluid(params, x, inputs.load_position, inputs.load_velocity);
         }
+        let grid_step = grid.step();
         let result = grid.advance(t_end, |t, dt| {
             let dynamics = Dynamics { params, inputs, context, rp_pressure: rp_pressure(params, inputs, q) };
-            integrator.step(&dynamics, t, x, q, dt, &|x| check_state(params, context, x))?;
+            let full = (dt - grid_step).abs() <= 1e-9 * grid_step;
+            integrator.step_interval(&dynamics, t, x, q, dt, full, &|x| check_state(params, context, x))?;
             replenish(q);
             check_quadratures(params, q).map_err(|reason| StepError { time: t + dt, reason })
         });

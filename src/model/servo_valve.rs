@@ -60,6 +60,28 @@ impl ServoValve {
     }
 }
 
+impl ServoValve {
+    /// The net flow into carriage chamber A at pressure `p_a` (P->A less A->T, as in
+    /// [`ServoValve::flows`]) and its derivative with respect to `p_a`, for the chamber's
+    /// own stage equation.
+    #[inline]
+    pub fn into_a_partials(&self, fluid: &Fluid, u: f64, p_a: f64) -> (f64, f64) {
+        let (w, cd) = (self.port_width(), self.discharge_coefficient);
+        let pa = fluid.orifice_flow_partials(cd, w * (self.underlap + u).max(0.0), self.supply_pressure - p_a);
+        let at = fluid.orifice_flow_partials(cd, w * (self.underlap - u).max(0.0), p_a);
+        (pa.flow - at.flow, -pa.d_dp - at.d_dp)
+    }
+
+    /// The same for chamber B (P->B less B->T).
+    #[inline]
+    pub fn into_b_partials(&self, fluid: &Fluid, u: f64, p_b: f64) -> (f64, f64) {
+        let (w, cd) = (self.port_width(), self.discharge_coefficient);
+        let pb = fluid.orifice_flow_partials(cd, w * (self.underlap - u).max(0.0), self.supply_pressure - p_b);
+        let bt = fluid.orifice_flow_partials(cd, w * (self.underlap + u).max(0.0), p_b);
+        (pb.flow - bt.flow, -pb.d_dp - bt.d_dp)
+    }
+}
+
 /// Derivatives of the valve flows with respect to the opening u and the chamber pressures.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ValvePartials {

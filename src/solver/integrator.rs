@@ -165,13 +165,16 @@ impl Integrator {
     }
 
     pub fn new(method: Method, tolerance: f64) -> Self {
+        let tolerance = if tolerance.is_finite() && tolerance > 0.0 { tolerance } else { 0.0 };
+        let mut sdirk2 = Sdirk2::default();
+        sdirk2.set_error_tolerance(tolerance);
         Self {
             method,
-            tolerance: if tolerance.is_finite() && tolerance > 0.0 { tolerance } else { 0.0 },
+            tolerance,
             depth_hint: 0,
             error_depth: ERROR_DEPTH,
             futile_at: None,
-            sdirk2: Sdirk2::default(),
+            sdirk2,
             rk4: Rk4::default(),
             stats: IntegratorStats::default(),
             weights: Vec::new(),
@@ -207,6 +210,48 @@ impl Integrator {
     /// fails at the deepest level, `x` and `q` are back at their values at `t` and the
     /// error says why.
     pub fn step<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        x: &mut [f64],
+        q: &mut [f64],
+        h: f64,
+        accept: &dyn Fn(&[f64]) -> Result<(), String>,
+    ) -> Result<(), StepError> {
+        self.step_interval(system, t, x, q, h, true, accept)
+    }
+
+    /// [`Integrator::step`] over an interval that is `full` (the grid's whole step) or a
+    /// partial one (up to the next grid point, or a remainder). The subdivision levels a
+    /// verdict of futility names are fractions of the interval: taken from a partial
+    /// interval or applied to one, such a verdict would accept pieces of another size than
+    /// the one it was found at (after a 0.1 ms interval refined in vain at its level 0, a
+    /// 0.37 ms interval accepted whole at 90 times the tolerance). A partial interval
+    /// therefore refines down to ERROR_DEPTH and leaves the verdict of the full intervals
+    /// as it was.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_interval<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        x: &mut [f64],
+        q: &mut [f64],
+        h: f64,
+        full: bool,
+        accept: &dyn Fn(&[f64]) -> Result<(), String>,
+    ) -> Result<(), StepError> {
+        let verdict = self.error_depth;
+        if !full {
+            self.error_depth = ERROR_DEPTH;
+        }
+        let result = self.cover(system, t, x, q, h, accept);
+        if !full {
+            self.error_depth = verdict;
+        }
+        result
+    }
+
+    fn cover<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         t: f64,

@@ -60,6 +60,17 @@ pub trait OdeSystem {
     /// implements it with [`solve_increasing`], computing once what the locals share.
     fn solve_locals(&self, _t: f64, _x: &mut [f64], _c: f64, _rhs: &[f64], _scale: &[f64]) {}
 
+    /// Whether [`OdeSystem::solve_locals`] solves any stage equations: those of the locals,
+    /// or, in a system without locals, of states whose rate depends on themselves much more
+    /// strongly than on the others (the stiff chambers of a valve: a square-root orifice law
+    /// about a pressure near zero makes Newton crawl, a few scalar steps each, when the
+    /// coupled iteration has to find it). The implicit method then solves them at every
+    /// Newton iterate, the other states held: Newton then iterates on the remaining states
+    /// with those eliminated. Default: the system has locals.
+    fn solves_locals(&self) -> bool {
+        self.local_states() > 0
+    }
+
     /// For a system with locals (g = n - [`OdeSystem::local_states`] leading states): the
     /// partial derivatives with respect to the locals, analytic. For local k (state g + k):
     /// d f_{g+k} / d x_{g+k} into `diagonal[k]`, and d f_j / d x_{g+k} for every leading j

@@ -38,6 +38,11 @@ const NEWTON_TOLERANCE: f64 = 1e-8;
 /// holds it below that; at 1e-7: 1.7e-13). The per-piston model keeps 1e-8: its reference
 /// comparison was not rerun at a looser one.
 const DENSE_NEWTON_TOLERANCE: f64 = 1e-7;
+/// Under an error tolerance below 1e-3, the Newton tolerance of a system without locals
+/// follows it down, this fraction of it: the integration error falls with the tolerance,
+/// and the Newton residue must stay below it (the conserved fluid of
+/// tests/physics_storage.rs drifts with the larger of the two).
+const NEWTON_PER_ERROR_TOLERANCE: f64 = 1e-4;
 const MAX_NEWTON_ITERATIONS: usize = 15;
 /// A correction above this fraction of the previous one calls for a fresh Jacobian.
 const SLOW_CONTRACTION: f64 = 0.05;
@@ -93,7 +98,7 @@ pub struct Stats {
     pub newton_failures: u64,
 }
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Sdirk2 {
     pub memory: Memory,
     pub stats: Stats,
@@ -111,6 +116,31 @@ pub struct Sdirk2 {
     g: Vec<f64>,
     trial: Vec<f64>,
     delta: Vec<f64>,
+    /// The Newton tolerance for a system without locals (see [`Sdirk2::set_error_tolerance`]).
+    dense_newton_tolerance: f64,
+}
+
+impl Default for Sdirk2 {
+    fn default() -> Self {
+        Self {
+            memory: Memory::default(),
+            stats: Stats::default(),
+            factored: None,
+            lu: DenseLu::default(),
+            bordered: BorderedLu::default(),
+            jac: DMatrix::zeros(0, 0),
+            jac_work: JacobianWork::default(),
+            f: Vec::new(),
+            rhs: Vec::new(),
+            stage1: Vec::new(),
+            stage2: Vec::new(),
+            scale: Vec::new(),
+            g: Vec::new(),
+            trial: Vec::new(),
+            delta: Vec::new(),
+            dense_newton_tolerance: DENSE_NEWTON_TOLERANCE,
+        }
+    }
 }
 
 /// Newton's method did not converge.
@@ -122,6 +152,16 @@ impl Sdirk2 {
     /// (b = (1 - gamma, gamma), c = (gamma, 1)).
     pub fn stages(&self) -> [(f64, f64, &[f64]); 2] {
         [(GAMMA, 1.0 - GAMMA, &self.stage1), (1.0, GAMMA, &self.stage2)]
+    }
+
+    /// Tightens Newton's tolerance for systems without locals under an error tolerance
+    /// `tolerance` below 1e-3 (0: no error control, the default tolerance).
+    pub fn set_error_tolerance(&mut self, tolerance: f64) {
+        self.dense_newton_tolerance = if tolerance > 0.0 {
+            DENSE_NEWTON_TOLERANCE.min(NEWTON_PER_ERROR_TOLERANCE * tolerance)
+        } else {
+            DENSE_NEWTON_TOLERANCE
+        };
     }
 
     /// Takes `memory` as the memory to continue from, dropping the factorisation of the
@@ -366,7 +406,7 @@ impl Sdirk2 {
         if norm.is_finite() { norm } else { f64::INFINITY }
     }
 
-    /// The iterate u + lambda*delta (its locals solved) into `trial`; returns its residual
+    /// The iterate u + lambda*delta (its locals solved if `relaxing`) into `trial`; returns its residual
     /// norm, its residual in `self.g`.
     fn trial_point<S: OdeSystem + ?Sized>(
         &mut self,
@@ -376,11 +416,12 @@ impl Sdirk2 {
         u: &[f64],
         lambda: f64,
         trial: &mut [f64],
+        relaxing: bool,
     ) -> f64 {
         for i in 0..u.len() {
             trial[i] = u[i] + lambda * self.delta[i];
         }
-        if system.local_states() > 0 {
+        if relaxing {
             self.relax_locals(system, t, h, trial);
         }
         self.residual(system, t, h, trial)
@@ -403,8 +444,14 @@ impl Sdirk2 {
         let mut stalled = 0;
         let mut refreshed_here = false;
         let has_locals = system.local_states() > 0;
-        let tolerance = if has_locals { NEWTON_TOLERANCE } else { DENSE_NEWTON_TOLERANCE };
-        if has_locals {
+        let tolerance = if has_locals { NEWTON_TOLERANCE } else { self.dense_newton_tolerance };
+        // Locals are solved at every iterate. A system without locals that solves some
+        // states alone has them solved only once the iteration shows trouble (a damped step,
+        // a slow contraction): where the full iteration converges at once (most steps,
+        // once a transient has passed) the scalar solves and the extra residual would cost
+        // a third more per step for nothing.
+        let mut relaxing = has_locals;
+        if relaxing {
             self.relax_locals(system, t, h, u);
             norm = self.residual(system, t, h, u);
         }
@@ -442,7 +489,7 @@ impl Sdirk2 {
             let mut lowest: Option<(f64, f64)> = None; // (residual norm, lambda)
             let mut trial = std::mem::take(&mut self.trial);
             let trial_norm = loop {
-                let trial_norm = self.trial_point(system, t, h, u, lambda, &mut trial);
+                let trial_norm = self.trial_point(system, t, h, u, lambda, &mut trial, relaxing);
                 if trial_norm <= (1.0 - SUFFICIENT_DECREASE * lambda) * norm {
                     break trial_norm;
                 }
@@ -453,7 +500,7 @@ impl Sdirk2 {
                     match lowest {
                         Some((_, best)) if best != lambda => {
                             lambda = best;
-                            break self.trial_point(system, t, h, u, lambda, &mut trial);
+                            break self.trial_point(system, t, h, u, lambda, &mut trial, relaxing);
                         }
                         _ => break trial_norm,
                     }
@@ -465,6 +512,10 @@ impl Sdirk2 {
             // iterate (a port opened, a contact closed since it was taken). Take it again
             // here, once per failure, before giving up.
             if trial_norm >= norm && !refreshed_here {
+                if !relaxing && system.solves_locals() {
+                    relaxing = true;
+                    self.relax_locals(system, t, h, u);
+                }
                 self.refresh_jacobian(system, t, u);
                 self.ensure_factorisation(n, GAMMA * h)?;
                 norm = self.residual(system, t, h, u);
@@ -482,10 +533,18 @@ impl Sdirk2 {
             u.copy_from_slice(&self.trial);
             norm = trial_norm;
             if lambda < 1.0 || step > SLOW_CONTRACTION * previous_step {
+                let relax_now = !relaxing && system.solves_locals();
+                if relax_now {
+                    relaxing = true;
+                    self.relax_locals(system, t, h, u);
+                }
                 self.refresh_jacobian(system, t, u);
                 self.ensure_factorisation(n, GAMMA * h)?;
-                // The residual of `u` is still in `self.g`: refresh_jacobian evaluated f(u)
-                // into `self.f` only, so continue from the same residual.
+                // The residual of `u` is still in `self.g` (refresh_jacobian evaluated f(u)
+                // into `self.f` only), unless its states were just solved.
+                if relax_now {
+                    norm = self.residual(system, t, h, u);
+                }
             }
             // A rate of contraction is only meaningful between full Newton steps.
             previous_step = if lambda < 1.0 { f64::INFINITY } else { step };
