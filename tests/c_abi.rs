@@ -15,11 +15,10 @@
 //! tests/common/mod.rs).
 
 mod common;
+mod dlopen;
 
 use common::{Message, Rng};
-use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::schema::{Causality, ScalarVariableElement};
-use fmi::traits::FmiImport;
+use dlopen::{Causality, Kind, callbacks, instantiate_raw, lib};
 use fmi_sys::fmi2 as sys;
 use ieha::fmi2::InstanceState;
 use ieha::fmi2::snapshot::{self, Snapshot};
@@ -39,7 +38,8 @@ const LAST_SUCCESSFUL_TIME: sys::fmi2StatusKind = sys::fmi2StatusKind_fmi2LastSu
 const HUGE: usize = (1 << 24) + 1;
 
 // -------------------------------------------------------------------------------------------
-// The library and its variables.
+// The variables the tests use, from the library and model description that tests/dlopen
+// loads.
 
 /// A Real parameter of the model description: value reference, start, min, max.
 #[derive(Clone, Copy, Debug)]
@@ -51,11 +51,8 @@ struct Param {
 }
 
 struct Fmu {
-    /// Keeps the extracted FMU (and so the .so) on disk.
-    _import: Fmi2Import,
-    lib: sys::Fmi2Binding,
-    guid: CString,
-    resources: CString,
+    guid: &'static CStr,
+    resources: &'static CStr,
     spool: u32,
     load_force: u32,
     /// The Real outputs, in the order of ModelVariables.
@@ -75,141 +72,65 @@ struct Fmu {
     integers: Vec<(u32, i32, i32)>,
 }
 
-// SAFETY: the binding is a table of function pointers into a library that stays loaded; the
-// FMU declares canBeInstantiatedOnlyOncePerProcess="false" and keeps no global state.
-unsafe impl Sync for Fmu {}
-unsafe impl Send for Fmu {}
-
 fn fmu() -> &'static Fmu {
     static FMU: OnceLock<Fmu> = OnceLock::new();
     FMU.get_or_init(|| {
-        common::install_logger();
-        let path = common::fmu_path();
-        let import = fmi::import::from_path::<Fmi2Import>(&path)
-            .unwrap_or_else(|e| panic!("cannot extract {}: {e}", path.display()));
-        let so = import.archive_path().join("binaries/linux64/ieha.so");
-        assert!(so.is_file(), "{} is not in the FMU", so.display());
-        // SAFETY: loading the FMU's library runs no initialisers of concern.
-        let lib = unsafe { sys::Fmi2Binding::new(&so) }.unwrap_or_else(|e| panic!("cannot load {}: {e}", so.display()));
-        let md = import.model_description();
-        let var = |name: &str| {
-            md.model_variable_by_name(name).unwrap_or_else(|_| panic!("{name} not in modelDescription.xml"))
-        };
+        let d = dlopen::fmu();
         let real = |name: &str| {
-            let v = var(name);
-            assert!(matches!(v.elem, ScalarVariableElement::Real(_)), "{name}");
-            v.value_reference
+            let v = d.var(name);
+            assert_eq!(v.kind, Kind::Real, "{name}");
+            v.vr
         };
-        // fmi-schema 0.8 does not keep a Real's min and max: read them from the XML.
-        let xml =
-            std::fs::read_to_string(import.archive_path().join("modelDescription.xml")).expect("modelDescription.xml");
-        let bounds = numeric_bounds(&xml);
         let mut params = Vec::new();
         let mut outputs = Vec::new();
         let mut all_reals = Vec::new();
         let mut locals = Vec::new();
         let mut integers = Vec::new();
-        for v in md.get_model_variables() {
-            if let ScalarVariableElement::Integer(_) = &v.elem {
-                let (min, max) = bounds.get(v.name.as_str()).copied().unwrap_or_default();
-                let (min, max) = (min.expect("Integer min"), max.expect("Integer max"));
-                integers.push((v.value_reference, min as i32, max as i32));
-            }
-            if let ScalarVariableElement::Real(r) = &v.elem {
-                all_reals.push(v.value_reference);
-                match v.causality {
-                    Causality::Output => outputs.push(v.value_reference),
-                    Causality::Local => locals.push(v.value_reference),
-                    Causality::Parameter => {
-                        let (min, max) = bounds
-                            .get(v.name.as_str())
-                            .copied()
-                            .unwrap_or_else(|| panic!("{}: no Real element", v.name));
-                        params.push(Param {
-                            vr: v.value_reference,
-                            start: r.start.expect("parameters have a start"),
-                            min,
-                            max,
-                        })
-                    }
-                    _ => {}
+        for v in &d.vars {
+            match v.kind {
+                Kind::Integer => {
+                    let (min, max) = (v.min.expect("Integer min"), v.max.expect("Integer max"));
+                    integers.push((v.vr, min as i32, max as i32));
                 }
+                Kind::Real => {
+                    all_reals.push(v.vr);
+                    match v.causality {
+                        Causality::Output => outputs.push(v.vr),
+                        Causality::Local => locals.push(v.vr),
+                        Causality::Parameter => params.push(Param {
+                            vr: v.vr,
+                            start: v.start.expect("parameters have a start"),
+                            min: v.min,
+                            max: v.max,
+                        }),
+                        _ => {}
+                    }
+                }
+                Kind::Boolean => {}
             }
         }
-        let e_max = match &var("carriage.e_max").elem {
-            ScalarVariableElement::Real(r) => r.start.unwrap(),
-            _ => unreachable!(),
-        };
         Fmu {
-            guid: CString::new(md.guid.clone()).unwrap(),
-            resources: CString::new(import.canonical_resource_path_string()).unwrap(),
+            guid: &d.guid,
+            resources: &d.resources,
             spool: real("spool.position"),
             load_force: real("load.force"),
             outputs,
             params,
             all_reals,
-            e_max,
+            e_max: {
+                real("carriage.e_max");
+                d.start("carriage.e_max")
+            },
             solver_step_vr: real("solver.step"),
-            solver_method_vr: var("solver.method").value_reference,
-            pistons_vr: var("pump.pistons").value_reference,
-            storage_vr: var("storage.active").value_reference,
-            model_pump_vr: var("model.pump").value_reference,
-            model_distributor_vr: var("model.distributor").value_reference,
+            solver_method_vr: d.vr("solver.method"),
+            pistons_vr: d.vr("pump.pistons"),
+            storage_vr: d.vr("storage.active"),
+            model_pump_vr: d.vr("model.pump"),
+            model_distributor_vr: d.vr("model.distributor"),
             locals,
             integers,
-            lib,
-            _import: import,
         }
     })
-}
-
-/// min and max of every Real and Integer variable, by name, from the text of
-/// modelDescription.xml.
-fn numeric_bounds(xml: &str) -> std::collections::HashMap<&str, (Option<f64>, Option<f64>)> {
-    fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
-        let key = format!(" {name}=\"");
-        let at = tag.find(&key)? + key.len();
-        Some(&tag[at..at + tag[at..].find('"')?])
-    }
-    let mut out = std::collections::HashMap::new();
-    for chunk in xml.split("<ScalarVariable").skip(1) {
-        let end = chunk.find("</ScalarVariable>").unwrap_or(chunk.len());
-        let chunk = &chunk[..end];
-        let name = attr(chunk, "name").expect("a ScalarVariable without a name");
-        if let Some(at) = chunk.find("<Real").or_else(|| chunk.find("<Integer")) {
-            let tag = &chunk[at..at + chunk[at..].find('>').unwrap()];
-            let num = |a| attr(tag, a).map(|v: &str| v.parse::<f64>().expect("a number"));
-            out.insert(name, (num("min"), num("max")));
-        }
-    }
-    out
-}
-
-fn lib() -> &'static sys::Fmi2Binding {
-    &fmu().lib
-}
-
-fn callbacks() -> sys::fmi2CallbackFunctions {
-    sys::fmi2CallbackFunctions {
-        logger: Some(sys::logger::callback_logger_handler as _),
-        allocateMemory: Some(libc::calloc),
-        freeMemory: Some(libc::free),
-        stepFinished: None,
-        componentEnvironment: null_mut(),
-    }
-}
-
-/// fmi2Instantiate with the given raw arguments (the callback struct lives on this stack
-/// frame only: the FMU must copy what it needs).
-fn instantiate_raw(
-    name: *const c_char,
-    kind: sys::fmi2Type,
-    guid: *const c_char,
-    logging_on: bool,
-) -> sys::fmi2Component {
-    let cb = callbacks();
-    // SAFETY: valid C strings or NULL, a valid callback struct.
-    unsafe { lib().fmi2Instantiate(name, kind, guid, fmu().resources.as_ptr(), &cb, 0, logging_on as sys::fmi2Boolean) }
 }
 
 // -------------------------------------------------------------------------------------------

@@ -1,7 +1,8 @@
-//! The packaged FMU's binary loaded the way tests/c_abi.rs loads it (binaries/linux64/ieha.so
-//! extracted from target/fmu/ieha.fmu or $IEHA_FMU, bound with fmi-sys' loader), with the
-//! variables looked up by name in its model description, and an instance wrapper whose
-//! methods are the C calls. Shared by tests/robustness.rs and tests/long_run.rs.
+//! The packaged FMU's binary (binaries/linux64/ieha.so extracted from target/fmu/ieha.fmu or
+//! $IEHA_FMU, bound with fmi-sys' loader), with the variables looked up by name in its model
+//! description, and an instance wrapper whose methods are the C calls. Shared by
+//! tests/robustness.rs and tests/long_run.rs; tests/c_abi.rs takes the loader, the variable
+//! list, the callbacks and `instantiate_raw` from here and keeps an instance wrapper of its own.
 //!
 //! FMU states read back: a serialized FMU state is decoded with the crate's own format
 //! (`ieha::fmi2::snapshot`), so a test can compare two states field by field and read the
@@ -54,7 +55,7 @@ pub struct Fmu {
     _import: Fmi2Import,
     pub lib: sys::Fmi2Binding,
     pub guid: CString,
-    resources: CString,
+    pub resources: CString,
     /// Every variable, in the order of ModelVariables.
     pub vars: Vec<Var>,
     by_name: HashMap<String, usize>,
@@ -164,7 +165,7 @@ pub fn lib() -> &'static sys::Fmi2Binding {
     &fmu().lib
 }
 
-fn callbacks() -> sys::fmi2CallbackFunctions {
+pub fn callbacks() -> sys::fmi2CallbackFunctions {
     sys::fmi2CallbackFunctions {
         logger: Some(sys::logger::callback_logger_handler as _),
         allocateMemory: Some(libc::calloc),
@@ -172,6 +173,19 @@ fn callbacks() -> sys::fmi2CallbackFunctions {
         stepFinished: None,
         componentEnvironment: null_mut(),
     }
+}
+
+/// fmi2Instantiate with the given raw arguments and the FMU's resource location (the callback
+/// struct lives on this stack frame only: the FMU must copy what it needs).
+pub fn instantiate_raw(
+    name: *const c_char,
+    kind: sys::fmi2Type,
+    guid: *const c_char,
+    logging_on: bool,
+) -> sys::fmi2Component {
+    let cb = callbacks();
+    // SAFETY: valid C strings or NULL, a valid callback struct.
+    unsafe { lib().fmi2Instantiate(name, kind, guid, fmu().resources.as_ptr(), &cb, 0, logging_on as sys::fmi2Boolean) }
 }
 
 /// Decodes a serialized FMU state of the packaged FMU with this build's state format.
@@ -206,11 +220,7 @@ unsafe impl Send for Inst {}
 impl Inst {
     pub fn new(name: &str) -> Inst {
         let cname = CString::new(name).unwrap();
-        let cb = callbacks();
-        // SAFETY: valid C strings, a valid callback struct (the FMU copies what it keeps).
-        let c = unsafe {
-            lib().fmi2Instantiate(cname.as_ptr(), CS, fmu().guid.as_ptr(), fmu().resources.as_ptr(), &cb, 0, 0)
-        };
+        let c = instantiate_raw(cname.as_ptr(), CS, fmu().guid.as_ptr(), false);
         assert!(!c.is_null(), "fmi2Instantiate({name}) returned NULL");
         Inst { c, name: name.to_string() }
     }
