@@ -53,7 +53,7 @@ const MIN_DAMPING: f64 = 1.0 / 64.0;
 const SUFFICIENT_DECREASE: f64 = 0.1;
 
 /// What the method carries from one step to the next; part of the saved model state.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Memory {
     /// The Jacobian the current iteration matrix is built from, empty until the first step:
     /// column-major n*n if `locals` is 0, else the bordered storage of
@@ -64,6 +64,20 @@ pub struct Memory {
     slope: Vec<f64>,
     /// The number of local states `jacobian` is stored for (0: dense).
     locals: usize,
+}
+
+// By hand for `clone_from`: the derived one allocates both vectors anew, and the model
+// takes a checkpoint of the memory at every communication step.
+impl Clone for Memory {
+    fn clone(&self) -> Self {
+        Self { jacobian: self.jacobian.clone(), slope: self.slope.clone(), locals: self.locals }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.jacobian.clone_from(&source.jacobian);
+        self.slope.clone_from(&source.slope);
+        self.locals = source.locals;
+    }
 }
 
 impl Memory {
@@ -397,9 +411,13 @@ impl Sdirk2 {
         system.derivatives(t, u, &mut self.f);
         self.stats.rhs_evaluations += 1;
         let mut sum = 0.0;
-        for i in 0..u.len() {
-            self.g[i] = u[i] - GAMMA * h * self.f[i] - self.rhs[i];
-            let w = self.g[i] / self.scale[i].max(u[i].abs());
+        let c = GAMMA * h;
+        // Zipped slices: no bounds checks in the loop that runs at every evaluation.
+        for ((g, (&u, &f)), (&rhs, &scale)) in
+            self.g.iter_mut().zip(u.iter().zip(&self.f)).zip(self.rhs.iter().zip(&self.scale))
+        {
+            *g = u - c * f - rhs;
+            let w = *g / scale.max(u.abs());
             sum += w * w;
         }
         let norm = sum.sqrt();
@@ -464,7 +482,12 @@ impl Sdirk2 {
                 return Err(NoConvergence);
             }
             self.solve_linear();
-            let step = (0..n).map(|i| self.delta[i].abs() / self.scale[i].max(u[i].abs())).fold(0.0, f64::max);
+            let step = self
+                .delta
+                .iter()
+                .zip(self.scale.iter().zip(u.iter()))
+                .map(|(d, (s, u))| d.abs() / s.max(u.abs()))
+                .fold(0.0, f64::max);
             if !step.is_finite() {
                 return Err(NoConvergence);
             }
