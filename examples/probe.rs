@@ -11,6 +11,9 @@
 //!   target/release/examples/probe pistons [N] [REPEAT] [MS]   the same step with N pistons
 //!       (default 20) for MS ms (default 50), REPEAT times (default 1): counters per
 //!       simulated second and the best wall-clock real-time factor
+//!   target/release/examples/probe sine [TOLERANCE]         the averaged model driven by a 2 Hz
+//!       sine of 0.8 Emax set every 1 ms for 1 s (the biped-like case of `cargo xtask
+//!       bench`), with the solver's counters and the wall-clock real-time factor
 //!   target/release/examples/probe rtf [REPEATS] [TOLERANCE]   wall-clock real-time factor of
 //!       the averaged model's 0.2 s step (best and median of REPEATS, default 100)
 //!   target/release/examples/probe accuracy FILE [TOLERANCE]  the averaged model against a stored
@@ -31,10 +34,11 @@ fn main() {
     match arg(0) {
         Some("averaged") => averaged(number(1, 0.5), arg(2).map(|t| t.parse().expect("a tolerance"))),
         Some("pistons") => pistons(number(1, 20.0) as u32, number(2, 1.0) as usize, number(3, 50.0) as usize),
+        Some("sine") => sine(arg(1).map(|t| t.parse().expect("a tolerance"))),
         Some("rtf") => rtf(number(1, 100.0) as usize, arg(2).map(|t| t.parse().expect("a tolerance"))),
         Some("accuracy") => accuracy(arg(1).expect("the CVODE CSV"), arg(2).map(|t| t.parse().expect("a tolerance"))),
         _ => eprintln!(
-            "usage: probe averaged [SECONDS] [TOLERANCE] | pistons [N] [REPEAT] [MS] | rtf [REPEATS] [TOLERANCE] | accuracy FILE [TOLERANCE]"
+            "usage: probe averaged [SECONDS] [TOLERANCE] | pistons [N] [REPEAT] [MS] | sine [TOLERANCE] | rtf [REPEATS] [TOLERANCE] | accuracy FILE [TOLERANCE]"
         ),
     }
 }
@@ -104,6 +108,23 @@ fn pistons(n: u32, repeat: usize, ms: usize) {
         horizon / best
     );
     print_per_second(&model.solver_stats(), horizon);
+}
+
+fn sine(tolerance: Option<f64>) {
+    let mut params = Parameters::table_2_1();
+    if let Some(tolerance) = tolerance {
+        params.solver.tolerance = tolerance;
+    }
+    let amplitude = 0.8 * params.carriage.e_max;
+    let mut model = Ieha::new(params, 0.0);
+    let start = Instant::now();
+    for k in 0..1000 {
+        model.inputs.spool_position = amplitude * (2.0 * std::f64::consts::PI * 2.0 * k as f64 * 1e-3).sin();
+        model.advance((k + 1) as f64 * 1e-3).unwrap();
+    }
+    let wall = start.elapsed().as_secs_f64();
+    println!("rod {:e}; {:.1}x real time", model.outputs().rod_position, 1.0 / wall);
+    print_per_second(&model.solver_stats(), 1.0);
 }
 
 fn rtf(repeats: usize, tolerance: Option<f64>) {

@@ -297,7 +297,7 @@ impl Ieha {
         let result = grid.advance(t_end, |t, dt| {
             let dynamics = Dynamics { params, inputs, context, rp_pressure: rp_pressure(params, inputs, q) };
             let full = (dt - grid_step).abs() <= 1e-9 * grid_step;
-            integrator.step_interval(&dynamics, t, x, q, dt, full, &|x| check_state(params, context, x))?;
+            integrator.step(&dynamics, t, x, q, dt, full, &|x| check_state(params, context, x))?;
             replenish(q);
             check_quadratures(params, q).map_err(|reason| StepError { time: t + dt, reason })
         });

@@ -67,7 +67,7 @@ impl PumpBench {
         let h = revolution / steps_per_revolution as f64;
         let mut at_one = vec![0.0; 3];
         for k in 0..2 * steps_per_revolution {
-            integrator.step(&system, k as f64 * h, &mut x, &mut q, h, &|_| Ok(())).expect("the bench's step");
+            integrator.step(&system, k as f64 * h, &mut x, &mut q, h, true, &|_| Ok(())).expect("the bench's step");
             if k + 1 == steps_per_revolution {
                 at_one.copy_from_slice(&q);
             }

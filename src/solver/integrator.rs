@@ -209,28 +209,16 @@ impl Integrator {
     /// `accept`, which refuses states out of their physical range) are split; if a piece
     /// fails at the deepest level, `x` and `q` are back at their values at `t` and the
     /// error says why.
-    pub fn step<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        x: &mut [f64],
-        q: &mut [f64],
-        h: f64,
-        accept: &dyn Fn(&[f64]) -> Result<(), String>,
-    ) -> Result<(), StepError> {
-        self.step_interval(system, t, x, q, h, true, accept)
-    }
-
-    /// [`Integrator::step`] over an interval that is `full` (the grid's whole step) or a
-    /// partial one (up to the next grid point, or a remainder). The subdivision levels a
-    /// verdict of futility names are fractions of the interval: taken from a partial
-    /// interval or applied to one, such a verdict would accept pieces of another size than
-    /// the one it was found at (after a 0.1 ms interval refined in vain at its level 0, a
-    /// 0.37 ms interval accepted whole at 90 times the tolerance). A partial interval
-    /// therefore refines down to ERROR_DEPTH and leaves the verdict of the full intervals
-    /// as it was.
+    ///
+    /// `full`: the interval is the grid's whole step, not a partial one (up to the next grid
+    /// point, or a remainder). The subdivision levels a verdict of futility names are
+    /// fractions of the interval: taken from a partial interval or applied to one, such a
+    /// verdict would accept pieces of another size than the one it was found at (after a
+    /// 0.1 ms interval refined in vain at its level 0, a 0.37 ms interval accepted whole at
+    /// 90 times the tolerance). A partial interval therefore refines down to ERROR_DEPTH
+    /// and leaves the verdict of the full intervals as it was.
     #[allow(clippy::too_many_arguments)]
-    pub fn step_interval<S: OdeSystem + ?Sized>(
+    pub fn step<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         t: f64,
@@ -244,22 +232,6 @@ impl Integrator {
         if !full {
             self.error_depth = ERROR_DEPTH;
         }
-        let result = self.cover(system, t, x, q, h, accept);
-        if !full {
-            self.error_depth = verdict;
-        }
-        result
-    }
-
-    fn cover<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        x: &mut [f64],
-        q: &mut [f64],
-        h: f64,
-        accept: &dyn Fn(&[f64]) -> Result<(), String>,
-    ) -> Result<(), StepError> {
         let n = x.len();
         self.stats.intervals += 1;
         let mut start = std::mem::take(&mut self.start);
@@ -305,6 +277,9 @@ impl Integrator {
             }
         }
         self.start = start;
+        if !full {
+            self.error_depth = verdict;
+        }
         result
     }
 
@@ -440,7 +415,7 @@ mod tests {
         // Refuse the first three attempts: the step is taken as 1/8 + 1/8 + 1/4 + 1/2 of h.
         let refusals = std::cell::Cell::new(3);
         let attempts = std::cell::Cell::new(0);
-        let ok = integrator.step(&Decay, 0.0, &mut x, &mut [], 0.1, &|_: &[f64]| {
+        let ok = integrator.step(&Decay, 0.0, &mut x, &mut [], 0.1, true, &|_: &[f64]| {
             attempts.set(attempts.get() + 1);
             if refusals.get() > 0 {
                 refusals.set(refusals.get() - 1);
@@ -455,7 +430,8 @@ mod tests {
         assert!((x[0] - (-0.1f64).exp()).abs() < 1e-8, "{x:?}");
 
         let mut x = [1.0];
-        let err = integrator.step(&Decay, 0.0, &mut x, &mut [], 0.1, &|_: &[f64]| Err("never".into())).unwrap_err();
+        let err =
+            integrator.step(&Decay, 0.0, &mut x, &mut [], 0.1, true, &|_: &[f64]| Err("never".into())).unwrap_err();
         assert!(err.reason.contains("never") && err.reason.contains("halvings"));
         assert_eq!(x, [1.0], "a failed step must leave the state untouched");
     }
@@ -503,7 +479,9 @@ mod tests {
                 let (mut x, mut q) = ([1.0], [0.0]);
                 let h = 1.0 / n as f64;
                 for k in 0..n {
-                    integrator.step(&DecayWithArea, k as f64 * h, &mut x, &mut q, h, &|_: &[f64]| Ok(())).unwrap();
+                    integrator
+                        .step(&DecayWithArea, k as f64 * h, &mut x, &mut q, h, true, &|_: &[f64]| Ok(()))
+                        .unwrap();
                 }
                 (q[0] - (1.0 - (-1.0f64).exp())).abs()
             };
@@ -520,7 +498,7 @@ mod tests {
             let h = 0.05;
             let mut worst = 0.0f64;
             for k in 0..40 {
-                integrator.step(&Layer, k as f64 * h, &mut x, &mut [], h, &|_: &[f64]| Ok(())).unwrap();
+                integrator.step(&Layer, k as f64 * h, &mut x, &mut [], h, true, &|_: &[f64]| Ok(())).unwrap();
                 worst = worst.max((x[0] - exact_layer((k + 1) as f64 * h)).abs());
             }
             (worst, integrator.stats())
