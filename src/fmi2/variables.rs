@@ -110,23 +110,49 @@ impl Variable {
     }
 }
 
-/// Index of the variables of one FMI type by value reference.
+/// Index of the variables of each FMI type by value reference: one table lookup for the
+/// value references up to [`VariableIndex::DENSE_LIMIT`] (every getter and setter checks
+/// each value reference of its call), a binary search above.
 #[derive(Clone, Debug)]
 pub struct VariableIndex {
-    /// (value reference, position in the variable table), sorted by value reference.
-    by_reference: [Vec<(u32, usize)>; 4],
+    /// Per type, by value reference: the position in the variable table plus one, 0 for
+    /// none; as long as the largest value reference below the limit, plus one.
+    dense: [Box<[u32]>; 4],
+    /// Per type, the (value reference, position) of the value references from the limit
+    /// on, sorted by value reference.
+    sparse: [Box<[(u32, usize)]>; 4],
 }
 
 impl VariableIndex {
+    /// Value references below this are found in a table (4 bytes each per type, up to the
+    /// largest one in use), those above by a binary search.
+    pub const DENSE_LIMIT: u32 = 1 << 12;
+
     pub fn new(variables: &'static [Variable]) -> Self {
-        let mut by_reference: [Vec<(u32, usize)>; 4] = Default::default();
+        let mut dense: [Vec<u32>; 4] = Default::default();
+        let mut sparse: [Vec<(u32, usize)>; 4] = Default::default();
         for (i, v) in variables.iter().enumerate() {
-            by_reference[Self::slot(v.kind)].push((v.value_reference, i));
+            let (slot, vr) = (Self::slot(v.kind), v.value_reference);
+            if vr < Self::DENSE_LIMIT {
+                let table = &mut dense[slot];
+                if table.len() <= vr as usize {
+                    table.resize(vr as usize + 1, 0);
+                }
+                // An alias (a second variable with the same type and value reference) is
+                // found as the first one.
+                if table[vr as usize] == 0 {
+                    table[vr as usize] = i as u32 + 1;
+                }
+            } else {
+                sparse[slot].push((vr, i));
+            }
         }
-        for list in &mut by_reference {
-            list.sort_unstable();
+        for list in &mut sparse {
+            // Stable: of aliases, the first in the table comes first.
+            list.sort_by_key(|&(vr, _)| vr);
+            list.dedup_by_key(|&mut (vr, _)| vr);
         }
-        Self { by_reference }
+        Self { dense: dense.map(Vec::into_boxed_slice), sparse: sparse.map(Vec::into_boxed_slice) }
     }
 
     fn slot(kind: Kind) -> usize {
@@ -139,8 +165,16 @@ impl VariableIndex {
     }
 
     /// Position in the variable table of the `kind` variable with value reference `vr`.
+    #[inline]
     pub fn find(&self, kind: Kind, vr: u32) -> Option<usize> {
-        let list = &self.by_reference[Self::slot(kind)];
+        let slot = Self::slot(kind);
+        if let Some(&entry) = self.dense[slot].get(vr as usize) {
+            return (entry as usize).checked_sub(1);
+        }
+        if vr < Self::DENSE_LIMIT {
+            return None;
+        }
+        let list = &self.sparse[slot];
         list.binary_search_by_key(&vr, |&(r, _)| r).ok().map(|i| list[i].1)
     }
 }
@@ -192,5 +226,40 @@ mod tests {
         assert!(v.check_range(0.5).is_ok());
         assert!(v.check_range(-1.5).unwrap_err().contains("minimum"));
         assert!(v.check_range(2.5).unwrap_err().contains("maximum"));
+    }
+
+    #[test]
+    fn the_index_finds_every_variable_by_type_and_value_reference() {
+        const fn named(name: &'static str, value_reference: u32, kind: Kind) -> Variable {
+            Variable { name, value_reference, kind, ..var(Causality::Local, Variability::Continuous, Initial::None) }
+        }
+        static VARIABLES: [Variable; 7] = [
+            named("a", 3, Kind::Real),
+            named("b", 0, Kind::Real),
+            named("c", 3, Kind::Integer),
+            named("alias of a", 3, Kind::Real),
+            named("far", 1 << 20, Kind::Real),
+            named("far alias", 1 << 20, Kind::Real),
+            named("at the limit", VariableIndex::DENSE_LIMIT, Kind::Boolean),
+        ];
+        let index = VariableIndex::new(&VARIABLES);
+        assert_eq!(index.find(Kind::Real, 3), Some(0));
+        assert_eq!(index.find(Kind::Real, 0), Some(1));
+        assert_eq!(index.find(Kind::Integer, 3), Some(2));
+        assert_eq!(index.find(Kind::Real, 1 << 20), Some(4));
+        assert_eq!(index.find(Kind::Boolean, VariableIndex::DENSE_LIMIT), Some(6));
+        for (kind, vr) in [
+            (Kind::Real, 1),
+            (Kind::Real, 4),
+            (Kind::Integer, 0),
+            (Kind::Boolean, 3),
+            (Kind::String, 0),
+            (Kind::Real, VariableIndex::DENSE_LIMIT - 1),
+            (Kind::Real, VariableIndex::DENSE_LIMIT),
+            (Kind::Real, (1 << 20) + 1),
+            (Kind::Real, u32::MAX),
+        ] {
+            assert_eq!(index.find(kind, vr), None, "{kind:?} {vr}");
+        }
     }
 }
