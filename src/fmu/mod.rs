@@ -38,6 +38,8 @@ fn follow_butterfly(d: &mut PassiveDistributor) {
 struct Shared {
     outputs: Option<Outputs>,
     derivatives: Option<[f64; Ieha::CONTINUOUS_STATES]>,
+    /// The cylinder chambers' pressures (rod.force, cylinder.p_a, cylinder.p_b).
+    pressures: Option<(f64, f64)>,
 }
 
 impl IehaFmu {
@@ -54,6 +56,10 @@ impl IehaFmu {
         shared.outputs.get_or_insert_with(|| self.model.outputs_at(self.time()))
     }
 
+    fn pressures(&self, shared: &mut Shared) -> (f64, f64) {
+        *shared.pressures.get_or_insert_with(|| cylinder_pressures(&self.model.params, self.model.state()))
+    }
+
     fn derivative(&self, shared: &mut Shared, i: usize) -> f64 {
         shared.derivatives.get_or_insert_with(|| self.interface_derivatives(self.time()))[i]
     }
@@ -67,8 +73,8 @@ impl IehaFmu {
     }
 
     /// The value of the Real variable `v`. State-only values are read from the state;
-    /// the others come from one evaluation of the outputs, or of the derivatives, shared by
-    /// all the values of a call.
+    /// the others come from one evaluation of the outputs, of the derivatives or of the
+    /// cylinder pressures, shared by all the values of a call.
     fn real(&self, v: R, shared: &mut Shared) -> f64 {
         use quadrature::*;
         use state::*;
@@ -83,15 +89,15 @@ impl IehaFmu {
             R::RodPosition => x[Y],
             R::RodVelocity => x[Y_DOT],
             R::RodForce => {
-                let (p_a, p_b) = cylinder_pressures(p, x);
+                let (p_a, p_b) = self.pressures(shared);
                 p.cylinder.hydraulic_force(p_a, p_b)
             }
             R::CarriageEccentricity => x[E],
             R::CarriageVelocity => x[E_DOT],
             R::CarriagePA => x[P_CARRIAGE_A],
             R::CarriagePB => x[P_CARRIAGE_B],
-            R::CylinderPA => cylinder_pressures(p, x).0,
-            R::CylinderPB => cylinder_pressures(p, x).1,
+            R::CylinderPA => self.pressures(shared).0,
+            R::CylinderPB => self.pressures(shared).1,
             R::ReservoirVolume => q[RESERVOIR_VOLUME],
             R::EnergyHydraulic => q[HYDRAULIC_ENERGY],
             R::EnergyDissipated => q[DISSIPATED_ENERGY],
