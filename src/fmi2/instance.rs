@@ -179,19 +179,27 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks that `function` belongs to the instance's interface and may be called in the
-    /// current state.
+    /// current state. Inlined: at each call `function` is a constant, so the check folds to
+    /// a few comparisons; the refusal is out of line.
+    #[inline]
     pub fn enter(&mut self, function: Function) -> Result<(), Status> {
-        if let Some(other) = function.interface().filter(|&i| i != self.interface) {
-            let mine = self.interface;
-            return Err(
-                self.fail(function, &format!("a {other} function, but the instance was instantiated for {mine}"))
-            );
-        }
-        if function.allowed_in(self.core.state) {
+        let foreign = function.interface().is_some_and(|i| i != self.interface);
+        if !foreign && function.allowed_in(self.core.state) {
             return Ok(());
         }
+        Err(self.refuse(function))
+    }
+
+    /// Why [`Instance::enter`] refused `function`, logged: the error status.
+    #[cold]
+    #[inline(never)]
+    fn refuse(&mut self, function: Function) -> Status {
+        if let Some(other) = function.interface().filter(|&i| i != self.interface) {
+            let mine = self.interface;
+            return self.fail(function, &format!("a {other} function, but the instance was instantiated for {mine}"));
+        }
         let state = self.core.state;
-        Err(self.fail(function, &format!("illegal call sequence: not allowed in state {state:?}")))
+        self.fail(function, &format!("illegal call sequence: not allowed in state {state:?}"))
     }
 
     // -----------------------------------------------------------------------------------------

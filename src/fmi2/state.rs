@@ -137,6 +137,7 @@ impl Function {
     }
 
     /// The interface a function belongs to; `None` for the common ones.
+    #[inline]
     pub fn interface(self) -> Option<Interface> {
         use Function::*;
         match self {
@@ -166,6 +167,7 @@ impl Function {
     /// Whether the standard allows the call in `state` (the x marks of the state tables;
     /// which variables a get or set may touch is checked per variable). The states of one
     /// interface never occur in an instance of the other.
+    #[inline]
     pub fn allowed_in(self, state: InstanceState) -> bool {
         use Function::*;
         use InstanceState::*;
