@@ -14,11 +14,13 @@ use crate::model::pump_circuit::Layout;
 use crate::model::{Ieha, Outputs, Parameters};
 use crate::solver::Method;
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::ops::{Deref, DerefMut};
 use variables::{BooleanVariable as B, IntegerVariable as I, RealVariable as R, StringVariable as S};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct IehaFmu {
-    model: Ieha,
+    model: Tracked,
     /// Model Exchange: the time of the last fmi2SetTime since initialization (the model's
     /// own clock is its Co-Simulation grid, which Model Exchange does not advance).
     clock: Option<f64>,
@@ -33,13 +35,73 @@ fn follow_butterfly(d: &mut PassiveDistributor) {
     d.spool = d.butterfly.linear_equivalent(SPOOL_AREA);
 }
 
-/// What the values of one fmi2GetReal call share, computed on first use.
-#[derive(Default)]
+/// What the values of fmi2GetReal calls share, computed on first use: within one call, and
+/// from call to call while the model does not change (see [`Tracked`]).
+#[derive(Debug, Default)]
 struct Shared {
+    /// The time the outputs and the derivatives were evaluated at (the cylinder pressures
+    /// depend on the state alone).
+    time: f64,
     outputs: Option<Outputs>,
     derivatives: Option<[f64; Ieha::CONTINUOUS_STATES]>,
     /// The cylinder chambers' pressures (rod.force, cylinder.p_a, cylinder.p_b).
     pressures: Option<(f64, f64)>,
+}
+
+impl Shared {
+    /// Forgets what was evaluated at another time than `t` (Model Exchange's fmi2SetTime).
+    fn at(&mut self, t: f64) -> &mut Self {
+        if self.time.to_bits() != t.to_bits() {
+            (self.time, self.outputs, self.derivatives) = (t, None, None);
+        }
+        self
+    }
+}
+
+/// The model, with what fmi2GetReal evaluated from it since it last changed: a master that
+/// reads its outputs in several fmi2GetReal calls per step has them evaluated once. Every
+/// mutable access to the model goes through `DerefMut`, which forgets the evaluations, so no
+/// change of the model (a set, a step, a restart, new states in Model Exchange) can leave a
+/// stale value behind; an FMU state (a clone) and a deserialized model start without any.
+/// Serialized as the model alone.
+#[derive(Serialize, Deserialize)]
+#[serde(transparent)]
+struct Tracked {
+    model: Ieha,
+    #[serde(skip)]
+    shared: RefCell<Shared>,
+}
+
+impl Tracked {
+    fn new(model: Ieha) -> Self {
+        Self { model, shared: RefCell::default() }
+    }
+}
+
+impl Clone for Tracked {
+    fn clone(&self) -> Self {
+        Self::new(self.model.clone())
+    }
+}
+
+impl std::fmt::Debug for Tracked {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.model.fmt(f)
+    }
+}
+
+impl Deref for Tracked {
+    type Target = Ieha;
+    fn deref(&self) -> &Ieha {
+        &self.model
+    }
+}
+
+impl DerefMut for Tracked {
+    fn deref_mut(&mut self) -> &mut Ieha {
+        *self.shared.get_mut() = Shared::default();
+        &mut self.model
+    }
 }
 
 impl IehaFmu {
@@ -70,6 +132,15 @@ impl IehaFmu {
         let mut out = [0.0; Ieha::CONTINUOUS_STATES];
         self.model.derivatives(t, &mut out);
         out
+    }
+
+    fn reals(&self, vrs: &[u32], out: &mut [f64], shared: &mut Shared) {
+        for (&vr, value) in vrs.iter().zip(out.iter_mut()) {
+            *value = match R::from_value_reference(vr) {
+                Some(v) => self.real(v, shared),
+                None => f64::NAN,
+            };
+        }
     }
 
     /// The value of the Real variable `v`. State-only values are read from the state;
@@ -326,7 +397,7 @@ impl fmi2::Model for IehaFmu {
     /// The start values of modelDescription.xml, applied over the thesis defaults (a test
     /// checks that the two agree).
     fn new() -> Self {
-        let mut fmu = Self { model: Ieha::new(Parameters::table_2_1(), 0.0), clock: None };
+        let mut fmu = Self { model: Tracked::new(Ieha::new(Parameters::table_2_1(), 0.0)), clock: None };
         for v in variables::VARIABLES {
             match v.start {
                 Start::Real(x) => fmu.set_real(v.value_reference, x),
@@ -347,14 +418,15 @@ impl fmi2::Model for IehaFmu {
         }
     }
 
-    /// One evaluation of the outputs (and of the derivatives) for the whole call, at most.
+    /// One evaluation of the outputs (and of the derivatives, and of the cylinder
+    /// pressures) for the whole call at most, kept for the next calls until the model or the
+    /// time changes.
     fn get_reals(&self, vrs: &[u32], out: &mut [f64]) {
-        let mut shared = Shared::default();
-        for (&vr, value) in vrs.iter().zip(out.iter_mut()) {
-            *value = match R::from_value_reference(vr) {
-                Some(v) => self.real(v, &mut shared),
-                None => f64::NAN,
-            };
+        let t = self.time();
+        // Never busy: nothing reached from here calls back into the model's getters.
+        match self.model.shared.try_borrow_mut() {
+            Ok(mut kept) => self.reals(vrs, out, kept.at(t)),
+            Err(_) => self.reals(vrs, out, Shared::default().at(t)),
         }
     }
 
@@ -362,7 +434,8 @@ impl fmi2::Model for IehaFmu {
         let Some(v) = R::from_value_reference(vr) else {
             return;
         };
-        let (p, inputs) = (&mut self.model.params, &mut self.model.inputs);
+        let model = &mut *self.model;
+        let (p, inputs) = (&mut model.params, &mut model.inputs);
         let field = match v {
             R::SpoolPosition => &mut inputs.spool_position,
             R::LoadForce => &mut inputs.load_force,
@@ -601,7 +674,7 @@ mod tests {
         assert_eq!(from_xml.model.params, Parameters::table_2_1());
         // Variable by variable, read from the Rust defaults without any start value applied:
         // a start that reaches no field (or the wrong one) shows here.
-        let defaults = IehaFmu { model: Ieha::new(Parameters::table_2_1(), 0.0), clock: None };
+        let defaults = IehaFmu { model: Tracked::new(Ieha::new(Parameters::table_2_1(), 0.0)), clock: None };
         for v in variables::VARIABLES.iter().filter(|v| v.causality == fmi2::Causality::Parameter) {
             match v.start {
                 Start::Real(x) => assert_eq!(defaults.get_real(v.value_reference), x, "{}", v.name),
@@ -661,6 +734,118 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Every Real variable read in one fmi2GetReal call, twice (the second time from what
+    /// the first kept), checked against get_real, which keeps nothing.
+    fn read_all(fmu: &IehaFmu, what: &str) -> Vec<u64> {
+        let reals: Vec<u32> =
+            variables::VARIABLES.iter().filter(|v| v.kind == Kind::Real).map(|v| v.value_reference).collect();
+        let (mut first, mut again) = (vec![0.0; reals.len()], vec![0.0; reals.len()]);
+        fmu.get_reals(&reals, &mut first);
+        fmu.get_reals(&reals, &mut again);
+        for ((&vr, a), b) in reals.iter().zip(&first).zip(&again) {
+            assert_eq!(a.to_bits(), fmu.get_real(vr).to_bits(), "{what}: vr {vr}");
+            assert_eq!(a.to_bits(), b.to_bits(), "{what}: vr {vr} read again");
+        }
+        first.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn kept_values_follow_every_change_of_the_model() {
+        for (name, mut fmu) in configurations() {
+            let mut before = read_all(&fmu, name);
+            // A change that must show in the values, then one that may not.
+            let mut changed = |fmu: &IehaFmu, what: &str, must: bool| {
+                let now = read_all(fmu, &format!("{name}: after {what}"));
+                assert!(!must || now != before, "{name}: {what} changed no value");
+                before = now;
+            };
+            let e_max = fmu.model.params.carriage.e_max;
+            fmu.set_real(R::SpoolPosition.value_reference(), 0.5 * e_max);
+            changed(&fmu, "a new input", true);
+            let t = fmu.model.time();
+            fmu.do_step(t, 1e-3).unwrap();
+            changed(&fmu, "a step", true);
+            let area = fmu.get_real(R::CylinderAreaA.value_reference());
+            fmu.set_real(R::CylinderAreaA.value_reference(), 1.1 * area);
+            changed(&fmu, "a new parameter", true);
+            let storage = fmu.get_boolean(B::StorageActive.value_reference());
+            fmu.set_boolean(B::StorageActive.value_reference(), !storage);
+            changed(&fmu, "a new Boolean input", false);
+            fmu.set_integer(I::SolverMethod.value_reference(), 1);
+            changed(&fmu, "a new Integer parameter", false);
+            fmu.set_time(t + 1.5e-3);
+            changed(&fmu, "fmi2SetTime", false);
+            if fmu.model.layout().is_averaged() {
+                let mut x = [0.0; Ieha::CONTINUOUS_STATES];
+                fmu.get_continuous_states(&mut x);
+                x[state::E] *= 0.5;
+                fmu.set_continuous_states(&x);
+                changed(&fmu, "fmi2SetContinuousStates", true);
+            }
+            fmu.update_initial_values(0.0);
+            changed(&fmu, "a restart", true);
+            // A copy (an FMU state) and a deserialized model read their own state.
+            let copy = fmu.clone();
+            read_all(&copy, &format!("{name}: a copy"));
+            let bytes = postcard::to_stdvec(&fmu).unwrap();
+            let decoded: IehaFmu = postcard::from_bytes(&bytes).unwrap();
+            assert_eq!(read_all(&decoded, &format!("{name}: deserialized")), before, "{name}");
+        }
+    }
+
+    /// Through the layer: a restored FMU state and a reset instance read the values of
+    /// their own state, not those kept from before.
+    #[test]
+    fn restored_and_reset_instances_read_their_own_state() {
+        use crate::fmi2::{Instance, Status};
+        let reals: Vec<u32> =
+            variables::VARIABLES.iter().filter(|v| v.kind == Kind::Real).map(|v| v.value_reference).collect();
+        let spool = [-0.95 * Parameters::table_2_1().carriage.e_max];
+        let start = |i: &mut Instance<IehaFmu>| {
+            assert_eq!(i.set_real(&[R::SpoolPosition.value_reference()], &spool), Status::Ok);
+            assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+            assert_eq!(i.enter_initialization_mode(), Status::Ok);
+            assert_eq!(i.exit_initialization_mode(), Status::Ok);
+        };
+        let read = |i: &mut Instance<IehaFmu>| {
+            let mut values = vec![0.0; reals.len()];
+            assert_eq!(i.get_real(&reals, &mut values), Status::Ok);
+            values.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        };
+        let cs = fmi_sys::fmi2::fmi2Type_fmi2CoSimulation;
+        let mut i = Instance::<IehaFmu>::instantiate(
+            Some("kept"),
+            cs,
+            Some(IehaFmu::GUID),
+            None,
+            None,
+            std::ptr::null_mut(),
+            false,
+            false,
+        )
+        .unwrap();
+        start(&mut i);
+        let at_start = read(&mut i);
+        for k in 0..5 {
+            assert_eq!(i.do_step(k as f64 * 1e-3, 1e-3), Status::Ok);
+        }
+        let at_5 = read(&mut i);
+        assert_eq!(read(&mut i), at_5);
+        let mut saved = std::ptr::null_mut();
+        assert_eq!(i.get_fmu_state(&mut saved), Status::Ok);
+        assert_eq!(i.do_step(5e-3, 1e-3), Status::Ok);
+        let at_6 = read(&mut i);
+        assert_ne!(at_6, at_5);
+        assert_eq!(i.set_fmu_state(saved), Status::Ok);
+        assert_eq!(read(&mut i), at_5);
+        assert_eq!(i.do_step(5e-3, 1e-3), Status::Ok);
+        assert_eq!(read(&mut i), at_6);
+        assert_eq!(i.free_fmu_state(&mut saved), Status::Ok);
+        assert_eq!(i.reset(), Status::Ok);
+        start(&mut i);
+        assert_eq!(read(&mut i), at_start);
     }
 
     #[test]
