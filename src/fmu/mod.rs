@@ -146,6 +146,7 @@ impl IehaFmu {
     /// The value of the Real variable `v`. State-only values are read from the state;
     /// the others come from one evaluation of the outputs, of the derivatives or of the
     /// cylinder pressures, shared by all the values of a call.
+    #[inline(always)]
     fn real(&self, v: R, shared: &mut Shared) -> f64 {
         use quadrature::*;
         use state::*;

@@ -243,6 +243,7 @@ pub fn generate(md: &ModelDescription, guid: &str, b: &Bindings) -> String {
         }
         writeln!(out, "}}").unwrap();
         writeln!(out, "impl {enum_name} {{").unwrap();
+        writeln!(out, "    #[inline(always)]").unwrap();
         writeln!(out, "    pub fn from_value_reference(vr: u32) -> Option<Self> {{").unwrap();
         writeln!(out, "        match vr {{").unwrap();
         for v in &of_kind {
