@@ -314,7 +314,7 @@ impl<M: Model> Instance<M> {
     /// Common part of the getters: state, value references, up-to-date values.
     fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
         self.enter(f)?;
-        if let Some(&vr) = vrs.iter().find(|&&vr| self.lookup(kind, vr).is_none()) {
+        if let Some(&vr) = vrs.iter().find(|&&vr| self.index.find(kind, vr).is_none()) {
             return Err(self.fail(f, &format!("unknown value reference {vr}: no {kind:?} variable has it")));
         }
         if self.dirty && self.core.state == InstanceState::InitializationMode {
@@ -333,6 +333,9 @@ impl<M: Model> Instance<M> {
         let n = vrs.len().min(values.len());
         let (vrs, values) = (&vrs[..n], &mut values[..n]);
         self.core.model.get_reals(vrs, values);
+        if values.iter().all(|v| v.is_finite()) {
+            return Status::Ok;
+        }
         let mut first_bad = None;
         for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
             if !out.is_finite() {
