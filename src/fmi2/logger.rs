@@ -59,6 +59,18 @@ impl Category {
         }
     }
 
+    /// Position in [`Category::ALL`].
+    fn index(self) -> usize {
+        match self {
+            Category::Error => 0,
+            Category::Warning => 1,
+            Category::Discard => 2,
+            Category::Fatal => 3,
+            Category::Calls => 4,
+            Category::Events => 5,
+        }
+    }
+
     fn is_debug(self) -> bool {
         matches!(self, Category::Calls | Category::Events)
     }
@@ -80,6 +92,13 @@ pub struct Logger {
     instance_name: CString,
     /// The model's declared categories and whether each is on.
     categories: Vec<(&'static str, bool)>,
+    /// Whether each category of this layer (by [`Category::index`]) is declared and on:
+    /// `categories` looked up once per change instead of at every call that may log.
+    enabled: [bool; Category::ALL.len()],
+}
+
+fn enabled_of(categories: &[(&'static str, bool)]) -> [bool; Category::ALL.len()] {
+    Category::ALL.map(|c| categories.iter().any(|&(name, on)| on && name == c.name()))
 }
 
 impl Logger {
@@ -90,14 +109,15 @@ impl Logger {
         logging_on: bool,
         declared: &'static [&'static str],
     ) -> Self {
-        let categories = declared
+        let categories: Vec<_> = declared
             .iter()
             .map(|&name| {
                 let debug = Category::ALL.iter().find(|c| c.name() == name).is_none_or(|c| c.is_debug());
                 (name, !debug || logging_on)
             })
             .collect();
-        Self { callback, environment, instance_name: c_string(instance_name), categories }
+        let enabled = enabled_of(&categories);
+        Self { callback, environment, instance_name: c_string(instance_name), categories, enabled }
     }
 
     /// A logger for messages before an instance exists (bad fmi2Instantiate arguments).
@@ -106,16 +126,14 @@ impl Logger {
         environment: sys::fmi2ComponentEnvironment,
         instance_name: &str,
     ) -> Self {
-        Self {
-            callback,
-            environment,
-            instance_name: c_string(instance_name),
-            categories: Category::ALL.iter().filter(|c| !c.is_debug()).map(|c| (c.name(), true)).collect(),
-        }
+        let categories: Vec<_> = Category::ALL.iter().filter(|c| !c.is_debug()).map(|c| (c.name(), true)).collect();
+        let enabled = enabled_of(&categories);
+        Self { callback, environment, instance_name: c_string(instance_name), categories, enabled }
     }
 
+    #[inline]
     pub fn is_enabled(&self, category: Category) -> bool {
-        self.categories.iter().any(|&(name, on)| on && name == category.name())
+        self.enabled[category.index()]
     }
 
     /// Writes `message` with `status` under the category that matches the status.
@@ -150,6 +168,7 @@ impl Logger {
                     *enabled = on;
                 }
             }
+            self.enabled = enabled_of(&self.categories);
             return Ok(());
         }
         if let Some(unknown) = names.iter().find(|n| !self.categories.iter().any(|(c, _)| c == n)) {
@@ -161,6 +180,7 @@ impl Logger {
                 *enabled = on;
             }
         }
+        self.enabled = enabled_of(&self.categories);
         Ok(())
     }
 }
@@ -228,6 +248,13 @@ mod tests {
         // The printf-style handler got "%%" and printed "%": nothing was read from varargs.
         assert_eq!(seen[0], (log::Level::Error, "100% wrong, %s %d".to_string()));
         assert_eq!(seen[1].1, "shown");
+    }
+
+    #[test]
+    fn category_indices_follow_all() {
+        for (i, c) in Category::ALL.iter().enumerate() {
+            assert_eq!(c.index(), i, "{c:?}");
+        }
     }
 
     #[test]
