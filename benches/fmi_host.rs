@@ -263,23 +263,42 @@ fn sine(t: f64) -> f64 {
     0.8 * Parameters::table_2_1().carriage.e_max * (2.0 * std::f64::consts::PI * 2.0 * t).sin()
 }
 
-/// The Fig. 2.9 run through the rlib: advance + outputs every 1 ms for `steps` (the
-/// transient, as the FMU pairs), then `steady` more steps of advance only; both wall times.
-fn rlib_step_run(steps: usize, steady: usize) -> (Duration, Duration) {
+/// The wall times of the Fig. 2.9 run through the rlib, the same steps at the same times as
+/// the FMU's run in `full` (a master's time, accumulated step by step).
+struct RlibRun {
+    /// advance + outputs every 1 ms for `steps` (the transient, as the FMU pairs).
+    transient: Duration,
+    /// Then `steady` more steps of advance + outputs (the model's work of a steady pair).
+    steady_pair: Duration,
+    /// Then `steady` more steps of advance only.
+    steady_step: Duration,
+    /// Then `gets` evaluations of the outputs at that one state.
+    outputs: Duration,
+}
+
+fn rlib_step_run(steps: usize, steady: usize, gets: usize) -> RlibRun {
     let mut m = Ieha::new(Parameters::table_2_1(), 0.0);
     m.inputs.spool_position = spool();
+    let mut t = 0.0;
+    let mut run = |n: usize, outputs: bool| {
+        let start = Instant::now();
+        for _ in 0..n {
+            m.advance(t + COMM).expect("the rlib run");
+            t += COMM;
+            if outputs {
+                black_box(m.outputs());
+            }
+        }
+        start.elapsed()
+    };
+    let transient = run(steps, true);
+    let steady_pair = run(steady, true);
+    let steady_step = run(steady, false);
     let start = Instant::now();
-    for k in 1..=steps {
-        m.advance(k as f64 * COMM).expect("the rlib run");
-        black_box(m.outputs());
+    for _ in 0..gets {
+        black_box(black_box(&m).outputs());
     }
-    let transient = start.elapsed();
-    let start = Instant::now();
-    for k in steps + 1..=steps + steady {
-        m.advance(k as f64 * COMM).expect("the rlib run");
-    }
-    black_box(m.state());
-    (transient, start.elapsed())
+    RlibRun { transient, steady_pair, steady_step, outputs: start.elapsed() }
 }
 
 /// Where the Fig. 2.9 run's time goes: the first 1 ms, 1..10 ms, 10..200 ms (rlib, with
@@ -495,11 +514,14 @@ fn full() {
         ieha.reset(ci, Some(spool())).unwrap();
         let mut t = 0.0;
         push("fmu transient", ieha.pairs(ci, &mut t, STEP_RUN, &mut values));
+        push("fmu steady pair", ieha.pairs(ci, &mut t, STEADY, &mut values));
         push("fmu steady step", ieha.calls(ci, &mut t, STEADY, &mut values, Calls::DoStep));
         push("fmu get", ieha.calls(ci, &mut t, GETS, &mut values, Calls::GetReal));
-        let (transient, steady) = rlib_step_run(STEP_RUN, STEADY);
-        push("rlib transient", transient);
-        push("rlib steady step", steady);
+        let rlib = rlib_step_run(STEP_RUN, STEADY, GETS);
+        push("rlib transient", rlib.transient);
+        push("rlib steady pair", rlib.steady_pair);
+        push("rlib steady step", rlib.steady_step);
+        push("rlib outputs", rlib.outputs);
         ieha.reset(ci, None).unwrap();
         push("fmu sine", ieha.sine_run(ci, SINE_RUN, sine));
         push("rlib sine", rlib_sine_run(&Parameters::table_2_1(), SINE_RUN).0);
@@ -521,21 +543,31 @@ fn full() {
     let (floor_get_ns, _) = ns("floor get", FLOOR_PAIRS);
     let (fmu_ns, fmu_med) = ns("fmu transient", STEP_RUN);
     let (rlib_ns, rlib_med) = ns("rlib transient", STEP_RUN);
+    let (fmu_pair_ns, fmu_pair_med) = ns("fmu steady pair", STEADY);
+    let (rlib_pair_ns, rlib_pair_med) = ns("rlib steady pair", STEADY);
     let (fmu_steady_ns, fmu_steady_med) = ns("fmu steady step", STEADY);
     let (rlib_steady_ns, rlib_steady_med) = ns("rlib steady step", STEADY);
     let (fmu_get_ns, fmu_get_med) = ns("fmu get", GETS);
+    let (rlib_outputs_ns, _) = ns("rlib outputs", GETS);
     let (fmu_sine_ns, _) = ns("fmu sine", SINE_RUN);
     let (rlib_sine_ns, _) = ns("rlib sine", SINE_RUN);
     let (rlib_sine_fixed_ns, _) = ns("rlib sine fixed", SINE_RUN);
-    // The layer's share of an IEHA call pair: fmi2DoStep beyond the model's own advance
-    // (steady state, where both are short and their difference least noisy), plus the whole
-    // fmi2GetReal(10), which does no physics.
+    // The layer's share of an IEHA call pair: what fmi2DoStep + fmi2GetReal(10) cost beyond
+    // the model's own work for the same pair, Ieha::advance + Ieha::outputs (its evaluation
+    // of every output, the ten included), on the same steps at the same times, in the steady
+    // state (0.2 .. 0.4 s), where both are short and their difference least noisy.
+    let layer_ns = fmu_pair_ns - rlib_pair_ns;
+    // The definition of before, kept for comparison: fmi2DoStep beyond advance (0.4 .. 0.6 s)
+    // plus the whole fmi2GetReal(10) after a step, physics included (the steady pair less the
+    // steady step: the get alone, repeated at one state, now reads what the first kept).
     let step_layer_ns = fmu_steady_ns - rlib_steady_ns;
-    let layer_ns = step_layer_ns + fmu_get_ns;
+    let get_after_step_ns = fmu_pair_ns - fmu_steady_ns;
+    let old_layer_ns = step_layer_ns + get_after_step_ns;
     let layer_transient_ns = fmu_ns - rlib_ns;
     let rtf = |ns_per_ms_step: f64| 1e6 / ns_per_ms_step;
     let spread = |best: f64, median: f64| format!("best of {reps}, median/best {}", sig(median / best));
     let met = layer_ns <= 2.0 * floor_ns;
+    let old_met = old_layer_ns <= 2.0 * floor_ns;
     let stats = |s: &ieha::solver::IntegratorStats| {
         format!(
             "pieces {} (over tolerance at the deepest split {}), rejected {}, jac {}, rhs {}",
@@ -573,7 +605,15 @@ fn full() {
                 sig(layer_transient_ns),
                 spread(rlib_ns, rlib_med)
             )),
-        Row::new("fmi-overhead", dl, "IEHA FMU fmi2DoStep(1 ms) alone, steady state (0.2 .. 0.4 s)")
+        Row::new("fmi-overhead", dl, "IEHA FMU fmi2DoStep(1 ms) + fmi2GetReal(10), steady state (0.2 .. 0.4 s)")
+            .value(fmu_pair_ns, "ns/pair")
+            .note(format!(
+                "rlib Ieha::advance(1 ms) + outputs(), the same steps: {} ns ({}); {}",
+                sig(rlib_pair_ns),
+                spread(rlib_pair_ns, rlib_pair_med),
+                spread(fmu_pair_ns, fmu_pair_med)
+            )),
+        Row::new("fmi-overhead", dl, "IEHA FMU fmi2DoStep(1 ms) alone, steady state (0.4 .. 0.6 s)")
             .value(fmu_steady_ns, "ns/call")
             .note(format!(
                 "rlib Ieha::advance(1 ms) alone {} ns ({}): layer part of fmi2DoStep = {} ns; {}",
@@ -582,20 +622,47 @@ fn full() {
                 sig(step_layer_ns),
                 spread(fmu_steady_ns, fmu_steady_med)
             )),
-        Row::new("fmi-overhead", dl, "IEHA FMU fmi2GetReal(10) alone")
+        Row::new("fmi-overhead", dl, "IEHA FMU fmi2GetReal(10) alone, repeated at one state")
             .value(fmu_get_ns, "ns/call")
-            .note(format!("floor FMU's: {} ns; no physics in it; {}", sig(floor_get_ns), spread(fmu_get_ns, fmu_get_med))),
-        Row::new("fmi-overhead", dl, "IEHA layer overhead per pair = (fmi2DoStep - advance) + fmi2GetReal(10)")
-            .value(layer_ns, "ns/pair")
-            .target(format!("<= 2x the importer floor: {}", if met { "met" } else { "MISSED" }))
             .note(format!(
-                "= {}x the floor pair ({} ns); of it fmi2GetReal(10) {} ns, fmi2DoStep {} ns; physics = {} % of the FMU pair",
-                sig(layer_ns / floor_ns),
-                sig(floor_ns),
-                sig(fmu_get_ns),
-                sig(step_layer_ns),
-                sig(100.0 * rlib_ns / fmu_ns)
+                "after the first call it reads the outputs that call evaluated (kept until the model changes); \
+                 right after a step (steady pair - steady step) {} ns; rlib outputs() {} ns; floor FMU's get {} ns; {}",
+                sig(get_after_step_ns),
+                sig(rlib_outputs_ns),
+                sig(floor_get_ns),
+                spread(fmu_get_ns, fmu_get_med)
             )),
+        Row::new(
+            "fmi-overhead",
+            dl,
+            "IEHA layer overhead per pair = (fmi2DoStep + fmi2GetReal(10)) - (advance + outputs()), steady state",
+        )
+        .value(layer_ns, "ns/pair")
+        .target(format!("<= 2x the importer floor (this definition): {}", if met { "met" } else { "MISSED" }))
+        .note(format!(
+            "= {}x the floor pair ({} ns); the FMU pair {} ns less the model's own work for it {} ns. \
+             Instruction counts: examples/layer_cost.rs under callgrind. Physics = {} % of the FMU pair",
+            sig(layer_ns / floor_ns),
+            sig(floor_ns),
+            sig(fmu_pair_ns),
+            sig(rlib_pair_ns),
+            sig(100.0 * rlib_pair_ns / fmu_pair_ns)
+        )),
+        Row::new(
+            "fmi-overhead",
+            dl,
+            "IEHA layer overhead per pair, old definition = (fmi2DoStep - advance) + the whole fmi2GetReal(10)",
+        )
+        .value(old_layer_ns, "ns/pair")
+        .note(format!(
+            "= {}x the floor pair ({} against 2x); counts the model's evaluation of the outputs ({} ns in the rlib) \
+             as the layer's; of it fmi2GetReal(10) after a step {} ns, fmi2DoStep - advance {} ns",
+            sig(old_layer_ns / floor_ns),
+            if old_met { "within" } else { "over" },
+            sig(rlib_outputs_ns),
+            sig(get_after_step_ns),
+            sig(step_layer_ns)
+        )),
         Row::new("realtime", "fig2.9 step 0.2 s, Table 2.1, defaults", "rlib, 1 ms points")
             .value(rtf(rlib_ns), "x real time")
             .target(format!(">= 1000x: {}", if rtf(rlib_ns) >= 1000.0 { "met" } else { "MISSED" }))
