@@ -179,19 +179,27 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks that `function` belongs to the instance's interface and may be called in the
-    /// current state.
+    /// current state. Inlined: at each call `function` is a constant, so the check folds to
+    /// a few comparisons; the refusal is out of line.
+    #[inline]
     pub fn enter(&mut self, function: Function) -> Result<(), Status> {
-        if let Some(other) = function.interface().filter(|&i| i != self.interface) {
-            let mine = self.interface;
-            return Err(
-                self.fail(function, &format!("a {other} function, but the instance was instantiated for {mine}"))
-            );
-        }
-        if function.allowed_in(self.core.state) {
+        let foreign = function.interface().is_some_and(|i| i != self.interface);
+        if !foreign && function.allowed_in(self.core.state) {
             return Ok(());
         }
+        Err(self.refuse(function))
+    }
+
+    /// Why [`Instance::enter`] refused `function`, logged: the error status.
+    #[cold]
+    #[inline(never)]
+    fn refuse(&mut self, function: Function) -> Status {
+        if let Some(other) = function.interface().filter(|&i| i != self.interface) {
+            let mine = self.interface;
+            return self.fail(function, &format!("a {other} function, but the instance was instantiated for {mine}"));
+        }
         let state = self.core.state;
-        Err(self.fail(function, &format!("illegal call sequence: not allowed in state {state:?}")))
+        self.fail(function, &format!("illegal call sequence: not allowed in state {state:?}"))
     }
 
     // -----------------------------------------------------------------------------------------
@@ -306,7 +314,7 @@ impl<M: Model> Instance<M> {
     /// Common part of the getters: state, value references, up-to-date values.
     fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
         self.enter(f)?;
-        if let Some(&vr) = vrs.iter().find(|&&vr| self.lookup(kind, vr).is_none()) {
+        if let Some(&vr) = vrs.iter().find(|&&vr| self.index.find(kind, vr).is_none()) {
             return Err(self.fail(f, &format!("unknown value reference {vr}: no {kind:?} variable has it")));
         }
         if self.dirty && self.core.state == InstanceState::InitializationMode {
@@ -325,6 +333,9 @@ impl<M: Model> Instance<M> {
         let n = vrs.len().min(values.len());
         let (vrs, values) = (&vrs[..n], &mut values[..n]);
         self.core.model.get_reals(vrs, values);
+        if values.iter().all(|v| v.is_finite()) {
+            return Status::Ok;
+        }
         let mut first_bad = None;
         for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
             if !out.is_finite() {
