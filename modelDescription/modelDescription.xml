@@ -357,7 +357,7 @@
   <!-- 50 -->
   <ScalarVariable name="solver.tolerance" valueReference="161" causality="parameter" variability="fixed" initial="exact"
       description="Error tolerance of SDIRK2 relative to each state's scale (E: e_max, carriage pressures: valve.supply_pressure, rod: 1 mm, 1 cm/s and 1 bar); a grid step is halved (down to 1/64) until its error estimate meets it. 0: no error control, every grid step is one step">
-    <Real start="0.002" min="0" max="1"/>
+    <Real start="0.001" min="0" max="1"/>
   </ScalarVariable>
   <!-- 51 -->
   <ScalarVariable name="pump.pistons" valueReference="1" causality="parameter" variability="fixed" initial="exact"

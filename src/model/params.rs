@@ -109,7 +109,7 @@ impl Parameters {
             pistons: PistonPump::table_2_1(),
             losses: PumpLosses { clearance: 10e-6, piston_length: 2.7e-3, friction_coefficient: 0.1 },
             distributor: PassiveDistributor::table_2_1(),
-            solver: SolverSettings { method: Method::Sdirk2, step: 1e-3, tolerance: 2e-3 },
+            solver: SolverSettings { method: Method::Sdirk2, step: 1e-3, tolerance: 1e-3 },
         }
     }
 
