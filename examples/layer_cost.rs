@@ -27,6 +27,9 @@
 //! the same steps at the same times, so the model's work is the same in both (checked: the
 //! values agree to the bit). Without valgrind the program prints the best wall time of each.
 
+#[path = "../benches/common/mod.rs"]
+mod common;
+use common::TEN_OUTPUTS;
 use fmi_sys::fmi2 as sys;
 use ieha::fmi2::Model;
 use ieha::fmu::IehaFmu;
@@ -40,19 +43,6 @@ const COMM: f64 = 1e-3;
 const N: usize = 200;
 /// The floor FMU's GUID (fmus/null/src/lib.rs).
 const NULL_GUID: &str = "{00000000-0000-4000-8000-6e756c6c0001}";
-/// As benches/common/mod.rs: the ten outputs a master reads every step.
-const TEN_OUTPUTS: [&str; 10] = [
-    "rod.position",
-    "rod.velocity",
-    "rod.force",
-    "carriage.eccentricity",
-    "carriage.velocity",
-    "carriage.p_a",
-    "carriage.p_b",
-    "pump.flow",
-    "cylinder.p_a",
-    "cylinder.p_b",
-];
 
 struct Api {
     do_step: unsafe extern "C" fn(sys::fmi2Component, f64, f64, sys::fmi2Boolean) -> sys::fmi2Status,

@@ -101,17 +101,7 @@ pub fn params_through_layer(start_values: &[(&str, f64)]) -> Result<Parameters, 
 
 /// An instance of the IEHA FMU through the Rust-level layer (no dlopen, no logger).
 pub fn rust_layer_instance(name: &str) -> Result<Box<Instance<IehaFmu>>, String> {
-    Instance::<IehaFmu>::instantiate(
-        Some(name),
-        ieha::fmi2::ffi::sys::fmi2Type_fmi2CoSimulation,
-        Some(IehaFmu::GUID),
-        None,
-        None,
-        std::ptr::null_mut(),
-        false,
-        false,
-    )
-    .ok_or_else(|| "fmi2Instantiate (Rust layer) refused".to_string())
+    Instance::<IehaFmu>::co_simulation(name).ok_or_else(|| "fmi2Instantiate (Rust layer) refused".to_string())
 }
 
 /// fmi2SetupExperiment(0, stop) + fmi2EnterInitializationMode + fmi2ExitInitializationMode.

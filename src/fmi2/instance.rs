@@ -43,6 +43,21 @@ enum Value<'a> {
 }
 
 impl<M: Model> Instance<M> {
+    /// A Co-Simulation instance for a host written in Rust (tests, benchmarks, a reference
+    /// solver): the model's own GUID, no resource location, no logger, logging off.
+    pub fn co_simulation(instance_name: &str) -> Option<Box<Self>> {
+        Self::instantiate(
+            Some(instance_name),
+            sys::fmi2Type_fmi2CoSimulation,
+            Some(M::GUID),
+            None,
+            None,
+            std::ptr::null_mut(),
+            false,
+            false,
+        )
+    }
+
     /// fmi2Instantiate; `None` (after a logged reason) if the arguments
     /// do not describe an instance of this model.
     #[allow(clippy::too_many_arguments)]

@@ -815,18 +815,7 @@ mod tests {
             assert_eq!(i.get_real(&reals, &mut values), Status::Ok);
             values.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
         };
-        let cs = fmi_sys::fmi2::fmi2Type_fmi2CoSimulation;
-        let mut i = Instance::<IehaFmu>::instantiate(
-            Some("kept"),
-            cs,
-            Some(IehaFmu::GUID),
-            None,
-            None,
-            std::ptr::null_mut(),
-            false,
-            false,
-        )
-        .unwrap();
+        let mut i = Instance::<IehaFmu>::co_simulation("kept").unwrap();
         start(&mut i);
         let at_start = read(&mut i);
         for k in 0..5 {

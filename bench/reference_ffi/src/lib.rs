@@ -160,17 +160,7 @@ impl IehaRef {
 /// instantiated state, then initialized at t = 0): the same names, checks and start
 /// values as the FMU itself.
 pub fn from_start_values(start_values: &[(&str, f64)]) -> Result<IehaRef, String> {
-    let mut instance = Instance::<IehaFmu>::instantiate(
-        Some("reference"),
-        ieha::fmi2::ffi::sys::fmi2Type_fmi2CoSimulation,
-        Some(IehaFmu::GUID),
-        None,
-        None,
-        std::ptr::null_mut(),
-        false,
-        false,
-    )
-    .ok_or("fmi2Instantiate (Rust layer) refused")?;
+    let mut instance = Instance::<IehaFmu>::co_simulation("reference").ok_or("fmi2Instantiate (Rust layer) refused")?;
     for &(name, value) in start_values {
         let v = IehaFmu::VARIABLES.iter().find(|v| v.name == name).ok_or_else(|| format!("no variable {name}"))?;
         let status = match v.kind {
