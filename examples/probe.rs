@@ -16,6 +16,9 @@
 //!       bench`), with the solver's counters and the wall-clock real-time factor
 //!   target/release/examples/probe rtf [REPEATS] [TOLERANCE]   wall-clock real-time factor of
 //!       the averaged model's 0.2 s step (best and median of REPEATS, default 100)
+//!   target/release/examples/probe distributor [TOLERANCE]   the Fig. 2.20 step with the dynamic
+//!       rotary distributor and Rp at atmosphere, outputs every 1 ms for 0.1 s: where a step
+//!       fails, and the solver's counters
 //!   target/release/examples/probe accuracy FILE [TOLERANCE]  the averaged model against a stored
 //!       CVODE reference (bench/reference.py's `cvode_fig2.9-table2.1.csv`, rows every 0.1 ms):
 //!       the metrics of benches/work_precision.rs; TOLERANCE 0 is the fixed grid
@@ -36,9 +39,11 @@ fn main() {
         Some("pistons") => pistons(number(1, 20.0) as u32, number(2, 1.0) as usize, number(3, 50.0) as usize),
         Some("sine") => sine(arg(1).map(|t| t.parse().expect("a tolerance"))),
         Some("rtf") => rtf(number(1, 100.0) as usize, arg(2).map(|t| t.parse().expect("a tolerance"))),
+        Some("distributor") => distributor(arg(1).map(|t| t.parse().expect("a tolerance"))),
+        Some("reversal") => reversal(arg(1).map(|t| t.parse().expect("a tolerance"))),
         Some("accuracy") => accuracy(arg(1).expect("the CVODE CSV"), arg(2).map(|t| t.parse().expect("a tolerance"))),
         _ => eprintln!(
-            "usage: probe averaged [SECONDS] [TOLERANCE] | pistons [N] [REPEAT] [MS] | sine [TOLERANCE] | rtf [REPEATS] [TOLERANCE] | accuracy FILE [TOLERANCE]"
+            "usage: probe averaged [SECONDS] [TOLERANCE] | pistons [N] [REPEAT] [MS] | sine [TOLERANCE] | rtf [REPEATS] [TOLERANCE] | distributor [TOLERANCE] | accuracy FILE [TOLERANCE]"
         ),
     }
 }
@@ -145,6 +150,50 @@ fn rtf(repeats: usize, tolerance: Option<f64>) {
     }
     times.sort_by(f64::total_cmp);
     println!("real-time factor: best {:.0}x, median {:.0}x", 0.2 / times[0], 0.2 / times[repeats / 2]);
+}
+
+fn distributor(tolerance: Option<f64>) {
+    let mut params = Parameters::table_2_1();
+    params.model.dynamic_distributor = true;
+    params.accumulator.precharge_pressure = 0.0;
+    params.accumulator.initial_pressure = 0.0;
+    if let Some(tolerance) = tolerance {
+        params.solver.tolerance = tolerance;
+    }
+    let mut model = fig_2_9(params);
+    for k in 1..=100 {
+        if let Err(e) = model.advance(k as f64 * 1e-3) {
+            println!("failed in the interval ending at {k} ms: {e}");
+            break;
+        }
+    }
+    let o = model.outputs();
+    println!("t {:e}: distributor {:.4}, rod {:e}", model.time(), o.distributor_position, o.rod_position);
+    print_per_second(&model.solver_stats(), model.time().max(1e-3));
+}
+
+/// The Fig. 2.9 step for 0.2 s, then the spool reversed to +0.95 Emax for 0.05 s, against
+/// the same run at a tolerance of 1e-7 (rows every 1 ms): the largest E error after the
+/// reversal in % of |X|.
+fn reversal(tolerance: Option<f64>) {
+    let run = |tolerance: f64| {
+        let mut params = Parameters::table_2_1();
+        params.solver.tolerance = tolerance;
+        let mut model = fig_2_9(params);
+        let mut e = Vec::new();
+        for k in 1..=250 {
+            if k == 201 {
+                model.inputs.spool_position = -model.inputs.spool_position;
+            }
+            model.advance(k as f64 * 1e-3).unwrap();
+            e.push(model.outputs().eccentricity);
+        }
+        (e, model.solver_stats(), model.inputs.spool_position.abs())
+    };
+    let (reference, _, x) = run(1e-7);
+    let (e, stats, _) = run(tolerance.unwrap_or(Parameters::table_2_1().solver.tolerance));
+    let worst = |range: std::ops::Range<usize>| range.map(|k| (e[k] - reference[k]).abs()).fold(0.0, f64::max) * 100.0 / x;
+    println!("E error before the reversal {:.3e} %, after {:.3e} % of |X|; {stats:?}", worst(0..200), worst(200..250));
 }
 
 fn accuracy(path: &str, tolerance: Option<f64>) {

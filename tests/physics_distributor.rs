@@ -81,6 +81,25 @@ fn with_rp_above_the_working_pressure_the_distributor_does_not_reach_its_stop() 
 }
 
 #[test]
+fn the_distributor_reaches_its_stop_at_every_tolerance() {
+    // At tolerances 3e-3 to 6e-3 the butterfly reached its stop at 23 rad/s inside pieces
+    // whose Newton iterations failed down to 1 us (the stop's damper engages over 0.1 mrad,
+    // and the line search could not follow that curvature, `Sdirk2::undamped_newton`): the
+    // step ended in an error (fmi2Discard) at 16.9 ms.
+    for kind in [Kind::Rotary, Kind::Linear] {
+        for tolerance in [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3, 1e-2] {
+            let mut p = dynamic(kind, OpeningLaw::Circular, 0.0);
+            p.solver.tolerance = tolerance;
+            let (model, run) = step(p, 0.1, 1e-3);
+            let end = &run.last().unwrap().1;
+            assert!(end.distributor_position < -0.99, "{kind:?} at {tolerance}: {}", end.distributor_position);
+            let failures = model.solver_stats().method.newton_failures;
+            println!("{kind:?}, tolerance {tolerance}: {failures} failed Newton solves (each retried in halves)");
+        }
+    }
+}
+
+#[test]
 fn every_opening_law_and_the_linear_spool_switch_the_distributor() {
     // The laws (2.64)-(2.68) open at different rates, so the switch takes different times;
     // the linear spool has the characteristics of the butterfly (2.6.3.1) and moves alike.

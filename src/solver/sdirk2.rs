@@ -44,6 +44,8 @@ const DENSE_NEWTON_TOLERANCE: f64 = 1e-7;
 /// tests/physics_storage.rs drifts with the larger of the two).
 const NEWTON_PER_ERROR_TOLERANCE: f64 = 1e-4;
 const MAX_NEWTON_ITERATIONS: usize = 15;
+/// Full Newton steps tried once the line search has failed ([`Sdirk2::undamped_newton`]).
+const UNDAMPED_ITERATIONS: usize = 6;
 /// A correction above this fraction of the previous one calls for a fresh Jacobian.
 const SLOW_CONTRACTION: f64 = 0.05;
 /// Smallest fraction of a Newton correction the line search tries.
@@ -550,7 +552,7 @@ impl Sdirk2 {
             // early, a shorter step does better than more iterations.
             stalled = if trial_norm > 0.9 * norm { stalled + 1 } else { 0 };
             if trial_norm >= norm || stalled >= 2 {
-                return Err(NoConvergence);
+                return self.undamped_newton(system, t, h, u, tolerance, relaxing);
             }
             refreshed_here = false;
             u.copy_from_slice(&self.trial);
@@ -571,6 +573,62 @@ impl Sdirk2 {
             }
             // A rate of contraction is only meaningful between full Newton steps.
             previous_step = if lambda < 1.0 { f64::INFINITY } else { step };
+        }
+        Err(NoConvergence)
+    }
+
+    /// The last resort of [`Sdirk2::newton`] once its line search finds no descent: full
+    /// Newton steps from `u` on a fresh Jacobian, accepted only if they converge within
+    /// [`UNDAMPED_ITERATIONS`]. A residual norm can rise at a full step that nonetheless
+    /// leads to the root: where one state's rate curves strongly along the correction (a
+    /// butterfly entering its stop at speed, the damper engaged over the first 0.1 mrad:
+    /// the step that makes the angle consistent raises the rate's residual a hundredfold),
+    /// the next step, the angle fixed, is nearly linear. The line search, holding the norm
+    /// down, cannot get there; every halving of the step then failed the same way.
+    fn undamped_newton<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        u: &mut [f64],
+        tolerance: f64,
+        relaxing: bool,
+    ) -> Result<(), NoConvergence> {
+        let n = u.len();
+        self.refresh_jacobian(system, t, u);
+        self.ensure_factorisation(n, GAMMA * h)?;
+        self.residual(system, t, h, u);
+        let mut previous_step = f64::INFINITY;
+        for _ in 0..UNDAMPED_ITERATIONS {
+            self.stats.newton_iterations += 1;
+            for i in 0..n {
+                self.delta[i] = -self.g[i];
+            }
+            self.solve_linear();
+            let step = self
+                .delta
+                .iter()
+                .zip(self.scale.iter().zip(u.iter()))
+                .map(|(d, (s, u))| d.abs() / s.max(u.abs()))
+                .fold(0.0, f64::max);
+            if !step.is_finite() {
+                return Err(NoConvergence);
+            }
+            for i in 0..n {
+                u[i] += self.delta[i];
+            }
+            let theta = step / previous_step;
+            let remaining = if theta > 0.0 && theta < 1.0 { step * theta / (1.0 - theta) } else { step };
+            if step < tolerance || remaining < tolerance {
+                return Ok(());
+            }
+            if relaxing {
+                self.relax_locals(system, t, h, u);
+            }
+            if self.residual(system, t, h, u) == f64::INFINITY {
+                return Err(NoConvergence);
+            }
+            previous_step = step;
         }
         Err(NoConvergence)
     }
@@ -672,6 +730,50 @@ mod tests {
         // time unit x0 is near 2 - 6.7e-4.
         let expected = 2.0 - 2.0 / (1000.0 * 3.0);
         assert!((x[0] - expected).abs() < 1e-4, "{x:?}");
+    }
+
+    /// A body entering a stop at speed, the stop's damper engaged smoothly over the first
+    /// `DEPTH` of penetration (w = 3r^2 - 2r^3, r = x/DEPTH): x' = v, v' = -C*w(x)*v.
+    struct DampedContact;
+    const DEPTH: f64 = 1e-4;
+    impl OdeSystem for DampedContact {
+        fn dimension(&self) -> usize {
+            2
+        }
+        fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            let r = (x[0] / DEPTH).clamp(0.0, 1.0);
+            dx[0] = x[1];
+            dx[1] = -4e4 * r * r * (3.0 - 2.0 * r) * x[1];
+        }
+        fn scales(&self, _x: &[f64], scale: &mut [f64]) {
+            scale.copy_from_slice(&[0.4, 40.0]);
+        }
+    }
+
+    #[test]
+    fn newton_reaches_a_root_its_line_search_cannot() {
+        // Stage equation u - c*f(u) = rhs at 1 us from a start whose position lags the
+        // root's by 8.5 um (as the one in the rotary distributor's failure did, `probe
+        // distributor 5e-3` before this fallback): the full correction makes the position
+        // consistent and raises the velocity's residual tenfold (the damper's force curves
+        // as 6*C*v/DEPTH^2 in x); no damped correction lowers the norm by a fair share.
+        // Without the fallback this stage fails.
+        let (h, x) = (1e-6, [1.25e-5, 23.0]);
+        let mut m = Sdirk2::default();
+        m.resize(2);
+        DampedContact.scales(&x, &mut m.scale);
+        m.rhs.copy_from_slice(&x);
+        m.refresh_jacobian(&DampedContact, 0.0, &x);
+        m.ensure_factorisation(2, GAMMA * h).unwrap();
+        let mut u = [4e-6, 23.0];
+        let norm = m.residual(&DampedContact, 0.0, h, &u);
+        m.newton(&DampedContact, 0.0, h, &mut u, norm).expect("converges");
+        let mut f = [0.0; 2];
+        DampedContact.derivatives(0.0, &u, &mut f);
+        for i in 0..2 {
+            let g = u[i] - GAMMA * h * f[i] - x[i];
+            assert!(g.abs() < 1e-9 * [0.4, 40.0][i], "residual {g:e} in state {i}: {u:?}");
+        }
     }
 
     #[test]
