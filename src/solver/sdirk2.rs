@@ -477,27 +477,11 @@ impl Sdirk2 {
         }
         for _ in 0..MAX_NEWTON_ITERATIONS {
             self.stats.newton_iterations += 1;
-            for i in 0..n {
-                self.delta[i] = -self.g[i];
-            }
             if self.factored.is_none() {
                 return Err(NoConvergence);
             }
-            self.solve_linear();
-            let step = self
-                .delta
-                .iter()
-                .zip(self.scale.iter().zip(u.iter()))
-                .map(|(d, (s, u))| d.abs() / s.max(u.abs()))
-                .fold(0.0, f64::max);
-            if !step.is_finite() {
-                return Err(NoConvergence);
-            }
-            // Remaining error after this correction: step * theta/(1 - theta) for a linear
-            // contraction theta, the step itself before a rate is known.
-            let theta = step / previous_step; // 0 at the first iteration: no rate known yet
-            let remaining = if theta > 0.0 && theta < 1.0 { step * theta / (1.0 - theta) } else { step };
-            if step < tolerance || remaining < tolerance {
+            let step = self.correction(u).ok_or(NoConvergence)?;
+            if converged(step, previous_step, tolerance) {
                 for i in 0..n {
                     u[i] += self.delta[i];
                 }
@@ -577,6 +561,23 @@ impl Sdirk2 {
         Err(NoConvergence)
     }
 
+    /// The Newton correction -M^-1 G(u) into `self.delta` (the residual G(u) in `self.g`),
+    /// and its size: the largest |delta_i| in units of max(scale_i, |u_i|); None if that is
+    /// not finite.
+    fn correction(&mut self, u: &[f64]) -> Option<f64> {
+        for (d, g) in self.delta.iter_mut().zip(&self.g) {
+            *d = -g;
+        }
+        self.solve_linear();
+        let step = self
+            .delta
+            .iter()
+            .zip(self.scale.iter().zip(u.iter()))
+            .map(|(d, (s, u))| d.abs() / s.max(u.abs()))
+            .fold(0.0, f64::max);
+        step.is_finite().then_some(step)
+    }
+
     /// The last resort of [`Sdirk2::newton`] once its line search finds no descent: full
     /// Newton steps from `u` on a fresh Jacobian, accepted only if they converge within
     /// [`UNDAMPED_ITERATIONS`]. A residual norm can rise at a full step that nonetheless
@@ -601,25 +602,11 @@ impl Sdirk2 {
         let mut previous_step = f64::INFINITY;
         for _ in 0..UNDAMPED_ITERATIONS {
             self.stats.newton_iterations += 1;
-            for i in 0..n {
-                self.delta[i] = -self.g[i];
-            }
-            self.solve_linear();
-            let step = self
-                .delta
-                .iter()
-                .zip(self.scale.iter().zip(u.iter()))
-                .map(|(d, (s, u))| d.abs() / s.max(u.abs()))
-                .fold(0.0, f64::max);
-            if !step.is_finite() {
-                return Err(NoConvergence);
-            }
+            let step = self.correction(u).ok_or(NoConvergence)?;
             for i in 0..n {
                 u[i] += self.delta[i];
             }
-            let theta = step / previous_step;
-            let remaining = if theta > 0.0 && theta < 1.0 { step * theta / (1.0 - theta) } else { step };
-            if step < tolerance || remaining < tolerance {
+            if converged(step, previous_step, tolerance) {
                 return Ok(());
             }
             if relaxing {
@@ -632,6 +619,15 @@ impl Sdirk2 {
         }
         Err(NoConvergence)
     }
+}
+
+/// Whether a Newton correction of size `step`, after one of size `previous`, leaves an error
+/// below `tolerance`: step*theta/(1 - theta) for a linear contraction theta = step/previous,
+/// the step itself before a rate is known (previous infinite: theta 0).
+fn converged(step: f64, previous: f64, tolerance: f64) -> bool {
+    let theta = step / previous;
+    let remaining = if theta > 0.0 && theta < 1.0 { step * theta / (1.0 - theta) } else { step };
+    step < tolerance || remaining < tolerance
 }
 
 #[cfg(test)]
