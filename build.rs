@@ -204,6 +204,9 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     writeln!(extra, "/// Model Exchange is offered beside Co-Simulation.").unwrap();
     writeln!(extra, "pub const MODEL_EXCHANGE: bool = {};", md.model_exchange.is_some()).unwrap();
     writeln!(extra, "pub const EVENT_INDICATORS: usize = {};", md.number_of_event_indicators.unwrap_or(0)).unwrap();
+    let interpolates = md.co_simulation.can_interpolate_inputs.as_deref().is_some_and(|v| v == "true" || v == "1");
+    writeln!(extra, "/// CoSimulation's canInterpolateInputs: fmi2SetRealInputDerivatives has an effect.").unwrap();
+    writeln!(extra, "pub const CAN_INTERPOLATE_INPUTS: bool = {interpolates};").unwrap();
     let states: Vec<u32> = md
         .model_structure
         .derivatives

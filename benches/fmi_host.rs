@@ -40,6 +40,7 @@ struct Fmu {
     exit_initialization: sys::fmi2ExitInitializationModeTYPE,
     reset: sys::fmi2ResetTYPE,
     set_real: sys::fmi2SetRealTYPE,
+    set_input_derivatives: sys::fmi2SetRealInputDerivativesTYPE,
     get_real: sys::fmi2GetRealTYPE,
     do_step: sys::fmi2DoStepTYPE,
     _library: sys::Fmi2Binding,
@@ -125,6 +126,7 @@ impl Fmu {
             exit_initialization: Some(sym!(fmi2ExitInitializationMode)),
             reset: Some(sym!(fmi2Reset)),
             set_real: Some(sym!(fmi2SetReal)),
+            set_input_derivatives: Some(sym!(fmi2SetRealInputDerivatives)),
             get_real: Some(sym!(fmi2GetReal)),
             do_step: Some(sym!(fmi2DoStep)),
             _library: lib,
@@ -211,9 +213,12 @@ impl Fmu {
         elapsed
     }
 
-    /// The 1 s sine run through the FMU: fmi2SetReal(spool) + fmi2DoStep + fmi2GetReal(10).
-    fn sine_run(&self, c: sys::fmi2Component, steps: usize, command: impl Fn(f64) -> f64) -> Duration {
+    /// The 1 s sine run through the FMU: fmi2SetReal(spool) + fmi2DoStep + fmi2GetReal(10),
+    /// and with `ramped` fmi2SetRealInputDerivatives(spool) before the step (the secant to the
+    /// next sample, what a master that interpolates its signals gives).
+    fn sine_run(&self, c: sys::fmi2Component, steps: usize, command: impl Fn(f64) -> f64, ramped: bool) -> Duration {
         let (do_step, get_real, set_real) = (self.do_step.unwrap(), self.get_real.unwrap(), self.set_real.unwrap());
+        let set_rate = self.set_input_derivatives.unwrap();
         let vr = self.spool.expect("the IEHA has spool.position");
         let mut values = [0.0; 10];
         let mut bad = 0;
@@ -221,9 +226,13 @@ impl Fmu {
         for k in 0..steps {
             let t = k as f64 * COMM;
             let x = command(t);
+            let rate = (command(t + COMM) - x) / COMM;
             // SAFETY: a live, initialized component; arrays of the stated lengths.
             unsafe {
                 bad += (set_real(c, &vr, 1, &x) != sys::fmi2Status_fmi2OK) as usize;
+                if ramped {
+                    bad += (set_rate(c, &vr, 1, &1, &rate) != sys::fmi2Status_fmi2OK) as usize;
+                }
                 bad += (do_step(c, t, COMM, 1) != sys::fmi2Status_fmi2OK) as usize;
                 bad += (get_real(c, self.outputs.as_ptr(), 10, values.as_mut_ptr()) != sys::fmi2Status_fmi2OK) as usize;
             }
@@ -325,11 +334,18 @@ fn rlib_phases(reps: usize) -> ([Duration; 3], [u64; 3]) {
     (best, pieces)
 }
 
-fn rlib_sine_run(params: &Parameters, steps: usize) -> (Duration, ieha::solver::IntegratorStats) {
+/// The sine run on the model itself; `ramped`: the spool follows the secant to the next
+/// sample over each step (`Inputs::spool_rate`, what fmi2SetRealInputDerivatives sets).
+fn rlib_sine_run(params: &Parameters, steps: usize, ramped: bool) -> (Duration, ieha::solver::IntegratorStats) {
     let mut m = Ieha::new(params.clone(), 0.0);
     let start = Instant::now();
     for k in 0..steps {
-        m.inputs.spool_position = sine(k as f64 * COMM);
+        let t = k as f64 * COMM;
+        m.inputs.ramps_at(t);
+        m.inputs.spool_position = sine(t);
+        if ramped {
+            m.inputs.spool_rate = (sine(t + COMM) - sine(t)) / COMM;
+        }
         m.advance((k + 1) as f64 * COMM).expect("the rlib sine run");
         black_box(m.outputs());
     }
@@ -454,7 +470,7 @@ fn smoke() {
         assert!(values.iter().all(|v| v.is_finite()));
         fmu.reset(c, spool).unwrap();
         if fmu.spool.is_some() {
-            fmu.sine_run(c, 3, sine);
+            fmu.sine_run(c, 3, sine, true);
         }
         fmu.free(c);
         let m = measure_memory(unpacked.archive_path(), 3).unwrap();
@@ -502,8 +518,9 @@ fn full() {
     };
     let mut samples: std::collections::BTreeMap<&str, Vec<Duration>> = Default::default();
     let mut push = |key: &'static str, d: Duration| samples.entry(key).or_default().push(d);
-    let (_, sine_stats) = rlib_sine_run(&Parameters::table_2_1(), SINE_RUN);
-    let (_, sine_fixed_stats) = rlib_sine_run(&sine_fixed, SINE_RUN);
+    let (_, sine_stats) = rlib_sine_run(&Parameters::table_2_1(), SINE_RUN, false);
+    let (_, sine_ramped_stats) = rlib_sine_run(&Parameters::table_2_1(), SINE_RUN, true);
+    let (_, sine_fixed_stats) = rlib_sine_run(&sine_fixed, SINE_RUN, false);
     let start = Instant::now();
     let mut reps = 0;
     while reps < 15 || (reps < 200 && start.elapsed() < Duration::from_secs(10)) {
@@ -523,9 +540,12 @@ fn full() {
         push("rlib steady step", rlib.steady_step);
         push("rlib outputs", rlib.outputs);
         ieha.reset(ci, None).unwrap();
-        push("fmu sine", ieha.sine_run(ci, SINE_RUN, sine));
-        push("rlib sine", rlib_sine_run(&Parameters::table_2_1(), SINE_RUN).0);
-        push("rlib sine fixed", rlib_sine_run(&sine_fixed, SINE_RUN).0);
+        push("fmu sine", ieha.sine_run(ci, SINE_RUN, sine, false));
+        ieha.reset(ci, None).unwrap();
+        push("fmu sine ramped", ieha.sine_run(ci, SINE_RUN, sine, true));
+        push("rlib sine", rlib_sine_run(&Parameters::table_2_1(), SINE_RUN, false).0);
+        push("rlib sine ramped", rlib_sine_run(&Parameters::table_2_1(), SINE_RUN, true).0);
+        push("rlib sine fixed", rlib_sine_run(&sine_fixed, SINE_RUN, false).0);
         reps += 1;
     }
     ieha.free(ci);
@@ -551,6 +571,8 @@ fn full() {
     let (rlib_outputs_ns, _) = ns("rlib outputs", GETS);
     let (fmu_sine_ns, _) = ns("fmu sine", SINE_RUN);
     let (rlib_sine_ns, _) = ns("rlib sine", SINE_RUN);
+    let (fmu_sine_ramped_ns, _) = ns("fmu sine ramped", SINE_RUN);
+    let (rlib_sine_ramped_ns, _) = ns("rlib sine ramped", SINE_RUN);
     let (rlib_sine_fixed_ns, _) = ns("rlib sine fixed", SINE_RUN);
     // The layer's share of an IEHA call pair: what fmi2DoStep + fmi2GetReal(10) cost beyond
     // the model's own work for the same pair, Ieha::advance + Ieha::outputs (its evaluation
@@ -695,6 +717,18 @@ fn full() {
         .value(rtf(fmu_sine_ns), "x real time")
         .target(format!(">= 1000x: {}", if rtf(fmu_sine_ns) >= 1000.0 { "met" } else { "MISSED" }))
         .note(format!("FMU/rlib cost {}x", sig(fmu_sine_ns / rlib_sine_ns))),
+        Row::new("realtime", "2 Hz sine, 0.8 Emax, 1 s, Table 2.1, defaults", "rlib, input set every 1 ms with its rate (a ramp)")
+            .value(rtf(rlib_sine_ramped_ns), "x real time")
+            .target(format!(">= 1000x: {}", if rtf(rlib_sine_ramped_ns) >= 1000.0 { "met" } else { "MISSED" }))
+            .note(format!("{}x the held input's speed; {}", sig(rlib_sine_ns / rlib_sine_ramped_ns), stats(&sine_ramped_stats))),
+        Row::new(
+            "realtime",
+            "2 Hz sine, 0.8 Emax, 1 s, Table 2.1, defaults",
+            "FMU via dlopen, fmi2SetReal + fmi2SetRealInputDerivatives + fmi2DoStep(1 ms) + fmi2GetReal(10)",
+        )
+        .value(rtf(fmu_sine_ramped_ns), "x real time")
+        .target(format!(">= 1000x: {}", if rtf(fmu_sine_ramped_ns) >= 1000.0 { "met" } else { "MISSED" }))
+        .note(format!("FMU/rlib cost {}x", sig(fmu_sine_ramped_ns / rlib_sine_ramped_ns))),
         Row::new("realtime", "2 Hz sine, 0.8 Emax, 1 s, Table 2.1", "rlib, solver.tolerance = 0 (fixed 1 ms grid), for comparison")
             .value(rtf(rlib_sine_fixed_ns), "x real time")
             .note(format!("accuracy not measured for the sine (no reference with a held input); {}", stats(&sine_fixed_stats))),

@@ -11,9 +11,10 @@
 //!   target/release/examples/probe pistons [N] [REPEAT] [MS]   the same step with N pistons
 //!       (default 20) for MS ms (default 50), REPEAT times (default 1): counters per
 //!       simulated second and the best wall-clock real-time factor
-//!   target/release/examples/probe sine [TOLERANCE]         the averaged model driven by a 2 Hz
+//!   target/release/examples/probe sine [TOLERANCE] [ramped]   the averaged model driven by a 2 Hz
 //!       sine of 0.8 Emax set every 1 ms for 1 s (the biped-like case of `cargo xtask
-//!       bench`), with the solver's counters and the wall-clock real-time factor
+//!       bench`), with the solver's counters and the wall-clock real-time factor; `ramped`:
+//!       with the rate to the next sample (fmi2SetRealInputDerivatives)
 //!   target/release/examples/probe rtf [REPEATS] [TOLERANCE]   wall-clock real-time factor of
 //!       the averaged model's 0.2 s step (best and median of REPEATS, default 100)
 //!   target/release/examples/probe distributor [TOLERANCE]   the Fig. 2.20 step with the dynamic
@@ -37,13 +38,13 @@ fn main() {
     match arg(0) {
         Some("averaged") => averaged(number(1, 0.5), arg(2).map(|t| t.parse().expect("a tolerance"))),
         Some("pistons") => pistons(number(1, 20.0) as u32, number(2, 1.0) as usize, number(3, 50.0) as usize),
-        Some("sine") => sine(arg(1).map(|t| t.parse().expect("a tolerance"))),
+        Some("sine") => sine(arg(1).map(|t| t.parse().expect("a tolerance")), arg(2) == Some("ramped")),
         Some("rtf") => rtf(number(1, 100.0) as usize, arg(2).map(|t| t.parse().expect("a tolerance"))),
         Some("distributor") => distributor(arg(1).map(|t| t.parse().expect("a tolerance"))),
         Some("reversal") => reversal(arg(1).map(|t| t.parse().expect("a tolerance"))),
         Some("accuracy") => accuracy(arg(1).expect("the CVODE CSV"), arg(2).map(|t| t.parse().expect("a tolerance"))),
         _ => eprintln!(
-            "usage: probe averaged [SECONDS] [TOLERANCE] | pistons [N] [REPEAT] [MS] | sine [TOLERANCE] | rtf [REPEATS] [TOLERANCE] | distributor [TOLERANCE] | accuracy FILE [TOLERANCE]"
+            "usage: probe averaged [SECONDS] [TOLERANCE] | pistons [N] [REPEAT] [MS] | sine [TOLERANCE] [ramped] | rtf [REPEATS] [TOLERANCE] | distributor [TOLERANCE] | accuracy FILE [TOLERANCE]"
         ),
     }
 }
@@ -115,7 +116,7 @@ fn pistons(n: u32, repeat: usize, ms: usize) {
     print_per_second(&model.solver_stats(), horizon);
 }
 
-fn sine(tolerance: Option<f64>) {
+fn sine(tolerance: Option<f64>, ramped: bool) {
     let mut params = Parameters::table_2_1();
     if let Some(tolerance) = tolerance {
         params.solver.tolerance = tolerance;
@@ -123,8 +124,13 @@ fn sine(tolerance: Option<f64>) {
     let amplitude = 0.8 * params.carriage.e_max;
     let mut model = Ieha::new(params, 0.0);
     let start = Instant::now();
+    let command = |k: usize| amplitude * (2.0 * std::f64::consts::PI * 2.0 * k as f64 * 1e-3).sin();
     for k in 0..1000 {
-        model.inputs.spool_position = amplitude * (2.0 * std::f64::consts::PI * 2.0 * k as f64 * 1e-3).sin();
+        model.inputs.ramps_at(k as f64 * 1e-3);
+        model.inputs.spool_position = command(k);
+        if ramped {
+            model.inputs.spool_rate = (command(k + 1) - command(k)) / 1e-3;
+        }
         model.advance((k + 1) as f64 * 1e-3).unwrap();
     }
     let wall = start.elapsed().as_secs_f64();

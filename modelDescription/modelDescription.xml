@@ -36,7 +36,7 @@
     modelIdentifier="ieha"
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"
-    canInterpolateInputs="false"
+    canInterpolateInputs="true"
     maxOutputDerivativeOrder="0"
     canRunAsynchronuously="false"
     canBeInstantiatedOnlyOncePerProcess="false"
@@ -111,12 +111,12 @@
   <ModelVariables>
   <!-- 1 -->
   <ScalarVariable name="spool.position" valueReference="1" causality="input" variability="continuous"
-      description="Spool position X of the servo micro-valve from its null (the command); the spool stops limit it to +/-carriage.e_max. X &lt; 0 drives E &lt; 0, feeds cylinder chamber A and moves the rod towards +Y (Fig. 2.9)">
+      description="Spool position X of the servo micro-valve from its null (the command); the spool stops limit it to +/-carriage.e_max. X &lt; 0 drives E &lt; 0, feeds cylinder chamber A and moves the rod towards +Y (Fig. 2.9). Co-Simulation: a first derivative set by fmi2SetRealInputDerivatives makes it a ramp from the communication point on">
     <Real declaredType="Position" start="0.0"/>
   </ScalarVariable>
   <!-- 2 -->
   <ScalarVariable name="load.force" valueReference="2" causality="input" variability="continuous"
-      description="External force Fext on the rod, opposing +Y (2.25)">
+      description="External force Fext on the rod, opposing +Y (2.25). Co-Simulation: a first derivative set by fmi2SetRealInputDerivatives makes it a ramp from the communication point on">
     <Real declaredType="Force" start="0.0"/>
   </ScalarVariable>
   <!-- 3 -->

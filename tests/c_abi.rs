@@ -28,6 +28,7 @@ use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
 const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
+const WARNING: sys::fmi2Status = sys::fmi2Status_fmi2Warning;
 const DISCARD: sys::fmi2Status = sys::fmi2Status_fmi2Discard;
 const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
 const FATAL: sys::fmi2Status = sys::fmi2Status_fmi2Fatal;
@@ -1325,18 +1326,103 @@ fn a_failed_step_is_discarded_and_reported() {
     assert_eq!(i.reset(), OK);
 }
 
+impl Inst {
+    fn set_input_derivatives(&self, vrs: &[u32], orders: &[i32], values: &[f64]) -> sys::fmi2Status {
+        assert!(vrs.len() == orders.len() && vrs.len() == values.len());
+        // SAFETY: arrays of vrs.len() elements.
+        unsafe { lib().fmi2SetRealInputDerivatives(self.c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_ptr()) }
+    }
+}
+
+/// canInterpolateInputs="true": the spool position and the load force follow the first
+/// derivatives fmi2SetRealInputDerivatives gives them, as ramps from the communication
+/// point where they were given, until another value or derivative is set.
+#[test]
+fn input_derivatives_ramp_the_spool_and_the_force() {
+    let f = fmu();
+    let i = Inst::ready("ramps", 0.0, None);
+    let read = || {
+        let (s, v) = i.get_real(&[f.spool, f.load_force]);
+        assert_eq!(s, OK);
+        (v[0], v[1])
+    };
+    let (rate, force_rate) = (0.2 * f.e_max / 1e-3, 50.0); // 0.2 Emax per ms; 50 N/s
+    assert_eq!(i.set_input_derivatives(&[f.spool, f.load_force], &[1, 1], &[rate, force_rate]), OK);
+    assert_eq!(i.step(0.0, 1e-3), OK);
+    // fmi2GetReal of an input: what its ramp has reached (to the rounding of X + r*t).
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+    let (x, force) = read();
+    assert!(close(x, rate * 1e-3) && close(force, force_rate * 1e-3), "{x} {force}");
+    // The carriage follows the spool: E moved the way X did.
+    let (_, e) = i.get_real(&[dlopen::fmu().vr("carriage.eccentricity")]);
+    assert!(e[0] > 0.0, "E = {}", e[0]);
+    // A value set now restarts the spool's ramp from it; the force's ramp goes on unbroken.
+    assert_eq!(i.set_real(&[f.spool], &[0.0]), OK);
+    assert_eq!(i.step(1e-3, 1e-3), OK);
+    let (x, force) = read();
+    assert!(close(x, rate * 1e-3) && close(force, force_rate * 2e-3), "{x} {force}");
+    // A rate of zero holds the value reached.
+    assert_eq!(i.set_input_derivatives(&[f.spool], &[1], &[0.0]), OK);
+    assert_eq!(i.step(2e-3, 1e-3), OK);
+    assert!(close(read().0, rate * 1e-3));
+    // Derivatives the model does not use: fmi2Warning, logged, nothing changed.
+    let since = i.log_count();
+    let load_velocity = dlopen::fmu().vr("load.velocity");
+    assert_eq!(i.set_input_derivatives(&[f.spool], &[2], &[1e3]), WARNING, "order 2");
+    assert_eq!(i.set_input_derivatives(&[load_velocity], &[1], &[1.0]), WARNING, "load.velocity");
+    let warnings = i.log_since(since);
+    assert!(
+        warnings
+            .iter()
+            .filter(|m| m.level == log::Level::Warn && m.text.contains("fmi2SetRealInputDerivatives"))
+            .count()
+            == 2,
+        "{warnings:#?}"
+    );
+    assert_eq!(i.step(3e-3, 1e-3), OK);
+    assert!(close(read().0, rate * 1e-3));
+}
+
+/// Bad arguments: fmi2Error, an error message, no derivative of the call set, and the
+/// instance recovers through fmi2Reset.
+#[test]
+fn bad_input_derivatives_are_errors() {
+    let f = fmu();
+    let output = f.outputs[0];
+    let cases: [(&str, Vec<u32>, Vec<i32>, Vec<f64>, &str); 5] = [
+        ("order 0", vec![f.spool], vec![0], vec![1.0], "0 is not allowed"),
+        ("a NaN", vec![f.spool, f.load_force], vec![1, 1], vec![1.0, f64::NAN], "not a finite number"),
+        ("an output", vec![f.spool, output], vec![1, 1], vec![1.0, 1.0], "not a continuous Real input"),
+        ("a parameter", vec![f.solver_step_vr], vec![1], vec![1.0], "not a continuous Real input"),
+        ("an unknown value reference", vec![u32::MAX], vec![1], vec![1.0], "unknown value reference"),
+    ];
+    for (what, vrs, orders, values, words) in cases {
+        let i = Inst::ready(&format!("bad-derivatives-{what}"), -0.95, None);
+        assert_eq!(i.step(0.0, 1e-3), OK);
+        let since = i.log_count();
+        assert_eq!(i.set_input_derivatives(&vrs, &orders, &values), ERROR, "{what}");
+        assert_logged_error(&i, since, &["fmi2SetRealInputDerivatives", words, "no derivative of this call was set"]);
+        assert_recovers_after_error(&i, what);
+    }
+    // A Co-Simulation function: refused by a Model Exchange instance.
+    let cname = CString::new("me-derivatives").unwrap();
+    let c = instantiate_raw(cname.as_ptr(), ME, f.guid.as_ptr(), false);
+    assert!(!c.is_null());
+    let inst = Inst { c, name: "me-derivatives".into() };
+    let since = inst.log_count();
+    assert_eq!(inst.set_input_derivatives(&[f.spool], &[1], &[1.0]), ERROR);
+    assert_logged_error(&inst, since, &["fmi2SetRealInputDerivatives", "Co-Simulation"]);
+}
+
 #[test]
 fn unsupported_functions_are_errors_that_name_themselves() {
     type Case = (&'static str, fn(sys::fmi2Component) -> sys::fmi2Status);
     // SAFETY (all): valid arrays of one element.
-    let cases: [Case; 4] = [
+    let cases: [Case; 3] = [
         ("fmi2GetDirectionalDerivative", |c| unsafe {
             let (vr, dv) = ([10u32], [1.0]);
             let mut out = [0.0];
             lib().fmi2GetDirectionalDerivative(c, vr.as_ptr(), 1, vr.as_ptr(), 1, dv.as_ptr(), out.as_mut_ptr())
-        }),
-        ("fmi2SetRealInputDerivatives", |c| unsafe {
-            lib().fmi2SetRealInputDerivatives(c, [1u32].as_ptr(), 1, [1].as_ptr(), [0.0].as_ptr())
         }),
         ("fmi2GetRealOutputDerivatives", |c| unsafe {
             let mut out = [0.0];
@@ -2727,8 +2813,28 @@ impl Fuzz {
                 let values = [0.0; 2];
                 // SAFETY: as above.
                 let s = unsafe { lib().fmi2SetRealInputDerivatives(c, vp, n, order.as_ptr(), values.as_ptr()) };
-                self.check_status(&format!("fmi2SetRealInputDerivatives(n = {n}) in {st:?}"), s);
-                self.expect("fmi2SetRealInputDerivatives (canInterpolateInputs=false)", s, &[ERROR]);
+                let what = format!("fmi2SetRealInputDerivatives(vr = {:?}, n = {n}) in {st:?}", &vrs[..n.min(2)]);
+                self.check_status(&what, s);
+                // Refused: a wrong state, a garbage length, NULL arrays, a value reference of
+                // no continuous Real input. The spool and the force follow first derivatives;
+                // the second one of order 2 is a warning.
+                let allowed = matches!(st, St::I | St::N | St::C);
+                let given = n == 0 || (n <= 2 && !vp.is_null());
+                let inputs = given && vrs[..n.min(2)].iter().all(|&vr| vr == f.spool || vr == f.load_force);
+                let expected = if !(allowed && inputs) {
+                    ERROR
+                } else if n == 2 {
+                    WARNING
+                } else {
+                    OK
+                };
+                self.expect(&what, s, &[expected]);
+                if expected == OK && n == 1 {
+                    self.hit("an input derivative set");
+                }
+                if expected == WARNING && s == WARNING {
+                    self.hit("an input derivative of order 2 (a warning)");
+                }
                 self.after(k, s);
             }
             4 => {
@@ -3214,6 +3320,7 @@ fn random_call_sequences_never_crash_or_lie() {
         ("a String value reference (the model has none)", 50),
         ("a log category that is not UTF-8", 10),
         ("a String value that is not UTF-8", 5),
+        ("an input derivative set", 5),
         ("an instanceName that is not UTF-8", 5),
         ("a wrong GUID", 5),
         ("a freed FMU state freed again", 10),
@@ -3235,7 +3342,9 @@ fn random_call_sequences_never_crash_or_lie() {
     // The sequence must have exercised both sides.
     assert!(by[OK as usize] > calls / 5, "too few fmi2OK: {by:?}");
     assert!(by[ERROR as usize] > calls / 10, "too few fmi2Error: {by:?}");
-    assert_eq!(by[1], 0, "fmi2Warning was never expected");
+    // fmi2Warning only where expected: an input derivative the model does not use.
+    let warned = fuzz.coverage.get("an input derivative of order 2 (a warning)").copied().unwrap_or(0);
+    assert_eq!(by[1], warned, "fmi2Warning where none was expected");
     assert_eq!(by[4], 0, "fmi2Fatal");
     assert!(fuzz.stray.iter().all(|&w| w == 0), "the FMU wrote into memory that is not an instance");
 }

@@ -281,6 +281,29 @@ pub unsafe fn set<M: Model, T>(
     }
 }
 
+/// fmi2SetRealInputDerivatives.
+///
+/// # Safety
+/// FMI contract: `vr`, `order` and `value` point to `n` elements (or are unused if n = 0).
+pub unsafe fn set_real_input_derivatives<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const sys::fmi2ValueReference,
+    n: usize,
+    order: *const sys::fmi2Integer,
+    value: *const sys::fmi2Real,
+) -> sys::fmi2Status {
+    let f = Function::SetRealInputDerivatives;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with::<M>(c, f, |i| {
+            let vrs = arg!(i, f, slice(vr, n, "vr[]"));
+            let orders = arg!(i, f, slice(order, n, "order[]"));
+            let values = arg!(i, f, slice(value, n, "value[]"));
+            i.set_real_input_derivatives(vrs, orders, values)
+        })
+    }
+}
+
 /// # Safety
 /// FMI contract of fmi2SetString.
 pub unsafe fn set_string<M: Model>(
@@ -825,12 +848,12 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
                 c: sys::fmi2Component,
-                _vr: *const sys::fmi2ValueReference,
-                _n: usize,
-                _order: *const sys::fmi2Integer,
-                _value: *const sys::fmi2Real,
+                vr: *const sys::fmi2ValueReference,
+                n: usize,
+                order: *const sys::fmi2Integer,
+                value: *const sys::fmi2Real,
             ) -> sys::fmi2Status {
-                unsafe { ffi::unsupported::<M>(c, F::SetRealInputDerivatives, "canInterpolateInputs=\"false\"") }
+                unsafe { ffi::set_real_input_derivatives::<M>(c, vr, n, order, value) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(

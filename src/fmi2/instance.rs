@@ -6,7 +6,7 @@
 use super::logger::{Category, Logger, Status};
 use super::snapshot::{self, Snapshot};
 use super::state::{Function, InstanceState, Interface};
-use super::variables::{Kind, Variable, VariableIndex};
+use super::variables::{Causality, Kind, Variability, Variable, VariableIndex};
 use super::{Model, StepFailure};
 use fmi_sys::fmi2 as sys;
 use std::ffi::CString;
@@ -462,6 +462,53 @@ impl<M: Model> Instance<M> {
 
     // -----------------------------------------------------------------------------------------
     // Co-simulation.
+
+    /// fmi2SetRealInputDerivatives: the `order[i]`-th time derivative of the continuous
+    /// Real input `vrs[i]` at the current communication point, for the model to interpolate
+    /// its inputs over the next steps. Every argument is checked before any is passed on;
+    /// a derivative the model does not use is a warning, not an error.
+    pub fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Status {
+        let f = Function::SetRealInputDerivatives;
+        self.trace(|| format!("fmi2SetRealInputDerivatives(vr={vrs:?}, order={orders:?}, value={values:?})"));
+        if !M::CAN_INTERPOLATE_INPUTS {
+            return self.unsupported(f, "canInterpolateInputs=\"false\"");
+        }
+        if let Err(s) = self.enter(f) {
+            return s;
+        }
+        for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
+            let Some(var) = self.lookup(Kind::Real, vr) else {
+                return self.fail(
+                    f,
+                    &format!(
+                        "unknown value reference {vr}: no Real variable has it; no derivative of this call was set"
+                    ),
+                );
+            };
+            let problem = if var.causality != Causality::Input || var.variability != Variability::Continuous {
+                Some(format!("{} is not a continuous Real input", var.name))
+            } else if order < 1 {
+                Some(format!("order {order} of {}: 1 is the first derivative, 0 is not allowed", var.name))
+            } else if !value.is_finite() {
+                Some(format!("derivative of order {order} of {} = {value} is not a finite number", var.name))
+            } else {
+                None
+            };
+            if let Some(problem) = problem {
+                return self.fail(f, &format!("{problem}; no derivative of this call was set"));
+            }
+        }
+        let mut status = Status::Ok;
+        for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
+            if let Err(why) = self.core.model.set_real_input_derivative(vr, order, value) {
+                let name = self.lookup(Kind::Real, vr).map_or("?", |v| v.name);
+                self.logger.status(Status::Warning, &format!("{}: {name}, order {order}: {why}", f.name()));
+                status = Status::Warning;
+            }
+        }
+        self.dirty = true;
+        status
+    }
 
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Status {
         let f = Function::DoStep;

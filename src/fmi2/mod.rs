@@ -104,6 +104,18 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
         Vec::new()
     }
 
+    /// Whether fmi2SetRealInputDerivatives reaches the model (canInterpolateInputs in the
+    /// model description); false: the layer refuses the call.
+    const CAN_INTERPOLATE_INPUTS: bool = false;
+
+    /// fmi2SetRealInputDerivatives, one derivative: the `order`-th (>= 1) time derivative
+    /// of the continuous Real input `vr` at the current communication point, finite (the
+    /// layer checked all that). `Err`: the model does not use it, and says why (the layer
+    /// logs a warning and returns fmi2Warning).
+    fn set_real_input_derivative(&mut self, _vr: u32, _order: i32, _value: f64) -> Result<(), String> {
+        Err("input derivatives are not used".into())
+    }
+
     /// Advances the model from `time` by `step` seconds. All or nothing: on failure the model
     /// must be in the state it had at `time` (the layer then discards the step; copying the
     /// whole model per step for that would cost the host at every call).

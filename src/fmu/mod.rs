@@ -153,8 +153,9 @@ impl IehaFmu {
         let (p, inputs) = (&self.model.params, &self.model.inputs);
         let (x, q) = (self.model.state(), self.model.quadratures());
         match v {
-            R::SpoolPosition => inputs.spool_position,
-            R::LoadForce => inputs.load_force,
+            // What a ramp set by fmi2SetRealInputDerivatives has reached by now.
+            R::SpoolPosition => inputs.spool_at(self.time()),
+            R::LoadForce => inputs.load_force_at(self.time()),
             R::LoadPosition => inputs.load_position,
             R::LoadVelocity => inputs.load_velocity,
             // The state itself.
@@ -320,8 +321,8 @@ impl fmi2::Model for IehaFmu {
     const LOG_CATEGORIES: &'static [&'static str] = variables::LOG_CATEGORIES;
     /// 4: the parameters of the detailed models and the Model Exchange clock; 5: the
     /// cylinder chambers' liquid contents where their pressures were; 6: the solver's
-    /// Jacobian in bordered form for the per-piston model (and its layout).
-    const STATE_VERSION: u32 = 6;
+    /// Jacobian in bordered form for the per-piston model (and its layout); 7: the inputs' ramps (fmi2SetRealInputDerivatives).
+    const STATE_VERSION: u32 = 7;
     const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
     const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
     const EVENT_INDICATORS: usize = variables::EVENT_INDICATORS;
@@ -435,8 +436,12 @@ impl fmi2::Model for IehaFmu {
         let Some(v) = R::from_value_reference(vr) else {
             return;
         };
+        let now = self.time();
         let model = &mut *self.model;
         let (p, inputs) = (&mut model.params, &mut model.inputs);
+        if matches!(v, R::SpoolPosition | R::LoadForce) {
+            inputs.ramps_at(now); // the value set holds now; the other input's ramp goes on
+        }
         let field = match v {
             R::SpoolPosition => &mut inputs.spool_position,
             R::LoadForce => &mut inputs.load_force,
@@ -657,6 +662,35 @@ impl fmi2::Model for IehaFmu {
 
     fn time(&self) -> Option<f64> {
         Some(self.model.time())
+    }
+
+    const CAN_INTERPOLATE_INPUTS: bool = variables::CAN_INTERPOLATE_INPUTS;
+
+    /// The spool position and the load force follow first derivatives as ramps from the
+    /// current communication point (`Inputs::spool_rate`). In kinematic mode the rod
+    /// already moves at load.velocity over the step, and the velocity holds.
+    fn set_real_input_derivative(&mut self, vr: u32, order: i32, value: f64) -> Result<(), String> {
+        if order != 1 {
+            return Err(format!("derivatives of order {order} are not used: the inputs follow first derivatives only"));
+        }
+        let now = self.time();
+        let inputs = &mut self.model.inputs;
+        match R::from_value_reference(vr) {
+            Some(R::SpoolPosition) => {
+                inputs.ramps_at(now);
+                inputs.spool_rate = value;
+            }
+            Some(R::LoadForce) => {
+                inputs.ramps_at(now);
+                inputs.load_force_rate = value;
+            }
+            _ => {
+                return Err("load.position and load.velocity hold over a step (the rod moves at load.velocity); \
+                    their derivatives are not used"
+                    .into());
+            }
+        }
+        Ok(())
     }
 
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), StepFailure> {

@@ -69,6 +69,38 @@ pub struct Inputs {
     /// Rod position and velocity imposed by a host in kinematic load mode [m, m/s].
     pub load_position: f64,
     pub load_velocity: f64,
+    /// Rates [m/s, N/s] at which the spool position and the load force change from
+    /// `ramps_from` on (a host's fmi2SetRealInputDerivatives; 0: held): over a step the
+    /// model sees X(t) = spool_position + spool_rate*(t - ramps_from), and the same for the
+    /// force. A command sampled every millisecond and held makes a step at every sample,
+    /// each ringing the carriage's stiff chambers; followed as a ramp it is smooth.
+    pub spool_rate: f64,
+    pub load_force_rate: f64,
+    /// The time [s] at which `spool_position` and `load_force` hold.
+    pub ramps_from: f64,
+}
+
+impl Inputs {
+    /// The spool position at `t` (before the spool's stops).
+    #[inline]
+    pub fn spool_at(&self, t: f64) -> f64 {
+        self.spool_position + self.spool_rate * (t - self.ramps_from)
+    }
+
+    /// The load force at `t`.
+    #[inline]
+    pub fn load_force_at(&self, t: f64) -> f64 {
+        self.load_force + self.load_force_rate * (t - self.ramps_from)
+    }
+
+    /// Moves the ramps' origin to `t`, their values to those at `t`: before a value or a
+    /// rate is set at `t`, so that the other input's ramp continues unbroken.
+    pub fn ramps_at(&mut self, t: f64) {
+        if t != self.ramps_from {
+            (self.spool_position, self.load_force) = (self.spool_at(t), self.load_force_at(t));
+            self.ramps_from = t;
+        }
+    }
 }
 
 /// Where the pump's flow goes, and what the cylinder ports see.
@@ -176,11 +208,11 @@ pub struct Dynamics<'a> {
 }
 
 impl Dynamics<'_> {
-    /// Spool position after its stops.
+    /// Spool position at `t` after its stops.
     #[inline]
-    fn spool(&self) -> f64 {
+    fn spool(&self, t: f64) -> f64 {
         let e_max = self.params.carriage.e_max;
-        self.inputs.spool_position.clamp(-e_max, e_max)
+        self.inputs.spool_at(t).clamp(-e_max, e_max)
     }
 
     fn kinematic(&self) -> bool {
@@ -269,6 +301,7 @@ impl Dynamics<'_> {
     #[allow(clippy::too_many_arguments)]
     fn mechanics(
         &self,
+        t: f64,
         x: &[f64],
         dx: &mut [f64],
         piston_force: f64,
@@ -282,7 +315,7 @@ impl Dynamics<'_> {
         let (e, e_dot) = (x[E], x[E_DOT]);
 
         // Servo valve with mechanical feedback u = X - E, carriage (2.10)-(2.14).
-        let valve = p.valve.flows(&p.fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
+        let valve = p.valve.flows(&p.fluid, self.spool(t) - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
         let carriage = p.carriage.rates(
             &p.fluid,
             e,
@@ -294,7 +327,8 @@ impl Dynamics<'_> {
             p.pump.carriage_force() + piston_force,
         );
         // The cylinder (2.25)-(2.26).
-        let cylinder = p.cylinder.rates(&p.fluid, &p.load, x[Y], x[Y_DOT], p_a, p_b, q_a, q_b, self.inputs.load_force);
+        let cylinder =
+            p.cylinder.rates(&p.fluid, &p.load, x[Y], x[Y_DOT], p_a, p_b, q_a, q_b, self.inputs.load_force_at(t));
 
         dx[E] = e_dot;
         dx[E_DOT] = if added_mass == 0.0 {
@@ -321,12 +355,12 @@ impl Dynamics<'_> {
     /// towards the tank through a square-root orifice: found by the coupled Newton
     /// iteration, that pressure took six to ten iterations per stage, each with a fresh
     /// Jacobian; solved here, Newton iterates on the carriage's motion alone.
-    fn solve_carriage_pressures(&self, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
+    fn solve_carriage_pressures(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
         use state::*;
         let p = self.params;
         let (fluid, carriage) = (&p.fluid, &p.carriage);
         let beta = fluid.bulk_modulus;
-        let u = self.spool() - x[E];
+        let u = self.spool(t) - x[E];
         let (v_a, v_b) = carriage.chamber_volumes(x[E]);
         let swept = carriage.area * x[E_DOT]; // dV_A/dt = -dV_B/dt
         let rate_a = |p_a: f64| {
@@ -410,17 +444,17 @@ impl OdeSystem for Dynamics<'_> {
             // Averaged pump (2.9) through the ideal distributors.
             let (p_a, p_b) = self.cylinder_pressures(x);
             let circuit = self.circuit_at(x, p_a, p_b);
-            self.mechanics(x, dx, 0.0, 0.0, circuit.q_a, circuit.q_b, (p_a, p_b));
+            self.mechanics(t, x, dx, 0.0, 0.0, circuit.q_a, circuit.q_b, (p_a, p_b));
         } else {
             let ev = self.evaluate(t, x, Some(dx), false);
-            self.mechanics(x, dx, ev.carriage_force, ev.added_mass, ev.q_a, ev.q_b, (ev.p_a, ev.p_b));
+            self.mechanics(t, x, dx, ev.carriage_force, ev.added_mass, ev.q_a, ev.q_b, (ev.p_a, ev.p_b));
         }
     }
 
     /// The analytic Jacobian of `derivatives`, entry by entry from the same equations (a
     /// test compares it with central differences). Kinks (valve edges, stops, the
     /// distributor switch) take the one-sided derivative of the side the state is on.
-    fn jacobian(&self, _t: f64, x: &[f64], j: &mut DMatrix<f64>) -> bool {
+    fn jacobian(&self, t: f64, x: &[f64], j: &mut DMatrix<f64>) -> bool {
         if !self.context.layout.is_averaged() {
             return false; // the detailed forms use differences
         }
@@ -432,7 +466,7 @@ impl OdeSystem for Dynamics<'_> {
         j.fill(0.0);
 
         // Carriage (2.13)-(2.14): E' and E''.
-        let (valve, dvalve) = p.valve.flows_partials(fluid, self.spool() - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
+        let (valve, dvalve) = p.valve.flows_partials(fluid, self.spool(t) - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
         let (_, stop_de, stop_dv) = c.stop.force_partials(e, e_dot, -c.e_max, c.e_max);
         j[(E, E_DOT)] = 1.0;
         j[(E_DOT, E)] = stop_de / c.mass;
@@ -530,7 +564,7 @@ impl OdeSystem for Dynamics<'_> {
 
     fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
         if self.context.layout.is_averaged() {
-            self.solve_carriage_pressures(x, c, rhs, scale);
+            self.solve_carriage_pressures(t, x, c, rhs, scale);
         } else {
             self.solve_pistons(t, x, c, rhs, scale);
         }

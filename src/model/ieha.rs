@@ -124,6 +124,8 @@ impl Ieha {
         self.x[P_CARRIAGE_A] = 0.5 * p.valve.supply_pressure;
         self.x[P_CARRIAGE_B] = 0.5 * p.valve.supply_pressure;
         self.x[Y] = p.cylinder.initial_position;
+        // Inputs set before the start hold at the start; their ramps begin there.
+        self.inputs.ramps_from = start_time;
         if p.load.mode == LoadMode::Kinematic {
             (self.x[Y], self.x[Y_DOT]) = (self.inputs.load_position, self.inputs.load_velocity);
         }
@@ -348,7 +350,9 @@ impl Ieha {
             return Err("the solver's memory does not fit the model".into());
         }
         let i = &self.inputs;
-        if ![i.spool_position, i.load_force, i.load_position, i.load_velocity].iter().all(|v| v.is_finite()) {
+        let values =
+            [i.spool_position, i.load_force, i.load_position, i.load_velocity, i.spool_rate, i.load_force_rate];
+        if !values.iter().chain([&i.ramps_from]).all(|v| v.is_finite()) {
             return Err("an input is not finite".into());
         }
         if in_range {

@@ -34,6 +34,9 @@ pub struct ModelDescription {
 pub struct CoSimulation {
     #[serde(rename = "@modelIdentifier")]
     pub model_identifier: String,
+    /// `canInterpolateInputs` (CoSimulation only; the schema's default is false).
+    #[serde(rename = "@canInterpolateInputs", default)]
+    pub can_interpolate_inputs: Option<String>,
 }
 
 #[derive(Deserialize, Default)]
