@@ -411,7 +411,7 @@
   </ScalarVariable>
   <!-- 61 -->
   <ScalarVariable name="load.velocity" valueReference="4" causality="input" variability="continuous"
-      description="Rod velocity imposed by a host in kinematic load mode (load.mode = 1); the rod moves at it during the communication step">
+      description="Rod velocity imposed by a host in kinematic load mode (load.mode = 1); the rod moves at it during the communication step, or, given a first derivative by fmi2SetRealInputDerivatives, accelerates at that rate">
     <Real declaredType="Velocity" start="0.0"/>
   </ScalarVariable>
   <!-- 62 -->

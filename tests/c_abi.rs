@@ -1367,9 +1367,9 @@ fn input_derivatives_ramp_the_spool_and_the_force() {
     assert!(close(read().0, rate * 1e-3));
     // Derivatives the model does not use: fmi2Warning, logged, nothing changed.
     let since = i.log_count();
-    let load_velocity = dlopen::fmu().vr("load.velocity");
+    let load_position = dlopen::fmu().vr("load.position");
     assert_eq!(i.set_input_derivatives(&[f.spool], &[2], &[1e3]), WARNING, "order 2");
-    assert_eq!(i.set_input_derivatives(&[load_velocity], &[1], &[1.0]), WARNING, "load.velocity");
+    assert_eq!(i.set_input_derivatives(&[load_position], &[1], &[1.0]), WARNING, "load.position");
     let warnings = i.log_since(since);
     assert!(
         warnings
@@ -1381,6 +1381,12 @@ fn input_derivatives_ramp_the_spool_and_the_force() {
     );
     assert_eq!(i.step(3e-3, 1e-3), OK);
     assert!(close(read().0, rate * 1e-3));
+    // load.velocity's derivative (kinematic mode's acceleration): its ramp, read back.
+    let load_velocity = dlopen::fmu().vr("load.velocity");
+    assert_eq!(i.set_input_derivatives(&[load_velocity], &[1], &[2.0]), OK);
+    assert_eq!(i.step(4e-3, 1e-3), OK);
+    let (_, v) = i.get_real(&[load_velocity]);
+    assert!(close(v[0], 2.0 * 1e-3), "load.velocity {}", v[0]);
 }
 
 /// Bad arguments: fmi2Error, an error message, no derivative of the call set, and the

@@ -157,7 +157,7 @@ impl IehaFmu {
             R::SpoolPosition => inputs.spool_at(self.time()),
             R::LoadForce => inputs.load_force_at(self.time()),
             R::LoadPosition => inputs.load_position,
-            R::LoadVelocity => inputs.load_velocity,
+            R::LoadVelocity => inputs.load_velocity_at(self.time()),
             // The state itself.
             R::RodPosition => x[Y],
             R::RodVelocity => x[Y_DOT],
@@ -439,7 +439,7 @@ impl fmi2::Model for IehaFmu {
         let now = self.time();
         let model = &mut *self.model;
         let (p, inputs) = (&mut model.params, &mut model.inputs);
-        if matches!(v, R::SpoolPosition | R::LoadForce) {
+        if matches!(v, R::SpoolPosition | R::LoadForce | R::LoadVelocity) {
             inputs.ramps_at(now); // the value set holds now; the other input's ramp goes on
         }
         let field = match v {
@@ -666,9 +666,9 @@ impl fmi2::Model for IehaFmu {
 
     const CAN_INTERPOLATE_INPUTS: bool = variables::CAN_INTERPOLATE_INPUTS;
 
-    /// The spool position and the load force follow first derivatives as ramps from the
-    /// current communication point (`Inputs::spool_rate`). In kinematic mode the rod
-    /// already moves at load.velocity over the step, and the velocity holds.
+    /// The spool position, the load force and (kinematic mode) the rod's velocity follow
+    /// first derivatives as ramps from the current communication point
+    /// (`Inputs::spool_rate`); the rod's position follows its velocity.
     fn set_real_input_derivative(&mut self, vr: u32, order: i32, value: f64) -> Result<(), String> {
         if order != 1 {
             return Err(format!("derivatives of order {order} are not used: the inputs follow first derivatives only"));
@@ -684,9 +684,13 @@ impl fmi2::Model for IehaFmu {
                 inputs.ramps_at(now);
                 inputs.load_force_rate = value;
             }
+            Some(R::LoadVelocity) => {
+                inputs.ramps_at(now);
+                inputs.load_acceleration = value;
+            }
             _ => {
-                return Err("load.position and load.velocity hold over a step (the rod moves at load.velocity); \
-                    their derivatives are not used"
+                return Err("the rod starts a step at load.position and moves with load.velocity; a derivative of \
+                    load.position is not used (give load.velocity's)"
                     .into());
             }
         }

@@ -76,7 +76,11 @@ pub struct Inputs {
     /// each ringing the carriage's stiff chambers; followed as a ramp it is smooth.
     pub spool_rate: f64,
     pub load_force_rate: f64,
-    /// The time [s] at which `spool_position` and `load_force` hold.
+    /// The rate of `load_velocity` [m/s2] in kinematic mode, the same way: the rod then
+    /// accelerates over the step instead of jumping to a new velocity at every step, each
+    /// jump ringing the cylinder's oil spring.
+    pub load_acceleration: f64,
+    /// The time [s] at which `spool_position`, `load_force` and `load_velocity` hold.
     pub ramps_from: f64,
 }
 
@@ -93,11 +97,18 @@ impl Inputs {
         self.load_force + self.load_force_rate * (t - self.ramps_from)
     }
 
+    /// The velocity a kinematic host imposes at `t`.
+    #[inline]
+    pub fn load_velocity_at(&self, t: f64) -> f64 {
+        self.load_velocity + self.load_acceleration * (t - self.ramps_from)
+    }
+
     /// Moves the ramps' origin to `t`, their values to those at `t`: before a value or a
-    /// rate is set at `t`, so that the other input's ramp continues unbroken.
+    /// rate is set at `t`, so that the other inputs' ramps continue unbroken.
     pub fn ramps_at(&mut self, t: f64) {
         if t != self.ramps_from {
-            (self.spool_position, self.load_force) = (self.spool_at(t), self.load_force_at(t));
+            (self.spool_position, self.load_force, self.load_velocity) =
+                (self.spool_at(t), self.load_force_at(t), self.load_velocity_at(t));
             self.ramps_from = t;
         }
     }
@@ -339,8 +350,9 @@ impl Dynamics<'_> {
         dx[P_CARRIAGE_A] = carriage.p_a_rate;
         dx[P_CARRIAGE_B] = carriage.p_b_rate;
         dx[Y] = x[Y_DOT];
-        // Kinematic load: the host owns the motion; the velocity holds over the step.
-        dx[Y_DOT] = if self.kinematic() { 0.0 } else { cylinder.acceleration };
+        // Kinematic load: the host owns the motion; the velocity holds over the step, or
+        // changes at the rate the host gave it.
+        dx[Y_DOT] = if self.kinematic() { self.inputs.load_acceleration } else { cylinder.acceleration };
         // The chambers' liquid beyond h(0) times their volumes: what flows in less h(0)
         // times the volume's growth.
         dx[M_A] = cylinder.excess_a_rate;

@@ -293,7 +293,8 @@ impl Ieha {
         undo.grid = Some(grid.clone());
         integrator.checkpoint(&mut undo.integrator);
         if params.load.mode == LoadMode::Kinematic {
-            move_rod_keeping_fluid(params, x, inputs.load_position, inputs.load_velocity);
+            let velocity = inputs.load_velocity_at(grid.time());
+            move_rod_keeping_fluid(params, x, inputs.load_position, velocity);
         }
         let grid_step = grid.step();
         let result = grid.advance(t_end, |t, dt| {
@@ -350,8 +351,15 @@ impl Ieha {
             return Err("the solver's memory does not fit the model".into());
         }
         let i = &self.inputs;
-        let values =
-            [i.spool_position, i.load_force, i.load_position, i.load_velocity, i.spool_rate, i.load_force_rate];
+        let values = [
+            i.spool_position,
+            i.load_force,
+            i.load_position,
+            i.load_velocity,
+            i.spool_rate,
+            i.load_force_rate,
+            i.load_acceleration,
+        ];
         if !values.iter().chain([&i.ramps_from]).all(|v| v.is_finite()) {
             return Err("an input is not finite".into());
         }

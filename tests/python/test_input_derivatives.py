@@ -66,7 +66,7 @@ def test_input_derivatives_follow_the_command_between_communication_points(make_
 
 @pytest.mark.parametrize("name, order, status", [
     ("spool.position", 2, WARNING),  # only first derivatives are followed
-    ("load.velocity", 1, WARNING),  # the rod moves at load.velocity; it holds over a step
+    ("load.position", 1, WARNING),  # the rod's position follows load.velocity (and its derivative)
     ("rod.position", 1, ERROR),  # an output
 ])
 def test_derivatives_the_model_does_not_use(make_slave, name, order, status):
