@@ -269,7 +269,7 @@ pub unsafe fn set<M: Model, T>(
     vr: *const sys::fmi2ValueReference,
     n: usize,
     value: *const T,
-    set: fn(&mut Instance<M>, &[u32], &[T]) -> Status,
+    set: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> Status,
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -295,10 +295,8 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
     let f = Function::SetRealInputDerivatives;
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
-            let vrs = arg!(i, f, slice(vr, n, "vr[]"));
+        set::<M, f64>(c, f, vr, n, value, |i, vrs, values| {
             let orders = arg!(i, f, slice(order, n, "order[]"));
-            let values = arg!(i, f, slice(value, n, "value[]"));
             i.set_real_input_derivatives(vrs, orders, values)
         })
     }
