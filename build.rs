@@ -379,7 +379,9 @@ fn documentation_html(md: &ModelDescription, guid: &str, version: &str, equation
 <p>{description}</p>
 <p>Version {version}, GUID <code>{guid}</code>. One binary, <code>binaries/linux64/{identifier}.so</code>, exports the 34 functions of FMI 2.0
 Co-Simulation. It integrates the model with a fixed internal step (<code>solver.step</code>) inside each <code>fmi2DoStep</code>;
-any communication step is accepted. FMU states can be saved, restored and serialized.</p>
+any communication step is accepted. FMU states can be saved, restored and serialized. First derivatives of
+<code>spool.position</code>, <code>load.force</code> and <code>load.velocity</code> given by <code>fmi2SetRealInputDerivatives</code>
+make those inputs ramps over the step (a command sampled every millisecond, held, jumps at every sample).</p>
 <p>Contents: <a href="#conventions">Conventions</a> &middot; <a href="#step-response">Step response</a> &middot;
 <a href="#equations">Equations</a> &middot; <a href="#variables">Variables</a> (the table of every variable) &middot;
 <a href="#examples">Examples</a></p>
