@@ -440,7 +440,7 @@ impl fmi2::Model for IehaFmu {
         let model = &mut *self.model;
         let (p, inputs) = (&mut model.params, &mut model.inputs);
         if matches!(v, R::SpoolPosition | R::LoadForce | R::LoadVelocity) {
-            inputs.ramps_at(now); // the value set holds now; the other input's ramp goes on
+            inputs.ramps_at(now); // the value set holds now; the other inputs' ramps go on
         }
         let field = match v {
             R::SpoolPosition => &mut inputs.spool_position,

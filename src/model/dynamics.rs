@@ -209,7 +209,7 @@ impl Context {
     }
 }
 
-/// The model's equations for given parameters and inputs (held constant over a step).
+/// The model's equations for given parameters and inputs (held over a step, or ramped: `Inputs::spool_rate`).
 pub struct Dynamics<'a> {
     pub params: &'a Parameters,
     pub inputs: &'a Inputs,
