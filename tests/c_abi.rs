@@ -2815,8 +2815,10 @@ impl Fuzz {
                 self.after(k, s);
             }
             3 => {
-                let order = [1, 2];
-                let values = [0.0; 2];
+                // The first derivative random (orders below 1, values that are not finite,
+                // rates that drive the spool into its stops); the second one of order 2.
+                let order = [*r.pick(&[1, 1, 1, 2, 0, -1]), 2];
+                let values = [*r.pick(&[0.0, 0.0, -5.0, 1e3, f64::NAN, f64::INFINITY]), 0.0];
                 // SAFETY: as above.
                 let s = unsafe { lib().fmi2SetRealInputDerivatives(c, vp, n, order.as_ptr(), values.as_ptr()) };
                 let what = format!("fmi2SetRealInputDerivatives(vr = {:?}, n = {n}) in {st:?}", &vrs[..n.min(2)]);
@@ -2826,14 +2828,19 @@ impl Fuzz {
                 // the second one of order 2 is a warning.
                 let allowed = matches!(st, St::I | St::N | St::C);
                 let given = n == 0 || (n <= 2 && !vp.is_null());
-                let inputs = given && vrs[..n.min(2)].iter().all(|&vr| vr == f.spool || vr == f.load_force);
-                let expected = if !(allowed && inputs) {
+                let m = n.min(2);
+                let inputs = given && vrs[..m].iter().all(|&vr| vr == f.spool || vr == f.load_force);
+                let sound = (0..m).all(|i| order[i] >= 1 && values[i].is_finite());
+                let expected = if !(allowed && inputs && sound) {
                     ERROR
-                } else if n == 2 {
+                } else if order[..m].iter().any(|&o| o >= 2) {
                     WARNING
                 } else {
                     OK
                 };
+                if allowed && inputs && !sound && n >= 1 {
+                    self.hit("an input derivative of order < 1 or not finite");
+                }
                 self.expect(&what, s, &[expected]);
                 if expected == OK && n == 1 {
                     self.hit("an input derivative set");
@@ -3326,7 +3333,8 @@ fn random_call_sequences_never_crash_or_lie() {
         ("a String value reference (the model has none)", 50),
         ("a log category that is not UTF-8", 10),
         ("a String value that is not UTF-8", 5),
-        ("an input derivative set", 5),
+        ("an input derivative set", 2),
+        ("an input derivative of order < 1 or not finite", 2),
         ("an instanceName that is not UTF-8", 5),
         ("a wrong GUID", 5),
         ("a freed FMU state freed again", 10),
