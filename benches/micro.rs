@@ -14,7 +14,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use ieha::fmi2::Status;
 use ieha::model::ieha::state;
 use ieha::model::{Ieha, Parameters};
-use ieha::solver::{OdeSystem, Rk4, Sdirk2};
+use ieha::solver::{OdeSystem, Rk4, Dirk};
 use nalgebra::DMatrix;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -61,7 +61,7 @@ fn method_steps(c: &mut Criterion) {
     let mut weights = vec![0.0; state::COUNT];
     d.scales(&x0, &mut weights);
     weights.iter_mut().for_each(|w| *w *= m.params.solver.tolerance);
-    let mut sdirk = Sdirk2::default();
+    let mut sdirk = Dirk::default();
     let mut x = x0.clone();
     sdirk.step(&d, 0.2, &mut x, COMM, Some(&weights)).expect("warm-up step");
     c.bench_function("sdirk2 step (h = 1 ms, steady state)", |b| {

@@ -356,7 +356,7 @@
   </ScalarVariable>
   <!-- 50 -->
   <ScalarVariable name="solver.tolerance" valueReference="161" causality="parameter" variability="fixed" initial="exact"
-      description="Error tolerance of SDIRK2 relative to each state's scale (E: e_max, carriage pressures: valve.supply_pressure, rod: 1 mm, 1 cm/s and 1 bar); a grid step is halved (down to 1/64) until its error estimate meets it. 0: no error control, every grid step is one step">
+      description="Error tolerance of SDIRK2 and SDIRK3 relative to each state's scale (E: e_max, carriage pressures: valve.supply_pressure, rod: 1 mm, 1 cm/s and 1 bar); a grid step is halved (down to 1/64) until its error estimate meets it. 0: no error control, every grid step is one step">
     <Real start="0.001" min="0" max="1"/>
   </ScalarVariable>
   <!-- 51 -->
@@ -366,8 +366,8 @@
   </ScalarVariable>
   <!-- 52 -->
   <ScalarVariable name="solver.method" valueReference="2" causality="parameter" variability="fixed" initial="exact"
-      description="Integration method: 0 = SDIRK2 (L-stable implicit, second order; the default, for the stiff hydraulics), 1 = RK4 (explicit, fourth order; a reference at steps below 5e-8 s)">
-    <Integer start="0" min="0" max="1"/>
+      description="Integration method: 0 = SDIRK2 (L-stable implicit, second order; the default, for the stiff hydraulics), 1 = RK4 (explicit, fourth order; a reference at steps below 5e-8 s), 2 = SDIRK3 (L-stable implicit, third order, three stages a step: more accurate for its cost where the solution is smooth, with longer communication steps)">
+    <Integer start="0" min="0" max="2"/>
   </ScalarVariable>
   <!-- 53 -->
   <ScalarVariable name="storage.active" valueReference="1" causality="input" variability="discrete"

@@ -2182,7 +2182,7 @@ impl Fuzz {
         let (vr, value) = match (integer, bad) {
             (true, false) => match self.rng.below(10) {
                 0..=4 => (f.pistons_vr, 5 + self.rng.below(36) as i32),
-                5 | 6 => (f.solver_method_vr, self.rng.below(2) as i32),
+                5 | 6 => (f.solver_method_vr, self.rng.below(3) as i32),
                 // The other options (pump and distributor models, load mode, opening law),
                 // mostly at their start value 0: the detailed models cost more per step.
                 _ => {

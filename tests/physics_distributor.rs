@@ -5,6 +5,7 @@
 use ieha::model::passive_distributor::{Kind, OpeningLaw};
 use ieha::model::pump_circuit::Layout;
 use ieha::model::{Ieha, Outputs, Parameters};
+use ieha::solver::Method;
 
 fn dynamic(kind: Kind, law: OpeningLaw, rp_pressure: f64) -> Parameters {
     let mut p = Parameters::table_2_1();
@@ -84,17 +85,26 @@ fn with_rp_above_the_working_pressure_the_distributor_does_not_reach_its_stop() 
 fn the_distributor_reaches_its_stop_at_every_tolerance() {
     // At tolerances 3e-3 to 6e-3 the butterfly reached its stop at 23 rad/s inside pieces
     // whose Newton iterations failed down to 1 us (the stop's damper engages over 0.1 mrad,
-    // and the line search could not follow that curvature, `Sdirk2::undamped_newton`): the
+    // and the line search could not follow that curvature, `Dirk::undamped_newton`): the
     // step ended in an error (fmi2Discard) at 16.9 ms.
+    // SDIRK3 (solver.method = 2) shares the Newton solver: it must get there too.
+    let sdirk3 = [1e-3, 3e-3, 1e-2].map(|tolerance| (Method::Sdirk3, tolerance));
+    let sdirk2 = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3, 1e-2].map(|tolerance| (Method::Sdirk2, tolerance));
     for kind in [Kind::Rotary, Kind::Linear] {
-        for tolerance in [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3, 1e-2] {
+        for (method, tolerance) in sdirk2.into_iter().chain(sdirk3) {
             let mut p = dynamic(kind, OpeningLaw::Circular, 0.0);
-            p.solver.tolerance = tolerance;
+            (p.solver.method, p.solver.tolerance) = (method, tolerance);
             let (model, run) = step(p, 0.1, 1e-3);
             let end = &run.last().unwrap().1;
-            assert!(end.distributor_position < -0.99, "{kind:?} at {tolerance}: {}", end.distributor_position);
+            assert!(
+                end.distributor_position < -0.99,
+                "{kind:?}, {method:?} at {tolerance}: {}",
+                end.distributor_position
+            );
             let failures = model.solver_stats().method.newton_failures;
-            println!("{kind:?}, tolerance {tolerance}: {failures} failed Newton solves (each retried in halves)");
+            println!(
+                "{kind:?}, {method:?}, tolerance {tolerance}: {failures} failed Newton solves (each retried in halves)"
+            );
         }
     }
 }

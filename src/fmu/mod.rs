@@ -567,7 +567,7 @@ impl fmi2::Model for IehaFmu {
         match I::from_value_reference(vr) {
             Some(I::PumpPistons) if n < 1 => Err(format!("pump.pistons = {n}: a pump needs at least one piston")),
             Some(I::SolverMethod) if Method::from_index(n).is_none() => {
-                Err(format!("solver.method = {n} is not an option (0: SDIRK2, 1: RK4)"))
+                Err(format!("solver.method = {n} is not an option (0: SDIRK2, 1: RK4, 2: SDIRK3)"))
             }
             Some(I::LoadMode) if LoadMode::from_index(n).is_none() => {
                 Err(format!("load.mode = {n} is not an option (0: mass, 1: kinematic)"))

@@ -10,7 +10,7 @@
 //! results whatever their step pattern. With a tolerance of zero every interval is one
 //! step (pure fixed step), subdivided only on failure.
 
-use super::sdirk2::{self, Sdirk2, Stats};
+use super::dirk::{self, Dirk, Scheme, Stats};
 use super::{OdeSystem, Rk4, StepError};
 use serde::{Deserialize, Serialize};
 
@@ -20,14 +20,18 @@ pub enum Method {
     Sdirk2,
     /// Classical explicit Runge-Kutta of order 4: the reference at small steps.
     Rk4,
+    /// L-stable, third order, implicit (Alexander's SDIRK3): three stages a step for larger
+    /// pieces where the solution is smooth.
+    Sdirk3,
 }
 
 impl Method {
-    /// Methods by their option number (0: SDIRK2, 1: RK4).
+    /// Methods by their option number (0: SDIRK2, 1: RK4, 2: SDIRK3).
     pub fn from_index(i: i32) -> Option<Self> {
         match i {
             0 => Some(Method::Sdirk2),
             1 => Some(Method::Rk4),
+            2 => Some(Method::Sdirk3),
             _ => None,
         }
     }
@@ -36,6 +40,15 @@ impl Method {
         match self {
             Method::Sdirk2 => 0,
             Method::Rk4 => 1,
+            Method::Sdirk3 => 2,
+        }
+    }
+
+    /// The implicit scheme of the method (RK4: none; SDIRK2's, unused).
+    fn scheme(self) -> Scheme {
+        match self {
+            Method::Sdirk3 => Scheme::Sdirk3,
+            Method::Sdirk2 | Method::Rk4 => Scheme::Sdirk2,
         }
     }
 }
@@ -52,20 +65,20 @@ pub const ERROR_DEPTH: u32 = 6;
 const COARSEN_BELOW: f64 = 0.1;
 /// Halving a piece rejected for its error is futile when the halves' error estimates stay
 /// above this fraction of the whole's: a converging estimate of a second-order method with
-/// a first-order embedded one falls about fourfold. What does not fall is a layer the
+/// a first-order embedded one falls about fourfold (SDIRK3's, second-order embedded, about
+/// eightfold). What does not fall is a layer the
 /// step cannot resolve (the ringing of a lightly damped stiff mode, re-excited by every
 /// step of a held input): the following intervals then accept at that level instead of
 /// refining down to ERROR_DEPTH for nothing, and go one level deeper again per interval
 /// without futility.
 const FUTILE_ABOVE: f64 = 0.5;
 /// A piece whose error, predicted from the last piece accepted in the same interval at a
-/// deeper level (fourfold per level: local error O(h^2) of the embedded first-order
-/// solution), is above this is split without being tried: inside a transient the tree
+/// deeper level (fourfold per level for SDIRK2: local error O(h^2) of the embedded
+/// first-order solution; eightfold for SDIRK3, [`Scheme::error_growth_per_doubling`]), is
+/// above this is split without being tried: inside a transient the tree
 /// otherwise tries every second half at its own level, twice or four times the size just
 /// accepted, and rejects it (or its Newton fails, the costliest outcome), for nothing.
 const PRESPLIT_ABOVE: f64 = 1.0;
-/// The growth of the error estimate per level of a piece's size.
-const ERROR_GROWTH_PER_LEVEL: f64 = 4.0;
 
 /// Interval statistics (not part of the saved state).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -87,7 +100,7 @@ struct Saved {
     tolerance: f64,
     depth_hint: u32,
     error_depth: u32,
-    sdirk2: sdirk2::Memory,
+    dirk: dirk::Memory,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -102,7 +115,7 @@ pub struct Integrator {
     error_depth: u32,
     /// The shallowest level at which refining proved futile in the current interval.
     futile_at: Option<u32>,
-    sdirk2: Sdirk2,
+    dirk: Dirk,
     rk4: Rk4,
     stats: IntegratorStats,
     weights: Vec<f64>,
@@ -123,7 +136,7 @@ impl From<Saved> for Integrator {
         let mut i = Integrator::new(s.method, s.tolerance);
         i.depth_hint = s.depth_hint.min(MAX_DEPTH);
         i.error_depth = s.error_depth.min(ERROR_DEPTH);
-        i.sdirk2.memory = s.sdirk2;
+        i.dirk.memory = s.dirk;
         i
     }
 }
@@ -135,7 +148,7 @@ impl From<Integrator> for Saved {
             tolerance: i.tolerance,
             depth_hint: i.depth_hint,
             error_depth: i.error_depth,
-            sdirk2: i.sdirk2.memory,
+            dirk: i.dirk.memory,
         }
     }
 }
@@ -146,7 +159,7 @@ impl From<Integrator> for Saved {
 pub struct Checkpoint {
     depth_hint: u32,
     error_depth: u32,
-    sdirk2: sdirk2::Memory,
+    dirk: dirk::Memory,
 }
 
 impl Integrator {
@@ -154,27 +167,27 @@ impl Integrator {
     pub fn checkpoint(&self, checkpoint: &mut Checkpoint) {
         checkpoint.depth_hint = self.depth_hint;
         checkpoint.error_depth = self.error_depth;
-        checkpoint.sdirk2.clone_from(&self.sdirk2.memory);
+        checkpoint.dirk.clone_from(&self.dirk.memory);
     }
 
     /// Returns to `checkpoint`: the next steps are those a run from there would take.
     pub fn rollback(&mut self, checkpoint: &Checkpoint) {
         self.depth_hint = checkpoint.depth_hint;
         self.error_depth = checkpoint.error_depth;
-        self.sdirk2.restore(&checkpoint.sdirk2);
+        self.dirk.restore(&checkpoint.dirk);
     }
 
     pub fn new(method: Method, tolerance: f64) -> Self {
         let tolerance = if tolerance.is_finite() && tolerance > 0.0 { tolerance } else { 0.0 };
-        let mut sdirk2 = Sdirk2::default();
-        sdirk2.set_error_tolerance(tolerance);
+        let mut dirk = Dirk::new(method.scheme());
+        dirk.set_error_tolerance(tolerance);
         Self {
             method,
             tolerance,
             depth_hint: 0,
             error_depth: ERROR_DEPTH,
             futile_at: None,
-            sdirk2,
+            dirk,
             rk4: Rk4::default(),
             stats: IntegratorStats::default(),
             weights: Vec::new(),
@@ -196,12 +209,12 @@ impl Integrator {
     }
 
     pub fn stats(&self) -> IntegratorStats {
-        IntegratorStats { method: self.sdirk2.stats, ..self.stats }
+        IntegratorStats { method: self.dirk.stats, ..self.stats }
     }
 
     /// False for a memory that cannot belong to a system of dimension `n`.
     pub fn fits(&self, n: usize) -> bool {
-        self.sdirk2.memory.fits(n) && self.depth_hint <= MAX_DEPTH && self.error_depth <= ERROR_DEPTH
+        self.dirk.memory.fits(n) && self.depth_hint <= MAX_DEPTH && self.error_depth <= ERROR_DEPTH
     }
 
     /// Advances `x` over the grid interval [t, t + h], and the quadratures `q` of
@@ -303,7 +316,7 @@ impl Integrator {
         let presplit = self.tolerance > 0.0
             && depth < self.error_depth
             && self.accepted_here.is_some_and(|(d, e)| {
-                d > depth && e * ERROR_GROWTH_PER_LEVEL.powi((d - depth) as i32) > PRESPLIT_ABOVE
+                d > depth && e * self.dirk.scheme().error_growth_per_doubling().powi((d - depth) as i32) > PRESPLIT_ABOVE
             });
         let outcome = if presplit {
             Err(String::new())
@@ -361,7 +374,7 @@ impl Integrator {
             }
         };
         match self.method {
-            Method::Sdirk2 => self.sdirk2.stages().into_iter().for_each(|(c, b, y)| add(c, b, y)),
+            Method::Sdirk2 | Method::Sdirk3 => self.dirk.stages().for_each(|(c, b, y)| add(c, b, y)),
             Method::Rk4 => self.rk4.stages().for_each(|(c, b, y)| add(c, b, y)),
         }
         self.rates = rates;
@@ -378,9 +391,9 @@ impl Integrator {
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
     ) -> Result<f64, String> {
         let error = match self.method {
-            Method::Sdirk2 => {
+            Method::Sdirk2 | Method::Sdirk3 => {
                 let weights = (self.tolerance > 0.0).then_some(&self.weights[..]);
-                self.sdirk2
+                self.dirk
                     .step(system, t, x, h, weights)
                     .map_err(|_| "Newton iterations did not converge".to_string())?
             }
@@ -473,7 +486,7 @@ mod tests {
 
     #[test]
     fn quadratures_follow_with_the_order_of_the_method() {
-        for (method, order) in [(Method::Sdirk2, 2.0), (Method::Rk4, 4.0)] {
+        for (method, order) in [(Method::Sdirk2, 2.0), (Method::Rk4, 4.0), (Method::Sdirk3, 3.0)] {
             let error = |n: usize| {
                 let mut integrator = Integrator::new(method, 0.0);
                 let (mut x, mut q) = ([1.0], [0.0]);

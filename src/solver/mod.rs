@@ -8,12 +8,12 @@ pub mod dense;
 mod grid;
 mod integrator;
 mod rk4;
-pub mod sdirk2;
+pub mod dirk;
 
 pub use grid::StepGrid;
 pub use integrator::{Checkpoint, Integrator, IntegratorStats, MAX_DEPTH, Method};
 pub use rk4::Rk4;
-pub use sdirk2::Sdirk2;
+pub use dirk::Dirk;
 
 use nalgebra::DMatrix;
 

@@ -239,18 +239,20 @@ def test_reverse_step_steady_pressures(reverse, p):
 # --- the reference integrator --------------------------------------------------------------
 
 
-def test_rk4_reference_agrees_with_sdirk2(make_module_slave, x_neg):
+def test_rk4_reference_agrees_with_sdirk2_and_sdirk3(make_module_slave, x_neg):
     """RK4 (solver.method = 1) at 5e-8 s, below its stability limit for the stiff chamber
-    pressure modes, against the default SDIRK2 at 1e-4 s over the first 3 ms, the fast part of
-    the response. E must agree within 1 % of |X| at every communication point."""
+    pressure modes, against the default SDIRK2 and against SDIRK3 (solver.method = 2) at their
+    default step and tolerance over the first 3 ms, the fast part of the response. E must
+    agree within 1 % of |X| at every communication point."""
     stop = 3e-3
     rk4 = run(make_module_slave, x_neg, stop, {"solver.method": 1, "solver.step": 5e-8}, name="rk4")
-    sdirk2 = run(make_module_slave, x_neg, stop, name="sdirk2")
-    assert np.array_equal(rk4["time"], sdirk2["time"])
-    diff = np.max(np.abs(rk4["carriage.eccentricity"] - sdirk2["carriage.eccentricity"]))
-    assert diff < 0.01 * abs(x_neg), f"RK4 and SDIRK2 differ by {diff / abs(x_neg) * 100:.3g} % of |X|"
-    # And the two really are different integrators (the comparison is not trivially true).
-    assert not np.array_equal(rk4["carriage.eccentricity"], sdirk2["carriage.eccentricity"])
+    for name, method in [("sdirk2", 0), ("sdirk3", 2)]:
+        implicit = run(make_module_slave, x_neg, stop, {"solver.method": method}, name=name)
+        assert np.array_equal(rk4["time"], implicit["time"])
+        diff = np.max(np.abs(rk4["carriage.eccentricity"] - implicit["carriage.eccentricity"]))
+        assert diff < 0.01 * abs(x_neg), f"RK4 and {name} differ by {diff / abs(x_neg) * 100:.3g} % of |X|"
+        # And the two really are different integrators (the comparison is not trivially true).
+        assert not np.array_equal(rk4["carriage.eccentricity"], implicit["carriage.eccentricity"])
 
 
 def test_spool_is_limited_by_its_stops(make_module_slave, p):

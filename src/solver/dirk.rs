@@ -1,3 +1,5 @@
+//! Diagonally implicit Runge-Kutta methods ([`Scheme`]), sharing one Newton solver.
+//!
 //! SDIRK2: the two-stage, second-order, L-stable, stiffly accurate singly diagonally
 //! implicit Runge-Kutta method of Alexander (1977), gamma = 1 - sqrt(2)/2:
 //!   Y1 = y + gamma*h*f(t + gamma*h, Y1)
@@ -17,6 +19,16 @@
 //! Error estimate: the embedded first-order solution y + h*k1 differs from y(t + h) by
 //! err = gamma*h*(k2 - k1); it is filtered through M^-1 (Shampine), which removes the
 //! spurious part of stiff components, and measured in a weighted RMS norm.
+//!
+//! SDIRK3: Alexander's (1977) three-stage, third-order, L-stable, stiffly accurate SDIRK
+//! (gamma = 0.4359), every stage implicit and sharing one iteration matrix, with an
+//! embedded second-order solution on its first two stages. Its error estimate
+//! h*sum (b_i - b^_i)*k_i is filtered through M^-1 as SDIRK2's. A third-order local error
+//! lets the pieces grow faster with the tolerance (h ~ tol^(1/3) against tol^(1/2)) where
+//! the solution is smooth, for one stage more. (An ESDIRK with an explicit first stage,
+//! Kennedy and Carpenter's ESDIRK3(2)4L[2]SA, was tried: f at a step's start, off the slow
+//! manifold after an input step, put E 1.6 % of |X| off at the first millisecond of the
+//! Fig. 2.9 step at tolerance 1e-3, its estimate blind to it.)
 
 use super::bordered::{self, BorderedLu};
 use super::dense::DenseLu;
@@ -25,6 +37,75 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
+
+/// A diagonally implicit, stiffly accurate tableau of up to four stages, every one
+/// implicit with gamma on the diagonal. The weights b are the last row of A: y(t + h) is the
+/// last stage.
+struct Tableau {
+    stages: usize,
+    gamma: f64,
+    c: [f64; 4],
+    /// Row i: a_i0 .. a_i,i-1, the entries left of the diagonal.
+    a: [[f64; 3]; 4],
+    b: [f64; 4],
+    /// The embedded solution's weights.
+    b_hat: [f64; 4],
+}
+
+/// gamma of Alexander's SDIRK3: the root of 6g^3 - 18g^2 + 9g - 1 in (1/6, 1/2), which makes
+/// the method L-stable.
+const SDIRK3_GAMMA: f64 = 0.435_866_521_508_459;
+const SDIRK3_C2: f64 = 0.5 * (1.0 + SDIRK3_GAMMA);
+const SDIRK3_B1: f64 = -0.25 * (6.0 * SDIRK3_GAMMA * SDIRK3_GAMMA - 16.0 * SDIRK3_GAMMA + 1.0);
+const SDIRK3_B2: f64 = 0.25 * (6.0 * SDIRK3_GAMMA * SDIRK3_GAMMA - 20.0 * SDIRK3_GAMMA + 5.0);
+/// The embedded second-order weights on the first two stages: b^1 + b^2 = 1 and
+/// b^1*c1 + b^2*c2 = 1/2.
+const SDIRK3_B_HAT2: f64 = (0.5 - SDIRK3_GAMMA) / (SDIRK3_C2 - SDIRK3_GAMMA);
+
+/// Alexander (1977), the three-stage L-stable SDIRK of order 3 (Hairer and Wanner, Solving
+/// ODEs II, Table IV.6.5), every stage implicit.
+const SDIRK3: Tableau = Tableau {
+    stages: 3,
+    gamma: SDIRK3_GAMMA,
+    c: [SDIRK3_GAMMA, SDIRK3_C2, 1.0, 0.0],
+    a: [[0.0; 3], [SDIRK3_C2 - SDIRK3_GAMMA, 0.0, 0.0], [SDIRK3_B1, SDIRK3_B2, 0.0], [0.0; 3]],
+    b: [SDIRK3_B1, SDIRK3_B2, SDIRK3_GAMMA, 0.0],
+    b_hat: [1.0 - SDIRK3_B_HAT2, SDIRK3_B_HAT2, 0.0, 0.0],
+};
+
+/// The diagonally implicit scheme a [`Dirk`] steps with.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Scheme {
+    /// Alexander's two-stage SDIRK, order 2, embedded order 1.
+    #[default]
+    Sdirk2,
+    /// Alexander's three-stage SDIRK, order 3, embedded order 2.
+    Sdirk3,
+}
+
+impl Scheme {
+    /// The diagonal gamma of the Butcher tableau: every implicit stage's M = I - gamma*h*J.
+    pub fn gamma(self) -> f64 {
+        match self {
+            Scheme::Sdirk2 => GAMMA,
+            Scheme::Sdirk3 => SDIRK3.gamma,
+        }
+    }
+
+    /// How much the error estimate of a step grows when the step doubles: 2^(p + 1) for an
+    /// embedded solution of order p (its local error is O(h^(p + 1))).
+    pub fn error_growth_per_doubling(self) -> f64 {
+        match self {
+            Scheme::Sdirk2 => 4.0,
+            Scheme::Sdirk3 => 8.0,
+        }
+    }
+
+    /// The tableau of a scheme of three stages or more (SDIRK2 has its own step, tuned).
+    fn tableau(self) -> &'static Tableau {
+        &SDIRK3
+    }
+}
 
 /// Newton stops when the remaining error, predicted from the last correction and the rate
 /// of contraction, is below this fraction of every state's scale: far below the truncation
@@ -44,7 +125,7 @@ const DENSE_NEWTON_TOLERANCE: f64 = 1e-7;
 /// tests/physics_storage.rs drifts with the larger of the two).
 const NEWTON_PER_ERROR_TOLERANCE: f64 = 1e-4;
 const MAX_NEWTON_ITERATIONS: usize = 15;
-/// Full Newton steps tried once the line search has failed ([`Sdirk2::undamped_newton`]).
+/// Full Newton steps tried once the line search has failed ([`Dirk::undamped_newton`]).
 const UNDAMPED_ITERATIONS: usize = 6;
 /// A correction above this fraction of the previous one calls for a fresh Jacobian.
 const SLOW_CONTRACTION: f64 = 0.05;
@@ -115,9 +196,12 @@ pub struct Stats {
 }
 
 #[derive(Clone, Debug)]
-pub struct Sdirk2 {
+pub struct Dirk {
     pub memory: Memory,
     pub stats: Stats,
+    scheme: Scheme,
+    /// The scheme's gamma.
+    gamma: f64,
     /// gamma*h of the current factorisation, if any.
     factored: Option<f64>,
     lu: DenseLu,
@@ -128,19 +212,30 @@ pub struct Sdirk2 {
     rhs: Vec<f64>,
     stage1: Vec<f64>,
     stage2: Vec<f64>,
+    /// SDIRK3: the stage values Y_i and h*k_i = h*f(Y_i).
+    stages: [Vec<f64>; 4],
+    slopes: [Vec<f64>; 4],
     scale: Vec<f64>,
     g: Vec<f64>,
     trial: Vec<f64>,
     delta: Vec<f64>,
-    /// The Newton tolerance for a system without locals (see [`Sdirk2::set_error_tolerance`]).
+    /// The Newton tolerance for a system without locals (see [`Dirk::set_error_tolerance`]).
     dense_newton_tolerance: f64,
 }
 
-impl Default for Sdirk2 {
+impl Default for Dirk {
     fn default() -> Self {
+        Self::new(Scheme::default())
+    }
+}
+
+impl Dirk {
+    pub fn new(scheme: Scheme) -> Self {
         Self {
             memory: Memory::default(),
             stats: Stats::default(),
+            scheme,
+            gamma: scheme.gamma(),
             factored: None,
             lu: DenseLu::default(),
             bordered: BorderedLu::default(),
@@ -150,6 +245,8 @@ impl Default for Sdirk2 {
             rhs: Vec::new(),
             stage1: Vec::new(),
             stage2: Vec::new(),
+            stages: Default::default(),
+            slopes: Default::default(),
             scale: Vec::new(),
             g: Vec::new(),
             trial: Vec::new(),
@@ -159,15 +256,31 @@ impl Default for Sdirk2 {
     }
 }
 
+/// A stage of the last step: (node c_i, weight b_i, the stage's state Y_i).
+pub type Stage<'a> = (f64, f64, &'a [f64]);
+
 /// Newton's method did not converge.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NoConvergence;
 
-impl Sdirk2 {
+impl Dirk {
+    pub fn scheme(&self) -> Scheme {
+        self.scheme
+    }
+
     /// (node, weight, stage state) of the last successful step: the method's own quadrature
-    /// (b = (1 - gamma, gamma), c = (gamma, 1)).
-    pub fn stages(&self) -> [(f64, f64, &[f64]); 2] {
-        [(GAMMA, 1.0 - GAMMA, &self.stage1), (1.0, GAMMA, &self.stage2)]
+    /// (SDIRK2: b = (1 - gamma, gamma), c = (gamma, 1); SDIRK3: its b and c).
+    pub fn stages(&self) -> impl Iterator<Item = Stage<'_>> {
+        let (stages, count): ([Stage<'_>; 4], usize) = match self.scheme {
+            Scheme::Sdirk2 => {
+                ([(GAMMA, 1.0 - GAMMA, &self.stage1), (1.0, GAMMA, &self.stage2), (0.0, 0.0, &[]), (0.0, 0.0, &[])], 2)
+            }
+            scheme => {
+                let tableau = scheme.tableau();
+                (std::array::from_fn(|i| (tableau.c[i], tableau.b[i], &self.stages[i][..])), tableau.stages)
+            }
+        };
+        stages.into_iter().take(count)
     }
 
     /// Tightens Newton's tolerance for systems without locals under an error tolerance
@@ -219,12 +332,18 @@ impl Sdirk2 {
                 return Err(e);
             }
         }
-        let error = weights.map_or(0.0, |w| self.error_estimate(x, h, w));
-        x.copy_from_slice(&self.stage2);
+        let error = weights.map_or(0.0, |w| self.error_estimate(x, w));
+        x.copy_from_slice(match self.scheme {
+            Scheme::Sdirk2 => &self.stage2,
+            scheme => &self.stages[scheme.tableau().stages - 1],
+        });
         Ok(error)
     }
 
     fn resize(&mut self, n: usize) {
+        if self.scheme != Scheme::Sdirk2 {
+            self.stages.iter_mut().chain(&mut self.slopes).for_each(|v| v.resize(n, 0.0));
+        }
         for v in [
             &mut self.f,
             &mut self.rhs,
@@ -239,8 +358,22 @@ impl Sdirk2 {
         }
     }
 
-    /// The two stages into `stage1`, `stage2`; `x` untouched.
+    /// The stages of one step from `x` (untouched) over h.
     fn try_step<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64], h: f64) -> Result<(), NoConvergence> {
+        match self.scheme {
+            Scheme::Sdirk2 => self.try_sdirk2(system, t, x, h),
+            scheme => self.try_tableau(scheme.tableau(), system, t, x, h),
+        }
+    }
+
+    /// SDIRK2's two stages into `stage1`, `stage2`.
+    fn try_sdirk2<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        x: &[f64],
+        h: f64,
+    ) -> Result<(), NoConvergence> {
         let n = x.len();
         self.ensure_factorisation(n, GAMMA * h)?;
         // Stage 1: Y1 - gamma*h*f(Y1) = x, started from the last step's slope carried on,
@@ -248,10 +381,10 @@ impl Sdirk2 {
         self.rhs.copy_from_slice(x);
         let mut y1 = std::mem::take(&mut self.stage1);
         let start = if self.memory.slope.len() == n {
-            let slope = std::mem::take(&mut self.memory.slope);
-            let norm = self.choose_start(system, t + GAMMA * h, h, &mut y1, |i| x[i] + GAMMA * h * slope[i], |i| x[i]);
-            self.memory.slope = slope;
-            norm
+            for i in 0..n {
+                y1[i] = x[i] + GAMMA * h * self.memory.slope[i];
+            }
+            self.choose_start(system, t + GAMMA * h, h, &mut y1, |i| x[i])
         } else {
             y1.copy_from_slice(x);
             self.residual(system, t + GAMMA * h, h, &y1)
@@ -273,15 +406,11 @@ impl Sdirk2 {
         let jac = std::mem::take(&mut self.memory.jacobian);
         let layout = bordered::Layout { n, locals: self.memory.locals };
         let stiff = |i: usize| (GAMMA * h * layout.entry(&jac, i, i)).abs() > 1.0;
-        let start = self.choose_start(
-            system,
-            t + h,
-            h,
-            &mut y2,
-            |i| if stiff(i) { stage1[i] } else { x[i] + (stage1[i] - x[i]) / GAMMA },
-            |i| stage1[i],
-        );
+        for i in 0..n {
+            y2[i] = if stiff(i) { stage1[i] } else { x[i] + (stage1[i] - x[i]) / GAMMA };
+        }
         self.memory.jacobian = jac;
+        let start = self.choose_start(system, t + h, h, &mut y2, |i| stage1[i]);
         self.stage1 = stage1;
         let stage2 = self.newton(system, t + h, h, &mut y2, start);
         self.stage2 = y2;
@@ -294,8 +423,75 @@ impl Sdirk2 {
         Ok(())
     }
 
-    /// Starts Newton from `first` (a prediction), or from `second` if `first` does not look
-    /// close and `second` has the smaller residual. Leaves the start in `u`, its residual in
+    /// The stages of a tableau of three stages or more: each
+    /// Y_i - gamma*h*f(t + c_i*h, Y_i) = x + sum_{j<i} a_ij*h*k_j, with h*k_i read off the
+    /// converged stage equation ((Y_i - rhs)/gamma: no extra evaluation, exact for the stiff
+    /// parts, as in SDIRK2). The first stage starts as SDIRK2's first. A later one starts from
+    /// the previous stage's slope carried on for the slow states and from the previous stage
+    /// for the stiff ones (|gamma*h*J_ii| > 1, already on their slow manifold), or from the
+    /// previous stage throughout where that is closer.
+    fn try_tableau<S: OdeSystem + ?Sized>(
+        &mut self,
+        tableau: &Tableau,
+        system: &S,
+        t: f64,
+        x: &[f64],
+        h: f64,
+    ) -> Result<(), NoConvergence> {
+        let n = x.len();
+        let gamma = tableau.gamma;
+        self.ensure_factorisation(n, gamma * h)?;
+        for stage in 0..tableau.stages {
+            let a = &tableau.a[stage];
+            for i in 0..n {
+                let mut rhs = x[i];
+                for j in 0..stage {
+                    rhs += a[j] * self.slopes[j][i];
+                }
+                self.rhs[i] = rhs;
+            }
+            let t_stage = t + tableau.c[stage] * h;
+            let mut y = std::mem::take(&mut self.stages[stage]);
+            let start = if stage > 0 {
+                let previous = std::mem::take(&mut self.stages[stage - 1]);
+                {
+                    let layout = bordered::Layout { n, locals: self.memory.locals };
+                    let (jac, slope) = (&self.memory.jacobian, &self.slopes[stage - 1]);
+                    for i in 0..n {
+                        let stiff = (gamma * h * layout.entry(jac, i, i)).abs() > 1.0;
+                        y[i] = if stiff { previous[i] } else { self.rhs[i] + gamma * slope[i] };
+                    }
+                }
+                let start = self.choose_start(system, t_stage, h, &mut y, |i| previous[i]);
+                self.stages[stage - 1] = previous;
+                start
+            } else if self.memory.slope.len() == n {
+                for i in 0..n {
+                    y[i] = x[i] + tableau.c[0] * h * self.memory.slope[i];
+                }
+                self.choose_start(system, t_stage, h, &mut y, |i| x[i])
+            } else {
+                y.copy_from_slice(x);
+                self.residual(system, t_stage, h, &y)
+            };
+            let solved = self.newton(system, t_stage, h, &mut y, start);
+            for i in 0..n {
+                self.slopes[stage][i] = (y[i] - self.rhs[i]) / gamma;
+            }
+            self.stages[stage] = y;
+            solved?;
+        }
+        // f at the end (stiffly accurate: the last stage), the next step's first prediction.
+        let last = &self.slopes[tableau.stages - 1];
+        self.memory.slope.resize(n, 0.0);
+        for i in 0..n {
+            self.memory.slope[i] = last[i] / h;
+        }
+        Ok(())
+    }
+
+    /// Starts Newton from `u` (a prediction), or from `second` if `u` does not look close
+    /// and `second` has the smaller residual. Leaves the start in `u`, its residual in
     /// `self.g`, and returns the residual's norm. A start close to the solution saves
     /// iterations; a bad one can make Newton fail where a shorter step would not.
     fn choose_start<S: OdeSystem + ?Sized>(
@@ -304,13 +500,9 @@ impl Sdirk2 {
         t: f64,
         h: f64,
         u: &mut [f64],
-        first: impl Fn(usize) -> f64,
         second: impl Fn(usize) -> f64,
     ) -> f64 {
         const CLOSE: f64 = 1e-4;
-        for (i, v) in u.iter_mut().enumerate() {
-            *v = first(i);
-        }
         let norm_first = self.residual(system, t, h, u);
         if norm_first < CLOSE {
             return norm_first;
@@ -330,14 +522,26 @@ impl Sdirk2 {
         norm
     }
 
-    /// err = M^-1 * gamma*h*(k2 - k1), with h*k1 = (Y1 - x)/gamma and
-    /// h*k2 = (Y2 - x - (1 - gamma)*h*k1)/gamma, in the weighted RMS norm.
-    fn error_estimate(&mut self, x: &[f64], _h: f64, weights: &[f64]) -> f64 {
+    /// The filtered error estimate M^-1 * err in the weighted RMS norm. SDIRK2:
+    /// err = gamma*h*(k2 - k1), with h*k1 = (Y1 - x)/gamma and
+    /// h*k2 = (Y2 - x - (1 - gamma)*h*k1)/gamma. SDIRK3: err = sum (b_i - b^_i)*h*k_i.
+    fn error_estimate(&mut self, x: &[f64], weights: &[f64]) -> f64 {
         let n = x.len();
-        for i in 0..n {
-            let hk1 = (self.stage1[i] - x[i]) / GAMMA;
-            let hk2 = (self.stage2[i] - x[i] - (1.0 - GAMMA) * hk1) / GAMMA;
-            self.delta[i] = GAMMA * (hk2 - hk1);
+        match self.scheme {
+            Scheme::Sdirk2 => {
+                for i in 0..n {
+                    let hk1 = (self.stage1[i] - x[i]) / GAMMA;
+                    let hk2 = (self.stage2[i] - x[i] - (1.0 - GAMMA) * hk1) / GAMMA;
+                    self.delta[i] = GAMMA * (hk2 - hk1);
+                }
+            }
+            scheme => {
+                let tableau = scheme.tableau();
+                for i in 0..n {
+                    self.delta[i] =
+                        (0..tableau.stages).map(|j| (tableau.b[j] - tableau.b_hat[j]) * self.slopes[j][i]).sum();
+                }
+            }
         }
         if self.factored.is_some() {
             self.solve_linear();
@@ -405,7 +609,7 @@ impl Sdirk2 {
 
     /// Has the system solve its local states' stage equations at the iterate `u`.
     fn relax_locals<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, h: f64, u: &mut [f64]) {
-        system.solve_locals(t, u, GAMMA * h, &self.rhs, &self.scale);
+        system.solve_locals(t, u, self.gamma * h, &self.rhs, &self.scale);
     }
 
     /// Residual G(u) = u - gamma*h*f(t, u) - rhs into `self.g`, and its weighted 2-norm.
@@ -413,7 +617,7 @@ impl Sdirk2 {
         system.derivatives(t, u, &mut self.f);
         self.stats.rhs_evaluations += 1;
         let mut sum = 0.0;
-        let c = GAMMA * h;
+        let c = self.gamma * h;
         // Zipped slices: no bounds checks in the loop that runs at every evaluation.
         for ((g, (&u, &f)), (&rhs, &scale)) in
             self.g.iter_mut().zip(u.iter().zip(&self.f)).zip(self.rhs.iter().zip(&self.scale))
@@ -526,7 +730,7 @@ impl Sdirk2 {
                     self.relax_locals(system, t, h, u);
                 }
                 self.refresh_jacobian(system, t, u);
-                self.ensure_factorisation(n, GAMMA * h)?;
+                self.ensure_factorisation(n, self.gamma * h)?;
                 norm = self.residual(system, t, h, u);
                 refreshed_here = true;
                 previous_step = f64::INFINITY;
@@ -548,7 +752,7 @@ impl Sdirk2 {
                     self.relax_locals(system, t, h, u);
                 }
                 self.refresh_jacobian(system, t, u);
-                self.ensure_factorisation(n, GAMMA * h)?;
+                self.ensure_factorisation(n, self.gamma * h)?;
                 // The residual of `u` is still in `self.g` (refresh_jacobian evaluated f(u)
                 // into `self.f` only), unless its states were just solved.
                 if relax_now {
@@ -578,7 +782,7 @@ impl Sdirk2 {
         step.is_finite().then_some(step)
     }
 
-    /// The last resort of [`Sdirk2::newton`] once its line search finds no descent: full
+    /// The last resort of [`Dirk::newton`] once its line search finds no descent: full
     /// Newton steps from `u` on a fresh Jacobian, accepted only if they converge within
     /// [`UNDAMPED_ITERATIONS`]. A residual norm can rise at a full step that nonetheless
     /// leads to the root: where one state's rate curves strongly along the correction (a
@@ -597,7 +801,7 @@ impl Sdirk2 {
     ) -> Result<(), NoConvergence> {
         let n = u.len();
         self.refresh_jacobian(system, t, u);
-        self.ensure_factorisation(n, GAMMA * h)?;
+        self.ensure_factorisation(n, self.gamma * h)?;
         self.residual(system, t, h, u);
         let mut previous_step = f64::INFINITY;
         for _ in 0..UNDAMPED_ITERATIONS {
@@ -654,7 +858,7 @@ mod tests {
     fn one_step_on_a_linear_problem_is_the_stability_function() {
         for z in [-0.1, -1.0, -30.0] {
             let mut x = [1.0];
-            Sdirk2::default().step(&Linear(z), 0.0, &mut x, 1.0, None).unwrap();
+            Dirk::default().step(&Linear(z), 0.0, &mut x, 1.0, None).unwrap();
             assert!((x[0] - stability(z)).abs() < 1e-12, "z={z}");
         }
         // Second order: R(z) = e^z + O(z^3).
@@ -663,10 +867,72 @@ mod tests {
     }
 
     #[test]
+    fn the_sdirk3_tableau_meets_its_order_conditions() {
+        let tableau = &SDIRK3;
+        let (s, a, b, bh, c, g) = (tableau.stages, tableau.a, tableau.b, tableau.b_hat, tableau.c, tableau.gamma);
+        let full = |i: usize, j: usize| {
+            if j < i {
+                a[i][j]
+            } else if i == j {
+                g
+            } else {
+                0.0
+            }
+        };
+        for i in 0..s {
+            let row: f64 = (0..s).map(|j| full(i, j)).sum();
+            assert!((row - c[i]).abs() < 1e-12, "row {i}: sum {row} against c {}", c[i]);
+            assert!(((0..s).map(|j| full(s - 1, j)).nth(i).unwrap() - b[i]).abs() < 1e-15, "stiffly accurate");
+        }
+        let dot = |w: &[f64; 4], v: &dyn Fn(usize) -> f64| (0..s).map(|i| w[i] * v(i)).sum::<f64>();
+        let ac = |i: usize| (0..s).map(|j| full(i, j) * c[j]).sum::<f64>();
+        for (value, expected) in [
+            (dot(&b, &|_| 1.0), 1.0),
+            (dot(&b, &|i| c[i]), 0.5),
+            (dot(&b, &|i| c[i] * c[i]), 1.0 / 3.0),
+            (dot(&b, &ac), 1.0 / 6.0),
+            (dot(&bh, &|_| 1.0), 1.0),
+            (dot(&bh, &|i| c[i]), 0.5),
+        ] {
+            assert!((value - expected).abs() < 1e-11, "{value} against {expected}");
+        }
+        // The embedded solution is not third order: the estimate is not zero.
+        assert!((dot(&bh, &|i| c[i] * c[i]) - 1.0 / 3.0).abs() > 1e-3);
+        // L-stability of SDIRK3: gamma is the root of 6g^3 - 18g^2 + 9g - 1.
+        let g = SDIRK3_GAMMA;
+        assert!((6.0 * g * g * g - 18.0 * g * g + 9.0 * g - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn sdirk3_converges_at_third_order_and_damps_stiff_modes() {
+        let scheme = Scheme::Sdirk3;
+        let run = |lambda: f64, n: usize, h: f64| {
+            let mut x = [1.0];
+            let mut m = Dirk::new(scheme);
+            for i in 0..n {
+                m.step(&Linear(lambda), i as f64 * h, &mut x, h, None).unwrap();
+            }
+            x[0]
+        };
+        let err = |n: usize| (run(-2.0, n, 1.0 / n as f64) - (-2.0f64).exp()).abs();
+        let ratio = err(40) / err(80);
+        assert!((ratio - 8.0).abs() < 0.5, "{scheme:?}: ratio {ratio}");
+        // L-stable: one step at z = -1e5 leaves almost nothing.
+        assert!(run(-1e8, 1, 1e-3).abs() < 1e-4, "{scheme:?}");
+        // Their error estimates are O(h^3) (embedded second order).
+        let estimate = |h: f64| {
+            let mut x = [1.0];
+            Dirk::new(scheme).step(&Linear(-1.0), 0.0, &mut x, h, Some(&[1.0])).unwrap()
+        };
+        let ratio = estimate(0.02) / estimate(0.01);
+        assert!((ratio - 8.0).abs() < 0.6, "{scheme:?}: estimate ratio {ratio}");
+    }
+
+    #[test]
     fn l_stable_stiff_modes_are_damped_not_reflected() {
         // R(z) ~ (1 - 2*gamma)/(gamma^2 * z) -> 0 (trapezoidal rule: -> -1, ringing).
         let mut x = [1.0];
-        Sdirk2::default().step(&Linear(-1e8), 0.0, &mut x, 1e-3, None).unwrap();
+        Dirk::default().step(&Linear(-1e8), 0.0, &mut x, 1e-3, None).unwrap();
         assert!((x[0] - stability(-1e5)).abs() < 1e-12);
         assert!(x[0].abs() < 1e-4);
         let z = -1e12;
@@ -677,7 +943,7 @@ mod tests {
     fn second_order_convergence() {
         let err = |n: usize| {
             let mut x = [1.0];
-            let mut m = Sdirk2::default();
+            let mut m = Dirk::default();
             let h = 1.0 / n as f64;
             for i in 0..n {
                 m.step(&Linear(-2.0), i as f64 * h, &mut x, h, None).unwrap();
@@ -693,7 +959,7 @@ mod tests {
         // Non-stiff: the estimate of one step is O(h^2) (the embedded method is first order).
         let estimate = |lambda: f64, h: f64| {
             let mut x = [1.0];
-            Sdirk2::default().step(&Linear(lambda), 0.0, &mut x, h, Some(&[1.0])).unwrap()
+            Dirk::default().step(&Linear(lambda), 0.0, &mut x, h, Some(&[1.0])).unwrap()
         };
         let ratio = estimate(-1.0, 0.02) / estimate(-1.0, 0.01);
         assert!((ratio - 4.0).abs() < 0.3, "ratio {ratio}");
@@ -717,7 +983,7 @@ mod tests {
     #[test]
     fn stiff_nonlinear_problem_at_large_steps() {
         let mut x = [2.0, 0.0];
-        let mut m = Sdirk2::default();
+        let mut m = Dirk::default();
         let h = 1e-2;
         for i in 0..100 {
             m.step(&VanDerPol, i as f64 * h, &mut x, h, None).unwrap();
@@ -755,7 +1021,7 @@ mod tests {
         // as 6*C*v/DEPTH^2 in x); no damped correction lowers the norm by a fair share.
         // Without the fallback this stage fails.
         let (h, x) = (1e-6, [1.25e-5, 23.0]);
-        let mut m = Sdirk2::default();
+        let mut m = Dirk::default();
         m.resize(2);
         DampedContact.scales(&x, &mut m.scale);
         m.rhs.copy_from_slice(&x);
@@ -776,13 +1042,13 @@ mod tests {
     fn a_restored_memory_continues_bit_for_bit() {
         // Run 30 steps; copy the method at step 10 the way a saved state does (memory only,
         // no workspace) and continue both: the same bits.
-        let mut a = Sdirk2::default();
+        let mut a = Dirk::default();
         let mut x = [2.0, 0.0];
         let h = 1e-2;
         let mut saved = None;
         for i in 0..30 {
             if i == 10 {
-                saved = Some((Sdirk2 { memory: a.memory.clone(), ..Sdirk2::default() }, x));
+                saved = Some((Dirk { memory: a.memory.clone(), ..Dirk::default() }, x));
             }
             a.step(&VanDerPol, i as f64 * h, &mut x, h, None).unwrap();
         }
