@@ -67,10 +67,19 @@ struct Config {
 }
 
 impl Config {
+    fn name(&self) -> &'static str {
+        match self.method {
+            Method::Sdirk2 => "SDIRK2",
+            Method::Rk4 => "RK4",
+            Method::Sdirk3 => "SDIRK3",
+        }
+    }
     fn label(&self) -> String {
         match self.method {
             Method::Sdirk2 if self.tolerance > 0.0 => format!("SDIRK2 h={:e} tol={:e}", self.step, self.tolerance),
             Method::Sdirk2 => format!("SDIRK2 fixed h={:e}", self.step),
+            Method::Sdirk3 if self.tolerance > 0.0 => format!("SDIRK3 h={:e} tol={:e}", self.step, self.tolerance),
+            Method::Sdirk3 => format!("SDIRK3 fixed h={:e}", self.step),
             Method::Rk4 => format!("RK4 h={:e}", self.step),
         }
     }
@@ -89,11 +98,12 @@ impl Config {
 
 fn configs() -> Vec<Config> {
     let sdirk = |step, tolerance| Config { method: Method::Sdirk2, step, tolerance };
+    let sdirk3 = |step, tolerance| Config { method: Method::Sdirk3, step, tolerance };
     let rk4 = |step| Config { method: Method::Rk4, step, tolerance: 0.0 };
     vec![
         sdirk(1e-3, 1e-1),
-        sdirk(1e-3, 1e-2), // the default
-        sdirk(1e-3, 1e-3),
+        sdirk(1e-3, 1e-2),
+        sdirk(1e-3, 1e-3), // the default
         sdirk(5e-4, 1e-2),
         sdirk(2e-4, 1e-2),
         sdirk(1e-4, 1e-2),
@@ -101,6 +111,10 @@ fn configs() -> Vec<Config> {
         sdirk(5e-4, 0.0),
         sdirk(2e-4, 0.0),
         sdirk(1e-4, 0.0),
+        sdirk3(1e-3, 1e-2),
+        sdirk3(1e-3, 1e-3),
+        sdirk3(1e-3, 1e-4),
+        sdirk3(1e-3, 0.0),
         rk4(5e-8),
         rk4(4e-8),
         rk4(RK4_REFERENCE_STEP),
@@ -285,7 +299,7 @@ struct Point {
 
 fn stats_note(s: &IntegratorStats, method: Method) -> String {
     match method {
-        Method::Sdirk2 => format!(
+        Method::Sdirk2 | Method::Sdirk3 => format!(
             "pieces {} rej {} jac {} lu {} rhs {}",
             s.pieces, s.rejected, s.method.jacobians, s.method.factorisations, s.method.rhs_evaluations
         ),
@@ -334,7 +348,11 @@ fn smoke() {
     let case = &cases[0];
     let rk4 = Config { method: Method::Rk4, step: RK4_REFERENCE_STEP, tolerance: 0.0 };
     let (reference, _) = simulate(&rk4.apply(&case.params), case.spool, SAMPLE, 2e-4).unwrap();
-    for config in [configs()[1].clone(), Config { method: Method::Sdirk2, step: 1e-4, tolerance: 0.0 }] {
+    for config in [
+        configs()[1].clone(),
+        Config { method: Method::Sdirk2, step: 1e-4, tolerance: 0.0 },
+        Config { method: Method::Sdirk3, step: 1e-3, tolerance: 1e-3 },
+    ] {
         let (run, stats) = simulate(&config.apply(&case.params), case.spool, SAMPLE, 2e-4).unwrap();
         let m = compare(&run, SAMPLE, &reference, case.spool);
         assert!(m.e_pct.is_finite() && m.rod_end.is_finite() && m.pa_pct.is_finite(), "{m:?}");
@@ -418,7 +436,7 @@ fn full() {
                     timed_run(&params, case.spool, 1e-3, RK4_TIMING_HORIZON);
                 }),
             ),
-            Method::Sdirk2 => (
+            Method::Sdirk2 | Method::Sdirk3 => (
                 case.stop_time,
                 time_repeated(7, 400, Duration::from_millis(400), || {
                     timed_run(&params, case.spool, 1e-3, case.stop_time);
@@ -520,8 +538,9 @@ fn pistons(case: &Case) -> Vec<Row> {
         rows.push(row);
     }
     for n in [10u32, 20, 40] {
-        rows.push(per_piston(case, n));
+        rows.push(per_piston(case, n, Method::Sdirk2));
     }
+    rows.push(per_piston(case, 20, Method::Sdirk3));
     rows
 }
 
@@ -534,13 +553,21 @@ fn pistons(case: &Case) -> Vec<Row> {
 /// solver, not independent), and how far that tight run itself is from SciPy's. (Model
 /// Exchange cannot carry the per-piston model for CVODE, and explicit RK4 would need
 /// steps below 1e-10 s: pressure modes near 1e10 1/s.)
-fn per_piston(case: &Case, n: u32) -> Row {
+fn per_piston(case: &Case, n: u32, method: Method) -> Row {
     let mut params = case.params.clone();
     params.model.pump = ieha::model::params::PumpModel::Pistons;
     params.pump.pistons = n;
-    let row = Row::new("pistons", "per-piston pump model, fig2.9 step", &format!("N = {n}, SDIRK2 defaults")).target(
-        if n == 20 { ">=10x real time, piston 0 pressure within 2 % of its range, ripple within 5 %" } else { "" },
-    );
+    params.solver.method = method;
+    let default = method == Parameters::table_2_1().solver.method;
+    let label = match method {
+        Method::Sdirk2 => format!("N = {n}, SDIRK2 defaults"),
+        _ => format!("N = {n}, {} at the default step and tolerance", Config { method, step: 0.0, tolerance: 0.0 }.name()),
+    };
+    let row = Row::new("pistons", "per-piston pump model, fig2.9 step", &label).target(if n == 20 && default {
+        ">=10x real time, piston 0 pressure within 2 % of its range, ripple within 5 %"
+    } else {
+        ""
+    });
     let mut tight = params.clone();
     tight.solver.tolerance *= 1e-3;
     let (run, own) = match (piston_samples(&params, case.spool), piston_samples(&tight, case.spool)) {
@@ -588,7 +615,7 @@ fn per_piston(case: &Case, n: u32) -> Row {
     };
     row.pressure = Some(p_pct);
     row.flow = Some(ripple_pct / 100.0);
-    if n == 20 {
+    if n == 20 && default {
         let accurate = p_pct < 2.0 && ripple_pct < 5.0;
         row.target = format!(
             "{}: accuracy {}{}, speed {}",
@@ -598,7 +625,7 @@ fn per_piston(case: &Case, n: u32) -> Row {
             if factor >= 10.0 { "met" } else { "MISSED" }
         );
     }
-    row.note(format!("{note}; {}", stats_note(&run.stats, Method::Sdirk2)))
+    row.note(format!("{note}; {}", stats_note(&run.stats, method)))
 }
 
 /// The per-piston runs' timing horizon, their sampled window and its spacing [s].
@@ -739,10 +766,7 @@ fn write_detail(path: &Path, cases: &[Case], points: &[Point], references: &[Ref
     for p in points {
         let case = &cases[p.case];
         for (comm, result) in [(1e-3, &p.at_1ms), (1e-4, &p.at_01ms)] {
-            let method = match p.config.method {
-                Method::Sdirk2 => "SDIRK2",
-                Method::Rk4 => "RK4",
-            };
+            let method = p.config.name();
             let _ = write!(
                 text,
                 "{},{method},{:e},{:e},{comm:e},{:e},",
@@ -768,7 +792,7 @@ fn write_detail(path: &Path, cases: &[Case], points: &[Point], references: &[Ref
                         None => text.push_str(",,,,,,"),
                     }
                     let rhs = match p.config.method {
-                        Method::Sdirk2 => s.method.rhs_evaluations,
+                        Method::Sdirk2 | Method::Sdirk3 => s.method.rhs_evaluations,
                         Method::Rk4 => 4 * s.pieces,
                     };
                     let _ = write!(

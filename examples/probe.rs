@@ -24,15 +24,56 @@
 //!       CVODE reference (bench/reference.py's `cvode_fig2.9-table2.1.csv`, rows every 0.1 ms):
 //!       the metrics of benches/work_precision.rs; TOLERANCE 0 is the fixed grid
 //!
+//!   probe [--method N] [--step S] [--comm S] MODE ...   any mode with solver.method N (0
+//!       SDIRK2, the default; 1 RK4; 2 SDIRK3) and solver.step S; `averaged`, `rtf` and
+//!       `accuracy` with communication points every S seconds (default 1e-3; `accuracy`
+//!       compares at them, on the reference's 0.1 ms rows)
+//!
 //! To compare commits, copy this file into the older checkout.
 
 use ieha::model::params::PumpModel;
 use ieha::model::{Ieha, Parameters};
-use ieha::solver::IntegratorStats;
+use ieha::solver::{IntegratorStats, Method};
+use std::sync::OnceLock;
 use std::time::Instant;
 
+/// The solver method of `--method N`, the grid of `--step S`, the communication step of
+/// `--comm S`.
+static METHOD: OnceLock<Method> = OnceLock::new();
+static STEP: OnceLock<f64> = OnceLock::new();
+static COMM: OnceLock<f64> = OnceLock::new();
+
+/// Table 2.1 with the method and step of `--method` and `--step`, if given.
+fn base_parameters() -> Parameters {
+    let mut params = Parameters::table_2_1();
+    if let Some(&method) = METHOD.get() {
+        params.solver.method = method;
+    }
+    if let Some(&step) = STEP.get() {
+        params.solver.step = step;
+    }
+    params
+}
+
+/// The communication points of the step-response modes: (spacing, count within `seconds`).
+fn points(seconds: f64) -> (f64, usize) {
+    let comm = COMM.get().copied().unwrap_or(1e-3);
+    (comm, (seconds / comm).round() as usize)
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    while args.first().is_some_and(|a| a.starts_with("--")) {
+        let value = args.get(1).cloned().unwrap_or_default();
+        let seconds = || value.parse::<f64>().ok().filter(|s| *s > 0.0).expect("a time in seconds");
+        match args[0].as_str() {
+            "--method" => METHOD.set(value.parse().ok().and_then(Method::from_index).expect("--method 0, 1 or 2")).unwrap(),
+            "--step" => STEP.set(seconds()).unwrap(),
+            "--comm" => COMM.set(seconds()).unwrap(),
+            other => panic!("unknown option {other}"),
+        }
+        args.drain(..2);
+    }
     let arg = |i: usize| args.get(i).map(String::as_str);
     let number = |i: usize, default: f64| arg(i).map_or(default, |a| a.parse().expect("a number"));
     match arg(0) {
@@ -72,16 +113,16 @@ fn print_per_second(s: &IntegratorStats, seconds: f64) {
 }
 
 fn averaged(seconds: f64, tolerance: Option<f64>) {
-    let mut params = Parameters::table_2_1();
+    let mut params = base_parameters();
     if let Some(tolerance) = tolerance {
         params.solver.tolerance = tolerance; // 0: no error control
     }
     let mut model = fig_2_9(params);
-    let n = (seconds / 1e-3).round() as usize;
+    let (comm, n) = points(seconds);
     for k in 1..=n {
-        model.advance(k as f64 * 1e-3).unwrap();
+        model.advance(k as f64 * comm).unwrap();
         if k == 1 {
-            println!("first ms: {:?}", model.solver_stats());
+            println!("first point: {:?}", model.solver_stats());
         }
     }
     println!("rod {:e}", model.outputs().rod_position);
@@ -91,7 +132,7 @@ fn averaged(seconds: f64, tolerance: Option<f64>) {
 }
 
 fn pistons(n: u32, repeat: usize, ms: usize) {
-    let mut params = Parameters::table_2_1();
+    let mut params = base_parameters();
     params.model.pump = PumpModel::Pistons;
     params.pump.pistons = n;
     let horizon = ms as f64 * 1e-3;
@@ -117,7 +158,7 @@ fn pistons(n: u32, repeat: usize, ms: usize) {
 }
 
 fn sine(tolerance: Option<f64>, ramped: bool) {
-    let mut params = Parameters::table_2_1();
+    let mut params = base_parameters();
     if let Some(tolerance) = tolerance {
         params.solver.tolerance = tolerance;
     }
@@ -141,15 +182,16 @@ fn sine(tolerance: Option<f64>, ramped: bool) {
 fn rtf(repeats: usize, tolerance: Option<f64>) {
     let repeats = repeats.max(1);
     let mut times = Vec::with_capacity(repeats);
-    let mut params = Parameters::table_2_1();
+    let mut params = base_parameters();
     if let Some(tolerance) = tolerance {
         params.solver.tolerance = tolerance;
     }
+    let (comm, n) = points(0.2);
     for _ in 0..repeats {
         let mut model = fig_2_9(params.clone());
         let start = Instant::now();
-        for k in 1..=200 {
-            model.advance(k as f64 * 1e-3).unwrap();
+        for k in 1..=n {
+            model.advance(k as f64 * comm).unwrap();
             std::hint::black_box(model.outputs());
         }
         times.push(start.elapsed().as_secs_f64());
@@ -159,7 +201,7 @@ fn rtf(repeats: usize, tolerance: Option<f64>) {
 }
 
 fn distributor(tolerance: Option<f64>) {
-    let mut params = Parameters::table_2_1();
+    let mut params = base_parameters();
     params.model.dynamic_distributor = true;
     params.accumulator.precharge_pressure = 0.0;
     params.accumulator.initial_pressure = 0.0;
@@ -183,7 +225,7 @@ fn distributor(tolerance: Option<f64>) {
 /// reversal in % of |X|.
 fn reversal(tolerance: Option<f64>) {
     let run = |tolerance: f64| {
-        let mut params = Parameters::table_2_1();
+        let mut params = base_parameters();
         params.solver.tolerance = tolerance;
         let mut model = fig_2_9(params);
         let mut e = Vec::new();
@@ -197,7 +239,7 @@ fn reversal(tolerance: Option<f64>) {
         (e, model.solver_stats(), model.inputs.spool_position.abs())
     };
     let (reference, _, x) = run(1e-7);
-    let (e, stats, _) = run(tolerance.unwrap_or(Parameters::table_2_1().solver.tolerance));
+    let (e, stats, _) = run(tolerance.unwrap_or(base_parameters().solver.tolerance));
     let worst = |range: std::ops::Range<usize>| range.map(|k| (e[k] - reference[k]).abs()).fold(0.0, f64::max) * 100.0 / x;
     println!("E error before the reversal {:.3e} %, after {:.3e} % of |X|; {stats:?}", worst(0..200), worst(200..250));
 }
@@ -209,17 +251,18 @@ fn accuracy(path: &str, tolerance: Option<f64>) {
     let col = |n: &str| header.iter().position(|h| *h == n).unwrap_or_else(|| panic!("no column {n}"));
     let (ce, cy) = (col("carriage.eccentricity"), col("rod.position"));
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
-    let mut params = Parameters::table_2_1();
+    let mut params = base_parameters();
     if let Some(tolerance) = tolerance {
         params.solver.tolerance = tolerance; // 0: no error control
     }
     let mut model = fig_2_9(params);
     let x = model.inputs.spool_position;
     let (mut e_max, mut e_first, mut y_end) = (0.0f64, 0.0, 0.0);
-    for k in 1..=200 {
-        model.advance(k as f64 * 1e-3).unwrap();
+    let (comm, n) = points(0.2);
+    for k in 1..=n {
+        model.advance(k as f64 * comm).unwrap();
         let o = model.outputs();
-        let r = &rows[10 * k];
+        let r = &rows[(k as f64 * comm / 1e-4).round() as usize];
         let e = 100.0 * (o.eccentricity - r[ce]).abs() / x.abs();
         e_max = e_max.max(e);
         if k == 1 {
@@ -228,7 +271,7 @@ fn accuracy(path: &str, tolerance: Option<f64>) {
         y_end = (o.rod_position - r[cy]).abs() / r[cy].abs();
     }
     println!(
-        "E error {e_max:.3e} % of |X| (at 1 ms: {e_first:.3e} %), rod error at 0.2 s {y_end:.3e}, rod {:e}",
+        "E error {e_max:.3e} % of |X| (at the first point, {comm:e} s: {e_first:.3e} %), rod error at 0.2 s {y_end:.3e}, rod {:e}",
         model.outputs().rod_position
     );
 }
