@@ -380,15 +380,7 @@ impl Dirk {
         // or from x where that is worse (after a change of input, or at the first step).
         self.rhs.copy_from_slice(x);
         let mut y1 = std::mem::take(&mut self.stage1);
-        let start = if self.memory.slope.len() == n {
-            for i in 0..n {
-                y1[i] = x[i] + GAMMA * h * self.memory.slope[i];
-            }
-            self.choose_start(system, t + GAMMA * h, h, &mut y1, |i| x[i])
-        } else {
-            y1.copy_from_slice(x);
-            self.residual(system, t + GAMMA * h, h, &y1)
-        };
+        let start = self.first_stage_start(system, t, h, GAMMA, x, &mut y1);
         let stage1 = self.newton(system, t + GAMMA * h, h, &mut y1, start);
         self.stage1 = y1;
         stage1?;
@@ -465,14 +457,8 @@ impl Dirk {
                 let start = self.choose_start(system, t_stage, h, &mut y, |i| previous[i]);
                 self.stages[stage - 1] = previous;
                 start
-            } else if self.memory.slope.len() == n {
-                for i in 0..n {
-                    y[i] = x[i] + tableau.c[0] * h * self.memory.slope[i];
-                }
-                self.choose_start(system, t_stage, h, &mut y, |i| x[i])
             } else {
-                y.copy_from_slice(x);
-                self.residual(system, t_stage, h, &y)
+                self.first_stage_start(system, t, h, tableau.c[0], x, &mut y)
             };
             let solved = self.newton(system, t_stage, h, &mut y, start);
             for i in 0..n {
@@ -488,6 +474,30 @@ impl Dirk {
             self.memory.slope[i] = last[i] / h;
         }
         Ok(())
+    }
+
+    /// The start of a first stage at t + c*h (its rhs `x` in `self.rhs`) into `y`: the last
+    /// step's final slope carried on from `x`, or `x` itself where that is closer (after a
+    /// change of input) or where there is no last step. Returns its residual norm, the
+    /// residual in `self.g`.
+    fn first_stage_start<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        c: f64,
+        x: &[f64],
+        y: &mut [f64],
+    ) -> f64 {
+        if self.memory.slope.len() == x.len() {
+            for i in 0..x.len() {
+                y[i] = x[i] + c * h * self.memory.slope[i];
+            }
+            self.choose_start(system, t + c * h, h, y, |i| x[i])
+        } else {
+            y.copy_from_slice(x);
+            self.residual(system, t + c * h, h, y)
+        }
     }
 
     /// Starts Newton from `u` (a prediction), or from `second` if `u` does not look close
