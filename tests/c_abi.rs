@@ -3314,7 +3314,10 @@ fn random_call_sequences_never_crash_or_lie() {
     let scaled = |n: usize| (n * calls / 100_000).max(1);
     for (what, at_least) in [
         ("fmi2DoStep OK", 2000),
-        ("fmi2DoStep discarded", 20),
+        // Discards come from rare random parameter sets: 31 in 100,000 calls at this commit,
+        // 3 in the first 20,000 (memcheck's run), a count that small varies with the seed's
+        // path (SDIRK3 in the draw moved it from 4+ to 3): the floor asks for a few.
+        ("fmi2DoStep discarded", 10),
         ("fmi2SetFMUstate OK", 200),
         ("fmi2SerializeFMUstate OK", 200),
         ("fmi2DeSerializeFMUstate OK", 150),

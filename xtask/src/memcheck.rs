@@ -10,11 +10,12 @@
 //!
 //!    Every error counts (the harness is ours too). The one test that starts a second
 //!    process (a serialized state restored there) runs that process natively.
-//! 2. pytest on the fmpy tests (all but one, see [`PYTEST_ARGS`]), under the same valgrind
+//! 2. pytest on the fmpy tests (all but a few, see [`PYTEST_ARGS`]), under the same valgrind
 //!    options (without --error-exitcode) and `PYTHONMALLOC=malloc`. CPython and the
 //!    extension modules it loads have reports of their own, so only the errors and definite
-//!    leaks with a stack frame in the FMU's binary (`binaries/linux64/ieha.so`, which fmpy
-//!    loads with ctypes) count; the rest is printed as a number.
+//!    leaks with a stack frame in one of the FMUs' binaries ([`OUR_BINARIES`]:
+//!    `binaries/linux64/ieha.so` and the monopod's `monopod.so`, on the same `ieha::fmi2`
+//!    layer, which fmpy loads with ctypes) count; the rest is printed as a number.
 //!
 //! Fails on any counted error, any counted definite leak, or a failing test. The XML reports
 //! stay in target/memcheck/.
@@ -31,20 +32,21 @@ const FUZZ_CALLS: &str = "20000";
 
 /// The fmpy tests run under valgrind: all of them (the state machines, FMU states, stepping,
 /// logging, the detailed models, Model Exchange with CVODE, the physics checks, the presets,
-/// the schema), but the one that flips every bit of a serialized state through fmpy: under
-/// valgrind it alone takes five minutes, and tests/c_abi.rs flips every bit through the C
-/// ABI under valgrind too. The monopod and libcosim tests are left out as well: they call
-/// the IEHA through the same fmpy paths as the rest (only ieha.so's frames count), and under
-/// valgrind their coupled runs would add minutes to CI; libcosim brings its own threads.
+/// the schema, the monopod FMU alone and co-simulated with the IEHA), but the one that flips
+/// every bit of a serialized state through fmpy: under valgrind it alone takes five minutes,
+/// and tests/c_abi.rs flips every bit through the C ABI under valgrind too. The libcosim
+/// tests are left out as well: libcosim brings its own threads and its own reports, and it
+/// calls the FMUs through the same C functions as fmpy.
 const PYTEST_ARGS: &[&str] = &[
     "tests/python",
     "-k",
     "not test_every_single_bit_flip_is_refused",
-    "--ignore=tests/python/test_monopod.py",
-    "--ignore=tests/python/test_monopod_hops.py",
     "--ignore=tests/python/test_libcosim.py",
     "--ignore=tests/python/test_libcosim_monopod.py",
 ];
+
+/// The binaries whose frames make a report of the fmpy run count.
+const OUR_BINARIES: &[&str] = &["ieha.so", "monopod.so"];
 
 /// The options of both runs.
 const VALGRIND: &[&str] = &[
@@ -93,12 +95,13 @@ impl Report {
         )
     }
 
-    /// Adds the errors of one XML report; with `only`, just those whose stacks name it.
-    fn add(&mut self, xml: &str, only: Option<&str>) -> usize {
+    /// Adds the errors of one XML report; with names in `only`, just those whose stacks name
+    /// one of them. Returns how many it skipped.
+    fn add(&mut self, xml: &str, only: &[&str]) -> usize {
         let mut skipped = 0;
         for block in xml.split("<error>").skip(1) {
             let block = block.split("</error>").next().unwrap_or(block);
-            if only.is_some_and(|obj| !block.contains(obj)) {
+            if !only.is_empty() && !only.iter().any(|obj| block.contains(obj)) {
                 skipped += 1;
                 continue;
             }
@@ -164,7 +167,7 @@ pub fn run(fmu: &Path) -> Result<()> {
     let c_abi_time = started.elapsed();
     let mut c_abi = Report::default();
     for xml in reports(&out, "c_abi.")? {
-        c_abi.add(&xml, None);
+        c_abi.add(&xml, &[]);
     }
 
     // 2. The fmpy tests.
@@ -184,7 +187,7 @@ pub fn run(fmu: &Path) -> Result<()> {
     let mut python = Report::default();
     let mut not_ours = 0;
     for xml in reports(&out, "python.")? {
-        not_ours += python.add(&xml, Some("ieha.so"));
+        not_ours += python.add(&xml, OUR_BINARIES);
     }
 
     let calls = fuzz_line.as_deref().and_then(|l| l.strip_prefix("random calls: ")).unwrap_or("?");
@@ -192,8 +195,9 @@ pub fn run(fmu: &Path) -> Result<()> {
     eprintln!("xtask:   tests/c_abi.rs, random calls: {calls}");
     eprintln!("xtask:   tests/c_abi.rs: {}; {:.0} s", c_abi.describe(), c_abi_time.as_secs_f64());
     eprintln!(
-        "xtask:   fmpy tests, errors involving ieha.so: {}; {not_ours} reports of CPython and its \
+        "xtask:   fmpy tests, errors involving {}: {}; {not_ours} reports of CPython and its \
          modules not counted; {:.0} s",
+        OUR_BINARIES.join(" or "),
         python.describe(),
         python_time.as_secs_f64()
     );
@@ -269,11 +273,14 @@ mod tests {
     #[test]
     fn reports_count_kinds_and_filter_by_object() {
         let mut all = Report::default();
-        assert_eq!(all.add(XML, None), 0);
+        assert_eq!(all.add(XML, &[]), 0);
         assert_eq!((all.count("InvalidRead"), all.count("UninitCondition"), all.error_count()), (1, 1, 2));
         assert_eq!((all.definite_leaks, all.definite_bytes), (1, 48));
         let mut ours = Report::default();
-        assert_eq!(ours.add(XML, Some("ieha.so")), 1);
+        assert_eq!(ours.add(XML, &["ieha.so"]), 1);
         assert_eq!((ours.error_count(), ours.definite_leaks), (1, 1));
+        let mut other = Report::default();
+        assert_eq!(other.add(XML, &["monopod.so", "libpython3.so"]), 3);
+        assert_eq!((other.count("UninitCondition"), other.error_count()), (1, 1));
     }
 }
