@@ -207,6 +207,10 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     let interpolates = md.co_simulation.can_interpolate_inputs.as_deref().is_some_and(|v| v == "true" || v == "1");
     writeln!(extra, "/// CoSimulation's canInterpolateInputs: fmi2SetRealInputDerivatives has an effect.").unwrap();
     writeln!(extra, "pub const CAN_INTERPOLATE_INPUTS: bool = {interpolates};").unwrap();
+    let max_order = md.co_simulation.max_output_derivative_order.unwrap_or(0);
+    writeln!(extra, "/// CoSimulation's maxOutputDerivativeOrder: the orders fmi2GetRealOutputDerivatives gives.")
+        .unwrap();
+    writeln!(extra, "pub const MAX_OUTPUT_DERIVATIVE_ORDER: i32 = {max_order};").unwrap();
     let states: Vec<u32> = md
         .model_structure
         .derivatives

@@ -1327,6 +1327,17 @@ fn a_failed_step_is_discarded_and_reported() {
 }
 
 impl Inst {
+    /// fmi2GetRealOutputDerivatives into NaN-filled values.
+    fn get_output_derivatives(&self, vrs: &[u32], orders: &[i32]) -> (sys::fmi2Status, Vec<f64>) {
+        assert_eq!(vrs.len(), orders.len());
+        let mut values = vec![f64::NAN; vrs.len()];
+        // SAFETY: arrays of vrs.len() elements.
+        let s = unsafe {
+            lib().fmi2GetRealOutputDerivatives(self.c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_mut_ptr())
+        };
+        (s, values)
+    }
+
     fn set_input_derivatives(&self, vrs: &[u32], orders: &[i32], values: &[f64]) -> sys::fmi2Status {
         assert!(vrs.len() == orders.len() && vrs.len() == values.len());
         // SAFETY: arrays of vrs.len() elements.
@@ -1389,6 +1400,63 @@ fn input_derivatives_ramp_the_spool_and_the_force() {
     assert!(close(v[0], 2.0 * 1e-3), "load.velocity {}", v[0]);
 }
 
+/// maxOutputDerivativeOrder="1": the first derivatives of the outputs after a step, through
+/// dlopen: the state's outputs are their rates (rod.position' is rod.velocity, to the bit),
+/// the others finite; refused before the first step and for anything but outputs at order 1.
+#[test]
+fn output_derivatives_are_the_outputs_rates() {
+    let f = fmu();
+    let md = dlopen::fmu();
+    let (position, velocity) = (md.vr("rod.position"), md.vr("rod.velocity"));
+    let i = Inst::new("output-derivatives");
+    assert_eq!(i.setup(0.0, None), OK);
+    // SAFETY: a live component.
+    assert_eq!(unsafe { lib().fmi2EnterInitializationMode(i.c) }, OK);
+    let since = i.log_count();
+    assert_eq!(i.get_output_derivatives(&[position], &[1]).0, ERROR, "initialization mode");
+    assert_logged_error(&i, since, &["fmi2GetRealOutputDerivatives"]);
+    let i = Inst::ready("output-derivatives", -0.95, None);
+    for k in 0..5 {
+        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+        let (s, rates) = i.get_output_derivatives(&f.outputs, &vec![1; f.outputs.len()]);
+        assert_eq!(s, OK);
+        assert!(rates.iter().all(|r| r.is_finite()), "{rates:?}");
+        let at = |vr: u32| rates[f.outputs.iter().position(|&o| o == vr).unwrap()];
+        assert_eq!(at(position).to_bits(), i.get_real(&[velocity]).1[0].to_bits(), "step {k}");
+    }
+    // The rod runs out: over the next millisecond its position rises by Simpson's rule on
+    // the derivatives at its ends and middle (the velocity grows by a quarter over it; the
+    // rule's error, h^4/2880 of the fifth derivative, is far below the 1e-3 asked).
+    let (_, y0) = i.get_real(&[position]);
+    let mut v = Vec::new();
+    for k in 0..3 {
+        if k > 0 {
+            assert_eq!(i.step(5e-3 + (k - 1) as f64 * 0.5e-3, 0.5e-3), OK);
+        }
+        v.push(i.get_output_derivatives(&[position], &[1]).1[0]);
+    }
+    let (_, y1) = i.get_real(&[position]);
+    let (mean, simpson) = ((y1[0] - y0[0]) / 1e-3, (v[0] + 4.0 * v[1] + v[2]) / 6.0);
+    assert!(v[0] > 0.0 && v[2] > 1.2 * v[0], "{v:?}");
+    assert!((mean / simpson - 1.0).abs() < 1e-3, "mean velocity {mean} against {simpson}");
+    let cases: [(&str, u32, i32, &str); 4] = [
+        ("order 2", position, 2, "this FMU gives the orders 1 to 1"),
+        ("order 0", position, 0, "this FMU gives the orders 1 to 1"),
+        ("an input", f.spool, 1, "not a continuous Real output"),
+        ("an unknown value reference", u32::MAX, 1, "unknown value reference"),
+    ];
+    for (what, vr, order, words) in cases {
+        let i = Inst::ready(&format!("bad-output-derivatives-{what}"), -0.95, None);
+        assert_eq!(i.step(0.0, 1e-3), OK);
+        let since = i.log_count();
+        let (s, values) = i.get_output_derivatives(&[vr], &[order]);
+        assert_eq!(s, ERROR, "{what}");
+        assert!(values[0].is_nan(), "{what}: {values:?} written on an error");
+        assert_logged_error(&i, since, &["fmi2GetRealOutputDerivatives", words]);
+        assert_recovers_after_error(&i, what);
+    }
+}
+
 /// Bad arguments: fmi2Error, an error message, no derivative of the call set, and the
 /// instance recovers through fmi2Reset.
 #[test]
@@ -1424,15 +1492,11 @@ fn bad_input_derivatives_are_errors() {
 fn unsupported_functions_are_errors_that_name_themselves() {
     type Case = (&'static str, fn(sys::fmi2Component) -> sys::fmi2Status);
     // SAFETY (all): valid arrays of one element.
-    let cases: [Case; 3] = [
+    let cases: [Case; 2] = [
         ("fmi2GetDirectionalDerivative", |c| unsafe {
             let (vr, dv) = ([10u32], [1.0]);
             let mut out = [0.0];
             lib().fmi2GetDirectionalDerivative(c, vr.as_ptr(), 1, vr.as_ptr(), 1, dv.as_ptr(), out.as_mut_ptr())
-        }),
-        ("fmi2GetRealOutputDerivatives", |c| unsafe {
-            let mut out = [0.0];
-            lib().fmi2GetRealOutputDerivatives(c, [10u32].as_ptr(), 1, [1].as_ptr(), out.as_mut_ptr())
         }),
         ("fmi2CancelStep", |c| unsafe { lib().fmi2CancelStep(c) }),
     ];
@@ -2851,12 +2915,31 @@ impl Fuzz {
                 self.after(k, s);
             }
             4 => {
-                let order = [1, 2];
-                let mut values = [0.0; 2];
-                // SAFETY: as above.
-                let s = unsafe { lib().fmi2GetRealOutputDerivatives(c, vp, n, order.as_ptr(), values.as_mut_ptr()) };
-                self.check_status(&format!("fmi2GetRealOutputDerivatives(n = {n}) in {st:?}"), s);
-                self.expect("fmi2GetRealOutputDerivatives (maxOutputDerivativeOrder=0)", s, &[ERROR]);
+                // Two outputs beside the pool's other value references; order 1 (the
+                // maximum), or one that must be refused.
+                let (first, second) = (f.outputs[0], *f.outputs.last().unwrap());
+                let outs: Vec<u32> = (0..2).map(|_| *r.pick(&[first, second, first, f.spool, 0, u32::MAX])).collect();
+                let op = if vp.is_null() { null() } else { outs.as_ptr() };
+                let order = [*r.pick(&[1, 1, 1, 2, 0, -1]), 1];
+                let mut values = [f64::NAN; 2];
+                let out = if null_out { null_mut() } else { values.as_mut_ptr() };
+                // SAFETY: arrays of 2 elements, or NULL, or a length that must be refused.
+                let s = unsafe { lib().fmi2GetRealOutputDerivatives(c, op, n, order.as_ptr(), out) };
+                let what = format!("fmi2GetRealOutputDerivatives(vr = {:?}, n = {n}) in {st:?}", &outs[..n.min(2)]);
+                self.check_status(&what, s);
+                let allowed = matches!(st, St::C | St::F | St::T | St::E);
+                let m = n.min(2);
+                let given = n == 0 || (n <= 2 && !op.is_null() && !null_out);
+                let outputs = given && outs[..m].iter().all(|vr| f.outputs.contains(vr));
+                let sound = order[..m].iter().all(|&o| o == 1);
+                self.expect(&what, s, &[if allowed && outputs && sound { OK } else { ERROR }]);
+                if s == OK && n >= 1 {
+                    assert!(values[..m].iter().all(|v| v.is_finite()), "call {}: {what}: {values:?}", self.calls);
+                    self.hit("an output derivative read");
+                }
+                if allowed && outputs && !sound && n >= 1 {
+                    self.hit("an output derivative of an order above 1 or below 1");
+                }
                 self.after(k, s);
             }
             5 => {
@@ -3338,6 +3421,8 @@ fn random_call_sequences_never_crash_or_lie() {
         ("a String value that is not UTF-8", 5),
         ("an input derivative set", 2),
         ("an input derivative of order < 1 or not finite", 2),
+        ("an output derivative read", 5),
+        ("an output derivative of an order above 1 or below 1", 5),
         ("an instanceName that is not UTF-8", 5),
         ("a wrong GUID", 5),
         ("a freed FMU state freed again", 10),

@@ -302,6 +302,33 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
     }
 }
 
+/// fmi2GetRealOutputDerivatives.
+///
+/// # Safety
+/// FMI contract: `vr`, `order` and `value` point to `n` elements (or are unused if n = 0).
+pub unsafe fn get_real_output_derivatives<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const sys::fmi2ValueReference,
+    n: usize,
+    order: *const sys::fmi2Integer,
+    value: *mut sys::fmi2Real,
+) -> sys::fmi2Status {
+    let f = Function::GetRealOutputDerivatives;
+    if M::MAX_OUTPUT_DERIVATIVE_ORDER < 1 {
+        // SAFETY: forwarded contract; the refused call's own arguments are not touched.
+        return unsafe { unsupported::<M>(c, f, "maxOutputDerivativeOrder=\"0\"") };
+    }
+    // SAFETY: forwarded contract.
+    unsafe {
+        with::<M>(c, f, |i| {
+            let vrs = arg!(i, f, slice(vr, n, "vr[]"));
+            let orders = arg!(i, f, slice(order, n, "order[]"));
+            let values = arg!(i, f, slice_mut(value, n, "value[]"));
+            i.get_real_output_derivatives(vrs, orders, values)
+        })
+    }
+}
+
 /// # Safety
 /// FMI contract of fmi2SetString.
 pub unsafe fn set_string<M: Model>(
@@ -856,12 +883,12 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
                 c: sys::fmi2Component,
-                _vr: *const sys::fmi2ValueReference,
-                _n: usize,
-                _order: *const sys::fmi2Integer,
-                _value: *mut sys::fmi2Real,
+                vr: *const sys::fmi2ValueReference,
+                n: usize,
+                order: *const sys::fmi2Integer,
+                value: *mut sys::fmi2Real,
             ) -> sys::fmi2Status {
-                unsafe { ffi::unsupported::<M>(c, F::GetRealOutputDerivatives, "maxOutputDerivativeOrder=\"0\"") }
+                unsafe { ffi::get_real_output_derivatives::<M>(c, vr, n, order, value) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2DoStep(

@@ -348,6 +348,12 @@ impl<M: Model> Instance<M> {
         let n = vrs.len().min(values.len());
         let (vrs, values) = (&vrs[..n], &mut values[..n]);
         self.core.model.get_reals(vrs, values);
+        self.finite_or_fail(f, vrs, values, "")
+    }
+
+    /// No NaN reaches the host: a value that is not finite becomes 0 and fails the call,
+    /// with the parameters' problems if they explain it. `what` names derivatives.
+    fn finite_or_fail(&mut self, f: Function, vrs: &[u32], values: &mut [f64], what: &str) -> Status {
         if values.iter().all(|v| v.is_finite()) {
             return Status::Ok;
         }
@@ -362,9 +368,12 @@ impl<M: Model> Instance<M> {
             let name = self.lookup(Kind::Real, vr).map_or("?", |v| v.name);
             let problems = self.core.model.parameter_problems();
             let message = if problems.is_empty() {
-                format!("internal error: {name} is not finite ({v}); 0 returned instead")
+                format!("internal error: {what}{name} is not finite ({v}); 0 returned instead")
             } else {
-                format!("{name} is not finite ({v}): invalid parameters: {}; 0 returned instead", problems.join("; "))
+                format!(
+                    "{what}{name} is not finite ({v}): invalid parameters: {}; 0 returned instead",
+                    problems.join("; ")
+                )
             };
             return self.fail(f, &message);
         }
@@ -508,6 +517,35 @@ impl<M: Model> Instance<M> {
         }
         self.dirty = true;
         status
+    }
+
+    /// fmi2GetRealOutputDerivatives: the `orders[i]`-th time derivative of the continuous
+    /// Real output `vrs[i]` at the current communication point. Every argument is checked
+    /// before the model is asked; nothing is written to `values` on an error.
+    pub fn get_real_output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Status {
+        let f = Function::GetRealOutputDerivatives;
+        let max = M::MAX_OUTPUT_DERIVATIVE_ORDER;
+        if max < 1 {
+            return self.unsupported(f, "maxOutputDerivativeOrder=\"0\"");
+        }
+        if let Err(s) = self.prepare_get(f, Kind::Real, vrs) {
+            return s;
+        }
+        for (&vr, &order) in vrs.iter().zip(orders) {
+            let var = self.lookup(Kind::Real, vr).expect("checked by prepare_get");
+            let problem = if var.causality != Causality::Output || var.variability != Variability::Continuous {
+                Some(format!("{} is not a continuous Real output", var.name))
+            } else if !(1..=max).contains(&order) {
+                Some(format!("order {order} of {}: this FMU gives the orders 1 to {max}", var.name))
+            } else {
+                None
+            };
+            if let Some(problem) = problem {
+                return self.fail(f, &format!("{problem}; no derivative was returned"));
+            }
+        }
+        self.core.model.get_real_output_derivatives(vrs, orders, values);
+        self.finite_or_fail(f, vrs, values, "the derivative of ")
     }
 
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Status {

@@ -116,6 +116,19 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
         Err("input derivatives are not used".into())
     }
 
+    /// The highest order fmi2GetRealOutputDerivatives gives (maxOutputDerivativeOrder in
+    /// the model description); 0: the layer refuses the call.
+    const MAX_OUTPUT_DERIVATIVE_ORDER: i32 = 0;
+
+    /// fmi2GetRealOutputDerivatives: `out[i]` = the `orders[i]`-th time derivative of the
+    /// output `vrs[i]` at the current communication point, along the trajectory the model
+    /// follows from there (its state's rates and its inputs' ramps). The layer checked that
+    /// every `vrs[i]` is a continuous Real output and that every order lies in
+    /// 1..=`MAX_OUTPUT_DERIVATIVE_ORDER`; `out` is as long as `vrs`.
+    fn get_real_output_derivatives(&self, _vrs: &[u32], _orders: &[i32], out: &mut [f64]) {
+        out.iter_mut().for_each(|v| *v = f64::NAN);
+    }
+
     /// Advances the model from `time` by `step` seconds. All or nothing: on failure the model
     /// must be in the state it had at `time` (the layer then discards the step; copying the
     /// whole model per step for that would cost the host at every call).

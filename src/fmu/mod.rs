@@ -58,6 +58,36 @@ impl Shared {
     }
 }
 
+/// The field of [`Outputs`] that the output variable `v` reports; `None` for the other
+/// variables.
+fn output_field(v: R, o: &Outputs) -> Option<f64> {
+    Some(match v {
+        R::RodPosition => o.rod_position,
+        R::RodVelocity => o.rod_velocity,
+        R::RodForce => o.rod_force,
+        R::CarriageEccentricity => o.eccentricity,
+        R::CarriageVelocity => o.eccentricity_rate,
+        R::CarriagePA => o.carriage_p_a,
+        R::CarriagePB => o.carriage_p_b,
+        R::PumpFlow => o.pump_flow,
+        R::CylinderPA => o.cylinder_p_a,
+        R::CylinderPB => o.cylinder_p_b,
+        R::DistributorPosition => o.distributor_position,
+        R::AccumulatorPressure => o.accumulator_pressure,
+        R::AccumulatorVolume => o.accumulator_volume,
+        R::ReservoirVolume => o.reservoir_volume,
+        R::PowerShaft => o.shaft_power,
+        R::PowerHydraulic => o.hydraulic_power,
+        R::EnergyShaft => o.shaft_energy,
+        R::EnergyHydraulic => o.hydraulic_energy,
+        R::EnergyDissipated => o.dissipated_energy,
+        R::PumpLeakage => o.pump_leakage,
+        R::PumpPistonPressure => o.piston_pressure,
+        R::PumpFrictionPower => o.friction_power,
+        _ => return None,
+    })
+}
+
 /// The model, with what fmi2GetReal evaluated from it since it last changed: a master that
 /// reads its outputs in several fmi2GetReal calls per step has them evaluated once. Every
 /// mutable access to the model goes through `DerefMut`, which forgets the evaluations, so no
@@ -666,6 +696,17 @@ impl fmi2::Model for IehaFmu {
 
     const CAN_INTERPOLATE_INPUTS: bool = variables::CAN_INTERPOLATE_INPUTS;
 
+    const MAX_OUTPUT_DERIVATIVE_ORDER: i32 = variables::MAX_OUTPUT_DERIVATIVE_ORDER;
+
+    /// First derivatives, all from one [`Ieha::output_rates`] (the layer passes outputs and
+    /// order 1 only).
+    fn get_real_output_derivatives(&self, vrs: &[u32], _orders: &[i32], out: &mut [f64]) {
+        let rates = self.model.output_rates();
+        for (&vr, value) in vrs.iter().zip(out.iter_mut()) {
+            *value = R::from_value_reference(vr).and_then(|v| output_field(v, &rates)).unwrap_or(f64::NAN);
+        }
+    }
+
     /// The spool position, the load force and (kinematic mode) the rod's velocity follow
     /// first derivatives as ramps from the current communication point
     /// (`Inputs::spool_rate`); the rod's position follows its velocity.
@@ -900,6 +941,33 @@ mod tests {
             ] {
                 assert_eq!(read(v).to_bits(), expected.to_bits(), "{name}: {v:?}");
             }
+        }
+    }
+
+    #[test]
+    fn every_output_has_a_derivative_in_every_layout() {
+        use crate::fmi2::{Causality, Model};
+        let outputs: Vec<u32> = variables::VARIABLES
+            .iter()
+            .filter(|v| v.causality == Causality::Output)
+            .map(|v| v.value_reference)
+            .collect();
+        assert_eq!(outputs.len(), 22);
+        assert_eq!(IehaFmu::MAX_OUTPUT_DERIVATIVE_ORDER, 1, "maxOutputDerivativeOrder in the XML");
+        for (name, fmu) in configurations() {
+            let rates = fmu.model.output_rates();
+            let mut got = vec![f64::NAN; outputs.len()];
+            fmu.get_real_output_derivatives(&outputs, &vec![1; outputs.len()], &mut got);
+            for (&vr, value) in outputs.iter().zip(&got) {
+                let v = R::from_value_reference(vr).unwrap();
+                let expected = output_field(v, &rates).unwrap_or_else(|| panic!("{v:?} has no field"));
+                assert!(value.is_finite(), "{name}: {v:?}");
+                assert_eq!(value.to_bits(), expected.to_bits(), "{name}: {v:?}");
+            }
+            // The states' outputs are their rates.
+            let at = |v: R| got[outputs.iter().position(|&o| o == v.value_reference()).unwrap()];
+            assert_eq!(at(R::RodPosition), fmu.get_real(R::RodVelocity.value_reference()), "{name}");
+            assert_eq!(at(R::CarriageVelocity), fmu.get_real(R::DerCarriageVelocity.value_reference()), "{name}");
         }
     }
 

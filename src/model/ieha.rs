@@ -49,6 +49,36 @@ pub struct Outputs {
     pub dissipated_energy: f64,
 }
 
+impl Outputs {
+    /// Every output of `self` and `other` combined by `f`.
+    pub fn zip_with(&self, other: &Outputs, f: impl Fn(f64, f64) -> f64) -> Outputs {
+        Outputs {
+            rod_position: f(self.rod_position, other.rod_position),
+            rod_velocity: f(self.rod_velocity, other.rod_velocity),
+            rod_force: f(self.rod_force, other.rod_force),
+            eccentricity: f(self.eccentricity, other.eccentricity),
+            eccentricity_rate: f(self.eccentricity_rate, other.eccentricity_rate),
+            carriage_p_a: f(self.carriage_p_a, other.carriage_p_a),
+            carriage_p_b: f(self.carriage_p_b, other.carriage_p_b),
+            pump_flow: f(self.pump_flow, other.pump_flow),
+            cylinder_p_a: f(self.cylinder_p_a, other.cylinder_p_a),
+            cylinder_p_b: f(self.cylinder_p_b, other.cylinder_p_b),
+            distributor_position: f(self.distributor_position, other.distributor_position),
+            accumulator_pressure: f(self.accumulator_pressure, other.accumulator_pressure),
+            accumulator_volume: f(self.accumulator_volume, other.accumulator_volume),
+            reservoir_volume: f(self.reservoir_volume, other.reservoir_volume),
+            shaft_power: f(self.shaft_power, other.shaft_power),
+            hydraulic_power: f(self.hydraulic_power, other.hydraulic_power),
+            friction_power: f(self.friction_power, other.friction_power),
+            pump_leakage: f(self.pump_leakage, other.pump_leakage),
+            piston_pressure: f(self.piston_pressure, other.piston_pressure),
+            shaft_energy: f(self.shaft_energy, other.shaft_energy),
+            hydraulic_energy: f(self.hydraulic_energy, other.hydraulic_energy),
+            dissipated_energy: f(self.dissipated_energy, other.dissipated_energy),
+        }
+    }
+}
+
 /// The averaged IEHA with its state, stepping on a fixed internal grid.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Ieha {
@@ -384,6 +414,46 @@ impl Ieha {
     /// time; the pistons' angles depend on it).
     pub fn outputs_at(&self, t: f64) -> Outputs {
         self.outputs_of(t, &self.x, &self.q)
+    }
+
+    /// The time derivatives of the outputs at the current state, along the trajectory the
+    /// model follows from it (its rates, its inputs' ramps, the pistons' angles): the
+    /// outputs read from the state take its rates exactly, the others a central difference
+    /// of [`Ieha::outputs_of`] over t +/- h, (x, q) +/- h*(x', q'): a directional derivative
+    /// along a straight line, exact for the outputs linear in the state, in error by h^2/6
+    /// times their third derivative along it otherwise. h moves no state by more than 1e-3
+    /// of its scale (the laws bend on the scale of the states', so that error is near 1e-7
+    /// of the rate) and is at most 1e-6 s (the pistons turn by 3e-4 rad); the rounding of the
+    /// difference is 2e-16/h of an output's magnitude per second. At a jump of an output (the
+    /// ideal distributor's position, the averaged pump's piston pressure at a dead centre)
+    /// the derivative is that of its regularised band, or the jump over 2h within h of it;
+    /// at a kink (a hard stop's contact) the mean of the two slopes.
+    pub fn output_rates(&self) -> Outputs {
+        use quadrature::*;
+        use state::*;
+        let (t, n, m) = (self.time(), self.x.len(), self.q.len());
+        let (mut dx, mut dq) = (vec![0.0; n], vec![0.0; m]);
+        self.rates_at(t, &self.x, &self.q, &mut dx, &mut dq);
+        let (mut sx, mut sq) = (vec![0.0; n], vec![0.0; m]);
+        self.dynamics().scales(&self.x, &mut sx);
+        self.quadrature_scales(&mut sq);
+        let fastest = dx.iter().zip(&sx).chain(dq.iter().zip(&sq)).map(|(r, s)| r.abs() / s).fold(0.0, f64::max);
+        let h = (1e-3 / fastest).clamp(1e-12, 1e-6);
+        let h = (t + h) - t; // t + h exact
+        let along = |sign: f64| {
+            let x: Vec<f64> = self.x.iter().zip(&dx).map(|(x, r)| x + sign * h * r).collect();
+            let q: Vec<f64> = self.q.iter().zip(&dq).map(|(q, r)| q + sign * h * r).collect();
+            self.outputs_of(t + sign * h, &x, &q)
+        };
+        let mut rates = along(1.0).zip_with(&along(-1.0), |a, b| (a - b) / (2.0 * h));
+        (rates.rod_position, rates.rod_velocity) = (dx[Y], dx[Y_DOT]);
+        (rates.eccentricity, rates.eccentricity_rate) = (dx[E], dx[E_DOT]);
+        (rates.carriage_p_a, rates.carriage_p_b) = (dx[P_CARRIAGE_A], dx[P_CARRIAGE_B]);
+        rates.accumulator_volume = dq[ACCUMULATOR_VOLUME];
+        rates.reservoir_volume = dq[RESERVOIR_VOLUME];
+        rates.hydraulic_energy = dq[HYDRAULIC_ENERGY];
+        rates.dissipated_energy = dq[DISSIPATED_ENERGY];
+        rates
     }
 
     /// The outputs of an outside state (t, x, q) (an outside integrator's; Rp's pressure

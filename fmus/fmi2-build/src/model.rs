@@ -37,6 +37,9 @@ pub struct CoSimulation {
     /// `canInterpolateInputs` (CoSimulation only; the schema's default is false).
     #[serde(rename = "@canInterpolateInputs", default)]
     pub can_interpolate_inputs: Option<String>,
+    /// `maxOutputDerivativeOrder` (CoSimulation only; the schema's default is 0).
+    #[serde(rename = "@maxOutputDerivativeOrder", default)]
+    pub max_output_derivative_order: Option<u32>,
 }
 
 #[derive(Deserialize, Default)]
