@@ -217,6 +217,9 @@ pub struct Dirk {
     slopes: [Vec<f64>; 4],
     scale: Vec<f64>,
     g: Vec<f64>,
+    /// The first start's rates and residual while `choose_start` tries the second.
+    kept_f: Vec<f64>,
+    kept_g: Vec<f64>,
     trial: Vec<f64>,
     delta: Vec<f64>,
     /// The Newton tolerance for a system without locals (see [`Dirk::set_error_tolerance`]).
@@ -249,6 +252,8 @@ impl Dirk {
             slopes: Default::default(),
             scale: Vec::new(),
             g: Vec::new(),
+            kept_f: Vec::new(),
+            kept_g: Vec::new(),
             trial: Vec::new(),
             delta: Vec::new(),
             dense_newton_tolerance: DENSE_NEWTON_TOLERANCE,
@@ -521,12 +526,20 @@ impl Dirk {
         for (i, v) in candidate.iter_mut().enumerate() {
             *v = second(i);
         }
+        // The first's rates and residual kept aside: going back to it costs no evaluation.
+        let n = u.len();
+        self.kept_f.resize(n, 0.0);
+        self.kept_g.resize(n, 0.0);
+        std::mem::swap(&mut self.f, &mut self.kept_f);
+        std::mem::swap(&mut self.g, &mut self.kept_g);
         let norm_second = self.residual(system, t, h, &candidate);
         let norm = if norm_second < norm_first {
             u.copy_from_slice(&candidate);
             norm_second
         } else {
-            self.residual(system, t, h, u) // restore the residual of the first
+            std::mem::swap(&mut self.f, &mut self.kept_f);
+            std::mem::swap(&mut self.g, &mut self.kept_g);
+            norm_first
         };
         self.trial = candidate;
         norm
