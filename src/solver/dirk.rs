@@ -517,7 +517,9 @@ impl Dirk {
         u: &mut [f64],
         second: impl Fn(usize) -> f64,
     ) -> f64 {
-        const CLOSE: f64 = 1e-4;
+        // Below 1e-2 the second start had the smaller residual in 7 of 3,162 tries (20
+        // pistons, 50 ms) and in none of the averaged model's: not worth its evaluation.
+        const CLOSE: f64 = 1e-2;
         let norm_first = self.residual(system, t, h, u);
         if norm_first < CLOSE {
             return norm_first;
