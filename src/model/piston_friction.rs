@@ -221,7 +221,12 @@ impl PistonFriction {
 
     #[inline]
     fn loads(&self, theta: f64, e: f64, e_dot: f64, omega: f64, p: f64) -> Loads {
-        let (s, c) = theta.sin_cos();
+        self.loads_at(theta.sin_cos(), e, e_dot, omega, p)
+    }
+
+    /// [`Self::loads`] at (sin, cos) of the shaft angle.
+    #[inline]
+    fn loads_at(&self, (s, c): (f64, f64), e: f64, e_dot: f64, omega: f64, p: f64) -> Loads {
         let m = self.piston_mass;
         let x_p = -e * c; // (2.47)
         let x_dot = -e_dot * c + e * omega * s;
@@ -315,14 +320,22 @@ impl PistonFriction {
     /// pressure p [Pa] above the case. No allocation; at most four 3x3 solves.
     pub fn balance(&self, theta: f64, e: f64, e_dot: f64, omega: f64, p: f64) -> PistonBalance {
         let l = self.loads(theta, e, e_dot, omega, p);
+        PistonBalance { contact_angle: l.sin_b.asin(), tilt: l.sin_a.asin(), ..self.reactions(&l) }
+    }
+
+    /// The reactions and the friction power of the balance at the loads `l`; the angles it
+    /// reports (contact_angle, tilt) left 0: [`Self::balance`] adds them, the friction power
+    /// of every piston at every stage needs no arcsine.
+    #[inline]
+    fn reactions(&self, l: &Loads) -> PistonBalance {
         let mut out = PistonBalance {
             contact: Contact::LiftOff,
             kappa: 0.0,
             carriage_normal: 0.0,
             top_normal: 0.0,
             bottom_normal: 0.0,
-            contact_angle: l.sin_b.asin(),
-            tilt: l.sin_a.asin(),
+            contact_angle: 0.0,
+            tilt: 0.0,
             sliding_velocity: l.x_dot,
             power: 0.0,
         };
@@ -345,7 +358,7 @@ impl PistonFriction {
         for (contact, k) in configurations {
             let tilted = contact == Contact::Tilted;
             let bottom = if tilted { k } else { -k };
-            if let Some([nc, nt, nb]) = self.solve(&l, k, bottom, tilted)
+            if let Some([nc, nt, nb]) = self.solve(l, k, bottom, tilted)
                 && nc >= tol
                 && nt >= tol
                 && nb >= tol
@@ -366,7 +379,14 @@ impl PistonFriction {
     /// Friction power W_L [W] of one piston (3.22); arguments as [`PistonFriction::balance`].
     #[inline]
     pub fn friction_power(&self, theta: f64, e: f64, e_dot: f64, omega: f64, p_piston: f64) -> f64 {
-        self.balance(theta, e, e_dot, omega, p_piston).power
+        self.friction_power_at(theta.sin_cos(), e, e_dot, omega, p_piston)
+    }
+
+    /// [`Self::friction_power`] at (sin, cos) of the shaft angle, which the per-piston pump
+    /// has from its rotation formulas.
+    #[inline]
+    pub fn friction_power_at(&self, sin_cos: (f64, f64), e: f64, e_dot: f64, omega: f64, p_piston: f64) -> f64 {
+        self.reactions(&self.loads_at(sin_cos, e, e_dot, omega, p_piston)).power
     }
 
     /// Mean power over a revolution [W] of the delivery (or intake) half of one piston:

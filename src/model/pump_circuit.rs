@@ -251,8 +251,7 @@ impl Dynamics<'_> {
                 ev.shaft_power -= pi * sp * e * omega * s;
                 ev.dissipated_power += q_in_a * (ev.side_a - pi) + q_in_b * (ev.side_b - pi) + leak * pi;
                 if friction {
-                    let theta = angle + std::f64::consts::TAU * i as f64 / layout.pistons as f64;
-                    ev.friction_power += self.context.friction.friction_power(theta, e, e_dot, omega, pi);
+                    ev.friction_power += self.context.friction.friction_power_at((s, c), e, e_dot, omega, pi);
                 }
             }
             let n = layout.pistons as f64;

@@ -116,13 +116,13 @@ impl BorderedLu {
                 self.s[i * g + j] = if i == j { 1.0 } else { 0.0 } - c * jac[j * g + i];
             }
         }
-        for k in 0..l {
-            let (column, row, inv) = (&self.c_gl[k * g..(k + 1) * g], &self.c_lg[k * g..(k + 1) * g], self.inv_d[k]);
-            for i in 0..g {
-                let a = column[i] * inv;
+        // Zipped chunks: no bounds checks in the loops that run at every factorisation.
+        for ((column, row), &inv) in self.c_gl.chunks_exact(g).zip(self.c_lg.chunks_exact(g)).zip(&self.inv_d) {
+            for (&c_i, s_row) in column.iter().zip(self.s.chunks_exact_mut(g)) {
+                let a = c_i * inv;
                 if a != 0.0 {
-                    for j in 0..g {
-                        self.s[i * g + j] -= a * row[j];
+                    for (s_ij, &r_j) in s_row.iter_mut().zip(row) {
+                        *s_ij -= a * r_j;
                     }
                 }
             }
@@ -132,28 +132,35 @@ impl BorderedLu {
 
     /// Solves M x = b in place.
     pub fn solve(&self, b: &mut [f64]) {
-        let (g, l) = (self.g, self.l);
-        debug_assert_eq!(b.len(), g + l);
+        debug_assert_eq!(b.len(), self.g + self.l);
+        // The per-piston model's ten leading states (eight, and the two pump lines) get their
+        // own copy of the loops with a constant bound, as `DenseLu` does: the same operations
+        // in the same order, so the same bits.
+        match self.g {
+            10 => self.eliminate_and_solve(10, b),
+            g => self.eliminate_and_solve(g, b),
+        }
+    }
+
+    /// [`Self::solve`] with `g` leading states (a constant where inlined).
+    #[inline(always)]
+    fn eliminate_and_solve(&self, g: usize, b: &mut [f64]) {
         let (lead, local) = b.split_at_mut(g);
+        // Zipped chunks, no bounds checks: these loops run at every Newton iteration.
         // b_G + c*J_GL * D^-1 b_L, then S x_G = that.
-        for k in 0..l {
-            let y = local[k] * self.inv_d[k];
+        for ((column, &b_k), &inv) in self.c_gl.chunks_exact(g).zip(local.iter()).zip(&self.inv_d) {
+            let y = b_k * inv;
             if y != 0.0 {
-                let column = &self.c_gl[k * g..(k + 1) * g];
-                for i in 0..g {
-                    lead[i] += column[i] * y;
+                for (lead_i, &c_i) in lead.iter_mut().zip(column) {
+                    *lead_i += c_i * y;
                 }
             }
         }
         self.schur.solve(lead);
         // x_L = D^-1 (b_L + c*J_LG x_G).
-        for k in 0..l {
-            let row = &self.c_lg[k * g..(k + 1) * g];
-            let mut s = local[k];
-            for j in 0..g {
-                s += row[j] * lead[j];
-            }
-            local[k] = s * self.inv_d[k];
+        for ((row, b_k), &inv) in self.c_lg.chunks_exact(g).zip(local.iter_mut()).zip(&self.inv_d) {
+            let s = row.iter().zip(lead.iter()).fold(*b_k, |s, (&r_j, &x_j)| s + r_j * x_j);
+            *b_k = s * inv;
         }
     }
 }
