@@ -109,18 +109,17 @@ impl Scheme {
 
 /// Newton stops when the remaining error, predicted from the last correction and the rate
 /// of contraction, is below this fraction of every state's scale: far below the truncation
-/// error of any useful step, and loose enough for one or two iterations per stage.
-const NEWTON_TOLERANCE: f64 = 1e-8;
-/// The same for a system without local states (the averaged model): 1e-7 of the scales is
-/// still far below the default tolerance (1e-3) and saves a tenth of its Newton
-/// iterations (inside the first millisecond of a step response: four or five per stage at
-/// 1e-8); its accuracy against CVODE is unchanged (README, "Performance"). 1e-6 saved a
-/// fifth but let the conserved fluid drift by 1e-12 m3 in 0.5 s (tests/physics_storage.rs
-/// holds it below that; at 1e-7: 1.7e-13). The per-piston model keeps 1e-8: its reference
-/// comparison was not rerun at a looser one.
-const DENSE_NEWTON_TOLERANCE: f64 = 1e-7;
-/// Under an error tolerance below 1e-3, the Newton tolerance of a system without locals
-/// follows it down, this fraction of it: the integration error falls with the tolerance,
+/// error of any useful step (the default error tolerance is 1e-3), and loose enough for one
+/// or two iterations per stage. The averaged model: a tenth fewer Newton iterations than at
+/// 1e-8 (inside the first millisecond of a step response: four or five per stage at 1e-8),
+/// its accuracy against CVODE unchanged (README, "Performance"); 1e-6 saved a fifth but let
+/// the conserved fluid drift by 1e-12 m3 in 0.5 s (tests/physics_storage.rs holds it below
+/// that; at 1e-7: 1.7e-13). The per-piston model (N = 20): 12 % fewer instructions than at
+/// 1e-8, piston 0's pressure and the ripple as close to SciPy's Radau (0.13 % / 0.13 %); the
+/// fluid drift of tests/long_run.rs's 60 s went from 2e-7 to 6e-7 of the volume moved (1e-6:
+/// 3.8e-6, 18 % fewer instructions).
+const NEWTON_TOLERANCE: f64 = 1e-7;
+/// Under an error tolerance below 1e-3, the Newton tolerance follows it down, this fraction of it: the integration error falls with the tolerance,
 /// and the Newton residue must stay below it (the conserved fluid of
 /// tests/physics_storage.rs drifts with the larger of the two).
 const NEWTON_PER_ERROR_TOLERANCE: f64 = 1e-4;
@@ -222,8 +221,8 @@ pub struct Dirk {
     kept_g: Vec<f64>,
     trial: Vec<f64>,
     delta: Vec<f64>,
-    /// The Newton tolerance for a system without locals (see [`Dirk::set_error_tolerance`]).
-    dense_newton_tolerance: f64,
+    /// The Newton tolerance (see [`Dirk::set_error_tolerance`]).
+    newton_tolerance: f64,
 }
 
 impl Default for Dirk {
@@ -256,7 +255,7 @@ impl Dirk {
             kept_g: Vec::new(),
             trial: Vec::new(),
             delta: Vec::new(),
-            dense_newton_tolerance: DENSE_NEWTON_TOLERANCE,
+            newton_tolerance: NEWTON_TOLERANCE,
         }
     }
 }
@@ -288,13 +287,13 @@ impl Dirk {
         stages.into_iter().take(count)
     }
 
-    /// Tightens Newton's tolerance for systems without locals under an error tolerance
-    /// `tolerance` below 1e-3 (0: no error control, the default tolerance).
+    /// Tightens Newton's tolerance under an error tolerance `tolerance` below 1e-3 (0: no
+    /// error control, the default tolerance).
     pub fn set_error_tolerance(&mut self, tolerance: f64) {
-        self.dense_newton_tolerance = if tolerance > 0.0 {
-            DENSE_NEWTON_TOLERANCE.min(NEWTON_PER_ERROR_TOLERANCE * tolerance)
+        self.newton_tolerance = if tolerance > 0.0 {
+            NEWTON_TOLERANCE.min(NEWTON_PER_ERROR_TOLERANCE * tolerance)
         } else {
-            DENSE_NEWTON_TOLERANCE
+            NEWTON_TOLERANCE
         };
     }
 
@@ -693,7 +692,7 @@ impl Dirk {
         let mut stalled = 0;
         let mut refreshed_here = false;
         let has_locals = system.local_states() > 0;
-        let tolerance = if has_locals { NEWTON_TOLERANCE } else { self.dense_newton_tolerance };
+        let tolerance = self.newton_tolerance;
         // Locals are solved at every iterate. A system without locals that solves some
         // states alone has them solved only once the iteration shows trouble (a damped step,
         // a slow contraction): where the full iteration converges at once (most steps,
