@@ -247,7 +247,7 @@ pub unsafe fn get<M: Model, T>(
     vr: *const sys::fmi2ValueReference,
     n: usize,
     value: *mut T,
-    get: fn(&mut Instance<M>, &[u32], &mut [T]) -> Status,
+    get: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> Status,
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -320,10 +320,8 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
     }
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
-            let vrs = arg!(i, f, slice(vr, n, "vr[]"));
+        get::<M, f64>(c, f, vr, n, value, |i, vrs, values| {
             let orders = arg!(i, f, slice(order, n, "order[]"));
-            let values = arg!(i, f, slice_mut(value, n, "value[]"));
             i.get_real_output_derivatives(vrs, orders, values)
         })
     }
