@@ -1457,6 +1457,31 @@ fn output_derivatives_are_the_outputs_rates() {
     }
 }
 
+/// A start time far from zero (3e9 s: the time's spacing is 4.8e-7 s) steps as any other:
+/// the internal grid once repeated a point it had reached there and fmi2DoStep never returned.
+#[test]
+fn a_late_start_time_steps_like_any_other() {
+    let f = fmu();
+    let position = dlopen::fmu().vr("rod.position");
+    let run = |start: f64| {
+        let i = Inst::new(&format!("start-{start}"));
+        assert_eq!(i.set_real(&[f.spool], &[-0.95 * f.e_max]), OK);
+        assert_eq!(i.setup(start, None), OK);
+        // SAFETY: a live component.
+        unsafe {
+            assert_eq!(lib().fmi2EnterInitializationMode(i.c), OK);
+            assert_eq!(lib().fmi2ExitInitializationMode(i.c), OK);
+        }
+        for k in 0..20 {
+            assert_eq!(i.step(start + k as f64 * 1e-3, 1e-3), OK, "start {start}, step {k}");
+        }
+        i.get_real(&[position]).1[0]
+    };
+    // The same motion as from 0 (the grid's points are rounded to the time's spacing there).
+    let (late, early) = (run(3e9), run(0.0));
+    assert!(late > 0.0 && (late / early - 1.0).abs() < 1e-3, "rod {late} from 3e9 s against {early} from 0");
+}
+
 /// Bad arguments: fmi2Error, an error message, no derivative of the call set, and the
 /// instance recovers through fmi2Reset.
 #[test]

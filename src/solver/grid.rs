@@ -79,8 +79,15 @@ impl Iterator for StepIter {
         }
         // Index of the first grid point strictly ahead of the current time.
         let k = ((self.time - self.origin) / self.step + StepGrid::SNAP).floor() + 1.0;
-        let next_point = self.origin + k * self.step;
-        let target = if next_point <= self.end + tol { next_point } else { self.end };
+        let mut next_point = self.origin + k * self.step;
+        // Far from zero, origin + k*step rounds to the spacing of the time (5e-7 s at 3e9 s),
+        // and the time reached can lie a rounding ahead of where k says: that point is then
+        // on or behind it, and the next one is taken. The end itself where even that makes
+        // no progress (a step below the time's spacing): never a step of length zero.
+        if next_point <= self.time {
+            next_point = self.origin + (k + 1.0) * self.step;
+        }
+        let target = if next_point <= self.end + tol && next_point > self.time { next_point } else { self.end };
         let start = self.time;
         self.time = target;
         Some((start, target - start))
@@ -93,6 +100,27 @@ mod tests {
 
     fn collect(grid: &StepGrid, t_end: f64) -> Vec<(f64, f64)> {
         grid.steps_to(t_end).collect()
+    }
+
+    #[test]
+    fn far_from_zero_every_step_moves_on() {
+        // At 3e9 s the time's spacing is 4.8e-7 s; origin + k*step rounds, and the grid once
+        // repeated a point it had reached, stepping by zero forever (a hang at fmi2DoStep).
+        for origin in [3e9, 1e10, 123_456_789.123] {
+            let mut g = StepGrid::new(origin, 1e-3);
+            let mut steps = 0;
+            g.advance(origin + 0.01, |_, dt| {
+                assert!(dt > 0.0, "origin {origin}: a step of {dt}");
+                steps += 1;
+                Ok::<(), ()>(())
+            })
+            .unwrap();
+            assert!((9..=11).contains(&steps), "origin {origin}: {steps} steps");
+            assert_eq!(g.time(), origin + 0.01);
+        }
+        // A step below the time's spacing (2e-6 s at 1e10 s): the remaining interval at once.
+        let steps = collect(&StepGrid::new(1e10, 1e-7), 1e10 + 1e-3);
+        assert!(!steps.is_empty() && steps.len() < 20_000 && steps.iter().all(|s| s.1 > 0.0), "{}", steps.len());
     }
 
     #[test]
