@@ -138,3 +138,16 @@ fn the_output_rates_keep_the_identities_of_the_model() {
         assert_identities(&model, name);
     }
 }
+
+#[test]
+fn the_output_rates_are_finite_at_a_late_start_time() {
+    // At t = 1e12 s the time step of the difference (1e-12..1e-6 s) is below half t's spacing
+    // (1.2e-4 s): t + h is t. The rates must stay finite and the states' own outputs exact.
+    let mut model = Ieha::new(Parameters::table_2_1(), 1e12);
+    model.inputs.spool_position = -0.95 * model.params.carriage.e_max;
+    model.advance(1e12 + 2e-3).unwrap();
+    let (r, o) = (model.output_rates(), model.outputs());
+    assert!(fields(&r).iter().all(|(_, v)| v.is_finite()), "{r:?}");
+    assert_eq!(r.rod_position, o.rod_velocity);
+    assert!(r.rod_force.abs() > 0.0);
+}

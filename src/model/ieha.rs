@@ -439,7 +439,9 @@ impl Ieha {
         self.quadrature_scales(&mut sq);
         let fastest = dx.iter().zip(&sx).chain(dq.iter().zip(&sq)).map(|(r, s)| r.abs() / s).fold(0.0, f64::max);
         let h = (1e-3 / fastest).clamp(1e-12, 1e-6);
-        let h = (t + h) - t; // t + h exact
+        // t + h exact; at a time so large that h is below its spacing, t itself (the angles
+        // then stand still over the difference).
+        let h = if t + h > t { (t + h) - t } else { h };
         let along = |sign: f64| {
             let x: Vec<f64> = self.x.iter().zip(&dx).map(|(x, r)| x + sign * h * r).collect();
             let q: Vec<f64> = self.q.iter().zip(&dq).map(|(q, r)| q + sign * h * r).collect();
