@@ -119,9 +119,10 @@ impl Scheme {
 /// fluid drift of tests/long_run.rs's 60 s went from 2e-7 to 6e-7 of the volume moved (1e-6:
 /// 3.8e-6, 18 % fewer instructions).
 const NEWTON_TOLERANCE: f64 = 1e-7;
-/// Under an error tolerance below 1e-3, the Newton tolerance follows it down, this fraction of it: the integration error falls with the tolerance,
-/// and the Newton residue must stay below it (the conserved fluid of
-/// tests/physics_storage.rs drifts with the larger of the two).
+/// Under an error tolerance below 1e-3, the Newton tolerance follows it down, this fraction
+/// of it: the integration error falls with the tolerance, and the Newton residue must stay
+/// below it (the conserved fluid of tests/physics_storage.rs drifts with the larger of the
+/// two).
 const NEWTON_PER_ERROR_TOLERANCE: f64 = 1e-4;
 const MAX_NEWTON_ITERATIONS: usize = 15;
 /// Full Newton steps tried once the line search has failed ([`Dirk::undamped_newton`]).
