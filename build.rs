@@ -45,7 +45,7 @@ fn main() {
     write(&out_dir.join("index.html"), &documentation_html(&md, &guid, &version, &markdown_table_html(&equations)));
     // Lets a cdylib export exactly the FMI functions and nothing else.
     let exports = out_dir.join("exports.map");
-    write(&exports, "{\n  global: fmi2*;\n  local: callback_log; *;\n};\n");
+    write(&exports, "{\n  global: fmi2*;\n  local: *;\n};\n");
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
         println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", exports.display());
     }

@@ -12,7 +12,7 @@ use super::state::Function;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-pub use fmi_sys::fmi2 as sys;
+pub use super::sys;
 
 /// Arrays longer than this cannot come from a real caller (the model has a few dozen
 /// variables); refusing them keeps a garbage length from walking over memory.
@@ -594,9 +594,9 @@ pub unsafe fn boolean_status<M: Model>(
 /// fmi2Instantiate, so those are never reached).
 ///
 /// Invoke it once, in the crate that builds the FMU's cdylib. Each export only forwards:
-/// all checks live in [`crate::fmi2::ffi`] and the instance. The
-/// signatures are checked at compile time against the function types of the official
-/// headers (bindgen output of fmi-sys).
+/// all checks live in [`crate::fmi2::ffi`] and the instance. The signatures are checked at
+/// compile time against the function types of [`crate::fmi2::sys`], which a unit test
+/// checks against the official headers.
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty) => {
@@ -942,8 +942,8 @@ macro_rules! export_fmi2 {
                 unsafe { ffi::other_status::<M, sys::fmi2String>(c, F::GetStringStatus, kind, value) }
             }
 
-            // The official function types (fmi2FunctionTypes.h): a signature that drifts
-            // from the standard's does not compile.
+            // The standard's function types (fmi2FunctionTypes.h): a signature that drifts
+            // from them does not compile.
             let _: sys::fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
             let _: sys::fmi2GetVersionTYPE = Some(fmi2GetVersion);
             let _: sys::fmi2SetDebugLoggingTYPE = Some(fmi2SetDebugLogging);

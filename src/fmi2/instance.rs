@@ -8,7 +8,7 @@ use super::snapshot::{self, Snapshot};
 use super::state::{Function, InstanceState, Interface};
 use super::variables::{Causality, Kind, Variability, Variable, VariableIndex};
 use super::{Model, StepFailure};
-use fmi_sys::fmi2 as sys;
+use super::sys;
 use std::ffi::CString;
 
 /// Identifies a live instance behind an fmi2Component (best effort against stray pointers).

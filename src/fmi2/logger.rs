@@ -5,7 +5,7 @@
 //! Status messages (errors, warnings, discarded steps) are on from the start; the debug
 //! categories follow `loggingOn` and fmi2SetDebugLogging.
 
-use fmi_sys::fmi2 as sys;
+use super::sys;
 use std::ffi::CString;
 
 /// Return status of the FMI functions.

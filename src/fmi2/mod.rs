@@ -8,6 +8,7 @@ pub mod instance;
 pub mod logger;
 pub mod snapshot;
 pub mod state;
+pub mod sys;
 pub mod variables;
 
 pub use instance::Instance;
