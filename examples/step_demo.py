@@ -2,8 +2,8 @@
 
 Spool step X = -0.95*Emax at t = 0, free 10 kg load, 0.2 s. Two parameter sets: Table 2.1
 (the FMU's defaults, N = 20 pistons) and the set that reproduces Fig. 2.9 (N = 10, vent
-orifice radius 0.99 mm; see README). Writes a PNG with the panels of Fig. 2.9 and prints
-the figures the thesis quotes.
+orifice radius 0.99 mm; see presets/README.md). Writes a PNG with the panels of Fig. 2.9
+and prints the figures the thesis quotes.
 
     python examples/step_demo.py target/fmu/ieha.fmu --out target/fmu/step_response.png
 """
@@ -70,34 +70,37 @@ def main():
 
     fig, axes = plt.subplots(4, 2, figsize=(11, 12))
     panels = [
-        ("(a) X and E [cm], first 20 ms", lambda r: r["carriage.eccentricity"] * 100, 0.02),
-        ("(b) dE/dt [cm/s], first 20 ms", lambda r: r["carriage.velocity"] * 100, 0.02),
-        ("(d) pump flow [l/min]", lambda r: r["pump.flow"] * 6e4, None),
-        ("(e) pA - pB [bar]", lambda r: (r["cylinder.p_a"] - r["cylinder.p_b"]) / 1e5, None),
-        ("(f) hydraulic force on the rod [N]", lambda r: r["rod.force"], None),
-        ("(g) rod speed [cm/s]", lambda r: r["rod.velocity"] * 100, None),
-        ("(h) rod position [cm]", lambda r: r["rod.position"] * 100, None),
-        ("cylinder pressures pA, pB [bar]", None, None),
+        ("(a) X and E [cm], first 20 ms", lambda r: r["carriage.eccentricity"] * 100, 20),
+        ("(b) dE/dt [cm/s], first 20 ms", lambda r: r["carriage.velocity"] * 100, 20),
+        ("(c) pump flow [l/min]", lambda r: r["pump.flow"] * 6e4, None),
+        ("(d) pA - pB [bar]", lambda r: (r["cylinder.p_a"] - r["cylinder.p_b"]) / 1e5, None),
+        ("(e) hydraulic force on the rod [N]", lambda r: r["rod.force"], None),
+        ("(f) rod speed [cm/s]", lambda r: r["rod.velocity"] * 100, None),
+        ("(g) rod position [cm]", lambda r: r["rod.position"] * 100, None),
+        ("(h) cylinder pressures pA, pB [bar]", None, None),
     ]
     styles = ["-", "--"]
     for ax, (title, f, xmax) in zip(axes.flat, panels):
         for style, (name, r) in zip(styles, results.items()):
-            t = r["time"]
+            t_ms = r["time"] * 1e3
             if f is None:
-                ax.plot(t, r["cylinder.p_a"] / 1e5, style, color="C0", label=f"pA, {name}")
-                ax.plot(t, r["cylinder.p_b"] / 1e5, style, color="C3", label=f"pB, {name}")
+                ax.plot(t_ms, r["cylinder.p_a"] / 1e5, style, color="C0", label=f"pA, {name.split(' (')[0]}")
+                ax.plot(t_ms, r["cylinder.p_b"] / 1e5, style, color="C3", label=f"pB, {name.split(' (')[0]}")
             else:
-                ax.plot(t, f(r), style, label=name)
+                ax.plot(t_ms, f(r), style, label=name)
         if title.startswith("(a)"):
-            t = next(iter(results.values()))["time"]
-            ax.plot(t, np.full_like(t, X_STEP * 100), ":", color="k", label="X")
+            t_ms = next(iter(results.values()))["time"] * 1e3
+            ax.plot(t_ms, np.full_like(t_ms, X_STEP * 100), ":", color="k", label="X")
         if xmax:
             ax.set_xlim(0, xmax)
         ax.set_title(title, fontsize=10)
-        ax.set_xlabel("time [s]")
+        ax.set_xlabel("time [ms]")
         ax.grid(True, alpha=0.3)
     axes.flat[0].legend(fontsize=7)
-    axes.flat[-1].legend(fontsize=6)
+    # Headroom above the highest curve, so the legend covers none of them.
+    last = axes.flat[-1]
+    last.set_ylim(top=last.get_ylim()[1] * 1.45)
+    last.legend(fontsize=7, ncol=2, loc="upper right")
     fig.suptitle("IEHA FMU: spool step X = -0.95 Emax, free 10 kg load (thesis Fig. 2.9)")
     fig.tight_layout()
     fig.savefig(args.out, dpi=90)
