@@ -69,14 +69,17 @@ def main():
         summary(name, r)
 
     fig, axes = plt.subplots(4, 2, figsize=(11, 12))
+    # The plot's own letters run (a)-(h); each title names the panel of thesis Fig. 2.9 it
+    # corresponds to. Fig. 2.9c (the piston pressures) has no counterpart: the averaged model
+    # has no pistons.
     panels = [
-        ("(a) X and E [cm], first 20 ms", lambda r: r["carriage.eccentricity"] * 100, 20),
-        ("(b) dE/dt [cm/s], first 20 ms", lambda r: r["carriage.velocity"] * 100, 20),
-        ("(c) pump flow [l/min]", lambda r: r["pump.flow"] * 6e4, None),
-        ("(d) pA - pB [bar]", lambda r: (r["cylinder.p_a"] - r["cylinder.p_b"]) / 1e5, None),
-        ("(e) hydraulic force on the rod [N]", lambda r: r["rod.force"], None),
-        ("(f) rod speed [cm/s]", lambda r: r["rod.velocity"] * 100, None),
-        ("(g) rod position [cm]", lambda r: r["rod.position"] * 100, None),
+        ("(a) X and E [cm], first 20 ms (Fig. 2.9a)", lambda r: r["carriage.eccentricity"] * 100, 20),
+        ("(b) dE/dt [cm/s], first 20 ms (Fig. 2.9b)", lambda r: r["carriage.velocity"] * 100, 20),
+        ("(c) pump flow [l/min] (Fig. 2.9d)", lambda r: r["pump.flow"] * 6e4, None),
+        ("(d) pA - pB [bar] (Fig. 2.9e)", lambda r: (r["cylinder.p_a"] - r["cylinder.p_b"]) / 1e5, None),
+        ("(e) hydraulic force on the rod [N] (Fig. 2.9f)", lambda r: r["rod.force"], None),
+        ("(f) rod speed [cm/s] (Fig. 2.9g)", lambda r: r["rod.velocity"] * 100, None),
+        ("(g) rod position [cm] (Fig. 2.9h)", lambda r: r["rod.position"] * 100, None),
         ("(h) cylinder pressures pA, pB [bar]", None, None),
     ]
     styles = ["-", "--"]
