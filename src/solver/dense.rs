@@ -1,9 +1,9 @@
 //! LU factorisation with partial pivoting of the small dense iteration matrices of the
 //! implicit methods, M = I - c*J, in place and without allocation.
 //!
-//! nalgebra's dynamically sized LU is general and allocates: for the 8x8 matrices of the
-//! averaged model it costs about 220 ns to factor and 110 ns to solve; these loops take
-//! about 120 ns and 40 ns. The solve runs several times per step, so it matters.
+//! nalgebra's dynamically sized LU is general and allocates; these loops, specialised to
+//! the models' sizes, take about half its time to factor and a third to solve, and the
+//! solve runs several times per step.
 
 #[derive(Clone, Debug, Default)]
 pub struct DenseLu {

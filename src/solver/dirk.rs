@@ -25,10 +25,9 @@
 //! embedded second-order solution on its first two stages. Its error estimate
 //! h*sum (b_i - b^_i)*k_i is filtered through M^-1 as SDIRK2's. A third-order local error
 //! lets the pieces grow faster with the tolerance (h ~ tol^(1/3) against tol^(1/2)) where
-//! the solution is smooth, for one stage more. (An ESDIRK with an explicit first stage,
-//! Kennedy and Carpenter's ESDIRK3(2)4L[2]SA, was tried: f at a step's start, off the slow
-//! manifold after an input step, put E 1.6 % of |X| off at the first millisecond of the
-//! Fig. 2.9 step at tolerance 1e-3, its estimate blind to it.)
+//! the solution is smooth, for one stage more. Its first stage is implicit too: an explicit
+//! one (an ESDIRK) takes f at the step's start, off the slow manifold after an input step,
+//! and its error estimate does not see the error that makes.
 
 use super::bordered::{self, BorderedLu};
 use super::dense::DenseLu;
@@ -110,14 +109,8 @@ impl Scheme {
 /// Newton stops when the remaining error, predicted from the last correction and the rate
 /// of contraction, is below this fraction of every state's scale: far below the truncation
 /// error of any useful step (the default error tolerance is 1e-3), and loose enough for one
-/// or two iterations per stage. The averaged model: a tenth fewer Newton iterations than at
-/// 1e-8 (inside the first millisecond of a step response: four or five per stage at 1e-8),
-/// its accuracy against CVODE unchanged (README, "Performance"); 1e-6 saved a fifth but let
-/// the conserved fluid drift by 1e-12 m3 in 0.5 s (tests/physics_storage.rs holds it below
-/// that; at 1e-7: 1.7e-13). The per-piston model (N = 20): 12 % fewer instructions than at
-/// 1e-8, piston 0's pressure and the ripple as close to SciPy's Radau (0.13 % / 0.13 %); the
-/// fluid drift of tests/long_run.rs's 60 s went from 2e-7 to 6e-7 of the volume moved (1e-6:
-/// 3.8e-6, 18 % fewer instructions).
+/// or two iterations per stage. Looser, the conserved fluid drifts beyond what
+/// tests/physics_storage.rs and tests/long_run.rs allow.
 const NEWTON_TOLERANCE: f64 = 1e-7;
 /// Under an error tolerance below 1e-3, the Newton tolerance follows it down, this fraction
 /// of it: the integration error falls with the tolerance, and the Newton residue must stay
@@ -517,8 +510,8 @@ impl Dirk {
         u: &mut [f64],
         second: impl Fn(usize) -> f64,
     ) -> f64 {
-        // Below 1e-2 the second start had the smaller residual in 7 of 3,162 tries (20
-        // pistons, 50 ms) and in none of the averaged model's: not worth its evaluation.
+        // Below 1e-2 the prediction is almost always the better start: the second is not
+        // worth its evaluation.
         const CLOSE: f64 = 1e-2;
         let norm_first = self.residual(system, t, h, u);
         if norm_first < CLOSE {
@@ -721,8 +714,7 @@ impl Dirk {
             // near zero drop a full step can land as far on the other side, lowering the
             // residual a little at each of many cycling iterations; a shorter step lands
             // near the root. If no step achieves that, the one that lowered the residual
-            // most is taken (the rule before: any decrease), and the stall check below
-            // decides.
+            // most is taken, and the stall check below decides.
             let mut lambda = 1.0;
             let mut lowest: Option<(f64, f64)> = None; // (residual norm, lambda)
             let mut trial = std::mem::take(&mut self.trial);
@@ -1040,10 +1032,10 @@ mod tests {
     #[test]
     fn newton_reaches_a_root_its_line_search_cannot() {
         // Stage equation u - c*f(u) = rhs at 1 us from a start whose position lags the
-        // root's by 8.5 um (as the one in the rotary distributor's failure did, `probe
-        // distributor 5e-3` before this fallback): the full correction makes the position
-        // consistent and raises the velocity's residual tenfold (the damper's force curves
-        // as 6*C*v/DEPTH^2 in x); no damped correction lowers the norm by a fair share.
+        // root's by 8.5 um (as the rotary distributor's butterfly entering its stop): the
+        // full correction makes the position consistent and raises the velocity's residual
+        // tenfold (the damper's force curves as 6*C*v/DEPTH^2 in x); no damped correction
+        // lowers the norm by a fair share.
         // Without the fallback this stage fails.
         let (h, x) = (1e-6, [1.25e-5, 23.0]);
         let mut m = Dirk::default();

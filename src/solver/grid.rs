@@ -104,8 +104,8 @@ mod tests {
 
     #[test]
     fn far_from_zero_every_step_moves_on() {
-        // At 3e9 s the time's spacing is 4.8e-7 s; origin + k*step rounds, and the grid once
-        // repeated a point it had reached, stepping by zero forever (a hang at fmi2DoStep).
+        // At 3e9 s the time's spacing is 4.8e-7 s; origin + k*step rounds, and a grid that
+        // repeated a point it had reached would step by zero forever (fmi2DoStep would hang).
         for origin in [3e9, 1e10, 123_456_789.123] {
             let mut g = StepGrid::new(origin, 1e-3);
             let mut steps = 0;

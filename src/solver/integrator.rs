@@ -226,10 +226,9 @@ impl Integrator {
     /// `full`: the interval is the grid's whole step, not a partial one (up to the next grid
     /// point, or a remainder). The subdivision levels a verdict of futility names are
     /// fractions of the interval: taken from a partial interval or applied to one, such a
-    /// verdict would accept pieces of another size than the one it was found at (after a
-    /// 0.1 ms interval refined in vain at its level 0, a 0.37 ms interval accepted whole at
-    /// 90 times the tolerance). A partial interval therefore refines down to ERROR_DEPTH
-    /// and leaves the verdict of the full intervals as it was.
+    /// verdict would accept pieces of another size than the one it was found at. A partial
+    /// interval therefore refines down to ERROR_DEPTH and leaves the verdict of the full
+    /// intervals as it was.
     #[allow(clippy::too_many_arguments)]
     pub fn step<S: OdeSystem + ?Sized>(
         &mut self,

@@ -274,6 +274,6 @@ mod tests {
         let g = root + c * k * d / (d * d + core * core).sqrt().sqrt() - rhs;
         assert!(g.abs() <= 10.0 * tolerance * (1.0 + c * k / core.sqrt()), "residual {g:e} at {root}");
         // Bisection alone from the first bracket (0.2 wide) to 1e-14 would take 44.
-        assert!(evaluations <= 20, "{evaluations} evaluations"); // 11 at this commit
+        assert!(evaluations <= 20, "{evaluations} evaluations");
     }
 }
