@@ -365,7 +365,7 @@ impl Dynamics<'_> {
     /// and falls as its pressure rises (both its orifices pass less), so each equation has
     /// one root, found by [`solve_increasing`]. After a spool step one chamber drains
     /// towards the tank through a square-root orifice: found by the coupled Newton
-    /// iteration, that pressure took six to ten iterations per stage, each with a fresh
+    /// iteration, that pressure takes six to ten iterations per stage, each with a fresh
     /// Jacobian; solved here, Newton iterates on the carriage's motion alone.
     fn solve_carriage_pressures(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
         use state::*;
@@ -768,8 +768,8 @@ mod tests {
 
     #[test]
     fn a_nearly_zero_lap_spool_makes_the_carriage_loop_unstable() {
-        // The pitfall of ieha-model.md: without null leakage the valve flow gain beats the
-        // damping of the oil-spring mode. An L-stable solver would hide it in a simulation.
+        // Without null leakage the valve flow gain beats the damping of the oil-spring
+        // mode; an L-stable solver would hide that in a simulation.
         let ev = carriage_loop_eigenvalues(0.1e-6);
         assert!(ev.iter().any(|e| e.re > 0.0), "{ev:?}");
     }

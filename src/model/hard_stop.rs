@@ -8,9 +8,9 @@
 //! With a `smoothing` depth s > 0 the contact builds up over the first s of penetration d:
 //! the spring force is k*d^2/(2*s) there and k*(d - s/2) beyond (the same slope k, the
 //! value and the slope continuous), and the damper engages smoothly (a smoothstep in d/s,
-//! fully from d = s on). The
-//! plain law has a kink where contact begins, across which Newton's iterations stall when a
-//! stiff stop is hit fast (the distributor's butterfly at the end of its stroke).
+//! fully from d = s on). The plain law has a kink where contact begins, across which Newton's
+//! iterations stall when a stiff stop is hit fast (the distributor's butterfly at the end of
+//! its stroke).
 
 use serde::{Deserialize, Serialize};
 

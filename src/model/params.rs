@@ -135,7 +135,6 @@ impl Parameters {
         p
     }
 
-    /// Every physical-range violation, as readable messages (empty when valid).
     /// The internal grid step [s]: `solver.step`, and with the per-piston pump at most a
     /// quarter of the time a piston's orifice takes to cross the inter-channel gap (the
     /// port ramps of (2.42)-(2.46)), so that no step jumps over a port's opening.
@@ -181,6 +180,7 @@ impl Parameters {
         }
     }
 
+    /// Every physical-range violation, as readable messages (empty when valid).
     pub fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();
         let mut positive = |name: &str, v: f64| {

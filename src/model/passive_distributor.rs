@@ -1,99 +1,44 @@
 //! Passive distributor, dynamic form: the pressure-driven 6-way 3-position valve of the
 //! thesis' SimHydraulics model (sections 2.3.3.3 and 2.6.3; equations (2.23)-(2.24),
 //! (2.58)-(2.68); Figures 2.15-2.20). The ideal switch of the Simulink model is
-//! `distributor.rs`.
+//! `distributor.rs`. The derivations of the opening laws and of the defaults are in
+//! docs/model.md.
 //!
-//! # Paths and signs
-//! The position s = displacement/stroke lies in [-1, 1] (as `distributor::Connection::position`):
-//! - s > 0 (E > 0, the pump delivers on side B): Rp -> pump A, pump B -> cylinder B,
-//!   cylinder A -> Ratm;
-//! - s < 0 (E < 0): Rp -> pump B, pump A -> cylinder A, cylinder B -> Ratm;
-//! - s = 0: all six orifices closed (Fig. 2.3, E = 0).
+//! The position s = displacement/stroke lies in [-1, 1] (as `distributor::Connection::position`).
+//! At s > 0 (E > 0, the pump delivers on side B): Rp -> pump A, pump B -> cylinder B,
+//! cylinder A -> Ratm; at s < 0 the mirror image; at s = 0 all six orifices are closed
+//! (Fig. 2.3). The angle is the thesis' with the opposite sign (its (2.24) reads
+//! tau = D_pd*(p_pdA - p_pdB)), so that p_pump_b > p_pump_a drives s to +1.
 //!
-//! The thesis' angle has the opposite sign: its (2.24) reads tau = D_pd*(p_pdA - p_pdB), E > 0
-//! turns the butterfly "to the left", to -stroke (2.3.3.3, 2.6.3.1), and E < 0 takes it to
-//! +stroke (Fig. 2.20(c)). Here theta = -theta_thesis, so that p_pump_b > p_pump_a drives s to +1.
-//!
-//! # Motion, (2.23)-(2.24)
+//! Motion, (2.23)-(2.24):
 //!   I_pd*theta'' = D_pd*(p_B - p_A) - c*theta' + tau_stop     rotary butterfly, stops at +/-22.5 deg
-//!   m*x''        = S*(p_B - p_A)    - c*x'     + F_stop       linear spool (a double-acting piston,
-//!                                                             Fig. 2.15(b))
-//! The thesis neglects friction; the viscous damping c and the penalty stops
-//! ([`HardStop`] on the angle) are reconstructed. Moving at theta', the butterfly takes in
-//! D_pd*theta' on side B and gives it back on side A ([`PassiveDistributor::volume_rate`]): that is
-//! the pump flow which, in Fig. 2.20, "has been used to move the passive distributor" and does
-//! not reach the cylinder until the end of stroke (t = 20 ms).
+//!   m*x''        = S*(p_B - p_A)    - c*x'     + F_stop       linear spool (Fig. 2.15(b))
+//! The thesis neglects friction; the viscous damping c and the penalty stops ([`HardStop`])
+//! are reconstructed. Moving, the butterfly takes in D_pd*theta' on side B and gives it back
+//! on side A ([`PassiveDistributor::volume_rate`]): the pump flow that, in Fig. 2.20, "has
+//! been used to move the passive distributor".
 //!
-//! # Opening laws
-//! Each orifice opens on one side of s = 0 only. With the overlap s0 (0 by default: the curves
-//! of Fig. 2.18 and 2.19 open from zero displacement), the side s > 0 has the normalised opening
-//! u = (s - s0)/(1 - s0) and the side s < 0 has u = (-s - s0)/(1 - s0), both clamped to [0, 1];
-//! each orifice then passes A_full*phi(u):
-//! - Rectangular, (2.58) and (2.65): CDEF/ABCD = h/AD, phi = u.
-//! - Circular, (2.59)-(2.64): a hole of radius r in the butterfly slides over a fixed hole of the
-//!   same radius; the open section is the lens ACBD of width CD = 2*DH (Fig. 2.17(b)).
-//!   (2.60) theta = 2*acos((r - DH)/r), (2.61)-(2.63) lens = 2*(sector AOBD - triangle AOB), (2.64)
-//!   lens = r^2*(theta - sin(theta)). Reconstructed: how the angle maps to CD. We take CD growing
-//!   linearly from 0 to 2r over the stroke (Fig. 2.18 reaches +/-1 at +/-22.5 deg), so DH = r*u,
-//!   theta = 2*acos(1 - u), and phi = (theta - sin(theta))/pi (pi*r^2, the full hole, at u = 1).
-//!   It opens slowly near zero (phi ~ u^1.5) and fastest at the end, dphi/du =
-//!   (4/pi)*sqrt(u*(2 - u)), as the thesis says of Fig. 2.18.
-//! - Triangular, (2.66)-(2.68): a triangle ABC of height AH is uncovered from its base BC up to h;
-//!   the covered tip ADE is similar to ABC with height AH - h, so ADE/ABC = ((AH - h)/AH)^2 and
-//!   BCDE/ABC = 1 - (1 - h/AH)^2 (2.67)-(2.68): phi = u*(2 - u), fast at zero and flat at the end of
-//!   stroke ("fast at zero and damped at the end"). Reconstructed: the extraction garbled (2.66)
-//!   into "ADE/ABC = AT/AH = (AH - h)/AH", the ratio of the heights; the area ratio is its square,
-//!   which is what (2.68) keeps.
+//! Each orifice opens on one side of s = 0 only, with the normalised opening
+//! u = (|s| - s0)/(1 - s0) clamped to [0, 1] (overlap s0, default 0), and passes A_full*phi(u):
+//! - rectangular, (2.58) and (2.65): phi = u;
+//! - circular, (2.59)-(2.64): phi = (theta - sin(theta))/pi with theta = 2*acos(1 - u)
+//!   (reconstructed: the chord CD of the lens grows linearly from 0 to 2r over the stroke);
+//! - triangular, (2.66)-(2.68): phi = u*(2 - u) (reconstructed: (2.66) as extracted is the
+//!   ratio of the heights; the area ratio is its square, which (2.68) keeps).
+//! The clamp's ends are rounded over 1 % of the stroke ([`smooth_unit`], reconstructed), so
+//! the openings are C1 where the butterfly meets its stops.
 //!
-//! Beyond the stroke (in the stops) the areas stay at A_full with a zero derivative. The
-//! clamp of u to [0, 1] has its ends rounded over 1 % of the stroke ([`smooth_unit`],
-//! reconstructed), so that the openings are C1 where the butterfly meets its stops.
+//! Each path follows [`Fluid::orifice_flow`] ((2.10), (2.41)) with Table 2.1's discharge
+//! coefficient 0.62; Ratm is at 0 Pa gauge. The distributor's gap leak (3.4) is in the pump
+//! circuit, between the two lines (`pump_circuit.rs`). With a cylinder pressure below p_Rp the
+//! butterfly is pushed off its stop and throttles Rp down (2.6.3.1); nothing here prevents it
+//! (`rp_above_the_working_pressure_pushes_the_distributor_off_its_stop`).
 //!
-//! # Flows
-//! Each path follows [`Fluid::orifice_flow`] ((2.10), (2.41) with the laminar transition) with
-//! the discharge coefficient 0.62 of Table 2.1; Ratm is at 0 Pa gauge. The distributor's gap
-//! leak of chapter 3 ((3.4), 97 % volumetric efficiency at 50 bar) is not here but in the pump
-//! circuit, between the two lines (`pump_circuit.rs`).
-//!
-//! # Working pressure below Rp (2.6.3.1)
-//! Fed at s = +1, pump side A sits near p_Rp and side B near the cylinder pressure, so the
-//! torque D_pd*(p_B - p_A) holds the butterfly at its stop only while the cylinder pressure
-//! exceeds p_Rp (less the two orifice drops). Below it, the butterfly is pushed back off the stop
-//! towards the closed position and settles where the two fed orifices throttle p_Rp down to
-//! p_A = p_B: the pump then adds no pressure, the Rp energy is burnt in the distributor. Nothing
-//! in this file prevents it: the test `rp_above_the_working_pressure_pushes_the_distributor_off_its_stop`
-//! shows it. Table 2.1's Prp = 1 MPa with a free rod is such a case; Fig. 2.20 uses Prp = atm.
-//!
-//! # Defaults (reconstructed: Table 2.1 gives nothing on the distributor)
-//! - Stroke +/-22.5 deg (2.6.3.2); rotary butterfly with circular orifices, as the prototype.
-//! - Full area 1e-5 m2 (a 3.57 mm hole) on all six paths (Fig. 2.15(c) shows six like orifices).
-//!   At full opening the pump flow at Emax (2*N*Sp*Emax*f = 19.7 cm3/s) crosses a supply or a
-//!   delivery orifice with rho/2*(Q/(Cd*A))^2 = 0.043 bar, and the return orifice, which carries
-//!   ScylB/ScylA = 2.04 times that flow when chamber A is fed, with 0.18 bar: small against the
-//!   0.45 bar of Fig. 2.9, so the distributor adds little to the working pressure. Full overlap
-//!   2r = 3.57 mm over 22.5 deg puts the holes on a 9.1 mm pitch radius: a butterfly of about
-//!   20 mm diameter, the scale of the 7.5 mm carriage radius of chapter 3.
-//! - D_pd = 0.75e-6 m3/rad, from the volume budget of Fig. 2.20: from closed to the stop the
-//!   butterfly swallows D_pd*theta_s = integral of (Q - Q_cyl) dt. With these orifices the
-//!   cylinder gets about a quarter of the pump flow during the switch (the path opens on the
-//!   way), so t = 20 ms at Q = 18.7 cm3/s needs D_pd = 0.75*Q*t/theta_s = 0.71e-6 m3/rad; we
-//!   round to 0.75e-6 (0.29 cm3 from closed to a stop), which is also a double vane 10 mm long
-//!   between radii 5 and 10 mm: 2*L*(R^2 - r^2)/2. The test `pump_start_switches_in_about_20_ms`
-//!   measures 21 ms with the pump flow ramped in 1 ms and Rp at atmospheric pressure.
-//! - I_pd = 1.2e-6 kg.m2: a steel rotor of 20 mm diameter and 10 mm length, rho*pi*R^4*L/2.
-//!   The pump flow, not the inertia, sets the switching time; the inertia sets the pressure the
-//!   pump builds at start (about 0.8 bar to bring the butterfly to Q/D_pd within the 1 ms rise).
-//! - c = 1.4e-4 N.m.s/rad: viscous shear in the 10 um clearance of chapter 3 with 15 mPa.s
-//!   (ieha-model.md), c = mu/h*(2*pi*R^3*L + pi*R^4) (shell and two faces). Driven at Q/D_pd it
-//!   takes c*Q/D_pd^2 = 0.047 bar, the pressure difference during the switch; that step applied
-//!   alone moves the butterfly from closed to the stop in 24 ms (time constant I_pd/c = 8.6 ms).
-//! - Stops 1e3 N.m/rad (0.2 deg of penetration at 50 bar) and 0.05 N.m.s/rad (damping ratio 0.7
-//!   with I_pd).
-//! - Linear spool of 8 mm diameter "with the same characteristics as the rotary distributor"
-//!   (2.6.3.1), by [`Actuator::linear_equivalent`]: stroke D_pd*theta_s/S = 5.9 mm (same swept
-//!   volume), mass I_pd*(S/D_pd)^2 = 5.4 g (a steel spool 14 mm long), damping and stops scaled
-//!   alike, so it moves in s exactly as the butterfly. Its default law is still the circular
-//!   one; (2.58) gives it rectangular orifices: set `opening_law` to `Rectangular`.
+//! Defaults, all reconstructed (Table 2.1 gives only the discharge coefficient): stroke
+//! +/-22.5 deg (2.6.3.2); a rotary butterfly with circular orifices of 1e-5 m2 on all six
+//! paths; D_pd = 0.75e-6 m3/rad, from the 20 ms switch of Fig. 2.20; I_pd = 1.2e-6 kg.m2;
+//! c = 1.4e-4 N.m.s/rad; stops of 1e3 N.m/rad and 0.05 N.m.s/rad. The linear spool (8 mm)
+//! moves in s exactly as the butterfly ([`Actuator::linear_equivalent`]).
 
 use super::fluid::Fluid;
 use super::hard_stop::HardStop;

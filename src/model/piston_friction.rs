@@ -1,110 +1,47 @@
 //! Friction between the pump pistons and the rotor, from the force and torque balance of one
-//! piston (thesis 3.3, (3.5)-(3.23)).
-//!
-//! # Geometry (3.3.1)
+//! piston (thesis 3.3, (3.5)-(3.23)). The derivation, the results against Figs. 3.10-3.11 and
+//! the departures from the thesis' text are in docs/model.md.
 //!
 //! Each piston (diameter Dp, length lp, mass m) slides in a radial slot of the rotor; its
-//! spherical tip (radius rpt) rolls on the inner ring of the carriage (radius Rc), whose centre
-//! is offset by the eccentricity E. The tip centre stays at Rc - rpt from the carriage centre,
-//! so the contact point, on the line through both centres, is off the piston axis by the
-//! contact angle beta (3.5)-(3.6):
+//! spherical tip (radius rpt) rolls on the carriage ring (radius Rc), offset by the
+//! eccentricity E. Kinematics:
+//! - contact angle (3.5)-(3.6): (Rc - rpt)*sin(beta) = E*sin(theta);
+//! - stroke x_p = -E*cos(theta) (2.47), the small-E form the rest of the model uses; it
+//!   accelerates at x_p'' = 2*E'*omega*sin(theta) + E*omega^2*cos(theta) (E'' neglected;
+//!   reconstructed);
+//! - it stands out by lp_out = x_p + Emax (Fig. 3.3) and tilts in its diametral play 2*cl by
+//!   alpha = arctan(2*cl/(lp - lp_out)) (3.1).
 //!
-//!   (Rc - rpt)*sin(beta) = E*sin(theta)
+//! Forces, in a frame at the piston bottom o (x along the axis, outwards; y in the direction
+//! of rotation): pressure Fpr = Sp*p (3.7), p above the case; centrifugal Fcg = m*omega^2*OG
+//! (3.8) with OG = Rc - lp + oG + x_p (reconstructed); Coriolis Fco (3.9); inertia Fma (3.10);
+//! the carriage contact Nc through the tip centre with Tc = mu_pc*Nc (3.11) at (dX, -dY)
+//! (3.20)-(3.21); the slot reactions Nt (top edge, x = lp - lp_out) and Nb (bottom edge) with
+//! their frictions Tt, Tb = mu_pr*N (3.12)-(3.13). The projections (3.14)-(3.17) and torques
+//! about o (3.18)-(3.19) are three linear equations in Nc, Nt, Nb, solved by Cramer's rule. The
+//! tilt direction kappa (Fig. 3.8) is the sign of the torque of pressure, inertia and carriage
+//! contact (3.3.3); a configuration with a negative normal force is not stable, and the other
+//! kappa is tried.
 //!
-//! (Table 2.1/chapter 3: Rc = 7.5 mm, rpt = 6 mm, Emax = 0.5 mm: beta up to 19.5 degrees,
-//! "up to 20" in the text, and below the limit (3.24) sin(beta_max) = (Dp/2)/rpt = 24.6 deg.)
-//! The piston position is x_p = -E*cos(theta) (2.47), so it slides at
-//! x_p' = -E'*cos(theta) + E*omega*sin(theta) and accelerates at
-//! x_p'' = 2*E'*omega*sin(theta) + E*omega^2*cos(theta) (E'' neglected; reconstructed).
-//! It stands out of the rotor by lp_out = x_p + Emax (flush at x_p = -Emax, Fig. 3.3), so it is
-//! guided over lp - lp_out; with the diametral play 2*cl it tilts by (3.1)
-//! alpha = arctan(2*cl/(lp - lp_out)).
+//! Where this differs from the printed text:
+//! - (3.19): tau_Nt's Dp/2 term has the sign +kappa (corrected), and the lever arm of Fco and
+//!   Fcg ("OrG") is oG = lp/2 (reconstructed).
+//! - The piston lying flat against one wall ([`Contact::Flat`]), crossing its play
+//!   ([`Contact::Crossing`]) and its tip lifting off the ring ([`Contact::LiftOff`]) are
+//!   reconstructed; the last is outside the thesis' assumption 3.3.1.
+//! - The top edge stays at lp - lp_out (3.1), (3.19) even where the slot's mouth faces the
+//!   rounded tip: the thesis' form is kept.
 //!
-//! # Forces (3.7)-(3.13), in the piston frame
+//! Power: W_L = |Tt*x_p'| + |Tb*x_p'| (3.22), the piston-rotor friction only (the thesis sets
+//! mu_pc = 0: the ring follows the rotor; mu_pc stays a parameter, default 0). The pump's mean
+//! loss is N/(2*pi) times the integral of W_L over a revolution (3.23), each piston at p_out
+//! while it delivers (x_p' < 0) and at p_in while it takes in.
 //!
-//! Frame fixed to the piston bottom o: x along the piston axis, outwards; y in the direction of
-//! rotation. The piston touches the top edge t of its slot (at x = lp - lp_out, on the side
-//! y = +kappa*Dp/2) and the opposite slot wall with its bottom edge b (x = 0, y = -kappa*Dp/2);
-//! kappa = +-1 is the direction of tilt (Fig. 3.8).
-//! - pressure Fpr = Sp*p (3.7) along +x at o; p is the chamber pressure above the case;
-//! - centrifugal Fcg = m*omega^2*OG (3.8) along the slot at G; OG = Rc - lp + oG + x_p
-//!   (reconstructed: the tip apex is at Rc + x_p from the rotor centre);
-//! - Coriolis Fco = -2*m*omega*x_p' (3.9) along y at G;
-//! - inertia Fma = m*x_p'' (3.10), d'Alembert, along -x;
-//! - carriage contact Nc along (-cos(beta), sin(beta)) through the tip centre, friction
-//!   Tc = mu_pc*Nc (3.11) along -(sin(beta), cos(beta)) (the thesis' direction: a ring that
-//!   lags the rotor), both at (dX, -dY) with
-//!   dX = lp - rpt*(1 - cos(beta)) (3.20), dY = rpt*sin(beta) (3.21);
-//! - slot reactions Nt, Nb normal to the slot walls and their frictions Tt = mu_pr*Nt,
-//!   Tb = mu_pr*Nb (3.12)-(3.13) along the slot, against the sliding velocity.
-//!
-//! The projections (3.14)-(3.17) and the torques about o (3.18)-(3.19) give three linear
-//! equations in Nc, Nt, Nb, solved by Cramer's rule at each angle. As in the thesis (3.3.3),
-//! the tilt direction kappa is the sign of the torque of pressure, inertia and carriage
-//! contact alone; a configuration is valid only if all normal forces are non-negative
-//! ("otherwise the chosen configuration is not stable"), else the other kappa is tried.
-//!
-//! Thesis text versus this code:
-//! - (3.19) writes tau_Nt = -kappa*Nt*cos(a)*(lp - lp_out) - Nt*sin(a)*Dp/2. A force that pushes
-//!   towards -kappa*y acts on the +kappa side, so the second term is +kappa*Nt*sin(a)*Dp/2
-//!   (corrected; an O(alpha) = 1 % term). All other projections and torques are the thesis'.
-//! - (3.19) writes the lever arm of Fco and Fcg as "OrG"; about o it can only be oG, the height
-//!   of the centre of mass above the bottom: lp/2 (reconstructed).
-//! - The top edge is at lp - lp_out (3.1), (3.19) even while lp_out < ltip, when the mouth of
-//!   the slot faces the rounded tip and the real contact is at the end of the cylindrical part,
-//!   lp - ltip (as L_pass in piston_leakage). The thesis' form is kept; the other adds 4.7 %.
-//! - With mu_pc > 0 the tangential Tc acts near the top, and the lateral load can fall between
-//!   the supports: the piston then lies flat against one wall ([`Contact::Flat`], reconstructed).
-//! - Where the lateral load is so small (within a fraction of a degree of theta = 0, pi) that
-//!   the piston is crossing its play, neither tilt is valid: the slot reactions are then zero
-//!   and so is the friction ([`Contact::Crossing`], reconstructed). Where the axial load is
-//!   negative (chamber pressure below about -Fcg/Sp = -0.14 bar) the tip lifts off the ring:
-//!   no contact, no friction ([`Contact::LiftOff`], outside the thesis' assumption 3.3.1).
-//!
-//! Kinematics: x_p = -E*cos(theta) is (2.47), a small-E form. With a 6 mm tip the tip centre
-//! runs on a circle of only Rc - rpt = 1.5 mm, where the exact stroke
-//! -E*cos(theta) + sqrt((Rc-rpt)^2 - E^2*sin(theta)^2) - (Rc-rpt) differs by up to 0.08 mm; we
-//! keep (2.47), as the rest of the model does (the exact form lowers the mean loss by 1.1 %).
-//!
-//! # Power (3.22)-(3.23)
-//!
-//! W_L = |Tt*x_p'| + |Tb*x_p'| (3.22), the piston-rotor friction only. The thesis sets
-//! mu_pc = 0 (the carriage ring runs on bearings and follows the rotor, 3.3.3), so the tip's
-//! rolling and sliding loss is not part of its loss and not part of ours; mu_pc is kept as a
-//! parameter of the balance (with the thesis' direction of Tc), default 0. The pump's mean
-//! loss is N/(2*pi) * integral of W_L over a revolution (3.23), each piston seeing p_out while
-//! it delivers (x_p' < 0) and p_in while it takes in.
-//!
-//! Result (tests): 30 pistons, E = Emax, 3000 rpm, intake at the case pressure: 20.4 W at
-//! 50 bar (20.7 W with a 1 bar gauge intake), 40.7 W at 100 bar, as Fig. 3.11 (20 W at 50 bar,
-//! axis to 40 W); one piston peaks at 5.6 W at 100 bar (Fig. 3.10, axis to 6 W). The Table 2.1
-//! pump (20 pistons, 0.95*Emax, 50 bar) loses 12.1 W; inertia alone (0 bar) 0.1 W for 30.
-//! The large tip radius is why the loss is large: Nc passes through the tip centre,
-//! rpt - lp = 3.3 mm *behind* the piston bottom, so the slot edges work as a lever and carry
-//! Nt + Nb ~ (1 + 2*(rpt - lp)/(lp - lp_out))*Nc*sin(beta), about 4 times the lateral load.
-//!
-//! # Reduced law
-//!
-//! With a fixed tilt pattern the balance is linear in the loads, which are Sp*p and terms in
-//! m*omega^2 (at steady E), and the sliding speed is proportional to omega*E. So the mean loss
-//! is exactly of the form
-//!
-//!   P = N*omega*E^2 * [Sp*A_d(E)*p_out + m*omega^2*G_d(E) + Sp*A_i(E)*p_in + m*omega^2*G_i(E)]
-//!
-//! where A and G depend on the geometry and weakly on E (through beta and the guided length).
-//! [`FrictionLaw::fit`] takes them from the full balance at E/Emax = 1/3, 2/3, 1 and interpolates
-//! them quadratically in E/Emax. A_d > A_i: the slot friction adds to the axial load while the
-//! piston is pushed in (delivery) and relieves it on the way out.
-//!
-//! Which to use: the full balance ([`PistonFriction::friction_power`], one or two 3x3 solves,
-//! about 60 ns per piston and angle in a release build, 1.2 us per right-hand side for 20
-//! pistons) switches configuration (kappa) twice a revolution and has kinks in |x_p'|; its
-//! mean ([`PistonFriction::mean_friction_power`]) costs 720 of them. The loss enters no state
-//! equation while the shaft speed is imposed, so the simulation should use
-//! [`FrictionLaw::mean_power`] (3 ns, smooth in p and E, within 2 % of the full mean over
-//! 0..100 bar, 0.1..1.05*Emax, 1000..6000 rpm, below 1 mW off it under 0.1*Emax) for its
-//! friction-power output, and the full balance only where the per-piston ripple of the loss
-//! is wanted (Fig. 3.10), at output points rather than in the right-hand side.
+//! [`FrictionLaw`] is the reduced mean law of the averaged pump: with a fixed tilt pattern the
+//! balance is linear in the loads, so the mean loss is N*omega*E^2 times a sum of pressure and
+//! inertia terms whose coefficients are fitted to the full balance. It is smooth in p and E and
+//! costs nanoseconds; the full balance gives each piston's loss in the per-piston pump, and the
+//! ripple of Fig. 3.10.
 
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;

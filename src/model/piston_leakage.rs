@@ -1,71 +1,35 @@
-//! Leakage past the pump pistons and through the passive distributor (thesis 3.2).
+//! Leakage past the pump pistons and through the passive distributor (thesis 3.2). The
+//! derivations of the passage length, the viscosity and the distributor's gap are in
+//! docs/model.md.
 //!
-//! # Annular leak past one piston, (3.2)-(3.3)
-//!
-//! The radial clearance cl between a piston and its slot in the rotor forms an annular
-//! orifice of radius r_slot and length L_pass (the part of the piston's cylindrical wall that
-//! is inside the slot). Laminar annular flow, (3.2) (the SimHydraulics annular-orifice law):
+//! Past one piston, laminar annular flow through the radial clearance cl between the piston
+//! and its slot, (3.2) (the SimHydraulics annular-orifice law):
 //!
 //!   Q_leak = pi*r_slot*cl^3/(6*mu*L_pass) * (1 + 1.5*(e/cl)^2) * dp
 //!
-//! dp = p_chamber - p_case: the leak runs from the piston chamber to the pump case, at the
-//! atmospheric reservoir (0 Pa gauge). The eccentricity ratio e/cl raises the leak up to 2.5
-//! times the concentric value at e = cl (3.3); the thesis takes that worst case, our default.
+//! from the piston chamber to the pump case, at the atmospheric reservoir (0 Pa gauge). The
+//! eccentricity ratio e/cl = 1, the thesis' worst case (factor 2.5, (3.3)), is the default.
 //!
-//! # Passage length, Fig. 3.3 and the paragraph under it
+//! Passage length, Fig. 3.3: the piston stands out of the rotor by lp_out = x_p + Emax
+//! (x_p = -E*cos(theta), (2.47); flush at x_p = -Emax, reconstructed from "completely inside"),
+//! and its rounded tip, of axial length ltip, does not seal:
 //!
-//! The piston position in its stroke is x_p = -E*cos(theta) (2.47), from -Emax to +Emax.
-//! At x_p = -Emax the piston is completely inside its slot, so the length standing out of
-//! the rotor is lp_out = x_p + Emax (the rotor radius is Rc - Emax; reconstructed from
-//! "completely inside at x_p = -Emax"). The rounded tip, of axial length ltip, does not seal:
+//!   L_pass = lp - ltip              while lp_out <= ltip
+//!   L_pass = lp - lp_out(x_p)       beyond (slope -1; continuous at the knee)
+//!   L_pass >= L_min
 //!
-//!   L_pass = lp - ltip              while lp_out <= ltip   (x_p <= -Emax + ltip)
-//!   L_pass = lp - lp_out(x_p)       beyond                 (linear, slope -1)
-//!   L_pass >= L_min                 (reconstructed, see below)
+//! ltip = rpt - sqrt(rpt^2 - r^2) = 0.546 mm, the cap of the 6 mm tip on the 2.5 mm piston
+//! (reconstructed: the thesis gives no ltip; Fig. 3.3 puts it between 0.5 and 0.75 mm). L_min
+//! (reconstructed, 0.2 mm) keeps the conductance finite where a parameter set lets the piston
+//! reach the mouth of its slot; Table 2.1's shortest passage is 1.7 mm.
 //!
-//! The two branches meet at lp_out = ltip, so L_pass is continuous. The tip length is the
-//! height of the spherical cap of radius rpt = 6 mm (3.3.1) on a piston of radius r = 2.5 mm:
-//! ltip = rpt - sqrt(rpt^2 - r^2) = 0.546 mm (reconstructed: the thesis does not give ltip, but
-//! Fig. 3.3 lists the knee -Emax + ltip between x_p = 0 and Emax/2, i.e. 0.5 mm < ltip <
-//! 0.75 mm, which this cap satisfies). With Table 2.1 (lp = 2.7 mm, Emax = 0.5 mm) L_pass runs
-//! from 2.154 mm down to 1.7 mm at x_p = Emax.
+//! Viscosity: the thesis gives none. mu = 0.0208 Pa.s, derived from Fig. 3.4, makes the
+//! volumetric efficiency 80 % at cl = 10 um and 50 bar; the cube law then gives the figure's
+//! "about 90 %" at 8 um (89.8 %).
 //!
-//! L_min (reconstructed, default 0.2 mm) keeps the conductance finite if a parameter set lets
-//! the piston reach the mouth of its slot (L_pass -> 0). It is inactive for Table 2.1, whose
-//! shortest passage is lp - 2*Emax = 1.7 mm, even with a hard-stop overshoot of E.
-//!
-//! # Viscosity, derived from Fig. 3.4
-//!
-//! The thesis gives no viscosity. Fig. 3.4 (the pump alone between a 1 bar intake, "an
-//! accumulator under atmospheric pressure", i.e. 0 Pa gauge, and a fixed output pressure)
-//! gives about 80 % at cl = 10 um and 50 bar (the first prototype), about 90 % at 8 um.
-//! With the averaging of [`PistonLeakage::volumetric_efficiency`] (each piston leaks at the
-//! output pressure during its delivery half and at the intake pressure during its intake
-//! half; over each half x_p sweeps the whole stroke) and an intake at the case pressure:
-//!
-//!   1 - eta = (N/2)*<G>*p_out / (2*N*Sp*E*f) = <G>*p_out / (4*Sp*E*f)
-//!   <G> = pi*r*cl^3*(1 + 1.5*(e/cl)^2) / (6*mu) * <1/L_pass>,
-//!
-//! where <1/L_pass> is the mean over a half revolution. N cancels. At E = Emax (Fig. 3.3) and
-//! 3000 rpm (Table 2.1, f = 50/s), <1/L_pass> = 1/(2.0013 mm) (harmonic mean of 2.154 mm over
-//! the first 95 degrees and the shrinking branch after), so 1 - eta = 0.2 at 10 um and 50 bar
-//! needs
-//!
-//!   mu*L_eff = pi*r*cl^3*2.5*p_out / (6*4*Sp*E*f*0.2) = 4.17e-5 Pa.s.m,
-//!   mu = 4.17e-5 / 2.0013e-3 = 0.0208 Pa.s
-//!
-//! (about 24 cSt with rho = 850 kg/m3: an ISO VG 32 oil near 45 C). The 8 um point is then a
-//! check, not a second fit: the cube law gives 1 - 0.2*0.8^3 = 89.8 %. The thesis' literal
-//! "1 bar" intake, read as 1 bar gauge, changes eta by 0.3 point; we keep 0 Pa gauge.
-//!
-//! # Passive distributor, (3.4)
-//!
-//! Plane Poiseuille flow through the thin rectangular gaps between the distributor's body and
-//! its butterfly: Q = w*h^3/(12*mu*d)*dp (3.4, with h = cl in the thesis). The thesis gives no
-//! dimensions; [`DistributorLeakage::table_2_1`] takes the pump's clearance h = 10 um, a land
-//! length d = 1 mm and a total sealing width w = 30 mm (all reconstructed), so that the leak
-//! at 50 bar is 3 % of the Table 2.1 pump flow at Emax (19.7 cm3/s): Fig. 3.5, about 97 %.
-//! w = 12*mu*d*0.03*Q/(h^3*dp) = 29.5 mm, rounded to 30 mm (96.95 %).
+//! Passive distributor, (3.4): plane Poiseuille flow through the gaps between its body and its
+//! butterfly, Q = w*h^3/(12*mu*d)*dp. The thesis gives no dimensions: h = 10 um, d = 1 mm and
+//! w = 30 mm (all reconstructed) give Fig. 3.5's 97 % at 50 bar for the Table 2.1 pump flow.
 
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;

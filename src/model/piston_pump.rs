@@ -17,7 +17,7 @@
 //!   opening_B = the same for -sin(theta)
 //! so the port opens to side A on (0, pi) and to side B on (pi, 2*pi). For E > 0 a piston
 //! moves out on (0, pi) and takes in from side A, then delivers into side B; for E < 0 the
-//! reverse, as the distributor expects (ieha-model.md, 3.). The thesis sets theta_g =
+//! reverse, as the passive distributor expects (2.3.3.3). The thesis sets theta_g =
 //! theta_pO (Fig. 2.21: the piston leaves one channel as it reaches the other), theta_k = 0.
 //! Each open port is an orifice (2.10) of area A_pO*opening.
 //!
@@ -50,7 +50,7 @@ pub struct PistonPump {
     /// Discharge coefficient of the piston orifices (Table 2.1's C = 0.62).
     pub discharge_coefficient: f64,
     /// Dead volume of a piston chamber [m3] (reconstructed: Sp times the 0.8 mm of dead
-    /// length that chapter 3's carriage radius of 7.5 mm leaves, ieha-model.md).
+    /// length that chapter 3's carriage radius of 7.5 mm leaves).
     pub dead_volume: f64,
     /// Piston mass m_p [kg] (Table 2.1: 0.45 g).
     pub piston_mass: f64,

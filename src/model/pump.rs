@@ -61,7 +61,7 @@ mod tests {
         let f = 3000.0 / 60.0;
         let expected = 2.0 * 20.0 * 0.197e-4 * e * f;
         assert!((p.flow(e) - expected).abs() < 1e-15);
-        // Table 2.1 at 0.95*Emax: about 18.7 cm3/s = 1.12 l/min (ieha-model.md).
+        // Table 2.1 at 0.95*Emax: about 18.7 cm3/s = 1.12 l/min.
         assert!((p.flow(-e) * 60e3 - 1.123).abs() < 0.005);
     }
 

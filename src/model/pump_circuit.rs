@@ -744,9 +744,9 @@ mod tests {
                 // The bordered solve is backward stable: its residual in M = I - c J is
                 // rounding-sized, entry by entry relative to |M| |u| + |b|: n eps times the
                 // growth of an elimination that does not pivot across the pistons (the
-                // carriage's row gathers every piston's coupling); measured up to 1.1e-10
-                // with the dynamic distributor, 1e-9 holds it with margin and stays 10x below
-                // Newton's tolerance.
+                // carriage's row gathers every piston's coupling); up to 1.1e-10 with the
+                // dynamic distributor, so 1e-9 holds it with margin, far below Newton's
+                // tolerance.
                 let dense_j = layout.to_dense(&jac);
                 for i in 0..n {
                     let (mut r, mut size) = (-b[i], b[i].abs());
@@ -757,8 +757,8 @@ mod tests {
                     }
                     assert!(r.abs() <= 1e-9 * size, "{name}, c = {c}: residual {r:e} of row {i} ({size:e})");
                 }
-                // And it agrees with the dense LU to well within Newton's tolerance (1e-8 of a
-                // state's scale), relative to the largest correction: both are backward
+                // And it agrees with the dense LU to 1e-8 of a state's scale, well within
+                // Newton's tolerance, relative to the largest correction: both are backward
                 // stable, so they differ by the condition number times rounding (up to ~1e-9
                 // with the dynamic distributor's stiff spool).
                 let largest = (0..n).map(|i| v[i].abs() / scale[i]).fold(0.0, f64::max);
