@@ -229,7 +229,7 @@ mod tests {
     const CS_STATES: [InstanceState; 8] =
         [Instantiated, InitializationMode, StepComplete, StepInProgress, StepFailed, StepCanceled, Terminated, Error];
 
-    /// The table of fmi2-notes.md (FMI 2.0.4, section 4.2.4).
+    /// The state table of FMI 2.0.4, section 4.2.4.
     #[test]
     fn co_simulation_calls_match_the_standard_table() {
         let table: &[(Function, &str)] = &[

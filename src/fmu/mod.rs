@@ -349,9 +349,8 @@ impl fmi2::Model for IehaFmu {
     const MODEL_IDENTIFIER: &'static str = variables::MODEL_IDENTIFIER;
     const VARIABLES: &'static [fmi2::Variable] = variables::VARIABLES;
     const LOG_CATEGORIES: &'static [&'static str] = variables::LOG_CATEGORIES;
-    /// 4: the parameters of the detailed models and the Model Exchange clock; 5: the
-    /// cylinder chambers' liquid contents where their pressures were; 6: the solver's
-    /// Jacobian in bordered form for the per-piston model (and its layout); 7: the inputs' ramps (fmi2SetRealInputDerivatives).
+    /// Bumped at every change of the serialized fields: FMU states of another version are
+    /// refused.
     const STATE_VERSION: u32 = 7;
     const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
     const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
