@@ -6,47 +6,30 @@
 //!
 //! Mechanics (z up, ground at z = 0):
 //! - the body, mass M, at height z: M z'' = F_s - M g. The IEHA's cylinder is fixed to it;
-//!   the rod's own inertia and weight are the IEHA's (`load.mass`), so the body feels the
-//!   spring force through the actuator.
-//! - the rod, position Y from the IEHA (+Y extends the leg), carries the spring's top at
-//!   z - leg.offset - Y. Over a communication step it moves as Y0 + Y0' (t - t0), from the
+//!   the rod's own inertia and weight are the IEHA's (`load.mass`).
+//! - the rod, at Y from the IEHA (+Y extends the leg), carries the spring's top at
+//!   z - leg.offset - Y; over a communication step it moves as Y0 + Y0' (t - t0), from the
 //!   rod.position and rod.velocity inputs at the step's start.
-//! - the leg spring k, free length l0, to a massless foot; the ground under it a Kelvin-Voigt
-//!   spring-damper (k_c, c_c) whose deformation p >= 0 is the one state of the foot. With the
-//!   "approach" a = l0 + leg.offset + Y - z (how far the free spring would reach below the
-//!   ground), the spring is compressed by d = max(a - p, 0), its force F_s = k d pushes the
-//!   foot into the ground, and the massless foot balances it with the ground's force:
-//!   c_c p' = k max(a - p, 0) - k_c p. When the leg lifts (a < p) the foot leaves the ground,
-//!   which recovers by itself (c_c p' = -k_c p). The contact is unilateral by construction:
-//!   F_s = contact force >= 0, and no damper pulls the foot back.
+//! - the leg spring k, free length l0, to a massless foot on a Kelvin-Voigt ground (k_c, c_c)
+//!   whose deformation p >= 0 is the foot's one state. With the approach
+//!   a = l0 + leg.offset + Y - z, the spring's force is F_s = k max(a - p, 0) and the foot
+//!   balances it with the ground's: c_c p' = k max(a - p, 0) - k_c p. The contact is
+//!   unilateral by construction: no damper pulls the foot back.
 //!
-//! Integration, on a fixed internal grid of `solver.step` (0.1 ms; whole steps plus the exact
-//! remainder of a communication step, ends within 1e-9 of a step snapped onto the grid),
-//! split by what each part needs:
-//! - the ground equation is linear in p on each side of the switch, and stiff when c_c is
-//!   small against k + k_c (c_c = 0 makes it algebraic: two springs in series). It is solved
-//!   exactly over the step for the approach a(t) varying linearly between the two ends
-//!   (an exponential integrator: unconditionally stable, no spurious energy at the contact,
-//!   exact equilibrium). The branch is the one consistent at the step's end: in contact if
-//!   the contact solution leaves the spring compressed, else the free recovery.
-//! - the body is integrated by velocity Verlet (second order, symplectic for the leg spring,
-//!   exact in free flight, so the ballistic phase is h0 - g t^2/2 to rounding). Its only
-//!   stability limit is the leg spring, h sqrt(k/M) << 2: the stiff ground is in the foot's
-//!   exact solution, not in the body's explicit update.
+//! Integration, on a fixed internal grid of `solver.step` (0.1 ms):
+//! - the ground equation, linear in p on each side of the switch and stiff for small c_c, is
+//!   solved exactly over the step for an approach a(t) linear between its ends (stable, no
+//!   spurious energy at the contact, exact equilibrium), on the branch consistent at the
+//!   step's end;
+//! - the body by velocity Verlet (symplectic for the leg spring, exact in free flight), whose
+//!   only stability limit is h sqrt(k/M) << 2: the stiff ground is in the foot's exact
+//!   solution.
 //!
-//! The hop controller (outputs `spool.position` and `storage.active`, to the IEHA's inputs),
-//! driven by the contact, the body's velocity, the rod position and, for the storage strategy,
-//! the accumulator pressure; all commands are smootherstep ramps of `controller.ramp`:
-//! 0 flight -> touchdown -> 1 stance going down (spool 0: no pump flow, and the averaged
-//! distributor's vents stay closed near E = 0, so the oil holds the rod) -> maximum compression (body velocity >= 0) -> 2 push (spool to -spool, A fed,
-//! the rod extends and compresses the spring further) until the rod has gone
-//! `controller.push` (less the distance the stopping ramp still runs) -> 3 hold (spool at
-//! -hold_spool, feeding only the leakage) -> take-off -> 4 spool over (storage.active holds
-//! the cylinder while the spool swings to +0.02 spool) -> 5 retract (B fed, back to where the
-//! push began) -> 6 idle (spool 0: the inactive phase of Fig. 4.8) -> with the storage strategy
-//! 7 charge (storage.active, spool at +spool: the pump refills Rp from Ratm until
-//! accumulator.pressure reaches `controller.charge_pressure`, then back to 6, held). Passive:
-//! storage.active and spool 0 throughout (the actuator held), phases 0 and 1 only.
+//! The hop controller drives the IEHA's `spool.position` and `storage.active` from the contact,
+//! the body's velocity, the rod position and, for the storage strategy, the accumulator
+//! pressure, through the phases of [`Phase`]; every command is a smootherstep ramp of
+//! `controller.ramp`. The passive mode holds the actuator (storage.active, spool 0) and knows
+//! phases 0 and 1 only.
 
 use ieha::fmi2::{self, StepFailure, Variable};
 use serde::{Deserialize, Serialize};
@@ -61,13 +44,25 @@ use md::{Boolean, Integer, Real};
 /// Hop phases, as `controller.phase` reports them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 enum Phase {
+    /// In the air, until touchdown.
     Flight = 0,
+    /// Going down with the spool at 0: no pump flow, and the averaged distributor's vents stay
+    /// closed near E = 0, so the oil holds the rod; until maximum compression (body velocity
+    /// >= 0).
     StanceDown = 1,
+    /// Spool to -`controller.spool` (chamber A fed): the rod extends and compresses the spring
+    /// further, until it has gone `controller.push` less what the stopping ramp still runs.
     Push = 2,
+    /// Spool at -`controller.hold_spool`, feeding only the leakage, until take-off.
     Hold = 3,
+    /// storage.active holds the cylinder while the spool swings to +0.02 `controller.spool`.
     SpoolOver = 4,
+    /// Chamber B fed, back to where the push began.
     Retract = 5,
+    /// Spool at 0: the inactive phase of Fig. 4.8.
     Idle = 6,
+    /// Storage strategy: storage.active with the spool at +`controller.spool`, the pump refills
+    /// Rp from Ratm until accumulator.pressure reaches `controller.charge_pressure`; then Idle.
     Charge = 7,
 }
 
