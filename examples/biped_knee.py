@@ -297,7 +297,7 @@ def run(fmu, cycles=4, storage=True, start_values=None, h=H, stop_time=None):
                 elif angle < 0.0:
                     angle, rate = 0.0, 0.0  # the extension stop
             # Kinematic coupling: the rod where the knee is, at the mean velocity over the
-            # coming step (README: an O(h) coupling error otherwise).
+            # coming step (docs/fmi.md: an O(h) coupling error otherwise).
             y0, y1 = rod_position(old), rod_position(angle)
             slave.setReal(in_refs, [x, y0, (y1 - y0) / h])
             slave.setBoolean([storage_ref], [active])
@@ -357,7 +357,7 @@ def gas_energy(p, volume):
 
 
 def summary(r):
-    """The numbers the README quotes for one run."""
+    """The numbers docs/examples.md quotes for one run."""
     p, t = r["params"], r["time"]
     swing = swing_mask(r)
     ps = r["power.shaft"]

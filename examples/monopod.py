@@ -202,7 +202,7 @@ def apexes(r):
 
 
 def summary(name, r):
-    """The numbers the README and the tests quote for one run."""
+    """The numbers docs/examples.md and the tests quote for one run."""
     heights, times = apexes(r)
     # Apex above the touchdown height of the free leg with the rod at its start.
     return dict(

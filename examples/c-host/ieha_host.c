@@ -14,7 +14,7 @@
  * p_A, p_Rp),
  * then a summary line. Exit status 0 only if every FMI call returned fmi2OK.
  *
- * The gait (synthetic, documented in README "Embedding from C"): swing of 0.52 s, a knee
+ * The gait (synthetic, documented in docs/examples.md, "C host"): swing of 0.52 s, a knee
  * flexion of 60 degrees in 0.25 s then its extension in 0.27 s, each a smootherstep, then
  * a stance of 0.78 s with the knee held and the actuator in storage mode (storage.active),
  * the spool at -0.95 Emax so that the pump recharges the accumulator to its initial
