@@ -9,8 +9,8 @@
 //! prints them first, so a failure is reproduced with the same two variables. Under valgrind
 //! (`cargo xtask memcheck`) it makes 20 000.
 //!
-//! Every expectation is the FMI 2.0 standard's (or the brief's where the standard leaves the
-//! choice open): a wrong status is a failure, not something to adapt to. Log messages are
+//! Every expectation is the FMI 2.0 standard's (or this FMU's stated choice where the standard
+//! leaves it open): a wrong status is a failure, not something to adapt to. Log messages are
 //! captured through fmi-sys' C variadic `callback_logger_handler` and the `log` crate (see
 //! tests/common/mod.rs).
 
@@ -976,10 +976,9 @@ fn assert_own_state_round_trips(i: &Inst, what: &str) {
 
 /// Case 1: a state saved in the step-complete state right after fmi2ExitInitializationMode,
 /// with the supply pressure at its declared maximum (1000 bar), round trips; a supply
-/// pressure above it, which once made initial carriage pressures (Ps/2) beyond the model's
-/// range and was refused only at fmi2ExitInitializationMode, is now refused by fmi2SetReal
-/// (fmi2Error), and the state saved after that round trips too: no state the FMU hands out
-/// can be refused later.
+/// pressure above it, which would put the initial carriage pressures (Ps/2) beyond the
+/// model's range, is refused by fmi2SetReal (fmi2Error), and the state saved after that round
+/// trips too: no state the FMU hands out can be refused later.
 #[test]
 fn an_initialized_state_with_a_high_supply_pressure_deserializes() {
     let f = fmu();
@@ -1017,7 +1016,7 @@ fn a_state_saved_in_the_error_state_deserializes() {
 /// A parameter that changes the model's derived data (the piston area: leakage and friction
 /// laws), set before initialization: a state taken then, or in the error state that follows
 /// a refused call, round trips although the derived data are only rebuilt at
-/// initialization (found by the random test, seed 0x1e4a2013f1a9).
+/// initialization.
 #[test]
 fn a_state_taken_after_a_parameter_change_before_initialization_deserializes() {
     let f = fmu();
@@ -1036,8 +1035,7 @@ fn a_state_taken_after_a_parameter_change_before_initialization_deserializes() {
 
 /// A well-formed serialized state whose state-machine state is one no FMU state is taken in
 /// (a Model Exchange mode, a step in progress, a fatal error) is refused: restored, it
-/// would leave the instance where not even fmi2Reset may be called (found by the random
-/// test, seed 0x1e4a2013f1a9).
+/// would leave the instance where not even fmi2Reset may be called.
 #[test]
 fn a_forged_state_in_an_unreachable_state_is_refused() {
     let i = Inst::ready("forged-mode", -0.95, None);
@@ -1458,7 +1456,7 @@ fn output_derivatives_are_the_outputs_rates() {
 }
 
 /// A start time far from zero (3e9 s: the time's spacing is 4.8e-7 s) steps as any other:
-/// the internal grid once repeated a point it had reached there and fmi2DoStep never returned.
+/// a grid that repeated a point it had reached there would never return from fmi2DoStep.
 #[test]
 fn a_late_start_time_steps_like_any_other() {
     let f = fmu();
@@ -1673,7 +1671,7 @@ fn after_any_error_reset_restores_a_working_instance() {
 // -------------------------------------------------------------------------------------------
 // Seeded random call sequences.
 
-/// The 34 functions of FMI 2.0 Co-Simulation (fmi2-notes.md): the random test counts its
+/// The 34 functions of FMI 2.0 Co-Simulation: the random test counts its
 /// calls of each, and must have called every one.
 const FUNCTIONS: [&str; 34] = [
     "fmi2GetTypesPlatform",
@@ -3422,9 +3420,9 @@ fn random_call_sequences_never_crash_or_lie() {
     let scaled = |n: usize| (n * calls / 100_000).max(1);
     for (what, at_least) in [
         ("fmi2DoStep OK", 2000),
-        // Discards come from rare random parameter sets: 31 in 100,000 calls at this commit,
-        // 3 in the first 20,000 (memcheck's run), a count that small varies with the seed's
-        // path (SDIRK3 in the draw moved it from 4+ to 3): the floor asks for a few.
+        // Discards come from rare random parameter sets: about 30 in 100,000 calls, 3 in the
+        // first 20,000 (memcheck's run); a count that small varies with the seed's path, so
+        // the floor asks for a few.
         ("fmi2DoStep discarded", 10),
         ("fmi2SetFMUstate OK", 200),
         ("fmi2SerializeFMUstate OK", 200),

@@ -51,7 +51,7 @@ fn a_ramped_command_tracks_the_continuous_one_better_than_a_held_one() {
 /// Kinematic mode (a multibody host owns the rod): the rod driven along
 /// Y(t) = Y0 + B sin(w t) by a host that sets its position and velocity at every step, with
 /// the spool steady at -0.5 Emax (the pump feeding chamber A). Over 50 ms, communicating
-/// every `step`: the velocity held at the step's mean (the README's advice without input
+/// every `step`: the velocity held at the step's mean (the advice for hosts without input
 /// derivatives), or (`accelerating`) the velocity at the step's start with the rate to the
 /// next one (the derivative of load.velocity). Rod force every 1 ms.
 fn kinematic_run(step: f64, accelerating: bool) -> (Vec<f64>, f64) {

@@ -1,8 +1,8 @@
 //! A host that moves the rod faster than the pump fills the fed chamber (kinematic load,
 //! `load.mode` = 1), as a biped simulator does with a knee: the chamber cavitates. The
 //! chambers' states are their liquid contents (`cylinder.rs`), so the stage equations stay
-//! monotone through the cavitation law, where in pressure form Newton's iterations found
-//! spurious roots and the step failed (fmi2Discard at t = 0.205 s of this run).
+//! monotone through the cavitation law, where in pressure form Newton's iterations find
+//! spurious roots and the step fails.
 
 use ieha::model::load::LoadMode;
 use ieha::model::{Ieha, Parameters};
@@ -114,8 +114,8 @@ fn a_host_that_outruns_the_pump_cavitates_a_chamber_without_a_failed_step() {
         assert!(s.p_a + p_atm >= 0.0 && s.p_b + p_atm >= 0.0, "t = {:.3}: {} {}", s.time, s.p_a, s.p_b);
         assert!(s.rod_force.is_finite() && s.rod_force.abs() < 1e3, "t = {:.3}: {} N", s.time, s.rod_force);
     }
-    // The run does cavitate in swing: the chamber the host pulls open falls within 100 Pa
-    // of vacuum (the case that failed), and the fed chamber carries kilopascals to bars.
+    // The run does cavitate in swing: the chamber the host pulls open falls within 100 Pa of
+    // vacuum (where the pressure form fails), and the fed chamber carries kilopascals to bars.
     let swing: Vec<&Sample> = samples.iter().filter(|s| !s.stance).collect();
     let deepest = swing.iter().map(|s| (s.p_a + p_atm).min(s.p_b + p_atm)).fold(f64::INFINITY, f64::min);
     assert!(deepest < 100.0, "deepest absolute pressure {deepest} Pa");

@@ -1,4 +1,4 @@
-//! A long run (issue 5, item 8): 60 s of simulated time of the per-piston pump
+//! A long run: 60 s of simulated time of the per-piston pump
 //! (model.pump = 1) switching between storage and normal mode every 0.5 s, through the
 //! packaged FMU's C API (tests/dlopen, as tests/c_abi.rs loads it): fluid volume conserved,
 //! energy balanced, memory flat.
@@ -204,9 +204,9 @@ fn sixty_seconds_of_storage_switching_conserve_fluid_and_energy_in_flat_memory()
     assert!(moved > 4e-4, "{moved:e} m3 moved");
     // Fluid: every flow leaves one volume and enters another in the same equation; what is
     // left is the integrator's error on V*h(p), nonlinear in the states (the piston contents
-    // are states themselves and kept exactly). Measured: 6e-7 of the moved volume (2e-7 at
-    // a Newton tolerance of 1e-8); a leak path left out of the account (the pistons' leakage
-    // is 4 % of the flow) would exceed 1e-2.
+    // are states themselves and kept exactly). Measured: 6e-7 of the moved volume; a leak
+    // path left out of the account (the pistons' leakage is 4 % of the flow) would exceed
+    // 1e-2.
     assert!(drift < 1e-5 * moved, "fluid drift {drift:e} m3 for {moved:e} m3 moved");
     // Energy: the tolerance of tests/physics_storage.rs. The equations conserve energy up to
     // the compressibility term p^2/(2*beta)*dV/dt of a linear bulk modulus, at most

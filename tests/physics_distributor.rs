@@ -1,4 +1,4 @@
-//! The dynamic passive distributor in the circuit (issue 4, item 4; thesis 2.6.3, Fig. 2.20):
+//! The dynamic passive distributor in the circuit (thesis 2.6.3, Fig. 2.20):
 //! its motion delays the flow to the cylinder, and it cannot switch the right way when
 //! Rp's pressure is above the working pressure (2.6.3.1).
 
@@ -83,10 +83,9 @@ fn with_rp_above_the_working_pressure_the_distributor_does_not_reach_its_stop() 
 
 #[test]
 fn the_distributor_reaches_its_stop_at_every_tolerance() {
-    // At tolerances 3e-3 to 6e-3 the butterfly reached its stop at 23 rad/s inside pieces
-    // whose Newton iterations failed down to 1 us (the stop's damper engages over 0.1 mrad,
-    // and the line search could not follow that curvature, `Dirk::undamped_newton`): the
-    // step ended in an error (fmi2Discard) at 16.9 ms.
+    // At tolerances 3e-3 to 6e-3 the butterfly reaches its stop at 23 rad/s inside pieces
+    // where the stop's damper engages over 0.1 mrad, a curvature the line search cannot
+    // follow (`Dirk::undamped_newton` gets through it).
     // SDIRK3 (solver.method = 2) shares the Newton solver: it must get there too.
     let sdirk3 = [1e-3, 3e-3, 1e-2].map(|tolerance| (Method::Sdirk3, tolerance));
     let sdirk2 = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3, 1e-2].map(|tolerance| (Method::Sdirk2, tolerance));
@@ -135,8 +134,8 @@ fn every_opening_law_and_the_linear_spool_switch_the_distributor() {
 fn in_storage_the_bypassed_distributor_is_held_and_the_pump_charges_rp() {
     // Storage (pump_circuit.rs, "Storage", reconstructed): the active distributor bypasses
     // the passive one, whose butterfly/spool is held by a viscous lock. Left free, the
-    // reversed line pressures threw it into its far stop at about 300 rad/s and fmi2DoStep
-    // gave up 1 ms after the switch. Table 2.1's Rp (10 bar), the Fig. 2.9 step.
+    // reversed line pressures would throw it into its far stop at about 300 rad/s, and no
+    // step gets through that. Table 2.1's Rp (10 bar), the Fig. 2.9 step.
     for kind in [Kind::Rotary, Kind::Linear] {
         let (mut model, _) = step(dynamic(kind, OpeningLaw::Circular, 10e5), 0.1, 1e-3);
         model.inputs.storage_active = true;

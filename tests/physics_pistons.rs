@@ -1,6 +1,6 @@
-//! The per-piston pump (issue 4, items 1-3), checked against the equations: the mean flow
-//! 2*N*Sp*E*f (2.9), the ripple frequency the piston phasing implies, the volumetric
-//! efficiency of the leak law (3.2) (Fig. 3.4) and the friction balance (Fig. 3.11).
+//! The per-piston pump, checked against the equations: the mean flow 2*N*Sp*E*f (2.9), the
+//! ripple frequency the piston phasing implies, the volumetric efficiency of the leak law
+//! (3.2) (Fig. 3.4) and the friction balance (Fig. 3.11).
 
 use ieha::model::params::PumpModel;
 use ieha::model::pump_bench::PumpBench;
@@ -48,7 +48,7 @@ fn the_mean_flow_at_low_pressure_is_two_n_sp_e_f_and_e_follows_x() {
     let expected = p.pump.flow(e).abs(); // 2*N*Sp*E*f (2.9)
     println!("mean flow {:.4} l/min against 2*N*Sp*E*f = {:.4} l/min", flow * 6e4, expected * 6e4);
     // Leakage (a few tenths of a bar here) and the decompression of the dead volumes take
-    // well under the issue's 2 %.
+    // well under 2 %.
     assert!((flow / expected - 1.0).abs() < 0.02, "{flow:e} vs {expected:e}");
     // The rod moves at that flow over ScylA, less the cylinder's own leakage.
     let speed = mean(rev.iter().map(|o| o.rod_velocity));

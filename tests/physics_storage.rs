@@ -1,6 +1,6 @@
-//! Energy storage, fluid and energy accounting, and the kinematic coupling (issue 4, items
-//! 5-7), checked against the equations: the polytropic law, the conservation of fluid
-//! volume, the balance of energy, and the force of the same motion imposed by a host.
+//! Energy storage, fluid and energy accounting, and the kinematic coupling, checked against
+//! the equations: the polytropic law, the conservation of fluid volume, the balance of
+//! energy, and the force of the same motion imposed by a host.
 
 use ieha::model::load::LoadMode;
 use ieha::model::{Ieha, Outputs, Parameters};
@@ -286,7 +286,7 @@ fn a_kinematic_run_driven_by_a_mass_run_reproduces_its_force() {
     let rms = (square_sum / 480.0).sqrt();
     println!("kinematic force error: worst {worst:.3} N, rms {rms:.3} N, peak force {peak:.1} N");
     assert!(peak > 30.0, "peak force {peak} N");
-    // The issue's 1 %. The worst case is the step where the distributor switches (the
+    // Within 1 %. The worst case is the step where the distributor switches (the
     // spool crosses zero at 0.25 s); elsewhere the error is the O(h^2) of the host's
     // piecewise-linear motion, a few tenths of a percent.
     assert!(worst < 0.01 * peak, "worst force error {worst} N of a {peak} N peak");

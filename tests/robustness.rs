@@ -1,5 +1,5 @@
-//! Bad numbers, concurrency and determinism (issue 5, items 3, 6 and 7) on the packaged FMU's
-//! C API (target/fmu/ieha.fmu or $IEHA_FMU, loaded as tests/c_abi.rs loads it: tests/dlopen).
+//! Bad numbers, concurrency and determinism on the packaged FMU's C API (target/fmu/ieha.fmu
+//! or $IEHA_FMU, loaded as tests/c_abi.rs loads it: tests/dlopen).
 //!
 //!     cargo xtask fmu && cargo test --release --test robustness
 //!
@@ -127,7 +127,7 @@ fn assert_logged(i: &Inst, since: usize, words: &[String]) {
 }
 
 // -------------------------------------------------------------------------------------------
-// Item 3: bad numbers.
+// Bad numbers.
 
 type Call = Box<dyn Fn(&Inst) -> sys::fmi2Status>;
 
@@ -355,7 +355,7 @@ fn every_declared_bound_is_enforced_and_the_physical_ranges_are_declared() {
 }
 
 // -------------------------------------------------------------------------------------------
-// Item 6: concurrency.
+// Concurrency.
 
 /// A run: options and parameters, then `steps` communication steps of `h` with input
 /// changes along the way; returns the outputs after every step and the final FMU state.
@@ -512,13 +512,14 @@ fn the_source_has_no_global_mutable_state() {
 }
 
 // -------------------------------------------------------------------------------------------
-// Item 7: determinism.
+// Determinism.
 
 /// The outputs at the communication points every `every` seconds of a run in steps
 /// `pattern` (repeated), with the inputs changed at fixed times; and the final FMU state.
 /// The input times and `every` must be communication points of the pattern.
 fn patterned(settings: &[(&'static str, f64)], pattern: &[f64], stop: f64, every: f64, name: &str) -> Patterned {
-    // Storage mode with a dynamic distributor fails (see the ignored test at the end).
+    // Storage mode with a dynamic distributor is left out here:
+    // `storage_mode_with_a_dynamic_distributor_runs` covers it.
     let storage = !settings.iter().any(|&(n, v)| n == "model.distributor" && v != 0.0);
     let i = Inst::new(name);
     for &(n, value) in settings {
@@ -588,7 +589,7 @@ fn patterns_that_take_the_same_internal_steps_are_bit_identical() {
             12e-3,
             0.144,
         ),
-        // solver.step = 0.5 ms: 1 ms x 100 against 0.5 ms x 200 (the brief's example).
+        // solver.step = 0.5 ms: 1 ms x 100 against 0.5 ms x 200.
         ("averaged, 0.5 ms grid", half_grid, vec![vec![1e-3], vec![5e-4], vec![5e-4, 1.5e-3]], 2e-3, 0.1),
         // The per-piston pump on a grid of 0.1 ms (below its port bound of 0.16 ms).
         (
@@ -693,13 +694,11 @@ fn runs_repeat_bit_for_bit_in_new_instances_and_after_reset() {
     }
 }
 
-/// Found while writing these tests: with a dynamic passive distributor, storage mode left
-/// the butterfly free between two lines joined to Rp and Ratm through wide orifices; the
-/// lines' pressure difference drove it at some 300 rad/s into its stop, Newton's iterations
-/// failed there even on pieces of 1 us, and fmi2DoStep returned fmi2Discard about a
-/// millisecond after storage.active was set. Storage now holds the bypassed butterfly
-/// (pump_circuit.rs, "Storage"; tests/physics_distributor.rs checks the hold). Both pumps,
-/// both distributors, through normal, storage and normal again, at the host's 1 ms step.
+/// Storage mode with a dynamic passive distributor: the bypassed butterfly is held
+/// (pump_circuit.rs, "Storage"; tests/physics_distributor.rs checks the hold), since left
+/// free between lines joined to Rp and Ratm it would slam into its stop, where no step
+/// succeeds. Both pumps, both distributors, through normal, storage and normal again, at the
+/// host's 1 ms step.
 #[test]
 fn storage_mode_with_a_dynamic_distributor_runs() {
     for pump in [0.0, 1.0] {
@@ -744,12 +743,12 @@ fn a_value_that_invalid_parameters_make_infinite_is_refused_naming_them() {
     assert!(i.log_since(since).iter().all(|m| !m.text.contains("internal error")));
 }
 
-/// Issue 5, item 3: every Real parameter at each end of its declared range (or at +/-1e300
-/// where the XML declares none) either runs the Fig. 2.9 step for 50 ms with finite outputs,
-/// or is refused (fmi2SetReal or fmi2ExitInitializationMode: fmi2Error), or ends in
-/// fmi2Discard; each refusal and discard with a message. Never a crash, never a NaN: the
-/// maxima declared in modelDescription.xml are what keeps the equations from overflowing
-/// (accumulator.gas_volume = 1e304 once gave an infinite stored energy).
+/// Every Real parameter at each end of its declared range (or at +/-1e300 where the XML
+/// declares none) either runs the Fig. 2.9 step for 50 ms with finite outputs, or is refused
+/// (fmi2SetReal or fmi2ExitInitializationMode: fmi2Error), or ends in fmi2Discard; each
+/// refusal and discard with a message. Never a crash, never a NaN: the maxima declared in
+/// modelDescription.xml are what keeps the equations from overflowing (accumulator.gas_volume
+/// = 1e304 would give an infinite stored energy).
 #[test]
 fn every_parameter_at_the_ends_of_its_range_runs_or_is_refused_with_a_message() {
     let f = fmu();

@@ -50,7 +50,7 @@ fn sdirk2_and_sdirk3_reach_their_orders_on_the_step_response() {
     );
     println!("errors at 0.1 ms and 50 us, in state scales: SDIRK2 {sdirk2:?}, SDIRK3 {sdirk3:?}");
     // Halving the step divides the error by 2^order; 0.3 in the exponent allows the
-    // higher-order terms at these steps (measured: 2.00 and 2.97 at this commit). The errors
+    // higher-order terms at these steps (measured: 2.00 and 2.97). The errors
     // are far above the Newton tolerance (1e-7 of the scales; SDIRK3's at 50 us: 8e-7).
     let order = |e: [f64; 2]| (e[0] / e[1]).log2();
     assert!((order(sdirk2) - 2.0).abs() < 0.3, "SDIRK2 order {}", order(sdirk2));
