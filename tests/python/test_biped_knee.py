@@ -1,5 +1,5 @@
-"""The biped knee example (examples/biped_knee.py, issue 6 item 2) on one gait cycle: swing in
-normal mode, stance with the knee locked in storage mode, kinematic coupling at 1 kHz.
+"""The biped knee example (examples/biped_knee.py) on one gait cycle: swing in normal mode,
+stance with the knee locked in storage mode, kinematic coupling at 1 kHz.
 
 Two runs of the example's own co-simulation: the thesis' storage strategy, and the same knee
 with Rp at atmosphere and storage never active (the conventional pump of Fig. 4.11's

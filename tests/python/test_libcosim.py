@@ -1,15 +1,15 @@
-"""The FMU runs unchanged in libcosim (Open Simulation Platform, PyPI libcosimpy), issue 6
-item 4: the Fig. 2.9 step (X = -0.95*Emax from t = 0, free 10 kg load, 0.2 s, the Fig. 2.9
-parameter set of presets/fig_2_9.json) with a fixed 1 ms communication step, once through
-fmpy's FMU2Slave and once as a single-FMU libcosim execution (examples/cosim_libcosim.py),
-compared at every communication point.
+"""The FMU runs unchanged in libcosim (Open Simulation Platform, PyPI libcosimpy): the Fig. 2.9
+step (X = -0.95*Emax from t = 0, free 10 kg load, 0.2 s, the Fig. 2.9 parameter set of
+presets/fig_2_9.json) with a fixed 1 ms communication step, once through fmpy's FMU2Slave and
+once as a single-FMU libcosim execution (examples/cosim_libcosim.py), compared at every
+communication point.
 
 Tolerance: both masters call the same ieha.so with the same parameters, the same input and
 the same communication points (libcosim's integer nanoseconds give 1e-3 s exactly, as
-fmpy's step does), and the FMU is deterministic (README: masters whose communication points
-fall on the internal grid get bit-identical results). So they must agree to rounding:
-1e-12 of each signal's range. Anything larger means the masters drove the FMU differently
-(another step, start value or call order)."""
+fmpy's step does), and the FMU is deterministic (masters whose communication points fall on
+the internal grid get bit-identical results: src/solver/grid.rs). So they must agree to
+rounding: 1e-12 of each signal's range. Anything larger means the masters drove the FMU
+differently (another step, start value or call order)."""
 
 import json
 import sys

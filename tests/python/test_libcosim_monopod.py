@@ -8,8 +8,8 @@ libcosimpy), against the Python master (the Fig. 2.9 step alone: test_libcosim.p
   same order of exchange, same initial transfer: identical to rounding, and in fact
   bit for bit (measured 0). That needs both FMUs to snap communication points onto their
   internal grid: libcosim passes step sizes computed from integer nanoseconds, off 1 ms in
-  the last bit, and before the monopod snapped them its tiny remainder steps gave 1e-17 m
-  differences that the controller's thresholds amplified to 2e-6 m of rod over 3 s. The
+  the last bit, and without the snap tiny remainder steps give 1e-17 m differences that the
+  controller's thresholds amplify to 2e-6 m of rod over 3 s. The
   tolerance is 1e-12 m (1e-12 bar for Rp): rounding, not coupling. The Gauss-Seidel order
   of the same master differs by about 1 mm per hop (test_monopod_hops.py), far outside it:
   the comparison does tell the exchange orders apart.

@@ -69,9 +69,9 @@ def at(r, times):
 
 @pytest.mark.parametrize("interval", [1e-3, 1e-4])
 def test_co_simulation_matches_cvode_on_the_fig_2_9_step(fmu_path, interval):
-    """The targets of the solver (README, Performance): E within 1 % of |X| over the whole
-    response, the first millisecond included, and the rod position within 0.1 %, at the
-    default settings, sampled at the communication points of a 1 ms and a 0.1 ms master.
+    """The solver's accuracy targets: E within 1 % of |X| over the whole response, the first
+    millisecond included, and the rod position within 0.1 %, at the default settings, sampled
+    at the communication points of a 1 ms and a 0.1 ms master.
     CVODE at rtol 1e-10 is converged far below these bounds (rtol 1e-8 gives the same
     values to 1e-6)."""
     stop = 0.2

@@ -56,9 +56,9 @@ def test_output_derivatives_predict_the_next_point(make_slave):
     print(dict(zip(OUTPUTS, zip(trapezoid_error, euler_error))))
     for name, t_err, e_err in zip(OUTPUTS, trapezoid_error, euler_error):
         # The command's curvature over 1 ms (w*h = 0.063) and the carriage's response to
-        # each ramp's kink keep the trapezoid within 3.3 % of the largest increment (at this
-        # commit; rod.force and cylinder.p_b the worst); the start's slope alone is 45 %
-        # off at worst, where holding the value would be 100 % off.
+        # each ramp's kink keep the trapezoid within 3.3 % of the largest increment (rod.force
+        # and cylinder.p_b the worst); the start's slope alone is 45 % off at worst, where
+        # holding the value would be 100 % off.
         assert t_err < 0.05, (name, t_err)
         assert e_err < 0.75, (name, e_err)
         assert t_err < e_err, (name, t_err, e_err)

@@ -1,6 +1,6 @@
-"""The parameter sets of presets/ (issue 4, item 8): toe actuator (Table 2.1), the Fig. 2.9
-set, the monopod leg actuator and the biped knee actuator (thesis chapter 4, reconstructed;
-presets/README.md gives the sizing).
+"""The parameter sets of presets/: toe actuator (Table 2.1), the Fig. 2.9 set, the monopod leg
+actuator and the biped knee actuator (thesis chapter 4, reconstructed; presets/README.md gives
+the sizing).
 
 Every preset is a JSON object {"description", "source", "start_values"}; the start values
 are SI values of parameters of the packaged modelDescription.xml, applied by fmpy
@@ -225,8 +225,8 @@ def test_each_set_initializes_and_runs_with_fmpy(name, fmu_path, defaults):
     )
     for key in RUN_OUTPUTS:
         assert np.all(np.isfinite(result[key])), key
-    # Physical all the way: no chamber below vacuum (the model has no cavitation law), the
-    # rod inside its stroke, moving to +Y.
+    # Physical all the way: no chamber down at vacuum (where the cavitation law would hold
+    # it), the rod inside its stroke, moving to +Y.
     p_vacuum = -p["fluid.atmospheric_pressure"]
     for key in ("cylinder.p_a", "cylinder.p_b"):
         assert np.min(result[key]) > p_vacuum, f"{key} reaches {np.min(result[key]) / 1e5:.2f} bar"
@@ -291,7 +291,7 @@ def test_the_toe_set_is_the_default_and_the_default_is_table_2_1(defaults):
     assert load("toe_table_2_1")["start_values"] == {}
     for key, value in TABLE_2_1.items():
         assert math.isclose(defaults[key], value, rel_tol=1e-12), f"{key}: {defaults[key]}, Table 2.1: {value}"
-    # The free rod of Fig. 2.9 with Table 2.1: Q/ScylA = 3.97 cm/s (README).
+    # The free rod of Fig. 2.9 with Table 2.1: Q/ScylA = 3.97 cm/s.
     assert abs(flow(defaults) / defaults["cylinder.area_a"] - 0.0397) < 0.0001
 
 
@@ -315,7 +315,7 @@ def test_fig_2_9_set_steady_speed_is_q_over_scyla(fig_2_9_run):
     speed = np.mean(r["rod.velocity"][w])
     expected = flow(p) / p["cylinder.area_a"]  # leakage: 1e-13*0.44 bar, 2e-5 of Q
     assert abs(speed / expected - 1) < 0.02, f"{speed} vs {expected}"
-    # That is 1.99 cm/s (README); the thesis reads about 2.2 cm/s off Fig. 2.9 (10 % more:
+    # That is 1.99 cm/s; the thesis reads about 2.2 cm/s off Fig. 2.9 (10 % more:
     # the averaged model is exactly Q/ScylA; the thesis' Simulink model is not).
     assert abs(expected - 0.0199) < 0.0001
     assert abs(speed / 0.022 - 1) < 0.12
@@ -503,8 +503,9 @@ def liquid_content(p, pressure):
 def held_chambers_exchange_only_leakage(p, r, mask):
     """In storage mode the active distributor blocks both ports: the liquid of each chamber,
     V*h(p) at atmospheric density (2.26 in the model's mass-conserving form, with its
-    cavitation law h), changes only by the leakage k*(pA - pB) from A to B. Returns the largest mismatch over `mask` (a contiguous run of samples) as a
-    fraction of the volume that leaked (or of 1e-12 m3 if that is smaller)."""
+    cavitation law h), changes only by the leakage k*(pA - pB) from A to B. Returns the largest
+    mismatch over `mask` (a contiguous run of samples) as a fraction of the volume that leaked
+    (or of 1e-12 m3 if that is smaller)."""
     idx = np.nonzero(mask)[0]
     y, pa, pb, t = (r[key][idx] for key in ("rod.position", "cylinder.p_a", "cylinder.p_b", "time"))
     half, beta, k = p["cylinder.stroke"] / 2, p["fluid.bulk_modulus"], p["cylinder.leakage_coefficient"]

@@ -1,6 +1,6 @@
-"""Design sweeps on Dask (ieha_sweep, issue 6 item 5): a small grid of both studies on a
-2-worker LocalCluster, checked against the physics of chapter 3 and the equations of the
-averaged model, one point that fails on purpose, and the CLI against the same cluster."""
+"""Design sweeps on Dask (ieha_sweep): a small grid of both studies on a 2-worker LocalCluster,
+checked against the physics of chapter 3 and the equations of the averaged model, one point
+that fails on purpose, and the CLI against the same cluster."""
 
 import csv
 import math

@@ -1,8 +1,8 @@
 """The packaged FMU as a file and at instantiation: schema validity, ModelStructure, capability
 flags, GUID.
 
-fmpy's validate_fmu only reads the XML (fmi2-notes.md): it catches neither a wrong GUID nor a
-missing binary, so the GUID checks instantiate the FMU.
+fmpy's validate_fmu only reads the XML: it catches neither a wrong GUID nor a missing binary,
+so the GUID checks instantiate the FMU.
 """
 
 import hashlib
