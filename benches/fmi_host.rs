@@ -579,9 +579,9 @@ fn full() {
     // of every output, the ten included), on the same steps at the same times, in the steady
     // state (0.2 .. 0.4 s), where both are short and their difference least noisy.
     let layer_ns = fmu_pair_ns - rlib_pair_ns;
-    // The definition of before, kept for comparison: fmi2DoStep beyond advance (0.4 .. 0.6 s)
-    // plus the whole fmi2GetReal(10) after a step, physics included (the steady pair less the
-    // steady step: the get alone, repeated at one state, now reads what the first kept).
+    // The "old definition" row, for comparison: fmi2DoStep beyond advance (0.4 .. 0.6 s) plus
+    // the whole fmi2GetReal(10) after a step, physics included (the steady pair less the
+    // steady step: the get alone, repeated at one state, reads what the first kept).
     let step_layer_ns = fmu_steady_ns - rlib_steady_ns;
     let get_after_step_ns = fmu_pair_ns - fmu_steady_ns;
     let old_layer_ns = step_layer_ns + get_after_step_ns;

@@ -474,8 +474,8 @@ fn full() {
     write_detail(&out.join("work_precision.csv"), &cases, &points, &references);
 }
 
-/// The row of the results table for one point; the verdict against issue 3's target for
-/// the averaged model (E within 1 % of |X|, rod within 0.1 %, 1000x real time).
+/// The row of the results table for one point; the verdict against the averaged model's
+/// targets (E within 1 % of |X|, rod within 0.1 %, 1000x real time).
 fn point_row(case: &Case, p: &Point, reference: &Reference) -> Row {
     let default = if p.config.is_default() { " (default)" } else { "" };
     let mut row = Row::new("work-precision", case.name, &format!("{}{default}", p.config.label()));

@@ -1,5 +1,6 @@
-"""The figures of the checks of issue 4, made from the packaged FMU (fmpy) and the pump bench
-(CSV of `examples/pump_bench.rs`): `cargo xtask plots` runs both and writes docs/*.png.
+"""The figures of the physics checks (tests/physics_*.rs and the thesis figures they follow),
+made from the packaged FMU (fmpy) and the pump bench (CSV of `examples/pump_bench.rs`):
+`cargo xtask plots` runs both and writes docs/*.png.
 
     python docs/figures.py target/fmu/ieha.fmu target/plots/pump_bench.csv docs
 

@@ -14,15 +14,15 @@ peaks at 60 degrees of flexion (tau0 = 4.2 N.m); it falls back and strikes full 
 after 0.55 s, where the knee lock engages for a stance of 0.78 s (the C host's) in storage
 mode: the pump puts back into Rp what the swing drew, spread over the stance, up to Rp's
 start pressure. The controller commands the pump flow of the wanted rod speed, corrects the
-angle error over 20 ms and damps the oil column with a pressure feedback. The wanted angle is this motion of the host's own
-shank model (1.0 kg, 0.034 kg.m2, 0.158 kg.m, thigh vertical). Why not the C host's
-smootherstep swing (60 degrees in 0.25 s, back in 0.27 s): its decelerations (97 rad/s2) need
-the rod to be braked, and this circuit cannot brake. The pump is a flow source behind an
-ideal passive distributor that switches with sign(E): it can push the rod away from the fed
-chamber, but an overrunning load only meets the vent orifice of the other chamber (0.07 bar
-here), and a spool reversed while the rod moves compresses the newly fed chamber into its
-relief valve (100 bar) and chatters (tried: 9 degrees of error, 100 bar spikes). A published
-human curve (Winter's normative knee flexion) has the same decelerations, and 15-20 degrees
+angle error over 20 ms and damps the oil column with a pressure feedback. The wanted angle
+is this motion of the host's own shank model (1.0 kg, 0.034 kg.m2, 0.158 kg.m, thigh
+vertical). Why not the C host's smootherstep swing (60 degrees in 0.25 s, back in 0.27 s):
+its decelerations (97 rad/s2) need the rod to be braked, and this circuit cannot brake. The
+pump is a flow source behind an ideal passive distributor that switches with sign(E): it can
+push the rod away from the fed chamber, but an overrunning load only meets the vent orifice
+of the other chamber (0.07 bar here), and a spool reversed while the rod moves compresses
+the newly fed chamber into its relief valve (100 bar) and chatters (9 degrees of error,
+100 bar spikes). A published human curve (Winter's normative knee flexion) has the same decelerations, and 15-20 degrees
 of stance flexion the thesis' locked stance knee does not have.
 
 Geometry: a cylinder pivoted on the thigh 20 cm above the knee, its rod pinned to a 3.2 cm

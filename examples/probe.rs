@@ -1,4 +1,4 @@
-//! Probes of the solver's cost and accuracy, for README "Performance". Counts and
+//! Probes of the solver's cost and accuracy, for docs/performance.md. Counts and
 //! instruction totals are deterministic, unlike times on a shared machine: measure a change
 //! with them, and time only by interleaving two builds and comparing ratios.
 //!
