@@ -22,8 +22,9 @@ pump is a flow source behind an ideal passive distributor that switches with sig
 push the rod away from the fed chamber, but an overrunning load only meets the vent orifice
 of the other chamber (0.07 bar here), and a spool reversed while the rod moves compresses
 the newly fed chamber into its relief valve (100 bar) and chatters (9 degrees of error,
-100 bar spikes). A published human curve (Winter's normative knee flexion) has the same decelerations, and 15-20 degrees
-of stance flexion the thesis' locked stance knee does not have.
+100 bar spikes). A published human curve (Winter's normative knee flexion) has the same
+decelerations, and 15-20 degrees of stance flexion the thesis' locked stance knee does not
+have.
 
 Geometry: a cylinder pivoted on the thigh 20 cm above the knee, its rod pinned to a 3.2 cm
 crank on the shank (a slider-crank, not r*angle): L = sqrt(a^2 + b^2 - 2ab cos(psi0 + q)),

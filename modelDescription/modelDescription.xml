@@ -10,7 +10,7 @@
 
   min/max bound what is physical for a hydraulic actuator, generously (1000 bar, 10 GPa of
   bulk modulus, 1e4 rad/s, 1 m2, 1 m3, 1e5 kg): a value outside them is refused by
-  fmi2SetReal with a message, instead of overflowing the equations (issue 5).
+  fmi2SetReal with a message, instead of overflowing the equations.
 -->
 <fmiModelDescription
   fmiVersion="2.0"
