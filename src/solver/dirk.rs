@@ -806,7 +806,7 @@ impl Dirk {
     /// butterfly entering its stop at speed, the damper engaged over the first 0.1 mrad:
     /// the step that makes the angle consistent raises the rate's residual a hundredfold),
     /// the next step, the angle fixed, is nearly linear. The line search, holding the norm
-    /// down, cannot get there; every halving of the step then failed the same way.
+    /// down, cannot get there, and every halving of the step fails the same way.
     fn undamped_newton<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
