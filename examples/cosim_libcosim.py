@@ -55,11 +55,15 @@ def run_fixed_step(fmus, step, stop_time, start_values=None, outputs=None, conne
     log_level: a libcosimpy CosimLogLevel (default WARNING).
     Returns {"time": array, instance: {name: array}} with one sample per communication point
     after a step, t = step, 2*step, ..., stop_time."""
-    from libcosimpy.CosimEnums import CosimVariableType
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
+    try:
+        from libcosimpy.CosimEnums import CosimVariableType
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimObserver import CosimObserver
+        from libcosimpy.CosimSlave import CosimLocalSlave
+    except ModuleNotFoundError as e:  # the demo's environment has no libcosim
+        raise ModuleNotFoundError(f"{e.name} is not installed: install libcosim's package with "
+                                  f".venv/bin/pip install -r requirements/cosim.txt", name=e.name) from e
 
     log_output_level(CosimLogLevel.WARNING if log_level is None else log_level)  # libcosim logs every FMI Library call at its default level
     step_ns = nanoseconds(step)

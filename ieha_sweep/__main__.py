@@ -5,7 +5,13 @@ import os
 import sys
 from pathlib import Path
 
-from . import runner, studies
+try:
+    import distributed  # noqa: F401  (runner imports it where it starts the cluster)
+
+    from . import runner, studies
+except ModuleNotFoundError as e:  # the demo's environment has no Dask
+    sys.exit(f"python -m ieha_sweep needs {e.name}: install the sweep's packages with "
+             f".venv/bin/pip install -r requirements/sweep.txt")
 
 REPOSITORY = Path(__file__).resolve().parents[1]
 

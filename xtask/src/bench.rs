@@ -18,7 +18,8 @@
 //! counter, reference/, criterion/). Nothing here asserts a timing.
 
 use crate::python::{self, Venv};
-use crate::{Result, package, root, run, system};
+use crate::system::{self, Need};
+use crate::{Result, check, package, root, run};
 use std::path::Path;
 use std::process::Command;
 
@@ -28,8 +29,7 @@ const CRITERION_ARGS: [&str; 5] = ["--warm-up-time", "0.5", "--measurement-time"
 
 pub fn bench() -> Result<()> {
     let started = std::time::Instant::now();
-    system::ensure_build_prerequisites()?;
-    let venv = python::ensure_venv()?;
+    system::ensure(&[Need::Cc, Need::Python, Need::Libclang])?;
     let out = root().join("target/bench");
     for stale in ["parts", "reference", "criterion"] {
         let _ = std::fs::remove_dir_all(out.join(stale));
@@ -41,12 +41,14 @@ pub fn bench() -> Result<()> {
     // 1. The two FMUs.
     let build = package::build_release()?;
     let ieha_fmu = fmu_dir.join("ieha.fmu");
-    package::write_fmu(&build, None, &ieha_fmu, &venv)?;
-    let ieha_xml = read_entry(&ieha_fmu, "modelDescription.xml")?;
+    package::write_fmu(&build, &ieha_fmu)?;
+    let ieha_xml = check::read_entry(&ieha_fmu, "modelDescription.xml")?;
     let model_exchange = ieha_xml.contains("<ModelExchange");
     let null_fmu = fmu_dir.join("null.fmu");
-    package_null_fmu(&null_fmu, &venv)?;
+    package_null_fmu(&null_fmu)?;
     eprintln!("xtask: packaged {} and {}", ieha_fmu.display(), null_fmu.display());
+    let venv = python::ensure_venv("bench")?;
+    check::schema(&[&ieha_fmu, &null_fmu], &venv)?;
 
     // Every benchmark target built before anything is timed.
     run(cargo_bench(&out).args(["--bench", "work_precision", "--bench", "fmi_host", "--bench", "micro", "--no-run"]))?;
@@ -142,7 +144,7 @@ fn cargo_bench(out: &Path) -> Command {
 
 /// The floor FMU: fmus/null's cdylib and its hand-written model description, whose GUID
 /// must be NullFmu::GUID in src/lib.rs, packaged like every small FMU here.
-fn package_null_fmu(path: &Path, venv: &Venv) -> Result<()> {
+fn package_null_fmu(path: &Path) -> Result<()> {
     let crate_dir = root().join("fmus/null");
     let (library, _) = package::build_cdylib("null-fmu", "null")?;
     let source = std::fs::read_to_string(crate_dir.join("modelDescription.xml")).map_err(|e| format!("{e}"))?;
@@ -158,16 +160,7 @@ fn package_null_fmu(path: &Path, venv: &Venv) -> Result<()> {
     let documentation = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>null</title></head><body>\
         <p>The importer's floor of <code>cargo xtask bench</code>: an FMI 2.0 Co-Simulation FMU on the \
         IEHA's FMI layer, with ten constant Real outputs and an fmi2DoStep that does no work.</p></body></html>\n";
-    package::write_small_fmu(source, &library, documentation, path, venv)
-}
-
-fn read_entry(fmu: &Path, name: &str) -> Result<String> {
-    use std::io::Read;
-    let file = std::fs::File::open(fmu).map_err(|e| format!("cannot open {}: {e}", fmu.display()))?;
-    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
-    let mut text = String::new();
-    zip.by_name(name).map_err(|e| format!("{e}"))?.read_to_string(&mut text).map_err(|e| format!("{e}"))?;
-    Ok(text)
+    package::write_small_fmu(source, &library, documentation, path)
 }
 
 // ---------------------------------------------------------------------------------------------

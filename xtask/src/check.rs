@@ -1,5 +1,6 @@
-//! Checks of the FMU before it is written: the model description against the FMI 2.0 XSD
-//! and an independent parser, the exported symbols of the binary, the archive layout.
+//! Checks of the FMUs: before one is written, the model description through an independent
+//! parser, the exported symbols of the binary and the archive layout (Rust alone); once
+//! Python is there, the model description against the FMI 2.0 XSD.
 
 use crate::Result;
 use crate::python::{self, Venv};
@@ -67,9 +68,9 @@ pub struct Described {
     pub model_exchange: bool,
 }
 
-/// Validates the XML against fmpy's copy of the FMI 2.0 XSD and parses it with rust-fmi's
-/// schema crate.
-pub fn model_description(xml: &str, venv: &Venv) -> Result<Described> {
+/// Parses the XML with rust-fmi's schema crate and checks what build.rs and the packaging
+/// fill in.
+pub fn model_description(xml: &str) -> Result<Described> {
     let md = fmi_schema::fmi2::Fmi2ModelDescription::from_str(xml)
         .map_err(|e| format!("modelDescription.xml does not parse as FMI 2.0 (fmi-schema): {e}"))?;
     if md.fmi_version != "2.0" {
@@ -88,30 +89,60 @@ pub fn model_description(xml: &str, venv: &Venv) -> Result<Described> {
     {
         return Err("ModelExchange and CoSimulation must share the modelIdentifier: one binary serves both".into());
     }
-    let model_exchange = md.model_exchange.is_some();
+    Ok(Described { identifier, model_exchange: md.model_exchange.is_some() })
+}
 
+/// Validates the model descriptions of packaged FMUs against fmpy's copy of the FMI 2.0 XSD
+/// (with lxml), in one Python run.
+pub fn schema(fmus: &[&Path], venv: &Venv) -> Result<()> {
     let schema = venv.fmi2_schema()?;
-    let dir = std::env::temp_dir().join(format!("ieha-xtask-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{e}"))?;
-    let file = dir.join("modelDescription.xml");
-    std::fs::write(&file, xml).map_err(|e| format!("{e}"))?;
+    let dir = std::env::temp_dir().join(format!("ieha-xtask-xsd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let mut files = Vec::new();
+    for (i, fmu) in fmus.iter().enumerate() {
+        let file = dir.join(format!("{i}.xml"));
+        std::fs::write(&file, read_entry(fmu, "modelDescription.xml")?).map_err(|e| format!("{e}"))?;
+        files.push(file);
+    }
+    // Arguments: the schema, then pairs of an FMU's name and its extracted model description.
     let script = "import sys, lxml.etree as et\n\
                   schema = et.XMLSchema(et.parse(sys.argv[1]))\n\
-                  doc = et.parse(sys.argv[2])\n\
-                  ok = schema.validate(doc)\n\
-                  [print(f'line {e.line}: {e.message}') for e in schema.error_log]\n\
+                  ok = True\n\
+                  for name, path in zip(sys.argv[2::2], sys.argv[3::2]):\n\
+                  \x20   if not schema.validate(et.parse(path)):\n\
+                  \x20       ok = False\n\
+                  \x20       [print(f'{name}: line {e.line}: {e.message}') for e in schema.error_log]\n\
                   sys.exit(0 if ok else 1)\n";
-    let out = Command::new(venv.python()).arg("-c").arg(script).arg(&schema).arg(&file).output();
+    let mut cmd = Command::new(venv.python());
+    cmd.arg("-c").arg(script).arg(&schema);
+    for (fmu, file) in fmus.iter().zip(&files) {
+        cmd.arg(fmu).arg(file);
+    }
+    let out = cmd.output();
     let _ = std::fs::remove_dir_all(&dir);
     let out = out.map_err(|e| format!("cannot run the XSD validation: {e}"))?;
     if !out.status.success() {
         return Err(format!(
-            "modelDescription.xml does not validate against the FMI 2.0 XSD:\n{}{}",
+            "a model description does not validate against the FMI 2.0 XSD:\n{}{}",
             String::from_utf8_lossy(&out.stdout),
             String::from_utf8_lossy(&out.stderr)
         ));
     }
-    Ok(Described { identifier, model_exchange })
+    let names: Vec<String> = fmus.iter().map(|f| f.display().to_string()).collect();
+    eprintln!("xtask: {} valid against the FMI 2.0 XSD", names.join(" and "));
+    Ok(())
+}
+
+/// One file of an FMU archive, as text.
+pub fn read_entry(fmu: &Path, name: &str) -> Result<String> {
+    let file = std::fs::File::open(fmu).map_err(|e| format!("cannot open {}: {e}", fmu.display()))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let mut text = String::new();
+    zip.by_name(name)
+        .map_err(|e| format!("{}: {name}: {e}", fmu.display()))?
+        .read_to_string(&mut text)
+        .map_err(|e| format!("{}: {name}: {e}", fmu.display()))?;
+    Ok(text)
 }
 
 /// The binary must export exactly the FMI functions: the 34 of Co-Simulation and, with
@@ -136,7 +167,16 @@ pub fn exports(binary: &[u8], model_exchange: bool) -> Result<()> {
     Ok(())
 }
 
-/// Layout of the archive: the standard's names, nothing outside the archive root.
+/// The license files every FMU here carries, where FMI 2.0.4 (2.3, FMU Distribution) puts
+/// them: `license.txt` is the entry point, the two texts follow it.
+pub const LICENSE_FILES: [&str; 3] = [
+    "documentation/licenses/license.txt",
+    "documentation/licenses/LICENSE-MIT",
+    "documentation/licenses/LICENSE-APACHE",
+];
+
+/// Layout of the archive: the standard's names, the licenses, nothing outside the archive
+/// root.
 pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<()> {
     let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| format!("not a zip archive: {e}"))?;
     let names: BTreeSet<String> = zip
@@ -149,6 +189,7 @@ pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<()> {
         format!("binaries/linux64/{identifier}.so"),
         "documentation/index.html".to_string(),
     ];
+    required.extend(LICENSE_FILES.map(String::from));
     if with_plot {
         required.push("documentation/step_response.png".into());
     }
@@ -175,16 +216,10 @@ pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<()> {
 /// `cargo xtask check`: re-checks an FMU file.
 pub fn fmu(path: &Path) -> Result<()> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let described = model_description(&read_entry(path, "modelDescription.xml")?)?;
+    let identifier = described.identifier;
     let mut zip =
         zip::ZipArchive::new(std::io::Cursor::new(&bytes[..])).map_err(|e| format!("not a zip archive: {e}"))?;
-    let mut xml = String::new();
-    zip.by_name("modelDescription.xml")
-        .map_err(|e| format!("{e}"))?
-        .read_to_string(&mut xml)
-        .map_err(|e| format!("{e}"))?;
-    let venv = python::ensure_venv()?;
-    let described = model_description(&xml, &venv)?;
-    let identifier = described.identifier;
     let mut binary = Vec::new();
     zip.by_name(&format!("binaries/linux64/{identifier}.so"))
         .map_err(|e| format!("{e}"))?
@@ -192,6 +227,8 @@ pub fn fmu(path: &Path) -> Result<()> {
         .map_err(|e| format!("{e}"))?;
     exports(&binary, described.model_exchange)?;
     archive(&bytes, &identifier, false)?;
+    let venv = python::ensure_venv("demo")?;
+    schema(&[path], &venv)?;
     eprintln!("xtask: {} passes the checks", path.display());
     Ok(())
 }

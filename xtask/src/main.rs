@@ -1,21 +1,6 @@
 //! Builds, packages and checks the IEHA FMU. It only builds, packages and checks: the
 //! model and the FMI layer live in the `ieha` crate, the variables in modelDescription.xml.
-//!
-//!   cargo xtask fmu     build the release library, package and check target/fmu/ieha.fmu,
-//!                       run the Fig. 2.9 step demo (target/fmu/step_response.png); build,
-//!                       package and check the monopod FMU (target/fmu/monopod.fmu)
-//!   cargo xtask monopod the hopping-monopod co-simulation (examples/monopod.py, three runs,
-//!                       plots into target/monopod/)
-//!   cargo xtask test    everything above, then every Rust and Python test, then the
-//!                       memcheck below (IEHA_SKIP_MEMCHECK=1 skips it)
-//!   cargo xtask memcheck  build the FMU, run the C-ABI attack tests and fmpy tests under
-//!                       valgrind (no invalid reads or writes, no definite leaks)
-//!   cargo xtask check   check an existing FMU (layout, schema, exported symbols)
-//!   cargo xtask readme  rewrite the README's variable table from modelDescription.xml
-//!   cargo xtask bench   build what the benchmarks need, run them all, print the table
-//!                       (target/bench/results.csv)
-//!   cargo xtask plots   the figures of the physics checks (Fig. 2.20-2.22, 3.4, 3.11,
-//!                       4.11) from the packaged FMU and the pump bench, into docs/
+//! The commands are in [`USAGE`]; each checks its system prerequisites first ([`system`]).
 
 mod bench;
 mod check;
@@ -25,27 +10,47 @@ mod package;
 mod python;
 mod system;
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::{Command, ExitCode, Stdio};
+use system::Need;
 
 pub type Result<T> = std::result::Result<T, String>;
 
+const USAGE: &str = "usage: cargo xtask <command>
+
+commands:
+  fmu            build and check target/fmu/ieha.fmu and target/fmu/monopod.fmu, then run the step demo
+  monopod        the hopping-monopod co-simulation (examples/monopod.py), plots into target/monopod/
+  test           every Rust and Python test, then memcheck (IEHA_SKIP_MEMCHECK=1 skips it)
+  memcheck       the C-ABI attack tests and the fmpy tests under valgrind
+  bench          run the benchmarks, print the table, write target/bench/results.csv
+  plots          the figures of the physics checks, from the FMU and the pump bench, into docs/
+  check [FMU]    check an FMU (default target/fmu/ieha.fmu): layout, licenses, symbols, schema
+  docs           rewrite docs/variables.md from modelDescription.xml (build.rs generates it)
+  help           print this text
+";
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match args.first().map(String::as_str) {
-        Some("fmu") => fmu().map(|_| ()),
-        Some("test") => test(),
-        Some("memcheck") => memcheck::memcheck(),
-        Some("bench") => bench::bench(),
-        Some("plots") => plots(),
-        Some("monopod") => monopod_example(),
-        Some("readme") => package::build_release().and_then(|b| readme_table(&b, true)),
-        Some("check") => {
-            check::fmu(&args.get(1).map(PathBuf::from).unwrap_or_else(|| root().join("target/fmu/ieha.fmu")))
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let result = match args[..] {
+        ["help" | "--help" | "-h"] => {
+            print!("{USAGE}");
+            return ExitCode::SUCCESS;
         }
+        ["fmu"] => system::ensure(&[Need::Cc, Need::Python]).and_then(|()| fmu()).map(|_| ()),
+        ["monopod"] => monopod_example(),
+        ["test"] => test(),
+        ["memcheck"] => memcheck::memcheck(),
+        ["bench"] => bench::bench(),
+        ["plots"] => plots(),
+        ["check"] => system::ensure(&[Need::Python]).and_then(|()| check::fmu(&root().join("target/fmu/ieha.fmu"))),
+        ["check", path] => system::ensure(&[Need::Python]).and_then(|()| check::fmu(Path::new(path))),
+        ["docs"] => docs(),
         _ => {
-            Err("usage: cargo xtask <fmu | test | memcheck | bench | plots | monopod | check [path.fmu] | readme>"
-                .into())
+            eprint!("{USAGE}");
+            return ExitCode::from(2);
         }
     };
     match result {
@@ -62,44 +67,83 @@ pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the workspace").to_path_buf()
 }
 
-/// Runs a command from the workspace root, echoing it; fails on a non-zero exit.
-pub fn run(cmd: &mut Command) -> Result<()> {
-    eprintln!("xtask: running {cmd:?}");
-    let status = cmd.current_dir(root()).status().map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
-    if status.success() { Ok(()) } else { Err(format!("{cmd:?} failed with {status}")) }
+/// The cargo that runs the xtask.
+pub fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
 }
 
-/// Builds, packages, checks, runs the demo, and packages again with the demo's plot in the
-/// documentation. Returns the path of the FMU.
-fn fmu() -> Result<PathBuf> {
-    system::ensure_build_prerequisites()?;
-    let build = package::build_release()?;
-    readme_table(&build, false)?;
-    let venv = python::ensure_venv()?;
-    let out_dir = root().join("target/fmu");
-    std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
-    let fmu = out_dir.join("ieha.fmu");
-    let plot = out_dir.join("step_response.png");
+/// A command as a shell would take it, for the messages.
+fn shown(cmd: &Command) -> String {
+    let quote = |s: &std::ffi::OsStr| {
+        let s = s.to_string_lossy();
+        if s.is_empty() || s.contains([' ', '"', '\'']) { format!("'{s}'") } else { s.into_owned() }
+    };
+    let envs = cmd.get_envs().filter_map(|(k, v)| Some(format!("{}={}", k.to_string_lossy(), quote(v?))));
+    let words = std::iter::once(cmd.get_program()).chain(cmd.get_args()).map(quote);
+    envs.chain(words).collect::<Vec<_>>().join(" ")
+}
 
-    // First without the plot, which the demo makes by running this very FMU.
-    package::write_fmu(&build, None, &fmu, &venv)?;
-    run(Command::new(venv.python()).arg("examples/step_demo.py").arg(&fmu).arg("--out").arg(&plot))?;
-    package::write_fmu(&build, Some(&plot), &fmu, &venv)?;
-    eprintln!("xtask: wrote {} and {}", fmu.display(), plot.display());
-    monopod::fmu(&venv)?;
-    Ok(fmu)
+/// Runs a command from the workspace root (unless it has its own directory), its output on
+/// the terminal; fails on a non-zero exit, naming the command.
+pub fn run(cmd: &mut Command) -> Result<()> {
+    if cmd.get_current_dir().is_none() {
+        cmd.current_dir(root());
+    }
+    eprintln!("xtask: running {}", shown(cmd));
+    let status = cmd.status().map_err(|e| format!("cannot start `{}`: {e}", shown(cmd)))?;
+    if status.success() { Ok(()) } else { Err(format!("`{}` failed ({status})", shown(cmd))) }
+}
+
+/// Runs cargo with `args` and `--message-format=json-render-diagnostics`: its progress,
+/// warnings and errors go to the terminal, its JSON messages (on stdout) are returned.
+pub fn cargo_json(args: &[&str]) -> Result<Vec<serde_json::Value>> {
+    let mut cmd = Command::new(cargo());
+    cmd.args(args).arg("--message-format=json-render-diagnostics").current_dir(root()).stdout(Stdio::piped());
+    eprintln!("xtask: running {}", shown(&cmd));
+    let mut child = cmd.spawn().map_err(|e| format!("cannot start `{}`: {e}", shown(&cmd)))?;
+    let stdout = child.stdout.take().expect("piped");
+    let messages =
+        BufReader::new(stdout).lines().map_while(|l| l.ok()).filter_map(|l| serde_json::from_str(&l).ok()).collect();
+    let status = child.wait().map_err(|e| format!("`{}`: {e}", shown(&cmd)))?;
+    if status.success() { Ok(messages) } else { Err(format!("`{}` failed ({status})", shown(&cmd))) }
+}
+
+/// The two FMUs of `cargo xtask fmu`.
+pub struct Fmus {
+    pub ieha: PathBuf,
+    pub monopod: PathBuf,
+}
+
+/// The FMUs first, with the checks that need Rust alone; then the Python side: the schema
+/// check, the step demo, and the demo's plot added to the IEHA FMU's documentation.
+fn fmu() -> Result<Fmus> {
+    let build = package::build_release()?;
+    warn_if_docs_stale(&build);
+    let ieha = root().join("target/fmu/ieha.fmu");
+    package::write_fmu(&build, &ieha)?;
+    eprintln!("xtask: wrote {}", ieha.display());
+    let monopod = monopod::fmu()?;
+
+    let venv = python::ensure_venv("demo")?;
+    check::schema(&[&ieha, &monopod], &venv)?;
+    let plot = root().join("target/fmu/step_response.png");
+    run(Command::new(venv.python()).arg("examples/step_demo.py").arg(&ieha).arg("--out").arg(&plot))?;
+    package::add_plot(&ieha, &plot)?;
+    eprintln!("xtask: wrote {} (with the demo's plot) and {}", ieha.display(), monopod.display());
+    Ok(Fmus { ieha, monopod })
 }
 
 /// The full monopod example: both FMUs, then the three runs of examples/monopod.py.
 fn monopod_example() -> Result<()> {
-    let fmu = fmu()?;
-    let venv = python::ensure_venv()?;
+    system::ensure(&[Need::Cc, Need::Python])?;
+    let fmus = fmu()?;
+    let venv = python::ensure_venv("demo")?;
     run(Command::new(venv.python())
         .arg("examples/monopod.py")
         .arg("--ieha")
-        .arg(&fmu)
+        .arg(&fmus.ieha)
         .arg("--monopod")
-        .arg(root().join("target/fmu/monopod.fmu"))
+        .arg(&fmus.monopod)
         .arg("--out")
         .arg(root().join("target/monopod")))
 }
@@ -107,61 +151,60 @@ fn monopod_example() -> Result<()> {
 /// The figures of the physics checks: the pump bench (a Rust example, the per-piston model
 /// held between two pressures) as CSV, then `docs/figures.py` on the packaged FMU.
 fn plots() -> Result<()> {
-    let fmu = fmu()?;
-    let venv = python::ensure_venv()?;
+    system::ensure(&[Need::Cc, Need::Python, Need::Libclang])?;
+    let fmus = fmu()?;
+    let venv = python::ensure_venv("demo")?;
     let csv = root().join("target/plots/pump_bench.csv");
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    run(Command::new(cargo).args(["run", "--release", "--example", "pump_bench", "--"]).arg(&csv))?;
-    run(Command::new(venv.python()).arg("docs/figures.py").arg(&fmu).arg(&csv).arg(root().join("docs")))
+    run(Command::new(cargo()).args(["run", "--release", "--example", "pump_bench", "--"]).arg(&csv))?;
+    run(Command::new(venv.python()).arg("docs/figures.py").arg(&fmus.ieha).arg(&csv).arg(root().join("docs")))
 }
 
-/// The README's generated blocks: the variable table (build.rs' `variables.md`) and the
-/// equation table (`docs/equations.md`). Rewrite them (`update`), or warn when one is stale
-/// (tests/readme.rs fails on a stale block).
-fn readme_table(build: &package::Build, update: bool) -> Result<()> {
-    let path = root().join("README.md");
-    let mut readme = std::fs::read_to_string(&path).map_err(|e| format!("cannot read README.md: {e}"))?;
-    let sources = [("variables", build.out_dir.join("variables.md")), ("equations", root().join("docs/equations.md"))];
-    let mut stale = Vec::new();
-    for (name, source) in sources {
-        let content = std::fs::read_to_string(&source).map_err(|e| format!("{}: {e}", source.display()))?;
-        let (begin, end) = (format!("<!-- {name}:begin -->\n"), format!("<!-- {name}:end -->"));
-        let start = readme.find(&begin).ok_or(format!("README.md lacks {begin}"))? + begin.len();
-        let stop = start + readme[start..].find(&end).ok_or(format!("README.md lacks {end}"))?;
-        if readme[start..stop] != content {
-            readme.replace_range(start..stop, &content);
-            stale.push(name);
-        }
-    }
-    if stale.is_empty() {
+/// build.rs' `variables.md`, the generated page of docs/variables.md.
+fn generated_variables(build: &package::Build) -> Result<String> {
+    let source = build.out_dir.join("variables.md");
+    std::fs::read_to_string(&source).map_err(|e| format!("build.rs wrote no {} ({e})", source.display()))
+}
+
+/// `cargo xtask docs`: docs/variables.md rewritten from build.rs' page.
+fn docs() -> Result<()> {
+    system::ensure(&[Need::Cc])?;
+    let build = package::build_release()?;
+    let page = generated_variables(&build)?;
+    let path = root().join("docs/variables.md");
+    if std::fs::read_to_string(&path).ok().as_deref() == Some(page.as_str()) {
+        eprintln!("xtask: {} is up to date", path.display());
         return Ok(());
     }
-    if update {
-        std::fs::write(&path, readme).map_err(|e| format!("cannot write README.md: {e}"))?;
-        eprintln!("xtask: updated the README's {} block(s)", stale.join(" and "));
-    } else {
-        eprintln!(
-            "xtask: warning: the README's {} block(s) are out of date; run `cargo xtask readme`",
-            stale.join(" and ")
-        );
-    }
+    std::fs::write(&path, page).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    eprintln!("xtask: wrote {}", path.display());
     Ok(())
 }
 
+/// A warning when docs/variables.md differs from build.rs' page.
+fn warn_if_docs_stale(build: &package::Build) {
+    let Ok(page) = generated_variables(build) else { return };
+    if std::fs::read_to_string(root().join("docs/variables.md")).ok() != Some(page) {
+        eprintln!("xtask: warning: docs/variables.md is out of date; run `cargo xtask docs`");
+    }
+}
+
 fn test() -> Result<()> {
-    let fmu = fmu()?;
-    let venv = python::ensure_venv()?;
-    run(Command::new("cargo").args(["test", "--workspace"]).env("IEHA_FMU", &fmu))?;
+    let memcheck = std::env::var_os("IEHA_SKIP_MEMCHECK").is_none_or(|v| v != "1");
+    let needs = [Need::Cc, Need::Python, Need::Libclang, Need::Valgrind];
+    system::ensure(if memcheck { &needs } else { &needs[..3] })?;
+    let fmus = fmu()?;
+    let venv = python::ensure_venv("test")?;
+    run(Command::new(cargo()).args(["test", "--workspace"]).env("IEHA_FMU", &fmus.ieha))?;
     // tests/python includes the monopod and libcosim tests (test_monopod*.py), which find the
     // second FMU through MONOPOD_FMU.
     run(Command::new(venv.python())
         .args(["-m", "pytest", "-q", "tests/python"])
-        .env("IEHA_FMU", &fmu)
-        .env("MONOPOD_FMU", root().join("target/fmu/monopod.fmu")))?;
-    if std::env::var_os("IEHA_SKIP_MEMCHECK").is_some_and(|v| v == "1") {
-        eprintln!("xtask: IEHA_SKIP_MEMCHECK=1: memcheck skipped");
+        .env("IEHA_FMU", &fmus.ieha)
+        .env("MONOPOD_FMU", &fmus.monopod))?;
+    if memcheck {
+        memcheck::run(&fmus.ieha, &venv)?;
     } else {
-        memcheck::run(&fmu)?;
+        eprintln!("xtask: IEHA_SKIP_MEMCHECK=1: memcheck skipped");
     }
     eprintln!("xtask: all tests passed");
     Ok(())

@@ -20,7 +20,9 @@
 //! Fails on any counted error, any counted definite leak, or a failing test. The XML reports
 //! stay in target/memcheck/.
 
-use crate::{Result, python, root, system};
+use crate::python::{self, Venv};
+use crate::system::{self, Need};
+use crate::{Result, cargo_json, root};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -128,14 +130,14 @@ fn between<'a>(text: &'a str, open: &str, close: &str) -> Option<&'a str> {
 
 /// Builds the FMU, then runs both parts; fails unless both are clean.
 pub fn memcheck() -> Result<()> {
-    let fmu = crate::fmu()?;
-    run(&fmu)
+    system::ensure(&[Need::Cc, Need::Python, Need::Libclang, Need::Valgrind])?;
+    let fmus = crate::fmu()?;
+    let venv = python::ensure_venv("test")?;
+    run(&fmus.ieha, &venv)
 }
 
-/// Both parts on an already packaged FMU.
-pub fn run(fmu: &Path) -> Result<()> {
-    system::ensure_valgrind()?;
-    let venv = python::ensure_venv()?;
+/// Both parts on an already packaged FMU, with the test environment.
+pub fn run(fmu: &Path, venv: &Venv) -> Result<()> {
     let out = root().join("target/memcheck");
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
@@ -227,18 +229,8 @@ pub fn run(fmu: &Path) -> Result<()> {
 
 /// The release build of tests/c_abi.rs, from cargo's JSON messages.
 fn c_abi_binary() -> Result<PathBuf> {
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.args(["test", "--release", "--test", "c_abi", "--no-run", "--message-format=json-render-diagnostics"])
-        .current_dir(root())
-        .stdout(Stdio::piped());
-    eprintln!("xtask: running {cmd:?}");
-    let output = cmd.output().map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !output.status.success() {
-        return Err("cargo test --release --test c_abi --no-run failed".into());
-    }
-    String::from_utf8_lossy(&output.stdout)
-        .lines()
-        .filter_map(|line| serde_json::from_str::<serde_json::Value>(line).ok())
+    cargo_json(&["test", "--release", "--test", "c_abi", "--no-run"])?
+        .iter()
         .filter(|msg| msg["reason"] == "compiler-artifact" && msg["target"]["name"] == "c_abi")
         .find_map(|msg| msg["executable"].as_str().map(PathBuf::from))
         .ok_or_else(|| "cargo did not report the c_abi test executable".into())

@@ -1,14 +1,13 @@
 //! The second FMU of the workspace: fmus/monopod (the hopping monopod of thesis 4.2 on the
 //! generic FMI layer), packaged into target/fmu/monopod.fmu by `cargo xtask fmu` with the
-//! same checks as the IEHA FMU (fmpy's FMI 2.0 XSD, rust-fmi's parser, the exported symbols,
-//! the archive layout).
+//! same checks as the IEHA FMU (rust-fmi's parser, the exported symbols, the archive layout
+//! here; fmpy's FMI 2.0 XSD once Python is there).
 
-use crate::python::Venv;
 use crate::{Result, package, root};
 use std::path::PathBuf;
 
 /// Builds, checks and writes target/fmu/monopod.fmu; returns its path.
-pub fn fmu(venv: &Venv) -> Result<PathBuf> {
+pub fn fmu() -> Result<PathBuf> {
     let (library, out_dir) = package::build_cdylib("monopod-fmu", "monopod")?;
     let source = out_dir
         .ok_or("cargo did not report the output directory of monopod-fmu's build.rs")?
@@ -24,7 +23,7 @@ pub fn fmu(venv: &Venv) -> Result<PathBuf> {
         <code>examples/monopod/monopod.ssd</code> of the ieha-fmu repository; the variables are in \
         modelDescription.xml.</p></body></html>\n";
     let path = root().join("target/fmu/monopod.fmu");
-    package::write_small_fmu(xml, &library, documentation, &path, venv)?;
+    package::write_small_fmu(xml, &library, documentation, &path)?;
     eprintln!("xtask: wrote {}", path.display());
     Ok(path)
 }

@@ -1,16 +1,16 @@
-//! Building the release library and writing the .fmu archive.
+//! Building the release libraries and writing the .fmu archives, with the checks that need
+//! Rust alone (the model description's parse, the exported symbols, the layout).
 
-use crate::python::Venv;
-use crate::{Result, check, root};
+use crate::{Result, cargo_json, check, root};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
 /// What the release build produced.
 pub struct Build {
     /// The cdylib (`libieha.so`).
     pub library: PathBuf,
-    /// build.rs' output directory: the resolved modelDescription.xml and index.html.
+    /// build.rs' output directory: the resolved modelDescription.xml, index.html and
+    /// variables.md.
     pub out_dir: PathBuf,
 }
 
@@ -27,17 +27,7 @@ pub fn build_release() -> Result<Build> {
 /// if it has one (the build scripts of its dependencies report theirs too: matched by the
 /// package id of the library's artifact).
 pub fn build_cdylib(package: &str, lib_name: &str) -> Result<(PathBuf, Option<PathBuf>)> {
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.args(["build", "--release", "--package", package, "--lib", "--message-format=json-render-diagnostics"])
-        .current_dir(root())
-        .stdout(Stdio::piped());
-    eprintln!("xtask: running {cmd:?}");
-    let output = cmd.output().map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !output.status.success() {
-        return Err(format!("cargo build of {package} failed"));
-    }
-    let messages: Vec<serde_json::Value> =
-        String::from_utf8_lossy(&output.stdout).lines().filter_map(|l| serde_json::from_str(l).ok()).collect();
+    let messages = cargo_json(&["build", "--release", "--package", package, "--lib"])?;
     let (library, id) = messages
         .iter()
         .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == lib_name)
@@ -58,13 +48,6 @@ fn read(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
 }
 
-/// The packaged model description: build.rs' resolved file plus the generation time.
-fn model_description(build: &Build) -> Result<String> {
-    let xml = String::from_utf8(read(&build.out_dir.join("modelDescription.xml"))?)
-        .map_err(|_| "modelDescription.xml is not UTF-8")?;
-    stamped(xml)
-}
-
 /// `xml` with the generation time, which the sources leave out (it would change the GUID).
 fn stamped(xml: String) -> Result<String> {
     let now = humantime::format_rfc3339_seconds(std::time::SystemTime::now());
@@ -75,47 +58,79 @@ fn stamped(xml: String) -> Result<String> {
     Ok(xml.replacen(tag, &format!("{tag}\n  generationDateAndTime=\"{now}\""), 1))
 }
 
-/// Assembles, checks, and only then writes the FMU to `path`.
-pub fn write_fmu(build: &Build, plot: Option<&Path>, path: &Path, venv: &Venv) -> Result<()> {
-    let xml = model_description(build)?;
-    let described = check::model_description(&xml, venv)?;
-    let identifier = described.identifier;
-    let binary = read(&build.library)?;
-    check::exports(&binary, described.model_exchange)?;
-    let mut entries: Vec<(String, Vec<u8>)> = vec![
-        ("modelDescription.xml".into(), xml.into_bytes()),
-        (format!("binaries/linux64/{identifier}.so"), binary),
-        ("documentation/index.html".into(), read(&build.out_dir.join("index.html"))?),
-    ];
-    if let Some(plot) = plot {
-        entries.push(("documentation/step_response.png".into(), read(plot)?));
-    }
-    let archive = zip_entries(&entries)?;
-    check::archive(&archive, &identifier, plot.is_some())?;
-    write_atomically(path, &archive)
+/// The IEHA FMU: build.rs' model description and documentation page, the library, the
+/// licenses; checked, then written to `path`.
+pub fn write_fmu(build: &Build, path: &Path) -> Result<()> {
+    let xml = String::from_utf8(read(&build.out_dir.join("modelDescription.xml"))?)
+        .map_err(|_| "modelDescription.xml is not UTF-8")?;
+    let index = read(&build.out_dir.join("index.html"))?;
+    write_checked(xml, &build.library, index, path)
 }
 
 /// A small FMU of this workspace on the generic FMI layer (fmus/null, fmus/monopod): its
 /// model description (without a generation date), its cdylib and a one-page documentation,
-/// through the checks every FMU here passes (fmpy's XSD, fmi-schema, the exported symbols,
-/// the archive layout), written to `path` only when they pass.
-pub fn write_small_fmu(xml: String, library: &Path, documentation: &str, path: &Path, venv: &Venv) -> Result<()> {
+/// through the same checks, written to `path` when they pass.
+pub fn write_small_fmu(xml: String, library: &Path, documentation: &str, path: &Path) -> Result<()> {
+    write_checked(xml, library, documentation.as_bytes().to_vec(), path)
+}
+
+/// Stamps the model description, checks it and the library's symbols, zips them with the
+/// documentation page and the licenses, checks the layout, and only then writes the archive.
+fn write_checked(xml: String, library: &Path, index: Vec<u8>, path: &Path) -> Result<()> {
     let xml = stamped(xml)?;
-    let described = check::model_description(&xml, venv)?;
+    let described = check::model_description(&xml)?;
     let binary = read(library)?;
     check::exports(&binary, described.model_exchange)?;
     let identifier = described.identifier;
-    let entries = vec![
+    let mut entries = vec![
         ("modelDescription.xml".to_string(), xml.into_bytes()),
         (format!("binaries/linux64/{identifier}.so"), binary),
-        ("documentation/index.html".to_string(), documentation.as_bytes().to_vec()),
+        ("documentation/index.html".to_string(), index),
     ];
+    entries.extend(licenses(&identifier)?);
     let archive = zip_entries(&entries)?;
     check::archive(&archive, &identifier, false)?;
     write_atomically(path, &archive)
 }
 
+/// Adds the demo's plot to the documentation of an FMU written by [`write_fmu`]; the rest,
+/// the validated model description among it, stays as it is.
+pub fn add_plot(fmu: &Path, plot: &Path) -> Result<()> {
+    let identifier = check::model_description(&check::read_entry(fmu, "modelDescription.xml")?)?.identifier;
+    let mut writer =
+        zip::ZipWriter::new_append(std::io::Cursor::new(read(fmu)?)).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    writer.start_file("documentation/step_response.png", options()).map_err(|e| format!("zip: {e}"))?;
+    writer.write_all(&read(plot)?).map_err(|e| format!("zip: {e}"))?;
+    let archive = writer.finish().map_err(|e| format!("zip: {e}"))?.into_inner();
+    check::archive(&archive, &identifier, true)?;
+    write_atomically(fmu, &archive)
+}
+
+/// documentation/licenses: an entry point naming the licenses, then the workspace's two texts
+/// (Cargo.toml's `MIT OR Apache-2.0`).
+fn licenses(identifier: &str) -> Result<Vec<(String, Vec<u8>)>> {
+    let entry = format!(
+        "The FMU {identifier} is part of ieha-fmu. Copyright (c) the ieha-fmu developers.\n\n\
+         It is licensed under either of\n\n\
+         \x20 * the Apache License, Version 2.0 (LICENSE-APACHE in this directory), or\n\
+         \x20 * the MIT license (LICENSE-MIT in this directory),\n\n\
+         at your option (SPDX: MIT OR Apache-2.0).\n\n\
+         Its binary also holds compiled code of the Rust standard library and of the crates it\n\
+         depends on (Cargo.lock of ieha-fmu), each under its own license: MIT, Apache-2.0 or Zlib\n\
+         terms, as their manifests declare.\n"
+    );
+    let [entry_name, mit, apache] = check::LICENSE_FILES;
+    Ok(vec![
+        (entry_name.to_string(), entry.into_bytes()),
+        (mit.to_string(), read(&root().join("LICENSE-MIT"))?),
+        (apache.to_string(), read(&root().join("LICENSE-APACHE"))?),
+    ])
+}
+
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
     let partial = path.with_extension("fmu.partial");
     std::fs::write(&partial, bytes).map_err(|e| format!("cannot write {}: {e}", partial.display()))?;
     std::fs::rename(&partial, path).map_err(|e| format!("cannot move {} into place: {e}", path.display()))
@@ -136,14 +151,17 @@ fn zip_time() -> zip::DateTime {
     .unwrap_or_default()
 }
 
-pub(crate) fn zip_entries(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>> {
-    let mut writer = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let options = zip::write::SimpleFileOptions::default()
+fn options() -> zip::write::SimpleFileOptions {
+    zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip_time())
-        .unix_permissions(0o644);
+        .unix_permissions(0o644)
+}
+
+pub(crate) fn zip_entries(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>> {
+    let mut writer = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     for (name, data) in entries {
-        writer.start_file(name.as_str(), options).map_err(|e| format!("zip: {e}"))?;
+        writer.start_file(name.as_str(), options()).map_err(|e| format!("zip: {e}"))?;
         writer.write_all(data).map_err(|e| format!("zip: {e}"))?;
     }
     Ok(writer.finish().map_err(|e| format!("zip: {e}"))?.into_inner())
