@@ -3,70 +3,31 @@
 //! a third-party biped simulator embeds the FMU (dlopen, 1 kHz, kinematic coupling).
 
 mod common;
+// The headers, the compiler command, the extraction and the preset, as `cargo xtask c-host`
+// has them.
+#[path = "../xtask/src/c_host.rs"]
+mod c_host;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-
-/// The directory of fmi-sys' FMI 2.0 headers, from `cargo metadata`.
-fn fmi2_headers() -> PathBuf {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = Command::new(cargo)
-        .args(["metadata", "--format-version", "1", "--manifest-path"])
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml"))
-        .output()
-        .expect("cargo metadata runs");
-    assert!(out.status.success(), "cargo metadata: {}", String::from_utf8_lossy(&out.stderr));
-    let text = String::from_utf8(out.stdout).unwrap();
-    // The manifest path of the fmi-sys package: ".../fmi-sys-<version>/Cargo.toml".
-    let marker = "\"manifest_path\":\"";
-    let manifest = text
-        .match_indices(marker)
-        .map(|(i, _)| {
-            let rest = &text[i + marker.len()..];
-            &rest[..rest.find('"').unwrap()]
-        })
-        .find(|p| p.contains("/fmi-sys-"))
-        .expect("fmi-sys is a dependency");
-    let headers = Path::new(manifest).parent().unwrap().join("fmi-standard2/headers");
-    assert!(headers.join("fmi2FunctionTypes.h").is_file(), "no FMI 2.0 headers in {}", headers.display());
-    headers
-}
-
-/// The packaged FMU unzipped into a fresh directory.
-fn extracted_fmu(dir: &Path) -> PathBuf {
-    let fmu = common::fmu_path();
-    let target = dir.join("fmu");
-    let file = std::fs::File::open(&fmu).unwrap();
-    zip::ZipArchive::new(file).unwrap().extract(&target).unwrap();
-    target
-}
-
-/// The start values of presets/biped_knee.json as name=value arguments.
-fn knee_preset() -> Vec<String> {
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/biped_knee.json")).unwrap();
-    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
-    json["start_values"].as_object().unwrap().iter().map(|(k, v)| format!("{k}={}", v.as_f64().unwrap())).collect()
-}
 
 #[test]
 fn the_c_host_runs_a_knee_gait_cycle_at_1_khz() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = std::env::temp_dir().join(format!("ieha-c-host-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let host = dir.join("ieha_host");
-    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/c-host/ieha_host.c");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let headers = c_host::fmi2_headers(&c_host::cargo_metadata(&cargo, root).unwrap()).unwrap();
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let built = Command::new(&cc)
-        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(fmi2_headers())
-        .arg(&source)
-        .args(["-ldl", "-lm", "-o"])
-        .arg(&host)
+    let built = c_host::compile(&cc, &headers, &root.join(c_host::SOURCE), &host)
         .output()
         .expect("a C compiler (cc) is installed");
     assert!(built.status.success(), "{cc} failed:\n{}", String::from_utf8_lossy(&built.stderr));
 
-    let fmu = extracted_fmu(&dir);
-    let run = Command::new(&host).arg(&fmu).args(knee_preset()).output().unwrap();
+    let fmu = dir.join("fmu");
+    c_host::extract(&common::fmu_path(), &fmu).unwrap();
+    let run = Command::new(&host).arg(&fmu).args(c_host::knee_preset(root).unwrap()).output().unwrap();
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "the host failed:\n{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
 

@@ -3,6 +3,7 @@
 //! The commands are in [`USAGE`]; each checks its system prerequisites first ([`system`]).
 
 mod bench;
+mod c_host;
 mod check;
 mod memcheck;
 mod monopod;
@@ -21,6 +22,7 @@ const USAGE: &str = "usage: cargo xtask <command>
 
 commands:
   fmu            build and check target/fmu/ieha.fmu and target/fmu/monopod.fmu, then run the step demo
+  c-host         build the FMU if needed, compile examples/c-host/ieha_host.c and run it on the knee preset
   monopod        the hopping-monopod co-simulation (examples/monopod.py), plots into target/monopod/
   test           every Rust and Python test, then memcheck (IEHA_SKIP_MEMCHECK=1 skips it)
   memcheck       the C-ABI attack tests and the fmpy tests under valgrind
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         ["fmu"] => system::ensure(&[Need::Cc, Need::Python]).and_then(|()| fmu()).map(|_| ()),
+        ["c-host"] => c_host(),
         ["monopod"] => monopod_example(),
         ["test"] => test(),
         ["memcheck"] => memcheck::memcheck(),
@@ -131,6 +134,27 @@ fn fmu() -> Result<Fmus> {
     package::add_plot(&ieha, &plot)?;
     eprintln!("xtask: wrote {} (with the demo's plot) and {}", ieha.display(), monopod.display());
     Ok(Fmus { ieha, monopod })
+}
+
+/// `cargo xtask c-host`: the C host of examples/c-host on the packaged FMU, no Python.
+fn c_host() -> Result<()> {
+    system::ensure(&[Need::Cc])?;
+    let build = package::build_release()?;
+    let fmu = root().join("target/fmu/ieha.fmu");
+    if package::up_to_date(&fmu, &build) {
+        eprintln!("xtask: {} is up to date", fmu.display());
+    } else {
+        package::write_fmu(&build, &fmu)?;
+        eprintln!("xtask: wrote {}", fmu.display());
+    }
+    let headers = c_host::fmi2_headers(&c_host::cargo_metadata(&cargo(), &root())?)?;
+    let dir = root().join("target/c-host");
+    let extracted = dir.join("fmu");
+    c_host::extract(&fmu, &extracted)?;
+    let host = dir.join("ieha_host");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    run(&mut c_host::compile(&cc, &headers, &root().join(c_host::SOURCE), &host))?;
+    run(Command::new(&host).arg(&extracted).args(c_host::knee_preset(&root())?).current_dir(&dir))
 }
 
 /// The full monopod example: both FMUs, then the three runs of examples/monopod.py.

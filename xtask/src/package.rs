@@ -166,3 +166,17 @@ pub(crate) fn zip_entries(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>> {
     }
     Ok(writer.finish().map_err(|e| format!("zip: {e}"))?.into_inner())
 }
+
+/// Whether `fmu` was written after every file it is made of.
+pub fn up_to_date(fmu: &Path, build: &Build) -> bool {
+    let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    let Some(written) = modified(fmu) else { return false };
+    let sources = [
+        build.library.clone(),
+        build.out_dir.join("modelDescription.xml"),
+        build.out_dir.join("index.html"),
+        root().join("LICENSE-MIT"),
+        root().join("LICENSE-APACHE"),
+    ];
+    sources.iter().all(|s| modified(s).is_some_and(|m| m <= written))
+}

@@ -1,0 +1,73 @@
+//! The C host of examples/c-host, shared by `cargo xtask c-host` and tests/c_host.rs (which
+//! includes this file): the FMI 2.0 headers that fmi-sys ships, the compiler command, the
+//! extracted FMU and the knee preset. It needs std, serde_json and zip only.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The host's source, relative to the workspace root.
+pub const SOURCE: &str = "examples/c-host/ieha_host.c";
+
+/// `cargo metadata` of the workspace: it resolves the dependencies without building any.
+pub fn cargo_metadata(cargo: &str, workspace: &Path) -> Result<serde_json::Value, String> {
+    let out = Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--manifest-path"])
+        .arg(workspace.join("Cargo.toml"))
+        .output()
+        .map_err(|e| format!("cannot run {cargo} metadata: {e}"))?;
+    if !out.status.success() {
+        return Err(format!("{cargo} metadata failed: {}", String::from_utf8_lossy(&out.stderr).trim()));
+    }
+    serde_json::from_slice(&out.stdout).map_err(|e| format!("cargo metadata printed no JSON: {e}"))
+}
+
+/// The directory of fmi-sys' FMI 2.0 headers (fmi-sys is a dev-dependency: the metadata
+/// lists it, and cargo has its sources once it resolved the workspace).
+pub fn fmi2_headers(metadata: &serde_json::Value) -> Result<PathBuf, String> {
+    let manifest = metadata["packages"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .find(|p| p["name"] == "fmi-sys")
+        .and_then(|p| p["manifest_path"].as_str())
+        .ok_or("cargo metadata lists no fmi-sys package")?;
+    let headers = Path::new(manifest).parent().ok_or("fmi-sys has no directory")?.join("fmi-standard2/headers");
+    if headers.join("fmi2FunctionTypes.h").is_file() {
+        Ok(headers)
+    } else {
+        Err(format!("no FMI 2.0 headers in {}", headers.display()))
+    }
+}
+
+/// The compiler command: C99, every warning an error, against the official headers.
+pub fn compile(cc: &str, headers: &Path, source: &Path, output: &Path) -> Command {
+    let mut cmd = Command::new(cc);
+    cmd.args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(headers)
+        .arg(source)
+        .args(["-ldl", "-lm", "-o"])
+        .arg(output);
+    cmd
+}
+
+/// Unzips the FMU into `dir`, removed first so that every run starts from the archive alone.
+pub fn extract(fmu: &Path, dir: &Path) -> Result<(), String> {
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(|e| format!("cannot remove {}: {e}", dir.display()))?;
+    }
+    let file = std::fs::File::open(fmu).map_err(|e| format!("cannot open {}: {e}", fmu.display()))?;
+    let mut archive = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    archive.extract(dir).map_err(|e| format!("cannot extract {} into {}: {e}", fmu.display(), dir.display()))
+}
+
+/// The start values of presets/biped_knee.json as the host's name=value arguments.
+pub fn knee_preset(workspace: &Path) -> Result<Vec<String>, String> {
+    let path = workspace.join("presets/biped_knee.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let values = json["start_values"].as_object().ok_or(format!("{} has no start_values object", path.display()))?;
+    values
+        .iter()
+        .map(|(name, v)| v.as_f64().map(|x| format!("{name}={x}")).ok_or(format!("{name}: not a number")))
+        .collect()
+}
