@@ -193,16 +193,21 @@ fn too_old(version: &str) -> bool {
 }
 
 /// The Python that will create `.venv`: recent enough, with venv and ensurepip (Debian's
-/// python3 has neither without python3-venv).
+/// python3 has neither without python3-venv, which cannot help a Python that PYTHON chose).
 fn python_version(python: &str) -> std::result::Result<String, Missing> {
+    let installable = std::env::var_os("PYTHON").is_none();
+    let missing = |why: String| {
+        let hint = if installable { "" } else { "; point PYTHON at a Python 3.11 or later with venv and ensurepip" };
+        Missing { why: format!("{why}{hint}"), installable }
+    };
     let (version, failed) =
-        run_python(Path::new(python), "import venv, ensurepip; ensurepip.version()").map_err(Missing::installable)?;
+        run_python(Path::new(python), "import venv, ensurepip; ensurepip.version()").map_err(missing)?;
     if !version.is_empty() && too_old(&version) {
         let why = format!("{python} is {version}; install Python 3.11 or later and point PYTHON at it");
         return Err(Missing { why, installable: false });
     }
     match failed {
-        Some(error) => Err(Missing::installable(format!("{python} {version} lacks venv or ensurepip ({error})"))),
+        Some(error) => Err(missing(format!("{python} {version} lacks venv or ensurepip ({error})"))),
         None => Ok(format!("{python} {version} with venv and ensurepip")),
     }
 }
