@@ -19,7 +19,7 @@ import pytest
 
 from ieha_support import REPOSITORY
 
-# libcosimpy is pinned in requirements.txt: a missing package fails here, it is not skipped.
+# libcosimpy is pinned in requirements/cosim.txt: a missing package fails here, it is not skipped.
 import libcosimpy  # noqa: E402, F401
 
 sys.path.insert(0, str(REPOSITORY / "examples"))

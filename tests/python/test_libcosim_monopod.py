@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT / "examples" / "monopod"))
 import monopod as master  # noqa: E402
 import run_libcosim  # noqa: E402
 
-pytest.importorskip("libcosimpy", reason="libcosimpy is in requirements.txt; cargo xtask fmu installs it")
+pytest.importorskip("libcosimpy", reason="libcosimpy is in requirements/cosim.txt; cargo xtask test installs it")
 
 
 

@@ -2,7 +2,7 @@
 //! ten pistons: the script, ctypes and SciPy run, and its CSV has the columns and rows the
 //! benchmark reads. `cargo test` builds the cdylib beside this test (the crate is a cdylib
 //! and an rlib, one compilation); the venv is the one `cargo xtask test` makes from
-//! requirements.txt. Without a venv the test says so and passes, except under CI (CI set),
+//! requirements/test.txt. Without a venv the test says so and passes, except under CI (CI set),
 //! where a missing venv fails it.
 
 use std::path::{Path, PathBuf};
