@@ -96,7 +96,8 @@ def test_no_page_carries_history(page):
     text = page.read_text()
     assert not re.search(r"\bissue \d+", text, re.I), "issue numbers mean nothing to a reader"
     assert not re.search(r"\b20\d\d-[01]\d-[0-3]\d\b", text), "dates belong in CHANGELOG.md"
-    assert not re.search(r"\bcommit [0-9a-f]{7,}\b", text), "commit hashes belong in CHANGELOG.md"
+    if page.name != "performance.md":  # which says the commit its figures come from
+        assert not re.search(r"\bcommit [0-9a-f]{7,}\b", text), "commit hashes belong in CHANGELOG.md"
 
 
 def test_the_readme_stays_a_guide():
