@@ -227,7 +227,7 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     writeln!(extra, "pub const CONTINUOUS_STATES: usize = {};", states.len()).unwrap();
     let bindings = Bindings {
         source: SOURCE,
-        fmi2: "crate::fmi2::variables",
+        fmi2: "fmi_export::fmi2",
         kinds: &[Kind::Real, Kind::Integer, Kind::Boolean, Kind::String],
         enum_suffix: "Variable",
         start_values: false,

@@ -2,13 +2,14 @@
 //!
 //! - [`model`]: the physics, free of FMI;
 //! - [`solver`]: fixed-step integrators, generic over the model's state;
-//! - [`fmi2`]: a generic FMI 2.0 Co-Simulation layer, free of hydraulics;
+//! - [`fmi2`]: the generic FMI 2.0 layer of the `fmi-export` crate, free of hydraulics,
+//!   re-exported here;
 //! - [`fmu`]: the binding of the two, generated in part from `modelDescription.xml`.
 
-pub mod fmi2;
+pub use fmi_export::fmi2;
 pub mod fmu;
 pub mod model;
 pub mod solver;
 
 #[cfg(feature = "export")]
-export_fmi2!(crate::fmu::IehaFmu);
+fmi_export::export_fmi2!(crate::fmu::IehaFmu);

@@ -1,7 +1,7 @@
 //! Reads `modelDescription.xml` beside this crate, the single source of truth for the
 //! monopod FMU's variables, checks what the Rust side relies on, and generates:
 //! - `$OUT_DIR/model_description.rs`: the GUID, the log categories, the variable table of
-//!   `ieha::fmi2` and one enum per FMI type (`Real`, `Integer`, `Boolean`) whose variants are
+//!   the FMI layer (`fmi_export::fmi2`) and one enum per FMI type (`Real`, `Integer`, `Boolean`) whose variants are
 //!   the variables of that type, with their value references and start values. src/lib.rs
 //!   matches on them exhaustively, so a variable without a binding does not compile.
 //! - `$OUT_DIR/modelDescription.xml`: the file to package, GUID and version filled in.
@@ -30,7 +30,7 @@ fn main() {
     write(&out_dir.join("modelDescription.xml"), &fmi2_build::resolve(&text, &guid, &version));
     let bindings = Bindings {
         source: SOURCE,
-        fmi2: "ieha::fmi2",
+        fmi2: "fmi_export::fmi2",
         kinds: &[Kind::Real, Kind::Integer, Kind::Boolean],
         enum_suffix: "",
         start_values: true,

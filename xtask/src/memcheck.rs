@@ -14,8 +14,8 @@
 //!    options (without --error-exitcode) and `PYTHONMALLOC=malloc`. CPython and the
 //!    extension modules it loads have reports of their own, so only the errors and definite
 //!    leaks with a stack frame in one of the FMUs' binaries ([`OUR_BINARIES`]:
-//!    `binaries/linux64/ieha.so` and the monopod's `monopod.so`, on the same `ieha::fmi2`
-//!    layer, which fmpy loads with ctypes) count; the rest is printed as a number.
+//!    `binaries/linux64/ieha.so` and the monopod's `monopod.so`, on the same FMI layer
+//!    `fmi_export::fmi2`, which fmpy loads with ctypes) count; the rest is printed as a number.
 //!
 //! Fails on any counted error, any counted definite leak, or a failing test. The XML reports
 //! stay in target/memcheck/.

@@ -1,6 +1,6 @@
 //! The hopping monopod of thesis section 4.2 as an FMI 2.0 Co-Simulation FMU, built on the
-//! IEHA's generic FMI layer `ieha::fmi2` and nothing else of the `ieha` crate: the proof that
-//! the layer knows nothing of hydraulics. Tables 4.1-4.2 are lost; the robot is the one
+//! generic FMI layer `fmi_export::fmi2` alone, without the `ieha` crate: the proof that the
+//! layer knows nothing of hydraulics. Tables 4.1-4.2 are lost; the robot is the one
 //! presets/README.md sizes the `monopod_leg` actuator for (6 kg body, leg spring 3500 N/m in
 //! series with the actuator, 6 cm hops).
 //!
@@ -31,7 +31,7 @@
 //! `controller.ramp`. The passive mode holds the actuator (storage.active, spool 0) and knows
 //! phases 0 and 1 only.
 
-use ieha::fmi2::{self, StepFailure, Variable};
+use fmi_export::fmi2::{self, StepFailure, Variable};
 use serde::{Deserialize, Serialize};
 
 // The generated accessors this FMU does not call (`value_reference`, `Boolean::start`).
@@ -580,4 +580,4 @@ impl Monopod {
     }
 }
 
-ieha::export_fmi2!(Monopod);
+fmi_export::export_fmi2!(Monopod);

@@ -1,12 +1,12 @@
 //! The importer's floor for `cargo xtask bench`: an FMI 2.0 Co-Simulation FMU built on the
-//! same generic layer as the IEHA (`ieha::fmi2`), with ten Real outputs and an fmi2DoStep
+//! same generic layer as the IEHA (`fmi_export::fmi2`), with ten Real outputs and an fmi2DoStep
 //! that does no work. Timing a master's loop over it measures what the master and the layer
 //! cost without any physics; the IEHA loop minus this one is the model's own work.
 //!
 //! Packaged by `cargo xtask bench` with the hand-written `modelDescription.xml` beside this
 //! crate, whose GUID must be [`NullFmu::GUID`]: fmi2Instantiate refuses any other.
 
-use ieha::fmi2::{self, Causality, Initial, Kind, Start, StepFailure, Variability, Variable};
+use fmi_export::fmi2::{self, Causality, Initial, Kind, Start, StepFailure, Variability, Variable};
 use serde::{Deserialize, Serialize};
 
 /// Ten outputs y0..y9 with value references 0..9, as in modelDescription.xml.
@@ -96,4 +96,4 @@ impl fmi2::Model for NullFmu {
     }
 }
 
-ieha::export_fmi2!(NullFmu);
+fmi_export::export_fmi2!(NullFmu);

@@ -7,9 +7,9 @@
 //!   and the packaged XML always carry the same one) and fills in `@GUID@` and `@VERSION@`
 //!   ([`resolve`]);
 //! - generates the Rust bindings ([`generate`]): the GUID, the log categories, the variable
-//!   table of `ieha::fmi2` and one enum per FMI type whose variants are the variables of that
-//!   type, by value reference. The binding code matches on these enums exhaustively, so a
-//!   variable without a binding does not compile.
+//!   table of the FMI layer (`fmi_export::fmi2`) and one enum per FMI type whose variants are
+//!   the variables of that type, by value reference. The binding code matches on these enums
+//!   exhaustively, so a variable without a binding does not compile.
 //!
 //! Errors end the build script with a message ([`fail`]).
 
@@ -321,7 +321,7 @@ mod tests {
         assert!(check(&md).is_empty(), "{:?}", check(&md));
         let b = Bindings {
             source: "tiny.xml",
-            fmi2: "ieha::fmi2",
+            fmi2: "fmi_export::fmi2",
             kinds: &[Kind::Real, Kind::Integer, Kind::Boolean],
             enum_suffix: "",
             start_values: true,
