@@ -11,5 +11,4 @@ pub mod fmu;
 pub mod model;
 pub mod solver;
 
-#[cfg(feature = "export")]
 fmi_export::export_fmi2!(crate::fmu::IehaFmu);

@@ -21,8 +21,7 @@ pub fn build_release() -> Result<Build> {
     Ok(Build { library, out_dir })
 }
 
-/// `cargo build --release -p <package> --lib` alone (so a crate that reuses the FMI layer
-/// gets `ieha` without its "export" feature), reading cargo's JSON messages: the cdylib of
+/// `cargo build --release -p <package> --lib`, reading cargo's JSON messages: the cdylib of
 /// the library target `lib_name`, and the output directory of that package's build script
 /// if it has one (the build scripts of its dependencies report theirs too: matched by the
 /// package id of the library's artifact).
