@@ -1,0 +1,238 @@
+//! One slave instance: the FMI 2.0 functions as safe Rust methods. Pointers have already
+//! been turned into slices and strings by [`super::ffi`]; every method checks the state
+//! machine first, validates all arguments before it changes anything, and reports problems
+//! through the host's logger.
+//!
+//! This file holds the instance, its handle, its creation and how it reports; the functions
+//! are split by interface: [`common`] (the life cycle), [`get_set`] (variable values),
+//! [`co_simulation`], [`model_exchange`] and [`fmu_state`] (FMU states and their
+//! serialization).
+
+mod co_simulation;
+mod common;
+mod fmu_state;
+mod get_set;
+mod model_exchange;
+
+use super::Model;
+use super::logger::{Category, Logger, Status};
+use super::snapshot::Snapshot;
+use super::state::{Function, InstanceState, Interface};
+use super::sys;
+use super::variables::VariableIndex;
+use std::ffi::CString;
+
+/// Identifies a live instance behind an fmi2Component (best effort against stray pointers).
+const MAGIC: u64 = 0x4945_4841_464d_4932; // "IEHAFMI2"
+
+/// Master and FMU times that differ by less than this (relative to the time, or to the
+/// step) are the same communication point: masters accumulate time in different ways.
+const TIME_TOLERANCE: f64 = 1e-9;
+
+pub struct Instance<M: Model> {
+    magic: u64,
+    logger: Logger,
+    core: Snapshot<M>,
+    index: VariableIndex,
+    /// A value was set since the calculated values were last updated.
+    dirty: bool,
+    /// FMU states handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate, owned here until
+    /// freed; a pointer not in this list is never dereferenced.
+    fmu_states: Vec<*mut Snapshot<M>>,
+    /// Strings returned by fmi2GetString stay valid until the next call.
+    strings: Vec<CString>,
+    interface: Interface,
+}
+
+impl<M: Model> Instance<M> {
+    /// A Co-Simulation instance for a host written in Rust (tests, benchmarks, a reference
+    /// solver): the model's own GUID, no resource location, no logger, logging off.
+    pub fn co_simulation(instance_name: &str) -> Option<Box<Self>> {
+        Self::instantiate(
+            Some(instance_name),
+            sys::fmi2Type_fmi2CoSimulation,
+            Some(M::GUID),
+            None,
+            None,
+            std::ptr::null_mut(),
+            false,
+            false,
+        )
+    }
+
+    /// fmi2Instantiate; `None` (after a logged reason) if the arguments
+    /// do not describe an instance of this model.
+    #[allow(clippy::too_many_arguments)]
+    pub fn instantiate(
+        instance_name: Option<&str>,
+        fmu_type: sys::fmi2Type,
+        guid: Option<&str>,
+        _resource_location: Option<&str>,
+        logger: sys::fmi2CallbackLogger,
+        environment: sys::fmi2ComponentEnvironment,
+        _visible: bool,
+        logging_on: bool,
+    ) -> Option<Box<Self>> {
+        let bare = Logger::bare(logger, environment, instance_name.unwrap_or("?"));
+        let refuse = |message: String| {
+            bare.status(Status::Error, &format!("fmi2Instantiate: {message}"));
+            None
+        };
+        let Some(name) = instance_name.filter(|n| !n.is_empty()) else {
+            return refuse("instanceName is NULL, empty or not UTF-8".into());
+        };
+        let interface = match fmu_type {
+            sys::fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
+            sys::fmi2Type_fmi2ModelExchange if M::MODEL_EXCHANGE => Interface::ModelExchange,
+            sys::fmi2Type_fmi2ModelExchange => return refuse("this FMU supports Co-Simulation only".into()),
+            other => {
+                return refuse(format!(
+                    "fmuType {other} is neither fmi2ModelExchange ({}) nor fmi2CoSimulation ({})",
+                    sys::fmi2Type_fmi2ModelExchange,
+                    sys::fmi2Type_fmi2CoSimulation
+                ));
+            }
+        };
+        match guid {
+            Some(g) if g == M::GUID => {}
+            Some(g) => {
+                return refuse(format!(
+                    "GUID '{g}' does not match the model's GUID {}: the modelDescription.xml and the binary are from different builds",
+                    M::GUID
+                ));
+            }
+            None => return refuse("fmuGUID is NULL or not UTF-8".into()),
+        }
+        let instance = Box::new(Self {
+            magic: MAGIC,
+            logger: Logger::new(logger, environment, name, logging_on, M::LOG_CATEGORIES),
+            core: fresh_core(M::new()),
+            index: VariableIndex::new(M::VARIABLES),
+            dirty: true,
+            fmu_states: Vec::new(),
+            strings: Vec::new(),
+            interface,
+        });
+        instance.logger.log(
+            Status::Ok,
+            Category::Events,
+            &format!("fmi2Instantiate: instance '{name}' of {} for {interface}", M::MODEL_IDENTIFIER),
+        );
+        Some(instance)
+    }
+
+    /// The instance behind an fmi2Component, if the pointer looks like one of ours.
+    ///
+    /// # Safety
+    /// `component` must be null or a pointer returned by [`Instance::instantiate`] (through
+    /// `Box::into_raw`) that has not been freed. A stray pointer with the right alignment
+    /// is caught by the magic number on a best-effort basis only.
+    pub unsafe fn from_component<'a>(component: sys::fmi2Component) -> Option<&'a mut Self> {
+        let ptr = component as *mut Self;
+        if ptr.is_null() || !(ptr as usize).is_multiple_of(std::mem::align_of::<Self>()) {
+            return None;
+        }
+        // SAFETY: non-null and aligned; per the contract above it points to a live instance.
+        let instance = unsafe { &mut *ptr };
+        (instance.magic == MAGIC).then_some(instance)
+    }
+
+    /// Marks the instance as freed, so a dangling second fmi2FreeInstance is recognised.
+    pub fn retire(&mut self) {
+        self.magic = 0;
+    }
+
+    pub fn state(&self) -> InstanceState {
+        self.core.state
+    }
+
+    pub fn model(&self) -> &M {
+        &self.core.model
+    }
+
+    pub fn time(&self) -> f64 {
+        self.core.time
+    }
+
+    pub fn logger(&self) -> &Logger {
+        &self.logger
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Status reporting.
+
+    /// Logs `message` as an error of `function`, moves the instance to the error state (as
+    /// the standard says for any fmi2Error) and returns the status.
+    pub fn fail(&mut self, function: Function, message: &str) -> Status {
+        self.logger.status(Status::Error, &format!("{}: {message}", function.name()));
+        if self.core.state != InstanceState::Fatal {
+            self.core.state = InstanceState::Error;
+        }
+        Status::Error
+    }
+
+    /// A panic caught at the C boundary: a bug of this FMU, reported as an error.
+    pub fn internal_error(&mut self, function: Function, what: &str) -> Status {
+        self.fail(function, &format!("internal error ({what}); please report it. Reset the instance or free it"))
+    }
+
+    fn discard(&self, function: Function, message: &str) -> Status {
+        self.logger.status(Status::Discard, &format!("{}: {message}", function.name()));
+        Status::Discard
+    }
+
+    fn trace(&self, message: impl FnOnce() -> String) {
+        if self.logger.is_enabled(Category::Calls) {
+            self.logger.log(Status::Ok, Category::Calls, &message());
+        }
+    }
+
+    fn event(&self, message: &str) {
+        self.logger.log(Status::Ok, Category::Events, message);
+    }
+
+    pub fn interface(&self) -> Interface {
+        self.interface
+    }
+
+    /// Checks that `function` belongs to the instance's interface and may be called in the
+    /// current state. Inlined: at each call `function` is a constant, so the check folds to
+    /// a few comparisons; the refusal is out of line.
+    #[inline]
+    pub fn enter(&mut self, function: Function) -> Result<(), Status> {
+        let foreign = function.interface().is_some_and(|i| i != self.interface);
+        if !foreign && function.allowed_in(self.core.state) {
+            return Ok(());
+        }
+        Err(self.refuse(function))
+    }
+
+    /// Why [`Instance::enter`] refused `function`, logged: the error status.
+    #[cold]
+    #[inline(never)]
+    fn refuse(&mut self, function: Function) -> Status {
+        if let Some(other) = function.interface().filter(|&i| i != self.interface) {
+            let mine = self.interface;
+            return self.fail(function, &format!("a {other} function, but the instance was instantiated for {mine}"));
+        }
+        let state = self.core.state;
+        self.fail(function, &format!("illegal call sequence: not allowed in state {state:?}"))
+    }
+}
+
+fn fresh_core<M>(model: M) -> Snapshot<M> {
+    Snapshot {
+        model,
+        state: InstanceState::Instantiated,
+        time: 0.0,
+        start_time: 0.0,
+        stop_time: None,
+        last_successful_time: 0.0,
+    }
+}
+
+impl<M: Model> Drop for Instance<M> {
+    fn drop(&mut self) {
+        self.release_fmu_states();
+    }
+}
