@@ -15,15 +15,19 @@ use crate::model::{Ieha, Outputs, Parameters};
 use crate::solver::Method;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
-use std::ops::{Deref, DerefMut};
 use variables::{BooleanVariable as B, IntegerVariable as I, RealVariable as R, StringVariable as S};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct IehaFmu {
-    model: Tracked,
+    model: Ieha,
     /// Model Exchange: the time of the last fmi2SetTime since initialization (the model's
     /// own clock is its Co-Simulation grid, which Model Exchange does not advance).
     clock: Option<f64>,
+    /// What fmi2GetReal evaluated since the model last changed: a master that reads its
+    /// outputs in several fmi2GetReal calls per step has them evaluated once. The layer says
+    /// when the model changed (`forget_kept_values`). Not part of an FMU state's bytes.
+    #[serde(skip)]
+    kept: RefCell<Shared>,
 }
 
 /// Piston area of the linear spool, a bore of 8 mm (2.6.3.1).
@@ -36,26 +40,13 @@ fn follow_butterfly(d: &mut PassiveDistributor) {
 }
 
 /// What the values of fmi2GetReal calls share, computed on first use: within one call, and
-/// from call to call while the model does not change (see [`Tracked`]).
-#[derive(Debug, Default)]
+/// from call to call while the model does not change (`IehaFmu::kept`).
+#[derive(Clone, Debug, Default)]
 struct Shared {
-    /// The time the outputs and the derivatives were evaluated at (the cylinder pressures
-    /// depend on the state alone).
-    time: f64,
     outputs: Option<Outputs>,
     derivatives: Option<[f64; Ieha::CONTINUOUS_STATES]>,
     /// The cylinder chambers' pressures (rod.force, cylinder.p_a, cylinder.p_b).
     pressures: Option<(f64, f64)>,
-}
-
-impl Shared {
-    /// Forgets what was evaluated at another time than `t` (Model Exchange's fmi2SetTime).
-    fn at(&mut self, t: f64) -> &mut Self {
-        if self.time.to_bits() != t.to_bits() {
-            (self.time, self.outputs, self.derivatives) = (t, None, None);
-        }
-        self
-    }
 }
 
 /// The field of [`Outputs`] that the output variable `v` reports; `None` for the other
@@ -88,53 +79,11 @@ fn output_field(v: R, o: &Outputs) -> Option<f64> {
     })
 }
 
-/// The model, with what fmi2GetReal evaluated from it since it last changed: a master that
-/// reads its outputs in several fmi2GetReal calls per step has them evaluated once. Every
-/// mutable access to the model goes through `DerefMut`, which forgets the evaluations, so no
-/// change of the model (a set, a step, a restart, new states in Model Exchange) can leave a
-/// stale value behind; an FMU state (a clone) and a deserialized model start without any.
-/// Serialized as the model alone.
-#[derive(Serialize, Deserialize)]
-#[serde(transparent)]
-struct Tracked {
-    model: Ieha,
-    #[serde(skip)]
-    shared: RefCell<Shared>,
-}
-
-impl Tracked {
-    fn new(model: Ieha) -> Self {
-        Self { model, shared: RefCell::default() }
-    }
-}
-
-impl Clone for Tracked {
-    fn clone(&self) -> Self {
-        Self::new(self.model.clone())
-    }
-}
-
-impl std::fmt::Debug for Tracked {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        self.model.fmt(f)
-    }
-}
-
-impl Deref for Tracked {
-    type Target = Ieha;
-    fn deref(&self) -> &Ieha {
-        &self.model
-    }
-}
-
-impl DerefMut for Tracked {
-    fn deref_mut(&mut self) -> &mut Ieha {
-        *self.shared.get_mut() = Shared::default();
-        &mut self.model
-    }
-}
-
 impl IehaFmu {
+    fn with(model: Ieha) -> Self {
+        Self { model, clock: None, kept: RefCell::default() }
+    }
+
     pub fn model(&self) -> &Ieha {
         &self.model
     }
@@ -428,7 +377,7 @@ impl fmi2::Model for IehaFmu {
     /// The start values of modelDescription.xml, applied over the thesis defaults (a test
     /// checks that the two agree).
     fn new() -> Self {
-        let mut fmu = Self { model: Tracked::new(Ieha::new(Parameters::table_2_1(), 0.0)), clock: None };
+        let mut fmu = Self::with(Ieha::new(Parameters::table_2_1(), 0.0));
         for v in variables::VARIABLES {
             match v.start {
                 Start::Real(x) => fmu.set_real(v.value_reference, x),
@@ -450,15 +399,18 @@ impl fmi2::Model for IehaFmu {
     }
 
     /// One evaluation of the outputs (and of the derivatives, and of the cylinder
-    /// pressures) for the whole call at most, kept for the next calls until the model or the
-    /// time changes.
+    /// pressures) for the whole call at most, kept for the next calls until the model
+    /// changes.
     fn get_reals(&self, vrs: &[u32], out: &mut [f64]) {
-        let t = self.time();
         // Never busy: nothing reached from here calls back into the model's getters.
-        match self.model.shared.try_borrow_mut() {
-            Ok(mut kept) => self.reals(vrs, out, kept.at(t)),
-            Err(_) => self.reals(vrs, out, Shared::default().at(t)),
+        match self.kept.try_borrow_mut() {
+            Ok(mut kept) => self.reals(vrs, out, &mut kept),
+            Err(_) => self.reals(vrs, out, &mut Shared::default()),
         }
+    }
+
+    fn forget_kept_values(&mut self) {
+        *self.kept.get_mut() = Shared::default();
     }
 
     fn set_real(&mut self, vr: u32, x: f64) {
@@ -466,7 +418,7 @@ impl fmi2::Model for IehaFmu {
             return;
         };
         let now = self.time();
-        let model = &mut *self.model;
+        let model = &mut self.model;
         let (p, inputs) = (&mut model.params, &mut model.inputs);
         if matches!(v, R::SpoolPosition | R::LoadForce | R::LoadVelocity) {
             inputs.ramps_at(now); // the value set holds now; the other inputs' ramps go on
@@ -753,7 +705,7 @@ mod tests {
         assert_eq!(from_xml.model.params, Parameters::table_2_1());
         // Variable by variable, read from the Rust defaults without any start value applied:
         // a start that reaches no field (or the wrong one) shows here.
-        let defaults = IehaFmu { model: Tracked::new(Ieha::new(Parameters::table_2_1(), 0.0)), clock: None };
+        let defaults = IehaFmu::with(Ieha::new(Parameters::table_2_1(), 0.0));
         for v in variables::VARIABLES.iter().filter(|v| v.causality == fmi2::Causality::Parameter) {
             match v.start {
                 Start::Real(x) => assert_eq!(defaults.get_real(v.value_reference), x, "{}", v.name),
@@ -797,6 +749,7 @@ mod tests {
         for (name, mut fmu) in configurations() {
             for clock in [None, Some(fmu.model.time() + 1.234e-3)] {
                 fmu.clock = clock;
+                fmu.forget_kept_values(); // what the layer calls after fmi2SetTime
                 let one_by_one: Vec<u64> = reals.iter().map(|&vr| fmu.get_real(vr).to_bits()).collect();
                 let mut batch = vec![0.0; reals.len()];
                 fmu.get_reals(&reals, &mut batch);
@@ -834,37 +787,39 @@ mod tests {
     fn kept_values_follow_every_change_of_the_model() {
         for (name, mut fmu) in configurations() {
             let mut before = read_all(&fmu, name);
-            // A change that must show in the values, then one that may not.
-            let mut changed = |fmu: &IehaFmu, what: &str, must: bool| {
+            // A change that must show in the values, then one that may not, each followed as the
+            // layer follows it: the kept values forgotten (fmi-export's tests check that it does).
+            let mut changed = |fmu: &mut IehaFmu, what: &str, must: bool| {
+                fmu.forget_kept_values();
                 let now = read_all(fmu, &format!("{name}: after {what}"));
                 assert!(!must || now != before, "{name}: {what} changed no value");
                 before = now;
             };
             let e_max = fmu.model.params.carriage.e_max;
             fmu.set_real(R::SpoolPosition.value_reference(), 0.5 * e_max);
-            changed(&fmu, "a new input", true);
+            changed(&mut fmu, "a new input", true);
             let t = fmu.model.time();
             fmu.do_step(t, 1e-3).unwrap();
-            changed(&fmu, "a step", true);
+            changed(&mut fmu, "a step", true);
             let area = fmu.get_real(R::CylinderAreaA.value_reference());
             fmu.set_real(R::CylinderAreaA.value_reference(), 1.1 * area);
-            changed(&fmu, "a new parameter", true);
+            changed(&mut fmu, "a new parameter", true);
             let storage = fmu.get_boolean(B::StorageActive.value_reference());
             fmu.set_boolean(B::StorageActive.value_reference(), !storage);
-            changed(&fmu, "a new Boolean input", false);
+            changed(&mut fmu, "a new Boolean input", false);
             fmu.set_integer(I::SolverMethod.value_reference(), 1);
-            changed(&fmu, "a new Integer parameter", false);
+            changed(&mut fmu, "a new Integer parameter", false);
             fmu.set_time(t + 1.5e-3);
-            changed(&fmu, "fmi2SetTime", false);
+            changed(&mut fmu, "fmi2SetTime", false);
             if fmu.model.layout().is_averaged() {
                 let mut x = [0.0; Ieha::CONTINUOUS_STATES];
                 fmu.get_continuous_states(&mut x);
                 x[state::E] *= 0.5;
                 fmu.set_continuous_states(&x);
-                changed(&fmu, "fmi2SetContinuousStates", true);
+                changed(&mut fmu, "fmi2SetContinuousStates", true);
             }
             fmu.update_initial_values(0.0);
-            changed(&fmu, "a restart", true);
+            changed(&mut fmu, "a restart", true);
             // A copy (an FMU state) and a deserialized model read their own state.
             let copy = fmu.clone();
             read_all(&copy, &format!("{name}: a copy"));

@@ -50,13 +50,23 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// fmi2GetReal: `out[i]` = the value of `vrs[i]`, for a whole call at once. The layer calls
     /// it once per fmi2GetReal, after checking every value reference (all are Real
     /// variables) and with `out` as long as `vrs`. Override it when values share work (one
-    /// evaluation of the model for all its outputs); it must give exactly what
-    /// [`Model::get_real`] gives for each value reference.
+    /// evaluation of the model for all its outputs, which it may keep for the next calls until
+    /// [`Model::forget_kept_values`]); it must give exactly what [`Model::get_real`] gives for
+    /// each value reference.
     fn get_reals(&self, vrs: &[u32], out: &mut [f64]) {
         for (&vr, value) in vrs.iter().zip(out.iter_mut()) {
             *value = self.get_real(vr);
         }
     }
+
+    /// The model changed since values were last read from it: a value, an input derivative
+    /// or the experiment was set, a step taken, the time or the states set in Model Exchange,
+    /// the model initialized, reset or restored from an FMU state. Whatever it kept from
+    /// earlier reads is stale. The layer calls it once after such changes, before the next
+    /// fmi2GetReal, fmi2GetInteger, fmi2GetBoolean, fmi2GetString or
+    /// fmi2GetRealOutputDerivatives reaches the model (in initialization mode after
+    /// [`Model::update_initial_values`]). The default keeps nothing, so forgets nothing.
+    fn forget_kept_values(&mut self) {}
     fn get_integer(&self, vr: u32) -> i32;
     fn get_boolean(&self, vr: u32) -> bool;
     fn get_string(&self, vr: u32) -> &str;
@@ -82,7 +92,8 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     fn set_string(&mut self, vr: u32, value: &str);
 
     /// Brings calculated values up to date with the parameters and inputs set so far, at
-    /// `start_time`, before the environment reads them during initialization.
+    /// `start_time`, before the environment reads them during initialization: the layer calls
+    /// it before the first read after each change in initialization mode.
     fn update_initial_values(&mut self, start_time: f64);
 
     /// Whether the model, as its parameters configure it now, can run under `interface`; an

@@ -46,13 +46,12 @@ impl<M: Model> Instance<M> {
         }
         let mut status = Status::Ok;
         for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
-            if let Err(why) = self.core.model.set_real_input_derivative(vr, order, value) {
+            if let Err(why) = self.model_mut().set_real_input_derivative(vr, order, value) {
                 let name = self.lookup(Kind::Real, vr).map_or("?", |v| v.name);
                 self.logger.status(Status::Warning, &format!("{}: {name}, order {order}: {why}", f.name()));
                 status = Status::Warning;
             }
         }
-        self.dirty = true;
         status
     }
 
@@ -115,7 +114,7 @@ impl<M: Model> Instance<M> {
             return self
                 .fail(f, &format!("the step ends at {end} s, past the stopTime {stop} s of fmi2SetupExperiment"));
         }
-        match self.core.model.do_step(current_time, step) {
+        match self.model_mut().do_step(current_time, step) {
             Ok(()) => {
                 self.core.time = end;
                 self.core.last_successful_time = end;

@@ -43,7 +43,7 @@ impl<M: Model> Instance<M> {
         self.core.time = start_time;
         self.core.last_successful_time = start_time;
         self.core.stop_time = stop_time;
-        self.dirty = true;
+        self.stale = true;
         Status::Ok
     }
 
@@ -65,10 +65,9 @@ impl<M: Model> Instance<M> {
         if let Err(e) = self.core.model.check_interface(self.interface) {
             return self.fail(f, &format!("the model as configured cannot run under {}: {e}", self.interface));
         }
-        if let Err(e) = self.core.model.exit_initialization(start) {
+        if let Err(e) = self.model_mut().exit_initialization(start) {
             return self.fail(f, &e);
         }
-        self.dirty = false;
         self.core.time = start;
         self.core.last_successful_time = start;
         self.core.state = match self.interface {
@@ -93,7 +92,7 @@ impl<M: Model> Instance<M> {
             return s;
         }
         self.core = fresh_core(M::new());
-        self.dirty = true;
+        self.stale = true;
         self.event("fmi2Reset: back to the instantiated state with the start values");
         Status::Ok
     }

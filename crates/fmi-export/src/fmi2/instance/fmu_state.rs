@@ -66,7 +66,7 @@ impl<M: Model> Instance<M> {
         match self.snapshot_of(f, state) {
             Ok(snapshot) => {
                 self.core = snapshot.clone();
-                self.dirty = true;
+                self.stale = true;
                 self.event(&format!("fmi2SetFMUstate: restored t = {} s, state {:?}", self.core.time, self.core.state));
                 Status::Ok
             }

@@ -22,15 +22,19 @@ impl<M: Model> Instance<M> {
         self.index.find(kind, vr).map(|i| &M::VARIABLES[i])
     }
 
-    /// Common part of the getters: state, value references, up-to-date values.
+    /// Common part of the getters: state, value references, up-to-date values (once after
+    /// each change of the model).
     pub(super) fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
         self.enter(f)?;
         if let Some(&vr) = vrs.iter().find(|&&vr| self.index.find(kind, vr).is_none()) {
             return Err(self.fail(f, &format!("unknown value reference {vr}: no {kind:?} variable has it")));
         }
-        if self.dirty && self.core.state == InstanceState::InitializationMode {
-            self.core.model.update_initial_values(self.core.start_time);
-            self.dirty = false;
+        if self.stale {
+            if self.core.state == InstanceState::InitializationMode {
+                self.core.model.update_initial_values(self.core.start_time);
+            }
+            self.core.model.forget_kept_values();
+            self.stale = false;
         }
         Ok(())
     }
@@ -134,15 +138,15 @@ impl<M: Model> Instance<M> {
                 return self.fail(f, &format!("{e}; no value of this call was set"));
             }
         }
+        let model = self.model_mut();
         for (i, &vr) in vrs.iter().enumerate() {
             match value(i) {
-                Value::Real(x) => self.core.model.set_real(vr, x),
-                Value::Integer(n) => self.core.model.set_integer(vr, n),
-                Value::Boolean(b) => self.core.model.set_boolean(vr, b == 1),
-                Value::String(s) => self.core.model.set_string(vr, s),
+                Value::Real(x) => model.set_real(vr, x),
+                Value::Integer(n) => model.set_integer(vr, n),
+                Value::Boolean(b) => model.set_boolean(vr, b == 1),
+                Value::String(s) => model.set_string(vr, s),
             }
         }
-        self.dirty = true;
         Status::Ok
     }
 

@@ -34,8 +34,10 @@ pub struct Instance<M: Model> {
     logger: Logger,
     core: Snapshot<M>,
     index: VariableIndex,
-    /// A value was set since the calculated values were last updated.
-    dirty: bool,
+    /// The model changed since values were last read from it: before the next read it
+    /// brings them up to date ([`Model::update_initial_values`] in initialization mode) and
+    /// forgets what it kept from earlier reads ([`Model::forget_kept_values`]).
+    stale: bool,
     /// FMU states handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate, owned here until
     /// freed; a pointer not in this list is never dereferenced.
     fmu_states: Vec<*mut Snapshot<M>>,
@@ -108,7 +110,7 @@ impl<M: Model> Instance<M> {
             logger: Logger::new(logger, environment, name, logging_on, M::LOG_CATEGORIES),
             core: fresh_core(M::new()),
             index: VariableIndex::new(M::VARIABLES),
-            dirty: true,
+            stale: true,
             fmu_states: Vec::new(),
             strings: Vec::new(),
             interface,
@@ -156,6 +158,13 @@ impl<M: Model> Instance<M> {
 
     pub fn logger(&self) -> &Logger {
         &self.logger
+    }
+
+    /// The model, to change it: what was read from it is stale from here on. The one way the
+    /// layer changes the model in place (a reset or a restored FMU state replaces it).
+    fn model_mut(&mut self) -> &mut M {
+        self.stale = true;
+        &mut self.core.model
     }
 
     // -----------------------------------------------------------------------------------------

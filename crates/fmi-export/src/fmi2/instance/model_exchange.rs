@@ -48,7 +48,7 @@ impl<M: Model> Instance<M> {
             return self.fail(f, &format!("time {time} is not a finite number"));
         }
         self.core.time = time;
-        self.core.model.set_time(time);
+        self.model_mut().set_time(time);
         Status::Ok
     }
 
@@ -69,7 +69,7 @@ impl<M: Model> Instance<M> {
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             return self.fail(f, &format!("state {i} = {} is not a finite number; no state was set", x[i]));
         }
-        self.core.model.set_continuous_states(x);
+        self.model_mut().set_continuous_states(x);
         Status::Ok
     }
 
