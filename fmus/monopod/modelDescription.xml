@@ -1,7 +1,8 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
   The hopping monopod of thesis section 4.2 (Tables 4.1-4.2 are lost; sized in
-  presets/README.md, "monopod_leg"), as a second FMU on the generic FMI layer ieha::fmi2.
+  presets/README.md, "monopod_leg"), as a second FMU on the generic FMI layer
+  fmi_export::fmi2.
   This file is the single source of truth: fmus/monopod/build.rs generates the Rust variable
   table, one enum per FMI type and the GUID (a SHA-256 of this text, filled in for @GUID@)
   from it, so a variable without a binding in src/lib.rs does not compile.
@@ -16,7 +17,7 @@
   guid="@GUID@"
   description="Hopping monopod (thesis 4.2): body mass, leg spring in series with the IEHA's rod, massless foot on a unilateral spring-damper ground, and a phase-based hop controller giving the IEHA's spool and storage commands"
   version="@VERSION@"
-  generationTool="ieha-fmu fmus/monopod (Rust, ieha::fmi2)"
+  generationTool="ieha-fmu fmus/monopod (Rust, fmi_export::fmi2)"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
 
