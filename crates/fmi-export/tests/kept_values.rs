@@ -4,7 +4,8 @@
 
 use fmi_export::fmi2::state::Function;
 use fmi_export::fmi2::{
-    self, Causality, Initial, Instance, InstanceState, Kind, Start, Status, StepFailure, Variability, Variable,
+    self, Category, Causality, Initial, Instance, InstanceState, Kind, Start, Status, StepFailure, Variability,
+    Variable,
 };
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
@@ -51,8 +52,7 @@ impl fmi2::Model for Ramp {
     const GUID: &'static str = "{00000000-0000-4000-8000-72616d700001}";
     const MODEL_IDENTIFIER: &'static str = "ramp";
     const VARIABLES: &'static [Variable] = &VARIABLES;
-    const LOG_CATEGORIES: &'static [&'static str] =
-        &["logStatusError", "logStatusWarning", "logStatusDiscard", "logStatusFatal", "logCalls", "logEvents"];
+    const LOG_CATEGORIES: &'static [&'static str] = &Category::NAMES;
     const STATE_VERSION: u32 = 1;
     const CAN_INTERPOLATE_INPUTS: bool = true;
     const MODEL_EXCHANGE: bool = true;

@@ -6,7 +6,7 @@
 //! Packaged by `cargo xtask bench` with the hand-written `modelDescription.xml` beside this
 //! crate, whose GUID must be [`NullFmu::GUID`]: fmi2Instantiate refuses any other.
 
-use fmi_export::fmi2::{self, Causality, Initial, Kind, Start, StepFailure, Variability, Variable};
+use fmi_export::fmi2::{self, Category, Causality, Initial, Kind, Start, StepFailure, Variability, Variable};
 use serde::{Deserialize, Serialize};
 
 /// Ten outputs y0..y9 with value references 0..9, as in modelDescription.xml.
@@ -49,8 +49,7 @@ impl fmi2::Model for NullFmu {
     const GUID: &'static str = "{00000000-0000-4000-8000-6e756c6c0001}";
     const MODEL_IDENTIFIER: &'static str = "null";
     const VARIABLES: &'static [Variable] = &VARIABLES;
-    const LOG_CATEGORIES: &'static [&'static str] =
-        &["logStatusError", "logStatusWarning", "logStatusDiscard", "logStatusFatal", "logCalls", "logEvents"];
+    const LOG_CATEGORIES: &'static [&'static str] = &Category::NAMES;
     const STATE_VERSION: u32 = 1;
 
     fn new() -> Self {

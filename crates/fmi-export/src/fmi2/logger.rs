@@ -48,15 +48,13 @@ impl Category {
     pub const ALL: [Category; 6] =
         [Category::Error, Category::Warning, Category::Discard, Category::Fatal, Category::Calls, Category::Events];
 
+    /// The names of [`Category::ALL`], in that order: what a model's LogCategories must
+    /// declare at least.
+    pub const NAMES: [&'static str; 6] =
+        ["logStatusError", "logStatusWarning", "logStatusDiscard", "logStatusFatal", "logCalls", "logEvents"];
+
     pub fn name(self) -> &'static str {
-        match self {
-            Category::Error => "logStatusError",
-            Category::Warning => "logStatusWarning",
-            Category::Discard => "logStatusDiscard",
-            Category::Fatal => "logStatusFatal",
-            Category::Calls => "logCalls",
-            Category::Events => "logEvents",
-        }
+        Self::NAMES[self.index()]
     }
 
     /// Position in [`Category::ALL`].
