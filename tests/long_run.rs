@@ -1,6 +1,6 @@
 //! A long run: 60 s of simulated time of the per-piston pump
 //! (model.pump = 1) switching between storage and normal mode every 0.5 s, through the
-//! packaged FMU's C API (tests/dlopen, as tests/c_abi.rs loads it): fluid volume conserved,
+//! packaged FMU's C API (tests/dlopen, as tests/c_abi/ loads it): fluid volume conserved,
 //! energy balanced, memory flat.
 //!
 //!     cargo xtask fmu && cargo test --release --test long_run -- --nocapture
@@ -167,7 +167,7 @@ fn sixty_seconds_of_storage_switching_conserve_fluid_and_energy_in_flat_memory()
         }
     }
     let memory_at_60 = resident_kib();
-    i.free_state(&mut slot);
+    assert_eq!(i.free_state(&mut slot), OK, "{}: fmi2FreeFMUstate", i.name);
     let end = dlopen::decode(&i.state_bytes()).model;
     let m = end.model();
     let o = m.outputs();

@@ -1,5 +1,5 @@
 //! Bad numbers, concurrency and determinism on the packaged FMU's C API (target/fmu/ieha.fmu
-//! or $IEHA_FMU, loaded as tests/c_abi.rs loads it: tests/dlopen).
+//! or $IEHA_FMU, loaded as tests/c_abi/ loads it: tests/dlopen).
 //!
 //!     cargo xtask fmu && cargo test --release --test robustness
 //!
@@ -20,7 +20,7 @@
 mod common;
 mod dlopen;
 
-use dlopen::{ERROR, Inst, Kind, OK, fmu};
+use dlopen::{ERROR, Inst, Kind, OK, assert_logged_error, fmu};
 use fmi_sys::fmi2 as sys;
 use ieha::fmi2::InstanceState;
 use std::sync::Barrier;
@@ -114,16 +114,6 @@ fn assert_unchanged(before: &Picture, after: &Picture, what: &str) {
     assert_eq!(a.state, InstanceState::Error, "{what}: fmi2Error must leave the instance in the error state");
     a.state = b.state;
     assert!(dlopen::encode(&a) == before.bytes, "{what}: the FMU state changed (model, inputs, parameters or times)");
-}
-
-/// An Error message logged since `since` that contains every word.
-fn assert_logged(i: &Inst, since: usize, words: &[String]) {
-    let log = i.log_since(since);
-    assert!(
-        log.iter().any(|m| m.level == log::Level::Error && words.iter().all(|w| m.text.contains(w.as_str()))),
-        "{}: no error message containing {words:?}; got {log:#?}",
-        i.name
-    );
 }
 
 // -------------------------------------------------------------------------------------------
@@ -292,7 +282,7 @@ fn bad_numbers_are_errors_that_say_what_and_change_nothing() {
             let before = picture(&i, readable);
             let since = i.log_count();
             assert_eq!((case.call)(&i), ERROR, "{what}: the status");
-            assert_logged(&i, since, &case.words);
+            assert_logged_error(&i, since, &case.words);
             // In the error state the getters answer (for debugging): nothing moved.
             let after = picture(&i, readable);
             assert_unchanged(&before, &after, what);
@@ -341,7 +331,7 @@ fn every_declared_bound_is_enforced_and_the_physical_ranges_are_declared() {
         for (value, why) in [below, above].into_iter().flatten() {
             let since = i.log_count();
             assert_eq!(i.set(&v.name, value), ERROR, "{} = {value}", v.name);
-            assert_logged(&i, since, &[format!("{} = {value} {why}", v.name)]);
+            assert_logged_error(&i, since, &[format!("{} = {value} {why}", v.name)]);
             assert_eq!(i.reset(), OK);
             checked += 1;
         }
@@ -735,7 +725,7 @@ fn a_value_that_invalid_parameters_make_infinite_is_refused_naming_them() {
     let since = i.log_count();
     let (status, _) = i.get_real(&[fmu().vr("der(rod.velocity)")]);
     assert_eq!(status, ERROR);
-    assert_logged(
+    assert_logged_error(
         &i,
         since,
         &strings(&["fmi2GetReal: der(rod.velocity) is not finite", "invalid parameters: load.mass must be positive"]),
@@ -754,7 +744,7 @@ fn every_parameter_at_the_ends_of_its_range_runs_or_is_refused_with_a_message() 
     let f = fmu();
     let (mut ran, mut refused, mut discarded) = (Vec::new(), Vec::new(), Vec::new());
     // solver.step and solver.tolerance are the integrator's settings, not physics (their
-    // ends only make a run long: 1e-9 s steps): tests/c_abi.rs covers them.
+    // ends only make a run long: 1e-9 s steps): tests/c_abi/ covers them.
     let physical = |v: &&dlopen::Var| !v.name.starts_with("solver.");
     for v in
         f.vars.iter().filter(|v| v.kind == Kind::Real && v.causality == dlopen::Causality::Parameter).filter(physical)

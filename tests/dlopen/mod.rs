@@ -1,8 +1,7 @@
 //! The packaged FMU's binary (binaries/linux64/ieha.so extracted from target/fmu/ieha.fmu or
 //! $IEHA_FMU, bound with fmi-sys' loader), with the variables looked up by name in its model
-//! description, and an instance wrapper whose methods are the C calls. Shared by
-//! tests/robustness.rs and tests/long_run.rs; tests/c_abi.rs takes the loader, the variable
-//! list, the callbacks and `instantiate_raw` from here and keeps an instance wrapper of its own.
+//! description, and an instance wrapper whose methods are the C calls. The one loader of the
+//! tests that call the C API: tests/c_abi/, tests/robustness.rs and tests/long_run.rs.
 //!
 //! FMU states read back: a serialized FMU state is decoded with the crate's own format
 //! (`ieha::fmi2::snapshot`), so a test can compare two states field by field and read the
@@ -27,9 +26,15 @@ use std::ptr::null_mut;
 use std::sync::OnceLock;
 
 pub const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
-pub const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
+pub const WARNING: sys::fmi2Status = sys::fmi2Status_fmi2Warning;
 pub const DISCARD: sys::fmi2Status = sys::fmi2Status_fmi2Discard;
+pub const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
+pub const FATAL: sys::fmi2Status = sys::fmi2Status_fmi2Fatal;
 pub const CS: sys::fmi2Type = sys::fmi2Type_fmi2CoSimulation;
+pub const ME: sys::fmi2Type = sys::fmi2Type_fmi2ModelExchange;
+pub const LAST_SUCCESSFUL_TIME: sys::fmi2StatusKind = sys::fmi2StatusKind_fmi2LastSuccessfulTime;
+/// The model's state version, which frames every serialized FMU state.
+pub const STATE_VERSION: u32 = <IehaFmu as Model>::STATE_VERSION;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
@@ -188,22 +193,29 @@ pub fn instantiate_raw(
     unsafe { lib().fmi2Instantiate(name, kind, guid, fmu().resources.as_ptr(), &cb, 0, logging_on as sys::fmi2Boolean) }
 }
 
+/// The packaged FMU's GUID.
+pub fn guid() -> &'static str {
+    fmu().guid.to_str().unwrap()
+}
+
+/// Decodes a serialized FMU state the way the FMU does (same format, same model type).
+pub fn try_decode(bytes: &[u8]) -> Result<Snapshot<IehaFmu>, String> {
+    snapshot::deserialize::<IehaFmu>(bytes, guid(), STATE_VERSION)
+}
+
 /// Decodes a serialized FMU state of the packaged FMU with this build's state format.
 pub fn decode(bytes: &[u8]) -> Snapshot<IehaFmu> {
-    let f = fmu();
-    let guid = f.guid.to_str().unwrap();
     assert_eq!(
-        guid,
+        guid(),
         ieha::fmu::variables::GUID,
         "the packaged FMU is not this build of the model: rebuild it with cargo xtask fmu"
     );
-    snapshot::deserialize(bytes, guid, <IehaFmu as Model>::STATE_VERSION)
-        .unwrap_or_else(|e| panic!("cannot decode the FMU's serialized state: {e}"))
+    try_decode(bytes).unwrap_or_else(|e| panic!("cannot decode the FMU's serialized state: {e}"))
 }
 
 /// The bytes of `snapshot` in the FMU's format (what fmi2SerializeFMUstate would give).
 pub fn encode(snapshot: &Snapshot<IehaFmu>) -> Vec<u8> {
-    snapshot::serialize(snapshot, fmu().guid.to_str().unwrap(), <IehaFmu as Model>::STATE_VERSION).unwrap()
+    snapshot::serialize(snapshot, guid(), STATE_VERSION).unwrap()
 }
 
 // -------------------------------------------------------------------------------------------
@@ -219,8 +231,13 @@ unsafe impl Send for Inst {}
 
 impl Inst {
     pub fn new(name: &str) -> Inst {
+        Self::with_logging(name, false)
+    }
+
+    /// A Co-Simulation instance with fmi2Instantiate's loggingOn.
+    pub fn with_logging(name: &str, logging_on: bool) -> Inst {
         let cname = CString::new(name).unwrap();
-        let c = instantiate_raw(cname.as_ptr(), CS, fmu().guid.as_ptr(), false);
+        let c = instantiate_raw(cname.as_ptr(), CS, fmu().guid.as_ptr(), logging_on);
         assert!(!c.is_null(), "fmi2Instantiate({name}) returned NULL");
         Inst { c, name: name.to_string() }
     }
@@ -332,11 +349,16 @@ impl Inst {
         reals.iter().map(|v| v.to_bits()).chain(int_values.iter().chain(&bool_values).map(|&n| n as u64)).collect()
     }
 
-    /// The Real outputs, as bits.
-    pub fn output_bits(&self) -> Vec<u64> {
+    /// The Real outputs; fails the test unless fmi2GetReal returns fmi2OK.
+    pub fn outputs(&self) -> Vec<f64> {
         let (s, v) = self.get_real(&fmu().outputs());
         assert_eq!(s, OK, "{}: fmi2GetReal of the outputs", self.name);
-        v.iter().map(|v| v.to_bits()).collect()
+        v
+    }
+
+    /// The Real outputs, as bits.
+    pub fn output_bits(&self) -> Vec<u64> {
+        self.outputs().iter().map(|v| v.to_bits()).collect()
     }
 
     pub fn step(&self, t: f64, h: f64) -> sys::fmi2Status {
@@ -355,9 +377,22 @@ impl Inst {
         assert_eq!(unsafe { lib().fmi2GetFMUstate(self.c, slot) }, OK, "{}: fmi2GetFMUstate", self.name);
     }
 
-    pub fn free_state(&self, slot: &mut sys::fmi2FMUstate) {
+    /// A new FMU state of the instance as it is now.
+    pub fn get_state(&self) -> sys::fmi2FMUstate {
+        let mut s: sys::fmi2FMUstate = null_mut();
+        self.get_state_into(&mut s);
+        assert!(!s.is_null(), "{}: fmi2GetFMUstate handed out NULL", self.name);
+        s
+    }
+
+    pub fn set_state(&self, s: sys::fmi2FMUstate) -> sys::fmi2Status {
+        // SAFETY: the FMU only compares the pointer with its own states.
+        unsafe { lib().fmi2SetFMUstate(self.c, s) }
+    }
+
+    pub fn free_state(&self, slot: &mut sys::fmi2FMUstate) -> sys::fmi2Status {
         // SAFETY: a valid slot.
-        assert_eq!(unsafe { lib().fmi2FreeFMUstate(self.c, slot) }, OK, "{}: fmi2FreeFMUstate", self.name);
+        unsafe { lib().fmi2FreeFMUstate(self.c, slot) }
     }
 
     /// fmi2SerializeFMUstate of `state` into `buffer` (resized to fit).
@@ -372,29 +407,62 @@ impl Inst {
         }
     }
 
+    /// fmi2SerializeFMUstate of `state`, into a new buffer.
+    pub fn serialize(&self, state: sys::fmi2FMUstate) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        self.serialize_into(state, &mut bytes);
+        assert!(!bytes.is_empty(), "{}: fmi2SerializedFMUstateSize gave 0", self.name);
+        bytes
+    }
+
+    pub fn deserialize(&self, bytes: &[u8], slot: &mut sys::fmi2FMUstate) -> sys::fmi2Status {
+        // SAFETY: a buffer of bytes.len() bytes and a valid slot.
+        unsafe { lib().fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const c_char, bytes.len(), slot) }
+    }
+
     /// The instance's FMU state right now, serialized (the state is freed again).
     pub fn state_bytes(&self) -> Vec<u8> {
-        let mut s = null_mut();
-        self.get_state_into(&mut s);
-        let mut bytes = Vec::new();
-        self.serialize_into(s, &mut bytes);
-        self.free_state(&mut s);
+        let mut s = self.get_state();
+        let bytes = self.serialize(s);
+        assert_eq!(self.free_state(&mut s), OK, "{}: fmi2FreeFMUstate", self.name);
         bytes
     }
 
     /// Restores a serialized FMU state (fmi2DeSerializeFMUstate, fmi2SetFMUstate).
     pub fn restore(&self, bytes: &[u8]) -> sys::fmi2Status {
         let mut s = null_mut();
-        // SAFETY: a buffer of bytes.len() bytes and a valid slot.
-        let status =
-            unsafe { lib().fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const c_char, bytes.len(), &mut s) };
+        let status = self.deserialize(bytes, &mut s);
         if status != OK {
             return status;
         }
-        // SAFETY: a state of this instance.
-        let status = unsafe { lib().fmi2SetFMUstate(self.c, s) };
-        self.free_state(&mut s);
+        let status = self.set_state(s);
+        assert_eq!(self.free_state(&mut s), OK, "{}: fmi2FreeFMUstate", self.name);
         status
+    }
+
+    /// fmi2GetRealStatus(fmi2LastSuccessfulTime).
+    pub fn last_successful_time(&self) -> (sys::fmi2Status, f64) {
+        let mut t = f64::NAN;
+        // SAFETY: a valid out-pointer.
+        let s = unsafe { lib().fmi2GetRealStatus(self.c, LAST_SUCCESSFUL_TIME, &mut t) };
+        (s, t)
+    }
+
+    /// fmi2GetRealOutputDerivatives into NaN-filled values.
+    pub fn get_output_derivatives(&self, vrs: &[u32], orders: &[i32]) -> (sys::fmi2Status, Vec<f64>) {
+        assert_eq!(vrs.len(), orders.len());
+        let mut values = vec![f64::NAN; vrs.len()];
+        // SAFETY: arrays of vrs.len() elements.
+        let s = unsafe {
+            lib().fmi2GetRealOutputDerivatives(self.c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_mut_ptr())
+        };
+        (s, values)
+    }
+
+    pub fn set_input_derivatives(&self, vrs: &[u32], orders: &[i32], values: &[f64]) -> sys::fmi2Status {
+        assert!(vrs.len() == orders.len() && vrs.len() == values.len());
+        // SAFETY: arrays of vrs.len() elements.
+        unsafe { lib().fmi2SetRealInputDerivatives(self.c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_ptr()) }
     }
 
     pub fn log_count(&self) -> usize {
@@ -411,4 +479,14 @@ impl Drop for Inst {
         // SAFETY: the component came from fmi2Instantiate and is freed once.
         unsafe { lib().fmi2FreeInstance(self.c) }
     }
+}
+
+/// Asserts that some message logged since `since` has status Error and contains every word.
+pub fn assert_logged_error<W: AsRef<str> + std::fmt::Debug>(inst: &Inst, since: usize, words: &[W]) {
+    let log = inst.log_since(since);
+    assert!(
+        log.iter().any(|m| m.level == log::Level::Error && words.iter().all(|w| m.text.contains(w.as_ref()))),
+        "{}: no error message containing {words:?}; got {log:#?}",
+        inst.name
+    );
 }

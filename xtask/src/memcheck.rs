@@ -1,7 +1,8 @@
 //! `cargo xtask memcheck`: the C-ABI attack tests and the fmpy tests under valgrind's
 //! memcheck, on the packaged FMU.
 //!
-//! 1. `tests/c_abi.rs`, built with `cargo test --release --test c_abi --no-run`, run as
+//! 1. `tests/c_abi/` (one test binary, a module per subject), built with
+//!    `cargo test --release --test c_abi --no-run`, run as
 //!
 //!        IEHA_FMU=target/fmu/ieha.fmu IEHA_FUZZ_CALLS=20000 \
 //!        valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
@@ -36,7 +37,7 @@ const FUZZ_CALLS: &str = "20000";
 /// logging, the detailed models, Model Exchange with CVODE, the physics checks, the presets,
 /// the schema, the monopod FMU alone and co-simulated with the IEHA), but the one that flips
 /// every bit of a serialized state through fmpy: under valgrind it alone takes five minutes,
-/// and tests/c_abi.rs flips every bit through the C ABI under valgrind too. The libcosim
+/// and tests/c_abi/ flips every bit through the C ABI under valgrind too. The libcosim
 /// tests are left out as well: libcosim brings its own threads and its own reports, and it
 /// calls the FMUs through the same C functions as fmpy.
 const PYTEST_ARGS: &[&str] = &[
@@ -194,8 +195,8 @@ pub fn run(fmu: &Path, venv: &Venv) -> Result<()> {
 
     let calls = fuzz_line.as_deref().and_then(|l| l.strip_prefix("random calls: ")).unwrap_or("?");
     eprintln!("xtask: memcheck summary (valgrind, reports in {}):", out.display());
-    eprintln!("xtask:   tests/c_abi.rs, random calls: {calls}");
-    eprintln!("xtask:   tests/c_abi.rs: {}; {:.0} s", c_abi.describe(), c_abi_time.as_secs_f64());
+    eprintln!("xtask:   tests/c_abi, random calls: {calls}");
+    eprintln!("xtask:   tests/c_abi: {}; {:.0} s", c_abi.describe(), c_abi_time.as_secs_f64());
     eprintln!(
         "xtask:   fmpy tests, errors involving {}: {}; {not_ours} reports of CPython and its \
          modules not counted; {:.0} s",
@@ -227,7 +228,7 @@ pub fn run(fmu: &Path, venv: &Venv) -> Result<()> {
     }
 }
 
-/// The release build of tests/c_abi.rs, from cargo's JSON messages.
+/// The release build of tests/c_abi/ (the test target `c_abi`), from cargo's JSON messages.
 fn c_abi_binary() -> Result<PathBuf> {
     cargo_json(&["test", "--release", "--test", "c_abi", "--no-run"])?
         .iter()

@@ -1,0 +1,262 @@
+//! The entry points: the 34 exports, fmi2Instantiate's arguments, and every function called
+//! with a NULL component or with memory that is not an instance.
+
+use crate::common;
+use crate::dlopen::{CS, ERROR, Inst, LAST_SUCCESSFUL_TIME, ME, OK, callbacks, instantiate_raw, lib};
+use crate::fixture::fmu;
+use fmi_sys::fmi2 as sys;
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::ptr::{null, null_mut};
+
+// -------------------------------------------------------------------------------------------
+// Exports.
+
+macro_rules! exported {
+    ($lib:expr; $($f:ident),* $(,)?) => {
+        vec![$((stringify!($f), $lib.$f.is_ok())),*]
+    };
+}
+
+#[test]
+fn all_34_functions_are_exported() {
+    let l = lib();
+    let symbols = exported!(l;
+        // Common (25)
+        fmi2GetTypesPlatform, fmi2GetVersion, fmi2SetDebugLogging, fmi2Instantiate,
+        fmi2FreeInstance, fmi2SetupExperiment, fmi2EnterInitializationMode,
+        fmi2ExitInitializationMode, fmi2Terminate, fmi2Reset, fmi2GetReal, fmi2GetInteger,
+        fmi2GetBoolean, fmi2GetString, fmi2SetReal, fmi2SetInteger, fmi2SetBoolean,
+        fmi2SetString, fmi2GetFMUstate, fmi2SetFMUstate, fmi2FreeFMUstate,
+        fmi2SerializedFMUstateSize, fmi2SerializeFMUstate, fmi2DeSerializeFMUstate,
+        fmi2GetDirectionalDerivative,
+        // Co-Simulation (9)
+        fmi2SetRealInputDerivatives, fmi2GetRealOutputDerivatives, fmi2DoStep,
+        fmi2CancelStep, fmi2GetStatus, fmi2GetRealStatus, fmi2GetIntegerStatus,
+        fmi2GetBooleanStatus, fmi2GetStringStatus,
+    );
+    assert_eq!(symbols.len(), 34);
+    let missing: Vec<&str> = symbols.iter().filter(|s| !s.1).map(|s| s.0).collect();
+    assert!(missing.is_empty(), "missing exports: {missing:?}");
+    // SAFETY: no arguments; static strings.
+    unsafe {
+        assert_eq!(CStr::from_ptr(l.fmi2GetVersion()).to_str(), Ok("2.0"));
+        assert_eq!(CStr::from_ptr(l.fmi2GetTypesPlatform()).to_str(), Ok("default"));
+    }
+}
+
+#[test]
+fn free_instance_of_null_is_a_no_op() {
+    // SAFETY: NULL is explicitly allowed.
+    unsafe {
+        lib().fmi2FreeInstance(null_mut());
+        lib().fmi2FreeInstance(null_mut());
+    }
+    let i = Inst::ready("after-free-null", -0.95, None);
+    assert_eq!(i.step(0.0, 1e-3), OK);
+}
+
+// -------------------------------------------------------------------------------------------
+// NULL and stray components.
+
+pub(crate) type ComponentCall = (&'static str, fn(sys::fmi2Component) -> sys::fmi2Status);
+
+/// Every function that takes a component (30 of the 34), each with valid other arguments,
+/// for a component that is not an instance: no FMU state may come out of such a call.
+pub(crate) fn component_calls() -> [ComponentCall; 30] {
+    fn vr() -> [u32; 1] {
+        [fmu().spool]
+    }
+    const STATUS: sys::fmi2StatusKind = sys::fmi2StatusKind_fmi2DoStepStatus;
+    // SAFETY (all): every pointer argument is valid; only the component is under test.
+    [
+        ("fmi2SetDebugLogging", |c| unsafe { lib().fmi2SetDebugLogging(c, 1, 1, [c"logCalls".as_ptr()].as_ptr()) }),
+        ("fmi2SetupExperiment", |c| unsafe { lib().fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) }),
+        ("fmi2EnterInitializationMode", |c| unsafe { lib().fmi2EnterInitializationMode(c) }),
+        ("fmi2ExitInitializationMode", |c| unsafe { lib().fmi2ExitInitializationMode(c) }),
+        ("fmi2Terminate", |c| unsafe { lib().fmi2Terminate(c) }),
+        ("fmi2Reset", |c| unsafe { lib().fmi2Reset(c) }),
+        ("fmi2GetReal", |c| unsafe { lib().fmi2GetReal(c, vr().as_ptr(), 1, [0.0].as_mut_ptr()) }),
+        ("fmi2GetInteger", |c| unsafe { lib().fmi2GetInteger(c, vr().as_ptr(), 1, [0].as_mut_ptr()) }),
+        ("fmi2GetBoolean", |c| unsafe { lib().fmi2GetBoolean(c, vr().as_ptr(), 1, [0].as_mut_ptr()) }),
+        ("fmi2GetString", |c| unsafe { lib().fmi2GetString(c, vr().as_ptr(), 1, [c"x".as_ptr()].as_mut_ptr()) }),
+        ("fmi2SetReal", |c| unsafe { lib().fmi2SetReal(c, vr().as_ptr(), 1, [0.0].as_ptr()) }),
+        ("fmi2SetInteger", |c| unsafe { lib().fmi2SetInteger(c, vr().as_ptr(), 1, [0].as_ptr()) }),
+        ("fmi2SetBoolean", |c| unsafe { lib().fmi2SetBoolean(c, vr().as_ptr(), 1, [0].as_ptr()) }),
+        ("fmi2SetString", |c| unsafe { lib().fmi2SetString(c, vr().as_ptr(), 1, [c"x".as_ptr()].as_ptr()) }),
+        ("fmi2GetFMUstate", |c| unsafe {
+            let mut state: sys::fmi2FMUstate = null_mut();
+            let s = lib().fmi2GetFMUstate(c, &mut state);
+            assert!(state.is_null(), "fmi2GetFMUstate without an instance handed out a state");
+            s
+        }),
+        ("fmi2SetFMUstate", |c| unsafe { lib().fmi2SetFMUstate(c, null_mut()) }),
+        ("fmi2FreeFMUstate", |c| unsafe { lib().fmi2FreeFMUstate(c, &mut null_mut()) }),
+        ("fmi2SerializedFMUstateSize", |c| unsafe { lib().fmi2SerializedFMUstateSize(c, null_mut(), &mut 0) }),
+        ("fmi2SerializeFMUstate", |c| unsafe {
+            let mut bytes = [0 as c_char; 16];
+            lib().fmi2SerializeFMUstate(c, null_mut(), bytes.as_mut_ptr(), bytes.len())
+        }),
+        ("fmi2DeSerializeFMUstate", |c| unsafe {
+            let mut state: sys::fmi2FMUstate = null_mut();
+            let s = lib().fmi2DeSerializeFMUstate(c, [0 as c_char; 16].as_ptr(), 16, &mut state);
+            assert!(state.is_null(), "fmi2DeSerializeFMUstate without an instance handed out a state");
+            s
+        }),
+        ("fmi2GetDirectionalDerivative", |c| unsafe {
+            let v = vr();
+            lib().fmi2GetDirectionalDerivative(c, v.as_ptr(), 1, v.as_ptr(), 1, [0.0].as_ptr(), [0.0].as_mut_ptr())
+        }),
+        ("fmi2SetRealInputDerivatives", |c| unsafe {
+            lib().fmi2SetRealInputDerivatives(c, vr().as_ptr(), 1, [1].as_ptr(), [0.0].as_ptr())
+        }),
+        ("fmi2GetRealOutputDerivatives", |c| unsafe {
+            lib().fmi2GetRealOutputDerivatives(c, vr().as_ptr(), 1, [1].as_ptr(), [0.0].as_mut_ptr())
+        }),
+        ("fmi2DoStep", |c| unsafe { lib().fmi2DoStep(c, 0.0, 1e-3, 0) }),
+        ("fmi2CancelStep", |c| unsafe { lib().fmi2CancelStep(c) }),
+        ("fmi2GetStatus", |c| unsafe { lib().fmi2GetStatus(c, STATUS, &mut 0) }),
+        ("fmi2GetRealStatus", |c| unsafe { lib().fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, &mut 0.0) }),
+        ("fmi2GetIntegerStatus", |c| unsafe { lib().fmi2GetIntegerStatus(c, STATUS, &mut 0) }),
+        ("fmi2GetBooleanStatus", |c| unsafe {
+            lib().fmi2GetBooleanStatus(c, sys::fmi2StatusKind_fmi2Terminated, &mut 0)
+        }),
+        ("fmi2GetStringStatus", |c| unsafe {
+            lib().fmi2GetStringStatus(c, sys::fmi2StatusKind_fmi2PendingStatus, &mut null())
+        }),
+    ]
+}
+
+/// Every function that takes a component, called with `c`.
+fn call_all_with_component(c: sys::fmi2Component) -> Vec<(&'static str, sys::fmi2Status)> {
+    component_calls().iter().map(|&(name, call)| (name, call(c))).collect()
+}
+
+#[test]
+fn null_component_is_an_error_for_every_function() {
+    for (name, status) in call_all_with_component(null_mut()) {
+        assert_eq!(status, ERROR, "{name}(NULL, ...)");
+    }
+}
+
+/// Not required by the standard (a stray pointer is the caller's undefined behaviour), but
+/// the FMU documents a best-effort check: memory that is not an instance is refused.
+#[test]
+fn a_pointer_that_is_not_an_instance_is_refused() {
+    #[repr(C, align(4096))]
+    struct Page([u8; 1 << 16]);
+    let mut zeroed = Box::new(Page([0; 1 << 16]));
+    let base = zeroed.0.as_mut_ptr() as *mut c_void;
+    for (name, status) in call_all_with_component(base) {
+        assert_eq!(status, ERROR, "{name}(zeroed memory, ...)");
+    }
+    // SAFETY: inside the allocation; misaligned for any instance.
+    let misaligned = unsafe { base.byte_add(1) };
+    for (name, status) in call_all_with_component(misaligned) {
+        assert_eq!(status, ERROR, "{name}(misaligned pointer, ...)");
+    }
+    assert!(zeroed.0.iter().all(|&b| b == 0), "the FMU wrote into foreign memory");
+}
+
+// -------------------------------------------------------------------------------------------
+// fmi2Instantiate.
+
+#[test]
+fn instantiate_refuses_bad_arguments_and_says_why() {
+    let f = fmu();
+    let cb = callbacks();
+
+    // No callbacks: nowhere to report to, but no crash and no instance.
+    // SAFETY: valid strings, NULL callbacks.
+    let c = unsafe {
+        lib().fmi2Instantiate(c"no-callbacks".as_ptr(), CS, f.guid.as_ptr(), f.resources.as_ptr(), null(), 0, 0)
+    };
+    assert!(c.is_null(), "fmi2Instantiate with NULL callbacks");
+
+    // NULL, empty and non-UTF-8 names: refused, logged under a placeholder name.
+    let before = common::message_count("?");
+    assert!(instantiate_raw(null(), CS, f.guid.as_ptr(), true).is_null());
+    let log = common::messages_since("?", before);
+    assert!(
+        log.iter().any(|m| m.level == log::Level::Error
+            && m.text.contains("fmi2Instantiate")
+            && m.text.contains("instanceName")),
+        "NULL instanceName: {log:#?}"
+    );
+    let before_empty = common::message_count("");
+    assert!(instantiate_raw(c"".as_ptr(), CS, f.guid.as_ptr(), true).is_null());
+    assert!(
+        common::messages_since("", before_empty)
+            .iter()
+            .any(|m| m.text.contains("fmi2Instantiate") && m.text.contains("instanceName")),
+        "empty instanceName"
+    );
+    let bad_utf8 = CString::new(vec![0xffu8, 0xfe, b'x']).unwrap();
+    assert!(instantiate_raw(bad_utf8.as_ptr(), CS, f.guid.as_ptr(), true).is_null());
+
+    // Each refusal below is logged under the instance name it was given.
+    let refused = |name: &CStr, kind: sys::fmi2Type, guid: *const c_char, words: &[&str]| {
+        let target = name.to_str().unwrap();
+        let before = common::message_count(target);
+        let c = instantiate_raw(name.as_ptr(), kind, guid, false);
+        assert!(c.is_null(), "{target}: fmi2Instantiate must return NULL");
+        let log = common::messages_since(target, before);
+        assert!(
+            log.iter().any(|m| m.level == log::Level::Error
+                && m.text.contains("fmi2Instantiate")
+                && words.iter().all(|w| m.text.contains(w))),
+            "{target}: expected an error message with {words:?}, got {log:#?}"
+        );
+    };
+    refused(c"null-guid", CS, null(), &["GUID"]);
+    refused(
+        c"wrong-guid",
+        CS,
+        c"{00000000-0000-0000-0000-000000000000}".as_ptr(),
+        &["GUID", "{00000000-0000-0000-0000-000000000000}"],
+    );
+    // A GUID full of printf conversions: the logger callback may printf the message, so
+    // the FMU must escape it; the handler prints it back literally (or this crashes).
+    refused(c"printf-guid", CS, c"%s%s%s%n%d%p".as_ptr(), &["%s%s%s%n%d%p"]);
+    refused(c"model-exchange-bad-guid", ME, c"{bad}".as_ptr(), &["GUID"]);
+    refused(c"type-7", 7, f.guid.as_ptr(), &["fmuType 7"]);
+
+    // A NULL logger: refusals are silent, instances work.
+    let quiet = sys::fmi2CallbackFunctions { logger: None, ..cb };
+    // SAFETY: valid strings and callback struct.
+    unsafe {
+        let c = lib().fmi2Instantiate(c"quiet".as_ptr(), 7, f.guid.as_ptr(), f.resources.as_ptr(), &quiet, 0, 1);
+        assert!(c.is_null());
+        // Model Exchange is offered by the same binary.
+        let c = lib().fmi2Instantiate(c"quiet-me".as_ptr(), ME, f.guid.as_ptr(), f.resources.as_ptr(), &quiet, 0, 1);
+        assert!(!c.is_null(), "Model Exchange instance");
+        assert_eq!(lib().fmi2DoStep(c, 0.0, 1e-3, 0), ERROR, "fmi2DoStep is not a Model Exchange function");
+        lib().fmi2FreeInstance(c);
+        let c = lib().fmi2Instantiate(c"quiet".as_ptr(), CS, f.guid.as_ptr(), f.resources.as_ptr(), &quiet, 0, 1);
+        assert!(!c.is_null(), "a NULL logger is allowed");
+        assert_eq!(lib().fmi2DoStep(c, 0.0, 1e-3, 0), ERROR, "silently refused");
+        assert_eq!(lib().fmi2Reset(c), OK);
+        assert_eq!(lib().fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(lib().fmi2EnterInitializationMode(c), OK);
+        assert_eq!(lib().fmi2ExitInitializationMode(c), OK);
+        assert_eq!(lib().fmi2DoStep(c, 0.0, 1e-3, 0), OK);
+        lib().fmi2FreeInstance(c);
+    }
+
+    // A NULL fmuResourceLocation (this FMU has no resources): either answer, no crash.
+    // SAFETY: valid strings and callbacks; the location is NULL.
+    unsafe {
+        let c = lib().fmi2Instantiate(c"no-resources".as_ptr(), CS, f.guid.as_ptr(), null(), &cb, 0, 0);
+        if !c.is_null() {
+            assert_eq!(lib().fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+            lib().fmi2FreeInstance(c);
+        }
+    }
+
+    // Two instances with the same name are two instances.
+    let a = Inst::ready("twin", -0.95, None);
+    let b = Inst::ready("twin", 0.5, None);
+    assert_ne!(a.c, b.c);
+    assert_eq!(a.step(0.0, 1e-3), OK);
+    assert_eq!(b.step(0.0, 1e-3), OK);
+    assert_ne!(a.outputs(), b.outputs());
+}
