@@ -4,16 +4,16 @@
 //! real-time factor and the solver's counters. Also the cost against the number of pistons.
 //!
 //! The reference: fmpy's CVODE on the FMU's Model Exchange interface at rtol 1e-10
-//! (bench/reference.py, run by `cargo xtask bench` when the FMU has Model Exchange; it writes
+//! (references/cvode.py, run by `cargo xtask bench` when the FMU has Model Exchange; it writes
 //! `<out>/reference/cvode_<case>.csv`). Without those files, our own RK4 at 2.5e-8 s, and the
 //! table says so. The per-piston model, which Model Exchange cannot carry, has its own
-//! independent reference: SciPy's Radau on the same equations (bench/reference_pistons.py
-//! through bench/reference_ffi, `<out>/reference/pistons_<N>.csv`); without it, our own
+//! independent reference: SciPy's Radau on the same equations (references/radau_pistons.py
+//! through references/reference_ffi, `<out>/reference/pistons_<N>.csv`); without it, our own
 //! solver at a 1000 times tighter tolerance, and the row says so.
 //!
 //!   cargo xtask bench                                  (everything, with the table)
 //!   cargo bench --bench work_precision                 (this part; rows in target/bench/parts)
-//!   cargo bench --bench work_precision -- --cases F    (only write the experiments for reference.py)
+//!   cargo bench --bench work_precision -- --cases F    (only write the experiments for cvode.py)
 //!   cargo bench --bench work_precision -- --pistons    (only the piston rows, printed; they use
 //!                                                       the SciPy reference if it is there)
 
@@ -197,7 +197,7 @@ struct Reference {
     is_cvode: bool,
 }
 
-/// Reads bench/reference.py's CSV: a header naming the outputs, rows every SAMPLE from 0.
+/// Reads references/cvode.py's CSV: a header naming the outputs, rows every SAMPLE from 0.
 fn read_cvode(path: &Path, stop_time: f64) -> Result<Series, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let mut lines = text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
@@ -239,7 +239,7 @@ fn read_cvode(path: &Path, stop_time: f64) -> Result<Series, String> {
     Ok(s)
 }
 
-/// CVODE's wall time for `case` from reference.py's cvode_timing.csv.
+/// CVODE's wall time for `case` from cvode.py's cvode_timing.csv.
 fn cvode_wall_time(dir: &Path, case: &str) -> Option<f64> {
     let text = std::fs::read_to_string(dir.join("cvode_timing.csv")).ok()?;
     text.lines().find_map(|l| {
@@ -248,7 +248,7 @@ fn cvode_wall_time(dir: &Path, case: &str) -> Option<f64> {
     })
 }
 
-/// The CVODE reference if reference.py produced it, else our RK4 at 2.5e-8 s.
+/// The CVODE reference if cvode.py produced it, else our RK4 at 2.5e-8 s.
 fn reference(case: &Case, dir: &Path) -> Reference {
     let path = dir.join(format!("cvode_{}.csv", case.name));
     let why_not = if path.exists() {
@@ -274,7 +274,7 @@ fn reference(case: &Case, dir: &Path) -> Reference {
     } else {
         std::fs::read_to_string(dir.join("cvode_status.txt"))
             .map(|s| s.trim().to_string())
-            .unwrap_or_else(|_| "bench/reference.py did not run".into())
+            .unwrap_or_else(|_| "references/cvode.py did not run".into())
     };
     let rk4 = Config { method: Method::Rk4, step: RK4_REFERENCE_STEP, tolerance: 0.0 };
     let (series, _) = simulate(&rk4.apply(&case.params), case.spool, SAMPLE, case.stop_time)
@@ -324,7 +324,7 @@ fn main() {
     if bench_mode() { full() } else { smoke() }
 }
 
-/// The experiments for bench/reference.py: case, stop time, variable, start value.
+/// The experiments for references/cvode.py: case, stop time, variable, start value.
 fn write_cases(path: &Path) {
     let cases = cases();
     check_cases(&cases);
@@ -358,7 +358,7 @@ fn smoke() {
         assert!(m.e_pct.is_finite() && m.rod_end.is_finite() && m.pa_pct.is_finite(), "{m:?}");
         assert!(stats.pieces > 0);
     }
-    // The CSV reader on a file shaped like reference.py's.
+    // The CSV reader on a file shaped like cvode.py's.
     let dir = std::env::temp_dir().join(format!("ieha-wp-smoke-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("cvode_x.csv");
@@ -370,7 +370,7 @@ fn smoke() {
     let s = read_cvode(&file, 3e-4).unwrap();
     assert_eq!(s.len(), 4);
     assert!(read_cvode(&file, 1e-3).is_err(), "too short a file must be refused");
-    // The reader of reference_pistons.py's CSV, and the metrics of a run against itself.
+    // The reader of radau_pistons.py's CSV, and the metrics of a run against itself.
     let mut text = String::from("time,piston0.pressure,pump.flow,rod.position\n");
     let rows = ((PISTON_WINDOW.1 - PISTON_WINDOW.0) / PISTON_SAMPLE).round() as usize;
     for k in 0..=rows {
@@ -547,8 +547,8 @@ fn pistons(case: &Case) -> Vec<Row> {
 /// Per-piston pump (`model.pump` = 1) with N pistons on the spool step: the real-time
 /// factor at the default solver settings (1 ms communication points, 50 ms), and piston 0's
 /// pressure and the pump-flow ripple over 20-40 ms against the independent reference:
-/// SciPy's Radau on the same equations (bench/reference_pistons.py through the C API of
-/// bench/reference_ffi; `<out>/reference/pistons_<N>.csv`), when it is there. Also, as a
+/// SciPy's Radau on the same equations (references/radau_pistons.py through the C API of
+/// references/reference_ffi; `<out>/reference/pistons_<N>.csv`), when it is there. Also, as a
 /// second figure, against the same model at a 1000 times tighter tolerance (our own
 /// solver, not independent), and how far that tight run itself is from SciPy's. (Model
 /// Exchange cannot carry the per-piston model for CVODE, and explicit RK4 would need
@@ -689,14 +689,14 @@ struct PistonReference {
     source: String,
 }
 
-/// Reads bench/reference_pistons.py's pistons_<N>.csv (a header naming the outputs, rows
+/// Reads references/radau_pistons.py's pistons_<N>.csv (a header naming the outputs, rows
 /// every PISTON_SAMPLE over PISTON_WINDOW) and its line of pistons_timing.csv.
 fn read_piston_reference(dir: &Path, n: u32) -> Result<PistonReference, String> {
     let path = dir.join(format!("pistons_{n}.csv"));
     if !path.exists() {
         return Err(std::fs::read_to_string(dir.join("pistons_status.txt"))
             .map(|s| s.trim().to_string())
-            .unwrap_or_else(|_| format!("no {} (bench/reference_pistons.py did not run)", path.display())));
+            .unwrap_or_else(|_| format!("no {} (references/radau_pistons.py did not run)", path.display())));
     }
     let samples = parse_piston_csv(&std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?)
         .map_err(|e| format!("{} is unusable: {e}", path.display()))?;
@@ -711,7 +711,7 @@ fn read_piston_reference(dir: &Path, n: u32) -> Result<PistonReference, String> 
             wall.parse::<f64>().map(sig).unwrap_or(wall),
             if jac == "True" { "ours" } else { "SciPy's" }
         ),
-        _ => "SciPy (bench/reference_pistons.py; no timing line)".to_string(),
+        _ => "SciPy (references/radau_pistons.py; no timing line)".to_string(),
     };
     Ok(PistonReference { samples, source })
 }

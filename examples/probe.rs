@@ -21,7 +21,7 @@
 //!       rotary distributor and Rp at atmosphere, outputs every 1 ms for 0.1 s: where a step
 //!       fails, and the solver's counters
 //!   target/release/examples/probe accuracy FILE [TOLERANCE]  the averaged model against a stored
-//!       CVODE reference (bench/reference.py's `cvode_fig2.9-table2.1.csv`, rows every 0.1 ms):
+//!       CVODE reference (references/cvode.py's `cvode_fig2.9-table2.1.csv`, rows every 0.1 ms):
 //!       the metrics of benches/work_precision.rs; TOLERANCE 0 is the fixed grid
 //!
 //!   probe [--method N] [--step S] [--comm S] MODE ...   any mode with solver.method N (0

@@ -5,13 +5,13 @@
 //!    floor FMU (fmus/null, packaged with its hand-written modelDescription.xml through the
 //!    same checks; target/bench/fmu/null.fmu);
 //! 2. the experiments (`cargo bench --bench work_precision -- --cases`), and the reference
-//!    (bench/reference.py: fmpy's CVODE on the Model Exchange interface) if the FMU has
+//!    (references/cvode.py: fmpy's CVODE on the Model Exchange interface) if the FMU has
 //!    Model Exchange; otherwise the benchmark falls back to its own RK4 and says so. The
-//!    per-piston model's reference: bench/reference_pistons.py (SciPy's Radau on the
-//!    model's equations through the cdylib of bench/reference_ffi); if it fails, the
+//!    per-piston model's reference: references/radau_pistons.py (SciPy's Radau on the
+//!    model's equations through the cdylib of references/reference_ffi); if it fails, the
 //!    piston rows compare against our own solver at a tighter tolerance and say so;
 //! 3. the benchmark targets: work_precision, fmi_host (dlopen host: overhead, real time,
-//!    memory), bench/fmpy_overhead.py, and the criterion micro-benchmarks (short
+//!    memory), benches/fmpy_overhead.py, and the criterion micro-benchmarks (short
 //!    measurement times; their medians go into the table).
 //!
 //! The results stay in target/bench (parts/*.csv per target, work_precision.csv with every
@@ -60,10 +60,10 @@ pub fn bench() -> Result<()> {
     std::fs::create_dir_all(&reference_dir).map_err(|e| format!("{e}"))?;
     let status = if model_exchange {
         let result =
-            run(Command::new(venv.python()).arg("bench/reference.py").arg(&ieha_fmu).arg(&cases).arg(&reference_dir));
+            run(Command::new(venv.python()).arg("references/cvode.py").arg(&ieha_fmu).arg(&cases).arg(&reference_dir));
         match result {
             Ok(()) => None,
-            Err(e) => Some(format!("bench/reference.py failed: {e}")),
+            Err(e) => Some(format!("references/cvode.py failed: {e}")),
         }
     } else {
         Some("the FMU declares no ModelExchange interface".to_string())
@@ -86,7 +86,7 @@ pub fn bench() -> Result<()> {
         .env("IEHA_BENCH_IEHA_FMU", &ieha_fmu)
         .env("IEHA_BENCH_NULL_FMU", &null_fmu))?;
     run(Command::new(venv.python())
-        .arg("bench/fmpy_overhead.py")
+        .arg("benches/fmpy_overhead.py")
         .arg(&ieha_fmu)
         .arg(&null_fmu)
         .arg(out.join("parts/fmpy.csv")))?;
@@ -128,12 +128,12 @@ pub fn bench() -> Result<()> {
     Ok(())
 }
 
-/// bench/reference_pistons.py on the release cdylib of bench/reference_ffi, into `dir`
+/// references/radau_pistons.py on the release cdylib of references/reference_ffi, into `dir`
 /// (pistons_<N>.csv for N = 10, 20, 40, pistons_timing.csv).
 fn piston_reference(dir: &Path, venv: &Venv) -> Result<()> {
     let (library, _) = package::build_cdylib("ieha-reference-ffi", "ieha_reference_ffi")?;
-    run(Command::new(venv.python()).arg("bench/reference_pistons.py").arg(&library).arg(dir))
-        .map_err(|e| format!("bench/reference_pistons.py failed: {e}"))
+    run(Command::new(venv.python()).arg("references/radau_pistons.py").arg(&library).arg(dir))
+        .map_err(|e| format!("references/radau_pistons.py failed: {e}"))
 }
 
 fn cargo_bench(out: &Path) -> Command {

@@ -1,4 +1,4 @@
-//! bench/reference_pistons.py on this crate's cdylib for 1 ms of the Fig. 2.9 step with
+//! references/radau_pistons.py on this crate's cdylib for 1 ms of the Fig. 2.9 step with
 //! ten pistons: the script, ctypes and SciPy run, and its CSV has the columns and rows the
 //! benchmark reads. `cargo test` builds the cdylib beside this test (the crate is a cdylib
 //! and an rlib, one compilation); the venv is the one `cargo xtask test` makes from
@@ -33,13 +33,13 @@ fn the_scipy_reference_script_runs_for_a_millisecond() {
     }
     let out = std::env::temp_dir().join(format!("ieha-reference-smoke-{}", std::process::id()));
     let status = Command::new(&python)
-        .arg(workspace().join("bench/reference_pistons.py"))
+        .arg(workspace().join("references/radau_pistons.py"))
         .arg(cdylib())
         .arg(&out)
         .args(["--pistons", "10", "--stop", "1e-3", "--window", "9e-4", "1e-3"])
         .status()
         .unwrap();
-    assert!(status.success(), "reference_pistons.py failed: {status}");
+    assert!(status.success(), "radau_pistons.py failed: {status}");
     let text = std::fs::read_to_string(out.join("pistons_10.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

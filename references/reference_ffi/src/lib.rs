@@ -1,5 +1,5 @@
 //! The IEHA model's equations behind a small C API, for an outside integrator: the SciPy
-//! reference of the per-piston pump (bench/reference_pistons.py, which loads this cdylib
+//! reference of the per-piston pump (references/radau_pistons.py, which loads this cdylib
 //! with ctypes). Nothing is integrated here: the caller owns the state
 //! y = (x, q), the model's states `x` ([`Ieha::state`], as long as the parameters' layout
 //! says) followed by the quadratures `q` ([`ieha::model::ieha::quadrature`]), and asks for

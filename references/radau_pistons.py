@@ -1,11 +1,11 @@
 """The independent reference of the per-piston pump (model.pump = 1): the model's very
-equations, from the `ieha` crate through the C API of bench/reference_ffi, integrated by
+equations, from the `ieha` crate through the C API of references/reference_ffi, integrated by
 SciPy's variable-step, variable-order implicit Runge-Kutta method Radau IIA (order 5,
 scipy.integrate.solve_ivp) at a tight tolerance. Not our integrator: only the right-hand
 side (and, as a Newton aid, its Jacobian) is ours.
 
     cargo build --release -p ieha-reference-ffi
-    .venv/bin/python bench/reference_pistons.py target/release/libieha_reference_ffi.so \\
+    .venv/bin/python references/radau_pistons.py target/release/libieha_reference_ffi.so \\
         target/bench/reference [--pistons 10,20,40] [--rtol 1e-8] [--cross-check]
     cargo bench --bench work_precision -- --pistons    (compares against what it finds)
 
@@ -22,13 +22,13 @@ its liquid content, Emax for E...), the per-component error test of SciPy. The l
 step is capped at 0.1 ms (a piston's port crosses its channel gap in 0.64 ms at 3000 rpm),
 so that no step can stride over a port's opening.
 
-The Jacobian passed as `jac` is the crate's (bench/reference_ffi/src/lib.rs: for the
+The Jacobian passed as `jac` is the crate's (references/reference_ffi/src/lib.rs: for the
 per-piston pump, forward differences of the model's equations; the model has no analytic
 one). --cross-check also integrates the first N without `jac` (SciPy's own differences)
 and with SciPy's BDF, and prints and writes (OUT_DIR/pistons_crosscheck.csv) how far they
 are from the Radau reference.
 
---stop and --window shorten the run (the smoke test of bench/reference_ffi runs 1 ms).
+--stop and --window shorten the run (the smoke test of references/reference_ffi runs 1 ms).
 """
 
 import argparse
@@ -62,7 +62,7 @@ class Model:
         error = ctypes.create_string_buffer(512)
         self.ptr = lib.ieha_ref_new_pistons(pistons, spool_over_emax, error, len(error))
         if not self.ptr:
-            raise SystemExit(f"reference_pistons.py: the model refused N = {pistons}: {error.value.decode()}")
+            raise SystemExit(f"radau_pistons.py: the model refused N = {pistons}: {error.value.decode()}")
         self.n = lib.ieha_ref_dimension(self.ptr)
         self.states = lib.ieha_ref_states(self.ptr)
         self._dy = np.empty(self.n)
@@ -148,7 +148,7 @@ def integrate(model, stop, rtol, method="Radau", use_jac=True):
     )
     wall = time.perf_counter() - t0
     if not sol.success:
-        raise SystemExit(f"reference_pistons.py: {method} failed: {sol.message}")
+        raise SystemExit(f"radau_pistons.py: {method} failed: {sol.message}")
     return sol, wall
 
 
@@ -159,7 +159,7 @@ def sample(model, sol, window):
     states = sol.sol(times)
     rows = np.array([model.outputs(t, states[:, i]) for i, t in enumerate(times)])
     if not np.all(np.isfinite(rows)):
-        raise SystemExit("reference_pistons.py: an output is not finite")
+        raise SystemExit("radau_pistons.py: an output is not finite")
     return times, rows
 
 
@@ -174,7 +174,7 @@ def metrics(rows, reference):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("library", help="the cdylib of bench/reference_ffi (libieha_reference_ffi.so)")
+    ap.add_argument("library", help="the cdylib of references/reference_ffi (libieha_reference_ffi.so)")
     ap.add_argument("out_dir")
     ap.add_argument("--pistons", default="10,20,40", help="comma-separated piston counts N")
     ap.add_argument("--rtol", type=float, default=1e-8)
@@ -186,7 +186,7 @@ def main():
     args = ap.parse_args()
     window = tuple(args.window) if args.window else WINDOW
     if not (0.0 <= window[0] < window[1] <= args.stop + 1e-12):
-        raise SystemExit(f"reference_pistons.py: window {window} outside 0..{args.stop}")
+        raise SystemExit(f"radau_pistons.py: window {window} outside 0..{args.stop}")
     out_dir = Path(args.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     lib = load(args.library)
@@ -206,7 +206,7 @@ def main():
                     w.writerow([repr(float(t))] + [repr(float(v)) for v in r])
             timings.append([n, args.stop, wall, args.method, args.rtol, not args.no_jac, sol.nfev, sol.njev, sol.nlu, steps])
             print(
-                f"reference_pistons.py: N = {n}: {args.method} rtol {args.rtol:g}, {model.n} states, {args.stop:g} s in "
+                f"radau_pistons.py: N = {n}: {args.method} rtol {args.rtol:g}, {model.n} states, {args.stop:g} s in "
                 f"{wall:.1f} s wall ({steps} steps, {sol.nfev} rhs, {sol.njev} jac, {sol.nlu} LU; jac: {jac_label}) -> {path}",
                 flush=True,
             )
@@ -233,7 +233,7 @@ def cross_check(model, n, args, window, reference, out_dir):
         p, ripple = metrics(rows, reference)
         results.append([label, method, rtol, use_jac, wall, p, ripple])
         print(
-            f"reference_pistons.py: cross-check N = {n}, {label} (rtol {rtol:g}): "
+            f"radau_pistons.py: cross-check N = {n}, {label} (rtol {rtol:g}): "
             f"piston 0 pressure {p:.3g} % of its range, ripple {ripple:.3g} % off the reference ({wall:.1f} s)",
             flush=True,
         )

@@ -3,7 +3,7 @@ fmpy.fmi2.FMU2Slave in a plain loop, on the IEHA FMU and on the floor FMU (fmus/
 same FMI layer, a doStep that does no work), next to a bare loop of two ctypes calls of a
 trivial function of the same binary (fmi2GetTypesPlatform).
 
-    .venv/bin/python bench/fmpy_overhead.py IEHA_FMU NULL_FMU OUT_CSV
+    .venv/bin/python benches/fmpy_overhead.py IEHA_FMU NULL_FMU OUT_CSV
 
 Writes the rows in the columns of the benchmark table (benches/common/mod.rs). Best of the
 repetitions, which are interleaved so that a noisy neighbour hits every variant alike.

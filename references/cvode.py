@@ -1,7 +1,7 @@
 """The independent reference of the work-precision benchmark: fmpy's CVODE (variable-step,
 variable-order BDF from SUNDIALS) on the FMU's Model Exchange interface at rtol 1e-10.
 
-    .venv/bin/python bench/reference.py FMU CASES OUT_DIR
+    .venv/bin/python references/cvode.py FMU CASES OUT_DIR
 
 CASES is the CSV that `cargo bench --bench work_precision -- --cases CASES` writes (case,
 stop_time, variable, value: the experiments as start values, one source for both sides).
@@ -40,7 +40,7 @@ def start_values(model_description, start):
     out = {}
     for name, value in start.items():
         if name not in kinds:
-            raise SystemExit(f"reference.py: {name} is not a variable of the FMU")
+            raise SystemExit(f"cvode.py: {name} is not a variable of the FMU")
         out[name] = int(round(value)) if kinds[name] == "Integer" else value
     return out
 
@@ -52,7 +52,7 @@ def main():
     out_dir.mkdir(parents=True, exist_ok=True)
     md = read_model_description(fmu)
     if md.modelExchange is None:
-        raise SystemExit("reference.py: the FMU has no Model Exchange interface")
+        raise SystemExit("cvode.py: the FMU has no Model Exchange interface")
     timings = []
     for name, case in read_cases(cases_path).items():
         stop = case["stop_time"]
@@ -73,7 +73,7 @@ def main():
         grid = np.arange(n + 1) * SAMPLE
         idx = np.array([int(np.argmin(np.abs(r["time"] - t))) for t in grid])
         if not np.allclose(r["time"][idx], grid, rtol=0, atol=1e-9):
-            raise SystemExit(f"reference.py: {name}: CVODE's output misses the 0.1 ms grid")
+            raise SystemExit(f"cvode.py: {name}: CVODE's output misses the 0.1 ms grid")
         path = out_dir / f"cvode_{name}.csv"
         with open(path, "w", newline="") as f:
             w = csv.writer(f)
@@ -81,7 +81,7 @@ def main():
             for k, i in enumerate(idx):
                 w.writerow([repr(float(grid[k]))] + [repr(float(r[o][i])) for o in OUTPUTS])
         timings.append((name, stop, wall))
-        print(f"reference.py: {name}: CVODE rtol {RTOL:g}, {stop:g} s simulated in {wall:.2f} s wall -> {path}")
+        print(f"cvode.py: {name}: CVODE rtol {RTOL:g}, {stop:g} s simulated in {wall:.2f} s wall -> {path}")
     with open(out_dir / "cvode_timing.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["case", "stop_time_s", "wall_s", "rtol"])
