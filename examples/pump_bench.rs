@@ -1,6 +1,6 @@
 //! The pump bench of thesis Fig. 3.4 and Fig. 3.11 (`ieha::model::pump_bench`): volumetric
 //! efficiency and friction loss of the per-piston pump held between 0 Pa and an output
-//! pressure, for several clearances, as CSV for `docs/figures.py`.
+//! pressure, for several clearances, as CSV for `examples/thesis_figures.py`.
 //!
 //!     cargo run --release --example pump_bench -- target/plots/pump_bench.csv
 

@@ -173,14 +173,18 @@ fn monopod_example() -> Result<()> {
 }
 
 /// The figures of the physics checks: the pump bench (a Rust example, the per-piston model
-/// held between two pressures) as CSV, then `docs/figures.py` on the packaged FMU.
+/// held between two pressures) as CSV, then `examples/thesis_figures.py` on the packaged FMU.
 fn plots() -> Result<()> {
     system::ensure(&[Need::Cc, Need::Python, Need::Libclang])?;
     let fmus = fmu()?;
     let venv = python::ensure_venv("demo")?;
     let csv = root().join("target/plots/pump_bench.csv");
     run(Command::new(cargo()).args(["run", "--release", "--example", "pump_bench", "--"]).arg(&csv))?;
-    run(Command::new(venv.python()).arg("docs/figures.py").arg(&fmus.ieha).arg(&csv).arg(root().join("docs")))
+    run(Command::new(venv.python())
+        .arg("examples/thesis_figures.py")
+        .arg(&fmus.ieha)
+        .arg(&csv)
+        .arg(root().join("docs")))
 }
 
 /// build.rs' `variables.md`, the generated page of docs/variables.md.

@@ -2,7 +2,7 @@
 made from the packaged FMU (fmpy) and the pump bench (CSV of `examples/pump_bench.rs`):
 `cargo xtask plots` runs both and writes docs/*.png.
 
-    python docs/figures.py target/fmu/ieha.fmu target/plots/pump_bench.csv docs
+    python examples/thesis_figures.py target/fmu/ieha.fmu target/plots/pump_bench.csv docs
 
 Fig. 2.20: the dynamic (rotary) passive distributor with Rp at atmospheric pressure: the
     flow reaches the cylinder once the butterfly has moved.
