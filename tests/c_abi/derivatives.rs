@@ -1,6 +1,8 @@
 //! fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives: inputs that ramp, outputs'
 //! rates, and bad arguments refused.
 
+#![expect(clippy::type_complexity, reason = "a test spells out its table of cases where it uses it")]
+
 use crate::dlopen::{self, ERROR, Inst, ME, OK, WARNING, assert_logged_error, instantiate_raw, lib};
 use crate::fixture::{assert_recovers_after_error, fmu};
 use std::ffi::CString;

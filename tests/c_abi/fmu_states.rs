@@ -2,6 +2,8 @@
 //! the FMU hands out round trips; a state restores the run bit for bit, in the same instance,
 //! in another one and in another process.
 
+#![expect(clippy::type_complexity, reason = "a test spells out its table of cases where it uses it")]
+
 use crate::common::{self, Rng};
 use crate::dlopen::{ERROR, Inst, OK, STATE_VERSION, assert_logged_error, guid, lib, try_decode as decode};
 use crate::fixture::{assert_recovers_after_error, fmu};
