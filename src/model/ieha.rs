@@ -182,7 +182,7 @@ impl Ieha {
     /// The equations at the current parameters and inputs, with the Rp pressure of the
     /// quadratures `q` instead of the model's own, as `advance` builds them for an internal
     /// step from `q`: for an outside integrator that carries its own (x, q) (the SciPy
-    /// reference of the benchmarks, bench/reference_ffi).
+    /// reference of the benchmarks, references/reference_ffi).
     pub fn dynamics_with(&self, q: &[f64]) -> Dynamics<'_> {
         Dynamics {
             params: &self.params,
