@@ -124,9 +124,9 @@ pub(super) fn not_utf8(rng: &mut Rng) -> CString {
     CString::new(bytes).unwrap()
 }
 
-/// The frame of fmi2SerializeFMUstate (crates/fmi-export/src/fmi2/snapshot.rs: magic, format version, GUID,
-/// the model's state version, payload, FNV-1a checksum), written independently of the FMU
-/// so the test can forge well-formed buffers around any payload.
+/// The frame of fmi2SerializeFMUstate (crates/fmi-export/src/fmi2/snapshot.rs: magic, format
+/// version, GUID, the model's state version, payload, FNV-1a checksum), written independently
+/// of the FMU so the test can forge well-formed buffers around any payload.
 pub(super) fn frame(payload: &[u8], guid: &[u8], state_version: u32) -> Vec<u8> {
     let mut out = b"FMI2STAT".to_vec();
     out.extend_from_slice(&1u16.to_le_bytes());
