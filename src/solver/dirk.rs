@@ -31,7 +31,8 @@
 
 use super::bordered::{self, BorderedLu};
 use super::dense::DenseLu;
-use super::{JacobianWork, OdeSystem, bordered_jacobian, jacobian};
+use super::jacobian::{JacobianWork, bordered_jacobian, jacobian};
+use super::system::OdeSystem;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 

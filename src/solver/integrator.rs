@@ -11,7 +11,8 @@
 //! step (pure fixed step), subdivided only on failure.
 
 use super::dirk::{self, Dirk, Scheme, Stats};
-use super::{OdeSystem, Rk4, StepError};
+use super::rk4::Rk4;
+use super::system::OdeSystem;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -79,6 +80,19 @@ const FUTILE_ABOVE: f64 = 0.5;
 /// otherwise tries every second half at its own level, twice or four times the size just
 /// accepted, and rejects it (or its Newton fails, the costliest outcome), for nothing.
 const PRESPLIT_ABOVE: f64 = 1.0;
+
+/// Why an internal step could not be taken.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepError {
+    pub time: f64,
+    pub reason: String,
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "at t = {} s: {}", self.time, self.reason)
+    }
+}
 
 /// Interval statistics (not part of the saved state).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -315,7 +329,8 @@ impl Integrator {
         let presplit = self.tolerance > 0.0
             && depth < self.error_depth
             && self.accepted_here.is_some_and(|(d, e)| {
-                d > depth && e * self.dirk.scheme().error_growth_per_doubling().powi((d - depth) as i32) > PRESPLIT_ABOVE
+                d > depth
+                    && e * self.dirk.scheme().error_growth_per_doubling().powi((d - depth) as i32) > PRESPLIT_ABOVE
             });
         let outcome = if presplit {
             Err(String::new())

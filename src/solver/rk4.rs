@@ -1,6 +1,6 @@
 //! Classical explicit Runge-Kutta method of order 4: the reference for small steps.
 
-use super::OdeSystem;
+use super::system::OdeSystem;
 
 /// Workspace of the method; reused from step to step so stepping never allocates.
 #[derive(Clone, Debug, Default)]
