@@ -33,45 +33,12 @@ use super::bordered::{self, BorderedLu};
 use super::dense::DenseLu;
 use super::jacobian::{JacobianWork, bordered_jacobian, jacobian};
 use super::system::OdeSystem;
+use super::tableau::{SDIRK2, SDIRK3, Tableau};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
-
-/// A diagonally implicit, stiffly accurate tableau of up to four stages, every one
-/// implicit with gamma on the diagonal. The weights b are the last row of A: y(t + h) is the
-/// last stage.
-struct Tableau {
-    stages: usize,
-    gamma: f64,
-    c: [f64; 4],
-    /// Row i: a_i0 .. a_i,i-1, the entries left of the diagonal.
-    a: [[f64; 3]; 4],
-    b: [f64; 4],
-    /// The embedded solution's weights.
-    b_hat: [f64; 4],
-}
-
-/// gamma of Alexander's SDIRK3: the root of 6g^3 - 18g^2 + 9g - 1 in (1/6, 1/2), which makes
-/// the method L-stable.
-const SDIRK3_GAMMA: f64 = 0.435_866_521_508_459;
-const SDIRK3_C2: f64 = 0.5 * (1.0 + SDIRK3_GAMMA);
-const SDIRK3_B1: f64 = -0.25 * (6.0 * SDIRK3_GAMMA * SDIRK3_GAMMA - 16.0 * SDIRK3_GAMMA + 1.0);
-const SDIRK3_B2: f64 = 0.25 * (6.0 * SDIRK3_GAMMA * SDIRK3_GAMMA - 20.0 * SDIRK3_GAMMA + 5.0);
-/// The embedded second-order weights on the first two stages: b^1 + b^2 = 1 and
-/// b^1*c1 + b^2*c2 = 1/2.
-const SDIRK3_B_HAT2: f64 = (0.5 - SDIRK3_GAMMA) / (SDIRK3_C2 - SDIRK3_GAMMA);
-
-/// Alexander (1977), the three-stage L-stable SDIRK of order 3 (Hairer and Wanner, Solving
-/// ODEs II, Table IV.6.5), every stage implicit.
-const SDIRK3: Tableau = Tableau {
-    stages: 3,
-    gamma: SDIRK3_GAMMA,
-    c: [SDIRK3_GAMMA, SDIRK3_C2, 1.0, 0.0],
-    a: [[0.0; 3], [SDIRK3_C2 - SDIRK3_GAMMA, 0.0, 0.0], [SDIRK3_B1, SDIRK3_B2, 0.0], [0.0; 3]],
-    b: [SDIRK3_B1, SDIRK3_B2, SDIRK3_GAMMA, 0.0],
-    b_hat: [1.0 - SDIRK3_B_HAT2, SDIRK3_B_HAT2, 0.0, 0.0],
-};
+/// SDIRK2's gamma, which its own step uses throughout.
+const GAMMA: f64 = SDIRK2.gamma;
 
 /// The diagonally implicit scheme a [`Dirk`] steps with.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -86,24 +53,21 @@ pub enum Scheme {
 impl Scheme {
     /// The diagonal gamma of the Butcher tableau: every implicit stage's M = I - gamma*h*J.
     pub fn gamma(self) -> f64 {
-        match self {
-            Scheme::Sdirk2 => GAMMA,
-            Scheme::Sdirk3 => SDIRK3.gamma,
-        }
+        self.tableau().gamma
     }
 
     /// How much the error estimate of a step grows when the step doubles: 2^(p + 1) for an
-    /// embedded solution of order p (its local error is O(h^(p + 1))).
+    /// embedded solution of order p.
     pub fn error_growth_per_doubling(self) -> f64 {
-        match self {
-            Scheme::Sdirk2 => 4.0,
-            Scheme::Sdirk3 => 8.0,
-        }
+        self.tableau().error_growth_per_doubling
     }
 
-    /// The tableau of a scheme of three stages or more (SDIRK2 has its own step, tuned).
+    /// The scheme's tableau (SDIRK2 steps with its own code, the others with the tableau's).
     fn tableau(self) -> &'static Tableau {
-        &SDIRK3
+        match self {
+            Scheme::Sdirk2 => &SDIRK2,
+            Scheme::Sdirk3 => &SDIRK3,
+        }
     }
 }
 
@@ -882,43 +846,6 @@ mod tests {
         // Second order: R(z) = e^z + O(z^3).
         let z: f64 = 1e-2;
         assert!((stability(z) - z.exp()).abs() < z.powi(3));
-    }
-
-    #[test]
-    fn the_sdirk3_tableau_meets_its_order_conditions() {
-        let tableau = &SDIRK3;
-        let (s, a, b, bh, c, g) = (tableau.stages, tableau.a, tableau.b, tableau.b_hat, tableau.c, tableau.gamma);
-        let full = |i: usize, j: usize| {
-            if j < i {
-                a[i][j]
-            } else if i == j {
-                g
-            } else {
-                0.0
-            }
-        };
-        for i in 0..s {
-            let row: f64 = (0..s).map(|j| full(i, j)).sum();
-            assert!((row - c[i]).abs() < 1e-12, "row {i}: sum {row} against c {}", c[i]);
-            assert!(((0..s).map(|j| full(s - 1, j)).nth(i).unwrap() - b[i]).abs() < 1e-15, "stiffly accurate");
-        }
-        let dot = |w: &[f64; 4], v: &dyn Fn(usize) -> f64| (0..s).map(|i| w[i] * v(i)).sum::<f64>();
-        let ac = |i: usize| (0..s).map(|j| full(i, j) * c[j]).sum::<f64>();
-        for (value, expected) in [
-            (dot(&b, &|_| 1.0), 1.0),
-            (dot(&b, &|i| c[i]), 0.5),
-            (dot(&b, &|i| c[i] * c[i]), 1.0 / 3.0),
-            (dot(&b, &ac), 1.0 / 6.0),
-            (dot(&bh, &|_| 1.0), 1.0),
-            (dot(&bh, &|i| c[i]), 0.5),
-        ] {
-            assert!((value - expected).abs() < 1e-11, "{value} against {expected}");
-        }
-        // The embedded solution is not third order: the estimate is not zero.
-        assert!((dot(&bh, &|i| c[i] * c[i]) - 1.0 / 3.0).abs() > 1e-3);
-        // L-stability of SDIRK3: gamma is the root of 6g^3 - 18g^2 + 9g - 1.
-        let g = SDIRK3_GAMMA;
-        assert!((6.0 * g * g * g - 18.0 * g * g + 9.0 * g - 1.0).abs() < 1e-14);
     }
 
     #[test]

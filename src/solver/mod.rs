@@ -12,6 +12,7 @@ mod jacobian;
 mod rk4;
 mod scalar_root;
 mod system;
+mod tableau;
 
 pub use dirk::Dirk;
 pub use grid::StepGrid;
