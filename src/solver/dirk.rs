@@ -29,12 +29,9 @@
 //! one (an ESDIRK) takes f at the step's start, off the slow manifold after an input step,
 //! and its error estimate does not see the error that makes.
 
-use super::bordered::{self, BorderedLu};
-use super::dense::DenseLu;
-use super::jacobian::{JacobianWork, bordered_jacobian, jacobian};
+use super::iteration_matrix::IterationMatrix;
 use super::system::OdeSystem;
 use super::tableau::{SDIRK2, SDIRK3, Tableau};
-use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 /// SDIRK2's gamma, which its own step uses throughout.
@@ -93,12 +90,13 @@ const MIN_DAMPING: f64 = 1.0 / 64.0;
 /// norm by at least this fraction of lambda (a full step: by a tenth).
 const SUFFICIENT_DECREASE: f64 = 0.1;
 
-/// What the method carries from one step to the next; part of the saved model state.
+/// What the method carries from one step to the next, as a saved model state holds it: the
+/// Jacobian its iteration matrix is built from, and the slope that predicts the next step.
 #[derive(Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Memory {
     /// The Jacobian the current iteration matrix is built from, empty until the first step:
     /// column-major n*n if `locals` is 0, else the bordered storage of
-    /// [`bordered::Layout`] (a system with that many local states and their partials).
+    /// [`super::bordered::Layout`] (a system with that many local states and their partials).
     jacobian: Vec<f64>,
     /// f at the end of the last step, the slope that predicts the next stage 1 (empty
     /// until the first step).
@@ -121,27 +119,6 @@ impl Clone for Memory {
     }
 }
 
-impl Memory {
-    /// True if the memory fits a system of dimension `n` (a forged state could hold any).
-    pub fn fits(&self, n: usize) -> bool {
-        self.jacobian_fits(n)
-            && (self.slope.is_empty() || self.slope.len() == n)
-            && self.jacobian.iter().chain(&self.slope).all(|v| v.is_finite())
-    }
-
-    /// The Jacobian is empty or of the size its layout has for dimension `n`.
-    fn jacobian_fits(&self, n: usize) -> bool {
-        let size = if self.locals == 0 {
-            Some(n * n)
-        } else if self.locals < n {
-            Some(bordered::Layout { n, locals: self.locals }.len())
-        } else {
-            None
-        };
-        size.is_some_and(|size| self.jacobian.is_empty() || self.jacobian.len() == size)
-    }
-}
-
 /// Counters for benchmarks and diagnostics (not part of the saved state).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Stats {
@@ -155,17 +132,17 @@ pub struct Stats {
 
 #[derive(Clone, Debug)]
 pub struct Dirk {
-    pub memory: Memory,
-    pub stats: Stats,
+    /// Counters of steps, Newton iterations, residual evaluations and failures (the
+    /// matrix counts its own, see [`Dirk::stats`]).
+    stats: Stats,
     scheme: Scheme,
     /// The scheme's gamma.
     gamma: f64,
-    /// gamma*h of the current factorisation, if any.
-    factored: Option<f64>,
-    lu: DenseLu,
-    bordered: BorderedLu,
-    jac: DMatrix<f64>,
-    jac_work: JacobianWork,
+    /// The iteration matrix; its Jacobian belongs to the [`Memory`].
+    matrix: IterationMatrix,
+    /// f at the end of the last step, the slope that predicts the next stage 1 (empty
+    /// until the first step); part of the [`Memory`].
+    slope: Vec<f64>,
     f: Vec<f64>,
     rhs: Vec<f64>,
     stage1: Vec<f64>,
@@ -193,15 +170,11 @@ impl Default for Dirk {
 impl Dirk {
     pub fn new(scheme: Scheme) -> Self {
         Self {
-            memory: Memory::default(),
             stats: Stats::default(),
             scheme,
             gamma: scheme.gamma(),
-            factored: None,
-            lu: DenseLu::default(),
-            bordered: BorderedLu::default(),
-            jac: DMatrix::zeros(0, 0),
-            jac_work: JacobianWork::default(),
+            matrix: IterationMatrix::default(),
+            slope: Vec::new(),
             f: Vec::new(),
             rhs: Vec::new(),
             stage1: Vec::new(),
@@ -256,11 +229,43 @@ impl Dirk {
         };
     }
 
+    /// The counters since the method was made: its own, and the matrix's Jacobians (each
+    /// one evaluation of f, counted with the residuals') and factorisations.
+    pub fn stats(&self) -> Stats {
+        Stats {
+            rhs_evaluations: self.stats.rhs_evaluations + self.matrix.jacobians,
+            jacobians: self.matrix.jacobians,
+            factorisations: self.matrix.factorisations,
+            ..self.stats
+        }
+    }
+
+    /// Copies what the next steps continue from into `memory`.
+    pub fn save(&self, memory: &mut Memory) {
+        self.matrix.save(&mut memory.jacobian, &mut memory.locals);
+        memory.slope.clone_from(&self.slope);
+    }
+
+    /// The memory to continue from, for a saved state.
+    pub fn memory(&self) -> Memory {
+        let mut memory = Memory::default();
+        self.save(&mut memory);
+        memory
+    }
+
     /// Takes `memory` as the memory to continue from, dropping the factorisation of the
     /// Jacobian it replaces.
     pub fn restore(&mut self, memory: &Memory) {
-        self.memory.clone_from(memory);
-        self.factored = None;
+        self.matrix.restore(&memory.jacobian, memory.locals);
+        self.slope.clone_from(&memory.slope);
+    }
+
+    /// False for a memory that cannot belong to a system of dimension `n` (a forged state
+    /// could hold any).
+    pub fn fits(&self, n: usize) -> bool {
+        self.matrix.fits(n)
+            && (self.slope.is_empty() || self.slope.len() == n)
+            && self.slope.iter().all(|v| v.is_finite())
     }
 
     /// Advances `x` from `t` to `t + h` in place and returns the filtered error estimate
@@ -278,16 +283,16 @@ impl Dirk {
         self.resize(n);
         system.scales(x, &mut self.scale);
         self.stats.steps += 1;
-        let reused = !self.memory.jacobian.is_empty() && self.memory.jacobian_fits(n);
+        let reused = self.matrix.has_jacobian(n);
         if !reused {
-            self.refresh_jacobian(system, t, x);
+            self.matrix.refresh(system, t, x);
         }
         // With a Jacobian from elsewhere (an earlier step, or an iterate of a failed attempt) a
         // failure may be its fault: retry once with the Jacobian at this step's start.
         match self.try_step(system, t, x, h) {
             Ok(()) => {}
             Err(NoConvergence) if reused => {
-                self.refresh_jacobian(system, t, x);
+                self.matrix.refresh(system, t, x);
                 self.try_step(system, t, x, h).inspect_err(|_| self.stats.newton_failures += 1)?;
             }
             Err(e) => {
@@ -338,7 +343,7 @@ impl Dirk {
         h: f64,
     ) -> Result<(), NoConvergence> {
         let n = x.len();
-        self.ensure_factorisation(n, GAMMA * h)?;
+        self.matrix.factor(n, GAMMA * h).map_err(|_| NoConvergence)?;
         // Stage 1: Y1 - gamma*h*f(Y1) = x, started from the last step's slope carried on,
         // or from x where that is worse (after a change of input, or at the first step).
         self.rhs.copy_from_slice(x);
@@ -358,22 +363,22 @@ impl Dirk {
         let mut y2 = std::mem::take(&mut self.stage2);
         let stage1 = std::mem::take(&mut self.stage1);
         // Which states are stiff at this step: |gamma*h*J_ii| > 1 (from the Jacobian in use).
-        let jac = std::mem::take(&mut self.memory.jacobian);
-        let layout = bordered::Layout { n, locals: self.memory.locals };
-        let stiff = |i: usize| (GAMMA * h * layout.entry(&jac, i, i)).abs() > 1.0;
-        for i in 0..n {
-            y2[i] = if stiff(i) { stage1[i] } else { x[i] + (stage1[i] - x[i]) / GAMMA };
+        {
+            let diagonal = self.matrix.diagonal(n);
+            let stiff = |i: usize| (GAMMA * h * diagonal(i)).abs() > 1.0;
+            for i in 0..n {
+                y2[i] = if stiff(i) { stage1[i] } else { x[i] + (stage1[i] - x[i]) / GAMMA };
+            }
         }
-        self.memory.jacobian = jac;
         let start = self.choose_start(system, t + h, h, &mut y2, |i| stage1[i]);
         self.stage1 = stage1;
         let stage2 = self.newton(system, t + h, h, &mut y2, start);
         self.stage2 = y2;
         stage2?;
         // f(Y2) = (Y2 - rhs)/(gamma*h) from the converged stage equation.
-        self.memory.slope.resize(n, 0.0);
+        self.slope.resize(n, 0.0);
         for i in 0..n {
-            self.memory.slope[i] = (self.stage2[i] - self.rhs[i]) / (GAMMA * h);
+            self.slope[i] = (self.stage2[i] - self.rhs[i]) / (GAMMA * h);
         }
         Ok(())
     }
@@ -395,7 +400,7 @@ impl Dirk {
     ) -> Result<(), NoConvergence> {
         let n = x.len();
         let gamma = tableau.gamma;
-        self.ensure_factorisation(n, gamma * h)?;
+        self.matrix.factor(n, gamma * h).map_err(|_| NoConvergence)?;
         for stage in 0..tableau.stages {
             let a = &tableau.a[stage];
             for i in 0..n {
@@ -410,10 +415,9 @@ impl Dirk {
             let start = if stage > 0 {
                 let previous = std::mem::take(&mut self.stages[stage - 1]);
                 {
-                    let layout = bordered::Layout { n, locals: self.memory.locals };
-                    let (jac, slope) = (&self.memory.jacobian, &self.slopes[stage - 1]);
+                    let (diagonal, slope) = (self.matrix.diagonal(n), &self.slopes[stage - 1]);
                     for i in 0..n {
-                        let stiff = (gamma * h * layout.entry(jac, i, i)).abs() > 1.0;
+                        let stiff = (gamma * h * diagonal(i)).abs() > 1.0;
                         y[i] = if stiff { previous[i] } else { self.rhs[i] + gamma * slope[i] };
                     }
                 }
@@ -432,9 +436,9 @@ impl Dirk {
         }
         // f at the end (stiffly accurate: the last stage), the next step's first prediction.
         let last = &self.slopes[tableau.stages - 1];
-        self.memory.slope.resize(n, 0.0);
+        self.slope.resize(n, 0.0);
         for i in 0..n {
-            self.memory.slope[i] = last[i] / h;
+            self.slope[i] = last[i] / h;
         }
         Ok(())
     }
@@ -452,9 +456,9 @@ impl Dirk {
         x: &[f64],
         y: &mut [f64],
     ) -> f64 {
-        if self.memory.slope.len() == x.len() {
+        if self.slope.len() == x.len() {
             for i in 0..x.len() {
-                y[i] = x[i] + c * h * self.memory.slope[i];
+                y[i] = x[i] + c * h * self.slope[i];
             }
             self.choose_start(system, t + c * h, h, y, |i| x[i])
         } else {
@@ -526,68 +530,12 @@ impl Dirk {
                 }
             }
         }
-        if self.factored.is_some() {
-            self.solve_linear();
+        if self.matrix.is_factored() {
+            self.matrix.solve(&mut self.delta);
         }
         let sum: f64 = (0..n).map(|i| (self.delta[i] / weights[i]).powi(2)).sum();
         let e = (sum / n as f64).sqrt();
         if e.is_finite() { e } else { f64::INFINITY }
-    }
-
-    fn refresh_jacobian<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64]) {
-        let n = x.len();
-        system.derivatives(t, x, &mut self.f);
-        self.stats.rhs_evaluations += 1;
-        let f_x = std::mem::take(&mut self.f);
-        self.stats.jacobians += 1;
-        self.factored = None;
-        // Local states with their partials: the bordered form (linear in their number).
-        let locals = system.local_states();
-        if locals > 0 && locals < n {
-            let layout = bordered::Layout { n, locals };
-            if bordered_jacobian(system, t, x, &f_x, layout, &mut self.memory.jacobian, &mut self.jac_work) {
-                self.memory.locals = locals;
-                self.f = f_x;
-                return;
-            }
-        }
-        jacobian(system, t, x, &f_x, &mut self.jac, &mut self.jac_work);
-        self.f = f_x;
-        self.memory.locals = 0;
-        self.memory.jacobian.clear();
-        self.memory.jacobian.extend_from_slice(self.jac.as_slice());
-        debug_assert_eq!(self.memory.jacobian.len(), n * n);
-    }
-
-    /// delta = M^-1 delta on the current factorisation.
-    fn solve_linear(&mut self) {
-        if self.memory.locals == 0 {
-            self.lu.solve(&mut self.delta);
-        } else {
-            self.bordered.solve(&mut self.delta);
-        }
-    }
-
-    /// Factorises M = I - gamma_h*J from the Jacobian in memory, unless the current
-    /// factorisation already is that one.
-    fn ensure_factorisation(&mut self, n: usize, gamma_h: f64) -> Result<(), NoConvergence> {
-        if self.factored == Some(gamma_h) {
-            return Ok(());
-        }
-        self.stats.factorisations += 1;
-        let factored = if self.memory.locals == 0 {
-            self.lu.factor_iteration_matrix(n, &self.memory.jacobian, gamma_h)
-        } else {
-            let layout = bordered::Layout { n, locals: self.memory.locals };
-            self.bordered.factor_iteration_matrix(layout, &self.memory.jacobian, gamma_h)
-        };
-        if factored {
-            self.factored = Some(gamma_h);
-            Ok(())
-        } else {
-            self.factored = None;
-            Err(NoConvergence)
-        }
     }
 
     /// Has the system solve its local states' stage equations at the iterate `u`.
@@ -664,7 +612,7 @@ impl Dirk {
         }
         for _ in 0..MAX_NEWTON_ITERATIONS {
             self.stats.newton_iterations += 1;
-            if self.factored.is_none() {
+            if !self.matrix.is_factored() {
                 return Err(NoConvergence);
             }
             let step = self.correction(u).ok_or(NoConvergence)?;
@@ -711,8 +659,8 @@ impl Dirk {
                     relaxing = true;
                     self.relax_locals(system, t, h, u);
                 }
-                self.refresh_jacobian(system, t, u);
-                self.ensure_factorisation(n, self.gamma * h)?;
+                self.matrix.refresh(system, t, u);
+                self.matrix.factor(n, self.gamma * h).map_err(|_| NoConvergence)?;
                 norm = self.residual(system, t, h, u);
                 refreshed_here = true;
                 previous_step = f64::INFINITY;
@@ -733,10 +681,10 @@ impl Dirk {
                     relaxing = true;
                     self.relax_locals(system, t, h, u);
                 }
-                self.refresh_jacobian(system, t, u);
-                self.ensure_factorisation(n, self.gamma * h)?;
-                // The residual of `u` is still in `self.g` (refresh_jacobian evaluated f(u)
-                // into `self.f` only), unless its states were just solved.
+                self.matrix.refresh(system, t, u);
+                self.matrix.factor(n, self.gamma * h).map_err(|_| NoConvergence)?;
+                // The residual of `u` is still in `self.g` (the refresh evaluated f(u) into
+                // the matrix's own buffer), unless its states were just solved.
                 if relax_now {
                     norm = self.residual(system, t, h, u);
                 }
@@ -754,7 +702,7 @@ impl Dirk {
         for (d, g) in self.delta.iter_mut().zip(&self.g) {
             *d = -g;
         }
-        self.solve_linear();
+        self.matrix.solve(&mut self.delta);
         let step = self
             .delta
             .iter()
@@ -782,8 +730,8 @@ impl Dirk {
         relaxing: bool,
     ) -> Result<(), NoConvergence> {
         let n = u.len();
-        self.refresh_jacobian(system, t, u);
-        self.ensure_factorisation(n, self.gamma * h)?;
+        self.matrix.refresh(system, t, u);
+        self.matrix.factor(n, self.gamma * h).map_err(|_| NoConvergence)?;
         self.residual(system, t, h, u);
         let mut previous_step = f64::INFINITY;
         for _ in 0..UNDAMPED_ITERATIONS {
@@ -970,8 +918,8 @@ mod tests {
         m.resize(2);
         DampedContact.scales(&x, &mut m.scale);
         m.rhs.copy_from_slice(&x);
-        m.refresh_jacobian(&DampedContact, 0.0, &x);
-        m.ensure_factorisation(2, GAMMA * h).unwrap();
+        m.matrix.refresh(&DampedContact, 0.0, &x);
+        m.matrix.factor(2, GAMMA * h).unwrap();
         let mut u = [4e-6, 23.0];
         let norm = m.residual(&DampedContact, 0.0, h, &u);
         m.newton(&DampedContact, 0.0, h, &mut u, norm).expect("converges");
@@ -993,7 +941,9 @@ mod tests {
         let mut saved = None;
         for i in 0..30 {
             if i == 10 {
-                saved = Some((Dirk { memory: a.memory.clone(), ..Dirk::default() }, x));
+                let mut b = Dirk::default();
+                b.restore(&a.memory());
+                saved = Some((b, x));
             }
             a.step(&VanDerPol, i as f64 * h, &mut x, h, None).unwrap();
         }

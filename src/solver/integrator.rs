@@ -150,7 +150,7 @@ impl From<Saved> for Integrator {
         let mut i = Integrator::new(s.method, s.tolerance);
         i.depth_hint = s.depth_hint.min(MAX_DEPTH);
         i.error_depth = s.error_depth.min(ERROR_DEPTH);
-        i.dirk.memory = s.dirk;
+        i.dirk.restore(&s.dirk);
         i
     }
 }
@@ -162,7 +162,7 @@ impl From<Integrator> for Saved {
             tolerance: i.tolerance,
             depth_hint: i.depth_hint,
             error_depth: i.error_depth,
-            dirk: i.dirk.memory,
+            dirk: i.dirk.memory(),
         }
     }
 }
@@ -181,7 +181,7 @@ impl Integrator {
     pub fn checkpoint(&self, checkpoint: &mut Checkpoint) {
         checkpoint.depth_hint = self.depth_hint;
         checkpoint.error_depth = self.error_depth;
-        checkpoint.dirk.clone_from(&self.dirk.memory);
+        self.dirk.save(&mut checkpoint.dirk);
     }
 
     /// Returns to `checkpoint`: the next steps are those a run from there would take.
@@ -223,12 +223,12 @@ impl Integrator {
     }
 
     pub fn stats(&self) -> IntegratorStats {
-        IntegratorStats { method: self.dirk.stats, ..self.stats }
+        IntegratorStats { method: self.dirk.stats(), ..self.stats }
     }
 
     /// False for a memory that cannot belong to a system of dimension `n`.
     pub fn fits(&self, n: usize) -> bool {
-        self.dirk.memory.fits(n) && self.depth_hint <= MAX_DEPTH && self.error_depth <= ERROR_DEPTH
+        self.dirk.fits(n) && self.depth_hint <= MAX_DEPTH && self.error_depth <= ERROR_DEPTH
     }
 
     /// Advances `x` over the grid interval [t, t + h], and the quadratures `q` of

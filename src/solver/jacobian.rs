@@ -67,17 +67,22 @@ pub fn bordered_jacobian<S: OdeSystem + ?Sized>(
     work.f.resize(n, 0.0);
     work.scale.resize(n, 1.0);
     system.scales(x, &mut work.scale);
-    let rows = layout.rows();
-    for j in 0..g {
+    // The leading block, column by column, and the locals' rows J_LG (row k at k*g), as
+    // slices cut once: the loops below then index without bounds checks.
+    let (leading, rest) = jac.split_at_mut(layout.border());
+    let local_rows = &mut rest[layout.rows() - layout.border()..layout.diagonal() - layout.border()];
+    let (f_leading, f_locals) = f_x.split_at(g);
+    for (j, column) in leading.chunks_exact_mut(g).enumerate() {
         let delta = f64::EPSILON.sqrt() * x[j].abs().max(work.scale[j]);
         work.x[j] = x[j] + delta;
         let delta = work.x[j] - x[j]; // the perturbation actually representable
         system.derivatives(t, &work.x, &mut work.f);
-        for i in 0..g {
-            jac[j * g + i] = (work.f[i] - f_x[i]) / delta;
+        let (w_leading, w_locals) = work.f.split_at(g);
+        for ((d, w), f) in column.iter_mut().zip(w_leading).zip(f_leading) {
+            *d = (w - f) / delta;
         }
-        for k in 0..layout.locals {
-            jac[rows + k * g + j] = (work.f[g + k] - f_x[g + k]) / delta;
+        for ((row, w), f) in local_rows.chunks_exact_mut(g).zip(w_locals).zip(f_locals) {
+            row[j] = (w - f) / delta;
         }
         work.x[j] = x[j];
     }

@@ -8,6 +8,7 @@ pub mod dense;
 pub mod dirk;
 mod grid;
 mod integrator;
+mod iteration_matrix;
 mod jacobian;
 mod rk4;
 mod scalar_root;
