@@ -30,6 +30,7 @@
 //! and its error estimate does not see the error that makes.
 
 use super::iteration_matrix::IterationMatrix;
+use super::newton::{Newton, NewtonFailure, StageEquation};
 use super::system::OdeSystem;
 use super::tableau::{SDIRK2, SDIRK3, Tableau};
 use serde::{Deserialize, Serialize};
@@ -67,28 +68,6 @@ impl Scheme {
         }
     }
 }
-
-/// Newton stops when the remaining error, predicted from the last correction and the rate
-/// of contraction, is below this fraction of every state's scale: far below the truncation
-/// error of any useful step (the default error tolerance is 1e-3), and loose enough for one
-/// or two iterations per stage. Looser, the conserved fluid drifts beyond what
-/// tests/physics_storage.rs and tests/long_run.rs allow.
-const NEWTON_TOLERANCE: f64 = 1e-7;
-/// Under an error tolerance below 1e-3, the Newton tolerance follows it down, this fraction
-/// of it: the integration error falls with the tolerance, and the Newton residue must stay
-/// below it (the conserved fluid of tests/physics_storage.rs drifts with the larger of the
-/// two).
-const NEWTON_PER_ERROR_TOLERANCE: f64 = 1e-4;
-const MAX_NEWTON_ITERATIONS: usize = 15;
-/// Full Newton steps tried once the line search has failed ([`Dirk::undamped_newton`]).
-const UNDAMPED_ITERATIONS: usize = 6;
-/// A correction above this fraction of the previous one calls for a fresh Jacobian.
-const SLOW_CONTRACTION: f64 = 0.05;
-/// Smallest fraction of a Newton correction the line search tries.
-const MIN_DAMPING: f64 = 1.0 / 64.0;
-/// A step of lambda times the Newton correction is good enough when it lowers the residual
-/// norm by at least this fraction of lambda (a full step: by a tenth).
-const SUFFICIENT_DECREASE: f64 = 0.1;
 
 /// What the method carries from one step to the next, as a saved model state holds it: the
 /// Jacobian its iteration matrix is built from, and the slope that predicts the next step.
@@ -132,18 +111,17 @@ pub struct Stats {
 
 #[derive(Clone, Debug)]
 pub struct Dirk {
-    /// Counters of steps, Newton iterations, residual evaluations and failures (the
-    /// matrix counts its own, see [`Dirk::stats`]).
-    stats: Stats,
+    /// Steps tried and steps failed (Newton and the matrix count their own work, see
+    /// [`Dirk::stats`]).
+    steps: u64,
+    failures: u64,
     scheme: Scheme,
-    /// The scheme's gamma.
-    gamma: f64,
     /// The iteration matrix; its Jacobian belongs to the [`Memory`].
     matrix: IterationMatrix,
+    newton: Newton,
     /// f at the end of the last step, the slope that predicts the next stage 1 (empty
     /// until the first step); part of the [`Memory`].
     slope: Vec<f64>,
-    f: Vec<f64>,
     rhs: Vec<f64>,
     stage1: Vec<f64>,
     stage2: Vec<f64>,
@@ -151,14 +129,8 @@ pub struct Dirk {
     stages: [Vec<f64>; 4],
     slopes: [Vec<f64>; 4],
     scale: Vec<f64>,
-    g: Vec<f64>,
-    /// The first start's rates and residual while `choose_start` tries the second.
-    kept_f: Vec<f64>,
-    kept_g: Vec<f64>,
-    trial: Vec<f64>,
-    delta: Vec<f64>,
-    /// The Newton tolerance (see [`Dirk::set_error_tolerance`]).
-    newton_tolerance: f64,
+    /// The error estimate, filtered in place.
+    error: Vec<f64>,
 }
 
 impl Default for Dirk {
@@ -170,34 +142,25 @@ impl Default for Dirk {
 impl Dirk {
     pub fn new(scheme: Scheme) -> Self {
         Self {
-            stats: Stats::default(),
+            steps: 0,
+            failures: 0,
             scheme,
-            gamma: scheme.gamma(),
             matrix: IterationMatrix::default(),
+            newton: Newton::default(),
             slope: Vec::new(),
-            f: Vec::new(),
             rhs: Vec::new(),
             stage1: Vec::new(),
             stage2: Vec::new(),
             stages: Default::default(),
             slopes: Default::default(),
             scale: Vec::new(),
-            g: Vec::new(),
-            kept_f: Vec::new(),
-            kept_g: Vec::new(),
-            trial: Vec::new(),
-            delta: Vec::new(),
-            newton_tolerance: NEWTON_TOLERANCE,
+            error: Vec::new(),
         }
     }
 }
 
 /// A stage of the last step: (node c_i, weight b_i, the stage's state Y_i).
 pub type Stage<'a> = (f64, f64, &'a [f64]);
-
-/// Newton's method did not converge.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NoConvergence;
 
 impl Dirk {
     pub fn scheme(&self) -> Scheme {
@@ -222,21 +185,20 @@ impl Dirk {
     /// Tightens Newton's tolerance under an error tolerance `tolerance` below 1e-3 (0: no
     /// error control, the default tolerance).
     pub fn set_error_tolerance(&mut self, tolerance: f64) {
-        self.newton_tolerance = if tolerance > 0.0 {
-            NEWTON_TOLERANCE.min(NEWTON_PER_ERROR_TOLERANCE * tolerance)
-        } else {
-            NEWTON_TOLERANCE
-        };
+        self.newton.set_error_tolerance(tolerance);
     }
 
-    /// The counters since the method was made: its own, and the matrix's Jacobians (each
-    /// one evaluation of f, counted with the residuals') and factorisations.
+    /// The counters since the method was made: its steps and failures, Newton's iterations
+    /// and residual evaluations, the matrix's Jacobians (each one evaluation of f, counted
+    /// with the residuals') and factorisations.
     pub fn stats(&self) -> Stats {
         Stats {
-            rhs_evaluations: self.stats.rhs_evaluations + self.matrix.jacobians,
+            steps: self.steps,
+            newton_iterations: self.newton.iterations,
+            rhs_evaluations: self.newton.evaluations + self.matrix.jacobians,
             jacobians: self.matrix.jacobians,
             factorisations: self.matrix.factorisations,
-            ..self.stats
+            newton_failures: self.failures,
         }
     }
 
@@ -278,11 +240,11 @@ impl Dirk {
         x: &mut [f64],
         h: f64,
         weights: Option<&[f64]>,
-    ) -> Result<f64, NoConvergence> {
+    ) -> Result<f64, NewtonFailure> {
         let n = x.len();
         self.resize(n);
         system.scales(x, &mut self.scale);
-        self.stats.steps += 1;
+        self.steps += 1;
         let reused = self.matrix.has_jacobian(n);
         if !reused {
             self.matrix.refresh(system, t, x);
@@ -291,12 +253,12 @@ impl Dirk {
         // failure may be its fault: retry once with the Jacobian at this step's start.
         match self.try_step(system, t, x, h) {
             Ok(()) => {}
-            Err(NoConvergence) if reused => {
+            Err(_) if reused => {
                 self.matrix.refresh(system, t, x);
-                self.try_step(system, t, x, h).inspect_err(|_| self.stats.newton_failures += 1)?;
+                self.try_step(system, t, x, h).inspect_err(|_| self.failures += 1)?;
             }
             Err(e) => {
-                self.stats.newton_failures += 1;
+                self.failures += 1;
                 return Err(e);
             }
         }
@@ -312,22 +274,14 @@ impl Dirk {
         if self.scheme != Scheme::Sdirk2 {
             self.stages.iter_mut().chain(&mut self.slopes).for_each(|v| v.resize(n, 0.0));
         }
-        for v in [
-            &mut self.f,
-            &mut self.rhs,
-            &mut self.stage1,
-            &mut self.stage2,
-            &mut self.scale,
-            &mut self.g,
-            &mut self.trial,
-            &mut self.delta,
-        ] {
+        self.newton.resize(n);
+        for v in [&mut self.rhs, &mut self.stage1, &mut self.stage2, &mut self.scale] {
             v.resize(n, 0.0);
         }
     }
 
     /// The stages of one step from `x` (untouched) over h.
-    fn try_step<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64], h: f64) -> Result<(), NoConvergence> {
+    fn try_step<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64], h: f64) -> Result<(), NewtonFailure> {
         match self.scheme {
             Scheme::Sdirk2 => self.try_sdirk2(system, t, x, h),
             scheme => self.try_tableau(scheme.tableau(), system, t, x, h),
@@ -341,15 +295,16 @@ impl Dirk {
         t: f64,
         x: &[f64],
         h: f64,
-    ) -> Result<(), NoConvergence> {
+    ) -> Result<(), NewtonFailure> {
         let n = x.len();
-        self.matrix.factor(n, GAMMA * h).map_err(|_| NoConvergence)?;
+        self.matrix.factor(n, GAMMA * h)?;
         // Stage 1: Y1 - gamma*h*f(Y1) = x, started from the last step's slope carried on,
         // or from x where that is worse (after a change of input, or at the first step).
         self.rhs.copy_from_slice(x);
         let mut y1 = std::mem::take(&mut self.stage1);
         let start = self.first_stage_start(system, t, h, GAMMA, x, &mut y1);
-        let stage1 = self.newton(system, t + GAMMA * h, h, &mut y1, start);
+        let eq = StageEquation { system, t: t + GAMMA * h, c: GAMMA * h, rhs: &self.rhs, scale: &self.scale };
+        let stage1 = self.newton.solve(&eq, &mut self.matrix, &mut y1, start);
         self.stage1 = y1;
         stage1?;
         // Stage 2: Y2 - gamma*h*f(Y2) = x + (1 - gamma)*h*k1, with k1 = (Y1 - x)/(gamma*h)
@@ -370,9 +325,10 @@ impl Dirk {
                 y2[i] = if stiff(i) { stage1[i] } else { x[i] + (stage1[i] - x[i]) / GAMMA };
             }
         }
-        let start = self.choose_start(system, t + h, h, &mut y2, |i| stage1[i]);
+        let eq = StageEquation { system, t: t + h, c: GAMMA * h, rhs: &self.rhs, scale: &self.scale };
+        let start = self.newton.choose_start(&eq, &mut y2, |i| stage1[i]);
+        let stage2 = self.newton.solve(&eq, &mut self.matrix, &mut y2, start);
         self.stage1 = stage1;
-        let stage2 = self.newton(system, t + h, h, &mut y2, start);
         self.stage2 = y2;
         stage2?;
         // f(Y2) = (Y2 - rhs)/(gamma*h) from the converged stage equation.
@@ -397,10 +353,10 @@ impl Dirk {
         t: f64,
         x: &[f64],
         h: f64,
-    ) -> Result<(), NoConvergence> {
+    ) -> Result<(), NewtonFailure> {
         let n = x.len();
         let gamma = tableau.gamma;
-        self.matrix.factor(n, gamma * h).map_err(|_| NoConvergence)?;
+        self.matrix.factor(n, gamma * h)?;
         for stage in 0..tableau.stages {
             let a = &tableau.a[stage];
             for i in 0..n {
@@ -421,13 +377,15 @@ impl Dirk {
                         y[i] = if stiff { previous[i] } else { self.rhs[i] + gamma * slope[i] };
                     }
                 }
-                let start = self.choose_start(system, t_stage, h, &mut y, |i| previous[i]);
+                let eq = StageEquation { system, t: t_stage, c: gamma * h, rhs: &self.rhs, scale: &self.scale };
+                let start = self.newton.choose_start(&eq, &mut y, |i| previous[i]);
                 self.stages[stage - 1] = previous;
                 start
             } else {
                 self.first_stage_start(system, t, h, tableau.c[0], x, &mut y)
             };
-            let solved = self.newton(system, t_stage, h, &mut y, start);
+            let eq = StageEquation { system, t: t_stage, c: gamma * h, rhs: &self.rhs, scale: &self.scale };
+            let solved = self.newton.solve(&eq, &mut self.matrix, &mut y, start);
             for i in 0..n {
                 self.slopes[stage][i] = (y[i] - self.rhs[i]) / gamma;
             }
@@ -446,7 +404,7 @@ impl Dirk {
     /// The start of a first stage at t + c*h (its rhs `x` in `self.rhs`) into `y`: the last
     /// step's final slope carried on from `x`, or `x` itself where that is closer (after a
     /// change of input) or where there is no last step. Returns its residual norm, the
-    /// residual in `self.g`.
+    /// residual in Newton's work space.
     fn first_stage_start<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
@@ -456,57 +414,16 @@ impl Dirk {
         x: &[f64],
         y: &mut [f64],
     ) -> f64 {
+        let eq = StageEquation { system, t: t + c * h, c: self.scheme.gamma() * h, rhs: &self.rhs, scale: &self.scale };
         if self.slope.len() == x.len() {
             for i in 0..x.len() {
                 y[i] = x[i] + c * h * self.slope[i];
             }
-            self.choose_start(system, t + c * h, h, y, |i| x[i])
+            self.newton.choose_start(&eq, y, |i| x[i])
         } else {
             y.copy_from_slice(x);
-            self.residual(system, t + c * h, h, y)
+            self.newton.residual(&eq, y)
         }
-    }
-
-    /// Starts Newton from `u` (a prediction), or from `second` if `u` does not look close
-    /// and `second` has the smaller residual. Leaves the start in `u`, its residual in
-    /// `self.g`, and returns the residual's norm. A start close to the solution saves
-    /// iterations; a bad one can make Newton fail where a shorter step would not.
-    fn choose_start<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        h: f64,
-        u: &mut [f64],
-        second: impl Fn(usize) -> f64,
-    ) -> f64 {
-        // Below 1e-2 the prediction is almost always the better start: the second is not
-        // worth its evaluation.
-        const CLOSE: f64 = 1e-2;
-        let norm_first = self.residual(system, t, h, u);
-        if norm_first < CLOSE {
-            return norm_first;
-        }
-        let mut candidate = std::mem::take(&mut self.trial);
-        for (i, v) in candidate.iter_mut().enumerate() {
-            *v = second(i);
-        }
-        // The first's rates and residual kept aside: going back to it costs no evaluation.
-        let n = u.len();
-        self.kept_f.resize(n, 0.0);
-        self.kept_g.resize(n, 0.0);
-        std::mem::swap(&mut self.f, &mut self.kept_f);
-        std::mem::swap(&mut self.g, &mut self.kept_g);
-        let norm_second = self.residual(system, t, h, &candidate);
-        let norm = if norm_second < norm_first {
-            u.copy_from_slice(&candidate);
-            norm_second
-        } else {
-            std::mem::swap(&mut self.f, &mut self.kept_f);
-            std::mem::swap(&mut self.g, &mut self.kept_g);
-            norm_first
-        };
-        self.trial = candidate;
-        norm
     }
 
     /// The filtered error estimate M^-1 * err in the weighted RMS norm. SDIRK2:
@@ -514,254 +431,30 @@ impl Dirk {
     /// h*k2 = (Y2 - x - (1 - gamma)*h*k1)/gamma. SDIRK3: err = sum (b_i - b^_i)*h*k_i.
     fn error_estimate(&mut self, x: &[f64], weights: &[f64]) -> f64 {
         let n = x.len();
+        self.error.resize(n, 0.0);
         match self.scheme {
             Scheme::Sdirk2 => {
                 for i in 0..n {
                     let hk1 = (self.stage1[i] - x[i]) / GAMMA;
                     let hk2 = (self.stage2[i] - x[i] - (1.0 - GAMMA) * hk1) / GAMMA;
-                    self.delta[i] = GAMMA * (hk2 - hk1);
+                    self.error[i] = GAMMA * (hk2 - hk1);
                 }
             }
             scheme => {
                 let tableau = scheme.tableau();
                 for i in 0..n {
-                    self.delta[i] =
+                    self.error[i] =
                         (0..tableau.stages).map(|j| (tableau.b[j] - tableau.b_hat[j]) * self.slopes[j][i]).sum();
                 }
             }
         }
         if self.matrix.is_factored() {
-            self.matrix.solve(&mut self.delta);
+            self.matrix.solve(&mut self.error);
         }
-        let sum: f64 = (0..n).map(|i| (self.delta[i] / weights[i]).powi(2)).sum();
+        let sum: f64 = (0..n).map(|i| (self.error[i] / weights[i]).powi(2)).sum();
         let e = (sum / n as f64).sqrt();
         if e.is_finite() { e } else { f64::INFINITY }
     }
-
-    /// Has the system solve its local states' stage equations at the iterate `u`.
-    fn relax_locals<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, h: f64, u: &mut [f64]) {
-        system.solve_locals(t, u, self.gamma * h, &self.rhs, &self.scale);
-    }
-
-    /// Residual G(u) = u - gamma*h*f(t, u) - rhs into `self.g`, and its weighted 2-norm.
-    fn residual<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, h: f64, u: &[f64]) -> f64 {
-        system.derivatives(t, u, &mut self.f);
-        self.stats.rhs_evaluations += 1;
-        let mut sum = 0.0;
-        let c = self.gamma * h;
-        // Zipped slices: no bounds checks in the loop that runs at every evaluation.
-        for ((g, (&u, &f)), (&rhs, &scale)) in
-            self.g.iter_mut().zip(u.iter().zip(&self.f)).zip(self.rhs.iter().zip(&self.scale))
-        {
-            *g = u - c * f - rhs;
-            let w = *g / scale.max(u.abs());
-            sum += w * w;
-        }
-        let norm = sum.sqrt();
-        if norm.is_finite() { norm } else { f64::INFINITY }
-    }
-
-    /// The iterate u + lambda*delta (its locals solved if `relaxing`) into `trial`; returns its residual
-    /// norm, its residual in `self.g`.
-    fn trial_point<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        h: f64,
-        u: &[f64],
-        lambda: f64,
-        trial: &mut [f64],
-        relaxing: bool,
-    ) -> f64 {
-        for i in 0..u.len() {
-            trial[i] = u[i] + lambda * self.delta[i];
-        }
-        if relaxing {
-            self.relax_locals(system, t, h, trial);
-        }
-        self.residual(system, t, h, trial)
-    }
-
-    /// Solves u - gamma*h*f(t, u) = rhs for u, starting from `u`: Newton's method on the
-    /// current factorisation with a backtracking line search. A damped or slowly
-    /// contracting iteration refreshes the Jacobian at the current iterate.
-    /// `norm` is the residual norm of the start `u`, whose residual is in `self.g`.
-    fn newton<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        h: f64,
-        u: &mut [f64],
-        mut norm: f64,
-    ) -> Result<(), NoConvergence> {
-        let n = u.len();
-        let mut previous_step = f64::INFINITY;
-        let mut stalled = 0;
-        let mut refreshed_here = false;
-        let has_locals = system.local_states() > 0;
-        let tolerance = self.newton_tolerance;
-        // Locals are solved at every iterate. A system without locals that solves some
-        // states alone has them solved only once the iteration shows trouble (a damped step,
-        // a slow contraction): where the full iteration converges at once (most steps,
-        // once a transient has passed) the scalar solves and the extra residual would cost
-        // a third more per step for nothing.
-        let mut relaxing = has_locals;
-        if relaxing {
-            self.relax_locals(system, t, h, u);
-            norm = self.residual(system, t, h, u);
-        }
-        for _ in 0..MAX_NEWTON_ITERATIONS {
-            self.stats.newton_iterations += 1;
-            if !self.matrix.is_factored() {
-                return Err(NoConvergence);
-            }
-            let step = self.correction(u).ok_or(NoConvergence)?;
-            if converged(step, previous_step, tolerance) {
-                for i in 0..n {
-                    u[i] += self.delta[i];
-                }
-                return Ok(());
-            }
-            // Backtracking: the longest step that lowers the residual by a fair share of
-            // what the linearisation promises (Armijo). Across the kink of an orifice law
-            // near zero drop a full step can land as far on the other side, lowering the
-            // residual a little at each of many cycling iterations; a shorter step lands
-            // near the root. If no step achieves that, the one that lowered the residual
-            // most is taken, and the stall check below decides.
-            let mut lambda = 1.0;
-            let mut lowest: Option<(f64, f64)> = None; // (residual norm, lambda)
-            let mut trial = std::mem::take(&mut self.trial);
-            let trial_norm = loop {
-                let trial_norm = self.trial_point(system, t, h, u, lambda, &mut trial, relaxing);
-                if trial_norm <= (1.0 - SUFFICIENT_DECREASE * lambda) * norm {
-                    break trial_norm;
-                }
-                if trial_norm < lowest.map_or(norm, |(lowest, _)| lowest) {
-                    lowest = Some((trial_norm, lambda));
-                }
-                if lambda <= MIN_DAMPING {
-                    match lowest {
-                        Some((_, best)) if best != lambda => {
-                            lambda = best;
-                            break self.trial_point(system, t, h, u, lambda, &mut trial, relaxing);
-                        }
-                        _ => break trial_norm,
-                    }
-                }
-                lambda *= 0.5;
-            };
-            self.trial = trial;
-            // No descent even at the smallest damping: the Jacobian no longer describes the
-            // iterate (a port opened, a contact closed since it was taken). Take it again
-            // here, once per failure, before giving up.
-            if trial_norm >= norm && !refreshed_here {
-                if !relaxing && system.solves_locals() {
-                    relaxing = true;
-                    self.relax_locals(system, t, h, u);
-                }
-                self.matrix.refresh(system, t, u);
-                self.matrix.factor(n, self.gamma * h).map_err(|_| NoConvergence)?;
-                norm = self.residual(system, t, h, u);
-                refreshed_here = true;
-                previous_step = f64::INFINITY;
-                continue;
-            }
-            // Still no descent, or the residual hardly falling twice in a row: give up
-            // early, a shorter step does better than more iterations.
-            stalled = if trial_norm > 0.9 * norm { stalled + 1 } else { 0 };
-            if trial_norm >= norm || stalled >= 2 {
-                return self.undamped_newton(system, t, h, u, tolerance, relaxing);
-            }
-            refreshed_here = false;
-            u.copy_from_slice(&self.trial);
-            norm = trial_norm;
-            if lambda < 1.0 || step > SLOW_CONTRACTION * previous_step {
-                let relax_now = !relaxing && system.solves_locals();
-                if relax_now {
-                    relaxing = true;
-                    self.relax_locals(system, t, h, u);
-                }
-                self.matrix.refresh(system, t, u);
-                self.matrix.factor(n, self.gamma * h).map_err(|_| NoConvergence)?;
-                // The residual of `u` is still in `self.g` (the refresh evaluated f(u) into
-                // the matrix's own buffer), unless its states were just solved.
-                if relax_now {
-                    norm = self.residual(system, t, h, u);
-                }
-            }
-            // A rate of contraction is only meaningful between full Newton steps.
-            previous_step = if lambda < 1.0 { f64::INFINITY } else { step };
-        }
-        Err(NoConvergence)
-    }
-
-    /// The Newton correction -M^-1 G(u) into `self.delta` (the residual G(u) in `self.g`),
-    /// and its size: the largest |delta_i| in units of max(scale_i, |u_i|); None if that is
-    /// not finite.
-    fn correction(&mut self, u: &[f64]) -> Option<f64> {
-        for (d, g) in self.delta.iter_mut().zip(&self.g) {
-            *d = -g;
-        }
-        self.matrix.solve(&mut self.delta);
-        let step = self
-            .delta
-            .iter()
-            .zip(self.scale.iter().zip(u.iter()))
-            .map(|(d, (s, u))| d.abs() / s.max(u.abs()))
-            .fold(0.0, f64::max);
-        step.is_finite().then_some(step)
-    }
-
-    /// The last resort of [`Dirk::newton`] once its line search finds no descent: full
-    /// Newton steps from `u` on a fresh Jacobian, accepted only if they converge within
-    /// [`UNDAMPED_ITERATIONS`]. A residual norm can rise at a full step that nonetheless
-    /// leads to the root: where one state's rate curves strongly along the correction (a
-    /// butterfly entering its stop at speed, the damper engaged over the first 0.1 mrad:
-    /// the step that makes the angle consistent raises the rate's residual a hundredfold),
-    /// the next step, the angle fixed, is nearly linear. The line search, holding the norm
-    /// down, cannot get there, and every halving of the step fails the same way.
-    fn undamped_newton<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        h: f64,
-        u: &mut [f64],
-        tolerance: f64,
-        relaxing: bool,
-    ) -> Result<(), NoConvergence> {
-        let n = u.len();
-        self.matrix.refresh(system, t, u);
-        self.matrix.factor(n, self.gamma * h).map_err(|_| NoConvergence)?;
-        self.residual(system, t, h, u);
-        let mut previous_step = f64::INFINITY;
-        for _ in 0..UNDAMPED_ITERATIONS {
-            self.stats.newton_iterations += 1;
-            let step = self.correction(u).ok_or(NoConvergence)?;
-            for i in 0..n {
-                u[i] += self.delta[i];
-            }
-            if converged(step, previous_step, tolerance) {
-                return Ok(());
-            }
-            if relaxing {
-                self.relax_locals(system, t, h, u);
-            }
-            if self.residual(system, t, h, u) == f64::INFINITY {
-                return Err(NoConvergence);
-            }
-            previous_step = step;
-        }
-        Err(NoConvergence)
-    }
-}
-
-/// Whether a Newton correction of size `step`, after one of size `previous`, leaves an error
-/// below `tolerance`: step*theta/(1 - theta) for a linear contraction theta = step/previous,
-/// the step itself before a rate is known (previous infinite: theta 0).
-fn converged(step: f64, previous: f64, tolerance: f64) -> bool {
-    let theta = step / previous;
-    let remaining = if theta > 0.0 && theta < 1.0 { step * theta / (1.0 - theta) } else { step };
-    step < tolerance || remaining < tolerance
 }
 
 #[cfg(test)]
@@ -885,50 +578,6 @@ mod tests {
         // time unit x0 is near 2 - 6.7e-4.
         let expected = 2.0 - 2.0 / (1000.0 * 3.0);
         assert!((x[0] - expected).abs() < 1e-4, "{x:?}");
-    }
-
-    /// A body entering a stop at speed, the stop's damper engaged smoothly over the first
-    /// `DEPTH` of penetration (w = 3r^2 - 2r^3, r = x/DEPTH): x' = v, v' = -C*w(x)*v.
-    struct DampedContact;
-    const DEPTH: f64 = 1e-4;
-    impl OdeSystem for DampedContact {
-        fn dimension(&self) -> usize {
-            2
-        }
-        fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-            let r = (x[0] / DEPTH).clamp(0.0, 1.0);
-            dx[0] = x[1];
-            dx[1] = -4e4 * r * r * (3.0 - 2.0 * r) * x[1];
-        }
-        fn scales(&self, _x: &[f64], scale: &mut [f64]) {
-            scale.copy_from_slice(&[0.4, 40.0]);
-        }
-    }
-
-    #[test]
-    fn newton_reaches_a_root_its_line_search_cannot() {
-        // Stage equation u - c*f(u) = rhs at 1 us from a start whose position lags the
-        // root's by 8.5 um (as the rotary distributor's butterfly entering its stop): the
-        // full correction makes the position consistent and raises the velocity's residual
-        // tenfold (the damper's force curves as 6*C*v/DEPTH^2 in x); no damped correction
-        // lowers the norm by a fair share.
-        // Without the fallback this stage fails.
-        let (h, x) = (1e-6, [1.25e-5, 23.0]);
-        let mut m = Dirk::default();
-        m.resize(2);
-        DampedContact.scales(&x, &mut m.scale);
-        m.rhs.copy_from_slice(&x);
-        m.matrix.refresh(&DampedContact, 0.0, &x);
-        m.matrix.factor(2, GAMMA * h).unwrap();
-        let mut u = [4e-6, 23.0];
-        let norm = m.residual(&DampedContact, 0.0, h, &u);
-        m.newton(&DampedContact, 0.0, h, &mut u, norm).expect("converges");
-        let mut f = [0.0; 2];
-        DampedContact.derivatives(0.0, &u, &mut f);
-        for i in 0..2 {
-            let g = u[i] - GAMMA * h * f[i] - x[i];
-            assert!(g.abs() < 1e-9 * [0.4, 40.0][i], "residual {g:e} in state {i}: {u:?}");
-        }
     }
 
     #[test]
