@@ -1,42 +1,30 @@
-//! Diagonally implicit Runge-Kutta methods ([`Scheme`]), sharing one Newton solver.
+//! Diagonally implicit Runge-Kutta steps ([`Scheme`]): the stages of a tableau
+//! ([`super::tableau`]) solved in turn, each by Newton's method on one shared iteration
+//! matrix M = I - gamma*h*J ([`super::stage`]), and the embedded error estimate.
 //!
-//! SDIRK2: the two-stage, second-order, L-stable, stiffly accurate singly diagonally
-//! implicit Runge-Kutta method of Alexander (1977), gamma = 1 - sqrt(2)/2:
-//!   Y1 = y + gamma*h*f(t + gamma*h, Y1)
-//!   Y2 = y + (1 - gamma)*h*f(t + gamma*h, Y1) + gamma*h*f(t + h, Y2),   y(t + h) = Y2
-//! Both stages share the iteration matrix M = I - gamma*h*J. Each stage is itself
-//! L-stable, so the stiff pressure modes of hydraulic chambers (eigenvalues to -1e8 1/s)
-//! are damped in every stage; a trapezoidal first stage (TR-BDF2) makes them ring inside
-//! the step, which with orifice laws slows Newton down badly.
+//! The Jacobian and the factorisation of M are reused from step to step while Newton
+//! converges fast, and refreshed when it slows down or when gamma*h changes. The Jacobian
+//! in use is part of the method's [`Memory`], which belongs to the model's saved state: a
+//! restored state then continues with the very same matrices, and the results stay
+//! bit-identical.
 //!
-//! Each stage is solved by Newton's method with a backtracking line search (orifice flows
-//! grow like sqrt(dp); plain Newton on a square root overshoots and oscillates). The
-//! Jacobian and the factorisation of M are reused from step to step while Newton converges
-//! fast, and refreshed when it slows down or when gamma*h changes. The Jacobian in use is
-//! part of the method's [`Memory`], which belongs to the model's saved state: a restored
-//! state then continues with the very same matrices, and the results stay bit-identical.
+//! The error estimate h*sum (b_i - b^_i)*k_i of the embedded solution is filtered through
+//! M^-1 (Shampine), which removes the spurious part of stiff components, and measured in a
+//! weighted RMS norm.
 //!
-//! Error estimate: the embedded first-order solution y + h*k1 differs from y(t + h) by
-//! err = gamma*h*(k2 - k1); it is filtered through M^-1 (Shampine), which removes the
-//! spurious part of stiff components, and measured in a weighted RMS norm.
-//!
-//! SDIRK3: Alexander's (1977) three-stage, third-order, L-stable, stiffly accurate SDIRK
-//! (gamma = 0.4359), every stage implicit and sharing one iteration matrix, with an
-//! embedded second-order solution on its first two stages. Its error estimate
-//! h*sum (b_i - b^_i)*k_i is filtered through M^-1 as SDIRK2's. A third-order local error
-//! lets the pieces grow faster with the tolerance (h ~ tol^(1/3) against tol^(1/2)) where
-//! the solution is smooth, for one stage more. Its first stage is implicit too: an explicit
-//! one (an ESDIRK) takes f at the step's start, off the slow manifold after an input step,
-//! and its error estimate does not see the error that makes.
+//! SDIRK2 steps with its own code ([`super::sdirk2`]), SDIRK3 with the tableau loop here.
+//! SDIRK3's third-order local error lets the pieces grow faster with the tolerance
+//! (h ~ tol^(1/3) against tol^(1/2)) where the solution is smooth, for one stage more. Its
+//! first stage is implicit too: an explicit one (an ESDIRK) takes f at the step's start,
+//! off the slow manifold after an input step, and its error estimate does not see the
+//! error that makes.
 
-use super::iteration_matrix::IterationMatrix;
-use super::newton::{Newton, NewtonFailure, StageEquation};
+use super::newton::NewtonFailure;
+use super::sdirk2;
+use super::stage::StageSolver;
 use super::system::OdeSystem;
 use super::tableau::{SDIRK2, SDIRK3, Tableau};
 use serde::{Deserialize, Serialize};
-
-/// SDIRK2's gamma, which its own step uses throughout.
-const GAMMA: f64 = SDIRK2.gamma;
 
 /// The diagonally implicit scheme a [`Dirk`] steps with.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -60,7 +48,6 @@ impl Scheme {
         self.tableau().error_growth_per_doubling
     }
 
-    /// The scheme's tableau (SDIRK2 steps with its own code, the others with the tableau's).
     fn tableau(self) -> &'static Tableau {
         match self {
             Scheme::Sdirk2 => &SDIRK2,
@@ -111,26 +98,17 @@ pub struct Stats {
 
 #[derive(Clone, Debug)]
 pub struct Dirk {
+    scheme: Scheme,
+    solver: StageSolver,
+    /// The stage values Y_i of the last step, and h*k_i = h*f(Y_i) (SDIRK2 does without).
+    stages: [Vec<f64>; 4],
+    slopes: [Vec<f64>; 4],
+    /// The error estimate, filtered in place.
+    error: Vec<f64>,
     /// Steps tried and steps failed (Newton and the matrix count their own work, see
     /// [`Dirk::stats`]).
     steps: u64,
     failures: u64,
-    scheme: Scheme,
-    /// The iteration matrix; its Jacobian belongs to the [`Memory`].
-    matrix: IterationMatrix,
-    newton: Newton,
-    /// f at the end of the last step, the slope that predicts the next stage 1 (empty
-    /// until the first step); part of the [`Memory`].
-    slope: Vec<f64>,
-    rhs: Vec<f64>,
-    stage1: Vec<f64>,
-    stage2: Vec<f64>,
-    /// SDIRK3: the stage values Y_i and h*k_i = h*f(Y_i).
-    stages: [Vec<f64>; 4],
-    slopes: [Vec<f64>; 4],
-    scale: Vec<f64>,
-    /// The error estimate, filtered in place.
-    error: Vec<f64>,
 }
 
 impl Default for Dirk {
@@ -139,73 +117,57 @@ impl Default for Dirk {
     }
 }
 
-impl Dirk {
-    pub fn new(scheme: Scheme) -> Self {
-        Self {
-            steps: 0,
-            failures: 0,
-            scheme,
-            matrix: IterationMatrix::default(),
-            newton: Newton::default(),
-            slope: Vec::new(),
-            rhs: Vec::new(),
-            stage1: Vec::new(),
-            stage2: Vec::new(),
-            stages: Default::default(),
-            slopes: Default::default(),
-            scale: Vec::new(),
-            error: Vec::new(),
-        }
-    }
-}
-
 /// A stage of the last step: (node c_i, weight b_i, the stage's state Y_i).
 pub type Stage<'a> = (f64, f64, &'a [f64]);
 
 impl Dirk {
+    pub fn new(scheme: Scheme) -> Self {
+        Self {
+            scheme,
+            solver: StageSolver::default(),
+            stages: Default::default(),
+            slopes: Default::default(),
+            error: Vec::new(),
+            steps: 0,
+            failures: 0,
+        }
+    }
+
     pub fn scheme(&self) -> Scheme {
         self.scheme
     }
 
-    /// (node, weight, stage state) of the last successful step: the method's own quadrature
-    /// (SDIRK2: b = (1 - gamma, gamma), c = (gamma, 1); SDIRK3: its b and c).
+    /// (node, weight, stage state) of the last successful step: the method's own quadrature.
     pub fn stages(&self) -> impl Iterator<Item = Stage<'_>> {
-        let (stages, count): ([Stage<'_>; 4], usize) = match self.scheme {
-            Scheme::Sdirk2 => {
-                ([(GAMMA, 1.0 - GAMMA, &self.stage1), (1.0, GAMMA, &self.stage2), (0.0, 0.0, &[]), (0.0, 0.0, &[])], 2)
-            }
-            scheme => {
-                let tableau = scheme.tableau();
-                (std::array::from_fn(|i| (tableau.c[i], tableau.b[i], &self.stages[i][..])), tableau.stages)
-            }
-        };
-        stages.into_iter().take(count)
+        let tableau = self.scheme.tableau();
+        (0..tableau.stages).map(|i| (tableau.c[i], tableau.b[i], &self.stages[i][..]))
     }
 
     /// Tightens Newton's tolerance under an error tolerance `tolerance` below 1e-3 (0: no
     /// error control, the default tolerance).
     pub fn set_error_tolerance(&mut self, tolerance: f64) {
-        self.newton.set_error_tolerance(tolerance);
+        self.solver.newton.set_error_tolerance(tolerance);
     }
 
     /// The counters since the method was made: its steps and failures, Newton's iterations
     /// and residual evaluations, the matrix's Jacobians (each one evaluation of f, counted
     /// with the residuals') and factorisations.
     pub fn stats(&self) -> Stats {
+        let (newton, matrix) = (&self.solver.newton, &self.solver.matrix);
         Stats {
             steps: self.steps,
-            newton_iterations: self.newton.iterations,
-            rhs_evaluations: self.newton.evaluations + self.matrix.jacobians,
-            jacobians: self.matrix.jacobians,
-            factorisations: self.matrix.factorisations,
+            newton_iterations: newton.iterations,
+            rhs_evaluations: newton.evaluations + matrix.jacobians,
+            jacobians: matrix.jacobians,
+            factorisations: matrix.factorisations,
             newton_failures: self.failures,
         }
     }
 
     /// Copies what the next steps continue from into `memory`.
     pub fn save(&self, memory: &mut Memory) {
-        self.matrix.save(&mut memory.jacobian, &mut memory.locals);
-        memory.slope.clone_from(&self.slope);
+        self.solver.matrix.save(&mut memory.jacobian, &mut memory.locals);
+        memory.slope.clone_from(&self.solver.slope);
     }
 
     /// The memory to continue from, for a saved state.
@@ -218,16 +180,15 @@ impl Dirk {
     /// Takes `memory` as the memory to continue from, dropping the factorisation of the
     /// Jacobian it replaces.
     pub fn restore(&mut self, memory: &Memory) {
-        self.matrix.restore(&memory.jacobian, memory.locals);
-        self.slope.clone_from(&memory.slope);
+        self.solver.matrix.restore(&memory.jacobian, memory.locals);
+        self.solver.slope.clone_from(&memory.slope);
     }
 
     /// False for a memory that cannot belong to a system of dimension `n` (a forged state
     /// could hold any).
     pub fn fits(&self, n: usize) -> bool {
-        self.matrix.fits(n)
-            && (self.slope.is_empty() || self.slope.len() == n)
-            && self.slope.iter().all(|v| v.is_finite())
+        let slope = &self.solver.slope;
+        self.solver.matrix.fits(n) && (slope.is_empty() || slope.len() == n) && slope.iter().all(|v| v.is_finite())
     }
 
     /// Advances `x` from `t` to `t + h` in place and returns the filtered error estimate
@@ -243,18 +204,18 @@ impl Dirk {
     ) -> Result<f64, NewtonFailure> {
         let n = x.len();
         self.resize(n);
-        system.scales(x, &mut self.scale);
+        system.scales(x, &mut self.solver.scale);
         self.steps += 1;
-        let reused = self.matrix.has_jacobian(n);
+        let reused = self.solver.matrix.has_jacobian(n);
         if !reused {
-            self.matrix.refresh(system, t, x);
+            self.solver.matrix.refresh(system, t, x);
         }
         // With a Jacobian from elsewhere (an earlier step, or an iterate of a failed attempt) a
         // failure may be its fault: retry once with the Jacobian at this step's start.
         match self.try_step(system, t, x, h) {
             Ok(()) => {}
             Err(_) if reused => {
-                self.matrix.refresh(system, t, x);
+                self.solver.matrix.refresh(system, t, x);
                 self.try_step(system, t, x, h).inspect_err(|_| self.failures += 1)?;
             }
             Err(e) => {
@@ -263,89 +224,36 @@ impl Dirk {
             }
         }
         let error = weights.map_or(0.0, |w| self.error_estimate(x, w));
-        x.copy_from_slice(match self.scheme {
-            Scheme::Sdirk2 => &self.stage2,
-            scheme => &self.stages[scheme.tableau().stages - 1],
-        });
+        x.copy_from_slice(&self.stages[self.scheme.tableau().stages - 1]);
         Ok(error)
     }
 
     fn resize(&mut self, n: usize) {
+        self.solver.resize(n);
+        let stages = self.scheme.tableau().stages;
+        self.stages[..stages].iter_mut().for_each(|v| v.resize(n, 0.0));
         if self.scheme != Scheme::Sdirk2 {
-            self.stages.iter_mut().chain(&mut self.slopes).for_each(|v| v.resize(n, 0.0));
-        }
-        self.newton.resize(n);
-        for v in [&mut self.rhs, &mut self.stage1, &mut self.stage2, &mut self.scale] {
-            v.resize(n, 0.0);
+            self.slopes[..stages].iter_mut().for_each(|v| v.resize(n, 0.0));
         }
     }
 
     /// The stages of one step from `x` (untouched) over h.
     fn try_step<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64], h: f64) -> Result<(), NewtonFailure> {
         match self.scheme {
-            Scheme::Sdirk2 => self.try_sdirk2(system, t, x, h),
+            Scheme::Sdirk2 => {
+                let [y1, y2, ..] = &mut self.stages;
+                sdirk2::stages(&mut self.solver, system, t, x, h, y1, y2)
+            }
             scheme => self.try_tableau(scheme.tableau(), system, t, x, h),
         }
     }
 
-    /// SDIRK2's two stages into `stage1`, `stage2`.
-    fn try_sdirk2<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        x: &[f64],
-        h: f64,
-    ) -> Result<(), NewtonFailure> {
-        let n = x.len();
-        self.matrix.factor(n, GAMMA * h)?;
-        // Stage 1: Y1 - gamma*h*f(Y1) = x, started from the last step's slope carried on,
-        // or from x where that is worse (after a change of input, or at the first step).
-        self.rhs.copy_from_slice(x);
-        let mut y1 = std::mem::take(&mut self.stage1);
-        let start = self.first_stage_start(system, t, h, GAMMA, x, &mut y1);
-        let eq = StageEquation { system, t: t + GAMMA * h, c: GAMMA * h, rhs: &self.rhs, scale: &self.scale };
-        let stage1 = self.newton.solve(&eq, &mut self.matrix, &mut y1, start);
-        self.stage1 = y1;
-        stage1?;
-        // Stage 2: Y2 - gamma*h*f(Y2) = x + (1 - gamma)*h*k1, with k1 = (Y1 - x)/(gamma*h)
-        // from stage 1's own equation (no extra evaluation, exact for stiff parts). Started
-        // from the line through x and Y1 extended to t + h for the slow states, and from Y1
-        // for the stiff ones, already on their slow manifold (extended, they would overshoot
-        // by 1/gamma of their jump); or from Y1 throughout where that is closer.
-        for i in 0..n {
-            self.rhs[i] = x[i] + (1.0 - GAMMA) / GAMMA * (self.stage1[i] - x[i]);
-        }
-        let mut y2 = std::mem::take(&mut self.stage2);
-        let stage1 = std::mem::take(&mut self.stage1);
-        // Which states are stiff at this step: |gamma*h*J_ii| > 1 (from the Jacobian in use).
-        {
-            let diagonal = self.matrix.diagonal(n);
-            let stiff = |i: usize| (GAMMA * h * diagonal(i)).abs() > 1.0;
-            for i in 0..n {
-                y2[i] = if stiff(i) { stage1[i] } else { x[i] + (stage1[i] - x[i]) / GAMMA };
-            }
-        }
-        let eq = StageEquation { system, t: t + h, c: GAMMA * h, rhs: &self.rhs, scale: &self.scale };
-        let start = self.newton.choose_start(&eq, &mut y2, |i| stage1[i]);
-        let stage2 = self.newton.solve(&eq, &mut self.matrix, &mut y2, start);
-        self.stage1 = stage1;
-        self.stage2 = y2;
-        stage2?;
-        // f(Y2) = (Y2 - rhs)/(gamma*h) from the converged stage equation.
-        self.slope.resize(n, 0.0);
-        for i in 0..n {
-            self.slope[i] = (self.stage2[i] - self.rhs[i]) / (GAMMA * h);
-        }
-        Ok(())
-    }
-
-    /// The stages of a tableau of three stages or more: each
-    /// Y_i - gamma*h*f(t + c_i*h, Y_i) = x + sum_{j<i} a_ij*h*k_j, with h*k_i read off the
-    /// converged stage equation ((Y_i - rhs)/gamma: no extra evaluation, exact for the stiff
-    /// parts, as in SDIRK2). The first stage starts as SDIRK2's first. A later one starts from
-    /// the previous stage's slope carried on for the slow states and from the previous stage
-    /// for the stiff ones (|gamma*h*J_ii| > 1, already on their slow manifold), or from the
-    /// previous stage throughout where that is closer.
+    /// The stages of a tableau: each Y_i - gamma*h*f(t + c_i*h, Y_i) = x + sum_{j<i} a_ij*h*k_j,
+    /// with h*k_i read off the converged stage equation ((Y_i - rhs)/gamma: no extra
+    /// evaluation, exact for the stiff parts). The first stage starts from the last step's
+    /// slope. A later one starts from the previous stage's slope carried on for the slow
+    /// states and from the previous stage for the stiff ones (already on their slow
+    /// manifold), or from the previous stage throughout where that is closer.
     fn try_tableau<S: OdeSystem + ?Sized>(
         &mut self,
         tableau: &Tableau,
@@ -356,7 +264,8 @@ impl Dirk {
     ) -> Result<(), NewtonFailure> {
         let n = x.len();
         let gamma = tableau.gamma;
-        self.matrix.factor(n, gamma * h)?;
+        let solver = &mut self.solver;
+        solver.matrix.factor(n, gamma * h)?;
         for stage in 0..tableau.stages {
             let a = &tableau.a[stage];
             for i in 0..n {
@@ -364,82 +273,45 @@ impl Dirk {
                 for j in 0..stage {
                     rhs += a[j] * self.slopes[j][i];
                 }
-                self.rhs[i] = rhs;
+                solver.rhs[i] = rhs;
             }
             let t_stage = t + tableau.c[stage] * h;
-            let mut y = std::mem::take(&mut self.stages[stage]);
-            let start = if stage > 0 {
-                let previous = std::mem::take(&mut self.stages[stage - 1]);
-                {
-                    let (diagonal, slope) = (self.matrix.diagonal(n), &self.slopes[stage - 1]);
-                    for i in 0..n {
-                        let stiff = (gamma * h * diagonal(i)).abs() > 1.0;
-                        y[i] = if stiff { previous[i] } else { self.rhs[i] + gamma * slope[i] };
+            let (done, rest) = self.stages.split_at_mut(stage);
+            let y = &mut rest[0];
+            let start = match done.last() {
+                Some(previous) => {
+                    {
+                        let (stiff, slope) = (solver.stiff(gamma * h, n), &self.slopes[stage - 1]);
+                        for i in 0..n {
+                            y[i] = if stiff(i) { previous[i] } else { solver.rhs[i] + gamma * slope[i] };
+                        }
                     }
+                    solver.later_start(system, t_stage, gamma * h, y, previous)
                 }
-                let eq = StageEquation { system, t: t_stage, c: gamma * h, rhs: &self.rhs, scale: &self.scale };
-                let start = self.newton.choose_start(&eq, &mut y, |i| previous[i]);
-                self.stages[stage - 1] = previous;
-                start
-            } else {
-                self.first_stage_start(system, t, h, tableau.c[0], x, &mut y)
+                None => solver.first_start(system, t, tableau.c[0] * h, gamma * h, x, y),
             };
-            let eq = StageEquation { system, t: t_stage, c: gamma * h, rhs: &self.rhs, scale: &self.scale };
-            let solved = self.newton.solve(&eq, &mut self.matrix, &mut y, start);
+            let solved = solver.solve(system, t_stage, gamma * h, y, start);
             for i in 0..n {
-                self.slopes[stage][i] = (y[i] - self.rhs[i]) / gamma;
+                self.slopes[stage][i] = (y[i] - solver.rhs[i]) / gamma;
             }
-            self.stages[stage] = y;
             solved?;
         }
         // f at the end (stiffly accurate: the last stage), the next step's first prediction.
         let last = &self.slopes[tableau.stages - 1];
-        self.slope.resize(n, 0.0);
+        solver.slope.resize(n, 0.0);
         for i in 0..n {
-            self.slope[i] = last[i] / h;
+            solver.slope[i] = last[i] / h;
         }
         Ok(())
     }
 
-    /// The start of a first stage at t + c*h (its rhs `x` in `self.rhs`) into `y`: the last
-    /// step's final slope carried on from `x`, or `x` itself where that is closer (after a
-    /// change of input) or where there is no last step. Returns its residual norm, the
-    /// residual in Newton's work space.
-    fn first_stage_start<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        h: f64,
-        c: f64,
-        x: &[f64],
-        y: &mut [f64],
-    ) -> f64 {
-        let eq = StageEquation { system, t: t + c * h, c: self.scheme.gamma() * h, rhs: &self.rhs, scale: &self.scale };
-        if self.slope.len() == x.len() {
-            for i in 0..x.len() {
-                y[i] = x[i] + c * h * self.slope[i];
-            }
-            self.newton.choose_start(&eq, y, |i| x[i])
-        } else {
-            y.copy_from_slice(x);
-            self.newton.residual(&eq, y)
-        }
-    }
-
-    /// The filtered error estimate M^-1 * err in the weighted RMS norm. SDIRK2:
-    /// err = gamma*h*(k2 - k1), with h*k1 = (Y1 - x)/gamma and
-    /// h*k2 = (Y2 - x - (1 - gamma)*h*k1)/gamma. SDIRK3: err = sum (b_i - b^_i)*h*k_i.
+    /// The filtered error estimate M^-1 * err in the weighted RMS norm, with
+    /// err = sum (b_i - b^_i)*h*k_i (SDIRK2: [`sdirk2::error_estimate`]).
     fn error_estimate(&mut self, x: &[f64], weights: &[f64]) -> f64 {
         let n = x.len();
         self.error.resize(n, 0.0);
         match self.scheme {
-            Scheme::Sdirk2 => {
-                for i in 0..n {
-                    let hk1 = (self.stage1[i] - x[i]) / GAMMA;
-                    let hk2 = (self.stage2[i] - x[i] - (1.0 - GAMMA) * hk1) / GAMMA;
-                    self.error[i] = GAMMA * (hk2 - hk1);
-                }
-            }
+            Scheme::Sdirk2 => sdirk2::error_estimate(x, &self.stages[0], &self.stages[1], &mut self.error),
             scheme => {
                 let tableau = scheme.tableau();
                 for i in 0..n {
@@ -448,8 +320,8 @@ impl Dirk {
                 }
             }
         }
-        if self.matrix.is_factored() {
-            self.matrix.solve(&mut self.error);
+        if self.solver.matrix.is_factored() {
+            self.solver.matrix.solve(&mut self.error);
         }
         let sum: f64 = (0..n).map(|i| (self.error[i] / weights[i]).powi(2)).sum();
         let e = (sum / n as f64).sqrt();
@@ -460,6 +332,8 @@ impl Dirk {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const GAMMA: f64 = SDIRK2.gamma;
 
     struct Linear(f64);
     impl OdeSystem for Linear {

@@ -14,6 +14,8 @@ mod line_search;
 mod newton;
 mod rk4;
 mod scalar_root;
+mod sdirk2;
+mod stage;
 mod system;
 mod tableau;
 
