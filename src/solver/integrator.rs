@@ -94,6 +94,24 @@ impl std::fmt::Display for StepError {
     }
 }
 
+/// Why one try of a piece failed; a failed piece is tried again in halves.
+#[derive(Clone, Debug, PartialEq)]
+enum Failure {
+    /// Newton's iterations failed on a stage.
+    Newton,
+    /// `accept` refused the result, for this reason.
+    Refused(String),
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::Newton => f.write_str("Newton iterations did not converge"),
+            Failure::Refused(reason) => f.write_str(reason),
+        }
+    }
+}
+
 /// Interval statistics (not part of the saved state).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct IntegratorStats {
@@ -323,22 +341,14 @@ impl Integrator {
         depth: u32,
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
     ) -> Result<f64, StepError> {
+        if self.presplit(depth) {
+            return self.halves(system, t, x, q, h, depth, accept);
+        }
         let mut before = std::mem::take(&mut self.before[depth as usize]);
         before.clear();
         before.extend_from_slice(x);
-        let presplit = self.tolerance > 0.0
-            && depth < self.error_depth
-            && self.accepted_here.is_some_and(|(d, e)| {
-                d > depth
-                    && e * self.dirk.scheme().error_growth_per_doubling().powi((d - depth) as i32) > PRESPLIT_ABOVE
-            });
-        let outcome = if presplit {
-            Err(String::new())
-        } else {
-            self.stats.pieces += 1;
-            self.attempt(system, t, x, h, accept)
-        };
-        let result = match outcome {
+        self.stats.pieces += 1;
+        let result = match self.attempt(system, t, x, h, accept) {
             Ok(error) if error <= 1.0 || depth >= self.error_depth => {
                 if error > 1.0 {
                     self.stats.over_tolerance += 1;
@@ -349,29 +359,52 @@ impl Integrator {
                 self.integrate_quadratures(system, t, h, q);
                 Ok(error)
             }
-            Err(reason) if depth == MAX_DEPTH => {
+            Err(failure) if depth == MAX_DEPTH => {
                 x.copy_from_slice(&before);
-                Err(StepError { time: t, reason: format!("{reason} (step {h:e} s, after {depth} halvings)") })
+                Err(StepError { time: t, reason: format!("{failure} (step {h:e} s, after {depth} halvings)") })
             }
-            _ => {
-                if !presplit {
-                    self.stats.rejected += 1;
-                }
+            outcome => {
+                self.stats.rejected += 1;
                 x.copy_from_slice(&before);
-                let half = 0.5 * h;
-                let halves = self
-                    .piece(system, t, x, q, half, depth + 1, accept)
-                    .and_then(|first| Ok(first.max(self.piece(system, t + half, x, q, half, depth + 1, accept)?)));
-                if let (Ok(error), Ok(children)) = (&outcome, &halves) {
-                    if *children > FUTILE_ABOVE * error {
-                        self.futile_at = Some(self.futile_at.map_or(depth, |d| d.min(depth)));
-                    }
+                let halves = self.halves(system, t, x, q, h, depth, accept);
+                if let (Ok(error), Ok(children)) = (&outcome, &halves)
+                    && *children > FUTILE_ABOVE * error
+                {
+                    self.futile_at = Some(self.futile_at.map_or(depth, |d| d.min(depth)));
                 }
                 halves
             }
         };
         self.before[depth as usize] = before;
         result
+    }
+
+    /// Whether a piece at level `depth` is split without being tried: its error, predicted
+    /// from the last piece accepted deeper in the interval, is above [`PRESPLIT_ABOVE`].
+    fn presplit(&self, depth: u32) -> bool {
+        self.tolerance > 0.0
+            && depth < self.error_depth
+            && self.accepted_here.is_some_and(|(d, e)| {
+                d > depth
+                    && e * self.dirk.scheme().error_growth_per_doubling().powi((d - depth) as i32) > PRESPLIT_ABOVE
+            })
+    }
+
+    /// The piece [t, t + h] at level `depth` as its two halves, one level deeper.
+    #[allow(clippy::too_many_arguments)]
+    fn halves<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        x: &mut [f64],
+        q: &mut [f64],
+        h: f64,
+        depth: u32,
+        accept: &dyn Fn(&[f64]) -> Result<(), String>,
+    ) -> Result<f64, StepError> {
+        let half = 0.5 * h;
+        let first = self.piece(system, t, x, q, half, depth + 1, accept)?;
+        Ok(first.max(self.piece(system, t + half, x, q, half, depth + 1, accept)?))
     }
 
     /// q += h * sum_i b_i g(t + c_i h, Y_i) over the stages of the step just taken: the
@@ -403,20 +436,18 @@ impl Integrator {
         x: &mut [f64],
         h: f64,
         accept: &dyn Fn(&[f64]) -> Result<(), String>,
-    ) -> Result<f64, String> {
+    ) -> Result<f64, Failure> {
         let error = match self.method {
             Method::Sdirk2 | Method::Sdirk3 => {
                 let weights = (self.tolerance > 0.0).then_some(&self.weights[..]);
-                self.dirk
-                    .step(system, t, x, h, weights)
-                    .map_err(|_| "Newton iterations did not converge".to_string())?
+                self.dirk.step(system, t, x, h, weights).map_err(|_| Failure::Newton)?
             }
             Method::Rk4 => {
                 self.rk4.step(system, t, x, h);
                 0.0
             }
         };
-        accept(x)?;
+        accept(x).map_err(Failure::Refused)?;
         Ok(error)
     }
 }
@@ -461,6 +492,30 @@ mod tests {
             integrator.step(&Decay, 0.0, &mut x, &mut [], 0.1, true, &|_: &[f64]| Err("never".into())).unwrap_err();
         assert!(err.reason.contains("never") && err.reason.contains("halvings"));
         assert_eq!(x, [1.0], "a failed step must leave the state untouched");
+    }
+
+    /// A rate that is never finite: no Newton iteration converges on it.
+    struct Undefined;
+    impl OdeSystem for Undefined {
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn derivatives(&self, _t: f64, _x: &[f64], dx: &mut [f64]) {
+            dx[0] = f64::NAN;
+        }
+    }
+
+    #[test]
+    fn a_newton_failure_at_the_deepest_level_is_reported_with_the_step_and_the_halvings() {
+        for method in [Method::Sdirk2, Method::Sdirk3] {
+            let mut integrator = Integrator::new(method, 1e-3);
+            let mut x = [1.0];
+            let err = integrator.step(&Undefined, 0.5, &mut x, &mut [], 1e-3, true, &|_: &[f64]| Ok(())).unwrap_err();
+            let h = 1e-3 / (1 << MAX_DEPTH) as f64;
+            assert_eq!(err.reason, format!("Newton iterations did not converge (step {h:e} s, after 10 halvings)"));
+            assert_eq!(err.time, 0.5);
+            assert_eq!(x, [1.0]);
+        }
     }
 
     /// x' = -50*(x - sin(t)): smooth, with a fast initial layer from x(0) = 1.
