@@ -31,6 +31,7 @@ impl Layout {
         self.n - self.locals
     }
 
+    #[allow(clippy::len_without_is_empty)] // the length of a storage, never empty
     pub fn len(&self) -> usize {
         let (g, l) = (self.leading(), self.locals);
         g * g + 2 * g * l + l
@@ -104,8 +105,9 @@ impl BorderedLu {
         self.inv_d.clear();
         for &d in &jac[layout.diagonal()..] {
             let pivot = 1.0 - c * d;
+            #[allow(clippy::neg_cmp_op_on_partial_ord)] // one comparison that NaN fails too
             if !(pivot.abs() >= SMALLEST_PIVOT) {
-                return false; // also NaN
+                return false;
             }
             self.inv_d.push(1.0 / pivot);
         }
