@@ -1,6 +1,6 @@
 //! Diagonally implicit Runge-Kutta steps ([`Scheme`]): the stages of a tableau
-//! ([`super::tableau`]) solved in turn, each by Newton's method on one shared iteration
-//! matrix M = I - gamma*h*J ([`super::stage`]), and the embedded error estimate.
+//! (`tableau.rs`) solved in turn, each by Newton's method on one shared iteration
+//! matrix M = I - gamma*h*J (`stage.rs`), and the embedded error estimate.
 //!
 //! The Jacobian and the factorisation of M are reused from step to step while Newton
 //! converges fast, and refreshed when it slows down or when gamma*h changes. The Jacobian
@@ -12,7 +12,7 @@
 //! M^-1 (Shampine), which removes the spurious part of stiff components, and measured in a
 //! weighted RMS norm.
 //!
-//! SDIRK2 steps with its own code ([`super::sdirk2`]), SDIRK3 with the tableau loop here.
+//! SDIRK2 steps with its own code (`sdirk2.rs`), SDIRK3 with the tableau loop here.
 //! SDIRK3's third-order local error lets the pieces grow faster with the tolerance
 //! (h ~ tol^(1/3) against tol^(1/2)) where the solution is smooth, for one stage more. Its
 //! first stage is implicit too: an explicit one (an ESDIRK) takes f at the step's start,

@@ -101,8 +101,7 @@ impl Convergence {
 }
 
 /// Why Newton's method gave up on a stage. The integrator tries the step in halves whatever
-/// the reason; the residual norms (weighted, as [`Newton::residual`] returns them) are for
-/// diagnostics.
+/// the reason; the residual norms (weighted by the states' scales) are for diagnostics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum NewtonFailure {
     /// The iteration matrix I - gamma*h*J could not be factorised.
