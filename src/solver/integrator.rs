@@ -94,6 +94,10 @@ impl std::fmt::Display for StepError {
     }
 }
 
+/// The model's check of a piece's result: Err(reason) refuses it (a state out of its
+/// physical range), and the piece is tried again in halves.
+pub type Accept<'a> = &'a dyn Fn(&[f64]) -> Result<(), String>;
+
 /// Why one try of a piece failed; a failed piece is tried again in halves.
 #[derive(Clone, Debug, PartialEq)]
 enum Failure {
@@ -270,7 +274,7 @@ impl Integrator {
         q: &mut [f64],
         h: f64,
         full: bool,
-        accept: &dyn Fn(&[f64]) -> Result<(), String>,
+        accept: Accept<'_>,
     ) -> Result<(), StepError> {
         let verdict = self.error_depth;
         if !full {
@@ -339,7 +343,7 @@ impl Integrator {
         q: &mut [f64],
         h: f64,
         depth: u32,
-        accept: &dyn Fn(&[f64]) -> Result<(), String>,
+        accept: Accept<'_>,
     ) -> Result<f64, StepError> {
         if self.presplit(depth) {
             return self.halves(system, t, x, q, h, depth, accept);
@@ -400,7 +404,7 @@ impl Integrator {
         q: &mut [f64],
         h: f64,
         depth: u32,
-        accept: &dyn Fn(&[f64]) -> Result<(), String>,
+        accept: Accept<'_>,
     ) -> Result<f64, StepError> {
         let half = 0.5 * h;
         let first = self.piece(system, t, x, q, half, depth + 1, accept)?;
@@ -435,7 +439,7 @@ impl Integrator {
         t: f64,
         x: &mut [f64],
         h: f64,
-        accept: &dyn Fn(&[f64]) -> Result<(), String>,
+        accept: Accept<'_>,
     ) -> Result<f64, Failure> {
         let error = match self.method {
             Method::Sdirk2 | Method::Sdirk3 => {
