@@ -85,7 +85,7 @@ fn with_rp_above_the_working_pressure_the_distributor_does_not_reach_its_stop() 
 fn the_distributor_reaches_its_stop_at_every_tolerance() {
     // At tolerances 3e-3 to 6e-3 the butterfly reaches its stop at 23 rad/s inside pieces
     // where the stop's damper engages over 0.1 mrad, a curvature the line search cannot
-    // follow (`Dirk::undamped_newton` gets through it).
+    // follow (`Newton::undamped` gets through it).
     // SDIRK3 (solver.method = 2) shares the Newton solver: it must get there too.
     let sdirk3 = [1e-3, 3e-3, 1e-2].map(|tolerance| (Method::Sdirk3, tolerance));
     let sdirk2 = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3, 1e-2].map(|tolerance| (Method::Sdirk2, tolerance));

@@ -1,76 +1,30 @@
-//! Diagonally implicit Runge-Kutta methods ([`Scheme`]), sharing one Newton solver.
+//! Diagonally implicit Runge-Kutta steps ([`Scheme`]): the stages of a tableau
+//! (`tableau.rs`) solved in turn, each by Newton's method on one shared iteration
+//! matrix M = I - gamma*h*J (`stage.rs`), and the embedded error estimate.
 //!
-//! SDIRK2: the two-stage, second-order, L-stable, stiffly accurate singly diagonally
-//! implicit Runge-Kutta method of Alexander (1977), gamma = 1 - sqrt(2)/2:
-//!   Y1 = y + gamma*h*f(t + gamma*h, Y1)
-//!   Y2 = y + (1 - gamma)*h*f(t + gamma*h, Y1) + gamma*h*f(t + h, Y2),   y(t + h) = Y2
-//! Both stages share the iteration matrix M = I - gamma*h*J. Each stage is itself
-//! L-stable, so the stiff pressure modes of hydraulic chambers (eigenvalues to -1e8 1/s)
-//! are damped in every stage; a trapezoidal first stage (TR-BDF2) makes them ring inside
-//! the step, which with orifice laws slows Newton down badly.
+//! The Jacobian and the factorisation of M are reused from step to step while Newton
+//! converges fast, and refreshed when it slows down or when gamma*h changes. The Jacobian
+//! in use is part of the method's [`Memory`], which belongs to the model's saved state: a
+//! restored state then continues with the very same matrices, and the results stay
+//! bit-identical.
 //!
-//! Each stage is solved by Newton's method with a backtracking line search (orifice flows
-//! grow like sqrt(dp); plain Newton on a square root overshoots and oscillates). The
-//! Jacobian and the factorisation of M are reused from step to step while Newton converges
-//! fast, and refreshed when it slows down or when gamma*h changes. The Jacobian in use is
-//! part of the method's [`Memory`], which belongs to the model's saved state: a restored
-//! state then continues with the very same matrices, and the results stay bit-identical.
+//! The error estimate h*sum (b_i - b^_i)*k_i of the embedded solution is filtered through
+//! M^-1 (Shampine), which removes the spurious part of stiff components, and measured in a
+//! weighted RMS norm.
 //!
-//! Error estimate: the embedded first-order solution y + h*k1 differs from y(t + h) by
-//! err = gamma*h*(k2 - k1); it is filtered through M^-1 (Shampine), which removes the
-//! spurious part of stiff components, and measured in a weighted RMS norm.
-//!
-//! SDIRK3: Alexander's (1977) three-stage, third-order, L-stable, stiffly accurate SDIRK
-//! (gamma = 0.4359), every stage implicit and sharing one iteration matrix, with an
-//! embedded second-order solution on its first two stages. Its error estimate
-//! h*sum (b_i - b^_i)*k_i is filtered through M^-1 as SDIRK2's. A third-order local error
-//! lets the pieces grow faster with the tolerance (h ~ tol^(1/3) against tol^(1/2)) where
-//! the solution is smooth, for one stage more. Its first stage is implicit too: an explicit
-//! one (an ESDIRK) takes f at the step's start, off the slow manifold after an input step,
-//! and its error estimate does not see the error that makes.
+//! SDIRK2 steps with its own code (`sdirk2.rs`), SDIRK3 with the tableau loop here.
+//! SDIRK3's third-order local error lets the pieces grow faster with the tolerance
+//! (h ~ tol^(1/3) against tol^(1/2)) where the solution is smooth, for one stage more. Its
+//! first stage is implicit too: an explicit one (an ESDIRK) takes f at the step's start,
+//! off the slow manifold after an input step, and its error estimate does not see the
+//! error that makes.
 
-use super::bordered::{self, BorderedLu};
-use super::dense::DenseLu;
-use super::{JacobianWork, OdeSystem, bordered_jacobian, jacobian};
-use nalgebra::DMatrix;
+use super::newton::NewtonFailure;
+use super::sdirk2;
+use super::stage::StageSolver;
+use super::system::OdeSystem;
+use super::tableau::{SDIRK2, SDIRK3, Tableau};
 use serde::{Deserialize, Serialize};
-
-const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
-
-/// A diagonally implicit, stiffly accurate tableau of up to four stages, every one
-/// implicit with gamma on the diagonal. The weights b are the last row of A: y(t + h) is the
-/// last stage.
-struct Tableau {
-    stages: usize,
-    gamma: f64,
-    c: [f64; 4],
-    /// Row i: a_i0 .. a_i,i-1, the entries left of the diagonal.
-    a: [[f64; 3]; 4],
-    b: [f64; 4],
-    /// The embedded solution's weights.
-    b_hat: [f64; 4],
-}
-
-/// gamma of Alexander's SDIRK3: the root of 6g^3 - 18g^2 + 9g - 1 in (1/6, 1/2), which makes
-/// the method L-stable.
-const SDIRK3_GAMMA: f64 = 0.435_866_521_508_459;
-const SDIRK3_C2: f64 = 0.5 * (1.0 + SDIRK3_GAMMA);
-const SDIRK3_B1: f64 = -0.25 * (6.0 * SDIRK3_GAMMA * SDIRK3_GAMMA - 16.0 * SDIRK3_GAMMA + 1.0);
-const SDIRK3_B2: f64 = 0.25 * (6.0 * SDIRK3_GAMMA * SDIRK3_GAMMA - 20.0 * SDIRK3_GAMMA + 5.0);
-/// The embedded second-order weights on the first two stages: b^1 + b^2 = 1 and
-/// b^1*c1 + b^2*c2 = 1/2.
-const SDIRK3_B_HAT2: f64 = (0.5 - SDIRK3_GAMMA) / (SDIRK3_C2 - SDIRK3_GAMMA);
-
-/// Alexander (1977), the three-stage L-stable SDIRK of order 3 (Hairer and Wanner, Solving
-/// ODEs II, Table IV.6.5), every stage implicit.
-const SDIRK3: Tableau = Tableau {
-    stages: 3,
-    gamma: SDIRK3_GAMMA,
-    c: [SDIRK3_GAMMA, SDIRK3_C2, 1.0, 0.0],
-    a: [[0.0; 3], [SDIRK3_C2 - SDIRK3_GAMMA, 0.0, 0.0], [SDIRK3_B1, SDIRK3_B2, 0.0], [0.0; 3]],
-    b: [SDIRK3_B1, SDIRK3_B2, SDIRK3_GAMMA, 0.0],
-    b_hat: [1.0 - SDIRK3_B_HAT2, SDIRK3_B_HAT2, 0.0, 0.0],
-};
 
 /// The diagonally implicit scheme a [`Dirk`] steps with.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -85,55 +39,30 @@ pub enum Scheme {
 impl Scheme {
     /// The diagonal gamma of the Butcher tableau: every implicit stage's M = I - gamma*h*J.
     pub fn gamma(self) -> f64 {
-        match self {
-            Scheme::Sdirk2 => GAMMA,
-            Scheme::Sdirk3 => SDIRK3.gamma,
-        }
+        self.tableau().gamma
     }
 
     /// How much the error estimate of a step grows when the step doubles: 2^(p + 1) for an
-    /// embedded solution of order p (its local error is O(h^(p + 1))).
+    /// embedded solution of order p.
     pub fn error_growth_per_doubling(self) -> f64 {
-        match self {
-            Scheme::Sdirk2 => 4.0,
-            Scheme::Sdirk3 => 8.0,
-        }
+        self.tableau().error_growth_per_doubling
     }
 
-    /// The tableau of a scheme of three stages or more (SDIRK2 has its own step, tuned).
     fn tableau(self) -> &'static Tableau {
-        &SDIRK3
+        match self {
+            Scheme::Sdirk2 => &SDIRK2,
+            Scheme::Sdirk3 => &SDIRK3,
+        }
     }
 }
 
-/// Newton stops when the remaining error, predicted from the last correction and the rate
-/// of contraction, is below this fraction of every state's scale: far below the truncation
-/// error of any useful step (the default error tolerance is 1e-3), and loose enough for one
-/// or two iterations per stage. Looser, the conserved fluid drifts beyond what
-/// tests/physics_storage.rs and tests/long_run.rs allow.
-const NEWTON_TOLERANCE: f64 = 1e-7;
-/// Under an error tolerance below 1e-3, the Newton tolerance follows it down, this fraction
-/// of it: the integration error falls with the tolerance, and the Newton residue must stay
-/// below it (the conserved fluid of tests/physics_storage.rs drifts with the larger of the
-/// two).
-const NEWTON_PER_ERROR_TOLERANCE: f64 = 1e-4;
-const MAX_NEWTON_ITERATIONS: usize = 15;
-/// Full Newton steps tried once the line search has failed ([`Dirk::undamped_newton`]).
-const UNDAMPED_ITERATIONS: usize = 6;
-/// A correction above this fraction of the previous one calls for a fresh Jacobian.
-const SLOW_CONTRACTION: f64 = 0.05;
-/// Smallest fraction of a Newton correction the line search tries.
-const MIN_DAMPING: f64 = 1.0 / 64.0;
-/// A step of lambda times the Newton correction is good enough when it lowers the residual
-/// norm by at least this fraction of lambda (a full step: by a tenth).
-const SUFFICIENT_DECREASE: f64 = 0.1;
-
-/// What the method carries from one step to the next; part of the saved model state.
+/// What the method carries from one step to the next, as a saved model state holds it: the
+/// Jacobian its iteration matrix is built from, and the slope that predicts the next step.
 #[derive(Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Memory {
     /// The Jacobian the current iteration matrix is built from, empty until the first step:
     /// column-major n*n if `locals` is 0, else the bordered storage of
-    /// [`bordered::Layout`] (a system with that many local states and their partials).
+    /// [`super::bordered::Layout`] (a system with that many local states and their partials).
     jacobian: Vec<f64>,
     /// f at the end of the last step, the slope that predicts the next stage 1 (empty
     /// until the first step).
@@ -156,27 +85,6 @@ impl Clone for Memory {
     }
 }
 
-impl Memory {
-    /// True if the memory fits a system of dimension `n` (a forged state could hold any).
-    pub fn fits(&self, n: usize) -> bool {
-        self.jacobian_fits(n)
-            && (self.slope.is_empty() || self.slope.len() == n)
-            && self.jacobian.iter().chain(&self.slope).all(|v| v.is_finite())
-    }
-
-    /// The Jacobian is empty or of the size its layout has for dimension `n`.
-    fn jacobian_fits(&self, n: usize) -> bool {
-        let size = if self.locals == 0 {
-            Some(n * n)
-        } else if self.locals < n {
-            Some(bordered::Layout { n, locals: self.locals }.len())
-        } else {
-            None
-        };
-        size.is_some_and(|size| self.jacobian.is_empty() || self.jacobian.len() == size)
-    }
-}
-
 /// Counters for benchmarks and diagnostics (not part of the saved state).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Stats {
@@ -190,33 +98,17 @@ pub struct Stats {
 
 #[derive(Clone, Debug)]
 pub struct Dirk {
-    pub memory: Memory,
-    pub stats: Stats,
     scheme: Scheme,
-    /// The scheme's gamma.
-    gamma: f64,
-    /// gamma*h of the current factorisation, if any.
-    factored: Option<f64>,
-    lu: DenseLu,
-    bordered: BorderedLu,
-    jac: DMatrix<f64>,
-    jac_work: JacobianWork,
-    f: Vec<f64>,
-    rhs: Vec<f64>,
-    stage1: Vec<f64>,
-    stage2: Vec<f64>,
-    /// SDIRK3: the stage values Y_i and h*k_i = h*f(Y_i).
+    solver: StageSolver,
+    /// The stage values Y_i of the last step, and h*k_i = h*f(Y_i) (SDIRK2 does without).
     stages: [Vec<f64>; 4],
     slopes: [Vec<f64>; 4],
-    scale: Vec<f64>,
-    g: Vec<f64>,
-    /// The first start's rates and residual while `choose_start` tries the second.
-    kept_f: Vec<f64>,
-    kept_g: Vec<f64>,
-    trial: Vec<f64>,
-    delta: Vec<f64>,
-    /// The Newton tolerance (see [`Dirk::set_error_tolerance`]).
-    newton_tolerance: f64,
+    /// The error estimate, filtered in place.
+    error: Vec<f64>,
+    /// Steps tried and steps failed (Newton and the matrix count their own work, see
+    /// [`Dirk::stats`]).
+    steps: u64,
+    failures: u64,
 }
 
 impl Default for Dirk {
@@ -225,77 +117,78 @@ impl Default for Dirk {
     }
 }
 
-impl Dirk {
-    pub fn new(scheme: Scheme) -> Self {
-        Self {
-            memory: Memory::default(),
-            stats: Stats::default(),
-            scheme,
-            gamma: scheme.gamma(),
-            factored: None,
-            lu: DenseLu::default(),
-            bordered: BorderedLu::default(),
-            jac: DMatrix::zeros(0, 0),
-            jac_work: JacobianWork::default(),
-            f: Vec::new(),
-            rhs: Vec::new(),
-            stage1: Vec::new(),
-            stage2: Vec::new(),
-            stages: Default::default(),
-            slopes: Default::default(),
-            scale: Vec::new(),
-            g: Vec::new(),
-            kept_f: Vec::new(),
-            kept_g: Vec::new(),
-            trial: Vec::new(),
-            delta: Vec::new(),
-            newton_tolerance: NEWTON_TOLERANCE,
-        }
-    }
-}
-
 /// A stage of the last step: (node c_i, weight b_i, the stage's state Y_i).
 pub type Stage<'a> = (f64, f64, &'a [f64]);
 
-/// Newton's method did not converge.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NoConvergence;
-
 impl Dirk {
+    pub fn new(scheme: Scheme) -> Self {
+        Self {
+            scheme,
+            solver: StageSolver::default(),
+            stages: Default::default(),
+            slopes: Default::default(),
+            error: Vec::new(),
+            steps: 0,
+            failures: 0,
+        }
+    }
+
     pub fn scheme(&self) -> Scheme {
         self.scheme
     }
 
-    /// (node, weight, stage state) of the last successful step: the method's own quadrature
-    /// (SDIRK2: b = (1 - gamma, gamma), c = (gamma, 1); SDIRK3: its b and c).
+    /// (node, weight, stage state) of the last successful step: the method's own quadrature.
     pub fn stages(&self) -> impl Iterator<Item = Stage<'_>> {
-        let (stages, count): ([Stage<'_>; 4], usize) = match self.scheme {
-            Scheme::Sdirk2 => {
-                ([(GAMMA, 1.0 - GAMMA, &self.stage1), (1.0, GAMMA, &self.stage2), (0.0, 0.0, &[]), (0.0, 0.0, &[])], 2)
-            }
-            scheme => {
-                let tableau = scheme.tableau();
-                (std::array::from_fn(|i| (tableau.c[i], tableau.b[i], &self.stages[i][..])), tableau.stages)
-            }
-        };
-        stages.into_iter().take(count)
+        let tableau = self.scheme.tableau();
+        (0..tableau.stages).map(|i| (tableau.c[i], tableau.b[i], &self.stages[i][..]))
     }
 
     /// Tightens Newton's tolerance under an error tolerance `tolerance` below 1e-3 (0: no
     /// error control, the default tolerance).
     pub fn set_error_tolerance(&mut self, tolerance: f64) {
-        self.newton_tolerance = if tolerance > 0.0 {
-            NEWTON_TOLERANCE.min(NEWTON_PER_ERROR_TOLERANCE * tolerance)
-        } else {
-            NEWTON_TOLERANCE
-        };
+        self.solver.newton.set_error_tolerance(tolerance);
+    }
+
+    /// The counters since the method was made: its steps and failures, Newton's iterations
+    /// and residual evaluations, the matrix's Jacobians (each one evaluation of f, counted
+    /// with the residuals') and factorisations.
+    pub fn stats(&self) -> Stats {
+        let (newton, matrix) = (&self.solver.newton, &self.solver.matrix);
+        Stats {
+            steps: self.steps,
+            newton_iterations: newton.iterations,
+            rhs_evaluations: newton.evaluations + matrix.jacobians,
+            jacobians: matrix.jacobians,
+            factorisations: matrix.factorisations,
+            newton_failures: self.failures,
+        }
+    }
+
+    /// Copies what the next steps continue from into `memory`.
+    pub fn save(&self, memory: &mut Memory) {
+        self.solver.matrix.save(&mut memory.jacobian, &mut memory.locals);
+        memory.slope.clone_from(&self.solver.slope);
+    }
+
+    /// The memory to continue from, for a saved state.
+    pub fn memory(&self) -> Memory {
+        let mut memory = Memory::default();
+        self.save(&mut memory);
+        memory
     }
 
     /// Takes `memory` as the memory to continue from, dropping the factorisation of the
     /// Jacobian it replaces.
     pub fn restore(&mut self, memory: &Memory) {
-        self.memory.clone_from(memory);
-        self.factored = None;
+        self.solver.matrix.restore(&memory.jacobian, memory.locals);
+        self.solver.slope.clone_from(&memory.slope);
+    }
+
+    /// False for a memory that cannot belong to a system of dimension `n` (a forged state
+    /// could hold any).
+    pub fn fits(&self, n: usize) -> bool {
+        let slope = &self.solver.slope;
+        self.solver.matrix.fits(n) && (slope.is_empty() || slope.len() == n) && slope.iter().all(|v| v.is_finite())
     }
 
     /// Advances `x` from `t` to `t + h` in place and returns the filtered error estimate
@@ -308,118 +201,59 @@ impl Dirk {
         x: &mut [f64],
         h: f64,
         weights: Option<&[f64]>,
-    ) -> Result<f64, NoConvergence> {
+    ) -> Result<f64, NewtonFailure> {
         let n = x.len();
         self.resize(n);
-        system.scales(x, &mut self.scale);
-        self.stats.steps += 1;
-        let reused = !self.memory.jacobian.is_empty() && self.memory.jacobian_fits(n);
+        system.scales(x, &mut self.solver.scale);
+        self.steps += 1;
+        let reused = self.solver.matrix.has_jacobian(n);
         if !reused {
-            self.refresh_jacobian(system, t, x);
+            self.solver.matrix.refresh(system, t, x);
         }
         // With a Jacobian from elsewhere (an earlier step, or an iterate of a failed attempt) a
         // failure may be its fault: retry once with the Jacobian at this step's start.
         match self.try_step(system, t, x, h) {
             Ok(()) => {}
-            Err(NoConvergence) if reused => {
-                self.refresh_jacobian(system, t, x);
-                self.try_step(system, t, x, h).inspect_err(|_| self.stats.newton_failures += 1)?;
+            Err(_) if reused => {
+                self.solver.matrix.refresh(system, t, x);
+                self.try_step(system, t, x, h).inspect_err(|_| self.failures += 1)?;
             }
             Err(e) => {
-                self.stats.newton_failures += 1;
+                self.failures += 1;
                 return Err(e);
             }
         }
         let error = weights.map_or(0.0, |w| self.error_estimate(x, w));
-        x.copy_from_slice(match self.scheme {
-            Scheme::Sdirk2 => &self.stage2,
-            scheme => &self.stages[scheme.tableau().stages - 1],
-        });
+        x.copy_from_slice(&self.stages[self.scheme.tableau().stages - 1]);
         Ok(error)
     }
 
     fn resize(&mut self, n: usize) {
+        self.solver.resize(n);
+        let stages = self.scheme.tableau().stages;
+        self.stages[..stages].iter_mut().for_each(|v| v.resize(n, 0.0));
         if self.scheme != Scheme::Sdirk2 {
-            self.stages.iter_mut().chain(&mut self.slopes).for_each(|v| v.resize(n, 0.0));
-        }
-        for v in [
-            &mut self.f,
-            &mut self.rhs,
-            &mut self.stage1,
-            &mut self.stage2,
-            &mut self.scale,
-            &mut self.g,
-            &mut self.trial,
-            &mut self.delta,
-        ] {
-            v.resize(n, 0.0);
+            self.slopes[..stages].iter_mut().for_each(|v| v.resize(n, 0.0));
         }
     }
 
     /// The stages of one step from `x` (untouched) over h.
-    fn try_step<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64], h: f64) -> Result<(), NoConvergence> {
+    fn try_step<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64], h: f64) -> Result<(), NewtonFailure> {
         match self.scheme {
-            Scheme::Sdirk2 => self.try_sdirk2(system, t, x, h),
+            Scheme::Sdirk2 => {
+                let [y1, y2, ..] = &mut self.stages;
+                sdirk2::stages(&mut self.solver, system, t, x, h, y1, y2)
+            }
             scheme => self.try_tableau(scheme.tableau(), system, t, x, h),
         }
     }
 
-    /// SDIRK2's two stages into `stage1`, `stage2`.
-    fn try_sdirk2<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        x: &[f64],
-        h: f64,
-    ) -> Result<(), NoConvergence> {
-        let n = x.len();
-        self.ensure_factorisation(n, GAMMA * h)?;
-        // Stage 1: Y1 - gamma*h*f(Y1) = x, started from the last step's slope carried on,
-        // or from x where that is worse (after a change of input, or at the first step).
-        self.rhs.copy_from_slice(x);
-        let mut y1 = std::mem::take(&mut self.stage1);
-        let start = self.first_stage_start(system, t, h, GAMMA, x, &mut y1);
-        let stage1 = self.newton(system, t + GAMMA * h, h, &mut y1, start);
-        self.stage1 = y1;
-        stage1?;
-        // Stage 2: Y2 - gamma*h*f(Y2) = x + (1 - gamma)*h*k1, with k1 = (Y1 - x)/(gamma*h)
-        // from stage 1's own equation (no extra evaluation, exact for stiff parts). Started
-        // from the line through x and Y1 extended to t + h for the slow states, and from Y1
-        // for the stiff ones, already on their slow manifold (extended, they would overshoot
-        // by 1/gamma of their jump); or from Y1 throughout where that is closer.
-        for i in 0..n {
-            self.rhs[i] = x[i] + (1.0 - GAMMA) / GAMMA * (self.stage1[i] - x[i]);
-        }
-        let mut y2 = std::mem::take(&mut self.stage2);
-        let stage1 = std::mem::take(&mut self.stage1);
-        // Which states are stiff at this step: |gamma*h*J_ii| > 1 (from the Jacobian in use).
-        let jac = std::mem::take(&mut self.memory.jacobian);
-        let layout = bordered::Layout { n, locals: self.memory.locals };
-        let stiff = |i: usize| (GAMMA * h * layout.entry(&jac, i, i)).abs() > 1.0;
-        for i in 0..n {
-            y2[i] = if stiff(i) { stage1[i] } else { x[i] + (stage1[i] - x[i]) / GAMMA };
-        }
-        self.memory.jacobian = jac;
-        let start = self.choose_start(system, t + h, h, &mut y2, |i| stage1[i]);
-        self.stage1 = stage1;
-        let stage2 = self.newton(system, t + h, h, &mut y2, start);
-        self.stage2 = y2;
-        stage2?;
-        // f(Y2) = (Y2 - rhs)/(gamma*h) from the converged stage equation.
-        self.memory.slope.resize(n, 0.0);
-        for i in 0..n {
-            self.memory.slope[i] = (self.stage2[i] - self.rhs[i]) / (GAMMA * h);
-        }
-        Ok(())
-    }
-
-    /// The stages of a tableau of three stages or more: each
-    /// Y_i - gamma*h*f(t + c_i*h, Y_i) = x + sum_{j<i} a_ij*h*k_j, with h*k_i read off the
-    /// converged stage equation ((Y_i - rhs)/gamma: no extra evaluation, exact for the stiff
-    /// parts, as in SDIRK2). The first stage starts as SDIRK2's first. A later one starts from
-    /// the previous stage's slope carried on for the slow states and from the previous stage
-    /// for the stiff ones (|gamma*h*J_ii| > 1, already on their slow manifold), or from the
-    /// previous stage throughout where that is closer.
+    /// The stages of a tableau: each Y_i - gamma*h*f(t + c_i*h, Y_i) = x + sum_{j<i} a_ij*h*k_j,
+    /// with h*k_i read off the converged stage equation ((Y_i - rhs)/gamma: no extra
+    /// evaluation, exact for the stiff parts). The first stage starts from the last step's
+    /// slope. A later one starts from the previous stage's slope carried on for the slow
+    /// states and from the previous stage for the stiff ones (already on their slow
+    /// manifold), or from the previous stage throughout where that is closer.
     fn try_tableau<S: OdeSystem + ?Sized>(
         &mut self,
         tableau: &Tableau,
@@ -427,10 +261,11 @@ impl Dirk {
         t: f64,
         x: &[f64],
         h: f64,
-    ) -> Result<(), NoConvergence> {
+    ) -> Result<(), NewtonFailure> {
         let n = x.len();
         let gamma = tableau.gamma;
-        self.ensure_factorisation(n, gamma * h)?;
+        let solver = &mut self.solver;
+        solver.matrix.factor(n, gamma * h)?;
         for stage in 0..tableau.stages {
             let a = &tableau.a[stage];
             for i in 0..n {
@@ -438,422 +273,67 @@ impl Dirk {
                 for j in 0..stage {
                     rhs += a[j] * self.slopes[j][i];
                 }
-                self.rhs[i] = rhs;
+                solver.rhs[i] = rhs;
             }
             let t_stage = t + tableau.c[stage] * h;
-            let mut y = std::mem::take(&mut self.stages[stage]);
-            let start = if stage > 0 {
-                let previous = std::mem::take(&mut self.stages[stage - 1]);
-                {
-                    let layout = bordered::Layout { n, locals: self.memory.locals };
-                    let (jac, slope) = (&self.memory.jacobian, &self.slopes[stage - 1]);
-                    for i in 0..n {
-                        let stiff = (gamma * h * layout.entry(jac, i, i)).abs() > 1.0;
-                        y[i] = if stiff { previous[i] } else { self.rhs[i] + gamma * slope[i] };
+            let (done, rest) = self.stages.split_at_mut(stage);
+            let y = &mut rest[0];
+            let start = match done.last() {
+                Some(previous) => {
+                    {
+                        let (stiff, slope) = (solver.stiff(gamma * h, n), &self.slopes[stage - 1]);
+                        for i in 0..n {
+                            y[i] = if stiff(i) { previous[i] } else { solver.rhs[i] + gamma * slope[i] };
+                        }
                     }
+                    solver.later_start(system, t_stage, gamma * h, y, previous)
                 }
-                let start = self.choose_start(system, t_stage, h, &mut y, |i| previous[i]);
-                self.stages[stage - 1] = previous;
-                start
-            } else {
-                self.first_stage_start(system, t, h, tableau.c[0], x, &mut y)
+                None => solver.first_start(system, t, tableau.c[0] * h, gamma * h, x, y),
             };
-            let solved = self.newton(system, t_stage, h, &mut y, start);
+            let solved = solver.solve(system, t_stage, gamma * h, y, start);
             for i in 0..n {
-                self.slopes[stage][i] = (y[i] - self.rhs[i]) / gamma;
+                self.slopes[stage][i] = (y[i] - solver.rhs[i]) / gamma;
             }
-            self.stages[stage] = y;
             solved?;
         }
         // f at the end (stiffly accurate: the last stage), the next step's first prediction.
         let last = &self.slopes[tableau.stages - 1];
-        self.memory.slope.resize(n, 0.0);
+        solver.slope.resize(n, 0.0);
         for i in 0..n {
-            self.memory.slope[i] = last[i] / h;
+            solver.slope[i] = last[i] / h;
         }
         Ok(())
     }
 
-    /// The start of a first stage at t + c*h (its rhs `x` in `self.rhs`) into `y`: the last
-    /// step's final slope carried on from `x`, or `x` itself where that is closer (after a
-    /// change of input) or where there is no last step. Returns its residual norm, the
-    /// residual in `self.g`.
-    fn first_stage_start<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        h: f64,
-        c: f64,
-        x: &[f64],
-        y: &mut [f64],
-    ) -> f64 {
-        if self.memory.slope.len() == x.len() {
-            for i in 0..x.len() {
-                y[i] = x[i] + c * h * self.memory.slope[i];
-            }
-            self.choose_start(system, t + c * h, h, y, |i| x[i])
-        } else {
-            y.copy_from_slice(x);
-            self.residual(system, t + c * h, h, y)
-        }
-    }
-
-    /// Starts Newton from `u` (a prediction), or from `second` if `u` does not look close
-    /// and `second` has the smaller residual. Leaves the start in `u`, its residual in
-    /// `self.g`, and returns the residual's norm. A start close to the solution saves
-    /// iterations; a bad one can make Newton fail where a shorter step would not.
-    fn choose_start<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        h: f64,
-        u: &mut [f64],
-        second: impl Fn(usize) -> f64,
-    ) -> f64 {
-        // Below 1e-2 the prediction is almost always the better start: the second is not
-        // worth its evaluation.
-        const CLOSE: f64 = 1e-2;
-        let norm_first = self.residual(system, t, h, u);
-        if norm_first < CLOSE {
-            return norm_first;
-        }
-        let mut candidate = std::mem::take(&mut self.trial);
-        for (i, v) in candidate.iter_mut().enumerate() {
-            *v = second(i);
-        }
-        // The first's rates and residual kept aside: going back to it costs no evaluation.
-        let n = u.len();
-        self.kept_f.resize(n, 0.0);
-        self.kept_g.resize(n, 0.0);
-        std::mem::swap(&mut self.f, &mut self.kept_f);
-        std::mem::swap(&mut self.g, &mut self.kept_g);
-        let norm_second = self.residual(system, t, h, &candidate);
-        let norm = if norm_second < norm_first {
-            u.copy_from_slice(&candidate);
-            norm_second
-        } else {
-            std::mem::swap(&mut self.f, &mut self.kept_f);
-            std::mem::swap(&mut self.g, &mut self.kept_g);
-            norm_first
-        };
-        self.trial = candidate;
-        norm
-    }
-
-    /// The filtered error estimate M^-1 * err in the weighted RMS norm. SDIRK2:
-    /// err = gamma*h*(k2 - k1), with h*k1 = (Y1 - x)/gamma and
-    /// h*k2 = (Y2 - x - (1 - gamma)*h*k1)/gamma. SDIRK3: err = sum (b_i - b^_i)*h*k_i.
+    /// The filtered error estimate M^-1 * err in the weighted RMS norm, with
+    /// err = sum (b_i - b^_i)*h*k_i (SDIRK2: [`sdirk2::error_estimate`]).
     fn error_estimate(&mut self, x: &[f64], weights: &[f64]) -> f64 {
         let n = x.len();
+        self.error.resize(n, 0.0);
         match self.scheme {
-            Scheme::Sdirk2 => {
-                for i in 0..n {
-                    let hk1 = (self.stage1[i] - x[i]) / GAMMA;
-                    let hk2 = (self.stage2[i] - x[i] - (1.0 - GAMMA) * hk1) / GAMMA;
-                    self.delta[i] = GAMMA * (hk2 - hk1);
-                }
-            }
+            Scheme::Sdirk2 => sdirk2::error_estimate(x, &self.stages[0], &self.stages[1], &mut self.error),
             scheme => {
                 let tableau = scheme.tableau();
                 for i in 0..n {
-                    self.delta[i] =
+                    self.error[i] =
                         (0..tableau.stages).map(|j| (tableau.b[j] - tableau.b_hat[j]) * self.slopes[j][i]).sum();
                 }
             }
         }
-        if self.factored.is_some() {
-            self.solve_linear();
+        if self.solver.matrix.is_factored() {
+            self.solver.matrix.solve(&mut self.error);
         }
-        let sum: f64 = (0..n).map(|i| (self.delta[i] / weights[i]).powi(2)).sum();
+        let sum: f64 = (0..n).map(|i| (self.error[i] / weights[i]).powi(2)).sum();
         let e = (sum / n as f64).sqrt();
         if e.is_finite() { e } else { f64::INFINITY }
     }
-
-    fn refresh_jacobian<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, x: &[f64]) {
-        let n = x.len();
-        system.derivatives(t, x, &mut self.f);
-        self.stats.rhs_evaluations += 1;
-        let f_x = std::mem::take(&mut self.f);
-        self.stats.jacobians += 1;
-        self.factored = None;
-        // Local states with their partials: the bordered form (linear in their number).
-        let locals = system.local_states();
-        if locals > 0 && locals < n {
-            let layout = bordered::Layout { n, locals };
-            if bordered_jacobian(system, t, x, &f_x, layout, &mut self.memory.jacobian, &mut self.jac_work) {
-                self.memory.locals = locals;
-                self.f = f_x;
-                return;
-            }
-        }
-        jacobian(system, t, x, &f_x, &mut self.jac, &mut self.jac_work);
-        self.f = f_x;
-        self.memory.locals = 0;
-        self.memory.jacobian.clear();
-        self.memory.jacobian.extend_from_slice(self.jac.as_slice());
-        debug_assert_eq!(self.memory.jacobian.len(), n * n);
-    }
-
-    /// delta = M^-1 delta on the current factorisation.
-    fn solve_linear(&mut self) {
-        if self.memory.locals == 0 {
-            self.lu.solve(&mut self.delta);
-        } else {
-            self.bordered.solve(&mut self.delta);
-        }
-    }
-
-    /// Factorises M = I - gamma_h*J from the Jacobian in memory, unless the current
-    /// factorisation already is that one.
-    fn ensure_factorisation(&mut self, n: usize, gamma_h: f64) -> Result<(), NoConvergence> {
-        if self.factored == Some(gamma_h) {
-            return Ok(());
-        }
-        self.stats.factorisations += 1;
-        let factored = if self.memory.locals == 0 {
-            self.lu.factor_iteration_matrix(n, &self.memory.jacobian, gamma_h)
-        } else {
-            let layout = bordered::Layout { n, locals: self.memory.locals };
-            self.bordered.factor_iteration_matrix(layout, &self.memory.jacobian, gamma_h)
-        };
-        if factored {
-            self.factored = Some(gamma_h);
-            Ok(())
-        } else {
-            self.factored = None;
-            Err(NoConvergence)
-        }
-    }
-
-    /// Has the system solve its local states' stage equations at the iterate `u`.
-    fn relax_locals<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, h: f64, u: &mut [f64]) {
-        system.solve_locals(t, u, self.gamma * h, &self.rhs, &self.scale);
-    }
-
-    /// Residual G(u) = u - gamma*h*f(t, u) - rhs into `self.g`, and its weighted 2-norm.
-    fn residual<S: OdeSystem + ?Sized>(&mut self, system: &S, t: f64, h: f64, u: &[f64]) -> f64 {
-        system.derivatives(t, u, &mut self.f);
-        self.stats.rhs_evaluations += 1;
-        let mut sum = 0.0;
-        let c = self.gamma * h;
-        // Zipped slices: no bounds checks in the loop that runs at every evaluation.
-        for ((g, (&u, &f)), (&rhs, &scale)) in
-            self.g.iter_mut().zip(u.iter().zip(&self.f)).zip(self.rhs.iter().zip(&self.scale))
-        {
-            *g = u - c * f - rhs;
-            let w = *g / scale.max(u.abs());
-            sum += w * w;
-        }
-        let norm = sum.sqrt();
-        if norm.is_finite() { norm } else { f64::INFINITY }
-    }
-
-    /// The iterate u + lambda*delta (its locals solved if `relaxing`) into `trial`; returns its residual
-    /// norm, its residual in `self.g`.
-    fn trial_point<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        h: f64,
-        u: &[f64],
-        lambda: f64,
-        trial: &mut [f64],
-        relaxing: bool,
-    ) -> f64 {
-        for i in 0..u.len() {
-            trial[i] = u[i] + lambda * self.delta[i];
-        }
-        if relaxing {
-            self.relax_locals(system, t, h, trial);
-        }
-        self.residual(system, t, h, trial)
-    }
-
-    /// Solves u - gamma*h*f(t, u) = rhs for u, starting from `u`: Newton's method on the
-    /// current factorisation with a backtracking line search. A damped or slowly
-    /// contracting iteration refreshes the Jacobian at the current iterate.
-    /// `norm` is the residual norm of the start `u`, whose residual is in `self.g`.
-    fn newton<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        h: f64,
-        u: &mut [f64],
-        mut norm: f64,
-    ) -> Result<(), NoConvergence> {
-        let n = u.len();
-        let mut previous_step = f64::INFINITY;
-        let mut stalled = 0;
-        let mut refreshed_here = false;
-        let has_locals = system.local_states() > 0;
-        let tolerance = self.newton_tolerance;
-        // Locals are solved at every iterate. A system without locals that solves some
-        // states alone has them solved only once the iteration shows trouble (a damped step,
-        // a slow contraction): where the full iteration converges at once (most steps,
-        // once a transient has passed) the scalar solves and the extra residual would cost
-        // a third more per step for nothing.
-        let mut relaxing = has_locals;
-        if relaxing {
-            self.relax_locals(system, t, h, u);
-            norm = self.residual(system, t, h, u);
-        }
-        for _ in 0..MAX_NEWTON_ITERATIONS {
-            self.stats.newton_iterations += 1;
-            if self.factored.is_none() {
-                return Err(NoConvergence);
-            }
-            let step = self.correction(u).ok_or(NoConvergence)?;
-            if converged(step, previous_step, tolerance) {
-                for i in 0..n {
-                    u[i] += self.delta[i];
-                }
-                return Ok(());
-            }
-            // Backtracking: the longest step that lowers the residual by a fair share of
-            // what the linearisation promises (Armijo). Across the kink of an orifice law
-            // near zero drop a full step can land as far on the other side, lowering the
-            // residual a little at each of many cycling iterations; a shorter step lands
-            // near the root. If no step achieves that, the one that lowered the residual
-            // most is taken, and the stall check below decides.
-            let mut lambda = 1.0;
-            let mut lowest: Option<(f64, f64)> = None; // (residual norm, lambda)
-            let mut trial = std::mem::take(&mut self.trial);
-            let trial_norm = loop {
-                let trial_norm = self.trial_point(system, t, h, u, lambda, &mut trial, relaxing);
-                if trial_norm <= (1.0 - SUFFICIENT_DECREASE * lambda) * norm {
-                    break trial_norm;
-                }
-                if trial_norm < lowest.map_or(norm, |(lowest, _)| lowest) {
-                    lowest = Some((trial_norm, lambda));
-                }
-                if lambda <= MIN_DAMPING {
-                    match lowest {
-                        Some((_, best)) if best != lambda => {
-                            lambda = best;
-                            break self.trial_point(system, t, h, u, lambda, &mut trial, relaxing);
-                        }
-                        _ => break trial_norm,
-                    }
-                }
-                lambda *= 0.5;
-            };
-            self.trial = trial;
-            // No descent even at the smallest damping: the Jacobian no longer describes the
-            // iterate (a port opened, a contact closed since it was taken). Take it again
-            // here, once per failure, before giving up.
-            if trial_norm >= norm && !refreshed_here {
-                if !relaxing && system.solves_locals() {
-                    relaxing = true;
-                    self.relax_locals(system, t, h, u);
-                }
-                self.refresh_jacobian(system, t, u);
-                self.ensure_factorisation(n, self.gamma * h)?;
-                norm = self.residual(system, t, h, u);
-                refreshed_here = true;
-                previous_step = f64::INFINITY;
-                continue;
-            }
-            // Still no descent, or the residual hardly falling twice in a row: give up
-            // early, a shorter step does better than more iterations.
-            stalled = if trial_norm > 0.9 * norm { stalled + 1 } else { 0 };
-            if trial_norm >= norm || stalled >= 2 {
-                return self.undamped_newton(system, t, h, u, tolerance, relaxing);
-            }
-            refreshed_here = false;
-            u.copy_from_slice(&self.trial);
-            norm = trial_norm;
-            if lambda < 1.0 || step > SLOW_CONTRACTION * previous_step {
-                let relax_now = !relaxing && system.solves_locals();
-                if relax_now {
-                    relaxing = true;
-                    self.relax_locals(system, t, h, u);
-                }
-                self.refresh_jacobian(system, t, u);
-                self.ensure_factorisation(n, self.gamma * h)?;
-                // The residual of `u` is still in `self.g` (refresh_jacobian evaluated f(u)
-                // into `self.f` only), unless its states were just solved.
-                if relax_now {
-                    norm = self.residual(system, t, h, u);
-                }
-            }
-            // A rate of contraction is only meaningful between full Newton steps.
-            previous_step = if lambda < 1.0 { f64::INFINITY } else { step };
-        }
-        Err(NoConvergence)
-    }
-
-    /// The Newton correction -M^-1 G(u) into `self.delta` (the residual G(u) in `self.g`),
-    /// and its size: the largest |delta_i| in units of max(scale_i, |u_i|); None if that is
-    /// not finite.
-    fn correction(&mut self, u: &[f64]) -> Option<f64> {
-        for (d, g) in self.delta.iter_mut().zip(&self.g) {
-            *d = -g;
-        }
-        self.solve_linear();
-        let step = self
-            .delta
-            .iter()
-            .zip(self.scale.iter().zip(u.iter()))
-            .map(|(d, (s, u))| d.abs() / s.max(u.abs()))
-            .fold(0.0, f64::max);
-        step.is_finite().then_some(step)
-    }
-
-    /// The last resort of [`Dirk::newton`] once its line search finds no descent: full
-    /// Newton steps from `u` on a fresh Jacobian, accepted only if they converge within
-    /// [`UNDAMPED_ITERATIONS`]. A residual norm can rise at a full step that nonetheless
-    /// leads to the root: where one state's rate curves strongly along the correction (a
-    /// butterfly entering its stop at speed, the damper engaged over the first 0.1 mrad:
-    /// the step that makes the angle consistent raises the rate's residual a hundredfold),
-    /// the next step, the angle fixed, is nearly linear. The line search, holding the norm
-    /// down, cannot get there, and every halving of the step fails the same way.
-    fn undamped_newton<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t: f64,
-        h: f64,
-        u: &mut [f64],
-        tolerance: f64,
-        relaxing: bool,
-    ) -> Result<(), NoConvergence> {
-        let n = u.len();
-        self.refresh_jacobian(system, t, u);
-        self.ensure_factorisation(n, self.gamma * h)?;
-        self.residual(system, t, h, u);
-        let mut previous_step = f64::INFINITY;
-        for _ in 0..UNDAMPED_ITERATIONS {
-            self.stats.newton_iterations += 1;
-            let step = self.correction(u).ok_or(NoConvergence)?;
-            for i in 0..n {
-                u[i] += self.delta[i];
-            }
-            if converged(step, previous_step, tolerance) {
-                return Ok(());
-            }
-            if relaxing {
-                self.relax_locals(system, t, h, u);
-            }
-            if self.residual(system, t, h, u) == f64::INFINITY {
-                return Err(NoConvergence);
-            }
-            previous_step = step;
-        }
-        Err(NoConvergence)
-    }
-}
-
-/// Whether a Newton correction of size `step`, after one of size `previous`, leaves an error
-/// below `tolerance`: step*theta/(1 - theta) for a linear contraction theta = step/previous,
-/// the step itself before a rate is known (previous infinite: theta 0).
-fn converged(step: f64, previous: f64, tolerance: f64) -> bool {
-    let theta = step / previous;
-    let remaining = if theta > 0.0 && theta < 1.0 { step * theta / (1.0 - theta) } else { step };
-    step < tolerance || remaining < tolerance
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const GAMMA: f64 = SDIRK2.gamma;
 
     struct Linear(f64);
     impl OdeSystem for Linear {
@@ -881,43 +361,6 @@ mod tests {
         // Second order: R(z) = e^z + O(z^3).
         let z: f64 = 1e-2;
         assert!((stability(z) - z.exp()).abs() < z.powi(3));
-    }
-
-    #[test]
-    fn the_sdirk3_tableau_meets_its_order_conditions() {
-        let tableau = &SDIRK3;
-        let (s, a, b, bh, c, g) = (tableau.stages, tableau.a, tableau.b, tableau.b_hat, tableau.c, tableau.gamma);
-        let full = |i: usize, j: usize| {
-            if j < i {
-                a[i][j]
-            } else if i == j {
-                g
-            } else {
-                0.0
-            }
-        };
-        for i in 0..s {
-            let row: f64 = (0..s).map(|j| full(i, j)).sum();
-            assert!((row - c[i]).abs() < 1e-12, "row {i}: sum {row} against c {}", c[i]);
-            assert!(((0..s).map(|j| full(s - 1, j)).nth(i).unwrap() - b[i]).abs() < 1e-15, "stiffly accurate");
-        }
-        let dot = |w: &[f64; 4], v: &dyn Fn(usize) -> f64| (0..s).map(|i| w[i] * v(i)).sum::<f64>();
-        let ac = |i: usize| (0..s).map(|j| full(i, j) * c[j]).sum::<f64>();
-        for (value, expected) in [
-            (dot(&b, &|_| 1.0), 1.0),
-            (dot(&b, &|i| c[i]), 0.5),
-            (dot(&b, &|i| c[i] * c[i]), 1.0 / 3.0),
-            (dot(&b, &ac), 1.0 / 6.0),
-            (dot(&bh, &|_| 1.0), 1.0),
-            (dot(&bh, &|i| c[i]), 0.5),
-        ] {
-            assert!((value - expected).abs() < 1e-11, "{value} against {expected}");
-        }
-        // The embedded solution is not third order: the estimate is not zero.
-        assert!((dot(&bh, &|i| c[i] * c[i]) - 1.0 / 3.0).abs() > 1e-3);
-        // L-stability of SDIRK3: gamma is the root of 6g^3 - 18g^2 + 9g - 1.
-        let g = SDIRK3_GAMMA;
-        assert!((6.0 * g * g * g - 18.0 * g * g + 9.0 * g - 1.0).abs() < 1e-14);
     }
 
     #[test]
@@ -1011,50 +454,6 @@ mod tests {
         assert!((x[0] - expected).abs() < 1e-4, "{x:?}");
     }
 
-    /// A body entering a stop at speed, the stop's damper engaged smoothly over the first
-    /// `DEPTH` of penetration (w = 3r^2 - 2r^3, r = x/DEPTH): x' = v, v' = -C*w(x)*v.
-    struct DampedContact;
-    const DEPTH: f64 = 1e-4;
-    impl OdeSystem for DampedContact {
-        fn dimension(&self) -> usize {
-            2
-        }
-        fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-            let r = (x[0] / DEPTH).clamp(0.0, 1.0);
-            dx[0] = x[1];
-            dx[1] = -4e4 * r * r * (3.0 - 2.0 * r) * x[1];
-        }
-        fn scales(&self, _x: &[f64], scale: &mut [f64]) {
-            scale.copy_from_slice(&[0.4, 40.0]);
-        }
-    }
-
-    #[test]
-    fn newton_reaches_a_root_its_line_search_cannot() {
-        // Stage equation u - c*f(u) = rhs at 1 us from a start whose position lags the
-        // root's by 8.5 um (as the rotary distributor's butterfly entering its stop): the
-        // full correction makes the position consistent and raises the velocity's residual
-        // tenfold (the damper's force curves as 6*C*v/DEPTH^2 in x); no damped correction
-        // lowers the norm by a fair share.
-        // Without the fallback this stage fails.
-        let (h, x) = (1e-6, [1.25e-5, 23.0]);
-        let mut m = Dirk::default();
-        m.resize(2);
-        DampedContact.scales(&x, &mut m.scale);
-        m.rhs.copy_from_slice(&x);
-        m.refresh_jacobian(&DampedContact, 0.0, &x);
-        m.ensure_factorisation(2, GAMMA * h).unwrap();
-        let mut u = [4e-6, 23.0];
-        let norm = m.residual(&DampedContact, 0.0, h, &u);
-        m.newton(&DampedContact, 0.0, h, &mut u, norm).expect("converges");
-        let mut f = [0.0; 2];
-        DampedContact.derivatives(0.0, &u, &mut f);
-        for i in 0..2 {
-            let g = u[i] - GAMMA * h * f[i] - x[i];
-            assert!(g.abs() < 1e-9 * [0.4, 40.0][i], "residual {g:e} in state {i}: {u:?}");
-        }
-    }
-
     #[test]
     fn a_restored_memory_continues_bit_for_bit() {
         // Run 30 steps; copy the method at step 10 the way a saved state does (memory only,
@@ -1065,7 +464,9 @@ mod tests {
         let mut saved = None;
         for i in 0..30 {
             if i == 10 {
-                saved = Some((Dirk { memory: a.memory.clone(), ..Dirk::default() }, x));
+                let mut b = Dirk::default();
+                b.restore(&a.memory());
+                saved = Some((b, x));
             }
             a.step(&VanDerPol, i as f64 * h, &mut x, h, None).unwrap();
         }
