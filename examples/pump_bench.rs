@@ -1,11 +1,14 @@
-//! The pump bench of thesis Fig. 3.4 and Fig. 3.11 (`ieha::model::pump_bench`): volumetric
+//! The pump bench of thesis Fig. 3.4 and Fig. 3.11 (`tests/common/pump_bench.rs`): volumetric
 //! efficiency and friction loss of the per-piston pump held between 0 Pa and an output
 //! pressure, for several clearances, as CSV for `docs/figures.py`.
 //!
 //!     cargo run --release --example pump_bench -- target/plots/pump_bench.csv
 
+#[path = "../tests/common/pump_bench.rs"]
+mod pump_bench;
+
 use ieha::model::Parameters;
-use ieha::model::pump_bench::PumpBench;
+use pump_bench::PumpBench;
 use std::io::Write;
 
 fn main() -> std::io::Result<()> {

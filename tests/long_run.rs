@@ -24,9 +24,10 @@ mod dlopen;
 
 use dlopen::{Inst, OK, fmu};
 use ieha::model::Ieha;
-use ieha::model::dynamics::cylinder_pressures;
+use ieha::model::circuit::detailed::lines::line_pressures;
+use ieha::model::circuit::detailed::pistons;
 use ieha::model::ieha::state;
-use ieha::model::pump_circuit::line_pressures;
+use ieha::model::state::cylinder_pressures;
 use std::ptr::null_mut;
 use std::time::Instant;
 
@@ -62,14 +63,15 @@ fn fluid(m: &Ieha) -> f64 {
 /// load, the springs of the wall and the end stops (the accounting of
 /// tests/physics_storage.rs, with the pump's chambers added).
 fn stored(m: &Ieha, initial_accumulator_volume: f64) -> f64 {
-    let (p, x, layout, d) = (&m.params, m.state(), m.layout(), m.dynamics());
+    let (p, x, layout, d) = (&m.params, m.state(), m.layout(), m.dynamics().circuit);
     let beta = p.fluid.bulk_modulus;
     let (va, vb) = p.cylinder.chamber_volumes(x[state::Y]);
     let half = 0.5 * p.cylinder.stroke;
     let ((pa, pb), (la, lb)) = (cylinder_pressures(p, x), line_pressures(p, layout, x));
     let t = m.time();
-    let pistons: f64 =
-        (0..layout.pistons).map(|i| d.piston_volume(t, x, i) * d.piston_pressure(t, x, i).powi(2) / (2.0 * beta)).sum();
+    let pistons: f64 = (0..layout.pistons)
+        .map(|i| pistons::volume(&d, t, x, i) * pistons::pressure(&d, t, x, i).powi(2) / (2.0 * beta))
+        .sum();
     p.accumulator.stored_energy(
         initial_accumulator_volume,
         m.outputs().accumulator_volume,
@@ -86,19 +88,19 @@ fn stored(m: &Ieha, initial_accumulator_volume: f64) -> f64 {
 /// Its work over the carriage's motion is work done on the fluid of the power circuit (the
 /// carriage part of each chamber's dV/dt), which the shaft energy does not count.
 fn piston_force(m: &Ieha) -> f64 {
-    let (p, x, layout, d) = (&m.params, m.state(), m.layout(), m.dynamics());
+    let (p, x, layout, d) = (&m.params, m.state(), m.layout(), m.dynamics().circuit);
     let t = m.time();
     let n = layout.pistons as f64;
     let moment: f64 = (0..layout.pistons)
-        .map(|i| d.piston_pressure(t, x, i) * (p.pump.speed * t + std::f64::consts::TAU * i as f64 / n).cos())
+        .map(|i| pistons::pressure(&d, t, x, i) * (p.pump.speed * t + std::f64::consts::TAU * i as f64 / n).cos())
         .sum();
     p.pump.piston_area * moment
 }
 
 /// The largest pressure magnitude of the power circuit's chambers [Pa].
 fn largest_pressure(m: &Ieha) -> f64 {
-    let (x, layout, d) = (m.state(), m.layout(), m.dynamics());
-    let pistons = (0..layout.pistons).map(|i| d.piston_pressure(m.time(), x, i).abs()).fold(0.0, f64::max);
+    let (x, layout, d) = (m.state(), m.layout(), m.dynamics().circuit);
+    let pistons = (0..layout.pistons).map(|i| pistons::pressure(&d, m.time(), x, i).abs()).fold(0.0, f64::max);
     let ((pa, pb), (la, lb)) = (cylinder_pressures(&m.params, x), line_pressures(&m.params, layout, x));
     [pa, pb, la, lb].iter().fold(pistons, |a, v| a.max(v.abs()))
 }

@@ -2,8 +2,8 @@
 //! its motion delays the flow to the cylinder, and it cannot switch the right way when
 //! Rp's pressure is above the working pressure (2.6.3.1).
 
-use ieha::model::passive_distributor::{Kind, OpeningLaw};
-use ieha::model::pump_circuit::Layout;
+use ieha::model::distributor::dynamic::{Kind, OpeningLaw};
+use ieha::model::state::Layout;
 use ieha::model::{Ieha, Outputs, Parameters};
 use ieha::solver::Method;
 
@@ -132,7 +132,7 @@ fn every_opening_law_and_the_linear_spool_switch_the_distributor() {
 
 #[test]
 fn in_storage_the_bypassed_distributor_is_held_and_the_pump_charges_rp() {
-    // Storage (pump_circuit.rs, "Storage", reconstructed): the active distributor bypasses
+    // Storage (circuit/detailed/mod.rs, "Storage", reconstructed): the active distributor bypasses
     // the passive one, whose butterfly/spool is held by a viscous lock. Left free, the
     // reversed line pressures would throw it into its far stop at about 300 rad/s, and no
     // step gets through that. Table 2.1's Rp (10 bar), the Fig. 2.9 step.

@@ -2,9 +2,12 @@
 //! ripple frequency the piston phasing implies, the volumetric efficiency of the leak law
 //! (3.2) (Fig. 3.4) and the friction balance (Fig. 3.11).
 
+#[path = "common/pump_bench.rs"]
+mod pump_bench;
+
 use ieha::model::params::PumpModel;
-use ieha::model::pump_bench::PumpBench;
 use ieha::model::{Ieha, Parameters};
+use pump_bench::PumpBench;
 
 const TAU: f64 = std::f64::consts::TAU;
 
@@ -95,7 +98,7 @@ fn the_flow_ripple_repeats_n_times_a_revolution_for_even_n_and_2n_for_odd() {
 }
 
 /// Volumetric efficiency and mean friction power of the pump between 0 Pa (the case and
-/// intake) and `p_out` (`ieha::model::pump_bench`, Fig. 3.4's bench).
+/// intake) and `p_out` (`tests/common/pump_bench.rs`, Fig. 3.4's bench).
 fn bench(clearance: f64, pistons: u32, p_out: f64) -> (f64, f64) {
     let mut p = Parameters::table_2_1();
     p.pump.pistons = pistons;
@@ -116,7 +119,7 @@ fn volumetric_efficiency_follows_the_leak_law_of_fig_3_4() {
         eta_tight * 100.0
     );
     // Fig. 3.4: about 80 % at 10 um, about 90 % at 8 um (the viscosity is derived from the
-    // first point, `piston_leakage.rs`); the compression of the chambers' oil costs another
+    // first point, `pump/leakage.rs`); the compression of the chambers' oil costs another
     // 1-2 %, which the figure (the leak alone) does not show.
     assert!((eta_10 - 0.80).abs() < 0.03, "{eta_10}");
     assert!((eta_8 - 0.90).abs() < 0.03, "{eta_8}");
@@ -129,7 +132,7 @@ fn volumetric_efficiency_follows_the_leak_law_of_fig_3_4() {
 #[test]
 fn thirty_pistons_at_50_bar_lose_about_20_w_to_friction() {
     // Fig. 3.11 (mu_pr = 0.1): the mean loss of a 30-piston pump at 50 bar is of the order
-    // of 20 W; the balance of `piston_friction.rs` gives 20.4 W at Emax. Here it runs inside
+    // of 20 W; the balance of `pump/friction.rs` gives 20.4 W at Emax. Here it runs inside
     // the model, piston by piston, at the pressures the chambers really have.
     let (_, friction) = bench(10e-6, 30, 50e5);
     println!("30 pistons at 50 bar: {friction:.1} W of friction");

@@ -695,7 +695,7 @@ fn runs_repeat_bit_for_bit_in_new_instances_and_after_reset() {
 }
 
 /// Storage mode with a dynamic passive distributor: the bypassed butterfly is held
-/// (pump_circuit.rs, "Storage"; tests/physics_distributor.rs checks the hold), since left
+/// (circuit/detailed/mod.rs, "Storage"; tests/physics_distributor.rs checks the hold), since left
 /// free between lines joined to Rp and Ratm it would slam into its stop, where no step
 /// succeeds. Both pumps, both distributors, through normal, storage and normal again, at the
 /// host's 1 ms step.

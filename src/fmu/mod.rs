@@ -5,12 +5,12 @@
 pub mod variables;
 
 use crate::fmi2::{self, Interface, Start, StepFailure};
-use crate::model::dynamics::cylinder_pressures;
+use crate::model::distributor::dynamic::{Kind as DistributorKind, OpeningLaw, Openings, PassiveDistributor};
 use crate::model::ieha::{quadrature, state};
 use crate::model::load::LoadMode;
 use crate::model::params::PumpModel;
-use crate::model::passive_distributor::{Kind as DistributorKind, OpeningLaw, Openings, PassiveDistributor};
-use crate::model::pump_circuit::Layout;
+use crate::model::state::Layout;
+use crate::model::state::cylinder_pressures;
 use crate::model::{Ieha, Outputs, Parameters};
 use crate::solver::Method;
 use serde::{Deserialize, Serialize};

@@ -8,7 +8,7 @@
 //! Vcarr is the chamber volume at E = 0. Table 2.1 gives Vcarr = Scarr*Emax exactly, so a
 //! chamber would be empty at the stop: the dead volume Vdead (reconstructed) keeps it finite.
 //! Fp, the resultant of the piston pressures on the ring (2.22), averages to zero over a
-//! revolution in the averaged pump model (see `pump.rs`).
+//! revolution in the averaged pump model (see `pump/averaged.rs`).
 
 use super::fluid::Fluid;
 use super::hard_stop::HardStop;

@@ -1,310 +1,52 @@
-//! The equations of the averaged IEHA (the thesis' Simulink model, section 2.4) with the
-//! energy-storage circuit of chapter 4: servo micro-valve and carriage, averaged micro-pump,
-//! ideal passive distributor, the active (storage) distributor, the accumulator Rp and the
-//! atmospheric reservoir Ratm, the asymmetric cylinder and its load.
+//! The equations of the IEHA as an [`OdeSystem`]: the servo micro-valve and the carriage, the
+//! cylinder with its load (the mechanics, here), fed by the power circuit (`circuit/`: the
+//! pump, the distributors, Rp and Ratm, in the ideal or a detailed form).
 //!
-//! Eight states enter the Newton iterations; the fluid volumes of Rp and Ratm and the
-//! energies are quadratures (integrals along the solution that never act back on it in the
-//! averaged model: the pump is an ideal flow source, so the pressure of Rp changes the power,
-//! not the motion).
+//! The averaged model has eight states in the Newton iterations; the detailed forms add the
+//! pump lines, the dynamic distributor and the pistons ([`Layout`]). The fluid volumes of Rp
+//! and Ratm and the energies are quadratures (integrals along the solution that never act
+//! back on it in the averaged model: the pump is an ideal flow source, so the pressure of Rp
+//! changes the power, not the motion).
 
-use super::distributor::Connection;
+use super::circuit::detailed::{self, lines, pistons};
+use super::circuit::{Circuit, ideal};
+use super::context::Context;
+use super::inputs::Inputs;
 use super::load::LoadMode;
 use super::params::Parameters;
-use super::piston_friction::{FrictionLaw, PistonFriction};
-use super::piston_leakage::PistonLeakage;
-use super::pump_circuit::Layout;
+use super::state::{self, cylinder_pressures, quadrature};
 use crate::solver::{OdeSystem, solve_increasing};
 use nalgebra::DMatrix;
-use serde::{Deserialize, Serialize};
 
-/// Indices of the state vector.
-pub mod state {
-    /// Eccentricity E [m].
-    pub const E: usize = 0;
-    /// Eccentricity rate E' [m/s].
-    pub const E_DOT: usize = 1;
-    /// Carriage chamber pressures [Pa].
-    pub const P_CARRIAGE_A: usize = 2;
-    pub const P_CARRIAGE_B: usize = 3;
-    /// Rod position Y [m] from mid-stroke and velocity Y' [m/s].
-    pub const Y: usize = 4;
-    pub const Y_DOT: usize = 5;
-    /// Liquid held by the cylinder chambers A and B beyond what their volumes hold at
-    /// atmospheric pressure, V*(h(p) - h(0)) as volumes at atmospheric density [m3]
-    /// (`Fluid::content`, `cylinder.rs`): their pressures follow from
-    /// [`super::cylinder_pressures`]. Model Exchange shows them as pressures.
-    pub const M_A: usize = 6;
-    pub const M_B: usize = 7;
-    pub const COUNT: usize = 8;
-}
-
-/// Indices of the quadratures.
-pub mod quadrature {
-    /// Fluid volume in the accumulator Rp [m3].
-    pub const ACCUMULATOR_VOLUME: usize = 0;
-    /// Fluid volume in the atmospheric reservoir Ratm [m3].
-    pub const RESERVOIR_VOLUME: usize = 1;
-    /// Energy the pump delivered to the cylinder line, the integral of |Q|*p_fed [J]; the
-    /// shaft energy is this plus the energy the pump took from or gave to the gas of Rp.
-    pub const DELIVERED_ENERGY: usize = 2;
-    /// Hydraulic energy into the cylinder through its ports [J].
-    pub const HYDRAULIC_ENERGY: usize = 3;
-    /// Energy dissipated in the vent orifice, the inter-chamber leakage, the load friction
-    /// and the damping of the wall and the end stops [J].
-    pub const DISSIPATED_ENERGY: usize = 4;
-    pub const COUNT: usize = 5;
-}
-
-/// Inputs from the environment.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Inputs {
-    /// Spool position X [m]; the spool's own stops limit it to +/-Emax (2.6.1).
-    pub spool_position: f64,
-    /// External force Fext on the rod [N], opposing +Y (2.25).
-    pub load_force: f64,
-    /// The active distributor in the storage position (ST = +1): the cylinder is held and
-    /// the pump moves fluid from Ratm into Rp (chapter 4).
-    pub storage_active: bool,
-    /// Rod position and velocity imposed by a host in kinematic load mode [m, m/s].
-    pub load_position: f64,
-    pub load_velocity: f64,
-    /// Rates [m/s, N/s] at which the spool position and the load force change from
-    /// `ramps_from` on (a host's fmi2SetRealInputDerivatives; 0: held): over a step the
-    /// model sees X(t) = spool_position + spool_rate*(t - ramps_from), and the same for the
-    /// force. A command sampled every millisecond and held makes a step at every sample,
-    /// each ringing the carriage's stiff chambers; followed as a ramp it is smooth.
-    pub spool_rate: f64,
-    pub load_force_rate: f64,
-    /// The rate of `load_velocity` [m/s2] in kinematic mode, the same way: the rod then
-    /// accelerates over the step instead of jumping to a new velocity at every step, each
-    /// jump ringing the cylinder's oil spring.
-    pub load_acceleration: f64,
-    /// The time [s] at which `spool_position`, `load_force` and `load_velocity` hold.
-    pub ramps_from: f64,
-}
-
-impl Inputs {
-    /// The spool position at `t` (before the spool's stops).
-    #[inline]
-    pub fn spool_at(&self, t: f64) -> f64 {
-        self.spool_position + self.spool_rate * (t - self.ramps_from)
-    }
-
-    /// The load force at `t`.
-    #[inline]
-    pub fn load_force_at(&self, t: f64) -> f64 {
-        self.load_force + self.load_force_rate * (t - self.ramps_from)
-    }
-
-    /// The velocity a kinematic host imposes at `t`.
-    #[inline]
-    pub fn load_velocity_at(&self, t: f64) -> f64 {
-        self.load_velocity + self.load_acceleration * (t - self.ramps_from)
-    }
-
-    /// Moves the ramps' origin to `t`, their values to those at `t`: before a value or a
-    /// rate is set at `t`, so that the other inputs' ramps continue unbroken.
-    pub fn ramps_at(&mut self, t: f64) {
-        if t != self.ramps_from {
-            (self.spool_position, self.load_force, self.load_velocity) =
-                (self.spool_at(t), self.load_force_at(t), self.load_velocity_at(t));
-            self.ramps_from = t;
-        }
-    }
-}
-
-/// Where the pump's flow goes, and what the cylinder ports see.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Circuit {
-    /// What the passive distributor (behind the active one) connects to the cylinder.
-    pub connection: Connection,
-    /// Flow the pump delivers, |2*N*Sp*E*f| (2.9) [m3/s].
-    pub pump_flow: f64,
-    /// Flow into cylinder chambers A and B through their ports [m3/s].
-    pub q_a: f64,
-    pub q_b: f64,
-    /// Fluid volume rates of Rp and Ratm [m3/s].
-    pub accumulator_rate: f64,
-    pub reservoir_rate: f64,
-    /// |Q|*p_fed [W]: zero in storage mode, where the pump delivers into Rp.
-    pub delivered_power: f64,
-    /// Power lost in the vent orifices and the relief valves [W].
-    pub dissipated_power: f64,
-    /// Open fractions of the vents of chambers A and B (see [`vent_openings`]).
-    pub vent_a: f64,
-    pub vent_b: f64,
-}
-
-/// Gauge pressures [Pa] of the cylinder chambers A and B at the state `x`: the chambers'
-/// liquid beyond what their volumes hold at atmospheric pressure, over the volumes at the
-/// rod position, through the cavitation law. The one place the model turns the states `M_A`, `M_B` into pressures.
-#[inline]
-pub fn cylinder_pressures(p: &Parameters, x: &[f64]) -> (f64, f64) {
-    p.cylinder.pressures(&p.fluid, x[state::Y], x[state::M_A], x[state::M_B])
-}
-
-/// Open fractions of the vents (2.41) of chambers A and B at the eccentricity `e`: the
-/// chamber the pump does not feed vents, A for E > 0 and B for E < 0, fully beyond 1 % of
-/// Emax (`pump_circuit::IDEAL_SWITCH_BAND`) and in proportion below (reconstructed: the
-/// ideal switch at exactly E = 0 would move a loaded chamber's vent across in no time,
-/// and no Newton iteration converges across that jump).
-#[inline]
-pub fn vent_openings(e: f64, e_max: f64) -> (f64, f64) {
-    let s = (e / (super::pump_circuit::IDEAL_SWITCH_BAND * e_max)).clamp(-1.0, 1.0);
-    (s.max(0.0), (-s).max(0.0))
-}
-
-/// What follows from the parameters and is costly enough to prepare once: the state
-/// layout, the loss models of chapter 3 with the reduced friction law fitted to the full
-/// balance (about 1 ms to fit; see [`Context::reusing`]), the pistons' phases.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Context {
-    pub layout: Layout,
-    pub leakage: PistonLeakage,
-    pub friction: PistonFriction,
-    pub friction_law: FrictionLaw,
-    /// Conductance [m3/(s.Pa)] of the passive distributor's gap leak (3.4) between the pump
-    /// lines (`piston_leakage.rs`, Fig. 3.5), at the pump's clearance and the oil's viscosity.
-    pub distributor_leak: f64,
-    /// (cos, sin) of the phase 2*pi*i/N of each piston of the per-piston pump.
-    pub phases: Vec<(f64, f64)>,
-}
-
-impl Context {
-    /// What `p` implies, with the friction law fitted to its balance (about 1 ms: 10^4
-    /// balances).
-    pub fn new(p: &Parameters) -> Self {
-        Self::reusing(p, None)
-    }
-
-    /// What `p` implies, taking `previous`'s fitted friction law where it was fitted to the
-    /// same balance: restarts and initializations that leave the piston parameters alone
-    /// cost no fit (an instance fits once, when it is created; no law is shared between
-    /// instances, which keep no global state).
-    pub fn reusing(p: &Parameters, previous: Option<&Context>) -> Self {
-        let layout = Layout::of(p);
-        let friction = p.piston_friction();
-        let n = layout.pistons;
-        let friction_law = match previous {
-            Some(c) if c.friction == friction => c.friction_law.clone(),
-            _ => FrictionLaw::fit(&friction),
-        };
-        Self {
-            layout,
-            leakage: p.piston_leakage(),
-            friction_law,
-            distributor_leak: super::piston_leakage::DistributorLeakage {
-                gap: p.losses.clearance,
-                viscosity: p.fluid.viscosity,
-                ..super::piston_leakage::DistributorLeakage::table_2_1()
-            }
-            .conductance(),
-            friction,
-            phases: (0..n)
-                .map(|i| (std::f64::consts::TAU * i as f64 / n as f64).sin_cos())
-                .map(|(s, c)| (c, s))
-                .collect(),
-        }
-    }
-}
-
-/// The model's equations for given parameters and inputs (held over a step, or ramped: `Inputs::spool_rate`).
+/// The model's equations for given parameters and inputs (held over a step, or ramped:
+/// `Inputs::spool_rate`).
+#[derive(Clone, Copy, Debug)]
 pub struct Dynamics<'a> {
-    pub params: &'a Parameters,
+    /// The power circuit the mechanics are fed by: the parameters, what they imply, the
+    /// mode of the active distributor and Rp's pressure over the step.
+    pub circuit: Circuit<'a>,
     pub inputs: &'a Inputs,
-    pub context: &'a Context,
-    /// Gauge pressure of Rp over the step [Pa] (see `pump_circuit.rs`).
-    pub rp_pressure: f64,
 }
 
-impl Dynamics<'_> {
+impl<'a> Dynamics<'a> {
+    /// The equations at `params` (with the `context` they imply) and `inputs`, with Rp at
+    /// `rp_pressure` [Pa] over the step (see `circuit/mod.rs`, "Rp").
+    pub fn new(params: &'a Parameters, inputs: &'a Inputs, context: &'a Context, rp_pressure: f64) -> Self {
+        let circuit = Circuit { params, context, storage: inputs.storage_active, rp_pressure };
+        Self { circuit, inputs }
+    }
+
     /// Spool position at `t` after its stops.
     #[inline]
     fn spool(&self, t: f64) -> f64 {
-        let e_max = self.params.carriage.e_max;
+        let e_max = self.circuit.params.carriage.e_max;
         self.inputs.spool_at(t).clamp(-e_max, e_max)
     }
 
     fn kinematic(&self) -> bool {
-        self.params.load.mode == LoadMode::Kinematic
+        self.circuit.params.load.mode == LoadMode::Kinematic
     }
 
-    /// Gauge pressures of the cylinder chambers at the state `x` (see [`cylinder_pressures`]).
-    #[inline]
-    pub fn cylinder_pressures(&self, x: &[f64]) -> (f64, f64) {
-        cylinder_pressures(self.params, x)
-    }
-
-    /// The pump, the distributors and the vent at the state `x`.
-    #[inline]
-    pub fn circuit(&self, x: &[f64]) -> Circuit {
-        let (p_a, p_b) = self.cylinder_pressures(x);
-        self.circuit_at(x, p_a, p_b)
-    }
-
-    /// [`Dynamics::circuit`] with the cylinder pressures `p_a`, `p_b` of `x` given.
-    #[inline]
-    fn circuit_at(&self, x: &[f64], p_a: f64, p_b: f64) -> Circuit {
-        use state::*;
-        let p = self.params;
-        let (fluid, cyl) = (&p.fluid, &p.cylinder);
-        let pump_flow = p.pump.flow(x[E]).abs();
-        // The relief valves act in every mode.
-        let (relief_a, relief_b) = (cyl.relief_flow(p_a).0, cyl.relief_flow(p_b).0);
-        let mut c = Circuit {
-            connection: Connection::Closed,
-            pump_flow,
-            q_a: -relief_a,
-            q_b: -relief_b,
-            accumulator_rate: 0.0,
-            reservoir_rate: relief_a + relief_b,
-            delivered_power: 0.0,
-            dissipated_power: relief_a * p_a + relief_b * p_b,
-            vent_a: 0.0,
-            vent_b: 0.0,
-        };
-        if self.inputs.storage_active {
-            // Storage (ST = +1): the active distributor holds the cylinder; the pump draws
-            // from Ratm and delivers into Rp.
-            c.accumulator_rate = pump_flow;
-            c.reservoir_rate -= pump_flow;
-            return c;
-        }
-        // Normal (ST = -1): Rp -> pump -> the chamber the passive distributor feeds, the
-        // other one vents to Ratm (2.41).
-        c.connection = Connection::from_eccentricity(x[E]);
-        let fed_pressure = match c.connection {
-            Connection::FeedA => {
-                c.q_a += pump_flow;
-                p_a
-            }
-            Connection::FeedB => {
-                c.q_b += pump_flow;
-                p_b
-            }
-            Connection::Closed => 0.0,
-        };
-        (c.vent_a, c.vent_b) = vent_openings(x[E], p.carriage.e_max);
-        for (open, pressure, is_a) in [(c.vent_a, p_a, true), (c.vent_b, p_b, false)] {
-            if open > 0.0 {
-                let q = open * cyl.vent_flow(fluid, pressure);
-                if is_a {
-                    c.q_a -= q
-                } else {
-                    c.q_b -= q
-                }
-                c.reservoir_rate += q;
-                c.dissipated_power += q * pressure;
-            }
-        }
-        c.accumulator_rate = -pump_flow;
-        c.delivered_power = pump_flow * fed_pressure;
-        c
-    }
-}
-
-impl Dynamics<'_> {
     /// The carriage with its valve, and the cylinder with its load, given the circuit's
     /// flows into the cylinder chambers, the chambers' pressures and the pistons' force and
     /// added mass on the ring.
@@ -322,7 +64,7 @@ impl Dynamics<'_> {
         (p_a, p_b): (f64, f64),
     ) {
         use state::*;
-        let p = self.params;
+        let p = self.circuit.params;
         let (e, e_dot) = (x[E], x[E_DOT]);
 
         // Servo valve with mechanical feedback u = X - E, carriage (2.10)-(2.14).
@@ -335,7 +77,7 @@ impl Dynamics<'_> {
             x[P_CARRIAGE_B],
             valve.into_a,
             valve.into_b,
-            p.pump.carriage_force() + piston_force,
+            piston_force,
         );
         // The cylinder (2.25)-(2.26).
         let cylinder =
@@ -369,7 +111,7 @@ impl Dynamics<'_> {
     /// Jacobian; solved here, Newton iterates on the carriage's motion alone.
     fn solve_carriage_pressures(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
         use state::*;
-        let p = self.params;
+        let p = self.circuit.params;
         let (fluid, carriage) = (&p.fluid, &p.carriage);
         let beta = fluid.bulk_modulus;
         let u = self.spool(t) - x[E];
@@ -393,7 +135,7 @@ impl Dynamics<'_> {
     #[inline]
     fn cylinder_losses(&self, x: &[f64], p_a: f64, p_b: f64) -> f64 {
         use state::*;
-        let p = self.params;
+        let p = self.circuit.params;
         let leak = p.cylinder.leakage_coefficient * (p_a - p_b);
         let load = if self.kinematic() {
             0.0
@@ -405,79 +147,15 @@ impl Dynamics<'_> {
         };
         leak * (p_a - p_b) + load
     }
-}
 
-impl OdeSystem for Dynamics<'_> {
-    fn dimension(&self) -> usize {
-        self.context.layout.count()
-    }
-
-    /// Typical magnitudes of the states: they weigh Newton's corrections and, times
-    /// `solver.tolerance`, set the error the integrator accepts per step.
-    fn scales(&self, x: &[f64], scale: &mut [f64]) {
+    /// The carriage's rows of the Jacobian (2.13)-(2.14): E' and E'', and the rates of its
+    /// chambers' pressures through the servo valve.
+    fn carriage_partials(&self, t: f64, x: &[f64], j: &mut DMatrix<f64>) {
         use state::*;
-        let p = self.params;
-        let pressure = p.valve.supply_pressure.max(1e5);
-        scale[E] = p.carriage.e_max;
-        scale[E_DOT] = p.carriage.e_max * 1e3; // Emax per millisecond
-        scale[P_CARRIAGE_A] = pressure;
-        scale[P_CARRIAGE_B] = pressure;
-        // The rod's own motion sets its scales, not the stroke: 1 mm and 1 cm/s, and for the
-        // chambers' contents what 1 bar compresses into their volumes at the rod's position
-        // (a free load runs at a few bar, which the force needs to a fraction of a newton).
-        scale[Y] = 1e-3;
-        scale[Y_DOT] = 1e-2;
-        let cyl = &p.cylinder;
-        let (va, vb) = cyl.chamber_volumes(x[Y]);
-        scale[M_A] = va.max(cyl.dead_volume) * 1e5 / p.fluid.bulk_modulus;
-        scale[M_B] = vb.max(cyl.dead_volume) * 1e5 / p.fluid.bulk_modulus;
-        let layout = self.context.layout;
-        if layout.dynamic_distributor {
-            let stroke = p.distributor.actuator().stroke;
-            scale[Layout::SPOOL] = stroke;
-            scale[Layout::SPOOL_RATE] = stroke * 1e2; // a stroke in 10 ms
-        }
-        // The pump's lines and chambers swing by bars at every port change: 10 bar is their
-        // scale (the accuracy the ripple needs: 1 % of it at the default tolerance), for the
-        // lines what it compresses into their volumes.
-        if layout.has_lines() {
-            let (va, vb) = super::pump_circuit::line_volumes(p, layout, x);
-            let least = 0.01 * p.pistons.line_volume;
-            scale[layout.line_a()] = va.max(least) * 1e6 / p.fluid.bulk_modulus;
-            scale[layout.line_b()] = vb.max(least) * 1e6 / p.fluid.bulk_modulus;
-        }
-        // A piston's liquid: what 10 bar compresses into its mean chamber volume.
-        let chamber = p.pistons.dead_volume + p.pump.piston_area * p.carriage.e_max;
-        scale[layout.first_piston()..layout.count()].iter_mut().for_each(|s| *s = chamber * 1e6 / p.fluid.bulk_modulus);
-    }
-
-    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        if self.context.layout.is_averaged() {
-            // Averaged pump (2.9) through the ideal distributors.
-            let (p_a, p_b) = self.cylinder_pressures(x);
-            let circuit = self.circuit_at(x, p_a, p_b);
-            self.mechanics(t, x, dx, 0.0, 0.0, circuit.q_a, circuit.q_b, (p_a, p_b));
-        } else {
-            let ev = self.evaluate(t, x, Some(dx), false);
-            self.mechanics(t, x, dx, ev.carriage_force, ev.added_mass, ev.q_a, ev.q_b, (ev.p_a, ev.p_b));
-        }
-    }
-
-    /// The analytic Jacobian of `derivatives`, entry by entry from the same equations (a
-    /// test compares it with central differences). Kinks (valve edges, stops, the
-    /// distributor switch) take the one-sided derivative of the side the state is on.
-    fn jacobian(&self, t: f64, x: &[f64], j: &mut DMatrix<f64>) -> bool {
-        if !self.context.layout.is_averaged() {
-            return false; // the detailed forms use differences
-        }
-        use state::*;
-        let p = self.params;
-        let (fluid, c, cyl, load) = (&p.fluid, &p.carriage, &p.cylinder, &p.load);
+        let p = self.circuit.params;
+        let (fluid, c) = (&p.fluid, &p.carriage);
         let beta = fluid.bulk_modulus;
         let (e, e_dot) = (x[E], x[E_DOT]);
-        j.fill(0.0);
-
-        // Carriage (2.13)-(2.14): E' and E''.
         let (valve, dvalve) = p.valve.flows_partials(fluid, self.spool(t) - e, x[P_CARRIAGE_A], x[P_CARRIAGE_B]);
         let (_, stop_de, stop_dv) = c.stop.force_partials(e, e_dot, -c.e_max, c.e_max);
         j[(E, E_DOT)] = 1.0;
@@ -496,6 +174,78 @@ impl OdeSystem for Dynamics<'_> {
         j[(P_CARRIAGE_B, E)] = beta * c.area / (vb * vb) * net_b - beta / vb * dvalve.b_du;
         j[(P_CARRIAGE_B, E_DOT)] = beta * c.area / vb;
         j[(P_CARRIAGE_B, P_CARRIAGE_B)] = beta / vb * dvalve.b_dpb;
+    }
+}
+
+impl OdeSystem for Dynamics<'_> {
+    fn dimension(&self) -> usize {
+        self.circuit.context.layout.count()
+    }
+
+    /// Typical magnitudes of the states: they weigh Newton's corrections and, times
+    /// `solver.tolerance`, set the error the integrator accepts per step.
+    fn scales(&self, x: &[f64], scale: &mut [f64]) {
+        use state::*;
+        let p = self.circuit.params;
+        let pressure = p.valve.supply_pressure.max(1e5);
+        scale[E] = p.carriage.e_max;
+        scale[E_DOT] = p.carriage.e_max * 1e3; // Emax per millisecond
+        scale[P_CARRIAGE_A] = pressure;
+        scale[P_CARRIAGE_B] = pressure;
+        // The rod's own motion sets its scales, not the stroke: 1 mm and 1 cm/s, and for the
+        // chambers' contents what 1 bar compresses into their volumes at the rod's position
+        // (a free load runs at a few bar, which the force needs to a fraction of a newton).
+        scale[Y] = 1e-3;
+        scale[Y_DOT] = 1e-2;
+        let cyl = &p.cylinder;
+        let (va, vb) = cyl.chamber_volumes(x[Y]);
+        scale[M_A] = va.max(cyl.dead_volume) * 1e5 / p.fluid.bulk_modulus;
+        scale[M_B] = vb.max(cyl.dead_volume) * 1e5 / p.fluid.bulk_modulus;
+        let layout = self.circuit.context.layout;
+        if layout.dynamic_distributor {
+            let stroke = p.distributor.actuator().stroke;
+            scale[Layout::SPOOL] = stroke;
+            scale[Layout::SPOOL_RATE] = stroke * 1e2; // a stroke in 10 ms
+        }
+        // The pump's lines and chambers swing by bars at every port change: 10 bar is their
+        // scale (the accuracy the ripple needs: 1 % of it at the default tolerance), for the
+        // lines what it compresses into their volumes.
+        if layout.has_lines() {
+            let (va, vb) = lines::line_volumes(p, layout, x);
+            let least = 0.01 * p.pistons.line_volume;
+            scale[layout.line_a()] = va.max(least) * 1e6 / p.fluid.bulk_modulus;
+            scale[layout.line_b()] = vb.max(least) * 1e6 / p.fluid.bulk_modulus;
+        }
+        // A piston's liquid: what 10 bar compresses into its mean chamber volume.
+        let chamber = p.pistons.dead_volume + p.pump.piston_area * p.carriage.e_max;
+        scale[layout.first_piston()..layout.count()].iter_mut().for_each(|s| *s = chamber * 1e6 / p.fluid.bulk_modulus);
+    }
+
+    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        if self.circuit.context.layout.is_averaged() {
+            // Averaged pump (2.9) through the ideal distributors.
+            let (p_a, p_b) = cylinder_pressures(self.circuit.params, x);
+            let flows = ideal::flows(&self.circuit, x[state::E], p_a, p_b).flows;
+            self.mechanics(t, x, dx, 0.0, 0.0, flows.q_a, flows.q_b, (p_a, p_b));
+        } else {
+            let ev = detailed::evaluate(&self.circuit, t, x, Some(dx), false);
+            let (q_a, q_b) = (ev.flows.q_a, ev.flows.q_b);
+            self.mechanics(t, x, dx, ev.carriage_force, ev.added_mass, q_a, q_b, (ev.p_a, ev.p_b));
+        }
+    }
+
+    /// The analytic Jacobian of `derivatives`, entry by entry from the same equations (a
+    /// test compares it with central differences). Kinks (valve edges, stops, the
+    /// distributor switch) take the one-sided derivative of the side the state is on.
+    fn jacobian(&self, t: f64, x: &[f64], j: &mut DMatrix<f64>) -> bool {
+        if !self.circuit.context.layout.is_averaged() {
+            return false; // the detailed forms use differences
+        }
+        use state::*;
+        let p = self.circuit.params;
+        let (fluid, cyl, load) = (&p.fluid, &p.cylinder, &p.load);
+        j.fill(0.0);
+        self.carriage_partials(t, x, j);
 
         // The chambers' pressures p = P(m/V) (`Fluid::pressure_of_excess`): dp/dm = P'/V,
         // dp/dY = -P'*m/V^2*dV/dY, with dVA/dY = ScylA and dVB/dY = -ScylB.
@@ -506,31 +256,8 @@ impl OdeSystem for Dynamics<'_> {
         let dpa_dy = -dpa_dm * x[M_A] / vca * cyl.area_a;
         let dpb_dy = dpb_dm * x[M_B] / vcb * cyl.area_b;
 
-        // Pump (2.9) and the distributors: d|Q|/dE into the fed chamber; the vents, opened
-        // with |E| over the switch band; the relief valves.
-        let circuit = self.circuit_at(x, p_a, p_b);
-        let dflow_de = p.pump.flow(1.0) * e.signum();
-        let (mut dqa_de, mut dqb_de, mut dqa_dpa, mut dqb_dpb) = (0.0, 0.0, 0.0, 0.0);
-        if !self.inputs.storage_active {
-            match circuit.connection {
-                Connection::FeedA => dqa_de = dflow_de,
-                Connection::FeedB => dqb_de = dflow_de,
-                Connection::Closed => {}
-            }
-            let band = super::pump_circuit::IDEAL_SWITCH_BAND * c.e_max;
-            let inside = e.abs() < band;
-            let (vent_a, dvent_a) = cyl.vent_flow_partials(fluid, p_a);
-            let (vent_b, dvent_b) = cyl.vent_flow_partials(fluid, p_b);
-            dqa_dpa -= circuit.vent_a * dvent_a;
-            dqb_dpb -= circuit.vent_b * dvent_b;
-            if inside && e > 0.0 {
-                dqa_de -= vent_a / band;
-            } else if inside && e < 0.0 {
-                dqb_de += vent_b / band;
-            }
-        }
-        dqa_dpa -= cyl.relief_flow(p_a).1;
-        dqb_dpb -= cyl.relief_flow(p_b).1;
+        // The pump, the distributors, the vents and the relief valves (`circuit/ideal.rs`).
+        let flows = ideal::flow_partials(&self.circuit, x[E], p_a, p_b);
 
         // Rod (2.25); in kinematic mode the host owns it.
         let half = 0.5 * cyl.stroke;
@@ -549,14 +276,14 @@ impl OdeSystem for Dynamics<'_> {
         // Qleak + h0*ScylB*Y', with the leakage Qleak = k*(pA - pB); the pressures through
         // the partials above.
         let k = cyl.leakage_coefficient;
-        let (ga, gb) = (dqa_dpa - k, dqb_dpb - k);
+        let (ga, gb) = (flows.dqa_dpa - k, flows.dqb_dpb - k);
         let h0 = fluid.atmospheric_content();
-        j[(M_A, E)] = dqa_de;
+        j[(M_A, E)] = flows.dqa_de;
         j[(M_A, Y)] = ga * dpa_dy + k * dpb_dy;
         j[(M_A, M_A)] = ga * dpa_dm;
         j[(M_A, M_B)] = k * dpb_dm;
         j[(M_A, Y_DOT)] = -h0 * cyl.area_a;
-        j[(M_B, E)] = dqb_de;
+        j[(M_B, E)] = flows.dqb_de;
         j[(M_B, Y)] = gb * dpb_dy + k * dpa_dy;
         j[(M_B, M_B)] = gb * dpb_dm;
         j[(M_B, M_A)] = k * dpa_dm;
@@ -571,55 +298,58 @@ impl OdeSystem for Dynamics<'_> {
     /// The piston chambers, last in the state: each depends on its ports' lines and the
     /// carriage only.
     fn local_states(&self) -> usize {
-        self.context.layout.pistons
+        self.circuit.context.layout.pistons
     }
 
     fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
-        if self.context.layout.is_averaged() {
+        if self.circuit.context.layout.is_averaged() {
             self.solve_carriage_pressures(t, x, c, rhs, scale);
         } else {
-            self.solve_pistons(t, x, c, rhs, scale);
+            pistons::solve(&self.circuit, t, x, c, rhs, scale);
         }
     }
 
     /// The averaged model has no locals, but its carriage chambers are solved alone: see
     /// [`Dynamics::solve_carriage_pressures`].
     fn solves_locals(&self) -> bool {
-        self.context.layout.is_averaged() || self.local_states() > 0
+        self.circuit.context.layout.is_averaged() || self.local_states() > 0
     }
 
-    /// The pistons' columns analytic (`Dynamics::piston_partials`); the solver differences
+    /// The pistons' columns analytic (`circuit::detailed::pistons::partials`); the solver differences
     /// the few leading columns and eliminates the pistons.
     fn local_partials(&self, t: f64, x: &[f64], diagonal: &mut [f64], coupling: &mut [f64]) -> bool {
-        if self.context.layout.pistons == 0 {
+        if self.circuit.context.layout.pistons == 0 {
             return false;
         }
-        self.piston_partials(t, x, diagonal, coupling);
+        pistons::partials(&self.circuit, t, x, diagonal, coupling);
         true
     }
 
     fn quadrature_rates(&self, t: f64, x: &[f64], dq: &mut [f64]) {
         use quadrature::*;
         use state::*;
-        if self.context.layout.is_averaged() {
-            let (p_a, p_b) = self.cylinder_pressures(x);
+        if self.circuit.context.layout.is_averaged() {
+            let (p_a, p_b) = cylinder_pressures(self.circuit.params, x);
             let cylinder_losses = self.cylinder_losses(x, p_a, p_b);
-            let circuit = self.circuit_at(x, p_a, p_b);
-            let (side_a, side_b) = self.ideal_side_pressures_at(x, p_a, p_b);
-            let friction = self.averaged_friction(x[E], side_a, side_b);
-            dq[ACCUMULATOR_VOLUME] = circuit.accumulator_rate;
-            dq[RESERVOIR_VOLUME] = circuit.reservoir_rate;
-            dq[DELIVERED_ENERGY] = circuit.delivered_power + friction;
-            dq[HYDRAULIC_ENERGY] = circuit.q_a * p_a + circuit.q_b * p_b;
-            dq[DISSIPATED_ENERGY] = circuit.dissipated_power + cylinder_losses + friction;
+            let circuit = &self.circuit;
+            let ideal = ideal::flows(circuit, x[E], p_a, p_b);
+            let (side_a, side_b) = ideal::side_pressures(circuit, x[E], p_a, p_b);
+            let friction = ideal::averaged_pump_friction(circuit, x[E], side_a, side_b);
+            let flows = ideal.flows;
+            dq[ACCUMULATOR_VOLUME] = flows.accumulator_rate;
+            dq[RESERVOIR_VOLUME] = flows.reservoir_rate;
+            dq[DELIVERED_ENERGY] = ideal.delivered_power + friction;
+            dq[HYDRAULIC_ENERGY] = flows.q_a * p_a + flows.q_b * p_b;
+            dq[DISSIPATED_ENERGY] = flows.dissipated_power + cylinder_losses + friction;
         } else {
-            let ev = self.evaluate(t, x, None, true);
-            let cylinder_losses = self.cylinder_losses(x, ev.p_a, ev.p_b);
-            dq[ACCUMULATOR_VOLUME] = ev.accumulator_rate;
-            dq[RESERVOIR_VOLUME] = ev.reservoir_rate;
-            dq[DELIVERED_ENERGY] = ev.shaft_power + ev.friction_power - self.rp_pressure * ev.accumulator_rate;
-            dq[HYDRAULIC_ENERGY] = ev.q_a * ev.p_a + ev.q_b * ev.p_b;
-            dq[DISSIPATED_ENERGY] = ev.dissipated_power + cylinder_losses + ev.friction_power;
+            let ev = detailed::evaluate(&self.circuit, t, x, None, true);
+            let (cylinder_losses, flows) = (self.cylinder_losses(x, ev.p_a, ev.p_b), ev.flows);
+            dq[ACCUMULATOR_VOLUME] = flows.accumulator_rate;
+            dq[RESERVOIR_VOLUME] = flows.reservoir_rate;
+            dq[DELIVERED_ENERGY] =
+                ev.shaft_power + ev.friction_power - self.circuit.rp_pressure * flows.accumulator_rate;
+            dq[HYDRAULIC_ENERGY] = flows.q_a * ev.p_a + flows.q_b * ev.p_b;
+            dq[DISSIPATED_ENERGY] = flows.dissipated_power + cylinder_losses + ev.friction_power;
         }
     }
 }
@@ -669,20 +399,22 @@ mod tests {
 
     #[test]
     fn the_averaged_circuit_is_the_detailed_one_without_lines() {
-        // `circuit` (the fast path of the averaged model) and `evaluate` (the outputs, and
-        // every other form) must describe the same circuit.
+        // `ideal::flows` (the fast path of the averaged model) and `circuit::evaluate` (the
+        // outputs, and every other form) must describe the same circuit.
         for (params, inputs, x) in probe_states() {
             let context = Context::new(&params);
-            let d = Dynamics { params: &params, inputs: &inputs, context: &context, rp_pressure: 1e6 };
-            let c = d.circuit(&x);
-            let ev = d.evaluate(0.0, &x, None, false);
+            let d = Dynamics::new(&params, &inputs, &context, 1e6);
+            let (p_a, p_b) = cylinder_pressures(&params, &x);
+            let c = ideal::flows(&d.circuit, x[state::E], p_a, p_b);
+            let ev = crate::model::circuit::evaluate(&d.circuit, 0.0, &x, false);
             let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()) + 1e-18;
-            assert!(close(c.q_a, ev.q_a) && close(c.q_b, ev.q_b), "{c:?} {ev:?}");
-            assert!(close(c.accumulator_rate, ev.accumulator_rate) && close(c.reservoir_rate, ev.reservoir_rate));
+            let (cf, ef) = (c.flows, ev.flows);
+            assert!(close(cf.q_a, ef.q_a) && close(cf.q_b, ef.q_b), "{c:?} {ev:?}");
+            assert!(close(cf.accumulator_rate, ef.accumulator_rate) && close(cf.reservoir_rate, ef.reservoir_rate));
             assert!(close(c.pump_flow, ev.pump_flow));
-            assert!(close(c.dissipated_power, ev.dissipated_power));
+            assert!(close(cf.dissipated_power, ef.dissipated_power));
             // The shaft: what the pump delivers less what Rp gives it.
-            assert!(close(c.delivered_power + d.rp_pressure * c.accumulator_rate, ev.shaft_power));
+            assert!(close(c.delivered_power + d.circuit.rp_pressure * cf.accumulator_rate, ev.shaft_power));
             assert_eq!(c.connection.position(), ev.distributor_position);
         }
     }
@@ -691,7 +423,7 @@ mod tests {
     fn the_analytic_jacobian_matches_central_differences() {
         for (k, (params, inputs, x)) in probe_states().into_iter().enumerate() {
             let context = Context::new(&params);
-            let d = Dynamics { params: &params, inputs: &inputs, context: &context, rp_pressure: 1e6 };
+            let d = Dynamics::new(&params, &inputs, &context, 1e6);
             let n = state::COUNT;
             let mut analytic = DMatrix::zeros(n, n);
             assert!(d.jacobian(0.0, &x, &mut analytic));
@@ -726,11 +458,16 @@ mod tests {
     fn carriage_loop_eigenvalues(underlap: f64) -> Vec<nalgebra::Complex<f64>> {
         let mut params = Parameters::table_2_1();
         params.valve.underlap = underlap;
-        let model = super::super::ieha::Ieha::new(params, 0.0);
         let inputs = Inputs::default();
-        let context = Context::new(&model.params);
-        let d = Dynamics { params: &model.params, inputs: &inputs, context: &context, rp_pressure: 1e6 };
-        let x0 = model.state().to_vec();
+        let context = Context::new(&params);
+        let d = Dynamics::new(&params, &inputs, &context, 1e6);
+        // The model at rest (`Ieha::restart`): the carriage centred with both chambers at Ps/2,
+        // the rod at its initial position with its chambers at atmospheric pressure.
+        let mut x0 = vec![0.0; state::COUNT];
+        x0[state::P_CARRIAGE_A] = 0.5 * params.valve.supply_pressure;
+        x0[state::P_CARRIAGE_B] = 0.5 * params.valve.supply_pressure;
+        x0[state::Y] = params.cylinder.initial_position;
+        (x0[state::M_A], x0[state::M_B]) = params.cylinder.excess_contents(&params.fluid, x0[state::Y], 0.0, 0.0);
         let mut scale = vec![0.0; state::COUNT];
         d.scales(&x0, &mut scale);
         let n = 4;

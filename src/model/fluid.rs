@@ -23,7 +23,7 @@ pub struct Fluid {
     /// the cavitation law of the piston chambers and pump lines, see [`Fluid::content`].
     pub air_fraction: f64,
     /// Dynamic viscosity mu [Pa.s] (not in the thesis; 0.0208 derived from Fig. 3.4 in
-    /// `piston_leakage.rs`): the laminar leaks past the pistons.
+    /// `pump/leakage.rs`): the laminar leaks past the pistons.
     pub viscosity: f64,
 }
 
@@ -50,9 +50,23 @@ impl Fluid {
     /// explicit step).
     #[inline]
     pub fn orifice_flow(&self, cd: f64, area: f64, dp: f64) -> f64 {
+        self.orifice_flow_of_gain(self.orifice_gain(cd), area, dp)
+    }
+
+    /// The gain Cd*sqrt(2/rho) of an orifice of discharge coefficient `cd`: the flow is
+    /// gain*A*dp/(dp^2 + pt^2)^(1/4).
+    #[inline]
+    pub fn orifice_gain(&self, cd: f64) -> f64 {
+        cd * (2.0 / self.density).sqrt()
+    }
+
+    /// [`Fluid::orifice_flow`] with its [`Fluid::orifice_gain`] given, computed once for many
+    /// orifices of one discharge coefficient (the piston ports): the same bits.
+    #[inline]
+    pub fn orifice_flow_of_gain(&self, gain: f64, area: f64, dp: f64) -> f64 {
         let pt = self.transition_pressure;
         // Same operation order as `orifice_flow_partials`, so both give the same bits.
-        cd * (2.0 / self.density).sqrt() * dp / (dp * dp + pt * pt).sqrt().sqrt() * area
+        gain * dp / (dp * dp + pt * pt).sqrt().sqrt() * area
     }
 
     /// The same for a chamber whose fluid volume must be conserved exactly (the power

@@ -1,11 +1,14 @@
 //! The IEHA model with its state, stepping on a fixed internal grid: the equations are in
 //! [`super::dynamics`], this file holds the state, the stepping, the checks and the outputs.
 
-use super::dynamics::{Context, Dynamics, Inputs};
-pub use super::dynamics::{quadrature, state};
+use super::circuit::detailed::{lines, pistons};
+use super::context::Context;
+use super::dynamics::Dynamics;
+use super::inputs::Inputs;
 use super::load::LoadMode;
 use super::params::{Parameters, SolverSettings};
-use super::pump_circuit::Layout;
+use super::state::Layout;
+pub use super::state::{self, quadrature};
 use crate::solver::{Checkpoint, Integrator, OdeSystem, StepError, StepGrid};
 use serde::{Deserialize, Serialize};
 
@@ -148,8 +151,7 @@ impl Ieha {
         let layout = self.context.layout;
         if layout.has_lines() {
             let p0 = p.accumulator.initial_pressure;
-            (self.x[layout.line_a()], self.x[layout.line_b()]) =
-                super::pump_circuit::line_states(p, layout, &self.x, p0, p0);
+            (self.x[layout.line_a()], self.x[layout.line_b()]) = lines::line_states(p, layout, &self.x, p0, p0);
         }
         self.x[P_CARRIAGE_A] = 0.5 * p.valve.supply_pressure;
         self.x[P_CARRIAGE_B] = 0.5 * p.valve.supply_pressure;
@@ -170,7 +172,7 @@ impl Ieha {
         let (first, content) =
             (layout.first_piston(), self.params.fluid.content(self.params.accumulator.initial_pressure).0);
         for i in 0..layout.pistons {
-            self.x[first + i] = self.dynamics().piston_volume(start_time, &self.x, i) * content;
+            self.x[first + i] = pistons::volume(&self.dynamics().circuit, start_time, &self.x, i) * content;
         }
     }
 
@@ -184,12 +186,7 @@ impl Ieha {
     /// step from `q`: for an outside integrator that carries its own (x, q) (the SciPy
     /// reference of the benchmarks, bench/reference_ffi).
     pub fn dynamics_with(&self, q: &[f64]) -> Dynamics<'_> {
-        Dynamics {
-            params: &self.params,
-            inputs: &self.inputs,
-            context: &self.context,
-            rp_pressure: rp_pressure(&self.params, &self.inputs, q),
-        }
+        Dynamics::new(&self.params, &self.inputs, &self.context, rp_pressure(&self.params, &self.inputs, q))
     }
 
     /// The state layout the parameters imply.
@@ -223,7 +220,7 @@ impl Ieha {
     pub fn continuous_states(&self, out: &mut [f64]) {
         use state::*;
         out[..COUNT].copy_from_slice(&self.x[..COUNT]);
-        (out[M_A], out[M_B]) = super::dynamics::cylinder_pressures(&self.params, &self.x);
+        (out[M_A], out[M_B]) = cylinder_pressures(&self.params, &self.x);
         out[COUNT..].copy_from_slice(&self.q);
     }
 
@@ -253,7 +250,7 @@ impl Ieha {
         {
             use state::*;
             let (x, cyl) = (&self.x, &self.params.cylinder);
-            let (p_a, p_b) = self.dynamics().cylinder_pressures(x);
+            let (p_a, p_b) = cylinder_pressures(&self.params, x);
             let rates = super::cylinder::CylinderRates {
                 acceleration: dx[Y_DOT],
                 excess_a_rate: dx[M_A],
@@ -328,7 +325,7 @@ impl Ieha {
         }
         let grid_step = grid.step();
         let result = grid.advance(t_end, |t, dt| {
-            let dynamics = Dynamics { params, inputs, context, rp_pressure: rp_pressure(params, inputs, q) };
+            let dynamics = Dynamics::new(params, inputs, context, rp_pressure(params, inputs, q));
             let full = (dt - grid_step).abs() <= 1e-9 * grid_step;
             integrator.step(&dynamics, t, x, q, dt, full, &|x| check_state(params, context, x))?;
             replenish(q);
@@ -464,14 +461,14 @@ impl Ieha {
         use quadrature::*;
         use state::*;
         let p = &self.params;
-        let dynamics = self.dynamics_with(q);
-        let ev = dynamics.evaluate(t, x, None, true);
+        let circuit = self.dynamics_with(q).circuit;
+        let ev = super::circuit::evaluate(&circuit, t, x, true);
         let p_atm = p.fluid.atmospheric_pressure;
         let fluid = q[ACCUMULATOR_VOLUME].max(0.0);
         let gas_energy = p.accumulator.stored_energy(self.initial_accumulator_volume(), fluid, p_atm);
         let layout = self.context.layout;
         let piston_pressure = if layout.pistons > 0 {
-            dynamics.piston_pressure(t, x, 0)
+            pistons::pressure(&circuit, t, x, 0)
         } else if (p.pump.speed * t).sin() > 0.0 {
             ev.side_a
         } else {
@@ -482,7 +479,7 @@ impl Ieha {
             accumulator_volume: fluid,
             reservoir_volume: q[RESERVOIR_VOLUME],
             shaft_power: ev.shaft_power + ev.friction_power,
-            hydraulic_power: ev.q_a * ev.p_a + ev.q_b * ev.p_b,
+            hydraulic_power: ev.flows.q_a * ev.p_a + ev.flows.q_b * ev.p_b,
             friction_power: ev.friction_power,
             pump_leakage: ev.leakage,
             piston_pressure,
@@ -572,7 +569,7 @@ fn check_state(p: &Parameters, context: &Context, x: &[f64]) -> Result<(), Strin
     if va <= 0.0 || vb <= 0.0 {
         return fail(format!("the rod went through its end stop (Y = {:.4e} m)", x[Y]));
     }
-    let (p_a, p_b) = super::dynamics::cylinder_pressures(p, x);
+    let (p_a, p_b) = cylinder_pressures(p, x);
     for (name, pressure) in [
         ("carriage chamber A", x[P_CARRIAGE_A]),
         ("carriage chamber B", x[P_CARRIAGE_B]),
@@ -595,11 +592,11 @@ fn check_state(p: &Parameters, context: &Context, x: &[f64]) -> Result<(), Strin
         }
     }
     if layout.has_lines() {
-        let (va, vb) = super::pump_circuit::line_volumes(p, layout, x);
+        let (va, vb) = lines::line_volumes(p, layout, x);
         if va <= 0.0 || vb <= 0.0 {
             return fail(format!("the distributor swept a pump line empty ({:.4e})", x[Layout::SPOOL]));
         }
-        let (pa, pb) = super::pump_circuit::line_pressures(p, layout, x);
+        let (pa, pb) = lines::line_pressures(p, layout, x);
         for pressure in [pa, pb] {
             if !(MIN_PRESSURE..=MAX_PRESSURE).contains(&pressure) {
                 return fail(format!("a pump line's pressure {pressure:.4e} Pa is beyond any physical value"));

@@ -3,13 +3,13 @@
 use super::accumulator::Accumulator;
 use super::carriage::Carriage;
 use super::cylinder::Cylinder;
+use super::distributor::dynamic::PassiveDistributor;
 use super::fluid::Fluid;
 use super::load::Load;
-use super::passive_distributor::PassiveDistributor;
-use super::piston_friction::PistonFriction;
-use super::piston_leakage::PistonLeakage;
-use super::piston_pump::PistonPump;
-use super::pump::Pump;
+use super::pump::averaged::Pump;
+use super::pump::friction::PistonFriction;
+use super::pump::leakage::PistonLeakage;
+use super::pump::pistons::PistonPump;
 use super::servo_valve::ServoValve;
 use crate::solver::Method;
 use serde::{Deserialize, Serialize};

@@ -52,7 +52,7 @@ def test_the_per_piston_pump_runs_the_spool_step(make_slave, defaults):
 def test_the_dynamic_distributor_runs_the_spool_step(make_slave, distributor):
     r = step_run(make_slave, {"model.distributor": distributor})
     # E < 0 drives the butterfly (or spool) towards -1, the side that feeds chamber A. With
-    # Rp at 10 bar and a free rod it stops short of the stop (passive_distributor.rs: the
+    # Rp at 10 bar and a free rod it stops short of the stop (distributor/dynamic.rs: the
     # working pressure is below Rp's).
     s = r["distributor.position"]
     assert s[0] == 0.0

@@ -1,13 +1,15 @@
 //! The pump alone between two fixed pressures: the bench of Fig. 3.4 (volumetric
-//! efficiency) and Fig. 3.11 (friction), as a test fixture of the model's own per-piston
-//! equations. The pump lines are held at the intake (the case, 0 Pa) and the output
-//! pressure, E at -Emax (side A delivers) and the shaft speed fixed; only the piston
-//! chambers evolve, by the integrator of the model.
+//! efficiency) and Fig. 3.11 (friction), a fixture of the model's own per-piston equations
+//! for `tests/physics_pistons.rs` and `examples/pump_bench.rs` (which includes this file).
+//! The pump lines are held at the intake (the case, 0 Pa) and the output pressure, E at
+//! -Emax (side A delivers) and the shaft speed fixed; only the piston chambers evolve, by the
+//! integrator of the model.
 
-use super::dynamics::{Context, Dynamics, Inputs};
-use super::ieha::Ieha;
-use super::params::{Parameters, PumpModel};
-use crate::solver::{Integrator, Method, OdeSystem};
+use ieha::model::circuit::detailed::{self, lines, pistons};
+use ieha::model::context::Context;
+use ieha::model::params::{Parameters, PumpModel};
+use ieha::model::{Dynamics, Ieha, Inputs};
+use ieha::solver::{Integrator, Method, OdeSystem};
 use std::f64::consts::TAU;
 
 /// What the bench measures over a revolution.
@@ -42,19 +44,20 @@ impl PumpBench {
         let layout = context.layout;
         let mut x = Ieha::new(params.clone(), 0.0).state().to_vec();
         x[0] = -params.carriage.e_max;
-        (x[layout.line_a()], x[layout.line_b()]) = super::pump_circuit::line_states(&params, layout, &x, p_out, 0.0);
+        (x[layout.line_a()], x[layout.line_b()]) = lines::line_states(&params, layout, &x, p_out, 0.0);
         let bench = Self { params, context, inputs: Inputs::default() };
-        let d = bench.dynamics();
+        let circuit = bench.dynamics().circuit;
         for k in 0..layout.pistons {
             let theta = TAU * k as f64 / layout.pistons as f64;
             let pressure = if theta.sin() > 0.0 { p_out } else { 0.0 };
-            x[layout.first_piston() + k] = d.piston_volume(0.0, &x, k) * bench.params.fluid.content(pressure).0;
+            x[layout.first_piston() + k] =
+                pistons::volume(&circuit, 0.0, &x, k) * bench.params.fluid.content(pressure).0;
         }
         (bench, x)
     }
 
     fn dynamics(&self) -> Dynamics<'_> {
-        Dynamics { params: &self.params, inputs: &self.inputs, context: &self.context, rp_pressure: 0.0 }
+        Dynamics::new(&self.params, &self.inputs, &self.context, 0.0)
     }
 
     /// Runs two revolutions in `steps_per_revolution` steps each and measures the second.
@@ -65,7 +68,7 @@ impl PumpBench {
         let mut integrator = Integrator::new(Method::Sdirk2, 1e-4);
         let mut q = vec![0.0; 3];
         let h = revolution / steps_per_revolution as f64;
-        let mut at_one = vec![0.0; 3];
+        let mut at_one = [0.0; 3];
         for k in 0..2 * steps_per_revolution {
             integrator.step(&system, k as f64 * h, &mut x, &mut q, h, true, &|_| Ok(())).expect("the bench's step");
             if k + 1 == steps_per_revolution {
@@ -98,7 +101,7 @@ impl OdeSystem for PumpBench {
         3
     }
     fn quadrature_rates(&self, t: f64, x: &[f64], dq: &mut [f64]) {
-        let ev = self.dynamics().evaluate(t, x, None, true);
+        let ev = detailed::evaluate(&self.dynamics().circuit, t, x, None, true);
         dq[0] = ev.pump_flow;
         dq[1] = ev.leakage;
         dq[2] = ev.friction_power;
@@ -107,6 +110,6 @@ impl OdeSystem for PumpBench {
         self.context.layout.pistons
     }
     fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
-        self.dynamics().solve_pistons(t, x, c, rhs, scale);
+        pistons::solve(&self.dynamics().circuit, t, x, c, rhs, scale);
     }
 }

@@ -1,5 +1,5 @@
 //! The micro-pump piston by piston (the thesis' SimHydraulics model, 2.3.1.1 and 2.6.2;
-//! (2.42)-(2.49)): what the averaged pump of `pump.rs` leaves out, the flow and pressure
+//! (2.42)-(2.49)): what the averaged pump of `averaged.rs` leaves out, the flow and pressure
 //! ripple, the piston chambers' compressibility, and the piston force on the carriage.
 //!
 //! # Kinematics (2.47)
@@ -36,7 +36,7 @@
 //! The chambers use [`Fluid::chamber_pressure_rate`]: mass-conserving, with the cavitation
 //! law that keeps a trapped piston above vacuum.
 
-use super::fluid::Fluid;
+use crate::model::fluid::Fluid;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -92,7 +92,15 @@ impl PistonPump {
 
     /// Chamber volume [m3] and its rate [m3/s] of a piston at (cos, sin) of its angle.
     #[inline]
-    pub fn chamber(&self, piston_area: f64, e_max: f64, e: f64, e_dot: f64, omega: f64, c: f64, s: f64) -> (f64, f64) {
+    pub fn chamber(
+        &self,
+        piston_area: f64,
+        e_max: f64,
+        e: f64,
+        e_dot: f64,
+        omega: f64,
+        (c, s): (f64, f64),
+    ) -> (f64, f64) {
         let stroke = -e * c;
         (self.dead_volume + piston_area * (stroke + e_max), piston_area * (-e_dot * c + e * omega * s))
     }
@@ -122,14 +130,11 @@ impl PistonPump {
     }
 }
 
-/// Flow [m3/s] through one piston port from a side at `p_side` into the chamber at `p`.
+/// Flow [m3/s] through one piston port from a side at `p_side` into the chamber at `p`,
+/// with `gain` the ports' [`Fluid::orifice_gain`] (the same for every piston: computed once).
 #[inline]
-pub fn port_flow(fluid: &Fluid, pump: &PistonPump, opening: f64, p_side: f64, p: f64) -> f64 {
-    if opening == 0.0 {
-        0.0
-    } else {
-        fluid.orifice_flow(pump.discharge_coefficient, pump.port_area * opening, p_side - p)
-    }
+pub fn port_flow(fluid: &Fluid, pump: &PistonPump, gain: f64, opening: f64, p_side: f64, p: f64) -> f64 {
+    if opening == 0.0 { 0.0 } else { fluid.orifice_flow_of_gain(gain, pump.port_area * opening, p_side - p) }
 }
 
 #[cfg(test)]
@@ -154,12 +159,12 @@ mod tests {
     fn the_chamber_sweeps_two_e_per_revolution() {
         let p = PistonPump::table_2_1();
         let (sp, e_max, e, omega) = (0.197e-4, 5e-4, 3e-4, 314.0);
-        let volume = |theta: f64| p.chamber(sp, e_max, e, 0.0, omega, theta.cos(), theta.sin()).0;
+        let volume = |theta: f64| p.chamber(sp, e_max, e, 0.0, omega, (theta.cos(), theta.sin())).0;
         assert!((volume(std::f64::consts::PI) - volume(0.0) - 2.0 * sp * e).abs() < 1e-18);
         assert!((volume(0.0) - p.dead_volume - sp * (e_max - e)).abs() < 1e-18);
         // The rate is the derivative of the volume along theta (at fixed E).
         let (theta, h) = (0.7f64, 1e-6);
-        let rate = p.chamber(sp, e_max, e, 0.0, omega, theta.cos(), theta.sin()).1;
+        let rate = p.chamber(sp, e_max, e, 0.0, omega, (theta.cos(), theta.sin())).1;
         let numeric = (volume(theta + h) - volume(theta - h)) / (2.0 * h) * omega;
         assert!((rate / numeric - 1.0).abs() < 1e-8);
     }

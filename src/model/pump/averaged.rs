@@ -10,8 +10,8 @@
 //! The resultant force of the piston pressures on the ring along E, Fp = sum_i
 //! (p_i - p_case)*Sp*cos(theta_i) (2.22, 2.28), averages to zero: the ports split the
 //! revolution at theta = 0 and pi, and cos(theta) sums to zero over each half. The averaged
-//! model therefore uses Fp = 0 (reconstructed); the ripple it drops belongs to the
-//! per-piston model.
+//! model therefore puts no piston force on the carriage (Fp = 0, reconstructed); the ripple
+//! it drops belongs to the per-piston model.
 
 use serde::{Deserialize, Serialize};
 
@@ -42,12 +42,6 @@ impl Pump {
     pub fn flow(&self, eccentricity: f64) -> f64 {
         2.0 * self.pistons as f64 * self.piston_area * eccentricity * self.frequency()
     }
-
-    /// Mean force of the piston pressures on the carriage ring along E [N] (see module doc).
-    #[inline]
-    pub fn carriage_force(&self) -> f64 {
-        0.0
-    }
 }
 
 #[cfg(test)]
@@ -73,6 +67,5 @@ mod tests {
         let half: f64 =
             (0..n).map(|i| ((i as f64 + 0.5) * std::f64::consts::PI / n as f64).cos()).sum::<f64>() / n as f64;
         assert!(half.abs() < 1e-9);
-        assert_eq!(Pump::table_2_1().carriage_force(), 0.0);
     }
 }

@@ -1,7 +1,7 @@
 //! Passive distributor, dynamic form: the pressure-driven 6-way 3-position valve of the
 //! thesis' SimHydraulics model (sections 2.3.3.3 and 2.6.3; equations (2.23)-(2.24),
 //! (2.58)-(2.68); Figures 2.15-2.20). The ideal switch of the Simulink model is
-//! `distributor.rs`. The derivations of the opening laws and of the defaults are in
+//! `ideal.rs`. The derivations of the opening laws and of the defaults are in
 //! docs/model.md.
 //!
 //! The position s = displacement/stroke lies in [-1, 1] (as `distributor::Connection::position`).
@@ -25,12 +25,13 @@
 //!   (reconstructed: the chord CD of the lens grows linearly from 0 to 2r over the stroke);
 //! - triangular, (2.66)-(2.68): phi = u*(2 - u) (reconstructed: (2.66) as extracted is the
 //!   ratio of the heights; the area ratio is its square, which (2.68) keeps).
+//!
 //! The clamp's ends are rounded over 1 % of the stroke ([`smooth_unit`], reconstructed), so
 //! the openings are C1 where the butterfly meets its stops.
 //!
 //! Each path follows [`Fluid::orifice_flow`] ((2.10), (2.41)) with Table 2.1's discharge
 //! coefficient 0.62; Ratm is at 0 Pa gauge. The distributor's gap leak (3.4) is in the pump
-//! circuit, between the two lines (`pump_circuit.rs`). With a cylinder pressure below p_Rp the
+//! circuit, between the two lines (`circuit/detailed/distributor.rs`). With a cylinder pressure below p_Rp the
 //! butterfly is pushed off its stop and throttles Rp down (2.6.3.1); nothing here prevents it
 //! (`rp_above_the_working_pressure_pushes_the_distributor_off_its_stop`).
 //!
@@ -40,8 +41,8 @@
 //! c = 1.4e-4 N.m.s/rad; stops of 1e3 N.m/rad and 0.05 N.m.s/rad. The linear spool (8 mm)
 //! moves in s exactly as the butterfly ([`Actuator::linear_equivalent`]).
 
-use super::fluid::Fluid;
-use super::hard_stop::HardStop;
+use crate::model::fluid::Fluid;
+use crate::model::hard_stop::HardStop;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -395,7 +396,7 @@ impl PassiveDistributor {
     }
 
     /// Viscous damping [N.m.s/rad or N.s/m] that holds the butterfly/spool in storage mode
-    /// (reconstructed, see `pump_circuit.rs`, "Storage"): the active distributor shuts the
+    /// (reconstructed, see `circuit/detailed/mod.rs`, "Storage"): the active distributor shuts the
     /// orifices' far side and the oil trapped behind them can only creep past the vane, so
     /// the motion decays with the time constant [`STORAGE_LOCK_TIME`]. Added to the normal
     /// damping; the line pressures still act on it, so it creeps at D*dp/c_lock.
@@ -877,7 +878,7 @@ mod tests {
         let f = d.flows(&fluid, -d.stroke(), p_b, p_a, 0.0, p_cyl, p_cyl);
         assert!(f.into_cylinder_a > 0.0 && f.into_cylinder_b < 0.0 && f.into_pump_b > 0.0);
         // Connection::position convention: -1 feeds A.
-        assert_eq!(crate::model::distributor::Connection::FeedB.position(), d.position(2.0 * d.stroke()));
+        assert_eq!(super::super::ideal::Connection::FeedB.position(), d.position(2.0 * d.stroke()));
     }
 
     #[test]
