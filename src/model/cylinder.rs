@@ -21,6 +21,8 @@
 //!   Qleak = k_leak*(pA - pB)   (inter-chamber leakage Qf12 of Fig. 2.7, linear law)
 //! The chamber the distributor does not feed vents to Ratm through the orifice (2.41):
 //!   Q = C*pi*r_cyl^2*sqrt(2*(p - p_atm)/rho)
+//! (in the detailed circuit after the passive distributor's return orifice, in series:
+//! `distributor/dynamic.rs`, `series_gain`).
 //! Each chamber has a relief valve to Ratm (reconstructed, the usual protection of a
 //! hydraulic circuit; the thesis has none): Q = g*(p - p_relief) above its cracking
 //! pressure. Without it a rod held at an end stop by the pump builds pressure without bound.
@@ -98,18 +100,22 @@ impl Cylinder {
         p_a * self.area_a - p_b * self.area_b
     }
 
+    /// Area pi*r_cyl^2 of the vent orifice [m2] (2.41).
+    #[inline]
+    pub fn vent_area(&self) -> f64 {
+        std::f64::consts::PI * self.vent_radius * self.vent_radius
+    }
+
     /// Vent flow [m3/s] from a chamber at gauge pressure `p` to Ratm (2.41).
     #[inline]
     pub fn vent_flow(&self, fluid: &Fluid, p: f64) -> f64 {
-        let area = std::f64::consts::PI * self.vent_radius * self.vent_radius;
-        fluid.orifice_flow(self.vent_discharge_coefficient, area, p)
+        fluid.orifice_flow(self.vent_discharge_coefficient, self.vent_area(), p)
     }
 
     /// The vent flow (2.41) and its derivative with respect to the chamber pressure.
     #[inline]
     pub fn vent_flow_partials(&self, fluid: &Fluid, p: f64) -> (f64, f64) {
-        let area = std::f64::consts::PI * self.vent_radius * self.vent_radius;
-        let o = fluid.orifice_flow_partials(self.vent_discharge_coefficient, area, p);
+        let o = fluid.orifice_flow_partials(self.vent_discharge_coefficient, self.vent_area(), p);
         (o.flow, o.d_dp)
     }
 

@@ -30,9 +30,12 @@
 //! the openings are C1 where the butterfly meets its stops.
 //!
 //! Each path follows [`Fluid::orifice_flow`] ((2.10), (2.41)) with Table 2.1's discharge
-//! coefficient 0.62; Ratm is at 0 Pa gauge. The distributor's gap leak (3.4) is in the pump
-//! circuit, between the two lines (`circuit/detailed/distributor.rs`). With a cylinder pressure below p_Rp the
-//! butterfly is pushed off its stop and throttles Rp down (2.6.3.1); nothing here prevents it
+//! coefficient 0.62; Ratm is at 0 Pa gauge. The two return paths meet the cylinder's vent
+//! (2.41) after the return port, in series ([`series_gain`], reconstructed: the Simulink
+//! model's ideal distributor joins the chamber not fed straight to the vent). The
+//! distributor's gap leak (3.4) is in the pump circuit, between the two lines
+//! (`circuit/detailed/distributor.rs`). With a cylinder pressure below p_Rp the butterfly is
+//! pushed off its stop and throttles Rp down (2.6.3.1); nothing here prevents it
 //! (`rp_above_the_working_pressure_pushes_the_distributor_off_its_stop`).
 //!
 //! Defaults, all reconstructed (Table 2.1 gives only the discharge coefficient): stroke
@@ -220,6 +223,26 @@ impl Openings {
             cylinder_b_to_atm: self.cylinder_b_to_atm * minus,
         }
     }
+}
+
+/// No orifice between the return port and Ratm ([`PassiveDistributor::flows`]).
+pub const NO_OUTLET: f64 = f64::INFINITY;
+
+/// Cd*A [m2] of an orifice of Cd*A `gain` in series with one of Cd*A `outlet`, and its
+/// derivative with respect to `gain`. Through both the same flow Q drops dp1 + dp2, and with
+/// the turbulent law dp = rho/2 (Q/(Cd A))^2 each: 1/(Cd A)^2 = 1/gain^2 + 1/outlet^2, exact
+/// where both are turbulent; the regularised law of [`Fluid::orifice_flow`] at the combined
+/// gain is the reconstructed transition near dp = 0. Closed (0) when either is.
+#[inline]
+pub fn series_gain(gain: f64, outlet: f64) -> (f64, f64) {
+    if outlet == NO_OUTLET {
+        return (gain, 1.0);
+    }
+    if gain == 0.0 || outlet == 0.0 {
+        return (0.0, if outlet == 0.0 { 0.0 } else { 1.0 });
+    }
+    let r = outlet / (gain * gain + outlet * outlet).sqrt();
+    (gain * r, r * r * r)
 }
 
 /// Hydraulic nodes the distributor connects, indices into [`DistributorFlows::to_array`]
@@ -438,6 +461,9 @@ impl PassiveDistributor {
 
     /// Net flows into the five nodes and Ratm through the six orifices, for the gauge
     /// pressures [Pa] of pump side A, pump side B, Rp and the cylinder chambers (Ratm at 0).
+    /// `outlet` is Cd*A [m2] of the orifice between the return port and Ratm, in series with
+    /// the two return orifices (the cylinder's vent; [`NO_OUTLET`] for none): see
+    /// [`series_gain`].
     #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn flows(
@@ -449,12 +475,18 @@ impl PassiveDistributor {
         p_rp: f64,
         p_cyl_a: f64,
         p_cyl_b: f64,
+        outlet: f64,
     ) -> DistributorFlows {
         let p = [p_pump_a, p_pump_b, p_rp, p_cyl_a, p_cyl_b, 0.0];
         let areas = self.openings(displacement).to_array();
         let mut into = [0.0; 6];
         for (&(from, to), area) in PATHS.iter().zip(areas) {
-            let q = fluid.orifice_flow(self.discharge_coefficient, area, p[from] - p[to]);
+            let dp = p[from] - p[to];
+            let q = if to == node::ATM && outlet != NO_OUTLET {
+                fluid.orifice_flow(1.0, series_gain(self.discharge_coefficient * area, outlet).0, dp)
+            } else {
+                fluid.orifice_flow(self.discharge_coefficient, area, dp)
+            };
             into[from] -= q;
             into[to] += q;
         }
@@ -473,16 +505,23 @@ impl PassiveDistributor {
         p_rp: f64,
         p_cyl_a: f64,
         p_cyl_b: f64,
+        outlet: f64,
     ) -> (DistributorFlows, FlowPartials) {
         let p = [p_pump_a, p_pump_b, p_rp, p_cyl_a, p_cyl_b, 0.0];
         let (areas, d_areas) = self.openings_partials(displacement);
         let mut into = [0.0; 6];
         let mut partials = FlowPartials { d_pressure: [[0.0; 5]; 6], d_displacement: [0.0; 6] };
         for ((&(from, to), area), d_area) in PATHS.iter().zip(areas.to_array()).zip(d_areas.to_array()) {
-            let o = fluid.orifice_flow_partials(self.discharge_coefficient, area, p[from] - p[to]);
+            let dp = p[from] - p[to];
+            let (o, d_gain) = if to == node::ATM && outlet != NO_OUTLET {
+                let (gain, d_gain) = series_gain(self.discharge_coefficient * area, outlet);
+                (fluid.orifice_flow_partials(1.0, gain, dp), d_gain * self.discharge_coefficient)
+            } else {
+                (fluid.orifice_flow_partials(self.discharge_coefficient, area, dp), 1.0)
+            };
             into[from] -= o.flow;
             into[to] += o.flow;
-            let dq_dx = o.d_area * d_area;
+            let dq_dx = o.d_area * d_gain * d_area;
             partials.d_displacement[from] -= dq_dx;
             partials.d_displacement[to] += dq_dx;
             for (row, sign) in [(from, -1.0), (to, 1.0)] {
@@ -503,6 +542,31 @@ impl PassiveDistributor {
 mod tests {
     use super::*;
     use crate::solver::{OdeSystem, Rk4};
+
+    /// Cd*A of the cylinder's default vent (1 mm, Cd 0.62).
+    const VENT: f64 = 0.62 * PI * 1e-6;
+
+    #[test]
+    fn two_orifices_in_series_share_the_drop_by_the_orifice_law() {
+        // The flow through the series gain drops rho/2 (Q/gain)^2 in each orifice; the drops
+        // add up to the whole (the turbulent law, dp >> pt: the laminar transition's share is
+        // (pt/dp)^2/4, under 3e-5 here).
+        let fluid = Fluid::table_2_1();
+        for (gain, outlet, dp) in [(0.62e-5, VENT, 2e5), (VENT, 0.62e-5, 5e5), (1e-7, 1e-5, 1e6), (3e-6, 3e-6, 1e5)] {
+            let (series, slope) = series_gain(gain, outlet);
+            let q = fluid.orifice_flow(1.0, series, dp);
+            let drop = |k: f64| 0.5 * fluid.density * (q / k).powi(2);
+            assert!(((drop(gain) + drop(outlet)) / dp - 1.0).abs() < 1e-4, "{gain:e} {outlet:e}");
+            // The derivative with respect to the first gain, against central differences.
+            let h = 1e-6 * gain;
+            let fd = (series_gain(gain + h, outlet).0 - series_gain(gain - h, outlet).0) / (2.0 * h);
+            assert!((slope / fd - 1.0).abs() < 1e-6, "{slope} vs {fd}");
+        }
+        // Closed when either is; nothing after the port leaves the orifice alone.
+        assert_eq!(series_gain(0.0, VENT).0, 0.0);
+        assert_eq!(series_gain(1e-6, 0.0), (0.0, 0.0));
+        assert_eq!(series_gain(1e-6, NO_OUTLET), (1e-6, 1.0));
+    }
 
     const LAWS: [OpeningLaw; 3] = [OpeningLaw::Circular, OpeningLaw::Rectangular, OpeningLaw::Triangular];
 
@@ -689,10 +753,12 @@ mod tests {
         let mut rng = Lcg(7);
         for law in LAWS {
             let d = PassiveDistributor { opening_law: law, ..PassiveDistributor::table_2_1() };
-            for _ in 0..2000 {
+            for (k, _) in (0..2000).enumerate() {
                 let x = rng.range(-1.1, 1.1) * d.stroke();
                 let p = pressures(&mut rng);
-                let q = d.flows(&fluid, x, p[0], p[1], p[2], p[3], p[4]).to_array();
+                // Every other draw with a vent of 1 mm after the return port.
+                let outlet = if k % 2 == 0 { NO_OUTLET } else { VENT };
+                let q = d.flows(&fluid, x, p[0], p[1], p[2], p[3], p[4], outlet).to_array();
                 let scale = q.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
                 assert!(q.iter().sum::<f64>().abs() <= 1e-14 * scale + 1e-30, "{q:?}");
             }
@@ -707,7 +773,7 @@ mod tests {
         let (pa, pb, prp, pca, pcb) = (-0.2e5, 3e5, 0.5e5, 1.5e5, 2.5e5);
         let o = d.openings(x);
         let q = |a: f64, dp: f64| fluid.orifice_flow(0.62, a, dp);
-        let f = d.flows(&fluid, x, pa, pb, prp, pca, pcb);
+        let f = d.flows(&fluid, x, pa, pb, prp, pca, pcb, NO_OUTLET);
         assert_eq!(f.into_pump_a, q(o.rp_to_pump_a, prp - pa));
         assert_eq!(f.into_pump_b, -q(o.pump_b_to_cylinder_b, pb - pcb));
         assert_eq!(f.into_rp, -q(o.rp_to_pump_a, prp - pa));
@@ -724,12 +790,16 @@ mod tests {
             for overlap in [0.0, 0.1] {
                 let d = PassiveDistributor { opening_law: law, overlap, ..PassiveDistributor::table_2_1() };
                 let st = d.stroke();
-                for s in [-1.03, -0.99, -0.5, -0.05, 0.0, 0.06, 0.3, 0.9, 1.0, 1.04] {
+                for (s, outlet) in [-1.03, -0.99, -0.5, -0.05, 0.0, 0.06, 0.3, 0.9, 1.0, 1.04]
+                    .into_iter()
+                    .flat_map(|s| [(s, NO_OUTLET), (s, VENT)])
+                {
                     for _ in 0..20 {
                         let x = s * st;
                         let p = pressures(&mut rng);
-                        let flows = |x: f64, p: &[f64; 5]| d.flows(&fluid, x, p[0], p[1], p[2], p[3], p[4]).to_array();
-                        let (f, dq) = d.flows_partials(&fluid, x, p[0], p[1], p[2], p[3], p[4]);
+                        let flows =
+                            |x: f64, p: &[f64; 5]| d.flows(&fluid, x, p[0], p[1], p[2], p[3], p[4], outlet).to_array();
+                        let (f, dq) = d.flows_partials(&fluid, x, p[0], p[1], p[2], p[3], p[4], outlet);
                         assert_eq!(f.to_array(), flows(x, &p));
                         for j in 0..5 {
                             // Well below the laminar scale pt (truncation), well above rounding.
@@ -870,12 +940,12 @@ mod tests {
         assert!(d.acceleration(0.0, 0.0, 0.0, 0.5e5) > 0.0);
         assert!(d.acceleration(0.0, 0.0, 0.5e5, 0.0) < 0.0);
         let (p_a, p_b, p_cyl) = (-0.05e5, 0.5e5, 0.3e5);
-        let f = d.flows(&fluid, d.stroke(), p_a, p_b, 0.0, p_cyl, p_cyl);
+        let f = d.flows(&fluid, d.stroke(), p_a, p_b, 0.0, p_cyl, p_cyl, NO_OUTLET);
         assert!(f.into_cylinder_b > 0.0 && f.into_pump_b < 0.0, "pump B feeds cylinder B");
         assert!(f.into_cylinder_a < 0.0 && f.into_atm > 0.0, "cylinder A vents to Ratm");
         assert!(f.into_pump_a > 0.0 && f.into_rp < 0.0, "Rp refills pump side A");
         // And the mirror image for E < 0.
-        let f = d.flows(&fluid, -d.stroke(), p_b, p_a, 0.0, p_cyl, p_cyl);
+        let f = d.flows(&fluid, -d.stroke(), p_b, p_a, 0.0, p_cyl, p_cyl, NO_OUTLET);
         assert!(f.into_cylinder_a > 0.0 && f.into_cylinder_b < 0.0 && f.into_pump_b > 0.0);
         // Connection::position convention: -1 feeds A.
         assert_eq!(super::super::ideal::Connection::FeedB.position(), d.position(2.0 * d.stroke()));
@@ -953,7 +1023,7 @@ mod tests {
             self.pump_flow * (t / 1e-3).min(1.0)
         }
         fn flows(&self, x: &[f64]) -> DistributorFlows {
-            self.distributor.flows(&self.fluid, x[0], x[2], x[3], self.p_rp, self.p_cyl, self.p_cyl)
+            self.distributor.flows(&self.fluid, x[0], x[2], x[3], self.p_rp, self.p_cyl, self.p_cyl, NO_OUTLET)
         }
     }
 
@@ -1032,7 +1102,7 @@ mod tests {
         let (drop_a, drop_b) = (drop(open.rp_to_pump_a), drop(open.pump_b_to_cylinder_b));
         for p_cyl in [0.5e5, 9.5e5, 11e5, 20e5] {
             let (p_a, p_b) = (p_rp - drop_a, p_cyl + drop_b);
-            let f = d.flows(&fluid, d.stroke(), p_a, p_b, p_rp, p_cyl, p_cyl);
+            let f = d.flows(&fluid, d.stroke(), p_a, p_b, p_rp, p_cyl, p_cyl, NO_OUTLET);
             assert!(close(f.into_pump_a, q, 1e-9, 0.0) && close(f.into_pump_b, -q, 1e-9, 0.0));
             let a = d.acceleration(d.stroke(), 0.0, p_a, p_b);
             // Held at the stop exactly when p_cyl > p_Rp - (drop_a + drop_b).

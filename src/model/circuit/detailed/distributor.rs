@@ -67,10 +67,14 @@ fn active(c: &Circuit, e: f64, switch: f64, into: &mut (f64, f64), ev: &mut Port
     ev.flows.dissipated_power += from_atm * (0.0 - intake) + to_rp * (delivery - c.rp_pressure);
 }
 
-/// The passive distributor's six orifices at its displacement `s`.
+/// The passive distributor's six orifices at its displacement `s`; the chamber not fed
+/// returns to Ratm through the cylinder's vent (2.41) after the distributor's return orifice
+/// (`docs/model.md`, "The vent in the detailed models").
 fn passive(c: &Circuit, s: f64, into: &mut (f64, f64), ev: &mut Ports) {
     let (line_a, line_b, p_a, p_b, rp) = (ev.side_a, ev.side_b, ev.p_a, ev.p_b, c.rp_pressure);
-    let f = c.params.distributor.flows(&c.params.fluid, s, line_a, line_b, rp, p_a, p_b);
+    let cylinder = &c.params.cylinder;
+    let vent = cylinder.vent_discharge_coefficient * cylinder.vent_area();
+    let f = c.params.distributor.flows(&c.params.fluid, s, line_a, line_b, rp, p_a, p_b, vent);
     into.0 += f.into_pump_a;
     into.1 += f.into_pump_b;
     ev.flows.q_a = f.into_cylinder_a;
