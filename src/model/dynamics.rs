@@ -3,7 +3,7 @@
 //! pump, the distributors, Rp and Ratm, in the ideal or a detailed form).
 //!
 //! The averaged model has eight states in the Newton iterations; the detailed forms add the
-//! pump lines, the dynamic distributor and the pistons ([`Layout`]). The fluid volumes of Rp
+//! pump lines, the dynamic distributor and the pistons (`state::Layout`). The fluid volumes of Rp
 //! and Ratm and the energies are quadratures (integrals along the solution that never act
 //! back on it in the averaged model: the pump is an ideal flow source, so the pressure of Rp
 //! changes the power, not the motion).
