@@ -152,12 +152,7 @@ fn the_bordered_solve_is_the_dense_lu_at_the_models_matrices() {
             // with the dynamic distributor's stiff spool).
             let largest = (0..n).map(|i| v[i].abs() / scale[i]).fold(0.0, f64::max);
             for i in 0..n {
-                assert!(
-                    (u[i] - v[i]).abs() / scale[i] <= 1e-8 * largest,
-                    "{name}, c = {c}: x{i} {} vs {}",
-                    u[i],
-                    v[i]
-                );
+                assert!((u[i] - v[i]).abs() / scale[i] <= 1e-8 * largest, "{name}, c = {c}: x{i} {} vs {}", u[i], v[i]);
             }
         }
     }
