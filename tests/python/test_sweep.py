@@ -161,10 +161,14 @@ def test_rod_speed_is_flow_over_area_at_zero_load(sweep):
         if r["model_pump"] == 0:
             assert v == pytest.approx(ideal, rel=0.005)
         else:
-            # per-piston pump: the rod takes what the pump delivers (0.5 %), and that is the
-            # ideal flow less the leak at the ~0.4 bar of a free rod (1 %)
-            assert v * r["cylinder.area_a"] == pytest.approx(r["mean.pump.flow"], rel=0.005)
-            assert v == pytest.approx(ideal, rel=0.01)
+            # per-piston pump: the rod takes what the pump delivers (0.5 %), and the pump
+            # delivers the geometric flow (2.9) less the leak past its pistons (3.2)
+            flow, leak = r["mean.pump.flow"], r["mean.pump.leakage"]
+            assert v * r["cylinder.area_a"] == pytest.approx(flow, rel=0.005)
+            assert flow + leak == pytest.approx(ideal * r["cylinder.area_a"], rel=0.005)
+            # the leak is linear in the delivery pressure, 20 % of the flow at 50 bar (Fig. 3.4):
+            # about 1.6 % at the ~3.9 bar a free rod works at behind the vent
+            assert v == pytest.approx(ideal, rel=0.025)
     # and the speed scales with the eccentricity
     avg = {r["eccentricity_fraction"]: r["mean.rod.velocity"] for r in by(sweep["rows"], "speed-map") if r["model_pump"] == 0}
     assert avg[0.5] / avg[1.0] == pytest.approx(0.5, rel=0.01)
