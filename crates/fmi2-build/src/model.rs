@@ -1,5 +1,6 @@
 //! The part of the FMI 2.0 model description schema the builds need: the union of what the
 //! FMUs of this workspace use. What an FMU may leave out is optional or defaulted.
+//! Not fmi-schema 0.8: its variables' Real and Integer carry no unit, min or max, and it parses start to numbers.
 
 use serde::Deserialize;
 
