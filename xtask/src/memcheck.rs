@@ -49,6 +49,8 @@ const PYTEST_ARGS: &[&str] = &[
 ];
 
 /// The binaries whose frames make a report of the fmpy run count.
+/// Counted from the XML, not by `--error-exitcode` and a suppression file: suppressions cannot say "unless a frame
+/// is ours", and `... obj:*/libpython3*` also hides our errors (CPython is below every ctypes call).
 const OUR_BINARIES: &[&str] = &["ieha.so", "monopod.so"];
 
 /// The options of both runs.
