@@ -2,13 +2,14 @@
 
 A restored state must reproduce the continuation bit for bit (==, not approx): the FMU is
 deterministic and a state holds everything the next steps depend on (model states, inputs,
-parameters, time, internal grid). The serialized form is framed (magic, version, GUID,
+parameters, time, internal grid). The serialized form is framed (magic, version, GUID, CRC-32
 checksum); anything truncated, corrupted or foreign must be refused with fmi2Error and a log
 message.
 """
 
 import math
 import struct
+import zlib
 
 import numpy as np
 import pytest
@@ -188,13 +189,6 @@ def test_restoring_a_state_recovers_from_the_error_state(make_slave):
     assert_bit_identical(reference, again)
 
 
-def _fnv1a64(data):
-    h = 0xCBF29CE484222325
-    for b in data:
-        h = ((h ^ b) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
-    return h
-
-
 def corruptions(data, guid):
     """(name, buffer, a word the refusal should mention)."""
     out = [
@@ -206,18 +200,18 @@ def corruptions(data, guid):
         ("foreign bytes", b"this is not an FMU state of any kind" * 4, "magic"),
     ]
     for name, i in [("magic", 0), ("format version", 8), ("GUID", 14), ("middle", len(data) // 2),
-                    ("payload end", len(data) - 9), ("checksum", len(data) - 1)]:
+                    ("payload end", len(data) - 5), ("checksum", len(data) - 1)]:
         b = bytearray(data)
         b[i] ^= 0x10
         out.append((f"bit flip in {name}", bytes(b), None))
     # A well-formed state of another model: the GUID replaced, the checksum recomputed (the
-    # frame ends with an FNV-1a 64 checksum of everything before it, see snapshot.rs).
+    # frame ends with the CRC-32 of everything before it, zlib's, see snapshot.rs).
     g = guid.encode()
     assert data.count(g) == 1
     # One hex digit of the GUID changed: the same length, another model.
     forged_guid = g[:1] + (b"0" if g[1:2] != b"0" else b"1") + g[2:]
     other = data.replace(g, forged_guid)
-    other = other[:-8] + struct.pack("<Q", _fnv1a64(other[:-8]))
+    other = other[:-4] + struct.pack("<I", zlib.crc32(other[:-4]))
     out.append(("state of another model (valid checksum)", other, "GUID"))
     return out
 
@@ -329,11 +323,11 @@ def forge_state_vector(s, data, values):
     (guid_len,) = struct.unpack_from("<H", data, 10)
     at = 12 + guid_len + 4  # magic, format, GUID length, GUID, state version, payload length
     (payload_len,) = struct.unpack_from("<Q", data, at)
-    if at + 8 + payload_len + 8 != len(data):
+    if at + 8 + payload_len + 4 != len(data):
         raise LayoutChanged("frame layout changed")
-    body = data[:i] + new + data[i + len(blob):-8]
+    body = data[:i] + new + data[i + len(blob):-4]
     body = body[:at] + struct.pack("<Q", payload_len + len(new) - len(blob)) + body[at + 8:]
-    return body + struct.pack("<Q", _fnv1a64(body))
+    return body + struct.pack("<I", zlib.crc32(body))
 
 
 def test_forged_state_with_the_original_vector_is_accepted(make_slave):

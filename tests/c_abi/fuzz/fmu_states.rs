@@ -1,7 +1,7 @@
 //! The FMU state functions with own, foreign, freed and stray states, and good, damaged,
 //! forged and foreign serialized buffers; forged payloads tried on an instance of their own.
 
-use super::oracle::{Expect, Info, St, frame};
+use super::oracle::{CHECKSUM_LEN, Expect, Info, St, frame};
 use super::{BAD, Fuzz};
 use crate::common;
 use crate::dlopen::{DISCARD, ERROR, OK, STATE_VERSION, guid, lib, try_decode as decode};
@@ -43,7 +43,7 @@ impl Fuzz {
         }
         let (b, info) = self.blobs[self.rng.below(self.blobs.len())].clone();
         let header = 24 + guid().len();
-        let payload = &b[header..b.len() - 8];
+        let payload = &b[header..b.len() - CHECKSUM_LEN];
         let r = &mut self.rng;
         match r.below(13) {
             0 => {
@@ -254,7 +254,7 @@ impl Fuzz {
                     );
                     // The test's own writer of the frame agrees with the FMU's, byte for byte.
                     let header = 24 + guid().len();
-                    assert_eq!(frame(&buf[header..buf.len() - 8], guid().as_bytes(), STATE_VERSION), buf);
+                    assert_eq!(frame(&buf[header..buf.len() - CHECKSUM_LEN], guid().as_bytes(), STATE_VERSION), buf);
                     if self.blobs.len() < 64 {
                         self.blobs.push((buf, info));
                     } else {
@@ -323,7 +323,7 @@ impl Fuzz {
         }
         let (b, _) = self.blobs[self.rng.below(self.blobs.len())].clone();
         let header = 24 + guid().len();
-        let mut p = b[header..b.len() - 8].to_vec();
+        let mut p = b[header..b.len() - CHECKSUM_LEN].to_vec();
         for _ in 0..1 + self.rng.below(3) {
             let i = self.rng.below(p.len());
             p[i] ^= 1 << self.rng.below(8);

@@ -124,18 +124,21 @@ pub(super) fn not_utf8(rng: &mut Rng) -> CString {
     CString::new(bytes).unwrap()
 }
 
+/// The length of the frame's checksum, which ends it.
+pub(super) const CHECKSUM_LEN: usize = 4;
+
 /// The frame of fmi2SerializeFMUstate (crates/fmi-export/src/fmi2/snapshot.rs: magic, format
-/// version, GUID, the model's state version, payload, FNV-1a checksum), written independently
-/// of the FMU so the test can forge well-formed buffers around any payload.
+/// version, GUID, the model's state version, payload, the CRC-32 of all that), written
+/// independently of the FMU so the test can forge well-formed buffers around any payload.
 pub(super) fn frame(payload: &[u8], guid: &[u8], state_version: u32) -> Vec<u8> {
     let mut out = b"FMI2STAT".to_vec();
-    out.extend_from_slice(&1u16.to_le_bytes());
+    out.extend_from_slice(&2u16.to_le_bytes());
     out.extend_from_slice(&(guid.len() as u16).to_le_bytes());
     out.extend_from_slice(guid);
     out.extend_from_slice(&state_version.to_le_bytes());
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     out.extend_from_slice(payload);
-    let sum = out.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3));
+    let sum = crc32fast::hash(&out);
     out.extend_from_slice(&sum.to_le_bytes());
     out
 }

@@ -4,8 +4,8 @@
 //! The bytes are never a memory image: the snapshot goes through serde into postcard's
 //! documented wire format (floats as their exact 8 bytes, so round trips are bit-identical),
 //! framed by a header that names the format, the model GUID and the model's state version,
-//! and closed by a checksum. A truncated, corrupted or foreign buffer is refused with a
-//! message that says which check failed.
+//! and closed by a CRC-32 of all of it. A truncated, corrupted or foreign buffer is refused
+//! with a message that says which check failed.
 
 use super::state::InstanceState;
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
@@ -22,17 +22,20 @@ pub struct Snapshot<M> {
 }
 
 const MAGIC: &[u8; 8] = b"FMI2STAT";
-const FORMAT_VERSION: u16 = 1;
+const FORMAT_VERSION: u16 = 2;
 
-/// FNV-1a, 64 bit: detects accidental corruption (not an integrity guarantee).
-fn checksum(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+/// The standard CRC-32 (zlib's): it detects every burst of up to 32 flipped bits and misses one
+/// random corruption in 2^32 (not an integrity guarantee). It covers the header too and is
+/// checked before decoding; postcard's `to_stdvec_crc32` and `from_bytes_crc32` cover the
+/// payload only, check after decoding and accept trailing bytes.
+fn checksum(bytes: &[u8]) -> u32 {
+    crc32fast::hash(bytes)
 }
 
 pub fn serialize<M: Serialize>(snapshot: &Snapshot<M>, guid: &str, state_version: u32) -> Result<Vec<u8>, String> {
     let payload = postcard::to_stdvec(snapshot).map_err(|e| format!("cannot serialize the FMU state: {e}"))?;
     let guid = guid.as_bytes();
-    let mut out = Vec::with_capacity(payload.len() + guid.len() + 36);
+    let mut out = Vec::with_capacity(payload.len() + guid.len() + 28);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
     out.extend_from_slice(&(guid.len() as u16).to_le_bytes());
@@ -74,7 +77,7 @@ pub fn deserialize<M: DeserializeOwned>(bytes: &[u8], guid: &str, state_version:
     let payload_len = usize::try_from(payload_len).map_err(|_| "serialized FMU state: payload length too large")?;
     let payload = reader.take(payload_len)?;
     let body_end = reader.at;
-    let sum = u64::from_le_bytes(reader.array()?);
+    let sum = u32::from_le_bytes(reader.array()?);
     if reader.at != bytes.len() {
         return Err(format!("serialized FMU state has {} trailing bytes", bytes.len() - reader.at));
     }
@@ -156,6 +159,12 @@ mod tests {
                 assert!(deserialize::<Toy>(&b, "{g}", 3).is_err(), "flip at byte {i} bit {bit}");
             }
         }
+    }
+
+    #[test]
+    fn the_checksum_is_the_standard_crc32() {
+        // The check value of CRC-32/ISO-HDLC, which zlib.crc32 gives too.
+        assert_eq!(checksum(b"123456789"), 0xcbf4_3926);
     }
 
     #[test]
