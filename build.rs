@@ -43,7 +43,7 @@ fn main() {
     write(&out_dir.join("variables.md"), &variables_markdown(&md));
     let model_page =
         std::fs::read_to_string(EQUATIONS).unwrap_or_else(|e| fail(&format!("cannot read {EQUATIONS}: {e}")));
-    let equations = markdown_table_html(equation_table(&model_page));
+    let equations = markdown_html(equation_table(&model_page));
     write(&out_dir.join("index.html"), &documentation_html(&md, &guid, &version, &equations));
     // Lets a cdylib export exactly the FMI functions and nothing else.
     let exports = out_dir.join("exports.map");
@@ -350,57 +350,17 @@ fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-/// A Markdown pipe table (header, separator, rows) as an HTML table: cells split on `|`
-/// but not on `\|`, with `code` and *emphasis* kept.
-fn markdown_table_html(markdown: &str) -> String {
-    fn inline(cell: &str) -> String {
-        let mut html = String::new();
-        let (mut code, mut em) = (false, false);
-        for c in html_escape(cell.trim()).replace("\\|", "|").chars() {
-            match c {
-                '`' => {
-                    html.push_str(if code { "</code>" } else { "<code>" });
-                    code = !code;
-                }
-                '*' if !code => {
-                    html.push_str(if em { "</em>" } else { "<em>" });
-                    em = !em;
-                }
-                _ => html.push(c),
-            }
-        }
-        html
-    }
-    fn cells(line: &str) -> Vec<String> {
-        let line = line.trim().trim_start_matches('|');
-        let line = line.strip_suffix('|').unwrap_or(line);
-        let (mut out, mut cell, mut escaped) = (Vec::new(), String::new(), false);
-        for c in line.chars() {
-            if c == '|' && !escaped {
-                out.push(inline(&cell));
-                cell.clear();
-            } else {
-                cell.push(c);
-            }
-            escaped = c == '\\';
-        }
-        out.push(inline(&cell));
-        out
-    }
-    let mut lines = markdown.lines().filter(|l| l.trim_start().starts_with('|'));
-    let mut html = String::from("<table>");
-    if let Some(header) = lines.next() {
-        let row: String = cells(header).iter().map(|c| format!("<th>{c}</th>")).collect();
-        writeln!(html, "<tr>{row}</tr>").unwrap();
-    }
-    for line in lines.skip(1) {
-        let row: String = cells(line).iter().map(|c| format!("<td>{c}</td>")).collect();
-        writeln!(html, "<tr>{row}</tr>").unwrap();
-    }
-    html.push_str("</table>");
+/// Markdown as HTML, by a CommonMark renderer with GitHub's tables: the FMU's page shows the
+/// equation table of docs/model.md as the repository shows it.
+fn markdown_html(markdown: &str) -> String {
+    let parser = pulldown_cmark::Parser::new_ext(markdown, pulldown_cmark::Options::ENABLE_TABLES);
+    let mut html = String::new();
+    pulldown_cmark::html::push_html(&mut html, parser);
     html
 }
 
+/// The page is one `format!` string rather than a template: the compiler checks each of its
+/// eight placeholders, which need no template engine.
 fn documentation_html(md: &ModelDescription, guid: &str, version: &str, equations: &str) -> String {
     let mut table = String::new();
     for r in rows(md) {
