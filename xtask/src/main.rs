@@ -5,6 +5,7 @@
 mod bench;
 mod c_host;
 mod check;
+mod instructions;
 mod memcheck;
 mod monopod;
 mod package;
@@ -27,6 +28,8 @@ commands:
   test           every Rust and Python test, then memcheck (IEHA_SKIP_MEMCHECK=1 skips it)
   memcheck       the C-ABI attack tests and the fmpy tests under valgrind
   bench          run the benchmarks, print the table, write target/bench/results.csv
+  bench --instructions [ARGS]
+                 instruction counts of the stepping under callgrind (gungraun; ARGS go to it)
   plots          the figures of the physics checks, from the FMU and the pump bench, into docs/
   check [FMU]    check an FMU (default target/fmu/ieha.fmu): layout, licenses, symbols, schema
   docs           rewrite docs/variables.md from modelDescription.xml (build.rs generates it)
@@ -47,6 +50,7 @@ fn main() -> ExitCode {
         ["test"] => test(),
         ["memcheck"] => memcheck::memcheck(),
         ["bench"] => bench::bench(),
+        ["bench", "--instructions", ref rest @ ..] => instructions::instructions(rest),
         ["plots"] => plots(),
         ["check"] => system::ensure(&[Need::Python]).and_then(|()| check::fmu(&root().join("target/fmu/ieha.fmu"))),
         ["check", path] => system::ensure(&[Need::Python]).and_then(|()| check::fmu(Path::new(path))),

@@ -41,7 +41,7 @@ impl Need {
             Need::Cc => "a C compiler `cc` (rustc links with it; the C host is compiled with it)",
             Need::Python => "Python 3.11 or later with venv and ensurepip (for .venv; the pinned numpy needs 3.11)",
             Need::Libclang => "libclang (bindgen needs it to build fmi-sys for the tests)",
-            Need::Valgrind => "valgrind (cargo xtask memcheck)",
+            Need::Valgrind => "valgrind (cargo xtask memcheck, cargo xtask bench --instructions)",
         }
     }
 
@@ -103,6 +103,11 @@ impl Missing {
 /// The Python that creates `.venv`: `$PYTHON`, else `python3`.
 pub fn python() -> String {
     std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// Where `need` was found, without installing anything; None where it is missing.
+pub fn found(need: Need) -> Option<String> {
+    need.detect().ok()
 }
 
 /// Detects every prerequisite in `needs`; installs the missing ones in one apt-get call when
