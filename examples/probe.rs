@@ -31,6 +31,7 @@
 //!
 //! To compare commits, copy this file into the older checkout.
 
+use ieha::model::coded::Coded;
 use ieha::model::params::PumpModel;
 use ieha::model::{Ieha, Parameters};
 use ieha::solver::{IntegratorStats, Method};
@@ -67,7 +68,9 @@ fn main() {
         let value = args.get(1).cloned().unwrap_or_default();
         let seconds = || value.parse::<f64>().ok().filter(|s| *s > 0.0).expect("a time in seconds");
         match args[0].as_str() {
-            "--method" => METHOD.set(value.parse().ok().and_then(Method::from_index).expect("--method 0, 1 or 2")).unwrap(),
+            "--method" => {
+                METHOD.set(value.parse().ok().and_then(Method::from_code).expect("--method 0, 1 or 2")).unwrap()
+            }
             "--step" => STEP.set(seconds()).unwrap(),
             "--comm" => COMM.set(seconds()).unwrap(),
             other => panic!("unknown option {other}"),
@@ -240,7 +243,8 @@ fn reversal(tolerance: Option<f64>) {
     };
     let (reference, _, x) = run(1e-7);
     let (e, stats, _) = run(tolerance.unwrap_or(base_parameters().solver.tolerance));
-    let worst = |range: std::ops::Range<usize>| range.map(|k| (e[k] - reference[k]).abs()).fold(0.0, f64::max) * 100.0 / x;
+    let worst =
+        |range: std::ops::Range<usize>| range.map(|k| (e[k] - reference[k]).abs()).fold(0.0, f64::max) * 100.0 / x;
     println!("E error before the reversal {:.3e} %, after {:.3e} % of |X|; {stats:?}", worst(0..200), worst(200..250));
 }
 

@@ -5,11 +5,12 @@
 pub mod variables;
 
 use crate::fmi2::{self, Interface, Start, StepFailure};
+use crate::model::coded::Coded;
 use crate::model::dynamics::cylinder_pressures;
 use crate::model::ieha::{quadrature, state};
 use crate::model::load::LoadMode;
-use crate::model::params::PumpModel;
-use crate::model::passive_distributor::{Kind as DistributorKind, OpeningLaw, Openings, PassiveDistributor};
+use crate::model::params::{DistributorModel, PumpModel};
+use crate::model::passive_distributor::{OpeningLaw, Openings, PassiveDistributor};
 use crate::model::pump_circuit::Layout;
 use crate::model::{Ieha, Outputs, Parameters};
 use crate::solver::Method;
@@ -240,59 +241,6 @@ impl IehaFmu {
     }
 }
 
-/// The Integer options: the parameter value as the model holds it, and back.
-fn pump_model_index(m: PumpModel) -> i32 {
-    match m {
-        PumpModel::Averaged => 0,
-        PumpModel::Pistons => 1,
-    }
-}
-
-fn pump_model_from_index(n: i32) -> Option<PumpModel> {
-    match n {
-        0 => Some(PumpModel::Averaged),
-        1 => Some(PumpModel::Pistons),
-        _ => None,
-    }
-}
-
-/// model.distributor: 0 ideal, 1 rotary, 2 linear.
-fn distributor_index(p: &Parameters) -> i32 {
-    match (p.model.dynamic_distributor, p.distributor.kind) {
-        (false, _) => 0,
-        (true, DistributorKind::Rotary) => 1,
-        (true, DistributorKind::Linear) => 2,
-    }
-}
-
-/// (dynamic, kind) of a model.distributor value; the ideal distributor keeps the default
-/// kind, which it does not use, so that the parameters follow from the value alone.
-fn distributor_from_index(n: i32) -> Option<(bool, DistributorKind)> {
-    match n {
-        0 => Some((false, DistributorKind::Rotary)),
-        1 => Some((true, DistributorKind::Rotary)),
-        2 => Some((true, DistributorKind::Linear)),
-        _ => None,
-    }
-}
-
-fn opening_law_index(law: OpeningLaw) -> i32 {
-    match law {
-        OpeningLaw::Circular => 0,
-        OpeningLaw::Rectangular => 1,
-        OpeningLaw::Triangular => 2,
-    }
-}
-
-fn opening_law_from_index(n: i32) -> Option<OpeningLaw> {
-    match n {
-        0 => Some(OpeningLaw::Circular),
-        1 => Some(OpeningLaw::Rectangular),
-        2 => Some(OpeningLaw::Triangular),
-        _ => None,
-    }
-}
-
 impl fmi2::Model for IehaFmu {
     const GUID: &'static str = variables::GUID;
     const MODEL_IDENTIFIER: &'static str = variables::MODEL_IDENTIFIER;
@@ -324,10 +272,10 @@ impl fmi2::Model for IehaFmu {
         }
         let mut detailed = Vec::new();
         if p.model.pump != PumpModel::Averaged {
-            detailed.push(format!("model.pump = {} (per-piston pump)", pump_model_index(p.model.pump)));
+            detailed.push(format!("model.pump = {} (per-piston pump)", p.model.pump.code()));
         }
         if p.model.dynamic_distributor {
-            detailed.push(format!("model.distributor = {} (dynamic distributor)", distributor_index(p)));
+            detailed.push(format!("model.distributor = {} (dynamic distributor)", p.distributor_model().code()));
         }
         Err(format!(
             "Model Exchange runs only the averaged model with the ideal distributor (model.pump = 0, model.distributor = 0), \
@@ -535,33 +483,27 @@ impl fmi2::Model for IehaFmu {
         let p = &self.model.params;
         match I::from_value_reference(vr) {
             Some(I::PumpPistons) => p.pump.pistons as i32,
-            Some(I::SolverMethod) => p.solver.method.index(),
-            Some(I::LoadMode) => p.load.mode.index(),
-            Some(I::ModelPump) => pump_model_index(p.model.pump),
-            Some(I::ModelDistributor) => distributor_index(p),
-            Some(I::DistributorOpeningLaw) => opening_law_index(p.distributor.opening_law),
+            Some(I::SolverMethod) => p.solver.method.code(),
+            Some(I::LoadMode) => p.load.mode.code(),
+            Some(I::ModelPump) => p.model.pump.code(),
+            Some(I::ModelDistributor) => p.distributor_model().code(),
+            Some(I::DistributorOpeningLaw) => p.distributor.opening_law.code(),
             None => 0,
         }
     }
 
     fn check_integer(&self, vr: u32, n: i32) -> Result<(), String> {
+        /// Why `n` is not a code of the option `T`.
+        fn option<T: Coded>(name: &str, n: i32) -> Result<(), String> {
+            T::from_code(n).map(|_| ()).ok_or_else(|| format!("{name} = {n} is not an option ({})", T::code_list()))
+        }
         match I::from_value_reference(vr) {
             Some(I::PumpPistons) if n < 1 => Err(format!("pump.pistons = {n}: a pump needs at least one piston")),
-            Some(I::SolverMethod) if Method::from_index(n).is_none() => {
-                Err(format!("solver.method = {n} is not an option (0: SDIRK2, 1: RK4, 2: SDIRK3)"))
-            }
-            Some(I::LoadMode) if LoadMode::from_index(n).is_none() => {
-                Err(format!("load.mode = {n} is not an option (0: mass, 1: kinematic)"))
-            }
-            Some(I::ModelPump) if pump_model_from_index(n).is_none() => {
-                Err(format!("model.pump = {n} is not an option (0: averaged, 1: pistons)"))
-            }
-            Some(I::ModelDistributor) if distributor_from_index(n).is_none() => {
-                Err(format!("model.distributor = {n} is not an option (0: ideal, 1: rotary, 2: linear)"))
-            }
-            Some(I::DistributorOpeningLaw) if opening_law_from_index(n).is_none() => Err(format!(
-                "distributor.opening_law = {n} is not an option (0: circular, 1: rectangular, 2: triangular)"
-            )),
+            Some(I::SolverMethod) => option::<Method>("solver.method", n),
+            Some(I::LoadMode) => option::<LoadMode>("load.mode", n),
+            Some(I::ModelPump) => option::<PumpModel>("model.pump", n),
+            Some(I::ModelDistributor) => option::<DistributorModel>("model.distributor", n),
+            Some(I::DistributorOpeningLaw) => option::<OpeningLaw>("distributor.opening_law", n),
             _ => Ok(()),
         }
     }
@@ -570,16 +512,16 @@ impl fmi2::Model for IehaFmu {
         let p = &mut self.model.params;
         match I::from_value_reference(vr) {
             Some(I::PumpPistons) => p.pump.pistons = n.max(1) as u32,
-            Some(I::SolverMethod) => p.solver.method = Method::from_index(n).unwrap_or(p.solver.method),
-            Some(I::LoadMode) => p.load.mode = LoadMode::from_index(n).unwrap_or(p.load.mode),
-            Some(I::ModelPump) => p.model.pump = pump_model_from_index(n).unwrap_or(p.model.pump),
+            Some(I::SolverMethod) => p.solver.method = Method::from_code(n).unwrap_or(p.solver.method),
+            Some(I::LoadMode) => p.load.mode = LoadMode::from_code(n).unwrap_or(p.load.mode),
+            Some(I::ModelPump) => p.model.pump = PumpModel::from_code(n).unwrap_or(p.model.pump),
             Some(I::ModelDistributor) => {
-                if let Some((dynamic, kind)) = distributor_from_index(n) {
-                    (p.model.dynamic_distributor, p.distributor.kind) = (dynamic, kind);
+                if let Some(model) = DistributorModel::from_code(n) {
+                    p.set_distributor_model(model);
                 }
             }
             Some(I::DistributorOpeningLaw) => {
-                p.distributor.opening_law = opening_law_from_index(n).unwrap_or(p.distributor.opening_law)
+                p.distributor.opening_law = OpeningLaw::from_code(n).unwrap_or(p.distributor.opening_law)
             }
             None => {}
         }
@@ -698,6 +640,7 @@ impl fmi2::Model for IehaFmu {
 mod tests {
     use super::*;
     use crate::fmi2::{Category, Kind, Model};
+    use crate::model::passive_distributor::Kind as DistributorKind;
 
     #[test]
     fn xml_start_values_are_the_thesis_defaults() {
@@ -959,7 +902,7 @@ mod tests {
                 assert!(e.contains("Model Exchange") && e.contains("Co-Simulation"), "{name}: {e}");
                 let p = &fmu.model.params.model;
                 assert_eq!(e.contains("model.pump = 1 ("), p.pump == PumpModel::Pistons, "{name}: {e}");
-                let distributor = format!("model.distributor = {} (", distributor_index(&fmu.model.params));
+                let distributor = format!("model.distributor = {} (", fmu.model.params.distributor_model().code());
                 assert_eq!(e.contains(&distributor), p.dynamic_distributor, "{name}: {e}");
                 let states = format!("has {} states", fmu.model.state().len() + quadrature::COUNT);
                 assert!(e.contains(&states), "{name}: {e}");

@@ -8,6 +8,7 @@
 //! of Fig. 2.22 (1 kg, 5000 N/m, 20 N.s/m); the contact only pushes, never pulls.
 
 use super::hard_stop::HardStop;
+use crate::model::coded::coded;
 use serde::{Deserialize, Serialize};
 
 /// Who owns the rod's motion.
@@ -20,22 +21,7 @@ pub enum LoadMode {
     Kinematic,
 }
 
-impl LoadMode {
-    pub fn from_index(i: i32) -> Option<Self> {
-        match i {
-            0 => Some(LoadMode::Mass),
-            1 => Some(LoadMode::Kinematic),
-            _ => None,
-        }
-    }
-
-    pub fn index(self) -> i32 {
-        match self {
-            LoadMode::Mass => 0,
-            LoadMode::Kinematic => 1,
-        }
-    }
-}
+coded!(LoadMode { 0 => Mass "mass", 1 => Kinematic "kinematic" });
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Load {

@@ -8,6 +8,7 @@
 
 pub mod accumulator;
 pub mod carriage;
+pub mod coded;
 pub mod cylinder;
 pub mod distributor;
 pub mod dynamics;

@@ -2,10 +2,11 @@
 
 use super::accumulator::Accumulator;
 use super::carriage::Carriage;
+use super::coded::coded;
 use super::cylinder::Cylinder;
 use super::fluid::Fluid;
 use super::load::Load;
-use super::passive_distributor::PassiveDistributor;
+use super::passive_distributor::{Kind as DistributorKind, PassiveDistributor};
 use super::piston_friction::PistonFriction;
 use super::piston_leakage::PistonLeakage;
 use super::piston_pump::PistonPump;
@@ -31,6 +32,9 @@ impl SolverSettings {
     pub const STEP_RANGE: std::ops::RangeInclusive<f64> = 1e-9..=1e-2;
 }
 
+// The codes of `solver.method` (the solver knows nothing of them).
+coded!(Method { 0 => Sdirk2 "SDIRK2", 1 => Rk4 "RK4", 2 => Sdirk3 "SDIRK3" });
+
 /// How the pump is modelled.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum PumpModel {
@@ -39,6 +43,8 @@ pub enum PumpModel {
     /// N pistons with their own chambers, ports, leakage and force on the carriage.
     Pistons,
 }
+
+coded!(PumpModel { 0 => Averaged "averaged", 1 => Pistons "pistons" });
 
 /// The structural options: which form of each component the model uses.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,6 +65,17 @@ impl ModelOptions {
         self.pump == PumpModel::Averaged && !self.dynamic_distributor
     }
 }
+
+/// `model.distributor`: the ideal switch by sign(E), or the dynamic passive distributor of
+/// either kind ([`ModelOptions::dynamic_distributor`] and [`PassiveDistributor::kind`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DistributorModel {
+    Ideal,
+    Rotary,
+    Linear,
+}
+
+coded!(DistributorModel { 0 => Ideal "ideal", 1 => Rotary "rotary", 2 => Linear "linear" });
 
 /// The piston losses of chapter 3 that the FMU exposes; the rest of the geometry of
 /// [`PistonLeakage`] and [`PistonFriction`] keeps the chapter's prototype values.
@@ -314,6 +331,25 @@ impl Parameters {
             ));
         }
         out
+    }
+
+    /// The value of `model.distributor`.
+    pub fn distributor_model(&self) -> DistributorModel {
+        match (self.model.dynamic_distributor, self.distributor.kind) {
+            (false, _) => DistributorModel::Ideal,
+            (true, DistributorKind::Rotary) => DistributorModel::Rotary,
+            (true, DistributorKind::Linear) => DistributorModel::Linear,
+        }
+    }
+
+    /// The ideal distributor keeps the default kind, which it does not use, so that the
+    /// parameters follow from the option alone.
+    pub fn set_distributor_model(&mut self, model: DistributorModel) {
+        (self.model.dynamic_distributor, self.distributor.kind) = match model {
+            DistributorModel::Ideal => (false, DistributorKind::Rotary),
+            DistributorModel::Rotary => (true, DistributorKind::Rotary),
+            DistributorModel::Linear => (true, DistributorKind::Linear),
+        };
     }
 }
 

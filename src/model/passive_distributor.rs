@@ -42,6 +42,7 @@
 
 use super::fluid::Fluid;
 use super::hard_stop::HardStop;
+use crate::model::coded::coded;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -60,6 +61,8 @@ pub enum OpeningLaw {
     Rectangular,
     Triangular,
 }
+
+coded!(OpeningLaw { 0 => Circular "circular", 1 => Rectangular "rectangular", 2 => Triangular "triangular" });
 
 impl OpeningLaw {
     /// Open fraction phi(u) of the full area at the normalised opening `u`.

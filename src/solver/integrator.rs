@@ -15,6 +15,7 @@ use super::rk4::Rk4;
 use super::system::OdeSystem;
 use serde::{Deserialize, Serialize};
 
+/// The integration method; its `solver.method` codes are the model's (`model/params.rs`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Method {
     /// L-stable, second order, implicit: for stiff systems at large steps.
@@ -27,24 +28,6 @@ pub enum Method {
 }
 
 impl Method {
-    /// Methods by their option number (0: SDIRK2, 1: RK4, 2: SDIRK3).
-    pub fn from_index(i: i32) -> Option<Self> {
-        match i {
-            0 => Some(Method::Sdirk2),
-            1 => Some(Method::Rk4),
-            2 => Some(Method::Sdirk3),
-            _ => None,
-        }
-    }
-
-    pub fn index(self) -> i32 {
-        match self {
-            Method::Sdirk2 => 0,
-            Method::Rk4 => 1,
-            Method::Sdirk3 => 2,
-        }
-    }
-
     /// The implicit scheme of the method (RK4: none; SDIRK2's, unused).
     fn scheme(self) -> Scheme {
         match self {
