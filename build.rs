@@ -225,6 +225,7 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
         .unwrap();
     writeln!(extra, "pub const STATE_VALUE_REFERENCES: [u32; {}] = {states:?};", states.len()).unwrap();
     writeln!(extra, "pub const CONTINUOUS_STATES: usize = {};", states.len()).unwrap();
+    extra.push_str(&name_macros(md));
     let bindings = Bindings {
         source: SOURCE,
         fmi2: "fmi_export::fmi2",
@@ -234,6 +235,40 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
         extra: &extra,
     };
     fmi2_build::generate(md, guid, &bindings)
+}
+
+/// What the parameter rows of `src/model/params.rs` are bound through: `real_variable!` and
+/// `integer_variable!`, the enum variant of a variable's name (as a pattern or a value; a
+/// name the XML does not have fails the build), and `computed_reals!`, the pattern of every
+/// Real variable the model computes (outputs and locals), which fmi2SetReal never sets.
+fn name_macros(md: &ModelDescription) -> String {
+    let vars = &md.model_variables.variables;
+    let mut out = String::new();
+    for kind in [Kind::Real, Kind::Integer] {
+        let (type_name, lower) = (kind.name(), kind.name().to_ascii_lowercase());
+        writeln!(out, "/// The {type_name} variable named by a string, as a pattern or a value.").unwrap();
+        writeln!(out, "macro_rules! {lower}_variable {{").unwrap();
+        for v in vars.iter().filter(|v| v.typed().is_ok_and(|(k, _)| k == kind)) {
+            let variant = fmi2_build::variant_name(&v.name);
+            writeln!(out, "    ({:?}) => {{ $crate::fmu::variables::{type_name}Variable::{variant} }};", v.name)
+                .unwrap();
+        }
+        writeln!(
+            out,
+            "    ($other:tt) => {{ compile_error!(concat!(\"modelDescription.xml has no {type_name} variable \", $other)) }};"
+        )
+        .unwrap();
+        writeln!(out, "}}\npub(crate) use {lower}_variable;").unwrap();
+    }
+    let computed: Vec<String> = vars
+        .iter()
+        .filter(|v| v.real.is_some() && !matches!(v.causality.as_str(), "parameter" | "input"))
+        .map(|v| format!("$crate::fmu::variables::RealVariable::{}", fmi2_build::variant_name(&v.name)))
+        .collect();
+    writeln!(out, "/// The Real variables the model computes (outputs and locals), as one pattern.").unwrap();
+    writeln!(out, "macro_rules! computed_reals {{\n    () => {{ {} }};\n}}", computed.join(" | ")).unwrap();
+    writeln!(out, "pub(crate) use computed_reals;").unwrap();
+    out
 }
 
 // ---------------------------------------------------------------------------------------------

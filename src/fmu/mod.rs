@@ -2,6 +2,7 @@
 //! place in the model. The `match` statements over the generated enums are exhaustive, so a
 //! variable added to the XML without a binding here does not compile.
 
+mod parameters;
 pub mod variables;
 
 use crate::fmi2::{self, Interface, Start, StepFailure};
@@ -9,13 +10,13 @@ use crate::model::coded::Coded;
 use crate::model::dynamics::cylinder_pressures;
 use crate::model::ieha::{quadrature, state};
 use crate::model::load::LoadMode;
-use crate::model::params::{DistributorModel, PumpModel};
-use crate::model::passive_distributor::{OpeningLaw, Openings, PassiveDistributor};
+use crate::model::params::{PumpModel, each_parameter};
 use crate::model::pump_circuit::Layout;
 use crate::model::{Ieha, Outputs, Parameters};
-use crate::solver::Method;
+use parameters::{check_integer, get_integer, get_real, set_integer, set_real};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
+use variables::computed_reals;
 use variables::{BooleanVariable as B, IntegerVariable as I, RealVariable as R, StringVariable as S};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -29,15 +30,6 @@ pub struct IehaFmu {
     /// when the model changed (`forget_kept_values`). Not part of an FMU state's bytes.
     #[serde(skip)]
     kept: RefCell<Shared>,
-}
-
-/// Piston area of the linear spool, a bore of 8 mm (2.6.3.1).
-const SPOOL_AREA: f64 = std::f64::consts::PI * 0.25 * 8e-3 * 8e-3;
-
-/// The linear spool "with the same characteristics as the rotary distributor" (2.6.3.1):
-/// rebuilt from the butterfly after every change of it.
-fn follow_butterfly(d: &mut PassiveDistributor) {
-    d.spool = d.butterfly.linear_equivalent(SPOOL_AREA);
 }
 
 /// What the values of fmi2GetReal calls share, computed on first use: within one call, and
@@ -125,14 +117,15 @@ impl IehaFmu {
 
     /// The value of the Real variable `v`. State-only values are read from the state;
     /// the others come from one evaluation of the outputs, of the derivatives or of the
-    /// cylinder pressures, shared by all the values of a call.
+    /// cylinder pressures, shared by all the values of a call; the parameters from their
+    /// rows' places (`each_parameter!`).
     #[inline(always)]
     fn real(&self, v: R, shared: &mut Shared) -> f64 {
         use quadrature::*;
         use state::*;
         let (p, inputs) = (&self.model.params, &self.model.inputs);
         let (x, q) = (self.model.state(), self.model.quadratures());
-        match v {
+        each_parameter!(get_real! { v, p;
             // What a ramp set by fmi2SetRealInputDerivatives has reached by now.
             R::SpoolPosition => inputs.spool_at(self.time()),
             R::LoadForce => inputs.load_force_at(self.time()),
@@ -144,7 +137,7 @@ impl IehaFmu {
             R::RodForce => {
                 let (p_a, p_b) = self.pressures(shared);
                 p.cylinder.hydraulic_force(p_a, p_b)
-            }
+            },
             R::CarriageEccentricity => x[E],
             R::CarriageVelocity => x[E_DOT],
             R::CarriagePA => x[P_CARRIAGE_A],
@@ -178,66 +171,7 @@ impl IehaFmu {
             R::DerReservoirVolume => self.derivative(shared, state::COUNT + RESERVOIR_VOLUME),
             R::DerEnergyDelivered => self.derivative(shared, state::COUNT + DELIVERED_ENERGY),
             R::DerEnergyDissipated => self.derivative(shared, state::COUNT + DISSIPATED_ENERGY),
-            // Parameters.
-            R::AccumulatorPrechargePressure => p.accumulator.precharge_pressure,
-            R::AccumulatorGasVolume => p.accumulator.gas_volume,
-            R::AccumulatorPolytropicExponent => p.accumulator.polytropic_exponent,
-            R::ReservoirInitialVolume => p.reservoir_initial_volume,
-            R::FluidAtmosphericPressure => p.fluid.atmospheric_pressure,
-            R::ValveSupplyPressure => p.valve.supply_pressure,
-            R::ValveRadius => p.valve.radius,
-            R::ValveDischargeCoefficient => p.valve.discharge_coefficient,
-            R::ValveUnderlap => p.valve.underlap,
-            R::CarriageMass => p.carriage.mass,
-            R::CarriageArea => p.carriage.area,
-            R::CarriageEMax => p.carriage.e_max,
-            R::CarriageVolume => p.carriage.volume,
-            R::CarriageDeadVolume => p.carriage.dead_volume,
-            R::CarriageDamping => p.carriage.damping,
-            R::CarriageStopStiffness => p.carriage.stop.stiffness,
-            R::CarriageStopDamping => p.carriage.stop.damping,
-            R::PumpSpeed => p.pump.speed,
-            R::PumpPistonArea => p.pump.piston_area,
-            R::PumpSupplyPressure => p.accumulator.initial_pressure,
-            R::PumpPortAngle => p.pistons.port_angle,
-            R::PumpGapAngle => p.pistons.gap_angle,
-            R::PumpPortArea => p.pistons.port_area,
-            R::PumpDeadVolume => p.pistons.dead_volume,
-            R::PumpPistonMass => p.pistons.piston_mass,
-            R::PumpLineVolume => p.pistons.line_volume,
-            R::PumpClearance => p.losses.clearance,
-            R::PumpPistonLength => p.losses.piston_length,
-            R::PumpFrictionCoefficient => p.losses.friction_coefficient,
-            R::DistributorInertia => p.distributor.butterfly.inertia,
-            R::DistributorDisplacement => p.distributor.butterfly.displacement,
-            R::DistributorDamping => p.distributor.butterfly.damping,
-            R::DistributorArea => p.distributor.full_area.rp_to_pump_a,
-            R::CylinderAreaA => p.cylinder.area_a,
-            R::CylinderAreaB => p.cylinder.area_b,
-            R::CylinderStroke => p.cylinder.stroke,
-            R::CylinderDeadVolume => p.cylinder.dead_volume,
-            R::CylinderVentRadius => p.cylinder.vent_radius,
-            R::CylinderVentDischargeCoefficient => p.cylinder.vent_discharge_coefficient,
-            R::CylinderLeakageCoefficient => p.cylinder.leakage_coefficient,
-            R::CylinderInitialPosition => p.cylinder.initial_position,
-            R::CylinderReliefPressure => p.cylinder.relief_pressure,
-            R::CylinderStopStiffness => p.cylinder.stop.stiffness,
-            R::CylinderStopDamping => p.cylinder.stop.damping,
-            R::FluidBulkModulus => p.fluid.bulk_modulus,
-            R::FluidDensity => p.fluid.density,
-            R::FluidTransitionPressure => p.fluid.transition_pressure,
-            R::FluidViscosity => p.fluid.viscosity,
-            R::FluidAirFraction => p.fluid.air_fraction,
-            R::LoadMass => p.load.mass,
-            R::LoadViscousFriction => p.load.viscous_friction,
-            R::LoadCoulombFriction => p.load.coulomb_friction,
-            R::LoadCoulombVelocity => p.load.coulomb_velocity,
-            R::LoadWallPosition => p.load.wall_position,
-            R::LoadWallStiffness => p.load.wall.stiffness,
-            R::LoadWallDamping => p.load.wall.damping,
-            R::SolverStep => p.solver.step,
-            R::SolverTolerance => p.solver.tolerance,
-        }
+        })
     }
 }
 
@@ -366,164 +300,47 @@ impl fmi2::Model for IehaFmu {
             return;
         };
         let now = self.time();
-        let model = &mut self.model;
-        let (p, inputs) = (&mut model.params, &mut model.inputs);
-        if matches!(v, R::SpoolPosition | R::LoadForce | R::LoadVelocity) {
-            inputs.ramps_at(now); // the value set holds now; the other inputs' ramps go on
-        }
-        let field = match v {
-            R::SpoolPosition => &mut inputs.spool_position,
-            R::LoadForce => &mut inputs.load_force,
-            R::LoadPosition => &mut inputs.load_position,
-            R::LoadVelocity => &mut inputs.load_velocity,
-            // Outputs and derivatives: the layer refuses to set them.
-            R::RodPosition
-            | R::RodVelocity
-            | R::RodForce
-            | R::CarriageEccentricity
-            | R::CarriageVelocity
-            | R::CarriagePA
-            | R::CarriagePB
-            | R::PumpFlow
-            | R::CylinderPA
-            | R::CylinderPB
-            | R::DistributorPosition
-            | R::DerCarriageVelocity
-            | R::DerCarriagePA
-            | R::DerCarriagePB
-            | R::DerRodVelocity
-            | R::DerCylinderPA
-            | R::DerCylinderPB
-            | R::AccumulatorPressure
-            | R::AccumulatorVolume
-            | R::ReservoirVolume
-            | R::PowerShaft
-            | R::PowerHydraulic
-            | R::EnergyShaft
-            | R::EnergyHydraulic
-            | R::EnergyDissipated
-            | R::EnergyDelivered
-            | R::DerAccumulatorVolume
-            | R::DerReservoirVolume
-            | R::DerEnergyDelivered
-            | R::DerEnergyDissipated
-            | R::PumpLeakage
-            | R::PumpPistonPressure
-            | R::PumpFrictionPower => return,
-            R::ValveSupplyPressure => &mut p.valve.supply_pressure,
-            R::ValveRadius => &mut p.valve.radius,
-            R::ValveDischargeCoefficient => &mut p.valve.discharge_coefficient,
-            R::ValveUnderlap => &mut p.valve.underlap,
-            R::CarriageMass => &mut p.carriage.mass,
-            R::CarriageArea => &mut p.carriage.area,
-            R::CarriageEMax => &mut p.carriage.e_max,
-            R::CarriageVolume => &mut p.carriage.volume,
-            R::CarriageDeadVolume => &mut p.carriage.dead_volume,
-            R::CarriageDamping => &mut p.carriage.damping,
-            R::CarriageStopStiffness => &mut p.carriage.stop.stiffness,
-            R::CarriageStopDamping => &mut p.carriage.stop.damping,
-            R::PumpSpeed => &mut p.pump.speed,
-            R::PumpPistonArea => &mut p.pump.piston_area,
-            R::PumpSupplyPressure => &mut p.accumulator.initial_pressure,
-            R::PumpPortAngle => &mut p.pistons.port_angle,
-            R::PumpGapAngle => &mut p.pistons.gap_angle,
-            R::PumpPortArea => &mut p.pistons.port_area,
-            R::PumpDeadVolume => &mut p.pistons.dead_volume,
-            R::PumpPistonMass => &mut p.pistons.piston_mass,
-            R::PumpLineVolume => &mut p.pistons.line_volume,
-            R::PumpClearance => &mut p.losses.clearance,
-            R::PumpPistonLength => &mut p.losses.piston_length,
-            R::PumpFrictionCoefficient => &mut p.losses.friction_coefficient,
-            R::DistributorInertia => &mut p.distributor.butterfly.inertia,
-            R::DistributorDisplacement => &mut p.distributor.butterfly.displacement,
-            R::DistributorDamping => &mut p.distributor.butterfly.damping,
-            // The same area on all six paths.
-            R::DistributorArea => {
-                p.distributor.full_area = Openings::uniform(x);
-                return;
-            }
-            R::AccumulatorPrechargePressure => &mut p.accumulator.precharge_pressure,
-            R::AccumulatorGasVolume => &mut p.accumulator.gas_volume,
-            R::AccumulatorPolytropicExponent => &mut p.accumulator.polytropic_exponent,
-            R::ReservoirInitialVolume => &mut p.reservoir_initial_volume,
-            R::FluidAtmosphericPressure => &mut p.fluid.atmospheric_pressure,
-            R::CylinderAreaA => &mut p.cylinder.area_a,
-            R::CylinderAreaB => &mut p.cylinder.area_b,
-            R::CylinderStroke => &mut p.cylinder.stroke,
-            R::CylinderDeadVolume => &mut p.cylinder.dead_volume,
-            R::CylinderVentRadius => &mut p.cylinder.vent_radius,
-            R::CylinderVentDischargeCoefficient => &mut p.cylinder.vent_discharge_coefficient,
-            R::CylinderLeakageCoefficient => &mut p.cylinder.leakage_coefficient,
-            R::CylinderInitialPosition => &mut p.cylinder.initial_position,
-            R::CylinderReliefPressure => &mut p.cylinder.relief_pressure,
-            R::CylinderStopStiffness => &mut p.cylinder.stop.stiffness,
-            R::CylinderStopDamping => &mut p.cylinder.stop.damping,
-            R::FluidBulkModulus => &mut p.fluid.bulk_modulus,
-            R::FluidDensity => &mut p.fluid.density,
-            R::FluidTransitionPressure => &mut p.fluid.transition_pressure,
-            R::FluidViscosity => &mut p.fluid.viscosity,
-            R::FluidAirFraction => &mut p.fluid.air_fraction,
-            R::LoadMass => &mut p.load.mass,
-            R::LoadViscousFriction => &mut p.load.viscous_friction,
-            R::LoadCoulombFriction => &mut p.load.coulomb_friction,
-            R::LoadCoulombVelocity => &mut p.load.coulomb_velocity,
-            R::LoadWallPosition => &mut p.load.wall_position,
-            R::LoadWallStiffness => &mut p.load.wall.stiffness,
-            R::LoadWallDamping => &mut p.load.wall.damping,
-            R::SolverStep => &mut p.solver.step,
-            R::SolverTolerance => &mut p.solver.tolerance,
-        };
-        *field = x;
-        if matches!(v, R::DistributorInertia | R::DistributorDisplacement | R::DistributorDamping) {
-            follow_butterfly(&mut self.model.params.distributor);
-        }
+        let (p, inputs) = (&mut self.model.params, &mut self.model.inputs);
+        // An input set holds now; the other inputs' ramps go on.
+        each_parameter!(set_real! { v, p, x;
+            R::SpoolPosition => {
+                inputs.ramps_at(now);
+                inputs.spool_position = x
+            },
+            R::LoadForce => {
+                inputs.ramps_at(now);
+                inputs.load_force = x
+            },
+            R::LoadPosition => inputs.load_position = x,
+            R::LoadVelocity => {
+                inputs.ramps_at(now);
+                inputs.load_velocity = x
+            },
+            // Outputs and locals: the layer refuses to set them.
+            computed_reals!() => {},
+        })
     }
 
     fn get_integer(&self, vr: u32) -> i32 {
         let p = &self.model.params;
         match I::from_value_reference(vr) {
-            Some(I::PumpPistons) => p.pump.pistons as i32,
-            Some(I::SolverMethod) => p.solver.method.code(),
-            Some(I::LoadMode) => p.load.mode.code(),
-            Some(I::ModelPump) => p.model.pump.code(),
-            Some(I::ModelDistributor) => p.distributor_model().code(),
-            Some(I::DistributorOpeningLaw) => p.distributor.opening_law.code(),
+            Some(v) => each_parameter!(get_integer! { v, p }),
             None => 0,
         }
     }
 
     fn check_integer(&self, vr: u32, n: i32) -> Result<(), String> {
-        /// Why `n` is not a code of the option `T`.
-        fn option<T: Coded>(name: &str, n: i32) -> Result<(), String> {
-            T::from_code(n).map(|_| ()).ok_or_else(|| format!("{name} = {n} is not an option ({})", T::code_list()))
-        }
+        let p = &self.model.params;
         match I::from_value_reference(vr) {
-            Some(I::PumpPistons) if n < 1 => Err(format!("pump.pistons = {n}: a pump needs at least one piston")),
-            Some(I::SolverMethod) => option::<Method>("solver.method", n),
-            Some(I::LoadMode) => option::<LoadMode>("load.mode", n),
-            Some(I::ModelPump) => option::<PumpModel>("model.pump", n),
-            Some(I::ModelDistributor) => option::<DistributorModel>("model.distributor", n),
-            Some(I::DistributorOpeningLaw) => option::<OpeningLaw>("distributor.opening_law", n),
-            _ => Ok(()),
+            Some(v) => each_parameter!(check_integer! { v, p, n }),
+            None => Ok(()),
         }
     }
 
     fn set_integer(&mut self, vr: u32, n: i32) {
         let p = &mut self.model.params;
-        match I::from_value_reference(vr) {
-            Some(I::PumpPistons) => p.pump.pistons = n.max(1) as u32,
-            Some(I::SolverMethod) => p.solver.method = Method::from_code(n).unwrap_or(p.solver.method),
-            Some(I::LoadMode) => p.load.mode = LoadMode::from_code(n).unwrap_or(p.load.mode),
-            Some(I::ModelPump) => p.model.pump = PumpModel::from_code(n).unwrap_or(p.model.pump),
-            Some(I::ModelDistributor) => {
-                if let Some(model) = DistributorModel::from_code(n) {
-                    p.set_distributor_model(model);
-                }
-            }
-            Some(I::DistributorOpeningLaw) => {
-                p.distributor.opening_law = OpeningLaw::from_code(n).unwrap_or(p.distributor.opening_law)
-            }
-            None => {}
+        if let Some(v) = I::from_value_reference(vr) {
+            each_parameter!(set_integer! { v, p, n })
         }
     }
 
@@ -640,7 +457,8 @@ impl fmi2::Model for IehaFmu {
 mod tests {
     use super::*;
     use crate::fmi2::{Category, Kind, Model};
-    use crate::model::passive_distributor::Kind as DistributorKind;
+    use crate::model::params::SPOOL_AREA;
+    use crate::model::passive_distributor::{Kind as DistributorKind, OpeningLaw, Openings};
 
     #[test]
     fn xml_start_values_are_the_thesis_defaults() {
@@ -947,9 +765,9 @@ mod tests {
         fmu.set_real(R::DistributorArea.value_reference(), 2e-5);
         assert_eq!(fmu.model.params.distributor.full_area, Openings::uniform(2e-5));
         assert_eq!(Parameters::table_2_1().distributor.spool, {
-            let mut d = Parameters::table_2_1().distributor;
-            follow_butterfly(&mut d);
-            d.spool
+            let mut p = Parameters::table_2_1();
+            p.follow_butterfly();
+            p.distributor.spool
         });
     }
 

@@ -60,21 +60,9 @@ impl Accumulator {
         primitive(to) - primitive(from)
     }
 
-    /// Every physical-range violation, as readable messages.
+    /// What its parameters' rows cannot check alone (the rows of `params.rs` check each value).
     pub fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();
-        if !(self.gas_volume > 0.0 && self.gas_volume.is_finite()) {
-            out.push(format!("accumulator.gas_volume must be positive (got {})", self.gas_volume));
-        }
-        if !(self.polytropic_exponent >= 1.0 && self.polytropic_exponent <= 2.0) {
-            out.push(format!("accumulator.polytropic_exponent must lie in 1 .. 2 (got {})", self.polytropic_exponent));
-        }
-        if !(self.precharge_pressure >= 0.0 && self.precharge_pressure.is_finite()) {
-            out.push(format!(
-                "accumulator.precharge_pressure must be zero or positive (got {})",
-                self.precharge_pressure
-            ));
-        }
         if !(self.initial_pressure >= self.precharge_pressure && self.initial_pressure.is_finite()) {
             out.push(format!(
                 "pump.supply_pressure ({} Pa), the accumulator's initial pressure, must not be below accumulator.precharge_pressure ({} Pa): the accumulator would hold less than no fluid",

@@ -6,7 +6,7 @@ use super::coded::coded;
 use super::cylinder::Cylinder;
 use super::fluid::Fluid;
 use super::load::Load;
-use super::passive_distributor::{Kind as DistributorKind, PassiveDistributor};
+use super::passive_distributor::{Kind as DistributorKind, Openings, PassiveDistributor};
 use super::piston_friction::PistonFriction;
 use super::piston_leakage::PistonLeakage;
 use super::piston_pump::PistonPump;
@@ -109,6 +109,112 @@ pub struct Parameters {
     pub solver: SolverSettings,
 }
 
+/// The parameters of modelDescription.xml, one row each: the variable's name, its place in
+/// [`Parameters`] and, after `:`, the check of its value: `positive`, `non_negative`,
+/// `finite` or `in` a range for a Real, `at_least` a count or `option` (a [`Coded`] enum)
+/// for an Integer. A row ends with `set method` where the variable is more than its place
+/// (the method sets it), with `then method` where a change must be followed (the method is
+/// called after the place is set). The checks of several values together are written out in
+/// [`Parameters::problems`].
+///
+/// `Parameters::problems` runs the rows' checks, and the FMU binding (`src/fmu/parameters.rs`)
+/// generates the get, set and code checks of fmi2GetReal, fmi2SetReal, fmi2GetInteger and
+/// fmi2SetInteger from the same rows: `each_parameter!(consumer! { ... })` calls
+/// `consumer! { real [ROW...] integer [ROW...] ; ... }`, each ROW in the form
+/// `{ "name" [place] [check] [setter] [hook] }`.
+///
+/// [`Coded`]: super::coded::Coded
+macro_rules! each_parameter {
+    ($consumer:ident! { $($head:tt)* }) => {
+        $crate::model::params::each_parameter! { @rows $consumer { $($head)* }
+            real {
+                "fluid.bulk_modulus" => fluid.bulk_modulus: positive;
+                "fluid.density" => fluid.density: positive;
+                "fluid.transition_pressure" => fluid.transition_pressure: positive;
+                "fluid.viscosity" => fluid.viscosity: positive;
+                "fluid.air_fraction" => fluid.air_fraction: in 0.0..0.1;
+                "fluid.atmospheric_pressure" => fluid.atmospheric_pressure: positive;
+                "valve.supply_pressure" => valve.supply_pressure: positive;
+                "valve.radius" => valve.radius: positive;
+                "valve.discharge_coefficient" => valve.discharge_coefficient: positive;
+                "valve.underlap" => valve.underlap: non_negative;
+                "carriage.mass" => carriage.mass: positive;
+                "carriage.area" => carriage.area: positive;
+                "carriage.e_max" => carriage.e_max: positive;
+                "carriage.volume" => carriage.volume: positive;
+                "carriage.dead_volume" => carriage.dead_volume: non_negative;
+                "carriage.damping" => carriage.damping: non_negative;
+                "carriage.stop_stiffness" => carriage.stop.stiffness: non_negative;
+                "carriage.stop_damping" => carriage.stop.damping: non_negative;
+                "pump.speed" => pump.speed: non_negative;
+                "pump.piston_area" => pump.piston_area: positive;
+                "pump.supply_pressure" => accumulator.initial_pressure; // and see Accumulator::problems
+                "pump.port_angle" => pistons.port_angle: positive;
+                "pump.gap_angle" => pistons.gap_angle; // see PistonPump::problems
+                "pump.port_area" => pistons.port_area: positive;
+                "pump.dead_volume" => pistons.dead_volume: positive;
+                "pump.piston_mass" => pistons.piston_mass: non_negative;
+                "pump.line_volume" => pistons.line_volume: positive;
+                "pump.clearance" => losses.clearance: positive; // and see Parameters::problems
+                "pump.piston_length" => losses.piston_length; // see Parameters::problems
+                "pump.friction_coefficient" => losses.friction_coefficient: in 0.0..1.0;
+                // Checked on the moving part of the distributor's kind: see Parameters::problems.
+                "distributor.inertia" => distributor.butterfly.inertia, then follow_butterfly;
+                "distributor.displacement" => distributor.butterfly.displacement, then follow_butterfly;
+                "distributor.damping" => distributor.butterfly.damping, then follow_butterfly;
+                "distributor.area" => distributor.full_area.rp_to_pump_a: positive, set set_distributor_area;
+                "cylinder.area_a" => cylinder.area_a: positive;
+                "cylinder.area_b" => cylinder.area_b: positive;
+                "cylinder.stroke" => cylinder.stroke: positive;
+                "cylinder.dead_volume" => cylinder.dead_volume: positive;
+                "cylinder.vent_radius" => cylinder.vent_radius: positive;
+                "cylinder.vent_discharge_coefficient" => cylinder.vent_discharge_coefficient: positive;
+                "cylinder.leakage_coefficient" => cylinder.leakage_coefficient: non_negative;
+                "cylinder.initial_position" => cylinder.initial_position; // see Parameters::problems
+                "cylinder.relief_pressure" => cylinder.relief_pressure;
+                "cylinder.stop_stiffness" => cylinder.stop.stiffness: non_negative;
+                "cylinder.stop_damping" => cylinder.stop.damping: non_negative;
+                "load.mass" => load.mass: positive;
+                "load.viscous_friction" => load.viscous_friction: non_negative;
+                "load.coulomb_friction" => load.coulomb_friction: non_negative;
+                "load.coulomb_velocity" => load.coulomb_velocity: positive;
+                "load.wall_position" => load.wall_position: finite;
+                "load.wall_stiffness" => load.wall.stiffness: non_negative;
+                "load.wall_damping" => load.wall.damping: non_negative;
+                "accumulator.precharge_pressure" => accumulator.precharge_pressure: non_negative;
+                "accumulator.gas_volume" => accumulator.gas_volume: positive;
+                "accumulator.polytropic_exponent" => accumulator.polytropic_exponent: in 1.0..=2.0;
+                "reservoir.initial_volume" => reservoir_initial_volume: non_negative;
+                "solver.step" => solver.step: in SolverSettings::STEP_RANGE;
+                "solver.tolerance" => solver.tolerance: non_negative;
+            }
+            integer {
+                "pump.pistons" => pump.pistons: at_least 1;
+                "model.pump" => model.pump: option;
+                "model.distributor" => distributor_model(): option, set set_distributor_model;
+                "distributor.opening_law" => distributor.opening_law: option;
+                "load.mode" => load.mode: option;
+                "solver.method" => solver.method: option;
+            }
+        }
+    };
+    // Each part of a row in brackets, for the consumers to pass on whole.
+    (@rows $consumer:ident { $($head:tt)* }
+        $($kind:ident {
+            $($name:tt => $($field:ident).+ $(($($call:tt)*))? $(: $check:tt $($arg:expr)?)?
+                $(, set $setter:ident)? $(, then $hook:ident)?;)*
+        })*
+    ) => {
+        $consumer! {
+            $($kind [$({
+                $name [$($field).+ $(($($call)*))?] [$($check $($arg)?)?] [$($setter)?] [$($hook)?]
+            })*])*
+            ; $($head)*
+        }
+    };
+}
+pub(crate) use each_parameter;
+
 impl Parameters {
     /// Table 2.1 (toe actuator of HYDROiD), completed with the reconstructed values that
     /// the table does not give (each documented where it is declared).
@@ -197,70 +303,13 @@ impl Parameters {
         }
     }
 
-    /// Every physical-range violation, as readable messages (empty when valid).
+    /// Every physical-range violation, as readable messages (empty when valid): each row's
+    /// check of its value ([`each_parameter!`]), then the checks of several values together.
     pub fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();
-        let mut positive = |name: &str, v: f64| {
-            if !(v > 0.0 && v.is_finite()) {
-                out.push(format!("{name} must be positive and finite (got {v})"));
-            }
-        };
-        positive("fluid.bulk_modulus", self.fluid.bulk_modulus);
-        positive("fluid.density", self.fluid.density);
-        positive("fluid.transition_pressure", self.fluid.transition_pressure);
-        positive("valve.supply_pressure", self.valve.supply_pressure);
-        positive("valve.radius", self.valve.radius);
-        positive("valve.discharge_coefficient", self.valve.discharge_coefficient);
-        positive("carriage.mass", self.carriage.mass);
-        positive("carriage.area", self.carriage.area);
-        positive("carriage.e_max", self.carriage.e_max);
-        positive("carriage.volume", self.carriage.volume);
-        positive("pump.piston_area", self.pump.piston_area);
-        positive("cylinder.area_a", self.cylinder.area_a);
-        positive("cylinder.area_b", self.cylinder.area_b);
-        positive("cylinder.stroke", self.cylinder.stroke);
-        positive("cylinder.dead_volume", self.cylinder.dead_volume);
-        positive("cylinder.vent_radius", self.cylinder.vent_radius);
-        positive("cylinder.vent_discharge_coefficient", self.cylinder.vent_discharge_coefficient);
-        positive("load.mass", self.load.mass);
-        positive("load.coulomb_velocity", self.load.coulomb_velocity);
-        if !SolverSettings::STEP_RANGE.contains(&self.solver.step) {
-            out.push(format!(
-                "solver.step = {} s is outside {:e} .. {:e} s",
-                self.solver.step,
-                SolverSettings::STEP_RANGE.start(),
-                SolverSettings::STEP_RANGE.end()
-            ));
-        }
-
-        let non_negative = [
-            ("valve.underlap", self.valve.underlap),
-            ("carriage.dead_volume", self.carriage.dead_volume),
-            ("carriage.damping", self.carriage.damping),
-            ("carriage.stop_stiffness", self.carriage.stop.stiffness),
-            ("carriage.stop_damping", self.carriage.stop.damping),
-            ("pump.speed", self.pump.speed),
-            ("cylinder.leakage_coefficient", self.cylinder.leakage_coefficient),
-            ("cylinder.stop_stiffness", self.cylinder.stop.stiffness),
-            ("cylinder.stop_damping", self.cylinder.stop.damping),
-            ("load.viscous_friction", self.load.viscous_friction),
-            ("load.coulomb_friction", self.load.coulomb_friction),
-            ("load.wall_stiffness", self.load.wall.stiffness),
-            ("load.wall_damping", self.load.wall.damping),
-            ("solver.tolerance", self.solver.tolerance),
-        ];
-        for (name, v) in non_negative {
-            if !(v >= 0.0 && v.is_finite()) {
-                out.push(format!("{name} must be zero or positive and finite (got {v})"));
-            }
-        }
-        if !self.load.wall_position.is_finite() {
-            out.push(format!("load.wall_position must be finite (got {})", self.load.wall_position));
-        }
+        each_parameter!(check_rows! { self, out });
         out.extend(self.accumulator.problems());
         out.extend(self.pistons.problems());
-        positive_named(&mut out, "fluid.viscosity", self.fluid.viscosity);
-        positive_named(&mut out, "pump.clearance", self.losses.clearance);
         // The annular gap of (3.2) and the tilt of (3.1) are those of a thin film around the
         // piston: a clearance as wide as the piston's radius leaves no piston.
         let piston_radius = (self.pump.piston_area / std::f64::consts::PI).sqrt();
@@ -277,44 +326,17 @@ impl Parameters {
                 2.0 * self.carriage.e_max
             ));
         }
-        if !(self.losses.friction_coefficient >= 0.0 && self.losses.friction_coefficient < 1.0) {
-            out.push(format!(
-                "pump.friction_coefficient must lie in 0 .. 1 (got {})",
-                self.losses.friction_coefficient
-            ));
-        }
-        if !(self.fluid.air_fraction >= 0.0 && self.fluid.air_fraction < 0.1) {
-            out.push(format!("fluid.air_fraction must lie in 0 .. 0.1 (got {})", self.fluid.air_fraction));
-        }
         if self.model.pump == PumpModel::Pistons && self.pump.pistons < 3 {
             out.push(format!(
                 "the per-piston pump needs at least 3 pistons (pump.pistons = {}): its force on the carriage assumes an even spread",
                 self.pump.pistons
             ));
         }
+        // The moving part of the distributor's kind: the butterfly, or the spool built from it.
         let d = self.distributor.actuator();
-        for (name, v) in [
-            ("distributor.inertia", d.inertia),
-            ("distributor.displacement", d.displacement),
-            ("distributor.area", self.distributor.full_area.rp_to_pump_a),
-        ] {
-            positive_named(&mut out, name, v);
-        }
-        if !(d.damping >= 0.0 && d.damping.is_finite()) {
-            out.push(format!("distributor.damping must be zero or positive (got {})", d.damping));
-        }
-        if !(self.reservoir_initial_volume >= 0.0 && self.reservoir_initial_volume.is_finite()) {
-            out.push(format!(
-                "reservoir.initial_volume must be zero or positive (got {})",
-                self.reservoir_initial_volume
-            ));
-        }
-        if !(self.fluid.atmospheric_pressure > 0.0 && self.fluid.atmospheric_pressure.is_finite()) {
-            out.push(format!("fluid.atmospheric_pressure must be positive (got {})", self.fluid.atmospheric_pressure));
-        }
-        if self.pump.pistons < 1 {
-            out.push("pump.pistons must be at least 1".into());
-        }
+        out.extend(check::positive("distributor.inertia", d.inertia));
+        out.extend(check::positive("distributor.displacement", d.displacement));
+        out.extend(check::non_negative("distributor.damping", d.damping));
         if self.carriage.min_chamber_volume() <= 0.0 {
             out.push(format!(
                 "a carriage chamber would be empty at the stop: carriage.volume + carriage.dead_volume ({} m3) \
@@ -331,6 +353,17 @@ impl Parameters {
             ));
         }
         out
+    }
+
+    /// `distributor.area`: the same area on all six paths.
+    pub fn set_distributor_area(&mut self, area: f64) {
+        self.distributor.full_area = Openings::uniform(area);
+    }
+
+    /// The linear spool "with the same characteristics as the rotary distributor" (2.6.3.1),
+    /// rebuilt from the butterfly after every change of it.
+    pub fn follow_butterfly(&mut self) {
+        self.distributor.spool = self.distributor.butterfly.linear_equivalent(SPOOL_AREA);
     }
 
     /// The value of `model.distributor`.
@@ -353,9 +386,76 @@ impl Parameters {
     }
 }
 
-fn positive_named(out: &mut Vec<String>, name: &str, v: f64) {
-    if !(v > 0.0 && v.is_finite()) {
-        out.push(format!("{name} must be positive and finite (got {v})"));
+/// Piston area of the linear spool, a bore of 8 mm (2.6.3.1).
+pub const SPOOL_AREA: f64 = std::f64::consts::PI * 0.25 * 8e-3 * 8e-3;
+
+/// [`Parameters::problems`]' share of the rows: each row's check of its value.
+macro_rules! check_rows {
+    ($(
+        $kind:ident [$({ $name:tt [$($place:tt)*] [$($check:tt)*] $setter:tt $hook:tt })*]
+    )* ; $p:ident, $out:ident) => {
+        $($($crate::model::params::check_row!($out, $name, $p.$($place)*; $($check)*);)*)*
+    };
+}
+
+macro_rules! check_row {
+    ($out:ident, $name:literal, $value:expr;) => {};
+    ($out:ident, $name:literal, $value:expr; positive) => {
+        $out.extend($crate::model::params::check::positive($name, $value))
+    };
+    ($out:ident, $name:literal, $value:expr; non_negative) => {
+        $out.extend($crate::model::params::check::non_negative($name, $value))
+    };
+    ($out:ident, $name:literal, $value:expr; finite) => {
+        $out.extend($crate::model::params::check::finite($name, $value))
+    };
+    ($out:ident, $name:literal, $value:expr; in $range:expr) => {
+        $out.extend($crate::model::params::check::within($name, $value, $range))
+    };
+    ($out:ident, $name:literal, $value:expr; at_least $least:literal) => {
+        $out.extend($crate::model::params::check::at_least($name, $value.into(), $least))
+    };
+    // A code is checked when it is set (`check::option`): the place holds a valid value.
+    ($out:ident, $name:literal, $value:expr; option) => {};
+}
+// By path, so that `Parameters::problems` above can call them.
+pub(crate) use {check_row, check_rows};
+
+/// The checks of the rows, each the message of a violation.
+pub mod check {
+    use crate::model::coded::Coded;
+    use std::ops::{Bound, RangeBounds};
+
+    pub fn positive(name: &str, v: f64) -> Option<String> {
+        (!(v > 0.0 && v.is_finite())).then(|| format!("{name} must be positive and finite (got {v})"))
+    }
+
+    pub fn non_negative(name: &str, v: f64) -> Option<String> {
+        (!(v >= 0.0 && v.is_finite())).then(|| format!("{name} must be zero or positive and finite (got {v})"))
+    }
+
+    pub fn finite(name: &str, v: f64) -> Option<String> {
+        (!v.is_finite()).then(|| format!("{name} must be finite (got {v})"))
+    }
+
+    /// `range` open or closed at either end, `lo .. hi` in the message either way.
+    pub fn within(name: &str, v: f64, range: impl RangeBounds<f64>) -> Option<String> {
+        let end = |b: Bound<&f64>| match b {
+            Bound::Included(x) | Bound::Excluded(x) => x.to_string(),
+            Bound::Unbounded => "inf".into(),
+        };
+        (!range.contains(&v))
+            .then(|| format!("{name} must lie in {} .. {} (got {v})", end(range.start_bound()), end(range.end_bound())))
+    }
+
+    pub fn at_least(name: &str, n: i64, least: i64) -> Option<String> {
+        (n < least).then(|| format!("{name} must be at least {least} (got {n})"))
+    }
+
+    /// The option of `code`, or why there is none; `_like` is a value of the option (its
+    /// type says which option).
+    pub fn option<T: Coded>(name: &str, code: i32, _like: T) -> Result<T, String> {
+        T::from_code(code).ok_or_else(|| format!("{name} = {code} is not an option ({})", T::code_list()))
     }
 }
 
@@ -400,6 +500,44 @@ mod tests {
         // A smaller piston moves the bound with it.
         p.pump.piston_area *= 0.01;
         assert!(p.problems().join(" ").contains("pump.clearance"));
+    }
+
+    #[test]
+    fn each_kind_of_row_check_says_what_it_wants() {
+        let mut p = Parameters::table_2_1();
+        p.fluid.density = 0.0;
+        p.valve.underlap = -1.0;
+        p.load.wall_position = f64::INFINITY;
+        p.fluid.air_fraction = 0.1; // the end of 0 .. 0.1 is open
+        p.accumulator.polytropic_exponent = 2.0; // that of 1 .. 2 closed
+        p.solver.step = 0.0;
+        p.pump.pistons = 0;
+        let problems = p.problems();
+        for expected in [
+            "fluid.density must be positive and finite (got 0)",
+            "valve.underlap must be zero or positive and finite (got -1)",
+            "load.wall_position must be finite (got inf)",
+            "fluid.air_fraction must lie in 0 .. 0.1 (got 0.1)",
+            "solver.step must lie in 0.000000001 .. 0.01 (got 0)",
+            "pump.pistons must be at least 1 (got 0)",
+        ] {
+            assert!(problems.iter().any(|m| m == expected), "{expected} missing in {problems:?}");
+        }
+        assert_eq!(problems.len(), 6, "{problems:?}");
+    }
+
+    #[test]
+    fn the_options_codes_are_named_in_their_refusal() {
+        assert_eq!(
+            check::option("model.distributor", 3, DistributorModel::Ideal),
+            Err("model.distributor = 3 is not an option (0: ideal, 1: rotary, 2: linear)".to_string())
+        );
+        assert_eq!(check::option("solver.method", 2, Method::Sdirk2), Ok(Method::Sdirk3));
+        let mut p = Parameters::table_2_1();
+        for model in [DistributorModel::Linear, DistributorModel::Rotary, DistributorModel::Ideal] {
+            p.set_distributor_model(model);
+            assert_eq!(p.distributor_model(), model);
+        }
     }
 
     #[test]

@@ -97,21 +97,9 @@ impl PistonPump {
         (self.dead_volume + piston_area * (stroke + e_max), piston_area * (-e_dot * c + e * omega * s))
     }
 
-    /// Every physical-range violation, as readable messages.
+    /// What its parameters' rows cannot check alone (the rows of `params.rs` check each value).
     pub fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();
-        let positive = |name: &str, v: f64, out: &mut Vec<String>| {
-            if !(v > 0.0 && v.is_finite()) {
-                out.push(format!("pump.{name} must be positive (got {v})"));
-            }
-        };
-        positive("port_angle", self.port_angle, &mut out);
-        positive("port_area", self.port_area, &mut out);
-        positive("dead_volume", self.dead_volume, &mut out);
-        positive("line_volume", self.line_volume, &mut out);
-        if !(self.piston_mass >= 0.0 && self.piston_mass.is_finite()) {
-            out.push(format!("pump.piston_mass must be zero or positive (got {})", self.piston_mass));
-        }
         if !(self.gap_angle >= self.port_angle && self.gap_angle < 1.0) {
             out.push(format!(
                 "pump.gap_angle ({}) must lie between pump.port_angle ({}) and 1 rad: a gap narrower than the orifice would open both channels at once",
