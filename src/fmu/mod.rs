@@ -1,6 +1,7 @@
 //! The IEHA model as an FMI 2.0 slave: each variable of modelDescription.xml bound to its
-//! place in the model. The `match` statements over the generated enums are exhaustive, so a
-//! variable added to the XML without a binding here does not compile.
+//! place in the model, the parameters through their rows (`each_parameter!` in
+//! `model/params.rs`, expanded by `parameters.rs`). The `match` statements over the generated
+//! enums are exhaustive, so a variable added to the XML without a binding does not compile.
 
 mod parameters;
 pub mod variables;
