@@ -253,11 +253,8 @@ fn name_macros(md: &ModelDescription) -> String {
             writeln!(out, "    ({:?}) => {{ $crate::fmu::variables::{type_name}Variable::{variant} }};", v.name)
                 .unwrap();
         }
-        writeln!(
-            out,
-            "    ($other:tt) => {{ compile_error!(concat!(\"modelDescription.xml has no {type_name} variable \", $other)) }};"
-        )
-        .unwrap();
+        let missing = format!("modelDescription.xml has no {type_name} variable ");
+        writeln!(out, "    ($other:tt) => {{ compile_error!(concat!({missing:?}, $other)) }};").unwrap();
         writeln!(out, "}}\npub(crate) use {lower}_variable;").unwrap();
     }
     let computed: Vec<String> = vars

@@ -4,34 +4,40 @@
 
 /// An option chosen by an Integer code.
 pub trait Coded: Copy + 'static {
-    /// Every value with its code and the word the messages name it by, in code order.
-    const CODES: &'static [(i32, Self, &'static str)];
+    /// The codes as the messages list them: `0: averaged, 1: pistons`.
+    const CODE_LIST: &'static str;
 
     /// The code of this value.
     fn code(self) -> i32;
 
     /// The value of `code`, if it is one.
-    fn from_code(code: i32) -> Option<Self> {
-        Self::CODES.iter().find(|&&(c, _, _)| c == code).map(|&(_, value, _)| value)
-    }
-
-    /// The codes as the messages list them: `0: averaged, 1: pistons`.
-    fn code_list() -> String {
-        Self::CODES.iter().map(|(code, _, word)| format!("{code}: {word}")).collect::<Vec<_>>().join(", ")
-    }
+    fn from_code(code: i32) -> Option<Self>;
 }
 
-/// Implements [`Coded`] for a fieldless enum, each code written once beside its variant:
-/// `coded!(LoadMode { 0 => Mass "mass", 1 => Kinematic "kinematic" });`. `code` is an
-/// exhaustive `match`, so a variant without a code does not compile.
+/// Implements [`Coded`] for a fieldless enum, each code written once beside its variant and
+/// the word the messages name it by: `coded!(LoadMode { 0 => Mass "mass", 1 => Kinematic
+/// "kinematic" });`. Both ways are `match`es (a variant without a code does not compile), and
+/// the list is one literal: no table in the binary.
 macro_rules! coded {
-    ($option:ty { $($code:literal => $variant:ident $word:literal),+ $(,)? }) => {
+    ($option:ty {
+        $first_code:literal => $first:ident $first_word:literal
+        $(, $code:literal => $variant:ident $word:literal)* $(,)?
+    }) => {
         impl $crate::model::coded::Coded for $option {
-            const CODES: &'static [(i32, Self, &'static str)] = &[$(($code, Self::$variant, $word)),+];
+            const CODE_LIST: &'static str = concat!($first_code, ": ", $first_word $(, ", ", $code, ": ", $word)*);
 
             fn code(self) -> i32 {
                 match self {
-                    $(Self::$variant => $code),+
+                    Self::$first => $first_code,
+                    $(Self::$variant => $code,)*
+                }
+            }
+
+            fn from_code(code: i32) -> Option<Self> {
+                match code {
+                    $first_code => Some(Self::$first),
+                    $($code => Some(Self::$variant),)*
+                    _ => None,
                 }
             }
         }
@@ -57,6 +63,6 @@ mod tests {
         }
         assert_eq!(Shape::from_code(2), None);
         assert_eq!(Shape::from_code(-1), None);
-        assert_eq!(Shape::code_list(), "0: round, 1: square");
+        assert_eq!(Shape::CODE_LIST, "0: round, 1: square");
     }
 }

@@ -455,7 +455,7 @@ pub mod check {
     /// The option of `code`, or why there is none; `_like` is a value of the option (its
     /// type says which option).
     pub fn option<T: Coded>(name: &str, code: i32, _like: T) -> Result<T, String> {
-        T::from_code(code).ok_or_else(|| format!("{name} = {code} is not an option ({})", T::code_list()))
+        T::from_code(code).ok_or_else(|| format!("{name} = {code} is not an option ({})", T::CODE_LIST))
     }
 }
 
