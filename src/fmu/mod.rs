@@ -1,20 +1,23 @@
 //! The IEHA model as an FMI 2.0 slave: each variable of modelDescription.xml bound to its
-//! place in the model. The `match` statements over the generated enums are exhaustive, so a
-//! variable added to the XML without a binding here does not compile.
+//! place in the model, the parameters through their rows (`each_parameter!` in
+//! `model/params.rs`, expanded by `parameters.rs`). The `match` statements over the generated
+//! enums are exhaustive, so a variable added to the XML without a binding does not compile.
 
+mod parameters;
 pub mod variables;
 
 use crate::fmi2::{self, Interface, Start, StepFailure};
-use crate::model::distributor::dynamic::{Kind as DistributorKind, OpeningLaw, Openings, PassiveDistributor};
+use crate::model::coded::Coded;
 use crate::model::ieha::{quadrature, state};
 use crate::model::load::LoadMode;
-use crate::model::params::PumpModel;
+use crate::model::params::{PumpModel, each_parameter};
 use crate::model::state::Layout;
 use crate::model::state::cylinder_pressures;
 use crate::model::{Ieha, Outputs, Parameters};
-use crate::solver::Method;
+use parameters::{check_integer, get_integer, get_real, set_integer, set_real};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
+use variables::computed_reals;
 use variables::{BooleanVariable as B, IntegerVariable as I, RealVariable as R, StringVariable as S};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -28,15 +31,6 @@ pub struct IehaFmu {
     /// when the model changed (`forget_kept_values`). Not part of an FMU state's bytes.
     #[serde(skip)]
     kept: RefCell<Shared>,
-}
-
-/// Piston area of the linear spool, a bore of 8 mm (2.6.3.1).
-const SPOOL_AREA: f64 = std::f64::consts::PI * 0.25 * 8e-3 * 8e-3;
-
-/// The linear spool "with the same characteristics as the rotary distributor" (2.6.3.1):
-/// rebuilt from the butterfly after every change of it.
-fn follow_butterfly(d: &mut PassiveDistributor) {
-    d.spool = d.butterfly.linear_equivalent(SPOOL_AREA);
 }
 
 /// What the values of fmi2GetReal calls share, computed on first use: within one call, and
@@ -124,14 +118,15 @@ impl IehaFmu {
 
     /// The value of the Real variable `v`. State-only values are read from the state;
     /// the others come from one evaluation of the outputs, of the derivatives or of the
-    /// cylinder pressures, shared by all the values of a call.
+    /// cylinder pressures, shared by all the values of a call; the parameters from their
+    /// rows' places (`each_parameter!`).
     #[inline(always)]
     fn real(&self, v: R, shared: &mut Shared) -> f64 {
         use quadrature::*;
         use state::*;
         let (p, inputs) = (&self.model.params, &self.model.inputs);
         let (x, q) = (self.model.state(), self.model.quadratures());
-        match v {
+        each_parameter!(get_real! { v, p;
             // What a ramp set by fmi2SetRealInputDerivatives has reached by now.
             R::SpoolPosition => inputs.spool_at(self.time()),
             R::LoadForce => inputs.load_force_at(self.time()),
@@ -143,7 +138,7 @@ impl IehaFmu {
             R::RodForce => {
                 let (p_a, p_b) = self.pressures(shared);
                 p.cylinder.hydraulic_force(p_a, p_b)
-            }
+            },
             R::CarriageEccentricity => x[E],
             R::CarriageVelocity => x[E_DOT],
             R::CarriagePA => x[P_CARRIAGE_A],
@@ -177,119 +172,7 @@ impl IehaFmu {
             R::DerReservoirVolume => self.derivative(shared, state::COUNT + RESERVOIR_VOLUME),
             R::DerEnergyDelivered => self.derivative(shared, state::COUNT + DELIVERED_ENERGY),
             R::DerEnergyDissipated => self.derivative(shared, state::COUNT + DISSIPATED_ENERGY),
-            // Parameters.
-            R::AccumulatorPrechargePressure => p.accumulator.precharge_pressure,
-            R::AccumulatorGasVolume => p.accumulator.gas_volume,
-            R::AccumulatorPolytropicExponent => p.accumulator.polytropic_exponent,
-            R::ReservoirInitialVolume => p.reservoir_initial_volume,
-            R::FluidAtmosphericPressure => p.fluid.atmospheric_pressure,
-            R::ValveSupplyPressure => p.valve.supply_pressure,
-            R::ValveRadius => p.valve.radius,
-            R::ValveDischargeCoefficient => p.valve.discharge_coefficient,
-            R::ValveUnderlap => p.valve.underlap,
-            R::CarriageMass => p.carriage.mass,
-            R::CarriageArea => p.carriage.area,
-            R::CarriageEMax => p.carriage.e_max,
-            R::CarriageVolume => p.carriage.volume,
-            R::CarriageDeadVolume => p.carriage.dead_volume,
-            R::CarriageDamping => p.carriage.damping,
-            R::CarriageStopStiffness => p.carriage.stop.stiffness,
-            R::CarriageStopDamping => p.carriage.stop.damping,
-            R::PumpSpeed => p.pump.speed,
-            R::PumpPistonArea => p.pump.piston_area,
-            R::PumpSupplyPressure => p.accumulator.initial_pressure,
-            R::PumpPortAngle => p.pistons.port_angle,
-            R::PumpGapAngle => p.pistons.gap_angle,
-            R::PumpPortArea => p.pistons.port_area,
-            R::PumpDeadVolume => p.pistons.dead_volume,
-            R::PumpPistonMass => p.pistons.piston_mass,
-            R::PumpLineVolume => p.pistons.line_volume,
-            R::PumpClearance => p.losses.clearance,
-            R::PumpPistonLength => p.losses.piston_length,
-            R::PumpFrictionCoefficient => p.losses.friction_coefficient,
-            R::DistributorInertia => p.distributor.butterfly.inertia,
-            R::DistributorDisplacement => p.distributor.butterfly.displacement,
-            R::DistributorDamping => p.distributor.butterfly.damping,
-            R::DistributorArea => p.distributor.full_area.rp_to_pump_a,
-            R::CylinderAreaA => p.cylinder.area_a,
-            R::CylinderAreaB => p.cylinder.area_b,
-            R::CylinderStroke => p.cylinder.stroke,
-            R::CylinderDeadVolume => p.cylinder.dead_volume,
-            R::CylinderVentRadius => p.cylinder.vent_radius,
-            R::CylinderVentDischargeCoefficient => p.cylinder.vent_discharge_coefficient,
-            R::CylinderLeakageCoefficient => p.cylinder.leakage_coefficient,
-            R::CylinderInitialPosition => p.cylinder.initial_position,
-            R::CylinderReliefPressure => p.cylinder.relief_pressure,
-            R::CylinderStopStiffness => p.cylinder.stop.stiffness,
-            R::CylinderStopDamping => p.cylinder.stop.damping,
-            R::FluidBulkModulus => p.fluid.bulk_modulus,
-            R::FluidDensity => p.fluid.density,
-            R::FluidTransitionPressure => p.fluid.transition_pressure,
-            R::FluidViscosity => p.fluid.viscosity,
-            R::FluidAirFraction => p.fluid.air_fraction,
-            R::LoadMass => p.load.mass,
-            R::LoadViscousFriction => p.load.viscous_friction,
-            R::LoadCoulombFriction => p.load.coulomb_friction,
-            R::LoadCoulombVelocity => p.load.coulomb_velocity,
-            R::LoadWallPosition => p.load.wall_position,
-            R::LoadWallStiffness => p.load.wall.stiffness,
-            R::LoadWallDamping => p.load.wall.damping,
-            R::SolverStep => p.solver.step,
-            R::SolverTolerance => p.solver.tolerance,
-        }
-    }
-}
-
-/// The Integer options: the parameter value as the model holds it, and back.
-fn pump_model_index(m: PumpModel) -> i32 {
-    match m {
-        PumpModel::Averaged => 0,
-        PumpModel::Pistons => 1,
-    }
-}
-
-fn pump_model_from_index(n: i32) -> Option<PumpModel> {
-    match n {
-        0 => Some(PumpModel::Averaged),
-        1 => Some(PumpModel::Pistons),
-        _ => None,
-    }
-}
-
-/// model.distributor: 0 ideal, 1 rotary, 2 linear.
-fn distributor_index(p: &Parameters) -> i32 {
-    match (p.model.dynamic_distributor, p.distributor.kind) {
-        (false, _) => 0,
-        (true, DistributorKind::Rotary) => 1,
-        (true, DistributorKind::Linear) => 2,
-    }
-}
-
-/// (dynamic, kind) of a model.distributor value; the ideal distributor keeps the default
-/// kind, which it does not use, so that the parameters follow from the value alone.
-fn distributor_from_index(n: i32) -> Option<(bool, DistributorKind)> {
-    match n {
-        0 => Some((false, DistributorKind::Rotary)),
-        1 => Some((true, DistributorKind::Rotary)),
-        2 => Some((true, DistributorKind::Linear)),
-        _ => None,
-    }
-}
-
-fn opening_law_index(law: OpeningLaw) -> i32 {
-    match law {
-        OpeningLaw::Circular => 0,
-        OpeningLaw::Rectangular => 1,
-        OpeningLaw::Triangular => 2,
-    }
-}
-
-fn opening_law_from_index(n: i32) -> Option<OpeningLaw> {
-    match n {
-        0 => Some(OpeningLaw::Circular),
-        1 => Some(OpeningLaw::Rectangular),
-        2 => Some(OpeningLaw::Triangular),
-        _ => None,
+        })
     }
 }
 
@@ -324,10 +207,10 @@ impl fmi2::Model for IehaFmu {
         }
         let mut detailed = Vec::new();
         if p.model.pump != PumpModel::Averaged {
-            detailed.push(format!("model.pump = {} (per-piston pump)", pump_model_index(p.model.pump)));
+            detailed.push(format!("model.pump = {} (per-piston pump)", p.model.pump.code()));
         }
         if p.model.dynamic_distributor {
-            detailed.push(format!("model.distributor = {} (dynamic distributor)", distributor_index(p)));
+            detailed.push(format!("model.distributor = {} (dynamic distributor)", p.distributor_model().code()));
         }
         Err(format!(
             "Model Exchange runs only the averaged model with the ideal distributor (model.pump = 0, model.distributor = 0), \
@@ -418,170 +301,47 @@ impl fmi2::Model for IehaFmu {
             return;
         };
         let now = self.time();
-        let model = &mut self.model;
-        let (p, inputs) = (&mut model.params, &mut model.inputs);
-        if matches!(v, R::SpoolPosition | R::LoadForce | R::LoadVelocity) {
-            inputs.ramps_at(now); // the value set holds now; the other inputs' ramps go on
-        }
-        let field = match v {
-            R::SpoolPosition => &mut inputs.spool_position,
-            R::LoadForce => &mut inputs.load_force,
-            R::LoadPosition => &mut inputs.load_position,
-            R::LoadVelocity => &mut inputs.load_velocity,
-            // Outputs and derivatives: the layer refuses to set them.
-            R::RodPosition
-            | R::RodVelocity
-            | R::RodForce
-            | R::CarriageEccentricity
-            | R::CarriageVelocity
-            | R::CarriagePA
-            | R::CarriagePB
-            | R::PumpFlow
-            | R::CylinderPA
-            | R::CylinderPB
-            | R::DistributorPosition
-            | R::DerCarriageVelocity
-            | R::DerCarriagePA
-            | R::DerCarriagePB
-            | R::DerRodVelocity
-            | R::DerCylinderPA
-            | R::DerCylinderPB
-            | R::AccumulatorPressure
-            | R::AccumulatorVolume
-            | R::ReservoirVolume
-            | R::PowerShaft
-            | R::PowerHydraulic
-            | R::EnergyShaft
-            | R::EnergyHydraulic
-            | R::EnergyDissipated
-            | R::EnergyDelivered
-            | R::DerAccumulatorVolume
-            | R::DerReservoirVolume
-            | R::DerEnergyDelivered
-            | R::DerEnergyDissipated
-            | R::PumpLeakage
-            | R::PumpPistonPressure
-            | R::PumpFrictionPower => return,
-            R::ValveSupplyPressure => &mut p.valve.supply_pressure,
-            R::ValveRadius => &mut p.valve.radius,
-            R::ValveDischargeCoefficient => &mut p.valve.discharge_coefficient,
-            R::ValveUnderlap => &mut p.valve.underlap,
-            R::CarriageMass => &mut p.carriage.mass,
-            R::CarriageArea => &mut p.carriage.area,
-            R::CarriageEMax => &mut p.carriage.e_max,
-            R::CarriageVolume => &mut p.carriage.volume,
-            R::CarriageDeadVolume => &mut p.carriage.dead_volume,
-            R::CarriageDamping => &mut p.carriage.damping,
-            R::CarriageStopStiffness => &mut p.carriage.stop.stiffness,
-            R::CarriageStopDamping => &mut p.carriage.stop.damping,
-            R::PumpSpeed => &mut p.pump.speed,
-            R::PumpPistonArea => &mut p.pump.piston_area,
-            R::PumpSupplyPressure => &mut p.accumulator.initial_pressure,
-            R::PumpPortAngle => &mut p.pistons.port_angle,
-            R::PumpGapAngle => &mut p.pistons.gap_angle,
-            R::PumpPortArea => &mut p.pistons.port_area,
-            R::PumpDeadVolume => &mut p.pistons.dead_volume,
-            R::PumpPistonMass => &mut p.pistons.piston_mass,
-            R::PumpLineVolume => &mut p.pistons.line_volume,
-            R::PumpClearance => &mut p.losses.clearance,
-            R::PumpPistonLength => &mut p.losses.piston_length,
-            R::PumpFrictionCoefficient => &mut p.losses.friction_coefficient,
-            R::DistributorInertia => &mut p.distributor.butterfly.inertia,
-            R::DistributorDisplacement => &mut p.distributor.butterfly.displacement,
-            R::DistributorDamping => &mut p.distributor.butterfly.damping,
-            // The same area on all six paths.
-            R::DistributorArea => {
-                p.distributor.full_area = Openings::uniform(x);
-                return;
-            }
-            R::AccumulatorPrechargePressure => &mut p.accumulator.precharge_pressure,
-            R::AccumulatorGasVolume => &mut p.accumulator.gas_volume,
-            R::AccumulatorPolytropicExponent => &mut p.accumulator.polytropic_exponent,
-            R::ReservoirInitialVolume => &mut p.reservoir_initial_volume,
-            R::FluidAtmosphericPressure => &mut p.fluid.atmospheric_pressure,
-            R::CylinderAreaA => &mut p.cylinder.area_a,
-            R::CylinderAreaB => &mut p.cylinder.area_b,
-            R::CylinderStroke => &mut p.cylinder.stroke,
-            R::CylinderDeadVolume => &mut p.cylinder.dead_volume,
-            R::CylinderVentRadius => &mut p.cylinder.vent_radius,
-            R::CylinderVentDischargeCoefficient => &mut p.cylinder.vent_discharge_coefficient,
-            R::CylinderLeakageCoefficient => &mut p.cylinder.leakage_coefficient,
-            R::CylinderInitialPosition => &mut p.cylinder.initial_position,
-            R::CylinderReliefPressure => &mut p.cylinder.relief_pressure,
-            R::CylinderStopStiffness => &mut p.cylinder.stop.stiffness,
-            R::CylinderStopDamping => &mut p.cylinder.stop.damping,
-            R::FluidBulkModulus => &mut p.fluid.bulk_modulus,
-            R::FluidDensity => &mut p.fluid.density,
-            R::FluidTransitionPressure => &mut p.fluid.transition_pressure,
-            R::FluidViscosity => &mut p.fluid.viscosity,
-            R::FluidAirFraction => &mut p.fluid.air_fraction,
-            R::LoadMass => &mut p.load.mass,
-            R::LoadViscousFriction => &mut p.load.viscous_friction,
-            R::LoadCoulombFriction => &mut p.load.coulomb_friction,
-            R::LoadCoulombVelocity => &mut p.load.coulomb_velocity,
-            R::LoadWallPosition => &mut p.load.wall_position,
-            R::LoadWallStiffness => &mut p.load.wall.stiffness,
-            R::LoadWallDamping => &mut p.load.wall.damping,
-            R::SolverStep => &mut p.solver.step,
-            R::SolverTolerance => &mut p.solver.tolerance,
-        };
-        *field = x;
-        if matches!(v, R::DistributorInertia | R::DistributorDisplacement | R::DistributorDamping) {
-            follow_butterfly(&mut self.model.params.distributor);
-        }
+        let (p, inputs) = (&mut self.model.params, &mut self.model.inputs);
+        // An input set holds now; the other inputs' ramps go on.
+        each_parameter!(set_real! { v, p, x;
+            R::SpoolPosition => {
+                inputs.ramps_at(now);
+                inputs.spool_position = x
+            },
+            R::LoadForce => {
+                inputs.ramps_at(now);
+                inputs.load_force = x
+            },
+            R::LoadPosition => inputs.load_position = x,
+            R::LoadVelocity => {
+                inputs.ramps_at(now);
+                inputs.load_velocity = x
+            },
+            // Outputs and locals: the layer refuses to set them.
+            computed_reals!() => {},
+        })
     }
 
     fn get_integer(&self, vr: u32) -> i32 {
         let p = &self.model.params;
         match I::from_value_reference(vr) {
-            Some(I::PumpPistons) => p.pump.pistons as i32,
-            Some(I::SolverMethod) => p.solver.method.index(),
-            Some(I::LoadMode) => p.load.mode.index(),
-            Some(I::ModelPump) => pump_model_index(p.model.pump),
-            Some(I::ModelDistributor) => distributor_index(p),
-            Some(I::DistributorOpeningLaw) => opening_law_index(p.distributor.opening_law),
+            Some(v) => each_parameter!(get_integer! { v, p }),
             None => 0,
         }
     }
 
     fn check_integer(&self, vr: u32, n: i32) -> Result<(), String> {
+        let p = &self.model.params;
         match I::from_value_reference(vr) {
-            Some(I::PumpPistons) if n < 1 => Err(format!("pump.pistons = {n}: a pump needs at least one piston")),
-            Some(I::SolverMethod) if Method::from_index(n).is_none() => {
-                Err(format!("solver.method = {n} is not an option (0: SDIRK2, 1: RK4, 2: SDIRK3)"))
-            }
-            Some(I::LoadMode) if LoadMode::from_index(n).is_none() => {
-                Err(format!("load.mode = {n} is not an option (0: mass, 1: kinematic)"))
-            }
-            Some(I::ModelPump) if pump_model_from_index(n).is_none() => {
-                Err(format!("model.pump = {n} is not an option (0: averaged, 1: pistons)"))
-            }
-            Some(I::ModelDistributor) if distributor_from_index(n).is_none() => {
-                Err(format!("model.distributor = {n} is not an option (0: ideal, 1: rotary, 2: linear)"))
-            }
-            Some(I::DistributorOpeningLaw) if opening_law_from_index(n).is_none() => Err(format!(
-                "distributor.opening_law = {n} is not an option (0: circular, 1: rectangular, 2: triangular)"
-            )),
-            _ => Ok(()),
+            Some(v) => each_parameter!(check_integer! { v, p, n }),
+            None => Ok(()),
         }
     }
 
     fn set_integer(&mut self, vr: u32, n: i32) {
         let p = &mut self.model.params;
-        match I::from_value_reference(vr) {
-            Some(I::PumpPistons) => p.pump.pistons = n.max(1) as u32,
-            Some(I::SolverMethod) => p.solver.method = Method::from_index(n).unwrap_or(p.solver.method),
-            Some(I::LoadMode) => p.load.mode = LoadMode::from_index(n).unwrap_or(p.load.mode),
-            Some(I::ModelPump) => p.model.pump = pump_model_from_index(n).unwrap_or(p.model.pump),
-            Some(I::ModelDistributor) => {
-                if let Some((dynamic, kind)) = distributor_from_index(n) {
-                    (p.model.dynamic_distributor, p.distributor.kind) = (dynamic, kind);
-                }
-            }
-            Some(I::DistributorOpeningLaw) => {
-                p.distributor.opening_law = opening_law_from_index(n).unwrap_or(p.distributor.opening_law)
-            }
-            None => {}
+        if let Some(v) = I::from_value_reference(vr) {
+            each_parameter!(set_integer! { v, p, n })
         }
     }
 
@@ -698,6 +458,8 @@ impl fmi2::Model for IehaFmu {
 mod tests {
     use super::*;
     use crate::fmi2::{Category, Kind, Model};
+    use crate::model::params::SPOOL_AREA;
+    use crate::model::distributor::dynamic::{Kind as DistributorKind, OpeningLaw, Openings};
 
     #[test]
     fn xml_start_values_are_the_thesis_defaults() {
@@ -959,7 +721,7 @@ mod tests {
                 assert!(e.contains("Model Exchange") && e.contains("Co-Simulation"), "{name}: {e}");
                 let p = &fmu.model.params.model;
                 assert_eq!(e.contains("model.pump = 1 ("), p.pump == PumpModel::Pistons, "{name}: {e}");
-                let distributor = format!("model.distributor = {} (", distributor_index(&fmu.model.params));
+                let distributor = format!("model.distributor = {} (", fmu.model.params.distributor_model().code());
                 assert_eq!(e.contains(&distributor), p.dynamic_distributor, "{name}: {e}");
                 let states = format!("has {} states", fmu.model.state().len() + quadrature::COUNT);
                 assert!(e.contains(&states), "{name}: {e}");
@@ -1004,9 +766,9 @@ mod tests {
         fmu.set_real(R::DistributorArea.value_reference(), 2e-5);
         assert_eq!(fmu.model.params.distributor.full_area, Openings::uniform(2e-5));
         assert_eq!(Parameters::table_2_1().distributor.spool, {
-            let mut d = Parameters::table_2_1().distributor;
-            follow_butterfly(&mut d);
-            d.spool
+            let mut p = Parameters::table_2_1();
+            p.follow_butterfly();
+            p.distributor.spool
         });
     }
 

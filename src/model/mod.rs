@@ -17,6 +17,7 @@ mod bordered_tests;
 pub mod carriage;
 pub mod circuit;
 pub mod context;
+pub mod coded;
 pub mod cylinder;
 pub mod distributor;
 pub mod dynamics;

@@ -46,6 +46,7 @@
 
 use crate::model::fluid::Fluid;
 use crate::model::hard_stop::HardStop;
+use crate::model::coded::coded;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -64,6 +65,8 @@ pub enum OpeningLaw {
     Rectangular,
     Triangular,
 }
+
+coded!(OpeningLaw { 0 => Circular "circular", 1 => Rectangular "rectangular", 2 => Triangular "triangular" });
 
 impl OpeningLaw {
     /// Open fraction phi(u) of the full area at the normalised opening `u`.
