@@ -313,8 +313,11 @@ fn rows(md: &ModelDescription) -> Vec<Row> {
         .collect()
 }
 
-/// The groups of the variables page, in order: a heading, a sentence, and which rows.
-const GROUPS: &[(&str, &str, fn(&Row) -> bool)] = &[
+/// A group of the variables page: its heading, a sentence, and which rows belong to it.
+type Group = (&'static str, &'static str, fn(&Row) -> bool);
+
+/// The groups of the variables page, in order.
+const GROUPS: &[Group] = &[
     ("Inputs", "Set before each step; Real inputs accept first derivatives in Co-Simulation.", |r| {
         r.causality == "input"
     }),

@@ -14,7 +14,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use ieha::fmi2::Status;
 use ieha::model::ieha::state;
 use ieha::model::{Ieha, Parameters};
-use ieha::solver::{OdeSystem, Rk4, Dirk};
+use ieha::solver::{Dirk, OdeSystem, Rk4};
 use nalgebra::DMatrix;
 use std::hint::black_box;
 use std::time::{Duration, Instant};

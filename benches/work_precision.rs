@@ -561,7 +561,10 @@ fn per_piston(case: &Case, n: u32, method: Method) -> Row {
     let default = method == Parameters::table_2_1().solver.method;
     let label = match method {
         Method::Sdirk2 => format!("N = {n}, SDIRK2 defaults"),
-        _ => format!("N = {n}, {} at the default step and tolerance", Config { method, step: 0.0, tolerance: 0.0 }.name()),
+        _ => format!(
+            "N = {n}, {} at the default step and tolerance",
+            Config { method, step: 0.0, tolerance: 0.0 }.name()
+        ),
     };
     let row = Row::new("pistons", "per-piston pump model, fig2.9 step", &label).target(if n == 20 && default {
         ">=10x real time, piston 0 pressure within 2 % of its range, ripple within 5 %"

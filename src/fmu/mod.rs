@@ -458,8 +458,8 @@ impl fmi2::Model for IehaFmu {
 mod tests {
     use super::*;
     use crate::fmi2::{Category, Kind, Model};
-    use crate::model::params::SPOOL_AREA;
     use crate::model::distributor::dynamic::{Kind as DistributorKind, OpeningLaw, Openings};
+    use crate::model::params::SPOOL_AREA;
 
     #[test]
     fn xml_start_values_are_the_thesis_defaults() {

@@ -438,10 +438,14 @@ pub mod check {
         (!v.is_finite()).then(|| format!("{name} must be finite (got {v})"))
     }
 
-    /// `range` open or closed at either end, `lo .. hi` in the message either way.
+    /// `range` open or closed at either end, `lo .. hi` in the message either way; each end
+    /// written the shorter way (`1e-9`, not `0.000000001`).
     pub fn within(name: &str, v: f64, range: impl RangeBounds<f64>) -> Option<String> {
         let end = |b: Bound<&f64>| match b {
-            Bound::Included(x) | Bound::Excluded(x) => x.to_string(),
+            Bound::Included(x) | Bound::Excluded(x) => {
+                let (plain, scientific) = (x.to_string(), format!("{x:e}"));
+                if scientific.len() < plain.len() { scientific } else { plain }
+            }
             Bound::Unbounded => "inf".into(),
         };
         (!range.contains(&v))
@@ -518,7 +522,7 @@ mod tests {
             "valve.underlap must be zero or positive and finite (got -1)",
             "load.wall_position must be finite (got inf)",
             "fluid.air_fraction must lie in 0 .. 0.1 (got 0.1)",
-            "solver.step must lie in 0.000000001 .. 0.01 (got 0)",
+            "solver.step must lie in 1e-9 .. 0.01 (got 0)",
             "pump.pistons must be at least 1 (got 0)",
         ] {
             assert!(problems.iter().any(|m| m == expected), "{expected} missing in {problems:?}");

@@ -44,9 +44,9 @@
 //! c = 1.4e-4 N.m.s/rad; stops of 1e3 N.m/rad and 0.05 N.m.s/rad. The linear spool (8 mm)
 //! moves in s exactly as the butterfly ([`Actuator::linear_equivalent`]).
 
+use crate::model::coded::coded;
 use crate::model::fluid::Fluid;
 use crate::model::hard_stop::HardStop;
-use crate::model::coded::coded;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 

@@ -45,9 +45,8 @@ pub const fmi2StatusKind_fmi2PendingStatus: fmi2StatusKind = 1;
 pub const fmi2StatusKind_fmi2LastSuccessfulTime: fmi2StatusKind = 2;
 pub const fmi2StatusKind_fmi2Terminated: fmi2StatusKind = 3;
 
-pub type fmi2CallbackLogger = Option<
-    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
->;
+pub type fmi2CallbackLogger =
+    Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...)>;
 pub type fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>;
 pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(*mut c_void)>;
 pub type fmi2StepFinished = Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>;
@@ -168,7 +167,7 @@ mod matches_the_official_headers {
             }
         )*};
     }
-    functions!(() (A) (A, B) (A, B, D) (A, B, D, E) (A, B, D, E, F) (A, B, D, E, F, G) (A, B, D, E, F, G, H));
+    functions!(()(A)(A, B)(A, B, D)(A, B, D, E)(A, B, D, E, F)(A, B, D, E, F, G)(A, B, D, E, F, G, H));
     impl<A: Official, B: Official, D: Official, E: Official, F: Official> Official
         for Option<unsafe extern "C" fn(A, B, D, E, F, ...)>
     {
@@ -186,23 +185,67 @@ mod matches_the_official_headers {
         };
     }
     same_types!(
-        fmi2Component, fmi2ComponentEnvironment, fmi2FMUstate, fmi2ValueReference, fmi2Real,
-        fmi2Integer, fmi2Boolean, fmi2Char, fmi2String, fmi2Byte, fmi2Status, fmi2Type,
-        fmi2StatusKind, fmi2CallbackLogger, fmi2CallbackAllocateMemory, fmi2CallbackFreeMemory,
-        fmi2StepFinished, fmi2GetTypesPlatformTYPE, fmi2GetVersionTYPE, fmi2SetDebugLoggingTYPE,
-        fmi2InstantiateTYPE, fmi2FreeInstanceTYPE, fmi2SetupExperimentTYPE,
-        fmi2EnterInitializationModeTYPE, fmi2ExitInitializationModeTYPE, fmi2TerminateTYPE,
-        fmi2ResetTYPE, fmi2GetRealTYPE, fmi2GetIntegerTYPE, fmi2GetBooleanTYPE, fmi2GetStringTYPE,
-        fmi2SetRealTYPE, fmi2SetIntegerTYPE, fmi2SetBooleanTYPE, fmi2SetStringTYPE,
-        fmi2GetFMUstateTYPE, fmi2SetFMUstateTYPE, fmi2FreeFMUstateTYPE,
-        fmi2SerializedFMUstateSizeTYPE, fmi2SerializeFMUstateTYPE, fmi2DeSerializeFMUstateTYPE,
-        fmi2GetDirectionalDerivativeTYPE, fmi2EnterEventModeTYPE, fmi2NewDiscreteStatesTYPE,
-        fmi2EnterContinuousTimeModeTYPE, fmi2CompletedIntegratorStepTYPE, fmi2SetTimeTYPE,
-        fmi2SetContinuousStatesTYPE, fmi2GetDerivativesTYPE, fmi2GetEventIndicatorsTYPE,
-        fmi2GetContinuousStatesTYPE, fmi2GetNominalsOfContinuousStatesTYPE,
-        fmi2SetRealInputDerivativesTYPE, fmi2GetRealOutputDerivativesTYPE, fmi2DoStepTYPE,
-        fmi2CancelStepTYPE, fmi2GetStatusTYPE, fmi2GetRealStatusTYPE, fmi2GetIntegerStatusTYPE,
-        fmi2GetBooleanStatusTYPE, fmi2GetStringStatusTYPE,
+        fmi2Component,
+        fmi2ComponentEnvironment,
+        fmi2FMUstate,
+        fmi2ValueReference,
+        fmi2Real,
+        fmi2Integer,
+        fmi2Boolean,
+        fmi2Char,
+        fmi2String,
+        fmi2Byte,
+        fmi2Status,
+        fmi2Type,
+        fmi2StatusKind,
+        fmi2CallbackLogger,
+        fmi2CallbackAllocateMemory,
+        fmi2CallbackFreeMemory,
+        fmi2StepFinished,
+        fmi2GetTypesPlatformTYPE,
+        fmi2GetVersionTYPE,
+        fmi2SetDebugLoggingTYPE,
+        fmi2InstantiateTYPE,
+        fmi2FreeInstanceTYPE,
+        fmi2SetupExperimentTYPE,
+        fmi2EnterInitializationModeTYPE,
+        fmi2ExitInitializationModeTYPE,
+        fmi2TerminateTYPE,
+        fmi2ResetTYPE,
+        fmi2GetRealTYPE,
+        fmi2GetIntegerTYPE,
+        fmi2GetBooleanTYPE,
+        fmi2GetStringTYPE,
+        fmi2SetRealTYPE,
+        fmi2SetIntegerTYPE,
+        fmi2SetBooleanTYPE,
+        fmi2SetStringTYPE,
+        fmi2GetFMUstateTYPE,
+        fmi2SetFMUstateTYPE,
+        fmi2FreeFMUstateTYPE,
+        fmi2SerializedFMUstateSizeTYPE,
+        fmi2SerializeFMUstateTYPE,
+        fmi2DeSerializeFMUstateTYPE,
+        fmi2GetDirectionalDerivativeTYPE,
+        fmi2EnterEventModeTYPE,
+        fmi2NewDiscreteStatesTYPE,
+        fmi2EnterContinuousTimeModeTYPE,
+        fmi2CompletedIntegratorStepTYPE,
+        fmi2SetTimeTYPE,
+        fmi2SetContinuousStatesTYPE,
+        fmi2GetDerivativesTYPE,
+        fmi2GetEventIndicatorsTYPE,
+        fmi2GetContinuousStatesTYPE,
+        fmi2GetNominalsOfContinuousStatesTYPE,
+        fmi2SetRealInputDerivativesTYPE,
+        fmi2GetRealOutputDerivativesTYPE,
+        fmi2DoStepTYPE,
+        fmi2CancelStepTYPE,
+        fmi2GetStatusTYPE,
+        fmi2GetRealStatusTYPE,
+        fmi2GetIntegerStatusTYPE,
+        fmi2GetBooleanStatusTYPE,
+        fmi2GetStringStatusTYPE,
     );
 
     /// The fields of `$ours` have the official struct's names, offsets and types, and the
