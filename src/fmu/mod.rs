@@ -149,17 +149,6 @@ impl IehaFmu {
             R::EnergyHydraulic => q[HYDRAULIC_ENERGY],
             R::EnergyDissipated => q[DISSIPATED_ENERGY],
             R::EnergyDelivered => q[DELIVERED_ENERGY],
-            // One evaluation of the outputs.
-            R::AccumulatorPressure => self.outputs(shared).accumulator_pressure,
-            R::AccumulatorVolume => self.outputs(shared).accumulator_volume,
-            R::PowerShaft => self.outputs(shared).shaft_power,
-            R::PowerHydraulic => self.outputs(shared).hydraulic_power,
-            R::EnergyShaft => self.outputs(shared).shaft_energy,
-            R::PumpFlow => self.outputs(shared).pump_flow,
-            R::DistributorPosition => self.outputs(shared).distributor_position,
-            R::PumpLeakage => self.outputs(shared).pump_leakage,
-            R::PumpFrictionPower => self.outputs(shared).friction_power,
-            R::PumpPistonPressure => self.outputs(shared).piston_pressure,
             // One evaluation of the derivatives.
             R::DerCarriageVelocity => self.derivative(shared, E_DOT),
             R::DerCarriagePA => self.derivative(shared, P_CARRIAGE_A),
@@ -172,6 +161,8 @@ impl IehaFmu {
             R::DerReservoirVolume => self.derivative(shared, state::COUNT + RESERVOIR_VOLUME),
             R::DerEnergyDelivered => self.derivative(shared, state::COUNT + DELIVERED_ENERGY),
             R::DerEnergyDissipated => self.derivative(shared, state::COUNT + DISSIPATED_ENERGY),
+            // The rest, from one evaluation of the outputs.
+            v => output_field(v, self.outputs(shared)).unwrap_or(f64::NAN),
         })
     }
 }
@@ -458,8 +449,8 @@ impl fmi2::Model for IehaFmu {
 mod tests {
     use super::*;
     use crate::fmi2::{Category, Kind, Model};
+    use crate::model::distributor::dynamic::SPOOL_AREA;
     use crate::model::distributor::dynamic::{Kind as DistributorKind, OpeningLaw, Openings};
-    use crate::model::params::SPOOL_AREA;
 
     #[test]
     fn xml_start_values_are_the_thesis_defaults() {
@@ -634,28 +625,16 @@ mod tests {
     }
 
     #[test]
-    fn state_read_values_are_the_outputs() {
+    fn every_real_is_finite_and_the_outputs_are_the_models() {
         for (name, fmu) in configurations() {
             let out = fmu.model.outputs();
-            let read = |v: R| fmu.get_real(v.value_reference());
-            for (v, expected) in [
-                (R::RodPosition, out.rod_position),
-                (R::RodVelocity, out.rod_velocity),
-                (R::RodForce, out.rod_force),
-                (R::CarriageEccentricity, out.eccentricity),
-                (R::CarriageVelocity, out.eccentricity_rate),
-                (R::CarriagePA, out.carriage_p_a),
-                (R::CarriagePB, out.carriage_p_b),
-                (R::CylinderPA, out.cylinder_p_a),
-                (R::CylinderPB, out.cylinder_p_b),
-                (R::ReservoirVolume, out.reservoir_volume),
-                (R::EnergyHydraulic, out.hydraulic_energy),
-                (R::EnergyDissipated, out.dissipated_energy),
-                (R::PumpLeakage, out.pump_leakage),
-                (R::PumpPistonPressure, out.piston_pressure),
-                (R::PumpFrictionPower, out.friction_power),
-            ] {
-                assert_eq!(read(v).to_bits(), expected.to_bits(), "{name}: {v:?}");
+            for var in variables::VARIABLES.iter().filter(|v| v.kind == Kind::Real) {
+                let v = R::from_value_reference(var.value_reference).unwrap();
+                let read = fmu.get_real(var.value_reference);
+                assert!(read.is_finite(), "{name}: {v:?}");
+                if let Some(expected) = output_field(v, &out) {
+                    assert_eq!(read.to_bits(), expected.to_bits(), "{name}: {v:?}");
+                }
             }
         }
     }

@@ -8,13 +8,14 @@
 //! expands to that `match`: `v` is the variable, `p` the `Parameters`, `x` or `n` the value
 //! to set.
 
-/// fmi2GetReal: `match v { ARMS, each row => p.PLACE }`.
+/// fmi2GetReal: `match v { each row => p.PLACE, ARMS }`, the arms last so that they may end in
+/// a catch-all.
 macro_rules! get_real {
     (real [$({ $name:tt [$($place:tt)*] $check:tt $setter:tt $hook:tt })*] integer $integer:tt
      ; $v:expr, $p:ident; $($pattern:pat => $value:expr,)*) => {
         match $v {
-            $($pattern => $value,)*
             $($crate::fmu::variables::real_variable!($name) => $p.$($place)*,)*
+            $($pattern => $value,)*
         }
     };
 }

@@ -4,7 +4,7 @@ use super::accumulator::Accumulator;
 use super::carriage::Carriage;
 use super::coded::coded;
 use super::cylinder::Cylinder;
-use super::distributor::dynamic::{Kind as DistributorKind, Openings, PassiveDistributor};
+use super::distributor::dynamic::{Kind as DistributorKind, Openings, PassiveDistributor, SPOOL_AREA};
 use super::fluid::Fluid;
 use super::load::Load;
 use super::pump::averaged::Pump;
@@ -385,9 +385,6 @@ impl Parameters {
         };
     }
 }
-
-/// Piston area of the linear spool, a bore of 8 mm (2.6.3.1).
-pub const SPOOL_AREA: f64 = std::f64::consts::PI * 0.25 * 8e-3 * 8e-3;
 
 /// [`Parameters::problems`]' share of the rows: each row's check of its value.
 macro_rules! check_rows {

@@ -337,6 +337,9 @@ pub struct PassiveDistributor {
     pub overlap: f64,
 }
 
+/// Piston area of the linear spool, a bore of 8 mm (2.6.3.1).
+pub const SPOOL_AREA: f64 = PI * 0.25 * 8e-3 * 8e-3;
+
 impl PassiveDistributor {
     /// The prototype's rotary butterfly with circular orifices; every value is reconstructed
     /// (see the module doc), Table 2.1 only gives the discharge coefficient.
@@ -348,7 +351,7 @@ impl PassiveDistributor {
             damping: 1.4e-4,
             stop: HardStop { smoothing: 1e-4, ..HardStop::new(1e3, 0.05) },
         };
-        let spool = butterfly.linear_equivalent(PI * 0.25 * 8e-3 * 8e-3);
+        let spool = butterfly.linear_equivalent(SPOOL_AREA);
         Self {
             kind: Kind::Rotary,
             opening_law: OpeningLaw::Circular,
