@@ -589,13 +589,13 @@ fn per_piston(case: &Case, n: u32, method: Method) -> Row {
         Ok(r) => {
             let (p, ripple) = piston_metrics(&run, &r.samples);
             let (p_tight, ripple_tight) = piston_metrics(&own, &r.samples);
-            let at_1ms = match piston_error_at_1ms(&params, case.spool, &r.samples) {
-                Ok(e) => format!("{} %", sig(e)),
-                Err(e) => format!("run {e}"),
+            let (own_steps, own_error) = match piston_error_at_own_steps(&params, case.spool, r) {
+                Ok((e, count)) => (format!("{} % at its {count} internal step ends in the window", sig(e)), Some(e)),
+                Err(e) => (format!("not measured ({e})"), None),
             };
             let note = format!(
                 "piston 0 pressure error {} % of its range, ripple (peak to peak) {} % off (sampled every 10 us: 10 us communication steps), against {}; \
-                 with the 1 ms communication steps of the timing, the pressure error at those points: {at_1ms}; \
+                 the timed run (1 ms communication steps): {own_steps}; \
                  against {own_note}: {} %, {} %; that tight run itself is {} %, {} % from SciPy",
                 sig(p),
                 sig(ripple),
@@ -605,7 +605,8 @@ fn per_piston(case: &Case, n: u32, method: Method) -> Row {
                 sig(p_tight),
                 sig(ripple_tight)
             );
-            (p, ripple, note)
+            // The verdict takes the worse of the sampled run and the timed one.
+            (own_error.map_or(p, |e| e.max(p)), ripple, note)
         }
         Err(why) => {
             let note = format!(
@@ -635,6 +636,8 @@ fn per_piston(case: &Case, n: u32, method: Method) -> Row {
 const PISTON_HORIZON: f64 = 0.05;
 const PISTON_WINDOW: (f64, f64) = (0.02, 0.04);
 const PISTON_SAMPLE: f64 = 1e-5;
+/// The spacing of the reference's fine rows (radau_pistons.py's FINE_SAMPLE).
+const PISTON_FINE_SAMPLE: f64 = 1e-6;
 
 /// Piston 0's pressure and the pump flow at PISTON_WINDOW.0 + k*PISTON_SAMPLE, k = 0..=n.
 struct PistonSamples {
@@ -660,22 +663,33 @@ fn piston_samples(params: &Parameters, spool: f64) -> Result<PistonSamples, Stri
     Ok(PistonSamples { p0, q, stats: m.solver_stats() })
 }
 
-/// Piston 0's pressure error [% of the reference's range] at the 1 ms communication
-/// points of the window (what a host stepping at 1 ms reads; the timed runs step so).
-fn piston_error_at_1ms(params: &Parameters, spool: f64, reference: &PistonSamples) -> Result<f64, String> {
-    let stride = (1e-3 / PISTON_SAMPLE).round() as usize;
+/// Piston 0's pressure error [% of the reference's range] at every internal step end in the
+/// window of a run with 1 ms communication points (the timed run), against the reference's
+/// fine rows interpolated linearly; and how many step ends there were.
+fn piston_error_at_own_steps(
+    params: &Parameters,
+    spool: f64,
+    reference: &PistonReference,
+) -> Result<(f64, usize), String> {
+    let fine = reference.fine.as_ref().map_err(Clone::clone)?;
     let mut m = Ieha::new(params.clone(), 0.0);
     m.inputs.spool_position = spool;
-    let (first, last) = ((PISTON_WINDOW.0 / 1e-3).round() as usize, (PISTON_WINDOW.1 / 1e-3).round() as usize);
-    let mut error: f64 = 0.0;
+    m.record_steps(true);
+    let n = m.state().len();
+    let last = (PISTON_WINDOW.1 / 1e-3).round() as usize;
+    let (mut error, mut count): (f64, usize) = (0.0, 0);
     for k in 1..=last {
         m.advance(k as f64 * 1e-3).map_err(|e| format!("failed {e}"))?;
-        if k >= first {
-            error = error.max((m.outputs().piston_pressure - reference.p0[(k - first) * stride]).abs());
+        for (t, y) in m.take_trail().into_iter().filter(|(t, _)| *t >= PISTON_WINDOW.0 - 1e-12) {
+            let at = ((t - PISTON_WINDOW.0) / PISTON_FINE_SAMPLE).max(0.0);
+            let i = (at.floor() as usize).min(fine.len() - 2);
+            let expected = fine[i] + (at - i as f64) * (fine[i + 1] - fine[i]);
+            error = error.max((m.outputs_of(t, &y[..n], &y[n..]).piston_pressure - expected).abs());
+            count += 1;
         }
     }
     let range = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min);
-    Ok(100.0 * error / range(&reference.p0))
+    Ok((100.0 * error / range(&reference.samples.p0), count))
 }
 
 /// (max |p0 - p0_ref| in % of the reference's range, |peak-to-peak flow / the reference's
@@ -689,6 +703,8 @@ fn piston_metrics(run: &PistonSamples, reference: &PistonSamples) -> (f64, f64) 
 /// SciPy's reference for N pistons and what it was.
 struct PistonReference {
     samples: PistonSamples,
+    /// Piston 0's pressure every PISTON_FINE_SAMPLE over PISTON_WINDOW.
+    fine: Result<Vec<f64>, String>,
     source: String,
 }
 
@@ -716,7 +732,34 @@ fn read_piston_reference(dir: &Path, n: u32) -> Result<PistonReference, String> 
         ),
         _ => "SciPy (references/radau_pistons.py; no timing line)".to_string(),
     };
-    Ok(PistonReference { samples, source })
+    let fine_path = dir.join(format!("pistons_{n}_fine.csv"));
+    let fine = std::fs::read_to_string(&fine_path)
+        .map_err(|e| format!("{}: {e}", fine_path.display()))
+        .and_then(|text| parse_fine_csv(&text).map_err(|e| format!("{} is unusable: {e}", fine_path.display())));
+    Ok(PistonReference { samples, fine, source })
+}
+
+/// radau_pistons.py's pistons_<N>_fine.csv: time and piston 0's pressure, a row every
+/// PISTON_FINE_SAMPLE over PISTON_WINDOW.
+fn parse_fine_csv(text: &str) -> Result<Vec<f64>, String> {
+    let mut p0 = Vec::new();
+    for (k, line) in text.lines().skip(1).filter(|l| !l.trim().is_empty()).enumerate() {
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|f| f.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("row {k}: {e}"))?;
+        let t = PISTON_WINDOW.0 + k as f64 * PISTON_FINE_SAMPLE;
+        if v.len() != 2 || !v[1].is_finite() || (v[0] - t).abs() > 1e-10 {
+            return Err(format!("row {k} is not (t = {t} s, a finite pressure)"));
+        }
+        p0.push(v[1]);
+    }
+    let wanted = ((PISTON_WINDOW.1 - PISTON_WINDOW.0) / PISTON_FINE_SAMPLE).round() as usize + 1;
+    if p0.len() != wanted {
+        return Err(format!("{} rows, the window has {wanted}", p0.len()));
+    }
+    Ok(p0)
 }
 
 fn parse_piston_csv(text: &str) -> Result<PistonSamples, String> {

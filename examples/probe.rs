@@ -24,8 +24,9 @@
 //!       CVODE reference (references/cvode.py's `cvode_fig2.9-table2.1.csv`, rows every 0.1 ms):
 //!       the metrics of benches/work_precision.rs; TOLERANCE 0 is the fixed grid
 //!
-//!   probe [--method N] [--step S] [--comm S] MODE ...   any mode with solver.method N (0
-//!       SDIRK2, the default; 1 RK4; 2 SDIRK3) and solver.step S; `averaged`, `rtf` and
+//!   probe [--method N] [--step S] [--tolerance T] [--comm S] MODE ...   any mode with
+//!       solver.method N (0 SDIRK2, the default; 1 RK4; 2 SDIRK3), solver.step S and
+//!       solver.tolerance T (a mode's TOLERANCE argument overrides it); `averaged`, `rtf` and
 //!       `accuracy` with communication points every S seconds (default 1e-3; `accuracy`
 //!       compares at them, on the reference's 0.1 ms rows)
 //!
@@ -43,6 +44,7 @@ use std::time::Instant;
 static METHOD: OnceLock<Method> = OnceLock::new();
 static STEP: OnceLock<f64> = OnceLock::new();
 static COMM: OnceLock<f64> = OnceLock::new();
+static TOLERANCE: OnceLock<f64> = OnceLock::new();
 
 /// Table 2.1 with the method and step of `--method` and `--step`, if given.
 fn base_parameters() -> Parameters {
@@ -52,6 +54,9 @@ fn base_parameters() -> Parameters {
     }
     if let Some(&step) = STEP.get() {
         params.solver.step = step;
+    }
+    if let Some(&tolerance) = TOLERANCE.get() {
+        params.solver.tolerance = tolerance;
     }
     params
 }
@@ -73,6 +78,7 @@ fn main() {
             }
             "--step" => STEP.set(seconds()).unwrap(),
             "--comm" => COMM.set(seconds()).unwrap(),
+            "--tolerance" => TOLERANCE.set(value.parse().expect("a tolerance")).unwrap(),
             other => panic!("unknown option {other}"),
         }
         args.drain(..2);

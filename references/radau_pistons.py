@@ -13,7 +13,8 @@ side (and, as a Newton aid, its Jacobian) is ours.
 experiment is benches/work_precision.rs `per_piston`: Table 2.1, the per-piston pump with N
 pistons, the Fig. 2.9 spool step X = -0.95 Emax from rest at t = 0, to 40 ms. For each N it
 writes OUT_DIR/pistons_<N>.csv: piston 0's chamber pressure, the pump flow (and E, Y, pA,
-pB) every 10 us over 20-40 ms, from Radau's dense output; and OUT_DIR/pistons_timing.csv
+pB) every 10 us over 20-40 ms, from Radau's dense output; OUT_DIR/pistons_<N>_fine.csv, piston
+0's pressure every 1 us; and OUT_DIR/pistons_timing.csv
 with the wall time and SciPy's counters.
 
 Tolerances: rtol (1e-8 by default) and atol = rtol times each state's scale (the model's
@@ -47,6 +48,8 @@ from scipy.integrate import solve_ivp  # noqa: E402
 
 SPOOL_OVER_EMAX = -0.95
 SAMPLE = 1e-5
+# The fine file's spacing: what the benchmark interpolates at its own step ends.
+FINE_SAMPLE = 1e-6
 WINDOW = (0.02, 0.04)
 MAX_STEP = 1e-4
 OUTPUTS = ["piston0.pressure", "pump.flow", "carriage.eccentricity", "rod.position", "cylinder.p_a", "cylinder.p_b"]
@@ -152,10 +155,10 @@ def integrate(model, stop, rtol, method="Radau", use_jac=True):
     return sol, wall
 
 
-def sample(model, sol, window):
-    """The times every SAMPLE over the window, and the outputs there (rows)."""
-    k = int(round((window[1] - window[0]) / SAMPLE))
-    times = window[0] + SAMPLE * np.arange(k + 1)
+def sample(model, sol, window, spacing=SAMPLE):
+    """The times every `spacing` over the window, and the outputs there (rows)."""
+    k = int(round((window[1] - window[0]) / spacing))
+    times = window[0] + spacing * np.arange(k + 1)
     states = sol.sol(times)
     rows = np.array([model.outputs(t, states[:, i]) for i, t in enumerate(times)])
     if not np.all(np.isfinite(rows)):
@@ -204,6 +207,14 @@ def main():
                 w.writerow(["time"] + OUTPUTS)
                 for t, r in zip(times, rows):
                     w.writerow([repr(float(t))] + [repr(float(v)) for v in r])
+            # Piston 0's pressure every FINE_SAMPLE: linear interpolation in it is within
+            # about 0.02 % of the pressure's range, where the SAMPLE rows are 2 % off.
+            fine_times, fine_rows = sample(model, sol, window, FINE_SAMPLE)
+            with open(out_dir / f"pistons_{n}_fine.csv", "w", newline="") as f:
+                w = csv.writer(f)
+                w.writerow(["time", OUTPUTS[0]])
+                for t, r in zip(fine_times, fine_rows):
+                    w.writerow([repr(float(t)), repr(float(r[0]))])
             timings.append([n, args.stop, wall, args.method, args.rtol, not args.no_jac, sol.nfev, sol.njev, sol.nlu, steps])
             print(
                 f"radau_pistons.py: N = {n}: {args.method} rtol {args.rtol:g}, {model.n} states, {args.stop:g} s in "

@@ -307,14 +307,30 @@ impl Ieha {
         self.integrator.stats()
     }
 
+    /// From now on (`false`: no longer), until the next restart, records the end of every
+    /// internal step: [`Ieha::take_trail`] returns them, for a check of the solution between
+    /// communication points ([`Ieha::outputs_of`] at them). A stiff state's interpolation
+    /// between them would not be one: a chamber's pressure follows its content a hundred
+    /// thousand times amplified.
+    pub fn record_steps(&mut self, on: bool) {
+        self.integrator.record(on);
+    }
+
+    /// The internal steps' ends recorded since the last call: (t, the state then the
+    /// quadratures).
+    pub fn take_trail(&mut self) -> Vec<(f64, Vec<f64>)> {
+        self.integrator.take_trail()
+    }
+
     /// Integrates up to `t_end`. All or nothing: on failure the model is back where it
     /// was, integrator memory included, so retrying gives the same result. In kinematic
     /// mode the rod starts the step where the host put it.
     pub fn advance(&mut self, t_end: f64) -> Result<(), StepError> {
         let Self { params, inputs, context, x, q, grid, integrator, undo } = self;
         if integrator.method() != params.solver.method || integrator.tolerance() != params.solver.tolerance {
-            *integrator = Integrator::new(params.solver.method, params.solver.tolerance);
+            *integrator = Integrator::new(params.solver.method, params.solver.tolerance).recording_as(integrator);
         }
+        let mark = integrator.trail_len();
         undo.x.clone_from(x);
         undo.q.clone_from(q);
         undo.grid = Some(grid.clone());
@@ -338,6 +354,7 @@ impl Ieha {
                 *grid = g;
             }
             integrator.rollback(&undo.integrator);
+            integrator.forget_trail_after(mark);
         }
         result
     }

@@ -148,6 +148,9 @@ pub struct Integrator {
     /// Quadrature rates at a stage, and the quadratures at the start of the interval.
     rates: Vec<f64>,
     q_start: Vec<f64>,
+    /// When recording ([`Integrator::record`]): the end (t, x then q) of every piece
+    /// accepted since, what a dense output samples between communication points.
+    trail: Option<Vec<(f64, Vec<f64>)>>,
 }
 
 impl From<Saved> for Integrator {
@@ -216,7 +219,36 @@ impl Integrator {
             accepted_here: None,
             rates: Vec::new(),
             q_start: Vec::new(),
+            trail: None,
         }
+    }
+
+    /// Starts (or, `false`, stops) recording the ends of the accepted pieces.
+    pub fn record(&mut self, on: bool) {
+        self.trail = on.then(Vec::new);
+    }
+
+    /// The piece ends recorded since the last call (empty when not recording).
+    pub fn take_trail(&mut self) -> Vec<(f64, Vec<f64>)> {
+        self.trail.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
+    /// How many piece ends are recorded: a mark to [`Integrator::forget_trail_after`].
+    pub fn trail_len(&self) -> usize {
+        self.trail.as_ref().map_or(0, Vec::len)
+    }
+
+    /// Forgets the piece ends recorded after `mark`, those of steps undone.
+    pub fn forget_trail_after(&mut self, mark: usize) {
+        if let Some(trail) = &mut self.trail {
+            trail.truncate(mark);
+        }
+    }
+
+    /// This integrator recording as `other` did, its trail included.
+    pub fn recording_as(mut self, other: &mut Integrator) -> Self {
+        self.trail = other.trail.take();
+        self
     }
 
     pub fn method(&self) -> Method {
@@ -286,6 +318,7 @@ impl Integrator {
         let pieces = 1u64 << depth;
         let piece = h / pieces as f64; // exact: a power of two
         let mut result = Ok(());
+        let mark = self.trail_len();
         for k in 0..pieces {
             result = self.piece(system, t + k as f64 * piece, x, q, piece, depth, accept).map(|_| ());
             if result.is_err() {
@@ -305,6 +338,7 @@ impl Integrator {
             Err(_) => {
                 x.copy_from_slice(&start);
                 q.copy_from_slice(&self.q_start);
+                self.forget_trail_after(mark);
             }
         }
         self.start = start;
@@ -344,6 +378,9 @@ impl Integrator {
                 self.last_piece = (depth, error);
                 self.accepted_here = Some((depth, error));
                 self.integrate_quadratures(system, t, h, q);
+                if let Some(trail) = &mut self.trail {
+                    trail.push((t + h, x.iter().chain(q.iter()).copied().collect()));
+                }
                 Ok(error)
             }
             Err(failure) if depth == MAX_DEPTH => {
@@ -479,6 +516,39 @@ mod tests {
             integrator.step(&Decay, 0.0, &mut x, &mut [], 0.1, true, &|_: &[f64]| Err("never".into())).unwrap_err();
         assert!(err.reason.contains("never") && err.reason.contains("halvings"));
         assert_eq!(x, [1.0], "a failed step must leave the state untouched");
+    }
+
+    #[test]
+    fn the_trail_holds_every_accepted_piece_and_none_of_a_failed_interval() {
+        let mut integrator = Integrator::new(Method::Rk4, 0.0);
+        integrator.record(true);
+        let (mut x, mut q) = ([1.0], [0.0]);
+        // Two refusals: the interval is taken as 1/4 + 1/4 + 1/2 of h.
+        let refusals = std::cell::Cell::new(2u32);
+        let accept = |_: &[f64]| {
+            let left = refusals.get();
+            refusals.set(left.saturating_sub(1));
+            if left > 0 { Err("refused".to_string()) } else { Ok(()) }
+        };
+        integrator.step(&DecayWithArea, 0.0, &mut x, &mut q, 0.1, true, &accept).unwrap();
+        let trail = integrator.take_trail();
+        let times: Vec<f64> = trail.iter().map(|(t, _)| *t).collect();
+        assert_eq!(times, [0.025, 0.05, 0.1]);
+        assert_eq!(trail[2].1, [x[0], q[0]], "the last end is the state, then the quadratures");
+        assert!(integrator.take_trail().is_empty(), "taken once");
+        // An interval whose first half is accepted and whose second half fails leaves
+        // nothing behind, and stopping the recording empties it.
+        let attempts = std::cell::Cell::new(0);
+        let first_half_only = |_: &[f64]| {
+            attempts.set(attempts.get() + 1);
+            if attempts.get() == 2 { Ok(()) } else { Err("refused".to_string()) }
+        };
+        integrator.step(&DecayWithArea, 0.1, &mut x, &mut q, 0.1, true, &first_half_only).unwrap_err();
+        assert!(attempts.get() > 2);
+        assert!(integrator.take_trail().is_empty());
+        integrator.record(false);
+        integrator.step(&DecayWithArea, 0.1, &mut x, &mut q, 0.1, true, &|_: &[f64]| Ok(())).unwrap();
+        assert_eq!(integrator.trail_len(), 0);
     }
 
     /// A rate that is never finite: no Newton iteration converges on it.
