@@ -24,6 +24,8 @@
 //!       CVODE reference (references/cvode.py's `cvode_fig2.9-table2.1.csv`, rows every 0.1 ms):
 //!       the metrics of benches/work_precision.rs; TOLERANCE 0 is the fixed grid
 //!
+//!   probe --same-displacement pistons ...   the same with the piston area scaled by 20/N:
+//!       Table 2.1's displacement 2 N Sp E whatever N
 //!   probe [--method N] [--step S] [--tolerance T] [--comm S] MODE ...   any mode with
 //!       solver.method N (0 SDIRK2, the default; 1 RK4; 2 SDIRK3), solver.step S and
 //!       solver.tolerance T (a mode's TOLERANCE argument overrides it); `averaged`, `rtf` and
@@ -45,6 +47,8 @@ static METHOD: OnceLock<Method> = OnceLock::new();
 static STEP: OnceLock<f64> = OnceLock::new();
 static COMM: OnceLock<f64> = OnceLock::new();
 static TOLERANCE: OnceLock<f64> = OnceLock::new();
+/// `--same-displacement`: `pistons N` scales the piston area by 20/N, Table 2.1's displacement.
+static SAME_DISPLACEMENT: OnceLock<bool> = OnceLock::new();
 
 /// Table 2.1 with the method and step of `--method` and `--step`, if given.
 fn base_parameters() -> Parameters {
@@ -70,6 +74,11 @@ fn points(seconds: f64) -> (f64, usize) {
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     while args.first().is_some_and(|a| a.starts_with("--")) {
+        if args[0] == "--same-displacement" {
+            SAME_DISPLACEMENT.set(true).unwrap();
+            args.remove(0);
+            continue;
+        }
         let value = args.get(1).cloned().unwrap_or_default();
         let seconds = || value.parse::<f64>().ok().filter(|s| *s > 0.0).expect("a time in seconds");
         match args[0].as_str() {
@@ -143,6 +152,9 @@ fn averaged(seconds: f64, tolerance: Option<f64>) {
 fn pistons(n: u32, repeat: usize, ms: usize) {
     let mut params = base_parameters();
     params.model.pump = PumpModel::Pistons;
+    if SAME_DISPLACEMENT.get().is_some() {
+        params.pump.piston_area *= f64::from(params.pump.pistons) / f64::from(n);
+    }
     params.pump.pistons = n;
     let horizon = ms as f64 * 1e-3;
     let (mut best, mut last) = (f64::INFINITY, None);
