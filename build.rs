@@ -63,6 +63,18 @@ fn types_by_name(md: &ModelDescription) -> BTreeMap<&str, &SimpleType> {
 
 fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
     let mut problems = fmi2_build::check(md);
+    check_header(md, &mut problems);
+    check_units_and_categories(md, &mut problems);
+    check_variables(md, &mut problems);
+    let states = continuous_states(md);
+    check_derivatives(md, &states, &mut problems);
+    check_initial_unknowns(md, &states, &mut problems);
+    check_dependencies(md, &states, &mut problems);
+    if problems.is_empty() { Ok(()) } else { Err(problems) }
+}
+
+/// The FMI version and the model identifier, which names the binary and the C symbols' prefix.
+fn check_header(md: &ModelDescription, problems: &mut Vec<String>) {
     if md.fmi_version != "2.0" {
         problems.push(format!("fmiVersion must be 2.0, found {}", md.fmi_version));
     }
@@ -70,8 +82,11 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
     if identifier.is_empty() || !identifier.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
         problems.push(format!("modelIdentifier '{identifier}' must be a C identifier"));
     }
-    let types = types_by_name(md);
-    let units: BTreeSet<&str> = md.unit_definitions.units.iter().map(|u| u.name.as_str()).collect();
+}
+
+/// The units the types name are declared; no log category twice.
+fn check_units_and_categories(md: &ModelDescription, problems: &mut Vec<String>) {
+    let units = unit_names(md);
     for t in &md.type_definitions.types {
         if let Some(u) = t.real.as_ref().and_then(|r| r.unit.as_deref())
             && !units.contains(u)
@@ -85,20 +100,25 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             problems.push(format!("log category {} declared twice", c.name));
         }
     }
+}
 
-    let vars = &md.model_variables.variables;
+fn unit_names(md: &ModelDescription) -> BTreeSet<&str> {
+    md.unit_definitions.units.iter().map(|u| u.name.as_str()).collect()
+}
+
+/// Each variable: a unique structured name, a description, a declared type and unit that
+/// exist, no `initial` on an input.
+fn check_variables(md: &ModelDescription, problems: &mut Vec<String>) {
+    let types = types_by_name(md);
+    let units = unit_names(md);
     let mut names = BTreeSet::new();
-    for v in vars {
+    for v in &md.model_variables.variables {
         if !names.insert(v.name.as_str()) {
             problems.push(format!("{}: name declared twice", v.name));
         }
         // A variable without one type is a problem of fmi2_build::check.
         let Ok((_, typed)) = v.typed() else { continue };
-        let plain = v.name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')).unwrap_or(&v.name);
-        if !plain.split('.').all(|part| {
-            part.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
-                && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-        }) {
+        if !is_structured_name(&v.name) {
             problems.push(format!("{}: not a structured name (a.b.c of identifiers)", v.name));
         }
         if v.description.as_deref().unwrap_or("").is_empty() {
@@ -118,15 +138,46 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             problems.push(format!("{}: inputs must not declare initial", v.name));
         }
     }
+}
 
-    // ModelStructure (FMI 2.0 section 2.2.8): 1-based indices into ModelVariables.
-    let at = |i: usize| vars.get(i.wrapping_sub(1));
-    // Model Exchange: the continuous states are the variables whose derivatives are listed.
-    let derivative_of = |v: &ScalarVariable| v.real.as_ref().and_then(|r| r.derivative);
+/// `a.b.c` of identifiers, or `der(...)` of such a name.
+fn is_structured_name(name: &str) -> bool {
+    let plain = name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')).unwrap_or(name);
+    plain.split('.').all(|part| {
+        part.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    })
+}
+
+// ModelStructure (FMI 2.0 section 2.2.8): 1-based indices into ModelVariables.
+
+fn variable_at(vars: &[ScalarVariable], index: usize) -> Option<&ScalarVariable> {
+    vars.get(index.wrapping_sub(1))
+}
+
+/// The index of the state a variable is the derivative of (Model Exchange).
+fn derivative_of(v: &ScalarVariable) -> Option<usize> {
+    v.real.as_ref().and_then(|r| r.derivative)
+}
+
+/// The continuous states: the variables whose derivatives ModelStructure/Derivatives lists.
+fn continuous_states(md: &ModelDescription) -> BTreeSet<usize> {
+    let vars = &md.model_variables.variables;
+    md.model_structure
+        .derivatives
+        .indices()
+        .iter()
+        .filter_map(|&i| variable_at(vars, i).and_then(derivative_of))
+        .collect()
+}
+
+/// ModelStructure/Derivatives lists every derivative, each of a continuous Real state; Model
+/// Exchange is declared exactly when there are states.
+fn check_derivatives(md: &ModelDescription, states: &BTreeSet<usize>, problems: &mut Vec<String>) {
+    let vars = &md.model_variables.variables;
     let mut with_derivative: Vec<usize> =
         vars.iter().enumerate().filter(|(_, v)| derivative_of(v).is_some()).map(|(i, _)| i + 1).collect();
     let mut derivatives = md.model_structure.derivatives.indices();
-    let states: BTreeSet<usize> = derivatives.iter().filter_map(|&i| at(i).and_then(derivative_of)).collect();
     derivatives.sort_unstable();
     with_derivative.sort_unstable();
     if derivatives != with_derivative {
@@ -135,7 +186,7 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
         ));
     }
     for &i in &with_derivative {
-        let state = at(i).and_then(derivative_of).and_then(at);
+        let state = variable_at(vars, i).and_then(derivative_of).and_then(|s| variable_at(vars, s));
         if !state.is_some_and(|s| s.real.is_some() && s.variability == "continuous") {
             problems.push(format!(
                 "{}: its derivative attribute does not name a continuous Real variable",
@@ -148,7 +199,14 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             "a ModelExchange element needs continuous states, and continuous states a ModelExchange element".into(),
         );
     }
-    let expected_initial: Vec<usize> = vars
+}
+
+/// ModelStructure/InitialUnknowns: the calculated outputs and states, the derivatives and the
+/// calculated parameters, in index order.
+fn check_initial_unknowns(md: &ModelDescription, states: &BTreeSet<usize>, problems: &mut Vec<String>) {
+    let expected_initial: Vec<usize> = md
+        .model_variables
+        .variables
         .iter()
         .enumerate()
         .filter(|(i, v)| {
@@ -166,20 +224,25 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             md.model_structure.initial_unknowns.indices()
         ));
     }
+}
+
+/// Each unknown is a variable and depends only on what FMI 2.0 allows: inputs and states, or
+/// for the initial unknowns inputs and exact parameters.
+fn check_dependencies(md: &ModelDescription, states: &BTreeSet<usize>, problems: &mut Vec<String>) {
+    let vars = &md.model_variables.variables;
     for (section, unknowns, may_depend_on) in [
         ("Outputs", &md.model_structure.outputs, "an input or a continuous state"),
         ("Derivatives", &md.model_structure.derivatives, "an input or a continuous state"),
         ("InitialUnknowns", &md.model_structure.initial_unknowns, "an input or an exact parameter"),
     ] {
         for u in &unknowns.unknowns {
-            let Some(target) = at(u.index) else {
+            let Some(target) = variable_at(vars, u.index) else {
                 problems.push(format!("{section}: index {} is not a variable", u.index));
                 continue;
             };
             for d in u.dependencies.as_deref().unwrap_or("").split_whitespace() {
                 let index = d.parse::<usize>().ok();
-                let dep = index.and_then(at);
-                let ok = dep.is_some_and(|dv| {
+                let ok = index.and_then(|i| variable_at(vars, i)).is_some_and(|dv| {
                     dv.causality == "input"
                         || if section == "InitialUnknowns" {
                             dv.causality == "parameter" && dv.initial() == Some("exact")
@@ -194,7 +257,6 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             }
         }
     }
-    if problems.is_empty() { Ok(()) } else { Err(problems) }
 }
 
 // ---------------------------------------------------------------------------------------------
