@@ -6,7 +6,7 @@
 //!   without a variable, does not compile.
 //! - `$OUT_DIR/modelDescription.xml`: the file to package, with GUID and version filled in.
 //! - `$OUT_DIR/variables.md` and `$OUT_DIR/index.html`: the README's variable table and the
-//!   documentation page.
+//!   documentation page (the template modelDescription/documentation.html, filled in).
 //!
 //! The GUID is derived from the content (SHA-256 of the source file), so the binary and the
 //! packaged XML always carry the same one, and any change of the interface changes it.
@@ -24,11 +24,14 @@ const SOURCE: &str = "modelDescription/modelDescription.xml";
 /// The page whose equation table (between the `equations` markers) the documentation page
 /// shows too.
 const EQUATIONS: &str = "docs/model.md";
+/// The documentation page, with `{{key}}` placeholders for what the build fills in.
+const DOCUMENTATION: &str = "modelDescription/documentation.html";
 
 fn main() {
     println!("cargo:rerun-if-changed={SOURCE}");
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed={EQUATIONS}");
+    println!("cargo:rerun-if-changed={DOCUMENTATION}");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
     let (text, md) = fmi2_build::load(SOURCE);
     if let Err(problems) = check(&md) {
@@ -41,16 +44,19 @@ fn main() {
     write(&out_dir.join("modelDescription.xml"), &resolved);
     write(&out_dir.join("model_description.rs"), &generate(&md, &guid));
     write(&out_dir.join("variables.md"), &variables_markdown(&md));
-    let model_page =
-        std::fs::read_to_string(EQUATIONS).unwrap_or_else(|e| fail(&format!("cannot read {EQUATIONS}: {e}")));
-    let equations = markdown_html(equation_table(&model_page));
-    write(&out_dir.join("index.html"), &documentation_html(&md, &guid, &version, &equations));
+    let equations = markdown_html(equation_table(&read(EQUATIONS)));
+    let page = documentation_html(&read(DOCUMENTATION), &md, &guid, &version, &equations);
+    write(&out_dir.join("index.html"), &page);
     // Lets a cdylib export exactly the FMI functions and nothing else.
     let exports = out_dir.join("exports.map");
     write(&exports, "{\n  global: fmi2*;\n  local: *;\n};\n");
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
         println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", exports.display());
     }
+}
+
+fn read(path: &str) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| fail(&format!("cannot read {path}: {e}")))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -456,9 +462,26 @@ fn markdown_html(markdown: &str) -> String {
     html
 }
 
-/// The page is one `format!` string rather than a template: the compiler checks each of its
-/// eight placeholders, which need no template engine.
-fn documentation_html(md: &ModelDescription, guid: &str, version: &str, equations: &str) -> String {
+/// The FMU's documentation page: the template [`DOCUMENTATION`] with its placeholders filled in.
+fn documentation_html(template: &str, md: &ModelDescription, guid: &str, version: &str, equations: &str) -> String {
+    let states = md.model_structure.derivatives.unknowns.len().to_string();
+    fill(
+        template,
+        &[
+            ("name", &html_escape(&md.model_name)),
+            ("description", &html_escape(md.description.as_deref().unwrap_or(""))),
+            ("version", version),
+            ("guid", guid),
+            ("identifier", &md.co_simulation.model_identifier),
+            ("states", &states),
+            ("equations", equations),
+            ("variable_rows", &variable_rows_html(md)),
+        ],
+    )
+}
+
+/// The rows of the documentation page's variable table.
+fn variable_rows_html(md: &ModelDescription) -> String {
     let mut table = String::new();
     for r in rows(md) {
         writeln!(
@@ -475,88 +498,22 @@ fn documentation_html(md: &ModelDescription, guid: &str, version: &str, equation
         )
         .unwrap();
     }
-    format!(
-        r##"<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{name} FMU</title>
-<style>body{{font-family:sans-serif;max-width:72em;margin:2em auto;line-height:1.4}}table{{border-collapse:collapse;font-size:90%}}td,th{{border:1px solid #ccc;padding:.25em .5em;vertical-align:top}}th{{background:#eee}}code{{white-space:nowrap}}</style></head>
-<body>
-<h1>{name}: Integrated Electro-Hydraulic Actuator, FMI 2.0 Co-Simulation and Model Exchange</h1>
-<p>{description}</p>
-<p>Version {version}, GUID <code>{guid}</code>. One binary, <code>binaries/linux64/{identifier}.so</code>, serves both interfaces.
-<b>Co-Simulation</b> runs every configuration (averaged or per-piston pump, ideal or dynamic distributor) with its own stiff
-solver inside <code>fmi2DoStep</code>, on a fixed internal step (<code>solver.step</code>); any communication step is accepted.
-First derivatives of <code>spool.position</code>, <code>load.force</code> and <code>load.velocity</code> given by
-<code>fmi2SetRealInputDerivatives</code> make those inputs ramps over the step, and <code>fmi2GetRealOutputDerivatives</code>
-gives the outputs' first derivatives. <b>Model Exchange</b> runs the averaged model with the ideal distributor, whose
-{states} continuous states the model description declares; it refuses the detailed models at the end of initialization.
-FMU states can be saved, restored and serialized in both.</p>
-<p>Contents: <a href="#quick-start">Quick start</a> &middot; <a href="#conventions">Conventions</a> &middot;
-<a href="#step-response">Step response</a> &middot; <a href="#equations">Equations</a> &middot;
-<a href="#variables">Variables</a> (the table of every variable) &middot; <a href="#examples">Examples</a> &middot;
-<a href="#license">License</a></p>
-<h2 id="quick-start">Quick start</h2>
-<p>With fmpy (<code>pip install fmpy</code>), the spool step of thesis Fig. 2.9 on a free 10 kg load:</p>
-<pre>from fmpy import simulate_fmu
-result = simulate_fmu("{identifier}.fmu", stop_time=0.2, output_interval=1e-3,
-                      start_values={{"spool.position": -0.95 * 0.05e-2}},
-                      output=["rod.position", "rod.velocity", "pump.flow", "cylinder.p_a"])
-print(result["rod.velocity"][-1])   # m/s</pre>
-<p>From C: load the binary with <code>dlopen</code>, call <code>fmi2Instantiate</code> with the GUID above and
-<code>fmi2CoSimulation</code>, set parameters, <code>fmi2SetupExperiment</code>, <code>fmi2EnterInitializationMode</code>,
-<code>fmi2ExitInitializationMode</code>, then per step <code>fmi2SetReal</code> (inputs), <code>fmi2DoStep</code>,
-<code>fmi2GetReal</code> (outputs). Value references are in <a href="#variables">Variables</a>.</p>
-<h2 id="conventions">Conventions</h2>
-<ul>
-<li>SI units; the display units (bar, cm, l/min, rpm) are for tools only.</li>
-<li>Pressures are gauge pressures, relative to the atmospheric reservoir.</li>
-<li>A spool position X &lt; 0 drives the eccentricity E &lt; 0, feeds cylinder chamber A and moves the rod towards +Y (thesis Fig. 2.9);
-<code>rod.force</code> = pA ScylA - pB ScylB is positive towards +Y; <code>load.force</code> opposes +Y.</li>
-<li>Options are Integer parameters (some tools ignore FMI 2.0 enumerations); each value is explained in the description.</li>
-<li>Parameters are <code>fixed</code>: set them before <code>fmi2ExitInitializationMode</code>.</li>
-</ul>
-<h2 id="step-response">Step response (thesis Fig. 2.9)</h2>
-<p>Spool step X = -0.95 Emax at t = 0, free 10 kg load, Table 2.1 parameters, simulated with fmpy:</p>
-<p><img src="step_response.png" alt="Step response of the IEHA FMU" style="max-width:100%"></p>
-<h2 id="equations">Equations</h2>
-<p>Equation numbers are those of the thesis; <em>reconstructed</em> marks what its text extraction lost and standard hydraulics rebuilt.</p>
-{equations}
-<h2 id="variables">Variables</h2>
-<table><tr><th>name</th><th>type</th><th>causality</th><th>variability</th><th>unit (display)</th><th>start</th><th>range</th><th>description</th></tr>
-{table}</table>
-<p>Generated by build.rs from modelDescription.xml.</p>
-<h2 id="examples">Examples</h2>
-<p>These ship with the source repository of this FMU (ieha-fmu), not inside the FMU; run them from its root after
-<code>cargo xtask fmu</code>, which builds <code>target/fmu/ieha.fmu</code> and the Python environment <code>.venv</code>.
-Parameter sets are start-value files in <code>presets/</code> (Table 2.1, the Fig. 2.9 set, the monopod leg, the biped knee).</p>
-<ul>
-<li><b>Fig. 2.9 step</b> (spool step, free load, fmpy): <code>.venv/bin/python examples/step_demo.py target/fmu/ieha.fmu --out step_response.png</code>;
-the plot above is its output.</li>
-<li><b>Biped knee</b> (thesis 4.3, Fig. 4.19-4.22): a Python co-simulation master couples the FMU kinematically
-(<code>load.mode</code> = 1) to a shank model at 1 kHz over several gait cycles: a ballistic swing in normal mode, the knee locked
-in storage mode during stance: <code>.venv/bin/python examples/biped_knee.py --cycles 4 --out target/knee</code>.</li>
-<li><b>Embedding from C</b>: <code>examples/c-host/ieha_host.c</code> loads <code>binaries/linux64/{identifier}.so</code> of an extracted FMU
-with dlopen and runs one knee gait cycle at 1 kHz; <code>cargo xtask c-host</code> extracts the FMU, compiles the host against the
-FMI 2.0 headers and runs it with the knee's parameter set.</li>
-<li><b>libcosim</b> (Open Simulation Platform, PyPI libcosimpy): <code>examples/cosim_libcosim.py</code> loads FMUs, sets start values by
-name and runs a fixed-step execution.</li>
-<li><b>Hopping monopod</b> (thesis 4.2, Fig. 4.4-4.11): a second FMU (<code>target/fmu/monopod.fmu</code>: body, leg spring in series
-with the actuator, ground contact, a hop controller) coupled by force to this one at 1 ms by a Python master, passive, normal and
-storage runs: <code>cargo xtask monopod</code>; the same system as an SSP 1.0 description run by libcosim:
-<code>.venv/bin/python examples/monopod/run_libcosim.py --compare</code>.</li>
-<li><b>Design sweeps</b> on Dask (a local cluster, or a scheduler by address): volumetric efficiency over clearance x output
-pressure (Fig. 3.4) and the rod speed map over eccentricity x load: <code>.venv/bin/python -m ieha_sweep efficiency --out target/sweeps</code>.</li>
-<li><b>Figures</b> of chapters 2-4 (distributor, per-piston pump, wall push, pump bench, storage): <code>cargo xtask plots</code>.</li>
-</ul>
-<p>Coupling a multibody host: with <code>load.mode</code> = 1 set <code>load.position</code> [m] and <code>load.velocity</code> [m/s]
-(best the mean velocity over the coming step) before each <code>fmi2DoStep</code> and apply <code>rod.force</code> [N, towards +Y] after it;
-with <code>load.mode</code> = 0 give <code>load.force</code> and read the rod's motion.</p>
-<h2 id="license">License</h2>
-<p>MIT OR Apache-2.0, at your option; both texts are in this FMU's <code>documentation/licenses/</code>.</p>
-</body></html>
-"##,
-        name = html_escape(&md.model_name),
-        description = html_escape(md.description.as_deref().unwrap_or("")),
-        identifier = md.co_simulation.model_identifier,
-        states = md.model_structure.derivatives.unknowns.len(),
-    )
+    table
+}
+
+/// `template` with each `{{key}}` replaced by the value of `key`, in one pass (a value is not
+/// searched for placeholders); a placeholder without a value fails the build.
+fn fill(template: &str, values: &[(&str, &str)]) -> String {
+    let mut page = String::new();
+    let mut rest = template;
+    while let Some((before, after)) = rest.split_once("{{") {
+        let (key, after) =
+            after.split_once("}}").unwrap_or_else(|| fail(&format!("{DOCUMENTATION}: an unclosed {{{{")));
+        let value = values.iter().find(|(k, _)| *k == key).map(|(_, v)| *v);
+        page.push_str(before);
+        page.push_str(value.unwrap_or_else(|| fail(&format!("{DOCUMENTATION}: no value for {{{{{key}}}}}"))));
+        rest = after;
+    }
+    page.push_str(rest);
+    page
 }
