@@ -76,7 +76,9 @@ pub fn model_description(xml: &str) -> Result<Described> {
     if md.fmi_version != "2.0" {
         return Err(format!("fmiVersion is {}, expected 2.0", md.fmi_version));
     }
-    if !md.guid.starts_with('{') || md.guid.contains('@') {
+    // build.rs writes its GUIDs as `{8-4-4-4-12}`, over the source's `@GUID@`.
+    let braced = md.guid.starts_with('{') && md.guid.ends_with('}');
+    if !braced || md.guid.contains('@') {
         return Err(format!("GUID '{}' was not filled in by build.rs", md.guid));
     }
     if md.generation_date_and_time.is_none() {
