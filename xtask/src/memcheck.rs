@@ -27,8 +27,8 @@ use crate::{Result, cargo_json, root};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::Instant;
+use std::process::{Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
 
 /// Random calls of the attack test under valgrind (natively it makes 100 000).
 const FUZZ_CALLS: &str = "20000";
@@ -145,8 +145,39 @@ pub fn run(fmu: &Path, venv: &Venv) -> Result<()> {
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let started = Instant::now();
+    let (c_abi, calls) = attack_tests(fmu, &out)?;
+    let (python, not_ours) = fmpy_tests(fmu, venv, &out)?;
 
-    // 1. The attack tests.
+    eprintln!("xtask: memcheck summary (valgrind, reports in {}):", out.display());
+    eprintln!("xtask:   tests/c_abi, random calls: {}", calls.as_deref().unwrap_or("?"));
+    eprintln!("xtask:   tests/c_abi: {}; {:.0} s", c_abi.report.describe(), c_abi.time.as_secs_f64());
+    eprintln!(
+        "xtask:   fmpy tests, errors involving {}: {}; {not_ours} reports of CPython and its \
+         modules not counted; {:.0} s",
+        OUR_BINARIES.join(" or "),
+        python.report.describe(),
+        python.time.as_secs_f64()
+    );
+    let problems = problems(&c_abi, calls.is_some(), &python);
+    if problems.is_empty() {
+        eprintln!("xtask: memcheck clean in {:.0} s", started.elapsed().as_secs_f64());
+        Ok(())
+    } else {
+        Err(format!("memcheck: {}", problems.join("; ")))
+    }
+}
+
+/// One test run under valgrind: its exit, its counted reports, its time.
+struct Run {
+    status: ExitStatus,
+    report: Report,
+    time: Duration,
+}
+
+/// Part 1: the attack tests (their build included in the time); also the random calls
+/// their summary line reports.
+fn attack_tests(fmu: &Path, out: &Path) -> Result<(Run, Option<String>)> {
+    let started = Instant::now();
     let exe = c_abi_binary()?;
     let mut cmd = Command::new("valgrind");
     cmd.arg("--error-exitcode=1")
@@ -161,22 +192,28 @@ pub fn run(fmu: &Path, venv: &Venv) -> Result<()> {
     eprintln!("xtask: running {cmd:?}");
     let mut child = cmd.spawn().map_err(|e| format!("cannot start valgrind: {e}"))?;
     // The test's own summary line says how many random calls it made.
-    let mut fuzz_line = None;
+    let mut calls = None;
     for line in BufReader::new(child.stderr.take().expect("piped")).lines().map_while(|l| l.ok()) {
         eprintln!("{line}");
-        if line.starts_with("random calls: ") && line.as_bytes().get(14).is_some_and(u8::is_ascii_digit) {
-            fuzz_line = Some(line);
+        if let Some(count) = line.strip_prefix("random calls: ")
+            && count.as_bytes().first().is_some_and(u8::is_ascii_digit)
+        {
+            calls = Some(count.to_string());
         }
     }
     let status = child.wait().map_err(|e| format!("valgrind: {e}"))?;
-    let c_abi_time = started.elapsed();
-    let mut c_abi = Report::default();
-    for xml in reports(&out, "c_abi.")? {
-        c_abi.add(&xml, &[]);
+    let time = started.elapsed();
+    let mut report = Report::default();
+    for xml in reports(out, "c_abi.")? {
+        report.add(&xml, &[]);
     }
+    Ok((Run { status, report, time }, calls))
+}
 
-    // 2. The fmpy tests.
-    let python_started = Instant::now();
+/// Part 2: the fmpy tests, counting only the reports that involve [`OUR_BINARIES`]; also how
+/// many reports it left out.
+fn fmpy_tests(fmu: &Path, venv: &Venv, out: &Path) -> Result<(Run, usize)> {
+    let started = Instant::now();
     let mut cmd = Command::new("valgrind");
     cmd.args(VALGRIND)
         .arg(format!("--xml-file={}", out.join("python.%p.xml").display()))
@@ -187,47 +224,36 @@ pub fn run(fmu: &Path, venv: &Venv) -> Result<()> {
         .env("PYTHONMALLOC", "malloc")
         .current_dir(root());
     eprintln!("xtask: running {cmd:?}");
-    let python_status = cmd.status().map_err(|e| format!("cannot start valgrind: {e}"))?;
-    let python_time = python_started.elapsed();
-    let mut python = Report::default();
+    let status = cmd.status().map_err(|e| format!("cannot start valgrind: {e}"))?;
+    let time = started.elapsed();
+    let mut report = Report::default();
     let mut not_ours = 0;
-    for xml in reports(&out, "python.")? {
-        not_ours += python.add(&xml, OUR_BINARIES);
+    for xml in reports(out, "python.")? {
+        not_ours += report.add(&xml, OUR_BINARIES);
     }
+    Ok((Run { status, report, time }, not_ours))
+}
 
-    let calls = fuzz_line.as_deref().and_then(|l| l.strip_prefix("random calls: ")).unwrap_or("?");
-    eprintln!("xtask: memcheck summary (valgrind, reports in {}):", out.display());
-    eprintln!("xtask:   tests/c_abi, random calls: {calls}");
-    eprintln!("xtask:   tests/c_abi: {}; {:.0} s", c_abi.describe(), c_abi_time.as_secs_f64());
-    eprintln!(
-        "xtask:   fmpy tests, errors involving {}: {}; {not_ours} reports of CPython and its \
-         modules not counted; {:.0} s",
-        OUR_BINARIES.join(" or "),
-        python.describe(),
-        python_time.as_secs_f64()
-    );
+/// What fails the memcheck: a failing run, a missing random-calls line, a counted error or
+/// definite leak.
+fn problems(c_abi: &Run, calls_reported: bool, python: &Run) -> Vec<String> {
     let mut problems = Vec::new();
-    if !status.success() {
-        problems.push(format!("the attack tests under valgrind exited with {status}"));
+    if !c_abi.status.success() {
+        problems.push(format!("the attack tests under valgrind exited with {}", c_abi.status));
     }
-    if fuzz_line.is_none() {
+    if !calls_reported {
         problems.push("the random test did not report its calls".to_string());
     }
-    if c_abi.error_count() + c_abi.definite_leaks > 0 {
-        problems.push(format!("the attack tests: {}", c_abi.describe()));
+    if c_abi.report.error_count() + c_abi.report.definite_leaks > 0 {
+        problems.push(format!("the attack tests: {}", c_abi.report.describe()));
     }
-    if !python_status.success() {
-        problems.push(format!("the fmpy tests under valgrind exited with {python_status}"));
+    if !python.status.success() {
+        problems.push(format!("the fmpy tests under valgrind exited with {}", python.status));
     }
-    if python.error_count() + python.definite_leaks > 0 {
-        problems.push(format!("the fmpy tests: {}", python.describe()));
+    if python.report.error_count() + python.report.definite_leaks > 0 {
+        problems.push(format!("the fmpy tests: {}", python.report.describe()));
     }
-    if problems.is_empty() {
-        eprintln!("xtask: memcheck clean in {:.0} s", started.elapsed().as_secs_f64());
-        Ok(())
-    } else {
-        Err(format!("memcheck: {}", problems.join("; ")))
-    }
+    problems
 }
 
 /// The release build of tests/c_abi/ (the test target `c_abi`), from cargo's JSON messages.
