@@ -20,7 +20,7 @@
 use crate::python::{self, Venv};
 use crate::system::{self, Need};
 use crate::{Result, check, package, root, run};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Criterion settings for `cargo xtask bench`: enough for stable medians, short enough
@@ -38,75 +38,15 @@ pub fn bench() -> Result<()> {
     std::fs::create_dir_all(&fmu_dir).map_err(|e| format!("cannot create {}: {e}", fmu_dir.display()))?;
     let load_at_start = load_average();
 
-    // 1. The two FMUs.
-    let build = package::build_release()?;
-    let ieha_fmu = fmu_dir.join("ieha.fmu");
-    package::write_fmu(&build, &ieha_fmu)?;
-    let ieha_xml = check::read_entry(&ieha_fmu, "modelDescription.xml")?;
-    let model_exchange = ieha_xml.contains("<ModelExchange");
-    let null_fmu = fmu_dir.join("null.fmu");
-    package_null_fmu(&null_fmu)?;
-    eprintln!("xtask: packaged {} and {}", ieha_fmu.display(), null_fmu.display());
+    let fmus = package_fmus(&fmu_dir)?;
     let venv = python::ensure_venv("bench")?;
-    check::schema(&[&ieha_fmu, &null_fmu], &venv)?;
-
+    check::schema(&[&fmus.ieha, &fmus.null], &venv)?;
     // Every benchmark target built before anything is timed.
     run(cargo_bench(&out).args(["--bench", "work_precision", "--bench", "fmi_host", "--bench", "micro", "--no-run"]))?;
+    references(&out, &fmus, &venv)?;
+    run_benchmarks(&out, &fmus, &venv)?;
 
-    // 2. The experiments and the independent reference.
-    let cases = out.join("cases.csv");
-    run(cargo_bench(&out).args(["--bench", "work_precision", "--", "--cases"]).arg(&cases))?;
-    let reference_dir = out.join("reference");
-    std::fs::create_dir_all(&reference_dir).map_err(|e| format!("{e}"))?;
-    let status = if model_exchange {
-        let result =
-            run(Command::new(venv.python()).arg("references/cvode.py").arg(&ieha_fmu).arg(&cases).arg(&reference_dir));
-        match result {
-            Ok(()) => None,
-            Err(e) => Some(format!("references/cvode.py failed: {e}")),
-        }
-    } else {
-        Some("the FMU declares no ModelExchange interface".to_string())
-    };
-    if let Some(why) = &status {
-        eprintln!("xtask: warning: no CVODE reference ({why}); the work-precision part falls back to its own RK4");
-        std::fs::write(reference_dir.join("cvode_status.txt"), why).map_err(|e| format!("{e}"))?;
-    }
-
-    // The per-piston model's reference (Model Exchange cannot carry it): SciPy's Radau.
-    if let Err(why) = piston_reference(&reference_dir, &venv) {
-        eprintln!("xtask: warning: no SciPy reference for the per-piston model ({why}); its rows fall back");
-        std::fs::write(reference_dir.join("pistons_status.txt"), why).map_err(|e| format!("{e}"))?;
-    }
-
-    // 3. The benchmarks, one after the other (never two timings at once).
-    run(cargo_bench(&out).args(["--bench", "work_precision"]))?;
-    run(cargo_bench(&out)
-        .args(["--bench", "fmi_host"])
-        .env("IEHA_BENCH_IEHA_FMU", &ieha_fmu)
-        .env("IEHA_BENCH_NULL_FMU", &null_fmu))?;
-    run(Command::new(venv.python())
-        .arg("benches/fmpy_overhead.py")
-        .arg(&ieha_fmu)
-        .arg(&null_fmu)
-        .arg(out.join("parts/fmpy.csv")))?;
-    run(cargo_bench(&out)
-        .args(["--bench", "micro", "--"])
-        .args(CRITERION_ARGS)
-        .env("CRITERION_HOME", out.join("criterion")))?;
-
-    // The table.
-    let mut rows = machine_rows(load_at_start, model_exchange)?;
-    let mut parts = Vec::new();
-    for part in ["work_precision", "fmi_host", "fmpy"] {
-        parts.extend(read_part(&out.join("parts").join(format!("{part}.csv")))?);
-    }
-    let order = ["reference", "work-precision", "realtime", "fmi-overhead", "memory", "pistons"];
-    for section in order {
-        rows.extend(parts.iter().filter(|r| r[0] == section).cloned());
-    }
-    rows.extend(parts.iter().filter(|r| !order.contains(&r[0].as_str())).cloned());
-    rows.extend(criterion_rows(&out.join("criterion"))?);
+    let mut rows = table_rows(&out, load_at_start, fmus.model_exchange)?;
     rows.push(row(&[
         "machine",
         "load average at the end",
@@ -126,6 +66,90 @@ pub fn bench() -> Result<()> {
     print_table(&rows);
     eprintln!("xtask: wrote {} (detail: target/bench/work_precision.csv, target/bench/parts/)", csv_path.display());
     Ok(())
+}
+
+/// The FMUs the benchmarks time.
+struct Packaged {
+    ieha: PathBuf,
+    null: PathBuf,
+    /// The IEHA FMU declares Model Exchange, which the CVODE reference needs.
+    model_exchange: bool,
+}
+
+/// Step 1: the IEHA FMU and the floor FMU, into `dir`.
+fn package_fmus(dir: &Path) -> Result<Packaged> {
+    let build = package::build_release()?;
+    let ieha = dir.join("ieha.fmu");
+    package::write_fmu(&build, &ieha)?;
+    let model_exchange = check::read_entry(&ieha, "modelDescription.xml")?.contains("<ModelExchange");
+    let null = dir.join("null.fmu");
+    package_null_fmu(&null)?;
+    eprintln!("xtask: packaged {} and {}", ieha.display(), null.display());
+    Ok(Packaged { ieha, null, model_exchange })
+}
+
+/// Step 2: the experiments and the independent references, into target/bench/reference; a
+/// reference that cannot run leaves a status file saying why, and its rows fall back.
+fn references(out: &Path, fmus: &Packaged, venv: &Venv) -> Result<()> {
+    let cases = out.join("cases.csv");
+    run(cargo_bench(out).args(["--bench", "work_precision", "--", "--cases"]).arg(&cases))?;
+    let reference_dir = out.join("reference");
+    std::fs::create_dir_all(&reference_dir).map_err(|e| format!("{e}"))?;
+    let status = if fmus.model_exchange {
+        let result =
+            run(Command::new(venv.python()).arg("references/cvode.py").arg(&fmus.ieha).arg(&cases).arg(&reference_dir));
+        match result {
+            Ok(()) => None,
+            Err(e) => Some(format!("references/cvode.py failed: {e}")),
+        }
+    } else {
+        Some("the FMU declares no ModelExchange interface".to_string())
+    };
+    if let Some(why) = &status {
+        eprintln!("xtask: warning: no CVODE reference ({why}); the work-precision part falls back to its own RK4");
+        std::fs::write(reference_dir.join("cvode_status.txt"), why).map_err(|e| format!("{e}"))?;
+    }
+
+    // The per-piston model's reference (Model Exchange cannot carry it): SciPy's Radau.
+    if let Err(why) = piston_reference(&reference_dir, venv) {
+        eprintln!("xtask: warning: no SciPy reference for the per-piston model ({why}); its rows fall back");
+        std::fs::write(reference_dir.join("pistons_status.txt"), why).map_err(|e| format!("{e}"))?;
+    }
+    Ok(())
+}
+
+/// Step 3: the benchmarks, one after the other (never two timings at once).
+fn run_benchmarks(out: &Path, fmus: &Packaged, venv: &Venv) -> Result<()> {
+    run(cargo_bench(out).args(["--bench", "work_precision"]))?;
+    run(cargo_bench(out)
+        .args(["--bench", "fmi_host"])
+        .env("IEHA_BENCH_IEHA_FMU", &fmus.ieha)
+        .env("IEHA_BENCH_NULL_FMU", &fmus.null))?;
+    run(Command::new(venv.python())
+        .arg("benches/fmpy_overhead.py")
+        .arg(&fmus.ieha)
+        .arg(&fmus.null)
+        .arg(out.join("parts/fmpy.csv")))?;
+    run(cargo_bench(out)
+        .args(["--bench", "micro", "--"])
+        .args(CRITERION_ARGS)
+        .env("CRITERION_HOME", out.join("criterion")))
+}
+
+/// The table but its last row: the machine, the parts' rows by section, the criterion medians.
+fn table_rows(out: &Path, load_at_start: String, model_exchange: bool) -> Result<Vec<Vec<String>>> {
+    let mut rows = machine_rows(load_at_start, model_exchange)?;
+    let mut parts = Vec::new();
+    for part in ["work_precision", "fmi_host", "fmpy"] {
+        parts.extend(read_part(&out.join("parts").join(format!("{part}.csv")))?);
+    }
+    let order = ["reference", "work-precision", "realtime", "fmi-overhead", "memory", "pistons"];
+    for section in order {
+        rows.extend(parts.iter().filter(|r| r[0] == section).cloned());
+    }
+    rows.extend(parts.iter().filter(|r| !order.contains(&r[0].as_str())).cloned());
+    rows.extend(criterion_rows(&out.join("criterion"))?);
+    Ok(rows)
 }
 
 /// references/radau_pistons.py on the release cdylib of references/reference_ffi, into `dir`
