@@ -143,6 +143,109 @@ struct Controller {
     contact: bool,
 }
 
+/// What the controller sees at the end of an internal step.
+struct Sensed {
+    time: f64,
+    contact: bool,
+    /// The contact ended in this step.
+    takeoff: bool,
+    /// The rod [m, m/s]: its position in the state, its velocity the input.
+    rod_position: f64,
+    rod_velocity: f64,
+    /// The body's velocity [m/s].
+    body_velocity: f64,
+    accumulator_pressure: f64,
+}
+
+impl Controller {
+    /// A new spool command: a ramp from where the spool is at `t` to `target`.
+    fn command(&mut self, t: f64, target: f64, duration: f64) {
+        self.spool = Ramp { start: t, duration, from: self.spool.value(t), to: target };
+    }
+
+    /// The passive mode: the actuator held (storage, spool 0), the phase the contact's.
+    fn hold_passive(&mut self, contact: bool) {
+        self.storage = true;
+        self.spool = Ramp::constant(0.0);
+        self.phase = if contact { Phase::StanceDown } else { Phase::Flight };
+    }
+
+    /// A touchdown outside the stance: whatever flight work is left, the stance starts with
+    /// the spool at 0; the cylinder stays held (storage) until it is there.
+    fn start_stance(&mut self, t: f64, ramp: f64) {
+        self.phase = Phase::StanceDown;
+        self.command(t, 0.0, ramp);
+        self.charged = false;
+    }
+
+    /// The next phase, where the current one's end condition holds, and its spool command.
+    fn advance(&mut self, now: &Sensed, par: &Parameters) {
+        let (t, ramp) = (now.time, par.ramp);
+        match self.phase {
+            Phase::Flight | Phase::Idle => {
+                if par.mode == 2 && !now.contact && self.spool.done(t) {
+                    // The inactive phase of the storage strategy: the cylinder held in storage
+                    // mode, and the pump refills Rp once per flight.
+                    self.storage = true;
+                    if !self.charged && now.accumulator_pressure < par.charge_pressure {
+                        self.phase = Phase::Charge;
+                        self.command(t, par.spool, ramp);
+                    }
+                }
+            }
+            Phase::Charge => {
+                if now.accumulator_pressure >= par.charge_pressure {
+                    self.phase = Phase::Idle;
+                    self.charged = true;
+                    self.command(t, 0.0, ramp);
+                }
+            }
+            Phase::StanceDown => {
+                if self.storage && self.spool.done(t) && self.spool.to == 0.0 {
+                    self.storage = false;
+                }
+                if !now.contact {
+                    self.phase = Phase::Flight;
+                } else if !self.storage && now.body_velocity >= 0.0 {
+                    // Maximum compression: push.
+                    self.phase = Phase::Push;
+                    self.push_origin = now.rod_position;
+                    self.command(t, -par.spool, ramp);
+                }
+            }
+            Phase::Push => {
+                // The stopping ramp still runs about ydot * ramp / 2.
+                let travelled = now.rod_position - self.push_origin;
+                if now.takeoff || travelled >= par.push - 0.5 * now.rod_velocity.max(0.0) * ramp {
+                    self.phase = Phase::Hold;
+                    self.command(t, -par.hold_spool, ramp);
+                }
+            }
+            Phase::Hold => {
+                if !now.contact {
+                    self.phase = Phase::SpoolOver;
+                    self.storage = true;
+                    self.command(t, 0.02 * par.spool, ramp);
+                }
+            }
+            Phase::SpoolOver => {
+                if self.spool.done(t) {
+                    self.phase = Phase::Retract;
+                    self.storage = false;
+                    self.command(t, par.spool, ramp);
+                }
+            }
+            Phase::Retract => {
+                // A stopping ramp of two ramps runs about |ydot| * ramp.
+                if now.rod_position - self.push_origin <= (-now.rod_velocity).max(0.0) * ramp && self.spool.done(t) {
+                    self.phase = Phase::Idle;
+                    self.command(t, 0.0, 2.0 * ramp);
+                }
+            }
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Monopod {
     par: Parameters,
@@ -232,89 +335,22 @@ impl Monopod {
         if touchdown {
             self.ctl.hops += 1;
         }
-        let par = &self.par;
-        let ramp = par.ramp;
-        let ydot = self.rod_velocity;
         let c = &mut self.ctl;
-        let to = |c: &mut Controller, target: f64, duration: f64| {
-            c.spool = Ramp { start: t, duration, from: c.spool.value(t), to: target };
-        };
         if self.par.mode == 0 {
-            c.storage = true;
-            c.spool = Ramp::constant(0.0);
-            c.phase = if contact { Phase::StanceDown } else { Phase::Flight };
-            return;
-        }
-        let storage_mode = self.par.mode == 2;
-        if touchdown && !matches!(c.phase, Phase::StanceDown | Phase::Push | Phase::Hold) {
-            // Whatever flight work is left, the stance starts with the spool at 0; the
-            // cylinder stays held (storage) until it is there.
-            c.phase = Phase::StanceDown;
-            to(c, 0.0, ramp);
-            c.charged = false;
-            return;
-        }
-        match c.phase {
-            Phase::Flight | Phase::Idle => {
-                if storage_mode && !contact && c.spool.done(t) {
-                    // The inactive phase: the cylinder held in storage mode, and the pump
-                    // refills Rp once per flight.
-                    c.storage = true;
-                    if !c.charged && self.accumulator_pressure < par.charge_pressure {
-                        c.phase = Phase::Charge;
-                        to(c, par.spool, ramp);
-                    }
-                }
-            }
-            Phase::Charge => {
-                if self.accumulator_pressure >= par.charge_pressure {
-                    c.phase = Phase::Idle;
-                    c.charged = true;
-                    to(c, 0.0, ramp);
-                }
-            }
-            Phase::StanceDown => {
-                if c.storage && c.spool.done(t) && c.spool.to == 0.0 {
-                    c.storage = false;
-                }
-                if !contact {
-                    c.phase = Phase::Flight;
-                } else if !c.storage && s.v >= 0.0 {
-                    // Maximum compression: push.
-                    c.phase = Phase::Push;
-                    c.push_origin = s.y;
-                    to(c, -par.spool, ramp);
-                }
-            }
-            Phase::Push => {
-                // The stopping ramp still runs about ydot * ramp / 2.
-                let travelled = s.y - c.push_origin;
-                if takeoff || travelled >= par.push - 0.5 * ydot.max(0.0) * ramp {
-                    c.phase = Phase::Hold;
-                    to(c, -par.hold_spool, ramp);
-                }
-            }
-            Phase::Hold => {
-                if !contact {
-                    c.phase = Phase::SpoolOver;
-                    c.storage = true;
-                    to(c, 0.02 * par.spool, ramp);
-                }
-            }
-            Phase::SpoolOver => {
-                if c.spool.done(t) {
-                    c.phase = Phase::Retract;
-                    c.storage = false;
-                    to(c, par.spool, ramp);
-                }
-            }
-            Phase::Retract => {
-                // A stopping ramp of two ramps runs about |ydot| * ramp.
-                if s.y - c.push_origin <= (-ydot).max(0.0) * ramp && c.spool.done(t) {
-                    c.phase = Phase::Idle;
-                    to(c, 0.0, 2.0 * ramp);
-                }
-            }
+            c.hold_passive(contact);
+        } else if touchdown && !matches!(c.phase, Phase::StanceDown | Phase::Push | Phase::Hold) {
+            c.start_stance(t, self.par.ramp);
+        } else {
+            let sensed = Sensed {
+                time: t,
+                contact,
+                takeoff,
+                rod_position: s.y,
+                rod_velocity: self.rod_velocity,
+                body_velocity: s.v,
+                accumulator_pressure: self.accumulator_pressure,
+            };
+            c.advance(&sensed, &self.par);
         }
     }
 
