@@ -47,20 +47,8 @@ pub fn bench() -> Result<()> {
     run_benchmarks(&out, &fmus, &venv)?;
 
     let mut rows = table_rows(&out, load_at_start, fmus.model_exchange)?;
-    rows.push(row(&[
-        "machine",
-        "load average at the end",
-        &load_average(),
-        "",
-        "",
-        "",
-        "",
-        "",
-        "",
-        "",
-        "",
-        &format!("cargo xtask bench took {:.0} s", started.elapsed().as_secs_f64()),
-    ]));
+    let took = format!("cargo xtask bench took {:.0} s", started.elapsed().as_secs_f64());
+    rows.push(machine_row("load average at the end", &load_average(), "", "", &took));
     let csv_path = out.join("results.csv");
     write_csv(&csv_path, &rows)?;
     print_table(&rows);
@@ -209,6 +197,11 @@ fn row(fields: &[&str]) -> Vec<String> {
     fields.iter().map(|s| s.to_string()).collect()
 }
 
+/// A row of the section `machine`, the accuracy columns empty.
+fn machine_row(case: &str, configuration: &str, value: &str, unit: &str, note: &str) -> Vec<String> {
+    row(&["machine", case, configuration, value, unit, "", "", "", "", "", "", note])
+}
+
 fn load_average() -> String {
     std::fs::read_to_string("/proc/loadavg")
         .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
@@ -242,23 +235,11 @@ fn machine_rows(load_at_start: String, model_exchange: bool) -> Result<Vec<Vec<S
     } else {
         "FALLBACK: own RK4 at 2.5e-8 s (the FMU has no Model Exchange)"
     };
-    let text = |case: &str, note: &str| row(&["machine", case, "", "", "", "", "", "", "", "", "", note]);
+    let text = |case: &str, note: &str| machine_row(case, "", "", "", note);
+    let cores_note = format!("{logical} logical in /proc/cpuinfo; timings pinned to one core");
     Ok(vec![
         text("cpu", &cpu),
-        row(&[
-            "machine",
-            "cores",
-            "",
-            &cores.to_string(),
-            "usable",
-            "",
-            "",
-            "",
-            "",
-            "",
-            "",
-            &format!("{logical} logical in /proc/cpuinfo; timings pinned to one core"),
-        ]),
+        machine_row("cores", "", &cores.to_string(), "usable", &cores_note),
         text("rustc", &rustc),
         text("date (UTC)", &now),
         text("commit", &format!("{commit}{}", if dirty { " + uncommitted changes" } else { "" })),
