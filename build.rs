@@ -6,7 +6,7 @@
 //!   without a variable, does not compile.
 //! - `$OUT_DIR/modelDescription.xml`: the file to package, with GUID and version filled in.
 //! - `$OUT_DIR/variables.md` and `$OUT_DIR/index.html`: the README's variable table and the
-//!   documentation page.
+//!   documentation page (the template modelDescription/documentation.html, filled in).
 //!
 //! The GUID is derived from the content (SHA-256 of the source file), so the binary and the
 //! packaged XML always carry the same one, and any change of the interface changes it.
@@ -24,11 +24,14 @@ const SOURCE: &str = "modelDescription/modelDescription.xml";
 /// The page whose equation table (between the `equations` markers) the documentation page
 /// shows too.
 const EQUATIONS: &str = "docs/model.md";
+/// The documentation page, with `{{key}}` placeholders for what the build fills in.
+const DOCUMENTATION: &str = "modelDescription/documentation.html";
 
 fn main() {
     println!("cargo:rerun-if-changed={SOURCE}");
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed={EQUATIONS}");
+    println!("cargo:rerun-if-changed={DOCUMENTATION}");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
     let (text, md) = fmi2_build::load(SOURCE);
     if let Err(problems) = check(&md) {
@@ -41,16 +44,19 @@ fn main() {
     write(&out_dir.join("modelDescription.xml"), &resolved);
     write(&out_dir.join("model_description.rs"), &generate(&md, &guid));
     write(&out_dir.join("variables.md"), &variables_markdown(&md));
-    let model_page =
-        std::fs::read_to_string(EQUATIONS).unwrap_or_else(|e| fail(&format!("cannot read {EQUATIONS}: {e}")));
-    let equations = markdown_html(equation_table(&model_page));
-    write(&out_dir.join("index.html"), &documentation_html(&md, &guid, &version, &equations));
+    let equations = markdown_html(equation_table(&read(EQUATIONS)));
+    let page = documentation_html(&read(DOCUMENTATION), &md, &guid, &version, &equations);
+    write(&out_dir.join("index.html"), &page);
     // Lets a cdylib export exactly the FMI functions and nothing else.
     let exports = out_dir.join("exports.map");
     write(&exports, "{\n  global: fmi2*;\n  local: *;\n};\n");
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
         println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", exports.display());
     }
+}
+
+fn read(path: &str) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| fail(&format!("cannot read {path}: {e}")))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -63,6 +69,18 @@ fn types_by_name(md: &ModelDescription) -> BTreeMap<&str, &SimpleType> {
 
 fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
     let mut problems = fmi2_build::check(md);
+    check_header(md, &mut problems);
+    check_units_and_categories(md, &mut problems);
+    check_variables(md, &mut problems);
+    let states = continuous_states(md);
+    check_derivatives(md, &states, &mut problems);
+    check_initial_unknowns(md, &states, &mut problems);
+    check_dependencies(md, &states, &mut problems);
+    if problems.is_empty() { Ok(()) } else { Err(problems) }
+}
+
+/// The FMI version and the model identifier, which names the binary and the C symbols' prefix.
+fn check_header(md: &ModelDescription, problems: &mut Vec<String>) {
     if md.fmi_version != "2.0" {
         problems.push(format!("fmiVersion must be 2.0, found {}", md.fmi_version));
     }
@@ -70,8 +88,11 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
     if identifier.is_empty() || !identifier.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
         problems.push(format!("modelIdentifier '{identifier}' must be a C identifier"));
     }
-    let types = types_by_name(md);
-    let units: BTreeSet<&str> = md.unit_definitions.units.iter().map(|u| u.name.as_str()).collect();
+}
+
+/// The units the types name are declared; no log category twice.
+fn check_units_and_categories(md: &ModelDescription, problems: &mut Vec<String>) {
+    let units = unit_names(md);
     for t in &md.type_definitions.types {
         if let Some(u) = t.real.as_ref().and_then(|r| r.unit.as_deref())
             && !units.contains(u)
@@ -85,20 +106,25 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             problems.push(format!("log category {} declared twice", c.name));
         }
     }
+}
 
-    let vars = &md.model_variables.variables;
+fn unit_names(md: &ModelDescription) -> BTreeSet<&str> {
+    md.unit_definitions.units.iter().map(|u| u.name.as_str()).collect()
+}
+
+/// Each variable: a unique structured name, a description, a declared type and unit that
+/// exist, no `initial` on an input.
+fn check_variables(md: &ModelDescription, problems: &mut Vec<String>) {
+    let types = types_by_name(md);
+    let units = unit_names(md);
     let mut names = BTreeSet::new();
-    for v in vars {
+    for v in &md.model_variables.variables {
         if !names.insert(v.name.as_str()) {
             problems.push(format!("{}: name declared twice", v.name));
         }
         // A variable without one type is a problem of fmi2_build::check.
         let Ok((_, typed)) = v.typed() else { continue };
-        let plain = v.name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')).unwrap_or(&v.name);
-        if !plain.split('.').all(|part| {
-            part.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
-                && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-        }) {
+        if !is_structured_name(&v.name) {
             problems.push(format!("{}: not a structured name (a.b.c of identifiers)", v.name));
         }
         if v.description.as_deref().unwrap_or("").is_empty() {
@@ -118,15 +144,46 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             problems.push(format!("{}: inputs must not declare initial", v.name));
         }
     }
+}
 
-    // ModelStructure (FMI 2.0 section 2.2.8): 1-based indices into ModelVariables.
-    let at = |i: usize| vars.get(i.wrapping_sub(1));
-    // Model Exchange: the continuous states are the variables whose derivatives are listed.
-    let derivative_of = |v: &ScalarVariable| v.real.as_ref().and_then(|r| r.derivative);
+/// `a.b.c` of identifiers, or `der(...)` of such a name.
+fn is_structured_name(name: &str) -> bool {
+    let plain = name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')).unwrap_or(name);
+    plain.split('.').all(|part| {
+        part.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    })
+}
+
+// ModelStructure (FMI 2.0 section 2.2.8): 1-based indices into ModelVariables.
+
+fn variable_at(vars: &[ScalarVariable], index: usize) -> Option<&ScalarVariable> {
+    vars.get(index.wrapping_sub(1))
+}
+
+/// The index of the state a variable is the derivative of (Model Exchange).
+fn derivative_of(v: &ScalarVariable) -> Option<usize> {
+    v.real.as_ref().and_then(|r| r.derivative)
+}
+
+/// The continuous states: the variables whose derivatives ModelStructure/Derivatives lists.
+fn continuous_states(md: &ModelDescription) -> BTreeSet<usize> {
+    let vars = &md.model_variables.variables;
+    md.model_structure
+        .derivatives
+        .indices()
+        .iter()
+        .filter_map(|&i| variable_at(vars, i).and_then(derivative_of))
+        .collect()
+}
+
+/// ModelStructure/Derivatives lists every derivative, each of a continuous Real state; Model
+/// Exchange is declared exactly when there are states.
+fn check_derivatives(md: &ModelDescription, states: &BTreeSet<usize>, problems: &mut Vec<String>) {
+    let vars = &md.model_variables.variables;
     let mut with_derivative: Vec<usize> =
         vars.iter().enumerate().filter(|(_, v)| derivative_of(v).is_some()).map(|(i, _)| i + 1).collect();
     let mut derivatives = md.model_structure.derivatives.indices();
-    let states: BTreeSet<usize> = derivatives.iter().filter_map(|&i| at(i).and_then(derivative_of)).collect();
     derivatives.sort_unstable();
     with_derivative.sort_unstable();
     if derivatives != with_derivative {
@@ -135,7 +192,7 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
         ));
     }
     for &i in &with_derivative {
-        let state = at(i).and_then(derivative_of).and_then(at);
+        let state = variable_at(vars, i).and_then(derivative_of).and_then(|s| variable_at(vars, s));
         if !state.is_some_and(|s| s.real.is_some() && s.variability == "continuous") {
             problems.push(format!(
                 "{}: its derivative attribute does not name a continuous Real variable",
@@ -148,7 +205,14 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             "a ModelExchange element needs continuous states, and continuous states a ModelExchange element".into(),
         );
     }
-    let expected_initial: Vec<usize> = vars
+}
+
+/// ModelStructure/InitialUnknowns: the calculated outputs and states, the derivatives and the
+/// calculated parameters, in index order.
+fn check_initial_unknowns(md: &ModelDescription, states: &BTreeSet<usize>, problems: &mut Vec<String>) {
+    let expected_initial: Vec<usize> = md
+        .model_variables
+        .variables
         .iter()
         .enumerate()
         .filter(|(i, v)| {
@@ -166,20 +230,25 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             md.model_structure.initial_unknowns.indices()
         ));
     }
+}
+
+/// Each unknown is a variable and depends only on what FMI 2.0 allows: inputs and states, or
+/// for the initial unknowns inputs and exact parameters.
+fn check_dependencies(md: &ModelDescription, states: &BTreeSet<usize>, problems: &mut Vec<String>) {
+    let vars = &md.model_variables.variables;
     for (section, unknowns, may_depend_on) in [
         ("Outputs", &md.model_structure.outputs, "an input or a continuous state"),
         ("Derivatives", &md.model_structure.derivatives, "an input or a continuous state"),
         ("InitialUnknowns", &md.model_structure.initial_unknowns, "an input or an exact parameter"),
     ] {
         for u in &unknowns.unknowns {
-            let Some(target) = at(u.index) else {
+            let Some(target) = variable_at(vars, u.index) else {
                 problems.push(format!("{section}: index {} is not a variable", u.index));
                 continue;
             };
             for d in u.dependencies.as_deref().unwrap_or("").split_whitespace() {
                 let index = d.parse::<usize>().ok();
-                let dep = index.and_then(at);
-                let ok = dep.is_some_and(|dv| {
+                let ok = index.and_then(|i| variable_at(vars, i)).is_some_and(|dv| {
                     dv.causality == "input"
                         || if section == "InitialUnknowns" {
                             dv.causality == "parameter" && dv.initial() == Some("exact")
@@ -194,7 +263,6 @@ fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
             }
         }
     }
-    if problems.is_empty() { Ok(()) } else { Err(problems) }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -394,9 +462,26 @@ fn markdown_html(markdown: &str) -> String {
     html
 }
 
-/// The page is one `format!` string rather than a template: the compiler checks each of its
-/// eight placeholders, which need no template engine.
-fn documentation_html(md: &ModelDescription, guid: &str, version: &str, equations: &str) -> String {
+/// The FMU's documentation page: the template [`DOCUMENTATION`] with its placeholders filled in.
+fn documentation_html(template: &str, md: &ModelDescription, guid: &str, version: &str, equations: &str) -> String {
+    let states = md.model_structure.derivatives.unknowns.len().to_string();
+    fill(
+        template,
+        &[
+            ("name", &html_escape(&md.model_name)),
+            ("description", &html_escape(md.description.as_deref().unwrap_or(""))),
+            ("version", version),
+            ("guid", guid),
+            ("identifier", &md.co_simulation.model_identifier),
+            ("states", &states),
+            ("equations", equations),
+            ("variable_rows", &variable_rows_html(md)),
+        ],
+    )
+}
+
+/// The rows of the documentation page's variable table.
+fn variable_rows_html(md: &ModelDescription) -> String {
     let mut table = String::new();
     for r in rows(md) {
         writeln!(
@@ -413,88 +498,22 @@ fn documentation_html(md: &ModelDescription, guid: &str, version: &str, equation
         )
         .unwrap();
     }
-    format!(
-        r##"<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{name} FMU</title>
-<style>body{{font-family:sans-serif;max-width:72em;margin:2em auto;line-height:1.4}}table{{border-collapse:collapse;font-size:90%}}td,th{{border:1px solid #ccc;padding:.25em .5em;vertical-align:top}}th{{background:#eee}}code{{white-space:nowrap}}</style></head>
-<body>
-<h1>{name}: Integrated Electro-Hydraulic Actuator, FMI 2.0 Co-Simulation and Model Exchange</h1>
-<p>{description}</p>
-<p>Version {version}, GUID <code>{guid}</code>. One binary, <code>binaries/linux64/{identifier}.so</code>, serves both interfaces.
-<b>Co-Simulation</b> runs every configuration (averaged or per-piston pump, ideal or dynamic distributor) with its own stiff
-solver inside <code>fmi2DoStep</code>, on a fixed internal step (<code>solver.step</code>); any communication step is accepted.
-First derivatives of <code>spool.position</code>, <code>load.force</code> and <code>load.velocity</code> given by
-<code>fmi2SetRealInputDerivatives</code> make those inputs ramps over the step, and <code>fmi2GetRealOutputDerivatives</code>
-gives the outputs' first derivatives. <b>Model Exchange</b> runs the averaged model with the ideal distributor, whose
-{states} continuous states the model description declares; it refuses the detailed models at the end of initialization.
-FMU states can be saved, restored and serialized in both.</p>
-<p>Contents: <a href="#quick-start">Quick start</a> &middot; <a href="#conventions">Conventions</a> &middot;
-<a href="#step-response">Step response</a> &middot; <a href="#equations">Equations</a> &middot;
-<a href="#variables">Variables</a> (the table of every variable) &middot; <a href="#examples">Examples</a> &middot;
-<a href="#license">License</a></p>
-<h2 id="quick-start">Quick start</h2>
-<p>With fmpy (<code>pip install fmpy</code>), the spool step of thesis Fig. 2.9 on a free 10 kg load:</p>
-<pre>from fmpy import simulate_fmu
-result = simulate_fmu("{identifier}.fmu", stop_time=0.2, output_interval=1e-3,
-                      start_values={{"spool.position": -0.95 * 0.05e-2}},
-                      output=["rod.position", "rod.velocity", "pump.flow", "cylinder.p_a"])
-print(result["rod.velocity"][-1])   # m/s</pre>
-<p>From C: load the binary with <code>dlopen</code>, call <code>fmi2Instantiate</code> with the GUID above and
-<code>fmi2CoSimulation</code>, set parameters, <code>fmi2SetupExperiment</code>, <code>fmi2EnterInitializationMode</code>,
-<code>fmi2ExitInitializationMode</code>, then per step <code>fmi2SetReal</code> (inputs), <code>fmi2DoStep</code>,
-<code>fmi2GetReal</code> (outputs). Value references are in <a href="#variables">Variables</a>.</p>
-<h2 id="conventions">Conventions</h2>
-<ul>
-<li>SI units; the display units (bar, cm, l/min, rpm) are for tools only.</li>
-<li>Pressures are gauge pressures, relative to the atmospheric reservoir.</li>
-<li>A spool position X &lt; 0 drives the eccentricity E &lt; 0, feeds cylinder chamber A and moves the rod towards +Y (thesis Fig. 2.9);
-<code>rod.force</code> = pA ScylA - pB ScylB is positive towards +Y; <code>load.force</code> opposes +Y.</li>
-<li>Options are Integer parameters (some tools ignore FMI 2.0 enumerations); each value is explained in the description.</li>
-<li>Parameters are <code>fixed</code>: set them before <code>fmi2ExitInitializationMode</code>.</li>
-</ul>
-<h2 id="step-response">Step response (thesis Fig. 2.9)</h2>
-<p>Spool step X = -0.95 Emax at t = 0, free 10 kg load, Table 2.1 parameters, simulated with fmpy:</p>
-<p><img src="step_response.png" alt="Step response of the IEHA FMU" style="max-width:100%"></p>
-<h2 id="equations">Equations</h2>
-<p>Equation numbers are those of the thesis; <em>reconstructed</em> marks what its text extraction lost and standard hydraulics rebuilt.</p>
-{equations}
-<h2 id="variables">Variables</h2>
-<table><tr><th>name</th><th>type</th><th>causality</th><th>variability</th><th>unit (display)</th><th>start</th><th>range</th><th>description</th></tr>
-{table}</table>
-<p>Generated by build.rs from modelDescription.xml.</p>
-<h2 id="examples">Examples</h2>
-<p>These ship with the source repository of this FMU (ieha-fmu), not inside the FMU; run them from its root after
-<code>cargo xtask fmu</code>, which builds <code>target/fmu/ieha.fmu</code> and the Python environment <code>.venv</code>.
-Parameter sets are start-value files in <code>presets/</code> (Table 2.1, the Fig. 2.9 set, the monopod leg, the biped knee).</p>
-<ul>
-<li><b>Fig. 2.9 step</b> (spool step, free load, fmpy): <code>.venv/bin/python examples/step_demo.py target/fmu/ieha.fmu --out step_response.png</code>;
-the plot above is its output.</li>
-<li><b>Biped knee</b> (thesis 4.3, Fig. 4.19-4.22): a Python co-simulation master couples the FMU kinematically
-(<code>load.mode</code> = 1) to a shank model at 1 kHz over several gait cycles: a ballistic swing in normal mode, the knee locked
-in storage mode during stance: <code>.venv/bin/python examples/biped_knee.py --cycles 4 --out target/knee</code>.</li>
-<li><b>Embedding from C</b>: <code>examples/c-host/ieha_host.c</code> loads <code>binaries/linux64/{identifier}.so</code> of an extracted FMU
-with dlopen and runs one knee gait cycle at 1 kHz; <code>cargo xtask c-host</code> extracts the FMU, compiles the host against the
-FMI 2.0 headers and runs it with the knee's parameter set.</li>
-<li><b>libcosim</b> (Open Simulation Platform, PyPI libcosimpy): <code>examples/cosim_libcosim.py</code> loads FMUs, sets start values by
-name and runs a fixed-step execution.</li>
-<li><b>Hopping monopod</b> (thesis 4.2, Fig. 4.4-4.11): a second FMU (<code>target/fmu/monopod.fmu</code>: body, leg spring in series
-with the actuator, ground contact, a hop controller) coupled by force to this one at 1 ms by a Python master, passive, normal and
-storage runs: <code>cargo xtask monopod</code>; the same system as an SSP 1.0 description run by libcosim:
-<code>.venv/bin/python examples/monopod/run_libcosim.py --compare</code>.</li>
-<li><b>Design sweeps</b> on Dask (a local cluster, or a scheduler by address): volumetric efficiency over clearance x output
-pressure (Fig. 3.4) and the rod speed map over eccentricity x load: <code>.venv/bin/python -m ieha_sweep efficiency --out target/sweeps</code>.</li>
-<li><b>Figures</b> of chapters 2-4 (distributor, per-piston pump, wall push, pump bench, storage): <code>cargo xtask plots</code>.</li>
-</ul>
-<p>Coupling a multibody host: with <code>load.mode</code> = 1 set <code>load.position</code> [m] and <code>load.velocity</code> [m/s]
-(best the mean velocity over the coming step) before each <code>fmi2DoStep</code> and apply <code>rod.force</code> [N, towards +Y] after it;
-with <code>load.mode</code> = 0 give <code>load.force</code> and read the rod's motion.</p>
-<h2 id="license">License</h2>
-<p>MIT OR Apache-2.0, at your option; both texts are in this FMU's <code>documentation/licenses/</code>.</p>
-</body></html>
-"##,
-        name = html_escape(&md.model_name),
-        description = html_escape(md.description.as_deref().unwrap_or("")),
-        identifier = md.co_simulation.model_identifier,
-        states = md.model_structure.derivatives.unknowns.len(),
-    )
+    table
+}
+
+/// `template` with each `{{key}}` replaced by the value of `key`, in one pass (a value is not
+/// searched for placeholders); a placeholder without a value fails the build.
+fn fill(template: &str, values: &[(&str, &str)]) -> String {
+    let mut page = String::new();
+    let mut rest = template;
+    while let Some((before, after)) = rest.split_once("{{") {
+        let (key, after) =
+            after.split_once("}}").unwrap_or_else(|| fail(&format!("{DOCUMENTATION}: an unclosed {{{{")));
+        let value = values.iter().find(|(k, _)| *k == key).map(|(_, v)| *v);
+        page.push_str(before);
+        page.push_str(value.unwrap_or_else(|| fail(&format!("{DOCUMENTATION}: no value for {{{{{key}}}}}"))));
+        rest = after;
+    }
+    page.push_str(rest);
+    page
 }
