@@ -628,8 +628,13 @@ fn full() {
     let old_met = old_layer_ns <= 2.0 * floor_ns;
     let stats = |s: &ieha::solver::IntegratorStats| {
         format!(
-            "pieces {} (over tolerance at the deepest split {}), rejected {}, jac {}, rhs {}",
-            s.pieces, s.over_tolerance, s.rejected, s.method.jacobians, s.method.rhs_evaluations
+            "pieces {} (over tolerance at the deepest split {}), rejected {}, jac {}, rhs {}, newton failures {} (retried in halves)",
+            s.pieces,
+            s.over_tolerance,
+            s.rejected,
+            s.method.jacobians,
+            s.method.rhs_evaluations,
+            s.method.newton_failures
         )
     };
 

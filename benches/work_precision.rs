@@ -299,9 +299,15 @@ struct Point {
 
 fn stats_note(s: &IntegratorStats, method: Method) -> String {
     match method {
+        // Newton's failures: each was retried in halves; none reached the caller (the run went on).
         Method::Sdirk2 | Method::Sdirk3 => format!(
-            "pieces {} rej {} jac {} lu {} rhs {}",
-            s.pieces, s.rejected, s.method.jacobians, s.method.factorisations, s.method.rhs_evaluations
+            "pieces {} rej {} jac {} lu {} rhs {} newton failures {} (retried in halves)",
+            s.pieces,
+            s.rejected,
+            s.method.jacobians,
+            s.method.factorisations,
+            s.method.rhs_evaluations,
+            s.method.newton_failures
         ),
         Method::Rk4 => format!("pieces {} rhs {}", s.pieces, 4 * s.pieces),
     }
