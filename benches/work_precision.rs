@@ -195,6 +195,8 @@ struct Reference {
     series: Series,
     source: String,
     is_cvode: bool,
+    /// CVODE's wall time for the case's stop time [s], when cvode.py recorded it.
+    wall: Option<f64>,
 }
 
 /// Reads references/cvode.py's CSV: a header naming the outputs, rows every SAMPLE from 0.
@@ -254,7 +256,8 @@ fn reference(case: &Case, dir: &Path) -> Reference {
     let why_not = if path.exists() {
         match read_cvode(&path, case.stop_time) {
             Ok(series) => {
-                let wall = cvode_wall_time(dir, case.name)
+                let seconds = cvode_wall_time(dir, case.name);
+                let wall = seconds
                     .map(|w| {
                         format!(
                             "; CVODE took {} s of wall time for {} s (through fmpy's Python callbacks)",
@@ -267,6 +270,7 @@ fn reference(case: &Case, dir: &Path) -> Reference {
                     series,
                     source: format!("fmpy CVODE (BDF) on the FMU's Model Exchange interface, rtol 1e-10{wall}"),
                     is_cvode: true,
+                    wall: seconds,
                 };
             }
             Err(e) => format!("{} is unusable: {e}", path.display()),
@@ -283,6 +287,7 @@ fn reference(case: &Case, dir: &Path) -> Reference {
         series,
         source: format!("FALLBACK own RK4 h=2.5e-8 s (not independent; CVODE: {why_not})"),
         is_cvode: false,
+        wall: None,
     }
 }
 
@@ -499,6 +504,13 @@ fn point_row(case: &Case, p: &Point, reference: &Reference) -> Row {
             }
             if let Some(t) = p.timing {
                 row = row.value(p.timing_horizon / t.best.as_secs_f64(), "x real time");
+                if let (Some(wall), true) = (reference.wall, p.config.is_default()) {
+                    note = format!(
+                        "{} times CVODE's speed on this machine (CVODE at rtol 1e-10 through fmpy: {} x real time); {note}",
+                        sig(p.timing_horizon / t.best.as_secs_f64() * wall / case.stop_time),
+                        sig(case.stop_time / wall)
+                    );
+                }
                 if p.config.method == Method::Rk4 {
                     note = format!("{note}; timed on {} ms", p.timing_horizon * 1e3);
                 }
@@ -599,8 +611,11 @@ fn per_piston(case: &Case, n: u32, method: Method) -> Row {
                 Ok((e, count)) => (format!("{} % at its {count} internal step ends in the window", sig(e)), Some(e)),
                 Err(e) => (format!("not measured ({e})"), None),
             };
+            let peer = r.wall.map_or(String::new(), |(wall, stop)| {
+                format!("{} times SciPy's speed on this machine; ", sig(factor * wall / stop))
+            });
             let note = format!(
-                "piston 0 pressure error {} % of its range, ripple (peak to peak) {} % off (sampled every 10 us: 10 us communication steps), against {}; \
+                "{peer}piston 0 pressure error {} % of its range, ripple (peak to peak) {} % off (sampled every 10 us: 10 us communication steps), against {}; \
                  the timed run (1 ms communication steps): {own_steps}; \
                  against {own_note}: {} %, {} %; that tight run itself is {} %, {} % from SciPy",
                 sig(p),
@@ -709,6 +724,8 @@ fn piston_metrics(run: &PistonSamples, reference: &PistonSamples) -> (f64, f64) 
 /// SciPy's reference for N pistons and what it was.
 struct PistonReference {
     samples: PistonSamples,
+    /// SciPy's wall time for the run's stop time [s], and that stop time.
+    wall: Option<(f64, f64)>,
     /// Piston 0's pressure every PISTON_FINE_SAMPLE over PISTON_WINDOW.
     fine: Result<Vec<f64>, String>,
     source: String,
@@ -742,7 +759,8 @@ fn read_piston_reference(dir: &Path, n: u32) -> Result<PistonReference, String> 
     let fine = std::fs::read_to_string(&fine_path)
         .map_err(|e| format!("{}: {e}", fine_path.display()))
         .and_then(|text| parse_fine_csv(&text).map_err(|e| format!("{} is unusable: {e}", fine_path.display())));
-    Ok(PistonReference { samples, fine, source })
+    let wall = field("wall_s").zip(field("stop_time_s")).and_then(|(w, t)| Some((w.parse().ok()?, t.parse().ok()?)));
+    Ok(PistonReference { samples, wall, fine, source })
 }
 
 /// radau_pistons.py's pistons_<N>_fine.csv: time and piston 0's pressure, a row every
