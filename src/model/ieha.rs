@@ -309,9 +309,8 @@ impl Ieha {
 
     /// From now on (`false`: no longer), until the next restart, records the end of every
     /// internal step: [`Ieha::take_trail`] returns them, for a check of the solution between
-    /// communication points ([`Ieha::outputs_of`] at them). A stiff state's interpolation
-    /// between them would not be one: a chamber's pressure follows its content a hundred
-    /// thousand times amplified.
+    /// communication points ([`Ieha::outputs_of`] at them). Interpolating between them is no
+    /// such check: a chamber's pressure amplifies its content's error about 1e5 times.
     pub fn record_steps(&mut self, on: bool) {
         self.integrator.record(on);
     }
