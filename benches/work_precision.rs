@@ -16,6 +16,7 @@
 //!   cargo bench --bench work_precision -- --cases F    (only write the experiments for cvode.py)
 //!   cargo bench --bench work_precision -- --pistons    (only the piston rows, printed; they use
 //!                                                       the SciPy reference if it is there)
+//!   cargo bench --bench work_precision -- --held-sine  (only the held sine's accuracy, printed)
 
 mod common;
 
@@ -325,6 +326,14 @@ fn main() {
         write_cases(Path::new(path));
         return;
     }
+    if args.iter().any(|a| a == "--held-sine") {
+        let row = held_sine_accuracy();
+        println!(
+            "{}: E {:?} % of |X|, rod {:?}; {}; {}",
+            row.configuration, row.e_err_1ms, row.rod_end, row.target, row.note
+        );
+        return;
+    }
     if args.iter().any(|a| a == "--pistons") {
         // Only the cost against the number of pistons, printed (a quick look).
         for row in pistons(&cases()[0]) {
@@ -480,6 +489,7 @@ fn full() {
     for p in &points {
         rows.push(point_row(&cases[p.case], p, &references[p.case]));
     }
+    rows.push(held_sine_accuracy());
     rows.extend(pistons(&cases[0]));
     write_rows("work_precision", &rows);
     write_detail(&out.join("work_precision.csv"), &cases, &points, &references);
@@ -530,6 +540,47 @@ fn point_row(case: &Case, p: &Point, reference: &Reference) -> Row {
         (Err(e), _) => row.note = format!("1 ms run {e}"),
     }
     row
+}
+
+/// The held sine (a 2 Hz sine of 0.8 Emax set every 1 ms for 1 s): E at the 1 ms points and
+/// the rod at the end at the defaults, against the same held input at a 1000 times tighter
+/// tolerance (our solver, not independent: CVODE on the Model Exchange interface stops with
+/// too many steps on this input).
+fn held_sine_accuracy() -> Row {
+    let run = |tolerance_factor: f64| -> Result<(Vec<f64>, f64, IntegratorStats), String> {
+        let mut params = Parameters::table_2_1();
+        params.solver.tolerance *= tolerance_factor;
+        let amplitude = 0.8 * params.carriage.e_max;
+        let mut m = Ieha::new(params, 0.0);
+        let mut e = Vec::with_capacity(1000);
+        for k in 0..1000 {
+            let t = k as f64 * 1e-3;
+            m.inputs.ramps_at(t);
+            m.inputs.spool_position = amplitude * (2.0 * std::f64::consts::PI * 2.0 * t).sin();
+            m.advance((k + 1) as f64 * 1e-3).map_err(|e| format!("failed {e}"))?;
+            e.push(m.outputs().eccentricity);
+        }
+        Ok((e, m.outputs().rod_position, m.solver_stats()))
+    };
+    let row = Row::new("work-precision", "held sine", "SDIRK2 defaults, 2 Hz sine of 0.8 Emax set every 1 ms, 1 s")
+        .target("E<1% of |X| rod<0.1% (against our own tight run)");
+    match (run(1.0), run(1e-3)) {
+        (Ok((e, rod, stats)), Ok((e_ref, rod_ref, _))) => {
+            let x = 0.8 * Parameters::table_2_1().carriage.e_max;
+            let e_pct = 100.0 * e.iter().zip(&e_ref).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / x;
+            let rod_rel = (rod - rod_ref).abs() / rod_ref.abs();
+            let accurate = e_pct < 1.0 && rod_rel < 1e-3;
+            let mut row = row.note(format!(
+                "against the same held input at tolerance 1e-6 (our solver, not independent; CVODE at rtol 1e-8 through fmpy stops with mxstep on it within 2 ms); {}",
+                stats_note(&stats, Method::Sdirk2)
+            ));
+            row.e_err_1ms = Some(e_pct);
+            row.rod_end = Some(rod_rel);
+            row.target = format!("{}: accuracy {}", row.target, if accurate { "met" } else { "MISSED" });
+            row
+        }
+        (Err(e), _) | (_, Err(e)) => row.note(format!("run {e}")),
+    }
 }
 
 /// Cost against the number of pistons: the averaged model at its defaults (the count only
