@@ -543,17 +543,17 @@ fn point_row(case: &Case, p: &Point, reference: &Reference) -> Row {
 }
 
 /// The held sine (a 2 Hz sine of 0.8 Emax set every 1 ms for 1 s): E at the 1 ms points and
-/// the rod at the end at the defaults, against the same held input at a 1000 times tighter
-/// tolerance (our solver, not independent: CVODE on the Model Exchange interface stops with
-/// too many steps on this input).
+/// the rod at the end at the defaults, against fmpy's CVODE at rtol 1e-8 on the same held
+/// input (references/cvode.py, `<out>/reference/cvode_held-sine.csv`) when it is there,
+/// else against our own run at a 1000 times tighter tolerance (not independent).
 fn held_sine_accuracy() -> Row {
     let run = |tolerance_factor: f64| -> Result<(Vec<f64>, f64, IntegratorStats), String> {
         let mut params = Parameters::table_2_1();
         params.solver.tolerance *= tolerance_factor;
         let amplitude = 0.8 * params.carriage.e_max;
         let mut m = Ieha::new(params, 0.0);
-        let mut e = Vec::with_capacity(1000);
-        for k in 0..1000 {
+        let mut e = vec![m.outputs().eccentricity];
+        for k in 0..HELD_STEPS {
             let t = k as f64 * 1e-3;
             m.inputs.ramps_at(t);
             m.inputs.spool_position = amplitude * (2.0 * std::f64::consts::PI * 2.0 * t).sin();
@@ -562,18 +562,27 @@ fn held_sine_accuracy() -> Row {
         }
         Ok((e, m.outputs().rod_position, m.solver_stats()))
     };
+    let dir = out_dir().join("reference");
     let row = Row::new("work-precision", "held sine", "SDIRK2 defaults, 2 Hz sine of 0.8 Emax set every 1 ms, 1 s")
-        .target("E<1% of |X| rod<0.1% (against our own tight run)");
-    match (run(1.0), run(1e-3)) {
-        (Ok((e, rod, stats)), Ok((e_ref, rod_ref, _))) => {
+        .target("E<1% of |X| rod<0.1%");
+    let (reference, source) = match read_held_cvode(&dir) {
+        Ok(r) => {
+            let wall = cvode_wall_time(&dir, "held-sine")
+                .map_or(String::new(), |w| format!(", {} s of wall time for 1 s", sig(w)));
+            (Ok(r), format!("fmpy's CVODE at rtol 1e-8 on the same held input (Model Exchange, independent{wall})"))
+        }
+        Err(why) => (
+            run(1e-3).map(|(e, rod, _)| (e, rod)),
+            format!("the same held input at tolerance 1e-6 (our solver, not independent; no CVODE reference: {why})"),
+        ),
+    };
+    match (run(1.0), reference) {
+        (Ok((e, rod, stats)), Ok((e_ref, rod_ref))) => {
             let x = 0.8 * Parameters::table_2_1().carriage.e_max;
             let e_pct = 100.0 * e.iter().zip(&e_ref).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / x;
             let rod_rel = (rod - rod_ref).abs() / rod_ref.abs();
             let accurate = e_pct < 1.0 && rod_rel < 1e-3;
-            let mut row = row.note(format!(
-                "against the same held input at tolerance 1e-6 (our solver, not independent; CVODE at rtol 1e-8 through fmpy stops with mxstep on it within 2 ms); {}",
-                stats_note(&stats, Method::Sdirk2)
-            ));
+            let mut row = row.note(format!("against {source}; {}", stats_note(&stats, Method::Sdirk2)));
             row.e_err_1ms = Some(e_pct);
             row.rod_end = Some(rod_rel);
             row.target = format!("{}: accuracy {}", row.target, if accurate { "met" } else { "MISSED" });
@@ -581,6 +590,33 @@ fn held_sine_accuracy() -> Row {
         }
         (Err(e), _) | (_, Err(e)) => row.note(format!("run {e}")),
     }
+}
+
+/// The held sine's communication steps.
+const HELD_STEPS: usize = 1000;
+
+/// references/cvode.py's cvode_held-sine.csv: E at every 1 ms from 0 to 1 s, and the rod at
+/// the end.
+fn read_held_cvode(dir: &Path) -> Result<(Vec<f64>, f64), String> {
+    let path = dir.join("cvode_held-sine.csv");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (mut e, mut rod) = (Vec::new(), f64::NAN);
+    for (k, line) in text.lines().skip(1).filter(|l| !l.trim().is_empty()).enumerate() {
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|f| f.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("row {k}: {e}"))?;
+        if v.len() != 3 || (v[0] - k as f64 * 1e-3).abs() > 1e-9 || !v.iter().all(|x| x.is_finite()) {
+            return Err(format!("{} row {k} is not (t = {} s, E, rod)", path.display(), k as f64 * 1e-3));
+        }
+        e.push(v[1]);
+        rod = v[2];
+    }
+    if e.len() != HELD_STEPS + 1 {
+        return Err(format!("{}: {} rows, expected {}", path.display(), e.len(), HELD_STEPS + 1));
+    }
+    Ok((e, rod))
 }
 
 /// Cost against the number of pistons: the averaged model at its defaults (the count only
