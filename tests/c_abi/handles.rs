@@ -2,7 +2,9 @@
 //! with a NULL component or with memory that is not an instance.
 
 use crate::common;
-use crate::dlopen::{CS, ERROR, Inst, LAST_SUCCESSFUL_TIME, ME, OK, callbacks, instantiate_raw, lib};
+use crate::dlopen::{
+    CS, ERROR, Inst, LAST_SUCCESSFUL_TIME, ME, OK, assert_logged_error, callbacks, instantiate_raw, lib,
+};
 use crate::fixture::fmu;
 use fmi_sys::fmi2 as sys;
 use std::ffi::{CStr, CString, c_char, c_void};
@@ -259,4 +261,155 @@ fn instantiate_refuses_bad_arguments_and_says_why() {
     assert_eq!(a.step(0.0, 1e-3), OK);
     assert_eq!(b.step(0.0, 1e-3), OK);
     assert_ne!(a.outputs(), b.outputs());
+}
+
+// -------------------------------------------------------------------------------------------
+// Pointers that are not live instances: refused before they are read.
+
+/// The component calls, then fmi2FreeInstance twice: every call refused with fmi2Error, and
+/// the pointed-to memory (where there is any) left as it was.
+fn assert_refused_everywhere(c: sys::fmi2Component, what: &str) {
+    for (name, status) in call_all_with_component(c) {
+        assert_eq!(status, ERROR, "{name}({what}, ...)");
+    }
+    // SAFETY: the point of the test: the FMU must recognise the pointer as not its own.
+    unsafe {
+        lib().fmi2FreeInstance(c);
+        lib().fmi2FreeInstance(c);
+    }
+}
+
+/// Two pages mapped, the second unmapped again: a pointer a few bytes before the hole is
+/// readable for those few bytes only, so reading an instance through it faults.
+struct PageBeforeAHole {
+    base: *mut c_void,
+    page: usize,
+}
+
+impl PageBeforeAHole {
+    fn new() -> Self {
+        // SAFETY: plain libc calls; the result is checked.
+        unsafe {
+            let page = libc::sysconf(libc::_SC_PAGESIZE) as usize;
+            let base = libc::mmap(
+                null_mut(),
+                2 * page,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_PRIVATE | libc::MAP_ANONYMOUS,
+                -1,
+                0,
+            );
+            assert_ne!(base, libc::MAP_FAILED, "mmap");
+            assert_eq!(libc::munmap(base.byte_add(page), page), 0, "munmap of the second page");
+            PageBeforeAHole { base, page }
+        }
+    }
+
+    /// `offset` bytes before the end of the mapped page.
+    fn before_end(&self, offset: usize) -> *mut c_void {
+        // SAFETY: inside the mapped page.
+        unsafe { self.base.byte_add(self.page - offset) }
+    }
+}
+
+impl Drop for PageBeforeAHole {
+    fn drop(&mut self) {
+        // SAFETY: the page mapped in `new`.
+        unsafe { libc::munmap(self.base, self.page) };
+    }
+}
+
+#[test]
+fn pointers_that_are_not_live_instances_are_refused_without_being_read() {
+    // Small integers: unmapped, and aligned enough to pass an alignment check.
+    for address in [1usize, 0x10, 0x1000] {
+        assert_refused_everywhere(address as sys::fmi2Component, &format!("{address:#x}"));
+    }
+
+    // The last bytes of a mapped page, followed by unmapped memory.
+    let hole = PageBeforeAHole::new();
+    for offset in [8, 16, 64] {
+        assert_refused_everywhere(hole.before_end(offset), &format!("{offset} bytes before an unmapped page"));
+    }
+
+    // A buffer on the stack: readable, and not to be written either.
+    let mut stack = [0x5au64; 512];
+    assert_refused_everywhere(stack.as_mut_ptr() as sys::fmi2Component, "a stack buffer");
+    assert!(stack.iter().all(|&w| w == 0x5a), "the FMU wrote into the stack buffer");
+
+    // Another instance's FMU state passed as a component.
+    let owner = Inst::ready("state-owner", -0.95, None);
+    let mut state = owner.get_state();
+    assert_refused_everywhere(state, "an FMU state");
+    assert_eq!(owner.set_state(state), OK, "the FMU state is intact after the calls");
+    assert_eq!(owner.free_state(&mut state), OK);
+
+    // A freed instance: this thread allocates no instance between the free and the calls, so
+    // the address is not that of a live instance again (each test thread has its own arena).
+    let freed = Inst::ready("freed", -0.95, None);
+    let c = freed.c;
+    drop(freed);
+    assert_refused_everywhere(c, "a freed instance");
+
+    // Live instances are untouched by all this.
+    assert_eq!(owner.step(0.0, 1e-3), OK);
+}
+
+/// FMU-state pointers that are not live FMU states of the instance: refused by every function
+/// that takes one, and the instance goes on.
+#[test]
+fn fmu_states_that_are_not_live_states_of_the_instance_are_refused() {
+    let i = Inst::ready("state-checks", -0.95, None);
+    let other = Inst::ready("state-checks-other", -0.95, None);
+    let mut others_state = other.get_state();
+    let mut freed = i.get_state();
+    let freed_address = freed;
+    assert_eq!(i.free_state(&mut freed), OK);
+    assert!(freed.is_null(), "fmi2FreeFMUstate sets the slot to NULL");
+    let hole = PageBeforeAHole::new();
+    let mut stack = [0u64; 512];
+    let strays: [(sys::fmi2FMUstate, &str); 7] = [
+        (1 as sys::fmi2FMUstate, "1"),
+        (0x10 as sys::fmi2FMUstate, "0x10"),
+        (0x1000 as sys::fmi2FMUstate, "0x1000"),
+        (hole.before_end(16), "16 bytes before an unmapped page"),
+        (stack.as_mut_ptr() as sys::fmi2FMUstate, "a stack buffer"),
+        (freed_address, "a freed FMU state"),
+        (others_state, "another instance's FMU state"),
+    ];
+    // Each call is refused for the state (the message says so), then the instance is reset and
+    // initialized again, so that the next refusal is not the state machine's.
+    let refused = |what: &str, function: &str, call: &dyn Fn() -> sys::fmi2Status| {
+        let since = i.log_count();
+        assert_eq!(call(), ERROR, "{function}({what})");
+        assert_logged_error(&i, since, &[function, "FMU state of this instance"]);
+        assert_eq!(i.reset(), OK);
+        i.init(-0.95, None);
+    };
+    for (state, what) in strays {
+        // SAFETY (all): valid out-pointers; only the FMU state is under test.
+        unsafe {
+            refused(what, "fmi2SetFMUstate", &|| lib().fmi2SetFMUstate(i.c, state));
+            refused(what, "fmi2SerializedFMUstateSize", &|| lib().fmi2SerializedFMUstateSize(i.c, state, &mut 0));
+            refused(what, "fmi2SerializeFMUstate", &|| {
+                let mut bytes = [0 as c_char; 64];
+                lib().fmi2SerializeFMUstate(i.c, state, bytes.as_mut_ptr(), bytes.len())
+            });
+            refused(what, "fmi2FreeFMUstate", &|| {
+                let mut slot = state;
+                let status = lib().fmi2FreeFMUstate(i.c, &mut slot);
+                assert_eq!(slot, state, "fmi2FreeFMUstate({what}) changed the slot");
+                status
+            });
+            refused(what, "fmi2GetFMUstate", &|| {
+                let mut slot = state;
+                let status = lib().fmi2GetFMUstate(i.c, &mut slot);
+                assert_eq!(slot, state, "fmi2GetFMUstate into {what} changed the slot");
+                status
+            });
+        }
+    }
+    assert!(stack.iter().all(|&w| w == 0), "the FMU wrote into the stack buffer");
+    assert_eq!(other.set_state(others_state), OK, "the other instance's state is intact");
+    assert_eq!(other.free_state(&mut others_state), OK);
 }

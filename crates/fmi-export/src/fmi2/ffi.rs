@@ -1,6 +1,7 @@
 //! The C boundary: the only place where raw pointers are turned into Rust values.
 //!
-//! Every function here null-checks each pointer before use, bounds array lengths, decodes
+//! Every function here looks the component up among the live instances before reading it
+//! ([`Instance::from_component`]), null-checks each other pointer before use, bounds array lengths, decodes
 //! strings as UTF-8, and runs the safe [`Instance`] method inside `catch_unwind`, so neither
 //! a bad argument nor a bug of ours can unwind into, or crash, the host. [`export_fmi2!`]
 //! generates the 34 `fmi2*` symbols that call these functions for a concrete model.
@@ -30,10 +31,12 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Runs `body` on the instance behind `c`, turning a panic into fmi2Error.
+/// Runs `body` on the instance behind `c`, turning a panic into fmi2Error. A `c` that is not
+/// a live instance of this library is refused with fmi2Error before it is read; there is no
+/// logger to say so through.
 ///
 /// # Safety
-/// `c` is null or a component returned by this FMU's fmi2Instantiate.
+/// No other call on the same instance runs at the same time.
 unsafe fn with<M: Model>(
     c: sys::fmi2Component,
     function: Function,
@@ -152,24 +155,16 @@ pub unsafe fn instantiate<M: Model>(
         )
     }));
     match result {
-        Ok(Some(instance)) => Box::into_raw(instance) as sys::fmi2Component,
+        Ok(Some(instance)) => Instance::into_component(instance),
         _ => std::ptr::null_mut(),
     }
 }
 
 /// # Safety
-/// `c` is null or a live component of this FMU; it is dangling afterwards.
+/// No other call on the same instance runs at the same time; `c` is dangling afterwards.
 pub unsafe fn free_instance<M: Model>(c: sys::fmi2Component) {
-    // SAFETY: forwarded contract.
-    let Some(instance) = (unsafe { Instance::<M>::from_component(c) }) else {
-        return;
-    };
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        instance.retire();
-        // SAFETY: allocated by Box::into_raw in `instantiate`; the magic number is gone, so
-        // a second fmi2FreeInstance on the dangling pointer is recognised (best effort).
-        drop(unsafe { Box::from_raw(c as *mut Instance<M>) });
-    }));
+    // SAFETY: forwarded contract; a `c` that is not a live instance is left alone.
+    let _ = catch_unwind(AssertUnwindSafe(|| unsafe { Instance::<M>::free_component(c) }));
 }
 
 /// # Safety
@@ -220,7 +215,7 @@ pub unsafe fn setup_experiment<M: Model>(
 }
 
 /// # Safety
-/// `c` is null or a live component of this FMU.
+/// `c` is any pointer (see [`with`]), with no other call on its instance running.
 pub unsafe fn simple<M: Model>(c: sys::fmi2Component, f: Function) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -440,7 +435,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 }
 
 /// # Safety
-/// `c` is null or a live component of this FMU.
+/// `c` is any pointer (see [`with`]), with no other call on its instance running.
 pub unsafe fn unsupported<M: Model>(c: sys::fmi2Component, f: Function, flag: &'static str) -> sys::fmi2Status {
     // SAFETY: forwarded contract; the refused call's own arguments are not touched.
     unsafe { with::<M>(c, f, |i| i.unsupported(f, flag)) }
@@ -449,7 +444,7 @@ pub unsafe fn unsupported<M: Model>(c: sys::fmi2Component, f: Function, flag: &'
 /// fmi2NewDiscreteStates.
 ///
 /// # Safety
-/// `c` is null or a live component of this FMU; `info` is null or writable.
+/// `c` is any pointer (see [`with`]); `info` is null or writable.
 pub unsafe fn new_discrete_states<M: Model>(c: sys::fmi2Component, info: *mut sys::fmi2EventInfo) -> sys::fmi2Status {
     let f = Function::NewDiscreteStates;
     // SAFETY: forwarded contract.
@@ -464,7 +459,7 @@ pub unsafe fn new_discrete_states<M: Model>(c: sys::fmi2Component, info: *mut sy
 }
 
 /// # Safety
-/// `c` is null or a live component of this FMU; the two flags are null or writable.
+/// `c` is any pointer (see [`with`]); the two flags are null or writable.
 pub unsafe fn completed_integrator_step<M: Model>(
     c: sys::fmi2Component,
     enter_event_mode: *mut sys::fmi2Boolean,
@@ -483,7 +478,7 @@ pub unsafe fn completed_integrator_step<M: Model>(
 }
 
 /// # Safety
-/// `c` is null or a live component of this FMU.
+/// `c` is any pointer (see [`with`]), with no other call on its instance running.
 pub unsafe fn set_time<M: Model>(c: sys::fmi2Component, time: f64) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe { with::<M>(c, Function::SetTime, |i| i.set_time(time)) }
@@ -533,7 +528,7 @@ pub unsafe fn do_step<M: Model>(c: sys::fmi2Component, time: f64, step: f64) -> 
 /// fmi2GetStatus, fmi2GetIntegerStatus, fmi2GetStringStatus.
 ///
 /// # Safety
-/// `c` is null or a live component of this FMU; `value` is null or writable.
+/// `c` is any pointer (see [`with`]); `value` is null or writable.
 pub unsafe fn other_status<M: Model, T>(
     c: sys::fmi2Component,
     f: Function,

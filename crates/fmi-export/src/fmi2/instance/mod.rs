@@ -13,6 +13,7 @@ mod common;
 mod fmu_state;
 mod get_set;
 mod model_exchange;
+mod registry;
 
 use super::Model;
 use super::logger::{Category, Logger, Status};
@@ -22,15 +23,11 @@ use super::sys;
 use super::variables::VariableIndex;
 use std::ffi::CString;
 
-/// Identifies a live instance behind an fmi2Component (best effort against stray pointers).
-const MAGIC: u64 = 0x4945_4841_464d_4932; // "IEHAFMI2"
-
 /// Master and FMU times that differ by less than this (relative to the time, or to the
 /// step) are the same communication point: masters accumulate time in different ways.
 const TIME_TOLERANCE: f64 = 1e-9;
 
 pub struct Instance<M: Model> {
-    magic: u64,
     logger: Logger,
     core: Snapshot<M>,
     index: VariableIndex,
@@ -106,7 +103,6 @@ impl<M: Model> Instance<M> {
             None => return refuse("fmuGUID is NULL or not UTF-8".into()),
         }
         let instance = Box::new(Self {
-            magic: MAGIC,
             logger: Logger::new(logger, environment, name, logging_on, M::LOG_CATEGORIES),
             core: fresh_core(M::new()),
             index: VariableIndex::new(M::VARIABLES),
@@ -123,25 +119,36 @@ impl<M: Model> Instance<M> {
         Some(instance)
     }
 
-    /// The instance behind an fmi2Component, if the pointer looks like one of ours.
-    ///
-    /// # Safety
-    /// `component` must be null or a pointer returned by [`Instance::instantiate`] (through
-    /// `Box::into_raw`) that has not been freed. A stray pointer with the right alignment
-    /// is caught by the magic number on a best-effort basis only.
-    pub unsafe fn from_component<'a>(component: sys::fmi2Component) -> Option<&'a mut Self> {
-        let ptr = component as *mut Self;
-        if ptr.is_null() || !(ptr as usize).is_multiple_of(std::mem::align_of::<Self>()) {
-            return None;
-        }
-        // SAFETY: non-null and aligned; per the contract above it points to a live instance.
-        let instance = unsafe { &mut *ptr };
-        (instance.magic == MAGIC).then_some(instance)
+    /// The instance as an fmi2Component, registered as live until [`Instance::free_component`].
+    pub fn into_component(instance: Box<Self>) -> sys::fmi2Component {
+        let component = Box::into_raw(instance) as sys::fmi2Component;
+        registry::insert(component as usize);
+        component
     }
 
-    /// Marks the instance as freed, so a dangling second fmi2FreeInstance is recognised.
-    pub fn retire(&mut self) {
-        self.magic = 0;
+    /// The instance behind an fmi2Component; `None`, without reading through the pointer,
+    /// if it is not an instance this library created and has not freed.
+    ///
+    /// # Safety
+    /// No other reference to the instance is alive (FMI: one call per instance at a time).
+    pub unsafe fn from_component<'a>(component: sys::fmi2Component) -> Option<&'a mut Self> {
+        if !registry::contains(component as usize) {
+            return None;
+        }
+        // SAFETY: a live instance, created by `into_component` from a Box of this type.
+        Some(unsafe { &mut *(component as *mut Self) })
+    }
+
+    /// fmi2FreeInstance: the instance dropped if `component` is live, else nothing (NULL, a
+    /// stray pointer, or one freed already).
+    ///
+    /// # Safety
+    /// As [`Instance::from_component`].
+    pub unsafe fn free_component(component: sys::fmi2Component) {
+        if registry::remove(component as usize) {
+            // SAFETY: live until the removal above, which only one caller wins.
+            drop(unsafe { Box::from_raw(component as *mut Self) });
+        }
     }
 
     pub fn state(&self) -> InstanceState {
