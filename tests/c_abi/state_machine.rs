@@ -63,11 +63,6 @@ fn after_any_error_reset_restores_a_working_instance() {
             "fmi2SetInteger",
             Box::new(move |i: &Inst| unsafe { lib().fmi2SetInteger(i.c, [f.pistons_vr].as_ptr(), 1, [10].as_ptr()) }),
         ),
-        (
-            "an fmi2Boolean that is neither 0 nor 1",
-            "fmi2SetBoolean",
-            Box::new(move |i: &Inst| unsafe { lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [2].as_ptr()) }),
-        ),
         ("fmi2SetupExperiment after initialization", "fmi2SetupExperiment", Box::new(|i: &Inst| i.setup(0.0, None))),
         (
             "fmi2EnterInitializationMode twice",

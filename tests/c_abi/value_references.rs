@@ -251,3 +251,33 @@ fn a_batched_get_real_is_the_values_one_by_one() {
         compare("after 3 ms");
     }
 }
+
+/// fmi2SetBoolean takes any nonzero value as true (C's convention), fmi2GetBoolean returns
+/// exactly fmi2True or fmi2False, and a nonzero true runs as fmi2True does.
+#[test]
+fn booleans_follow_the_c_convention_and_read_back_as_fmi2_true() {
+    let f = fmu();
+    let get = |i: &Inst| {
+        let mut value: sys::fmi2Boolean = 42;
+        // SAFETY: arrays of one element.
+        let status = unsafe { lib().fmi2GetBoolean(i.c, [f.storage_vr].as_ptr(), 1, &mut value) };
+        assert_eq!(status, OK, "fmi2GetBoolean");
+        value
+    };
+    let reference = Inst::ready("boolean-true", -0.95, None);
+    assert_eq!(reference.set_boolean(&[f.storage_vr], &[true]), OK);
+    assert_eq!(reference.step(0.0, 1e-3), OK);
+    for c_true in [7, -1, 2, 255, i32::MIN, i32::MAX] {
+        let i = Inst::ready(&format!("boolean-{c_true}"), -0.95, None);
+        // SAFETY: arrays of one element.
+        let status = unsafe { lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [c_true].as_ptr()) };
+        assert_eq!(status, OK, "fmi2SetBoolean({c_true})");
+        assert_eq!(get(&i), 1, "storage.active after fmi2SetBoolean({c_true})");
+        assert_eq!(i.step(0.0, 1e-3), OK);
+        assert_eq!(i.output_bits(), reference.output_bits(), "a step with storage.active = {c_true}");
+        // SAFETY: arrays of one element.
+        let status = unsafe { lib().fmi2SetBoolean(i.c, [f.storage_vr].as_ptr(), 1, [0].as_ptr()) };
+        assert_eq!(status, OK, "fmi2SetBoolean(0)");
+        assert_eq!(get(&i), 0, "storage.active after fmi2SetBoolean(0)");
+    }
+}

@@ -282,10 +282,8 @@ impl Fuzz {
             (false, false) => (f.storage_vr, 0),
             (false, true) => match self.rng.below(3) {
                 0 => (f.storage_vr, 1),
-                1 => {
-                    attack = Some("an fmi2Boolean neither 0 nor 1");
-                    (f.storage_vr, *self.rng.pick(&[2, -1, 255]))
-                }
+                // True by C's convention, not an attack.
+                1 => (f.storage_vr, *self.rng.pick(&[2, -1, 255, i32::MIN])),
                 _ => {
                     attack = Some("an unknown Boolean value reference");
                     (self.unknown_vr(100), 0)
@@ -299,7 +297,7 @@ impl Fuzz {
                 attack = Some("an Integer outside its declared range");
                 Verdict::Invalid
             }
-            (false, _) if vr != f.storage_vr || !(0..=1).contains(&value) => Verdict::Invalid,
+            (false, _) if vr != f.storage_vr => Verdict::Invalid,
             _ => Verdict::Valid,
         };
         if setting && integer && known.is_some() && st == St::C {

@@ -128,10 +128,8 @@ impl<M: Model> Instance<M> {
                 Value::Real(x) if !x.is_finite() => Err(format!("{} = {x} is not a finite number", var.name)),
                 Value::Real(x) => var.check_range(x).and_then(|()| self.core.model.check_real(vr, x)),
                 Value::Integer(n) => var.check_range(n as f64).and_then(|()| self.core.model.check_integer(vr, n)),
-                Value::Boolean(b) if b != 0 && b != 1 => {
-                    Err(format!("{} = {b} is not an fmi2Boolean (fmi2True = 1, fmi2False = 0)", var.name))
-                }
-                Value::Boolean(b) => self.core.model.check_boolean(vr, b == 1),
+                // C's convention, which C hosts follow: any nonzero value is true.
+                Value::Boolean(b) => self.core.model.check_boolean(vr, b != 0),
                 Value::String(s) => self.core.model.check_string(vr, s),
             };
             if let Err(e) = checked {
@@ -143,7 +141,7 @@ impl<M: Model> Instance<M> {
             match value(i) {
                 Value::Real(x) => model.set_real(vr, x),
                 Value::Integer(n) => model.set_integer(vr, n),
-                Value::Boolean(b) => model.set_boolean(vr, b == 1),
+                Value::Boolean(b) => model.set_boolean(vr, b != 0),
                 Value::String(s) => model.set_string(vr, s),
             }
         }
