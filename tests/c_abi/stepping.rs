@@ -118,3 +118,36 @@ fn a_late_start_time_steps_like_any_other() {
     let (late, early) = (run(3e9), run(0.0));
     assert!(late > 0.0 && (late / early - 1.0).abs() < 1e-3, "rod {late} from 3e9 s against {early} from 0");
 }
+
+/// A step the time cannot take is refused with fmi2Error and a message that says why, and
+/// changes nothing: at 1e15 s the time's spacing is 0.125 s, so 1e15 + 1e-3 == 1e15; and
+/// 5e-324 s at t = 0 is shorter than the resolution of a communication point.
+#[test]
+fn a_step_that_does_not_advance_the_time_is_refused_and_says_why() {
+    let f = fmu();
+    let started_at = |start: f64, name: &str| {
+        let i = Inst::with_logging(name, false);
+        assert_eq!(i.set_real(&[f.spool], &[-0.95 * f.e_max]), OK);
+        assert_eq!(i.setup(start, None), OK);
+        assert_eq!(i.enter_initialization(), OK);
+        assert_eq!(i.exit_initialization(), OK);
+        i
+    };
+    let cases =
+        [(1e15, 1e-3, "does not advance the time"), (0.0, 5e-324, "is shorter than"), (0.0, 1e-16, "is shorter than")];
+    for (start, h, why) in cases {
+        let i = started_at(start, &format!("no-advance-{start}-{h:e}"));
+        let before = i.values();
+        let since = i.log_count();
+        assert_eq!(i.step(start, h), ERROR, "fmi2DoStep({start}, {h:e})");
+        assert_logged_error(&i, since, &["fmi2DoStep", why, "communicationStepSize", "take a longer step"]);
+        assert_eq!(i.values(), before, "fmi2DoStep({start}, {h:e}) changed a value");
+    }
+    // A step the time can take, far out and at zero, is taken.
+    let far = started_at(1e15, "far-out-long-step");
+    assert_eq!(far.step(1e15, 0.25), OK, "a step longer than the spacing at 1e15 s");
+    assert_eq!(far.last_successful_time(), (OK, 1e15 + 0.25));
+    let near = started_at(0.0, "short-step");
+    assert_eq!(near.step(0.0, 1e-9), OK, "a 1 ns step at t = 0");
+    assert_eq!(near.step(1e-9, 1e-3), OK);
+}

@@ -11,10 +11,12 @@ impl Fuzz {
     pub(super) fn do_step(&mut self, k: usize) {
         let Info { st, time, stop, .. } = self.slots[k].info;
         let r = &mut self.rng;
-        let (h, h_valid) = match if r.chance(BAD) { r.below(3) } else { 3 } {
+        let (h, h_valid) = match if r.chance(BAD) { r.below(4) } else { 4 } {
             0 => (0.0, false),
             1 => (-r.range(1e-6, 1e-2), false),
             2 => (*r.pick(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]), false),
+            // Too short for the time to advance (the fuzzed times stay below a few seconds).
+            3 => (*r.pick(&[5e-324, 1e-16]), false),
             _ => (r.range(1e-5, 2e-3), true),
         };
         let (t, t_valid) = match if r.chance(BAD) { r.below(3) } else { 3 + r.below(5) } {

@@ -8,6 +8,10 @@ use crate::fmi2::sys;
 use crate::fmi2::variables::{Causality, Kind, Variability};
 use crate::fmi2::{Model, StepFailure};
 
+/// The shortest step fmi2DoStep takes: the tolerance within which two communication points
+/// near t = 0 are the same one, so a shorter step could not be told from none.
+const SHORTEST_STEP: f64 = TIME_TOLERANCE * 1e-6;
+
 impl<M: Model> Instance<M> {
     /// fmi2SetRealInputDerivatives: the `order[i]`-th time derivative of the continuous
     /// Real input `vrs[i]` at the current communication point, for the model to interpolate
@@ -108,6 +112,21 @@ impl<M: Model> Instance<M> {
             );
         }
         let end = current_time + step;
+        // FMI 2.0 (fmi2DoStep): fmi2Error when "the communication step could not be carried
+        // out at all", fmi2Discard when only a part of it was; a step the time cannot take is
+        // the former, and a smaller step would not help.
+        if end <= current_time {
+            return self.fail(
+                f,
+                &format!("communicationStepSize {step:e} s does not advance the time: {current_time} s + {step:e} s is {end} s in double precision; take a longer step"),
+            );
+        }
+        if step < SHORTEST_STEP {
+            return self.fail(
+                f,
+                &format!("communicationStepSize {step:e} s is shorter than {SHORTEST_STEP:e} s, within which two communication points are the same; take a longer step"),
+            );
+        }
         if let Some(stop) = self.core.stop_time
             && end > stop + tolerance
         {
