@@ -141,7 +141,7 @@ fn null_component_is_an_error_for_every_function() {
 }
 
 /// Not required by the standard (a stray pointer is the caller's undefined behaviour), but
-/// the FMU documents a best-effort check: memory that is not an instance is refused.
+/// the FMU documents it: memory that is not a live instance is refused.
 #[test]
 fn a_pointer_that_is_not_an_instance_is_refused() {
     #[repr(C, align(4096))]
