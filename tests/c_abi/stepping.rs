@@ -94,6 +94,47 @@ fn a_failed_step_is_discarded_and_reported() {
     assert_eq!(i.reset(), OK);
 }
 
+/// What docs/fmi.md tells a master to do after fmi2Discard: the instance is in FMI 2.0's
+/// stepFailed state, where fmi2DoStep is refused; restoring an FMU state saved before the
+/// step returns it to stepComplete at that state, and the run goes on from there (here the
+/// same step fails the same way: the discard is the model's, not the call's).
+#[test]
+fn after_a_discard_a_saved_fmu_state_is_where_the_run_goes_on() {
+    let f = fmu();
+    let i = Inst::new("discard-restore");
+    // SAFETY: arrays of one element.
+    unsafe {
+        assert_eq!(lib().fmi2SetInteger(i.c, [f.solver_method_vr].as_ptr(), 1, [1].as_ptr()), OK, "RK4");
+    }
+    assert_eq!(i.set_real(&[f.solver_step_vr], &[1e-3]), OK);
+    i.init(-0.95, None);
+    let h = 1e-3;
+    let (mut t, mut saved) = (0.0, i.get_state());
+    let mut saved_outputs = i.outputs();
+    let mut status = OK;
+    for _ in 0..200 {
+        // The state before each step, as a careful master keeps it (the slot is reused).
+        i.get_state_into(&mut saved);
+        saved_outputs = i.outputs();
+        status = i.step(t, h);
+        if status != OK {
+            break;
+        }
+        t += h;
+    }
+    assert_eq!(status, DISCARD, "RK4 at 1 ms never failed: the test needs another setup");
+    let since = i.log_count();
+    assert_eq!(i.step(t, h), ERROR, "fmi2DoStep in stepFailed");
+    assert_logged_error(&i, since, &["fmi2DoStep"]);
+    assert_eq!(i.set_state(saved), OK, "fmi2SetFMUstate in stepFailed");
+    assert_eq!(i.outputs(), saved_outputs, "the restored state is the one saved before the step");
+    assert_eq!(i.step(t, h), DISCARD, "the same step from the same state fails the same way");
+    assert_eq!(i.set_state(saved), OK);
+    let mut slot = saved;
+    assert_eq!(i.free_state(&mut slot), OK);
+    assert_eq!(i.reset(), OK);
+}
+
 /// A start time far from zero (3e9 s: the time's spacing is 4.8e-7 s) steps as any other:
 /// a grid that repeated a point it had reached there would never return from fmi2DoStep.
 #[test]
