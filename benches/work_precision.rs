@@ -601,12 +601,7 @@ fn read_held_cvode(dir: &Path) -> Result<(Vec<f64>, f64), String> {
     let path = dir.join("cvode_held-sine.csv");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let (mut e, mut rod) = (Vec::new(), f64::NAN);
-    for (k, line) in text.lines().skip(1).filter(|l| !l.trim().is_empty()).enumerate() {
-        let v: Vec<f64> = line
-            .split(',')
-            .map(|f| f.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("row {k}: {e}"))?;
+    for (k, v) in numeric_rows(&text)?.into_iter().enumerate() {
         if v.len() != 3 || (v[0] - k as f64 * 1e-3).abs() > 1e-9 || !v.iter().all(|x| x.is_finite()) {
             return Err(format!("{} row {k} is not (t = {} s, E, rod)", path.display(), k as f64 * 1e-3));
         }
@@ -850,16 +845,26 @@ fn read_piston_reference(dir: &Path, n: u32) -> Result<PistonReference, String> 
     Ok(PistonReference { samples, wall, fine, source })
 }
 
+/// The rows of a CSV of numbers after its header line, each parsed.
+fn numeric_rows(text: &str) -> Result<Vec<Vec<f64>>, String> {
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .enumerate()
+        .map(|(k, line)| {
+            line.split(',')
+                .map(|f| f.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|e| format!("row {k}: {e}"))
+        })
+        .collect()
+}
+
 /// radau_pistons.py's pistons_<N>_fine.csv: time and piston 0's pressure, a row every
 /// PISTON_FINE_SAMPLE over PISTON_WINDOW.
 fn parse_fine_csv(text: &str) -> Result<Vec<f64>, String> {
     let mut p0 = Vec::new();
-    for (k, line) in text.lines().skip(1).filter(|l| !l.trim().is_empty()).enumerate() {
-        let v: Vec<f64> = line
-            .split(',')
-            .map(|f| f.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("row {k}: {e}"))?;
+    for (k, v) in numeric_rows(text)?.into_iter().enumerate() {
         let t = PISTON_WINDOW.0 + k as f64 * PISTON_FINE_SAMPLE;
         if v.len() != 2 || !v[1].is_finite() || (v[0] - t).abs() > 1e-10 {
             return Err(format!("row {k} is not (t = {t} s, a finite pressure)"));
