@@ -4,63 +4,12 @@
 
 use crate::Result;
 use crate::python::{self, Venv};
+use fmi_export::fmi2::functions::{CO_SIMULATION_FUNCTIONS, MODEL_EXCHANGE_FUNCTIONS};
 use std::collections::BTreeSet;
 use std::io::Read;
 use std::path::Path;
 use std::process::Command;
 use std::str::FromStr;
-
-/// The 34 functions of FMI 2.0 Co-Simulation (25 common, 9 co-simulation).
-pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
-
-/// The 10 functions of FMI 2.0 Model Exchange that Co-Simulation does not have.
-pub const FMI2_ME_FUNCTIONS: [&str; 10] = [
-    "fmi2EnterEventMode",
-    "fmi2NewDiscreteStates",
-    "fmi2EnterContinuousTimeMode",
-    "fmi2CompletedIntegratorStep",
-    "fmi2SetTime",
-    "fmi2SetContinuousStates",
-    "fmi2GetDerivatives",
-    "fmi2GetEventIndicators",
-    "fmi2GetContinuousStates",
-    "fmi2GetNominalsOfContinuousStates",
-];
 
 /// What the checks learn from the model description.
 pub struct Described {
@@ -158,9 +107,10 @@ pub fn exports(binary: &[u8], model_exchange: bool) -> Result<()> {
         .filter(|s| s.is_definition() && s.is_global())
         .filter_map(|s| s.name().ok().map(str::to_string))
         .collect();
-    let me: &[&str] = if model_exchange { &FMI2_ME_FUNCTIONS } else { &[] };
-    let wanted: BTreeSet<String> = FMI2_CS_FUNCTIONS.iter().chain(me).map(|s| s.to_string()).collect();
-    let allowed: BTreeSet<String> = FMI2_CS_FUNCTIONS.iter().chain(&FMI2_ME_FUNCTIONS).map(|s| s.to_string()).collect();
+    let me: &[&str] = if model_exchange { &MODEL_EXCHANGE_FUNCTIONS } else { &[] };
+    let wanted: BTreeSet<String> = CO_SIMULATION_FUNCTIONS.iter().chain(me).map(|s| s.to_string()).collect();
+    let allowed: BTreeSet<String> =
+        CO_SIMULATION_FUNCTIONS.iter().chain(&MODEL_EXCHANGE_FUNCTIONS).map(|s| s.to_string()).collect();
     let missing: Vec<_> = wanted.difference(&exported).collect();
     let extra: Vec<_> = exported.difference(&allowed).collect();
     if !missing.is_empty() || !extra.is_empty() {

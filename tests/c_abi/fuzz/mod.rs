@@ -17,44 +17,9 @@ use crate::fixture::fmu;
 use fmi_sys::fmi2 as sys;
 use oracle::{Info, Slot, St};
 
-/// The 34 functions of FMI 2.0 Co-Simulation: the random test counts its
-/// calls of each, and must have called every one.
-const FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
+/// The 34 functions of FMI 2.0 Co-Simulation: the random test counts its calls of each, and
+/// must have called every one.
+use ieha::fmi2::functions::CO_SIMULATION_FUNCTIONS as FUNCTIONS;
 
 /// Probability that the random test picks a deliberately invalid argument for one choice.
 /// Any fmi2Error sends the instance to the error state until fmi2Reset, so a higher rate

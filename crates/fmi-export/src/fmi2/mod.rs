@@ -4,6 +4,7 @@
 
 #[doc(hidden)]
 pub mod ffi;
+pub mod functions;
 pub mod instance;
 pub mod logger;
 pub mod snapshot;
