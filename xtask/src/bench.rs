@@ -17,6 +17,7 @@
 //! The results stay in target/bench (parts/*.csv per target, work_precision.csv with every
 //! counter, reference/, criterion/). Nothing here asserts a timing.
 
+use crate::platform::BuildTarget;
 use crate::python::{self, Venv};
 use crate::system::{self, Need};
 use crate::{Result, check, package, root, run};
@@ -66,7 +67,7 @@ struct Packaged {
 
 /// Step 1: the IEHA FMU and the floor FMU, into `dir`.
 fn package_fmus(dir: &Path) -> Result<Packaged> {
-    let build = package::build_release()?;
+    let build = package::build_release(&BuildTarget::host()?)?;
     let ieha = dir.join("ieha.fmu");
     package::write_fmu(&build, &ieha)?;
     let model_exchange = check::read_entry(&ieha, "modelDescription.xml")?.contains("<ModelExchange");
@@ -143,7 +144,7 @@ fn table_rows(out: &Path, load_at_start: String, model_exchange: bool) -> Result
 /// references/radau_pistons.py on the release cdylib of references/reference_ffi, into `dir`
 /// (pistons_<N>.csv for N = 10, 20, 40, pistons_timing.csv).
 fn piston_reference(dir: &Path, venv: &Venv) -> Result<()> {
-    let (library, _) = package::build_cdylib("ieha-reference-ffi", "ieha_reference_ffi")?;
+    let (library, _) = package::build_cdylib("ieha-reference-ffi", "ieha_reference_ffi", &BuildTarget::host()?)?;
     run(Command::new(venv.python()).arg("references/radau_pistons.py").arg(&library).arg(dir))
         .map_err(|e| format!("references/radau_pistons.py failed: {e}"))
 }
@@ -158,7 +159,8 @@ fn cargo_bench(out: &Path) -> Command {
 /// must be NullFmu::GUID in src/lib.rs, packaged like every small FMU here.
 fn package_null_fmu(path: &Path) -> Result<()> {
     let crate_dir = root().join("fmus/null");
-    let (library, _) = package::build_cdylib("null-fmu", "null")?;
+    let host = BuildTarget::host()?;
+    let (library, _) = package::build_cdylib("null-fmu", "null", &host)?;
     let source = std::fs::read_to_string(crate_dir.join("modelDescription.xml")).map_err(|e| format!("{e}"))?;
     let guid = source
         .split("guid=\"")
@@ -172,7 +174,7 @@ fn package_null_fmu(path: &Path) -> Result<()> {
     let documentation = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>null</title></head><body>\
         <p>The importer's floor of <code>cargo xtask bench</code>: an FMI 2.0 Co-Simulation FMU on the \
         IEHA's FMI layer, with ten constant Real outputs and an fmi2DoStep that does no work.</p></body></html>\n";
-    package::write_small_fmu(source, &library, documentation, path)
+    package::write_small_fmu(source, &library, host.platform, documentation, path)
 }
 
 // ---------------------------------------------------------------------------------------------

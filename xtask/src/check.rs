@@ -3,6 +3,7 @@
 //! Python is there, the model description against the FMI 2.0 XSD.
 
 use crate::Result;
+use crate::platform::{self, Platform};
 use crate::python::{self, Venv};
 use fmi_export::fmi2::functions::{CO_SIMULATION_FUNCTIONS, MODEL_EXCHANGE_FUNCTIONS};
 use std::collections::BTreeSet;
@@ -119,6 +120,33 @@ pub fn exports(binary: &[u8], model_exchange: bool) -> Result<()> {
     Ok(())
 }
 
+/// The checks of a platform's binary that can be made here: for an ELF library (Linux) its
+/// exported symbols. For the others nothing is read: that the file is a PE or Mach-O library
+/// of the right architecture and what it exports is not checked, as nothing here links or
+/// loads one; the archive check sees that it is there under the platform's name.
+pub fn binary(platform: &Platform, bytes: &[u8], model_exchange: bool) -> Result<()> {
+    if platform.elf { exports(bytes, model_exchange) } else { Ok(()) }
+}
+
+/// The platforms whose folder is under `binaries/`, each holding exactly the binary named
+/// after the model identifier; at least one. `names` are the archive's entries.
+pub fn platforms(names: &BTreeSet<String>, identifier: &str) -> Result<Vec<&'static Platform>> {
+    let mut found = Vec::new();
+    for name in names.iter().filter_map(|n| n.strip_prefix("binaries/")) {
+        let folder = name.split('/').next().unwrap_or_default();
+        let platform = platform::for_folder(folder)
+            .ok_or_else(|| format!("binaries/{folder} is not an FMI 2.0 platform folder the xtask knows"))?;
+        if format!("binaries/{name}") != platform.binary(identifier) {
+            return Err(format!("unexpected entry binaries/{name}: {folder} holds {}", platform.binary(identifier)));
+        }
+        found.push(platform);
+    }
+    if found.is_empty() {
+        return Err(format!("the FMU has no binary (binaries/<platform>/{identifier}.<extension>)"));
+    }
+    Ok(found)
+}
+
 /// The license files every FMU here carries, where FMI 2.0.4 (2.3, FMU Distribution) puts
 /// them: `license.txt` is the entry point, the two texts follow it.
 pub const LICENSE_FILES: [&str; 3] = [
@@ -128,19 +156,15 @@ pub const LICENSE_FILES: [&str; 3] = [
 ];
 
 /// Layout of the archive: the standard's names, the licenses, nothing outside the archive
-/// root.
-pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<()> {
+/// root, and a binary for one platform or more; returns those platforms.
+pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<Vec<&'static Platform>> {
     let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| format!("not a zip archive: {e}"))?;
     let names: BTreeSet<String> = zip
         .file_names()
         .map(|n| n.map(|n| n.into_owned()))
         .collect::<std::result::Result<_, _>>()
         .map_err(|e| format!("zip: {e}"))?;
-    let mut required = vec![
-        "modelDescription.xml".to_string(),
-        format!("binaries/linux64/{identifier}.so"),
-        "documentation/index.html".to_string(),
-    ];
+    let mut required = vec!["modelDescription.xml".to_string(), "documentation/index.html".to_string()];
     required.extend(LICENSE_FILES.map(String::from));
     if with_plot {
         required.push("documentation/step_response.png".into());
@@ -162,7 +186,7 @@ pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<()> {
     if !xml.contains(&format!("modelIdentifier=\"{identifier}\"")) {
         return Err("the packaged modelDescription.xml names another modelIdentifier".into());
     }
-    Ok(())
+    platforms(&names, identifier)
 }
 
 /// `cargo xtask check`: re-checks an FMU file.
@@ -170,17 +194,53 @@ pub fn fmu(path: &Path) -> Result<()> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let described = model_description(&read_entry(path, "modelDescription.xml")?)?;
     let identifier = described.identifier;
+    let platforms = archive(&bytes, &identifier, false)?;
     let mut zip =
         zip::ZipArchive::new(std::io::Cursor::new(&bytes[..])).map_err(|e| format!("not a zip archive: {e}"))?;
-    let mut binary = Vec::new();
-    zip.by_name(&format!("binaries/linux64/{identifier}.so"))
-        .map_err(|e| format!("{e}"))?
-        .read_to_end(&mut binary)
-        .map_err(|e| format!("{e}"))?;
-    exports(&binary, described.model_exchange)?;
-    archive(&bytes, &identifier, false)?;
+    for platform in &platforms {
+        let mut library = Vec::new();
+        zip.by_name(&platform.binary(&identifier))
+            .map_err(|e| format!("{e}"))?
+            .read_to_end(&mut library)
+            .map_err(|e| format!("{e}"))?;
+        binary(platform, &library, described.model_exchange)?;
+    }
+    let folders: Vec<_> = platforms.iter().map(|p| p.folder).collect();
+    eprintln!("xtask: {}: binaries for {}", path.display(), folders.join(", "));
     let venv = python::ensure_venv("demo")?;
     schema(&[path], &venv)?;
     eprintln!("xtask: {} passes the checks", path.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::{GUID, entries, model_description};
+
+    fn names(entries: &[(String, Vec<u8>)]) -> BTreeSet<String> {
+        entries.iter().map(|(n, _)| n.clone()).collect()
+    }
+
+    #[test]
+    fn the_checks_follow_the_platform_folders_present() {
+        let xml = model_description(GUID, "2026-12-23T22:00:00Z", "x");
+        let both = entries(&xml, &[("darwin64", b"dylib"), ("win32", b"dll")], &[]);
+        let folders: Vec<_> = platforms(&names(&both), "t").unwrap().iter().map(|p| p.folder).collect();
+        assert_eq!(folders, ["darwin64", "win32"]);
+        let none = entries(&xml, &[], &[]);
+        assert!(platforms(&names(&none), "t").unwrap_err().contains("has no binary"));
+        let mut arm = entries(&xml, &[("linux64", b"so")], &[]);
+        arm.push(("binaries/aarch64-linux/t.so".into(), b"so".to_vec()));
+        assert!(platforms(&names(&arm), "t").unwrap_err().contains("binaries/aarch64-linux is not"));
+    }
+
+    #[test]
+    fn only_elf_binaries_have_their_symbols_read() {
+        let linux = platform::for_folder("linux64").unwrap();
+        assert!(binary(linux, b"MZ not an ELF", true).unwrap_err().contains("not a readable object file"));
+        for folder in ["win64", "darwin64", "win32"] {
+            assert_eq!(binary(platform::for_folder(folder).unwrap(), b"MZ not an ELF", true), Ok(()));
+        }
+    }
 }

@@ -5,13 +5,17 @@
 mod bench;
 mod c_host;
 mod check;
+#[cfg(test)]
+mod fixtures;
 mod instructions;
 mod memcheck;
 mod monopod;
 mod package;
+mod platform;
 mod python;
 mod system;
 
+use platform::BuildTarget;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
@@ -23,6 +27,9 @@ const USAGE: &str = "usage: cargo xtask <command>
 
 commands:
   fmu            build and check target/fmu/ieha.fmu and target/fmu/monopod.fmu, then run the step demo
+  fmu --target TRIPLE
+                 build and check both FMUs for a Rust target (x86_64-pc-windows-msvc, x86_64-apple-darwin,
+                 ...) into target/fmu/TRIPLE/, without Python: no XSD check, no demo
   c-host         build the FMU if needed, compile examples/c-host/ieha_host.c and run it on the knee preset
   monopod        the hopping-monopod co-simulation (examples/monopod.py), plots into target/monopod/
   test           every Rust and Python test, then memcheck (IEHA_SKIP_MEMCHECK=1 skips it)
@@ -45,6 +52,7 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         ["fmu"] => system::ensure(&[Need::Cc, Need::Python]).and_then(|()| fmu()).map(|_| ()),
+        ["fmu", "--target", triple] => fmu_for(triple),
         ["c-host"] => c_host(),
         ["monopod"] => monopod_example(),
         ["test"] => test(),
@@ -124,12 +132,13 @@ pub struct Fmus {
 /// The FMUs first, with the checks that need Rust alone; then the Python side: the schema
 /// check, the step demo, and the demo's plot added to the IEHA FMU's documentation.
 fn fmu() -> Result<Fmus> {
-    let build = package::build_release()?;
+    let host = BuildTarget::host()?;
+    let build = package::build_release(&host)?;
     warn_if_docs_stale(&build);
     let ieha = root().join("target/fmu/ieha.fmu");
     package::write_fmu(&build, &ieha)?;
     eprintln!("xtask: wrote {}", ieha.display());
-    let monopod = monopod::fmu()?;
+    let monopod = monopod::fmu(&host, &root().join("target/fmu"))?;
 
     let venv = python::ensure_venv("demo")?;
     check::schema(&[&ieha, &monopod], &venv)?;
@@ -140,10 +149,24 @@ fn fmu() -> Result<Fmus> {
     Ok(Fmus { ieha, monopod })
 }
 
+/// `cargo xtask fmu --target TRIPLE`: both FMUs built for `triple` into target/fmu/<triple>/,
+/// with the checks that need Rust alone. The XSD check and the demo are left to a plain
+/// `cargo xtask fmu`: they need Python (set up for Linux), and the demo a binary that loads here.
+fn fmu_for(triple: &str) -> Result<()> {
+    let target = BuildTarget::named(triple)?;
+    let dir = root().join("target/fmu").join(triple);
+    let build = package::build_release(&target)?;
+    let ieha = dir.join("ieha.fmu");
+    package::write_fmu(&build, &ieha)?;
+    let monopod = monopod::fmu(&target, &dir)?;
+    eprintln!("xtask: wrote {} and {} for {}", ieha.display(), monopod.display(), target.platform.folder);
+    Ok(())
+}
+
 /// `cargo xtask c-host`: the C host of examples/c-host on the packaged FMU, no Python.
 fn c_host() -> Result<()> {
     system::ensure(&[Need::Cc])?;
-    let build = package::build_release()?;
+    let build = package::build_release(&BuildTarget::host()?)?;
     let fmu = root().join("target/fmu/ieha.fmu");
     if package::up_to_date(&fmu, &build) {
         eprintln!("xtask: {} is up to date", fmu.display());
@@ -200,7 +223,7 @@ fn generated_variables(build: &package::Build) -> Result<String> {
 /// `cargo xtask docs`: docs/variables.md rewritten from build.rs' page.
 fn docs() -> Result<()> {
     system::ensure(&[Need::Cc])?;
-    let build = package::build_release()?;
+    let build = package::build_release(&BuildTarget::host()?)?;
     let page = generated_variables(&build)?;
     let path = root().join("docs/variables.md");
     if std::fs::read_to_string(&path).ok().as_deref() == Some(page.as_str()) {

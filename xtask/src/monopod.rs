@@ -1,14 +1,16 @@
 //! The second FMU of the workspace: fmus/monopod (the hopping monopod of thesis 4.2 on the
-//! generic FMI layer), packaged into target/fmu/monopod.fmu by `cargo xtask fmu` with the
-//! same checks as the IEHA FMU (rust-fmi's parser, the exported symbols, the archive layout
-//! here; fmpy's FMI 2.0 XSD once Python is there).
+//! generic FMI layer), packaged into target/fmu/monopod.fmu by `cargo xtask fmu` (into
+//! target/fmu/<triple>/ with `--target`) with the same checks as the IEHA FMU (rust-fmi's
+//! parser, the exported symbols, the archive layout here; fmpy's FMI 2.0 XSD once Python is
+//! there).
 
-use crate::{Result, package, root};
-use std::path::PathBuf;
+use crate::platform::BuildTarget;
+use crate::{Result, package};
+use std::path::{Path, PathBuf};
 
-/// Builds, checks and writes target/fmu/monopod.fmu; returns its path.
-pub fn fmu() -> Result<PathBuf> {
-    let (library, out_dir) = package::build_cdylib("monopod-fmu", "monopod")?;
+/// Builds for `target`, checks and writes `dir`/monopod.fmu; returns its path.
+pub fn fmu(target: &BuildTarget, dir: &Path) -> Result<PathBuf> {
+    let (library, out_dir) = package::build_cdylib("monopod-fmu", "monopod", target)?;
     let source = out_dir
         .ok_or("cargo did not report the output directory of monopod-fmu's build.rs")?
         .join("modelDescription.xml");
@@ -22,8 +24,8 @@ pub fn fmu() -> Result<PathBuf> {
         <code>storage.active</code> back to the IEHA. See <code>examples/monopod.py</code> and \
         <code>examples/monopod/monopod.ssd</code> of the ieha-fmu repository; the variables are in \
         modelDescription.xml.</p></body></html>\n";
-    let path = root().join("target/fmu/monopod.fmu");
-    package::write_small_fmu(xml, &library, documentation, &path)?;
+    let path = dir.join("monopod.fmu");
+    package::write_small_fmu(xml, &library, target.platform, documentation, &path)?;
     eprintln!("xtask: wrote {}", path.display());
     Ok(path)
 }

@@ -1,41 +1,49 @@
 //! Building the release libraries and writing the .fmu archives, with the checks that need
 //! Rust alone (the model description's parse, the exported symbols, the layout).
 
+use crate::platform::{BuildTarget, Platform};
 use crate::{Result, cargo_json, check, root};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// What the release build produced.
 pub struct Build {
-    /// The cdylib (`libieha.so`).
+    /// The cdylib (`libieha.so`, `ieha.dll`, `libieha.dylib`).
     pub library: PathBuf,
+    /// The platform it was built for.
+    pub platform: &'static Platform,
     /// build.rs' output directory: the resolved modelDescription.xml, index.html and
     /// variables.md.
     pub out_dir: PathBuf,
 }
 
-/// `cargo build --release -p ieha --lib`: the FMU's library and its build.rs output.
-pub fn build_release() -> Result<Build> {
-    let (library, out_dir) = build_cdylib("ieha", "ieha")?;
+/// `cargo build --release -p ieha --lib` for `target`: the FMU's library and its build.rs
+/// output.
+pub fn build_release(target: &BuildTarget) -> Result<Build> {
+    let (library, out_dir) = build_cdylib("ieha", "ieha", target)?;
     let out_dir = out_dir.ok_or("cargo did not report the output directory of ieha's build.rs")?;
-    Ok(Build { library, out_dir })
+    Ok(Build { library, platform: target.platform, out_dir })
 }
 
-/// `cargo build --release -p <package> --lib`, reading cargo's JSON messages: the cdylib of
-/// the library target `lib_name`, and the output directory of that package's build script
-/// if it has one (the build scripts of its dependencies report theirs too: matched by the
-/// package id of the library's artifact).
-pub fn build_cdylib(package: &str, lib_name: &str) -> Result<(PathBuf, Option<PathBuf>)> {
-    let messages = cargo_json(&["build", "--release", "--package", package, "--lib"])?;
+/// `cargo build --release -p <package> --lib` for `target`, reading cargo's JSON messages:
+/// the cdylib of the library target `lib_name` (by the file name the platform gives it), and
+/// the output directory of that package's build script if it has one (the build scripts of
+/// its dependencies report theirs too: matched by the package id of the library's artifact).
+pub fn build_cdylib(package: &str, lib_name: &str, target: &BuildTarget) -> Result<(PathBuf, Option<PathBuf>)> {
+    let mut args = vec!["build", "--release", "--package", package, "--lib"];
+    args.extend(target.cargo_args());
+    let messages = cargo_json(&args)?;
+    let file_name = target.platform.cdylib_file(lib_name);
+    let is_cdylib = |f: &&str| Path::new(f).file_name().is_some_and(|n| n.to_str() == Some(file_name.as_str()));
     let (library, id) = messages
         .iter()
         .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == lib_name)
         .filter_map(|m| {
-            let so = m["filenames"].as_array()?.iter().filter_map(|f| f.as_str()).find(|f| f.ends_with(".so"))?;
-            Some((PathBuf::from(so), m["package_id"].clone()))
+            let cdylib = m["filenames"].as_array()?.iter().filter_map(|f| f.as_str()).find(is_cdylib)?;
+            Some((PathBuf::from(cdylib), m["package_id"].clone()))
         })
         .next_back()
-        .ok_or_else(|| format!("cargo did not report the cdylib of {package}"))?;
+        .ok_or_else(|| format!("cargo did not report the cdylib {file_name} of {package}"))?;
     let out_dir = messages
         .iter()
         .filter(|m| m["reason"] == "build-script-executed" && m["package_id"] == id)
@@ -63,27 +71,33 @@ pub fn write_fmu(build: &Build, path: &Path) -> Result<()> {
     let xml = String::from_utf8(read(&build.out_dir.join("modelDescription.xml"))?)
         .map_err(|_| "modelDescription.xml is not UTF-8")?;
     let index = read(&build.out_dir.join("index.html"))?;
-    write_checked(xml, &build.library, index, path)
+    write_checked(xml, &build.library, build.platform, index, path)
 }
 
 /// A small FMU of this workspace on the generic FMI layer (fmus/null, fmus/monopod): its
 /// model description (without a generation date), its cdylib and a one-page documentation,
 /// through the same checks, written to `path` when they pass.
-pub fn write_small_fmu(xml: String, library: &Path, documentation: &str, path: &Path) -> Result<()> {
-    write_checked(xml, library, documentation.as_bytes().to_vec(), path)
+pub fn write_small_fmu(
+    xml: String,
+    library: &Path,
+    platform: &Platform,
+    documentation: &str,
+    path: &Path,
+) -> Result<()> {
+    write_checked(xml, library, platform, documentation.as_bytes().to_vec(), path)
 }
 
 /// Stamps the model description, checks it and the library's symbols, zips them with the
 /// documentation page and the licenses, checks the layout, and only then writes the archive.
-fn write_checked(xml: String, library: &Path, index: Vec<u8>, path: &Path) -> Result<()> {
+fn write_checked(xml: String, library: &Path, platform: &Platform, index: Vec<u8>, path: &Path) -> Result<()> {
     let xml = stamped(xml)?;
     let described = check::model_description(&xml)?;
     let binary = read(library)?;
-    check::exports(&binary, described.model_exchange)?;
+    check::binary(platform, &binary, described.model_exchange)?;
     let identifier = described.identifier;
     let mut entries = vec![
         ("modelDescription.xml".to_string(), xml.into_bytes()),
-        (format!("binaries/linux64/{identifier}.so"), binary),
+        (platform.binary(&identifier), binary),
         ("documentation/index.html".to_string(), index),
     ];
     entries.extend(licenses(&identifier)?);
@@ -126,7 +140,7 @@ fn licenses(identifier: &str) -> Result<Vec<(String, Vec<u8>)>> {
     ])
 }
 
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
@@ -178,4 +192,31 @@ pub fn up_to_date(fmu: &Path, build: &Build) -> bool {
         root().join("LICENSE-APACHE"),
     ];
     sources.iter().all(|s| modified(s).is_some_and(|m| m <= written))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::{GUID, model_description, names};
+    use crate::platform::for_folder;
+
+    #[test]
+    fn the_packaged_binary_is_the_model_identifier_with_the_platform_extension() {
+        let dir = std::env::temp_dir().join(format!("ieha-xtask-package-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let library = dir.join("t.dll");
+        std::fs::write(&library, b"MZ stands for a library built elsewhere").unwrap();
+        let xml = model_description(GUID, "", "x");
+        for (folder, binary) in [("win64", "binaries/win64/t.dll"), ("darwin64", "binaries/darwin64/t.dylib")] {
+            let path = dir.join(format!("{folder}.fmu"));
+            write_small_fmu(xml.clone(), &library, for_folder(folder).unwrap(), "<p>t</p>", &path).unwrap();
+            let names = names(&std::fs::read(&path).unwrap());
+            let binaries: Vec<_> = names.iter().filter(|n| n.starts_with("binaries/")).collect();
+            assert_eq!(binaries, [binary]);
+        }
+        // linux64's binary has its exported symbols checked: these bytes are no ELF library.
+        let linux = write_small_fmu(xml, &library, for_folder("linux64").unwrap(), "<p>t</p>", &dir.join("l.fmu"));
+        assert!(linux.unwrap_err().contains("not a readable object file"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
