@@ -15,6 +15,7 @@ use std::str::FromStr;
 /// What the checks learn from the model description.
 pub struct Described {
     pub identifier: String,
+    pub guid: String,
     pub model_exchange: bool,
 }
 
@@ -41,7 +42,7 @@ pub fn model_description(xml: &str) -> Result<Described> {
     {
         return Err("ModelExchange and CoSimulation must share the modelIdentifier: one binary serves both".into());
     }
-    Ok(Described { identifier, model_exchange: md.model_exchange.is_some() })
+    Ok(Described { identifier, guid: md.guid.clone(), model_exchange: md.model_exchange.is_some() })
 }
 
 /// Validates the model descriptions of packaged FMUs against fmpy's copy of the FMI 2.0 XSD

@@ -9,6 +9,7 @@ mod check;
 mod fixtures;
 mod instructions;
 mod memcheck;
+mod merge;
 mod monopod;
 mod package;
 mod platform;
@@ -30,6 +31,8 @@ commands:
   fmu --target TRIPLE
                  build and check both FMUs for a Rust target (x86_64-pc-windows-msvc, x86_64-apple-darwin,
                  ...) into target/fmu/TRIPLE/, without Python: no XSD check, no demo
+  fmu --merge A.fmu B.fmu... [-o OUT]
+                 one FMU with the binaries of all (same model description and GUID); OUT defaults to A.fmu
   c-host         build the FMU if needed, compile examples/c-host/ieha_host.c and run it on the knee preset
   monopod        the hopping-monopod co-simulation (examples/monopod.py), plots into target/monopod/
   test           every Rust and Python test, then memcheck (IEHA_SKIP_MEMCHECK=1 skips it)
@@ -53,6 +56,7 @@ fn main() -> ExitCode {
         }
         ["fmu"] => system::ensure(&[Need::Cc, Need::Python]).and_then(|()| fmu()).map(|_| ()),
         ["fmu", "--target", triple] => fmu_for(triple),
+        ["fmu", "--merge", ref rest @ ..] => merge::command(rest),
         ["c-host"] => c_host(),
         ["monopod"] => monopod_example(),
         ["test"] => test(),
