@@ -208,44 +208,42 @@ mod tests {
         assert_eq!(platforms.iter().map(|p| p.folder).collect::<Vec<_>>(), folders, "the table's order");
     }
 
+    /// An FMU of `t` built later, with one binary.
+    fn later(name: &str, guid: &str, description: &str, binary: (&str, &[u8])) -> Archive {
+        fmu(name, &model_description(guid, "2026-12-24T00:00:00Z", description), &[binary], &[])
+    }
+
+    /// Why the Linux FMU and `other` cannot be merged.
+    fn refusal(other: Archive) -> String {
+        merge(&[linux("2026-12-23T22:00:00Z"), other]).unwrap_err()
+    }
+
     #[test]
     fn another_guid_is_refused() {
-        let other = model_description("{8c4e810f-3df3-4a00-8276-176fa3c9f001}", "2026-12-23T22:00:00Z", "x");
-        let windows = fmu("windows.fmu", &other, &[("win64", b"MZ")], &[]);
-        let e = merge(&[linux("2026-12-23T22:00:00Z"), windows]).unwrap_err();
+        let e = refusal(later("windows.fmu", "{8c4e810f-3df3-4a00-8276-176fa3c9f001}", "x", ("win64", b"MZ")));
         assert!(e.contains("different models: GUID") && e.contains("windows.fmu"), "{e}");
     }
 
     #[test]
     fn another_model_description_under_the_same_guid_is_refused() {
-        let windows =
-            fmu("windows.fmu", &model_description(GUID, "2026-12-23T22:00:00Z", "y"), &[("win64", b"MZ")], &[]);
-        let e = merge(&[linux("2026-12-23T22:00:00Z"), windows]).unwrap_err();
+        let e = refusal(later("windows.fmu", GUID, "y", ("win64", b"MZ")));
         assert!(e.contains("modelDescription.xml differ") && e.contains("from line 6"), "{e}");
     }
 
     #[test]
     fn a_platform_twice_must_be_the_same_bytes() {
-        let again =
-            fmu("again.fmu", &model_description(GUID, "2026-12-24T00:00:00Z", "x"), &[("linux64", b"\x7fELF so")], &[]);
+        let again = later("again.fmu", GUID, "x", ("linux64", b"\x7fELF so"));
         let (_, platforms) = merge(&[linux("2026-12-23T22:00:00Z"), again]).unwrap();
         assert_eq!(platforms.len(), 1);
-        let rebuilt = fmu(
-            "rebuilt.fmu",
-            &model_description(GUID, "2026-12-24T00:00:00Z", "x"),
-            &[("linux64", b"\x7fELF 2")],
-            &[],
-        );
-        let e = merge(&[linux("2026-12-23T22:00:00Z"), rebuilt]).unwrap_err();
+        let e = refusal(later("rebuilt.fmu", GUID, "x", ("linux64", b"\x7fELF 2")));
         assert!(e.contains("both have binaries/linux64 and they differ"), "{e}");
     }
 
     #[test]
     fn a_binary_not_named_after_the_model_is_refused() {
-        let xml = model_description(GUID, "2026-12-23T22:00:00Z", "x");
-        let mut odd = fmu("odd.fmu", &xml, &[], &[]);
-        odd.entries.push(("binaries/win64/libt.dll".into(), b"MZ".to_vec()));
-        let e = merge(&[linux("2026-12-23T22:00:00Z"), odd]).unwrap_err();
+        let mut odd = later("odd.fmu", GUID, "x", ("win64", b"MZ"));
+        odd.entries.iter_mut().find(|(n, _)| n.starts_with("binaries/")).unwrap().0 = "binaries/win64/libt.dll".into();
+        let e = refusal(odd);
         assert!(e.contains("odd.fmu") && e.contains("binaries/win64/t.dll"), "{e}");
     }
 
