@@ -53,11 +53,14 @@ pub struct Convergence {
     previous: f64,
     /// Consecutive steps that hardly lowered the residual.
     stalls: u32,
+    /// The Jacobian was refreshed since the last full correction: that correction's size
+    /// measures the old matrix, so the next one's ratio to it is no sign of slow contraction.
+    refreshed: bool,
 }
 
 impl Convergence {
     pub fn new(tolerance: f64, max_iterations: usize) -> Self {
-        Self { tolerance, max_iterations, previous: f64::INFINITY, stalls: 0 }
+        Self { tolerance, max_iterations, previous: f64::INFINITY, stalls: 0, refreshed: false }
     }
 
     pub fn max_iterations(&self) -> usize {
@@ -83,10 +86,16 @@ impl Convergence {
         if self.stalls >= 2 {
             return Verdict::Stalled;
         }
-        let slow = lambda < 1.0 || step > SLOW_CONTRACTION * self.previous;
+        let slow = lambda < 1.0 || (step > SLOW_CONTRACTION * self.previous && !self.refreshed);
+        self.refreshed = false;
         // A rate of contraction is only meaningful between full Newton steps.
         self.previous = if lambda < 1.0 { f64::INFINITY } else { step };
         if slow { Verdict::TooSlow } else { Verdict::Contracting }
+    }
+
+    /// The Jacobian was refreshed after a slow contraction (see `refreshed`).
+    pub fn on_refresh(&mut self) {
+        self.refreshed = true;
     }
 
     /// Records a full correction of size `step` taken without a line search.
@@ -310,6 +319,7 @@ impl Newton {
                             eq.system.solve_locals(eq.t, u, eq.c, eq.rhs, eq.scale);
                         }
                         self.refresh(eq, matrix, u)?;
+                        convergence.on_refresh();
                         // The residual of `u` is still in the work space (the refresh
                         // evaluates f into the matrix's own), unless its states were just
                         // solved.
@@ -480,6 +490,19 @@ mod tests {
         // Damped: too slow too, and the rate is forgotten.
         assert_eq!(convergence.on_step(1e-6, 0.5, 0.3, 0.2), Verdict::TooSlow);
         assert_eq!(convergence.on_correction(1e-6), Verdict::Contracting);
+    }
+
+    #[test]
+    fn the_first_correction_on_a_fresh_jacobian_is_not_judged_against_the_old_ones() {
+        let mut convergence = Convergence::new(1e-7, 15);
+        assert_eq!(convergence.on_step(2.5e-3, 1.0, 1.0, 8e-3), Verdict::Contracting);
+        // 7e-4 after 2.5e-3 on the same matrix: too slow, and the Jacobian is refreshed.
+        assert_eq!(convergence.on_step(7e-4, 1.0, 8e-3, 1e-3), Verdict::TooSlow);
+        convergence.on_refresh();
+        // The next correction, on the fresh matrix, against one taken on the old: no verdict.
+        assert_eq!(convergence.on_step(6e-4, 1.0, 1e-3, 2e-7), Verdict::Contracting);
+        // The one after is judged again.
+        assert_eq!(convergence.on_step(1e-4, 1.0, 2e-7, 1e-7), Verdict::TooSlow);
     }
 
     #[test]
