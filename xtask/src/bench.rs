@@ -358,52 +358,114 @@ fn short(v: f64) -> String {
     }
 }
 
-/// Prints the table as Markdown (it pastes into the README as it is).
+/// The printed table's width in characters; the notes and the texts cut to fit stay whole in
+/// results.csv.
+const TABLE_WIDTH: usize = 120;
+
+/// Prints the table as Markdown, a table per section and case (see [`table_lines`]).
 fn print_table(rows: &[Vec<String>]) {
-    let titles = [
-        "section",
-        "case",
-        "configuration",
-        "value",
-        "unit",
-        "E err 1ms %|X|",
-        "E err 0.1ms %|X|",
-        "rod end rel",
-        "flow rel",
-        "p err % range",
-        "target",
-        "note",
-    ];
-    let cells: Vec<Vec<String>> = rows
-        .iter()
-        .map(|r| {
-            r.iter()
-                .enumerate()
-                .map(|(i, f)| match (i, f.parse::<f64>()) {
-                    (3 | 5..=9, Ok(v)) => short(v),
-                    _ => f.replace('|', "/"),
-                })
-                .collect()
-        })
-        .collect();
-    let mut widths: Vec<usize> = titles.iter().map(|t| t.len()).collect();
-    for r in &cells {
-        for (w, c) in widths.iter_mut().zip(r) {
+    println!();
+    for line in table_lines(rows) {
+        println!("{line}");
+    }
+    println!();
+}
+
+/// The printed table: per section and case (a machine row's case is its "what"), a table of
+/// what was measured (the configuration, cut to fit [`TABLE_WIDTH`]), the value and its unit,
+/// the accuracy columns the rows have (units in their titles), and the target's verdict;
+/// numbers at three significant figures.
+fn table_lines(rows: &[Vec<String>]) -> Vec<String> {
+    let mut groups: Vec<(String, Vec<&Vec<String>>)> = Vec::new();
+    for r in rows {
+        let title = if r[0] == "machine" { r[0].clone() } else { format!("{}, {}", r[0], r[1]) };
+        match groups.iter_mut().find(|(t, _)| *t == title) {
+            Some((_, members)) => members.push(r),
+            None => groups.push((title, vec![r])),
+        }
+    }
+    let mut lines = Vec::new();
+    for (title, rows) in groups {
+        lines.push(format!("{title}:"));
+        lines.extend(group_lines(&rows));
+        lines.push(String::new());
+    }
+    lines.pop();
+    lines
+}
+
+/// One group's table (see [`table_lines`]).
+fn group_lines(rows: &[&Vec<String>]) -> Vec<String> {
+    // (column of HEADER, printed title); the unit follows the value.
+    let numbers = [(3, "value"), (5, "E 1ms %X"), (6, "E .1ms %X"), (7, "rod rel"), (8, "flow rel"), (9, "p %range")];
+    let mut titles = vec!["what".to_string()];
+    let mut cells: Vec<Vec<String>> = rows.iter().map(|r| vec![what(r)]).collect();
+    let mut add_column = |title: &str, cell: &dyn Fn(&Vec<String>) -> String| {
+        let column: Vec<String> = rows.iter().map(|r| cell(r)).collect();
+        if column.iter().any(|c| !c.is_empty()) {
+            titles.push(title.to_string());
+            cells.iter_mut().zip(column).for_each(|(row, c)| row.push(c));
+        }
+    };
+    for (i, title) in numbers {
+        add_column(title, &|r: &Vec<String>| r[i].parse::<f64>().map_or_else(|_| r[i].clone(), short));
+        if i == 3 {
+            add_column("unit", &|r: &Vec<String>| r[4].clone());
+        }
+    }
+    add_column("target", &|r: &Vec<String>| verdict(&r[10]).to_string());
+    let mut widths: Vec<usize> = titles.iter().map(|t| t.chars().count()).collect();
+    for row in &cells {
+        for (w, c) in widths.iter_mut().zip(row) {
             *w = (*w).max(c.chars().count());
         }
     }
+    let others: usize = widths[1..].iter().sum::<usize>() + 3 * widths.len() + 1;
+    widths[0] = widths[0].min(TABLE_WIDTH.saturating_sub(others).max(12));
     let line = |fields: &[String]| {
-        let padded: Vec<String> =
-            fields.iter().zip(&widths).map(|(f, w)| format!("{f}{}", " ".repeat(w - f.chars().count()))).collect();
-        println!("| {} |", padded.join(" | "));
+        let padded: Vec<String> = fields.iter().zip(&widths).map(|(f, &w)| fit(f, w)).collect();
+        format!("| {} |", padded.join(" | "))
     };
-    println!();
-    line(&titles.map(String::from));
-    line(&widths.iter().map(|w| "-".repeat(*w)).collect::<Vec<_>>());
-    for r in &cells {
-        line(r);
+    let mut lines = vec![line(&titles), line(&widths.iter().map(|w| "-".repeat(*w)).collect::<Vec<_>>())];
+    lines.extend(cells.iter().map(|row| line(row)));
+    lines
+}
+
+/// What a row measured: its configuration, or a machine row's case with its texts.
+fn what(r: &[String]) -> String {
+    if r[0] == "machine" {
+        [r[1].as_str(), r[2].as_str(), r[11].as_str()]
+            .iter()
+            .filter(|s| !s.is_empty())
+            .copied()
+            .collect::<Vec<_>>()
+            .join(": ")
+    } else {
+        r[2].clone()
     }
-    println!();
+}
+
+/// A target's verdict: MISSED if any part of it is, met if all are, else nothing.
+fn verdict(target: &str) -> &'static str {
+    if target.contains("MISSED") {
+        "MISSED"
+    } else if target.contains("met") {
+        "met"
+    } else {
+        ""
+    }
+}
+
+/// `text` padded or cut (ending in an ellipsis) to `width` characters, Markdown's `|` as `/`.
+fn fit(text: &str, width: usize) -> String {
+    let text = text.replace('|', "/");
+    let n = text.chars().count();
+    if n <= width {
+        format!("{text}{}", " ".repeat(width - n))
+    } else {
+        let cut: String = text.chars().take(width.saturating_sub(1)).collect();
+        format!("{cut}\u{2026}")
+    }
 }
 
 #[cfg(test)]
@@ -415,6 +477,76 @@ mod tests {
         let rows = parse_csv("a,\"b, c\",\"say \"\"x\"\"\",\nplain\n");
         assert_eq!(rows[0], ["a", "b, c", "say \"x\"", ""]);
         assert_eq!(rows[1], ["plain"]);
+    }
+
+    #[test]
+    fn the_printed_table_fits_its_width_with_three_digits() {
+        let long = "x".repeat(300);
+        let rows = vec![
+            row(&["machine", "cpu", "", "", "", "", "", "", "", "", "", "AMD EPYC"]),
+            row(&[
+                "realtime",
+                "fig2.9 step",
+                &long,
+                "247.444516753231",
+                "x real time",
+                "",
+                "",
+                "",
+                "",
+                "",
+                ">= 1000x: MISSED",
+                &long,
+            ]),
+            row(&[
+                "work-precision",
+                "fig2.9",
+                "SDIRK2, 1e-3",
+                "164.2",
+                "x real time",
+                "0.0155555",
+                "0.01",
+                "9.689e-7",
+                "",
+                "",
+                "E<1%: accuracy met, speed MISSED",
+                "",
+            ]),
+            row(&[
+                "work-precision",
+                "held sine",
+                "SDIRK2",
+                "",
+                "",
+                "0.0904",
+                "",
+                "2.59e-5",
+                "",
+                "",
+                "accuracy met",
+                "",
+            ]),
+        ];
+        let lines = table_lines(&rows);
+        assert!(lines.iter().all(|l| l.chars().count() <= TABLE_WIDTH), "{lines:#?}");
+        let text = lines.join("\n");
+        for expected in [
+            "| 247 ",
+            "x real time",
+            "| 0.0156 ",
+            "9.69e-7",
+            "MISSED",
+            "cpu: AMD EPYC",
+            "\u{2026}",
+            "work-precision, fig2.9:",
+            "| SDIRK2, 1e-3 ",
+        ] {
+            assert!(text.contains(expected), "{expected} not in\n{text}");
+        }
+        assert!(!text.contains("247.44") && !text.contains("| note"), "{text}");
+        // A section prints only the columns it has: the machine rows have no accuracy.
+        let machine = &lines[1];
+        assert!(machine.starts_with("| what") && !machine.contains("rod rel"), "{machine}");
     }
 
     #[test]
