@@ -519,10 +519,14 @@ fn full() {
     let ieha_dir = unpack(&ieha_path).unwrap();
     let null_dir = unpack(&null_path).unwrap();
 
-    // Memory first, in child processes (nothing else runs meanwhile).
-    eprintln!("bench: memory, {INSTANCES} instances per process");
-    let mem_ieha = measure_memory(ieha_dir.archive_path(), INSTANCES);
-    let mem_null = measure_memory(null_dir.archive_path(), INSTANCES);
+    // Memory first, in child processes (nothing else runs meanwhile); not in a quick run.
+    let quick = quick_mode();
+    let (mem_ieha, mem_null) = if quick {
+        (Err("not measured in a quick run".to_string()), Err("not measured in a quick run".to_string()))
+    } else {
+        eprintln!("bench: memory, {INSTANCES} instances per process");
+        (measure_memory(ieha_dir.archive_path(), INSTANCES), measure_memory(null_dir.archive_path(), INSTANCES))
+    };
 
     let ieha = Fmu::load("ieha", ieha_dir.archive_path()).unwrap();
     let null = Fmu::load("null", null_dir.archive_path()).unwrap();
@@ -554,7 +558,8 @@ fn full() {
     let sine_fixed_stats = rlib_sine_run(&sine_fixed, SINE_RUN, false).stats;
     let start = Instant::now();
     let mut reps = 0;
-    while reps < 15 || (reps < 200 && start.elapsed() < Duration::from_secs(10)) {
+    let (min_reps, budget) = if quick { (3, Duration::ZERO) } else { (15, Duration::from_secs(10)) };
+    while reps < min_reps || (reps < 200 && start.elapsed() < budget) {
         push("bare", bare_pairs(null.get_types_platform, FLOOR_PAIRS));
         push("floor", null.pairs(cn, &mut tn, FLOOR_PAIRS, &mut values));
         push("floor step", null.calls(cn, &mut tn, FLOOR_PAIRS, &mut values, Calls::DoStep));
@@ -584,8 +589,10 @@ fn full() {
     ieha.free(ci);
     null.free(cn);
     let (phases, phase_pieces) = rlib_phases(reps);
-    eprintln!("bench: the per-piston model on the held sine");
-    let (pistons_sine, pistons_sine_worst, pistons_sine_stats) = per_piston_sine(3, SINE_RUN);
+    let pistons_sine = (!quick).then(|| {
+        eprintln!("bench: the per-piston model on the held sine");
+        per_piston_sine(3, SINE_RUN)
+    });
 
     // Best and median per call (or per iteration), in ns.
     let ns = |key: &str, n: usize| {
@@ -778,24 +785,27 @@ fn full() {
         .value(fmu_sine_worst_ns / 1e3, "us")
         .target(format!("<= 100 us: {}", if fmu_sine_worst_ns <= 100e3 { "met" } else { "MISSED" }))
         .note(format!("the least of the {reps} runs' slowest step; the mean step {} us", sig(fmu_sine_ns / 1e3))),
-        Row::new("realtime", "2 Hz sine, 0.8 Emax, 1 s, Table 2.1, model.pump = 1 (20 pistons)", "rlib, input set every 1 ms")
-            .value(SINE_RUN as f64 * COMM / pistons_sine.as_secs_f64(), "x real time")
-            .target(format!(
-                ">= 5x: {}; slowest step <= 1 ms: {}",
-                if SINE_RUN as f64 * COMM >= 5.0 * pistons_sine.as_secs_f64() { "met" } else { "MISSED" },
-                if pistons_sine_worst <= Duration::from_millis(1) { "met" } else { "MISSED" }
-            ))
-            .note(format!(
-                "best of 3; the slowest step {} us (the least of the runs'), the mean {} us; accuracy not measured (no reference with a held input); {}",
-                sig(pistons_sine_worst.as_secs_f64() * 1e6),
-                sig(pistons_sine.as_secs_f64() * 1e6 / SINE_RUN as f64),
-                stats(&pistons_sine_stats)
-            )),
         Row::new("realtime", "2 Hz sine, 0.8 Emax, 1 s, Table 2.1", "rlib, solver.tolerance = 0 (fixed 1 ms grid), for comparison")
             .value(rtf(rlib_sine_fixed_ns), "x real time")
             .note(format!("accuracy not measured for the sine (no reference with a held input); {}", stats(&sine_fixed_stats))),
     ];
-    for (label, m) in [("IEHA", &mem_ieha), ("floor FMU", &mem_null)] {
+    if let Some((pistons_sine, pistons_sine_worst, pistons_sine_stats)) = pistons_sine {
+        let row = Row::new("realtime", "2 Hz sine, 0.8 Emax, 1 s, Table 2.1, model.pump = 1 (20 pistons)", "rlib, input set every 1 ms")
+        .value(SINE_RUN as f64 * COMM / pistons_sine.as_secs_f64(), "x real time")
+        .target(format!(
+            ">= 5x: {}; slowest step <= 1 ms: {}",
+            if SINE_RUN as f64 * COMM >= 5.0 * pistons_sine.as_secs_f64() { "met" } else { "MISSED" },
+            if pistons_sine_worst <= Duration::from_millis(1) { "met" } else { "MISSED" }
+        ))
+        .note(format!(
+            "best of 3; the slowest step {} us (the least of the runs'), the mean {} us; accuracy not measured (no reference with a held input); {}",
+            sig(pistons_sine_worst.as_secs_f64() * 1e6),
+            sig(pistons_sine.as_secs_f64() * 1e6 / SINE_RUN as f64),
+            stats(&pistons_sine_stats)
+        ));
+        rows.insert(rows.len() - 1, row);
+    }
+    for (label, m) in [("IEHA", &mem_ieha), ("floor FMU", &mem_null)].into_iter().filter(|_| !quick) {
         let config = format!("{label}: {INSTANCES} instances, instantiate + setup + init + 1 step each");
         match m {
             Ok(m) => {

@@ -17,6 +17,7 @@
 //!   cargo bench --bench work_precision -- --pistons    (only the piston rows, printed; they use
 //!                                                       the SciPy reference if it is there)
 //!   cargo bench --bench work_precision -- --held-sine  (only the held sine's accuracy, printed)
+//!   cargo bench --bench work_precision -- --quick      (the headline rows, for `cargo xtask bench --quick`)
 
 mod common;
 
@@ -341,7 +342,42 @@ fn main() {
         }
         return;
     }
-    if bench_mode() { full() } else { smoke() }
+    if quick_mode() {
+        quick();
+    } else if bench_mode() {
+        full()
+    } else {
+        smoke()
+    }
+}
+
+/// `--quick`: the headline rows, briefly timed: the default configuration on the Fig. 2.9
+/// step (against the stored CVODE reference, else our RK4), the held sine, and 20 pistons
+/// (against the stored SciPy reference, else unmeasured), without the other configurations
+/// and the tight runs of our own solver.
+fn quick() {
+    let cases = cases();
+    let case = &cases[0];
+    let reference = reference(case, &reference_dir());
+    let config = configs().into_iter().find(Config::is_default).expect("a default configuration");
+    let params = config.apply(&case.params);
+    let run = |comm: f64| {
+        simulate(&params, case.spool, comm, case.stop_time)
+            .map(|(s, stats)| (compare(&s, comm, &reference.series, case.spool), stats))
+    };
+    let mut point = Point { case: 0, at_1ms: run(1e-3), at_01ms: run(1e-4), config, timing: None, timing_horizon: 0.0 };
+    pin_to_one_core();
+    point.timing = Some(time_repeated(3, 50, Duration::from_millis(300), || {
+        timed_run(&params, case.spool, 1e-3, case.stop_time);
+    }));
+    point.timing_horizon = case.stop_time;
+    let rows = vec![
+        Row::new("reference", case.name, case.description).note(reference.source.clone()),
+        point_row(case, &point, &reference),
+        held_sine_accuracy(),
+        per_piston(case, 20, Method::Sdirk2, Effort::Quick),
+    ];
+    write_rows("work_precision", &rows);
 }
 
 /// The experiments for references/cvode.py: case, stop time, variable, start value.
@@ -408,7 +444,7 @@ fn smoke() {
 
 fn full() {
     let out = out_dir();
-    let ref_dir = out.join("reference");
+    let ref_dir = reference_dir();
     let cases = cases();
     check_cases(&cases);
 
@@ -562,7 +598,7 @@ fn held_sine_accuracy() -> Row {
         }
         Ok((e, m.outputs().rod_position, m.solver_stats()))
     };
-    let dir = out_dir().join("reference");
+    let dir = reference_dir();
     let row = Row::new("work-precision", "held sine", "SDIRK2 defaults, 2 Hz sine of 0.8 Emax set every 1 ms, 1 s")
         .target("E<1% of |X| rod<0.1%");
     let (reference, source) = match read_held_cvode(&dir) {
@@ -638,9 +674,9 @@ fn pistons(case: &Case) -> Vec<Row> {
         rows.push(row);
     }
     for n in [10u32, 20, 40] {
-        rows.push(per_piston(case, n, Method::Sdirk2));
+        rows.push(per_piston(case, n, Method::Sdirk2, Effort::Full));
     }
-    rows.push(per_piston(case, 20, Method::Sdirk3));
+    rows.push(per_piston(case, 20, Method::Sdirk3, Effort::Full));
     rows
 }
 
@@ -653,7 +689,7 @@ fn pistons(case: &Case) -> Vec<Row> {
 /// solver, not independent), and how far that tight run itself is from SciPy's. (Model
 /// Exchange cannot carry the per-piston model for CVODE, and explicit RK4 would need
 /// steps below 1e-10 s: pressure modes near 1e10 1/s.)
-fn per_piston(case: &Case, n: u32, method: Method) -> Row {
+fn per_piston(case: &Case, n: u32, method: Method, effort: Effort) -> Row {
     let mut params = case.params.clone();
     params.model.pump = ieha::model::params::PumpModel::Pistons;
     params.pump.pistons = n;
@@ -673,13 +709,25 @@ fn per_piston(case: &Case, n: u32, method: Method) -> Row {
     });
     let mut tight = params.clone();
     tight.solver.tolerance *= 1e-3;
-    let (run, own) = match (piston_samples(&params, case.spool), piston_samples(&tight, case.spool)) {
-        (Ok(r), Ok(t)) => (r, t),
-        (Err(e), _) | (_, Err(e)) => return row.note(format!("run {e}")),
+    let run = match piston_samples(&params, case.spool) {
+        Ok(r) => r,
+        Err(e) => return row.note(format!("run {e}")),
     };
-    let scipy = read_piston_reference(&out_dir().join("reference"), n);
-    let (p_own, ripple_own) = piston_metrics(&run, &own);
-    let t = time_repeated(3, 20, Duration::from_secs(3), || {
+    // The tight run of our own solver: a second, dependent check, left out of a quick run.
+    let own = match effort {
+        Effort::Full => match piston_samples(&tight, case.spool) {
+            Ok(t) => Some(t),
+            Err(e) => return row.note(format!("tight run {e}")),
+        },
+        Effort::Quick => None,
+    };
+    let scipy = read_piston_reference(&reference_dir(), n);
+    let own_metrics = own.as_ref().map(|own| piston_metrics(&run, own));
+    let (min_runs, budget) = match effort {
+        Effort::Full => (3, Duration::from_secs(3)),
+        Effort::Quick => (2, Duration::from_millis(500)),
+    };
+    let t = time_repeated(min_runs, 20, budget, || {
         timed_run(&params, case.spool, 1e-3, PISTON_HORIZON);
     });
     let factor = PISTON_HORIZON / t.best.as_secs_f64();
@@ -688,7 +736,6 @@ fn per_piston(case: &Case, n: u32, method: Method) -> Row {
     let (p_pct, ripple_pct, note) = match &scipy {
         Ok(r) => {
             let (p, ripple) = piston_metrics(&run, &r.samples);
-            let (p_tight, ripple_tight) = piston_metrics(&own, &r.samples);
             let (own_steps, own_error) = match piston_error_at_own_steps(&params, case.spool, r) {
                 Ok((e, count)) => (format!("{} % at its {count} internal step ends in the window", sig(e)), Some(e)),
                 Err(e) => (format!("not measured ({e})"), None),
@@ -696,43 +743,69 @@ fn per_piston(case: &Case, n: u32, method: Method) -> Row {
             let peer = r.wall.map_or(String::new(), |(wall, stop)| {
                 format!("{} times SciPy's speed on this machine; ", sig(factor * wall / stop))
             });
+            let tight_note = match (&own, own_metrics) {
+                (Some(own), Some((p_own, ripple_own))) => {
+                    let (p_tight, ripple_tight) = piston_metrics(own, &r.samples);
+                    format!(
+                        "; against {own_note}: {} %, {} %; that tight run itself is {} %, {} % from SciPy",
+                        sig(p_own),
+                        sig(ripple_own),
+                        sig(p_tight),
+                        sig(ripple_tight)
+                    )
+                }
+                _ => String::new(),
+            };
             let note = format!(
                 "{peer}piston 0 pressure error {} % of its range, ripple (peak to peak) {} % off (sampled every 10 us: 10 us communication steps), against {}; \
-                 the timed run (1 ms communication steps): {own_steps}; \
-                 against {own_note}: {} %, {} %; that tight run itself is {} %, {} % from SciPy",
+                 the timed run (1 ms communication steps): {own_steps}{tight_note}",
                 sig(p),
                 sig(ripple),
-                r.source,
-                sig(p_own),
-                sig(ripple_own),
-                sig(p_tight),
-                sig(ripple_tight)
+                r.source
             );
             // The verdict takes the worse of the sampled run and the timed one.
             (own_error.map_or(p, |e| e.max(p)), ripple, note)
         }
-        Err(why) => {
-            let note = format!(
-                "piston 0 pressure error {} % of its range, ripple (peak to peak) {} % off, against {own_note}; no SciPy reference: {why}",
-                sig(p_own),
-                sig(ripple_own)
-            );
-            (p_own, ripple_own, note)
-        }
+        Err(why) => match own_metrics {
+            Some((p_own, ripple_own)) => {
+                let note = format!(
+                    "piston 0 pressure error {} % of its range, ripple (peak to peak) {} % off, against {own_note}; no SciPy reference: {why}",
+                    sig(p_own),
+                    sig(ripple_own)
+                );
+                (p_own, ripple_own, note)
+            }
+            None => (f64::NAN, f64::NAN, format!("accuracy not measured: no SciPy reference ({why})")),
+        },
     };
-    row.pressure = Some(p_pct);
-    row.flow = Some(ripple_pct / 100.0);
+    if p_pct.is_finite() {
+        row.pressure = Some(p_pct);
+        row.flow = Some(ripple_pct / 100.0);
+    }
     if n == 20 && default {
         let accurate = p_pct < 2.0 && ripple_pct < 5.0;
         row.target = format!(
             "{}: accuracy {}{}, speed {}",
             row.target,
-            if accurate { "met" } else { "MISSED" },
+            if !p_pct.is_finite() {
+                "not measured"
+            } else if accurate {
+                "met"
+            } else {
+                "MISSED"
+            },
             if scipy.is_ok() { "" } else { " (against our own solver only)" },
             if factor >= 10.0 { "met" } else { "MISSED" }
         );
     }
     row.note(format!("{note}; {}", stats_note(&run.stats, method)))
+}
+
+/// How much a row measures: everything, or the headline figures of `--quick`.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Effort {
+    Full,
+    Quick,
 }
 
 /// The per-piston runs' timing horizon, their sampled window and its spacing [s].

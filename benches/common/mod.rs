@@ -26,6 +26,17 @@ pub fn out_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench"))
 }
 
+/// Where the independent references are: `$IEHA_BENCH_REFERENCE` (`cargo xtask bench
+/// --quick` reads the last full run's), or `reference/` in [`out_dir`].
+pub fn reference_dir() -> PathBuf {
+    std::env::var_os("IEHA_BENCH_REFERENCE").map(PathBuf::from).unwrap_or_else(|| out_dir().join("reference"))
+}
+
+/// True with `--quick` (`cargo xtask bench --quick`): the headline rows only, briefly timed.
+pub fn quick_mode() -> bool {
+    std::env::args().any(|a| a == "--quick")
+}
+
 // ---------------------------------------------------------------------------------------------
 // The experiments.
 

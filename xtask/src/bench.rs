@@ -46,7 +46,8 @@ pub fn bench() -> Result<()> {
     references(&out, &fmus, &venv)?;
     run_benchmarks(&out, &fmus, &venv)?;
 
-    let mut rows = table_rows(&out, load_at_start, fmus.model_exchange)?;
+    let mut rows = table_rows(&out, &["work_precision", "fmi_host", "fmpy"], load_at_start, fmus.model_exchange)?;
+    rows.extend(criterion_rows(&out.join("criterion"))?);
     let took = format!("cargo xtask bench took {:.0} s", started.elapsed().as_secs_f64());
     rows.push(machine_row("load average at the end", &load_average(), "", "", &took));
     let csv_path = out.join("results.csv");
@@ -124,19 +125,53 @@ fn run_benchmarks(out: &Path, fmus: &Packaged, venv: &Venv) -> Result<()> {
         .env("CRITERION_HOME", out.join("criterion")))
 }
 
-/// The table but its last row: the machine, the parts' rows by section, the criterion medians.
-fn table_rows(out: &Path, load_at_start: String, model_exchange: bool) -> Result<Vec<Vec<String>>> {
+/// `cargo xtask bench --quick`: the headline rows in about a minute once built, into
+/// target/bench/quick/: the default configuration on the Fig. 2.9 step, the held sine and 20
+/// pistons (`work_precision -- --quick`), the real-time factors and the layer's cost
+/// (`fmi_host -- --quick`, a few repetitions); against the references of the last full run
+/// where they are (target/bench/reference), else as the rows say. No Python, no memory, no
+/// criterion, no fmpy.
+pub fn quick() -> Result<()> {
+    let started = std::time::Instant::now();
+    system::ensure(&[Need::Cc])?;
+    let out = root().join("target/bench/quick");
+    let _ = std::fs::remove_dir_all(out.join("parts"));
+    let fmu_dir = out.join("fmu");
+    std::fs::create_dir_all(&fmu_dir).map_err(|e| format!("cannot create {}: {e}", fmu_dir.display()))?;
+    let load_at_start = load_average();
+    let fmus = package_fmus(&fmu_dir)?;
+    run(cargo_bench(&out).args(["--bench", "work_precision", "--bench", "fmi_host", "--no-run"]))?;
+    let references = root().join("target/bench/reference");
+    run(cargo_bench(&out)
+        .args(["--bench", "work_precision", "--", "--quick"])
+        .env("IEHA_BENCH_REFERENCE", &references))?;
+    run(cargo_bench(&out)
+        .args(["--bench", "fmi_host", "--", "--quick"])
+        .env("IEHA_BENCH_IEHA_FMU", &fmus.ieha)
+        .env("IEHA_BENCH_NULL_FMU", &fmus.null))?;
+    let mut rows = table_rows(&out, &["work_precision", "fmi_host"], load_at_start, fmus.model_exchange)?;
+    let took = format!("cargo xtask bench --quick took {:.0} s", started.elapsed().as_secs_f64());
+    rows.push(machine_row("load average at the end", &load_average(), "", "", &took));
+    let csv_path = out.join("results.csv");
+    write_csv(&csv_path, &rows)?;
+    print_table(&rows);
+    eprintln!("xtask: wrote {} (the whole bench: cargo xtask bench)", csv_path.display());
+    Ok(())
+}
+
+/// The machine's rows, then the rows of the `parts` by section.
+fn table_rows(out: &Path, parts: &[&str], load_at_start: String, model_exchange: bool) -> Result<Vec<Vec<String>>> {
     let mut rows = machine_rows(load_at_start, model_exchange)?;
-    let mut parts = Vec::new();
-    for part in ["work_precision", "fmi_host", "fmpy"] {
-        parts.extend(read_part(&out.join("parts").join(format!("{part}.csv")))?);
+    let mut read = Vec::new();
+    for part in parts {
+        read.extend(read_part(&out.join("parts").join(format!("{part}.csv")))?);
     }
+    let parts = read;
     let order = ["reference", "work-precision", "realtime", "fmi-overhead", "memory", "pistons"];
     for section in order {
         rows.extend(parts.iter().filter(|r| r[0] == section).cloned());
     }
     rows.extend(parts.iter().filter(|r| !order.contains(&r[0].as_str())).cloned());
-    rows.extend(criterion_rows(&out.join("criterion"))?);
     Ok(rows)
 }
 

@@ -28,6 +28,7 @@ commands:
   test           every Rust and Python test, then memcheck (IEHA_SKIP_MEMCHECK=1 skips it)
   memcheck       the C-ABI attack tests and the fmpy tests under valgrind
   bench          run the benchmarks, print the table, write target/bench/results.csv
+  bench --quick  the headline rows in about a minute, into target/bench/quick/results.csv
   bench --instructions [ARGS]
                  instruction counts of the stepping under callgrind (gungraun; ARGS go to it)
   plots          the figures of the physics checks, from the FMU and the pump bench, into docs/
@@ -50,6 +51,7 @@ fn main() -> ExitCode {
         ["test"] => test(),
         ["memcheck"] => memcheck::memcheck(),
         ["bench"] => bench::bench(),
+        ["bench", "--quick"] => bench::quick(),
         ["bench", "--instructions", ref rest @ ..] => instructions::instructions(rest),
         ["plots"] => plots(),
         ["check"] => system::ensure(&[Need::Python]).and_then(|()| check::fmu(&root().join("target/fmu/ieha.fmu"))),
