@@ -1,8 +1,8 @@
 """The figures of the physics checks (tests/physics_*.rs and the thesis figures they follow),
-made from the packaged FMU (fmpy) and the pump bench (CSV of `examples/pump_bench.rs`):
-`cargo xtask plots` runs both and writes docs/*.png.
+made from the packaged FMU (fmpy) and the pump bench (CSV of `tools/pump-bench`):
+`cargo xtask plots` runs both and writes target/plots/*.png (`--update-docs`: also docs/*.png).
 
-    python examples/thesis_figures.py target/fmu/ieha.fmu target/plots/pump_bench.csv docs
+    python examples/thesis_figures.py target/fmu/ieha.fmu target/plots/pump_bench.csv target/plots
 
 Fig. 2.20: the dynamic (rotary) passive distributor with Rp at atmospheric pressure: the
     flow reaches the cylinder once the butterfly has moved.

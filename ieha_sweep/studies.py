@@ -6,7 +6,7 @@ from the averaged outputs (efficiencies, speeds), and their plots.
     holds chamber A at p_out on average (the vent of chamber B opened wide, 5 mm, so pB ~ 0
     and no friction: the mean force balance is pA*ScylA = F exactly once the rod moves at a
     steady speed), Rp at atmosphere so the intake is at 0 Pa gauge: the FMU version of the
-    pump bench of Fig. 3.4 (examples/pump_bench.rs holds the lines at 0 Pa and p_out). The
+    pump bench of Fig. 3.4 (tools/pump-bench holds the lines at 0 Pa and p_out). The
     rod starts 1 cm from its A-end stop so chamber A is small and stiff: pressure builds in a
     few ms. Volumetric efficiency = mean pump.flow / (2 N Sp |E| f), E the measured
     eccentricity, f = pump.speed / 2pi; also the efficiency seen at the rod, v ScylA / ideal

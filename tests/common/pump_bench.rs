@@ -1,6 +1,6 @@
 //! The pump alone between two fixed pressures: the bench of Fig. 3.4 (volumetric
 //! efficiency) and Fig. 3.11 (friction), a fixture of the model's own per-piston equations
-//! for `tests/physics_pistons.rs` and `examples/pump_bench.rs` (which includes this file).
+//! for `tests/physics_pistons.rs` and `tools/pump-bench` (which includes this file).
 //! The pump lines are held at the intake (the case, 0 Pa) and the output pressure, E at
 //! -Emax (side A delivers) and the shaft speed fixed; only the piston chambers evolve, by the
 //! integrator of the model.

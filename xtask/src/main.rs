@@ -41,7 +41,9 @@ commands:
   bench --quick  the headline rows in about a minute, into target/bench/quick/results.csv
   bench --instructions [ARGS]
                  instruction counts of the stepping under callgrind (gungraun; ARGS go to it)
-  plots          the figures of the physics checks, from the FMU and the pump bench, into docs/
+  plots [--update-docs]
+                 the figures of the physics checks, from the FMU and the pump bench, into
+                 target/plots/; --update-docs copies them over the committed ones in docs/
   check [FMU]    check an FMU (default target/fmu/ieha.fmu): layout, licenses, symbols, schema
   docs           rewrite docs/variables.md from modelDescription.xml (build.rs generates it)
   help           print this text
@@ -65,7 +67,8 @@ fn main() -> ExitCode {
         ["bench"] => bench::bench(),
         ["bench", "--quick"] => bench::quick(),
         ["bench", "--instructions", ref rest @ ..] => instructions::instructions(rest),
-        ["plots"] => plots(),
+        ["plots"] => plots(false),
+        ["plots", "--update-docs"] => plots(true),
         ["check"] => system::ensure(&[Need::Python]).and_then(|()| check::fmu(&root().join("target/fmu/ieha.fmu"))),
         ["check", path] => system::ensure(&[Need::Python]).and_then(|()| check::fmu(Path::new(path))),
         ["docs"] => docs(),
@@ -205,19 +208,37 @@ fn monopod_example() -> Result<()> {
         .arg(root().join("target/monopod")))
 }
 
-/// The figures of the physics checks: the pump bench (a Rust example, the per-piston model
-/// held between two pressures) as CSV, then `examples/thesis_figures.py` on the packaged FMU.
-fn plots() -> Result<()> {
-    system::ensure(&[Need::Cc, Need::Python, Need::Libclang])?;
-    let fmus = fmu()?;
+/// The figures of the physics checks into target/plots/: the pump bench (tools/pump-bench,
+/// the per-piston model held between two pressures) as CSV, then `examples/thesis_figures.py`
+/// on the packaged FMU (`cargo xtask fmu` first if it is stale). `update_docs`: then copied
+/// into docs/.
+fn plots(update_docs: bool) -> Result<()> {
+    system::ensure(&[Need::Cc, Need::Python])?;
+    let build = package::build_release(&BuildTarget::host()?)?;
+    let mut fmu = root().join("target/fmu/ieha.fmu");
+    if !package::up_to_date(&fmu, &build) {
+        fmu = self::fmu()?.ieha;
+    }
     let venv = python::ensure_venv("demo")?;
-    let csv = root().join("target/plots/pump_bench.csv");
-    run(Command::new(cargo()).args(["run", "--release", "--example", "pump_bench", "--"]).arg(&csv))?;
-    run(Command::new(venv.python())
-        .arg("examples/thesis_figures.py")
-        .arg(&fmus.ieha)
-        .arg(&csv)
-        .arg(root().join("docs")))
+    let dir = root().join("target/plots");
+    let csv = dir.join("pump_bench.csv");
+    run(Command::new(cargo()).args(["run", "--release", "-p", "pump-bench", "--"]).arg(&csv))?;
+    run(Command::new(venv.python()).arg("examples/thesis_figures.py").arg(&fmu).arg(&csv).arg(&dir))?;
+    if !update_docs {
+        eprintln!(
+            "xtask: the figures are in {}; `cargo xtask plots --update-docs` copies them into docs/",
+            dir.display()
+        );
+        return Ok(());
+    }
+    let entries = std::fs::read_dir(&dir).map_err(|e| format!("cannot list {}: {e}", dir.display()))?;
+    for path in entries.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "png")) {
+        let target = root().join("docs").join(path.file_name().expect("a file"));
+        std::fs::copy(&path, &target)
+            .map_err(|e| format!("cannot copy {} to {}: {e}", path.display(), target.display()))?;
+        eprintln!("xtask: wrote {}", target.display());
+    }
+    Ok(())
 }
 
 /// build.rs' `variables.md`, the generated page of docs/variables.md.

@@ -2,9 +2,9 @@
 //! efficiency and friction loss of the per-piston pump held between 0 Pa and an output
 //! pressure, for several clearances, as CSV for `examples/thesis_figures.py`.
 //!
-//!     cargo run --release --example pump_bench -- target/plots/pump_bench.csv
+//!     cargo run --release -p pump-bench -- target/plots/pump_bench.csv
 
-#[path = "../tests/common/pump_bench.rs"]
+#[path = "../../../tests/common/pump_bench.rs"]
 mod pump_bench;
 
 use ieha::model::Parameters;
