@@ -58,7 +58,9 @@ def parser():
     common.add_argument("--set", dest="extra", action="append", type=assignment, default=[], metavar="NAME=VALUE",
                         help="a start value for every point (repeatable), e.g. --set pump.pistons=10")
     common.add_argument("--no-progress", action="store_true",
-                        help="no progress bar (dask.distributed's text bar; shown by default when stdout is a terminal)")
+                        help="no progress (by default dask.distributed's text bar on a terminal, else a line every few seconds)")
+    common.add_argument("--progress-every", type=float, default=5.0, metavar="SECONDS",
+                        help="seconds between progress lines when stdout is not a terminal (default 5)")
     sub = p.add_subparsers(dest="study", required=True)
 
     e = sub.add_parser("efficiency", parents=[common],
@@ -123,8 +125,9 @@ def main(argv=None):
         stem, derive, plot, summary = "speed_map", studies.derive_speed_map, studies.plot_speed_map, summary_speed_map
     with runner.dask_client(args.scheduler, args.workers) as client:
         n_workers = len(client.scheduler_info()["workers"])
-        print(f"{len(points)} points on {n_workers} workers ({args.scheduler or 'LocalCluster'})")
-        rows, elapsed = runner.run_sweep(client, fmu, points, progress=not args.no_progress and sys.stdout.isatty())
+        print(f"{len(points)} points on {n_workers} workers ({args.scheduler or 'LocalCluster'})", flush=True)
+        rows, elapsed = runner.run_sweep(client, fmu, points, progress=not args.no_progress,
+                                         every=args.progress_every)
     derive(rows)
     written = runner.write_table(rows, args.out, stem)
     png = os.path.join(args.out, f"{stem}.png")

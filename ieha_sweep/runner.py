@@ -51,18 +51,27 @@ def dask_client(scheduler=None, workers=None):
         n_workers=n,
         threads_per_worker=1,
         processes=True,
-        scheduler_kwargs={"dashboard": False},  # no web server on a shared machine
+        scheduler_kwargs={"dashboard": False},  # no dashboard pages on a shared machine
+        # The scheduler's HTTP server (health checks) on any free local port: on the default
+        # 8787, a second cluster on the machine warns "Port 8787 is already in use" on stderr.
+        dashboard_address="127.0.0.1:0",
         silence_logs=logging.ERROR,
     ) as cluster, Client(cluster) as client:
         yield client
 
 
-def run_sweep(client, fmu_path, points, progress=True):
+def run_sweep(client, fmu_path, points, progress=True, every=5.0, out=None):
     """Run every point of `points` (dicts for worker.run_point) on `client`; rows in grid
-    order. The FMU's bytes are scattered once to every worker (broadcast), not sent per task."""
+    order. The FMU's bytes are scattered once to every worker (broadcast), not sent per task.
+    progress: "bar" (dask.distributed's text bar, for a terminal), "lines" (a plain line on
+    `out` every `every` seconds and at the end, for a log or a pipe), True (the bar on a
+    terminal, else lines) or False (nothing)."""
     from distributed import progress as dask_progress
     from distributed import wait
 
+    out = out or sys.stdout
+    if progress is True:
+        progress = "bar" if out.isatty() else "lines"
     blob = FmuBlob.from_file(fmu_path)
     started = time.perf_counter()
     shipped = client.scatter(blob, broadcast=True)
@@ -70,9 +79,11 @@ def run_sweep(client, fmu_path, points, progress=True):
     run = uuid.uuid4().hex[:8]
     futures = client.map(_ByValue(run_point), points, blob=shipped, pure=False,
                          key=[f"ieha-point-{run}-{p['index']}" for p in points])
-    if progress:
+    if progress == "bar":
         dask_progress(futures)  # dask.distributed's text progress bar, on stdout
-        print(file=sys.stdout)
+        print(file=out)
+    elif progress == "lines":
+        _progress_lines(futures, every, started, out)
     wait(futures)
     rows = []
     for point, future in zip(points, futures):
@@ -84,8 +95,28 @@ def run_sweep(client, fmu_path, points, progress=True):
             exc = future.exception()
             rows.append({"index": point["index"], **point.get("labels", {}), "status": "error",
                          "error": f"task failed: {type(exc).__name__}: {exc}"})
+    # The rows are in hand: release the results and the FMU now, so that the workers hold
+    # nothing when the cluster closes (retiring a worker moves the data it still holds).
+    client.cancel(futures + [shipped])
     elapsed = time.perf_counter() - started
     return rows, elapsed
+
+
+def _progress_lines(futures, every, started, out):
+    """'k/n points done, t s' on `out` every `every` seconds until all are done, and at the end."""
+    from distributed import wait
+
+    def line():
+        done = sum(1 for f in futures if f.done())
+        print(f"{done}/{len(futures)} points done, {time.perf_counter() - started:.1f} s", file=out, flush=True)
+
+    while True:
+        try:
+            wait(futures, timeout=every)
+            break
+        except TimeoutError:
+            line()
+    line()
 
 
 def columns_of(rows):

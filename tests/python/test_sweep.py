@@ -5,6 +5,8 @@ that fails on purpose, and the CLI against the same cluster."""
 import csv
 import math
 import os
+import re
+import subprocess
 import sys
 
 import pytest
@@ -184,6 +186,24 @@ def test_cli_on_an_existing_scheduler(client, fmu_path, tmp_path):
         table = list(csv.DictReader(f))
     assert len(table) == 2 and all(r["status"] == "ok" for r in table), table
     assert (tmp_path / "efficiency.png").stat().st_size > 10_000
+
+
+def test_cli_without_a_terminal_prints_progress_lines_and_exits_cleanly(fmu_path, tmp_path):
+    # stdout and stderr are pipes, as in a log or CI: progress comes as plain lines (the last
+    # one when every point is done), and the LocalCluster of the run shuts down without a
+    # word on stderr. A subprocess, so that the CLI starts and closes its own cluster.
+    done = subprocess.run(
+        [sys.executable, "-m", "ieha_sweep", "speed-map", "--fmu", str(fmu_path), "--workers", "2",
+         "--eccentricity", "0.5,1.0", "--force", "0", "--pump", "averaged", "--stop-time", "0.1", "--window", "0.02",
+         "--progress-every", "0.2", "--out", str(tmp_path)],
+        cwd=REPOSITORY, capture_output=True, text=True, timeout=600)  # a generous bound: a run takes ~10 s
+    assert done.returncode == 0, done.stdout + done.stderr
+    progress = [line for line in done.stdout.splitlines() if re.fullmatch(r"\d/2 points done, [\d.]+ s", line)]
+    assert progress and progress[-1].startswith("2/2 "), done.stdout
+    assert "|" not in done.stdout.split("\n", 1)[0] and "\r" not in done.stdout  # no text bar
+    for word in ("Traceback", "ERROR", "already in use"):
+        assert word not in done.stderr, done.stderr
+    assert (tmp_path / "speed_map.csv").is_file()
 
 
 def test_cli_help(capsys):
