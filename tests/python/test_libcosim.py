@@ -12,6 +12,7 @@ rounding: 1e-12 of each signal's range. Anything larger means the masters drove 
 differently (another step, start value or call order)."""
 
 import json
+import subprocess
 import sys
 
 import numpy as np
@@ -68,3 +69,51 @@ def test_both_runs_are_the_fig_2_9_step(runs, defaults):
     e = cosim["ieha"]["carriage.eccentricity"][cosim["time"] >= 0.01]
     assert np.all(np.abs(e - x) < 0.01 * abs(x))
     assert cosim["ieha"]["rod.position"][-1] > 0
+
+
+# The helper's command line checks the start values against the modelDescription (and one
+# initialization in fmpy) before libcosim sees them: libcosim aborts the whole process
+# (exit 134, "terminate called after throwing an instance of 'cosim::error'") on a start
+# value the FMU refuses. Subprocesses, so that such an abort fails the test and not pytest.
+HELPER = REPOSITORY / "examples" / "cosim_libcosim.py"
+
+
+def helper(fmu_path, *args):
+    return subprocess.run([sys.executable, str(HELPER), str(fmu_path), *args], capture_output=True, text=True,
+                          timeout=300)  # a generous bound: a run takes about a second
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--set", "load.mas=20"], "ieha has no variable 'load.mas'; did you mean load.mass"),
+    (["--set", "load.mass=-1"], "ieha.load.mass = -1.0 is outside its range 0 .. 100000 kg"),
+    (["--set", "load.mass=0"], "ieha refuses the start values: fmi2ExitInitializationMode: invalid parameters: "
+                               "load.mass must be positive"),
+    (["--set", "pump.pistons=2.5"], "ieha.pump.pistons is an Integer: got 2.5"),
+    (["--set", "rod.position=0.1"], "ieha.rod.position is an output"),
+    (["--output", "rod.positon"], "ieha has no variable 'rod.positon'; did you mean rod.position"),
+])
+def test_a_bad_start_value_or_name_is_a_one_line_error(fmu_path, args, says):
+    done = helper(fmu_path, *args)
+    assert done.returncode == 2, (done.returncode, done.stderr)
+    assert done.stderr.count("\n") == 1 and done.stderr.startswith("error: "), done.stderr
+    assert says in done.stderr, done.stderr
+    assert done.stdout == ""
+
+
+def test_run_fixed_step_raises_on_a_refused_value_instead_of_aborting(fmu_path):
+    probe = (f"import sys; sys.path.insert(0, {str(HELPER.parent)!r})\n"
+             "from cosim_libcosim import run_fixed_step, StartValueError\n"
+             "try:\n"
+             f"    run_fixed_step({{'ieha': {str(fmu_path)!r}}}, 1e-3, 0.01, start_values={{'ieha': {{'load.mass': -1}}}})\n"
+             "except StartValueError as e:\n    print(e)\n")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, (done.returncode, done.stderr)
+    assert done.stdout.strip() == "ieha.load.mass = -1.0 is outside its range 0 .. 100000 kg"
+
+
+def test_the_helper_runs_good_start_values(fmu_path, defaults):
+    # The Fig. 2.9 set of the docs' snippet: the rod ends at 3.923 mm, as fmpy's run above.
+    done = helper(fmu_path, "--set", "pump.pistons=10", "--set", "cylinder.vent_radius=0.00099",
+                  "--set", f"spool.position={-0.95 * defaults['carriage.e_max']!r}", "--output", "rod.position")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("t = 0.2 s, rod.position = 0.00392"), done.stdout
