@@ -60,6 +60,14 @@ def dask_client(scheduler=None, workers=None):
         yield client
 
 
+# Kept against fmpy's own pattern (examples/parameter_variation.py: dask.bag.map_partitions
+# on the local process pool), measured on 40 speed-map points of 0.2 s (averaged pump), 2
+# processes on a loaded 2-core machine: fmpy's takes 2.3-4.4 s in all, this 6.7-8.4 s, of
+# which 3.8-5.2 s start the LocalCluster and 0.7-1.3 s close it. What this does and that does
+# not: a point the FMU discards is an error row (there the compute raises: 0 of 40 rows);
+# workers on other machines get the FMU (broadcast once) and the task (pickled by value)
+# without a shared filesystem or this package; progress per point. The instance per worker,
+# reset between points, is fmpy's (worker._Instance).
 def run_sweep(client, fmu_path, points, progress=True, every=5.0, out=None):
     """Run every point of `points` (dicts for worker.run_point) on `client`; rows in grid
     order. The FMU's bytes are scattered once to every worker (broadcast), not sent per task.

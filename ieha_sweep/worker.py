@@ -1,5 +1,6 @@
-"""What runs on a Dask worker: one grid point = one fresh FMU2Slave instance, run to its stop
-time, its outputs averaged over a window, returned as a flat dict (a table row).
+"""What runs on a Dask worker: one grid point = one run of the worker's FMU2Slave instance
+(instantiated once per worker process, fmi2Reset between points) to its stop time, its
+outputs averaged over a window, returned as a flat dict (a table row).
 
 Self-contained on purpose (stdlib, numpy and fmpy only, nothing else of ieha_sweep): the
 client registers this module to be pickled by value, so a remote worker needs fmpy and dask
@@ -15,7 +16,7 @@ import tempfile
 import time
 import traceback
 
-# Per-process cache: digest -> (unzip directory, ModelDescription). Kept on the dask Worker
+# Per-process cache: digest -> (unzip directory, ModelDescription), and the instance. Kept on the dask Worker
 # object when there is one (a module pickled by value gets a fresh copy of its globals with
 # every task, so a module-level dict would not survive from one task to the next).
 _LOCAL_CACHE = {}
@@ -90,8 +91,85 @@ def _value_setter(fmu, variable, value):
         raise TypeError(f"{variable.name}: type {variable.type} is not supported")
 
 
+class _Instance:
+    """One FMU2Slave per worker process and FMU, instantiated once and reset between points
+    (fmi2Reset, then setupExperiment and the start values). Its logger writes into `log`,
+    which each point empties first; the callbacks live as long as the instance, since the
+    FMU keeps the logger pointer. A reset, setup and initialization take 0.47 ms of CPU; a
+    new FMU2Slave (which loads the library again) to its freeInstance 2.15 ms."""
+
+    def __init__(self, unzip_dir, md):
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
+        self.log = []
+        self.runs = 0
+
+        def on_log(env, instance, status, category, message):
+            text = message.decode("utf-8", "replace") if message else ""
+            self.log.append(f"[{FMI_STATUS.get(status, status)}] {text}")
+
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(on_log)
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip_dir,
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=f"sweep-{os.getpid()}")
+        self.fmu.instantiate(callbacks=self.callbacks)
+
+    def start(self, stop_time):
+        """Back to the instantiated state (fmi2Reset, except on first use) and set up."""
+        self.log.clear()
+        if self.runs:
+            self.fmu.reset()
+        self.runs += 1
+        self.fmu.setupExperiment(startTime=0.0, stopTime=stop_time)
+
+    def free(self):
+        try:
+            self.fmu.freeInstance()
+        except Exception:  # noqa: BLE001 - freeing after an error must not mask it
+            pass
+
+
+def instance(blob):
+    """This process's instance of the FMU of `blob`, made on first use."""
+    cache, _ = _cache_and_dir()
+    key = ("instance", blob.digest)
+    hit = cache.get(key)
+    if hit is None:
+        hit = cache[key] = _Instance(*unpacked(blob))
+    return hit, key, cache
+
+
+def _averaged_outputs(fmu, vrs, stop, h, window, progress):
+    """Steps to `stop`; the trapezoidal time average of `vrs` over the last `window` seconds
+    of the values at communication points. `progress[0]` follows the time reached."""
+    window_start = stop - window
+    n = int(round(stop / h))
+    sums = [0.0] * len(vrs)
+    span = 0.0
+    previous = None
+    for k in range(n):
+        fmu.doStep(currentCommunicationPoint=progress[0], communicationStepSize=h)
+        progress[0] = (k + 1) * h
+        values = fmu.getReal(vrs)
+        if progress[0] > window_start - 0.5 * h:  # the first sample at the window's start opens it
+            if previous is not None:
+                sums = [s + 0.5 * h * (a + b) for s, a, b in zip(sums, previous, values)]
+                span += h
+            previous = values
+    return [s / span if span > 0 else math.nan for s in sums]
+
+
 def run_point(point, blob):
-    """Simulate one grid point.
+    """Simulate one grid point on this worker's instance of the FMU.
 
     point: dict with
       "index"      position in the grid (kept in the row)
@@ -102,47 +180,24 @@ def run_point(point, blob):
       "outputs"    names whose time average over the window goes into the row (as mean.NAME)
       "read"       parameter names read back from the FMU after initialization (as NAME)
     Never raises for a failure of the FMU or of the inputs: the row then has status "error"
-    and the message (with the FMU's own log lines).
+    and the message (with the FMU's own log lines). After a failure the instance is freed,
+    and the next point on this worker gets a new one.
     """
-    from fmpy.fmi2 import (
-        FMU2Slave,
-        fmi2CallbackAllocateMemoryTYPE,
-        fmi2CallbackFreeMemoryTYPE,
-        fmi2CallbackFunctions,
-        fmi2CallbackLoggerTYPE,
-    )
-    from fmpy import calloc, free
-
     row = {"index": point["index"], **point.get("labels", {})}
     started = time.perf_counter()
-    log = []
-
-    def on_log(env, instance, status, category, message):
-        log.append(f"[{FMI_STATUS.get(status, status)}] {message.decode('utf-8', 'replace') if message else ''}")
-
-    # The callbacks must outlive the instance: the FMU keeps the logger pointer.
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(on_log)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-
-    fmu = None
-    t = 0.0
+    progress = [0.0]
+    inst = None
     try:
-        unzip_dir, md = unpacked(blob)
+        _, md = unpacked(blob)
         variables = {v.name: v for v in md.modelVariables}
         for name in list(point["start"]) + list(point.get("outputs", [])) + list(point.get("read", [])):
             if name not in variables:
                 raise KeyError(f"the FMU has no variable {name!r}")
-        fmu = FMU2Slave(
-            guid=md.guid,
-            unzipDirectory=unzip_dir,
-            modelIdentifier=md.coSimulation.modelIdentifier,
-            instanceName=f"sweep-{point['index']}",
-        )
-        fmu.instantiate(callbacks=callbacks)
+        inst, key, cache = instance(blob)
+        fmu = inst.fmu
         stop, h = float(point["stop_time"]), float(point["step"])
-        fmu.setupExperiment(startTime=0.0, stopTime=stop)
+        inst.start(stop)
+        row["instance_run"] = inst.runs  # 1 for the instance's first point
         fmu.enterInitializationMode()
         for name, value in point["start"].items():
             _value_setter(fmu, variables[name], value)
@@ -151,26 +206,10 @@ def run_point(point, blob):
             v = variables[name]
             get = fmu.getReal if v.type == "Real" else fmu.getInteger
             row[name] = get([v.valueReference])[0]
-
         outputs = list(point.get("outputs", []))
-        vrs = [variables[n].valueReference for n in outputs]
-        window_start = stop - float(point["window"])
-        n = int(round(stop / h))
-        # Trapezoidal time average over the window of the values at communication points.
-        sums = [0.0] * len(outputs)
-        span = 0.0
-        previous = None
-        for k in range(n):
-            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-            t = (k + 1) * h
-            values = fmu.getReal(vrs)
-            if t > window_start - 0.5 * h:  # the first sample at the window's start opens it
-                if previous is not None:
-                    sums = [s + 0.5 * h * (a + b) for s, a, b in zip(sums, previous, values)]
-                    span += h
-                previous = values
-        for name, s in zip(outputs, sums):
-            row[f"mean.{name}"] = s / span if span > 0 else math.nan
+        means = _averaged_outputs(fmu, [variables[n].valueReference for n in outputs], stop, h,
+                                  float(point["window"]), progress)
+        row.update({f"mean.{name}": m for name, m in zip(outputs, means)})
         row["status"] = "ok"
         row["error"] = ""
         fmu.terminate()
@@ -180,14 +219,11 @@ def run_point(point, blob):
         if not str(e):
             what += " " + traceback.format_exc(limit=2).strip().splitlines()[-1]
         # What the FMU said (a Discard's reason, a refused value) is the useful part.
-        said = " | ".join(log[-3:])
-        row["error"] = f"at t = {t:.6g} s: {what}" + (f" | FMU log: {said}" if said else "")
-    finally:
-        if fmu is not None and getattr(fmu, "component", None):
-            try:
-                fmu.freeInstance()
-            except Exception:  # noqa: BLE001 - freeing after an error must not mask it
-                pass
+        said = " | ".join(inst.log[-3:]) if inst is not None else ""
+        row["error"] = f"at t = {progress[0]:.6g} s: {what}" + (f" | FMU log: {said}" if said else "")
+        if inst is not None:
+            cache.pop(key, None)
+            inst.free()
     row["wall_s"] = time.perf_counter() - started
     row["pid"] = os.getpid()
     return row

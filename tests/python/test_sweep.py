@@ -71,8 +71,17 @@ def test_every_point_ran_once_in_its_own_process_pool(sweep):
     rows = sweep["rows"]
     assert [r["index"] for r in rows] == list(range(len(sweep["points"])))
     assert all(r["status"] == "ok" for r in rows if r["study"] != "failing"), [r["error"] for r in rows]
-    # two worker processes shared the work (one FMU instance per task, in either of them)
+    # two worker processes shared the work
     assert len({r["pid"] for r in rows if "pid" in r}) == 2
+
+
+def test_each_worker_instantiates_once_and_resets_between_points(sweep):
+    # A new instance only for a worker's first point and after the failing point (which
+    # frees its instance): the other points ran on a reset instance.
+    rows = sweep["rows"]
+    firsts = [r for r in rows if r["instance_run"] == 1]
+    assert len(firsts) <= 2 + len(by(rows, "failing")), firsts
+    assert max(r["instance_run"] for r in rows) >= len(rows) // 4, [(r["pid"], r["instance_run"]) for r in rows]
 
 
 def test_the_failing_point_is_an_error_row(sweep):
