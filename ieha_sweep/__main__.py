@@ -29,6 +29,16 @@ def grid(text):
         raise argparse.ArgumentTypeError(f"{text!r}: expected start:stop:count or a,b,c ({e})")
 
 
+def seconds(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a positive number of seconds")
+    return value
+
+
 def assignment(text):
     name, sep, value = text.partition("=")
     if not sep:
@@ -59,7 +69,7 @@ def parser():
                         help="a start value for every point (repeatable), e.g. --set pump.pistons=10")
     common.add_argument("--no-progress", action="store_true",
                         help="no progress (by default dask.distributed's text bar on a terminal, else a line every few seconds)")
-    common.add_argument("--progress-every", type=float, default=5.0, metavar="SECONDS",
+    common.add_argument("--progress-every", type=seconds, default=5.0, metavar="SECONDS",
                         help="seconds between progress lines when stdout is not a terminal (default 5)")
     sub = p.add_subparsers(dest="study", required=True)
 
