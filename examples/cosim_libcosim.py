@@ -17,6 +17,13 @@ Pitfalls of libcosimpy 0.0.6 this module handles:
   this module looks the reference and the type up by name in the FMU's modelDescription.xml.
 - Observers: the last-value observer, read after every step, gives the value at each
   communication point (t = step, 2 step, ...).
+- A start value the FMU refuses ends the whole process (an uncaught cosim::error, exit 134).
+  Here every name and start value is checked against the modelDescription, and the start
+  values go through one initialization in fmpy, first; a refusal is a one-line
+  StartValueError.
+
+From the command line: python examples/cosim_libcosim.py FMU --set NAME=VALUE --output NAME
+prints the outputs' last values, or "error: ..." and exits 2.
 
 Several FMUs (a system): pass more entries and `connections` as (from_fmu, from_var, to_fmu,
 to_var) of the same type; libcosim then transfers the outputs at every communication point.
