@@ -26,11 +26,38 @@ pub struct IehaFmu {
     /// Model Exchange: the time of the last fmi2SetTime since initialization (the model's
     /// own clock is its Co-Simulation grid, which Model Exchange does not advance).
     clock: Option<f64>,
+    /// Model Exchange: the cylinder chambers' pressures as fmi2SetContinuousStates gave them.
+    given: Option<GivenPressures>,
     /// What fmi2GetReal evaluated since the model last changed: a master that reads its
     /// outputs in several fmi2GetReal calls per step has them evaluated once. The layer says
     /// when the model changed (`forget_kept_values`). Not part of an FMU state's bytes.
     #[serde(skip)]
     kept: RefCell<Shared>,
+}
+
+/// The cylinder chambers' pressures an importer set, with the liquid contents they became
+/// at its rod position: the model holds the contents, whose pressures round to within a few
+/// ulps of the given ones. While the model holds these very contents the pressures read
+/// (fmi2GetContinuousStates, fmi2GetReal) are the given ones, bit for bit.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct GivenPressures {
+    pressures: (f64, f64),
+    contents: (f64, f64),
+    rod_position: f64,
+}
+
+impl GivenPressures {
+    fn of(model: &Ieha, pressures: (f64, f64)) -> Self {
+        let x = model.state();
+        Self { pressures, contents: (x[state::M_A], x[state::M_B]), rod_position: x[state::Y] }
+    }
+
+    /// The given pressures, if the state `x` still holds the contents they became.
+    fn at(&self, x: &[f64]) -> Option<(f64, f64)> {
+        let holds = x.len() > state::M_B
+            && (x[state::M_A], x[state::M_B], x[state::Y]) == (self.contents.0, self.contents.1, self.rod_position);
+        holds.then_some(self.pressures)
+    }
 }
 
 /// What the values of fmi2GetReal calls share, computed on first use: within one call, and
@@ -75,7 +102,7 @@ fn output_field(v: R, o: &Outputs) -> Option<f64> {
 
 impl IehaFmu {
     fn with(model: Ieha) -> Self {
-        Self { model, clock: None, kept: RefCell::default() }
+        Self { model, clock: None, given: None, kept: RefCell::default() }
     }
 
     pub fn model(&self) -> &Ieha {
@@ -92,7 +119,14 @@ impl IehaFmu {
     }
 
     fn pressures(&self, shared: &mut Shared) -> (f64, f64) {
-        *shared.pressures.get_or_insert_with(|| cylinder_pressures(&self.model.params, self.model.state()))
+        *shared.pressures.get_or_insert_with(|| self.cylinder_pressures())
+    }
+
+    /// The cylinder chambers' pressures: as the importer gave them, while the model holds
+    /// what they became, else those of the model's state.
+    fn cylinder_pressures(&self) -> (f64, f64) {
+        let x = self.model.state();
+        self.given.and_then(|g| g.at(x)).unwrap_or_else(|| cylinder_pressures(&self.model.params, x))
     }
 
     fn derivative(&self, shared: &mut Shared, i: usize) -> f64 {
@@ -145,6 +179,7 @@ impl IehaFmu {
             R::CarriagePB => x[P_CARRIAGE_B],
             R::CylinderPA => self.pressures(shared).0,
             R::CylinderPB => self.pressures(shared).1,
+            R::AccumulatorVolume => q[ACCUMULATOR_VOLUME],
             R::ReservoirVolume => q[RESERVOIR_VOLUME],
             R::EnergyHydraulic => q[HYDRAULIC_ENERGY],
             R::EnergyDissipated => q[DISSIPATED_ENERGY],
@@ -174,7 +209,7 @@ impl fmi2::Model for IehaFmu {
     const LOG_CATEGORIES: &'static [&'static str] = variables::LOG_CATEGORIES;
     /// Bumped at every change of the serialized fields: FMU states of another version are
     /// refused.
-    const STATE_VERSION: u32 = 7;
+    const STATE_VERSION: u32 = 8;
     const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
     const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
     const EVENT_INDICATORS: usize = variables::EVENT_INDICATORS;
@@ -219,11 +254,26 @@ impl fmi2::Model for IehaFmu {
     /// the error state: they show the same part of their state and ignore new values.
     fn get_continuous_states(&self, x: &mut [f64]) {
         self.model.continuous_states(x);
+        (x[state::M_A], x[state::M_B]) = self.cylinder_pressures();
+    }
+
+    const STATE_VALUE_REFERENCES: &'static [u32] = &variables::STATE_VALUE_REFERENCES;
+
+    fn check_continuous_states(&self, x: &[f64]) -> Result<(), fmi2::StateRejection> {
+        match self.model.continuous_state_problem(x) {
+            Some((state, reason)) => Err(fmi2::StateRejection { state, reason }),
+            None => Ok(()),
+        }
+    }
+
+    fn fastest_time_constant(&self) -> Option<f64> {
+        self.model.fastest_time_constant()
     }
 
     fn set_continuous_states(&mut self, x: &[f64]) {
         if self.model.layout().is_averaged() {
             self.model.set_continuous_states(x);
+            self.given = Some(GivenPressures::of(&self.model, (x[state::M_A], x[state::M_B])));
         }
     }
 
@@ -386,6 +436,16 @@ impl fmi2::Model for IehaFmu {
         if self.clock.is_some_and(|t| !t.is_finite()) {
             return Err("the Model Exchange time is not finite".into());
         }
+        if let Some(given) = self.given.and_then(|g| g.at(self.model.state())) {
+            let own = cylinder_pressures(&self.model.params, self.model.state());
+            let near =
+                |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(self.model.params.fluid.atmospheric_pressure);
+            if !(near(given.0, own.0) && near(given.1, own.1)) {
+                return Err(format!(
+                    "the given cylinder pressures {given:?} are not those of the chambers' contents {own:?}"
+                ));
+            }
+        }
         // Parameters are not re-validated: a state saved in the error state may hold the
         // very values fmi2ExitInitializationMode refused, and no parameter value can make
         // the model panic (a bad one ends in a discarded step).
@@ -451,6 +511,18 @@ mod tests {
     use crate::fmi2::{Category, Kind, Model};
     use crate::model::distributor::dynamic::SPOOL_AREA;
     use crate::model::distributor::dynamic::{Kind as DistributorKind, OpeningLaw, Openings};
+
+    /// What the message to a diverging explicit importer states: the stiffest state's time
+    /// constant, under a microsecond whether the valve is open or at its null.
+    #[test]
+    fn the_fastest_time_constant_is_far_below_an_importers_millisecond() {
+        for spool in [0.0, -4.75e-4] {
+            let mut fmu = IehaFmu::new();
+            fmu.set_real(R::SpoolPosition.value_reference(), spool);
+            let tau = fmu.fastest_time_constant().expect("the averaged model's Jacobian is analytic");
+            assert!((1e-7..1e-6).contains(&tau), "spool {spool}: {tau} s");
+        }
+    }
 
     #[test]
     fn xml_start_values_are_the_thesis_defaults() {

@@ -6,6 +6,10 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The absolute pressure, as a fraction of the atmosphere's, below which the cavitation law
+/// of [`Fluid::content`] continues as a positive rational function instead.
+const CAVITATION_FLOOR: f64 = 1e-9;
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fluid {
     /// Bulk modulus beta [Pa] (Table 2.1: 800 MPa).
@@ -115,7 +119,7 @@ impl Fluid {
     /// [`Fluid::content`] with its second derivative h'' [1/Pa2] (for analytic Jacobians).
     #[inline]
     pub fn content_partials(&self, p: f64) -> (f64, f64, f64) {
-        let floor = 1e-9 * self.atmospheric_pressure;
+        let floor = CAVITATION_FLOOR * self.atmospheric_pressure;
         let p_abs = p + self.atmospheric_pressure;
         let q = p_abs.max(floor);
         let beta = self.bulk_modulus;
@@ -158,6 +162,14 @@ impl Fluid {
         p_abs - p_atm
     }
 
+    /// The lowest gauge pressure [Pa] a chamber whose state is its liquid content can hold
+    /// as given: the floor of [`Fluid::content`], 1e-9 of an atmosphere absolute, below
+    /// which the law is a continuation that [`Fluid::pressure_of_excess`] does not invert.
+    #[inline]
+    pub fn lowest_pressure(&self) -> f64 {
+        CAVITATION_FLOOR * self.atmospheric_pressure - self.atmospheric_pressure
+    }
+
     /// h(0) = 1/(1 + alpha): the liquid a chamber holds per unit volume at atmospheric
     /// pressure (`Fluid::content`).
     #[inline]
@@ -175,7 +187,7 @@ impl Fluid {
     pub fn excess_content(&self, p: f64) -> f64 {
         let (beta, p_atm, alpha) = (self.bulk_modulus, self.atmospheric_pressure, self.air_fraction);
         let p_abs = p + p_atm;
-        if p_abs < 1e-9 * p_atm {
+        if p_abs < CAVITATION_FLOOR * p_atm {
             return self.content(p).0 - self.atmospheric_content();
         }
         p * (alpha + (1.0 + alpha) * p_abs / beta) / ((1.0 + alpha) * (p_abs + alpha * p_atm))

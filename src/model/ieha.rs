@@ -235,6 +235,71 @@ impl Ieha {
         self.q.copy_from_slice(&all[COUNT..]);
     }
 
+    /// Why the model cannot hold `all` as its continuous states seen from outside (the
+    /// index of the first it cannot, and why); `None`: it can. The cylinder chambers hold
+    /// their liquid, whose pressure the cavitation law gives from its floor near vacuum up:
+    /// a pressure below that floor, or one whose liquid overflows, is no state of theirs,
+    /// and a rod position that leaves a chamber no volume none of the rod's.
+    pub fn continuous_state_problem(&self, all: &[f64]) -> Option<(usize, String)> {
+        use state::*;
+        let (p, y) = (&self.params, all[Y]);
+        let cyl = &p.cylinder;
+        let (v_a, v_b) = cyl.chamber_volumes(y);
+        if !(v_a > 0.0 && v_b > 0.0) {
+            let half = 0.5 * cyl.stroke;
+            let (lowest, highest) = (-half - cyl.dead_volume / cyl.area_a, half + cyl.dead_volume / cyl.area_b);
+            let chamber = if v_a > 0.0 { "B" } else { "A" };
+            return Some((
+                Y,
+                format!(
+                    "it leaves cylinder chamber {chamber} no volume; the chambers have volume for rod positions \
+                     between {lowest} and {highest} m"
+                ),
+            ));
+        }
+        let lowest = p.fluid.lowest_pressure();
+        let (m_a, m_b) = cyl.excess_contents(&p.fluid, y, all[M_A], all[M_B]);
+        let (p_a, p_b) = cyl.pressures(&p.fluid, y, m_a, m_b);
+        for (i, content, back) in [(M_A, m_a, p_a), (M_B, m_b, p_b)] {
+            if all[i] < lowest {
+                return Some((
+                    i,
+                    format!(
+                        "below vacuum: the chamber's cavitation law holds from {lowest} Pa (1e-9 atm absolute) up, \
+                         and a chamber cannot hold less than vacuum"
+                    ),
+                ));
+            }
+            if !(content.is_finite() && back.is_finite()) {
+                return Some((i, "too high a pressure: the liquid the chamber holds at it overflows".into()));
+            }
+        }
+        None
+    }
+
+    /// The shortest time constant [s] of the equations at the initial state of the current
+    /// parameters, 1/max |df_i/dx_i| (the stiffest state's own rate), over the spool at its
+    /// current position, half open and fully open either way: the carriage chambers' when
+    /// the valve opens, under a microsecond at the defaults (at the valve's null they are
+    /// slower). Explicit integration is stable only for steps shorter than about twice it.
+    /// `None` where the Jacobian is not analytic (the detailed forms).
+    pub fn fastest_time_constant(&self) -> Option<f64> {
+        let e_max = self.params.carriage.e_max;
+        let mut fastest = 0.0_f64;
+        for spool in [self.inputs.spool_position, -e_max, -0.5 * e_max, 0.5 * e_max, e_max] {
+            let mut start = self.clone();
+            start.inputs.spool_position = spool;
+            start.restart(self.time());
+            let (d, n) = (start.dynamics(), start.x.len());
+            let mut j = nalgebra::DMatrix::zeros(n, n);
+            if !d.jacobian(start.time(), &start.x, &mut j) {
+                return None;
+            }
+            fastest = (0..n).map(|i| j[(i, i)].abs()).fold(fastest, f64::max);
+        }
+        (fastest > 0.0 && fastest.is_finite()).then(|| 1.0 / fastest)
+    }
+
     /// The time derivatives of the continuous states seen from outside at `t`, in any form
     /// of the model.
     pub fn derivatives(&self, t: f64, out: &mut [f64]) {

@@ -6,7 +6,7 @@
 //!
 //! One test binary, a module per subject: [`handles`] (the exports, fmi2Instantiate, NULL and
 //! stray components), [`value_references`] (the get and set arrays), [`logging`],
-//! [`fmu_states`], [`stepping`], [`derivatives`], [`state_machine`] (errors and the way back)
+//! [`fmu_states`], [`stepping`], [`derivatives`], [`model_exchange`] (the importer's states), [`state_machine`] (errors and the way back)
 //! and [`fuzz`], the random call sequences. [`fixture`] holds what they share; the loader and
 //! the instance wrapper are tests/dlopen's.
 //!
@@ -31,6 +31,7 @@ mod fmu_states;
 mod fuzz;
 mod handles;
 mod logging;
+mod model_exchange;
 mod state_machine;
 mod stepping;
 mod value_references;

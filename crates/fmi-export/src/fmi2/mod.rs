@@ -27,6 +27,15 @@ pub struct StepFailure {
     pub reason: String,
 }
 
+/// Why a model cannot take a vector of continuous states as it was given (Model Exchange):
+/// the index of the first state it cannot hold, and why. The layer names the state by its
+/// variable in the message.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateRejection {
+    pub state: usize,
+    pub reason: String,
+}
+
 /// What a model provides to be run as an FMI 2.0 Co-Simulation slave.
 ///
 /// The layer validates every call before it reaches the model: state machine, value
@@ -160,8 +169,23 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     fn set_time(&mut self, _time: f64) {}
     /// Model Exchange: the continuous states into `x` (`CONTINUOUS_STATES` long).
     fn get_continuous_states(&self, _x: &mut [f64]) {}
-    /// Model Exchange: new values of the continuous states (finite, checked by the layer).
+    /// Model Exchange: value references of the continuous states, in their order; the layer
+    /// names a state by its variable in messages (by its index where this is empty).
+    const STATE_VALUE_REFERENCES: &'static [u32] = &[];
+    /// Model Exchange: whether the model can hold `x` (finite, checked by the layer) as its
+    /// states exactly as given, so that [`Model::get_continuous_states`] gives them back
+    /// bit for bit. `Err`: the layer sets no state and returns fmi2Discard with the reason.
+    fn check_continuous_states(&self, _x: &[f64]) -> Result<(), StateRejection> {
+        Ok(())
+    }
+    /// Model Exchange: new values of the continuous states (finite and accepted by
+    /// [`Model::check_continuous_states`], checked by the layer).
     fn set_continuous_states(&mut self, _x: &[f64]) {}
+    /// Model Exchange: the shortest time constant of the model's equations [s], if it knows
+    /// it: an importer whose states diverge is told the longest stable explicit step.
+    fn fastest_time_constant(&self) -> Option<f64> {
+        None
+    }
     /// Model Exchange: the time derivatives of the states at `time`.
     fn get_derivatives(&self, _time: f64, _dx: &mut [f64]) {}
     /// Model Exchange: the event indicators at `time`; an event is a change of sign.

@@ -70,6 +70,7 @@ impl<M: Model> Instance<M> {
         }
         self.core.time = start;
         self.core.last_successful_time = start;
+        self.importer_states = false;
         self.core.state = match self.interface {
             Interface::CoSimulation => InstanceState::StepComplete,
             Interface::ModelExchange => InstanceState::EventMode,
@@ -93,6 +94,7 @@ impl<M: Model> Instance<M> {
         }
         self.core = fresh_core(M::new());
         self.stale = true;
+        self.importer_states = false;
         self.event("fmi2Reset: back to the instantiated state with the start values");
         Status::Ok
     }

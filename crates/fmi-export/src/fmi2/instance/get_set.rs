@@ -52,7 +52,8 @@ impl<M: Model> Instance<M> {
     }
 
     /// No NaN reaches the host: a value that is not finite becomes 0 and fails the call,
-    /// with the parameters' problems if they explain it. `what` names derivatives.
+    /// with the parameters' problems if they explain it; in Model Exchange, after the
+    /// importer set the states, it is theirs (fmi2Discard). `what` names derivatives.
     pub(super) fn finite_or_fail(&mut self, f: Function, vrs: &[u32], values: &mut [f64], what: &str) -> Status {
         if values.iter().all(|v| v.is_finite()) {
             return Status::Ok;
@@ -66,6 +67,9 @@ impl<M: Model> Instance<M> {
         }
         if let Some((vr, v)) = first_bad {
             let name = self.lookup(Kind::Real, vr).map_or("?", |v| v.name);
+            if self.importer_states_explain() {
+                return self.discard_non_finite(f, &format!("{what}{name}"), v);
+            }
             let problems = self.core.model.parameter_problems();
             let message = if problems.is_empty() {
                 format!("internal error: {what}{name} is not finite ({v}); 0 returned instead")

@@ -41,6 +41,9 @@ pub struct Instance<M: Model> {
     /// Strings returned by fmi2GetString stay valid until the next call.
     strings: Vec<CString>,
     interface: Interface,
+    /// Model Exchange: the importer set the continuous states since initialization, so a
+    /// value that is not finite comes from them (fmi2Discard), not from the model.
+    importer_states: bool,
 }
 
 impl<M: Model> Instance<M> {
@@ -110,6 +113,7 @@ impl<M: Model> Instance<M> {
             fmu_states: Vec::new(),
             strings: Vec::new(),
             interface,
+            importer_states: false,
         });
         instance.logger.log(
             Status::Ok,

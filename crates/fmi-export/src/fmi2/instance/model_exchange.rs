@@ -2,10 +2,14 @@
 //! derivatives and the event indicators.
 
 use super::Instance;
-use crate::fmi2::Model;
 use crate::fmi2::logger::Status;
-use crate::fmi2::state::{Function, InstanceState};
+use crate::fmi2::state::{Function, InstanceState, Interface};
 use crate::fmi2::sys;
+use crate::fmi2::variables::Kind;
+use crate::fmi2::{Model, StateRejection};
+
+/// What to do when states set by the importer leave the model's domain.
+const REMEDY: &str = "Shorten the step, or use a stiff (implicit) integrator such as CVODE's BDF";
 
 impl<M: Model> Instance<M> {
     /// fmi2EnterEventMode and fmi2EnterContinuousTimeMode.
@@ -67,8 +71,17 @@ impl<M: Model> Instance<M> {
             return s;
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            return self.fail(f, &format!("state {i} = {} is not a finite number; no state was set", x[i]));
+            let name = self.state_name(i);
+            return self.fail(f, &format!("{name} = {} is not a finite number; no state was set", x[i]));
         }
+        // A state the model cannot hold as given is refused, not changed: fmi2Discard asks
+        // the integrator for a shorter step.
+        if let Err(StateRejection { state, reason }) = self.core.model.check_continuous_states(x) {
+            let name = self.state_name(state);
+            let message = format!("{name} = {}: {reason}; no state was set. {}", x[state], self.divergence());
+            return self.discard(f, &message);
+        }
+        self.importer_states = true;
         self.model_mut().set_continuous_states(x);
         Status::Ok
     }
@@ -83,8 +96,12 @@ impl<M: Model> Instance<M> {
         }
         self.core.model.get_derivatives(self.core.time, dx);
         if let Some(i) = dx.iter().position(|v| !v.is_finite()) {
+            let (what, value) = (format!("the derivative of {}", self.state_name(i)), dx[i]);
             dx.iter_mut().for_each(|v| *v = 0.0);
-            return self.discard(f, &format!("the derivative of state {i} is not finite at t = {} s", self.core.time));
+            if self.importer_states_explain() {
+                return self.discard_non_finite(f, &what, value);
+            }
+            return self.discard(f, &format!("{what} is not finite ({value}) at t = {} s", self.core.time));
         }
         Status::Ok
     }
@@ -95,7 +112,7 @@ impl<M: Model> Instance<M> {
             return s;
         }
         self.core.model.get_event_indicators(self.core.time, z);
-        Status::Ok
+        self.finite_array(f, "event indicator", z)
     }
 
     /// fmi2GetContinuousStates and fmi2GetNominalsOfContinuousStates.
@@ -105,9 +122,92 @@ impl<M: Model> Instance<M> {
         }
         if f == Function::GetNominalsOfContinuousStates {
             self.core.model.get_nominal_states(x);
-        } else {
-            self.core.model.get_continuous_states(x);
+            return self.finite_array(f, "nominal of state", x);
         }
-        Status::Ok
+        self.core.model.get_continuous_states(x);
+        self.finite_array(f, "state", x)
+    }
+
+    /// No value that is not finite reaches the importer from an array getter: it becomes 0,
+    /// with fmi2Discard if the importer's states explain it, else as an internal error.
+    fn finite_array(&mut self, f: Function, what: &str, values: &mut [f64]) -> Status {
+        let Some(i) = values.iter().position(|v| !v.is_finite()) else {
+            return Status::Ok;
+        };
+        let value = values[i];
+        values.iter_mut().for_each(|v| *v = 0.0);
+        let what = match what {
+            "state" => self.state_name(i),
+            "nominal of state" => format!("the nominal of {}", self.state_name(i)),
+            _ => format!("{what} {i}"),
+        };
+        if self.importer_states_explain() {
+            return self.discard_non_finite(f, &what, value);
+        }
+        self.fail(f, &format!("internal error: {what} is not finite ({value}); 0 returned instead"))
+    }
+
+    /// How states set by the importer come to lie outside the model's domain, with the
+    /// longest stable explicit step where the model knows its fastest time constant.
+    #[cold]
+    fn divergence(&self) -> String {
+        match self.core.model.fastest_time_constant().filter(|t| t.is_finite() && *t > 0.0) {
+            Some(tau) => format!(
+                "An explicit integrator (forward Euler, fmusim's default) is stable on this model only for steps \
+                 shorter than about {:.1e} s, twice its fastest time constant: an importer's step longer than that \
+                 is too large for this stiff model and diverges. {REMEDY}",
+                2.0 * tau
+            ),
+            None => format!(
+                "An integrator whose steps are too long for the model's fastest time constant (an explicit one, \
+                 such as forward Euler, on a stiff model) diverges this way. {REMEDY}"
+            ),
+        }
+    }
+
+    /// The name of continuous state `i`: its variable's, or its index if the model does not
+    /// say.
+    pub(super) fn state_name(&self, i: usize) -> String {
+        match M::STATE_VALUE_REFERENCES.get(i).and_then(|&vr| self.lookup(Kind::Real, vr)) {
+            Some(v) => v.name.to_string(),
+            None => format!("state {i}"),
+        }
+    }
+
+    /// Model Exchange after the importer set the states: a value that is not finite is
+    /// theirs.
+    pub(super) fn importer_states_explain(&self) -> bool {
+        self.interface == Interface::ModelExchange && self.importer_states
+    }
+
+    /// fmi2Discard for `what`, a value that is not finite at the states the importer set,
+    /// naming the state furthest from its nominal, the likeliest cause.
+    #[cold]
+    pub(super) fn discard_non_finite(&mut self, f: Function, what: &str, value: f64) -> Status {
+        let n = M::CONTINUOUS_STATES;
+        let (mut x, mut nominal) = (vec![0.0; n], vec![1.0; n]);
+        self.core.model.get_continuous_states(&mut x);
+        self.core.model.get_nominal_states(&mut nominal);
+        let times_nominal = |i: usize| {
+            let scale = if nominal[i].is_finite() && nominal[i] != 0.0 { nominal[i].abs() } else { 1.0 };
+            (x[i] / scale).abs()
+        };
+        let furthest = (0..n).max_by(|&a, &b| times_nominal(a).total_cmp(&times_nominal(b)));
+        let culprit = match furthest {
+            Some(i) => format!(
+                "; of the states set by fmi2SetContinuousStates, {} = {} is the furthest from its nominal ({:.1e} times {})",
+                self.state_name(i),
+                x[i],
+                times_nominal(i),
+                nominal[i]
+            ),
+            None => String::new(),
+        };
+        let message = format!(
+            "{what} is not finite ({value}) at t = {} s{culprit}; 0 returned instead. {}",
+            self.core.time,
+            self.divergence()
+        );
+        self.discard(f, &message)
     }
 }
