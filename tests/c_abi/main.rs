@@ -6,8 +6,8 @@
 //!
 //! One test binary, a module per subject: [`handles`] (the exports, fmi2Instantiate, NULL and
 //! stray components), [`value_references`] (the get and set arrays), [`logging`],
-//! [`fmu_states`], [`stepping`], [`derivatives`], [`model_exchange`] (the importer's states), [`state_machine`] (errors and the way back)
-//! and [`fuzz`], the random call sequences. [`fixture`] holds what they share; the loader and
+//! [`fmu_states`], [`stepping`], [`derivatives`], [`model_exchange`] (the importer's states),
+//! [`state_machine`] (errors and the way back) and [`fuzz`], the random call sequences. [`fixture`] holds what they share; the loader and
 //! the instance wrapper are tests/dlopen's.
 //!
 //! The random test (`random_call_sequences_never_crash_or_lie`) makes 100 000 calls from a
