@@ -118,15 +118,15 @@ impl IehaFmu {
         shared.outputs.get_or_insert_with(|| self.model.outputs_at(self.time()))
     }
 
+    /// The cylinder chambers' pressures of the model's state, which its laws see.
     fn pressures(&self, shared: &mut Shared) -> (f64, f64) {
-        *shared.pressures.get_or_insert_with(|| self.cylinder_pressures())
+        *shared.pressures.get_or_insert_with(|| cylinder_pressures(&self.model.params, self.model.state()))
     }
 
-    /// The cylinder chambers' pressures: as the importer gave them, while the model holds
-    /// what they became, else those of the model's state.
-    fn cylinder_pressures(&self) -> (f64, f64) {
-        let x = self.model.state();
-        self.given.and_then(|g| g.at(x)).unwrap_or_else(|| cylinder_pressures(&self.model.params, x))
+    /// The states cylinder.p_a and cylinder.p_b: as the importer gave them while the model
+    /// holds what they became, else those of the model's state.
+    fn state_pressures(&self, shared: &mut Shared) -> (f64, f64) {
+        self.given.and_then(|g| g.at(self.model.state())).unwrap_or_else(|| self.pressures(shared))
     }
 
     fn derivative(&self, shared: &mut Shared, i: usize) -> f64 {
@@ -177,8 +177,8 @@ impl IehaFmu {
             R::CarriageVelocity => x[E_DOT],
             R::CarriagePA => x[P_CARRIAGE_A],
             R::CarriagePB => x[P_CARRIAGE_B],
-            R::CylinderPA => self.pressures(shared).0,
-            R::CylinderPB => self.pressures(shared).1,
+            R::CylinderPA => self.state_pressures(shared).0,
+            R::CylinderPB => self.state_pressures(shared).1,
             R::AccumulatorVolume => q[ACCUMULATOR_VOLUME],
             R::ReservoirVolume => q[RESERVOIR_VOLUME],
             R::EnergyHydraulic => q[HYDRAULIC_ENERGY],
@@ -254,16 +254,16 @@ impl fmi2::Model for IehaFmu {
     /// the error state: they show the same part of their state and ignore new values.
     fn get_continuous_states(&self, x: &mut [f64]) {
         self.model.continuous_states(x);
-        (x[state::M_A], x[state::M_B]) = self.cylinder_pressures();
+        if let Some(given) = self.given.and_then(|g| g.at(self.model.state())) {
+            (x[state::M_A], x[state::M_B]) = given;
+        }
     }
 
     const STATE_VALUE_REFERENCES: &'static [u32] = &variables::STATE_VALUE_REFERENCES;
 
-    fn check_continuous_states(&self, x: &[f64]) -> Result<(), fmi2::StateRejection> {
-        match self.model.continuous_state_problem(x) {
-            Some((state, reason)) => Err(fmi2::StateRejection { state, reason }),
-            None => Ok(()),
-        }
+    fn check_continuous_states(&self, x: &[f64]) -> Result<Option<fmi2::StateNote>, fmi2::StateNote> {
+        let note = |(state, reason)| fmi2::StateNote { state, reason };
+        self.model.check_continuous_states(x).map(|limited| limited.map(note)).map_err(note)
     }
 
     fn fastest_time_constant(&self) -> Option<f64> {
@@ -436,13 +436,15 @@ impl fmi2::Model for IehaFmu {
         if self.clock.is_some_and(|t| !t.is_finite()) {
             return Err("the Model Exchange time is not finite".into());
         }
-        if let Some(given) = self.given.and_then(|g| g.at(self.model.state())) {
-            let own = cylinder_pressures(&self.model.params, self.model.state());
-            let near =
-                |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(self.model.params.fluid.atmospheric_pressure);
-            if !(near(given.0, own.0) && near(given.1, own.1)) {
+        // The given pressures must be what the contents were made of (a forged state's could
+        // be anything).
+        if let Some(g) = self.given.filter(|g| g.at(self.model.state()).is_some()) {
+            let p = &self.model.params;
+            let made = p.cylinder.excess_contents(&p.fluid, g.rod_position, g.pressures.0, g.pressures.1);
+            if made != g.contents {
                 return Err(format!(
-                    "the given cylinder pressures {given:?} are not those of the chambers' contents {own:?}"
+                    "the given cylinder pressures {:?} are not those of the chambers' contents",
+                    g.pressures
                 ));
             }
         }

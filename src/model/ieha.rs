@@ -235,12 +235,14 @@ impl Ieha {
         self.q.copy_from_slice(&all[COUNT..]);
     }
 
-    /// Why the model cannot hold `all` as its continuous states seen from outside (the
-    /// index of the first it cannot, and why); `None`: it can. The cylinder chambers hold
-    /// their liquid, whose pressure the cavitation law gives from its floor near vacuum up:
-    /// a pressure below that floor, or one whose liquid overflows, is no state of theirs,
-    /// and a rod position that leaves a chamber no volume none of the rod's.
-    pub fn continuous_state_problem(&self, all: &[f64]) -> Option<(usize, String)> {
+    /// Whether the model can hold `all` as its continuous states seen from outside: `Err`
+    /// (the index of the first state it cannot, and why) if not; `Ok(Some(..))` if it holds
+    /// them but evaluates a state at a limit of its laws. The cylinder chambers hold their
+    /// liquid, whose pressure the cavitation law gives from its floor near vacuum up: below
+    /// the floor a chamber holds as good as no liquid and is evaluated at vacuum; a pressure
+    /// whose liquid overflows is no state of theirs, nor a rod position that leaves a
+    /// chamber no volume one of the rod's.
+    pub fn check_continuous_states(&self, all: &[f64]) -> Result<Option<(usize, String)>, (usize, String)> {
         use state::*;
         let (p, y) = (&self.params, all[Y]);
         let cyl = &p.cylinder;
@@ -249,32 +251,27 @@ impl Ieha {
             let half = 0.5 * cyl.stroke;
             let (lowest, highest) = (-half - cyl.dead_volume / cyl.area_a, half + cyl.dead_volume / cyl.area_b);
             let chamber = if v_a > 0.0 { "B" } else { "A" };
-            return Some((
-                Y,
-                format!(
-                    "it leaves cylinder chamber {chamber} no volume; the chambers have volume for rod positions \
-                     between {lowest} and {highest} m"
-                ),
-            ));
+            let reason = format!(
+                "it leaves cylinder chamber {chamber} no volume; the chambers have volume for rod positions between \
+                 {lowest} and {highest} m"
+            );
+            return Err((Y, reason));
         }
-        let lowest = p.fluid.lowest_pressure();
         let (m_a, m_b) = cyl.excess_contents(&p.fluid, y, all[M_A], all[M_B]);
         let (p_a, p_b) = cyl.pressures(&p.fluid, y, m_a, m_b);
         for (i, content, back) in [(M_A, m_a, p_a), (M_B, m_b, p_b)] {
-            if all[i] < lowest {
-                return Some((
-                    i,
-                    format!(
-                        "below vacuum: the chamber's cavitation law holds from {lowest} Pa (1e-9 atm absolute) up, \
-                         and a chamber cannot hold less than vacuum"
-                    ),
-                ));
-            }
             if !(content.is_finite() && back.is_finite()) {
-                return Some((i, "too high a pressure: the liquid the chamber holds at it overflows".into()));
+                return Err((i, "too high a pressure: the liquid the chamber holds at it overflows".into()));
             }
         }
-        None
+        let lowest = p.fluid.lowest_pressure();
+        Ok([M_A, M_B].into_iter().find(|&i| all[i] < lowest).map(|i| {
+            let reason = format!(
+                "below vacuum, taken as given, but the chamber holds as good as no liquid there and its laws see \
+                 vacuum (the cavitation law holds from {lowest} Pa, 1e-9 atm absolute, up)"
+            );
+            (i, reason)
+        }))
     }
 
     /// The shortest time constant [s] of the equations at the initial state of the current

@@ -1,9 +1,10 @@
-//! Model Exchange's continuous states from the importer: taken exactly as given or refused
-//! with a reason, and a value derived from them that is not finite reported as fmi2Discard
-//! naming the state, by every getter; forward Euler at fmusim's 1 ms told why it diverges.
+//! Model Exchange's continuous states from the importer: taken exactly as given (with a
+//! warning where the model's laws see a limit) or refused with a reason, and a value derived
+//! from them that is not finite reported as fmi2Discard naming the state, by every getter;
+//! forward Euler at fmusim's 1 ms told why it diverges.
 
 use crate::common::Rng;
-use crate::dlopen::{self, DISCARD, ERROR, Inst, Kind, ME, OK, instantiate_raw, lib};
+use crate::dlopen::{self, DISCARD, ERROR, Inst, Kind, ME, OK, WARNING, instantiate_raw, lib};
 use fmi_sys::fmi2::fmi2Status as Status;
 use ieha::fmu::variables::STATE_VALUE_REFERENCES;
 use std::ffi::CString;
@@ -68,7 +69,8 @@ fn bits(x: &[f64]) -> Vec<u64> {
 
 /// Any state vector the model can hold comes back bit for bit, from fmi2GetContinuousStates
 /// and from fmi2GetReal of the states' variables; the cylinder pressures (held as the
-/// chambers' liquid) included, which rounded on the way before.
+/// chambers' liquid) included, which rounded on the way before, below vacuum too (taken with
+/// fmi2Warning).
 #[test]
 fn states_set_by_the_importer_come_back_bit_for_bit() {
     let i = continuous_time("me-round-trip");
@@ -80,12 +82,15 @@ fn states_set_by_the_importer_come_back_bit_for_bit() {
             // Every state moved, over decades, pressures from near vacuum to 300 bar.
             let scale = 10f64.powf(rng.range(-3.0, 1.0));
             *v = match name(k) {
-                "cylinder.p_a" | "cylinder.p_b" => rng.range(-1.0e5, 3.0e7),
+                "cylinder.p_a" | "cylinder.p_b" => rng.range(-3.0e5, 3.0e7),
                 "rod.position" => rng.range(-0.14, 0.14),
                 _ => *v + scale * (v.abs() + 1e-3) * rng.range(-1.0, 1.0),
             };
         }
-        assert_eq!(set_states(&i, &x), OK, "trial {trial}: {x:?}");
+        let below_vacuum =
+            x.iter().enumerate().any(|(k, &v)| name(k).starts_with("cylinder.p_") && v < -101_325.0 * (1.0 - 1e-9));
+        let expected = if below_vacuum { WARNING } else { OK };
+        assert_eq!(set_states(&i, &x), expected, "trial {trial}: {x:?}");
         let (s, back) = states(&i);
         assert_eq!(s, OK);
         assert_eq!(bits(&back), bits(&x), "trial {trial}: set {x:?}, got {back:?}");
@@ -95,14 +100,39 @@ fn states_set_by_the_importer_come_back_bit_for_bit() {
     }
 }
 
-/// States the model cannot hold as given (a chamber below vacuum, a pressure whose liquid
-/// overflows, a rod position that leaves a chamber no volume): fmi2Discard, a message naming
-/// the state by its variable, and nothing set.
+/// A cylinder chamber below vacuum (an integrator's iterate overshooting a cavitating
+/// chamber): taken as given and given back, with fmi2Warning and a message naming the state
+/// that says the chamber's laws see vacuum there; the derivatives and outputs stay finite.
+#[test]
+fn a_chamber_below_vacuum_is_taken_as_given_with_a_warning() {
+    for (state, value) in [("cylinder.p_a", -2.0e5), ("cylinder.p_b", -101_325.0), ("cylinder.p_a", -1e308)] {
+        let i = continuous_time("me-vacuum");
+        let (_, mut x) = states(&i);
+        let k = (0..N).find(|&k| name(k) == state).unwrap();
+        x[k] = value;
+        let since = i.log_count();
+        assert_eq!(set_states(&i, &x), WARNING, "{state} = {value}");
+        let log = i.log_since(since);
+        let prefix = format!("fmi2SetContinuousStates: {state} = ");
+        assert!(
+            log.iter().any(|m| m.level == log::Level::Warn && m.text.starts_with(&prefix) && m.text.contains("vacuum")),
+            "{state} = {value}: {log:#?}"
+        );
+        assert_eq!(bits(&states(&i).1), bits(&x), "{state} = {value}");
+        assert_eq!(i.get_real(&[STATE_VALUE_REFERENCES[k]]).1[0].to_bits(), value.to_bits());
+        let (s, dx) = derivatives(&i);
+        assert!(s == OK && dx.iter().all(|d| d.is_finite()), "{state} = {value}: {s} {dx:?}");
+        let (s, outputs) = i.get_real(&dlopen::fmu().outputs());
+        assert!(s == OK && outputs.iter().all(|v| v.is_finite()), "{state} = {value}: {s} {outputs:?}");
+    }
+}
+
+/// States the model cannot hold (a pressure whose liquid overflows, a rod position that
+/// leaves a chamber no volume): fmi2Discard, a message naming the state by its variable, and
+/// nothing set.
 #[test]
 fn states_the_model_cannot_hold_are_refused_by_name() {
-    let cases: [(&str, f64, &str); 6] = [
-        ("cylinder.p_a", -2.0e5, "below vacuum"),
-        ("cylinder.p_b", -101_325.0, "below vacuum"),
+    let cases: [(&str, f64, &str); 4] = [
         ("cylinder.p_a", 1e308, "overflows"),
         ("cylinder.p_b", 1e200, "overflows"),
         ("rod.position", 1.0, "no volume"),
@@ -145,7 +175,7 @@ fn values_the_importers_states_make_infinite_are_discards_naming_the_state() {
             x[k] = value;
             let since = i.log_count();
             let s = set_states(&i, &x);
-            assert!(s == OK || s == DISCARD, "{} = {value}: {s}", name(k));
+            assert!([OK, WARNING, DISCARD].contains(&s), "{} = {value}: {s}", name(k));
             if s == DISCARD {
                 continue;
             }

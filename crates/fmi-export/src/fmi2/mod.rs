@@ -27,11 +27,11 @@ pub struct StepFailure {
     pub reason: String,
 }
 
-/// Why a model cannot take a vector of continuous states as it was given (Model Exchange):
-/// the index of the first state it cannot hold, and why. The layer names the state by its
-/// variable in the message.
+/// What a model has to say about a vector of continuous states an importer gives it (Model
+/// Exchange): the index of the state concerned and what about it. The layer names the state
+/// by its variable in the message.
 #[derive(Clone, Debug, PartialEq)]
-pub struct StateRejection {
+pub struct StateNote {
     pub state: usize,
     pub reason: String,
 }
@@ -173,10 +173,13 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// names a state by its variable in messages (by its index where this is empty).
     const STATE_VALUE_REFERENCES: &'static [u32] = &[];
     /// Model Exchange: whether the model can hold `x` (finite, checked by the layer) as its
-    /// states exactly as given, so that [`Model::get_continuous_states`] gives them back
-    /// bit for bit. `Err`: the layer sets no state and returns fmi2Discard with the reason.
-    fn check_continuous_states(&self, _x: &[f64]) -> Result<(), StateRejection> {
-        Ok(())
+    /// states, which [`Model::get_continuous_states`] then gives back bit for bit.
+    /// `Ok(None)`: as they are. `Ok(Some(note))`: taken as given, but the model evaluates
+    /// that state at a limit of its laws (the layer returns fmi2Warning and logs the note).
+    /// `Err(note)`: the model cannot hold them; the
+    /// layer sets no state and returns fmi2Discard with the note.
+    fn check_continuous_states(&self, _x: &[f64]) -> Result<Option<StateNote>, StateNote> {
+        Ok(None)
     }
     /// Model Exchange: new values of the continuous states (finite and accepted by
     /// [`Model::check_continuous_states`], checked by the layer).

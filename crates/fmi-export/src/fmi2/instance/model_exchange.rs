@@ -6,7 +6,7 @@ use crate::fmi2::logger::Status;
 use crate::fmi2::state::{Function, InstanceState, Interface};
 use crate::fmi2::sys;
 use crate::fmi2::variables::Kind;
-use crate::fmi2::{Model, StateRejection};
+use crate::fmi2::{Model, StateNote};
 
 /// What to do when states set by the importer leave the model's domain.
 const REMEDY: &str = "Shorten the step, or use a stiff (implicit) integrator such as CVODE's BDF";
@@ -76,14 +76,22 @@ impl<M: Model> Instance<M> {
         }
         // A state the model cannot hold as given is refused, not changed: fmi2Discard asks
         // the integrator for a shorter step.
-        if let Err(StateRejection { state, reason }) = self.core.model.check_continuous_states(x) {
-            let name = self.state_name(state);
-            let message = format!("{name} = {}: {reason}; no state was set. {}", x[state], self.divergence());
-            return self.discard(f, &message);
-        }
+        let limited = match self.core.model.check_continuous_states(x) {
+            Ok(limited) => limited,
+            Err(StateNote { state, reason }) => {
+                let name = self.state_name(state);
+                let message = format!("{name} = {}: {reason}; no state was set. {}", x[state], self.divergence());
+                return self.discard(f, &message);
+            }
+        };
         self.importer_states = true;
         self.model_mut().set_continuous_states(x);
-        Status::Ok
+        let Some(StateNote { state, reason }) = limited else {
+            return Status::Ok;
+        };
+        let message = format!("{}: {} = {}: {reason}", f.name(), self.state_name(state), x[state]);
+        self.logger.status(Status::Warning, &message);
+        Status::Warning
     }
 
     /// fmi2GetDerivatives; a derivative that cannot be evaluated (the states lie outside
