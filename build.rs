@@ -205,6 +205,18 @@ fn check_derivatives(md: &ModelDescription, states: &BTreeSet<usize>, problems: 
             "a ModelExchange element needs continuous states, and continuous states a ModelExchange element".into(),
         );
     }
+    // Importers scale their absolute tolerances by the states' nominals (1 when undeclared).
+    for &s in states {
+        let nominal = variable_at(vars, s).and_then(state_nominal);
+        if !nominal.is_some_and(|n| n.is_finite() && n > 0.0) {
+            problems.push(format!("{}: a continuous state needs a positive nominal", vars[s - 1].name));
+        }
+    }
+}
+
+/// The `nominal` of a Real variable.
+fn state_nominal(v: &ScalarVariable) -> Option<f64> {
+    v.real.as_ref()?.nominal.as_deref()?.parse().ok()
 }
 
 /// ModelStructure/InitialUnknowns: the calculated outputs and states, the derivatives and the
@@ -292,6 +304,16 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     writeln!(extra, "/// Value references of the continuous states, in the order of ModelStructure/Derivatives.")
         .unwrap();
     writeln!(extra, "pub const STATE_VALUE_REFERENCES: [u32; {}] = {states:?};", states.len()).unwrap();
+    let nominals: Vec<f64> = md
+        .model_structure
+        .derivatives
+        .unknowns
+        .iter()
+        .filter_map(|u| vars.get(u.index - 1)?.real.as_ref()?.derivative)
+        .map(|s| state_nominal(&vars[s - 1]).unwrap_or(1.0))
+        .collect();
+    writeln!(extra, "/// The states' nominals, as modelDescription.xml declares them, in the same order.").unwrap();
+    writeln!(extra, "pub const STATE_NOMINALS: [f64; {}] = {nominals:?};", nominals.len()).unwrap();
     writeln!(extra, "pub const CONTINUOUS_STATES: usize = {};", states.len()).unwrap();
     extra.push_str(&name_macros(md));
     let bindings = Bindings {

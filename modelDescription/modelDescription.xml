@@ -106,7 +106,7 @@
     <Category name="logEvents" description="Mode changes of the instance: initialization, termination, reset, state restore (debug)"/>
   </LogCategories>
 
-  <DefaultExperiment startTime="0" stopTime="0.2" stepSize="1e-3"/>
+  <DefaultExperiment startTime="0" stopTime="0.2" stepSize="1e-3" tolerance="1e-4"/>
 
   <ModelVariables>
   <!-- 1 -->
@@ -122,12 +122,12 @@
   <!-- 3 -->
   <ScalarVariable name="rod.position" valueReference="10" causality="output" variability="continuous" initial="calculated"
       description="Rod position Y from mid-stroke, +Y the direction chamber A pushes (2.25)">
-    <Real declaredType="Position"/>
+    <Real declaredType="Position" nominal="1e-3"/>
   </ScalarVariable>
   <!-- 4 -->
   <ScalarVariable name="rod.velocity" valueReference="11" causality="output" variability="continuous" initial="calculated"
       description="Rod velocity dY/dt (for Model Exchange, the derivative of rod.position)">
-    <Real declaredType="Velocity" derivative="3"/>
+    <Real declaredType="Velocity" derivative="3" nominal="1e-2"/>
   </ScalarVariable>
   <!-- 5 -->
   <ScalarVariable name="rod.force" valueReference="12" causality="output" variability="continuous" initial="calculated"
@@ -137,22 +137,22 @@
   <!-- 6 -->
   <ScalarVariable name="carriage.eccentricity" valueReference="13" causality="output" variability="continuous" initial="calculated"
       description="Pump eccentricity E, the carriage offset from the shaft; follows spool.position (mechanical feedback)">
-    <Real declaredType="Position"/>
+    <Real declaredType="Position" nominal="5e-4"/>
   </ScalarVariable>
   <!-- 7 -->
   <ScalarVariable name="carriage.velocity" valueReference="14" causality="output" variability="continuous" initial="calculated"
       description="Eccentricity rate dE/dt (Fig. 2.9b; for Model Exchange, the derivative of carriage.eccentricity)">
-    <Real declaredType="Velocity" derivative="6"/>
+    <Real declaredType="Velocity" derivative="6" nominal="0.5"/>
   </ScalarVariable>
   <!-- 8 -->
   <ScalarVariable name="carriage.p_a" valueReference="15" causality="output" variability="continuous" initial="calculated"
       description="Gauge pressure of carriage chamber A (the chamber that pushes E up)">
-    <Real declaredType="Pressure"/>
+    <Real declaredType="Pressure" nominal="1e6"/>
   </ScalarVariable>
   <!-- 9 -->
   <ScalarVariable name="carriage.p_b" valueReference="16" causality="output" variability="continuous" initial="calculated"
       description="Gauge pressure of carriage chamber B (the chamber that pushes E down)">
-    <Real declaredType="Pressure"/>
+    <Real declaredType="Pressure" nominal="1e6"/>
   </ScalarVariable>
   <!-- 10 -->
   <ScalarVariable name="pump.flow" valueReference="17" causality="output" variability="continuous" initial="calculated"
@@ -162,12 +162,12 @@
   <!-- 11 -->
   <ScalarVariable name="cylinder.p_a" valueReference="18" causality="output" variability="continuous" initial="calculated"
       description="Gauge pressure of cylinder chamber A (area cylinder.area_a, pushes towards +Y)">
-    <Real declaredType="Pressure"/>
+    <Real declaredType="Pressure" nominal="1e5"/>
   </ScalarVariable>
   <!-- 12 -->
   <ScalarVariable name="cylinder.p_b" valueReference="19" causality="output" variability="continuous" initial="calculated"
       description="Gauge pressure of cylinder chamber B (area cylinder.area_b, pushes towards -Y)">
-    <Real declaredType="Pressure"/>
+    <Real declaredType="Pressure" nominal="1e5"/>
   </ScalarVariable>
   <!-- 13 -->
   <ScalarVariable name="distributor.position" valueReference="20" causality="output" variability="continuous" initial="calculated"
@@ -422,12 +422,12 @@
   <!-- 63 -->
   <ScalarVariable name="accumulator.volume" valueReference="22" causality="output" variability="continuous" initial="calculated"
       description="Fluid volume Vf in the accumulator Rp. Once Rp is empty the pump draws from Ratm through a makeup check valve (reconstructed)">
-    <Real declaredType="Volume"/>
+    <Real declaredType="Volume" nominal="1e-4"/>
   </ScalarVariable>
   <!-- 64 -->
   <ScalarVariable name="reservoir.volume" valueReference="23" causality="output" variability="continuous" initial="calculated"
       description="Fluid volume in the atmospheric reservoir Ratm">
-    <Real declaredType="Volume"/>
+    <Real declaredType="Volume" nominal="1e-4"/>
   </ScalarVariable>
   <!-- 65 -->
   <ScalarVariable name="power.shaft" valueReference="24" causality="output" variability="continuous" initial="calculated"
@@ -447,17 +447,17 @@
   <!-- 68 -->
   <ScalarVariable name="energy.hydraulic" valueReference="27" causality="output" variability="continuous" initial="calculated"
       description="Hydraulic energy into the cylinder since the start (the integral of power.hydraulic)">
-    <Real declaredType="Energy"/>
+    <Real declaredType="Energy" nominal="1"/>
   </ScalarVariable>
   <!-- 69 -->
   <ScalarVariable name="energy.dissipated" valueReference="28" causality="output" variability="continuous" initial="calculated"
       description="Energy dissipated since the start in the vent orifice (2.41), the inter-chamber leakage, the relief valves, the load friction, the damping of the wall and the end stops and the piston friction (pump.friction_power); with the detailed models (model.pump, model.distributor) also in the piston ports and leaks, the distributor&#x27;s orifices and gap leak and the damping of its moving part (in kinematic mode the load&#x27;s share is the host&#x27;s)">
-    <Real declaredType="Energy"/>
+    <Real declaredType="Energy" nominal="1"/>
   </ScalarVariable>
   <!-- 70 -->
   <ScalarVariable name="energy.delivered" valueReference="40" causality="local" variability="continuous" initial="calculated"
       description="Energy the pump delivered since the start beyond what the gas of Rp gave it, the integral of der(energy.delivered) (a state of Model Exchange)">
-    <Real declaredType="Energy"/>
+    <Real declaredType="Energy" nominal="1"/>
   </ScalarVariable>
   <!-- 71 -->
   <ScalarVariable name="der(accumulator.volume)" valueReference="41" causality="local" variability="continuous" initial="calculated"

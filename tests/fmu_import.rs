@@ -89,6 +89,8 @@ fn model_description_is_the_ieha_co_simulation_fmu() {
     let de = md.default_experiment.as_ref().expect("DefaultExperiment");
     assert_eq!(de.stop_time, Some(0.2));
     assert_eq!(de.step_size, Some(1e-3));
+    // What Model Exchange importers take as their relative tolerance (docs/fmi.md).
+    assert_eq!(de.tolerance, Some(1e-4));
 
     // Value references are unique per type (FMI 2.0 allows the same number across types).
     let mut seen = std::collections::HashSet::new();

@@ -526,6 +526,21 @@ mod tests {
         }
     }
 
+    /// fmi2GetNominalsOfContinuousStates gives the nominals the XML declares, at the start
+    /// values and after initialization (they follow the parameters that set the scales).
+    #[test]
+    fn the_states_nominals_are_those_the_xml_declares() {
+        let mut fmu = IehaFmu::new();
+        for initialized in [false, true] {
+            if initialized {
+                fmu.exit_initialization(0.0).unwrap();
+            }
+            let mut nominal = [0.0; Ieha::CONTINUOUS_STATES];
+            fmu.get_nominal_states(&mut nominal);
+            assert_eq!(nominal, variables::STATE_NOMINALS, "initialized: {initialized}");
+        }
+    }
+
     #[test]
     fn xml_start_values_are_the_thesis_defaults() {
         let from_xml = IehaFmu::new();

@@ -143,6 +143,9 @@ pub struct Typed {
     /// Index of the state this variable is the derivative of (Model Exchange).
     #[serde(rename = "@derivative")]
     pub derivative: Option<usize>,
+    /// Typical magnitude (a Real's `nominal`; importers scale tolerances by it).
+    #[serde(rename = "@nominal")]
+    pub nominal: Option<String>,
 }
 
 #[derive(Deserialize)]
