@@ -275,11 +275,11 @@ impl Ieha {
     }
 
     /// The shortest time constant [s] of the equations at the initial state of the current
-    /// parameters, 1/max |df_i/dx_i| (the stiffest state's own rate), over the spool at its
-    /// current position, half open and fully open either way: the carriage chambers' when
-    /// the valve opens, under a microsecond at the defaults (at the valve's null they are
-    /// slower). Explicit integration is stable only for steps shorter than about twice it.
-    /// `None` where the Jacobian is not analytic (the detailed forms).
+    /// parameters, 1/max |df_i/dx_i| (the stiffest state's own rate, by central differences
+    /// of 1e-6 of its scale), over the spool at its current position, half open and fully
+    /// open either way: the carriage chambers' when the valve opens, under a microsecond at
+    /// the defaults (at the valve's null they are slower). Explicit integration is stable
+    /// only for steps shorter than about twice it. `None` if a rate is not finite.
     pub fn fastest_time_constant(&self) -> Option<f64> {
         let e_max = self.params.carriage.e_max;
         let mut fastest = 0.0_f64;
@@ -287,12 +287,19 @@ impl Ieha {
             let mut start = self.clone();
             start.inputs.spool_position = spool;
             start.restart(self.time());
-            let (d, n) = (start.dynamics(), start.x.len());
-            let mut j = nalgebra::DMatrix::zeros(n, n);
-            if !d.jacobian(start.time(), &start.x, &mut j) {
-                return None;
+            let (d, n, t) = (start.dynamics(), start.x.len(), start.time());
+            let mut scale = vec![0.0; n];
+            d.scales(&start.x, &mut scale);
+            let (mut up, mut down) = (vec![0.0; n], vec![0.0; n]);
+            for i in 0..n {
+                let h = 1e-6 * scale[i];
+                let mut x = start.x.clone();
+                x[i] += h;
+                d.derivatives(t, &x, &mut up);
+                x[i] -= 2.0 * h;
+                d.derivatives(t, &x, &mut down);
+                fastest = fastest.max(((up[i] - down[i]) / (2.0 * h)).abs());
             }
-            fastest = (0..n).map(|i| j[(i, i)].abs()).fold(fastest, f64::max);
         }
         (fastest > 0.0 && fastest.is_finite()).then(|| 1.0 / fastest)
     }
