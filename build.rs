@@ -293,25 +293,20 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     writeln!(extra, "/// CoSimulation's maxOutputDerivativeOrder: the orders fmi2GetRealOutputDerivatives gives.")
         .unwrap();
     writeln!(extra, "pub const MAX_OUTPUT_DERIVATIVE_ORDER: i32 = {max_order};").unwrap();
-    let states: Vec<u32> = md
+    // The continuous states' variables, in the order of ModelStructure/Derivatives.
+    let state_variables: Vec<&ScalarVariable> = md
         .model_structure
         .derivatives
         .unknowns
         .iter()
         .filter_map(|u| vars.get(u.index - 1)?.real.as_ref()?.derivative)
-        .map(|s| vars[s - 1].value_reference)
+        .map(|s| &vars[s - 1])
         .collect();
+    let states: Vec<u32> = state_variables.iter().map(|v| v.value_reference).collect();
     writeln!(extra, "/// Value references of the continuous states, in the order of ModelStructure/Derivatives.")
         .unwrap();
     writeln!(extra, "pub const STATE_VALUE_REFERENCES: [u32; {}] = {states:?};", states.len()).unwrap();
-    let nominals: Vec<f64> = md
-        .model_structure
-        .derivatives
-        .unknowns
-        .iter()
-        .filter_map(|u| vars.get(u.index - 1)?.real.as_ref()?.derivative)
-        .map(|s| state_nominal(&vars[s - 1]).unwrap_or(1.0))
-        .collect();
+    let nominals: Vec<f64> = state_variables.iter().map(|v| state_nominal(v).unwrap_or(1.0)).collect();
     writeln!(extra, "/// The states' nominals, as modelDescription.xml declares them, in the same order.").unwrap();
     writeln!(extra, "pub const STATE_NOMINALS: [f64; {}] = {nominals:?};", nominals.len()).unwrap();
     writeln!(extra, "pub const CONTINUOUS_STATES: usize = {};", states.len()).unwrap();

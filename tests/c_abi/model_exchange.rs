@@ -3,7 +3,7 @@
 //! from them that is not finite reported as fmi2Discard naming the state, by every getter;
 //! forward Euler at fmusim's 1 ms told why it diverges.
 
-use crate::common::Rng;
+use crate::common::{self, Rng};
 use crate::dlopen::{self, DISCARD, ERROR, Inst, Kind, ME, OK, WARNING, instantiate_raw, lib};
 use fmi_sys::fmi2::fmi2Status as Status;
 use ieha::fmu::variables::STATE_VALUE_REFERENCES;
@@ -63,6 +63,19 @@ fn name(k: usize) -> &'static str {
     md.vars.iter().find(|v| v.vr == vr && v.kind == Kind::Real).map(|v| v.name.as_str()).unwrap()
 }
 
+/// A fresh instance's states with `state` set to `value`, given to fmi2SetContinuousStates:
+/// the instance, the states before and as set, the status and what it logged.
+fn set_one(state: &str, value: f64) -> (Inst, Vec<f64>, Vec<f64>, Status, Vec<common::Message>) {
+    let i = continuous_time("me-set-one");
+    let (_, before) = states(&i);
+    let mut x = before.clone();
+    x[(0..N).find(|&k| name(k) == state).unwrap()] = value;
+    let since = i.log_count();
+    let s = set_states(&i, &x);
+    let log = i.log_since(since);
+    (i, before, x, s, log)
+}
+
 fn bits(x: &[f64]) -> Vec<u64> {
     x.iter().map(|v| v.to_bits()).collect()
 }
@@ -106,13 +119,9 @@ fn states_set_by_the_importer_come_back_bit_for_bit() {
 #[test]
 fn a_chamber_below_vacuum_is_taken_as_given_with_a_warning() {
     for (state, value) in [("cylinder.p_a", -2.0e5), ("cylinder.p_b", -101_325.0), ("cylinder.p_a", -1e308)] {
-        let i = continuous_time("me-vacuum");
-        let (_, mut x) = states(&i);
+        let (i, _, x, s, log) = set_one(state, value);
+        assert_eq!(s, WARNING, "{state} = {value}");
         let k = (0..N).find(|&k| name(k) == state).unwrap();
-        x[k] = value;
-        let since = i.log_count();
-        assert_eq!(set_states(&i, &x), WARNING, "{state} = {value}");
-        let log = i.log_since(since);
         let prefix = format!("fmi2SetContinuousStates: {state} = ");
         assert!(
             log.iter().any(|m| m.level == log::Level::Warn && m.text.starts_with(&prefix) && m.text.contains("vacuum")),
@@ -139,14 +148,8 @@ fn states_the_model_cannot_hold_are_refused_by_name() {
         ("rod.position", -1e308, "no volume"),
     ];
     for (state, value, words) in cases {
-        let i = continuous_time("me-refused");
-        let (_, before) = states(&i);
-        let mut x = before.clone();
-        let k = (0..N).find(|&k| name(k) == state).unwrap();
-        x[k] = value;
-        let since = i.log_count();
-        assert_eq!(set_states(&i, &x), DISCARD, "{state} = {value}");
-        let log = i.log_since(since);
+        let (i, before, _, s, log) = set_one(state, value);
+        assert_eq!(s, DISCARD, "{state} = {value}");
         let prefix = format!("fmi2SetContinuousStates: {state} = ");
         assert!(
             log.iter()
