@@ -235,6 +235,75 @@ impl Ieha {
         self.q.copy_from_slice(&all[COUNT..]);
     }
 
+    /// Whether the model can hold `all` as its continuous states seen from outside: `Err`
+    /// (the index of the first state it cannot, and why) if not; `Ok(Some(..))` if it holds
+    /// them but evaluates a state at a limit of its laws. The cylinder chambers hold their
+    /// liquid, whose pressure the cavitation law gives from its floor near vacuum up: below
+    /// the floor a chamber holds as good as no liquid and is evaluated at vacuum; a pressure
+    /// whose liquid overflows is no state of theirs, nor a rod position that leaves a
+    /// chamber no volume one of the rod's.
+    pub fn check_continuous_states(&self, all: &[f64]) -> Result<Option<(usize, String)>, (usize, String)> {
+        use state::*;
+        let (p, y) = (&self.params, all[Y]);
+        let cyl = &p.cylinder;
+        let (v_a, v_b) = cyl.chamber_volumes(y);
+        if !(v_a > 0.0 && v_b > 0.0) {
+            let half = 0.5 * cyl.stroke;
+            let (lowest, highest) = (-half - cyl.dead_volume / cyl.area_a, half + cyl.dead_volume / cyl.area_b);
+            let chamber = if v_a > 0.0 { "B" } else { "A" };
+            let reason = format!(
+                "it leaves cylinder chamber {chamber} no volume; the chambers have volume for rod positions between \
+                 {lowest} and {highest} m"
+            );
+            return Err((Y, reason));
+        }
+        let (m_a, m_b) = cyl.excess_contents(&p.fluid, y, all[M_A], all[M_B]);
+        let (p_a, p_b) = cyl.pressures(&p.fluid, y, m_a, m_b);
+        for (i, content, back) in [(M_A, m_a, p_a), (M_B, m_b, p_b)] {
+            if !(content.is_finite() && back.is_finite()) {
+                return Err((i, "too high a pressure: the liquid the chamber holds at it overflows".into()));
+            }
+        }
+        let lowest = p.fluid.lowest_pressure();
+        Ok([M_A, M_B].into_iter().find(|&i| all[i] < lowest).map(|i| {
+            let reason = format!(
+                "below vacuum, taken as given, but the chamber holds as good as no liquid there and its laws see \
+                 vacuum (the cavitation law holds from {lowest} Pa, 1e-9 atm absolute, up)"
+            );
+            (i, reason)
+        }))
+    }
+
+    /// The shortest time constant [s] of the equations at the initial state of the current
+    /// parameters, 1/max |df_i/dx_i| (the stiffest state's own rate, by central differences
+    /// of 1e-6 of its scale), over the spool at its current position, half open and fully
+    /// open either way: the carriage chambers' when the valve opens, under a microsecond at
+    /// the defaults (at the valve's null they are slower). Explicit integration is stable
+    /// only for steps shorter than about twice it. `None` if a rate is not finite.
+    pub fn fastest_time_constant(&self) -> Option<f64> {
+        let e_max = self.params.carriage.e_max;
+        let mut fastest = 0.0_f64;
+        for spool in [self.inputs.spool_position, -e_max, -0.5 * e_max, 0.5 * e_max, e_max] {
+            let mut start = self.clone();
+            start.inputs.spool_position = spool;
+            start.restart(self.time());
+            let (d, n, t) = (start.dynamics(), start.x.len(), start.time());
+            let mut scale = vec![0.0; n];
+            d.scales(&start.x, &mut scale);
+            let (mut up, mut down) = (vec![0.0; n], vec![0.0; n]);
+            for i in 0..n {
+                let h = 1e-6 * scale[i];
+                let mut x = start.x.clone();
+                x[i] += h;
+                d.derivatives(t, &x, &mut up);
+                x[i] -= 2.0 * h;
+                d.derivatives(t, &x, &mut down);
+                fastest = fastest.max(((up[i] - down[i]) / (2.0 * h)).abs());
+            }
+        }
+        (fastest > 0.0 && fastest.is_finite()).then(|| 1.0 / fastest)
+    }
+
     /// The time derivatives of the continuous states seen from outside at `t`, in any form
     /// of the model.
     pub fn derivatives(&self, t: f64, out: &mut [f64]) {
