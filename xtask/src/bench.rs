@@ -23,13 +23,14 @@ use crate::system::{self, Need};
 use crate::{Result, check, package, root, run};
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::Instant;
 
 /// Criterion settings for `cargo xtask bench`: enough for stable medians, short enough
 /// for the whole command to stay within a few minutes.
 const CRITERION_ARGS: [&str; 5] = ["--warm-up-time", "0.5", "--measurement-time", "2", "--noplot"];
 
 pub fn bench() -> Result<()> {
-    let started = std::time::Instant::now();
+    let started = Instant::now();
     system::ensure(&[Need::Cc, Need::Python, Need::Libclang])?;
     let out = root().join("target/bench");
     for stale in ["parts", "reference", "criterion"] {
@@ -49,12 +50,18 @@ pub fn bench() -> Result<()> {
 
     let mut rows = table_rows(&out, &["work_precision", "fmi_host", "fmpy"], load_at_start, fmus.model_exchange)?;
     rows.extend(criterion_rows(&out.join("criterion"))?);
-    let took = format!("cargo xtask bench took {:.0} s", started.elapsed().as_secs_f64());
+    finish(&out, rows, "cargo xtask bench", started, "detail: target/bench/work_precision.csv, target/bench/parts/")
+}
+
+/// The last row (the load and the time `command` took), then results.csv in `out` and the
+/// printed table.
+fn finish(out: &Path, mut rows: Vec<Vec<String>>, command: &str, started: Instant, detail: &str) -> Result<()> {
+    let took = format!("{command} took {:.0} s", started.elapsed().as_secs_f64());
     rows.push(machine_row("load average at the end", &load_average(), "", "", &took));
     let csv_path = out.join("results.csv");
     write_csv(&csv_path, &rows)?;
     print_table(&rows);
-    eprintln!("xtask: wrote {} (detail: target/bench/work_precision.csv, target/bench/parts/)", csv_path.display());
+    eprintln!("xtask: wrote {} ({detail})", csv_path.display());
     Ok(())
 }
 
@@ -133,7 +140,7 @@ fn run_benchmarks(out: &Path, fmus: &Packaged, venv: &Venv) -> Result<()> {
 /// where they are (target/bench/reference), else as the rows say. No Python, no memory, no
 /// criterion, no fmpy.
 pub fn quick() -> Result<()> {
-    let started = std::time::Instant::now();
+    let started = Instant::now();
     system::ensure(&[Need::Cc])?;
     let out = root().join("target/bench/quick");
     let _ = std::fs::remove_dir_all(out.join("parts"));
@@ -150,14 +157,8 @@ pub fn quick() -> Result<()> {
         .args(["--bench", "fmi_host", "--", "--quick"])
         .env("IEHA_BENCH_IEHA_FMU", &fmus.ieha)
         .env("IEHA_BENCH_NULL_FMU", &fmus.null))?;
-    let mut rows = table_rows(&out, &["work_precision", "fmi_host"], load_at_start, fmus.model_exchange)?;
-    let took = format!("cargo xtask bench --quick took {:.0} s", started.elapsed().as_secs_f64());
-    rows.push(machine_row("load average at the end", &load_average(), "", "", &took));
-    let csv_path = out.join("results.csv");
-    write_csv(&csv_path, &rows)?;
-    print_table(&rows);
-    eprintln!("xtask: wrote {} (the whole bench: cargo xtask bench)", csv_path.display());
-    Ok(())
+    let rows = table_rows(&out, &["work_precision", "fmi_host"], load_at_start, fmus.model_exchange)?;
+    finish(&out, rows, "cargo xtask bench --quick", started, "the whole bench: cargo xtask bench")
 }
 
 /// The machine's rows, then the rows of the `parts` by section.
