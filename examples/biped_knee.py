@@ -1,7 +1,7 @@
 """Knee actuator of the planar biped (thesis 4.3, Fig. 4.19-4.22) over several gait cycles.
 
 A co-simulation master in Python (fmpy) couples the IEHA FMU with the knee parameter set
-(presets/biped_knee.json) to a shank model, at 1 kHz, kinematically (load.mode = 1): the host
+(presets/biped_knee.ssv) to a shank model, at 1 kHz, kinematically (load.mode = 1): the host
 integrates the shank, gives the FMU the rod's position and its mean velocity over the coming
 step, and applies the rod force back on the joint through the actuator geometry.
 
@@ -40,7 +40,6 @@ into --out and prints the numbers.
 """
 
 import argparse
-import json
 import math
 import shutil
 import tempfile
@@ -48,8 +47,10 @@ from pathlib import Path
 
 import numpy as np
 
+import parameter_sets  # examples/parameter_sets.py, beside this file
+
 REPOSITORY = Path(__file__).resolve().parents[1]
-PRESET = REPOSITORY / "presets" / "biped_knee.json"
+PRESET = REPOSITORY / "presets" / "biped_knee.ssv"
 
 # --- the robot: shank and foot of the ~1 m biped the preset is sized for (presets/README.md)
 SHANK_MASS, SHANK_COM = 0.7, 0.11  # kg, m from the knee
@@ -166,8 +167,7 @@ def gait(t):
 
 
 def load_preset():
-    with open(PRESET) as f:
-        return json.load(f)["start_values"]
+    return parameter_sets.start_values(PRESET)
 
 
 def parameters(model_description, start_values):
@@ -185,7 +185,7 @@ def run(fmu, cycles=4, storage=True, start_values=None, h=H, stop_time=None):
 
     storage: True puts the actuator in storage mode through every stance (the thesis'
     strategy); False keeps it in normal mode (the knee is still locked in stance).
-    start_values: the parameter set (default presets/biped_knee.json).
+    start_values: the parameter set (default presets/biped_knee.ssv).
     Returns a dict of numpy arrays at the communication points (t = 0, h, 2h, ...): the FMU's
     OUTPUTS, the host's 'time', 'angle', 'wanted', 'wanted_rate', 'stance' (the step that
     ended at the sample ran with the knee locked), 'storage' (it ran in storage mode),

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Hopping monopod (thesis section 4.2): a fixed-step co-simulation master coupling the IEHA
-FMU (target/fmu/ieha.fmu, preset presets/monopod_leg.json) to the monopod FMU
+FMU (target/fmu/ieha.fmu, preset presets/monopod_leg.ssv) to the monopod FMU
 (target/fmu/monopod.fmu, fmus/monopod), with fmpy's FMU2Slave at a 1 ms communication step.
 
 The system (Fig. 4.5): a 6 kg body carries the IEHA's cylinder; the rod pushes the leg
@@ -56,7 +56,6 @@ the accumulator's pressure, and writes monopod.png (and monopod.csv) into --out.
 """
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -88,7 +87,10 @@ RECORD_INT = {"monopod": ["controller.phase", "hop.count"]}
 
 
 def ieha_preset():
-    return json.loads((ROOT / "presets/monopod_leg.json").read_text())["start_values"]
+    sys.path.insert(0, str(ROOT / "examples"))
+    import parameter_sets
+
+    return parameter_sets.start_values(parameter_sets.preset("monopod_leg"))
 
 
 class Fmu:

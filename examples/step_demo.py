@@ -2,14 +2,17 @@
 
 Spool step X = -0.95*Emax at t = 0, free 10 kg load, 0.2 s. Two parameter sets: Table 2.1
 (the FMU's defaults, N = 20 pistons) and the set that reproduces Fig. 2.9 (N = 10, vent
-orifice radius 0.99 mm; see presets/README.md). Writes a PNG with the panels of Fig. 2.9
-and prints the figures the thesis quotes.
+orifice radius 0.99 mm: presets/fig_2_9.ssv, see presets/README.md). Writes a PNG with the
+panels of Fig. 2.9 and prints the figures the thesis quotes. --ssv runs the step with the
+start values of SSP parameter files instead (one run per file).
 
     python examples/step_demo.py target/fmu/ieha.fmu --out target/fmu/step_response.png
+    python examples/step_demo.py target/fmu/ieha.fmu --ssv presets/fig_2_9.ssv
 """
 
 import argparse
 import math
+from pathlib import Path
 
 import matplotlib
 
@@ -17,6 +20,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from fmpy import simulate_fmu  # noqa: E402
+
+import parameter_sets  # noqa: E402  (examples/parameter_sets.py, beside this file)
 
 E_MAX = 0.05e-2  # m, Table 2.1
 X_STEP = -0.95 * E_MAX
@@ -31,10 +36,14 @@ OUTPUTS = [
     "rod.velocity",
     "rod.position",
 ]
-SETS = {
-    "Table 2.1 (N = 20)": {},
-    "Fig. 2.9 set (N = 10, r_cyl = 0.99 mm)": {"pump.pistons": 10, "cylinder.vent_radius": 0.99e-3},
-}
+AREA_A = 4.7124e-4  # m2, ScylA of Table 2.1 (the default of cylinder.area_a)
+
+
+def default_sets():
+    return {
+        "Table 2.1 (N = 20)": {},
+        "Fig. 2.9 set (N = 10, r_cyl = 0.99 mm)": parameter_sets.start_values(parameter_sets.preset("fig_2_9")),
+    }
 
 
 def run(fmu, extra, stop_time=0.2, interval=1e-4):
@@ -44,7 +53,7 @@ def run(fmu, extra, stop_time=0.2, interval=1e-4):
     )
 
 
-def summary(name, r):
+def summary(name, r, area_a=AREA_A):
     t, e = r["time"], r["carriage.eccentricity"]
     t63 = t[np.argmax(e / X_STEP >= 1 - math.exp(-1))]
     steady = t >= 0.15
@@ -53,7 +62,7 @@ def summary(name, r):
     dp = np.mean((r["cylinder.p_a"] - r["cylinder.p_b"])[steady])
     print(
         f"{name}: E reaches 63 % of X at {t63 * 1e3:.2f} ms; steady pump flow {flow * 6e4:.3f} l/min, "
-        f"rod speed {speed * 100:.2f} cm/s (flow/ScylA = {flow / 4.7124e-4 * 100:.2f} cm/s), "
+        f"rod speed {speed * 100:.2f} cm/s (flow/ScylA = {flow / area_a * 100:.2f} cm/s), "
         f"pA - pB = {dp / 1e5:.3f} bar"
     )
 
@@ -62,11 +71,17 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("fmu")
     parser.add_argument("--out", default="step_response.png")
+    parser.add_argument("--ssv", nargs="+", type=Path, metavar="FILE",
+                        help="SSP parameter files (presets/*.ssv) whose start values to run the step with")
     args = parser.parse_args()
 
-    results = {name: run(args.fmu, extra) for name, extra in SETS.items()}
+    if args.ssv:
+        sets = {path.stem: parameter_sets.start_values(path) for path in args.ssv}
+    else:
+        sets = default_sets()
+    results = {name: run(args.fmu, extra) for name, extra in sets.items()}
     for name, r in results.items():
-        summary(name, r)
+        summary(name, r, sets[name].get("cylinder.area_a", AREA_A))
 
     fig, axes = plt.subplots(4, 2, figsize=(11, 12))
     # The plot's own letters run (a)-(h); each title names the panel of thesis Fig. 2.9 it
@@ -82,9 +97,10 @@ def main():
         ("(g) rod position [cm] (Fig. 2.9h)", lambda r: r["rod.position"] * 100, None),
         ("(h) cylinder pressures pA, pB [bar]", None, None),
     ]
-    styles = ["-", "--"]
+    styles = ["-", "--", "-.", ":"]
     for ax, (title, f, xmax) in zip(axes.flat, panels):
-        for style, (name, r) in zip(styles, results.items()):
+        for i, (name, r) in enumerate(results.items()):
+            style = styles[i % len(styles)]
             t_ms = r["time"] * 1e3
             if f is None:
                 ax.plot(t_ms, r["cylinder.p_a"] / 1e5, style, color="C0", label=f"pA, {name.split(' (')[0]}")

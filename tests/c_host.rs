@@ -7,6 +7,8 @@ mod common;
 // has them.
 #[path = "../xtask/src/c_host.rs"]
 mod c_host;
+#[path = "../xtask/src/ssv.rs"]
+mod ssv;
 
 use std::path::Path;
 use std::process::Command;

@@ -9,7 +9,7 @@
  *   ./ieha_host <extracted fmu dir> [name=value ...]
  *
  * The name=value pairs are start values of parameters (a preset such as
- * presets/biped_knee.json); Real or Integer as the XML declares. Output: a CSV row every
+ * presets/biped_knee.ssv); Real or Integer as the XML declares. Output: a CSV row every
  * 10 ms on stdout (time, knee angle, wanted angle, rod position, spool, storage, rod force,
  * p_A, p_Rp),
  * then a summary line. Exit status 0 only if every FMI call returned fmi2OK.

@@ -1,6 +1,6 @@
 """The FMU runs unchanged in libcosim (Open Simulation Platform, PyPI libcosimpy): the Fig. 2.9
 step (X = -0.95*Emax from t = 0, free 10 kg load, 0.2 s, the Fig. 2.9 parameter set of
-presets/fig_2_9.json) with a fixed 1 ms communication step, once through fmpy's FMU2Slave and
+presets/fig_2_9.ssv) with a fixed 1 ms communication step, once through fmpy's FMU2Slave and
 once as a single-FMU libcosim execution (examples/cosim_libcosim.py), compared at every
 communication point.
 
@@ -11,7 +11,6 @@ the internal grid get bit-identical results: src/solver/grid.rs). So they must a
 rounding: 1e-12 of each signal's range. Anything larger means the masters drove the FMU
 differently (another step, start value or call order)."""
 
-import json
 import sys
 
 import numpy as np
@@ -24,14 +23,14 @@ import libcosimpy  # noqa: E402, F401
 
 sys.path.insert(0, str(REPOSITORY / "examples"))
 from cosim_libcosim import run_fixed_step  # noqa: E402
+import parameter_sets  # noqa: E402
 
 H, STOP = 1e-3, 0.2
 SIGNALS = ["rod.position", "carriage.eccentricity", "pump.flow"]
 
 
 def start_values(defaults):
-    with open(REPOSITORY / "presets" / "fig_2_9.json") as f:
-        preset = json.load(f)["start_values"]
+    preset = parameter_sets.start_values(parameter_sets.preset("fig_2_9"))
     return {**preset, "spool.position": -0.95 * defaults["carriage.e_max"]}
 
 

@@ -15,7 +15,6 @@ libcosimpy), against the Python master (the Fig. 2.9 step alone: test_libcosim.p
   the comparison does tell the exchange orders apart.
 """
 
-import json
 import sys
 from pathlib import Path
 
@@ -64,7 +63,7 @@ def test_the_ssd_sets_the_ieha_preset(ssp_runs, fmu_path, monopod_fmu):
 
 
 def test_the_ssd_is_the_python_masters_system(fmu_path, monopod_fmu):
-    """monopod.ssd restates the preset and the connections: they must be presets/monopod_leg.json
+    """monopod.ssd restates the preset and the connections: they must be presets/monopod_leg.ssv
     and examples/monopod.py's CONNECTIONS, and every connector a variable of its FMU with
     the matching causality (checked without libcosim)."""
     from lxml import etree
@@ -72,7 +71,7 @@ def test_the_ssd_is_the_python_masters_system(fmu_path, monopod_fmu):
     ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
           "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
     doc = etree.parse(str(ROOT / "examples/monopod/monopod.ssd"))
-    preset = json.loads((ROOT / "presets/monopod_leg.json").read_text())["start_values"]
+    preset = master.ieha_preset()
     ieha = doc.find(".//ssd:Component[@name='ieha']", ns)
     values = {p.get("name"): float(p[0].get("value")) for p in ieha.iterfind(".//ssv:Parameter", ns)}
     assert values == {k: float(v) for k, v in preset.items()}

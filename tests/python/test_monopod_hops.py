@@ -68,9 +68,7 @@ def test_the_push_extends_the_rod_in_stance(runs, mode):
 
 
 def test_storage_keeps_rp_up_normal_draws_it_down(fmu_path, summaries, defaults):
-    import json
-
-    preset = json.loads((Path(master.ROOT) / "presets/monopod_leg.json").read_text())["start_values"]
+    preset = master.ieha_preset()
     p = {**defaults, **preset}
     normal, storage = summaries["normal"], summaries["storage"]
     # Normal: each hop draws ScylA push + ScylB retraction from Rp (the pump takes from Rp

@@ -2,9 +2,10 @@
 actuator and the biped knee actuator (thesis chapter 4, reconstructed; presets/README.md gives
 the sizing).
 
-Every preset is a JSON object {"description", "source", "start_values"}; the start values
-are SI values of parameters of the packaged modelDescription.xml, applied by fmpy
-(simulate_fmu(..., start_values=...)) or by its command line (--start-values).
+Every preset is an SSP 1.0 parameter file (presets/NAME.ssv, read by fmpy's read_ssv through
+examples/parameter_sets.py): a description, the source it comes from as an annotation, and
+the start values, SI values of parameters of the packaged modelDescription.xml, applied by
+fmpy (simulate_fmu(..., start_values=...)) or by its command line (--start-values).
 
 Expected values are derived from the equations and from the preset's own parameters (the
 packaged defaults overridden by the preset), never copied from a run:
@@ -25,7 +26,6 @@ inertia, lever arm, gait timing) are the design assumptions of presets/README.md
 check that the preset's actuator meets them.
 """
 
-import json
 import math
 import subprocess
 import sys
@@ -37,6 +37,9 @@ from fmpy.util import read_csv
 
 from ieha_support import REPOSITORY, OK
 
+sys.path.insert(0, str(REPOSITORY / "examples"))
+import parameter_sets  # noqa: E402
+
 PRESETS = REPOSITORY / "presets"
 NAMES = ("toe_table_2_1", "fig_2_9", "monopod_leg", "biped_knee")
 G = 9.81
@@ -47,8 +50,10 @@ STORAGE_RAMP = 0.01
 
 
 def load(name):
-    with open(PRESETS / f"{name}.json") as f:
-        return json.load(f)
+    """The preset as {"description", "source", "start_values"}, read from its .ssv."""
+    path = parameter_sets.preset(name)
+    return {"description": parameter_sets.description(path), "source": parameter_sets.source(path),
+            "start_values": parameter_sets.start_values(path)}
 
 
 @pytest.fixture(scope="module")
@@ -124,18 +129,38 @@ def const(value):
 
 
 def test_every_set_has_a_file_and_nothing_else_is_there():
-    files = {p.stem for p in PRESETS.glob("*.json")}
+    files = {p.stem for p in PRESETS.glob("*.ssv")}
     assert files == set(NAMES), f"presets/ holds {sorted(files)}"
-    assert (PRESETS / "README.md").is_file()
+    # One source of each set: no second copy in another format.
+    assert {p.name for p in PRESETS.iterdir()} == {f"{n}.ssv" for n in NAMES} | {"README.md"}
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_format(name):
+    """An SSP 1.0 ParameterSet named as its file (read_ssv validates it against the SSP 1.0
+    schema), with its description and source, and every Real in the unit the XML declares."""
+    from fmpy.ssp.ssd import read_ssv
+
     preset = load(name)
-    assert set(preset) == {"description", "source", "start_values"}
     assert isinstance(preset["description"], str) and len(preset["description"]) > 40
     assert isinstance(preset["source"], str) and preset["source"]
-    assert isinstance(preset["start_values"], dict)
+    assert read_ssv(str(parameter_sets.preset(name))).name == name
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_real_carries_the_unit_of_the_xml(name, variables):
+    from fmpy.ssp.ssd import read_ssv
+    from lxml import etree
+
+    root = etree.parse(str(parameter_sets.preset(name))).getroot()
+    defined = {u.get("name") for u in root.iterfind(f"{{{parameter_sets.SSV}}}Units/{{{parameter_sets.SSC}}}Unit")}
+    for p in read_ssv(str(parameter_sets.preset(name))).parameters:
+        assert p.type == variables[p.name].type, f"{name}: {p.name} is a {p.type}"
+        if p.type == "Real":
+            v = variables[p.name]
+            declared = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
+            assert p.unit == declared, f"{name}: {p.name} in {p.unit}, the XML in {declared}"
+            assert p.unit in defined, f"{name}: the unit {p.unit} is not in the file's Units"
 
 
 @pytest.mark.parametrize("name", NAMES)

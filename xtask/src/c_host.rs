@@ -1,6 +1,7 @@
 //! The C host of examples/c-host, shared by `cargo xtask c-host` and tests/c_host.rs (which
 //! includes this file): the FMI 2.0 headers that fmi-sys ships, the compiler command, the
-//! extracted FMU and the knee preset. It needs std, serde_json and zip only.
+//! extracted FMU and the knee preset. It needs std, serde_json, zip and the crate's `ssv`
+//! module (xtask/src/ssv.rs, which tests/c_host.rs includes too).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -60,14 +61,10 @@ pub fn extract(fmu: &Path, dir: &Path) -> Result<(), String> {
     archive.extract(dir).map_err(|e| format!("cannot extract {} into {}: {e}", fmu.display(), dir.display()))
 }
 
-/// The start values of presets/biped_knee.json as the host's name=value arguments.
+/// The start values of presets/biped_knee.ssv as the host's name=value arguments.
 pub fn knee_preset(workspace: &Path) -> Result<Vec<String>, String> {
-    let path = workspace.join("presets/biped_knee.json");
+    let path = workspace.join("presets/biped_knee.ssv");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    let values = json["start_values"].as_object().ok_or(format!("{} has no start_values object", path.display()))?;
-    values
-        .iter()
-        .map(|(name, v)| v.as_f64().map(|x| format!("{name}={x}")).ok_or(format!("{name}: not a number")))
-        .collect()
+    let values = crate::ssv::parameters(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(values.into_iter().map(|(name, value)| format!("{name}={value}")).collect())
 }

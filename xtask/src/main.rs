@@ -14,6 +14,7 @@ mod monopod;
 mod package;
 mod platform;
 mod python;
+mod ssv;
 mod system;
 
 use platform::BuildTarget;
