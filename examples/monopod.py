@@ -18,7 +18,7 @@ its oil column (a 3 ms period, pressures of 1e7 Pa per mm), stays inside the IEH
 solver. Kinematic coupling (`load.mode = 1`) would instead impose the rod's motion from the
 monopod and send the oil column's force back across the interface, a stiff exchange at 1 ms.
 
-Connections (both schemes, and examples/monopod/monopod.ssd):
+Connections (both schemes, and examples/monopod/SystemStructure.ssd):
   monopod spring.force    -> IEHA load.force
   monopod spool.position  -> IEHA spool.position
   monopod storage.active  -> IEHA storage.active

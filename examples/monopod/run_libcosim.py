@@ -1,20 +1,20 @@
 #!/usr/bin/env python3
-"""Runs the hopping-monopod system of examples/monopod/monopod.ssd (SSP 1.0) in libcosim,
-the Open Simulation Platform's co-simulation engine (PyPI libcosimpy), and prints the apex
-heights; with --compare also those of examples/monopod.py's Jacobi master on the same FMUs.
+"""Runs the packaged hopping-monopod system, target/fmu/monopod.ssp (SSP 1.0: the .ssd, both
+FMUs and the parameter files, packed by `cargo xtask fmu`), in libcosim, the Open Simulation
+Platform's co-simulation engine (PyPI libcosimpy), and prints the apex heights; with
+--compare also those of examples/monopod.py's Jacobi master on the FMUs given by --ieha and
+--monopod.
 
-libcosim reads the system, the parameter set (the monopod_leg preset for the IEHA, the
-controller mode for the monopod) and the 1 ms fixed-step algorithm from the .ssd. Its
-fixed-step algorithm steps every FMU from its current inputs, then transfers the outputs
-along the connections: inputs over [t_n, t_n+1] are the outputs at t_n, a Jacobi scheme.
+libcosim reads the system, the parameter files the .ssd binds (the monopod_leg preset for the
+IEHA, the controller mode for the monopod) and the 1 ms fixed-step algorithm from the
+archive. Its fixed-step algorithm steps every FMU from its current inputs, then transfers the
+outputs along the connections: inputs over [t_n, t_n+1] are the outputs at t_n, a Jacobi scheme.
 
-    python examples/monopod/run_libcosim.py [--mode passive|normal|storage] [--compare]
+    python examples/monopod/run_libcosim.py [--ssp target/fmu/monopod.ssp] [--mode passive|normal|storage] [--compare]
 """
 
 import argparse
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -31,28 +31,17 @@ RECORD = {
 RECORD_BOOL = {"monopod": ["contact.active", "storage.active"]}
 
 
-def system_with(ieha_fmu, monopod_fmu, directory):
-    """A copy of monopod.ssd in `directory` whose components are the given FMU files (the
-    .ssd names them relative to itself, as ../../target/fmu/*.fmu)."""
-    text = (HERE / "monopod.ssd").read_text()
-    for name, path in (("ieha", ieha_fmu), ("monopod", monopod_fmu)):
-        shutil.copy(path, Path(directory) / f"{name}.fmu")
-        text = text.replace(f'source="../../target/fmu/{name}.fmu"', f'source="{name}.fmu"')
-    ssd = Path(directory) / "SystemStructure.ssd"
-    ssd.write_text(text)
-    return ssd
-
-
-def run(ssd, stop_time, mode=None, step=master.STEP):
-    """Runs the system of `ssd` for `stop_time` s; `mode` overrides the .ssd's
-    controller.mode. Returns arrays at the communication points, as master.simulate."""
+def run(ssp, stop_time, mode=None, step=master.STEP):
+    """Runs the system of `ssp` (an .ssp archive, or an .ssd beside its resources) for
+    `stop_time` s; `mode` overrides the bound controller.mode. Returns arrays at the
+    communication points, as master.simulate."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
     log_output_level(CosimLogLevel.WARNING)
-    execution = CosimExecution.from_ssp_file(str(ssd))
-    assert execution is not None, f"libcosim cannot load {ssd}"
+    execution = CosimExecution.from_ssp_file(str(ssp))
+    assert execution is not None, f"libcosim cannot load {ssp}"
     index = {name: execution.slave_index_from_instance_name(name) for name in ("ieha", "monopod")}
     refs = {
         name: {v.name.decode(): v.reference for v in execution.slave_variables(i)} for name, i in index.items()
@@ -87,16 +76,16 @@ def run(ssd, stop_time, mode=None, step=master.STEP):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--ieha", type=Path, default=ROOT / "target/fmu/ieha.fmu")
-    parser.add_argument("--monopod", type=Path, default=ROOT / "target/fmu/monopod.fmu")
+    parser.add_argument("--ssp", type=Path, default=ROOT / "target/fmu/monopod.ssp")
+    parser.add_argument("--ieha", type=Path, default=ROOT / "target/fmu/ieha.fmu", help="the IEHA FMU of --compare")
+    parser.add_argument("--monopod", type=Path, default=ROOT / "target/fmu/monopod.fmu",
+                        help="the monopod FMU of --compare")
     parser.add_argument("--mode", choices=list(master.MODES), default=None,
-                        help="override the .ssd's controller.mode (storage)")
+                        help="override the bound controller.mode (storage)")
     parser.add_argument("--stop-time", type=float, default=3.0)
     parser.add_argument("--compare", action="store_true", help="also run examples/monopod.py's Jacobi master")
     args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory() as tmp:
-        ssd = system_with(args.ieha, args.monopod, tmp)
-        r = run(ssd, args.stop_time, args.mode)
+    r = run(args.ssp, args.stop_time, args.mode)
     touchdown = 0.3  # leg.rest_length + leg.offset, the monopod FMU's defaults
     heights, _ = master.apexes(r)
     print("libcosim apex heights above touchdown [cm]:", ", ".join(f"{(h - touchdown) * 100:.3f}" for h in heights))
@@ -107,7 +96,6 @@ def main(argv=None):
         k = min(len(hm), len(heights))
         print(f"largest apex difference: {np.max(np.abs(hm[:k] - heights[:k])) * 1e3:.3g} mm;"
               f" largest body-height difference: {np.max(np.abs(m['body.height'][1:] - r['body.height'][1:])) * 1e3:.3g} mm")
-
 
 
 if __name__ == "__main__":

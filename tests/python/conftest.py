@@ -15,6 +15,8 @@ The FMU under test is $IEHA_FMU, by default target/fmu/ieha.fmu of this checkout
   make_module_slave  the same, freed after the module (for runs shared by several tests)
   monopod_fmu        path of the monopod FMU ($MONOPOD_FMU, by default target/fmu/monopod.fmu,
                      also built by `cargo xtask fmu`), for test_monopod*.py and test_libcosim.py
+  monopod_ssp        path of the monopod system ($MONOPOD_SSP, by default target/fmu/monopod.ssp,
+                     packed by `cargo xtask fmu`), for test_libcosim_monopod.py
 """
 
 import os
@@ -23,7 +25,7 @@ from pathlib import Path
 import pytest
 from fmpy import extract, read_model_description
 
-from ieha_support import SlaveFactory, fmu_file, monopod_fmu_file
+from ieha_support import SlaveFactory, fmu_file, monopod_fmu_file, monopod_ssp_file
 
 
 def missing_fmu_message(path):
@@ -48,13 +50,22 @@ def fmu_path():
     return path
 
 
-@pytest.fixture(scope="session")
-def monopod_fmu():
-    path = monopod_fmu_file()
+def built(path, what, variable):
+    """`path`, which `cargo xtask fmu` writes; the test fails with what to do if it is absent."""
     if not path.is_file():
-        pytest.fail(f"the monopod FMU {path} does not exist: run cargo xtask fmu first, or point MONOPOD_FMU at one",
+        pytest.fail(f"the {what} {path} does not exist: run cargo xtask fmu first, or point {variable} at one",
                     pytrace=False)
     return path
+
+
+@pytest.fixture(scope="session")
+def monopod_fmu():
+    return built(monopod_fmu_file(), "monopod FMU", "MONOPOD_FMU")
+
+
+@pytest.fixture(scope="session")
+def monopod_ssp():
+    return built(monopod_ssp_file(), "monopod system", "MONOPOD_SSP")
 
 
 @pytest.fixture(scope="session")

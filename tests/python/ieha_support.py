@@ -35,6 +35,11 @@ def monopod_fmu_file():
     return Path(os.environ.get("MONOPOD_FMU", REPOSITORY / "target" / "fmu" / "monopod.fmu"))
 
 
+def monopod_ssp_file():
+    """$MONOPOD_SSP, or the monopod system `cargo xtask fmu` packs in this checkout."""
+    return Path(os.environ.get("MONOPOD_SSP", REPOSITORY / "target" / "fmu" / "monopod.ssp"))
+
+
 def default_start(name):
     """The start value the packaged modelDescription.xml declares for `name`."""
     from fmpy import read_model_description

@@ -111,11 +111,13 @@ def test_jacobi_and_gauss_seidel_give_the_same_hops(fmu_path, monopod_fmu, summa
     assert np.all(diff < 1.5e-3 * np.arange(1, n + 1)), diff
 
 
-@pytest.mark.parametrize("script", ["examples/monopod.py", "examples/monopod/run_libcosim.py"])
-def test_the_examples_explain_themselves(script):
+@pytest.mark.parametrize("script, option", [("examples/monopod.py", "--ieha"),
+                                            ("examples/monopod/run_libcosim.py", "--ieha"),
+                                            ("examples/monopod/run_fmpy.py", "--ssp")])
+def test_the_examples_explain_themselves(script, option):
     import subprocess
 
     run = subprocess.run([sys.executable, str(Path(master.ROOT) / script), "--help"], capture_output=True, text=True,
                          timeout=60)
     assert run.returncode == 0, run.stderr
-    assert "usage:" in run.stdout and "--ieha" in run.stdout
+    assert "usage:" in run.stdout and option in run.stdout

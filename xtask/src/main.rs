@@ -14,6 +14,7 @@ mod monopod;
 mod package;
 mod platform;
 mod python;
+mod ssp;
 mod ssv;
 mod system;
 
@@ -28,7 +29,8 @@ pub type Result<T> = std::result::Result<T, String>;
 const USAGE: &str = "usage: cargo xtask <command>
 
 commands:
-  fmu            build and check target/fmu/ieha.fmu and target/fmu/monopod.fmu, then run the step demo
+  fmu            build and check target/fmu/ieha.fmu and target/fmu/monopod.fmu, run the step demo, and
+                 pack the monopod system with both FMUs into target/fmu/monopod.ssp (SSP 1.0)
   fmu --target TRIPLE
                  build and check both FMUs for a Rust target (x86_64-pc-windows-msvc, x86_64-apple-darwin,
                  ...) into target/fmu/TRIPLE/, without Python: no XSD check, no demo
@@ -140,7 +142,8 @@ pub struct Fmus {
 }
 
 /// The FMUs first, with the checks that need Rust alone; then the Python side: the schema
-/// check, the step demo, and the demo's plot added to the IEHA FMU's documentation.
+/// check, the step demo, and the demo's plot added to the IEHA FMU's documentation; last the
+/// monopod system's .ssp, which packs the finished FMUs.
 fn fmu() -> Result<Fmus> {
     let host = BuildTarget::host()?;
     let build = package::build_release(&host)?;
@@ -156,6 +159,7 @@ fn fmu() -> Result<Fmus> {
     run(Command::new(venv.python()).arg("examples/step_demo.py").arg(&ieha).arg("--out").arg(&plot))?;
     package::add_plot(&ieha, &plot)?;
     eprintln!("xtask: wrote {} (with the demo's plot) and {}", ieha.display(), monopod.display());
+    ssp::write(&root().join("target/fmu"))?;
     Ok(Fmus { ieha, monopod })
 }
 

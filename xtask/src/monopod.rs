@@ -22,7 +22,8 @@ pub fn fmu(target: &BuildTarget, dir: &Path) -> Result<PathBuf> {
         <code>load.force</code>, the IEHA's <code>rod.position</code>, <code>rod.velocity</code> and \
         <code>accumulator.pressure</code> to the inputs of the same names, and <code>spool.position</code>, \
         <code>storage.active</code> back to the IEHA. See <code>examples/monopod.py</code> and \
-        <code>examples/monopod/monopod.ssd</code> of the ieha-fmu repository; the variables are in \
+        <code>examples/monopod/SystemStructure.ssd</code> of the ieha-fmu repository (packed with both FMUs into \
+        <code>monopod.ssp</code>); the variables are in \
         modelDescription.xml.</p></body></html>\n";
     let path = dir.join("monopod.fmu");
     package::write_small_fmu(xml, &library, target.platform, documentation, &path)?;
