@@ -68,9 +68,7 @@ def test_the_push_extends_the_rod_in_stance(runs, mode):
 
 
 def test_storage_keeps_rp_up_normal_draws_it_down(fmu_path, summaries, defaults):
-    import json
-
-    preset = json.loads((Path(master.ROOT) / "presets/monopod_leg.json").read_text())["start_values"]
+    preset = master.ieha_preset()
     p = {**defaults, **preset}
     normal, storage = summaries["normal"], summaries["storage"]
     # Normal: each hop draws ScylA push + ScylB retraction from Rp (the pump takes from Rp
@@ -113,11 +111,13 @@ def test_jacobi_and_gauss_seidel_give_the_same_hops(fmu_path, monopod_fmu, summa
     assert np.all(diff < 1.5e-3 * np.arange(1, n + 1)), diff
 
 
-@pytest.mark.parametrize("script", ["examples/monopod.py", "examples/monopod/run_libcosim.py"])
-def test_the_examples_explain_themselves(script):
+@pytest.mark.parametrize("script, option", [("examples/monopod.py", "--ieha"),
+                                            ("examples/monopod/run_libcosim.py", "--ieha"),
+                                            ("examples/monopod/run_fmpy.py", "--ssp")])
+def test_the_examples_explain_themselves(script, option):
     import subprocess
 
     run = subprocess.run([sys.executable, str(Path(master.ROOT) / script), "--help"], capture_output=True, text=True,
                          timeout=60)
     assert run.returncode == 0, run.stderr
-    assert "usage:" in run.stdout and "--ieha" in run.stdout
+    assert "usage:" in run.stdout and option in run.stdout
