@@ -8,9 +8,10 @@
   Pressures are gauge pressures (relative to the atmospheric reservoir Ratm), SI units
   throughout; display units (bar, cm, l/min, rpm) are for tools only.
 
-  min/max bound what is physical for a hydraulic actuator, generously (1000 bar, 10 GPa of
-  bulk modulus, 1e4 rad/s, 1 m2, 1 m3, 1e5 kg): a value outside them is refused by
-  fmi2SetReal with a message, instead of overflowing the equations.
+  min/max bound what is physical for a hydraulic actuator and what the solver serves (each
+  parameter alone at either bound takes a 1 ms step within a second; docs/robustness.md says
+  what each bound protects): a value outside them is refused by fmi2SetReal with a message,
+  instead of dividing by a vanishing quantity, overflowing the equations or taking hours.
 -->
 <fmiModelDescription
   fmiVersion="2.0"
@@ -111,8 +112,8 @@
   <ModelVariables>
   <!-- 1 -->
   <ScalarVariable name="spool.position" valueReference="1" causality="input" variability="continuous"
-      description="Spool position X of the servo micro-valve from its null (the command); the spool stops limit it to +/-carriage.e_max. X &lt; 0 drives E &lt; 0, feeds cylinder chamber A and moves the rod towards +Y (Fig. 2.9). Co-Simulation: a first derivative set by fmi2SetRealInputDerivatives makes it a ramp from the communication point on">
-    <Real declaredType="Position" start="0.0"/>
+      description="Spool position X of the servo micro-valve from its null (the command); the spool stops limit it to +/-carriage.e_max (fmi2SetReal warns beyond them), and +/-1 cm, the largest stops, bounds it. X &lt; 0 drives E &lt; 0, feeds cylinder chamber A and moves the rod towards +Y (Fig. 2.9). Co-Simulation: a first derivative set by fmi2SetRealInputDerivatives makes it a ramp from the communication point on">
+    <Real declaredType="Position" start="0.0" min="-0.01" max="0.01"/>
   </ScalarVariable>
   <!-- 2 -->
   <ScalarVariable name="load.force" valueReference="2" causality="input" variability="continuous"
@@ -177,17 +178,17 @@
   <!-- 14 -->
   <ScalarVariable name="valve.supply_pressure" valueReference="100" causality="parameter" variability="fixed" initial="exact"
       description="Servo-valve supply pressure Ps, gauge (Table 2.1: 10 bar)">
-    <Real declaredType="Pressure" start="1000000.0" min="0" max="1e8"/>
+    <Real declaredType="Pressure" start="1000000.0" min="1e4" max="1e7"/>
   </ScalarVariable>
   <!-- 15 -->
   <ScalarVariable name="valve.radius" valueReference="101" causality="parameter" variability="fixed" initial="exact"
       description="Micro-valve radius r_tig; port width 2*pi*r_tig (Table 2.1: 0.25 cm)">
-    <Real declaredType="Position" start="0.0025" min="0" max="1"/>
+    <Real declaredType="Position" start="0.0025" min="1e-5" max="1"/>
   </ScalarVariable>
   <!-- 16 -->
   <ScalarVariable name="valve.discharge_coefficient" valueReference="102" causality="parameter" variability="fixed" initial="exact"
       description="Discharge (vena contracta) coefficient C of the valve orifices (Table 2.1: 0.62)">
-    <Real start="0.62" min="0" max="1"/>
+    <Real start="0.62" min="0.01" max="1"/>
   </ScalarVariable>
   <!-- 17 -->
   <ScalarVariable name="valve.underlap" valueReference="103" causality="parameter" variability="fixed" initial="exact"
@@ -197,22 +198,22 @@
   <!-- 18 -->
   <ScalarVariable name="carriage.mass" valueReference="110" causality="parameter" variability="fixed" initial="exact"
       description="Carriage mass m_carr (Table 2.1: 0.091 kg)">
-    <Real declaredType="Mass" start="0.091" min="0" max="1e3"/>
+    <Real declaredType="Mass" start="0.091" min="1e-4" max="1e3"/>
   </ScalarVariable>
   <!-- 19 -->
   <ScalarVariable name="carriage.area" valueReference="111" causality="parameter" variability="fixed" initial="exact"
       description="Active area Scarr of each carriage chamber (Table 2.1: 1.644 cm2)">
-    <Real declaredType="Area" start="0.0001644" min="0" max="1"/>
+    <Real declaredType="Area" start="0.0001644" min="1e-7" max="1"/>
   </ScalarVariable>
   <!-- 20 -->
   <ScalarVariable name="carriage.e_max" valueReference="112" causality="parameter" variability="fixed" initial="exact"
       description="Maximum eccentricity Emax, the carriage and spool stops (Table 2.1: 0.05 cm)">
-    <Real declaredType="Position" start="0.0005" min="0" max="1"/>
+    <Real declaredType="Position" start="0.0005" min="1e-6" max="0.01"/>
   </ScalarVariable>
   <!-- 21 -->
   <ScalarVariable name="carriage.volume" valueReference="113" causality="parameter" variability="fixed" initial="exact"
       description="Carriage chamber volume Vcarr at E = 0 (Table 2.1: 0.0822 cm3)">
-    <Real declaredType="Volume" start="8.22e-08" min="0" max="1"/>
+    <Real declaredType="Volume" start="8.22e-08" min="1e-10" max="1"/>
   </ScalarVariable>
   <!-- 22 -->
   <ScalarVariable name="carriage.dead_volume" valueReference="114" causality="parameter" variability="fixed" initial="exact"
@@ -222,17 +223,17 @@
   <!-- 23 -->
   <ScalarVariable name="carriage.damping" valueReference="115" causality="parameter" variability="fixed" initial="exact"
       description="Viscous damping of the carriage (not in the thesis)">
-    <Real declaredType="TranslationalDamping" start="0.0" min="0"/>
+    <Real declaredType="TranslationalDamping" start="0.0" min="0" max="1e5"/>
   </ScalarVariable>
   <!-- 24 -->
   <ScalarVariable name="carriage.stop_stiffness" valueReference="116" causality="parameter" variability="fixed" initial="exact"
       description="Stiffness of the carriage stops at +/-Emax (reconstructed hard stop)">
-    <Real declaredType="TranslationalStiffness" start="100000000.0" min="0"/>
+    <Real declaredType="TranslationalStiffness" start="100000000.0" min="0" max="1e11"/>
   </ScalarVariable>
   <!-- 25 -->
   <ScalarVariable name="carriage.stop_damping" valueReference="117" causality="parameter" variability="fixed" initial="exact"
       description="Damping of the carriage stops (reconstructed hard stop)">
-    <Real declaredType="TranslationalDamping" start="2000.0" min="0"/>
+    <Real declaredType="TranslationalDamping" start="2000.0" min="0" max="1e5"/>
   </ScalarVariable>
   <!-- 26 -->
   <ScalarVariable name="pump.speed" valueReference="120" causality="parameter" variability="fixed" initial="exact"
@@ -242,42 +243,42 @@
   <!-- 27 -->
   <ScalarVariable name="pump.piston_area" valueReference="121" causality="parameter" variability="fixed" initial="exact"
       description="Piston area Sp (Table 2.1: 0.197 cm2, Dp = 5 mm)">
-    <Real declaredType="Area" start="1.97e-05" min="0" max="1"/>
+    <Real declaredType="Area" start="1.97e-05" min="1e-8" max="1e-2"/>
   </ScalarVariable>
   <!-- 28 -->
   <ScalarVariable name="pump.supply_pressure" valueReference="122" causality="parameter" variability="fixed" initial="exact"
       description="Pressure Prp of the supply accumulator Rp at the start, gauge (Table 2.1: 1 MPa); it sets the initial fluid volume of Rp and the initial pressure of the pump lines and piston chambers. No effect on the averaged motion (an ideal flow source), only on the shaft power; with the detailed models (model.pump, model.distributor) Rp&#x27;s pressure enters the circuit">
-    <Real declaredType="Pressure" start="1000000.0" min="0" max="1e8"/>
+    <Real declaredType="Pressure" start="1000000.0" min="0" max="1e7"/>
   </ScalarVariable>
   <!-- 29 -->
   <ScalarVariable name="cylinder.area_a" valueReference="130" causality="parameter" variability="fixed" initial="exact"
       description="Piston area ScylA of chamber A (Table 2.1: 4.7124 cm2)">
-    <Real declaredType="Area" start="0.00047124" min="0" max="1"/>
+    <Real declaredType="Area" start="0.00047124" min="1e-6" max="1"/>
   </ScalarVariable>
   <!-- 30 -->
   <ScalarVariable name="cylinder.area_b" valueReference="131" causality="parameter" variability="fixed" initial="exact"
       description="Piston area ScylB of chamber B (Table 2.1: 9.6211 cm2)">
-    <Real declaredType="Area" start="0.00096211" min="0" max="1"/>
+    <Real declaredType="Area" start="0.00096211" min="1e-6" max="1"/>
   </ScalarVariable>
   <!-- 31 -->
   <ScalarVariable name="cylinder.stroke" valueReference="132" causality="parameter" variability="fixed" initial="exact"
       description="Cylinder stroke; rod.position spans +/-stroke/2 (Table 2.1: 58 cm)">
-    <Real declaredType="Position" start="0.58" min="0" max="10"/>
+    <Real declaredType="Position" start="0.58" min="1e-3" max="10"/>
   </ScalarVariable>
   <!-- 32 -->
   <ScalarVariable name="cylinder.dead_volume" valueReference="133" causality="parameter" variability="fixed" initial="exact"
       description="Dead volume of each cylinder chamber and its line (reconstructed)">
-    <Real declaredType="Volume" start="2e-06" min="0" max="1"/>
+    <Real declaredType="Volume" start="2e-06" min="1e-9" max="1"/>
   </ScalarVariable>
   <!-- 33 -->
   <ScalarVariable name="cylinder.vent_radius" valueReference="134" causality="parameter" variability="fixed" initial="exact"
       description="Radius r_cyl of the orifice venting the unfed chamber to Ratm (2.41; reconstructed value)">
-    <Real declaredType="Position" start="0.001" min="0" max="1"/>
+    <Real declaredType="Position" start="0.001" min="1e-6" max="1"/>
   </ScalarVariable>
   <!-- 34 -->
   <ScalarVariable name="cylinder.vent_discharge_coefficient" valueReference="135" causality="parameter" variability="fixed" initial="exact"
       description="Discharge coefficient of the vent orifice (2.41)">
-    <Real start="0.62" min="0" max="1"/>
+    <Real start="0.62" min="0.01" max="1"/>
   </ScalarVariable>
   <!-- 35 -->
   <ScalarVariable name="cylinder.leakage_coefficient" valueReference="136" causality="parameter" variability="fixed" initial="exact"
@@ -292,47 +293,47 @@
   <!-- 37 -->
   <ScalarVariable name="cylinder.stop_stiffness" valueReference="138" causality="parameter" variability="fixed" initial="exact"
       description="Stiffness of the rod end stops (reconstructed hard stop)">
-    <Real declaredType="TranslationalStiffness" start="10000000.0" min="0"/>
+    <Real declaredType="TranslationalStiffness" start="10000000.0" min="0" max="1e11"/>
   </ScalarVariable>
   <!-- 38 -->
   <ScalarVariable name="cylinder.stop_damping" valueReference="139" causality="parameter" variability="fixed" initial="exact"
       description="Damping of the rod end stops (reconstructed hard stop)">
-    <Real declaredType="TranslationalDamping" start="2000.0" min="0"/>
+    <Real declaredType="TranslationalDamping" start="2000.0" min="0" max="1e6"/>
   </ScalarVariable>
   <!-- 39 -->
   <ScalarVariable name="fluid.bulk_modulus" valueReference="140" causality="parameter" variability="fixed" initial="exact"
       description="Bulk modulus beta of the oil (Table 2.1: 800 MPa)">
-    <Real declaredType="Pressure" start="800000000.0" min="0" max="1e10"/>
+    <Real declaredType="Pressure" start="800000000.0" min="1e6" max="1e10"/>
   </ScalarVariable>
   <!-- 40 -->
   <ScalarVariable name="fluid.density" valueReference="141" causality="parameter" variability="fixed" initial="exact"
       description="Oil density rho (Table 2.1: 850 kg/m3)">
-    <Real declaredType="Density" start="850.0" min="0" max="2e4"/>
+    <Real declaredType="Density" start="850.0" min="500" max="2e4"/>
   </ScalarVariable>
   <!-- 41 -->
   <ScalarVariable name="fluid.transition_pressure" valueReference="142" causality="parameter" variability="fixed" initial="exact"
       description="Pressure drop below which orifices turn laminar (reconstructed; keeps the conductance finite at zero drop)">
-    <Real declaredType="Pressure" start="1000.0" min="0" max="1e6"/>
+    <Real declaredType="Pressure" start="1000.0" min="1" max="1e6"/>
   </ScalarVariable>
   <!-- 42 -->
   <ScalarVariable name="load.mass" valueReference="150" causality="parameter" variability="fixed" initial="exact"
       description="Moving mass m of rod and load (Table 2.1: 10 kg)">
-    <Real declaredType="Mass" start="10.0" min="0" max="1e5"/>
+    <Real declaredType="Mass" start="10.0" min="1e-3" max="1e5"/>
   </ScalarVariable>
   <!-- 43 -->
   <ScalarVariable name="load.viscous_friction" valueReference="151" causality="parameter" variability="fixed" initial="exact"
       description="Viscous friction coefficient of the rod (not in the thesis; 0: free load)">
-    <Real declaredType="TranslationalDamping" start="0.0" min="0"/>
+    <Real declaredType="TranslationalDamping" start="0.0" min="0" max="1e6"/>
   </ScalarVariable>
   <!-- 44 -->
   <ScalarVariable name="load.coulomb_friction" valueReference="152" causality="parameter" variability="fixed" initial="exact"
       description="Coulomb friction force of the rod, smoothed as Fc*tanh(v/vc) (not in the thesis; 0: free load)">
-    <Real declaredType="Force" start="0.0" min="0"/>
+    <Real declaredType="Force" start="0.0" min="0" max="1e6"/>
   </ScalarVariable>
   <!-- 45 -->
   <ScalarVariable name="load.coulomb_velocity" valueReference="153" causality="parameter" variability="fixed" initial="exact"
       description="Velocity scale vc of the smoothed Coulomb friction">
-    <Real declaredType="Velocity" start="0.001" min="0"/>
+    <Real declaredType="Velocity" start="0.001" min="1e-6" max="10"/>
   </ScalarVariable>
   <!-- 46 -->
   <ScalarVariable name="load.wall_position" valueReference="154" causality="parameter" variability="fixed" initial="exact"
@@ -342,27 +343,27 @@
   <!-- 47 -->
   <ScalarVariable name="load.wall_stiffness" valueReference="155" causality="parameter" variability="fixed" initial="exact"
       description="Stiffness of the spring between load and wall (Fig. 2.22: 5000 N/m; 0: no wall); the contact only pushes">
-    <Real declaredType="TranslationalStiffness" start="0.0" min="0"/>
+    <Real declaredType="TranslationalStiffness" start="0.0" min="0" max="1e10"/>
   </ScalarVariable>
   <!-- 48 -->
   <ScalarVariable name="load.wall_damping" valueReference="156" causality="parameter" variability="fixed" initial="exact"
       description="Damping of the spring-damper between load and wall (Fig. 2.22: 20 N.s/m)">
-    <Real declaredType="TranslationalDamping" start="0.0" min="0"/>
+    <Real declaredType="TranslationalDamping" start="0.0" min="0" max="1e6"/>
   </ScalarVariable>
   <!-- 49 -->
   <ScalarVariable name="solver.step" valueReference="160" causality="parameter" variability="fixed" initial="exact"
-      description="Internal time grid (1e-9 .. 1e-2 s): the longest internal step. Each communication step is cut into whole grid steps and an exact remainder; a grid step is split into halves where Newton fails or the error estimate exceeds solver.tolerance. With the per-piston pump (model.pump = 1) the grid is at most a quarter of the time a piston orifice takes to cross the inter-channel gap, 0.25*pump.port_angle/pump.speed (0.16 ms by default)">
-    <Real declaredType="Time" start="0.001" min="1e-9" max="0.01"/>
+      description="Internal time grid (5e-8 .. 1e-2 s): the longest internal step; a communication step may span at most 20000 of its intervals. Each communication step is cut into whole grid steps and an exact remainder; a grid step is split into halves where Newton fails or the error estimate exceeds solver.tolerance. With the per-piston pump (model.pump = 1) the grid is at most a quarter of the time a piston orifice takes to cross the inter-channel gap, 0.25*pump.port_angle/pump.speed (0.16 ms by default)">
+    <Real declaredType="Time" start="0.001" min="5e-8" max="0.01"/>
   </ScalarVariable>
   <!-- 50 -->
   <ScalarVariable name="solver.tolerance" valueReference="161" causality="parameter" variability="fixed" initial="exact"
-      description="Error tolerance of SDIRK2 and SDIRK3 relative to each state's scale (E: e_max, carriage pressures: valve.supply_pressure, rod: 1 mm, 1 cm/s and 1 bar); a grid step is halved (down to 1/64) until its error estimate meets it. 0: no error control, every grid step is one step">
+      description="Error tolerance of SDIRK2 and SDIRK3 relative to each state's scale (E: e_max, carriage pressures: valve.supply_pressure, rod: 1 mm, 1 cm/s and 1 bar); a grid step is halved (down to 1/64) until its error estimate meets it. 0: no error control, every grid step is one step; otherwise at least 1e-12, below which Newton cannot meet it">
     <Real start="0.001" min="0" max="1"/>
   </ScalarVariable>
   <!-- 51 -->
   <ScalarVariable name="pump.pistons" valueReference="1" causality="parameter" variability="fixed" initial="exact"
       description="Number of pistons N (Table 2.1: 20; the text of Fig. 2.9 implies 10); the per-piston pump (model.pump = 1) needs at least 3 and integrates one chamber per piston">
-    <Integer start="20" min="1" max="1000"/>
+    <Integer start="20" min="1" max="100"/>
   </ScalarVariable>
   <!-- 52 -->
   <ScalarVariable name="solver.method" valueReference="2" causality="parameter" variability="fixed" initial="exact"
@@ -482,12 +483,12 @@
   <!-- 75 -->
   <ScalarVariable name="accumulator.precharge_pressure" valueReference="170" causality="parameter" variability="fixed" initial="exact"
       description="Precharge pressure p0 of the accumulator Rp, gauge, at zero fluid volume (reconstructed: the thesis&#x27; Tables 4.2 and 4.4 are lost)">
-    <Real declaredType="Pressure" start="500000.0" min="0" max="1e8"/>
+    <Real declaredType="Pressure" start="500000.0" min="0" max="1e7"/>
   </ScalarVariable>
   <!-- 76 -->
   <ScalarVariable name="accumulator.gas_volume" valueReference="171" causality="parameter" variability="fixed" initial="exact"
       description="Gas volume V0 of the accumulator Rp at the precharge pressure (reconstructed)">
-    <Real declaredType="Volume" start="0.0001" min="0" max="1"/>
+    <Real declaredType="Volume" start="0.0001" min="1e-7" max="1"/>
   </ScalarVariable>
   <!-- 77 -->
   <ScalarVariable name="accumulator.polytropic_exponent" valueReference="172" causality="parameter" variability="fixed" initial="exact"
@@ -502,7 +503,7 @@
   <!-- 79 -->
   <ScalarVariable name="fluid.atmospheric_pressure" valueReference="174" causality="parameter" variability="fixed" initial="exact"
       description="Absolute atmospheric pressure, for the gas law of Rp and the cavitation law of the chambers (all other pressures are gauge)">
-    <Real declaredType="Pressure" start="101325.0" min="0" max="1e6"/>
+    <Real declaredType="Pressure" start="101325.0" min="1e4" max="1e6"/>
   </ScalarVariable>
   <!-- 80 -->
   <ScalarVariable name="load.mode" valueReference="3" causality="parameter" variability="fixed" initial="exact"
@@ -527,42 +528,42 @@
   <!-- 84 -->
   <ScalarVariable name="distributor.inertia" valueReference="190" causality="parameter" variability="fixed" initial="exact"
       description="Moment of inertia I_pd of the rotary butterfly (2.24) (reconstructed: a steel rotor of 20 mm diameter and 10 mm length). The linear spool (model.distributor = 2) follows with the mass I_pd*(S/D_pd)^2 for its 8 mm bore S">
-    <Real declaredType="MomentOfInertia" start="1.2e-06" min="0" max="1"/>
+    <Real declaredType="MomentOfInertia" start="1.2e-06" min="1e-10" max="1"/>
   </ScalarVariable>
   <!-- 85 -->
   <ScalarVariable name="distributor.displacement" valueReference="191" causality="parameter" variability="fixed" initial="exact"
       description="Displacement D_pd of the butterfly (2.24): its torque per pressure difference of the pump lines, and the volume it takes from one line and gives to the other per radian (reconstructed: the 20 ms switch of Fig. 2.20). The linear spool keeps the same swept volume over its stroke">
-    <Real declaredType="RotaryDisplacement" start="7.5e-07" min="0" max="1e-3"/>
+    <Real declaredType="RotaryDisplacement" start="7.5e-07" min="1e-10" max="1e-3"/>
   </ScalarVariable>
   <!-- 86 -->
   <ScalarVariable name="distributor.damping" valueReference="192" causality="parameter" variability="fixed" initial="exact"
       description="Viscous damping of the butterfly (reconstructed: shear in a 10 um clearance; the thesis neglects friction); the linear spool&#x27;s damping follows">
-    <Real declaredType="RotationalDamping" start="0.00014" min="0"/>
+    <Real declaredType="RotationalDamping" start="0.00014" min="0" max="1"/>
   </ScalarVariable>
   <!-- 87 -->
   <ScalarVariable name="distributor.area" valueReference="193" causality="parameter" variability="fixed" initial="exact"
       description="Area of each of the six orifices of the passive distributor when fully open (reconstructed: a 3.57 mm hole, 0.04 bar at the full pump flow); also the area of the active distributor&#x27;s orifices in storage mode with the detailed models (model.pump, model.distributor)">
-    <Real declaredType="Area" start="1e-05" min="0" max="1"/>
+    <Real declaredType="Area" start="1e-05" min="1e-9" max="1"/>
   </ScalarVariable>
   <!-- 88 -->
   <ScalarVariable name="pump.port_angle" valueReference="180" causality="parameter" variability="fixed" initial="exact"
       description="Angle theta_pO of a piston&#x27;s orifice on the pintle, (2.42)-(2.46) (reconstructed: 0.2 rad); per-piston pump only. It bounds the internal step (see solver.step)">
-    <Real declaredType="Angle" start="0.2" min="0" max="1"/>
+    <Real declaredType="Angle" start="0.2" min="0.02" max="1"/>
   </ScalarVariable>
   <!-- 89 -->
   <ScalarVariable name="pump.gap_angle" valueReference="181" causality="parameter" variability="fixed" initial="exact"
       description="Angle theta_g of the inter-channel gaps of the pintle at theta = 0 and pi, (2.43)-(2.44) (the thesis: equal to pump.port_angle, Fig. 2.21); a wider gap closes both ports around the dead centres. Must lie between pump.port_angle and 1 rad; per-piston pump only">
-    <Real declaredType="Angle" start="0.2" min="0" max="1"/>
+    <Real declaredType="Angle" start="0.2" min="0.02" max="1"/>
   </ScalarVariable>
   <!-- 90 -->
   <ScalarVariable name="pump.port_area" valueReference="182" causality="parameter" variability="fixed" initial="exact"
       description="Area of a fully open piston orifice (reconstructed: 1 mm diameter); each open port is an orifice (2.10) with the discharge coefficient 0.62. Per-piston pump only">
-    <Real declaredType="Area" start="7.853981633974482e-07" min="0" max="1"/>
+    <Real declaredType="Area" start="7.853981633974482e-07" min="1e-10" max="1"/>
   </ScalarVariable>
   <!-- 91 -->
   <ScalarVariable name="pump.dead_volume" valueReference="183" causality="parameter" variability="fixed" initial="exact"
       description="Dead volume of each piston chamber, left at the inner dead centre (reconstructed: Sp times the 0.8 mm of dead length that chapter 3&#x27;s carriage radius of 7.5 mm leaves). Per-piston pump only">
-    <Real declaredType="Volume" start="1.576e-08" min="0" max="1"/>
+    <Real declaredType="Volume" start="1.576e-08" min="1e-11" max="1"/>
   </ScalarVariable>
   <!-- 92 -->
   <ScalarVariable name="pump.piston_mass" valueReference="184" causality="parameter" variability="fixed" initial="exact"
@@ -572,32 +573,32 @@
   <!-- 93 -->
   <ScalarVariable name="pump.line_volume" valueReference="185" causality="parameter" variability="fixed" initial="exact"
       description="Volume of each pump line muPA, muPB between the pump and the passive distributor (reconstructed: 0.5 cm3); only the detailed models (model.pump = 1 or model.distributor != 0) have the lines">
-    <Real declaredType="Volume" start="5e-07" min="0" max="1"/>
+    <Real declaredType="Volume" start="5e-07" min="1e-10" max="1"/>
   </ScalarVariable>
   <!-- 94 -->
   <ScalarVariable name="pump.clearance" valueReference="186" causality="parameter" variability="fixed" initial="exact"
       description="Radial clearance cl between a piston and its rotor slot (chapter 3: 10 um): the annular leak (3.2) of the per-piston pump, the piston tilt (3.1) of the friction balance, and the gap of the distributor&#x27;s leak (3.4) between the pump lines of the detailed models">
-    <Real declaredType="Position" start="1e-05" min="0" max="1e-3"/>
+    <Real declaredType="Position" start="1e-05" min="1e-7" max="1e-3"/>
   </ScalarVariable>
   <!-- 95 -->
   <ScalarVariable name="pump.piston_length" valueReference="187" causality="parameter" variability="fixed" initial="exact"
       description="Piston length lp (Table 2.1: 0.27 cm): the leak passage length (3.2) (reconstructed passage law of Fig. 3.3) and the friction balance (3.3); must exceed the stroke 2*carriage.e_max">
-    <Real declaredType="Position" start="0.0027" min="0" max="1"/>
+    <Real declaredType="Position" start="0.0027" min="1e-4" max="1"/>
   </ScalarVariable>
   <!-- 96 -->
   <ScalarVariable name="pump.friction_coefficient" valueReference="188" causality="parameter" variability="fixed" initial="exact"
       description="Piston-rotor friction coefficient mu_pr (chapter 3: 0.1) of the slot reactions (3.12)-(3.13); must lie below 1">
-    <Real start="0.1" min="0" max="1"/>
+    <Real start="0.1" min="0" max="0.99"/>
   </ScalarVariable>
   <!-- 97 -->
   <ScalarVariable name="fluid.viscosity" valueReference="143" causality="parameter" variability="fixed" initial="exact"
       description="Dynamic viscosity mu of the oil (not in the thesis; 0.0208 Pa.s derived from the volumetric efficiency of Fig. 3.4): the laminar leaks past the pistons (3.2) and through the distributor&#x27;s gap (3.4)">
-    <Real declaredType="DynamicViscosity" start="0.0208" min="0" max="10"/>
+    <Real declaredType="DynamicViscosity" start="0.0208" min="1e-5" max="10"/>
   </ScalarVariable>
   <!-- 98 -->
   <ScalarVariable name="fluid.air_fraction" valueReference="144" causality="parameter" variability="fixed" initial="exact"
       description="Volume fraction of undissolved air at atmospheric pressure (reconstructed, 1e-6): the cavitation law that keeps a chamber pulled open, a trapped piston or a pump line above vacuum; must lie below 0.1">
-    <Real start="1e-06" min="0" max="0.1"/>
+    <Real start="1e-06" min="0" max="0.05"/>
   </ScalarVariable>
   <!-- 99 -->
   <ScalarVariable name="cylinder.relief_pressure" valueReference="200" causality="parameter" variability="fixed" initial="exact"

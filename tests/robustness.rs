@@ -206,23 +206,30 @@ fn cases() -> Vec<Case> {
         cases.push(set_case(stage, "cylinder.area_a", f64::INFINITY, not_finite));
         cases.push(set_case(stage, "solver.step", f64::NEG_INFINITY, not_finite));
         cases.push(set_case(stage, "pump.clearance", f64::NAN, not_finite));
-        cases.push(set_case(stage, "load.mass", -1.0, "is below its minimum 0"));
-        cases.push(set_case(stage, "carriage.mass", -0.091, "is below its minimum 0"));
+        cases.push(set_case(stage, "load.mass", -1.0, "is below its minimum 0.001"));
+        cases.push(set_case(stage, "carriage.mass", -0.091, "is below its minimum 0.0001"));
         cases.push(set_case(stage, "pump.piston_mass", -4.5e-4, "is below its minimum 0"));
-        cases.push(set_case(stage, "cylinder.area_b", -1e-4, "is below its minimum 0"));
+        cases.push(set_case(stage, "cylinder.area_b", -1e-4, "is below its minimum 0.000001"));
         cases.push(set_case(stage, "pump.supply_pressure", -1e5, "is below its minimum 0"));
-        cases.push(set_case(stage, "solver.step", 0.0, "is below its minimum 0.000000001"));
+        cases.push(set_case(stage, "solver.step", 0.0, "is below its minimum 0.00000005"));
         cases.push(set_case(stage, "valve.discharge_coefficient", 1.5, "is above its maximum 1"));
         cases.push(set_case(stage, "pump.pistons", 0.0, "is below its minimum 1"));
         cases.push(set_case(stage, "pump.pistons", -3.0, "is below its minimum 1"));
+        // Zero areas and masses, and vanishing ones: below each physical lower bound.
+        cases.push(set_case(stage, "cylinder.area_a", 0.0, "is below its minimum 0.000001"));
+        cases.push(set_case(stage, "carriage.area", 0.0, "is below its minimum 0.0000001"));
+        cases.push(set_case(stage, "pump.piston_area", 0.0, "is below its minimum 0.00000001"));
+        cases.push(set_case(stage, "load.mass", 0.0, "is below its minimum 0.001"));
+        cases.push(set_case(stage, "fluid.viscosity", 5e-324, "is below its minimum 0.00001"));
     }
-    // Physical consistency, checked when the initialization ends: zero areas and masses
-    // (min = 0 admits them), a clearance as wide as the piston, too few pistons for the
-    // per-piston pump, a rod outside its stroke.
-    cases.push(exit_case(vec![("cylinder.area_a", 0.0)], &["cylinder.area_a must be positive", "(got 0)"]));
-    cases.push(exit_case(vec![("carriage.area", 0.0)], &["carriage.area must be positive", "(got 0)"]));
-    cases.push(exit_case(vec![("pump.piston_area", 0.0)], &["pump.piston_area must be positive", "(got 0)"]));
-    cases.push(exit_case(vec![("load.mass", 0.0)], &["load.mass must be positive", "(got 0)"]));
+    // Physical consistency, checked when the initialization ends: an empty carriage chamber,
+    // a clearance as wide as the piston, too few pistons for the per-piston pump, a rod
+    // outside its stroke, a tolerance too small for Newton.
+    cases.push(exit_case(
+        vec![("carriage.volume", 1e-10), ("carriage.dead_volume", 0.0)],
+        &["a carriage chamber would be empty at the stop"],
+    ));
+    cases.push(exit_case(vec![("solver.tolerance", 1e-300)], &["solver.tolerance (1e-300)", "at least 1e-12"]));
     // Within its declared max (1 mm), the clearance can still exceed a small piston's radius
     // (1e-6 m2: 0.56 mm); above the max, fmi2SetReal refuses it at once.
     cases.push(exit_case(
@@ -318,9 +325,12 @@ fn every_declared_bound_is_enforced_and_the_physical_ranges_are_declared() {
             assert_eq!(v.min.is_none(), unbounded.contains(&v.name.as_str()), "{}: min {:?}", v.name, v.min);
         }
     }
-    // Inputs have no physical bound: the spool's stops limit X inside the model; forces and
-    // a host's motion take either sign.
-    for name in ["spool.position", "load.force", "load.position", "load.velocity"] {
+    // The spool's position lies within the largest stops the model admits (carriage.e_max's
+    // max); forces and a host's motion take either sign, unbounded.
+    let spool = f.var("spool.position");
+    assert_eq!((spool.min, spool.max), (Some(-0.01), Some(0.01)));
+    assert_eq!(f.var("carriage.e_max").max, spool.max);
+    for name in ["load.force", "load.position", "load.velocity"] {
         assert_eq!((f.var(name).min, f.var(name).max), (None, None), "{name}");
     }
     let i = Inst::new("bounds");
@@ -714,23 +724,21 @@ fn storage_mode_with_a_dynamic_distributor_runs() {
     }
 }
 
+/// A zero mass, which would make the rod's acceleration infinite, is below load.mass's
+/// physical lower bound: fmi2SetReal refuses it, and no derivative is ever infinite.
 #[test]
-fn a_value_that_invalid_parameters_make_infinite_is_refused_naming_them() {
-    // load.mass = 0 is within min = 0; fmi2ExitInitializationMode would refuse it. Read
-    // before that, the rod's acceleration is infinite: an error that says why.
+fn a_value_that_would_make_a_derivative_infinite_is_refused_naming_it() {
     let i = Inst::new("zero mass");
-    i.set_ok("load.mass", 0.0);
+    let since = i.log_count();
+    assert_eq!(i.set("load.mass", 0.0), ERROR);
+    assert_logged_error(&i, since, &strings(&["fmi2SetReal: load.mass = 0 is below its minimum 0.001"]));
+    let i = Inst::new("lightest mass");
+    i.set_ok("load.mass", 1e-3);
     assert_eq!(i.setup(0.0, None), OK);
     assert_eq!(i.enter_initialization(), OK);
-    let since = i.log_count();
-    let (status, _) = i.get_real(&[fmu().vr("der(rod.velocity)")]);
-    assert_eq!(status, ERROR);
-    assert_logged_error(
-        &i,
-        since,
-        &strings(&["fmi2GetReal: der(rod.velocity) is not finite", "invalid parameters: load.mass must be positive"]),
-    );
-    assert!(i.log_since(since).iter().all(|m| !m.text.contains("internal error")));
+    let (status, values) = i.get_real(&[fmu().vr("der(rod.velocity)")]);
+    assert_eq!(status, OK);
+    assert!(values[0].is_finite());
 }
 
 /// Every Real parameter at each end of its declared range (or at +/-1e300 where the XML
@@ -755,7 +763,9 @@ fn every_parameter_at_the_ends_of_its_range_runs_or_is_refused_with_a_message() 
             let since = i.log_count();
             let mut status = i.set_real(&[v.vr], &[value]);
             if status == OK {
-                i.set_ok("spool.position", -0.95 * e_max());
+                // Within the stops of this instance's carriage.e_max.
+                let e_max = if v.name == "carriage.e_max" { value } else { e_max() };
+                i.set_ok("spool.position", -0.95 * e_max);
                 assert_eq!(i.setup(0.0, None), OK, "{what}");
                 assert_eq!(i.enter_initialization(), OK, "{what}");
                 status = i.exit_initialization();

@@ -287,6 +287,19 @@ impl fmi2::Model for IehaFmu {
         *self.kept.get_mut() = Shared::default();
     }
 
+    /// A spool position beyond the spool's stops (+/-carriage.e_max, as set now) is taken,
+    /// and the stops hold the spool there: said, not done silently.
+    fn limited_real(&self, vr: u32, x: f64) -> Option<String> {
+        let e_max = self.model.params.carriage.e_max;
+        (R::from_value_reference(vr) == Some(R::SpoolPosition) && x.abs() > e_max).then(|| {
+            format!(
+                "spool.position = {x} m lies beyond the spool's stops at +/-{e_max} m (carriage.e_max): \
+                 the spool rests at {} m",
+                x.clamp(-e_max, e_max)
+            )
+        })
+    }
+
     fn set_real(&mut self, vr: u32, x: f64) {
         let Some(v) = R::from_value_reference(vr) else {
             return;
@@ -440,6 +453,10 @@ impl fmi2::Model for IehaFmu {
         Ok(())
     }
 
+    fn check_step(&self, step: f64) -> Result<(), String> {
+        self.model.check_step(step)
+    }
+
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), StepFailure> {
         self.model.advance(time + step).map_err(|e| StepFailure { time: e.time, reason: e.reason })
     }
@@ -451,6 +468,39 @@ mod tests {
     use crate::fmi2::{Category, Kind, Model};
     use crate::model::distributor::dynamic::SPOOL_AREA;
     use crate::model::distributor::dynamic::{Kind as DistributorKind, OpeningLaw, Openings};
+
+    /// The rows' checks (`each_parameter!`) and the XML's min/max are the same range: each
+    /// bound passes its row, and the next number beyond it fails it, naming the parameter. So
+    /// the Rust API refuses what fmi2SetReal refuses. (The options' codes are checked by
+    /// `coded!`.)
+    #[test]
+    fn the_rows_check_the_declared_ranges() {
+        let mut checked = 0;
+        let counted = |v: &&fmi2::Variable| v.kind == Kind::Real || v.name == "pump.pistons";
+        for v in variables::VARIABLES.iter().filter(|v| v.causality == fmi2::Causality::Parameter).filter(counted) {
+            let named = |x: f64| {
+                let mut fmu = IehaFmu::new();
+                match v.kind {
+                    Kind::Real => fmu.set_real(v.value_reference, x),
+                    // fmi2SetInteger keeps a count within its range: the place itself.
+                    _ => fmu.model.params.pump.pistons = x as u32,
+                }
+                fmu.model.params.row_problems().iter().any(|m| m.starts_with(&format!("{} ", v.name)))
+            };
+            let next = |x: f64, up: bool| match (v.kind, up) {
+                (Kind::Real, true) => x.next_up(),
+                (Kind::Real, false) => x.next_down(),
+                (_, up) => x + if up { 1.0 } else { -1.0 },
+            };
+            for (bound, up) in [(v.min, false), (v.max, true)] {
+                let Some(bound) = bound else { continue };
+                assert!(!named(bound), "{} = {bound}, a declared bound, fails its row", v.name);
+                assert!(named(next(bound, up)), "{} = {}, beyond its bound, passes its row", v.name, next(bound, up));
+                checked += 1;
+            }
+        }
+        assert!(checked > 100, "{checked} bounds");
+    }
 
     #[test]
     fn xml_start_values_are_the_thesis_defaults() {

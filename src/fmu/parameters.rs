@@ -36,7 +36,7 @@ macro_rules! set_real {
 
 /// fmi2GetInteger: an option's code, a count's number.
 macro_rules! get_integer {
-    (real $real:tt integer [$({ $name:tt [$($place:tt)*] [$kind:tt $($least:tt)?] $setter:tt $hook:tt })*]
+    (real $real:tt integer [$({ $name:tt [$($place:tt)*] [$kind:tt $($range:tt)?] $setter:tt $hook:tt })*]
      ; $v:expr, $p:ident) => {
         match $v {
             $($crate::fmu::variables::integer_variable!($name) => {
@@ -47,39 +47,39 @@ macro_rules! get_integer {
     (@ option, $value:expr) => {
         $crate::model::coded::Coded::code($value)
     };
-    (@ at_least, $value:expr) => {
+    (@ count, $value:expr) => {
         $value as i32
     };
 }
 
-/// fmi2SetInteger's check of `n`: a code that is not an option, a count below its least,
+/// fmi2SetInteger's check of `n`: a code that is not an option, a count outside its range,
 /// are refused with the reason.
 macro_rules! check_integer {
-    (real $real:tt integer [$({ $name:tt [$($place:tt)*] [$kind:tt $($least:tt)?] $setter:tt $hook:tt })*]
+    (real $real:tt integer [$({ $name:tt [$($place:tt)*] [$kind:tt $($range:tt)?] $setter:tt $hook:tt })*]
      ; $v:expr, $p:ident, $n:ident) => {
         match $v {
             $($crate::fmu::variables::integer_variable!($name) => {
-                $crate::fmu::parameters::check_integer!(@ $kind $($least)?, $name, $n, $p.$($place)*)
+                $crate::fmu::parameters::check_integer!(@ $kind $($range)?, $name, $n, $p.$($place)*)
             })*
         }
     };
     (@ option, $name:tt, $n:ident, $current:expr) => {
         $crate::model::params::check::option($name, $n, $current).map(|_| ())
     };
-    (@ at_least $least:tt, $name:tt, $n:ident, $current:expr) => {
-        $crate::model::params::check::at_least($name, $n.into(), $least).map_or(Ok(()), Err)
+    (@ count $range:tt, $name:tt, $n:ident, $current:expr) => {
+        $crate::model::params::check::count($name, $n.into(), $range).map_or(Ok(()), Err)
     };
 }
 
 /// fmi2SetInteger, after `check_integer!`: a code sets its option (one that is none changes
-/// nothing), a count is raised to its least.
+/// nothing), a count is kept within its range.
 macro_rules! set_integer {
-    (real $real:tt integer [$({ $name:tt [$($place:tt)*] [$kind:tt $($least:tt)?] $setter:tt $hook:tt })*]
+    (real $real:tt integer [$({ $name:tt [$($place:tt)*] [$kind:tt $($range:tt)?] $setter:tt $hook:tt })*]
      ; $v:expr, $p:ident, $n:ident) => {
         match $v {
             $($crate::fmu::variables::integer_variable!($name) => {
                 $crate::fmu::parameters::set_integer!(
-                    @ $kind $($least)?, $name, $n, $p.$($place)*, $p [$($place)*] $setter
+                    @ $kind $($range)?, $name, $n, $p.$($place)*, $p [$($place)*] $setter
                 )
             })*
         }
@@ -89,8 +89,9 @@ macro_rules! set_integer {
             $crate::fmu::parameters::set_place!($p, option, $place $setter [])
         }
     };
-    (@ at_least $least:tt, $name:tt, $n:ident, $current:expr, $p:ident $place:tt $setter:tt) => {{
-        let count = $n.max($least) as _;
+    (@ count $range:tt, $name:tt, $n:ident, $current:expr, $p:ident $place:tt $setter:tt) => {{
+        let range: std::ops::RangeInclusive<i64> = $range;
+        let count = i64::from($n).clamp(*range.start(), *range.end()) as _;
         $crate::fmu::parameters::set_place!($p, count, $place $setter [])
     }};
 }

@@ -117,6 +117,12 @@ struct Undo {
 const MAX_PRESSURE: f64 = 1e9;
 const MIN_PRESSURE: f64 = -1e6;
 
+/// The most intervals of the internal grid one communication step may span: a bound on the
+/// work of one fmi2DoStep, known before it starts (an interval is cut into at most 2^10
+/// pieces, the integrator's `MAX_DEPTH`). 1 ms at the finest grid (`solver.step` = 5e-8 s), so a 1 ms step is always taken;
+/// 20 s at the default grid of 1 ms.
+pub const MAX_GRID_INTERVALS: f64 = 20_000.0;
+
 impl Ieha {
     /// A model at rest at `start_time` with the given parameters (assumed valid).
     pub fn new(params: Parameters, start_time: f64) -> Self {
@@ -319,6 +325,23 @@ impl Ieha {
     /// quadratures).
     pub fn take_trail(&mut self) -> Vec<(f64, Vec<f64>)> {
         self.integrator.take_trail()
+    }
+
+    /// Whether a communication step of `step` seconds spans at most
+    /// [`MAX_GRID_INTERVALS`] intervals of the internal grid; `Err` says how many it spans and
+    /// the longest step this grid takes in one call.
+    pub fn check_step(&self, step: f64) -> Result<(), String> {
+        let grid = self.grid.step();
+        let intervals = step / grid;
+        // The grid's last interval may be an exact remainder a rounding short of a whole one.
+        if intervals <= MAX_GRID_INTERVALS * (1.0 + 1e-9) {
+            return Ok(());
+        }
+        Err(format!(
+            "it spans {intervals:.3e} intervals of the internal grid ({grid:e} s), more than the {MAX_GRID_INTERVALS} \
+             one call takes ({:e} s at this grid); take shorter communication steps",
+            MAX_GRID_INTERVALS * grid
+        ))
     }
 
     /// Integrates up to `t_end`. All or nothing: on failure the model is back where it

@@ -27,9 +27,15 @@ pub struct SolverSettings {
 }
 
 impl SolverSettings {
-    /// Steps outside this range are refused: below it a communication step could take
-    /// forever, above it the carriage response (0.5 ms) is not resolved at all.
-    pub const STEP_RANGE: std::ops::RangeInclusive<f64> = 1e-9..=1e-2;
+    /// Steps outside this range are refused: below it a 1 ms step takes more internal steps
+    /// than serve anything (RK4, the explicit reference, is stable for the carriage's
+    /// chambers from 5e-8 s down), above it the carriage response (0.5 ms) is not resolved at
+    /// all.
+    pub const STEP_RANGE: std::ops::RangeInclusive<f64> = 5e-8..=1e-2;
+    /// The smallest tolerance other than 0: Newton's tolerance follows it down, and below
+    /// about 1e-12 of a state's scale (1e-16 with Newton's share) rounding keeps Newton from
+    /// ever converging.
+    pub const SMALLEST_TOLERANCE: f64 = 1e-12;
 }
 
 // The codes of `solver.method` (the solver knows nothing of them).
@@ -110,11 +116,11 @@ pub struct Parameters {
 }
 
 /// The parameters of modelDescription.xml, one row each: the variable's name, its place in
-/// [`Parameters`] and, after `:`, the check of its value: `positive`, `non_negative`,
-/// `finite` or `in` a range for a Real, `at_least` a count or `option` (a [`Coded`] enum)
-/// for an Integer. A row ends with `set method` where the variable is more than its place
-/// (the method sets it), with `then method` where a change must be followed (the method is
-/// called after the place is set). The checks of several values together are written out in
+/// [`Parameters`] and, after `:`, the check of its value: `in` a range (modelDescription.xml's
+/// min/max: a test holds them equal) or `finite` for a Real, `count` in a range or `option`
+/// (a [`Coded`] enum) for an Integer. A row ends with `set method` where the variable is
+/// more than its place (the method sets it), with `then method` where a change must be
+/// followed (the method is called after the place is set). The checks of several values together are written out in
 /// [`Parameters::problems`].
 ///
 /// `Parameters::problems` runs the rows' checks, and the FMU binding (`src/fmu/parameters.rs`)
@@ -128,68 +134,68 @@ macro_rules! each_parameter {
     ($consumer:ident! { $($head:tt)* }) => {
         $crate::model::params::each_parameter! { @rows $consumer { $($head)* }
             real {
-                "fluid.bulk_modulus" => fluid.bulk_modulus: positive;
-                "fluid.density" => fluid.density: positive;
-                "fluid.transition_pressure" => fluid.transition_pressure: positive;
-                "fluid.viscosity" => fluid.viscosity: positive;
-                "fluid.air_fraction" => fluid.air_fraction: in 0.0..0.1;
-                "fluid.atmospheric_pressure" => fluid.atmospheric_pressure: positive;
-                "valve.supply_pressure" => valve.supply_pressure: positive;
-                "valve.radius" => valve.radius: positive;
-                "valve.discharge_coefficient" => valve.discharge_coefficient: positive;
-                "valve.underlap" => valve.underlap: non_negative;
-                "carriage.mass" => carriage.mass: positive;
-                "carriage.area" => carriage.area: positive;
-                "carriage.e_max" => carriage.e_max: positive;
-                "carriage.volume" => carriage.volume: positive;
-                "carriage.dead_volume" => carriage.dead_volume: non_negative;
-                "carriage.damping" => carriage.damping: non_negative;
-                "carriage.stop_stiffness" => carriage.stop.stiffness: non_negative;
-                "carriage.stop_damping" => carriage.stop.damping: non_negative;
-                "pump.speed" => pump.speed: non_negative;
-                "pump.piston_area" => pump.piston_area: positive;
-                "pump.supply_pressure" => accumulator.initial_pressure; // and see Accumulator::problems
-                "pump.port_angle" => pistons.port_angle: positive;
-                "pump.gap_angle" => pistons.gap_angle; // see PistonPump::problems
-                "pump.port_area" => pistons.port_area: positive;
-                "pump.dead_volume" => pistons.dead_volume: positive;
-                "pump.piston_mass" => pistons.piston_mass: non_negative;
-                "pump.line_volume" => pistons.line_volume: positive;
-                "pump.clearance" => losses.clearance: positive; // and see Parameters::problems
-                "pump.piston_length" => losses.piston_length; // see Parameters::problems
-                "pump.friction_coefficient" => losses.friction_coefficient: in 0.0..1.0;
+                "fluid.bulk_modulus" => fluid.bulk_modulus: in 1e6..=1e10;
+                "fluid.density" => fluid.density: in 500.0..=20000.0;
+                "fluid.transition_pressure" => fluid.transition_pressure: in 1.0..=1e6;
+                "fluid.viscosity" => fluid.viscosity: in 1e-5..=10.0;
+                "fluid.air_fraction" => fluid.air_fraction: in 0.0..=0.05;
+                "fluid.atmospheric_pressure" => fluid.atmospheric_pressure: in 10000.0..=1e6;
+                "valve.supply_pressure" => valve.supply_pressure: in 10000.0..=1e7;
+                "valve.radius" => valve.radius: in 1e-5..=1.0;
+                "valve.discharge_coefficient" => valve.discharge_coefficient: in 0.01..=1.0;
+                "valve.underlap" => valve.underlap: in 0.0..=1.0;
+                "carriage.mass" => carriage.mass: in 1e-4..=1000.0;
+                "carriage.area" => carriage.area: in 1e-7..=1.0;
+                "carriage.e_max" => carriage.e_max: in 1e-6..=0.01;
+                "carriage.volume" => carriage.volume: in 1e-10..=1.0;
+                "carriage.dead_volume" => carriage.dead_volume: in 0.0..=1.0;
+                "carriage.damping" => carriage.damping: in 0.0..=1e5;
+                "carriage.stop_stiffness" => carriage.stop.stiffness: in 0.0..=1e11;
+                "carriage.stop_damping" => carriage.stop.damping: in 0.0..=1e5;
+                "pump.speed" => pump.speed: in 0.0..=10000.0;
+                "pump.piston_area" => pump.piston_area: in 1e-8..=1e-2;
+                "pump.supply_pressure" => accumulator.initial_pressure: in 0.0..=1e7; // and see Accumulator::problems
+                "pump.port_angle" => pistons.port_angle: in 0.02..=1.0;
+                "pump.gap_angle" => pistons.gap_angle: in 0.02..=1.0; // see PistonPump::problems
+                "pump.port_area" => pistons.port_area: in 1e-10..=1.0;
+                "pump.dead_volume" => pistons.dead_volume: in 1e-11..=1.0;
+                "pump.piston_mass" => pistons.piston_mass: in 0.0..=1000.0;
+                "pump.line_volume" => pistons.line_volume: in 1e-10..=1.0;
+                "pump.clearance" => losses.clearance: in 1e-7..=1e-3; // and see Parameters::problems
+                "pump.piston_length" => losses.piston_length: in 1e-4..=1.0; // see Parameters::problems
+                "pump.friction_coefficient" => losses.friction_coefficient: in 0.0..=0.99;
                 // Checked on the moving part of the distributor's kind: see Parameters::problems.
-                "distributor.inertia" => distributor.butterfly.inertia, then follow_butterfly;
-                "distributor.displacement" => distributor.butterfly.displacement, then follow_butterfly;
-                "distributor.damping" => distributor.butterfly.damping, then follow_butterfly;
-                "distributor.area" => distributor.full_area.rp_to_pump_a: positive, set set_distributor_area;
-                "cylinder.area_a" => cylinder.area_a: positive;
-                "cylinder.area_b" => cylinder.area_b: positive;
-                "cylinder.stroke" => cylinder.stroke: positive;
-                "cylinder.dead_volume" => cylinder.dead_volume: positive;
-                "cylinder.vent_radius" => cylinder.vent_radius: positive;
-                "cylinder.vent_discharge_coefficient" => cylinder.vent_discharge_coefficient: positive;
-                "cylinder.leakage_coefficient" => cylinder.leakage_coefficient: non_negative;
+                "distributor.inertia" => distributor.butterfly.inertia: in 1e-10..=1.0, then follow_butterfly;
+                "distributor.displacement" => distributor.butterfly.displacement: in 1e-10..=1e-3, then follow_butterfly;
+                "distributor.damping" => distributor.butterfly.damping: in 0.0..=1.0, then follow_butterfly;
+                "distributor.area" => distributor.full_area.rp_to_pump_a: in 1e-9..=1.0, set set_distributor_area;
+                "cylinder.area_a" => cylinder.area_a: in 1e-6..=1.0;
+                "cylinder.area_b" => cylinder.area_b: in 1e-6..=1.0;
+                "cylinder.stroke" => cylinder.stroke: in 1e-3..=10.0;
+                "cylinder.dead_volume" => cylinder.dead_volume: in 1e-9..=1.0;
+                "cylinder.vent_radius" => cylinder.vent_radius: in 1e-6..=1.0;
+                "cylinder.vent_discharge_coefficient" => cylinder.vent_discharge_coefficient: in 0.01..=1.0;
+                "cylinder.leakage_coefficient" => cylinder.leakage_coefficient: in 0.0..=1e-8;
                 "cylinder.initial_position" => cylinder.initial_position; // see Parameters::problems
-                "cylinder.relief_pressure" => cylinder.relief_pressure;
-                "cylinder.stop_stiffness" => cylinder.stop.stiffness: non_negative;
-                "cylinder.stop_damping" => cylinder.stop.damping: non_negative;
-                "load.mass" => load.mass: positive;
-                "load.viscous_friction" => load.viscous_friction: non_negative;
-                "load.coulomb_friction" => load.coulomb_friction: non_negative;
-                "load.coulomb_velocity" => load.coulomb_velocity: positive;
+                "cylinder.relief_pressure" => cylinder.relief_pressure: in 0.0..=1e8;
+                "cylinder.stop_stiffness" => cylinder.stop.stiffness: in 0.0..=1e11;
+                "cylinder.stop_damping" => cylinder.stop.damping: in 0.0..=1e6;
+                "load.mass" => load.mass: in 1e-3..=1e5;
+                "load.viscous_friction" => load.viscous_friction: in 0.0..=1e6;
+                "load.coulomb_friction" => load.coulomb_friction: in 0.0..=1e6;
+                "load.coulomb_velocity" => load.coulomb_velocity: in 1e-6..=10.0;
                 "load.wall_position" => load.wall_position: finite;
-                "load.wall_stiffness" => load.wall.stiffness: non_negative;
-                "load.wall_damping" => load.wall.damping: non_negative;
-                "accumulator.precharge_pressure" => accumulator.precharge_pressure: non_negative;
-                "accumulator.gas_volume" => accumulator.gas_volume: positive;
+                "load.wall_stiffness" => load.wall.stiffness: in 0.0..=1e10;
+                "load.wall_damping" => load.wall.damping: in 0.0..=1e6;
+                "accumulator.precharge_pressure" => accumulator.precharge_pressure: in 0.0..=1e7;
+                "accumulator.gas_volume" => accumulator.gas_volume: in 1e-7..=1.0;
                 "accumulator.polytropic_exponent" => accumulator.polytropic_exponent: in 1.0..=2.0;
-                "reservoir.initial_volume" => reservoir_initial_volume: non_negative;
+                "reservoir.initial_volume" => reservoir_initial_volume: in 0.0..=1.0;
                 "solver.step" => solver.step: in SolverSettings::STEP_RANGE;
-                "solver.tolerance" => solver.tolerance: non_negative;
+                "solver.tolerance" => solver.tolerance: in 0.0..=1.0;
             }
             integer {
-                "pump.pistons" => pump.pistons: at_least 1;
+                "pump.pistons" => pump.pistons: count 1..=100;
                 "model.pump" => model.pump: option;
                 "model.distributor" => distributor_model(): option, set set_distributor_model;
                 "distributor.opening_law" => distributor.opening_law: option;
@@ -306,8 +312,7 @@ impl Parameters {
     /// Every physical-range violation, as readable messages (empty when valid): each row's
     /// check of its value ([`each_parameter!`]), then the checks of several values together.
     pub fn problems(&self) -> Vec<String> {
-        let mut out = Vec::new();
-        each_parameter!(check_rows! { self, out });
+        let mut out = self.row_problems();
         out.extend(self.accumulator.problems());
         out.extend(self.pistons.problems());
         // The annular gap of (3.2) and the tilt of (3.1) are those of a thin film around the
@@ -345,6 +350,13 @@ impl Parameters {
                 self.carriage.area * self.carriage.e_max
             ));
         }
+        let tolerance = self.solver.tolerance;
+        if tolerance > 0.0 && tolerance < SolverSettings::SMALLEST_TOLERANCE {
+            out.push(format!(
+                "solver.tolerance ({tolerance:e}) must be 0 (no error control) or at least {:e}: Newton cannot meet a smaller one",
+                SolverSettings::SMALLEST_TOLERANCE
+            ));
+        }
         let half = 0.5 * self.cylinder.stroke;
         if self.cylinder.initial_position.is_nan() || self.cylinder.initial_position.abs() > half {
             out.push(format!(
@@ -352,6 +364,13 @@ impl Parameters {
                 self.cylinder.initial_position
             ));
         }
+        out
+    }
+
+    /// Each row's check of its value alone ([`each_parameter!`]): its declared range.
+    pub fn row_problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        each_parameter!(check_rows! { self, out });
         out
     }
 
@@ -397,20 +416,14 @@ macro_rules! check_rows {
 
 macro_rules! check_row {
     ($out:ident, $name:literal, $value:expr;) => {};
-    ($out:ident, $name:literal, $value:expr; positive) => {
-        $out.extend($crate::model::params::check::positive($name, $value))
-    };
-    ($out:ident, $name:literal, $value:expr; non_negative) => {
-        $out.extend($crate::model::params::check::non_negative($name, $value))
-    };
     ($out:ident, $name:literal, $value:expr; finite) => {
         $out.extend($crate::model::params::check::finite($name, $value))
     };
     ($out:ident, $name:literal, $value:expr; in $range:expr) => {
         $out.extend($crate::model::params::check::within($name, $value, $range))
     };
-    ($out:ident, $name:literal, $value:expr; at_least $least:literal) => {
-        $out.extend($crate::model::params::check::at_least($name, $value.into(), $least))
+    ($out:ident, $name:literal, $value:expr; count $range:expr) => {
+        $out.extend($crate::model::params::check::count($name, $value.into(), $range))
     };
     // A code is checked when it is set (`check::option`): the place holds a valid value.
     ($out:ident, $name:literal, $value:expr; option) => {};
@@ -449,8 +462,8 @@ pub mod check {
             .then(|| format!("{name} must lie in {} .. {} (got {v})", end(range.start_bound()), end(range.end_bound())))
     }
 
-    pub fn at_least(name: &str, n: i64, least: i64) -> Option<String> {
-        (n < least).then(|| format!("{name} must be at least {least} (got {n})"))
+    pub fn count(name: &str, n: i64, range: std::ops::RangeInclusive<i64>) -> Option<String> {
+        (!range.contains(&n)).then(|| format!("{name} must lie in {} .. {} (got {n})", range.start(), range.end()))
     }
 
     /// The option of `code`, or why there is none; `_like` is a value of the option (its
@@ -488,8 +501,10 @@ mod tests {
     #[test]
     fn a_clearance_not_smaller_than_the_piston_radius_is_refused() {
         let mut p = Parameters::table_2_1();
-        let radius = (p.pump.piston_area / std::f64::consts::PI).sqrt(); // 2.5 mm
-        for clearance in [radius, 1.2 * radius, 1.0] {
+        // A piston of 1 mm2, whose radius (0.56 mm) the clearance's range (up to 1 mm) covers.
+        p.pump.piston_area = 1e-6;
+        let radius = (p.pump.piston_area / std::f64::consts::PI).sqrt();
+        for clearance in [radius, 1.2 * radius, 1e-3] {
             p.losses.clearance = clearance;
             let problems = p.problems();
             assert_eq!(problems.len(), 1, "{problems:?}");
@@ -509,18 +524,18 @@ mod tests {
         p.fluid.density = 0.0;
         p.valve.underlap = -1.0;
         p.load.wall_position = f64::INFINITY;
-        p.fluid.air_fraction = 0.1; // the end of 0 .. 0.1 is open
-        p.accumulator.polytropic_exponent = 2.0; // that of 1 .. 2 closed
+        p.fluid.air_fraction = 0.06;
+        p.accumulator.polytropic_exponent = 2.0; // the ends of a range are in it
         p.solver.step = 0.0;
         p.pump.pistons = 0;
         let problems = p.problems();
         for expected in [
-            "fluid.density must be positive and finite (got 0)",
-            "valve.underlap must be zero or positive and finite (got -1)",
+            "fluid.density must lie in 500 .. 2e4 (got 0)",
+            "valve.underlap must lie in 0 .. 1 (got -1)",
             "load.wall_position must be finite (got inf)",
-            "fluid.air_fraction must lie in 0 .. 0.1 (got 0.1)",
-            "solver.step must lie in 1e-9 .. 0.01 (got 0)",
-            "pump.pistons must be at least 1 (got 0)",
+            "fluid.air_fraction must lie in 0 .. 0.05 (got 0.06)",
+            "solver.step must lie in 5e-8 .. 0.01 (got 0)",
+            "pump.pistons must lie in 1 .. 100 (got 0)",
         ] {
             assert!(problems.iter().any(|m| m == expected), "{expected} missing in {problems:?}");
         }

@@ -152,14 +152,15 @@ fn assert_own_state_round_trips(i: &Inst, what: &str) {
 }
 
 /// Case 1: a state saved in the step-complete state right after fmi2ExitInitializationMode,
-/// with the supply pressure at its declared maximum (1000 bar), round trips; a supply
+/// with the supply pressure at its declared maximum (100 bar), round trips; a supply
 /// pressure above it, which would put the initial carriage pressures (Ps/2) beyond the
 /// model's range, is refused by fmi2SetReal (fmi2Error), and the state saved after that round
 /// trips too: no state the FMU hands out can be refused later.
 #[test]
 fn an_initialized_state_with_a_high_supply_pressure_deserializes() {
     let f = fmu();
-    let supply = f.params.iter().find(|p| p.start == 1e6 && p.min == Some(0.0)).unwrap();
+    let supply_vr = crate::dlopen::fmu().vr("valve.supply_pressure");
+    let supply = f.params.iter().find(|p| p.vr == supply_vr).unwrap();
     let (ps, ps_max) = (supply.vr, supply.max.expect("valve.supply_pressure declares a max"));
     let i = Inst::new("high-supply-round-trip");
     assert_eq!(i.set_real(&[ps], &[ps_max]), OK, "valve.supply_pressure = {ps_max} Pa");
@@ -177,10 +178,9 @@ fn an_initialized_state_with_a_high_supply_pressure_deserializes() {
 /// parameters (fmi2GetFMUstate is allowed there).
 #[test]
 fn a_state_saved_in_the_error_state_deserializes() {
-    let f = fmu();
-    let radius = f.params.iter().find(|p| p.start == 0.0025).unwrap().vr;
+    let position = crate::dlopen::fmu().vr("cylinder.initial_position");
     let i = Inst::new("error-state-round-trip");
-    assert_eq!(i.set_real(&[radius], &[0.0]), OK, "valve.radius = 0 is within min = 0");
+    assert_eq!(i.set_real(&[position], &[1.0]), OK, "cylinder.initial_position = 1 m, beyond the stroke's half");
     assert_eq!(i.setup(0.0, None), OK);
     // SAFETY: a live component.
     unsafe {

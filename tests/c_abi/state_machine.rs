@@ -127,15 +127,15 @@ fn after_any_error_reset_restores_a_working_instance() {
 
     // Errors before the step-complete state.
     let i = Inst::new("error-exit-initialization");
-    let radius = f.params.iter().find(|p| p.start == 0.0025).unwrap().vr;
-    assert_eq!(i.set_real(&[radius], &[0.0]), OK, "valve.radius = 0 is within min = 0");
+    let position = crate::dlopen::fmu().vr("cylinder.initial_position");
+    assert_eq!(i.set_real(&[position], &[1.0]), OK, "cylinder.initial_position = 1 m, beyond the stroke's half");
     assert_eq!(i.setup(0.0, None), OK);
     // SAFETY: a live component.
     unsafe {
         assert_eq!(lib().fmi2EnterInitializationMode(i.c), OK);
         let since = i.log_count();
         assert_eq!(lib().fmi2ExitInitializationMode(i.c), ERROR, "invalid parameters");
-        assert_logged_error(&i, since, &["fmi2ExitInitializationMode", "valve.radius"]);
+        assert_logged_error(&i, since, &["fmi2ExitInitializationMode", "cylinder.initial_position"]);
     }
     assert_recovers_after_error(&i, "fmi2ExitInitializationMode with invalid parameters");
 

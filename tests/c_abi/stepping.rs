@@ -192,3 +192,42 @@ fn a_step_that_does_not_advance_the_time_is_refused_and_says_why() {
     assert_eq!(near.step(0.0, 1e-9), OK, "a 1 ns step at t = 0");
     assert_eq!(near.step(1e-9, 1e-3), OK);
 }
+
+/// A communication step that spans more than 20,000 intervals of the internal grid (20 s at
+/// the default 1 ms, 1 ms at the finest grid of 5e-8 s) is refused before any work, with
+/// fmi2Error and a message that gives the bound and says what to do; no value changes, and a
+/// saved FMU state takes the run on. A step at the bound is taken.
+#[test]
+fn a_step_longer_than_the_bound_of_internal_steps_is_refused_before_any_work() {
+    let f = fmu();
+    for (grid, longest) in [(1e-3, 20.0), (5e-8, 1e-3)] {
+        let i = Inst::new(&format!("long-step-{grid:e}"));
+        assert_eq!(i.set_real(&[f.solver_step_vr], &[grid]), OK);
+        i.init(-0.95, None);
+        let saved = i.get_state();
+        let before = i.values();
+        for h in [1e6, longest * 1.001] {
+            let since = i.log_count();
+            let started = std::time::Instant::now();
+            assert_eq!(i.step(0.0, h), ERROR, "fmi2DoStep(0, {h}) at a grid of {grid} s");
+            // Generous: the refusal does no work (microseconds); the step itself would take
+            // an hour (1e6 s) or 1.001 times the accepted one below.
+            assert!(started.elapsed().as_secs_f64() < 1.0, "the refusal took {:?}", started.elapsed());
+            assert_logged_error(
+                &i,
+                since,
+                &[
+                    "fmi2DoStep",
+                    "intervals of the internal grid",
+                    "more than the 20000",
+                    "take shorter communication steps",
+                ],
+            );
+            assert_eq!(i.values(), before, "fmi2DoStep(0, {h}) changed a value");
+            assert_eq!(i.set_state(saved), OK, "fmi2SetFMUstate after the refusal");
+        }
+        assert_eq!(i.step(0.0, longest), OK, "a step of {longest} s at a grid of {grid} s");
+        let mut slot = saved;
+        assert_eq!(i.free_state(&mut slot), OK);
+    }
+}

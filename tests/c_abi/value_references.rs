@@ -281,3 +281,31 @@ fn booleans_follow_the_c_convention_and_read_back_as_fmi2_true() {
         assert_eq!(get(&i), 0, "storage.active after fmi2SetBoolean(0)");
     }
 }
+
+/// spool.position is a position within the spool's stops: beyond the largest stops the model
+/// admits (1 cm, carriage.e_max's max) fmi2SetReal refuses it with fmi2Error; beyond the
+/// stops of this instance's carriage.e_max it is taken with fmi2Warning and a message that
+/// says where the stops hold the spool, and the run is that of a spool set at the stop.
+#[test]
+fn a_spool_position_beyond_the_stops_is_refused_or_said_to_be_limited() {
+    let f = fmu();
+    let i = Inst::ready("spool-far", -0.95, None);
+    let since = i.log_count();
+    assert_eq!(i.set_real(&[f.spool], &[1.0]), ERROR, "spool.position = 1 m, 2000 times the stroke");
+    assert_logged_error(&i, since, &["fmi2SetReal", "spool.position = 1 is above its maximum 0.01"]);
+
+    let run = |spool: f64, expected: sys::fmi2Status| {
+        let i = Inst::ready(&format!("spool-{spool}"), -0.95, None);
+        let since = i.log_count();
+        assert_eq!(i.set_real(&[f.spool], &[spool]), expected, "spool.position = {spool} m");
+        let said = i.log_since(since).iter().any(|m| m.text.contains("beyond the spool's stops at +/-0.0005 m"));
+        assert_eq!(said, expected == crate::dlopen::WARNING, "spool.position = {spool}: {:?}", i.log_since(since));
+        assert_eq!(i.get_real(&[f.spool]), (OK, vec![spool]), "the value reads back as set");
+        for k in 0..5 {
+            assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+        }
+        i.output_bits()
+    };
+    let at_stop = run(f.e_max, OK);
+    assert_eq!(run(1.2 * f.e_max, crate::dlopen::WARNING), at_stop, "the stops hold the spool at +Emax");
+}

@@ -48,7 +48,9 @@ impl Fuzz {
                 return (p.vr, x, Verdict::Valid, None);
             }
             let (vr, x) = if r.chance(0.5) {
-                (f.spool, r.range(-1.2, 1.2) * f.e_max)
+                // Within the stops of the smallest carriage.e_max set above (0.8 of its start):
+                // beyond them fmi2SetReal warns (tests/c_abi/value_references.rs).
+                (f.spool, r.range(-0.8, 0.8) * f.e_max)
             } else {
                 (f.load_force, r.range(-500.0, 500.0))
             };

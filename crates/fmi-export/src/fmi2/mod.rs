@@ -87,6 +87,14 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
         Ok(())
     }
 
+    /// Whether the model limits a value it took: after fmi2SetReal stored the call's values,
+    /// the layer asks of each, logs every message as a warning and returns fmi2Warning. For
+    /// a value the model can hold but not follow (an input beyond a stop that its parameters
+    /// place). The default limits nothing.
+    fn limited_real(&self, _vr: u32, _value: f64) -> Option<String> {
+        None
+    }
+
     fn set_real(&mut self, vr: u32, value: f64);
     fn set_integer(&mut self, vr: u32, value: i32);
     fn set_boolean(&mut self, vr: u32, value: bool);
@@ -140,6 +148,15 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// 1..=`MAX_OUTPUT_DERIVATIVE_ORDER`; `out` is as long as `vrs`.
     fn get_real_output_derivatives(&self, _vrs: &[u32], _orders: &[i32], out: &mut [f64]) {
         out.iter_mut().for_each(|v| *v = f64::NAN);
+    }
+
+    /// Whether the model takes a communication step of `step` seconds (positive, finite,
+    /// and within the stop time: the layer checked all that) in one call; an `Err` says why
+    /// not and what to do instead. fmi2DoStep asks before any work and refuses the step
+    /// (fmi2Error, logged) on `Err`: for a model whose work per step grows with the step, a
+    /// bound that keeps every call finite. The default takes every step.
+    fn check_step(&self, _step: f64) -> Result<(), String> {
+        Ok(())
     }
 
     /// Advances the model from `time` by `step` seconds. All or nothing: on failure the model

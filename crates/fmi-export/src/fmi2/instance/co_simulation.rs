@@ -133,6 +133,9 @@ impl<M: Model> Instance<M> {
             return self
                 .fail(f, &format!("the step ends at {end} s, past the stopTime {stop} s of fmi2SetupExperiment"));
         }
+        if let Err(why) = self.core.model.check_step(step) {
+            return self.fail(f, &format!("communicationStepSize {step:e} s is refused: {why}"));
+        }
         match self.model_mut().do_step(current_time, step) {
             Ok(()) => {
                 self.core.time = end;

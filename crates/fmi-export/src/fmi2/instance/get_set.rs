@@ -112,7 +112,8 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    /// Checks every value of a Set call (all or nothing), then stores them.
+    /// Checks every value of a Set call (all or nothing), then stores them; fmi2Warning, with
+    /// a message each, for Real values the model limits ([`Model::limited_real`]).
     fn set<'v>(&mut self, f: Function, kind: Kind, vrs: &[u32], value: impl Fn(usize) -> Value<'v>) -> Status {
         if let Err(s) = self.enter(f) {
             return s;
@@ -145,7 +146,16 @@ impl<M: Model> Instance<M> {
                 Value::String(s) => model.set_string(vr, s),
             }
         }
-        Status::Ok
+        let mut status = Status::Ok;
+        for (i, &vr) in vrs.iter().enumerate() {
+            if let Value::Real(x) = value(i)
+                && let Some(why) = self.core.model.limited_real(vr, x)
+            {
+                self.logger.status(Status::Warning, &format!("{}: {why}", f.name()));
+                status = Status::Warning;
+            }
+        }
+        status
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
