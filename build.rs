@@ -199,6 +199,10 @@ fn check_derivatives(md: &ModelDescription, states: &BTreeSet<usize>, problems: 
                 vars[i - 1].name
             ));
         }
+        // FMI 2.0 allows either order; OMSimulator's SSP importer needs the state first.
+        if variable_at(vars, i).and_then(derivative_of).is_some_and(|s| s >= i) {
+            problems.push(format!("{}: a derivative must be declared after its state", vars[i - 1].name));
+        }
     }
     if md.model_exchange.is_some() == states.is_empty() {
         problems.push(

@@ -436,9 +436,9 @@
     <Real declaredType="Power"/>
   </ScalarVariable>
   <!-- 66 -->
-  <ScalarVariable name="power.hydraulic" valueReference="25" causality="output" variability="continuous" initial="calculated"
-      description="Hydraulic power into the cylinder through its ports, pA*QA + pB*QB">
-    <Real declaredType="Power" derivative="68"/>
+  <ScalarVariable name="energy.hydraulic" valueReference="27" causality="output" variability="continuous" initial="calculated"
+      description="Hydraulic energy into the cylinder since the start (the integral of power.hydraulic)">
+    <Real declaredType="Energy" nominal="1"/>
   </ScalarVariable>
   <!-- 67 -->
   <ScalarVariable name="energy.shaft" valueReference="26" causality="output" variability="continuous" initial="calculated"
@@ -446,9 +446,9 @@
     <Real declaredType="Energy"/>
   </ScalarVariable>
   <!-- 68 -->
-  <ScalarVariable name="energy.hydraulic" valueReference="27" causality="output" variability="continuous" initial="calculated"
-      description="Hydraulic energy into the cylinder since the start (the integral of power.hydraulic)">
-    <Real declaredType="Energy" nominal="1"/>
+  <ScalarVariable name="power.hydraulic" valueReference="25" causality="output" variability="continuous" initial="calculated"
+      description="Hydraulic power into the cylinder through its ports, pA*QA + pB*QB">
+    <Real declaredType="Power" derivative="66"/>
   </ScalarVariable>
   <!-- 69 -->
   <ScalarVariable name="energy.dissipated" valueReference="28" causality="output" variability="continuous" initial="calculated"
@@ -646,9 +646,9 @@
       <Unknown index="63" dependencies="63"/> <!-- accumulator.volume -->
       <Unknown index="64" dependencies="64"/> <!-- reservoir.volume -->
       <Unknown index="65" dependencies="6 11 12 53 63"/> <!-- power.shaft -->
-      <Unknown index="66" dependencies="6 11 12 53"/> <!-- power.hydraulic -->
+      <Unknown index="66" dependencies="66"/> <!-- energy.hydraulic -->
       <Unknown index="67" dependencies="63 70"/> <!-- energy.shaft -->
-      <Unknown index="68" dependencies="68"/> <!-- energy.hydraulic -->
+      <Unknown index="68" dependencies="6 11 12 53"/> <!-- power.hydraulic -->
       <Unknown index="69" dependencies="69"/> <!-- energy.dissipated -->
       <Unknown index="100" dependencies=""/> <!-- pump.leakage: 0 for the averaged pump -->
       <Unknown index="101" dependencies="6 11 12 53 63"/> <!-- pump.piston_pressure -->
@@ -668,7 +668,7 @@
       <Unknown index="71" dependencies="6 53 63"/> <!-- der(accumulator.volume): 63 for the makeup valve -->
       <Unknown index="72" dependencies="6 11 12 53 63"/> <!-- der(reservoir.volume): 63 for the makeup valve -->
       <Unknown index="73" dependencies="6 11 12 53 63"/> <!-- der(energy.delivered): the friction sees p_Rp -->
-      <Unknown index="66" dependencies="6 11 12 53"/> <!-- power.hydraulic -->
+      <Unknown index="68" dependencies="6 11 12 53"/> <!-- power.hydraulic -->
       <Unknown index="74" dependencies="3 4 6 11 12 53 63"/> <!-- der(energy.dissipated): 3 for the wall and the stops, 63 for the friction -->
     </Derivatives>
     <InitialUnknowns>
@@ -693,9 +693,9 @@
       <Unknown index="63" dependencies="28 75 76 77 79"/> <!-- accumulator.volume -->
       <Unknown index="64" dependencies="78"/> <!-- reservoir.volume -->
       <Unknown index="65" dependencies=""/> <!-- power.shaft -->
-      <Unknown index="66" dependencies=""/> <!-- power.hydraulic -->
+      <Unknown index="66" dependencies=""/> <!-- energy.hydraulic -->
       <Unknown index="67" dependencies=""/> <!-- energy.shaft -->
-      <Unknown index="68" dependencies=""/> <!-- energy.hydraulic -->
+      <Unknown index="68" dependencies=""/> <!-- power.hydraulic -->
       <Unknown index="69" dependencies=""/> <!-- energy.dissipated -->
       <Unknown index="70" dependencies=""/> <!-- energy.delivered -->
       <Unknown index="71"/> <!-- der(accumulator.volume): depends on the parameters and inputs -->
