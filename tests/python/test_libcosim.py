@@ -82,16 +82,26 @@ def helper(fmu_path, *args):
                           timeout=300)  # a generous bound: a run takes about a second
 
 
+def declared_range(fmu_path, name):
+    """A variable's min .. max as the helper writes it, from the FMU's modelDescription."""
+    from fmpy import read_model_description
+    v = next(v for v in read_model_description(str(fmu_path)).modelVariables if v.name == name)
+    low, high = (getattr(v, k, None) or getattr(v.declaredType, k) for k in ("min", "max"))
+    return f"{float(low):g} .. {float(high):g}"
+
+
 @pytest.mark.parametrize("args, says", [
     (["--set", "load.mas=20"], "ieha has no variable 'load.mas'; did you mean load.mass"),
-    (["--set", "load.mass=-1"], "ieha.load.mass = -1.0 is outside its range 0 .. 100000 kg"),
-    (["--set", "load.mass=0"], "ieha refuses the start values: fmi2ExitInitializationMode: invalid parameters: "
-                               "load.mass must be positive"),
+    (["--set", "load.mass=-1"], "ieha.load.mass = -1.0 is outside its range {load.mass} kg"),
+    # Inside every declared range, refused by the FMU's own check at initialization.
+    (["--set", "cylinder.initial_position=1"], "ieha refuses the start values: fmi2ExitInitializationMode: "
+                                               "invalid parameters: cylinder.initial_position (1 m) must lie within"),
     (["--set", "pump.pistons=2.5"], "ieha.pump.pistons is an Integer: got 2.5"),
     (["--set", "rod.position=0.1"], "ieha.rod.position is an output"),
     (["--output", "rod.positon"], "ieha has no variable 'rod.positon'; did you mean rod.position"),
 ])
 def test_a_bad_start_value_or_name_is_a_one_line_error(fmu_path, args, says):
+    says = says.replace("{load.mass}", declared_range(fmu_path, "load.mass"))
     done = helper(fmu_path, *args)
     assert done.returncode == 2, (done.returncode, done.stderr)
     assert done.stderr.count("\n") == 1 and done.stderr.startswith("error: "), done.stderr
@@ -107,7 +117,7 @@ def test_run_fixed_step_raises_on_a_refused_value_instead_of_aborting(fmu_path):
              "except StartValueError as e:\n    print(e)\n")
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, (done.returncode, done.stderr)
-    assert done.stdout.strip() == "ieha.load.mass = -1.0 is outside its range 0 .. 100000 kg"
+    assert done.stdout.strip() == f"ieha.load.mass = -1.0 is outside its range {declared_range(fmu_path, 'load.mass')} kg"
 
 
 def test_the_helper_runs_good_start_values(fmu_path, defaults):
