@@ -361,17 +361,17 @@
     <Real start="0.001" min="0" max="1"/>
   </ScalarVariable>
   <!-- 51 -->
-  <ScalarVariable name="pump.pistons" valueReference="1" causality="parameter" variability="fixed" initial="exact"
+  <ScalarVariable name="pump.pistons" valueReference="123" causality="parameter" variability="fixed" initial="exact"
       description="Number of pistons N (Table 2.1: 20; the text of Fig. 2.9 implies 10); the per-piston pump (model.pump = 1) needs at least 3 and integrates one chamber per piston">
     <Integer start="20" min="1" max="100"/>
   </ScalarVariable>
   <!-- 52 -->
-  <ScalarVariable name="solver.method" valueReference="2" causality="parameter" variability="fixed" initial="exact"
+  <ScalarVariable name="solver.method" valueReference="162" causality="parameter" variability="fixed" initial="exact"
       description="Integration method: 0 = SDIRK2 (L-stable implicit, second order; the default, for the stiff hydraulics), 1 = RK4 (explicit, fourth order; a reference at steps below 5e-8 s), 2 = SDIRK3 (L-stable implicit, third order, three stages a step: more accurate for its cost where the solution is smooth, with longer communication steps)">
     <Integer start="0" min="0" max="2"/>
   </ScalarVariable>
   <!-- 53 -->
-  <ScalarVariable name="storage.active" valueReference="1" causality="input" variability="discrete"
+  <ScalarVariable name="storage.active" valueReference="5" causality="input" variability="discrete"
       description="Energy storage mode (chapter 4): true = storage (ST = +1): the active distributor holds the cylinder and the pump moves fluid from Ratm into the accumulator Rp; false = normal (ST = -1): the pump draws from Rp and feeds the cylinder">
     <Boolean start="false"/>
   </ScalarVariable>
@@ -506,22 +506,22 @@
     <Real declaredType="Pressure" start="101325.0" min="1e4" max="1e6"/>
   </ScalarVariable>
   <!-- 80 -->
-  <ScalarVariable name="load.mode" valueReference="3" causality="parameter" variability="fixed" initial="exact"
+  <ScalarVariable name="load.mode" valueReference="157" causality="parameter" variability="fixed" initial="exact"
       description="Who owns the rod&#x27;s motion: 0 = mass (the FMU integrates load.mass under rod.force, load.force, friction and contacts), 1 = kinematic (a host imposes load.position and load.velocity at every communication step and reads rod.force; Co-Simulation only)">
     <Integer start="0" min="0" max="1"/>
   </ScalarVariable>
   <!-- 81 -->
-  <ScalarVariable name="model.pump" valueReference="4" causality="parameter" variability="fixed" initial="exact"
+  <ScalarVariable name="model.pump" valueReference="165" causality="parameter" variability="fixed" initial="exact"
       description="Pump model: 0 = averaged (the default; the flow source 2*N*Sp*E*f of the thesis&#x27; Simulink model (2.9), with the piston friction of chapter 3 by its reduced mean law), 1 = pistons (the SimHydraulics model, 2.6.2: N pistons with their own compressible chambers, ports (2.42)-(2.46), annular leakage (3.2), friction balance (3.5)-(3.22) and force on the carriage (2.22), (2.48)-(2.49), and the pump lines muPA, muPB; much slower: about 0.2x real time with 20 pistons, 0.6x with 10). 1 is Co-Simulation only: fmi2ExitInitializationMode refuses it for Model Exchange">
     <Integer start="0" min="0" max="1"/>
   </ScalarVariable>
   <!-- 82 -->
-  <ScalarVariable name="model.distributor" valueReference="5" causality="parameter" variability="fixed" initial="exact"
+  <ScalarVariable name="model.distributor" valueReference="166" causality="parameter" variability="fixed" initial="exact"
       description="Passive distributor model: 0 = ideal (the default; switched by sign(E), Fig. 2.7), 1 = rotary butterfly (2.6.3.2, the prototype) moved by the pressure difference of the pump lines (2.23)-(2.24), 2 = linear spool of 8 mm diameter (2.6.3.1) with the same characteristics (reconstructed: same swept volume, mass, damping and stops scaled so that it moves like the butterfly). 1 and 2 add the pump lines and are Co-Simulation only: fmi2ExitInitializationMode refuses them for Model Exchange">
     <Integer start="0" min="0" max="2"/>
   </ScalarVariable>
   <!-- 83 -->
-  <ScalarVariable name="distributor.opening_law" valueReference="6" causality="parameter" variability="fixed" initial="exact"
+  <ScalarVariable name="distributor.opening_law" valueReference="194" causality="parameter" variability="fixed" initial="exact"
       description="Shape of the six orifices of the passive distributor (used by model.distributor = 1, 2, and by the regularised ideal switch of the per-piston pump): 0 = circular, a hole sliding over a hole (2.59)-(2.64) (the default; reconstructed: the overlap grows linearly over the stroke), 1 = rectangular (2.58), (2.65), 2 = triangular (2.66)-(2.68) (reconstructed: the area ratio is the square of the height ratio)">
     <Integer start="0" min="0" max="2"/>
   </ScalarVariable>

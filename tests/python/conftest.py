@@ -7,12 +7,14 @@ The FMU under test is $IEHA_FMU, by default target/fmu/ieha.fmu of this checkout
   fmu_dir            the FMU extracted once per session
   model_description  fmpy's ModelDescription of the packaged modelDescription.xml
   variables          name -> fmpy ScalarVariable
-  vr                 name -> value reference (names are unique; value references only per type:
-                     spool.position, pump.pistons and storage.active all have 1)
+  vr                 name -> value reference (unique across types, and the same in the FMI 3.0
+                     FMU)
   defaults           parameter name -> start value declared in the packaged XML
   make_slave         factory of ieha_support.Slave (FMU2Slave + a logger recording
                      (status, category, message) per instance); frees its slaves after the test
   make_module_slave  the same, freed after the module (for runs shared by several tests)
+  fmu3_path          path of the FMI 3.0 FMU ($IEHA_FMU3, by default target/fmu/ieha-fmi3.fmu,
+                     also built by `cargo xtask fmu`), for test_fmi3.py
   monopod_fmu        path of the monopod FMU ($MONOPOD_FMU, by default target/fmu/monopod.fmu,
                      also built by `cargo xtask fmu`), for test_monopod*.py and test_libcosim.py
   monopod_ssp        path of the monopod system ($MONOPOD_SSP, by default target/fmu/monopod.ssp,
@@ -25,7 +27,7 @@ from pathlib import Path
 import pytest
 from fmpy import extract, read_model_description
 
-from ieha_support import SlaveFactory, fmu_file, monopod_fmu_file, monopod_ssp_file
+from ieha_support import SlaveFactory, fmi3_fmu_file, fmu_file, monopod_fmu_file, monopod_ssp_file
 
 
 def missing_fmu_message(path):
@@ -56,6 +58,11 @@ def built(path, what, variable):
         pytest.fail(f"the {what} {path} does not exist: run cargo xtask fmu first, or point {variable} at one",
                     pytrace=False)
     return path
+
+
+@pytest.fixture(scope="session")
+def fmu3_path():
+    return built(fmi3_fmu_file(), "FMI 3.0 FMU", "IEHA_FMU3")
 
 
 @pytest.fixture(scope="session")
