@@ -42,6 +42,10 @@ fn main() {
     let version = std::env::var("CARGO_PKG_VERSION").expect("CARGO_PKG_VERSION");
     let resolved = fmi2_build::resolve(&text, &guid, &version);
     write(&out_dir.join("modelDescription.xml"), &resolved);
+    match fmi2_build::fmi3::model_description(&resolved, &md) {
+        Ok(fmi3) => write(&out_dir.join("modelDescription3.xml"), &fmi3),
+        Err(problems) => fail(&format!("{SOURCE} has no FMI 3.0 form:\n  - {}", problems.join("\n  - "))),
+    }
     write(&out_dir.join("model_description.rs"), &generate(&md, &guid));
     write(&out_dir.join("variables.md"), &variables_markdown(&md));
     let equations = markdown_html(equation_table(&read(EQUATIONS)));
@@ -49,7 +53,7 @@ fn main() {
     write(&out_dir.join("index.html"), &page);
     // Lets a cdylib export exactly the FMI functions and nothing else.
     let exports = out_dir.join("exports.map");
-    write(&exports, "{\n  global: fmi2*;\n  local: *;\n};\n");
+    write(&exports, "{\n  global: fmi2*; fmi3*;\n  local: *;\n};\n");
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
         println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", exports.display());
     }

@@ -18,6 +18,7 @@ use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::Path;
 
+pub mod fmi3;
 pub mod model;
 
 pub use model::{Kind, ModelDescription, ScalarVariable};
