@@ -1,4 +1,5 @@
-//! IEHA as an FMI 2.0 Co-Simulation FMU.
+//! IEHA as an FMI 2.0 Co-Simulation and Model Exchange FMU, and an FMI 3.0 Co-Simulation FMU
+//! from the same library.
 //!
 //! - [`model`]: the physics, free of FMI;
 //! - [`solver`]: fixed-step integrators, generic over the model's state;
@@ -12,3 +13,4 @@ pub mod model;
 pub mod solver;
 
 fmi_export::export_fmi2!(crate::fmu::IehaFmu);
+fmi_export::export_fmi3!(crate::fmu::IehaFmu);

@@ -5,3 +5,4 @@
 //! - [`fmi2`]: FMI 2.0 Co-Simulation and Model Exchange.
 
 pub mod fmi2;
+pub mod fmi3;

@@ -9,7 +9,7 @@
 use super::Model;
 use super::instance::Instance;
 use super::logger::Status;
-use super::state::Function;
+use super::state::{Function, Standard};
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -20,6 +20,9 @@ pub use super::sys;
 pub const MAX_ARRAY_LENGTH: usize = 1 << 24;
 
 const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
+
+/// The standard of the `fmi2*` exports, for the helpers both standards share.
+pub const FMI2: Standard = Standard::Fmi2;
 
 fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
@@ -43,7 +46,21 @@ unsafe fn with<M: Model>(
     body: impl FnOnce(&mut Instance<M>) -> Status,
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
-    let Some(instance) = (unsafe { Instance::<M>::from_component(c) }) else {
+    unsafe { with_in(Standard::Fmi2, c, function, body) }
+}
+
+/// [`with`] for a handle of `standard`: a live instance of the other standard is refused too.
+///
+/// # Safety
+/// As [`with`].
+pub(crate) unsafe fn with_in<M: Model>(
+    standard: Standard,
+    c: sys::fmi2Component,
+    function: Function,
+    body: impl FnOnce(&mut Instance<M>) -> Status,
+) -> sys::fmi2Status {
+    // SAFETY: forwarded contract.
+    let Some(instance) = (unsafe { Instance::<M>::from_handle(c, standard) }) else {
         return ERROR;
     };
     let instance_ptr = instance as *mut Instance<M>;
@@ -63,7 +80,7 @@ unsafe fn with<M: Model>(
 ///
 /// # Safety
 /// If non-null, `ptr` points to at least `n` valid elements.
-unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+pub(crate) unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -79,7 +96,7 @@ unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], S
 
 /// # Safety
 /// As [`slice`], for writable memory.
-unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
+pub(crate) unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -97,7 +114,7 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut 
 ///
 /// # Safety
 /// If non-null, `ptr` points to a NUL-terminated string.
-unsafe fn text<'a>(ptr: *const c_char) -> Option<&'a str> {
+pub(crate) unsafe fn text<'a>(ptr: *const c_char) -> Option<&'a str> {
     if ptr.is_null() {
         return None;
     }
@@ -114,6 +131,7 @@ macro_rules! arg {
         }
     };
 }
+pub(crate) use arg;
 
 pub fn types_platform() -> *const c_char {
     sys::fmi2TypesPlatform.as_ptr() as *const c_char
@@ -170,6 +188,7 @@ pub unsafe fn free_instance<M: Model>(c: sys::fmi2Component) {
 /// # Safety
 /// FMI contract of fmi2SetDebugLogging.
 pub unsafe fn set_debug_logging<M: Model>(
+    standard: Standard,
     c: sys::fmi2Component,
     on: sys::fmi2Boolean,
     n: usize,
@@ -178,7 +197,7 @@ pub unsafe fn set_debug_logging<M: Model>(
     let f = Function::SetDebugLogging;
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
+        with_in::<M>(standard, c, f, |i| {
             let pointers = arg!(i, f, slice(categories, n, "categories[]"));
             let mut names = Vec::with_capacity(n);
             for &p in pointers {
@@ -216,10 +235,10 @@ pub unsafe fn setup_experiment<M: Model>(
 
 /// # Safety
 /// `c` is any pointer (see [`with`]), with no other call on its instance running.
-pub unsafe fn simple<M: Model>(c: sys::fmi2Component, f: Function) -> sys::fmi2Status {
+pub unsafe fn simple<M: Model>(standard: Standard, c: sys::fmi2Component, f: Function) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| match f {
+        with_in::<M>(standard, c, f, |i| match f {
             Function::EnterInitializationMode => i.enter_initialization_mode(),
             Function::ExitInitializationMode => i.exit_initialization_mode(),
             Function::Terminate => i.terminate(),
@@ -237,6 +256,7 @@ pub unsafe fn simple<M: Model>(c: sys::fmi2Component, f: Function) -> sys::fmi2S
 /// # Safety
 /// FMI contract of fmi2Get*: `vr` and `value` point to `n` elements (or are unused if n = 0).
 pub unsafe fn get<M: Model, T>(
+    standard: Standard,
     c: sys::fmi2Component,
     f: Function,
     vr: *const sys::fmi2ValueReference,
@@ -246,7 +266,7 @@ pub unsafe fn get<M: Model, T>(
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
+        with_in::<M>(standard, c, f, |i| {
             let vrs = arg!(i, f, slice(vr, n, "vr[]"));
             let values = arg!(i, f, slice_mut(value, n, "value[]"));
             get(i, vrs, values)
@@ -259,6 +279,7 @@ pub unsafe fn get<M: Model, T>(
 /// # Safety
 /// FMI contract of fmi2Set*: `vr` and `value` point to `n` elements (or are unused if n = 0).
 pub unsafe fn set<M: Model, T>(
+    standard: Standard,
     c: sys::fmi2Component,
     f: Function,
     vr: *const sys::fmi2ValueReference,
@@ -268,7 +289,7 @@ pub unsafe fn set<M: Model, T>(
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
+        with_in::<M>(standard, c, f, |i| {
             let vrs = arg!(i, f, slice(vr, n, "vr[]"));
             let values = arg!(i, f, slice(value, n, "value[]"));
             set(i, vrs, values)
@@ -290,7 +311,7 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
     let f = Function::SetRealInputDerivatives;
     // SAFETY: forwarded contract.
     unsafe {
-        set::<M, f64>(c, f, vr, n, value, |i, vrs, values| {
+        set::<M, f64>(FMI2, c, f, vr, n, value, |i, vrs, values| {
             let orders = arg!(i, f, slice(order, n, "order[]"));
             i.set_real_input_derivatives(vrs, orders, values)
         })
@@ -302,6 +323,7 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
 /// # Safety
 /// FMI contract: `vr`, `order` and `value` point to `n` elements (or are unused if n = 0).
 pub unsafe fn get_real_output_derivatives<M: Model>(
+    standard: Standard,
     c: sys::fmi2Component,
     vr: *const sys::fmi2ValueReference,
     n: usize,
@@ -311,11 +333,11 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
     let f = Function::GetRealOutputDerivatives;
     if M::MAX_OUTPUT_DERIVATIVE_ORDER < 1 {
         // SAFETY: forwarded contract; the refused call's own arguments are not touched.
-        return unsafe { unsupported::<M>(c, f, "maxOutputDerivativeOrder=\"0\"") };
+        return unsafe { unsupported::<M>(standard, c, f, "maxOutputDerivativeOrder=\"0\"") };
     }
     // SAFETY: forwarded contract.
     unsafe {
-        get::<M, f64>(c, f, vr, n, value, |i, vrs, values| {
+        get::<M, f64>(standard, c, f, vr, n, value, |i, vrs, values| {
             let orders = arg!(i, f, slice(order, n, "order[]"));
             i.get_real_output_derivatives(vrs, orders, values)
         })
@@ -325,6 +347,7 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
 /// # Safety
 /// FMI contract of fmi2SetString.
 pub unsafe fn set_string<M: Model>(
+    standard: Standard,
     c: sys::fmi2Component,
     vr: *const sys::fmi2ValueReference,
     n: usize,
@@ -333,7 +356,7 @@ pub unsafe fn set_string<M: Model>(
     let f = Function::SetString;
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
+        with_in::<M>(standard, c, f, |i| {
             let vrs = arg!(i, f, slice(vr, n, "vr[]"));
             let pointers = arg!(i, f, slice(value, n, "value[]"));
             let mut strings = Vec::with_capacity(n);
@@ -351,6 +374,7 @@ pub unsafe fn set_string<M: Model>(
 /// # Safety
 /// FMI contract of fmi2GetFMUstate / fmi2FreeFMUstate: `state` points to an fmi2FMUstate.
 pub unsafe fn fmu_state_slot<M: Model>(
+    standard: Standard,
     c: sys::fmi2Component,
     f: Function,
     state: *mut sys::fmi2FMUstate,
@@ -358,7 +382,7 @@ pub unsafe fn fmu_state_slot<M: Model>(
 ) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
+        with_in::<M>(standard, c, f, |i| {
             if state.is_null() {
                 return i.fail(f, "FMUstate is NULL");
             }
@@ -369,15 +393,20 @@ pub unsafe fn fmu_state_slot<M: Model>(
 
 /// # Safety
 /// FMI contract of fmi2SetFMUstate.
-pub unsafe fn set_fmu_state<M: Model>(c: sys::fmi2Component, state: sys::fmi2FMUstate) -> sys::fmi2Status {
+pub unsafe fn set_fmu_state<M: Model>(
+    standard: Standard,
+    c: sys::fmi2Component,
+    state: sys::fmi2FMUstate,
+) -> sys::fmi2Status {
     // SAFETY: forwarded contract; the state pointer is only compared, never dereferenced
     // unless the instance owns it.
-    unsafe { with::<M>(c, Function::SetFmuState, |i| i.set_fmu_state(state)) }
+    unsafe { with_in::<M>(standard, c, Function::SetFmuState, |i| i.set_fmu_state(state)) }
 }
 
 /// # Safety
 /// FMI contract of fmi2SerializedFMUstateSize.
 pub unsafe fn serialized_fmu_state_size<M: Model>(
+    standard: Standard,
     c: sys::fmi2Component,
     state: sys::fmi2FMUstate,
     size: *mut usize,
@@ -385,7 +414,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     let f = Function::SerializedFmuStateSize;
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
+        with_in::<M>(standard, c, f, |i| {
             if size.is_null() {
                 return i.fail(f, "size is NULL");
             }
@@ -397,6 +426,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
 /// # Safety
 /// FMI contract of fmi2SerializeFMUstate: `buffer` holds `size` bytes.
 pub unsafe fn serialize_fmu_state<M: Model>(
+    standard: Standard,
     c: sys::fmi2Component,
     state: sys::fmi2FMUstate,
     buffer: *mut sys::fmi2Byte,
@@ -405,7 +435,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     let f = Function::SerializeFmuState;
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
+        with_in::<M>(standard, c, f, |i| {
             let bytes = arg!(i, f, slice_mut(buffer as *mut u8, size, "serializedState[]"));
             i.serialize_fmu_state(state, bytes)
         })
@@ -416,6 +446,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
 /// FMI contract of fmi2DeSerializeFMUstate: `bytes` holds `size` bytes, `state` points to
 /// an fmi2FMUstate.
 pub unsafe fn deserialize_fmu_state<M: Model>(
+    standard: Standard,
     c: sys::fmi2Component,
     bytes: *const sys::fmi2Byte,
     size: usize,
@@ -424,7 +455,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     let f = Function::DeserializeFmuState;
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
+        with_in::<M>(standard, c, f, |i| {
             let data = arg!(i, f, slice(bytes as *const u8, size, "serializedState[]"));
             if state.is_null() {
                 return i.fail(f, "FMUstate is NULL");
@@ -436,9 +467,14 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 
 /// # Safety
 /// `c` is any pointer (see [`with`]), with no other call on its instance running.
-pub unsafe fn unsupported<M: Model>(c: sys::fmi2Component, f: Function, flag: &'static str) -> sys::fmi2Status {
+pub unsafe fn unsupported<M: Model>(
+    standard: Standard,
+    c: sys::fmi2Component,
+    f: Function,
+    flag: &'static str,
+) -> sys::fmi2Status {
     // SAFETY: forwarded contract; the refused call's own arguments are not touched.
-    unsafe { with::<M>(c, f, |i| i.unsupported(f, flag)) }
+    unsafe { with_in::<M>(standard, c, f, |i| i.unsupported(f, flag)) }
 }
 
 /// fmi2NewDiscreteStates.
@@ -617,7 +653,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 cats: *const sys::fmi2String,
             ) -> sys::fmi2Status {
-                unsafe { ffi::set_debug_logging::<M>(c, on, n, cats) }
+                unsafe { ffi::set_debug_logging::<M>(ffi::FMI2, c, on, n, cats) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Instantiate(
@@ -648,19 +684,19 @@ macro_rules! export_fmi2 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: sys::fmi2Component) -> sys::fmi2Status {
-                unsafe { ffi::simple::<M>(c, F::EnterInitializationMode) }
+                unsafe { ffi::simple::<M>(ffi::FMI2, c, F::EnterInitializationMode) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: sys::fmi2Component) -> sys::fmi2Status {
-                unsafe { ffi::simple::<M>(c, F::ExitInitializationMode) }
+                unsafe { ffi::simple::<M>(ffi::FMI2, c, F::ExitInitializationMode) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Terminate(c: sys::fmi2Component) -> sys::fmi2Status {
-                unsafe { ffi::simple::<M>(c, F::Terminate) }
+                unsafe { ffi::simple::<M>(ffi::FMI2, c, F::Terminate) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Reset(c: sys::fmi2Component) -> sys::fmi2Status {
-                unsafe { ffi::simple::<M>(c, F::Reset) }
+                unsafe { ffi::simple::<M>(ffi::FMI2, c, F::Reset) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetReal(
@@ -669,7 +705,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut sys::fmi2Real,
             ) -> sys::fmi2Status {
-                unsafe { ffi::get::<M, sys::fmi2Real>(c, F::GetReal, vr, n, value, I::<M>::get_real) }
+                unsafe { ffi::get::<M, sys::fmi2Real>(ffi::FMI2, c, F::GetReal, vr, n, value, I::<M>::get_real) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetInteger(
@@ -678,7 +714,9 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut sys::fmi2Integer,
             ) -> sys::fmi2Status {
-                unsafe { ffi::get::<M, sys::fmi2Integer>(c, F::GetInteger, vr, n, value, I::<M>::get_integer) }
+                unsafe {
+                    ffi::get::<M, sys::fmi2Integer>(ffi::FMI2, c, F::GetInteger, vr, n, value, I::<M>::get_integer)
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetBoolean(
@@ -687,7 +725,9 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut sys::fmi2Boolean,
             ) -> sys::fmi2Status {
-                unsafe { ffi::get::<M, sys::fmi2Boolean>(c, F::GetBoolean, vr, n, value, I::<M>::get_boolean) }
+                unsafe {
+                    ffi::get::<M, sys::fmi2Boolean>(ffi::FMI2, c, F::GetBoolean, vr, n, value, I::<M>::get_boolean)
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetString(
@@ -696,7 +736,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut sys::fmi2String,
             ) -> sys::fmi2Status {
-                unsafe { ffi::get::<M, sys::fmi2String>(c, F::GetString, vr, n, value, I::<M>::get_string) }
+                unsafe { ffi::get::<M, sys::fmi2String>(ffi::FMI2, c, F::GetString, vr, n, value, I::<M>::get_string) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetReal(
@@ -705,7 +745,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const sys::fmi2Real,
             ) -> sys::fmi2Status {
-                unsafe { ffi::set::<M, sys::fmi2Real>(c, F::SetReal, vr, n, value, I::<M>::set_real) }
+                unsafe { ffi::set::<M, sys::fmi2Real>(ffi::FMI2, c, F::SetReal, vr, n, value, I::<M>::set_real) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetInteger(
@@ -714,7 +754,9 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const sys::fmi2Integer,
             ) -> sys::fmi2Status {
-                unsafe { ffi::set::<M, sys::fmi2Integer>(c, F::SetInteger, vr, n, value, I::<M>::set_integer) }
+                unsafe {
+                    ffi::set::<M, sys::fmi2Integer>(ffi::FMI2, c, F::SetInteger, vr, n, value, I::<M>::set_integer)
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetBoolean(
@@ -723,7 +765,9 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const sys::fmi2Boolean,
             ) -> sys::fmi2Status {
-                unsafe { ffi::set::<M, sys::fmi2Boolean>(c, F::SetBoolean, vr, n, value, I::<M>::set_boolean) }
+                unsafe {
+                    ffi::set::<M, sys::fmi2Boolean>(ffi::FMI2, c, F::SetBoolean, vr, n, value, I::<M>::set_boolean)
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetString(
@@ -732,28 +776,28 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const sys::fmi2String,
             ) -> sys::fmi2Status {
-                unsafe { ffi::set_string::<M>(c, vr, n, value) }
+                unsafe { ffi::set_string::<M>(ffi::FMI2, c, vr, n, value) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetFMUstate(
                 c: sys::fmi2Component,
                 state: *mut sys::fmi2FMUstate,
             ) -> sys::fmi2Status {
-                unsafe { ffi::fmu_state_slot::<M>(c, F::GetFmuState, state, I::<M>::get_fmu_state) }
+                unsafe { ffi::fmu_state_slot::<M>(ffi::FMI2, c, F::GetFmuState, state, I::<M>::get_fmu_state) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetFMUstate(
                 c: sys::fmi2Component,
                 state: sys::fmi2FMUstate,
             ) -> sys::fmi2Status {
-                unsafe { ffi::set_fmu_state::<M>(c, state) }
+                unsafe { ffi::set_fmu_state::<M>(ffi::FMI2, c, state) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2FreeFMUstate(
                 c: sys::fmi2Component,
                 state: *mut sys::fmi2FMUstate,
             ) -> sys::fmi2Status {
-                unsafe { ffi::fmu_state_slot::<M>(c, F::FreeFmuState, state, I::<M>::free_fmu_state) }
+                unsafe { ffi::fmu_state_slot::<M>(ffi::FMI2, c, F::FreeFmuState, state, I::<M>::free_fmu_state) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
@@ -761,7 +805,7 @@ macro_rules! export_fmi2 {
                 state: sys::fmi2FMUstate,
                 size: *mut usize,
             ) -> sys::fmi2Status {
-                unsafe { ffi::serialized_fmu_state_size::<M>(c, state, size) }
+                unsafe { ffi::serialized_fmu_state_size::<M>(ffi::FMI2, c, state, size) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SerializeFMUstate(
@@ -770,7 +814,7 @@ macro_rules! export_fmi2 {
                 bytes: *mut sys::fmi2Byte,
                 size: usize,
             ) -> sys::fmi2Status {
-                unsafe { ffi::serialize_fmu_state::<M>(c, state, bytes, size) }
+                unsafe { ffi::serialize_fmu_state::<M>(ffi::FMI2, c, state, bytes, size) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
@@ -779,7 +823,7 @@ macro_rules! export_fmi2 {
                 size: usize,
                 state: *mut sys::fmi2FMUstate,
             ) -> sys::fmi2Status {
-                unsafe { ffi::deserialize_fmu_state::<M>(c, bytes, size, state) }
+                unsafe { ffi::deserialize_fmu_state::<M>(ffi::FMI2, c, bytes, size, state) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
@@ -792,12 +836,17 @@ macro_rules! export_fmi2 {
                 _dv_unknown: *mut sys::fmi2Real,
             ) -> sys::fmi2Status {
                 unsafe {
-                    ffi::unsupported::<M>(c, F::GetDirectionalDerivative, "providesDirectionalDerivative=\"false\"")
+                    ffi::unsupported::<M>(
+                        ffi::FMI2,
+                        c,
+                        F::GetDirectionalDerivative,
+                        "providesDirectionalDerivative=\"false\"",
+                    )
                 }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterEventMode(c: sys::fmi2Component) -> sys::fmi2Status {
-                unsafe { ffi::simple::<M>(c, F::EnterEventMode) }
+                unsafe { ffi::simple::<M>(ffi::FMI2, c, F::EnterEventMode) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2NewDiscreteStates(
@@ -808,7 +857,7 @@ macro_rules! export_fmi2 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: sys::fmi2Component) -> sys::fmi2Status {
-                unsafe { ffi::simple::<M>(c, F::EnterContinuousTimeMode) }
+                unsafe { ffi::simple::<M>(ffi::FMI2, c, F::EnterContinuousTimeMode) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
@@ -881,7 +930,7 @@ macro_rules! export_fmi2 {
                 order: *const sys::fmi2Integer,
                 value: *mut sys::fmi2Real,
             ) -> sys::fmi2Status {
-                unsafe { ffi::get_real_output_derivatives::<M>(c, vr, n, order, value) }
+                unsafe { ffi::get_real_output_derivatives::<M>(ffi::FMI2, c, vr, n, order, value) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2DoStep(
@@ -894,7 +943,7 @@ macro_rules! export_fmi2 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2CancelStep(c: sys::fmi2Component) -> sys::fmi2Status {
-                unsafe { ffi::simple::<M>(c, F::CancelStep) }
+                unsafe { ffi::simple::<M>(ffi::FMI2, c, F::CancelStep) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetStatus(

@@ -84,8 +84,17 @@ impl Category {
     }
 }
 
+/// Where messages go: the host's callback of either standard.
+#[derive(Clone, Copy)]
+enum Sink {
+    /// FMI 2.0's variadic logger, which takes the instance name.
+    Fmi2(sys::fmi2CallbackLogger),
+    /// FMI 3.0's logMessage, which takes the message as it is.
+    Fmi3(crate::fmi3::sys::fmi3LogMessageCallback),
+}
+
 pub struct Logger {
-    callback: sys::fmi2CallbackLogger,
+    sink: Sink,
     environment: sys::fmi2ComponentEnvironment,
     instance_name: CString,
     /// The model's declared categories and whether each is on.
@@ -115,7 +124,7 @@ impl Logger {
             })
             .collect();
         let enabled = enabled_of(&categories);
-        Self { callback, environment, instance_name: c_string(instance_name), categories, enabled }
+        Self { sink: Sink::Fmi2(callback), environment, instance_name: c_string(instance_name), categories, enabled }
     }
 
     /// A logger for messages before an instance exists (bad fmi2Instantiate arguments).
@@ -126,7 +135,21 @@ impl Logger {
     ) -> Self {
         let categories: Vec<_> = Category::ALL.iter().filter(|c| !c.is_debug()).map(|c| (c.name(), true)).collect();
         let enabled = enabled_of(&categories);
-        Self { callback, environment, instance_name: c_string(instance_name), categories, enabled }
+        Self { sink: Sink::Fmi2(callback), environment, instance_name: c_string(instance_name), categories, enabled }
+    }
+
+    /// An FMI 3.0 logger (section 2.3.1, loggingOn): every declared category follows
+    /// `logging_on`; errors and fatal errors are logged whatever the categories say.
+    pub fn fmi3(
+        callback: crate::fmi3::sys::fmi3LogMessageCallback,
+        environment: sys::fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+        declared: &'static [&'static str],
+    ) -> Self {
+        let categories: Vec<_> = declared.iter().map(|&name| (name, logging_on)).collect();
+        let enabled = enabled_of(&categories);
+        Self { sink: Sink::Fmi3(callback), environment, instance_name: c_string(instance_name), categories, enabled }
     }
 
     #[inline]
@@ -140,20 +163,30 @@ impl Logger {
     }
 
     pub fn log(&self, status: Status, category: Category, message: &str) {
-        let Some(callback) = self.callback else {
-            return;
-        };
-        if !self.is_enabled(category) {
-            return;
+        match self.sink {
+            Sink::Fmi2(Some(callback)) if self.is_enabled(category) => {
+                let text = c_string(&message.replace('%', "%%"));
+                let category = c_string(category.name());
+                // SAFETY: the host gave this callback for exactly this use; every string is a
+                // valid, NUL-terminated C string that outlives the call, and the message has
+                // no conversion specifications left, so the variadic part is never read.
+                unsafe {
+                    callback(
+                        self.environment,
+                        self.instance_name.as_ptr(),
+                        status.raw(),
+                        category.as_ptr(),
+                        text.as_ptr(),
+                    )
+                };
+            }
+            Sink::Fmi3(Some(callback)) if self.is_enabled(category) || status >= Status::Error => {
+                let (text, category) = (c_string(message), c_string(category.name()));
+                // SAFETY: as above; FMI 3.0's callback takes the message as it is.
+                unsafe { callback(self.environment, status.raw(), category.as_ptr(), text.as_ptr()) };
+            }
+            _ => {}
         }
-        let text = c_string(&message.replace('%', "%%"));
-        let category = c_string(category.name());
-        // SAFETY: the host gave this callback for exactly this use; every string is a valid,
-        // NUL-terminated C string that outlives the call, and the message has no conversion
-        // specifications left, so the variadic part is never read.
-        unsafe {
-            callback(self.environment, self.instance_name.as_ptr(), status.raw(), category.as_ptr(), text.as_ptr())
-        };
     }
 
     /// fmi2SetDebugLogging: with no category names, switches every debug category; with

@@ -12,7 +12,7 @@ pub mod state;
 pub mod sys;
 pub mod variables;
 
-pub use instance::Instance;
+pub use instance::{Instance, StepOutcome};
 pub use logger::{Category, Status};
 pub use state::{InstanceState, Interface};
 pub use variables::{Causality, Initial, Kind, Start, Variability, Variable};

@@ -1,7 +1,15 @@
 //! The FMI 2.0 state machines, Co-Simulation (FMI 2.0.4 section 4.2.4) and Model Exchange
-//! (section 3.2.3), and which function may be called in which state.
+//! (section 3.2.3), and which function may be called in which state; the functions' FMI 3.0
+//! names and states are the same enums (`crate::fmi3::state` has FMI 3.0's table).
 
 use serde::{Deserialize, Serialize};
+
+/// The standard an instance was created through: its C functions, names and state machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Standard {
+    Fmi2,
+    Fmi3,
+}
 
 /// Which of the two interfaces an instance was created for (fmi2Instantiate's fmuType).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -36,6 +44,8 @@ pub enum InstanceState {
     Terminated,
     Error,
     Fatal,
+    /// FMI 3.0: structural parameters may be set (after Instantiated, back to it).
+    ConfigurationMode,
 }
 
 /// The functions that act on an instance (fmi2GetTypesPlatform, fmi2GetVersion and
@@ -85,6 +95,10 @@ pub enum Function {
     GetIntegerStatus,
     GetBooleanStatus,
     GetStringStatus,
+    // FMI 3.0 only.
+    EnterConfigurationMode,
+    ExitConfigurationMode,
+    EnterStepMode,
 }
 
 impl Function {
@@ -133,6 +147,17 @@ impl Function {
             GetIntegerStatus => "fmi2GetIntegerStatus",
             GetBooleanStatus => "fmi2GetBooleanStatus",
             GetStringStatus => "fmi2GetStringStatus",
+            EnterConfigurationMode => "fmi3EnterConfigurationMode",
+            ExitConfigurationMode => "fmi3ExitConfigurationMode",
+            EnterStepMode => "fmi3EnterStepMode",
+        }
+    }
+
+    /// The C name in `standard`, as in the log messages.
+    pub fn name_in(self, standard: Standard) -> &'static str {
+        match standard {
+            Standard::Fmi2 => self.name(),
+            Standard::Fmi3 => crate::fmi3::state::name(self),
         }
     }
 
@@ -159,12 +184,22 @@ impl Function {
             | GetRealStatus
             | GetIntegerStatus
             | GetBooleanStatus
-            | GetStringStatus => Some(Interface::CoSimulation),
+            | GetStringStatus
+            | EnterStepMode => Some(Interface::CoSimulation),
             _ => None,
         }
     }
 
-    /// Whether the standard allows the call in `state` (the x marks of the state tables;
+    /// Whether `standard` allows the call in `state`.
+    #[inline]
+    pub fn allowed_in_standard(self, state: InstanceState, standard: Standard) -> bool {
+        match standard {
+            Standard::Fmi2 => self.allowed_in(state),
+            Standard::Fmi3 => crate::fmi3::state::allowed_in(self, state),
+        }
+    }
+
+    /// Whether FMI 2.0 allows the call in `state` (the x marks of the state tables;
     /// which variables a get or set may touch is checked per variable). The states of one
     /// interface never occur in an instance of the other.
     #[inline]
@@ -215,6 +250,7 @@ impl Function {
             GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => {
                 matches!(state, StepComplete | StepInProgress | StepFailed | Terminated)
             }
+            EnterConfigurationMode | ExitConfigurationMode | EnterStepMode => false,
         }
     }
 }

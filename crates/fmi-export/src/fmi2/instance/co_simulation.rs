@@ -3,7 +3,7 @@
 
 use super::{Instance, TIME_TOLERANCE};
 use crate::fmi2::logger::Status;
-use crate::fmi2::state::{Function, InstanceState};
+use crate::fmi2::state::{Function, InstanceState, Standard};
 use crate::fmi2::sys;
 use crate::fmi2::variables::{Causality, Kind, Variability};
 use crate::fmi2::{Model, StepFailure};
@@ -52,7 +52,7 @@ impl<M: Model> Instance<M> {
         for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
             if let Err(why) = self.model_mut().set_real_input_derivative(vr, order, value) {
                 let name = self.lookup(Kind::Real, vr).map_or("?", |v| v.name);
-                self.logger.status(Status::Warning, &format!("{}: {name}, order {order}: {why}", f.name()));
+                self.logger.status(Status::Warning, &format!("{}: {name}, order {order}: {why}", self.name(f)));
                 status = Status::Warning;
             }
         }
@@ -90,7 +90,8 @@ impl<M: Model> Instance<M> {
 
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Status {
         let f = Function::DoStep;
-        self.trace(|| format!("fmi2DoStep(currentCommunicationPoint={current_time}, communicationStepSize={step})"));
+        let name = self.name(f);
+        self.trace(|| format!("{name}(currentCommunicationPoint={current_time}, communicationStepSize={step})"));
         if let Err(s) = self.enter(f) {
             return s;
         }
@@ -130,8 +131,8 @@ impl<M: Model> Instance<M> {
         if let Some(stop) = self.core.stop_time
             && end > stop + tolerance
         {
-            return self
-                .fail(f, &format!("the step ends at {end} s, past the stopTime {stop} s of fmi2SetupExperiment"));
+            let experiment = self.name(Function::SetupExperiment);
+            return self.fail(f, &format!("the step ends at {end} s, past the stopTime {stop} s of {experiment}"));
         }
         if let Err(why) = self.core.model.check_step(step) {
             return self.fail(f, &format!("communicationStepSize {step:e} s is refused: {why}"));
@@ -143,7 +144,11 @@ impl<M: Model> Instance<M> {
                 Status::Ok
             }
             Err(StepFailure { time: at, reason }) => {
-                self.core.state = InstanceState::StepFailed;
+                // FMI 3.0 (fmi3DoStep): after fmi3Discard the FMU is where it was and may go on.
+                self.core.state = match self.standard {
+                    Standard::Fmi2 => InstanceState::StepFailed,
+                    Standard::Fmi3 => InstanceState::StepComplete,
+                };
                 self.core.last_successful_time = current_time;
                 self.discard(
                     f,

@@ -19,9 +19,8 @@ impl<M: Model> Instance<M> {
 
     pub fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64, stop_time: Option<f64>) -> Status {
         let f = Function::SetupExperiment;
-        self.trace(|| {
-            format!("fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})")
-        });
+        let name = self.name(f);
+        self.trace(|| format!("{name}(tolerance={tolerance:?}, startTime={start_time}, stopTime={stop_time:?})"));
         if let Err(s) = self.enter(f) {
             return s;
         }
@@ -52,7 +51,7 @@ impl<M: Model> Instance<M> {
             return s;
         }
         self.core.state = InstanceState::InitializationMode;
-        self.event("fmi2EnterInitializationMode: initialization mode");
+        self.event(&format!("{}: initialization mode", self.name(Function::EnterInitializationMode)));
         Status::Ok
     }
 
@@ -75,7 +74,7 @@ impl<M: Model> Instance<M> {
             Interface::CoSimulation => InstanceState::StepComplete,
             Interface::ModelExchange => InstanceState::EventMode,
         };
-        self.event(&format!("fmi2ExitInitializationMode: {:?} at t = {start} s", self.core.state));
+        self.event(&format!("{}: {:?} at t = {start} s", self.name(f), self.core.state));
         Status::Ok
     }
 
@@ -84,7 +83,7 @@ impl<M: Model> Instance<M> {
             return s;
         }
         self.core.state = InstanceState::Terminated;
-        self.event(&format!("fmi2Terminate: terminated at t = {} s", self.core.time));
+        self.event(&format!("{}: terminated at t = {} s", self.name(Function::Terminate), self.core.time));
         Status::Ok
     }
 
@@ -95,8 +94,21 @@ impl<M: Model> Instance<M> {
         self.core = fresh_core(M::new());
         self.stale = true;
         self.importer_states = false;
-        self.event("fmi2Reset: back to the instantiated state with the start values");
+        self.event(&format!("{}: back to the instantiated state with the start values", self.name(Function::Reset)));
         Status::Ok
+    }
+
+    /// fmi3EnterInitializationMode: the experiment and the mode in one call.
+    pub fn enter_initialization_mode_with(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Status {
+        match self.setup_experiment(tolerance, start_time, stop_time) {
+            Status::Ok => self.enter_initialization_mode(),
+            refused => refused,
+        }
     }
 
     /// The functions whose capability flag is false: the call is checked, then refused.

@@ -6,7 +6,7 @@ use super::{Instance, TIME_TOLERANCE};
 use crate::fmi2::Model;
 use crate::fmi2::logger::Status;
 use crate::fmi2::snapshot::{self, Snapshot};
-use crate::fmi2::state::{Function, InstanceState, Interface};
+use crate::fmi2::state::{Function, InstanceState, Interface, Standard};
 use crate::fmi2::sys;
 
 impl<M: Model> Instance<M> {
@@ -141,7 +141,7 @@ impl<M: Model> Instance<M> {
             return s;
         }
         let decoded = snapshot::deserialize::<M>(bytes, M::GUID, M::STATE_VERSION)
-            .and_then(|s| check_decoded(&s, self.interface).map(|()| s));
+            .and_then(|s| check_decoded(&s, self.interface, self.standard).map(|()| s));
         match decoded {
             Ok(snapshot) => self.store(f, slot, snapshot),
             Err(e) => self.fail(f, &e),
@@ -152,8 +152,16 @@ impl<M: Model> Instance<M> {
 /// Whether a decoded FMU state may be restored into an instance of `interface`: a state of
 /// this interface that an FMU state can be taken in, with the times of one simulation, and a
 /// model that accepts it.
-fn check_decoded<M: Model>(s: &Snapshot<M>, interface: Interface) -> Result<(), String> {
+fn check_decoded<M: Model>(s: &Snapshot<M>, interface: Interface, standard: Standard) -> Result<(), String> {
     use InstanceState::*;
+    // The states one standard's state machine has and the other's has not.
+    let other_standard = match standard {
+        Standard::Fmi2 => s.state == ConfigurationMode,
+        Standard::Fmi3 => matches!(s.state, Error | StepFailed | StepCanceled),
+    };
+    if other_standard {
+        return Err(format!("serialized FMU state is in {:?}, a state of the other FMI standard", s.state));
+    }
     let initialized =
         matches!(s.state, EventMode | ContinuousTimeMode | StepComplete | StepFailed | StepCanceled | Terminated);
     // The modes of the other interface: such a state would leave this instance where

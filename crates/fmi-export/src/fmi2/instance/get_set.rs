@@ -4,9 +4,10 @@
 use super::Instance;
 use crate::fmi2::Model;
 use crate::fmi2::logger::{self, Status};
+use crate::fmi2::state::Standard;
 use crate::fmi2::state::{Function, InstanceState};
 use crate::fmi2::sys;
-use crate::fmi2::variables::{Kind, Variable};
+use crate::fmi2::variables::{Kind, Start, Variable};
 
 /// A value for a Set call, before it is stored.
 enum Value<'a> {
@@ -22,12 +23,32 @@ impl<M: Model> Instance<M> {
         self.index.find(kind, vr).map(|i| &M::VARIABLES[i])
     }
 
+    /// The name of a variable type in the instance's standard.
+    pub(super) fn type_name(&self, kind: Kind) -> &'static str {
+        match (self.standard, kind) {
+            (Standard::Fmi2, Kind::Real) => "Real",
+            (Standard::Fmi2, Kind::Integer) => "Integer",
+            (Standard::Fmi3, Kind::Real) => "Float64",
+            (Standard::Fmi3, Kind::Integer) => "Int32",
+            (_, Kind::Boolean) => "Boolean",
+            (_, Kind::String) => "String",
+        }
+    }
+
     /// Common part of the getters: state, value references, up-to-date values (once after
     /// each change of the model).
     pub(super) fn prepare_get(&mut self, f: Function, kind: Kind, vrs: &[u32]) -> Result<(), Status> {
         self.enter(f)?;
         if let Some(&vr) = vrs.iter().find(|&&vr| self.index.find(kind, vr).is_none()) {
-            return Err(self.fail(f, &format!("unknown value reference {vr}: no {kind:?} variable has it")));
+            let kind = self.type_name(kind);
+            return Err(self.fail(f, &format!("unknown value reference {vr}: no {kind} variable has it")));
+        }
+        // FMI 3.0 reads start values before initialization; a calculated value has none yet.
+        if self.core.state == InstanceState::Instantiated
+            && let Some(v) = vrs.iter().filter_map(|&vr| self.lookup(kind, vr)).find(|v| v.start == Start::None)
+        {
+            let message = format!("{} has no start value: it is calculated from initialization on", v.name);
+            return Err(self.fail(f, &message));
         }
         if self.stale {
             if self.core.state == InstanceState::InitializationMode {
@@ -124,7 +145,8 @@ impl<M: Model> Instance<M> {
         }
         for (i, &vr) in vrs.iter().enumerate() {
             let Some(var) = self.lookup(kind, vr) else {
-                return self.fail(f, &format!("unknown value reference {vr}: no {kind:?} variable has it"));
+                let kind = self.type_name(kind);
+                return self.fail(f, &format!("unknown value reference {vr}: no {kind} variable has it"));
             };
             if let Err(e) = var.settable_in(self.core.state) {
                 return self.fail(f, &e);
@@ -155,7 +177,7 @@ impl<M: Model> Instance<M> {
             if let Value::Real(x) = value(i)
                 && let Some(why) = self.core.model.limited_real(vr, x)
             {
-                self.logger.status(Status::Warning, &format!("{}: {why}", f.name()));
+                self.logger.status(Status::Warning, &format!("{}: {why}", self.name(f)));
                 status = Status::Warning;
             }
         }

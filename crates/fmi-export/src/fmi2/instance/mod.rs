@@ -10,15 +10,18 @@
 
 mod co_simulation;
 mod common;
+mod fmi3_calls;
 mod fmu_state;
 mod get_set;
 mod model_exchange;
 mod registry;
 
+pub use fmi3_calls::StepOutcome;
+
 use super::Model;
 use super::logger::{Category, Logger, Status};
 use super::snapshot::Snapshot;
-use super::state::{Function, InstanceState, Interface};
+use super::state::{Function, InstanceState, Interface, Standard};
 use super::sys;
 use super::variables::VariableIndex;
 use std::ffi::CString;
@@ -41,6 +44,8 @@ pub struct Instance<M: Model> {
     /// Strings returned by fmi2GetString stay valid until the next call.
     strings: Vec<CString>,
     interface: Interface,
+    /// The standard whose functions created the instance: its names, its state machine.
+    standard: Standard,
     /// Model Exchange: the importer set the continuous states since initialization, so a
     /// value that is not finite comes from them (fmi2Discard), not from the model.
     importer_states: bool,
@@ -113,6 +118,7 @@ impl<M: Model> Instance<M> {
             fmu_states: Vec::new(),
             strings: Vec::new(),
             interface,
+            standard: Standard::Fmi2,
             importer_states: false,
         });
         instance.logger.log(
@@ -123,10 +129,60 @@ impl<M: Model> Instance<M> {
         Some(instance)
     }
 
-    /// The instance as an fmi2Component, registered as live until [`Instance::free_component`].
+    /// An FMI 3.0 Co-Simulation instance (fmi3InstantiateCoSimulation, its arguments
+    /// checked by the caller but the token): `None` after a logged reason.
+    pub fn instantiate_fmi3(
+        instance_name: Option<&str>,
+        token: Option<&str>,
+        logger: crate::fmi3::sys::fmi3LogMessageCallback,
+        environment: crate::fmi3::sys::fmi3InstanceEnvironment,
+        logging_on: bool,
+    ) -> Option<Box<Self>> {
+        let refuse = |message: String| {
+            let bare = Logger::fmi3(logger, environment, instance_name.unwrap_or("?"), false, &[]);
+            bare.status(Status::Error, &format!("fmi3InstantiateCoSimulation: {message}"));
+            None
+        };
+        let Some(name) = instance_name.filter(|n| !n.is_empty()) else {
+            return refuse("instanceName is NULL, empty or not UTF-8".into());
+        };
+        match token {
+            Some(t) if t == M::GUID => {}
+            Some(t) => {
+                return refuse(format!(
+                    "instantiationToken '{t}' does not match the model's {}: the modelDescription.xml and the binary are from different builds",
+                    M::GUID
+                ));
+            }
+            None => return refuse("instantiationToken is NULL or not UTF-8".into()),
+        }
+        let instance = Box::new(Self {
+            logger: Logger::fmi3(logger, environment, name, logging_on, M::LOG_CATEGORIES),
+            core: fresh_core(M::new()),
+            index: VariableIndex::new(M::VARIABLES),
+            stale: true,
+            fmu_states: Vec::new(),
+            strings: Vec::new(),
+            interface: Interface::CoSimulation,
+            standard: Standard::Fmi3,
+            importer_states: false,
+        });
+        instance.event(&format!("fmi3InstantiateCoSimulation: instance '{name}' of {}", M::MODEL_IDENTIFIER));
+        Some(instance)
+    }
+
+    /// The key of a live instance in the registry: its address, its standard in the lowest
+    /// bit (an instance is aligned to more than 2 bytes), so that a handle of one standard
+    /// is not an instance of the other.
+    fn key(component: sys::fmi2Component, standard: Standard) -> usize {
+        component as usize | standard as usize
+    }
+
+    /// The instance as a C handle, registered as live until [`Instance::free_component`].
     pub fn into_component(instance: Box<Self>) -> sys::fmi2Component {
+        let standard = instance.standard;
         let component = Box::into_raw(instance) as sys::fmi2Component;
-        registry::insert(component as usize);
+        registry::insert(Self::key(component, standard));
         component
     }
 
@@ -136,7 +192,16 @@ impl<M: Model> Instance<M> {
     /// # Safety
     /// No other reference to the instance is alive (FMI: one call per instance at a time).
     pub unsafe fn from_component<'a>(component: sys::fmi2Component) -> Option<&'a mut Self> {
-        if !registry::contains(component as usize) {
+        // SAFETY: forwarded contract.
+        unsafe { Self::from_handle(component, Standard::Fmi2) }
+    }
+
+    /// The instance behind a handle of `standard`, as [`Instance::from_component`].
+    ///
+    /// # Safety
+    /// As [`Instance::from_component`].
+    pub unsafe fn from_handle<'a>(component: sys::fmi2Component, standard: Standard) -> Option<&'a mut Self> {
+        if component as usize & 1 != 0 || !registry::contains(Self::key(component, standard)) {
             return None;
         }
         // SAFETY: a live instance, created by `into_component` from a Box of this type.
@@ -149,7 +214,16 @@ impl<M: Model> Instance<M> {
     /// # Safety
     /// As [`Instance::from_component`].
     pub unsafe fn free_component(component: sys::fmi2Component) {
-        if registry::remove(component as usize) {
+        // SAFETY: forwarded contract.
+        unsafe { Self::free_handle(component, Standard::Fmi2) }
+    }
+
+    /// fmi3FreeInstance, as [`Instance::free_component`].
+    ///
+    /// # Safety
+    /// As [`Instance::from_component`].
+    pub unsafe fn free_handle(component: sys::fmi2Component, standard: Standard) {
+        if component as usize & 1 == 0 && registry::remove(Self::key(component, standard)) {
             // SAFETY: live until the removal above, which only one caller wins.
             drop(unsafe { Box::from_raw(component as *mut Self) });
         }
@@ -184,11 +258,24 @@ impl<M: Model> Instance<M> {
     /// Logs `message` as an error of `function`, moves the instance to the error state (as
     /// the standard says for any fmi2Error) and returns the status.
     pub fn fail(&mut self, function: Function, message: &str) -> Status {
-        self.logger.status(Status::Error, &format!("{}: {message}", function.name()));
+        self.logger.status(Status::Error, &format!("{}: {message}", self.name(function)));
         if self.core.state != InstanceState::Fatal {
-            self.core.state = InstanceState::Error;
+            // FMI 3.0 (section 2.3.1): an fmi3Error ends in Terminated.
+            self.core.state = match self.standard {
+                Standard::Fmi2 => InstanceState::Error,
+                Standard::Fmi3 => InstanceState::Terminated,
+            };
         }
         Status::Error
+    }
+
+    /// The C name of `function` in the instance's standard.
+    pub fn name(&self, function: Function) -> &'static str {
+        function.name_in(self.standard)
+    }
+
+    pub fn standard(&self) -> Standard {
+        self.standard
     }
 
     /// A panic caught at the C boundary: a bug of this FMU, reported as an error.
@@ -197,7 +284,7 @@ impl<M: Model> Instance<M> {
     }
 
     fn discard(&self, function: Function, message: &str) -> Status {
-        self.logger.status(Status::Discard, &format!("{}: {message}", function.name()));
+        self.logger.status(Status::Discard, &format!("{}: {message}", self.name(function)));
         Status::Discard
     }
 
@@ -221,7 +308,7 @@ impl<M: Model> Instance<M> {
     #[inline]
     pub fn enter(&mut self, function: Function) -> Result<(), Status> {
         let foreign = function.interface().is_some_and(|i| i != self.interface);
-        if !foreign && function.allowed_in(self.core.state) {
+        if !foreign && function.allowed_in_standard(self.core.state, self.standard) {
             return Ok(());
         }
         Err(self.refuse(function))

@@ -89,7 +89,7 @@ impl<M: Model> Instance<M> {
         let Some(StateNote { state, reason }) = limited else {
             return Status::Ok;
         };
-        let message = format!("{}: {} = {}: {reason}", f.name(), self.state_name(state), x[state]);
+        let message = format!("{}: {} = {}: {reason}", self.name(f), self.state_name(state), x[state]);
         self.logger.status(Status::Warning, &message);
         Status::Warning
     }

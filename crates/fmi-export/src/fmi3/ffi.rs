@@ -1,0 +1,1102 @@
+//! The FMI 3.0 C boundary: as FMI 2.0's ([`crate::fmi2::ffi`], whose pointer checks, panic
+//! guard and FMU-state functions it shares), for handles of FMI 3.0 instances. [`export_fmi3!`]
+//! generates the 75 `fmi3*` symbols.
+
+use super::sys;
+use crate::fmi2::Model;
+use crate::fmi2::StepOutcome;
+use crate::fmi2::ffi::{arg, slice, slice_mut, text, with_in};
+use crate::fmi2::instance::Instance;
+use crate::fmi2::logger::{Logger, Status};
+use crate::fmi2::state::{Function, Standard};
+use std::ffi::c_char;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// The standard of the `fmi3*` exports, for the helpers both standards share.
+pub const FMI3: Standard = Standard::Fmi3;
+
+pub fn version() -> *const c_char {
+    sys::fmi3Version.as_ptr() as *const c_char
+}
+
+/// # Safety
+/// The arguments of fmi3InstantiateCoSimulation: C strings or NULL, an array of
+/// `n_required` value references or NULL, callbacks or NULL.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn instantiate_co_simulation<M: Model>(
+    instance_name: sys::fmi3String,
+    token: sys::fmi3String,
+    _resource_path: sys::fmi3String,
+    _visible: sys::fmi3Boolean,
+    logging_on: sys::fmi3Boolean,
+    event_mode_used: sys::fmi3Boolean,
+    _early_return_allowed: sys::fmi3Boolean,
+    _required_intermediate: *const sys::fmi3ValueReference,
+    n_required_intermediate: usize,
+    environment: sys::fmi3InstanceEnvironment,
+    log_message: sys::fmi3LogMessageCallback,
+    _intermediate_update: sys::fmi3IntermediateUpdateCallback,
+) -> sys::fmi3Instance {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: C strings or NULL per the FMI contract.
+        let (name, token) = unsafe { (text(instance_name), text(token)) };
+        let refused = |why: &str| {
+            let logger = Logger::fmi3(log_message, environment, name.unwrap_or("?"), false, &[]);
+            logger.status(Status::Error, &format!("fmi3InstantiateCoSimulation: {why}"));
+            None
+        };
+        if event_mode_used {
+            return refused("eventModeUsed = true, but this FMU has no event mode (hasEventMode=\"false\")");
+        }
+        if n_required_intermediate > 0 {
+            return refused(
+                "requiredIntermediateVariables given, but this FMU has no intermediate update (providesIntermediateUpdate=\"false\")",
+            );
+        }
+        Instance::<M>::instantiate_fmi3(name, token, log_message, environment, logging_on)
+    }));
+    match result {
+        Ok(Some(instance)) => Instance::into_component(instance),
+        _ => std::ptr::null_mut(),
+    }
+}
+
+/// fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution: interfaces this
+/// FMU's FMI 3.0 description does not declare; NULL after a logged reason.
+///
+/// # Safety
+/// `instance_name` is a C string or NULL.
+pub unsafe fn refuse_instantiation(
+    function: &str,
+    instance_name: sys::fmi3String,
+    environment: sys::fmi3InstanceEnvironment,
+    log_message: sys::fmi3LogMessageCallback,
+) -> sys::fmi3Instance {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: a C string or NULL per the FMI contract.
+        let name = unsafe { text(instance_name) }.unwrap_or("?");
+        let logger = Logger::fmi3(log_message, environment, name, false, &[]);
+        logger.status(
+            Status::Error,
+            &format!("{function}: not supported: this FMU's FMI 3.0 interface is Co-Simulation"),
+        );
+    }));
+    std::ptr::null_mut()
+}
+
+/// # Safety
+/// No other call on the same instance runs at the same time; `c` is dangling afterwards.
+pub unsafe fn free_instance<M: Model>(c: sys::fmi3Instance) {
+    // SAFETY: forwarded contract; a `c` that is not a live FMI 3.0 instance is left alone.
+    let _ = catch_unwind(AssertUnwindSafe(|| unsafe { Instance::<M>::free_handle(c, FMI3) }));
+}
+
+/// # Safety
+/// FMI contract of fmi3EnterInitializationMode.
+pub unsafe fn enter_initialization_mode<M: Model>(
+    c: sys::fmi3Instance,
+    tolerance_defined: sys::fmi3Boolean,
+    tolerance: f64,
+    start_time: f64,
+    stop_time_defined: sys::fmi3Boolean,
+    stop_time: f64,
+) -> sys::fmi3Status {
+    let f = Function::EnterInitializationMode;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| {
+            i.enter_initialization_mode_with(
+                tolerance_defined.then_some(tolerance),
+                start_time,
+                stop_time_defined.then_some(stop_time),
+            )
+        })
+    }
+}
+
+/// fmi3Get{Type} of a type the model has variables of.
+///
+/// # Safety
+/// FMI contract of fmi3Get{Type}: `vr` holds `n` value references, `value` room for
+/// `n_values` values.
+pub unsafe fn get<M: Model, T>(
+    c: sys::fmi3Instance,
+    f: Function,
+    vr: *const sys::fmi3ValueReference,
+    n: usize,
+    value: *mut T,
+    n_values: usize,
+    get: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> Status,
+) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| {
+            let vrs = arg!(i, f, slice(vr, n, "valueReferences[]"));
+            let values = arg!(i, f, slice_mut(value, n_values, "values[]"));
+            if let Err(s) = i.check_value_count(f, n, n_values) {
+                return s;
+            }
+            get(i, vrs, values)
+        })
+    }
+}
+
+/// fmi3Set{Type} of a type the model has variables of.
+///
+/// # Safety
+/// As [`get`], for values to read.
+pub unsafe fn set<M: Model, T>(
+    c: sys::fmi3Instance,
+    f: Function,
+    vr: *const sys::fmi3ValueReference,
+    n: usize,
+    value: *const T,
+    n_values: usize,
+    set: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> Status,
+) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| {
+            let vrs = arg!(i, f, slice(vr, n, "valueReferences[]"));
+            let values = arg!(i, f, slice(value, n_values, "values[]"));
+            if let Err(s) = i.check_value_count(f, n, n_values) {
+                return s;
+            }
+            set(i, vrs, values)
+        })
+    }
+}
+
+/// # Safety
+/// As [`set`], for C strings.
+pub unsafe fn set_string<M: Model>(
+    c: sys::fmi3Instance,
+    vr: *const sys::fmi3ValueReference,
+    n: usize,
+    value: *const sys::fmi3String,
+    n_values: usize,
+) -> sys::fmi3Status {
+    let f = Function::SetString;
+    // SAFETY: forwarded contract.
+    unsafe {
+        set::<M, sys::fmi3String>(c, f, vr, n, value, n_values, |i, vrs, pointers| {
+            let mut strings = Vec::with_capacity(n);
+            for &p in pointers {
+                match text(p) {
+                    Some(s) => strings.push(s),
+                    None => return i.fail(f, "a string value is NULL or not UTF-8"),
+                }
+            }
+            i.set_string(vrs, &strings)
+        })
+    }
+}
+
+/// fmi3Get/Set of a type the model has no variables of.
+///
+/// # Safety
+/// `vr` holds `n` value references; the values are not touched.
+pub unsafe fn absent<M: Model>(
+    c: sys::fmi3Instance,
+    name: &'static str,
+    type_name: &'static str,
+    reading: bool,
+    vr: *const sys::fmi3ValueReference,
+    n: usize,
+) -> sys::fmi3Status {
+    let f = if reading { Function::GetReal } else { Function::SetReal };
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| {
+            let vrs = match slice(vr, n, "valueReferences[]") {
+                Ok(v) => v,
+                Err(e) => return i.fail_named(name, &e),
+            };
+            i.absent_type(name, type_name, reading, vrs)
+        })
+    }
+}
+
+/// A function this FMU does not provide: refused, its arguments untouched.
+///
+/// # Safety
+/// `c` is a handle or anything else; nothing else is read.
+pub unsafe fn refuse<M: Model>(c: sys::fmi3Instance, name: &'static str, why: &'static str) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe { with_in::<M>(FMI3, c, Function::Reset, |i| i.refuse_named(name, why)) }
+}
+
+/// # Safety
+/// FMI contract of fmi3GetOutputDerivatives.
+pub unsafe fn get_output_derivatives<M: Model>(
+    c: sys::fmi3Instance,
+    vr: *const sys::fmi3ValueReference,
+    n: usize,
+    order: *const sys::fmi3Int32,
+    value: *mut sys::fmi3Float64,
+    n_values: usize,
+) -> sys::fmi3Status {
+    let f = Function::GetRealOutputDerivatives;
+    if M::MAX_OUTPUT_DERIVATIVE_ORDER < 1 {
+        // SAFETY: forwarded contract.
+        return unsafe { refuse::<M>(c, "fmi3GetOutputDerivatives", "maxOutputDerivativeOrder=\"0\"") };
+    }
+    // SAFETY: forwarded contract.
+    unsafe {
+        get::<M, f64>(c, f, vr, n, value, n_values, |i, vrs, values| {
+            let orders = arg!(i, f, slice(order, n, "orders[]"));
+            i.get_real_output_derivatives(vrs, orders, values)
+        })
+    }
+}
+
+/// # Safety
+/// FMI contract of fmi3DoStep: the four out-pointers writable or NULL (refused).
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn do_step<M: Model>(
+    c: sys::fmi3Instance,
+    time: f64,
+    step: f64,
+    event_handling_needed: *mut sys::fmi3Boolean,
+    terminate_simulation: *mut sys::fmi3Boolean,
+    early_return: *mut sys::fmi3Boolean,
+    last_successful_time: *mut sys::fmi3Float64,
+) -> sys::fmi3Status {
+    let f = Function::DoStep;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| {
+            if event_handling_needed.is_null()
+                || terminate_simulation.is_null()
+                || early_return.is_null()
+                || last_successful_time.is_null()
+            {
+                return i
+                    .fail(f, "eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime is NULL");
+            }
+            let mut outcome = StepOutcome::default();
+            let status = i.do_step_fmi3(time, step, &mut outcome);
+            *event_handling_needed = outcome.event_handling_needed;
+            *terminate_simulation = outcome.terminate_simulation;
+            *early_return = outcome.early_return;
+            *last_successful_time = outcome.last_successful_time;
+            status
+        })
+    }
+}
+
+/// # Safety
+/// As [`refuse`].
+pub unsafe fn enter_configuration_mode<M: Model>(c: sys::fmi3Instance) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe { with_in::<M>(FMI3, c, Function::EnterConfigurationMode, |i| i.enter_configuration_mode()) }
+}
+
+/// A function whose state check no call sequence of this FMU passes (fmi3EnterStepMode
+/// without event mode, fmi3ExitConfigurationMode without configuration mode): the check's
+/// refusal, or `why` should it ever pass.
+///
+/// # Safety
+/// As [`refuse`].
+pub unsafe fn checked_refusal<M: Model>(c: sys::fmi3Instance, f: Function, why: &'static str) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| match i.enter(f) {
+            Err(s) => s,
+            Ok(()) => i.fail(f, why),
+        })
+    }
+}
+
+/// The 75 `fmi3*` C functions of an FMI 3.0 Co-Simulation FMU for `$model`, beside
+/// [`crate::export_fmi2!`]'s in the same library (the names do not collide; each standard's
+/// functions accept only the instances they created).
+#[macro_export]
+macro_rules! export_fmi3 {
+    ($model:ty) => {
+        const _: () = {
+            use ::std::ffi::c_char;
+            use $crate::fmi2::ffi as ffi2;
+            use $crate::fmi2::state::Function as F;
+            use $crate::fmi3::ffi::{self as ffi, FMI3};
+            use $crate::fmi3::sys;
+            type M = $model;
+            type I<T> = $crate::fmi2::Instance<T>;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetVersion() -> *const c_char {
+                ffi::version()
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetDebugLogging(
+                c: sys::fmi3Instance,
+                on: sys::fmi3Boolean,
+                n: usize,
+                categories: *const sys::fmi3String,
+            ) -> sys::fmi3Status {
+                unsafe { ffi2::set_debug_logging::<M>(FMI3, c, on as i32, n, categories) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+                name: sys::fmi3String,
+                _token: sys::fmi3String,
+                _resources: sys::fmi3String,
+                _visible: sys::fmi3Boolean,
+                _logging_on: sys::fmi3Boolean,
+                environment: sys::fmi3InstanceEnvironment,
+                log: sys::fmi3LogMessageCallback,
+            ) -> sys::fmi3Instance {
+                unsafe { ffi::refuse_instantiation("fmi3InstantiateModelExchange", name, environment, log) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
+                name: sys::fmi3String,
+                token: sys::fmi3String,
+                resources: sys::fmi3String,
+                visible: sys::fmi3Boolean,
+                logging_on: sys::fmi3Boolean,
+                event_mode_used: sys::fmi3Boolean,
+                early_return_allowed: sys::fmi3Boolean,
+                required: *const sys::fmi3ValueReference,
+                n_required: usize,
+                environment: sys::fmi3InstanceEnvironment,
+                log: sys::fmi3LogMessageCallback,
+                intermediate: sys::fmi3IntermediateUpdateCallback,
+            ) -> sys::fmi3Instance {
+                unsafe {
+                    ffi::instantiate_co_simulation::<M>(
+                        name,
+                        token,
+                        resources,
+                        visible,
+                        logging_on,
+                        event_mode_used,
+                        early_return_allowed,
+                        required,
+                        n_required,
+                        environment,
+                        log,
+                        intermediate,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
+                name: sys::fmi3String,
+                _token: sys::fmi3String,
+                _resources: sys::fmi3String,
+                _visible: sys::fmi3Boolean,
+                _logging_on: sys::fmi3Boolean,
+                environment: sys::fmi3InstanceEnvironment,
+                log: sys::fmi3LogMessageCallback,
+                _clock_update: sys::fmi3ClockUpdateCallback,
+                _lock: sys::fmi3LockPreemptionCallback,
+                _unlock: sys::fmi3UnlockPreemptionCallback,
+            ) -> sys::fmi3Instance {
+                unsafe { ffi::refuse_instantiation("fmi3InstantiateScheduledExecution", name, environment, log) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3FreeInstance(c: sys::fmi3Instance) {
+                unsafe { ffi::free_instance::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterInitializationMode(
+                c: sys::fmi3Instance,
+                tolerance_defined: sys::fmi3Boolean,
+                tolerance: f64,
+                start_time: f64,
+                stop_time_defined: sys::fmi3Boolean,
+                stop_time: f64,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::enter_initialization_mode::<M>(
+                        c,
+                        tolerance_defined,
+                        tolerance,
+                        start_time,
+                        stop_time_defined,
+                        stop_time,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3ExitInitializationMode(c: sys::fmi3Instance) -> sys::fmi3Status {
+                unsafe { ffi2::simple::<M>(FMI3, c, F::ExitInitializationMode) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterEventMode(c: sys::fmi3Instance) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3EnterEventMode", "hasEventMode=\"false\"") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3Terminate(c: sys::fmi3Instance) -> sys::fmi3Status {
+                unsafe { ffi2::simple::<M>(FMI3, c, F::Terminate) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3Reset(c: sys::fmi3Instance) -> sys::fmi3Status {
+                unsafe { ffi2::simple::<M>(FMI3, c, F::Reset) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetFloat32(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *mut f32,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3GetFloat32", "Float32", true, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetFloat64(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                values: *mut f64,
+                n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::get::<M, f64>(c, F::GetReal, vr, n, values, n_values, I::<M>::get_float64) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetInt8(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *mut i8,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3GetInt8", "Int8", true, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetUInt8(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *mut u8,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3GetUInt8", "UInt8", true, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetInt16(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *mut i16,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3GetInt16", "Int16", true, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetUInt16(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *mut u16,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3GetUInt16", "UInt16", true, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetInt32(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                values: *mut i32,
+                n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::get::<M, i32>(c, F::GetInteger, vr, n, values, n_values, I::<M>::get_integer) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetUInt32(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *mut u32,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3GetUInt32", "UInt32", true, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetInt64(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *mut i64,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3GetInt64", "Int64", true, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetUInt64(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *mut u64,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3GetUInt64", "UInt64", true, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetBoolean(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                values: *mut bool,
+                n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::get::<M, bool>(c, F::GetBoolean, vr, n, values, n_values, I::<M>::get_bool) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetString(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                values: *mut sys::fmi3String,
+                n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::get::<M, sys::fmi3String>(c, F::GetString, vr, n, values, n_values, I::<M>::get_string) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetBinary(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _sizes: *mut usize,
+                _values: *mut sys::fmi3Binary,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3GetBinary", "Binary", true, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetClock(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *mut sys::fmi3Clock,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3GetClock", "Clock", true, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetFloat32(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *const f32,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3SetFloat32", "Float32", false, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetFloat64(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                values: *const f64,
+                n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::set::<M, f64>(c, F::SetReal, vr, n, values, n_values, I::<M>::set_float64) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetInt8(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *const i8,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3SetInt8", "Int8", false, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetUInt8(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *const u8,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3SetUInt8", "UInt8", false, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetInt16(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *const i16,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3SetInt16", "Int16", false, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetUInt16(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *const u16,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3SetUInt16", "UInt16", false, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetInt32(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                values: *const i32,
+                n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::set::<M, i32>(c, F::SetInteger, vr, n, values, n_values, I::<M>::set_integer) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetUInt32(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *const u32,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3SetUInt32", "UInt32", false, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetInt64(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *const i64,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3SetInt64", "Int64", false, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetUInt64(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *const u64,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3SetUInt64", "UInt64", false, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetBoolean(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                values: *const bool,
+                n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::set::<M, bool>(c, F::SetBoolean, vr, n, values, n_values, I::<M>::set_bool) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetString(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                values: *const sys::fmi3String,
+                n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::set_string::<M>(c, vr, n, values, n_values) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetBinary(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _sizes: *const usize,
+                _values: *const sys::fmi3Binary,
+                _n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3SetBinary", "Binary", false, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetClock(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                _values: *const sys::fmi3Clock,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::absent::<M>(c, "fmi3SetClock", "Clock", false, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
+                c: sys::fmi3Instance,
+                _vr: sys::fmi3ValueReference,
+                _n: *mut usize,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(
+                        c,
+                        "fmi3GetNumberOfVariableDependencies",
+                        "providesPerElementDependencies=\"false\"",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetVariableDependencies(
+                c: sys::fmi3Instance,
+                _dependent: sys::fmi3ValueReference,
+                _element_dependent: *mut usize,
+                _independents: *mut sys::fmi3ValueReference,
+                _element_independents: *mut usize,
+                _kinds: *mut sys::fmi3DependencyKind,
+                _n: usize,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(c, "fmi3GetVariableDependencies", "providesPerElementDependencies=\"false\"")
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetFMUState(
+                c: sys::fmi3Instance,
+                state: *mut sys::fmi3FMUState,
+            ) -> sys::fmi3Status {
+                unsafe { ffi2::fmu_state_slot::<M>(FMI3, c, F::GetFmuState, state, I::<M>::get_fmu_state) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetFMUState(
+                c: sys::fmi3Instance,
+                state: sys::fmi3FMUState,
+            ) -> sys::fmi3Status {
+                unsafe { ffi2::set_fmu_state::<M>(FMI3, c, state) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3FreeFMUState(
+                c: sys::fmi3Instance,
+                state: *mut sys::fmi3FMUState,
+            ) -> sys::fmi3Status {
+                unsafe { ffi2::fmu_state_slot::<M>(FMI3, c, F::FreeFmuState, state, I::<M>::free_fmu_state) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
+                c: sys::fmi3Instance,
+                state: sys::fmi3FMUState,
+                size: *mut usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi2::serialized_fmu_state_size::<M>(FMI3, c, state, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SerializeFMUState(
+                c: sys::fmi3Instance,
+                state: sys::fmi3FMUState,
+                bytes: *mut sys::fmi3Byte,
+                size: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi2::serialize_fmu_state::<M>(FMI3, c, state, bytes as *mut _, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3DeserializeFMUState(
+                c: sys::fmi3Instance,
+                bytes: *const sys::fmi3Byte,
+                size: usize,
+                state: *mut sys::fmi3FMUState,
+            ) -> sys::fmi3Status {
+                unsafe { ffi2::deserialize_fmu_state::<M>(FMI3, c, bytes as *const _, size, state) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
+                c: sys::fmi3Instance,
+                _unknowns: *const sys::fmi3ValueReference,
+                _n_unknowns: usize,
+                _knowns: *const sys::fmi3ValueReference,
+                _n_knowns: usize,
+                _seed: *const f64,
+                _n_seed: usize,
+                _sensitivity: *mut f64,
+                _n_sensitivity: usize,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(c, "fmi3GetDirectionalDerivative", "providesDirectionalDerivatives=\"false\"")
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetAdjointDerivative(
+                c: sys::fmi3Instance,
+                _unknowns: *const sys::fmi3ValueReference,
+                _n_unknowns: usize,
+                _knowns: *const sys::fmi3ValueReference,
+                _n_knowns: usize,
+                _seed: *const f64,
+                _n_seed: usize,
+                _sensitivity: *mut f64,
+                _n_sensitivity: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3GetAdjointDerivative", "providesAdjointDerivatives=\"false\"") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: sys::fmi3Instance) -> sys::fmi3Status {
+                unsafe { ffi::enter_configuration_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: sys::fmi3Instance) -> sys::fmi3Status {
+                unsafe { ffi::checked_refusal::<M>(c, F::ExitConfigurationMode, "no configuration mode to leave") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetIntervalDecimal(
+                c: sys::fmi3Instance,
+                _vr: *const sys::fmi3ValueReference,
+                _n: usize,
+                _intervals: *mut f64,
+                _qualifiers: *mut sys::fmi3IntervalQualifier,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3GetIntervalDecimal", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetIntervalFraction(
+                c: sys::fmi3Instance,
+                _vr: *const sys::fmi3ValueReference,
+                _n: usize,
+                _counters: *mut u64,
+                _resolutions: *mut u64,
+                _qualifiers: *mut sys::fmi3IntervalQualifier,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3GetIntervalFraction", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetShiftDecimal(
+                c: sys::fmi3Instance,
+                _vr: *const sys::fmi3ValueReference,
+                _n: usize,
+                _shifts: *mut f64,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3GetShiftDecimal", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetShiftFraction(
+                c: sys::fmi3Instance,
+                _vr: *const sys::fmi3ValueReference,
+                _n: usize,
+                _counters: *mut u64,
+                _resolutions: *mut u64,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3GetShiftFraction", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetIntervalDecimal(
+                c: sys::fmi3Instance,
+                _vr: *const sys::fmi3ValueReference,
+                _n: usize,
+                _intervals: *const f64,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3SetIntervalDecimal", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetIntervalFraction(
+                c: sys::fmi3Instance,
+                _vr: *const sys::fmi3ValueReference,
+                _n: usize,
+                _counters: *const u64,
+                _resolutions: *const u64,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3SetIntervalFraction", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetShiftDecimal(
+                c: sys::fmi3Instance,
+                _vr: *const sys::fmi3ValueReference,
+                _n: usize,
+                _shifts: *const f64,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3SetShiftDecimal", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetShiftFraction(
+                c: sys::fmi3Instance,
+                _vr: *const sys::fmi3ValueReference,
+                _n: usize,
+                _counters: *const u64,
+                _resolutions: *const u64,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3SetShiftFraction", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: sys::fmi3Instance) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3EvaluateDiscreteStates", "this FMU has no clocks") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
+                c: sys::fmi3Instance,
+                _need_update: *mut sys::fmi3Boolean,
+                _terminate: *mut sys::fmi3Boolean,
+                _nominals_changed: *mut sys::fmi3Boolean,
+                _values_changed: *mut sys::fmi3Boolean,
+                _next_defined: *mut sys::fmi3Boolean,
+                _next: *mut f64,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3UpdateDiscreteStates", "hasEventMode=\"false\"") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: sys::fmi3Instance) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(
+                        c,
+                        "fmi3EnterContinuousTimeMode",
+                        "the FMI 3.0 description declares Co-Simulation only",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
+                c: sys::fmi3Instance,
+                _no_set_prior: sys::fmi3Boolean,
+                _enter_event_mode: *mut sys::fmi3Boolean,
+                _terminate: *mut sys::fmi3Boolean,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(
+                        c,
+                        "fmi3CompletedIntegratorStep",
+                        "the FMI 3.0 description declares Co-Simulation only",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetTime(c: sys::fmi3Instance, _time: f64) -> sys::fmi3Status {
+                unsafe { ffi::refuse::<M>(c, "fmi3SetTime", "the FMI 3.0 description declares Co-Simulation only") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetContinuousStates(
+                c: sys::fmi3Instance,
+                _x: *const f64,
+                _n: usize,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(
+                        c,
+                        "fmi3SetContinuousStates",
+                        "the FMI 3.0 description declares Co-Simulation only",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
+                c: sys::fmi3Instance,
+                _dx: *mut f64,
+                _n: usize,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(
+                        c,
+                        "fmi3GetContinuousStateDerivatives",
+                        "the FMI 3.0 description declares Co-Simulation only",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetEventIndicators(
+                c: sys::fmi3Instance,
+                _z: *mut f64,
+                _n: usize,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(c, "fmi3GetEventIndicators", "the FMI 3.0 description declares Co-Simulation only")
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetContinuousStates(
+                c: sys::fmi3Instance,
+                _x: *mut f64,
+                _n: usize,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(
+                        c,
+                        "fmi3GetContinuousStates",
+                        "the FMI 3.0 description declares Co-Simulation only",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
+                c: sys::fmi3Instance,
+                _nominals: *mut f64,
+                _n: usize,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(
+                        c,
+                        "fmi3GetNominalsOfContinuousStates",
+                        "the FMI 3.0 description declares Co-Simulation only",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
+                c: sys::fmi3Instance,
+                _n: *mut usize,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(
+                        c,
+                        "fmi3GetNumberOfEventIndicators",
+                        "the FMI 3.0 description declares Co-Simulation only",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
+                c: sys::fmi3Instance,
+                _n: *mut usize,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(
+                        c,
+                        "fmi3GetNumberOfContinuousStates",
+                        "the FMI 3.0 description declares Co-Simulation only",
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterStepMode(c: sys::fmi3Instance) -> sys::fmi3Status {
+                unsafe {
+                    ffi::checked_refusal::<M>(c, F::EnterStepMode, "no event mode to leave (hasEventMode=\"false\")")
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetOutputDerivatives(
+                c: sys::fmi3Instance,
+                vr: *const sys::fmi3ValueReference,
+                n: usize,
+                orders: *const i32,
+                values: *mut f64,
+                n_values: usize,
+            ) -> sys::fmi3Status {
+                unsafe { ffi::get_output_derivatives::<M>(c, vr, n, orders, values, n_values) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3DoStep(
+                c: sys::fmi3Instance,
+                time: f64,
+                step: f64,
+                _no_set_fmu_state_prior: sys::fmi3Boolean,
+                event_handling_needed: *mut sys::fmi3Boolean,
+                terminate_simulation: *mut sys::fmi3Boolean,
+                early_return: *mut sys::fmi3Boolean,
+                last_successful_time: *mut f64,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::do_step::<M>(
+                        c,
+                        time,
+                        step,
+                        event_handling_needed,
+                        terminate_simulation,
+                        early_return,
+                        last_successful_time,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3ActivateModelPartition(
+                c: sys::fmi3Instance,
+                _clock: sys::fmi3ValueReference,
+                _time: f64,
+            ) -> sys::fmi3Status {
+                unsafe {
+                    ffi::refuse::<M>(
+                        c,
+                        "fmi3ActivateModelPartition",
+                        "the FMI 3.0 description declares Co-Simulation only",
+                    )
+                }
+            }
+        };
+    };
+}

@@ -1,0 +1,13 @@
+//! FMI 3.0 Co-Simulation for the same [`crate::fmi2::Model`]: the instance, its checks, its
+//! FMU states and its logging are the layer's, with FMI 3.0's names, state machine and C
+//! types (see [`export_fmi3!`]).
+
+#[doc(hidden)]
+pub mod ffi;
+pub mod functions;
+pub mod state;
+pub mod sys;
+
+/// The value reference of the independent variable `time`, which FMI 3.0 requires and FMI 2.0
+/// does not declare; no variable of the model may have it.
+pub const TIME_VALUE_REFERENCE: u32 = 0;
