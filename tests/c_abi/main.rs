@@ -7,7 +7,8 @@
 //! One test binary, a module per subject: [`handles`] (the exports, fmi2Instantiate, NULL and
 //! stray components), [`value_references`] (the get and set arrays), [`logging`],
 //! [`fmu_states`], [`stepping`], [`derivatives`], [`model_exchange`] (the importer's states),
-//! [`state_machine`] (errors and the way back) and [`fuzz`], the random call sequences. [`fixture`] holds what they share; the loader and
+//! [`state_machine`] (errors and the way back), [`fmi3`] (the FMI 3.0 functions of the same
+//! library) and [`fuzz`], the random call sequences. [`fixture`] holds what they share; the loader and
 //! the instance wrapper are tests/dlopen's.
 //!
 //! The random test (`random_call_sequences_never_crash_or_lie`) makes 100 000 calls from a
@@ -27,6 +28,7 @@ mod dlopen;
 mod fixture;
 
 mod derivatives;
+mod fmi3;
 mod fmu_states;
 mod fuzz;
 mod handles;

@@ -59,6 +59,8 @@ pub struct Fmu {
     /// Keeps the extracted FMU (and so the .so) on disk.
     _import: Fmi2Import,
     pub lib: sys::Fmi2Binding,
+    /// The extracted library, which exports the FMI 3.0 functions too.
+    pub library: std::path::PathBuf,
     pub guid: CString,
     pub resources: CString,
     /// Every variable, in the order of ModelVariables.
@@ -113,6 +115,7 @@ pub fn fmu() -> &'static Fmu {
             vars,
             by_name,
             lib,
+            library: so,
             _import: import,
         }
     })

@@ -30,6 +30,11 @@ def fmu_file():
     return Path(os.environ.get("IEHA_FMU", REPOSITORY / "target" / "fmu" / "ieha.fmu"))
 
 
+def fmi3_fmu_file():
+    """$IEHA_FMU3, or the FMI 3.0 FMU `cargo xtask fmu` writes in this checkout."""
+    return Path(os.environ.get("IEHA_FMU3", REPOSITORY / "target" / "fmu" / "ieha-fmi3.fmu"))
+
+
 def monopod_fmu_file():
     """$MONOPOD_FMU, or the monopod FMU `cargo xtask fmu` writes in this checkout."""
     return Path(os.environ.get("MONOPOD_FMU", REPOSITORY / "target" / "fmu" / "monopod.fmu"))

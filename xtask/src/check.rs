@@ -6,6 +6,7 @@ use crate::Result;
 use crate::platform::{self, Platform};
 use crate::python::{self, Venv};
 use fmi_export::fmi2::functions::{CO_SIMULATION_FUNCTIONS, MODEL_EXCHANGE_FUNCTIONS};
+use fmi_export::fmi3::functions::FUNCTIONS as FMI3_FUNCTIONS;
 use std::collections::BTreeSet;
 use std::io::Read;
 use std::path::Path;
@@ -45,10 +46,61 @@ pub fn model_description(xml: &str) -> Result<Described> {
     Ok(Described { identifier, guid: md.guid.clone(), model_exchange: md.model_exchange.is_some() })
 }
 
+/// The FMI 3.0 model description's checks: the token and date filled in, Co-Simulation.
+/// Read with quick-xml: rust-fmi's fmi-schema 0.8 refuses the standard's `nominal` on Float64
+/// (fmpy's XSD and fmpy's validation check the whole document).
+pub fn model_description3(xml: &str) -> Result<Described> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let (mut root, mut identifier) = (None, None);
+    loop {
+        match reader.read_event().map_err(|e| format!("the FMI 3.0 modelDescription.xml does not parse: {e}"))? {
+            Event::Start(e) | Event::Empty(e) => {
+                let attribute = |key: &str| {
+                    e.try_get_attribute(key).ok().flatten().and_then(|a| {
+                        a.normalized_value(quick_xml::XmlVersion::Implicit1_0).ok().map(|v| v.into_owned())
+                    })
+                };
+                match e.name().as_ref() {
+                    "fmiModelDescription" => {
+                        root = Some([
+                            attribute("fmiVersion"),
+                            attribute("instantiationToken"),
+                            attribute("generationDateAndTime"),
+                        ])
+                    }
+                    "CoSimulation" => identifier = attribute("modelIdentifier"),
+                    _ => {}
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    let [version, token, date] = root.ok_or("no fmiModelDescription element")?;
+    if version.as_deref() != Some("3.0") {
+        return Err(format!("fmiVersion is {version:?}, expected 3.0"));
+    }
+    let token = token.ok_or("no instantiationToken")?;
+    if !(token.starts_with('{') && token.ends_with('}')) || token.contains('@') {
+        return Err(format!("instantiationToken '{token}' was not filled in by build.rs"));
+    }
+    if date.is_none() {
+        return Err("generationDateAndTime is missing".into());
+    }
+    let identifier = identifier.ok_or("no CoSimulation element with a modelIdentifier")?;
+    Ok(Described { identifier, guid: token, model_exchange: false })
+}
+
 /// Validates the model descriptions of packaged FMUs against fmpy's copy of the FMI 2.0 XSD
 /// (with lxml), in one Python run.
 pub fn schema(fmus: &[&Path], venv: &Venv) -> Result<()> {
-    let schema = venv.fmi2_schema()?;
+    schema_of(fmus, venv, "2.0")
+}
+
+/// [`schema`] against the XSD of FMI `version` ("2.0" or "3.0").
+pub fn schema_of(fmus: &[&Path], venv: &Venv, version: &str) -> Result<()> {
+    let schema = venv.schema(version)?;
     let dir = std::env::temp_dir().join(format!("ieha-xtask-xsd-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let mut files = Vec::new();
@@ -76,13 +128,13 @@ pub fn schema(fmus: &[&Path], venv: &Venv) -> Result<()> {
     let out = out.map_err(|e| format!("cannot run the XSD validation: {e}"))?;
     if !out.status.success() {
         return Err(format!(
-            "a model description does not validate against the FMI 2.0 XSD:\n{}{}",
+            "a model description does not validate against the FMI {version} XSD:\n{}{}",
             String::from_utf8_lossy(&out.stdout),
             String::from_utf8_lossy(&out.stderr)
         ));
     }
     let names: Vec<String> = fmus.iter().map(|f| f.display().to_string()).collect();
-    eprintln!("xtask: {} valid against the FMI 2.0 XSD", names.join(" and "));
+    eprintln!("xtask: {} valid against the FMI {version} XSD", names.join(" and "));
     Ok(())
 }
 
@@ -102,21 +154,41 @@ pub fn read_entry(fmu: &Path, name: &str) -> Result<String> {
 /// Model Exchange, its 10 more. None missing (importers bind every symbol), nothing else but
 /// the Model Exchange functions, which the generic layer always emits.
 pub fn exports(binary: &[u8], model_exchange: bool) -> Result<()> {
+    let exported = exported_symbols(binary)?;
+    let me: &[&str] = if model_exchange { &MODEL_EXCHANGE_FUNCTIONS } else { &[] };
+    let wanted: BTreeSet<String> = CO_SIMULATION_FUNCTIONS.iter().chain(me).map(|s| s.to_string()).collect();
+    exports_of(&exported, &wanted, "FMI 2.0")
+}
+
+/// The binary of an FMI 3.0 FMU: all 75 FMI 3.0 functions, and nothing else but FMI 2.0's.
+pub fn exports3(binary: &[u8]) -> Result<()> {
+    let wanted: BTreeSet<String> = FMI3_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+    exports_of(&exported_symbols(binary)?, &wanted, "FMI 3.0")
+}
+
+fn exported_symbols(binary: &[u8]) -> Result<BTreeSet<String>> {
     use object::{Object, ObjectSymbol};
     let file = object::File::parse(binary).map_err(|e| format!("the library is not a readable object file: {e}"))?;
-    let exported: BTreeSet<String> = file
+    Ok(file
         .dynamic_symbols()
         .filter(|s| s.is_definition() && s.is_global())
         .filter_map(|s| s.name().ok().map(str::to_string))
+        .collect())
+}
+
+/// `wanted` all exported, nothing exported beyond the functions of both standards (one
+/// library serves the FMI 2.0 and the FMI 3.0 FMU).
+fn exports_of(exported: &BTreeSet<String>, wanted: &BTreeSet<String>, standard: &str) -> Result<()> {
+    let allowed: BTreeSet<String> = CO_SIMULATION_FUNCTIONS
+        .iter()
+        .chain(&MODEL_EXCHANGE_FUNCTIONS)
+        .chain(&FMI3_FUNCTIONS)
+        .map(|s| s.to_string())
         .collect();
-    let me: &[&str] = if model_exchange { &MODEL_EXCHANGE_FUNCTIONS } else { &[] };
-    let wanted: BTreeSet<String> = CO_SIMULATION_FUNCTIONS.iter().chain(me).map(|s| s.to_string()).collect();
-    let allowed: BTreeSet<String> =
-        CO_SIMULATION_FUNCTIONS.iter().chain(&MODEL_EXCHANGE_FUNCTIONS).map(|s| s.to_string()).collect();
-    let missing: Vec<_> = wanted.difference(&exported).collect();
+    let missing: Vec<_> = wanted.difference(exported).collect();
     let extra: Vec<_> = exported.difference(&allowed).collect();
     if !missing.is_empty() || !extra.is_empty() {
-        return Err(format!("exported symbols differ from FMI 2.0 CS: missing {missing:?}, extra {extra:?}"));
+        return Err(format!("exported symbols differ from {standard}: missing {missing:?}, extra {extra:?}"));
     }
     Ok(())
 }
@@ -132,13 +204,24 @@ pub fn binary(platform: &Platform, bytes: &[u8], model_exchange: bool) -> Result
 /// The platforms whose folder is under `binaries/`, each holding exactly the binary named
 /// after the model identifier; at least one. `names` are the archive's entries.
 pub fn platforms(names: &BTreeSet<String>, identifier: &str) -> Result<Vec<&'static Platform>> {
+    platforms_of(names, identifier, false)
+}
+
+/// [`platforms`], in an FMI 3.0 archive (`fmi3`: platform tuples) or an FMI 2.0 one.
+fn platforms_of(names: &BTreeSet<String>, identifier: &str, fmi3: bool) -> Result<Vec<&'static Platform>> {
     let mut found = Vec::new();
     for name in names.iter().filter_map(|n| n.strip_prefix("binaries/")) {
         let folder = name.split('/').next().unwrap_or_default();
-        let platform = platform::for_folder(folder)
-            .ok_or_else(|| format!("binaries/{folder} is not an FMI 2.0 platform folder the xtask knows"))?;
-        if format!("binaries/{name}") != platform.binary(identifier) {
-            return Err(format!("unexpected entry binaries/{name}: {folder} holds {}", platform.binary(identifier)));
+        let (platform, standard) = if fmi3 {
+            (platform::for_fmi3_folder(folder), "FMI 3.0")
+        } else {
+            (platform::for_folder(folder), "FMI 2.0")
+        };
+        let platform = platform
+            .ok_or_else(|| format!("binaries/{folder} is not an {standard} platform folder the xtask knows"))?;
+        let binary = if fmi3 { platform.binary3(identifier) } else { platform.binary(identifier) };
+        if format!("binaries/{name}") != binary {
+            return Err(format!("unexpected entry binaries/{name}: {folder} holds {binary}"));
         }
         found.push(platform);
     }
@@ -159,6 +242,11 @@ pub const LICENSE_FILES: [&str; 3] = [
 /// Layout of the archive: the standard's names, the licenses, nothing outside the archive
 /// root, and a binary for one platform or more; returns those platforms.
 pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<Vec<&'static Platform>> {
+    archive_of(bytes, identifier, with_plot, false)
+}
+
+/// [`archive`] for an FMI 3.0 FMU (`fmi3`) or an FMI 2.0 one.
+pub fn archive_of(bytes: &[u8], identifier: &str, with_plot: bool, fmi3: bool) -> Result<Vec<&'static Platform>> {
     let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| format!("not a zip archive: {e}"))?;
     let names: BTreeSet<String> = zip
         .file_names()
@@ -187,7 +275,7 @@ pub fn archive(bytes: &[u8], identifier: &str, with_plot: bool) -> Result<Vec<&'
     if !xml.contains(&format!("modelIdentifier=\"{identifier}\"")) {
         return Err("the packaged modelDescription.xml names another modelIdentifier".into());
     }
-    platforms(&names, identifier)
+    platforms_of(&names, identifier, fmi3)
 }
 
 /// `cargo xtask check`: re-checks an FMU file.

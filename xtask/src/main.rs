@@ -150,11 +150,14 @@ fn fmu() -> Result<Fmus> {
     warn_if_docs_stale(&build);
     let ieha = root().join("target/fmu/ieha.fmu");
     package::write_fmu(&build, &ieha)?;
-    eprintln!("xtask: wrote {}", ieha.display());
+    let ieha3 = root().join("target/fmu/ieha-fmi3.fmu");
+    package::write_fmu3(&build, &ieha3)?;
+    eprintln!("xtask: wrote {} and {}", ieha.display(), ieha3.display());
     let monopod = monopod::fmu(&host, &root().join("target/fmu"))?;
 
     let venv = python::ensure_venv("demo")?;
     check::schema(&[&ieha, &monopod], &venv)?;
+    check::schema_of(&[&ieha3], &venv, "3.0")?;
     let plot = root().join("target/fmu/step_response.png");
     run(Command::new(venv.python()).arg("examples/step_demo.py").arg(&ieha).arg("--out").arg(&plot))?;
     package::add_plot(&ieha, &plot)?;
@@ -172,6 +175,7 @@ fn fmu_for(triple: &str) -> Result<()> {
     let build = package::build_release(&target)?;
     let ieha = dir.join("ieha.fmu");
     package::write_fmu(&build, &ieha)?;
+    package::write_fmu3(&build, &dir.join("ieha-fmi3.fmu"))?;
     let monopod = monopod::fmu(&target, &dir)?;
     eprintln!("xtask: wrote {} and {} for {}", ieha.display(), monopod.display(), target.platform.folder);
     Ok(())

@@ -74,6 +74,28 @@ pub fn write_fmu(build: &Build, path: &Path) -> Result<()> {
     write_checked(xml, &build.library, build.platform, index, path)
 }
 
+/// The IEHA's FMI 3.0 FMU: build.rs' FMI 3.0 model description, the same library and
+/// documentation page under FMI 3.0's platform tuple; checked, then written to `path`.
+pub fn write_fmu3(build: &Build, path: &Path) -> Result<()> {
+    let xml = String::from_utf8(read(&build.out_dir.join("modelDescription3.xml"))?)
+        .map_err(|_| "modelDescription3.xml is not UTF-8")?;
+    let xml = stamped(xml)?;
+    let identifier = check::model_description3(&xml)?.identifier;
+    let binary = read(&build.library)?;
+    if build.platform.elf {
+        check::exports3(&binary)?;
+    }
+    let mut entries = vec![
+        ("modelDescription.xml".to_string(), xml.into_bytes()),
+        (build.platform.binary3(&identifier), binary),
+        ("documentation/index.html".to_string(), read(&build.out_dir.join("index.html"))?),
+    ];
+    entries.extend(licenses(&identifier)?);
+    let archive = zip_entries(&entries)?;
+    check::archive_of(&archive, &identifier, false, true)?;
+    write_atomically(path, &archive)
+}
+
 /// A small FMU of this workspace on the generic FMI layer (fmus/null, fmus/monopod): its
 /// model description (without a generation date), its cdylib and a one-page documentation,
 /// through the same checks, written to `path` when they pass.

@@ -12,6 +12,8 @@ pub struct Platform {
     pub triples: &'static str,
     /// The folder under `binaries/` (FMI 2.0, 2.3 "FMU Distribution").
     pub folder: &'static str,
+    /// FMI 3.0's platform tuple, its folder under `binaries/` (FMI 3.0, 2.5.1.4).
+    pub fmi3_folder: &'static str,
     /// The shared library's extension, without the dot.
     pub extension: &'static str,
     /// What cargo puts before a cdylib's name (`libieha.so`, but `ieha.dll`).
@@ -20,27 +22,51 @@ pub struct Platform {
     pub elf: bool,
 }
 
-/// FMI 2.0's platforms by target. musl's Linux targets are left out: a musl library loaded
-/// into a glibc importer brings a second C library. FMI 3.0's platform tuples
-/// (`aarch64-linux`, `aarch64-darwin`) are one row each once an FMI 3.0 FMU exists.
+/// The platforms by target, with their FMI 2.0 folder and FMI 3.0 tuple. musl's Linux targets
+/// are left out: a musl library loaded into a glibc importer brings a second C library. The
+/// platforms only FMI 3.0 has (`aarch64-linux`, `aarch64-darwin`) are one row each once the
+/// FMI 2.0 FMU can leave them out.
 pub const PLATFORMS: [Platform; 5] = [
     Platform {
         triples: "x86_64-unknown-linux-gnu",
         folder: "linux64",
+        fmi3_folder: "x86_64-linux",
         extension: "so",
         cdylib_prefix: "lib",
         elf: true,
     },
-    Platform { triples: "x86_64-pc-windows-*", folder: "win64", extension: "dll", cdylib_prefix: "", elf: false },
+    Platform {
+        triples: "x86_64-pc-windows-*",
+        folder: "win64",
+        fmi3_folder: "x86_64-windows",
+        extension: "dll",
+        cdylib_prefix: "",
+        elf: false,
+    },
     Platform {
         triples: "x86_64-apple-darwin",
         folder: "darwin64",
+        fmi3_folder: "x86_64-darwin",
         extension: "dylib",
         cdylib_prefix: "lib",
         elf: false,
     },
-    Platform { triples: "i686-unknown-linux-gnu", folder: "linux32", extension: "so", cdylib_prefix: "lib", elf: true },
-    Platform { triples: "i686-pc-windows-*", folder: "win32", extension: "dll", cdylib_prefix: "", elf: false },
+    Platform {
+        triples: "i686-unknown-linux-gnu",
+        folder: "linux32",
+        fmi3_folder: "x86-linux",
+        extension: "so",
+        cdylib_prefix: "lib",
+        elf: true,
+    },
+    Platform {
+        triples: "i686-pc-windows-*",
+        folder: "win32",
+        fmi3_folder: "x86-windows",
+        extension: "dll",
+        cdylib_prefix: "",
+        elf: false,
+    },
 ];
 
 impl Platform {
@@ -54,6 +80,11 @@ impl Platform {
     /// The binary's path in the archive: `binaries/<folder>/<modelIdentifier>.<extension>`.
     pub fn binary(&self, identifier: &str) -> String {
         format!("binaries/{}/{identifier}.{}", self.folder, self.extension)
+    }
+
+    /// The binary's path in an FMI 3.0 archive: `binaries/<tuple>/<modelIdentifier>.<extension>`.
+    pub fn binary3(&self, identifier: &str) -> String {
+        format!("binaries/{}/{identifier}.{}", self.fmi3_folder, self.extension)
     }
 
     /// The file name cargo gives the cdylib of the library target `lib_name`.
@@ -73,6 +104,11 @@ pub fn for_triple(triple: &str) -> Result<&'static Platform> {
 /// The platform of a folder under `binaries/`.
 pub fn for_folder(folder: &str) -> Option<&'static Platform> {
     PLATFORMS.iter().find(|p| p.folder == folder)
+}
+
+/// The platform of an FMI 3.0 platform tuple.
+pub fn for_fmi3_folder(folder: &str) -> Option<&'static Platform> {
+    PLATFORMS.iter().find(|p| p.fmi3_folder == folder)
 }
 
 /// What a build is for: the host, as cargo builds by default (into target/release), or a

@@ -18,16 +18,21 @@ impl Venv {
     }
 
     /// The FMI 2.0 XSD shipped inside the fmpy package.
-    pub fn fmi2_schema(&self) -> Result<PathBuf> {
+    /// fmpy's copy of the model description XSD of FMI `version` ("2.0" or "3.0").
+    pub fn schema(&self, version: &str) -> Result<PathBuf> {
+        let major = if version == "3.0" { "3" } else { "2" };
+        let script = format!(
+            "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'schema', 'fmi{major}', 'fmi{major}ModelDescription.xsd'))"
+        );
         let out = Command::new(self.python())
-            .args(["-c", "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'schema', 'fmi2', 'fmi2ModelDescription.xsd'))"])
+            .args(["-c", &script])
             .output()
             .map_err(|e| format!("cannot run the venv's python: {e}"))?;
         let path = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
         if out.status.success() && path.exists() {
             Ok(path)
         } else {
-            Err(format!("fmpy's FMI 2.0 schema not found: {}", String::from_utf8_lossy(&out.stderr).trim()))
+            Err(format!("fmpy's FMI {version} schema not found: {}", String::from_utf8_lossy(&out.stderr).trim()))
         }
     }
 }

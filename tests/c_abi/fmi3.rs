@@ -1,0 +1,181 @@
+//! The FMI 3.0 functions of the same library, attacked the way [`super::handles`] attacks the
+//! FMI 2.0 ones: handles of the other standard, NULL and stray handles, NULL arrays and
+//! out-pointers, wrong value counts. Bound with fmi-sys' loader of the official FMI 3.0 headers.
+
+use crate::dlopen::{Inst, fmu};
+use fmi_sys::fmi3 as sys3;
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::ptr::{null, null_mut};
+use std::sync::{Mutex, OnceLock};
+
+const OK: sys3::fmi3Status = sys3::fmi3Status_fmi3OK;
+const ERROR: sys3::fmi3Status = sys3::fmi3Status_fmi3Error;
+
+fn lib3() -> &'static sys3::Fmi3Binding {
+    static LIB: OnceLock<sys3::Fmi3Binding> = OnceLock::new();
+    // SAFETY: the FMU's library, loaded a second time by path (the same mapping).
+    LIB.get_or_init(|| unsafe { sys3::Fmi3Binding::new(&fmu().library) }.expect("the library loads as FMI 3.0"))
+}
+
+/// (instance name, status, message) of every FMI 3.0 log call; the environment pointer is the
+/// instance's name, leaked.
+static MESSAGES: Mutex<Vec<(String, sys3::fmi3Status, String)>> = Mutex::new(Vec::new());
+
+unsafe extern "C" fn record(
+    environment: sys3::fmi3InstanceEnvironment,
+    status: sys3::fmi3Status,
+    _category: sys3::fmi3String,
+    message: sys3::fmi3String,
+) {
+    // SAFETY: the environment is a leaked C string of ours, the message the FMU's C string.
+    let (name, text) = unsafe { (CStr::from_ptr(environment as *const c_char), CStr::from_ptr(message)) };
+    let entry = (name.to_string_lossy().into_owned(), status, text.to_string_lossy().into_owned());
+    MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).push(entry);
+}
+
+fn messages_of(name: &str) -> Vec<String> {
+    MESSAGES.lock().unwrap().iter().filter(|m| m.0 == name).map(|m| m.2.clone()).collect()
+}
+
+/// An FMI 3.0 Co-Simulation instance named `name`, logging into [`MESSAGES`].
+fn instantiate3(name: &str) -> sys3::fmi3Instance {
+    let cname = CString::new(name).unwrap();
+    let environment = CString::new(name).unwrap().into_raw() as *mut c_void;
+    // SAFETY: valid strings and callback; no intermediate variables.
+    let c = unsafe {
+        lib3().fmi3InstantiateCoSimulation(
+            cname.as_ptr(),
+            fmu().guid.as_ptr(),
+            null(),
+            false,
+            false,
+            false,
+            false,
+            null(),
+            0,
+            environment,
+            Some(record),
+            None,
+        )
+    };
+    assert!(!c.is_null(), "fmi3InstantiateCoSimulation({name}) returned NULL");
+    c
+}
+
+/// fmi3DoStep with every out-pointer given; the status.
+fn step3(c: sys3::fmi3Instance, t: f64, h: f64) -> sys3::fmi3Status {
+    let (mut event, mut terminate, mut early, mut reached) = (false, false, false, 0.0);
+    // SAFETY: writable out-pointers; `c` is anything (the FMU checks it).
+    unsafe { lib3().fmi3DoStep(c, t, h, true, &mut event, &mut terminate, &mut early, &mut reached) }
+}
+
+#[test]
+fn each_standards_functions_refuse_the_others_instances() {
+    let fmi2 = Inst::new("fmi3-foreign-2");
+    let fmi3 = instantiate3("fmi3-foreign-3");
+    let vr = [fmu().vr("rod.position")];
+    let mut value = [0.0];
+    // SAFETY: the handles are live instances of this library; the arrays are valid.
+    unsafe {
+        assert_eq!(lib3().fmi3EnterInitializationMode(fmi2.c, false, 0.0, 0.0, false, 0.0), ERROR);
+        assert_eq!(lib3().fmi3GetFloat64(fmi2.c, vr.as_ptr(), 1, value.as_mut_ptr(), 1), ERROR);
+        assert_eq!(step3(fmi2.c, 0.0, 1e-3), ERROR);
+        assert_eq!(lib3().fmi3Reset(fmi2.c), ERROR);
+        lib3().fmi3FreeInstance(fmi2.c);
+        let lib2 = crate::dlopen::lib();
+        assert_eq!(lib2.fmi2SetupExperiment(fmi3, 0, 0.0, 0.0, 0, 0.0), crate::dlopen::ERROR);
+        assert_eq!(lib2.fmi2GetReal(fmi3, vr.as_ptr(), 1, value.as_mut_ptr()), crate::dlopen::ERROR);
+        lib2.fmi2FreeInstance(fmi3);
+    }
+    // Neither free touched the other standard's instance: both still run.
+    fmi2.initialize(None);
+    assert_eq!(fmi2.step(0.0, 1e-3), crate::dlopen::OK);
+    // SAFETY: a live FMI 3.0 instance.
+    unsafe {
+        assert_eq!(lib3().fmi3EnterInitializationMode(fmi3, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!(lib3().fmi3ExitInitializationMode(fmi3), OK);
+        assert_eq!(step3(fmi3, 0.0, 1e-3), OK);
+        lib3().fmi3FreeInstance(fmi3);
+    }
+}
+
+#[test]
+fn null_and_stray_handles_are_refused_without_being_read() {
+    let stray = Box::into_raw(Box::new([0u64; 64])) as sys3::fmi3Instance;
+    let vr = [fmu().vr("rod.position")];
+    let mut value = [0.0];
+    for c in [null_mut(), stray, 8 as sys3::fmi3Instance, (stray as usize + 1) as sys3::fmi3Instance] {
+        // SAFETY: the FMU must refuse `c` before reading through it.
+        unsafe {
+            assert_eq!(lib3().fmi3GetFloat64(c, vr.as_ptr(), 1, value.as_mut_ptr(), 1), ERROR);
+            assert_eq!(lib3().fmi3SetFloat64(c, vr.as_ptr(), 1, value.as_ptr(), 1), ERROR);
+            assert_eq!(lib3().fmi3ExitInitializationMode(c), ERROR);
+            assert_eq!(lib3().fmi3Terminate(c), ERROR);
+            assert_eq!(lib3().fmi3EnterEventMode(c), ERROR);
+            assert_eq!(lib3().fmi3GetFloat32(c, vr.as_ptr(), 1, null_mut(), 1), ERROR);
+            assert_eq!(step3(c, 0.0, 1e-3), ERROR);
+            lib3().fmi3FreeInstance(c);
+        }
+    }
+    // SAFETY: the box leaked above, untouched by the FMU.
+    drop(unsafe { Box::from_raw(stray as *mut [u64; 64]) });
+}
+
+#[test]
+fn null_arrays_out_pointers_and_counts_are_refused_and_logged() {
+    let name = "fmi3-null-arguments";
+    let c = instantiate3(name);
+    let vr = [fmu().vr("rod.position")];
+    let mut value = [0.0];
+    // SAFETY: a live instance; the NULL arguments are what is tested.
+    unsafe {
+        assert_eq!(lib3().fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!(lib3().fmi3GetFloat64(c, null(), 1, value.as_mut_ptr(), 1), ERROR);
+        assert_eq!(lib3().fmi3Reset(c), OK);
+        assert_eq!(lib3().fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!(lib3().fmi3GetFloat64(c, vr.as_ptr(), 1, null_mut(), 1), ERROR);
+        assert_eq!(lib3().fmi3Reset(c), OK);
+        assert_eq!(lib3().fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!(lib3().fmi3GetFloat64(c, vr.as_ptr(), 1, value.as_mut_ptr(), 2), ERROR);
+        assert_eq!(lib3().fmi3Reset(c), OK);
+        assert_eq!(lib3().fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!(lib3().fmi3ExitInitializationMode(c), OK);
+        let (mut event, mut terminate, mut early) = (false, false, false);
+        let status = lib3().fmi3DoStep(c, 0.0, 1e-3, true, &mut event, &mut terminate, &mut early, null_mut());
+        assert_eq!(status, ERROR);
+        lib3().fmi3FreeInstance(c);
+    }
+    let seen = messages_of(name);
+    let expected = [
+        "fmi3GetFloat64: valueReferences[] is NULL but its length is 1",
+        "fmi3GetFloat64: values[] is NULL but its length is 1",
+        "fmi3GetFloat64: nValues = 2 but nValueReferences = 1",
+        "fmi3DoStep: eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime is NULL",
+    ];
+    for e in expected {
+        assert!(seen.iter().any(|m| m.starts_with(e)), "no message starting {e:?} in {seen:?}");
+    }
+}
+
+#[test]
+fn an_error_ends_in_terminated_where_only_reset_leads_on() {
+    let name = "fmi3-terminated";
+    let c = instantiate3(name);
+    // SAFETY: a live instance.
+    unsafe {
+        assert_eq!(lib3().fmi3EnterInitializationMode(c, false, 0.0, 0.0, true, 1e-3), OK);
+        assert_eq!(lib3().fmi3ExitInitializationMode(c), OK);
+        // Past the stop time: fmi3Error (FMI 3.0, stopTime), and the FMU is Terminated.
+        assert_eq!(step3(c, 0.0, 2e-3), ERROR);
+        assert_eq!(step3(c, 0.0, 1e-3), ERROR);
+        assert_eq!(lib3().fmi3Terminate(c), ERROR);
+        assert_eq!(lib3().fmi3Reset(c), OK);
+        assert_eq!(lib3().fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!(lib3().fmi3ExitInitializationMode(c), OK);
+        assert_eq!(step3(c, 0.0, 2e-3), OK);
+        lib3().fmi3FreeInstance(c);
+    }
+    let seen = messages_of(name);
+    assert!(seen.iter().any(|m| m.contains("past the stopTime 0.001 s of fmi3EnterInitializationMode")), "{seen:?}");
+    assert!(seen.iter().any(|m| m.starts_with("fmi3DoStep: illegal call sequence: not allowed in state Terminated")));
+}

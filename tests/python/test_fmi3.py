@@ -1,0 +1,223 @@
+"""The FMI 3.0 Co-Simulation FMU (target/fmu/ieha-fmi3.fmu) against the FMI 2.0 one: the same
+variables and value references, the same results bit for bit (one library, one model), and
+FMI 3.0's own rules: its state machine, `time`, value counts, types without variables,
+instantiation arguments, FMU states and logging."""
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi3 import (FMU3Slave, fmi3Float32, fmi3Float64, fmi3IntermediateUpdateCallback, fmi3LogMessageCallback,
+                       fmi3ValueReference)
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+# FMI 3.0's name of each FMI 2.0 variable type.
+TYPE_NAMES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
+
+OUTPUTS = ["rod.position", "rod.velocity", "rod.force", "carriage.eccentricity", "pump.flow", "cylinder.p_a",
+           "cylinder.p_b", "accumulator.pressure", "energy.shaft", "pump.piston_pressure"]
+
+
+@pytest.fixture(scope="module")
+def fmu3_dir(fmu3_path, tmp_path_factory):
+    return extract(str(fmu3_path), str(tmp_path_factory.mktemp("ieha_fmi3")))
+
+
+@pytest.fixture(scope="module")
+def md3(fmu3_dir):
+    return read_model_description(fmu3_dir)
+
+
+class Slave3:
+    """An FMU3Slave whose log messages are recorded as (status, category, message)."""
+
+    def __init__(self, fmu3_dir, md3, name="fmi3-test", logging_on=False):
+        self.messages = []
+
+        def record(_env, status, category, message):
+            self.messages.append((status, (category or b"").decode(), message.decode()))
+
+        self.callback = fmi3LogMessageCallback(record)
+        self.slave = FMU3Slave(guid=md3.guid, unzipDirectory=fmu3_dir,
+                               modelIdentifier=md3.coSimulation.modelIdentifier, instanceName=name)
+        self.slave.instantiate(loggingOn=logging_on, logMessage=record)
+        self.vr = {v.name: v.valueReference for v in md3.modelVariables}
+
+    def errors(self):
+        return [m for s, _, m in self.messages if s == 3]
+
+    def close(self):
+        self.slave.freeInstance()
+
+
+@pytest.fixture
+def slave3(fmu3_dir, md3):
+    made = []
+
+    def make(**kwargs):
+        made.append(Slave3(fmu3_dir, md3, **kwargs))
+        return made[-1]
+
+    yield make
+    for s in made:
+        s.close()
+
+
+def test_the_fmi3_fmu_passes_fmpys_validation(fmu3_path):
+    assert validate_fmu(str(fmu3_path)) == []
+
+
+def test_every_variable_is_in_both_fmus_with_its_value_reference(model_description, md3):
+    fmi2 = {v.name: v for v in model_description.modelVariables}
+    fmi3 = {v.name: v for v in md3.modelVariables}
+    # FMI 3.0 requires the independent variable, which FMI 2.0 leaves implicit.
+    assert fmi3.pop("time").causality == "independent"
+    assert sorted(fmi3) == sorted(fmi2)
+    for name, v2 in fmi2.items():
+        v3 = fmi3[name]
+        assert (v3.valueReference, v3.type, v3.causality, v3.variability, v3.initial) == (
+            v2.valueReference, TYPE_NAMES[v2.type], v2.causality, v2.variability, v2.initial), name
+        assert (v3.start, v3.min, v3.max, v3.unit, v3.nominal) == (v2.start, v2.min, v2.max, v2.unit, v2.nominal), name
+    assert len({v.valueReference for v in md3.modelVariables}) == len(md3.modelVariables), "unique across types"
+
+
+@pytest.mark.parametrize("case", [
+    {"spool.position": -0.95e-4},
+    {"spool.position": -0.95e-4, "model.pump": 1, "pump.pistons": 10},
+    {"spool.position": 0.5e-4, "model.distributor": 1, "storage.active": True},
+], ids=["averaged", "per-piston N=10", "dynamic distributor in storage"])
+def test_co_simulation_gives_the_fmi2_results_bit_for_bit(fmu_path, fmu3_path, case):
+    """Both FMUs run the same library's model: every output at every point is the same double."""
+    kwargs = dict(stop_time=0.02, output_interval=1e-3, start_values=case, output=OUTPUTS)
+    fmi2 = simulate_fmu(str(fmu_path), fmi_type="CoSimulation", **kwargs)
+    fmi3 = simulate_fmu(str(fmu3_path), fmi_type="CoSimulation", **kwargs)
+    assert len(fmi3) == len(fmi2) == 21
+    for name in OUTPUTS:
+        np.testing.assert_array_equal(fmi3[name], fmi2[name], err_msg=name)
+    assert np.ptp(fmi3["carriage.eccentricity"]) > 0, "the spool step moved the carriage"
+
+
+def test_an_error_ends_in_terminated_and_reset_starts_again(slave3):
+    s = slave3()
+    with pytest.raises(FMICallException):
+        s.slave.doStep(0.0, 1e-3)
+    assert any("fmi3DoStep: illegal call sequence: not allowed in state Instantiated" in m for m in s.errors())
+    # FMI 3.0 section 2.3.1: after fmi3Error the FMU is Terminated, where values can be read...
+    assert s.slave.getFloat64([s.vr["cylinder.area_a"]])[0] > 0
+    # ...and not stepped: only fmi3Reset (or fmi3FreeInstance) leads on.
+    with pytest.raises(FMICallException):
+        s.slave.enterInitializationMode()
+    s.slave.reset()
+    s.slave.enterInitializationMode(startTime=0.0)
+    s.slave.exitInitializationMode()
+    _, terminate, early, reached = s.slave.doStep(0.0, 1e-3)
+    assert (terminate, early, reached) == (False, False, 1e-3)
+    s.slave.terminate()
+
+
+def test_time_is_read_and_never_set(slave3):
+    s = slave3()
+    s.slave.enterInitializationMode(startTime=0.5)
+    s.slave.exitInitializationMode()
+    for k in range(3):
+        s.slave.doStep(0.5 + k * 1e-3, 1e-3)
+    time, position = s.slave.getFloat64([0, s.vr["rod.position"]])
+    assert time == pytest.approx(0.503, abs=1e-12)
+    with pytest.raises(FMICallException):
+        s.slave.setFloat64([0], [1.0])
+    assert any("value reference 0 is time" in m for m in s.errors())
+
+
+def test_values_are_counted_and_types_without_variables_are_refused(slave3):
+    s = slave3()
+    s.slave.enterInitializationMode()
+    vr = (fmi3ValueReference * 2)(s.vr["rod.position"], s.vr["rod.velocity"])
+    out = (fmi3Float64 * 3)()
+    with pytest.raises(FMICallException):
+        s.slave.fmi3GetFloat64(s.slave.component, vr, 2, out, 3)
+    assert any("nValues = 3 but nValueReferences = 2" in m for m in s.errors())
+
+    s2 = slave3(name="fmi3-types")
+    s2.slave.enterInitializationMode()
+    none = (fmi3ValueReference * 0)()
+    assert s2.slave.fmi3GetFloat32(s2.slave.component, none, 0, (fmi3Float32 * 0)(), 0) == 0
+    one = (fmi3ValueReference * 1)(s2.vr["rod.position"])
+    with pytest.raises(FMICallException):
+        s2.slave.fmi3GetFloat32(s2.slave.component, one, 1, (fmi3Float32 * 1)(), 1)
+    assert any("fmi3GetFloat32: unknown value reference" in m and "no Float32 variable" in m for m in s2.errors())
+
+
+def test_start_values_are_read_before_initialization(slave3, md3):
+    s = slave3()
+    starts = {v.name: v.start for v in md3.modelVariables}
+    assert s.slave.getFloat64([s.vr["cylinder.area_a"]])[0] == float(starts["cylinder.area_a"])
+    assert s.slave.getInt32([s.vr["pump.pistons"]])[0] == int(starts["pump.pistons"])
+    with pytest.raises(FMICallException):
+        s.slave.getFloat64([s.vr["rod.force"]])
+    assert any("rod.force has no start value" in m for m in s.errors())
+
+
+def test_a_restored_fmu_state_repeats_the_steps_bit_for_bit(slave3):
+    s = slave3()
+    s.slave.setFloat64([s.vr["spool.position"]], [-0.95e-4])
+    s.slave.enterInitializationMode()
+    s.slave.exitInitializationMode()
+    t = 0.0
+    for _ in range(10):
+        s.slave.doStep(t, 1e-3)
+        t += 1e-3
+    state = s.slave.getFMUState()
+    serialized = s.slave.serializeFMUState(state)
+    watched = [s.vr[n] for n in OUTPUTS]
+    first = []
+    for k in range(10):
+        s.slave.doStep(t + k * 1e-3, 1e-3)
+        first.append(s.slave.getFloat64(watched))
+    restored = s.slave.deserializeFMUState(serialized)
+    s.slave.setFMUState(restored)
+    again = []
+    for k in range(10):
+        s.slave.doStep(t + k * 1e-3, 1e-3)
+        again.append(s.slave.getFloat64(watched))
+    assert again == first
+    s.slave.freeFMUState(state)
+    s.slave.freeFMUState(restored)
+
+
+def test_without_logging_only_errors_reach_the_host(slave3):
+    quiet = slave3(name="fmi3-quiet")
+    quiet.slave.enterInitializationMode()
+    # A spool beyond its stops is held but not followed: fmi3Warning, logged only with logging on.
+    beyond = 1.0e-3
+    status = quiet.slave.fmi3SetFloat64(quiet.slave.component, (fmi3ValueReference * 1)(quiet.vr["spool.position"]),
+                                        1, (fmi3Float64 * 1)(beyond), 1)
+    assert status == 1
+    assert quiet.messages == []
+    loud = slave3(name="fmi3-loud", logging_on=True)
+    loud.slave.enterInitializationMode()
+    loud.slave.fmi3SetFloat64(loud.slave.component, (fmi3ValueReference * 1)(loud.vr["spool.position"]),
+                              1, (fmi3Float64 * 1)(beyond), 1)
+    assert any(s == 1 and c == "logStatusWarning" and m.startswith("fmi3SetFloat64:") for s, c, m in loud.messages)
+
+
+def test_instantiation_refuses_what_the_fmu_does_not_offer(fmu3_dir, md3):
+    messages = []
+
+    def record(_env, status, category, message):
+        messages.append(message.decode())
+
+    callback = fmi3LogMessageCallback(record)
+    slave = FMU3Slave(guid=md3.guid, unzipDirectory=fmu3_dir, modelIdentifier="ieha", instanceName="x")
+    try:
+        token, path, no_update = md3.guid.encode(), b"", fmi3IntermediateUpdateCallback()
+        wrong = slave.fmi3InstantiateCoSimulation(b"x", b"{not-the-token}", path, False, False, False, False,
+                                                  None, 0, None, callback, no_update)
+        events = slave.fmi3InstantiateCoSimulation(b"x", token, path, False, False, True, False, None, 0, None,
+                                                   callback, no_update)
+        me = slave.fmi3InstantiateModelExchange(b"x", token, path, False, False, None, callback)
+        assert not wrong and not events and not me
+        assert any("instantiationToken '{not-the-token}' does not match" in m for m in messages)
+        assert any("eventModeUsed = true" in m for m in messages)
+        assert any("fmi3InstantiateModelExchange: not supported" in m for m in messages)
+    finally:
+        slave.freeLibrary()
