@@ -26,6 +26,9 @@ const SOURCE: &str = "modelDescription/modelDescription.xml";
 const EQUATIONS: &str = "docs/model.md";
 /// The documentation page, with `{{key}}` placeholders for what the build fills in.
 const DOCUMENTATION: &str = "modelDescription/documentation.html";
+/// The variable each Model Exchange event indicator is, in the model's order: FMI 2.0 counts
+/// them, FMI 3.0 names them. The ideal distributor switches where E changes sign.
+const EVENT_INDICATORS: [&str; 1] = ["carriage.eccentricity"];
 
 fn main() {
     println!("cargo:rerun-if-changed={SOURCE}");
@@ -42,7 +45,7 @@ fn main() {
     let version = std::env::var("CARGO_PKG_VERSION").expect("CARGO_PKG_VERSION");
     let resolved = fmi2_build::resolve(&text, &guid, &version);
     write(&out_dir.join("modelDescription.xml"), &resolved);
-    match fmi2_build::fmi3::model_description(&resolved, &md) {
+    match fmi2_build::fmi3::model_description(&resolved, &md, &EVENT_INDICATORS) {
         Ok(fmi3) => write(&out_dir.join("modelDescription3.xml"), &fmi3),
         Err(problems) => fail(&format!("{SOURCE} has no FMI 3.0 form:\n  - {}", problems.join("\n  - "))),
     }
@@ -294,6 +297,15 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     writeln!(extra, "/// Model Exchange is offered beside Co-Simulation.").unwrap();
     writeln!(extra, "pub const MODEL_EXCHANGE: bool = {};", md.model_exchange.is_some()).unwrap();
     writeln!(extra, "pub const EVENT_INDICATORS: usize = {};", md.number_of_event_indicators.unwrap_or(0)).unwrap();
+    let indicators: Vec<u32> = EVENT_INDICATORS
+        .iter()
+        .filter_map(|name| vars.iter().find(|v| v.name == *name))
+        .map(|v| v.value_reference)
+        .collect();
+    writeln!(extra, "/// The variables the event indicators are (build.rs' EVENT_INDICATORS), by value reference.")
+        .unwrap();
+    writeln!(extra, "pub const EVENT_INDICATOR_VALUE_REFERENCES: [u32; {}] = {indicators:?};", indicators.len())
+        .unwrap();
     let interpolates = md.co_simulation.can_interpolate_inputs.as_deref().is_some_and(|v| v == "true" || v == "1");
     writeln!(extra, "/// CoSimulation's canInterpolateInputs: fmi2SetRealInputDerivatives has an effect.").unwrap();
     writeln!(extra, "pub const CAN_INTERPOLATE_INPUTS: bool = {interpolates};").unwrap();

@@ -942,6 +942,20 @@ mod tests {
     }
 
     #[test]
+    fn each_event_indicator_is_the_variable_fmi3_names() {
+        let mut fmu = IehaFmu::new();
+        fmu.model.inputs.spool_position = -4e-4;
+        fmu.model.advance(1e-3).unwrap();
+        let mut z = [0.0; variables::EVENT_INDICATORS];
+        fmu.get_event_indicators(fmu.model.time(), &mut z);
+        assert_eq!(variables::EVENT_INDICATOR_VALUE_REFERENCES.len(), z.len());
+        for (&value, &vr) in z.iter().zip(&variables::EVENT_INDICATOR_VALUE_REFERENCES) {
+            assert_ne!(value, 0.0, "the spool step moved E");
+            assert_eq!(value, fmu.get_real(vr));
+        }
+    }
+
+    #[test]
     fn derivative_variables_are_the_model_derivatives() {
         let mut fmu = IehaFmu::new();
         fmu.model.inputs.spool_position = -4e-4;

@@ -114,6 +114,11 @@ fn null_and_stray_handles_are_refused_without_being_read() {
             assert_eq!(lib3().fmi3EnterEventMode(c), ERROR);
             assert_eq!(lib3().fmi3GetFloat32(c, vr.as_ptr(), 1, null_mut(), 1), ERROR);
             assert_eq!(step3(c, 0.0, 1e-3), ERROR);
+            let mut n = 7;
+            assert_eq!(lib3().fmi3GetNumberOfContinuousStates(c, &mut n), ERROR);
+            assert_eq!(n, 7, "nothing written");
+            assert_eq!(lib3().fmi3SetTime(c, 0.0), ERROR);
+            assert_eq!(lib3().fmi3GetContinuousStateDerivatives(c, value.as_mut_ptr(), 1), ERROR);
             lib3().fmi3FreeInstance(c);
         }
     }

@@ -1,13 +1,16 @@
-"""The FMI 3.0 Co-Simulation FMU (target/fmu/ieha-fmi3.fmu) against the FMI 2.0 one: the same
-variables and value references, the same results bit for bit (one library, one model), and
-FMI 3.0's own rules: its state machine, `time`, value counts, types without variables,
-instantiation arguments, FMU states and logging."""
+"""The FMI 3.0 FMU (target/fmu/ieha-fmi3.fmu) against the FMI 2.0 one: the same variables and
+value references, the same results bit for bit in Co-Simulation and Model Exchange (one
+library, one model), and FMI 3.0's own rules: its state machine, `time`, value counts, types
+without variables, instantiation arguments, FMU states and logging."""
+
+from ctypes import byref
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
-from fmpy.fmi3 import (FMU3Slave, fmi3Float32, fmi3Float64, fmi3IntermediateUpdateCallback, fmi3LogMessageCallback,
-                       fmi3ValueReference)
+from fmpy.fmi3 import (FMU3Model, FMU3Slave, fmi3Boolean, fmi3ClockUpdateCallback, fmi3Float32, fmi3Float64,
+                       fmi3IntermediateUpdateCallback, fmi3LockPreemptionCallback, fmi3LogMessageCallback,
+                       fmi3UnlockPreemptionCallback, fmi3ValueReference)
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
@@ -95,6 +98,48 @@ def test_co_simulation_gives_the_fmi2_results_bit_for_bit(fmu_path, fmu3_path, c
     for name in OUTPUTS:
         np.testing.assert_array_equal(fmi3[name], fmi2[name], err_msg=name)
     assert np.ptp(fmi3["carriage.eccentricity"]) > 0, "the spool step moved the carriage"
+
+
+def test_model_exchange_gives_the_fmi2_results_bit_for_bit(fmu_path, fmu3_path, md3):
+    """fmpy's CVODE on either FMU's Model Exchange interface: the same derivatives, so the same run."""
+    assert (md3.numberOfContinuousStates, md3.numberOfEventIndicators) == (13, 1)
+    outputs = ["rod.position", "carriage.eccentricity", "pump.flow", "cylinder.p_a", "accumulator.volume"]
+    kwargs = dict(stop_time=0.05, output_interval=1e-3, start_values={"spool.position": -0.95 * 5e-4},
+                  output=outputs, fmi_type="ModelExchange", relative_tolerance=1e-6)
+    fmi2 = simulate_fmu(str(fmu_path), **kwargs)
+    fmi3 = simulate_fmu(str(fmu3_path), **kwargs)
+    for name in outputs:
+        np.testing.assert_array_equal(fmi3[name], fmi2[name], err_msg=name)
+    assert fmi3["rod.position"][-1] > 1e-3, "the rod moved"
+
+
+def test_model_exchange_counts_its_states_and_refuses_what_it_cannot_run(fmu3_dir, md3):
+    messages = []
+
+    def record(_env, status, category, message):
+        messages.append(message.decode())
+
+    model = FMU3Model(guid=md3.guid, unzipDirectory=fmu3_dir, modelIdentifier="ieha", instanceName="fmi3-me")
+    model.instantiate(logMessage=record)
+    try:
+        assert (model.getNumberOfContinuousStates(), model.getNumberOfEventIndicators()) == (13, 1)
+        vr = {v.name: v.valueReference for v in md3.modelVariables}
+        model.setInt32([vr["model.pump"]], [1])
+        model.enterInitializationMode()
+        with pytest.raises(FMICallException):
+            model.exitInitializationMode()
+        assert any(m.startswith("fmi3ExitInitializationMode: the model as configured cannot run under Model Exchange")
+                   for m in messages), messages
+        model.reset()
+        model.enterInitializationMode()
+        model.exitInitializationMode()
+        flags, reached = [fmi3Boolean() for _ in range(3)], fmi3Float64()
+        with pytest.raises(FMICallException):
+            model.fmi3DoStep(model.component, 0.0, 1e-3, True, *[byref(f) for f in flags], byref(reached))
+        assert any("fmi3DoStep: a Co-Simulation function, but the instance was instantiated for Model Exchange" in m
+                   for m in messages), messages
+    finally:
+        model.freeInstance()
 
 
 def test_an_error_ends_in_terminated_and_reset_starts_again(slave3):
@@ -214,10 +259,15 @@ def test_instantiation_refuses_what_the_fmu_does_not_offer(fmu3_dir, md3):
                                                   None, 0, None, callback, no_update)
         events = slave.fmi3InstantiateCoSimulation(b"x", token, path, False, False, True, False, None, 0, None,
                                                    callback, no_update)
-        me = slave.fmi3InstantiateModelExchange(b"x", token, path, False, False, None, callback)
-        assert not wrong and not events and not me
-        assert any("instantiationToken '{not-the-token}' does not match" in m for m in messages)
+        wrong_me = slave.fmi3InstantiateModelExchange(b"x", b"{not-the-token}", path, False, False, None, callback)
+        scheduled = slave.fmi3InstantiateScheduledExecution(b"x", token, path, False, False, None, callback,
+                                                             fmi3ClockUpdateCallback(), fmi3LockPreemptionCallback(),
+                                                             fmi3UnlockPreemptionCallback())
+        assert not wrong and not events and not wrong_me and not scheduled
+        assert any(m.startswith("fmi3InstantiateCoSimulation: instantiationToken '{not-the-token}' does not match")
+                   for m in messages)
+        assert any(m.startswith("fmi3InstantiateModelExchange: instantiationToken") for m in messages)
         assert any("eventModeUsed = true" in m for m in messages)
-        assert any("fmi3InstantiateModelExchange: not supported" in m for m in messages)
+        assert any("fmi3InstantiateScheduledExecution: not supported" in m for m in messages)
     finally:
         slave.freeLibrary()

@@ -46,13 +46,14 @@ pub fn model_description(xml: &str) -> Result<Described> {
     Ok(Described { identifier, guid: md.guid.clone(), model_exchange: md.model_exchange.is_some() })
 }
 
-/// The FMI 3.0 model description's checks: the token and date filled in, Co-Simulation.
+/// The FMI 3.0 model description's checks: the token and date filled in, Co-Simulation, and
+/// Model Exchange, if declared, on the same binary.
 /// Read with quick-xml: rust-fmi's fmi-schema 0.8 refuses the standard's `nominal` on Float64
 /// (fmpy's XSD and fmpy's validation check the whole document).
 pub fn model_description3(xml: &str) -> Result<Described> {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(xml);
-    let (mut root, mut identifier) = (None, None);
+    let (mut root, mut identifier, mut model_exchange) = (None, None, None);
     loop {
         match reader.read_event().map_err(|e| format!("the FMI 3.0 modelDescription.xml does not parse: {e}"))? {
             Event::Start(e) | Event::Empty(e) => {
@@ -70,6 +71,7 @@ pub fn model_description3(xml: &str) -> Result<Described> {
                         ])
                     }
                     "CoSimulation" => identifier = attribute("modelIdentifier"),
+                    "ModelExchange" => model_exchange = Some(attribute("modelIdentifier")),
                     _ => {}
                 }
             }
@@ -89,7 +91,10 @@ pub fn model_description3(xml: &str) -> Result<Described> {
         return Err("generationDateAndTime is missing".into());
     }
     let identifier = identifier.ok_or("no CoSimulation element with a modelIdentifier")?;
-    Ok(Described { identifier, guid: token, model_exchange: false })
+    if model_exchange.as_ref().is_some_and(|me| me.as_ref() != Some(&identifier)) {
+        return Err("ModelExchange and CoSimulation must share the modelIdentifier: one binary serves both".into());
+    }
+    Ok(Described { identifier, guid: token, model_exchange: model_exchange.is_some() })
 }
 
 /// Validates the model descriptions of packaged FMUs against fmpy's copy of the FMI 2.0 XSD

@@ -3,8 +3,8 @@
 //! types, so each variable keeps its value reference in both FMUs; `time`, which FMI 3.0
 //! requires as the independent variable, is the one variable FMI 2.0 does not declare.
 
-use crate::model::{Kind, ModelDescription};
-use quick_xml::events::{BytesDecl, BytesStart, Event};
+use crate::model::{Kind, ModelDescription, ScalarVariable};
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::{Reader, Writer};
 use std::collections::BTreeMap;
 
@@ -33,9 +33,21 @@ const CO_SIMULATION_ATTRIBUTES: [(&str, &str); 7] = [
     ("maxOutputDerivativeOrder", "maxOutputDerivativeOrder"),
 ];
 
+/// The same for ModelExchange (completedIntegratorStepNotNeeded becomes its negation,
+/// needsCompletedIntegratorStep).
+const MODEL_EXCHANGE_ATTRIBUTES: [(&str, &str); 5] = [
+    ("modelIdentifier", "modelIdentifier"),
+    ("needsExecutionTool", "needsExecutionTool"),
+    ("canBeInstantiatedOnlyOncePerProcess", "canBeInstantiatedOnlyOncePerProcess"),
+    ("canGetAndSetFMUstate", "canGetAndSetFMUState"),
+    ("canSerializeFMUstate", "canSerializeFMUState"),
+];
+
 /// The FMI 3.0 modelDescription.xml of the FMI 2.0 one `fmi2` (its GUID filled in, parsed as
-/// `md`): Co-Simulation. `Err` lists what FMI 3.0 cannot express as the source stands.
-pub fn model_description(fmi2: &str, md: &ModelDescription) -> Result<String, Vec<String>> {
+/// `md`), with the interfaces it declares. FMI 2.0 only counts its event indicators; FMI 3.0
+/// names the variable each one is: `event_indicators`, in the order of the model's
+/// indicators. `Err` lists what FMI 3.0 cannot express as the source stands.
+pub fn model_description(fmi2: &str, md: &ModelDescription, event_indicators: &[&str]) -> Result<String, Vec<String>> {
     let vars = &md.model_variables.variables;
     let mut problems = Vec::new();
     let mut seen = BTreeMap::new();
@@ -50,25 +62,35 @@ pub fn model_description(fmi2: &str, md: &ModelDescription) -> Result<String, Ve
             ));
         }
     }
+    let mut indicators = Vec::new();
+    for name in event_indicators {
+        match vars.iter().find(|v| v.name == *name) {
+            Some(v) if v.real.is_some() && v.variability == "continuous" => indicators.push(v.value_reference),
+            _ => problems.push(format!("event indicator {name}: not a continuous Real variable")),
+        }
+    }
+    let declared = md.number_of_event_indicators.unwrap_or(0);
+    if md.model_exchange.is_some() && indicators.len() != declared {
+        problems.push(format!(
+            "{} event indicators named for FMI 3.0, numberOfEventIndicators is {declared}",
+            indicators.len()
+        ));
+    }
     if !problems.is_empty() {
         return Err(problems);
     }
-    // ModelStructure and `derivative` name variables by 1-based index in FMI 2.0, by value
-    // reference in FMI 3.0.
-    let reference_of = |index: &str| -> Result<String, String> {
-        index
-            .parse::<usize>()
-            .ok()
-            .and_then(|i| vars.get(i.wrapping_sub(1)))
-            .map(|v| v.value_reference.to_string())
-            .ok_or_else(|| format!("index {index} is not a variable"))
-    };
-    // Co-Simulation's initial unknowns are its outputs and calculated parameters; the states
-    // and derivatives among FMI 2.0's (locals) are Model Exchange's.
-    let model_exchange_only = |index: &str| {
-        index.parse::<usize>().ok().and_then(|i| vars.get(i.wrapping_sub(1))).is_some_and(|v| v.causality == "local")
-    };
-    translate(fmi2, &reference_of, &model_exchange_only).map_err(|e| vec![e])
+    let translation = Translation { vars, indicators, model_exchange: md.model_exchange.is_some() };
+    translation.run(fmi2).map_err(|e| vec![e])
+}
+
+/// What the translation needs of the whole document.
+struct Translation<'a> {
+    vars: &'a [ScalarVariable],
+    /// The value references of the event indicators' variables.
+    indicators: Vec<u32>,
+    /// Whether the FMU declares Model Exchange: then the states and derivatives are initial
+    /// unknowns and the derivatives listed; Co-Simulation alone lists neither.
+    model_exchange: bool,
 }
 
 /// Where the translation is in the source document.
@@ -82,47 +104,9 @@ struct Place {
     unknowns: Option<&'static str>,
 }
 
-/// Translates the events of the FMI 2.0 document; `reference_of` maps an index to a value
-/// reference, `model_exchange_only` tells the initial unknowns Co-Simulation does not list.
-fn translate(
-    fmi2: &str,
-    reference_of: &dyn Fn(&str) -> Result<String, String>,
-    model_exchange_only: &dyn Fn(&str) -> bool,
-) -> Result<String, String> {
-    let mut reader = Reader::from_str(fmi2);
-    reader.config_mut().trim_text(true);
-    let mut out = Writer::new_with_indent(Vec::new(), b' ', 2);
-    let mut place = Place::default();
-    let write = |out: &mut Writer<Vec<u8>>, event: Event| out.write_event(event).map_err(|e| e.to_string());
-    write(&mut out, Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
-    loop {
-        let event = reader.read_event().map_err(|e| format!("the FMI 2.0 description does not parse: {e}"))?;
-        match event {
-            Event::Eof => break,
-            Event::Decl(_) | Event::Comment(_) | Event::Text(_) => {}
-            Event::Start(e) => {
-                for event in element(&e, false, &mut place, reference_of, model_exchange_only)? {
-                    write(&mut out, event)?;
-                }
-            }
-            Event::Empty(e) => {
-                for event in element(&e, true, &mut place, reference_of, model_exchange_only)? {
-                    write(&mut out, event)?;
-                }
-            }
-            Event::End(e) => {
-                let name = e.name().as_ref().to_owned();
-                if let Some(end) = end_of(&name, &mut place) {
-                    write(&mut out, Event::End(quick_xml::events::BytesEnd::new(end)))?;
-                }
-            }
-            other => return Err(format!("unexpected XML content: {other:?}")),
-        }
-    }
-    String::from_utf8(out.into_inner()).map_err(|e| e.to_string())
-}
+type Attributes = Vec<(String, String)>;
 
-fn attributes(e: &BytesStart) -> Result<Vec<(String, String)>, String> {
+fn attributes(e: &BytesStart) -> Result<Attributes, String> {
     e.attributes()
         .map(|a| {
             let a = a.map_err(|e| e.to_string())?;
@@ -140,81 +124,8 @@ fn start_of(name: &str, attrs: &[(String, String)], empty: bool) -> Event<'stati
     if empty { Event::Empty(e) } else { Event::Start(e) }
 }
 
-/// The FMI 3.0 events for the source element `e` (`empty`: it has no content).
-fn element(
-    e: &BytesStart,
-    empty: bool,
-    place: &mut Place,
-    reference_of: &dyn Fn(&str) -> Result<String, String>,
-    model_exchange_only: &dyn Fn(&str) -> bool,
-) -> Result<Vec<Event<'static>>, String> {
-    let name = e.name().as_ref().to_owned();
-    let attrs = attributes(e)?;
-    let get = |key: &str| attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.clone());
-    let kept = |keys: &[(&str, &str)]| -> Vec<(String, String)> {
-        keys.iter().filter_map(|&(from, to)| get(from).map(|v| (to.to_owned(), v))).collect()
-    };
-    Ok(match name.as_str() {
-        "fmiModelDescription" => {
-            let mut a = vec![("fmiVersion".to_owned(), "3.0".to_owned())];
-            for (from, to) in [
-                ("modelName", "modelName"),
-                ("guid", "instantiationToken"),
-                ("description", "description"),
-                ("version", "version"),
-                ("generationTool", "generationTool"),
-                ("generationDateAndTime", "generationDateAndTime"),
-                ("variableNamingConvention", "variableNamingConvention"),
-            ] {
-                if let Some(v) = get(from) {
-                    a.push((to.to_owned(), v));
-                }
-            }
-            vec![start_of("fmiModelDescription", &a, empty)]
-        }
-        // Co-Simulation only, until the FMI 3.0 Model Exchange interface exists.
-        "ModelExchange" => vec![],
-        "CoSimulation" => vec![start_of("CoSimulation", &kept(&CO_SIMULATION_ATTRIBUTES), empty)],
-        "SimpleType" => {
-            place.simple_type = get("name");
-            vec![]
-        }
-        "Real" | "Integer" | "Boolean" | "String" if place.simple_type.is_some() => {
-            let kind = kind_of(&name);
-            let mut a = vec![("name".to_owned(), place.simple_type.clone().unwrap_or_default())];
-            a.extend(attrs);
-            vec![start_of(&format!("{}Type", type_element(kind)), &a, true)]
-        }
-        "ModelVariables" => {
-            // The independent variable first: FMI 3.0 requires exactly one.
-            let time = [
-                ("name", "time"),
-                ("valueReference", "0"),
-                ("causality", "independent"),
-                ("variability", "continuous"),
-                ("description", "Simulation time"),
-            ];
-            let time: Vec<_> = time.iter().map(|&(k, v)| (k.to_owned(), v.to_owned())).collect();
-            vec![start_of("ModelVariables", &[], false), start_of("Float64", &time, true)]
-        }
-        "ScalarVariable" => {
-            place.variable = Some(attrs);
-            vec![]
-        }
-        "Real" | "Integer" | "Boolean" | "String" => variable(&name, attrs, place, reference_of)?,
-        "ModelStructure" => vec![start_of("ModelStructure", &[], empty)],
-        "Outputs" => unknowns(place, "Output"),
-        "Derivatives" => unknowns(place, "ContinuousStateDerivative"),
-        "InitialUnknowns" => unknowns(place, "InitialUnknown"),
-        "Unknown" => match place.unknowns {
-            // FMI 3.0 lists the derivatives for Model Exchange only.
-            Some("ContinuousStateDerivative") | None => vec![],
-            Some("InitialUnknown") if get("index").is_some_and(|i| model_exchange_only(&i)) => vec![],
-            Some(element) => vec![start_of(element, &unknown(&attrs, reference_of)?, true)],
-        },
-        // Units, their display units, the log categories and the experiment are the same.
-        _ => vec![start_of(&name, &attrs, empty)],
-    })
+fn owned(pairs: &[(&str, &str)]) -> Attributes {
+    pairs.iter().map(|&(k, v)| (k.to_owned(), v.to_owned())).collect()
 }
 
 fn kind_of(element: &str) -> Kind {
@@ -226,67 +137,196 @@ fn kind_of(element: &str) -> Kind {
     }
 }
 
-/// A ScalarVariable's type element: the FMI 3.0 variable, its attributes merged.
-fn variable(
-    element: &str,
-    attrs: Vec<(String, String)>,
-    place: &mut Place,
-    reference_of: &dyn Fn(&str) -> Result<String, String>,
-) -> Result<Vec<Event<'static>>, String> {
-    let kind = kind_of(element);
-    let mut merged = place.variable.take().ok_or("a type element outside a ScalarVariable")?;
-    let mut start = None;
-    for (key, value) in attrs {
-        match key.as_str() {
-            "derivative" => merged.push((key, reference_of(&value)?)),
-            // FMI 3.0 gives a String's start as a child element.
-            "start" if kind == Kind::String => start = Some(value),
-            _ => merged.push((key, value)),
+impl Translation<'_> {
+    /// Translates the events of the FMI 2.0 document.
+    fn run(&self, fmi2: &str) -> Result<String, String> {
+        let mut reader = Reader::from_str(fmi2);
+        reader.config_mut().trim_text(true);
+        let mut out = Writer::new_with_indent(Vec::new(), b' ', 2);
+        let mut place = Place::default();
+        out.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None))).map_err(|e| e.to_string())?;
+        loop {
+            let events =
+                match reader.read_event().map_err(|e| format!("the FMI 2.0 description does not parse: {e}"))? {
+                    Event::Eof => break,
+                    Event::Decl(_) | Event::Comment(_) | Event::Text(_) => vec![],
+                    Event::Start(e) => self.element(&e, false, &mut place)?,
+                    Event::Empty(e) => self.element(&e, true, &mut place)?,
+                    Event::End(e) => self.end_of(e.name().as_ref(), &mut place),
+                    other => return Err(format!("unexpected XML content: {other:?}")),
+                };
+            for event in events {
+                out.write_event(event).map_err(|e| e.to_string())?;
+            }
+        }
+        String::from_utf8(out.into_inner()).map_err(|e| e.to_string())
+    }
+
+    /// The value reference of the FMI 2.0 variable at 1-based `index`.
+    fn reference_of(&self, index: &str) -> Result<String, String> {
+        self.variable_at(index)
+            .map(|v| v.value_reference.to_string())
+            .ok_or_else(|| format!("index {index} is not a variable"))
+    }
+
+    fn variable_at(&self, index: &str) -> Option<&ScalarVariable> {
+        index.parse::<usize>().ok().and_then(|i| self.vars.get(i.wrapping_sub(1)))
+    }
+
+    /// The FMI 3.0 events for the source element `e` (`empty`: it has no content).
+    fn element(&self, e: &BytesStart, empty: bool, place: &mut Place) -> Result<Vec<Event<'static>>, String> {
+        let name = e.name().as_ref().to_owned();
+        let attrs = attributes(e)?;
+        let get = |key: &str| attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.clone());
+        let kept = |keys: &[(&str, &str)]| -> Attributes {
+            keys.iter().filter_map(|&(from, to)| get(from).map(|v| (to.to_owned(), v))).collect()
+        };
+        Ok(match name.as_str() {
+            "fmiModelDescription" => vec![start_of("fmiModelDescription", &root(&attrs), empty)],
+            "ModelExchange" => {
+                let mut a = kept(&MODEL_EXCHANGE_ATTRIBUTES);
+                let needs = get("completedIntegratorStepNotNeeded").is_some_and(|v| v == "false");
+                a.push(("needsCompletedIntegratorStep".into(), needs.to_string()));
+                vec![start_of("ModelExchange", &a, empty)]
+            }
+            "CoSimulation" => vec![start_of("CoSimulation", &kept(&CO_SIMULATION_ATTRIBUTES), empty)],
+            "SimpleType" => {
+                place.simple_type = get("name");
+                vec![]
+            }
+            "Real" | "Integer" | "Boolean" | "String" if place.simple_type.is_some() => {
+                let mut a = vec![("name".to_owned(), place.simple_type.clone().unwrap_or_default())];
+                a.extend(attrs);
+                vec![start_of(&format!("{}Type", type_element(kind_of(&name))), &a, true)]
+            }
+            "ModelVariables" => {
+                // The independent variable first: FMI 3.0 requires exactly one.
+                let time = owned(&[
+                    ("name", "time"),
+                    ("valueReference", "0"),
+                    ("causality", "independent"),
+                    ("variability", "continuous"),
+                    ("description", "Simulation time"),
+                ]);
+                vec![start_of("ModelVariables", &[], false), start_of("Float64", &time, true)]
+            }
+            "ScalarVariable" => {
+                place.variable = Some(attrs);
+                vec![]
+            }
+            "Real" | "Integer" | "Boolean" | "String" => self.variable(&name, attrs, place)?,
+            "ModelStructure" => vec![start_of("ModelStructure", &[], empty)],
+            "Outputs" => unknowns(place, "Output"),
+            "Derivatives" => unknowns(place, "ContinuousStateDerivative"),
+            "InitialUnknowns" => unknowns(place, "InitialUnknown"),
+            "Unknown" => match place.unknowns {
+                Some(element) if self.listed(element, get("index").as_deref()) => {
+                    vec![start_of(element, &self.unknown(&attrs)?, true)]
+                }
+                _ => vec![],
+            },
+            // Units, their display units, the log categories and the experiment are the same.
+            _ => vec![start_of(&name, &attrs, empty)],
+        })
+    }
+
+    /// Whether an Unknown at `index` is listed as `element`: Co-Simulation alone lists no
+    /// derivatives, and of the initial unknowns neither the states nor the derivatives (the
+    /// FMI 2.0 locals among them).
+    fn listed(&self, element: &str, index: Option<&str>) -> bool {
+        match element {
+            "ContinuousStateDerivative" => self.model_exchange,
+            "InitialUnknown" => {
+                self.model_exchange || index.and_then(|i| self.variable_at(i)).is_none_or(|v| v.causality != "local")
+            }
+            _ => true,
         }
     }
-    let name = type_element(kind);
-    Ok(match start {
-        None => vec![start_of(name, &merged, true)],
-        Some(value) => vec![
-            start_of(name, &merged, false),
-            start_of("Start", &[("value".to_owned(), value)], true),
-            Event::End(quick_xml::events::BytesEnd::new(name)),
-        ],
-    })
+
+    /// A ScalarVariable's type element: the FMI 3.0 variable, its attributes merged.
+    fn variable(&self, element: &str, attrs: Attributes, place: &mut Place) -> Result<Vec<Event<'static>>, String> {
+        let kind = kind_of(element);
+        let mut merged = place.variable.take().ok_or("a type element outside a ScalarVariable")?;
+        let mut start = None;
+        for (key, value) in attrs {
+            match key.as_str() {
+                "derivative" => merged.push((key, self.reference_of(&value)?)),
+                // FMI 3.0 gives a String's start as a child element.
+                "start" if kind == Kind::String => start = Some(value),
+                _ => merged.push((key, value)),
+            }
+        }
+        let name = type_element(kind);
+        Ok(match start {
+            None => vec![start_of(name, &merged, true)],
+            Some(value) => vec![
+                start_of(name, &merged, false),
+                start_of("Start", &[("value".to_owned(), value)], true),
+                Event::End(BytesEnd::new(name)),
+            ],
+        })
+    }
+
+    /// An Unknown's attributes in FMI 3.0: value references for indices.
+    fn unknown(&self, attrs: &[(String, String)]) -> Result<Attributes, String> {
+        let mut out = Vec::new();
+        for (key, value) in attrs {
+            match key.as_str() {
+                "index" => out.insert(0, ("valueReference".to_owned(), self.reference_of(value)?)),
+                "dependencies" => {
+                    let refs: Result<Vec<_>, _> = value.split_whitespace().map(|i| self.reference_of(i)).collect();
+                    out.push((key.clone(), refs?.join(" ")));
+                }
+                _ => out.push((key.clone(), value.clone())),
+            }
+        }
+        Ok(out)
+    }
+
+    /// The FMI 3.0 events for the source's end tag `name`: none for what the translation
+    /// folds into another element or drops, the same end for what it passes through; the
+    /// event indicators close ModelStructure (its last elements in FMI 3.0).
+    fn end_of(&self, name: &str, place: &mut Place) -> Vec<Event<'static>> {
+        match name {
+            "SimpleType" => place.simple_type = None,
+            "Outputs" | "Derivatives" | "InitialUnknowns" => place.unknowns = None,
+            "ScalarVariable" | "Real" | "Integer" | "Boolean" | "String" | "Unknown" => {}
+            "ModelStructure" if self.model_exchange => {
+                let mut events: Vec<_> = self
+                    .indicators
+                    .iter()
+                    .map(|vr| start_of("EventIndicator", &[("valueReference".to_owned(), vr.to_string())], true))
+                    .collect();
+                events.push(Event::End(BytesEnd::new("ModelStructure")));
+                return events;
+            }
+            _ => return vec![Event::End(BytesEnd::new(name.to_owned()))],
+        }
+        vec![]
+    }
+}
+
+/// The root element's attributes in FMI 3.0: the GUID is the instantiation token, and
+/// numberOfEventIndicators is gone (the indicators are named in ModelStructure).
+fn root(attrs: &[(String, String)]) -> Attributes {
+    let mut a = owned(&[("fmiVersion", "3.0")]);
+    for (from, to) in [
+        ("modelName", "modelName"),
+        ("guid", "instantiationToken"),
+        ("description", "description"),
+        ("version", "version"),
+        ("generationTool", "generationTool"),
+        ("generationDateAndTime", "generationDateAndTime"),
+        ("variableNamingConvention", "variableNamingConvention"),
+    ] {
+        if let Some((_, v)) = attrs.iter().find(|(k, _)| k == from) {
+            a.push((to.to_owned(), v.clone()));
+        }
+    }
+    a
 }
 
 fn unknowns(place: &mut Place, element: &'static str) -> Vec<Event<'static>> {
     place.unknowns = Some(element);
     vec![]
-}
-
-/// An Unknown's attributes in FMI 3.0: value references for indices.
-fn unknown(
-    attrs: &[(String, String)],
-    reference_of: &dyn Fn(&str) -> Result<String, String>,
-) -> Result<Vec<(String, String)>, String> {
-    let mut out = Vec::new();
-    for (key, value) in attrs {
-        match key.as_str() {
-            "index" => out.insert(0, ("valueReference".to_owned(), reference_of(value)?)),
-            "dependencies" => {
-                let refs: Result<Vec<_>, _> = value.split_whitespace().map(reference_of).collect();
-                out.push((key.clone(), refs?.join(" ")));
-            }
-            _ => out.push((key.clone(), value.clone())),
-        }
-    }
-    Ok(out)
-}
-
-/// The FMI 3.0 end tag for the source's end tag `name`: none for what the translation
-/// folds into another element or drops, the same for what it passes through.
-fn end_of(name: &str, place: &mut Place) -> Option<String> {
-    match name {
-        "SimpleType" => place.simple_type = None,
-        "Outputs" | "Derivatives" | "InitialUnknowns" => place.unknowns = None,
-        "ScalarVariable" | "Real" | "Integer" | "Boolean" | "String" | "Unknown" | "ModelExchange" => {}
-        _ => return Some(name.to_owned()),
-    }
-    None
 }

@@ -515,20 +515,25 @@ pub unsafe fn completed_integrator_step<M: Model>(
 
 /// # Safety
 /// `c` is any pointer (see [`with`]), with no other call on its instance running.
-pub unsafe fn set_time<M: Model>(c: sys::fmi2Component, time: f64) -> sys::fmi2Status {
+pub unsafe fn set_time<M: Model>(standard: Standard, c: sys::fmi2Component, time: f64) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { with::<M>(c, Function::SetTime, |i| i.set_time(time)) }
+    unsafe { with_in::<M>(standard, c, Function::SetTime, |i| i.set_time(time)) }
 }
 
 /// fmi2SetContinuousStates.
 ///
 /// # Safety
 /// `x` points to `n` values (or is unused if n = 0).
-pub unsafe fn set_continuous_states<M: Model>(c: sys::fmi2Component, x: *const f64, n: usize) -> sys::fmi2Status {
+pub unsafe fn set_continuous_states<M: Model>(
+    standard: Standard,
+    c: sys::fmi2Component,
+    x: *const f64,
+    n: usize,
+) -> sys::fmi2Status {
     let f = Function::SetContinuousStates;
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
+        with_in::<M>(standard, c, f, |i| {
             let x = arg!(i, f, slice(x, n, "x[]"));
             i.set_continuous_states(x)
         })
@@ -540,10 +545,16 @@ pub unsafe fn set_continuous_states<M: Model>(c: sys::fmi2Component, x: *const f
 ///
 /// # Safety
 /// `out` points to `n` writable values (or is unused if n = 0).
-pub unsafe fn get_array<M: Model>(c: sys::fmi2Component, f: Function, out: *mut f64, n: usize) -> sys::fmi2Status {
+pub unsafe fn get_array<M: Model>(
+    standard: Standard,
+    c: sys::fmi2Component,
+    f: Function,
+    out: *mut f64,
+    n: usize,
+) -> sys::fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        with::<M>(c, f, |i| {
+        with_in::<M>(standard, c, f, |i| {
             let out = arg!(i, f, slice_mut(out, n, "the output array"));
             match f {
                 Function::GetDerivatives => i.get_derivatives(out),
@@ -870,7 +881,7 @@ macro_rules! export_fmi2 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetTime(c: sys::fmi2Component, time: sys::fmi2Real) -> sys::fmi2Status {
-                unsafe { ffi::set_time::<M>(c, time) }
+                unsafe { ffi::set_time::<M>(ffi::FMI2, c, time) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetContinuousStates(
@@ -878,7 +889,7 @@ macro_rules! export_fmi2 {
                 x: *const sys::fmi2Real,
                 n: usize,
             ) -> sys::fmi2Status {
-                unsafe { ffi::set_continuous_states::<M>(c, x, n) }
+                unsafe { ffi::set_continuous_states::<M>(ffi::FMI2, c, x, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDerivatives(
@@ -886,7 +897,7 @@ macro_rules! export_fmi2 {
                 dx: *mut sys::fmi2Real,
                 n: usize,
             ) -> sys::fmi2Status {
-                unsafe { ffi::get_array::<M>(c, F::GetDerivatives, dx, n) }
+                unsafe { ffi::get_array::<M>(ffi::FMI2, c, F::GetDerivatives, dx, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetEventIndicators(
@@ -894,7 +905,7 @@ macro_rules! export_fmi2 {
                 z: *mut sys::fmi2Real,
                 n: usize,
             ) -> sys::fmi2Status {
-                unsafe { ffi::get_array::<M>(c, F::GetEventIndicators, z, n) }
+                unsafe { ffi::get_array::<M>(ffi::FMI2, c, F::GetEventIndicators, z, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetContinuousStates(
@@ -902,7 +913,7 @@ macro_rules! export_fmi2 {
                 x: *mut sys::fmi2Real,
                 n: usize,
             ) -> sys::fmi2Status {
-                unsafe { ffi::get_array::<M>(c, F::GetContinuousStates, x, n) }
+                unsafe { ffi::get_array::<M>(ffi::FMI2, c, F::GetContinuousStates, x, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
@@ -910,7 +921,7 @@ macro_rules! export_fmi2 {
                 x: *mut sys::fmi2Real,
                 n: usize,
             ) -> sys::fmi2Status {
-                unsafe { ffi::get_array::<M>(c, F::GetNominalsOfContinuousStates, x, n) }
+                unsafe { ffi::get_array::<M>(ffi::FMI2, c, F::GetNominalsOfContinuousStates, x, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(

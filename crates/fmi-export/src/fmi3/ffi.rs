@@ -8,7 +8,7 @@ use crate::fmi2::StepOutcome;
 use crate::fmi2::ffi::{arg, slice, slice_mut, text, with_in};
 use crate::fmi2::instance::Instance;
 use crate::fmi2::logger::{Logger, Status};
-use crate::fmi2::state::{Function, Standard};
+use crate::fmi2::state::{Function, Interface, Standard};
 use std::ffi::c_char;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -53,7 +53,7 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
                 "requiredIntermediateVariables given, but this FMU has no intermediate update (providesIntermediateUpdate=\"false\")",
             );
         }
-        Instance::<M>::instantiate_fmi3(name, token, log_message, environment, logging_on)
+        Instance::<M>::instantiate_fmi3(Interface::CoSimulation, name, token, log_message, environment, logging_on)
     }));
     match result {
         Ok(Some(instance)) => Instance::into_component(instance),
@@ -61,8 +61,28 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
     }
 }
 
-/// fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution: interfaces this
-/// FMU's FMI 3.0 description does not declare; NULL after a logged reason.
+/// # Safety
+/// The arguments of fmi3InstantiateModelExchange: C strings or NULL, a callback or NULL.
+pub unsafe fn instantiate_model_exchange<M: Model>(
+    instance_name: sys::fmi3String,
+    token: sys::fmi3String,
+    logging_on: sys::fmi3Boolean,
+    environment: sys::fmi3InstanceEnvironment,
+    log_message: sys::fmi3LogMessageCallback,
+) -> sys::fmi3Instance {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: C strings or NULL per the FMI contract.
+        let (name, token) = unsafe { (text(instance_name), text(token)) };
+        Instance::<M>::instantiate_fmi3(Interface::ModelExchange, name, token, log_message, environment, logging_on)
+    }));
+    match result {
+        Ok(Some(instance)) => Instance::into_component(instance),
+        _ => std::ptr::null_mut(),
+    }
+}
+
+/// fmi3InstantiateScheduledExecution: an interface this FMU does not declare; NULL after a
+/// logged reason.
 ///
 /// # Safety
 /// `instance_name` is a C string or NULL.
@@ -78,7 +98,7 @@ pub unsafe fn refuse_instantiation(
         let logger = Logger::fmi3(log_message, environment, name, false, &[]);
         logger.status(
             Status::Error,
-            &format!("{function}: not supported: this FMU's FMI 3.0 interface is Co-Simulation"),
+            &format!("{function}: not supported: this FMU offers Co-Simulation and Model Exchange"),
         );
     }));
     std::ptr::null_mut()
@@ -292,6 +312,102 @@ pub unsafe fn enter_configuration_mode<M: Model>(c: sys::fmi3Instance) -> sys::f
     unsafe { with_in::<M>(FMI3, c, Function::EnterConfigurationMode, |i| i.enter_configuration_mode()) }
 }
 
+/// fmi3EnterEventMode: Model Exchange's event mode; Co-Simulation has none.
+///
+/// # Safety
+/// As [`refuse`].
+pub unsafe fn enter_event_mode<M: Model>(c: sys::fmi3Instance) -> sys::fmi3Status {
+    let f = Function::EnterEventMode;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| match i.interface() {
+            Interface::CoSimulation => i.refuse_named("fmi3EnterEventMode", "hasEventMode=\"false\""),
+            Interface::ModelExchange => i.switch_mode(f, crate::fmi2::InstanceState::EventMode),
+        })
+    }
+}
+
+/// # Safety
+/// FMI contract of fmi3UpdateDiscreteStates: six writable out-pointers (NULL refused).
+pub unsafe fn update_discrete_states<M: Model>(
+    c: sys::fmi3Instance,
+    flags: [*mut sys::fmi3Boolean; 5],
+    next_event_time: *mut f64,
+) -> sys::fmi3Status {
+    let f = Function::NewDiscreteStates;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| {
+            if flags.iter().any(|p| p.is_null()) || next_event_time.is_null() {
+                return i.fail(f, "an out-argument is NULL");
+            }
+            let mut info = crate::fmi2::sys::fmi2EventInfo::default();
+            let status = i.new_discrete_states(&mut info);
+            let values = [
+                info.newDiscreteStatesNeeded,
+                info.terminateSimulation,
+                info.nominalsOfContinuousStatesChanged,
+                info.valuesOfContinuousStatesChanged,
+                info.nextEventTimeDefined,
+            ];
+            for (p, v) in flags.into_iter().zip(values) {
+                *p = v != 0;
+            }
+            *next_event_time = info.nextEventTime;
+            status
+        })
+    }
+}
+
+/// # Safety
+/// FMI contract of fmi3CompletedIntegratorStep: two writable out-pointers (NULL refused).
+pub unsafe fn completed_integrator_step<M: Model>(
+    c: sys::fmi3Instance,
+    enter_event_mode: *mut sys::fmi3Boolean,
+    terminate: *mut sys::fmi3Boolean,
+) -> sys::fmi3Status {
+    let f = Function::CompletedIntegratorStep;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| {
+            if enter_event_mode.is_null() || terminate.is_null() {
+                return i.fail(f, "enterEventMode or terminateSimulation is NULL");
+            }
+            let (mut event, mut stop) = (0, 0);
+            let status = i.completed_integrator_step(&mut event, &mut stop);
+            (*enter_event_mode, *terminate) = (event != 0, stop != 0);
+            status
+        })
+    }
+}
+
+/// fmi3GetNumberOfContinuousStates and fmi3GetNumberOfEventIndicators (`states`: the
+/// former), for a Model Exchange instance.
+///
+/// # Safety
+/// `n` is writable or NULL (refused).
+pub unsafe fn count<M: Model>(
+    c: sys::fmi3Instance,
+    name: &'static str,
+    states: bool,
+    n: *mut usize,
+) -> sys::fmi3Status {
+    let f = if states { Function::GetContinuousStates } else { Function::GetEventIndicators };
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| {
+            if i.interface() != Interface::ModelExchange {
+                return i.refuse_named(name, "a Model Exchange function, but the instance is for Co-Simulation");
+            }
+            if n.is_null() {
+                return i.fail_named(name, "the count's pointer is NULL");
+            }
+            *n = if states { M::CONTINUOUS_STATES } else { M::EVENT_INDICATORS };
+            Status::Ok
+        })
+    }
+}
+
 /// A function whose state check no call sequence of this FMU passes (fmi3EnterStepMode
 /// without event mode, fmi3ExitConfigurationMode without configuration mode): the check's
 /// refusal, or `why` should it ever pass.
@@ -339,14 +455,14 @@ macro_rules! export_fmi3 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateModelExchange(
                 name: sys::fmi3String,
-                _token: sys::fmi3String,
+                token: sys::fmi3String,
                 _resources: sys::fmi3String,
                 _visible: sys::fmi3Boolean,
-                _logging_on: sys::fmi3Boolean,
+                logging_on: sys::fmi3Boolean,
                 environment: sys::fmi3InstanceEnvironment,
                 log: sys::fmi3LogMessageCallback,
             ) -> sys::fmi3Instance {
-                unsafe { ffi::refuse_instantiation("fmi3InstantiateModelExchange", name, environment, log) }
+                unsafe { ffi::instantiate_model_exchange::<M>(name, token, logging_on, environment, log) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
@@ -425,7 +541,7 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterEventMode(c: sys::fmi3Instance) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3EnterEventMode", "hasEventMode=\"false\"") }
+                unsafe { ffi::enter_event_mode::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3Terminate(c: sys::fmi3Instance) -> sys::fmi3Status {
@@ -913,135 +1029,91 @@ macro_rules! export_fmi3 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
                 c: sys::fmi3Instance,
-                _need_update: *mut sys::fmi3Boolean,
-                _terminate: *mut sys::fmi3Boolean,
-                _nominals_changed: *mut sys::fmi3Boolean,
-                _values_changed: *mut sys::fmi3Boolean,
-                _next_defined: *mut sys::fmi3Boolean,
-                _next: *mut f64,
+                need_update: *mut sys::fmi3Boolean,
+                terminate: *mut sys::fmi3Boolean,
+                nominals_changed: *mut sys::fmi3Boolean,
+                values_changed: *mut sys::fmi3Boolean,
+                next_defined: *mut sys::fmi3Boolean,
+                next: *mut f64,
             ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3UpdateDiscreteStates", "hasEventMode=\"false\"") }
+                unsafe {
+                    ffi::update_discrete_states::<M>(
+                        c,
+                        [need_update, terminate, nominals_changed, values_changed, next_defined],
+                        next,
+                    )
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: sys::fmi3Instance) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(
-                        c,
-                        "fmi3EnterContinuousTimeMode",
-                        "the FMI 3.0 description declares Co-Simulation only",
-                    )
-                }
+                unsafe { ffi2::simple::<M>(FMI3, c, F::EnterContinuousTimeMode) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
                 c: sys::fmi3Instance,
                 _no_set_prior: sys::fmi3Boolean,
-                _enter_event_mode: *mut sys::fmi3Boolean,
-                _terminate: *mut sys::fmi3Boolean,
+                enter_event_mode: *mut sys::fmi3Boolean,
+                terminate: *mut sys::fmi3Boolean,
             ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(
-                        c,
-                        "fmi3CompletedIntegratorStep",
-                        "the FMI 3.0 description declares Co-Simulation only",
-                    )
-                }
+                unsafe { ffi::completed_integrator_step::<M>(c, enter_event_mode, terminate) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetTime(c: sys::fmi3Instance, _time: f64) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3SetTime", "the FMI 3.0 description declares Co-Simulation only") }
+            pub unsafe extern "C" fn fmi3SetTime(c: sys::fmi3Instance, time: f64) -> sys::fmi3Status {
+                unsafe { ffi2::set_time::<M>(FMI3, c, time) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetContinuousStates(
                 c: sys::fmi3Instance,
-                _x: *const f64,
-                _n: usize,
+                x: *const f64,
+                n: usize,
             ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(
-                        c,
-                        "fmi3SetContinuousStates",
-                        "the FMI 3.0 description declares Co-Simulation only",
-                    )
-                }
+                unsafe { ffi2::set_continuous_states::<M>(FMI3, c, x, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
                 c: sys::fmi3Instance,
-                _dx: *mut f64,
-                _n: usize,
+                dx: *mut f64,
+                n: usize,
             ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(
-                        c,
-                        "fmi3GetContinuousStateDerivatives",
-                        "the FMI 3.0 description declares Co-Simulation only",
-                    )
-                }
+                unsafe { ffi2::get_array::<M>(FMI3, c, F::GetDerivatives, dx, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetEventIndicators(
                 c: sys::fmi3Instance,
-                _z: *mut f64,
-                _n: usize,
+                z: *mut f64,
+                n: usize,
             ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(c, "fmi3GetEventIndicators", "the FMI 3.0 description declares Co-Simulation only")
-                }
+                unsafe { ffi2::get_array::<M>(FMI3, c, F::GetEventIndicators, z, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetContinuousStates(
                 c: sys::fmi3Instance,
-                _x: *mut f64,
-                _n: usize,
+                x: *mut f64,
+                n: usize,
             ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(
-                        c,
-                        "fmi3GetContinuousStates",
-                        "the FMI 3.0 description declares Co-Simulation only",
-                    )
-                }
+                unsafe { ffi2::get_array::<M>(FMI3, c, F::GetContinuousStates, x, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
                 c: sys::fmi3Instance,
-                _nominals: *mut f64,
-                _n: usize,
+                nominals: *mut f64,
+                n: usize,
             ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(
-                        c,
-                        "fmi3GetNominalsOfContinuousStates",
-                        "the FMI 3.0 description declares Co-Simulation only",
-                    )
-                }
+                unsafe { ffi2::get_array::<M>(FMI3, c, F::GetNominalsOfContinuousStates, nominals, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
                 c: sys::fmi3Instance,
-                _n: *mut usize,
+                n: *mut usize,
             ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(
-                        c,
-                        "fmi3GetNumberOfEventIndicators",
-                        "the FMI 3.0 description declares Co-Simulation only",
-                    )
-                }
+                unsafe { ffi::count::<M>(c, "fmi3GetNumberOfEventIndicators", false, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
                 c: sys::fmi3Instance,
-                _n: *mut usize,
+                n: *mut usize,
             ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(
-                        c,
-                        "fmi3GetNumberOfContinuousStates",
-                        "the FMI 3.0 description declares Co-Simulation only",
-                    )
-                }
+                unsafe { ffi::count::<M>(c, "fmi3GetNumberOfContinuousStates", true, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterStepMode(c: sys::fmi3Instance) -> sys::fmi3Status {
@@ -1089,13 +1161,7 @@ macro_rules! export_fmi3 {
                 _clock: sys::fmi3ValueReference,
                 _time: f64,
             ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(
-                        c,
-                        "fmi3ActivateModelPartition",
-                        "the FMI 3.0 description declares Co-Simulation only",
-                    )
-                }
+                unsafe { ffi::refuse::<M>(c, "fmi3ActivateModelPartition", "no Scheduled Execution") }
             }
         };
     };

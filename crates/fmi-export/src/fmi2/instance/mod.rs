@@ -129,20 +129,29 @@ impl<M: Model> Instance<M> {
         Some(instance)
     }
 
-    /// An FMI 3.0 Co-Simulation instance (fmi3InstantiateCoSimulation, its arguments
-    /// checked by the caller but the token): `None` after a logged reason.
+    /// An FMI 3.0 instance for `interface` (fmi3InstantiateCoSimulation or
+    /// fmi3InstantiateModelExchange, their other arguments checked by the caller): `None`
+    /// after a logged reason.
     pub fn instantiate_fmi3(
+        interface: Interface,
         instance_name: Option<&str>,
         token: Option<&str>,
         logger: crate::fmi3::sys::fmi3LogMessageCallback,
         environment: crate::fmi3::sys::fmi3InstanceEnvironment,
         logging_on: bool,
     ) -> Option<Box<Self>> {
+        let function = match interface {
+            Interface::CoSimulation => "fmi3InstantiateCoSimulation",
+            Interface::ModelExchange => "fmi3InstantiateModelExchange",
+        };
         let refuse = |message: String| {
             let bare = Logger::fmi3(logger, environment, instance_name.unwrap_or("?"), false, &[]);
-            bare.status(Status::Error, &format!("fmi3InstantiateCoSimulation: {message}"));
+            bare.status(Status::Error, &format!("{function}: {message}"));
             None
         };
+        if interface == Interface::ModelExchange && !M::MODEL_EXCHANGE {
+            return refuse("this FMU supports Co-Simulation only".into());
+        }
         let Some(name) = instance_name.filter(|n| !n.is_empty()) else {
             return refuse("instanceName is NULL, empty or not UTF-8".into());
         };
@@ -163,11 +172,11 @@ impl<M: Model> Instance<M> {
             stale: true,
             fmu_states: Vec::new(),
             strings: Vec::new(),
-            interface: Interface::CoSimulation,
+            interface,
             standard: Standard::Fmi3,
             importer_states: false,
         });
-        instance.event(&format!("fmi3InstantiateCoSimulation: instance '{name}' of {}", M::MODEL_IDENTIFIER));
+        instance.event(&format!("{function}: instance '{name}' of {} for {interface}", M::MODEL_IDENTIFIER));
         Some(instance)
     }
 
