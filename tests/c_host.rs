@@ -1,6 +1,7 @@
 //! The C host of examples/c-host: compiled with the system's C compiler against the official
 //! FMI 2.0 headers that fmi-sys ships, run on the extracted FMU with the biped knee set, as
-//! a third-party biped simulator embeds the FMU (dlopen, 1 kHz, kinematic coupling).
+//! a third-party biped simulator embeds the FMU (dlopen, 1 kHz, kinematic coupling); and the
+//! same source built against the FMI 3.0 headers, run on the FMI 3.0 FMU.
 
 mod common;
 // The headers, the compiler command, the extraction and the preset, as `cargo xtask c-host`
@@ -22,7 +23,7 @@ fn the_c_host_runs_a_knee_gait_cycle_at_1_khz() {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let headers = c_host::fmi2_headers(&c_host::cargo_metadata(&cargo, root).unwrap()).unwrap();
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let built = c_host::compile(&cc, &headers, &root.join(c_host::SOURCE), &host)
+    let built = c_host::compile(&cc, &headers, &root.join(c_host::SOURCE), &host, false)
         .output()
         .expect("a C compiler (cc) is installed");
     assert!(built.status.success(), "{cc} failed:\n{}", String::from_utf8_lossy(&built.stderr));
@@ -54,5 +55,42 @@ fn the_c_host_runs_a_knee_gait_cycle_at_1_khz() {
     // ends within the last 10 ms of pumping above it (at most about 0.5 bar).
     let target = 2.8e6;
     assert!((target..target + 0.5e5).contains(&rp_at(1.3)), "Rp at the end {} Pa", rp_at(1.3));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The FMI 3.0 FMU beside target/fmu/ieha.fmu (or $IEHA_FMU3).
+fn fmi3_fmu() -> std::path::PathBuf {
+    std::env::var_os("IEHA_FMU3").map(Into::into).unwrap_or_else(|| common::fmu_path().with_file_name("ieha-fmi3.fmu"))
+}
+
+/// Builds the host for `fmi3` or FMI 2.0 into `dir` and runs it on `fmu` with the knee set:
+/// its standard output.
+fn run_host(root: &Path, dir: &Path, fmu: &Path, fmi3: bool) -> String {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let metadata = c_host::cargo_metadata(&cargo, root).unwrap();
+    let headers = c_host::headers(&metadata, if fmi3 { 3 } else { 2 }).unwrap();
+    let host = dir.join(if fmi3 { "ieha_host3" } else { "ieha_host2" });
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let built = c_host::compile(&cc, &headers, &root.join(c_host::SOURCE), &host, fmi3).output().expect("cc runs");
+    assert!(built.status.success(), "{cc} failed:\n{}", String::from_utf8_lossy(&built.stderr));
+    let extracted = dir.join(if fmi3 { "fmu3" } else { "fmu2" });
+    c_host::extract(fmu, &extracted).unwrap();
+    let run = Command::new(&host).arg(&extracted).args(c_host::knee_preset(root).unwrap()).output().unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout).into_owned();
+    assert!(run.status.success(), "the host failed:\n{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
+    stdout
+}
+
+#[test]
+fn the_c_host_built_against_the_fmi3_headers_runs_the_fmi3_fmu_to_the_same_numbers() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("ieha-c-host3-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fmi2 = run_host(root, &dir, &common::fmu_path(), false);
+    let fmi3 = run_host(root, &dir, &fmi3_fmu(), true);
+    // One library, one model: every printed digit is the same, and the run is the knee's.
+    assert_eq!(fmi3, fmi2);
+    assert_eq!(fmi3.lines().filter(|l| !l.starts_with('#')).count(), 131, "a header and a row every 10 ms");
+    assert!(fmi3.lines().last().unwrap().contains("failed calls 0"));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,18 +1,21 @@
 /*
- * A minimal FMI 2.0 Co-Simulation host in C, as a third-party biped simulator embeds the
- * IEHA FMU: it loads binaries/linux64/ieha.so from an extracted FMU with dlopen, reads the
- * GUID and the value references from modelDescription.xml by name, and runs one gait cycle
+ * A minimal FMI Co-Simulation host in C, as a third-party biped simulator embeds the IEHA
+ * FMU: it loads the binary of an extracted FMU with dlopen, reads the GUID (instantiation
+ * token) and the value references from modelDescription.xml by name, and runs one gait cycle
  * of a knee at 1 kHz with the kinematic coupling (load.mode = 1): the host owns the joint
- * motion, gives the rod position and velocity each step, and reads the rod force back.
+ * motion, gives the rod position and velocity each step, and reads the rod force back. The
+ * same source is an FMI 2.0 host and, built with -DFMI_VERSION=3 against the FMI 3.0 headers,
+ * an FMI 3.0 host (of target/fmu/ieha-fmi3.fmu).
  *
- *   cc -std=c99 -Wall -Wextra -I <fmi2 headers> ieha_host.c -ldl -o ieha_host
+ *   cc -std=c99 -Wall -Wextra -I <fmi2 headers> ieha_host.c -ldl -lm -o ieha_host
+ *   cc -std=c99 -Wall -Wextra -DFMI_VERSION=3 -I <fmi3 headers> ieha_host.c -ldl -lm -o ieha_host3
  *   ./ieha_host <extracted fmu dir> [name=value ...]
  *
  * The name=value pairs are start values of parameters (a preset such as
  * presets/biped_knee.ssv); Real or Integer as the XML declares. Output: a CSV row every
  * 10 ms on stdout (time, knee angle, wanted angle, rod position, spool, storage, rod force,
  * p_A, p_Rp),
- * then a summary line. Exit status 0 only if every FMI call returned fmi2OK.
+ * then a summary line. Exit status 0 only if every FMI call returned OK.
  *
  * The gait (synthetic, documented in docs/examples.md, "C host"): swing of 0.52 s, a knee
  * flexion of 60 degrees in 0.25 s then its extension in 0.27 s, each a smootherstep, then
@@ -33,8 +36,22 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The official FMI 2.0 types and function types (fmi-sys ships the headers). */
+/* The official types and function types (fmi-sys ships the headers of both standards). */
+#if FMI_VERSION == 3
+#include "fmi3FunctionTypes.h"
+typedef fmi3ValueReference ValueReference;
+typedef fmi3Status Status;
+#define STATUS_OK fmi3OK
+#define BINARY "binaries/x86_64-linux/ieha.so"
+#define TOKEN "instantiationToken"
+#else
 #include "fmi2FunctionTypes.h"
+typedef fmi2ValueReference ValueReference;
+typedef fmi2Status Status;
+#define STATUS_OK fmi2OK
+#define BINARY "binaries/linux64/ieha.so"
+#define TOKEN "guid"
+#endif
 
 static const double PI = 3.14159265358979323846;
 
@@ -76,36 +93,61 @@ static int attribute(const char *element, const char *name, char *out, size_t si
 typedef enum { REAL, INTEGER, BOOLEAN, UNKNOWN } Kind;
 
 typedef struct {
-    fmi2ValueReference vr;
+    ValueReference vr;
     Kind kind;
 } Variable;
 
+/* The element that declares variable `name` (FMI 2.0: its ScalarVariable, whose child is the
+ * type; FMI 3.0: the type element itself), or NULL. */
+static const char *declaration(const char *xml, const char *name) {
+    char key[160];
+    snprintf(key, sizeof key, " name=\"%s\"", name);
+    for (const char *at = strstr(xml, key); at; at = strstr(at + 1, key)) {
+        const char *open = at;
+        while (open > xml && *open != '<') open--;
+        if (!strncmp(open, "<ScalarVariable ", 16) || !strncmp(open, "<Float64 ", 9) || !strncmp(open, "<Int32 ", 7) ||
+            !strncmp(open, "<Boolean ", 9))
+            return open;
+    }
+    return NULL;
+}
+
+/* The element that carries the type and the start value. */
+static const char *typed(const char *element) {
+    if (strncmp(element, "<ScalarVariable ", 16)) return element;
+    const char *body = strchr(element, '>');
+    while (body && (body[1] == '\n' || body[1] == ' ' || body[1] == '\r')) body++;
+    return body ? strchr(body, '<') : NULL;
+}
+
 static Variable variable(const char *xml, const char *name) {
     Variable v = {0, UNKNOWN};
-    char key[160], number[32];
-    snprintf(key, sizeof key, "<ScalarVariable name=\"%s\"", name);
-    const char *at = strstr(xml, key);
+    char number[32];
+    const char *at = declaration(xml, name);
     if (!at || !attribute(at, "valueReference", number, sizeof number)) return v;
-    v.vr = (fmi2ValueReference)strtoul(number, NULL, 10);
-    const char *body = strchr(at, '>');
-    while (body && (body[1] == '\n' || body[1] == ' ' || body[1] == '\r')) body++;
-    const char *type = body ? strchr(body, '<') : NULL;
-    if (type && !strncmp(type, "<Real", 5)) v.kind = REAL;
-    else if (type && !strncmp(type, "<Integer", 8)) v.kind = INTEGER;
+    v.vr = (ValueReference)strtoul(number, NULL, 10);
+    const char *type = typed(at);
+    if (type && (!strncmp(type, "<Real", 5) || !strncmp(type, "<Float64", 8))) v.kind = REAL;
+    else if (type && (!strncmp(type, "<Integer", 8) || !strncmp(type, "<Int32", 6))) v.kind = INTEGER;
     else if (type && !strncmp(type, "<Boolean", 8)) v.kind = BOOLEAN;
     return v;
 }
 
 static double real_start(const char *xml, const char *name) {
-    char key[160], value[64];
-    snprintf(key, sizeof key, "<ScalarVariable name=\"%s\"", name);
-    const char *at = strstr(xml, key);
-    const char *type = at ? strstr(at, "<Real") : NULL;
+    char value[64];
+    const char *at = declaration(xml, name);
+    const char *type = at ? typed(at) : NULL;
     return type && attribute(type, "start", value, sizeof value) ? strtod(value, NULL) : NAN;
 }
 
 /* ---------------------------------------------------------------------------------------- */
 
+#if FMI_VERSION == 3
+static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message) {
+    (void)env;
+    fprintf(stderr, "[%s status %d] %s\n", category ? category : "?", (int)status, message);
+}
+#else
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
     (void)env;
@@ -116,11 +158,12 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     fputc('\n', stderr);
     va_end(args);
 }
+#endif
 
 static int failures = 0;
 
-static void check(fmi2Status status, const char *what) {
-    if (status != fmi2OK) {
+static void check(Status status, const char *what) {
+    if (status != STATUS_OK) {
         fprintf(stderr, "%s returned status %d\n", what, (int)status);
         failures++;
     }
@@ -155,7 +198,103 @@ static int gait(double t, double *angle, double *rate) {
     return 1;
 }
 
-#define FMI(name) name##TYPE *name = (name##TYPE *)dlsym(so, #name)
+/* ---------------------------------------------------------------------------------------- */
+/* The calls the host makes, in either standard: the functions from the library, and the
+ * few places where the two differ (instantiation, the experiment, value counts, Booleans,
+ * the step's out-arguments). */
+
+#define FMI(name) static name##TYPE *name
+#define LOAD(name) (name = (name##TYPE *)dlsym(so, #name)) != NULL
+
+#if FMI_VERSION == 3
+typedef fmi3Instance Instance;
+FMI(fmi3InstantiateCoSimulation);
+FMI(fmi3EnterInitializationMode);
+FMI(fmi3ExitInitializationMode);
+FMI(fmi3SetFloat64);
+FMI(fmi3SetInt32);
+FMI(fmi3SetBoolean);
+FMI(fmi3GetFloat64);
+FMI(fmi3DoStep);
+FMI(fmi3Terminate);
+FMI(fmi3FreeInstance);
+
+static int load(void *so) {
+    return LOAD(fmi3InstantiateCoSimulation) && LOAD(fmi3EnterInitializationMode) && LOAD(fmi3ExitInitializationMode) &&
+           LOAD(fmi3SetFloat64) && LOAD(fmi3SetInt32) && LOAD(fmi3SetBoolean) && LOAD(fmi3GetFloat64) &&
+           LOAD(fmi3DoStep) && LOAD(fmi3Terminate) && LOAD(fmi3FreeInstance);
+}
+static Instance instantiate(const char *token, const char *resources) {
+    return fmi3InstantiateCoSimulation("knee", token, resources, fmi3False, fmi3False, fmi3False, fmi3False, NULL, 0, NULL,
+                                       logger, NULL);
+}
+static Status start(Instance c, double stop) { return fmi3EnterInitializationMode(c, fmi3False, 0.0, 0.0, fmi3True, stop); }
+static Status exit_initialization(Instance c) { return fmi3ExitInitializationMode(c); }
+static Status set_real(Instance c, const ValueReference *vr, size_t n, const double *v) {
+    return fmi3SetFloat64(c, vr, n, v, n);
+}
+static Status set_integer(Instance c, ValueReference vr, int value) {
+    fmi3Int32 n = value;
+    return fmi3SetInt32(c, &vr, 1, &n, 1);
+}
+static Status set_boolean(Instance c, ValueReference vr, int value) {
+    fmi3Boolean b = value != 0;
+    return fmi3SetBoolean(c, &vr, 1, &b, 1);
+}
+static Status get_real(Instance c, const ValueReference *vr, size_t n, double *v) {
+    return fmi3GetFloat64(c, vr, n, v, n);
+}
+static Status do_step(Instance c, double t, double h) {
+    fmi3Boolean event, terminate, early;
+    fmi3Float64 reached;
+    return fmi3DoStep(c, t, h, fmi3True, &event, &terminate, &early, &reached);
+}
+static Status terminate(Instance c) { return fmi3Terminate(c); }
+static void free_instance(Instance c) { fmi3FreeInstance(c); }
+#else
+typedef fmi2Component Instance;
+FMI(fmi2Instantiate);
+FMI(fmi2SetupExperiment);
+FMI(fmi2EnterInitializationMode);
+FMI(fmi2ExitInitializationMode);
+FMI(fmi2SetReal);
+FMI(fmi2SetInteger);
+FMI(fmi2SetBoolean);
+FMI(fmi2GetReal);
+FMI(fmi2DoStep);
+FMI(fmi2Terminate);
+FMI(fmi2FreeInstance);
+
+static int load(void *so) {
+    return LOAD(fmi2Instantiate) && LOAD(fmi2SetupExperiment) && LOAD(fmi2EnterInitializationMode) &&
+           LOAD(fmi2ExitInitializationMode) && LOAD(fmi2SetReal) && LOAD(fmi2SetInteger) && LOAD(fmi2SetBoolean) &&
+           LOAD(fmi2GetReal) && LOAD(fmi2DoStep) && LOAD(fmi2Terminate) && LOAD(fmi2FreeInstance);
+}
+static fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+static Instance instantiate(const char *guid, const char *resources) {
+    return fmi2Instantiate("knee", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
+}
+static Status start(Instance c, double stop) {
+    Status s = fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, stop);
+    return s == fmi2OK ? fmi2EnterInitializationMode(c) : s;
+}
+static Status exit_initialization(Instance c) { return fmi2ExitInitializationMode(c); }
+static Status set_real(Instance c, const ValueReference *vr, size_t n, const double *v) {
+    return fmi2SetReal(c, vr, n, v);
+}
+static Status set_integer(Instance c, ValueReference vr, int value) {
+    fmi2Integer n = value;
+    return fmi2SetInteger(c, &vr, 1, &n);
+}
+static Status set_boolean(Instance c, ValueReference vr, int value) {
+    fmi2Boolean b = value ? fmi2True : fmi2False;
+    return fmi2SetBoolean(c, &vr, 1, &b);
+}
+static Status get_real(Instance c, const ValueReference *vr, size_t n, double *v) { return fmi2GetReal(c, vr, n, v); }
+static Status do_step(Instance c, double t, double h) { return fmi2DoStep(c, t, h, fmi2True); }
+static Status terminate(Instance c) { return fmi2Terminate(c); }
+static void free_instance(Instance c) { fmi2FreeInstance(c); }
+#endif
 
 int main(int argc, char **argv) {
     if (argc < 2) {
@@ -172,31 +311,18 @@ int main(int argc, char **argv) {
     }
     char guid[128];
     const char *root = strstr(xml, "<fmiModelDescription");
-    if (!root || !attribute(root, "guid", guid, sizeof guid)) {
-        fprintf(stderr, "no guid in %s\n", path);
+    if (!root || !attribute(root, TOKEN, guid, sizeof guid)) {
+        fprintf(stderr, "no %s in %s\n", TOKEN, path);
         return 2;
     }
-    snprintf(path, sizeof path, "%s/binaries/linux64/ieha.so", dir);
+    snprintf(path, sizeof path, "%s/%s", dir, BINARY);
     void *so = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!so) {
         fprintf(stderr, "dlopen: %s\n", dlerror());
         return 2;
     }
-    FMI(fmi2Instantiate);
-    FMI(fmi2SetupExperiment);
-    FMI(fmi2EnterInitializationMode);
-    FMI(fmi2ExitInitializationMode);
-    FMI(fmi2SetReal);
-    FMI(fmi2SetInteger);
-    FMI(fmi2SetBoolean);
-    FMI(fmi2GetReal);
-    FMI(fmi2DoStep);
-    FMI(fmi2Terminate);
-    FMI(fmi2FreeInstance);
-    if (!fmi2Instantiate || !fmi2SetupExperiment || !fmi2EnterInitializationMode || !fmi2ExitInitializationMode ||
-        !fmi2SetReal || !fmi2SetInteger || !fmi2SetBoolean || !fmi2GetReal || !fmi2DoStep || !fmi2Terminate ||
-        !fmi2FreeInstance) {
-        fprintf(stderr, "%s lacks an FMI 2.0 function\n", path);
+    if (!load(so)) {
+        fprintf(stderr, "%s lacks a function the host calls\n", path);
         return 2;
     }
 
@@ -210,7 +336,7 @@ int main(int argc, char **argv) {
             return 2;
         }
     }
-    fmi2ValueReference out_vr[4];
+    ValueReference out_vr[4];
     for (int k = 0; k < 4; k++) {
         out_vars[k] = variable(xml, outputs[k]);
         out_vr[k] = out_vars[k].vr;
@@ -228,18 +354,15 @@ int main(int argc, char **argv) {
     /* Rp's initial pressure: the storage mode recharges it to that, then stops pumping. */
     double rp_target = real_start(xml, "pump.supply_pressure");
 
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     snprintf(path, sizeof path, "file://%s/resources", dir);
-    fmi2Component c = fmi2Instantiate("knee", fmi2CoSimulation, guid, path, &callbacks, fmi2False, fmi2False);
+    Instance c = instantiate(guid, path);
     if (!c) {
-        fprintf(stderr, "fmi2Instantiate failed\n");
+        fprintf(stderr, "the instantiation failed\n");
         return 1;
     }
     const double h = 1e-3, cycle = 1.3;
-    check(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, cycle), "fmi2SetupExperiment");
-    check(fmi2EnterInitializationMode(c), "fmi2EnterInitializationMode");
-    fmi2Integer kinematic = 1;
-    check(fmi2SetInteger(c, &in[4].vr, 1, &kinematic), "fmi2SetInteger(load.mode)");
+    check(start(c, cycle), "the experiment and initialization mode");
+    check(set_integer(c, in[4].vr, 1), "set load.mode");
     for (int k = 2; k < argc; k++) {
         char name[160];
         const char *eq = strchr(argv[k], '=');
@@ -252,10 +375,9 @@ int main(int argc, char **argv) {
         Variable v = variable(xml, name);
         double value = strtod(eq + 1, NULL);
         if (v.kind == REAL) {
-            check(fmi2SetReal(c, &v.vr, 1, &value), name);
+            check(set_real(c, &v.vr, 1, &value), name);
         } else if (v.kind == INTEGER) {
-            fmi2Integer n = (fmi2Integer)value;
-            check(fmi2SetInteger(c, &v.vr, 1, &n), name);
+            check(set_integer(c, v.vr, (int)value), name);
         } else {
             fprintf(stderr, "%s: not a Real or Integer parameter\n", name);
             return 2;
@@ -271,9 +393,9 @@ int main(int argc, char **argv) {
     /* The rod's starting position must be in place before initialization. */
     const double lever = 0.03, centre = 30.0 * PI / 180.0;
     double y0 = -lever * centre, zero = 0.0;
-    check(fmi2SetReal(c, &in[1].vr, 1, &y0), "fmi2SetReal(load.position)");
-    check(fmi2SetReal(c, &in[2].vr, 1, &zero), "fmi2SetReal(load.velocity)");
-    check(fmi2ExitInitializationMode(c), "fmi2ExitInitializationMode");
+    check(set_real(c, &in[1].vr, 1, &y0), "set load.position");
+    check(set_real(c, &in[2].vr, 1, &zero), "set load.velocity");
+    check(exit_initialization(c), "the end of initialization");
 
     /* Flow of the pump per metre of eccentricity (2.9): Q = 2 N Sp E f. */
     const double flow_per_e = 2.0 * pistons * piston_area * speed / (2.0 * PI);
@@ -297,14 +419,14 @@ int main(int argc, char **argv) {
          * then only sets how fast the pump recharges Rp from Ratm, up to its initial
          * pressure. */
         if (stance) x = rp < rp_target ? -0.95 * e_max : 0.0;
-        fmi2Boolean storage = stance ? fmi2True : fmi2False;
+        int storage = stance;
         /* The rod where the host's joint is, moving at its rate (kinematic coupling). */
         double in_values[3] = {x, lever * (angle - centre), lever * rate};
-        check(fmi2SetReal(c, (fmi2ValueReference[]){in[0].vr, in[1].vr, in[2].vr}, 3, in_values), "fmi2SetReal");
-        check(fmi2SetBoolean(c, &in[3].vr, 1, &storage), "fmi2SetBoolean(storage.active)");
-        check(fmi2DoStep(c, t, h, fmi2True), "fmi2DoStep");
+        check(set_real(c, (ValueReference[]){in[0].vr, in[1].vr, in[2].vr}, 3, in_values), "set the inputs");
+        check(set_boolean(c, in[3].vr, storage), "set storage.active");
+        check(do_step(c, t, h), "the step");
         double o[4];
-        check(fmi2GetReal(c, out_vr, 4, o), "fmi2GetReal");
+        check(get_real(c, out_vr, 4, o), "get the outputs");
         if (failures) break;
         rp = o[3];
         /* The joint under the rod's torque and gravity. */
@@ -318,13 +440,13 @@ int main(int argc, char **argv) {
         if (!stance) rp_swing_end = o[3];
         if ((k + 1) % 10 == 0) {
             printf("%.3f,%.2f,%.2f,%.6f,%.6e,%d,%.3f,%.1f,%.1f\n", t + h, angle * 180.0 / PI, wanted * 180.0 / PI, o[1], x,
-                   (int)storage, o[0], o[2], o[3]);
+                   storage, o[0], o[2], o[3]);
         }
     }
     double rp_end;
-    check(fmi2GetReal(c, &out_vr[3], 1, &rp_end), "fmi2GetReal");
-    check(fmi2Terminate(c), "fmi2Terminate");
-    fmi2FreeInstance(c);
+    check(get_real(c, &out_vr[3], 1, &rp_end), "get accumulator.pressure");
+    check(terminate(c), "the termination");
+    free_instance(c);
     dlclose(so);
     free(xml);
     printf("# steps %d, failed calls %d, peak |rod.force| %.1f N, peak tracking error %.2f deg, Rp %.2f bar after the "

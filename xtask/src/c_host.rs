@@ -1,5 +1,5 @@
 //! The C host of examples/c-host, shared by `cargo xtask c-host` and tests/c_host.rs (which
-//! includes this file): the FMI 2.0 headers that fmi-sys ships, the compiler command, the
+//! includes this file): the FMI 2.0 and 3.0 headers that fmi-sys ships, the compiler command, the
 //! extracted FMU and the knee preset. It needs std, serde_json, zip and the crate's `ssv`
 //! module (xtask/src/ssv.rs, which tests/c_host.rs includes too).
 
@@ -25,6 +25,11 @@ pub fn cargo_metadata(cargo: &str, workspace: &Path) -> Result<serde_json::Value
 /// The directory of fmi-sys' FMI 2.0 headers (fmi-sys is a dev-dependency: the metadata
 /// lists it, and cargo has its sources once it resolved the workspace).
 pub fn fmi2_headers(metadata: &serde_json::Value) -> Result<PathBuf, String> {
+    headers(metadata, 2)
+}
+
+/// The directory of fmi-sys' headers of FMI `version` (2 or 3).
+pub fn headers(metadata: &serde_json::Value, version: u32) -> Result<PathBuf, String> {
     let manifest = metadata["packages"]
         .as_array()
         .into_iter()
@@ -32,22 +37,24 @@ pub fn fmi2_headers(metadata: &serde_json::Value) -> Result<PathBuf, String> {
         .find(|p| p["name"] == "fmi-sys")
         .and_then(|p| p["manifest_path"].as_str())
         .ok_or("cargo metadata lists no fmi-sys package")?;
-    let headers = Path::new(manifest).parent().ok_or("fmi-sys has no directory")?.join("fmi-standard2/headers");
-    if headers.join("fmi2FunctionTypes.h").is_file() {
+    let dir = Path::new(manifest).parent().ok_or("fmi-sys has no directory")?;
+    let headers = dir.join(format!("fmi-standard{version}/headers"));
+    if headers.join(format!("fmi{version}FunctionTypes.h")).is_file() {
         Ok(headers)
     } else {
-        Err(format!("no FMI 2.0 headers in {}", headers.display()))
+        Err(format!("no FMI {version}.0 headers in {}", headers.display()))
     }
 }
 
-/// The compiler command: C99, every warning an error, against the official headers.
-pub fn compile(cc: &str, headers: &Path, source: &Path, output: &Path) -> Command {
+/// The compiler command: C99, every warning an error, against the official headers of FMI 2.0
+/// (or 3.0 with `fmi3`: the same source built as an FMI 3.0 host).
+pub fn compile(cc: &str, headers: &Path, source: &Path, output: &Path, fmi3: bool) -> Command {
     let mut cmd = Command::new(cc);
-    cmd.args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(headers)
-        .arg(source)
-        .args(["-ldl", "-lm", "-o"])
-        .arg(output);
+    cmd.args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror"]);
+    if fmi3 {
+        cmd.arg("-DFMI_VERSION=3");
+    }
+    cmd.arg("-I").arg(headers).arg(source).args(["-ldl", "-lm", "-o"]).arg(output);
     cmd
 }
 

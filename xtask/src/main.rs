@@ -198,7 +198,7 @@ fn c_host() -> Result<()> {
     c_host::extract(&fmu, &extracted)?;
     let host = dir.join("ieha_host");
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    run(&mut c_host::compile(&cc, &headers, &root().join(c_host::SOURCE), &host))?;
+    run(&mut c_host::compile(&cc, &headers, &root().join(c_host::SOURCE), &host, false))?;
     run(Command::new(&host).arg(&extracted).args(c_host::knee_preset(&root())?).current_dir(&dir))
 }
 
