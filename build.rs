@@ -14,6 +14,7 @@
 //! fmus/monopod; what is the IEHA's own (units and types, Model Exchange, the documentation)
 //! is here.
 
+use fmi2_build::fmi3::{ArrayOutput, Fmi3Only};
 use fmi2_build::model::{ModelDescription, ScalarVariable, SimpleType};
 use fmi2_build::{Bindings, Kind, fail, guid_of, write};
 use std::collections::{BTreeMap, BTreeSet};
@@ -26,9 +27,22 @@ const SOURCE: &str = "modelDescription/modelDescription.xml";
 const EQUATIONS: &str = "docs/model.md";
 /// The documentation page, with `{{key}}` placeholders for what the build fills in.
 const DOCUMENTATION: &str = "modelDescription/documentation.html";
-/// The variable each Model Exchange event indicator is, in the model's order: FMI 2.0 counts
-/// them, FMI 3.0 names them. The ideal distributor switches where E changes sign.
+/// What only the FMI 3.0 description declares (every other variable is in both FMUs).
+/// The event indicators: the variable each one is, in the model's order (FMI 2.0 counts them,
+/// FMI 3.0 names them); the ideal distributor switches where E changes sign.
 const EVENT_INDICATORS: [&str; 1] = ["carriage.eccentricity"];
+/// The number of pistons sizes the piston-pressure array: structural in FMI 3.0.
+const STRUCTURAL: [&str; 1] = ["pump.pistons"];
+/// Every piston's chamber pressure, one element per piston (`pump.piston_pressure` is the first).
+const ARRAYS: [ArrayOutput; 1] = [ArrayOutput {
+    name: "pump.piston_pressures",
+    value_reference: 53,
+    dimension: "pump.pistons",
+    declared_type: "Pressure",
+    description: "Chamber pressure of every piston, piston i at theta_i = omega t + 2 pi i / N (per-piston pump: its \
+                  chamber; averaged pump: the side its port opens to, A while sin(theta_i) > 0); FMI 3.0 only",
+}];
+const FMI3_ONLY: Fmi3Only = Fmi3Only { event_indicators: &EVENT_INDICATORS, structural: &STRUCTURAL, arrays: &ARRAYS };
 
 fn main() {
     println!("cargo:rerun-if-changed={SOURCE}");
@@ -45,7 +59,7 @@ fn main() {
     let version = std::env::var("CARGO_PKG_VERSION").expect("CARGO_PKG_VERSION");
     let resolved = fmi2_build::resolve(&text, &guid, &version);
     write(&out_dir.join("modelDescription.xml"), &resolved);
-    match fmi2_build::fmi3::model_description(&resolved, &md, &EVENT_INDICATORS) {
+    match fmi2_build::fmi3::model_description(&resolved, &md, &FMI3_ONLY) {
         Ok(fmi3) => write(&out_dir.join("modelDescription3.xml"), &fmi3),
         Err(problems) => fail(&format!("{SOURCE} has no FMI 3.0 form:\n  - {}", problems.join("\n  - "))),
     }
@@ -306,6 +320,23 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
         .unwrap();
     writeln!(extra, "pub const EVENT_INDICATOR_VALUE_REFERENCES: [u32; {}] = {indicators:?};", indicators.len())
         .unwrap();
+    let reference = |name: &str| vars.iter().find(|v| v.name == name).map_or(u32::MAX, |v| v.value_reference);
+    let structural: Vec<u32> = STRUCTURAL.iter().map(|n| reference(n)).collect();
+    writeln!(extra, "/// FMI 3.0's structural parameters (UInt64 there), by value reference.").unwrap();
+    writeln!(extra, "pub const STRUCTURAL_VALUE_REFERENCES: [u32; {}] = {structural:?};", structural.len()).unwrap();
+    writeln!(extra, "/// FMI 3.0's array outputs.").unwrap();
+    writeln!(extra, "pub const ARRAYS: [fmi_export::fmi3::ArrayVariable; {}] = [", ARRAYS.len()).unwrap();
+    for a in &ARRAYS {
+        writeln!(
+            extra,
+            "    fmi_export::fmi3::ArrayVariable {{ name: {:?}, value_reference: {}, dimension: {} }},",
+            a.name,
+            a.value_reference,
+            reference(a.dimension)
+        )
+        .unwrap();
+    }
+    writeln!(extra, "];").unwrap();
     let interpolates = md.co_simulation.can_interpolate_inputs.as_deref().is_some_and(|v| v == "true" || v == "1");
     writeln!(extra, "/// CoSimulation's canInterpolateInputs: fmi2SetRealInputDerivatives has an effect.").unwrap();
     writeln!(extra, "pub const CAN_INTERPOLATE_INPUTS: bool = {interpolates};").unwrap();

@@ -213,6 +213,16 @@ impl fmi2::Model for IehaFmu {
     const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
     const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
     const EVENT_INDICATORS: usize = variables::EVENT_INDICATORS;
+    const STRUCTURAL_PARAMETERS: &'static [u32] = &variables::STRUCTURAL_VALUE_REFERENCES;
+    const ARRAYS: &'static [fmi_export::fmi3::ArrayVariable] = &variables::ARRAYS;
+
+    /// The one array, FMI 3.0's `pump.piston_pressures`.
+    fn get_array(&self, vr: u32, out: &mut [f64]) {
+        match variables::ARRAYS.iter().find(|a| a.value_reference == vr).map(|a| a.name) {
+            Some("pump.piston_pressures") => self.model.piston_pressures_at(self.time(), out),
+            _ => out.iter_mut().for_each(|v| *v = f64::NAN),
+        }
+    }
 
     /// Model Exchange integrates the states the XML declares, those of the averaged model
     /// with the ideal distributor; the per-piston pump and the dynamic distributor have

@@ -563,6 +563,25 @@ impl Ieha {
         rates
     }
 
+    /// The pressure of every piston's chamber at time `t` into `out` (`pump.pistons` long):
+    /// the per-piston pump's chambers, or for the averaged pump the side each piston's port
+    /// opens to, A while sin(theta_i) > 0 (2.43)-(2.46); the first is `piston_pressure`.
+    pub fn piston_pressures_at(&self, t: f64, out: &mut [f64]) {
+        let circuit = self.dynamics_with(&self.q).circuit;
+        if self.context.layout.pistons > 0 {
+            for (i, pressure) in out.iter_mut().enumerate() {
+                *pressure = pistons::pressure(&circuit, t, &self.x, i);
+            }
+            return;
+        }
+        let ev = super::circuit::evaluate(&circuit, t, &self.x, true);
+        let (speed, n) = (self.params.pump.speed, f64::from(self.params.pump.pistons));
+        for (i, pressure) in out.iter_mut().enumerate() {
+            let theta = speed * t + std::f64::consts::TAU * i as f64 / n;
+            *pressure = if theta.sin() > 0.0 { ev.side_a } else { ev.side_b };
+        }
+    }
+
     /// The outputs of an outside state (t, x, q) (an outside integrator's; Rp's pressure
     /// from `q` as in [`Ieha::dynamics_with`]).
     pub fn outputs_of(&self, t: f64, x: &[f64], q: &[f64]) -> Outputs {

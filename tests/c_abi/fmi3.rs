@@ -154,7 +154,7 @@ fn null_arrays_out_pointers_and_counts_are_refused_and_logged() {
     let expected = [
         "fmi3GetFloat64: valueReferences[] is NULL but its length is 1",
         "fmi3GetFloat64: values[] is NULL but its length is 1",
-        "fmi3GetFloat64: nValues = 2 but nValueReferences = 1",
+        "fmi3GetFloat64: nValues = 2 but the 1 value references have 1 values",
         "fmi3DoStep: eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime is NULL",
     ];
     for e in expected {

@@ -73,14 +73,21 @@ def test_the_fmi3_fmu_passes_fmpys_validation(fmu3_path):
 def test_every_variable_is_in_both_fmus_with_its_value_reference(model_description, md3):
     fmi2 = {v.name: v for v in model_description.modelVariables}
     fmi3 = {v.name: v for v in md3.modelVariables}
-    # FMI 3.0 requires the independent variable, which FMI 2.0 leaves implicit.
+    # What only FMI 3.0 declares: the independent variable, which FMI 2.0 leaves implicit,
+    # and the piston pressures as one array sized by the structural pump.pistons.
     assert fmi3.pop("time").causality == "independent"
+    pressures = fmi3.pop("pump.piston_pressures")
+    assert [d.valueReference for d in pressures.dimensions] == [fmi2["pump.pistons"].valueReference]
     assert sorted(fmi3) == sorted(fmi2)
+    structural = {"pump.pistons": ("UInt64", "structuralParameter")}
     for name, v2 in fmi2.items():
         v3 = fmi3[name]
+        kind, causality = structural.get(name, (TYPE_NAMES[v2.type], v2.causality))
         assert (v3.valueReference, v3.type, v3.causality, v3.variability, v3.initial) == (
-            v2.valueReference, TYPE_NAMES[v2.type], v2.causality, v2.variability, v2.initial), name
-        assert (v3.start, v3.min, v3.max, v3.unit, v3.nominal) == (v2.start, v2.min, v2.max, v2.unit, v2.nominal), name
+            v2.valueReference, kind, causality, v2.variability, v2.initial), name
+        # fmpy reads no min or max of UInt64 variables.
+        bounds = (None, None) if v3.type == "UInt64" else (v2.min, v2.max)
+        assert (v3.start, v3.min, v3.max, v3.unit, v3.nominal) == (v2.start, *bounds, v2.unit, v2.nominal), name
     assert len({v.valueReference for v in md3.modelVariables}) == len(md3.modelVariables), "unique across types"
 
 
@@ -180,7 +187,7 @@ def test_values_are_counted_and_types_without_variables_are_refused(slave3):
     out = (fmi3Float64 * 3)()
     with pytest.raises(FMICallException):
         s.slave.fmi3GetFloat64(s.slave.component, vr, 2, out, 3)
-    assert any("nValues = 3 but nValueReferences = 2" in m for m in s.errors())
+    assert any("nValues = 3 but the 2 value references have 2 values" in m for m in s.errors())
 
     s2 = slave3(name="fmi3-types")
     s2.slave.enterInitializationMode()
@@ -196,7 +203,7 @@ def test_start_values_are_read_before_initialization(slave3, md3):
     s = slave3()
     starts = {v.name: v.start for v in md3.modelVariables}
     assert s.slave.getFloat64([s.vr["cylinder.area_a"]])[0] == float(starts["cylinder.area_a"])
-    assert s.slave.getInt32([s.vr["pump.pistons"]])[0] == int(starts["pump.pistons"])
+    assert s.slave.getUInt64([s.vr["pump.pistons"]])[0] == int(starts["pump.pistons"])
     with pytest.raises(FMICallException):
         s.slave.getFloat64([s.vr["rod.force"]])
     assert any("rod.force has no start value" in m for m in s.errors())
@@ -271,3 +278,84 @@ def test_instantiation_refuses_what_the_fmu_does_not_offer(fmu3_dir, md3):
         assert any("fmi3InstantiateScheduledExecution: not supported" in m for m in messages)
     finally:
         slave.freeLibrary()
+
+
+def run_with_pistons(s, pistons, pump, steps):
+    """Configures `pistons` pistons and the pump form `pump`, then steps the spool step."""
+    s.slave.enterConfigurationMode()
+    s.slave.setUInt64([s.vr["pump.pistons"]], [pistons])
+    s.slave.exitConfigurationMode()
+    s.slave.setInt32([s.vr["model.pump"]], [pump])
+    s.slave.setFloat64([s.vr["spool.position"]], [-0.95 * 5e-4])
+    s.slave.enterInitializationMode()
+    s.slave.exitInitializationMode()
+    for k in range(steps):
+        s.slave.doStep(k * 1e-3, 1e-3)
+    return steps * 1e-3
+
+
+@pytest.mark.parametrize("pistons", [7, 10])
+def test_the_structural_pump_pistons_sizes_the_piston_pressures(slave3, md3, pistons):
+    """The averaged pump: each piston's port is open to side A while sin(theta_i) > 0 (2.43)-(2.46),
+    theta_i = omega t + 2 pi i / N, so the array holds the two sides' pressures in that pattern."""
+    s = slave3(name=f"fmi3-array-{pistons}")
+    t = run_with_pistons(s, pistons, 0, 20)
+    vr = s.vr
+    pressures = s.slave.getFloat64([vr["pump.piston_pressures"]], nValues=pistons)
+    assert s.slave.getUInt64([vr["pump.pistons"]]) == [pistons]
+    assert pressures[0] == s.slave.getFloat64([vr["pump.piston_pressure"]])[0], "the first is the scalar output"
+    omega = s.slave.getFloat64([vr["pump.speed"]])[0]
+    on_a = [np.sin(omega * t + 2 * np.pi * i / pistons) > 0 for i in range(pistons)]
+    side_a = {p for p, a in zip(pressures, on_a) if a}
+    side_b = {p for p, a in zip(pressures, on_a) if not a}
+    assert len(side_a) == len(side_b) == 1 and side_a != side_b, (pressures, on_a)
+
+
+def test_the_per_piston_pump_gives_every_chamber(slave3):
+    s = slave3(name="fmi3-array-pistons")
+    run_with_pistons(s, 10, 1, 20)
+    vr = s.vr
+    pressures = s.slave.getFloat64([vr["pump.piston_pressures"]], nValues=10)
+    assert pressures[0] == s.slave.getFloat64([vr["pump.piston_pressure"]])[0]
+    # Ten distinct chambers between vacuum and the relief pressure, as many delivering as filling.
+    relief = s.slave.getFloat64([vr["cylinder.relief_pressure"]])[0]
+    assert len(set(pressures)) == 10
+    assert all(-1.01325e5 <= p <= relief for p in pressures), pressures
+    median = np.median(pressures)
+    assert sum(p > median for p in pressures) == 5
+
+
+def test_structural_parameters_are_set_before_initialization_only(slave3):
+    s = slave3(name="fmi3-structural")
+    vr = s.vr
+    s.slave.setUInt64([vr["pump.pistons"]], [10])  # Instantiated: as fmpy's simulate_fmu does
+    s.slave.enterInitializationMode()
+    with pytest.raises(FMICallException):
+        s.slave.setUInt64([vr["pump.pistons"]], [12])
+    assert any("pump.pistons is a structural parameter: it is set in Configuration Mode" in m for m in s.errors())
+    assert s.slave.getUInt64([vr["pump.pistons"]]) == [10]
+    s.slave.reset()
+    with pytest.raises(FMICallException):
+        s.slave.setInt32([vr["pump.pistons"]], [10])
+    assert any("pump.pistons is a structural parameter, a UInt64 in FMI 3.0" in m for m in s.errors())
+    s.slave.reset()
+    s.slave.enterConfigurationMode()
+    with pytest.raises(FMICallException):
+        s.slave.setUInt64([vr["pump.pistons"]], [101])
+    assert any("pump.pistons = 101 is above its maximum 100" in m for m in s.errors())
+    s.slave.reset()
+    s.slave.enterConfigurationMode()
+    with pytest.raises(FMICallException):
+        s.slave.setFloat64([vr["load.mass"]], [2.0])
+    assert any("only structural parameters (fmi3SetUInt64) may be set there" in m for m in s.errors())
+    s.slave.reset()
+    s.slave.enterInitializationMode()
+    s.slave.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        s.slave.getFloat64([vr["pump.piston_pressures"]], nValues=19)
+    assert any("nValues = 19 but the 1 value references have 20 values" in m for m in s.errors())
+    s.slave.reset()
+    s.slave.enterInitializationMode()
+    with pytest.raises(FMICallException):
+        s.slave.setFloat64([vr["pump.piston_pressures"]], [0.0] * 20)
+    assert any("pump.piston_pressures is an output: it cannot be set" in m for m in s.errors())

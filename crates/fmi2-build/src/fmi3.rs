@@ -43,11 +43,32 @@ const MODEL_EXCHANGE_ATTRIBUTES: [(&str, &str); 5] = [
     ("canSerializeFMUstate", "canSerializeFMUState"),
 ];
 
+/// What only the FMI 3.0 description says, which the build script states beside the source.
+pub struct Fmi3Only<'a> {
+    /// The variable each Model Exchange event indicator is, in the model's order: FMI 2.0
+    /// only counts them.
+    pub event_indicators: &'a [&'a str],
+    /// The Integer parameters that are structural in FMI 3.0: UInt64, set in Configuration
+    /// Mode, sizing arrays.
+    pub structural: &'a [&'a str],
+    /// The array outputs, which FMI 2.0 cannot declare.
+    pub arrays: &'a [ArrayOutput<'a>],
+}
+
+/// A Float64 output array of one dimension, sized by a structural parameter.
+pub struct ArrayOutput<'a> {
+    pub name: &'a str,
+    pub value_reference: u32,
+    /// The structural parameter whose value is its length.
+    pub dimension: &'a str,
+    pub declared_type: &'a str,
+    pub description: &'a str,
+}
+
 /// The FMI 3.0 modelDescription.xml of the FMI 2.0 one `fmi2` (its GUID filled in, parsed as
-/// `md`), with the interfaces it declares. FMI 2.0 only counts its event indicators; FMI 3.0
-/// names the variable each one is: `event_indicators`, in the order of the model's
-/// indicators. `Err` lists what FMI 3.0 cannot express as the source stands.
-pub fn model_description(fmi2: &str, md: &ModelDescription, event_indicators: &[&str]) -> Result<String, Vec<String>> {
+/// `md`), with the interfaces it declares and what `only` adds. `Err` lists what FMI 3.0
+/// cannot express as the source stands.
+pub fn model_description(fmi2: &str, md: &ModelDescription, only: &Fmi3Only) -> Result<String, Vec<String>> {
     let vars = &md.model_variables.variables;
     let mut problems = Vec::new();
     let mut seen = BTreeMap::new();
@@ -62,8 +83,34 @@ pub fn model_description(fmi2: &str, md: &ModelDescription, event_indicators: &[
             ));
         }
     }
+    for a in only.arrays {
+        if a.value_reference == TIME_VALUE_REFERENCE || seen.contains_key(&a.value_reference) {
+            problems.push(format!("{}: value reference {} is taken", a.name, a.value_reference));
+        }
+        if !only.structural.contains(&a.dimension) {
+            problems.push(format!("{}: its dimension {} is not a structural parameter", a.name, a.dimension));
+        }
+    }
+    let mut structural = BTreeMap::new();
+    for name in only.structural {
+        match vars.iter().find(|v| v.name == *name) {
+            Some(v) if v.integer.is_some() && v.causality == "parameter" && v.variability == "fixed" => {
+                // FMI 3.0: every array starts with a positive length.
+                let positive = v
+                    .integer
+                    .as_ref()
+                    .and_then(|i| i.min.as_deref())
+                    .is_some_and(|m| m.parse::<i64>().is_ok_and(|m| m >= 1));
+                if !positive {
+                    problems.push(format!("structural parameter {name}: needs a min of at least 1"));
+                }
+                structural.insert(v.name.clone(), v.value_reference);
+            }
+            _ => problems.push(format!("structural parameter {name}: not a fixed Integer parameter")),
+        }
+    }
     let mut indicators = Vec::new();
-    for name in event_indicators {
+    for name in only.event_indicators {
         match vars.iter().find(|v| v.name == *name) {
             Some(v) if v.real.is_some() && v.variability == "continuous" => indicators.push(v.value_reference),
             _ => problems.push(format!("event indicator {name}: not a continuous Real variable")),
@@ -79,7 +126,8 @@ pub fn model_description(fmi2: &str, md: &ModelDescription, event_indicators: &[
     if !problems.is_empty() {
         return Err(problems);
     }
-    let translation = Translation { vars, indicators, model_exchange: md.model_exchange.is_some() };
+    let arrays = only.arrays.iter().map(|a| (a, structural.get(a.dimension).copied().unwrap_or_default())).collect();
+    let translation = Translation { vars, indicators, model_exchange: md.model_exchange.is_some(), structural, arrays };
     translation.run(fmi2).map_err(|e| vec![e])
 }
 
@@ -91,6 +139,10 @@ struct Translation<'a> {
     /// Whether the FMU declares Model Exchange: then the states and derivatives are initial
     /// unknowns and the derivatives listed; Co-Simulation alone lists neither.
     model_exchange: bool,
+    /// The structural parameters, by name, with their value references.
+    structural: BTreeMap<String, u32>,
+    /// The array outputs, with the value reference of the parameter that sizes each.
+    arrays: Vec<(&'a ArrayOutput<'a>, u32)>,
 }
 
 /// Where the translation is in the source document.
@@ -247,6 +299,15 @@ impl Translation<'_> {
     fn variable(&self, element: &str, attrs: Attributes, place: &mut Place) -> Result<Vec<Event<'static>>, String> {
         let kind = kind_of(element);
         let mut merged = place.variable.take().ok_or("a type element outside a ScalarVariable")?;
+        let name = merged.iter().find(|(k, _)| k == "name").map(|(_, v)| v.clone()).unwrap_or_default();
+        let structural = self.structural.contains_key(&name);
+        if structural {
+            for (key, value) in merged.iter_mut() {
+                if key == "causality" {
+                    *value = "structuralParameter".into();
+                }
+            }
+        }
         let mut start = None;
         for (key, value) in attrs {
             match key.as_str() {
@@ -256,7 +317,7 @@ impl Translation<'_> {
                 _ => merged.push((key, value)),
             }
         }
-        let name = type_element(kind);
+        let name = if structural { "UInt64" } else { type_element(kind) };
         Ok(match start {
             None => vec![start_of(name, &merged, true)],
             Some(value) => vec![
@@ -289,16 +350,37 @@ impl Translation<'_> {
     fn end_of(&self, name: &str, place: &mut Place) -> Vec<Event<'static>> {
         match name {
             "SimpleType" => place.simple_type = None,
-            "Outputs" | "Derivatives" | "InitialUnknowns" => place.unknowns = None,
+            "Derivatives" => place.unknowns = None,
             "ScalarVariable" | "Real" | "Integer" | "Boolean" | "String" | "Unknown" => {}
             "ModelStructure" if self.model_exchange => {
-                let mut events: Vec<_> = self
-                    .indicators
-                    .iter()
-                    .map(|vr| start_of("EventIndicator", &[("valueReference".to_owned(), vr.to_string())], true))
-                    .collect();
+                let mut events: Vec<_> = self.indicators.iter().map(|vr| reference("EventIndicator", *vr)).collect();
                 events.push(Event::End(BytesEnd::new("ModelStructure")));
                 return events;
+            }
+            // The arrays after the variables, outputs and initial unknowns FMI 2.0 declares.
+            "ModelVariables" => {
+                let mut events = Vec::new();
+                for (a, dimension) in &self.arrays {
+                    let attrs = owned(&[
+                        ("name", a.name),
+                        ("valueReference", &a.value_reference.to_string()),
+                        ("causality", "output"),
+                        ("variability", "continuous"),
+                        ("initial", "calculated"),
+                        ("description", a.description),
+                        ("declaredType", a.declared_type),
+                    ]);
+                    events.push(start_of("Float64", &attrs, false));
+                    events.push(reference("Dimension", *dimension));
+                    events.push(Event::End(BytesEnd::new("Float64")));
+                }
+                events.push(Event::End(BytesEnd::new("ModelVariables")));
+                return events;
+            }
+            "Outputs" | "InitialUnknowns" => {
+                let element = if name == "Outputs" { "Output" } else { "InitialUnknown" };
+                place.unknowns = None;
+                return self.arrays.iter().map(|(a, _)| reference(element, a.value_reference)).collect();
             }
             _ => return vec![Event::End(BytesEnd::new(name.to_owned()))],
         }
@@ -324,6 +406,11 @@ fn root(attrs: &[(String, String)]) -> Attributes {
         }
     }
     a
+}
+
+/// An empty `element` naming a variable by its value reference.
+fn reference(element: &str, vr: u32) -> Event<'static> {
+    start_of(element, &[("valueReference".to_owned(), vr.to_string())], true)
 }
 
 fn unknowns(place: &mut Place, element: &'static str) -> Vec<Event<'static>> {

@@ -210,6 +210,17 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     fn get_derivatives(&self, _time: f64, _dx: &mut [f64]) {}
     /// Model Exchange: the event indicators at `time`; an event is a change of sign.
     fn get_event_indicators(&self, _time: f64, _z: &mut [f64]) {}
+    /// FMI 3.0: the Integer parameters that are structural there (UInt64, set in
+    /// Configuration Mode), by value reference.
+    const STRUCTURAL_PARAMETERS: &'static [u32] = &[];
+    /// FMI 3.0: the array outputs, each as long as the value of its structural parameter.
+    const ARRAYS: &'static [crate::fmi3::ArrayVariable] = &[];
+    /// FMI 3.0: the values of the array output `vr` (one of [`Model::ARRAYS`]) into `out`,
+    /// which is as long as its structural parameter says.
+    fn get_array(&self, _vr: u32, out: &mut [f64]) {
+        out.iter_mut().for_each(|v| *v = f64::NAN);
+    }
+
     /// Model Exchange: typical magnitudes of the states.
     fn get_nominal_states(&self, nominal: &mut [f64]) {
         nominal.iter_mut().for_each(|n| *n = 1.0);

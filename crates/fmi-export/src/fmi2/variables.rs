@@ -86,6 +86,7 @@ impl Variable {
             InitializationMode => "only variables with initial=\"exact\" and inputs",
             StepComplete | EventMode => "only inputs and tunable parameters",
             ContinuousTimeMode => "only continuous inputs",
+            ConfigurationMode => "only structural parameters (fmi3SetUInt64)",
             _ => "no variable",
         };
         Err(format!(

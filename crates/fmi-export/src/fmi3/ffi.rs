@@ -153,7 +153,7 @@ pub unsafe fn get<M: Model, T>(
         with_in::<M>(FMI3, c, f, |i| {
             let vrs = arg!(i, f, slice(vr, n, "valueReferences[]"));
             let values = arg!(i, f, slice_mut(value, n_values, "values[]"));
-            if let Err(s) = i.check_value_count(f, n, n_values) {
+            if let Err(s) = i.check_value_count(f, vrs, n_values) {
                 return s;
             }
             get(i, vrs, values)
@@ -179,7 +179,7 @@ pub unsafe fn set<M: Model, T>(
         with_in::<M>(FMI3, c, f, |i| {
             let vrs = arg!(i, f, slice(vr, n, "valueReferences[]"));
             let values = arg!(i, f, slice(value, n_values, "values[]"));
-            if let Err(s) = i.check_value_count(f, n, n_values) {
+            if let Err(s) = i.check_value_count(f, vrs, n_values) {
                 return s;
             }
             set(i, vrs, values)
@@ -310,6 +310,13 @@ pub unsafe fn do_step<M: Model>(
 pub unsafe fn enter_configuration_mode<M: Model>(c: sys::fmi3Instance) -> sys::fmi3Status {
     // SAFETY: forwarded contract.
     unsafe { with_in::<M>(FMI3, c, Function::EnterConfigurationMode, |i| i.enter_configuration_mode()) }
+}
+
+/// # Safety
+/// As [`refuse`].
+pub unsafe fn exit_configuration_mode<M: Model>(c: sys::fmi3Instance) -> sys::fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe { with_in::<M>(FMI3, c, Function::ExitConfigurationMode, |i| i.exit_configuration_mode()) }
 }
 
 /// fmi3EnterEventMode: Model Exchange's event mode; Co-Simulation has none.
@@ -619,7 +626,7 @@ macro_rules! export_fmi3 {
                 values: *mut i32,
                 n_values: usize,
             ) -> sys::fmi3Status {
-                unsafe { ffi::get::<M, i32>(c, F::GetInteger, vr, n, values, n_values, I::<M>::get_integer) }
+                unsafe { ffi::get::<M, i32>(c, F::GetInteger, vr, n, values, n_values, I::<M>::get_int32) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetUInt32(
@@ -646,10 +653,10 @@ macro_rules! export_fmi3 {
                 c: sys::fmi3Instance,
                 vr: *const sys::fmi3ValueReference,
                 n: usize,
-                _values: *mut u64,
-                _n_values: usize,
+                values: *mut u64,
+                n_values: usize,
             ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3GetUInt64", "UInt64", true, vr, n) }
+                unsafe { ffi::get::<M, u64>(c, F::GetInteger, vr, n, values, n_values, I::<M>::get_uint64) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetBoolean(
@@ -759,7 +766,7 @@ macro_rules! export_fmi3 {
                 values: *const i32,
                 n_values: usize,
             ) -> sys::fmi3Status {
-                unsafe { ffi::set::<M, i32>(c, F::SetInteger, vr, n, values, n_values, I::<M>::set_integer) }
+                unsafe { ffi::set::<M, i32>(c, F::SetInteger, vr, n, values, n_values, I::<M>::set_int32) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetUInt32(
@@ -786,10 +793,10 @@ macro_rules! export_fmi3 {
                 c: sys::fmi3Instance,
                 vr: *const sys::fmi3ValueReference,
                 n: usize,
-                _values: *const u64,
-                _n_values: usize,
+                values: *const u64,
+                n_values: usize,
             ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3SetUInt64", "UInt64", false, vr, n) }
+                unsafe { ffi::set::<M, u64>(c, F::SetInteger, vr, n, values, n_values, I::<M>::set_uint64) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetBoolean(
@@ -942,7 +949,7 @@ macro_rules! export_fmi3 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: sys::fmi3Instance) -> sys::fmi3Status {
-                unsafe { ffi::checked_refusal::<M>(c, F::ExitConfigurationMode, "no configuration mode to leave") }
+                unsafe { ffi::exit_configuration_mode::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetIntervalDecimal(

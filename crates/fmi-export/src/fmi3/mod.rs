@@ -11,3 +11,12 @@ pub mod sys;
 /// The value reference of the independent variable `time`, which FMI 3.0 requires and FMI 2.0
 /// does not declare; no variable of the model may have it.
 pub const TIME_VALUE_REFERENCE: u32 = 0;
+
+/// An FMI 3.0 array output of one dimension, sized by a structural parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArrayVariable {
+    pub name: &'static str,
+    pub value_reference: u32,
+    /// The value reference of the structural parameter whose value is its length.
+    pub dimension: u32,
+}

@@ -1,12 +1,14 @@
 //! What only FMI 3.0 calls have: the independent variable `time`, value counts beside value
-//! references, C `bool` Booleans, the types this layer has no variables of, fmi3DoStep's
-//! out-arguments and the functions this FMU refuses by name.
+//! references, arrays, structural parameters (UInt64) and Configuration Mode, C `bool`
+//! Booleans, the types this layer has no variables of, fmi3DoStep's out-arguments and the
+//! functions this FMU refuses by name.
 
 use super::Instance;
 use crate::fmi2::Model;
 use crate::fmi2::logger::Status;
 use crate::fmi2::state::{Function, InstanceState};
-use crate::fmi3::TIME_VALUE_REFERENCE;
+use crate::fmi2::variables::Kind;
+use crate::fmi3::{ArrayVariable, TIME_VALUE_REFERENCE};
 
 /// What fmi3DoStep returns beside its status.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -32,55 +34,180 @@ impl<M: Model> Instance<M> {
         self.fail_named(name, &format!("not supported by this FMU ({why})"))
     }
 
-    /// Every variable of this layer is a scalar: as many values as value references.
-    pub fn check_value_count(&mut self, f: Function, references: usize, values: usize) -> Result<(), Status> {
-        if references == values {
+    fn array(vr: u32) -> Option<&'static ArrayVariable> {
+        M::ARRAYS.iter().find(|a| a.value_reference == vr)
+    }
+
+    /// The number of values of the variables `vrs`: an array's length, 1 for a scalar.
+    pub fn value_count(&self, vrs: &[u32]) -> usize {
+        vrs.iter().map(|&vr| Self::array(vr).map_or(1, |a| self.array_length(a))).sum()
+    }
+
+    fn array_length(&self, a: &ArrayVariable) -> usize {
+        usize::try_from(self.core.model.get_integer(a.dimension)).unwrap_or(0)
+    }
+
+    /// nValues must be the number of values the value references have.
+    pub fn check_value_count(&mut self, f: Function, vrs: &[u32], values: usize) -> Result<(), Status> {
+        let expected = self.value_count(vrs);
+        if expected == values {
             return Ok(());
         }
         let message = format!(
-            "nValues = {values} but nValueReferences = {references}: every variable of this FMU is a scalar, one value each"
+            "nValues = {values} but the {} value references have {expected} values (one per scalar, an array's length for an array)",
+            vrs.len()
         );
         Err(self.fail(f, &message))
     }
 
-    /// fmi3GetFloat64: the model's values, and the time for `time`'s value reference.
+    /// fmi3GetFloat64: the model's values, the time for `time`'s value reference and the
+    /// elements of the arrays, in the order of `vrs` (`values` as long as they count).
     pub fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
-        if !vrs.contains(&TIME_VALUE_REFERENCE) {
+        let special = |vr: u32| vr == TIME_VALUE_REFERENCE || Self::array(vr).is_some();
+        if !vrs.iter().any(|&vr| special(vr)) {
             return self.get_real(vrs, values);
         }
         if let Err(s) = self.enter(Function::GetReal) {
             return s;
         }
-        let (model_vrs, slots): (Vec<u32>, Vec<usize>) =
-            vrs.iter().enumerate().filter(|&(_, &vr)| vr != TIME_VALUE_REFERENCE).map(|(i, &vr)| (vr, i)).unzip();
-        let mut model_values = vec![0.0; model_vrs.len()];
-        let status = self.get_real(&model_vrs, &mut model_values);
+        if self.core.state == InstanceState::Instantiated
+            && let Some(a) = vrs.iter().find_map(|&vr| Self::array(vr))
+        {
+            let message = format!("{} has no start value: it is calculated from initialization on", a.name);
+            return self.fail(Function::GetReal, &message);
+        }
+        // The scalars in one call (which also brings the values up to date), then in place.
+        let scalars: Vec<u32> = vrs.iter().copied().filter(|&vr| !special(vr)).collect();
+        let mut scalar_values = vec![0.0; scalars.len()];
+        let status = self.get_real(&scalars, &mut scalar_values);
         if status > Status::Warning {
             return status;
         }
-        for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+        let (mut next, mut at) = (scalar_values.into_iter(), 0);
+        for &vr in vrs {
             if vr == TIME_VALUE_REFERENCE {
-                *value = self.core.time;
+                values[at] = self.core.time;
+                at += 1;
+            } else if let Some(a) = Self::array(vr) {
+                let n = self.array_length(a);
+                self.core.model.get_array(vr, &mut values[at..at + n]);
+                if let Some(k) = values[at..at + n].iter().position(|v| !v.is_finite()) {
+                    values[at..at + n].iter_mut().for_each(|v| *v = 0.0);
+                    let message = format!("internal error: {}[{k}] is not finite; 0 returned instead", a.name);
+                    return self.fail(Function::GetReal, &message);
+                }
+                at += n;
+            } else {
+                values[at] = next.next().unwrap_or_default();
+                at += 1;
             }
-        }
-        for (slot, value) in slots.into_iter().zip(model_values) {
-            values[slot] = value;
         }
         status
     }
 
-    /// fmi3SetFloat64: `time` is the independent variable, which no Set may change.
+    /// fmi3SetFloat64: `time` is the independent variable, which no Set may change, and the
+    /// arrays are outputs.
     pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        if vrs.contains(&TIME_VALUE_REFERENCE) {
+        let refusal = vrs.iter().find_map(|&vr| match Self::array(vr) {
+            _ if vr == TIME_VALUE_REFERENCE => Some(format!(
+                "value reference {TIME_VALUE_REFERENCE} is time, the independent variable: only fmi3DoStep advances it"
+            )),
+            Some(a) => Some(format!("{} is an output: it cannot be set", a.name)),
+            None => None,
+        });
+        if let Some(why) = refusal {
             if let Err(s) = self.enter(Function::SetReal) {
                 return s;
             }
-            return self.fail(
-                Function::SetReal,
-                &format!("value reference {TIME_VALUE_REFERENCE} is time, the independent variable: only fmi3DoStep advances it; no value of this call was set"),
-            );
+            return self.fail(Function::SetReal, &format!("{why}; no value of this call was set"));
         }
         self.set_real(vrs, values)
+    }
+
+    /// A structural parameter among `vrs` (UInt64 in FMI 3.0) refused by an Int32 call.
+    fn structural_among(&mut self, f: Function, vrs: &[u32]) -> Result<(), Status> {
+        let Some(&vr) = vrs.iter().find(|vr| M::STRUCTURAL_PARAMETERS.contains(vr)) else {
+            return Ok(());
+        };
+        self.enter(f)?;
+        let name = self.lookup(Kind::Integer, vr).map_or("?", |v| v.name);
+        Err(self.fail(
+            f,
+            &format!("{name} is a structural parameter, a UInt64 in FMI 3.0: use fmi3GetUInt64/fmi3SetUInt64"),
+        ))
+    }
+
+    /// fmi3GetInt32: the Integer variables but the structural parameters.
+    pub fn get_int32(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
+        match self.structural_among(Function::GetInteger, vrs) {
+            Ok(()) => self.get_integer(vrs, values),
+            Err(s) => s,
+        }
+    }
+
+    /// fmi3SetInt32: the Integer variables but the structural parameters.
+    pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        match self.structural_among(Function::SetInteger, vrs) {
+            Ok(()) => self.set_integer(vrs, values),
+            Err(s) => s,
+        }
+    }
+
+    /// The structural parameter `vr` (FMI 3.0's UInt64 variables), or the call's refusal.
+    fn structural(&mut self, name: &'static str, vr: u32) -> Result<&'static crate::fmi2::Variable, Status> {
+        match self.lookup(Kind::Integer, vr).filter(|_| M::STRUCTURAL_PARAMETERS.contains(&vr)) {
+            Some(v) => Ok(v),
+            None => Err(self.fail_named(name, &format!("unknown value reference {vr}: no UInt64 variable has it"))),
+        }
+    }
+
+    /// fmi3GetUInt64: the structural parameters.
+    pub fn get_uint64(&mut self, vrs: &[u32], values: &mut [u64]) -> Status {
+        if let Err(s) = self.enter(Function::GetInteger) {
+            return s;
+        }
+        for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
+            if let Err(s) = self.structural("fmi3GetUInt64", vr) {
+                return s;
+            }
+            *out = u64::try_from(self.core.model.get_integer(vr)).unwrap_or(0);
+        }
+        Status::Ok
+    }
+
+    /// fmi3SetUInt64: the structural parameters, in Configuration Mode (FMI 3.0, 2.3.4) or
+    /// before it, in Instantiated, where importers that know no Configuration Mode (fmpy's
+    /// simulate_fmu) set start values; every value checked before any is stored.
+    pub fn set_uint64(&mut self, vrs: &[u32], values: &[u64]) -> Status {
+        let name = "fmi3SetUInt64";
+        if let Err(s) = self.enter(Function::SetInteger) {
+            return s;
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let var = match self.structural(name, vr) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if !matches!(self.core.state, InstanceState::ConfigurationMode | InstanceState::Instantiated) {
+                let state = self.core.state;
+                let message = format!(
+                    "{} is a structural parameter: it is set in Configuration Mode (fmi3EnterConfigurationMode) or Instantiated, not in {state:?}",
+                    var.name
+                );
+                return self.fail_named(name, &message);
+            }
+            let checked = i32::try_from(value)
+                .map_err(|_| format!("{} = {value} is above its maximum {:?}", var.name, var.max))
+                .and_then(|n| var.check_range(f64::from(n)).map(|()| n))
+                .and_then(|n| self.core.model.check_integer(vr, n));
+            if let Err(e) = checked {
+                return self.fail_named(name, &format!("{e}; no value of this call was set"));
+            }
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            self.model_mut().set_integer(vr, value as i32);
+        }
+        Status::Ok
     }
 
     /// fmi3GetBoolean: C `bool` values.
@@ -125,11 +252,28 @@ impl<M: Model> Instance<M> {
         status
     }
 
-    /// fmi3EnterConfigurationMode: there are no structural parameters to set.
+    /// fmi3EnterConfigurationMode: where the structural parameters are set (FMI 3.0 forbids
+    /// the call to an FMU without them).
     pub fn enter_configuration_mode(&mut self) -> Status {
-        if let Err(s) = self.enter(Function::EnterConfigurationMode) {
+        let f = Function::EnterConfigurationMode;
+        if let Err(s) = self.enter(f) {
             return s;
         }
-        self.fail(Function::EnterConfigurationMode, "this FMU has no structural parameters (FMI 3.0 forbids the call)")
+        if M::STRUCTURAL_PARAMETERS.is_empty() {
+            return self.fail(f, "this FMU has no structural parameters (FMI 3.0 forbids the call)");
+        }
+        self.core.state = InstanceState::ConfigurationMode;
+        self.event("fmi3EnterConfigurationMode: configuration mode");
+        Status::Ok
+    }
+
+    /// fmi3ExitConfigurationMode: back to Instantiated, the arrays resized.
+    pub fn exit_configuration_mode(&mut self) -> Status {
+        if let Err(s) = self.enter(Function::ExitConfigurationMode) {
+            return s;
+        }
+        self.core.state = InstanceState::Instantiated;
+        self.event("fmi3ExitConfigurationMode: instantiated");
+        Status::Ok
     }
 }
