@@ -1,6 +1,7 @@
 //! What follows from the parameters and is costly enough to prepare once: the state layout,
 //! the loss models of chapter 3, the pistons' phases.
 
+use super::circuit::detailed::geometry::PistonGeometry;
 use super::params::Parameters;
 use super::pump::friction::{FrictionLaw, PistonFriction};
 use super::pump::leakage::{DistributorLeakage, PistonLeakage};
@@ -21,6 +22,10 @@ pub struct Context {
     pub distributor_leak: f64,
     /// (cos, sin) of the phase 2*pi*i/N of each piston of the per-piston pump.
     pub phases: Vec<(f64, f64)>,
+    /// The pistons' angles, openings, volumes and leak conductances at the last (t, E) the
+    /// circuit asked for: derived from them and the fields above, not state (never saved).
+    #[serde(skip)]
+    pub piston_geometry: PistonGeometry,
 }
 
 impl Context {
@@ -57,6 +62,7 @@ impl Context {
                 .map(|i| (std::f64::consts::TAU * i as f64 / n as f64).sin_cos())
                 .map(|(s, c)| (c, s))
                 .collect(),
+            piston_geometry: PistonGeometry::default(),
         }
     }
 }

@@ -29,6 +29,7 @@
 //! distributor motion in storage).
 
 pub mod distributor;
+pub mod geometry;
 pub mod lines;
 pub mod pistons;
 

@@ -3,12 +3,14 @@
 //! and its force on the carriage; the stage equations of the pistons, solved one by one, and
 //! their partial derivatives, the local states of the integrator.
 
+use crate::model::circuit::detailed::geometry::PistonAt;
 use crate::model::circuit::detailed::lines::line_pressures;
 use crate::model::circuit::ports::{Circuit, Ports};
 use crate::model::fluid::Fluid;
 use crate::model::pump::pistons::port_flow;
 use crate::model::state::{E, E_DOT};
 use crate::solver::solve_increasing;
+use std::cell::Ref;
 
 /// The pistons at (t, x), the pump lines at `ev.side_a`, `ev.side_b`: their flows into the lines
 /// (returned, A then B) and their shaft power, leak, dissipation, friction (with `friction`)
@@ -20,24 +22,17 @@ pub fn pump(c: &Circuit, t: f64, x: &[f64], mut dx: Option<&mut [f64]>, friction
     let (e, e_dot) = (x[E], x[E_DOT]);
     let (mut into_a, mut into_b) = (0.0, 0.0);
     let omega = p.pump.speed;
-    let (pistons, sp, e_max) = (&p.pistons, p.pump.piston_area, p.carriage.e_max);
-    let leak_model = &c.context.leakage;
+    let (pistons, sp) = (&p.pistons, p.pump.piston_area);
     let gain = fluid.orifice_gain(pistons.discharge_coefficient);
-    let angle = (omega * t).rem_euclid(std::f64::consts::TAU);
-    let (s0, c0) = angle.sin_cos();
     let first = layout.first_piston();
     let mut pressure_moment = 0.0;
-    for (i, &(cp, sp_phase)) in c.context.phases.iter().enumerate() {
-        // theta_i = omega*t + 2*pi*i/N by the angle-addition formulas.
-        let (cos, sin) = (c0 * cp - s0 * sp_phase, s0 * cp + c0 * sp_phase);
+    for (i, at) in geometry(c, t, e).iter().enumerate() {
+        let (cos, sin) = (at.cos, at.sin);
         // The state is the liquid the chamber holds (see `Layout::first_piston`).
-        let (volume, _) = pistons.chamber(sp, e_max, e, e_dot, omega, (cos, sin));
-        let pi = fluid.pressure_of_content(x[first + i] / volume);
-        let (open_a, open_b) = pistons.openings(sin);
-        let q_in_a = port_flow(fluid, pistons, gain, open_a, ev.side_a, pi);
-        let q_in_b = port_flow(fluid, pistons, gain, open_b, ev.side_b, pi);
-        let stroke = -e * cos;
-        let leak = leak_model.leakage(stroke, pi);
+        let pi = fluid.pressure_of_content(x[first + i] / at.volume);
+        let q_in_a = port_flow(fluid, pistons, gain, at.open_a, ev.side_a, pi);
+        let q_in_b = port_flow(fluid, pistons, gain, at.open_b, ev.side_b, pi);
+        let leak = at.leak_conductance * pi;
         if let Some(dx) = dx.as_deref_mut() {
             dx[first + i] = q_in_a + q_in_b - leak;
         }
@@ -70,14 +65,9 @@ pub fn solve(circuit: &Circuit, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scal
     let (fluid, pistons) = (&p.fluid, &p.pistons);
     let e = x[E];
     let (side_a, side_b) = line_pressures(p, layout, x);
-    let angle = (p.pump.speed * t).rem_euclid(std::f64::consts::TAU);
-    let (s0, c0) = angle.sin_cos();
     let first = layout.first_piston();
-    for (k, &(cp, sp)) in circuit.context.phases.iter().enumerate() {
-        let (cos, sin) = (c0 * cp - s0 * sp, s0 * cp + c0 * sp);
-        let volume = pistons.chamber(p.pump.piston_area, p.carriage.e_max, e, 0.0, 0.0, (cos, sin)).0;
-        let (open_a, open_b) = pistons.openings(sin);
-        let leak_conductance = circuit.context.leakage.leakage_partials(-e * cos, 1.0).d_dp;
+    for (k, at) in geometry(circuit, t, e).iter().enumerate() {
+        let (volume, open_a, open_b, leak_conductance) = (at.volume, at.open_a, at.open_b, at.leak_conductance);
         let rate = |content: f64| {
             let pressure = fluid.pressure_of_content(content / volume);
             let dp_dcontent = 1.0 / (volume * fluid.content(pressure).1);
@@ -125,18 +115,14 @@ pub fn partials(circuit: &Circuit, t: f64, x: &[f64], diagonal: &mut [f64], coup
     let (fluid, pistons, sp) = (&p.fluid, &p.pistons, p.pump.piston_area);
     let e = x[E];
     let (side_a, side_b) = line_pressures(p, layout, x);
-    let angle = (p.pump.speed * t).rem_euclid(std::f64::consts::TAU);
-    let (s0, c0) = angle.sin_cos();
     let first = layout.first_piston();
     let g = first;
     let (line_a, line_b) = (layout.line_a(), layout.line_b());
     let inertia = p.carriage.mass + 0.5 * layout.pistons as f64 * pistons.piston_mass;
-    for (k, &(cp, sp_phase)) in circuit.context.phases.iter().enumerate() {
-        let (cos, sin) = (c0 * cp - s0 * sp_phase, s0 * cp + c0 * sp_phase);
-        let volume = pistons.chamber(sp, p.carriage.e_max, e, 0.0, 0.0, (cos, sin)).0;
+    for (k, at) in geometry(circuit, t, e).iter().enumerate() {
+        let (cos, volume, open_a, open_b) = (at.cos, at.volume, at.open_a, at.open_b);
         let pressure = fluid.pressure_of_content(x[first + k] / volume);
         let dp_dm = 1.0 / (volume * fluid.content(pressure).1);
-        let (open_a, open_b) = pistons.openings(sin);
         let conductance = |open: f64, side: f64| {
             if open == 0.0 {
                 0.0
@@ -147,13 +133,18 @@ pub fn partials(circuit: &Circuit, t: f64, x: &[f64], diagonal: &mut [f64], coup
             }
         };
         let (g_a, g_b) = (conductance(open_a, side_a), conductance(open_b, side_b));
-        let g_leak = circuit.context.leakage.leakage_partials(-e * cos, 1.0).d_dp;
+        let g_leak = at.leak_conductance;
         diagonal[k] = -(g_a + g_b + g_leak) * dp_dm;
         let column = &mut coupling[k * g..(k + 1) * g];
         column[line_a] = g_a * dp_dm;
         column[line_b] = g_b * dp_dm;
         column[E_DOT] = -sp * cos * dp_dm / inertia;
     }
+}
+
+/// The pistons at (t, E), kept for the calls that follow at the same (`geometry.rs`).
+fn geometry<'c>(c: &'c Circuit, t: f64, e: f64) -> Ref<'c, [PistonAt]> {
+    c.context.piston_geometry.at(c.params, &c.context.phases, &c.context.leakage, t, e)
 }
 
 /// Pressure [Pa] in the chamber of piston `i` at (t, x).
