@@ -118,7 +118,7 @@ fn fig_2_9(params: Parameters) -> Ieha {
 fn print_per_second(s: &IntegratorStats, seconds: f64) {
     let per = |v: u64| v as f64 / seconds;
     println!(
-        "per simulated second: pieces {:.0}, rejected {:.0}, steps {:.0}, newton iterations {:.0}, rhs {:.0}, jacobians {:.0}, factorisations {:.0}, newton failures {:.0}",
+        "per simulated second: pieces {:.0}, rejected {:.0}, steps {:.0}, newton iterations {:.0}, rhs {:.0}, jacobians {:.0}, factorisations {:.0}, newton failures {:.0}, unconverged local solves {}",
         per(s.pieces),
         per(s.rejected),
         per(s.method.steps),
@@ -126,7 +126,8 @@ fn print_per_second(s: &IntegratorStats, seconds: f64) {
         per(s.method.rhs_evaluations),
         per(s.method.jacobians),
         per(s.method.factorisations),
-        per(s.method.newton_failures)
+        per(s.method.newton_failures),
+        s.method.local_failures
     );
 }
 

@@ -301,11 +301,12 @@ impl OdeSystem for Dynamics<'_> {
         self.circuit.context.layout.pistons
     }
 
-    fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
+    fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) -> u32 {
         if self.circuit.context.layout.is_averaged() {
             self.solve_carriage_pressures(t, x, c, rhs, scale);
+            0
         } else {
-            pistons::solve(&self.circuit, t, x, c, rhs, scale);
+            pistons::solve(&self.circuit, t, x, c, rhs, scale)
         }
     }
 

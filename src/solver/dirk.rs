@@ -94,6 +94,9 @@ pub struct Stats {
     pub jacobians: u64,
     pub factorisations: u64,
     pub newton_failures: u64,
+    /// Scalar solves of the local states that stopped without converging (each left to the
+    /// stage's Newton test).
+    pub local_failures: u64,
 }
 
 #[derive(Clone, Debug)]
@@ -161,6 +164,7 @@ impl Dirk {
             jacobians: matrix.jacobians,
             factorisations: matrix.factorisations,
             newton_failures: self.failures,
+            local_failures: newton.local_failures,
         }
     }
 

@@ -25,5 +25,5 @@ pub use integrator::{Checkpoint, Integrator, IntegratorStats, MAX_DEPTH, Method,
 pub use jacobian::{JacobianWork, bordered_jacobian, jacobian};
 pub use newton::NewtonFailure;
 pub use rk4::Rk4;
-pub use scalar_root::solve_increasing;
+pub use scalar_root::{root_increasing, solve_increasing};
 pub use system::OdeSystem;

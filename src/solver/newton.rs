@@ -157,6 +157,8 @@ pub struct Newton {
     pub iterations: u64,
     /// Evaluations of f for residuals.
     pub evaluations: u64,
+    /// Scalar solves of the locals that stopped without converging ([`OdeSystem::solve_locals`]).
+    pub local_failures: u64,
 }
 
 impl Default for Newton {
@@ -171,6 +173,7 @@ impl Default for Newton {
             delta: Vec::new(),
             iterations: 0,
             evaluations: 0,
+            local_failures: 0,
         }
     }
 }
@@ -273,7 +276,7 @@ impl Newton {
         // a third more per step for nothing.
         let mut relaxing = eq.system.local_states() > 0;
         if relaxing {
-            eq.system.solve_locals(eq.t, u, eq.c, eq.rhs, eq.scale);
+            self.local_failures += u64::from(eq.system.solve_locals(eq.t, u, eq.c, eq.rhs, eq.scale));
             norm = self.residual(eq, u);
         }
         for _ in 0..convergence.max_iterations() {
@@ -297,7 +300,7 @@ impl Newton {
                 Verdict::Diverged if !refreshed_here => {
                     if !relaxing && eq.system.solves_locals() {
                         relaxing = true;
-                        eq.system.solve_locals(eq.t, u, eq.c, eq.rhs, eq.scale);
+                        self.local_failures += u64::from(eq.system.solve_locals(eq.t, u, eq.c, eq.rhs, eq.scale));
                     }
                     self.refresh(eq, matrix, u)?;
                     norm = self.residual(eq, u);
@@ -316,7 +319,7 @@ impl Newton {
                         let relax_now = !relaxing && eq.system.solves_locals();
                         if relax_now {
                             relaxing = true;
-                            eq.system.solve_locals(eq.t, u, eq.c, eq.rhs, eq.scale);
+                            self.local_failures += u64::from(eq.system.solve_locals(eq.t, u, eq.c, eq.rhs, eq.scale));
                         }
                         self.refresh(eq, matrix, u)?;
                         convergence.on_refresh();
@@ -375,7 +378,7 @@ impl Newton {
             trial[i] = u[i] + lambda * self.delta[i];
         }
         if relaxing {
-            eq.system.solve_locals(eq.t, trial, eq.c, eq.rhs, eq.scale);
+            self.local_failures += u64::from(eq.system.solve_locals(eq.t, trial, eq.c, eq.rhs, eq.scale));
         }
         self.residual(eq, trial)
     }
@@ -410,7 +413,7 @@ impl Newton {
                 return Ok(());
             }
             if relaxing {
-                eq.system.solve_locals(eq.t, u, eq.c, eq.rhs, eq.scale);
+                self.local_failures += u64::from(eq.system.solve_locals(eq.t, u, eq.c, eq.rhs, eq.scale));
             }
             residual = self.residual(eq, u);
             if residual == f64::INFINITY {
@@ -445,6 +448,47 @@ mod tests {
         fn scales(&self, _x: &[f64], scale: &mut [f64]) {
             scale.copy_from_slice(&[0.4, 40.0]);
         }
+    }
+
+    /// x' = -x with one local state, x[1]' = -x[1], whose solve reports a failure each call.
+    struct FailingLocal;
+    impl OdeSystem for FailingLocal {
+        fn dimension(&self) -> usize {
+            2
+        }
+        fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = -x[0];
+            dx[1] = -x[1];
+        }
+        fn local_states(&self) -> usize {
+            1
+        }
+        fn solve_locals(&self, _t: f64, x: &mut [f64], c: f64, rhs: &[f64], _scale: &[f64]) -> u32 {
+            x[1] = rhs[1] / (1.0 + c);
+            1
+        }
+    }
+
+    #[test]
+    fn the_locals_solves_that_do_not_converge_are_counted() {
+        let x = [1.0, 1.0];
+        let scale = [1.0; 2];
+        let eq = StageEquation { system: &FailingLocal, t: 0.0, c: 0.1, rhs: &x, scale: &scale };
+        let (mut newton, mut matrix) = (Newton::default(), IterationMatrix::default());
+        newton.resize(2);
+        matrix.refresh(&FailingLocal, 0.0, &x);
+        matrix.factor(2, 0.1).unwrap();
+        let mut u = x;
+        let norm = newton.residual(&eq, &u);
+        newton.solve(&eq, &mut matrix, &mut u, norm).expect("converges");
+        // One solve at the start and one at each trial point of the line search.
+        assert!(newton.local_failures >= 1, "{}", newton.local_failures);
+        assert!(
+            newton.local_failures <= newton.iterations + 1,
+            "{} in {} iterations",
+            newton.local_failures,
+            newton.iterations
+        );
     }
 
     #[test]

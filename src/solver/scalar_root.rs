@@ -12,7 +12,20 @@
 /// mirrored; the secant through the two lands near the root.
 /// `rate` returns f(u) and df/du. Converges whatever the start; stops at a change below
 /// `tolerance` or after 60 iterations.
-pub fn solve_increasing(mut rate: impl FnMut(f64) -> (f64, f64), c: f64, rhs: f64, start: f64, tolerance: f64) -> f64 {
+pub fn solve_increasing(rate: impl FnMut(f64) -> (f64, f64), c: f64, rhs: f64, start: f64, tolerance: f64) -> f64 {
+    root_increasing(rate, c, rhs, start, tolerance).unwrap_or_else(|last| last)
+}
+
+/// [`solve_increasing`], telling a converged root (`Ok`) from the last iterate of a solve
+/// that stopped without converging (`Err`): after 60 iterations, or at a rate that is not
+/// finite.
+pub fn root_increasing(
+    mut rate: impl FnMut(f64) -> (f64, f64),
+    c: f64,
+    rhs: f64,
+    start: f64,
+    tolerance: f64,
+) -> Result<f64, f64> {
     let (mut low, mut high) = (f64::NEG_INFINITY, f64::INFINITY);
     let (mut g_low, mut g_high) = (0.0, 0.0);
     // Which end the last iterate replaced: -1 low, 1 high, 0 none yet.
@@ -23,8 +36,11 @@ pub fn solve_increasing(mut rate: impl FnMut(f64) -> (f64, f64), c: f64, rhs: f6
     for _ in 0..60 {
         let (f, df) = rate(u);
         let g = u - c * f - rhs;
-        if g == 0.0 || !g.is_finite() {
-            return u;
+        if g == 0.0 {
+            return Ok(u);
+        }
+        if !g.is_finite() {
+            return Err(u);
         }
         if g > 0.0 {
             if u < high {
@@ -58,11 +74,11 @@ pub fn solve_increasing(mut rate: impl FnMut(f64) -> (f64, f64), c: f64, rhs: f6
             };
         }
         if (next - u).abs() <= tolerance {
-            return next;
+            return Ok(next);
         }
         u = next;
     }
-    u
+    Err(u)
 }
 
 #[cfg(test)]
@@ -91,5 +107,18 @@ mod tests {
         assert!(g.abs() <= 10.0 * tolerance * (1.0 + c * k / core.sqrt()), "residual {g:e} at {root}");
         // Bisection alone from the first bracket (0.2 wide) to 1e-14 would take 44.
         assert!(evaluations <= 20, "{evaluations} evaluations");
+    }
+
+    #[test]
+    fn a_solve_that_stops_without_converging_says_so() {
+        // A root found (f = -u, root of u + u - 1 at 0.5) against a rate that is not finite
+        // and one whose slope points away from every root, so that only the iteration
+        // limit stops it (f = u*u + 1: g = u - u^2 - 2 has no root).
+        assert_eq!(root_increasing(|u| (-u, -1.0), 1.0, 1.0, 3.0, 1e-12), Ok(0.5));
+        assert!(root_increasing(|_| (f64::NAN, 0.0), 1.0, 1.0, 3.0, 1e-12).is_err());
+        let last = root_increasing(|u| (u * u + 1.0, 2.0 * u), 1.0, 1.0, 3.0, 1e-12);
+        assert!(last.is_err(), "{last:?}");
+        // solve_increasing gives the same value either way.
+        assert_eq!(solve_increasing(|u| (u * u + 1.0, 2.0 * u), 1.0, 1.0, 3.0, 1e-12), last.unwrap_err());
     }
 }

@@ -42,8 +42,12 @@ pub trait OdeSystem {
 
     /// Solves u_i - c*f_i(t, u) = rhs_i for every local state i, in place in `x`, the
     /// leading states held; `scale` as from [`OdeSystem::scales`]. A system with locals
-    /// implements it with [`super::solve_increasing`], computing once what the locals share.
-    fn solve_locals(&self, _t: f64, _x: &mut [f64], _c: f64, _rhs: &[f64], _scale: &[f64]) {}
+    /// implements it with [`super::root_increasing`], computing once what the locals share.
+    /// Returns the number of those solves that stopped without converging (their last
+    /// iterates kept: Newton's test on the whole stage judges them), for the counters.
+    fn solve_locals(&self, _t: f64, _x: &mut [f64], _c: f64, _rhs: &[f64], _scale: &[f64]) -> u32 {
+        0
+    }
 
     /// Whether [`OdeSystem::solve_locals`] solves any stage equations: those of the locals,
     /// or, in a system without locals, of states whose rate depends on themselves much more

@@ -109,7 +109,7 @@ impl OdeSystem for PumpBench {
     fn local_states(&self) -> usize {
         self.context.layout.pistons
     }
-    fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
-        pistons::solve(&self.dynamics().circuit, t, x, c, rhs, scale);
+    fn solve_locals(&self, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) -> u32 {
+        pistons::solve(&self.dynamics().circuit, t, x, c, rhs, scale)
     }
 }

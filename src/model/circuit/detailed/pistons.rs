@@ -9,7 +9,7 @@ use crate::model::circuit::ports::{Circuit, Ports};
 use crate::model::fluid::Fluid;
 use crate::model::pump::pistons::port_flow;
 use crate::model::state::{E, E_DOT};
-use crate::solver::solve_increasing;
+use crate::solver::root_increasing;
 use std::cell::Ref;
 
 /// The pistons at (t, x), the pump lines at `ev.side_a`, `ev.side_b`: their flows into the lines
@@ -57,15 +57,17 @@ pub fn pump(c: &Circuit, t: f64, x: &[f64], mut dx: Option<&mut [f64]>, friction
 /// Solves each piston's stage equation m - c*Q(m) = rhs for its liquid content m, the
 /// lines and the carriage held (`OdeSystem::solve_locals`). Q, the net inflow through
 /// the ports less the leak, falls as m (the pressure) rises, so the equation has one
-/// root, found by [`solve_increasing`]; what does not depend on m (angle, volume,
-/// openings, the leak's conductance) is computed once per piston.
-pub fn solve(circuit: &Circuit, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
+/// root, found by [`root_increasing`]; what does not depend on m (angle, volume,
+/// openings, the leak's conductance) is computed once per piston. Returns the number of
+/// pistons whose solve stopped without converging (their last iterate kept).
+pub fn solve(circuit: &Circuit, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) -> u32 {
     let p = circuit.params;
     let layout = circuit.context.layout;
     let (fluid, pistons) = (&p.fluid, &p.pistons);
     let e = x[E];
     let (side_a, side_b) = line_pressures(p, layout, x);
     let first = layout.first_piston();
+    let mut unconverged = 0;
     for (k, at) in geometry(circuit, t, e).iter().enumerate() {
         let (volume, open_a, open_b, leak_conductance) = (at.volume, at.open_a, at.open_b, at.leak_conductance);
         let rate = |content: f64| {
@@ -89,16 +91,21 @@ pub fn solve(circuit: &Circuit, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scal
         let tolerance = 1e-10 * scale[i].max(x[i].abs());
         // One port open (the gap is at least a port wide, `PistonPump::problems`: never both).
         let (open, side) = if open_a > 0.0 { (open_a, side_a) } else { (open_b, side_b) };
-        x[i] = if open > 0.0 && open_a * open_b == 0.0 {
+        let root = if open > 0.0 && open_a * open_b == 0.0 {
             let ka = pistons.discharge_coefficient * (2.0 / fluid.density).sqrt() * (pistons.port_area * open);
             match solve_through_port(fluid, volume, leak_conductance, ka, side, c, rhs[i], x[i], tolerance) {
-                Ok(content) => content,
-                Err(start) => solve_increasing(rate, c, rhs[i], start, tolerance),
+                Ok(root) => root,
+                Err(start) => root_increasing(rate, c, rhs[i], start, tolerance),
             }
         } else {
-            solve_increasing(rate, c, rhs[i], x[i], tolerance)
+            root_increasing(rate, c, rhs[i], x[i], tolerance)
         };
+        x[i] = root.unwrap_or_else(|last| {
+            unconverged += 1;
+            last
+        });
     }
+    unconverged
 }
 
 /// The partial derivatives with respect to the pistons' contents m_k
@@ -174,7 +181,8 @@ pub fn volume(circuit: &Circuit, t: f64, x: &[f64], i: usize) -> f64 {
 /// cycle in m. Where kappa >= 1 (a port barely open, a cavitating chamber whose content
 /// changes at an almost constant pressure) a tolerance on u is a looser one on m, and the
 /// content is the better variable: `Err(start)` then gives the caller a start for its solve
-/// in m (the root in u if found). `Ok`: the content V h(p) at the root.
+/// in m (the root in u if found). `Ok`: the content V h(p) at the root, itself `Err` if the
+/// solve in u stopped without converging.
 // `!(kappa < KAPPA_LIMIT)`: a NaN kappa, too, goes to the solve in the content, in one
 // comparison.
 #[allow(clippy::too_many_arguments, clippy::neg_cmp_op_on_partial_ord)]
@@ -188,7 +196,7 @@ fn solve_through_port(
     rhs: f64,
     start: f64,
     tolerance: f64,
-) -> Result<f64, f64> {
+) -> Result<Result<f64, f64>, f64> {
     let pt = fluid.transition_pressure;
     let cka = c * ka;
     // Pressure drop dp(w) of the port passing ka*w, and d dp/dw = 2 T^(3/2)/S.
@@ -222,7 +230,9 @@ fn solve_through_port(
     };
     // The start: the port's flow at the start's pressure; the tolerance on m as one on u.
     let weight = k0.max(1.0);
-    let mut u = solve_increasing(rate, 1.0, 0.0, cka * dp0 / quarter, tolerance / weight);
+    let solved = root_increasing(rate, 1.0, 0.0, cka * dp0 / quarter, tolerance / weight);
+    let mut converged = solved.is_ok();
+    let mut u = solved.unwrap_or_else(|last| last);
     let (mut dp, ddp_dw) = drop(u / cka);
     let k = kappa(side - dp, ddp_dw);
     if !(k < KAPPA_LIMIT) || side - dp < band {
@@ -230,10 +240,13 @@ fn solve_through_port(
     }
     if k > 2.0 * weight {
         // The root is where m moves faster with u than at the start: finish at its weight.
-        u = solve_increasing(rate, 1.0, 0.0, u, tolerance / k);
+        let solved = root_increasing(rate, 1.0, 0.0, u, tolerance / k);
+        converged = solved.is_ok();
+        u = solved.unwrap_or_else(|last| last);
         dp = drop(u / cka).0;
     }
-    Ok(volume * fluid.content(side - dp).0)
+    let content = volume * fluid.content(side - dp).0;
+    Ok(if converged { Ok(content) } else { Err(content) })
 }
 
 /// Above this kappa (`solve_through_port`: m's sensitivity to the port's flow, 1e3 in a
@@ -256,6 +269,7 @@ fn piston_angle(circuit: &Circuit, t: f64, i: usize) -> (f64, f64) {
 mod port_solve_tests {
     use super::*;
     use crate::model::params::Parameters;
+    use crate::solver::solve_increasing;
 
     #[test]
     fn the_solve_in_the_ports_flow_finds_the_root_of_the_solve_in_the_content() {
@@ -285,7 +299,7 @@ mod port_solve_tests {
                         let tolerance = 1e-10 * volume;
                         let reference = solve_increasing(rate, c, rhs, start, 1e-6 * tolerance);
                         total += 1;
-                        if let Ok(m) = solve_through_port(fluid, volume, leak, ka, side, c, rhs, start, tolerance) {
+                        if let Ok(Ok(m)) = solve_through_port(fluid, volume, leak, ka, side, c, rhs, start, tolerance) {
                             ok += 1;
                             assert!(
                                 (m - reference).abs() <= 10.0 * tolerance,
