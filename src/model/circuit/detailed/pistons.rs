@@ -3,12 +3,14 @@
 //! and its force on the carriage; the stage equations of the pistons, solved one by one, and
 //! their partial derivatives, the local states of the integrator.
 
+use crate::model::circuit::detailed::geometry::PistonAt;
 use crate::model::circuit::detailed::lines::line_pressures;
 use crate::model::circuit::ports::{Circuit, Ports};
 use crate::model::fluid::Fluid;
 use crate::model::pump::pistons::port_flow;
 use crate::model::state::{E, E_DOT};
-use crate::solver::solve_increasing;
+use crate::solver::root_increasing;
+use std::cell::Ref;
 
 /// The pistons at (t, x), the pump lines at `ev.side_a`, `ev.side_b`: their flows into the lines
 /// (returned, A then B) and their shaft power, leak, dissipation, friction (with `friction`)
@@ -20,24 +22,17 @@ pub fn pump(c: &Circuit, t: f64, x: &[f64], mut dx: Option<&mut [f64]>, friction
     let (e, e_dot) = (x[E], x[E_DOT]);
     let (mut into_a, mut into_b) = (0.0, 0.0);
     let omega = p.pump.speed;
-    let (pistons, sp, e_max) = (&p.pistons, p.pump.piston_area, p.carriage.e_max);
-    let leak_model = &c.context.leakage;
+    let (pistons, sp) = (&p.pistons, p.pump.piston_area);
     let gain = fluid.orifice_gain(pistons.discharge_coefficient);
-    let angle = (omega * t).rem_euclid(std::f64::consts::TAU);
-    let (s0, c0) = angle.sin_cos();
     let first = layout.first_piston();
     let mut pressure_moment = 0.0;
-    for (i, &(cp, sp_phase)) in c.context.phases.iter().enumerate() {
-        // theta_i = omega*t + 2*pi*i/N by the angle-addition formulas.
-        let (cos, sin) = (c0 * cp - s0 * sp_phase, s0 * cp + c0 * sp_phase);
+    for (i, at) in geometry(c, t, e).iter().enumerate() {
+        let (cos, sin) = (at.cos, at.sin);
         // The state is the liquid the chamber holds (see `Layout::first_piston`).
-        let (volume, _) = pistons.chamber(sp, e_max, e, e_dot, omega, (cos, sin));
-        let pi = fluid.pressure_of_content(x[first + i] / volume);
-        let (open_a, open_b) = pistons.openings(sin);
-        let q_in_a = port_flow(fluid, pistons, gain, open_a, ev.side_a, pi);
-        let q_in_b = port_flow(fluid, pistons, gain, open_b, ev.side_b, pi);
-        let stroke = -e * cos;
-        let leak = leak_model.leakage(stroke, pi);
+        let pi = fluid.pressure_of_content(x[first + i] / at.volume);
+        let q_in_a = port_flow(fluid, pistons, gain, at.open_a, ev.side_a, pi);
+        let q_in_b = port_flow(fluid, pistons, gain, at.open_b, ev.side_b, pi);
+        let leak = at.leak_conductance * pi;
         if let Some(dx) = dx.as_deref_mut() {
             dx[first + i] = q_in_a + q_in_b - leak;
         }
@@ -62,22 +57,19 @@ pub fn pump(c: &Circuit, t: f64, x: &[f64], mut dx: Option<&mut [f64]>, friction
 /// Solves each piston's stage equation m - c*Q(m) = rhs for its liquid content m, the
 /// lines and the carriage held (`OdeSystem::solve_locals`). Q, the net inflow through
 /// the ports less the leak, falls as m (the pressure) rises, so the equation has one
-/// root, found by [`solve_increasing`]; what does not depend on m (angle, volume,
-/// openings, the leak's conductance) is computed once per piston.
-pub fn solve(circuit: &Circuit, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) {
+/// root, found by [`root_increasing`]; what does not depend on m (angle, volume,
+/// openings, the leak's conductance) is computed once per piston. Returns the number of
+/// pistons whose solve stopped without converging (their last iterate kept).
+pub fn solve(circuit: &Circuit, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scale: &[f64]) -> u32 {
     let p = circuit.params;
     let layout = circuit.context.layout;
     let (fluid, pistons) = (&p.fluid, &p.pistons);
     let e = x[E];
     let (side_a, side_b) = line_pressures(p, layout, x);
-    let angle = (p.pump.speed * t).rem_euclid(std::f64::consts::TAU);
-    let (s0, c0) = angle.sin_cos();
     let first = layout.first_piston();
-    for (k, &(cp, sp)) in circuit.context.phases.iter().enumerate() {
-        let (cos, sin) = (c0 * cp - s0 * sp, s0 * cp + c0 * sp);
-        let volume = pistons.chamber(p.pump.piston_area, p.carriage.e_max, e, 0.0, 0.0, (cos, sin)).0;
-        let (open_a, open_b) = pistons.openings(sin);
-        let leak_conductance = circuit.context.leakage.leakage_partials(-e * cos, 1.0).d_dp;
+    let mut unconverged = 0;
+    for (k, at) in geometry(circuit, t, e).iter().enumerate() {
+        let (volume, open_a, open_b, leak_conductance) = (at.volume, at.open_a, at.open_b, at.leak_conductance);
         let rate = |content: f64| {
             let pressure = fluid.pressure_of_content(content / volume);
             let dp_dcontent = 1.0 / (volume * fluid.content(pressure).1);
@@ -99,16 +91,21 @@ pub fn solve(circuit: &Circuit, t: f64, x: &mut [f64], c: f64, rhs: &[f64], scal
         let tolerance = 1e-10 * scale[i].max(x[i].abs());
         // One port open (the gap is at least a port wide, `PistonPump::problems`: never both).
         let (open, side) = if open_a > 0.0 { (open_a, side_a) } else { (open_b, side_b) };
-        x[i] = if open > 0.0 && open_a * open_b == 0.0 {
+        let root = if open > 0.0 && open_a * open_b == 0.0 {
             let ka = pistons.discharge_coefficient * (2.0 / fluid.density).sqrt() * (pistons.port_area * open);
             match solve_through_port(fluid, volume, leak_conductance, ka, side, c, rhs[i], x[i], tolerance) {
-                Ok(content) => content,
-                Err(start) => solve_increasing(rate, c, rhs[i], start, tolerance),
+                Ok(root) => root,
+                Err(start) => root_increasing(rate, c, rhs[i], start, tolerance),
             }
         } else {
-            solve_increasing(rate, c, rhs[i], x[i], tolerance)
+            root_increasing(rate, c, rhs[i], x[i], tolerance)
         };
+        x[i] = root.unwrap_or_else(|last| {
+            unconverged += 1;
+            last
+        });
     }
+    unconverged
 }
 
 /// The partial derivatives with respect to the pistons' contents m_k
@@ -125,18 +122,14 @@ pub fn partials(circuit: &Circuit, t: f64, x: &[f64], diagonal: &mut [f64], coup
     let (fluid, pistons, sp) = (&p.fluid, &p.pistons, p.pump.piston_area);
     let e = x[E];
     let (side_a, side_b) = line_pressures(p, layout, x);
-    let angle = (p.pump.speed * t).rem_euclid(std::f64::consts::TAU);
-    let (s0, c0) = angle.sin_cos();
     let first = layout.first_piston();
     let g = first;
     let (line_a, line_b) = (layout.line_a(), layout.line_b());
     let inertia = p.carriage.mass + 0.5 * layout.pistons as f64 * pistons.piston_mass;
-    for (k, &(cp, sp_phase)) in circuit.context.phases.iter().enumerate() {
-        let (cos, sin) = (c0 * cp - s0 * sp_phase, s0 * cp + c0 * sp_phase);
-        let volume = pistons.chamber(sp, p.carriage.e_max, e, 0.0, 0.0, (cos, sin)).0;
+    for (k, at) in geometry(circuit, t, e).iter().enumerate() {
+        let (cos, volume, open_a, open_b) = (at.cos, at.volume, at.open_a, at.open_b);
         let pressure = fluid.pressure_of_content(x[first + k] / volume);
         let dp_dm = 1.0 / (volume * fluid.content(pressure).1);
-        let (open_a, open_b) = pistons.openings(sin);
         let conductance = |open: f64, side: f64| {
             if open == 0.0 {
                 0.0
@@ -147,13 +140,18 @@ pub fn partials(circuit: &Circuit, t: f64, x: &[f64], diagonal: &mut [f64], coup
             }
         };
         let (g_a, g_b) = (conductance(open_a, side_a), conductance(open_b, side_b));
-        let g_leak = circuit.context.leakage.leakage_partials(-e * cos, 1.0).d_dp;
+        let g_leak = at.leak_conductance;
         diagonal[k] = -(g_a + g_b + g_leak) * dp_dm;
         let column = &mut coupling[k * g..(k + 1) * g];
         column[line_a] = g_a * dp_dm;
         column[line_b] = g_b * dp_dm;
         column[E_DOT] = -sp * cos * dp_dm / inertia;
     }
+}
+
+/// The pistons at (t, E), kept for the calls that follow at the same (`geometry.rs`).
+fn geometry<'c>(c: &'c Circuit, t: f64, e: f64) -> Ref<'c, [PistonAt]> {
+    c.context.piston_geometry.at(c.params, &c.context.phases, &c.context.leakage, t, e)
 }
 
 /// Pressure [Pa] in the chamber of piston `i` at (t, x).
@@ -183,7 +181,8 @@ pub fn volume(circuit: &Circuit, t: f64, x: &[f64], i: usize) -> f64 {
 /// cycle in m. Where kappa >= 1 (a port barely open, a cavitating chamber whose content
 /// changes at an almost constant pressure) a tolerance on u is a looser one on m, and the
 /// content is the better variable: `Err(start)` then gives the caller a start for its solve
-/// in m (the root in u if found). `Ok`: the content V h(p) at the root.
+/// in m (the root in u if found). `Ok`: the content V h(p) at the root, itself `Err` if the
+/// solve in u stopped without converging.
 // `!(kappa < KAPPA_LIMIT)`: a NaN kappa, too, goes to the solve in the content, in one
 // comparison.
 #[allow(clippy::too_many_arguments, clippy::neg_cmp_op_on_partial_ord)]
@@ -197,7 +196,7 @@ fn solve_through_port(
     rhs: f64,
     start: f64,
     tolerance: f64,
-) -> Result<f64, f64> {
+) -> Result<Result<f64, f64>, f64> {
     let pt = fluid.transition_pressure;
     let cka = c * ka;
     // Pressure drop dp(w) of the port passing ka*w, and d dp/dw = 2 T^(3/2)/S.
@@ -231,7 +230,9 @@ fn solve_through_port(
     };
     // The start: the port's flow at the start's pressure; the tolerance on m as one on u.
     let weight = k0.max(1.0);
-    let mut u = solve_increasing(rate, 1.0, 0.0, cka * dp0 / quarter, tolerance / weight);
+    let solved = root_increasing(rate, 1.0, 0.0, cka * dp0 / quarter, tolerance / weight);
+    let mut converged = solved.is_ok();
+    let mut u = solved.unwrap_or_else(|last| last);
     let (mut dp, ddp_dw) = drop(u / cka);
     let k = kappa(side - dp, ddp_dw);
     if !(k < KAPPA_LIMIT) || side - dp < band {
@@ -239,10 +240,13 @@ fn solve_through_port(
     }
     if k > 2.0 * weight {
         // The root is where m moves faster with u than at the start: finish at its weight.
-        u = solve_increasing(rate, 1.0, 0.0, u, tolerance / k);
+        let solved = root_increasing(rate, 1.0, 0.0, u, tolerance / k);
+        converged = solved.is_ok();
+        u = solved.unwrap_or_else(|last| last);
         dp = drop(u / cka).0;
     }
-    Ok(volume * fluid.content(side - dp).0)
+    let content = volume * fluid.content(side - dp).0;
+    Ok(if converged { Ok(content) } else { Err(content) })
 }
 
 /// Above this kappa (`solve_through_port`: m's sensitivity to the port's flow, 1e3 in a
@@ -265,6 +269,7 @@ fn piston_angle(circuit: &Circuit, t: f64, i: usize) -> (f64, f64) {
 mod port_solve_tests {
     use super::*;
     use crate::model::params::Parameters;
+    use crate::solver::solve_increasing;
 
     #[test]
     fn the_solve_in_the_ports_flow_finds_the_root_of_the_solve_in_the_content() {
@@ -294,7 +299,7 @@ mod port_solve_tests {
                         let tolerance = 1e-10 * volume;
                         let reference = solve_increasing(rate, c, rhs, start, 1e-6 * tolerance);
                         total += 1;
-                        if let Ok(m) = solve_through_port(fluid, volume, leak, ka, side, c, rhs, start, tolerance) {
+                        if let Ok(Ok(m)) = solve_through_port(fluid, volume, leak, ka, side, c, rhs, start, tolerance) {
                             ok += 1;
                             assert!(
                                 (m - reference).abs() <= 10.0 * tolerance,
