@@ -174,26 +174,24 @@ fn instantiate_refuses_bad_arguments_and_says_why() {
     };
     assert!(c.is_null(), "fmi2Instantiate with NULL callbacks");
 
-    // NULL, empty and non-UTF-8 names: refused, logged under a placeholder name.
-    let before = common::message_count("?");
+    // NULL, empty and non-UTF-8 names: refused, logged under a placeholder name ("?" or ""),
+    // which the random test's refusals share: only this thread's messages count.
+    let says_why = |target: &str, before: usize| {
+        let log = common::messages_here_after(target, before);
+        log.iter().any(|m| {
+            m.level == log::Level::Error && m.text.contains("fmi2Instantiate") && m.text.contains("instanceName")
+        })
+    };
+    let before = common::log_position();
     assert!(instantiate_raw(null(), CS, f.guid.as_ptr(), true).is_null());
-    let log = common::messages_since("?", before);
-    assert!(
-        log.iter().any(|m| m.level == log::Level::Error
-            && m.text.contains("fmi2Instantiate")
-            && m.text.contains("instanceName")),
-        "NULL instanceName: {log:#?}"
-    );
-    let before_empty = common::message_count("");
+    assert!(says_why("?", before), "NULL instanceName: {:#?}", common::messages_after(before));
+    let before = common::log_position();
     assert!(instantiate_raw(c"".as_ptr(), CS, f.guid.as_ptr(), true).is_null());
-    assert!(
-        common::messages_since("", before_empty)
-            .iter()
-            .any(|m| m.text.contains("fmi2Instantiate") && m.text.contains("instanceName")),
-        "empty instanceName"
-    );
+    assert!(says_why("", before), "empty instanceName: {:#?}", common::messages_after(before));
     let bad_utf8 = CString::new(vec![0xffu8, 0xfe, b'x']).unwrap();
+    let before = common::log_position();
     assert!(instantiate_raw(bad_utf8.as_ptr(), CS, f.guid.as_ptr(), true).is_null());
+    assert!(says_why("?", before), "non-UTF-8 instanceName: {:#?}", common::messages_after(before));
 
     // Each refusal below is logged under the instance name it was given.
     let refused = |name: &CStr, kind: sys::fmi2Type, guid: *const c_char, words: &[&str]| {

@@ -32,6 +32,8 @@ pub struct Message {
     pub target: String,
     pub level: log::Level,
     pub text: String,
+    /// The thread that made the call: the logger runs inside it.
+    pub thread: std::thread::ThreadId,
 }
 
 static MESSAGES: Mutex<Vec<Message>> = Mutex::new(Vec::new());
@@ -43,8 +45,12 @@ impl log::Log for Capture {
         true
     }
     fn log(&self, record: &log::Record) {
-        let message =
-            Message { target: record.target().to_string(), level: record.level(), text: record.args().to_string() };
+        let message = Message {
+            target: record.target().to_string(),
+            level: record.level(),
+            text: record.args().to_string(),
+            thread: std::thread::current().id(),
+        };
         if std::env::var_os("IEHA_TEST_ECHO_LOG").is_some() {
             eprintln!("[{} {}] {}", message.level, message.target, message.text);
         }
@@ -82,6 +88,14 @@ pub fn messages_since(target: &str, since: usize) -> Vec<Message> {
 /// [`messages_after`]: cheaper than a scan per instance when a test checks every call).
 pub fn log_position() -> usize {
     MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).len()
+}
+
+/// The messages under `target` captured after `position` (from [`log_position`]) from calls
+/// made on this thread. For the names the FMU chooses itself ("?" for a NULL or non-UTF-8
+/// instance name, "" for an empty one), which tests running in parallel threads share.
+pub fn messages_here_after(target: &str, position: usize) -> Vec<Message> {
+    let here = std::thread::current().id();
+    messages_after(position).into_iter().filter(|m| m.target == target && m.thread == here).collect()
 }
 
 /// Every message, any instance's, captured after `position` (from [`log_position`]).

@@ -27,6 +27,9 @@ from fmpy import extract, read_model_description
 
 from ieha_support import SlaveFactory, fmu_file, monopod_fmu_file, monopod_ssp_file
 
+# An unexpected skip fails the session; the expected ones are listed there.
+pytest_plugins = ["skip_policy"]
+
 
 def missing_fmu_message(path):
     return (

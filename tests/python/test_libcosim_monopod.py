@@ -38,7 +38,8 @@ import monopod as master  # noqa: E402
 import run_fmpy  # noqa: E402
 import run_libcosim  # noqa: E402
 
-pytest.importorskip("libcosimpy", reason="libcosimpy is in requirements/cosim.txt; cargo xtask test installs it")
+# libcosimpy is pinned in requirements/cosim.txt: a missing package fails here, it is not skipped.
+import libcosimpy  # noqa: E402, F401
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",

@@ -193,7 +193,7 @@ fn cargo_bench(out: &Path) -> Command {
 
 /// The floor FMU: fmus/null's cdylib and its hand-written model description, whose GUID
 /// must be NullFmu::GUID in src/lib.rs, packaged like every small FMU here.
-fn package_null_fmu(path: &Path) -> Result<()> {
+pub fn package_null_fmu(path: &Path) -> Result<()> {
     let crate_dir = root().join("fmus/null");
     let host = BuildTarget::host()?;
     let (library, _) = package::build_cdylib("null-fmu", "null", &host)?;

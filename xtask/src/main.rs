@@ -38,7 +38,9 @@ commands:
                  one FMU with the binaries of all (same model description and GUID); OUT defaults to A.fmu
   c-host         build the FMU if needed, compile examples/c-host/ieha_host.c and run it on the knee preset
   monopod        the hopping-monopod co-simulation (examples/monopod.py), plots into target/monopod/
-  test           every Rust and Python test, then memcheck (IEHA_SKIP_MEMCHECK=1 skips it)
+  test           every Rust and Python test (with the floor FMU for the host benchmark's smoke run; a
+                 pytest skip not listed in tests/python/skip_policy.py fails), then memcheck
+                 (IEHA_SKIP_MEMCHECK=1 skips it)
   memcheck       the C-ABI attack tests and the fmpy tests under valgrind
   bench          run the benchmarks, print the table, write target/bench/results.csv
   bench --quick  the headline rows in about a minute, into target/bench/quick/results.csv
@@ -280,10 +282,18 @@ fn test() -> Result<()> {
     let needs = [Need::Cc, Need::Python, Need::Libclang, Need::Valgrind];
     system::ensure(if memcheck { &needs } else { &needs[..3] })?;
     let fmus = fmu()?;
+    // The floor FMU, so that the smoke run of benches/fmi_host.rs loads both FMUs, not one.
+    let null = root().join("target/bench/fmu/null.fmu");
+    bench::package_null_fmu(&null)?;
     let venv = python::ensure_venv("test")?;
-    run(Command::new(cargo()).args(["test", "--workspace"]).env("IEHA_FMU", &fmus.ieha))?;
+    run(Command::new(cargo())
+        .args(["test", "--workspace"])
+        .env("IEHA_FMU", &fmus.ieha)
+        .env("IEHA_BENCH_IEHA_FMU", &fmus.ieha)
+        .env("IEHA_BENCH_NULL_FMU", &null))?;
     // tests/python includes the monopod and libcosim tests (test_monopod*.py), which find the
-    // second FMU through MONOPOD_FMU.
+    // second FMU through MONOPOD_FMU. A skip that tests/python/skip_policy.py does not list
+    // fails the run.
     run(Command::new(venv.python())
         .args(["-m", "pytest", "-q", "tests/python"])
         .env("IEHA_FMU", &fmus.ieha)

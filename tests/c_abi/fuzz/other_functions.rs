@@ -327,11 +327,10 @@ impl Fuzz {
         }
         assert!(c.is_null(), "call {}: fmi2Instantiate with {what} returned an instance", self.calls);
         if case != 7 {
-            let log = common::messages_after(mark);
+            // This thread's messages only: "?" and "" are shared with the other tests' refusals.
+            let log = common::messages_here_after(target, mark);
             assert!(
-                log.iter().any(|m| m.target == target
-                    && m.level == log::Level::Error
-                    && m.text.starts_with("fmi2Instantiate: ")),
+                log.iter().any(|m| m.level == log::Level::Error && m.text.starts_with("fmi2Instantiate: ")),
                 "call {}: fmi2Instantiate with {what}: no message under '{target}': {log:#?}",
                 self.calls
             );
