@@ -30,6 +30,10 @@ and with SciPy's BDF, and prints and writes (OUT_DIR/pistons_crosscheck.csv) how
 are from the Radau reference.
 
 --stop and --window shorten the run (the smoke test of references/reference_ffi runs 1 ms).
+
+`Model(lib, 0, start_values={...})` builds any configuration from FMI start values instead
+(ieha_ref_new): tests/python/test_scipy_reference.py compares the FMU with this integration
+on the Fig. 2.9 step of the averaged model and on 20 ms of the per-piston one.
 """
 
 import argparse
@@ -60,12 +64,20 @@ _double_p = ctypes.POINTER(ctypes.c_double)
 class Model:
     """One model of the cdylib: rates, Jacobian and outputs at (t, y), y = (x, q)."""
 
-    def __init__(self, lib, pistons, spool_over_emax=SPOOL_OVER_EMAX):
+    def __init__(self, lib, pistons, spool_over_emax=SPOOL_OVER_EMAX, start_values=None):
+        """The preset of `pistons` pistons, or, given `start_values` (FMI name -> value), the
+        FMU's defaults with those set (`pistons` and `spool_over_emax` then unused)."""
         self.lib = lib
         error = ctypes.create_string_buffer(512)
-        self.ptr = lib.ieha_ref_new_pistons(pistons, spool_over_emax, error, len(error))
+        if start_values is None:
+            self.ptr = lib.ieha_ref_new_pistons(pistons, spool_over_emax, error, len(error))
+        else:
+            names = (ctypes.c_char_p * len(start_values))(*[k.encode() for k in start_values])
+            values = (ctypes.c_double * len(start_values))(*[float(v) for v in start_values.values()])
+            self.ptr = lib.ieha_ref_new(names, values, len(start_values), error, len(error))
         if not self.ptr:
-            raise SystemExit(f"radau_pistons.py: the model refused N = {pistons}: {error.value.decode()}")
+            what = f"N = {pistons}" if start_values is None else f"the start values {start_values}"
+            raise SystemExit(f"radau_pistons.py: the model refused {what}: {error.value.decode()}")
         self.n = lib.ieha_ref_dimension(self.ptr)
         self.states = lib.ieha_ref_states(self.ptr)
         self._dy = np.empty(self.n)
@@ -118,6 +130,8 @@ def load(path):
     vp, sz, c = ctypes.c_void_p, ctypes.c_size_t, ctypes.c_double
     lib.ieha_ref_new_pistons.argtypes = [ctypes.c_uint32, c, ctypes.c_char_p, sz]
     lib.ieha_ref_new_pistons.restype = vp
+    lib.ieha_ref_new.argtypes = [ctypes.POINTER(ctypes.c_char_p), ctypes.POINTER(c), sz, ctypes.c_char_p, sz]
+    lib.ieha_ref_new.restype = vp
     lib.ieha_ref_free.argtypes = [vp]
     lib.ieha_ref_free.restype = None
     for name in ["ieha_ref_states", "ieha_ref_dimension"]:
@@ -133,7 +147,7 @@ def load(path):
     return lib
 
 
-def integrate(model, stop, rtol, method="Radau", use_jac=True):
+def integrate(model, stop, rtol, method="Radau", use_jac=True, max_step=MAX_STEP):
     """solve_ivp from rest to `stop`; (solution, wall seconds)."""
     y0 = model.initial_state()
     atol = rtol * model.scales()
@@ -147,7 +161,7 @@ def integrate(model, stop, rtol, method="Radau", use_jac=True):
         atol=atol,
         jac=model.jacobian if use_jac else None,
         dense_output=True,
-        max_step=MAX_STEP,
+        max_step=max_step,
     )
     wall = time.perf_counter() - t0
     if not sol.success:

@@ -285,6 +285,7 @@ fn test() -> Result<()> {
     // The floor FMU, so that the smoke run of benches/fmi_host.rs loads both FMUs, not one.
     let null = root().join("target/bench/fmu/null.fmu");
     bench::package_null_fmu(&null)?;
+    let reference = reference_cdylib()?;
     let venv = python::ensure_venv("test")?;
     run(Command::new(cargo())
         .args(["test", "--workspace"])
@@ -293,11 +294,12 @@ fn test() -> Result<()> {
         .env("IEHA_BENCH_NULL_FMU", &null))?;
     // tests/python includes the monopod and libcosim tests (test_monopod*.py), which find the
     // second FMU through MONOPOD_FMU. A skip that tests/python/skip_policy.py does not list
-    // fails the run.
+    // fails the run. test_scipy_reference.py loads the reference's cdylib.
     run(Command::new(venv.python())
         .args(["-m", "pytest", "-q", "tests/python"])
         .env("IEHA_FMU", &fmus.ieha)
-        .env("MONOPOD_FMU", &fmus.monopod))?;
+        .env("MONOPOD_FMU", &fmus.monopod)
+        .env("IEHA_REFERENCE_FFI", &reference))?;
     if memcheck {
         memcheck::run(&fmus.ieha, &venv)?;
     } else {
@@ -305,4 +307,16 @@ fn test() -> Result<()> {
     }
     eprintln!("xtask: all tests passed");
     Ok(())
+}
+
+/// The release cdylib of references/reference_ffi (the model's equations for SciPy's Radau in
+/// tests/python/test_scipy_reference.py), built, its path from cargo's JSON messages.
+fn reference_cdylib() -> Result<PathBuf> {
+    cargo_json(&["build", "--release", "-p", "ieha-reference-ffi"])?
+        .iter()
+        .filter(|msg| msg["reason"] == "compiler-artifact" && msg["target"]["name"] == "ieha_reference_ffi")
+        .flat_map(|msg| msg["filenames"].as_array().cloned().unwrap_or_default())
+        .filter_map(|f| f.as_str().map(PathBuf::from))
+        .find(|f| f.to_string_lossy().ends_with(std::env::consts::DLL_SUFFIX))
+        .ok_or_else(|| "cargo did not report the cdylib of ieha-reference-ffi".into())
 }
