@@ -357,7 +357,8 @@ fn communication_steps_off_the_internal_grid_lose_no_time() {
         }
         (t, get(&mut inst, &watch))
     };
-    // 300 x 0.33 ms = 99 ms; each step is 3 internal steps and a 0.3-step remainder.
+    // 300 steps of 3.3 grid steps = 990 grid steps (0.99 s at the default 1 ms grid); each
+    // communication step is 3 grid steps and a 0.3-step remainder.
     let h = 3.3 * solver_step;
     let (t_off, off) = run("off-grid", h, 300);
     let (t_on, on) = run("on-grid", solver_step, 990);

@@ -118,10 +118,14 @@ fn volumetric_efficiency_follows_the_leak_law_of_fig_3_4() {
         eta_8 * 100.0,
         eta_tight * 100.0
     );
-    // Fig. 3.4: about 80 % at 10 um, about 90 % at 8 um (the viscosity is derived from the
-    // first point, `pump/leakage.rs`); the compression of the chambers' oil costs another
-    // 1-2 %, which the figure (the leak alone) does not show.
-    assert!((eta_10 - 0.80).abs() < 0.03, "{eta_10}");
+    // Fig. 3.4 at 10 um and 50 bar is the calibration, not a result: fluid.viscosity is
+    // derived so that the leak alone takes 20 % there (`pump/leakage.rs`). So this checks
+    // the derivation: 80 % less the compression of the chambers' oil (the nearly leak-free
+    // 1 um run's loss, which the figure, the leak alone, does not show), within one point
+    // (the derivation holds each piston at exactly p_out or 0 over its half revolution).
+    let compression = 1.0 - eta_tight;
+    assert!((eta_10 - (0.80 - compression)).abs() < 0.01, "{eta_10} (compression {compression})");
+    // The prediction: 8 um against the thesis' about 90 % (read off its plot: 3 points).
     assert!((eta_8 - 0.90).abs() < 0.03, "{eta_8}");
     // The leak falls with the cube of the clearance (3.2): what it takes at 10 um and 8 um,
     // over the nearly leak-free 1 um case (which keeps the compression loss), is 1.25^3.

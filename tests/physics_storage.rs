@@ -177,7 +177,8 @@ fn shaft_energy_is_work_on_the_load_plus_losses_plus_stored_energy() {
 #[test]
 fn a_charged_accumulator_supplies_its_pressure_and_cuts_the_shaft_power() {
     // Fig. 4.11: Rp charged to about 29 bar supplies about 67 % of the pressure the motion
-    // needs. A resistive (viscous) load that needs pA = 29 bar / 0.67 = 43 bar in chamber A
+    // needs. The 67 % is an input here: a resistive (viscous) load sized so that the motion
+    // needs pA = 29 bar / 0.67 = 43 bar in chamber A
     // at the steady speed Q/ScylA of (2.9); a constant force would back-drive the rod at
     // the start, before the pump has built any pressure.
     let mut p = Parameters::table_2_1();
@@ -194,17 +195,38 @@ fn a_charged_accumulator_supplies_its_pressure_and_cuts_the_shaft_power() {
     let p_b = 0.5 * p.fluid.density * (c.area_b * flow / c.area_a / (c.vent_discharge_coefficient * vent_area)).powi(2);
     let speed = (flow - c.leakage_coefficient * (working - p_b)) / c.area_a;
     p.load.viscous_friction = (working * c.area_a - p_b * c.area_b) / speed;
+    // Each run records, at every 1 ms point, Rp's pressure and the volume the pump has drawn
+    // (rectangle rule on the pump flow).
     let steady = |params: Parameters| {
         let mut model = Ieha::new(params, 0.0);
         model.inputs.spool_position = -0.95 * model.params.carriage.e_max;
-        run(&mut model, 0.5, 1e-3, |_| {});
-        model.outputs()
+        let (mut drawn, mut course) = (0.0, Vec::new());
+        run(&mut model, 0.5, 1e-3, |m| {
+            let o = m.outputs();
+            drawn += 1e-3 * o.pump_flow;
+            course.push((drawn, o.accumulator_pressure));
+        });
+        (model.outputs(), course)
     };
-    let charged = steady(p.clone());
+    let accumulator = p.accumulator.clone();
+    let p_atm = p.fluid.atmospheric_pressure;
+    let (charged, course) = steady(p.clone());
     let mut flat = p;
     flat.accumulator.precharge_pressure = 0.0;
     flat.accumulator.initial_pressure = 0.0;
-    let uncharged = steady(flat);
+    let (uncharged, _) = steady(flat);
+    // Rp's pressure course: the pump draws its whole flow from Rp, so Rp is at the gas law's
+    // pressure of its initial fluid less what the pump drew, at every point. Neither the
+    // working pressure nor the 67 % fixes it. Tolerance: the rectangle rule's error, at most
+    // one step's flow (1 ms x Q) in the drawn volume, carried through the gas law.
+    let initial_fluid = accumulator.fluid_volume(accumulator.initial_pressure, p_atm);
+    for &(drawn, pressure) in &course {
+        let expected = accumulator.pressure(initial_fluid - drawn, p_atm);
+        let slack = accumulator.pressure(initial_fluid - drawn - 1e-3 * flow, p_atm) - expected;
+        assert!((pressure - expected).abs() <= slack.abs(), "Rp {pressure} Pa, the gas law {expected} Pa");
+    }
+    let (drawn, last) = course[course.len() - 1];
+    assert!(last < 0.99 * accumulator.initial_pressure, "the run draws Rp down: {last} Pa after {drawn} m3");
     // The same motion: the averaged pump is a flow source, whatever its intake pressure.
     assert!((charged.rod_velocity / uncharged.rod_velocity - 1.0).abs() < 1e-6);
     assert!((charged.cylinder_p_a / working - 1.0).abs() < 0.01, "pA = {} Pa", charged.cylinder_p_a);
@@ -225,6 +247,8 @@ fn a_charged_accumulator_supplies_its_pressure_and_cuts_the_shaft_power() {
         uncharged.friction_power,
         saving * 100.0
     );
+    // Not a result: the working pressure was chosen as 29 bar / 0.67, so this only says the
+    // load built the pressure it was sized for (pA within 1 %, above) while Rp ran down.
     assert!((share - 0.67).abs() < 0.02, "the accumulator supplies {:.1} % of the pressure", share * 100.0);
     assert!(saving > 0.0 && saving < share && charged.friction_power > uncharged.friction_power);
 }

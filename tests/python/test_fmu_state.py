@@ -330,13 +330,24 @@ def forge_state_vector(s, data, values):
     return body + struct.pack("<I", zlib.crc32(body))
 
 
-def test_forged_state_with_the_original_vector_is_accepted(make_slave):
-    """Control for the next test: re-framing the unchanged vector gives an accepted state."""
+def test_forged_state_with_a_valid_vector_is_accepted(make_slave):
+    """Control for the next test, so that its refusals come from the content, not from the
+    framing: re-framing the unchanged vector gives the very bytes, and a vector with the rod
+    1 mm further on, re-framed, is deserialized and set by another instance, which then
+    reports that rod position."""
     s = make_slave()
     start(s)
     data = serialize(s, s.fmu.getFMUstate())
-    forged = forge_state_vector(s, data, state_vector(s, data)[1])
-    assert forged == data
+    vector = state_vector(s, data)[1]
+    assert forge_state_vector(s, data, vector) == data
+    moved = list(vector)
+    moved[STATE_OUTPUTS.index("rod.position")] += 1e-3
+    other = make_slave("receiver")
+    other.initialize()
+    status, state = deserialize(other, forge_state_vector(s, data, moved))
+    assert status == OK, other.log_text()
+    assert other.call("fmi2SetFMUstate", state) == OK, other.log_text()
+    assert other.get_reals(["rod.position"]) == [moved[STATE_OUTPUTS.index("rod.position")]]
 
 
 @pytest.mark.parametrize(

@@ -48,7 +48,7 @@ PARAMETERS = [
     "load.coulomb_friction",
     "solver.step",
 ]
-H = 1e-4  # communication step [s] (= the default internal step)
+H = 1e-4  # communication step [s]: a tenth of the default 1 ms grid, so the internal step is at most 0.1 ms
 WINDOW = 0.05  # "steady state": the last 50 ms of a run [s]
 
 

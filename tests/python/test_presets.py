@@ -22,8 +22,9 @@ mass on chamber A's oil): the small, stiff chambers of the monopod and knee sets
 step with +/- v*sqrt(beta*m/V), which would drive a chamber to vacuum (the cavitation law
 of the cylinder chambers holds it there; presets/README.md, "Limits of the model").
 The robot-level numbers of the monopod and the knee (body mass, spring, hop height, knee
-inertia, lever arm, gait timing) are the design assumptions of presets/README.md; the tests
-check that the preset's actuator meets them.
+inertia, lever arm, gait timing) are the design assumptions of presets/README.md; the
+`..._agrees_with_its_sizing` tests check the preset files against that arithmetic (no FMU),
+the scenario runs check that the FMU does what it assumes.
 """
 
 import math
@@ -226,8 +227,9 @@ def test_each_set_initializes_and_runs_with_fmpy(name, fmu_path, defaults):
     v = q / p["cylinder.area_a"]
     half = p["cylinder.stroke"] / 2
     y0 = run["start"] * half
-    # Run until the rod is 90 % of the way to the stop (no relief valve: a flow source
-    # against an end stop has no pressure limit), at most `stop`.
+    # Run until the rod is 90 % of the way to the stop (a flow source against an end stop
+    # builds pressure until the relief valves open, at cylinder.relief_pressure), at most
+    # `stop`.
     reach = (0.9 * half - y0) / v + ramp / 2
     stop = min(run["stop"] or reach, reach)
     assert stop > ramp + 0.02, "the stroke must leave a steady part"
@@ -426,7 +428,10 @@ def monopod_hop(m=MONOPOD):
     return m["spring"] * (compression + m["push"]), math.pi / omega, 2 * touchdown / G
 
 
-def test_monopod_sizing_meets_the_hop(defaults):
+def test_monopod_preset_agrees_with_its_sizing(defaults):
+    """A consistency check of presets/monopod_leg.ssv against the sizing arithmetic of
+    presets/README.md (MONOPOD above): no FMU runs here. The runs below check that the FMU
+    does what this arithmetic assumes (the push's speed and pressure, Rp's draw)."""
     p = parameters(defaults, load("monopod_leg"))
     m = MONOPOD
     peak, stance, flight = monopod_hop()
@@ -491,7 +496,7 @@ def test_monopod_push_runs_at_q_over_scyla_against_the_spring(monopod_push):
     assert abs(pa / MONOPOD["working_pressure"] - 1) < 0.01
 
 
-def test_monopod_charged_accumulator_supplies_two_thirds_of_the_push_pressure(monopod_push):
+def test_monopod_push_draws_rp_down_its_gas_law_and_the_shaft_adds_the_rest(monopod_push):
     p, force, r = monopod_push
     w = r["time"] >= r["marks"][1]
     q, pa, p_rp = r["pump.flow"][w], r["cylinder.p_a"][w], r["accumulator.pressure"][w]
@@ -503,12 +508,24 @@ def test_monopod_charged_accumulator_supplies_two_thirds_of_the_push_pressure(mo
     shaft = r["power.shaft"][w]
     assert np.all(shaft >= q * (pa - p_rp) * (1 - 1e-9))
     assert np.all(shaft < q * pa)
-    # Rp follows its gas law as the pump draws from it (dVf/dt = -Q).
+    # Rp follows its gas law as the pump draws from it ...
     vf = r["accumulator.volume"][w]
     assert np.allclose(p_rp, [accumulator_pressure(p, v) for v in vf], rtol=1e-9)
-    # At the start of the push Rp is at its charged 29 bar: about 67 % (Fig. 4.11). Over the
-    # push Rp gives ScylA*Y' and its pressure falls by the gas law: over the 5 mm push of a
-    # hop by 0.5 bar, 1.2 % of the share; the 2 % tolerance covers that and the ramp's draw.
+    # ... and what it gives is what the pump delivered (dVf/dt = -Q): Rp's pressure course is
+    # the gas law of the pump's own flow, which neither the working pressure nor Rp's charge
+    # fixes. Tolerance 1e-4 of the drawn volume: the trapezoidal rule on the 0.1 ms samples of
+    # the flow, which is (2.9) of E and constant once E has settled on the held spool (0.1 %
+    # of Rp's draw would be a leak or a makeup flow the bookkeeping misses).
+    t = r["time"][w]
+    pumped = np.concatenate([[0.0], np.cumsum(0.5 * (q[1:] + q[:-1]) * np.diff(t))])
+    given = vf[0] - vf
+    assert given[-1] > 0
+    assert np.max(np.abs(given - pumped)) < 1e-4 * given[-1], f"Rp gave {given[-1]:.4g} m3, the pump {pumped[-1]:.4g}"
+    # Consistency, not a result: MONOPOD's working pressure is 29 bar / 0.67, so with Rp at
+    # its charged 29 bar a share of 67 % at the start only says that the push built the
+    # pressure it was sized for (also test_monopod_push_runs_at_q_over_scyla_against_the_spring).
+    # Over the push Rp falls by the gas law: over the 5 mm push of a hop by 0.5 bar, 1.2 % of
+    # the share; the 2 % tolerance covers that and the ramp's draw.
     first = slice(0, int(0.005 / 1e-4))
     assert abs(np.mean(share[first]) - 0.67) < 0.02, f"share {np.mean(share[first]):.3f}"
     p0 = p["pump.supply_pressure"]
@@ -656,7 +673,9 @@ def knee_inertia(k=KNEE):
     return shank + k["foot_mass"] * k["foot_distance"] ** 2
 
 
-def test_knee_sizing_meets_the_swing_and_stance(defaults):
+def test_knee_preset_agrees_with_its_sizing(defaults):
+    """A consistency check of presets/biped_knee.ssv against the sizing arithmetic of
+    presets/README.md (KNEE above): no FMU runs here; knee_cycle below runs it."""
     p = parameters(defaults, load("biped_knee"))
     k = KNEE
     a, b, q, r = p["cylinder.area_a"], p["cylinder.area_b"], flow(p), k["lever"]
@@ -738,7 +757,7 @@ def knee_cycle(make_module_slave, defaults):
     return p, force, drawn, len(swing), r
 
 
-def test_knee_swing_needs_42_bar_and_rp_supplies_two_thirds(knee_cycle):
+def test_knee_swing_builds_its_42_bar_and_the_shaft_adds_only_what_rp_does_not(knee_cycle):
     p, force, drawn, n_swing, r = knee_cycle
     a, b = p["cylinder.area_a"], p["cylinder.area_b"]
     # The 30 ms at the swing's speed: the force balance and the share.
@@ -750,7 +769,9 @@ def test_knee_swing_needs_42_bar_and_rp_supplies_two_thirds(knee_cycle):
     q, pa, p_rp = r["pump.flow"][w], r["cylinder.p_a"][w], r["accumulator.pressure"][w]
     share = p_rp / pa
     assert np.all(r["power.shaft"][w] >= q * (pa - p_rp) * (1 - 1e-9))
-    # Rp has given the ramp's ScylA*Y' already (0.9 bar less): about 65 %.
+    # Consistency, not a result: KNEE's rated 42 bar is 28 bar / 0.67, so the share only says
+    # the swing built that pressure. Rp has given the ramp's ScylA*Y' already (0.9 bar less):
+    # about 65 %.
     assert abs(np.mean(share) - 0.67) < 0.04, f"share {np.mean(share):.3f}"
     # At the swing's speed the needed pressure is above Rp's: the pump adds pressure (the
     # passive distributor of 2.6.3.1 needs that to switch the right way; while the load

@@ -121,8 +121,10 @@ def test_efficiency_falls_with_clearance_and_pressure(sweep):
         assert all(a > b for a, b in zip(etas, etas[1:])), (cl, etas)
 
 
-def test_fig_3_4_values(sweep):
-    # Thesis Fig. 3.4: about 80 % at 10 um and 90 % at 8 um, 50 bar (read off a plot: +/-3 points).
+def test_fig_3_4_calibration_and_prediction(sweep):
+    # Thesis Fig. 3.4 at 50 bar, read off a plot (+/-3 points). 10 um, about 80 %: the
+    # calibration point of fluid.viscosity, so this checks the FMU's pump against the
+    # derivation. 8 um, about 90 %: the prediction.
     assert efficiency(sweep["rows"], 10e-6, 5e6)["volumetric_efficiency"] == pytest.approx(0.80, abs=0.03)
     assert efficiency(sweep["rows"], 8e-6, 5e6)["volumetric_efficiency"] == pytest.approx(0.90, abs=0.03)
 
