@@ -142,3 +142,25 @@ fn thirty_pistons_at_50_bar_lose_about_20_w_to_friction() {
     println!("30 pistons at 50 bar: {friction:.1} W of friction");
     assert!((friction - 20.0).abs() < 3.0, "{friction} W");
 }
+
+#[test]
+fn the_per_piston_grid_never_steps_over_a_port_transition() {
+    // With the per-piston pump the internal grid is at most 0.25 * port_angle / speed
+    // (`Parameters::internal_step`): a quarter of the time an orifice takes to cross the gap
+    // between the channels. Without error control (tolerance 0) every grid step is one step,
+    // so the recorded step ends lie on that grid, not on the 1 ms of `solver.step`.
+    let mut p = pistons(10);
+    p.solver.tolerance = 0.0;
+    let bound = 0.25 * p.pistons.port_angle / p.pump.speed;
+    assert!(bound < 0.5 * p.solver.step, "the bound binds: {bound} s against {} s", p.solver.step);
+    let mut model = Ieha::new(p, 0.0);
+    model.inputs.spool_position = -0.95 * model.params.carriage.e_max;
+    model.record_steps(true);
+    model.advance(5e-3).unwrap();
+    let ends: Vec<f64> = model.take_trail().iter().map(|(t, _)| *t).collect();
+    let longest = ends.windows(2).map(|w| w[1] - w[0]).chain([ends[0]]).fold(0.0, f64::max);
+    println!("{} steps over 5 ms, the longest {longest:e} s, the bound {bound:e} s", ends.len());
+    // Rounding of the grid's times only.
+    assert!(longest <= bound * (1.0 + 1e-9), "a step of {longest:e} s, above {bound:e} s");
+    assert!(ends.len() as f64 >= 5e-3 / bound - 1.0, "{} steps", ends.len());
+}

@@ -119,6 +119,35 @@ fn output_derivatives_are_the_outputs_rates() {
     }
 }
 
+/// fmi2Reset clears the input derivatives (docs/fmi.md): after a reset the instance runs
+/// bit for bit as a new one, where a derivative left over would ramp the spool and the force
+/// on from their new values.
+#[test]
+fn reset_clears_the_input_derivatives() {
+    let f = fmu();
+    let run = |i: &Inst| {
+        i.init(-0.5, None);
+        let bits: Vec<Vec<u64>> = (0..3)
+            .map(|k| {
+                assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+                i.output_bits()
+            })
+            .collect();
+        let (s, inputs) = i.get_real(&[f.spool, f.load_force]);
+        assert_eq!(s, OK);
+        (bits, inputs)
+    };
+    let fresh = run(&Inst::new("reset-derivatives-fresh"));
+    let i = Inst::ready("reset-derivatives", 0.0, None);
+    let rate = 0.2 * f.e_max / 1e-3;
+    assert_eq!(i.set_input_derivatives(&[f.spool, f.load_force], &[1, 1], &[rate, 50.0]), OK);
+    assert_eq!(i.step(0.0, 1e-3), OK);
+    assert_eq!(i.reset(), OK);
+    let after = run(&i);
+    assert_eq!(after.1, vec![-0.5 * f.e_max, 0.0], "the inputs after the reset do not ramp");
+    assert_eq!(after, fresh, "after fmi2Reset the run is a new instance's");
+}
+
 /// Bad arguments: fmi2Error, an error message, no derivative of the call set, and the
 /// instance recovers through fmi2Reset.
 #[test]

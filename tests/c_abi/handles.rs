@@ -162,6 +162,60 @@ fn a_pointer_that_is_not_an_instance_is_refused() {
 // -------------------------------------------------------------------------------------------
 // fmi2Instantiate.
 
+static HOST_ALLOCATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+unsafe extern "C" fn counting_calloc(n: usize, size: usize) -> *mut c_void {
+    HOST_ALLOCATIONS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    // SAFETY: calloc's own contract, passed on.
+    unsafe { libc::calloc(n, size) }
+}
+
+unsafe extern "C" fn counting_free(p: *mut c_void) {
+    HOST_ALLOCATIONS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    // SAFETY: a pointer from counting_calloc or NULL.
+    unsafe { libc::free(p) }
+}
+
+/// canNotUseMemoryManagementFunctions="true": the FMU allocates with its own allocator. With
+/// NULL allocateMemory and freeMemory an instance runs a whole life cycle (FMU states and
+/// their serialization included) bit for bit as one with the host's; given allocators, it
+/// never calls them.
+#[test]
+fn instances_need_no_memory_functions_of_the_host() {
+    let f = fmu();
+    let life_cycle = |name: &CStr, cb: &sys::fmi2CallbackFunctions| -> Vec<u64> {
+        // SAFETY: valid strings and callback struct; `Inst` frees the instance.
+        unsafe {
+            let c = lib().fmi2Instantiate(name.as_ptr(), CS, f.guid.as_ptr(), f.resources.as_ptr(), cb, 0, 0);
+            assert!(!c.is_null(), "{name:?}");
+            let i = Inst { c, name: name.to_str().unwrap().into() };
+            i.init(-0.95, None);
+            assert_eq!(i.step(0.0, 1e-3), OK);
+            let mut state = i.get_state();
+            let bytes = i.serialize(state);
+            assert_eq!(i.step(1e-3, 1e-3), OK);
+            assert_eq!(i.free_state(&mut state), OK);
+            assert_eq!(i.deserialize(&bytes, &mut state), OK);
+            assert_eq!(i.set_state(state), OK);
+            assert_eq!(i.free_state(&mut state), OK);
+            assert_eq!(i.step(1e-3, 1e-3), OK);
+            let bits = i.output_bits();
+            assert_eq!(i.reset(), OK);
+            bits // the instance is freed as `i` drops
+        }
+    };
+    let with_host = life_cycle(c"host-allocators", &callbacks());
+    let none = sys::fmi2CallbackFunctions { allocateMemory: None, freeMemory: None, ..callbacks() };
+    assert_eq!(life_cycle(c"no-allocators", &none), with_host);
+    let counting = sys::fmi2CallbackFunctions {
+        allocateMemory: Some(counting_calloc),
+        freeMemory: Some(counting_free),
+        ..callbacks()
+    };
+    assert_eq!(life_cycle(c"counted-allocators", &counting), with_host);
+    assert_eq!(HOST_ALLOCATIONS.load(std::sync::atomic::Ordering::SeqCst), 0, "the FMU called the host's allocator");
+}
+
 #[test]
 fn instantiate_refuses_bad_arguments_and_says_why() {
     let f = fmu();

@@ -161,15 +161,20 @@ fn after_any_error_reset_restores_a_working_instance() {
 }
 
 /// Model Exchange integrates the 13 states of the averaged model: fmi2ExitInitializationMode
-/// refuses the per-piston pump and the dynamic distributor with fmi2Error and the reason;
-/// the error state's getters still answer, and fmi2Reset brings the averaged model back.
+/// refuses the per-piston pump, the dynamic distributor and the kinematic load (the host's
+/// rod motion comes with communication steps, which Model Exchange has not) with fmi2Error
+/// and the reason; the error state's getters still answer, and fmi2Reset brings the
+/// averaged model back.
 #[test]
-fn model_exchange_refuses_the_detailed_models() {
+fn model_exchange_refuses_the_detailed_models_and_the_kinematic_load() {
     let f = fmu();
-    for (vr, n, name) in [
-        (f.model_pump_vr, 1, "model.pump = 1"),
-        (f.model_distributor_vr, 1, "model.distributor = 1"),
-        (f.model_distributor_vr, 2, "model.distributor = 2"),
+    let load_mode = crate::dlopen::fmu().vr("load.mode");
+    let states = ["Co-Simulation", "13"];
+    for (vr, n, name, words) in [
+        (f.model_pump_vr, 1, "model.pump = 1", &states[..]),
+        (f.model_distributor_vr, 1, "model.distributor = 1", &states[..]),
+        (f.model_distributor_vr, 2, "model.distributor = 2", &states[..]),
+        (load_mode, 1, "load.mode = 1", &["kinematic", "needs Co-Simulation"][..]),
     ] {
         let cname = CString::new("me-detailed").unwrap();
         let c = instantiate_raw(cname.as_ptr(), ME, f.guid.as_ptr(), false);
@@ -183,7 +188,7 @@ fn model_exchange_refuses_the_detailed_models() {
             assert_eq!(lib().fmi2EnterInitializationMode(c), OK);
             assert_eq!(inst.get_real(&f.outputs).0, OK, "{name}: initial values");
             assert_eq!(lib().fmi2ExitInitializationMode(c), ERROR, "{name}");
-            assert_logged_error(&inst, since, &["fmi2ExitInitializationMode", name, "Co-Simulation", "13"]);
+            assert_logged_error(&inst, since, &[&["fmi2ExitInitializationMode", name][..], words].concat());
             let mut x = [0.0; 13];
             assert_eq!(lib().fmi2GetContinuousStates(c, x.as_mut_ptr(), 13), OK, "{name}");
             assert_eq!(lib().fmi2GetDerivatives(c, x.as_mut_ptr(), 13), OK, "{name}");

@@ -121,6 +121,10 @@ def test_declared_variable_names_the_brief_relies_on(variables):
         ("canSerializeFMUstate", "true"),
         ("needsExecutionTool", "false"),
         ("canBeInstantiatedOnlyOncePerProcess", "false"),
+        ("canInterpolateInputs", "true"),
+        ("canRunAsynchronuously", "false"),
+        ("canNotUseMemoryManagementFunctions", "true"),
+        ("providesDirectionalDerivative", "false"),
     ],
 )
 def test_capability_flags(packaged_xml, model_description, flag, value):
@@ -128,6 +132,29 @@ def test_capability_flags(packaged_xml, model_description, flag, value):
     # Declared explicitly (the XSD default of every flag is false, so "true" must be written).
     assert cs.get(flag) == value, f"{flag}={cs.get(flag)!r}"
     assert getattr(model_description.coSimulation, flag) is (value == "true")
+
+
+def test_the_flags_say_what_the_fmu_does(packaged_xml, make_slave):
+    """canInterpolateInputs: a first input derivative is taken; maxOutputDerivativeOrder = 1:
+    order 1 is given, order 2 refused; canRunAsynchronuously and providesDirectionalDerivative
+    false: fmi2CancelStep and fmi2GetDirectionalDerivative are errors (docs/fmi.md)."""
+    from ctypes import c_double, c_int, c_uint
+
+    cs = packaged_xml.find("CoSimulation")
+    assert cs.get("maxOutputDerivativeOrder") == "1"
+    s = make_slave("flags")
+    s.initialize({"spool.position": -2.5e-4})
+    assert s.do_step(0.0, 1e-3) == OK
+    spool, rod = (c_uint * 1)(*s.vrs(["spool.position"])), (c_uint * 1)(*s.vrs(["rod.position"]))
+    one, two, value = (c_int * 1)(1), (c_int * 1)(2), (c_double * 1)(1e-3)
+    assert s.call("fmi2SetRealInputDerivatives", spool, 1, one, value) == OK, s.log_text()
+    assert s.call("fmi2GetRealOutputDerivatives", rod, 1, one, value) == OK, s.log_text()
+    assert value[0] > 0.0, "the rod moves to +Y"
+    assert s.call("fmi2GetRealOutputDerivatives", rod, 1, two, value) == ERROR
+    assert s.call("fmi2CancelStep") == ERROR
+    assert s.call("fmi2GetDirectionalDerivative", rod, 1, spool, 1, (c_double * 1)(1.0), value) == ERROR
+    assert [r.message.split(":")[0] for r in s.errors()] == [
+        "fmi2GetRealOutputDerivatives", "fmi2CancelStep", "fmi2GetDirectionalDerivative"], s.log_text()
 
 
 # The outputs storage.active switches at once (the active distributor), and the only input any
