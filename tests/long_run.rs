@@ -36,6 +36,8 @@ const DURATION: f64 = 60.0;
 /// Steps per half period (0.5 s).
 const HALF_PERIOD: usize = 500;
 const LOAD_FORCE: f64 = 20.0;
+/// The fluid drift allowed, per volume moved (docs/robustness.md quotes it; tests/README.md).
+const FLUID_DRIFT: f64 = 1e-5;
 
 /// Resident memory of this process [KiB], from /proc/self/status.
 fn resident_kib() -> u64 {
@@ -209,7 +211,7 @@ fn sixty_seconds_of_storage_switching_conserve_fluid_and_energy_in_flat_memory()
     // are states themselves and kept exactly). Measured: 6e-7 of the moved volume; a leak
     // path left out of the account (the pistons' leakage is 4 % of the flow) would exceed
     // 1e-2.
-    assert!(drift < 1e-5 * moved, "fluid drift {drift:e} m3 for {moved:e} m3 moved");
+    assert!(drift < FLUID_DRIFT * moved, "fluid drift {drift:e} m3 for {moved:e} m3 moved");
     // Energy: the tolerance of tests/physics_storage.rs. The equations conserve energy up to
     // the compressibility term p^2/(2*beta)*dV/dt of a linear bulk modulus, at most
     // p_max/(2*beta) of the energy through the chambers, plus the integration error (1e-4 of

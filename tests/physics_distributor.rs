@@ -17,6 +17,9 @@ fn dynamic(kind: Kind, law: OpeningLaw, rp_pressure: f64) -> Parameters {
     p
 }
 
+/// docs/model.md, Fig. 2.20: the rotary distributor "at its stop after 16.8 ms" (tests/README.md).
+const FIG_2_20_ARRIVAL: f64 = 16.8e-3;
+
 /// The Fig. 2.9/2.20 step X = -0.95*Emax, outputs every `dt` until `t_end`.
 fn step(p: Parameters, t_end: f64, dt: f64) -> (Ieha, Vec<(f64, Outputs)>) {
     let mut model = Ieha::new(p, 0.0);
@@ -37,9 +40,16 @@ fn with_rp_at_atmosphere_the_cylinder_gets_the_flow_once_the_distributor_has_mov
     // X < 0: the distributor goes to -1 (chamber A fed). When does it get there?
     let arrival = run.iter().find(|(_, o)| o.distributor_position < -0.99).map(|(t, _)| *t).expect("never switched");
     println!("the distributor reaches its stop at {:.1} ms", arrival * 1e3);
-    // Fig. 2.20: about 20 ms, the time the pump takes to fill the butterfly's swept volume
-    // D*theta_s (0.29 cm3) with 18.7 cm3/s, less what passes the opening orifices.
+    // Fig. 2.20: about 20 ms (read off the thesis' plot), the time the pump takes to fill the
+    // butterfly's swept volume D*theta_s (0.29 cm3) with 18.7 cm3/s, less what passes the
+    // opening orifices.
     assert!((10e-3..35e-3).contains(&arrival), "{arrival} s");
+    // What docs/model.md quotes: the first 0.2 ms sample at the stop, as
+    // examples/thesis_figures.py finds it on the same samples (half a sample: float times).
+    assert!(
+        (arrival - FIG_2_20_ARRIVAL).abs() < 1e-4,
+        "at the stop after {arrival} s, docs/model.md quotes {FIG_2_20_ARRIVAL} s"
+    );
     // Meanwhile the cylinder gets only part of the pump's flow (the rest moves the
     // butterfly): the rod's displaced volume lags the pumped volume by about D*theta_s.
     let swept = p.distributor.butterfly.displacement * p.distributor.butterfly.stroke;

@@ -11,6 +11,10 @@ use pump_bench::PumpBench;
 
 const TAU: f64 = std::f64::consts::TAU;
 
+/// docs/model.md, Fig. 2.21: N = 10, Rp at atmosphere, "a ripple of 6.7 % peak to peak"
+/// (tests/README.md).
+const FIG_2_21_RIPPLE: f64 = 0.067;
+
 fn pistons(n: u32) -> Parameters {
     let mut p = Parameters::table_2_1();
     p.model.pump = PumpModel::Pistons;
@@ -87,10 +91,15 @@ fn the_flow_ripple_repeats_n_times_a_revolution_for_even_n_and_2n_for_odd() {
         let (_, rev) = steady_revolution(pistons(n), 0.03, 1e-5);
         let flow: Vec<f64> = rev.iter().map(|o| o.pump_flow).collect();
         assert_eq!(dominant_harmonic(&flow), harmonic, "N = {n}");
-        // It is a ripple, not the mean: a few percent peak to peak.
+        // It is a ripple, not the mean: peak to peak a fraction of the mean.
         let (lo, hi) = flow.iter().fold((f64::MAX, f64::MIN), |(l, h), &q| (l.min(q), h.max(q)));
-        let m = mean(flow.iter().copied());
-        assert!(hi > lo && (hi - lo) / m < 0.5, "N = {n}: ripple {:.3} of the mean", (hi - lo) / m);
+        let (m, ripple) = (mean(flow.iter().copied()), (hi - lo) / mean(flow.iter().copied()));
+        assert!(hi > lo && ripple < 0.5, "N = {n}: ripple {ripple:.3} of the mean");
+        // N = 10 is Fig. 2.21, whose ripple docs/model.md quotes, to 5 % of it: the ripple's
+        // integration error at N = 10 against SciPy's Radau, 4.1 % (docs/performance.md).
+        if n == 10 {
+            assert!((ripple / FIG_2_21_RIPPLE - 1.0).abs() < 0.05, "ripple {ripple:.4} (mean {m:e})");
+        }
         // And piston 0's pressure swings with its ports, once a revolution.
         let pp: Vec<f64> = rev.iter().map(|o| o.piston_pressure).collect();
         assert_eq!(dominant_harmonic(&pp), 1, "N = {n}");

@@ -11,6 +11,9 @@ use std::ffi::CString;
 
 const N: usize = STATE_VALUE_REFERENCES.len();
 
+/// Random state vectors set and read back (docs/robustness.md quotes it; tests/README.md).
+const RANDOM_STATE_VECTORS: usize = 2000;
+
 /// A Model Exchange instance initialized at the Fig. 2.9 spool step, in continuous-time mode.
 fn continuous_time(name: &str) -> Inst {
     let f = dlopen::fmu();
@@ -89,7 +92,7 @@ fn states_set_by_the_importer_come_back_bit_for_bit() {
     let i = continuous_time("me-round-trip");
     let (_, start) = states(&i);
     let mut rng = Rng::new(18);
-    for trial in 0..2000 {
+    for trial in 0..RANDOM_STATE_VECTORS {
         let mut x = start.clone();
         for (k, v) in x.iter_mut().enumerate() {
             // Every state moved, over decades, pressures from near vacuum to 300 bar.

@@ -97,6 +97,25 @@ def test_energy_comparison(summaries):
     assert storage["push_shaft_energy"] < normal["push_shaft_energy"]
 
 
+# docs/examples.md, the monopod's 3 s runs (tests/README.md): the push costs the shaft
+# "3.06 J against 3.98 J", "23 % less" with storage.
+DOCS_HORIZON = 3.0
+STORAGE_PUSH_SHAFT_ENERGY = 3.06
+NORMAL_PUSH_SHAFT_ENERGY = 3.98
+PUSH_SHAFT_SAVING = 0.23
+
+
+def test_the_push_costs_the_shaft_what_the_docs_say(fmu_path, monopod_fmu):
+    """The docs' figures, from the docs' 3 s runs. The run is deterministic (the same bits on
+    every run of this binary), so the tolerance is the quoted precision: half the last
+    quoted digit (0.005 J, half a percent)."""
+    push = {mode: master.summary(mode, master.simulate(fmu_path, monopod_fmu, mode, DOCS_HORIZON))["push_shaft_energy"]
+            for mode in ("normal", "storage")}
+    assert abs(push["storage"] - STORAGE_PUSH_SHAFT_ENERGY) <= 0.005, push
+    assert abs(push["normal"] - NORMAL_PUSH_SHAFT_ENERGY) <= 0.005, push
+    assert abs(1 - push["storage"] / push["normal"] - PUSH_SHAFT_SAVING) <= 0.005, push
+
+
 def test_jacobi_and_gauss_seidel_give_the_same_hops(fmu_path, monopod_fmu, summaries):
     """The exchange order changes the coupling by one step of the spring force on the rod
     (Jacobi: the IEHA sees F(t_n) over [t_n, t_n+1]; Gauss-Seidel, monopod first: F(t_n+1)).

@@ -28,6 +28,9 @@ const BAD: f64 = 0.04;
 
 /// The seed and call count of the random test: $IEHA_FUZZ_SEED and $IEHA_FUZZ_CALLS
 /// (decimal or 0x-hexadecimal), or the defaults.
+/// The random calls of a native run (docs/robustness.md quotes it; tests/README.md).
+const DEFAULT_CALLS: u64 = 100_000;
+
 fn env_number(name: &str, default: u64) -> u64 {
     let Ok(text) = std::env::var(name) else {
         return default;
@@ -260,7 +263,7 @@ impl Fuzz {
 #[test]
 fn random_call_sequences_never_crash_or_lie() {
     let seed = env_number("IEHA_FUZZ_SEED", 0x1e4a_2013_f1a9);
-    let calls = env_number("IEHA_FUZZ_CALLS", 100_000) as usize;
+    let calls = env_number("IEHA_FUZZ_CALLS", DEFAULT_CALLS) as usize;
     eprintln!(
         "random calls: seed {seed:#x}, {calls} calls (reproduce with IEHA_FUZZ_SEED={seed:#x} IEHA_FUZZ_CALLS={calls})"
     );
@@ -308,7 +311,7 @@ fn random_call_sequences_never_crash_or_lie() {
     assert!(never.is_empty(), "never called: {never:?}");
     // At the default 100 000 calls each is reached many times over; the thresholds scale
     // with IEHA_FUZZ_CALLS (and only mean something from about 20 000 calls).
-    let scaled = |n: usize| (n * calls / 100_000).max(1);
+    let scaled = |n: usize| (n * calls / DEFAULT_CALLS as usize).max(1);
     for (what, at_least) in [
         ("fmi2DoStep OK", 2000),
         // Discards come from rare random parameter sets: about 30 in 100,000 calls, 3 in the
