@@ -39,13 +39,15 @@ const FUZZ_CALLS: &str = "20000";
 /// every bit of a serialized state through fmpy: under valgrind it alone takes five minutes,
 /// and tests/c_abi/ flips every bit through the C ABI under valgrind too. The libcosim
 /// tests are left out as well: libcosim brings its own threads and its own reports, and it
-/// calls the FMUs through the same C functions as fmpy. So is the SciPy comparison: its FMU
-/// runs are the physics tests' calls, and its Radau integrations (SciPy through ctypes, on
-/// the reference's cdylib, which is not an FMU) would take minutes under valgrind.
+/// calls the FMUs through the same C functions as fmpy. So are the monopod's 3 s runs that
+/// pin the docs' energies (the other monopod tests make the same calls; 70 s under
+/// valgrind), and the SciPy comparison: its FMU runs are the physics tests' calls, and its
+/// Radau integrations (SciPy through ctypes, on the reference's cdylib, which is not an FMU)
+/// would take minutes under valgrind.
 const PYTEST_ARGS: &[&str] = &[
     "tests/python",
     "-k",
-    "not test_every_single_bit_flip_is_refused",
+    "not test_every_single_bit_flip_is_refused and not test_the_push_costs_the_shaft_what_the_docs_say",
     "--ignore=tests/python/test_libcosim.py",
     "--ignore=tests/python/test_libcosim_monopod.py",
     "--ignore=tests/python/test_scipy_reference.py",
