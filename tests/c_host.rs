@@ -42,9 +42,14 @@ fn the_c_host_runs_a_knee_gait_cycle_at_1_khz() {
         .collect();
     assert_eq!(rows.len(), 130, "a row every 10 ms over 1.3 s");
     assert!(rows.iter().flatten().all(|v| v.is_finite()));
-    // The host followed the gait: the knee flexed to about 60 degrees during the swing.
+    // The host followed the gait: the knee flexed to the wanted angle's peak (60 degrees,
+    // the host's own column) during the swing. 10 % of it guards against a host that does
+    // not follow the gait (no motion, the wrong direction, a run on towards the knee's 70
+    // degrees of stroke); how closely its controller tracks on the way (up to 6.5 degrees
+    // behind in the swing) is the host's tuning, not the FMU's.
     let peak = rows.iter().map(|r| r[1]).fold(f64::MIN, f64::max);
-    assert!((55.0..70.0).contains(&peak), "peak knee angle {peak} deg");
+    let wanted = rows.iter().map(|r| r[2]).fold(f64::MIN, f64::max);
+    assert!((peak / wanted - 1.0).abs() < 0.1, "peak knee angle {peak} deg, wanted {wanted} deg");
     // Normal mode draws on Rp during the swing (0 to 0.52 s), storage mode refills it in
     // stance: Rp lower at the swing's end than at the start, higher at the end of stance.
     let rp_at = |t: f64| rows.iter().find(|r| (r[0] - t).abs() < 1e-9).map(|r| r[8]).unwrap();

@@ -119,6 +119,9 @@ fn a_host_that_outruns_the_pump_cavitates_a_chamber_without_a_failed_step() {
     let swing: Vec<&Sample> = samples.iter().filter(|s| !s.stance).collect();
     let deepest = swing.iter().map(|s| (s.p_a + p_atm).min(s.p_b + p_atm)).fold(f64::INFINITY, f64::min);
     assert!(deepest < 100.0, "deepest absolute pressure {deepest} Pa");
+    // Sustained: the swing spends 192 of its 519 ms within 1 kPa of vacuum. The floor of 50
+    // asks for tens of steps through the cavitation law (the pressure form failed at its
+    // first), not for that duration, which the host's trajectory sets.
     let cavitating = swing.iter().filter(|s| (s.p_a + p_atm).min(s.p_b + p_atm) < 1e3).count();
     assert!(cavitating > 50, "{cavitating} ms within 1 kPa of vacuum");
     assert!(swing.iter().any(|s| s.p_a > 20e5), "the flexion is driven by chamber A");

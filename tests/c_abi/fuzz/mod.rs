@@ -310,7 +310,10 @@ fn random_call_sequences_never_crash_or_lie() {
     let never: Vec<&str> = FUNCTIONS.iter().zip(fuzz.per_function).filter(|p| p.1 == 0).map(|p| *p.0).collect();
     assert!(never.is_empty(), "never called: {never:?}");
     // At the default 100 000 calls each is reached many times over; the thresholds scale
-    // with IEHA_FUZZ_CALLS (and only mean something from about 20 000 calls).
+    // with IEHA_FUZZ_CALLS (and only mean something from about 20 000 calls). Each floor is
+    // an eighth to about a half of its count at the default seed (the coverage printed): it
+    // guards against a change of the generator that stops reaching a path (a count falling
+    // to zero or by an order of magnitude), not the count, which follows the random path.
     let scaled = |n: usize| (n * calls / DEFAULT_CALLS as usize).max(1);
     for (what, at_least) in [
         ("fmi2DoStep OK", 2000),
