@@ -518,8 +518,8 @@ fn the_source_has_no_global_mutable_state() {
 /// `pattern` (repeated), with the inputs changed at fixed times; and the final FMU state.
 /// The input times and `every` must be communication points of the pattern.
 fn patterned(settings: &[(&'static str, f64)], pattern: &[f64], stop: f64, every: f64, name: &str) -> Patterned {
-    // Storage mode with a dynamic distributor is left out here:
-    // `storage_mode_with_a_dynamic_distributor_runs` covers it.
+    // Storage mode with a dynamic distributor is left out here: its determinism, by
+    // instance and after fmi2Reset, is `storage_mode_with_a_dynamic_distributor_runs`.
     let storage = !settings.iter().any(|&(n, v)| n == "model.distributor" && v != 0.0);
     let i = Inst::new(name);
     for &(n, value) in settings {
@@ -698,28 +698,39 @@ fn runs_repeat_bit_for_bit_in_new_instances_and_after_reset() {
 /// (circuit/detailed/mod.rs, "Storage"; tests/physics_distributor.rs checks the hold), since left
 /// free between lines joined to Rp and Ratm it would slam into its stop, where no step
 /// succeeds. Both pumps, both distributors, through normal, storage and normal again, at the
-/// host's 1 ms step.
+/// host's 1 ms step; and deterministic: a second instance, and the first after fmi2Reset,
+/// give the same bits at every step and the same final FMU state (the runs
+/// `patterns_that_take_the_same_internal_steps_are_bit_identical` leaves out).
 #[test]
 fn storage_mode_with_a_dynamic_distributor_runs() {
     for pump in [0.0, 1.0] {
         for distributor in [1.0, 2.0] {
             let what = format!("model.pump = {pump}, model.distributor = {distributor}");
-            let i = Inst::new(&what);
-            i.set_ok("model.pump", pump);
-            i.set_ok("model.distributor", distributor);
-            i.set_ok("spool.position", -0.95 * e_max());
-            i.initialize(None);
-            for k in 0..400 {
-                match k {
-                    100 => i.set_ok("storage.active", 1.0),
-                    300 => i.set_ok("storage.active", 0.0),
-                    _ => {}
+            let run = |i: &Inst| {
+                i.set_ok("model.pump", pump);
+                i.set_ok("model.distributor", distributor);
+                i.set_ok("spool.position", -0.95 * e_max());
+                i.initialize(None);
+                let mut trace = Vec::with_capacity(400);
+                for k in 0..400 {
+                    match k {
+                        100 => i.set_ok("storage.active", 1.0),
+                        300 => i.set_ok("storage.active", 0.0),
+                        _ => {}
+                    }
+                    assert_eq!(i.step(k as f64 * H, H), OK, "{what}: step {k}");
+                    trace.push(i.output_bits());
                 }
-                assert_eq!(i.step(k as f64 * H, H), OK, "{what}: step {k}");
-            }
+                (trace, i.state_bytes())
+            };
+            let i = Inst::new(&what);
+            let first = run(&i);
             let (status, outputs) = i.get_real(&fmu().outputs());
             assert_eq!(status, OK);
             assert!(outputs.iter().all(|y| y.is_finite()), "{what}: {outputs:?}");
+            assert!(run(&Inst::new(&format!("{what}, again"))) == first, "{what}: a second instance differs");
+            assert_eq!(i.reset(), OK);
+            assert!(run(&i) == first, "{what}: the run after fmi2Reset differs");
         }
     }
 }
