@@ -11,6 +11,10 @@ use pump_bench::PumpBench;
 
 const TAU: f64 = std::f64::consts::TAU;
 
+/// docs/model.md, Fig. 2.21: N = 10, Rp at atmosphere, "a ripple of 6.7 % peak to peak"
+/// (tests/README.md).
+const FIG_2_21_RIPPLE: f64 = 0.067;
+
 fn pistons(n: u32) -> Parameters {
     let mut p = Parameters::table_2_1();
     p.model.pump = PumpModel::Pistons;
@@ -87,10 +91,15 @@ fn the_flow_ripple_repeats_n_times_a_revolution_for_even_n_and_2n_for_odd() {
         let (_, rev) = steady_revolution(pistons(n), 0.03, 1e-5);
         let flow: Vec<f64> = rev.iter().map(|o| o.pump_flow).collect();
         assert_eq!(dominant_harmonic(&flow), harmonic, "N = {n}");
-        // It is a ripple, not the mean: a few percent peak to peak.
+        // It is a ripple, not the mean: peak to peak a fraction of the mean.
         let (lo, hi) = flow.iter().fold((f64::MAX, f64::MIN), |(l, h), &q| (l.min(q), h.max(q)));
-        let m = mean(flow.iter().copied());
-        assert!(hi > lo && (hi - lo) / m < 0.5, "N = {n}: ripple {:.3} of the mean", (hi - lo) / m);
+        let (m, ripple) = (mean(flow.iter().copied()), (hi - lo) / mean(flow.iter().copied()));
+        assert!(hi > lo && ripple < 0.5, "N = {n}: ripple {ripple:.3} of the mean");
+        // N = 10 is Fig. 2.21, whose ripple docs/model.md quotes, to 5 % of it: the ripple's
+        // integration error at N = 10 against SciPy's Radau, 4.1 % (docs/performance.md).
+        if n == 10 {
+            assert!((ripple / FIG_2_21_RIPPLE - 1.0).abs() < 0.05, "ripple {ripple:.4} (mean {m:e})");
+        }
         // And piston 0's pressure swings with its ports, once a revolution.
         let pp: Vec<f64> = rev.iter().map(|o| o.piston_pressure).collect();
         assert_eq!(dominant_harmonic(&pp), 1, "N = {n}");
@@ -118,10 +127,14 @@ fn volumetric_efficiency_follows_the_leak_law_of_fig_3_4() {
         eta_8 * 100.0,
         eta_tight * 100.0
     );
-    // Fig. 3.4: about 80 % at 10 um, about 90 % at 8 um (the viscosity is derived from the
-    // first point, `pump/leakage.rs`); the compression of the chambers' oil costs another
-    // 1-2 %, which the figure (the leak alone) does not show.
-    assert!((eta_10 - 0.80).abs() < 0.03, "{eta_10}");
+    // Fig. 3.4 at 10 um and 50 bar is the calibration, not a result: fluid.viscosity is
+    // derived so that the leak alone takes 20 % there (`pump/leakage.rs`). So this checks
+    // the derivation: 80 % less the compression of the chambers' oil (the nearly leak-free
+    // 1 um run's loss, which the figure, the leak alone, does not show), within one point
+    // (the derivation holds each piston at exactly p_out or 0 over its half revolution).
+    let compression = 1.0 - eta_tight;
+    assert!((eta_10 - (0.80 - compression)).abs() < 0.01, "{eta_10} (compression {compression})");
+    // The prediction: 8 um against the thesis' about 90 % (read off its plot: 3 points).
     assert!((eta_8 - 0.90).abs() < 0.03, "{eta_8}");
     // The leak falls with the cube of the clearance (3.2): what it takes at 10 um and 8 um,
     // over the nearly leak-free 1 um case (which keeps the compression loss), is 1.25^3.
@@ -137,4 +150,26 @@ fn thirty_pistons_at_50_bar_lose_about_20_w_to_friction() {
     let (_, friction) = bench(10e-6, 30, 50e5);
     println!("30 pistons at 50 bar: {friction:.1} W of friction");
     assert!((friction - 20.0).abs() < 3.0, "{friction} W");
+}
+
+#[test]
+fn the_per_piston_grid_never_steps_over_a_port_transition() {
+    // With the per-piston pump the internal grid is at most 0.25 * port_angle / speed
+    // (`Parameters::internal_step`): a quarter of the time an orifice takes to cross the gap
+    // between the channels. Without error control (tolerance 0) every grid step is one step,
+    // so the recorded step ends lie on that grid, not on the 1 ms of `solver.step`.
+    let mut p = pistons(10);
+    p.solver.tolerance = 0.0;
+    let bound = 0.25 * p.pistons.port_angle / p.pump.speed;
+    assert!(bound < 0.5 * p.solver.step, "the bound binds: {bound} s against {} s", p.solver.step);
+    let mut model = Ieha::new(p, 0.0);
+    model.inputs.spool_position = -0.95 * model.params.carriage.e_max;
+    model.record_steps(true);
+    model.advance(5e-3).unwrap();
+    let ends: Vec<f64> = model.take_trail().iter().map(|(t, _)| *t).collect();
+    let longest = ends.windows(2).map(|w| w[1] - w[0]).chain([ends[0]]).fold(0.0, f64::max);
+    println!("{} steps over 5 ms, the longest {longest:e} s, the bound {bound:e} s", ends.len());
+    // Rounding of the grid's times only.
+    assert!(longest <= bound * (1.0 + 1e-9), "a step of {longest:e} s, above {bound:e} s");
+    assert!(ends.len() as f64 >= 5e-3 / bound - 1.0, "{} steps", ends.len());
 }
