@@ -431,6 +431,42 @@ pub unsafe fn checked_refusal<M: Model>(c: sys::fmi3Instance, f: Function, why: 
     }
 }
 
+/// One FMI 3.0 function this FMU refuses, for [`export_fmi3!`]: its arguments after the
+/// instance are not read.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! fmi3_refused {
+    ($model:ty, $name:ident($($arg:ident: $t:ty),* $(,)?), $why:literal) => {
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(
+            c: $crate::fmi3::sys::fmi3Instance,
+            $($arg: $t),*
+        ) -> $crate::fmi3::sys::fmi3Status {
+            $(let _ = $arg;)*
+            unsafe { $crate::fmi3::ffi::refuse::<$model>(c, stringify!($name), $why) }
+        }
+    };
+}
+
+/// One `fmi3Get{Type}`/`fmi3Set{Type}` of a type the model has no variables of, for
+/// [`export_fmi3!`]: `$pointer` is the values' pointer type, `$reading` whether it gets.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! fmi3_absent_type {
+    ($model:ty, $name:ident, $pointer:ty, $type_name:literal, $reading:literal) => {
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(
+            c: $crate::fmi3::sys::fmi3Instance,
+            vr: *const $crate::fmi3::sys::fmi3ValueReference,
+            n: usize,
+            _values: $pointer,
+            _n_values: usize,
+        ) -> $crate::fmi3::sys::fmi3Status {
+            unsafe { $crate::fmi3::ffi::absent::<$model>(c, stringify!($name), $type_name, $reading, vr, n) }
+        }
+    };
+}
+
 /// The 75 `fmi3*` C functions of an FMI 3.0 Co-Simulation FMU for `$model`, beside
 /// [`crate::export_fmi2!`]'s in the same library (the names do not collide; each standard's
 /// functions accept only the instances they created).
@@ -558,16 +594,7 @@ macro_rules! export_fmi3 {
             pub unsafe extern "C" fn fmi3Reset(c: sys::fmi3Instance) -> sys::fmi3Status {
                 unsafe { ffi2::simple::<M>(FMI3, c, F::Reset) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetFloat32(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *mut f32,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3GetFloat32", "Float32", true, vr, n) }
-            }
+            $crate::fmi3_absent_type!(M, fmi3GetFloat32, *mut f32, "Float32", true);
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetFloat64(
                 c: sys::fmi3Instance,
@@ -578,46 +605,10 @@ macro_rules! export_fmi3 {
             ) -> sys::fmi3Status {
                 unsafe { ffi::get::<M, f64>(c, F::GetReal, vr, n, values, n_values, I::<M>::get_float64) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetInt8(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *mut i8,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3GetInt8", "Int8", true, vr, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetUInt8(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *mut u8,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3GetUInt8", "UInt8", true, vr, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetInt16(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *mut i16,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3GetInt16", "Int16", true, vr, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetUInt16(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *mut u16,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3GetUInt16", "UInt16", true, vr, n) }
-            }
+            $crate::fmi3_absent_type!(M, fmi3GetInt8, *mut i8, "Int8", true);
+            $crate::fmi3_absent_type!(M, fmi3GetUInt8, *mut u8, "UInt8", true);
+            $crate::fmi3_absent_type!(M, fmi3GetInt16, *mut i16, "Int16", true);
+            $crate::fmi3_absent_type!(M, fmi3GetUInt16, *mut u16, "UInt16", true);
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetInt32(
                 c: sys::fmi3Instance,
@@ -628,26 +619,8 @@ macro_rules! export_fmi3 {
             ) -> sys::fmi3Status {
                 unsafe { ffi::get::<M, i32>(c, F::GetInteger, vr, n, values, n_values, I::<M>::get_int32) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetUInt32(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *mut u32,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3GetUInt32", "UInt32", true, vr, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetInt64(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *mut i64,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3GetInt64", "Int64", true, vr, n) }
-            }
+            $crate::fmi3_absent_type!(M, fmi3GetUInt32, *mut u32, "UInt32", true);
+            $crate::fmi3_absent_type!(M, fmi3GetInt64, *mut i64, "Int64", true);
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetUInt64(
                 c: sys::fmi3Instance,
@@ -698,16 +671,7 @@ macro_rules! export_fmi3 {
             ) -> sys::fmi3Status {
                 unsafe { ffi::absent::<M>(c, "fmi3GetClock", "Clock", true, vr, n) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetFloat32(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *const f32,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3SetFloat32", "Float32", false, vr, n) }
-            }
+            $crate::fmi3_absent_type!(M, fmi3SetFloat32, *const f32, "Float32", false);
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetFloat64(
                 c: sys::fmi3Instance,
@@ -718,46 +682,10 @@ macro_rules! export_fmi3 {
             ) -> sys::fmi3Status {
                 unsafe { ffi::set::<M, f64>(c, F::SetReal, vr, n, values, n_values, I::<M>::set_float64) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetInt8(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *const i8,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3SetInt8", "Int8", false, vr, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetUInt8(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *const u8,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3SetUInt8", "UInt8", false, vr, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetInt16(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *const i16,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3SetInt16", "Int16", false, vr, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetUInt16(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *const u16,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3SetUInt16", "UInt16", false, vr, n) }
-            }
+            $crate::fmi3_absent_type!(M, fmi3SetInt8, *const i8, "Int8", false);
+            $crate::fmi3_absent_type!(M, fmi3SetUInt8, *const u8, "UInt8", false);
+            $crate::fmi3_absent_type!(M, fmi3SetInt16, *const i16, "Int16", false);
+            $crate::fmi3_absent_type!(M, fmi3SetUInt16, *const u16, "UInt16", false);
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetInt32(
                 c: sys::fmi3Instance,
@@ -768,26 +696,8 @@ macro_rules! export_fmi3 {
             ) -> sys::fmi3Status {
                 unsafe { ffi::set::<M, i32>(c, F::SetInteger, vr, n, values, n_values, I::<M>::set_int32) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetUInt32(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *const u32,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3SetUInt32", "UInt32", false, vr, n) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetInt64(
-                c: sys::fmi3Instance,
-                vr: *const sys::fmi3ValueReference,
-                n: usize,
-                _values: *const i64,
-                _n_values: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::absent::<M>(c, "fmi3SetInt64", "Int64", false, vr, n) }
-            }
+            $crate::fmi3_absent_type!(M, fmi3SetUInt32, *const u32, "UInt32", false);
+            $crate::fmi3_absent_type!(M, fmi3SetInt64, *const i64, "Int64", false);
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetUInt64(
                 c: sys::fmi3Instance,
@@ -838,34 +748,26 @@ macro_rules! export_fmi3 {
             ) -> sys::fmi3Status {
                 unsafe { ffi::absent::<M>(c, "fmi3SetClock", "Clock", false, vr, n) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
-                c: sys::fmi3Instance,
-                _vr: sys::fmi3ValueReference,
-                _n: *mut usize,
-            ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(
-                        c,
-                        "fmi3GetNumberOfVariableDependencies",
-                        "providesPerElementDependencies=\"false\"",
-                    )
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetVariableDependencies(
-                c: sys::fmi3Instance,
-                _dependent: sys::fmi3ValueReference,
-                _element_dependent: *mut usize,
-                _independents: *mut sys::fmi3ValueReference,
-                _element_independents: *mut usize,
-                _kinds: *mut sys::fmi3DependencyKind,
-                _n: usize,
-            ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(c, "fmi3GetVariableDependencies", "providesPerElementDependencies=\"false\"")
-                }
-            }
+            $crate::fmi3_refused!(
+                M,
+                fmi3GetNumberOfVariableDependencies(
+                    vr: sys::fmi3ValueReference,
+                    n: *mut usize,
+                ),
+                "providesPerElementDependencies=\"false\""
+            );
+            $crate::fmi3_refused!(
+                M,
+                fmi3GetVariableDependencies(
+                    dependent: sys::fmi3ValueReference,
+                    element_dependent: *mut usize,
+                    independents: *mut sys::fmi3ValueReference,
+                    element_independents: *mut usize,
+                    kinds: *mut sys::fmi3DependencyKind,
+                    n: usize,
+                ),
+                "providesPerElementDependencies=\"false\""
+            );
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetFMUState(
                 c: sys::fmi3Instance,
@@ -913,36 +815,34 @@ macro_rules! export_fmi3 {
             ) -> sys::fmi3Status {
                 unsafe { ffi2::deserialize_fmu_state::<M>(FMI3, c, bytes as *const _, size, state) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
-                c: sys::fmi3Instance,
-                _unknowns: *const sys::fmi3ValueReference,
-                _n_unknowns: usize,
-                _knowns: *const sys::fmi3ValueReference,
-                _n_knowns: usize,
-                _seed: *const f64,
-                _n_seed: usize,
-                _sensitivity: *mut f64,
-                _n_sensitivity: usize,
-            ) -> sys::fmi3Status {
-                unsafe {
-                    ffi::refuse::<M>(c, "fmi3GetDirectionalDerivative", "providesDirectionalDerivatives=\"false\"")
-                }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetAdjointDerivative(
-                c: sys::fmi3Instance,
-                _unknowns: *const sys::fmi3ValueReference,
-                _n_unknowns: usize,
-                _knowns: *const sys::fmi3ValueReference,
-                _n_knowns: usize,
-                _seed: *const f64,
-                _n_seed: usize,
-                _sensitivity: *mut f64,
-                _n_sensitivity: usize,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3GetAdjointDerivative", "providesAdjointDerivatives=\"false\"") }
-            }
+            $crate::fmi3_refused!(
+                M,
+                fmi3GetDirectionalDerivative(
+                    unknowns: *const sys::fmi3ValueReference,
+                    n_unknowns: usize,
+                    knowns: *const sys::fmi3ValueReference,
+                    n_knowns: usize,
+                    seed: *const f64,
+                    n_seed: usize,
+                    sensitivity: *mut f64,
+                    n_sensitivity: usize,
+                ),
+                "providesDirectionalDerivatives=\"false\""
+            );
+            $crate::fmi3_refused!(
+                M,
+                fmi3GetAdjointDerivative(
+                    unknowns: *const sys::fmi3ValueReference,
+                    n_unknowns: usize,
+                    knowns: *const sys::fmi3ValueReference,
+                    n_knowns: usize,
+                    seed: *const f64,
+                    n_seed: usize,
+                    sensitivity: *mut f64,
+                    n_sensitivity: usize,
+                ),
+                "providesAdjointDerivatives=\"false\""
+            );
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: sys::fmi3Instance) -> sys::fmi3Status {
                 unsafe { ffi::enter_configuration_mode::<M>(c) }
@@ -951,88 +851,85 @@ macro_rules! export_fmi3 {
             pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: sys::fmi3Instance) -> sys::fmi3Status {
                 unsafe { ffi::exit_configuration_mode::<M>(c) }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalDecimal(
-                c: sys::fmi3Instance,
-                _vr: *const sys::fmi3ValueReference,
-                _n: usize,
-                _intervals: *mut f64,
-                _qualifiers: *mut sys::fmi3IntervalQualifier,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3GetIntervalDecimal", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalFraction(
-                c: sys::fmi3Instance,
-                _vr: *const sys::fmi3ValueReference,
-                _n: usize,
-                _counters: *mut u64,
-                _resolutions: *mut u64,
-                _qualifiers: *mut sys::fmi3IntervalQualifier,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3GetIntervalFraction", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftDecimal(
-                c: sys::fmi3Instance,
-                _vr: *const sys::fmi3ValueReference,
-                _n: usize,
-                _shifts: *mut f64,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3GetShiftDecimal", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftFraction(
-                c: sys::fmi3Instance,
-                _vr: *const sys::fmi3ValueReference,
-                _n: usize,
-                _counters: *mut u64,
-                _resolutions: *mut u64,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3GetShiftFraction", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalDecimal(
-                c: sys::fmi3Instance,
-                _vr: *const sys::fmi3ValueReference,
-                _n: usize,
-                _intervals: *const f64,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3SetIntervalDecimal", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalFraction(
-                c: sys::fmi3Instance,
-                _vr: *const sys::fmi3ValueReference,
-                _n: usize,
-                _counters: *const u64,
-                _resolutions: *const u64,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3SetIntervalFraction", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftDecimal(
-                c: sys::fmi3Instance,
-                _vr: *const sys::fmi3ValueReference,
-                _n: usize,
-                _shifts: *const f64,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3SetShiftDecimal", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftFraction(
-                c: sys::fmi3Instance,
-                _vr: *const sys::fmi3ValueReference,
-                _n: usize,
-                _counters: *const u64,
-                _resolutions: *const u64,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3SetShiftFraction", "this FMU has no clocks") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: sys::fmi3Instance) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3EvaluateDiscreteStates", "this FMU has no clocks") }
-            }
+            $crate::fmi3_refused!(
+                M,
+                fmi3GetIntervalDecimal(
+                    vr: *const sys::fmi3ValueReference,
+                    n: usize,
+                    intervals: *mut f64,
+                    qualifiers: *mut sys::fmi3IntervalQualifier,
+                ),
+                "this FMU has no clocks"
+            );
+            $crate::fmi3_refused!(
+                M,
+                fmi3GetIntervalFraction(
+                    vr: *const sys::fmi3ValueReference,
+                    n: usize,
+                    counters: *mut u64,
+                    resolutions: *mut u64,
+                    qualifiers: *mut sys::fmi3IntervalQualifier,
+                ),
+                "this FMU has no clocks"
+            );
+            $crate::fmi3_refused!(
+                M,
+                fmi3GetShiftDecimal(
+                    vr: *const sys::fmi3ValueReference,
+                    n: usize,
+                    shifts: *mut f64,
+                ),
+                "this FMU has no clocks"
+            );
+            $crate::fmi3_refused!(
+                M,
+                fmi3GetShiftFraction(
+                    vr: *const sys::fmi3ValueReference,
+                    n: usize,
+                    counters: *mut u64,
+                    resolutions: *mut u64,
+                ),
+                "this FMU has no clocks"
+            );
+            $crate::fmi3_refused!(
+                M,
+                fmi3SetIntervalDecimal(
+                    vr: *const sys::fmi3ValueReference,
+                    n: usize,
+                    intervals: *const f64,
+                ),
+                "this FMU has no clocks"
+            );
+            $crate::fmi3_refused!(
+                M,
+                fmi3SetIntervalFraction(
+                    vr: *const sys::fmi3ValueReference,
+                    n: usize,
+                    counters: *const u64,
+                    resolutions: *const u64,
+                ),
+                "this FMU has no clocks"
+            );
+            $crate::fmi3_refused!(
+                M,
+                fmi3SetShiftDecimal(
+                    vr: *const sys::fmi3ValueReference,
+                    n: usize,
+                    shifts: *const f64,
+                ),
+                "this FMU has no clocks"
+            );
+            $crate::fmi3_refused!(
+                M,
+                fmi3SetShiftFraction(
+                    vr: *const sys::fmi3ValueReference,
+                    n: usize,
+                    counters: *const u64,
+                    resolutions: *const u64,
+                ),
+                "this FMU has no clocks"
+            );
+            $crate::fmi3_refused!(M, fmi3EvaluateDiscreteStates(), "this FMU has no clocks");
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
                 c: sys::fmi3Instance,
@@ -1162,14 +1059,14 @@ macro_rules! export_fmi3 {
                     )
                 }
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3ActivateModelPartition(
-                c: sys::fmi3Instance,
-                _clock: sys::fmi3ValueReference,
-                _time: f64,
-            ) -> sys::fmi3Status {
-                unsafe { ffi::refuse::<M>(c, "fmi3ActivateModelPartition", "no Scheduled Execution") }
-            }
+            $crate::fmi3_refused!(
+                M,
+                fmi3ActivateModelPartition(
+                    clock: sys::fmi3ValueReference,
+                    time: f64,
+                ),
+                "no Scheduled Execution"
+            );
         };
     };
 }

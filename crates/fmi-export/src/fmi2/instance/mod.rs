@@ -100,27 +100,11 @@ impl<M: Model> Instance<M> {
                 ));
             }
         };
-        match guid {
-            Some(g) if g == M::GUID => {}
-            Some(g) => {
-                return refuse(format!(
-                    "GUID '{g}' does not match the model's GUID {}: the modelDescription.xml and the binary are from different builds",
-                    M::GUID
-                ));
-            }
-            None => return refuse("fmuGUID is NULL or not UTF-8".into()),
+        if let Err(why) = token_matches::<M>("GUID", "fmuGUID", guid) {
+            return refuse(why);
         }
-        let instance = Box::new(Self {
-            logger: Logger::new(logger, environment, name, logging_on, M::LOG_CATEGORIES),
-            core: fresh_core(M::new()),
-            index: VariableIndex::new(M::VARIABLES),
-            stale: true,
-            fmu_states: Vec::new(),
-            strings: Vec::new(),
-            interface,
-            standard: Standard::Fmi2,
-            importer_states: false,
-        });
+        let logger = Logger::new(logger, environment, name, logging_on, M::LOG_CATEGORIES);
+        let instance = Self::fresh(logger, interface, Standard::Fmi2);
         instance.logger.log(
             Status::Ok,
             Category::Events,
@@ -155,29 +139,28 @@ impl<M: Model> Instance<M> {
         let Some(name) = instance_name.filter(|n| !n.is_empty()) else {
             return refuse("instanceName is NULL, empty or not UTF-8".into());
         };
-        match token {
-            Some(t) if t == M::GUID => {}
-            Some(t) => {
-                return refuse(format!(
-                    "instantiationToken '{t}' does not match the model's {}: the modelDescription.xml and the binary are from different builds",
-                    M::GUID
-                ));
-            }
-            None => return refuse("instantiationToken is NULL or not UTF-8".into()),
+        if let Err(why) = token_matches::<M>("instantiationToken", "instantiationToken", token) {
+            return refuse(why);
         }
-        let instance = Box::new(Self {
-            logger: Logger::fmi3(logger, environment, name, logging_on, M::LOG_CATEGORIES),
+        let logger = Logger::fmi3(logger, environment, name, logging_on, M::LOG_CATEGORIES);
+        let instance = Self::fresh(logger, interface, Standard::Fmi3);
+        instance.event(&format!("{function}: instance '{name}' of {} for {interface}", M::MODEL_IDENTIFIER));
+        Some(instance)
+    }
+
+    /// A new instance with the model's start values.
+    fn fresh(logger: Logger, interface: Interface, standard: Standard) -> Box<Self> {
+        Box::new(Self {
+            logger,
             core: fresh_core(M::new()),
             index: VariableIndex::new(M::VARIABLES),
             stale: true,
             fmu_states: Vec::new(),
             strings: Vec::new(),
             interface,
-            standard: Standard::Fmi3,
+            standard,
             importer_states: false,
-        });
-        instance.event(&format!("{function}: instance '{name}' of {} for {interface}", M::MODEL_IDENTIFIER));
-        Some(instance)
+        })
     }
 
     /// The key of a live instance in the registry: its address, its standard in the lowest
@@ -333,6 +316,19 @@ impl<M: Model> Instance<M> {
         }
         let state = self.core.state;
         self.fail(function, &format!("illegal call sequence: not allowed in state {state:?}"))
+    }
+}
+
+/// Whether the host's `token` (the argument `argument`, the model description's `what`) is
+/// the model's GUID; `Err` says what is wrong.
+fn token_matches<M: Model>(what: &str, argument: &str, token: Option<&str>) -> Result<(), String> {
+    match token {
+        Some(t) if t == M::GUID => Ok(()),
+        Some(t) => Err(format!(
+            "{what} '{t}' does not match the model's {}: the modelDescription.xml and the binary are from different builds",
+            M::GUID
+        )),
+        None => Err(format!("{argument} is NULL or not UTF-8")),
     }
 }
 
