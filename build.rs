@@ -10,13 +10,13 @@
 //!
 //! The GUID is derived from the content (SHA-256 of the source file), so the binary and the
 //! packaged XML always carry the same one, and any change of the interface changes it.
-//! The parse, the GUID and the bindings are the workspace crate `fmi2-build`, shared with
+//! The parse, the GUID and the bindings are the workspace crate `fmu-build`, shared with
 //! fmus/monopod; what is the IEHA's own (units and types, Model Exchange, the documentation)
 //! is here.
 
-use fmi2_build::fmi3::{ArrayOutput, Fmi3Only};
-use fmi2_build::model::{ModelDescription, ScalarVariable, SimpleType};
-use fmi2_build::{Bindings, Kind, fail, guid_of, write};
+use fmu_build::fmi3::{ArrayOutput, Fmi3Only};
+use fmu_build::model::{ModelDescription, ScalarVariable, SimpleType};
+use fmu_build::{Bindings, Kind, fail, guid_of, write};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -50,16 +50,16 @@ fn main() {
     println!("cargo:rerun-if-changed={EQUATIONS}");
     println!("cargo:rerun-if-changed={DOCUMENTATION}");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
-    let (text, md) = fmi2_build::load(SOURCE);
+    let (text, md) = fmu_build::load(SOURCE);
     if let Err(problems) = check(&md) {
         fail(&format!("{SOURCE} is inconsistent:\n  - {}", problems.join("\n  - ")));
     }
 
     let guid = guid_of(&text);
     let version = std::env::var("CARGO_PKG_VERSION").expect("CARGO_PKG_VERSION");
-    let resolved = fmi2_build::resolve(&text, &guid, &version);
+    let resolved = fmu_build::resolve(&text, &guid, &version);
     write(&out_dir.join("modelDescription.xml"), &resolved);
-    match fmi2_build::fmi3::model_description(&resolved, &md, &FMI3_ONLY) {
+    match fmu_build::fmi3::model_description(&resolved, &md, &FMI3_ONLY) {
         Ok(fmi3) => write(&out_dir.join("modelDescription3.xml"), &fmi3),
         Err(problems) => fail(&format!("{SOURCE} has no FMI 3.0 form:\n  - {}", problems.join("\n  - "))),
     }
@@ -82,14 +82,14 @@ fn read(path: &str) -> String {
 
 // ---------------------------------------------------------------------------------------------
 // Checks: what the FMI 2.0 standard requires and what tools trip on, beyond those of
-// `fmi2_build::check` (types, value references, start values, numbers, ModelStructure/Outputs).
+// `fmu_build::check` (types, value references, start values, numbers, ModelStructure/Outputs).
 
 fn types_by_name(md: &ModelDescription) -> BTreeMap<&str, &SimpleType> {
     md.type_definitions.types.iter().map(|t| (t.name.as_str(), t)).collect()
 }
 
 fn check(md: &ModelDescription) -> Result<(), Vec<String>> {
-    let mut problems = fmi2_build::check(md);
+    let mut problems = fmu_build::check(md);
     check_header(md, &mut problems);
     check_units_and_categories(md, &mut problems);
     check_variables(md, &mut problems);
@@ -143,7 +143,7 @@ fn check_variables(md: &ModelDescription, problems: &mut Vec<String>) {
         if !names.insert(v.name.as_str()) {
             problems.push(format!("{}: name declared twice", v.name));
         }
-        // A variable without one type is a problem of fmi2_build::check.
+        // A variable without one type is a problem of fmu_build::check.
         let Ok((_, typed)) = v.typed() else { continue };
         if !is_structured_name(&v.name) {
             problems.push(format!("{}: not a structured name (a.b.c of identifiers)", v.name));
@@ -370,7 +370,7 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
         start_values: false,
         extra: &extra,
     };
-    fmi2_build::generate(md, guid, &bindings)
+    fmu_build::generate(md, guid, &bindings)
 }
 
 /// What the parameter rows of `src/model/params.rs` are bound through: `real_variable!` and
@@ -385,7 +385,7 @@ fn name_macros(md: &ModelDescription) -> String {
         writeln!(out, "/// The {type_name} variable named by a string, as a pattern or a value.").unwrap();
         writeln!(out, "macro_rules! {lower}_variable {{").unwrap();
         for v in vars.iter().filter(|v| v.typed().is_ok_and(|(k, _)| k == kind)) {
-            let variant = fmi2_build::variant_name(&v.name);
+            let variant = fmu_build::variant_name(&v.name);
             writeln!(out, "    ({:?}) => {{ $crate::fmu::variables::{type_name}Variable::{variant} }};", v.name)
                 .unwrap();
         }
@@ -396,7 +396,7 @@ fn name_macros(md: &ModelDescription) -> String {
     let computed: Vec<String> = vars
         .iter()
         .filter(|v| v.real.is_some() && !matches!(v.causality.as_str(), "parameter" | "input"))
-        .map(|v| format!("$crate::fmu::variables::RealVariable::{}", fmi2_build::variant_name(&v.name)))
+        .map(|v| format!("$crate::fmu::variables::RealVariable::{}", fmu_build::variant_name(&v.name)))
         .collect();
     writeln!(out, "/// The Real variables the model computes (outputs and locals), as one pattern.").unwrap();
     writeln!(out, "macro_rules! computed_reals {{\n    () => {{ {} }};\n}}", computed.join(" | ")).unwrap();

@@ -7,11 +7,11 @@
 //! - `$OUT_DIR/modelDescription.xml`: the file to package, GUID and version filled in.
 //!
 //! The parse, the checks, the GUID (a SHA-256 of the source text, so XML and binary always
-//! match) and the generation are the workspace crate `fmi2-build`, shared with the IEHA's
+//! match) and the generation are the workspace crate `fmu-build`, shared with the IEHA's
 //! build.rs, which adds types, units, Model Exchange and documentation; this one only says
 //! what this FMU's bindings look like.
 
-use fmi2_build::{Bindings, Kind, fail, write};
+use fmu_build::{Bindings, Kind, fail, write};
 use std::path::PathBuf;
 
 const SOURCE: &str = "modelDescription.xml";
@@ -20,14 +20,14 @@ fn main() {
     println!("cargo:rerun-if-changed={SOURCE}");
     println!("cargo:rerun-if-changed=build.rs");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
-    let (text, md) = fmi2_build::load(SOURCE);
-    let problems = fmi2_build::check(&md);
+    let (text, md) = fmu_build::load(SOURCE);
+    let problems = fmu_build::check(&md);
     if !problems.is_empty() {
         fail(&format!("{SOURCE} is inconsistent:\n  - {}", problems.join("\n  - ")));
     }
-    let guid = fmi2_build::guid_of(&text);
+    let guid = fmu_build::guid_of(&text);
     let version = std::env::var("CARGO_PKG_VERSION").expect("CARGO_PKG_VERSION");
-    write(&out_dir.join("modelDescription.xml"), &fmi2_build::resolve(&text, &guid, &version));
+    write(&out_dir.join("modelDescription.xml"), &fmu_build::resolve(&text, &guid, &version));
     let bindings = Bindings {
         source: SOURCE,
         fmi2: "fmi_export::fmi2",
@@ -36,5 +36,5 @@ fn main() {
         start_values: true,
         extra: "",
     };
-    write(&out_dir.join("model_description.rs"), &fmi2_build::generate(&md, &guid, &bindings));
+    write(&out_dir.join("model_description.rs"), &fmu_build::generate(&md, &guid, &bindings));
 }

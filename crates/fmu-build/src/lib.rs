@@ -9,7 +9,8 @@
 //! - generates the Rust bindings ([`generate`]): the GUID, the log categories, the variable
 //!   table of the FMI layer (`fmi_export::fmi2`) and one enum per FMI type whose variants are
 //!   the variables of that type, by value reference. The binding code matches on these enums
-//!   exhaustively, so a variable without a binding does not compile.
+//!   exhaustively, so a variable without a binding does not compile;
+//! - derives the FMI 3.0 model description from the FMI 2.0 one ([`fmi3`]).
 //!
 //! Errors end the build script with a message ([`fail`]).
 
