@@ -344,6 +344,22 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     writeln!(extra, "/// CoSimulation's maxOutputDerivativeOrder: the orders fmi2GetRealOutputDerivatives gives.")
         .unwrap();
     writeln!(extra, "pub const MAX_OUTPUT_DERIVATIVE_ORDER: i32 = {max_order};").unwrap();
+    let flag = |v: &Option<String>| v.as_deref().is_some_and(|v| v == "true" || v == "1");
+    let directional = flag(&md.co_simulation.provides_directional_derivative)
+        && md.model_exchange.as_ref().is_none_or(|me| flag(&me.provides_directional_derivative));
+    writeln!(extra, "/// providesDirectionalDerivative, in both interfaces.").unwrap();
+    writeln!(extra, "pub const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = {directional};").unwrap();
+    let derivatives: Vec<u32> = md
+        .model_structure
+        .derivatives
+        .unknowns
+        .iter()
+        .filter_map(|u| vars.get(u.index - 1))
+        .map(|v| v.value_reference)
+        .collect();
+    writeln!(extra, "/// Value references of the states' derivatives, in the order of ModelStructure/Derivatives.")
+        .unwrap();
+    writeln!(extra, "pub const DERIVATIVE_VALUE_REFERENCES: [u32; {}] = {derivatives:?};", derivatives.len()).unwrap();
     // The continuous states' variables, in the order of ModelStructure/Derivatives.
     let state_variables: Vec<&ScalarVariable> = md
         .model_structure

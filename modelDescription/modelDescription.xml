@@ -31,7 +31,7 @@
     canNotUseMemoryManagementFunctions="true"
     canGetAndSetFMUstate="true"
     canSerializeFMUstate="true"
-    providesDirectionalDerivative="false"/>
+    providesDirectionalDerivative="true"/>
 
   <CoSimulation
     modelIdentifier="ieha"
@@ -44,7 +44,7 @@
     canNotUseMemoryManagementFunctions="true"
     canGetAndSetFMUstate="true"
     canSerializeFMUstate="true"
-    providesDirectionalDerivative="false"/>
+    providesDirectionalDerivative="true"/>
 
   <UnitDefinitions>
     <Unit name="m"><BaseUnit m="1"/><DisplayUnit name="cm" factor="100"/><DisplayUnit name="mm" factor="1000"/></Unit>

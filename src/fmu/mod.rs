@@ -213,6 +213,16 @@ impl fmi2::Model for IehaFmu {
     const MODEL_EXCHANGE: bool = variables::MODEL_EXCHANGE;
     const CONTINUOUS_STATES: usize = variables::CONTINUOUS_STATES;
     const EVENT_INDICATORS: usize = variables::EVENT_INDICATORS;
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = variables::PROVIDES_DIRECTIONAL_DERIVATIVE;
+    const DERIVATIVE_VALUE_REFERENCES: &'static [u32] = &variables::DERIVATIVE_VALUE_REFERENCES;
+
+    /// The core states' block, analytic (`Ieha::interface_jacobian`); the quadratures' rows
+    /// and columns, the outputs and the inputs the layer differences.
+    fn state_jacobian(&self, time: f64) -> Option<(usize, Vec<f64>)> {
+        let j = self.model.interface_jacobian(time)?;
+        let n = j.nrows();
+        Some((n, (0..n * n).map(|k| j[(k / n, k % n)]).collect()))
+    }
     const STRUCTURAL_PARAMETERS: &'static [u32] = &variables::STRUCTURAL_VALUE_REFERENCES;
     const ARRAYS: &'static [fmi_export::fmi3::ArrayVariable] = &variables::ARRAYS;
 

@@ -335,6 +335,70 @@ impl Ieha {
         }
     }
 
+    /// The Jacobian of [`Ieha::derivatives`]' first `state::COUNT` rates with respect to the
+    /// same states, in the coordinates the interface gives them (the cylinder chambers as
+    /// pressures), at time `t`: `None` but for the averaged model. From the analytic
+    /// Jacobian of the liquid-content form, J_int, by the chain rule: with m = V(Y) e(p)
+    /// (e = h - h0, e' = h', `Fluid::content_partials`), A = J_int dm/du, and each
+    /// chamber's rate dp/dt = (m' - e(p) dV/dt)/(V h'(p)) differentiated in u.
+    pub fn interface_jacobian(&self, t: f64) -> Option<nalgebra::DMatrix<f64>> {
+        use state::*;
+        if !self.context.layout.is_averaged() {
+            return None;
+        }
+        let n = COUNT;
+        let mut internal = nalgebra::DMatrix::zeros(n, n);
+        if !self.dynamics_with(&self.q).jacobian(t, &self.x, &mut internal) {
+            return None;
+        }
+        let (p, x) = (&self.params, &self.x);
+        let (fluid, cyl) = (&p.fluid, &p.cylinder);
+        let (p_a, p_b) = cylinder_pressures(p, x);
+        let (v_a, v_b) = cyl.chamber_volumes(x[Y]);
+        // (row, pressure, volume, dV/dY) of each chamber.
+        let chambers = [(M_A, p_a, v_a, cyl.area_a), (M_B, p_b, v_b, -cyl.area_b)];
+        // dm/du: the identity but for each chamber's content, m = V(Y) e(p).
+        let mut dm_du = nalgebra::DMatrix::identity(n, n);
+        let mut partials = [(0.0, 0.0, 0.0); 2];
+        for (k, &(row, pressure, volume, dv_dy)) in chambers.iter().enumerate() {
+            let (_, slope, second) = fluid.content_partials(pressure);
+            let excess = fluid.excess_content(pressure);
+            dm_du[(row, row)] = volume * slope;
+            dm_du[(row, Y)] = dv_dy * excess;
+            partials[k] = (excess, slope, second);
+        }
+        let a = &internal * &dm_du;
+        let mut rates = vec![0.0; n];
+        let mut all = vec![0.0; n];
+        let mut dq = vec![0.0; quadrature::COUNT];
+        self.rates_at(t, x, &self.q, &mut all, &mut dq);
+        rates.copy_from_slice(&all[..n]);
+        let mut out = a.clone();
+        for (&(row, _, volume, dv_dy), &(excess, slope, second)) in chambers.iter().zip(&partials) {
+            let denominator = volume * slope;
+            // dp/dt of this chamber, as `Ieha::derivatives` gives it.
+            let pressure_rate = (rates[row] - excess * dv_dy * x[Y_DOT]) / denominator;
+            for j in 0..n {
+                let mut numerator = a[(row, j)];
+                if j == row {
+                    numerator -= slope * dv_dy * x[Y_DOT];
+                }
+                if j == Y_DOT {
+                    numerator -= excess * dv_dy;
+                }
+                let mut denominator_rate = 0.0;
+                if j == Y {
+                    denominator_rate += dv_dy * slope;
+                }
+                if j == row {
+                    denominator_rate += volume * second;
+                }
+                out[(row, j)] = (numerator - pressure_rate * denominator_rate) / denominator;
+            }
+        }
+        Some(out)
+    }
+
     /// The rates of all the states (`dx`, as long as [`Ieha::state`]: the cylinder chambers
     /// as the liquid they hold) and of the quadratures at an outside state (t, x, q): Rp's
     /// pressure from `q` ([`Ieha::dynamics_with`]), and the makeup check valve in the form a
@@ -746,6 +810,51 @@ fn check_state(p: &Parameters, context: &Context, x: &[f64]) -> Result<(), Strin
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The interface Jacobian against central differences of `Ieha::derivatives` in the
+    /// interface's coordinates (states set with `set_continuous_states`), during a spool
+    /// step, a reversal and in storage mode: each entry within 1e-5 of its row's largest
+    /// (scaled by the states' scales), as the dynamics' own analytic Jacobian is checked.
+    #[test]
+    fn the_interface_jacobian_matches_central_differences_of_the_interface_rates() {
+        let n = state::COUNT;
+        for (k, (spool, storage, time)) in
+            [(-4e-4, false, 5e-3), (3e-4, false, 2e-2), (-4e-4, true, 1e-2)].into_iter().enumerate()
+        {
+            let mut model = Ieha::new(Parameters::table_2_1(), 0.0);
+            model.inputs.spool_position = spool;
+            model.inputs.storage_active = storage;
+            model.advance(time).unwrap();
+            let t = model.time();
+            let analytic = model.interface_jacobian(t).expect("the averaged model has it");
+            let mut u = vec![0.0; Ieha::CONTINUOUS_STATES];
+            model.continuous_states(&mut u);
+            let mut scale = vec![0.0; Ieha::CONTINUOUS_STATES];
+            model.state_scales(&mut scale);
+            for col in 0..n {
+                let h = 1e-7 * scale[col];
+                let rates = |delta: f64| {
+                    let mut m = model.clone();
+                    let mut v = u.clone();
+                    v[col] += delta;
+                    m.set_continuous_states(&v);
+                    let mut out = vec![0.0; Ieha::CONTINUOUS_STATES];
+                    m.derivatives(t, &mut out);
+                    out
+                };
+                let (fp, fm) = (rates(h), rates(-h));
+                for row in 0..n {
+                    let fd = (fp[row] - fm[row]) / (2.0 * h);
+                    let a = analytic[(row, col)];
+                    let row_size = (0..n).map(|c| analytic[(row, c)].abs() * scale[c]).fold(1e-300, f64::max);
+                    assert!(
+                        (a - fd).abs() * scale[col] <= 1e-5 * row_size,
+                        "case {k}: d f{row} / d u{col}: analytic {a:e}, differences {fd:e}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn a_failed_advance_leaves_the_model_as_it_was() {

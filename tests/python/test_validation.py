@@ -124,7 +124,7 @@ def test_declared_variable_names_the_brief_relies_on(variables):
         ("canInterpolateInputs", "true"),
         ("canRunAsynchronuously", "false"),
         ("canNotUseMemoryManagementFunctions", "true"),
-        ("providesDirectionalDerivative", "false"),
+        ("providesDirectionalDerivative", "true"),
     ],
 )
 def test_capability_flags(packaged_xml, model_description, flag, value):
@@ -136,8 +136,9 @@ def test_capability_flags(packaged_xml, model_description, flag, value):
 
 def test_the_flags_say_what_the_fmu_does(packaged_xml, make_slave):
     """canInterpolateInputs: a first input derivative is taken; maxOutputDerivativeOrder = 1:
-    order 1 is given, order 2 refused; canRunAsynchronuously and providesDirectionalDerivative
-    false: fmi2CancelStep and fmi2GetDirectionalDerivative are errors (docs/fmi.md)."""
+    order 1 is given, order 2 refused; canRunAsynchronuously false: fmi2CancelStep is an error;
+    providesDirectionalDerivative true: an output with respect to an input is given (0: no
+    output feeds through an input), a parameter as a known refused (docs/fmi.md)."""
     from ctypes import c_double, c_int, c_uint
 
     cs = packaged_xml.find("CoSimulation")
@@ -152,7 +153,13 @@ def test_the_flags_say_what_the_fmu_does(packaged_xml, make_slave):
     assert value[0] > 0.0, "the rod moves to +Y"
     assert s.call("fmi2GetRealOutputDerivatives", rod, 1, two, value) == ERROR
     assert s.call("fmi2CancelStep") == ERROR
-    assert s.call("fmi2GetDirectionalDerivative", rod, 1, spool, 1, (c_double * 1)(1.0), value) == ERROR
+    assert s.call("fmi2Reset") == OK
+    s.initialize({"spool.position": -2.5e-4})
+    assert s.do_step(0.0, 1e-3) == OK
+    assert s.call("fmi2GetDirectionalDerivative", rod, 1, spool, 1, (c_double * 1)(1.0), value) == OK, s.log_text()
+    assert value[0] == 0.0
+    mass = (c_uint * 1)(*s.vrs(["load.mass"]))
+    assert s.call("fmi2GetDirectionalDerivative", rod, 1, mass, 1, (c_double * 1)(1.0), value) == ERROR
     assert [r.message.split(":")[0] for r in s.errors()] == [
         "fmi2GetRealOutputDerivatives", "fmi2CancelStep", "fmi2GetDirectionalDerivative"], s.log_text()
 

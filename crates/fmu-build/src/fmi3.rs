@@ -23,7 +23,7 @@ fn type_element(kind: Kind) -> &'static str {
 
 /// The attributes of FMI 2.0's CoSimulation element that FMI 3.0 keeps, by their FMI 3.0
 /// names; the others (input derivatives, asynchronous steps, memory management) are gone.
-const CO_SIMULATION_ATTRIBUTES: [(&str, &str); 7] = [
+const CO_SIMULATION_ATTRIBUTES: [(&str, &str); 8] = [
     ("modelIdentifier", "modelIdentifier"),
     ("needsExecutionTool", "needsExecutionTool"),
     ("canHandleVariableCommunicationStepSize", "canHandleVariableCommunicationStepSize"),
@@ -31,16 +31,18 @@ const CO_SIMULATION_ATTRIBUTES: [(&str, &str); 7] = [
     ("canGetAndSetFMUstate", "canGetAndSetFMUState"),
     ("canSerializeFMUstate", "canSerializeFMUState"),
     ("maxOutputDerivativeOrder", "maxOutputDerivativeOrder"),
+    ("providesDirectionalDerivative", "providesDirectionalDerivatives"),
 ];
 
 /// The same for ModelExchange (completedIntegratorStepNotNeeded becomes its negation,
 /// needsCompletedIntegratorStep).
-const MODEL_EXCHANGE_ATTRIBUTES: [(&str, &str); 5] = [
+const MODEL_EXCHANGE_ATTRIBUTES: [(&str, &str); 6] = [
     ("modelIdentifier", "modelIdentifier"),
     ("needsExecutionTool", "needsExecutionTool"),
     ("canBeInstantiatedOnlyOncePerProcess", "canBeInstantiatedOnlyOncePerProcess"),
     ("canGetAndSetFMUstate", "canGetAndSetFMUState"),
     ("canSerializeFMUstate", "canSerializeFMUState"),
+    ("providesDirectionalDerivative", "providesDirectionalDerivatives"),
 ];
 
 /// What only the FMI 3.0 description says, which the build script states beside the source.

@@ -41,6 +41,9 @@ pub struct CoSimulation {
     /// `maxOutputDerivativeOrder` (CoSimulation only; the schema's default is 0).
     #[serde(rename = "@maxOutputDerivativeOrder", default)]
     pub max_output_derivative_order: Option<u32>,
+    /// `providesDirectionalDerivative` (the schema's default is false).
+    #[serde(rename = "@providesDirectionalDerivative", default)]
+    pub provides_directional_derivative: Option<String>,
 }
 
 #[derive(Deserialize, Default)]

@@ -62,8 +62,7 @@ impl Fuzz {
             2 => {
                 let mut out = [0.0; 2];
                 let dv = [1.0; 2];
-                // SAFETY: arrays of 2 elements or NULL; the function is unsupported and must not
-                // read them (the lengths may be garbage).
+                // SAFETY: arrays of 2 elements or NULL, or a length that must be refused.
                 let s = unsafe {
                     lib().fmi2GetDirectionalDerivative(
                         c,
@@ -75,8 +74,12 @@ impl Fuzz {
                         if null_out { null_mut() } else { out.as_mut_ptr() },
                     )
                 };
-                self.check_status(&format!("fmi2GetDirectionalDerivative(n = {n}) in {st:?}"), s);
-                self.expect("fmi2GetDirectionalDerivative (providesDirectionalDerivative=false)", s, &[ERROR]);
+                let what = format!("fmi2GetDirectionalDerivative(n = {n}) in {st:?}");
+                self.check_status(&what, s);
+                // The same value references as unknowns (outputs) and knowns (inputs): no
+                // variable is both, so only an empty call in a state that allows it succeeds.
+                let allowed = !matches!(st, St::I);
+                self.expect(&what, s, &[if allowed && n == 0 { OK } else { ERROR }]);
                 self.after(k, s);
             }
             3 => {

@@ -465,6 +465,42 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     }
 }
 
+/// fmi2GetDirectionalDerivative and fmi3GetDirectionalDerivative: value references and their
+/// counts, the seed (as long as the knowns) and the sensitivities (as the unknowns).
+///
+/// # Safety
+/// Each pointer holds its count of elements, or is NULL (refused).
+pub unsafe fn directional_derivative<M: Model>(
+    standard: Standard,
+    c: sys::fmi2Component,
+    unknowns: (*const u32, usize),
+    knowns: (*const u32, usize),
+    seed: (*const f64, usize),
+    out: (*mut f64, usize),
+) -> sys::fmi2Status {
+    let f = Function::GetDirectionalDerivative;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(standard, c, f, |i| {
+            let u = arg!(i, f, slice(unknowns.0, unknowns.1, "unknowns[]"));
+            let k = arg!(i, f, slice(knowns.0, knowns.1, "knowns[]"));
+            let s = arg!(i, f, slice(seed.0, seed.1, "seed[]"));
+            let o = arg!(i, f, slice_mut(out.0, out.1, "sensitivity[]"));
+            if s.len() != k.len() || o.len() != u.len() {
+                let message = format!(
+                    "{} seeds for {} knowns and {} sensitivities for {} unknowns: each variable is a scalar",
+                    s.len(),
+                    k.len(),
+                    o.len(),
+                    u.len()
+                );
+                return i.fail(f, &message);
+            }
+            i.get_directional_derivative(u, k, s, o)
+        })
+    }
+}
+
 /// # Safety
 /// `c` is any pointer (see [`with`]), with no other call on its instance running.
 pub unsafe fn unsupported<M: Model>(
@@ -839,19 +875,22 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: sys::fmi2Component,
-                _unknown: *const sys::fmi2ValueReference,
-                _n_unknown: usize,
-                _known: *const sys::fmi2ValueReference,
-                _n_known: usize,
-                _dv_known: *const sys::fmi2Real,
-                _dv_unknown: *mut sys::fmi2Real,
+                unknown: *const sys::fmi2ValueReference,
+                n_unknown: usize,
+                known: *const sys::fmi2ValueReference,
+                n_known: usize,
+                dv_known: *const sys::fmi2Real,
+                dv_unknown: *mut sys::fmi2Real,
             ) -> sys::fmi2Status {
+                let (unknowns, knowns) = ((unknown, n_unknown), (known, n_known));
                 unsafe {
-                    ffi::unsupported::<M>(
+                    ffi::directional_derivative::<M>(
                         ffi::FMI2,
                         c,
-                        F::GetDirectionalDerivative,
-                        "providesDirectionalDerivative=\"false\"",
+                        unknowns,
+                        knowns,
+                        (dv_known, n_known),
+                        (dv_unknown, n_unknown),
                     )
                 }
             }

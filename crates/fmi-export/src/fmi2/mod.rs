@@ -210,6 +210,18 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     fn get_derivatives(&self, _time: f64, _dx: &mut [f64]) {}
     /// Model Exchange: the event indicators at `time`; an event is a change of sign.
     fn get_event_indicators(&self, _time: f64, _z: &mut [f64]) {}
+    /// Whether the directional-derivative functions answer (providesDirectionalDerivative in
+    /// the model description); false: the layer refuses them.
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = false;
+    /// Model Exchange: value references of the states' derivatives, in the states' order.
+    const DERIVATIVE_VALUE_REFERENCES: &'static [u32] = &[];
+    /// Model Exchange: the analytic Jacobian of the first `n` states' derivatives with
+    /// respect to those states at `time`, row-major (`n * n` values), where the model has it;
+    /// the layer differences the rest. `None`: all by differences.
+    fn state_jacobian(&self, _time: f64) -> Option<(usize, Vec<f64>)> {
+        None
+    }
+
     /// FMI 3.0: the Integer parameters that are structural there (UInt64, set in
     /// Configuration Mode), by value reference.
     const STRUCTURAL_PARAMETERS: &'static [u32] = &[];

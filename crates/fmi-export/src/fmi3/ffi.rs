@@ -815,20 +815,30 @@ macro_rules! export_fmi3 {
             ) -> sys::fmi3Status {
                 unsafe { ffi2::deserialize_fmu_state::<M>(FMI3, c, bytes as *const _, size, state) }
             }
-            $crate::fmi3_refused!(
-                M,
-                fmi3GetDirectionalDerivative(
-                    unknowns: *const sys::fmi3ValueReference,
-                    n_unknowns: usize,
-                    knowns: *const sys::fmi3ValueReference,
-                    n_knowns: usize,
-                    seed: *const f64,
-                    n_seed: usize,
-                    sensitivity: *mut f64,
-                    n_sensitivity: usize,
-                ),
-                "providesDirectionalDerivatives=\"false\""
-            );
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
+                c: sys::fmi3Instance,
+                unknowns: *const sys::fmi3ValueReference,
+                n_unknowns: usize,
+                knowns: *const sys::fmi3ValueReference,
+                n_knowns: usize,
+                seed: *const f64,
+                n_seed: usize,
+                sensitivity: *mut f64,
+                n_sensitivity: usize,
+            ) -> sys::fmi3Status {
+                let (unknowns, knowns) = ((unknowns, n_unknowns), (knowns, n_knowns));
+                unsafe {
+                    ffi2::directional_derivative::<M>(
+                        FMI3,
+                        c,
+                        unknowns,
+                        knowns,
+                        (seed, n_seed),
+                        (sensitivity, n_sensitivity),
+                    )
+                }
+            }
             $crate::fmi3_refused!(
                 M,
                 fmi3GetAdjointDerivative(

@@ -10,6 +10,7 @@
 
 mod co_simulation;
 mod common;
+mod directional;
 mod fmi3_calls;
 mod fmu_state;
 mod get_set;
