@@ -311,32 +311,7 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     writeln!(extra, "/// Model Exchange is offered beside Co-Simulation.").unwrap();
     writeln!(extra, "pub const MODEL_EXCHANGE: bool = {};", md.model_exchange.is_some()).unwrap();
     writeln!(extra, "pub const EVENT_INDICATORS: usize = {};", md.number_of_event_indicators.unwrap_or(0)).unwrap();
-    let indicators: Vec<u32> = EVENT_INDICATORS
-        .iter()
-        .filter_map(|name| vars.iter().find(|v| v.name == *name))
-        .map(|v| v.value_reference)
-        .collect();
-    writeln!(extra, "/// The variables the event indicators are (build.rs' EVENT_INDICATORS), by value reference.")
-        .unwrap();
-    writeln!(extra, "pub const EVENT_INDICATOR_VALUE_REFERENCES: [u32; {}] = {indicators:?};", indicators.len())
-        .unwrap();
-    let reference = |name: &str| vars.iter().find(|v| v.name == name).map_or(u32::MAX, |v| v.value_reference);
-    let structural: Vec<u32> = STRUCTURAL.iter().map(|n| reference(n)).collect();
-    writeln!(extra, "/// FMI 3.0's structural parameters (UInt64 there), by value reference.").unwrap();
-    writeln!(extra, "pub const STRUCTURAL_VALUE_REFERENCES: [u32; {}] = {structural:?};", structural.len()).unwrap();
-    writeln!(extra, "/// FMI 3.0's array outputs.").unwrap();
-    writeln!(extra, "pub const ARRAYS: [fmi_export::fmi3::ArrayVariable; {}] = [", ARRAYS.len()).unwrap();
-    for a in &ARRAYS {
-        writeln!(
-            extra,
-            "    fmi_export::fmi3::ArrayVariable {{ name: {:?}, value_reference: {}, dimension: {} }},",
-            a.name,
-            a.value_reference,
-            reference(a.dimension)
-        )
-        .unwrap();
-    }
-    writeln!(extra, "];").unwrap();
+    fmi3_constants(md, &mut extra);
     let interpolates = md.co_simulation.can_interpolate_inputs.as_deref().is_some_and(|v| v == "true" || v == "1");
     writeln!(extra, "/// CoSimulation's canInterpolateInputs: fmi2SetRealInputDerivatives has an effect.").unwrap();
     writeln!(extra, "pub const CAN_INTERPOLATE_INPUTS: bool = {interpolates};").unwrap();
@@ -387,6 +362,38 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
         extra: &extra,
     };
     fmu_build::generate(md, guid, &bindings)
+}
+
+/// The constants of what only the FMI 3.0 description declares: the event indicators'
+/// variables, the structural parameters and the arrays.
+fn fmi3_constants(md: &ModelDescription, extra: &mut String) {
+    let vars = &md.model_variables.variables;
+    let indicators: Vec<u32> = EVENT_INDICATORS
+        .iter()
+        .filter_map(|name| vars.iter().find(|v| v.name == *name))
+        .map(|v| v.value_reference)
+        .collect();
+    writeln!(extra, "/// The variables the event indicators are (build.rs' EVENT_INDICATORS), by value reference.")
+        .unwrap();
+    writeln!(extra, "pub const EVENT_INDICATOR_VALUE_REFERENCES: [u32; {}] = {indicators:?};", indicators.len())
+        .unwrap();
+    let reference = |name: &str| vars.iter().find(|v| v.name == name).map_or(u32::MAX, |v| v.value_reference);
+    let structural: Vec<u32> = STRUCTURAL.iter().map(|n| reference(n)).collect();
+    writeln!(extra, "/// FMI 3.0's structural parameters (UInt64 there), by value reference.").unwrap();
+    writeln!(extra, "pub const STRUCTURAL_VALUE_REFERENCES: [u32; {}] = {structural:?};", structural.len()).unwrap();
+    writeln!(extra, "/// FMI 3.0's array outputs.").unwrap();
+    writeln!(extra, "pub const ARRAYS: [fmi_export::fmi3::ArrayVariable; {}] = [", ARRAYS.len()).unwrap();
+    for a in &ARRAYS {
+        writeln!(
+            extra,
+            "    fmi_export::fmi3::ArrayVariable {{ name: {:?}, value_reference: {}, dimension: {} }},",
+            a.name,
+            a.value_reference,
+            reference(a.dimension)
+        )
+        .unwrap();
+    }
+    writeln!(extra, "];").unwrap();
 }
 
 /// What the parameter rows of `src/model/params.rs` are bound through: `real_variable!` and
