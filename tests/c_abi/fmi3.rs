@@ -4,7 +4,7 @@
 
 use crate::dlopen::{Inst, fmu};
 use fmi_sys::fmi3 as sys3;
-use std::ffi::{CStr, CString, c_char, c_void};
+use std::ffi::{CStr, c_char, c_void};
 use std::ptr::{null, null_mut};
 use std::sync::{Mutex, OnceLock};
 
@@ -18,7 +18,7 @@ fn lib3() -> &'static sys3::Fmi3Binding {
 }
 
 /// (instance name, status, message) of every FMI 3.0 log call; the environment pointer is the
-/// instance's name, leaked.
+/// instance's name, a static C string.
 static MESSAGES: Mutex<Vec<(String, sys3::fmi3Status, String)>> = Mutex::new(Vec::new());
 
 unsafe extern "C" fn record(
@@ -27,7 +27,7 @@ unsafe extern "C" fn record(
     _category: sys3::fmi3String,
     message: sys3::fmi3String,
 ) {
-    // SAFETY: the environment is a leaked C string of ours, the message the FMU's C string.
+    // SAFETY: the environment is a static C string of ours, the message the FMU's C string.
     let (name, text) = unsafe { (CStr::from_ptr(environment as *const c_char), CStr::from_ptr(message)) };
     let entry = (name.to_string_lossy().into_owned(), status, text.to_string_lossy().into_owned());
     MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).push(entry);
@@ -37,14 +37,14 @@ fn messages_of(name: &str) -> Vec<String> {
     MESSAGES.lock().unwrap().iter().filter(|m| m.0 == name).map(|m| m.2.clone()).collect()
 }
 
-/// An FMI 3.0 Co-Simulation instance named `name`, logging into [`MESSAGES`].
-fn instantiate3(name: &str) -> sys3::fmi3Instance {
-    let cname = CString::new(name).unwrap();
-    let environment = CString::new(name).unwrap().into_raw() as *mut c_void;
+/// An FMI 3.0 Co-Simulation instance named `name`, logging into [`MESSAGES`] (the name is the
+/// environment pointer, so it lives as long as the program).
+fn instantiate3(name: &'static CStr) -> sys3::fmi3Instance {
+    let environment = name.as_ptr() as *mut c_void;
     // SAFETY: valid strings and callback; no intermediate variables.
     let c = unsafe {
         lib3().fmi3InstantiateCoSimulation(
-            cname.as_ptr(),
+            name.as_ptr(),
             fmu().guid.as_ptr(),
             null(),
             false,
@@ -58,7 +58,7 @@ fn instantiate3(name: &str) -> sys3::fmi3Instance {
             None,
         )
     };
-    assert!(!c.is_null(), "fmi3InstantiateCoSimulation({name}) returned NULL");
+    assert!(!c.is_null(), "fmi3InstantiateCoSimulation({name:?}) returned NULL");
     c
 }
 
@@ -72,7 +72,7 @@ fn step3(c: sys3::fmi3Instance, t: f64, h: f64) -> sys3::fmi3Status {
 #[test]
 fn each_standards_functions_refuse_the_others_instances() {
     let fmi2 = Inst::new("fmi3-foreign-2");
-    let fmi3 = instantiate3("fmi3-foreign-3");
+    let fmi3 = instantiate3(c"fmi3-foreign-3");
     let vr = [fmu().vr("rod.position")];
     let mut value = [0.0];
     // SAFETY: the handles are live instances of this library; the arrays are valid.
@@ -129,7 +129,7 @@ fn null_and_stray_handles_are_refused_without_being_read() {
 #[test]
 fn null_arrays_out_pointers_and_counts_are_refused_and_logged() {
     let name = "fmi3-null-arguments";
-    let c = instantiate3(name);
+    let c = instantiate3(c"fmi3-null-arguments");
     let vr = [fmu().vr("rod.position")];
     let mut value = [0.0];
     // SAFETY: a live instance; the NULL arguments are what is tested.
@@ -165,7 +165,7 @@ fn null_arrays_out_pointers_and_counts_are_refused_and_logged() {
 #[test]
 fn an_error_ends_in_terminated_where_only_reset_leads_on() {
     let name = "fmi3-terminated";
-    let c = instantiate3(name);
+    let c = instantiate3(c"fmi3-terminated");
     // SAFETY: a live instance.
     unsafe {
         assert_eq!(lib3().fmi3EnterInitializationMode(c, false, 0.0, 0.0, true, 1e-3), OK);
