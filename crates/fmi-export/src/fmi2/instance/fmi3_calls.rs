@@ -20,15 +20,6 @@ pub struct StepOutcome {
 }
 
 impl<M: Model> Instance<M> {
-    /// Logs `message` as an error of the function called `name` and ends in Terminated.
-    pub fn fail_named(&mut self, name: &str, message: &str) -> Status {
-        self.logger.status(Status::Error, &format!("{name}: {message}"));
-        if self.core.state != InstanceState::Fatal {
-            self.core.state = InstanceState::Terminated;
-        }
-        Status::Error
-    }
-
     /// A function whose capability this FMU does not declare: refused by its name.
     pub fn refuse_named(&mut self, name: &str, why: &str) -> Status {
         self.fail_named(name, &format!("not supported by this FMU ({why})"))

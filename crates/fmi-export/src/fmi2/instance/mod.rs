@@ -251,7 +251,13 @@ impl<M: Model> Instance<M> {
     /// Logs `message` as an error of `function`, moves the instance to the error state (as
     /// the standard says for any fmi2Error) and returns the status.
     pub fn fail(&mut self, function: Function, message: &str) -> Status {
-        self.logger.status(Status::Error, &format!("{}: {message}", self.name(function)));
+        self.fail_named(self.name(function), message)
+    }
+
+    /// [`Instance::fail`] for the function called `name` (FMI 3.0's functions without a
+    /// [`Function`]).
+    pub fn fail_named(&mut self, name: &str, message: &str) -> Status {
+        self.logger.status(Status::Error, &format!("{name}: {message}"));
         if self.core.state != InstanceState::Fatal {
             // FMI 3.0 (section 2.3.1): an fmi3Error ends in Terminated.
             self.core.state = match self.standard {
