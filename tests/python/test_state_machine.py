@@ -122,9 +122,9 @@ CASES = [
      ["fmi2ExitInitializationMode", "cylinder.initial_position"]),
     ("getReal in Instantiated", at_instantiated,
      lambda s: s.call("fmi2GetReal", *_vr_args(10, 0.0)), ["fmi2GetReal", "illegal call sequence"]),
-    ("unsupported fmi2GetDirectionalDerivative", at_step_complete,
-     lambda s: s.call("fmi2GetDirectionalDerivative", None, 0, None, 0, None, None),
-     ["fmi2GetDirectionalDerivative", "providesDirectionalDerivative"]),
+    ("a parameter as the known of fmi2GetDirectionalDerivative", at_step_complete,
+     lambda s: s.call("fmi2GetDirectionalDerivative", *_vr_args(12, 0.0)[:2], *_vr_args(150, 1.0), _vr_args(0, 0.0)[2]),
+     ["fmi2GetDirectionalDerivative", "load.mass is not a known"]),
 ]
 
 
