@@ -1,0 +1,65 @@
+"""The figures of examples/mujoco/hop.py: mujoco_hop.png (body height, rod, rod force, the
+chamber pressures and Rp, against the monopod FMU's run where there is one) and
+mujoco_hop_energy.png (the energy split)."""
+
+import numpy as np
+
+
+def plot(r, ref, energy, out):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    t = r["time"]
+    fig, ax = plt.subplots(5, 1, figsize=(9, 11), sharex=True)
+    ax[0].plot(t, r["body.height"] * 100, color="tab:red", label="MuJoCo")
+    ax[1].plot(t, r["rod.position"] * 1000, color="tab:red")
+    ax[2].plot(t, r["rod.force"], color="tab:red", label="rod.force")
+    ax[2].plot(t, r["contact.force"], color="tab:green", lw=0.8, label="ground (MuJoCo contact)")
+    ax[3].plot(t, r["cylinder.p_a"] / 1e5, color="tab:red", label="p_A")
+    ax[3].plot(t, r["cylinder.p_b"] / 1e5, color="tab:purple", label="p_B")
+    ax[4].plot(t, r["accumulator.pressure"] / 1e5, color="tab:red", label="MuJoCo")
+    ax[4].fill_between(t, 0, 1, where=r["storage.active"] > 0.5, color="tab:red", alpha=0.12,
+                       transform=ax[4].get_xaxis_transform(), label="storage.active")
+    if ref is not None:
+        style = dict(color="tab:gray", ls="--", lw=1)
+        ax[0].plot(ref["time"], ref["body.height"] * 100, label="monopod FMU", **style)
+        ax[1].plot(ref["time"], ref["rod.position"] * 1000, **style)
+        ax[4].plot(ref["time"], ref["accumulator.pressure"] / 1e5, label="monopod FMU", **style)
+    labels = ["body height [cm]", "rod position Y [mm]", "force [N]", "chamber pressure [bar]", "Rp pressure [bar]"]
+    for a, label in zip(ax, labels):
+        a.set_ylabel(label)
+        a.grid(alpha=0.3)
+    for a in (ax[0], ax[2], ax[3], ax[4]):
+        a.legend(loc="upper right", fontsize=8)
+    ax[-1].set_xlabel("time [s]")
+    fig.suptitle("Hopping monopod in MuJoCo, the IEHA FMU (monopod_leg, kinematic) coupled at 1 ms: storage strategy")
+    fig.tight_layout()
+    fig.savefig(out / "mujoco_hop.png", dpi=80)
+    plt.close(fig)
+    plot_energy(r, energy, out)
+
+
+def plot_energy(r, energy, out):
+    import matplotlib.pyplot as plt
+
+    t = r["time"]
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    for key, label, color in [("energy.shaft", "shaft", "black"), ("energy.hydraulic", "hydraulic (into the cylinder)",
+                                                                  "tab:blue"),
+                              ("work.joint", "work on MuJoCo's rod joint", "tab:red"),
+                              ("energy.dissipated", "dissipated (FMU)", "tab:orange")]:
+        ax.plot(t, r[key] - r[key][0], color=color, label=label)
+    ax.plot(t, energy["stored_series"], color="tab:green", label="stored (Rp gas + oil)")
+    ax.plot(t, energy["residual_series"], color="tab:gray", ls=":", label="shaft - (joint + dissipated + stored)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("energy since the start [J]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title(f"Energy split; residual {energy['residual']:.3f} J, tolerance {energy['tolerance']:.3f} J")
+    fig.tight_layout()
+    fig.savefig(out / "mujoco_hop_energy.png", dpi=80)
+    plt.close(fig)
+    return np.asarray(energy["residual_series"])
