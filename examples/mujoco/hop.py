@@ -396,7 +396,9 @@ def main(argv=None):
     parser.add_argument("--stop-time", type=float, default=3.0, help="seconds (default 3)")
     parser.add_argument("--step", type=float, default=STEP, help="coupling step [s] (default 1e-3)")
     parser.add_argument("--compare", action="store_true", help="also run the monopod FMU and compare")
-    parser.add_argument("--plot", type=Path, metavar="DIR", help="write mujoco_hop.png (and mujoco_hop_energy.png)")
+    parser.add_argument("--plot", type=Path, metavar="DIR", help="write mujoco_hop.png and mujoco_hop_energy.png")
+    parser.add_argument("--animate", type=Path, metavar="GIF",
+                        help="render the run with MuJoCo's offscreen renderer (set MUJOCO_GL=egl without a display)")
     args = parser.parse_args(argv)
     for path in (args.ieha, args.monopod):
         if not path.is_file():
@@ -420,7 +422,12 @@ def main(argv=None):
         import plots
 
         plots.plot(r, ref, e, args.plot)
-        print(f"wrote {args.plot / 'mujoco_hop.png'}")
+        print(f"wrote {args.plot / 'mujoco_hop.png'} and {args.plot / 'mujoco_hop_energy.png'}")
+    if args.animate:
+        import plots
+
+        frames = plots.animate(r, load_model(args.step), args.animate)
+        print(f"wrote {args.animate} ({frames} frames)")
 
 
 if __name__ == "__main__":

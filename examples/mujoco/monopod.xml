@@ -9,6 +9,7 @@
   <option timestep="1e-4" gravity="0 0 -9.81" integrator="implicitfast"/>
   <visual>
     <global offwidth="640" offheight="480"/>
+    <headlight ambient="0.4 0.4 0.4"/>
   </visual>
   <default>
     <joint armature="0" damping="0"/>
@@ -16,6 +17,7 @@
   </default>
   <worldbody>
     <light pos="0 -1 1.5" dir="0 1 -1"/>
+    <camera name="side" pos="0 -0.75 0.2" xyaxes="1 0 0 0 0 1"/>
     <geom name="floor" type="plane" size="1 1 0.05" rgba="0.8 0.8 0.8 1"/>
     <!-- Body 5.45 kg (the monopod FMU's 6 kg less the rod and the foot), its reference point
          0.1 m (leg.offset) above the spring's top at Y = 0. -->

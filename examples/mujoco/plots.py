@@ -63,3 +63,25 @@ def plot_energy(r, energy, out):
     fig.savefig(out / "mujoco_hop_energy.png", dpi=80)
     plt.close(fig)
     return np.asarray(energy["residual_series"])
+
+
+def animate(r, model, path, fps=25, size=(300, 240)):
+    """A GIF of the run as MuJoCo's offscreen renderer draws it from the model's side camera
+    (MUJOCO_GL=egl where there is no display), at `fps` frames per simulated second."""
+    import mujoco
+    from PIL import Image
+
+    data = mujoco.MjData(model)
+    joints = {name: model.joint(name).qposadr[0] for name in ("body_z", "rod", "spring")}
+    frames = []
+    with mujoco.Renderer(model, size[0], size[1]) as renderer:
+        for t in np.arange(0.0, r["time"][-1], 1.0 / fps):
+            i = int(np.searchsorted(r["time"], t))
+            data.qpos[joints["body_z"]] = r["body.height"][i]
+            data.qpos[joints["rod"]] = r["rod.position"][i]
+            data.qpos[joints["spring"]] = r["spring.compression"][i]
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data, camera="side")
+            frames.append(Image.fromarray(renderer.render()).quantize(colors=64))
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0, optimize=True)
+    return len(frames)
