@@ -109,8 +109,8 @@ def test_the_passive_hops_agree_with_the_monopod_fmu(runs):
 def test_the_storage_hops_agree_with_the_monopod_fmu(runs):
     # The first apex within 3 mm (measured 2.0 mm), the first three within 7 mm (measured
     # 5.5 mm: MuJoCo's rod feels its weight and the body's acceleration, the monopod FMU's
-    # does not, and its push does about 9 % less work), the period within 3 % (measured
-    # 1.6 % over these hops).
+    # does not, and its push does 9-12 % less work), the period within 3 % (measured
+    # 1.5 % over these hops).
     r, ref = runs["storage"]
     a, b = hop.summary(r), hop.summary(ref)
     assert len(a["apex"]) >= 3 and len(b["apex"]) >= 3
