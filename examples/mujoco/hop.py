@@ -125,7 +125,7 @@ class Leg:
         h = self.model.opt.timestep
         # biasprm[2] = K h: MuJoCo's implicit integrator then takes the stiffness at the
         # step's end (implicit Euler), as the FMU's own solver does: the rod's mode on the
-        # oil column (2000-3600 rad/s) is damped, not left ringing faster than the coupling.
+        # oil column (2000-3700 rad/s) is damped, not left ringing faster than the coupling.
         self.model.actuator_biasprm[0, 1:3] = stiffness, stiffness * h
 
     def step(self):
