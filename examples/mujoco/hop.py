@@ -74,22 +74,19 @@ def load_model(step=STEP, rod_mass=None):
     return model
 
 
-class Leg:
-    """MuJoCo's monopod: the joints' addresses and what the controller senses."""
+class Coupled:
+    """A MuJoCo model with one joint driven by the FMU's rod through the actuator "ieha"
+    (gear: the rod's travel per unit of the joint, 1 for a slide along the rod): the linear
+    model of the force over a coupling step, the actuator's work, and the state to go back to.
+    A subclass gives y(), the rod position where the joint is."""
 
-    def __init__(self, model, initial_height, step):
+    def __init__(self, model, step, joint):
         import mujoco
 
         self.mj = mujoco
         self.model, self.data = model, mujoco.MjData(model)
-        self.body = model.joint("body_z").qposadr[0]
-        self.rod = model.joint("rod").qposadr[0]
-        self.spring = model.joint("spring").qposadr[0]
-        self.rod_dof = model.joint("rod").dofadr[0]
-        self.body_dof = model.joint("body_z").dofadr[0]
-        self.data.qpos[self.body] = initial_height
-        mujoco.mj_forward(model, self.data)
-        self.work = 0.0  # J, the actuator's work on the rod joint
+        self.joint = model.joint(joint).qposadr[0]  # the joint the actuator drives
+        self.work = 0.0  # J, the actuator's work on the rod
         self.substeps = max(1, round(step / model.opt.timestep))
         self.saved = mujoco.MjData(model)
 
@@ -101,6 +98,48 @@ class Leg:
     def restore(self, saved):
         data, self.work = saved
         self.mj.mj_copyData(self.data, self.model, data)
+
+    def gear(self):
+        return 1.0
+
+    def length(self):
+        """The actuator's length, gear q: the rod's travel in the linear model."""
+        return self.model.actuator_gear[0, 0] * self.data.qpos[self.joint]
+
+    def set_force(self, force, rate, stiffness):
+        """The rod force over the coming steps, the FMU's linear model about now:
+        F + rate (t - t_now) + K (Y - Y_now), with Y - Y_now = gear (q - q_now)."""
+        self.force, self.rate, self.stiffness = force, rate, stiffness
+        self.model.actuator_gear[0, 0] = self.gear()
+        self.t0, self.length0 = self.data.time, self.length()
+        h = self.model.opt.timestep
+        # biasprm[2] = K h: MuJoCo's implicit integrator then takes the stiffness at the
+        # step's end (implicit Euler), as the FMU's own solver does: the rod's mode on the
+        # oil column (2000-3700 rad/s) is damped, not left ringing faster than the coupling.
+        self.model.actuator_biasprm[0, 1:3] = stiffness, stiffness * h
+
+    def step(self):
+        before, h = self.y(), self.model.opt.timestep
+        end = self.data.time + h - self.t0
+        self.data.ctrl[0] = self.force + self.rate * end - self.stiffness * self.length0
+        self.mj.mj_step(self.model, self.data)
+        # The force the implicit step applied: the model's at the step's end position.
+        applied = self.data.ctrl[0] + self.stiffness * self.length()
+        self.work += applied * (self.y() - before)
+
+
+class Leg(Coupled):
+    """MuJoCo's monopod: the joints' addresses and what the controller senses."""
+
+    def __init__(self, model, initial_height, step):
+        super().__init__(model, step, "rod")
+        self.body = model.joint("body_z").qposadr[0]
+        self.rod = model.joint("rod").qposadr[0]
+        self.spring = model.joint("spring").qposadr[0]
+        self.rod_dof = model.joint("rod").dofadr[0]
+        self.body_dof = model.joint("body_z").dofadr[0]
+        self.data.qpos[self.body] = initial_height
+        self.mj.mj_forward(model, self.data)
 
     def body_velocity(self):
         return self.data.qvel[self.body_dof]
@@ -116,26 +155,6 @@ class Leg:
     def contact_force(self):
         contact = int(self.mj.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
         return float(sum(self.data.efc_force[i] for i in range(self.data.nefc) if self.data.efc_type[i] == contact))
-
-    def set_force(self, force, rate, stiffness):
-        """The actuator's force over the coming steps, the FMU's linear model about now:
-        F + rate (t - t_now) + K (Y - Y_now)."""
-        self.force, self.rate, self.stiffness = force, rate, stiffness
-        self.t0, self.y0 = self.data.time, self.y()
-        h = self.model.opt.timestep
-        # biasprm[2] = K h: MuJoCo's implicit integrator then takes the stiffness at the
-        # step's end (implicit Euler), as the FMU's own solver does: the rod's mode on the
-        # oil column (2000-3700 rad/s) is damped, not left ringing faster than the coupling.
-        self.model.actuator_biasprm[0, 1:3] = stiffness, stiffness * h
-
-    def step(self):
-        before, h = self.y(), self.model.opt.timestep
-        end = self.data.time + h - self.t0
-        self.data.ctrl[0] = self.force + self.rate * end - self.stiffness * self.y0
-        self.mj.mj_step(self.model, self.data)
-        # The force the implicit step applied: the model's at the step's end position.
-        applied = self.data.ctrl[0] + self.stiffness * self.y()
-        self.work += applied * (self.y() - before)
 
 
 def ieha_start():
@@ -193,8 +212,8 @@ def simulate(ieha_fmu, monopod_fmu, mode="storage", stop_time=3.0, step=STEP, st
             ieha.set("spool.position", ctl.spool.value(t))
             ieha.set("storage.active", ctl.storage)
             y0, previous = leg.y(), model[0]
-            sensed = (velocity, rec["accumulator.pressure"][i])
-            ctl, model, tries = coupling_step(leg, ieha, ctl, t, step, model, sensed, stiff, iterations)
+            sense = monopod_sense(velocity, rec["accumulator.pressure"][i])
+            ctl, model, tries = coupling_step(leg, ieha, ctl, t, step, model, sense, stiff, iterations)
             velocity = (leg.y() - y0) / step
             work_fmu += 0.5 * (previous + model[0]) * (leg.y() - y0)
             bar.update(i + 1)
@@ -204,14 +223,14 @@ def simulate(ieha_fmu, monopod_fmu, mode="storage", stop_time=3.0, step=STEP, st
         ieha.close()
 
 
-def coupling_step(leg, ieha, ctl, t, step, model, sensed, stiff, iterations):
+def coupling_step(leg, ieha, ctl, t, step, model, after_substep, stiff=True, iterations=ITERATIONS):
     """One coupling step from t: MuJoCo with the FMU's linear model `model` (force, rate,
     stiffness), then the FMU with MuJoCo's motion. Where the FMU's force at the end misses
     the model's by more than TOLERANCE, both go back to t and take the step again with another
     stiffness (a secant, or regula falsi once the miss has changed sign), up to `iterations`
-    times. Returns the controller, the FMU's model at the end and the number of tries."""
+    times. `after_substep(ctl, leg)` runs after every MuJoCo step (the controller's events).
+    Returns the controller, the FMU's model at the end and the number of tries."""
     force, rate, stiffness = model
-    rod_velocity, rp = sensed
     saved = leg.save() if iterations > 1 else None
     state = ieha.slave.getFMUState() if iterations > 1 else None
     start_ctl = copy.deepcopy(ctl) if iterations > 1 else ctl
@@ -226,7 +245,7 @@ def coupling_step(leg, ieha, ctl, t, step, model, sensed, stiff, iterations):
             leg.set_force(force, rate, stiffness)
             for _ in range(leg.substeps):
                 leg.step()
-                ctl.update(leg.data.time, leg.contact(), leg.y(), rod_velocity, leg.body_velocity(), rp)
+                after_substep(ctl, leg)
             moved = leg.y() - y0
             end = ieha_step(ieha, t, step, y0, moved / step, stiff)
             miss = end[0] - (force + rate * step + stiffness * moved)
@@ -242,6 +261,13 @@ def coupling_step(leg, ieha, ctl, t, step, model, sensed, stiff, iterations):
     finally:
         if state is not None:
             ieha.slave.freeFMUState(state)
+
+
+def monopod_sense(rod_velocity, rp):
+    """The hop controller after each MuJoCo step: the contact, the rod and the body from
+    MuJoCo, the rod's mean velocity over the last coupling step and Rp's pressure at its end
+    (the monopod FMU sees the IEHA's outputs of the last communication point)."""
+    return lambda ctl, leg: ctl.update(leg.data.time, leg.contact(), leg.y(), rod_velocity, leg.body_velocity(), rp)
 
 
 class Bracket:
