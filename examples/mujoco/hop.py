@@ -363,13 +363,14 @@ def period(times):
     return float(np.mean(np.diff(times))) if len(times) > 1 else math.nan
 
 
-def energy_balance(r, ieha_fmu):
+def energy_balance(r, ieha_fmu, start=None):
     """The energy account of a run [J]: shaft = work on the joint + dissipated + stored (Rp's
     gas and the oil of the chambers), its residual, and the tolerance of tests/long_run.rs
-    ((p_max/(2 beta) + 1e-4) of the energy through the shaft)."""
+    ((p_max/(2 beta) + 1e-4) of the energy through the shaft). `start`: the FMU's start
+    values (default the monopod preset's)."""
     from fmpy import read_model_description
 
-    p = biped_knee.parameters(read_model_description(str(ieha_fmu)), ieha_start())
+    p = biped_knee.parameters(read_model_description(str(ieha_fmu)), ieha_start() if start is None else start)
     beta, half = p["fluid.bulk_modulus"], 0.5 * p["cylinder.stroke"]
     y = r["rod.position"]
     va = p["cylinder.dead_volume"] + p["cylinder.area_a"] * (half + y)

@@ -43,7 +43,7 @@ const FUZZ_CALLS: &str = "20000";
 /// pin the docs' energies (the other monopod tests make the same calls; 70 s under
 /// valgrind), and the SciPy comparison: its FMU runs are the physics tests' calls, and its
 /// Radau integrations (SciPy through ctypes, on the reference's cdylib, which is not an FMU)
-/// would take minutes under valgrind. The MuJoCo example's test is left out too: MuJoCo's
+/// would take minutes under valgrind. The MuJoCo examples' tests are left out too: MuJoCo's
 /// library is not ours, and its FMU calls (kinematic steps, FMU states, output derivatives)
 /// are those of the stepping, state and derivative tests.
 const PYTEST_ARGS: &[&str] = &[
@@ -54,6 +54,7 @@ const PYTEST_ARGS: &[&str] = &[
     "--ignore=tests/python/test_libcosim_monopod.py",
     "--ignore=tests/python/test_scipy_reference.py",
     "--ignore=tests/python/test_mujoco.py",
+    "--ignore=tests/python/test_mujoco_knee.py",
 ];
 
 /// The binaries whose frames make a report of the fmpy run count.
