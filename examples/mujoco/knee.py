@@ -163,6 +163,10 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--ieha", type=Path, default=ROOT / "target/fmu/ieha.fmu", help="the IEHA FMU")
     parser.add_argument("--cycles", type=int, default=2, help="gait cycles (default 2)")
+    parser.add_argument("--plot", type=Path, metavar="DIR",
+                        help="write mujoco_knee.png (with biped_knee.py's run of the same cycles)")
+    parser.add_argument("--animate", type=Path, metavar="GIF",
+                        help="render the run with MuJoCo's offscreen renderer (set MUJOCO_GL=egl without a display)")
     args = parser.parse_args(argv)
     if not args.ieha.is_file():
         sys.exit(f"{args.ieha} does not exist: run cargo xtask fmu first")
@@ -174,6 +178,18 @@ def main(argv=None):
     e = hop.energy_balance(r, args.ieha, start)
     print("energy [J]: shaft {shaft:.4f} = joint {joint:.4f} + dissipated {dissipated:.4f} + stored {stored:.4f};"
           " residual {residual:.2e} (tolerance {tolerance:.2e})".format(**e))
+    import plots
+
+    if args.plot:
+        # biped_knee.run's last step would pass its stopTime by rounding: stop on the grid.
+        ref = knee.run(args.ieha, stop_time=math.floor(r["time"][-1] / hop.STEP) * hop.STEP)
+        plots.plot_knee(r, ref, args.plot)
+        print(f"wrote {args.plot / 'mujoco_knee.png'}")
+    if args.animate:
+        import mujoco
+
+        frames = plots.animate(r, mujoco.MjModel.from_xml_path(str(MODEL)), args.animate, {"knee": "angle"})
+        print(f"wrote {args.animate} ({frames} frames)")
 
 
 if __name__ == "__main__":

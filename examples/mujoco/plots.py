@@ -65,23 +65,61 @@ def plot_energy(r, energy, out):
     return np.asarray(energy["residual_series"])
 
 
-def animate(r, model, path, fps=25, size=(300, 240)):
+def animate(r, model, path, joints=None, fps=25, size=(300, 240)):
     """A GIF of the run as MuJoCo's offscreen renderer draws it from the model's side camera
-    (MUJOCO_GL=egl where there is no display), at `fps` frames per simulated second."""
+    (MUJOCO_GL=egl where there is no display), at `fps` frames per simulated second.
+    `joints`: joint name -> the record's key of its position (default the monopod's)."""
     import mujoco
     from PIL import Image
 
+    joints = joints or {"body_z": "body.height", "rod": "rod.position", "spring": "spring.compression"}
     data = mujoco.MjData(model)
-    joints = {name: model.joint(name).qposadr[0] for name in ("body_z", "rod", "spring")}
     frames = []
     with mujoco.Renderer(model, size[0], size[1]) as renderer:
         for t in np.arange(0.0, r["time"][-1], 1.0 / fps):
             i = int(np.searchsorted(r["time"], t))
-            data.qpos[joints["body_z"]] = r["body.height"][i]
-            data.qpos[joints["rod"]] = r["rod.position"][i]
-            data.qpos[joints["spring"]] = r["spring.compression"][i]
+            for name, key in joints.items():
+                data.qpos[model.joint(name).qposadr[0]] = r[key][i]
             mujoco.mj_forward(model, data)
             renderer.update_scene(data, camera="side")
             frames.append(Image.fromarray(renderer.render()).quantize(colors=64))
     frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0, optimize=True)
     return len(frames)
+
+
+def plot_knee(r, ref, out):
+    """mujoco_knee.png: knee angle (wanted, MuJoCo, biped_knee.py's host), rod force, chamber
+    pressures, Rp, shaft energy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    t = r["time"]
+    fig, ax = plt.subplots(5, 1, figsize=(9, 11), sharex=True)
+    ax[0].plot(t, np.degrees(r["wanted"]), color="black", lw=0.8, ls=":", label="wanted")
+    ax[0].plot(t, np.degrees(r["angle"]), color="tab:red", label="MuJoCo")
+    ax[1].plot(t, r["rod.force"], color="tab:red")
+    ax[2].plot(t, r["cylinder.p_a"] / 1e5, color="tab:red", label="p_A")
+    ax[2].plot(t, r["cylinder.p_b"] / 1e5, color="tab:purple", label="p_B")
+    ax[3].plot(t, r["accumulator.pressure"] / 1e5, color="tab:red", label="MuJoCo")
+    ax[3].fill_between(t, 0, 1, where=r["storage.active"] > 0.5, color="tab:red", alpha=0.12,
+                       transform=ax[3].get_xaxis_transform(), label="storage.active")
+    ax[4].plot(t, r["energy.shaft"], color="tab:red", label="MuJoCo")
+    if ref is not None:
+        style = dict(color="tab:gray", ls="--", lw=1, label="biped_knee.py")
+        ax[0].plot(ref["time"], np.degrees(ref["angle"]), **style)
+        ax[3].plot(ref["time"], ref["accumulator.pressure"] / 1e5, **style)
+        ax[4].plot(ref["time"], ref["energy.shaft"], **style)
+    for a, label in zip(ax, ["knee flexion [deg]", "rod force [N]", "chamber pressure [bar]", "Rp pressure [bar]",
+                             "shaft energy [J]"]):
+        a.set_ylabel(label)
+        a.grid(alpha=0.3)
+    for a in (ax[0], ax[2], ax[3], ax[4]):
+        a.legend(loc="upper right", fontsize=8)
+    ax[-1].set_xlabel("time [s]")
+    fig.suptitle("Biped knee in MuJoCo, the IEHA FMU (biped_knee, kinematic) coupled at 1 ms, storage in stance")
+    fig.tight_layout()
+    fig.savefig(out / "mujoco_knee.png", dpi=80)
+    plt.close(fig)
