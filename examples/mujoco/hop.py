@@ -409,7 +409,8 @@ def compare(ieha_fmu, monopod_fmu, mode, stop_time, r=None):
     ref = reference.simulate(ieha_fmu, monopod_fmu, mode, stop_time)
     a, b = summary(r), summary(ref)
     n = min(len(a["apex"]), len(b["apex"]))
-    return dict(mujoco=a, monopod=b, apex_difference=float(np.max(np.abs(a["apex"][:n] - b["apex"][:n]))),
+    difference = float(np.max(np.abs(a["apex"][:n] - b["apex"][:n]))) if n else math.nan
+    return dict(mujoco=a, monopod=b, apex_difference=difference,
                 period_difference=a["period"] - b["period"]), r, ref
 
 

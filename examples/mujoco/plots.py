@@ -28,18 +28,27 @@ def plot(r, ref, energy, out):
         ax[0].plot(ref["time"], ref["body.height"] * 100, label="monopod FMU", **style)
         ax[1].plot(ref["time"], ref["rod.position"] * 1000, **style)
         ax[4].plot(ref["time"], ref["accumulator.pressure"] / 1e5, label="monopod FMU", **style)
-    labels = ["body height [cm]", "rod position Y [mm]", "force [N]", "chamber pressure [bar]", "Rp pressure [bar]"]
+    finish(fig, ax, ["body height [cm]", "rod position Y [mm]", "force [N]", "chamber pressure [bar]",
+                     "Rp pressure [bar]"],
+           "Hopping monopod in MuJoCo, the IEHA FMU (monopod_leg, kinematic) coupled at 1 ms: storage strategy",
+           out / "mujoco_hop.png")
+    plot_energy(r, energy, out)
+
+
+def finish(fig, ax, labels, title, path):
+    """Labels, grids and legends (all panels but the second), the title, and the file."""
+    import matplotlib.pyplot as plt
+
     for a, label in zip(ax, labels):
         a.set_ylabel(label)
         a.grid(alpha=0.3)
-    for a in (ax[0], ax[2], ax[3], ax[4]):
+    for a in (ax[0], *ax[2:]):
         a.legend(loc="upper right", fontsize=8)
     ax[-1].set_xlabel("time [s]")
-    fig.suptitle("Hopping monopod in MuJoCo, the IEHA FMU (monopod_leg, kinematic) coupled at 1 ms: storage strategy")
+    fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(out / "mujoco_hop.png", dpi=80)
+    fig.savefig(path, dpi=80)
     plt.close(fig)
-    plot_energy(r, energy, out)
 
 
 def plot_energy(r, energy, out):
@@ -112,14 +121,7 @@ def plot_knee(r, ref, out):
         ax[0].plot(ref["time"], np.degrees(ref["angle"]), **style)
         ax[3].plot(ref["time"], ref["accumulator.pressure"] / 1e5, **style)
         ax[4].plot(ref["time"], ref["energy.shaft"], **style)
-    for a, label in zip(ax, ["knee flexion [deg]", "rod force [N]", "chamber pressure [bar]", "Rp pressure [bar]",
-                             "shaft energy [J]"]):
-        a.set_ylabel(label)
-        a.grid(alpha=0.3)
-    for a in (ax[0], ax[2], ax[3], ax[4]):
-        a.legend(loc="upper right", fontsize=8)
-    ax[-1].set_xlabel("time [s]")
-    fig.suptitle("Biped knee in MuJoCo, the IEHA FMU (biped_knee, kinematic) coupled at 1 ms, storage in stance")
-    fig.tight_layout()
-    fig.savefig(out / "mujoco_knee.png", dpi=80)
-    plt.close(fig)
+    finish(fig, ax, ["knee flexion [deg]", "rod force [N]", "chamber pressure [bar]", "Rp pressure [bar]",
+                     "shaft energy [J]"],
+           "Biped knee in MuJoCo, the IEHA FMU (biped_knee, kinematic) coupled at 1 ms, storage in stance",
+           out / "mujoco_knee.png")
