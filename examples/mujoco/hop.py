@@ -51,6 +51,7 @@ STEP = 1e-3  # s, the coupling step
 PROBE = 1e-3  # m/s, the velocity step of the stiffness's difference quotient
 TOLERANCE = 1.0  # N, the largest miss of the FMU's force at a step's end by the model's
 ITERATIONS = 8  # tries of a coupling step at most
+RAMP = False  # give the FMU the rod's velocity and acceleration instead of its mean velocity
 TOUCHDOWN = 0.3  # m, body height at touchdown with Y = 0: leg.rest_length + leg.offset
 MODES = reference.MODES
 KEYS = ["time", "body.height", "body.velocity", "rod.position", "spring.compression", "contact.force",
@@ -86,6 +87,7 @@ class Coupled:
         self.mj = mujoco
         self.model, self.data = model, mujoco.MjData(model)
         self.joint = model.joint(joint).qposadr[0]  # the joint the actuator drives
+        self.joint_id = model.joint(joint).id
         self.work = 0.0  # J, the actuator's work on the rod
         self.substeps = max(1, round(step / model.opt.timestep))
         self.saved = mujoco.MjData(model)
@@ -101,6 +103,10 @@ class Coupled:
 
     def gear(self):
         return 1.0
+
+    def rod_rate(self):
+        """dY/dt: gear times the joint's velocity."""
+        return self.model.actuator_gear[0, 0] * self.data.qvel[self.model.jnt_dofadr[self.joint_id]]
 
     def length(self):
         """The actuator's length, gear q: the rod's travel in the linear model."""
@@ -161,27 +167,34 @@ def ieha_start():
     return {**reference.ieha_preset(), "load.mode": 1}
 
 
-def ieha_step(ieha, t, step, y0, velocity, stiff):
+def ieha_step(ieha, t, step, y0, velocity, stiff, acceleration=None):
     """One FMU step with the rod from y0 at `velocity`. Returns rod.force at its end, and,
     with `stiff`, the FMU's linear model there: the stiffness K = d rod.force / d Y (from a
     probe step at a velocity PROBE higher, from the same FMU state) and the force's rate at
     a fixed rod, d rod.force/dt - K velocity (the pump's flow into the held chambers)."""
     ieha.set("load.position", y0)
     probe = None
+
+    def move(v):
+        ieha.set("load.velocity", v)
+        if acceleration is not None:
+            ieha.slave.setRealInputDerivatives([ieha.vr("load.velocity")], [1], [acceleration])
+
     if stiff:
         state = ieha.slave.getFMUState()
-        ieha.set("load.velocity", velocity + PROBE)
+        move(velocity + PROBE)
         ieha.slave.doStep(t, step)
         probe = ieha.get("rod.force")
         ieha.slave.setFMUState(state)
         ieha.slave.freeFMUState(state)
-    ieha.set("load.velocity", velocity)
+    move(velocity)
     ieha.slave.doStep(t, step)
     force = ieha.get("rod.force")
     if probe is None:
         return force, 0.0, 0.0
     stiffness = (probe - force) / (PROBE * step)
-    rate = ieha.slave.getRealOutputDerivatives([ieha.vr("rod.force")], [1])[0] - stiffness * velocity
+    end_velocity = velocity + (acceleration or 0.0) * step
+    rate = ieha.slave.getRealOutputDerivatives([ieha.vr("rod.force")], [1])[0] - stiffness * end_velocity
     return force, rate, stiffness
 
 
@@ -241,13 +254,18 @@ def coupling_step(leg, ieha, ctl, t, step, model, after_substep, stiff=True, ite
                 leg.restore(saved)
                 ieha.slave.setFMUState(state)
                 ctl = copy.deepcopy(start_ctl)
-            y0 = leg.y()
+            y0, v0 = leg.y(), leg.rod_rate()
             leg.set_force(force, rate, stiffness)
             for _ in range(leg.substeps):
                 leg.step()
                 after_substep(ctl, leg)
             moved = leg.y() - y0
-            end = ieha_step(ieha, t, step, y0, moved / step, stiff)
+            if RAMP:
+                # The rod's velocity at the step's start and the acceleration that ends it
+                # where MuJoCo's joint is (the FMU's rod on a parabola instead of a line).
+                end = ieha_step(ieha, t, step, y0, v0, stiff, 2.0 * (moved - v0 * step) / step**2)
+            else:
+                end = ieha_step(ieha, t, step, y0, moved / step, stiff)
             miss = end[0] - (force + rate * step + stiffness * moved)
             if not stiff or abs(miss) <= TOLERANCE or abs(moved) < 1e-9:
                 break
@@ -424,6 +442,9 @@ def main(argv=None):
     parser.add_argument("--stop-time", type=float, default=3.0, help="seconds (default 3)")
     parser.add_argument("--step", type=float, default=STEP, help="coupling step [s] (default 1e-3)")
     parser.add_argument("--compare", action="store_true", help="also run the monopod FMU and compare")
+    parser.add_argument("--ramp", action="store_true",
+                        help="give the FMU the rod's velocity with its acceleration as input derivative, not the mean"
+                             " velocity")
     parser.add_argument("--plot", type=Path, metavar="DIR", help="write mujoco_hop.png and mujoco_hop_energy.png")
     parser.add_argument("--animate", type=Path, metavar="GIF",
                         help="render the run with MuJoCo's offscreen renderer (set MUJOCO_GL=egl without a display)")
@@ -431,6 +452,8 @@ def main(argv=None):
     for path in (args.ieha, args.monopod):
         if not path.is_file():
             sys.exit(f"{path} does not exist: run cargo xtask fmu first")
+    global RAMP
+    RAMP = args.ramp
     r = simulate(args.ieha, args.monopod, args.mode, args.stop_time, args.step, progress=True)
     s = summary(r)
     print(f"MuJoCo {args.mode}: {s['hops']} hops, apex heights above touchdown [cm]:",
