@@ -38,6 +38,8 @@ commands:
                  one FMU with the binaries of all (same model description and GUID); OUT defaults to A.fmu
   c-host         build the FMU if needed, compile examples/c-host/ieha_host.c and run it on the knee preset
   monopod        the hopping-monopod co-simulation (examples/monopod.py), plots into target/monopod/
+  mujoco         the MuJoCo examples (examples/mujoco/: the monopod against the monopod FMU, the biped
+                 knee), plots into target/mujoco/
   test           every Rust and Python test (with the floor FMU for the host benchmark's smoke run; a
                  pytest skip not listed in tests/python/skip_policy.py fails), then memcheck
                  (IEHA_SKIP_MEMCHECK=1 skips it)
@@ -67,6 +69,7 @@ fn main() -> ExitCode {
         ["fmu", "--merge", ref rest @ ..] => merge::command(rest),
         ["c-host"] => c_host(),
         ["monopod"] => monopod_example(),
+        ["mujoco"] => mujoco_examples(),
         ["test"] => test(),
         ["memcheck"] => memcheck::memcheck(),
         ["bench"] => bench::bench(),
@@ -217,6 +220,30 @@ fn monopod_example() -> Result<()> {
         .arg(&fmus.monopod)
         .arg("--out")
         .arg(root().join("target/monopod")))
+}
+
+/// The MuJoCo examples: both FMUs, the venv with MuJoCo, then the monopod (compared with the
+/// monopod FMU's run) and the biped knee, their figures into target/mujoco/.
+fn mujoco_examples() -> Result<()> {
+    system::ensure(&[Need::Cc, Need::Python])?;
+    let fmus = fmu()?;
+    let venv = python::ensure_venv("mujoco")?;
+    let out = root().join("target/mujoco");
+    run(Command::new(venv.python())
+        .arg("examples/mujoco/hop.py")
+        .arg("--ieha")
+        .arg(&fmus.ieha)
+        .arg("--monopod")
+        .arg(&fmus.monopod)
+        .arg("--compare")
+        .arg("--plot")
+        .arg(&out))?;
+    run(Command::new(venv.python())
+        .arg("examples/mujoco/knee.py")
+        .arg("--ieha")
+        .arg(&fmus.ieha)
+        .arg("--plot")
+        .arg(&out))
 }
 
 /// The figures of the physics checks into target/plots/: the pump bench (tools/pump-bench,

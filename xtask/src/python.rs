@@ -37,7 +37,7 @@ impl Venv {
     }
 }
 
-/// `.venv` with the packages of `requirements/<set>.txt` (demo, bench, sweep, cosim, test),
+/// `.venv` with the packages of `requirements/<set>.txt` (demo, bench, sweep, cosim, mujoco, test),
 /// created and installed as needed.
 pub fn ensure_venv(set: &str) -> Result<Venv> {
     let venv = Venv { dir: root().join(".venv") };
@@ -125,7 +125,7 @@ mod tests {
     fn the_layers_include_the_demo_and_pin_each_package_once() {
         let dir = root().join("requirements");
         let test = included(&dir.join("test.txt")).unwrap();
-        for name in ["test.txt", "bench.txt", "sweep.txt", "cosim.txt", "demo.txt"] {
+        for name in ["test.txt", "bench.txt", "sweep.txt", "cosim.txt", "mujoco.txt", "demo.txt"] {
             assert!(test.contains(&dir.join(name)), "test.txt includes {name}");
         }
         assert_eq!(included(&dir.join("demo.txt")).unwrap(), vec![dir.join("demo.txt")]);
