@@ -68,7 +68,7 @@ fn model_description_is_the_ieha_co_simulation_fmu() {
     assert_eq!(cs.can_handle_variable_communication_step_size, Some(true));
     assert_ne!(cs.can_be_instantiated_only_once_per_process, Some(true));
     assert_ne!(cs.needs_execution_tool, Some(true));
-    assert_ne!(cs.provides_directional_derivative, Some(true));
+    assert_eq!(cs.provides_directional_derivative, Some(true), "fmi2GetDirectionalDerivative answers");
 
     // The GUID: filled in at build time (not the @GUID@ placeholder), {8-4-4-4-12} hex.
     let guid = &md.guid;
