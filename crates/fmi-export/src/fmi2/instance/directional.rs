@@ -9,13 +9,20 @@ use crate::fmi2::logger::Status;
 use crate::fmi2::state::{Function, Interface};
 use crate::fmi2::variables::{Causality, Kind, Variability};
 
-/// A variable of a directional derivative, by what it is to the model.
-#[derive(Clone, Copy, PartialEq)]
+/// A variable of a directional derivative, by what it is to the model. Both variants hold a
+/// usize, so the enum has no padding that valgrind would see read as uninitialised.
+#[derive(Clone, Copy)]
 enum Role {
     /// The derivative (an unknown) or the state (a known) of continuous state `i`.
     State(usize),
     /// A continuous Real output (an unknown) or input (a known), by value reference.
-    Value(u32),
+    Value(usize),
+}
+
+impl Role {
+    fn value(vr: u32) -> Role {
+        Role::Value(vr as usize)
+    }
 }
 
 /// The relative size of a difference step: each known moves by at most this of its scale,
@@ -33,7 +40,7 @@ impl<M: Model> Instance<M> {
         }
         let wanted = if known { Causality::Input } else { Causality::Output };
         match self.lookup(Kind::Real, vr) {
-            Some(v) if v.causality == wanted && v.variability == Variability::Continuous => Ok(Role::Value(vr)),
+            Some(v) if v.causality == wanted && v.variability == Variability::Continuous => Ok(Role::value(vr)),
             Some(v) => Err(format!(
                 "{} is not a{} here (a {} is: {})",
                 v.name,
@@ -124,7 +131,7 @@ impl<M: Model> Instance<M> {
         // The step: no known moves by more than DIFFERENCE_STEP of its scale.
         let scale = |c: &Role| match c {
             Role::State(i) => nominals[*i].abs().max(states[*i].abs()),
-            Role::Value(vr) => model.get_real(*vr).abs().max(1e-6),
+            Role::Value(vr) => model.get_real(*vr as u32).abs().max(1e-6),
         };
         let reach = columns.iter().zip(seed).map(|(c, v)| v.abs() / scale(c)).fold(0.0, f64::max);
         if reach == 0.0 {
@@ -137,7 +144,10 @@ impl<M: Model> Instance<M> {
             for (c, &v) in columns.iter().zip(seed) {
                 match c {
                     Role::State(i) => moved[*i] += sign * h * v,
-                    Role::Value(vr) => copy.set_real(*vr, model.get_real(*vr) + sign * h * v),
+                    Role::Value(vr) => {
+                        let vr = *vr as u32;
+                        copy.set_real(vr, model.get_real(vr) + sign * h * v)
+                    }
                 }
             }
             if columns.iter().any(|c| matches!(c, Role::State(_))) {
@@ -151,7 +161,7 @@ impl<M: Model> Instance<M> {
             rows.iter()
                 .map(|r| match r {
                     Role::State(i) => rates[*i],
-                    Role::Value(vr) => copy.get_real(*vr),
+                    Role::Value(vr) => copy.get_real(*vr as u32),
                 })
                 .collect::<Vec<_>>()
         };
