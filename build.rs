@@ -14,7 +14,7 @@
 //! fmus/monopod; what is the IEHA's own (units and types, Model Exchange, the documentation)
 //! is here.
 
-use fmu_build::fmi3::{ArrayOutput, Fmi3Only};
+use fmu_build::fmi3::{Array, Fmi3Only, Length};
 use fmu_build::model::{ModelDescription, ScalarVariable, SimpleType};
 use fmu_build::{Bindings, Kind, fail, guid_of, write};
 use std::collections::{BTreeMap, BTreeSet};
@@ -31,17 +31,81 @@ const DOCUMENTATION: &str = "modelDescription/documentation.html";
 /// The event indicators: the variable each one is, in the model's order (FMI 2.0 counts them,
 /// FMI 3.0 names them); the ideal distributor switches where E changes sign.
 const EVENT_INDICATORS: [&str; 1] = ["carriage.eccentricity"];
-/// The number of pistons sizes the piston-pressure array: structural in FMI 3.0.
+/// The number of pistons sizes the piston arrays: structural in FMI 3.0.
 const STRUCTURAL: [&str; 1] = ["pump.pistons"];
-/// Every piston's chamber pressure, one element per piston (`pump.piston_pressure` is the first).
-const ARRAYS: [ArrayOutput; 1] = [ArrayOutput {
-    name: "pump.piston_pressures",
-    value_reference: 53,
-    dimension: "pump.pistons",
-    declared_type: "Pressure",
-    description: "Chamber pressure of every piston, piston i at theta_i = omega t + 2 pi i / N (per-piston pump: its \
-                  chamber; averaged pump: the side its port opens to, A while sin(theta_i) > 0); FMI 3.0 only",
-}];
+/// Every piston's chamber pressure, and the states of the detailed forms, which FMI 3.0's Model
+/// Exchange integrates after FMI 2.0's (held at 0, with rate 0, where the configuration lacks them).
+const ARRAYS: [Array; 7] = [
+    Array {
+        name: "pump.piston_pressures",
+        value_reference: 53,
+        length: Length::Structural("pump.pistons"),
+        causality: "output",
+        declared_type: Some("Pressure"),
+        derivative_of: None,
+        description: "Chamber pressure of every piston, piston i at theta_i = omega t + 2 pi i / N (per-piston pump: its \
+                      chamber; averaged pump: the side its port opens to, A while sin(theta_i) > 0); FMI 3.0 only",
+    },
+    Array {
+        name: "distributor.motion",
+        value_reference: 54,
+        length: Length::Fixed(2),
+        causality: "local",
+        declared_type: None,
+        derivative_of: None,
+        description: "Dynamic distributor (model.distributor = 1, 2): the displacement of its moving part from centre \
+                      (rad for the rotary butterfly, m for the linear spool) and its rate (2.23)-(2.24); 0 with the \
+                      ideal distributor. Model Exchange states; FMI 3.0 only",
+    },
+    Array {
+        name: "der(distributor.motion)",
+        value_reference: 55,
+        length: Length::Fixed(2),
+        causality: "local",
+        declared_type: None,
+        derivative_of: Some("distributor.motion"),
+        description: "Time derivatives of distributor.motion: its rate and its acceleration; FMI 3.0 only",
+    },
+    Array {
+        name: "pump.line_contents",
+        value_reference: 56,
+        length: Length::Fixed(2),
+        causality: "local",
+        declared_type: Some("Volume"),
+        derivative_of: None,
+        description: "Liquid the pump lines muPA and muPB hold beyond what their volumes hold at atmospheric \
+                      pressure, as volumes at atmospheric density (detailed models: model.pump = 1 or \
+                      model.distributor = 1, 2; 0 otherwise). Model Exchange states; FMI 3.0 only",
+    },
+    Array {
+        name: "der(pump.line_contents)",
+        value_reference: 57,
+        length: Length::Fixed(2),
+        causality: "local",
+        declared_type: Some("VolumeFlowRate"),
+        derivative_of: Some("pump.line_contents"),
+        description: "Net flow into the pump lines muPA and muPB; FMI 3.0 only",
+    },
+    Array {
+        name: "pump.chamber_contents",
+        value_reference: 58,
+        length: Length::Structural("pump.pistons"),
+        causality: "local",
+        declared_type: Some("Volume"),
+        derivative_of: None,
+        description: "Liquid each piston chamber holds, as a volume at atmospheric density (per-piston pump, \
+                      model.pump = 1; 0 with the averaged pump). Model Exchange states; FMI 3.0 only",
+    },
+    Array {
+        name: "der(pump.chamber_contents)",
+        value_reference: 59,
+        length: Length::Structural("pump.pistons"),
+        causality: "local",
+        declared_type: Some("VolumeFlowRate"),
+        derivative_of: Some("pump.chamber_contents"),
+        description: "Net flow into each piston chamber; FMI 3.0 only",
+    },
+];
 const FMI3_ONLY: Fmi3Only = Fmi3Only { event_indicators: &EVENT_INDICATORS, structural: &STRUCTURAL, arrays: &ARRAYS };
 
 fn main() {
@@ -352,6 +416,7 @@ fn generate(md: &ModelDescription, guid: &str) -> String {
     writeln!(extra, "/// The states' nominals, as modelDescription.xml declares them, in the same order.").unwrap();
     writeln!(extra, "pub const STATE_NOMINALS: [f64; {}] = {nominals:?};", nominals.len()).unwrap();
     writeln!(extra, "pub const CONTINUOUS_STATES: usize = {};", states.len()).unwrap();
+    fmi3_state_lists(&states, &derivatives, &mut extra);
     extra.push_str(&name_macros(md));
     let bindings = Bindings {
         source: SOURCE,
@@ -381,19 +446,38 @@ fn fmi3_constants(md: &ModelDescription, extra: &mut String) {
     let structural: Vec<u32> = STRUCTURAL.iter().map(|n| reference(n)).collect();
     writeln!(extra, "/// FMI 3.0's structural parameters (UInt64 there), by value reference.").unwrap();
     writeln!(extra, "pub const STRUCTURAL_VALUE_REFERENCES: [u32; {}] = {structural:?};", structural.len()).unwrap();
-    writeln!(extra, "/// FMI 3.0's array outputs.").unwrap();
+    writeln!(extra, "/// FMI 3.0's arrays.").unwrap();
     writeln!(extra, "pub const ARRAYS: [fmi_export::fmi3::ArrayVariable; {}] = [", ARRAYS.len()).unwrap();
     for a in &ARRAYS {
+        let length = match a.length {
+            Length::Structural(p) => format!("Structural({})", reference(p)),
+            Length::Fixed(n) => format!("Fixed({n})"),
+        };
         writeln!(
             extra,
-            "    fmi_export::fmi3::ArrayVariable {{ name: {:?}, value_reference: {}, dimension: {} }},",
-            a.name,
-            a.value_reference,
-            reference(a.dimension)
+            "    fmi_export::fmi3::ArrayVariable {{ name: {:?}, value_reference: {}, length: \
+             fmi_export::fmi3::ArrayLength::{length} }},",
+            a.name, a.value_reference
         )
         .unwrap();
     }
     writeln!(extra, "];").unwrap();
+}
+
+/// FMI 3.0's state and derivative lists: FMI 2.0's (`states`, `derivatives`), then the state
+/// arrays in the order of their derivatives in ARRAYS.
+fn fmi3_state_lists(states: &[u32], derivatives: &[u32], extra: &mut String) {
+    let reference = |name: &str| ARRAYS.iter().find(|a| a.name == name).map_or(u32::MAX, |a| a.value_reference);
+    let (mut states, mut derivatives) = (states.to_vec(), derivatives.to_vec());
+    for a in ARRAYS.iter().filter(|a| a.derivative_of.is_some()) {
+        states.push(a.derivative_of.map_or(u32::MAX, reference));
+        derivatives.push(a.value_reference);
+    }
+    writeln!(extra, "/// FMI 3.0: the continuous states' variables (an array: all its elements), in order.").unwrap();
+    writeln!(extra, "pub const FMI3_STATE_VALUE_REFERENCES: [u32; {}] = {states:?};", states.len()).unwrap();
+    writeln!(extra, "/// FMI 3.0: their derivatives' variables, in the same order.").unwrap();
+    writeln!(extra, "pub const FMI3_DERIVATIVE_VALUE_REFERENCES: [u32; {}] = {derivatives:?};", derivatives.len())
+        .unwrap();
 }
 
 /// What the parameter rows of `src/model/params.rs` are bound through: `real_variable!` and

@@ -512,12 +512,12 @@
   </ScalarVariable>
   <!-- 81 -->
   <ScalarVariable name="model.pump" valueReference="165" causality="parameter" variability="fixed" initial="exact"
-      description="Pump model: 0 = averaged (the default; the flow source 2*N*Sp*E*f of the thesis&#x27; Simulink model (2.9), with the piston friction of chapter 3 by its reduced mean law), 1 = pistons (the SimHydraulics model, 2.6.2: N pistons with their own compressible chambers, ports (2.42)-(2.46), annular leakage (3.2), friction balance (3.5)-(3.22) and force on the carriage (2.22), (2.48)-(2.49), and the pump lines muPA, muPB; much slower: about 0.2x real time with 20 pistons, 0.6x with 10). 1 is Co-Simulation only: fmi2ExitInitializationMode refuses it for Model Exchange">
+      description="Pump model: 0 = averaged (the default; the flow source 2*N*Sp*E*f of the thesis&#x27; Simulink model (2.9), with the piston friction of chapter 3 by its reduced mean law), 1 = pistons (the SimHydraulics model, 2.6.2: N pistons with their own compressible chambers, ports (2.42)-(2.46), annular leakage (3.2), friction balance (3.5)-(3.22) and force on the carriage (2.22), (2.48)-(2.49), and the pump lines muPA, muPB; much slower: about 0.2x real time with 20 pistons, 0.6x with 10). FMI 2.0's Model Exchange refuses 1 (fmi2ExitInitializationMode: its XML fixes the states); FMI 3.0's integrates its states">
     <Integer start="0" min="0" max="1"/>
   </ScalarVariable>
   <!-- 82 -->
   <ScalarVariable name="model.distributor" valueReference="166" causality="parameter" variability="fixed" initial="exact"
-      description="Passive distributor model: 0 = ideal (the default; switched by sign(E), Fig. 2.7), 1 = rotary butterfly (2.6.3.2, the prototype) moved by the pressure difference of the pump lines (2.23)-(2.24), 2 = linear spool of 8 mm diameter (2.6.3.1) with the same characteristics (reconstructed: same swept volume, mass, damping and stops scaled so that it moves like the butterfly). 1 and 2 add the pump lines and are Co-Simulation only: fmi2ExitInitializationMode refuses them for Model Exchange">
+      description="Passive distributor model: 0 = ideal (the default; switched by sign(E), Fig. 2.7), 1 = rotary butterfly (2.6.3.2, the prototype) moved by the pressure difference of the pump lines (2.23)-(2.24), 2 = linear spool of 8 mm diameter (2.6.3.1) with the same characteristics (reconstructed: same swept volume, mass, damping and stops scaled so that it moves like the butterfly). 1 and 2 add the pump lines; FMI 2.0's Model Exchange refuses them (fmi2ExitInitializationMode: its XML fixes the states), FMI 3.0's integrates their states">
     <Integer start="0" min="0" max="2"/>
   </ScalarVariable>
   <!-- 83 -->

@@ -6,7 +6,7 @@
 mod parameters;
 pub mod variables;
 
-use crate::fmi2::{self, Interface, Start, StepFailure};
+use crate::fmi2::{self, Interface, Standard, Start, StepFailure};
 use crate::model::coded::Coded;
 use crate::model::ieha::{quadrature, state};
 use crate::model::load::LoadMode;
@@ -226,19 +226,41 @@ impl fmi2::Model for IehaFmu {
     const STRUCTURAL_PARAMETERS: &'static [u32] = &variables::STRUCTURAL_VALUE_REFERENCES;
     const ARRAYS: &'static [fmi_export::fmi3::ArrayVariable] = &variables::ARRAYS;
 
-    /// The one array, FMI 3.0's `pump.piston_pressures`.
+    /// FMI 3.0's arrays: the pistons' pressures, and the states of the long form and their
+    /// derivatives, each its part of the whole.
     fn get_array(&self, vr: u32, out: &mut [f64]) {
-        match variables::ARRAYS.iter().find(|a| a.value_reference == vr).map(|a| a.name) {
-            Some("pump.piston_pressures") => self.model.piston_pressures_at(self.time(), out),
-            _ => out.iter_mut().for_each(|v| *v = f64::NAN),
+        if variables::ARRAYS.iter().any(|a| a.value_reference == vr && a.name == "pump.piston_pressures") {
+            return self.model.piston_pressures_at(self.time(), out);
         }
+        let states = &variables::FMI3_STATE_VALUE_REFERENCES;
+        let (list, position) = match states.iter().position(|&s| s == vr) {
+            Some(k) => (states, k),
+            None => match variables::FMI3_DERIVATIVE_VALUE_REFERENCES.iter().position(|&d| d == vr) {
+                Some(k) => (&variables::FMI3_DERIVATIVE_VALUE_REFERENCES, k),
+                None => return out.iter_mut().for_each(|v| *v = f64::NAN),
+            },
+        };
+        let mut all = vec![0.0; self.model.long_continuous_states()];
+        if std::ptr::eq(list, states) {
+            self.get_continuous_states(&mut all);
+        } else {
+            self.get_derivatives(self.time(), &mut all);
+        }
+        // Every state before it is a scalar or an array of ARRAYS.
+        let length = |vr: u32| match variables::ARRAYS.iter().find(|a| a.value_reference == vr).map(|a| a.length) {
+            Some(fmi_export::fmi3::ArrayLength::Fixed(n)) => n,
+            Some(fmi_export::fmi3::ArrayLength::Structural(p)) => usize::try_from(self.get_integer(p)).unwrap_or(0),
+            None => 1,
+        };
+        let first: usize = list[..position].iter().map(|&vr| length(vr)).sum();
+        out.copy_from_slice(&all[first..first + out.len()]);
     }
 
-    /// Model Exchange integrates the states the XML declares, those of the averaged model
-    /// with the ideal distributor; the per-piston pump and the dynamic distributor have
-    /// states of their own (a number that depends on pump.pistons), so they are
-    /// Co-Simulation only.
-    fn check_interface(&self, interface: Interface) -> Result<(), String> {
+    /// FMI 2.0's Model Exchange integrates the states its XML declares, those of the
+    /// averaged model with the ideal distributor; the per-piston pump and the dynamic
+    /// distributor have states of their own (a number that depends on pump.pistons), which
+    /// FMI 3.0 declares (the long form of the states, `Ieha::long_continuous_states`).
+    fn check_interface(&self, interface: Interface, standard: Standard) -> Result<(), String> {
         let p = &self.model.params;
         if interface == Interface::CoSimulation {
             return Ok(());
@@ -248,7 +270,7 @@ impl fmi2::Model for IehaFmu {
                         communication step, which Model Exchange does not have"
                 .into());
         }
-        if p.model.is_averaged() {
+        if p.model.is_averaged() || standard == Standard::Fmi3 {
             return Ok(());
         }
         let mut detailed = Vec::new();
@@ -259,19 +281,21 @@ impl fmi2::Model for IehaFmu {
             detailed.push(format!("model.distributor = {} (dynamic distributor)", p.distributor_model().code()));
         }
         Err(format!(
-            "Model Exchange runs only the averaged model with the ideal distributor (model.pump = 0, model.distributor = 0), \
-             whose {} continuous states modelDescription.xml declares; with {} the model has {} states. \
-             Use Co-Simulation, or set model.pump = 0 and model.distributor = 0",
+            "FMI 2.0's Model Exchange runs only the averaged model with the ideal distributor (model.pump = 0, \
+             model.distributor = 0), whose {} continuous states modelDescription.xml declares; with {} the model has {} \
+             states. Use Co-Simulation, the FMI 3.0 FMU's Model Exchange, or set model.pump = 0 and \
+             model.distributor = 0",
             Ieha::CONTINUOUS_STATES,
             detailed.join(" and "),
             Layout::of(p).count() + quadrature::COUNT
         ))
     }
 
-    /// The model's first eight states then its quadratures are the ME state vector: the XML
-    /// lists them in this order (a test checks it). The detailed layouts, which Model
-    /// Exchange refuses (`check_interface`), are reached only before initialization or in
-    /// the error state: they show the same part of their state and ignore new values.
+    /// The model's first eight states then its quadratures are FMI 2.0's state vector: the
+    /// XML lists them in this order (a test checks it); FMI 3.0's is the long form, FMI 2.0's
+    /// then the detailed forms' states. FMI 2.0's Model Exchange refuses the detailed layouts
+    /// (`check_interface`): they are reached only before initialization or in the error
+    /// state, where they show the same part of their state and ignore new values.
     fn get_continuous_states(&self, x: &mut [f64]) {
         self.model.continuous_states(x);
         if let Some(given) = self.given.and_then(|g| g.at(self.model.state())) {
@@ -280,6 +304,8 @@ impl fmi2::Model for IehaFmu {
     }
 
     const STATE_VALUE_REFERENCES: &'static [u32] = &variables::STATE_VALUE_REFERENCES;
+    const FMI3_STATE_VALUE_REFERENCES: &'static [u32] = &variables::FMI3_STATE_VALUE_REFERENCES;
+    const FMI3_DERIVATIVE_VALUE_REFERENCES: &'static [u32] = &variables::FMI3_DERIVATIVE_VALUE_REFERENCES;
 
     fn check_continuous_states(&self, x: &[f64]) -> Result<Option<fmi2::StateNote>, fmi2::StateNote> {
         let note = |(state, reason)| fmi2::StateNote { state, reason };
@@ -291,14 +317,14 @@ impl fmi2::Model for IehaFmu {
     }
 
     fn set_continuous_states(&mut self, x: &[f64]) {
-        if self.model.layout().is_averaged() {
+        if self.model.layout().is_averaged() || x.len() > Ieha::CONTINUOUS_STATES {
             self.model.set_continuous_states(x);
             self.given = Some(GivenPressures::of(&self.model, (x[state::M_A], x[state::M_B])));
         }
     }
 
     fn get_derivatives(&self, time: f64, dx: &mut [f64]) {
-        dx.copy_from_slice(&self.interface_derivatives(time));
+        self.model.derivatives(time, dx);
     }
 
     /// The ideal distributor switches with the sign of E.
@@ -307,7 +333,7 @@ impl fmi2::Model for IehaFmu {
     }
 
     fn get_nominal_states(&self, nominal: &mut [f64]) {
-        if self.model.layout().is_averaged() {
+        if self.model.layout().is_averaged() || nominal.len() > Ieha::CONTINUOUS_STATES {
             self.model.state_scales(nominal);
         } else {
             nominal.iter_mut().for_each(|n| *n = 1.0);
@@ -848,10 +874,13 @@ mod tests {
     }
 
     #[test]
-    fn model_exchange_refuses_the_detailed_models() {
+    fn fmi2_model_exchange_refuses_the_detailed_models_which_fmi3_runs() {
         for (name, fmu) in configurations() {
-            assert_eq!(fmu.check_interface(Interface::CoSimulation), Ok(()), "{name}");
-            let me = fmu.check_interface(Interface::ModelExchange);
+            for standard in [Standard::Fmi2, Standard::Fmi3] {
+                assert_eq!(fmu.check_interface(Interface::CoSimulation, standard), Ok(()), "{name}");
+            }
+            assert_eq!(fmu.check_interface(Interface::ModelExchange, Standard::Fmi3), Ok(()), "{name}");
+            let me = fmu.check_interface(Interface::ModelExchange, Standard::Fmi2);
             if fmu.model.params.model.is_averaged() {
                 assert_eq!(me, Ok(()), "{name}");
             } else {
@@ -930,6 +959,41 @@ mod tests {
                 Kind::String => {}
             }
         }
+    }
+
+    /// FMI 3.0's states after FMI 2.0's are the arrays in the order of the long form: the
+    /// distributor's motion, the pump lines, the chambers, each the model's own state.
+    #[test]
+    fn the_fmi3_state_arrays_are_the_long_form_in_its_order() {
+        let names: Vec<&str> = variables::FMI3_STATE_VALUE_REFERENCES[Ieha::CONTINUOUS_STATES..]
+            .iter()
+            .map(|&vr| variables::ARRAYS.iter().find(|a| a.value_reference == vr).map_or("?", |a| a.name))
+            .collect();
+        assert_eq!(names, ["distributor.motion", "pump.line_contents", "pump.chamber_contents"]);
+        let mut fmu = IehaFmu::new();
+        fmu.set_integer(I::ModelPump.value_reference(), 1);
+        fmu.set_integer(I::ModelDistributor.value_reference(), 1);
+        fmu.set_integer(I::PumpPistons.value_reference(), 5);
+        fmu.exit_initialization(0.0).unwrap();
+        let n = fmu.model.long_continuous_states();
+        assert_eq!(n, Ieha::CONTINUOUS_STATES + 4 + 5);
+        let mut x = vec![0.0; n];
+        fmu.get_continuous_states(&mut x);
+        for (k, v) in x[Ieha::CONTINUOUS_STATES..].iter_mut().enumerate() {
+            *v += 1e-12 * (k + 1) as f64;
+        }
+        fmu.set_continuous_states(&x);
+        let layout = fmu.model.layout();
+        let internal = fmu.model.state();
+        let expected = [Layout::SPOOL, Layout::SPOOL_RATE, layout.line_a(), layout.line_b()]
+            .into_iter()
+            .chain(layout.first_piston()..layout.count());
+        for (k, i) in expected.enumerate() {
+            assert_eq!(internal[i], x[Ieha::CONTINUOUS_STATES + k], "long-form state {k}");
+        }
+        let mut nominal = vec![0.0; n];
+        fmu.get_nominal_states(&mut nominal);
+        assert!(nominal.iter().all(|v| v.is_finite() && *v > 0.0), "{nominal:?}");
     }
 
     #[test]

@@ -215,30 +215,60 @@ impl Ieha {
         &self.q
     }
 
-    /// Number of continuous states seen from outside: the eight states of the averaged
-    /// model, then the quadratures (Model Exchange integrates them; the detailed forms have
-    /// more states, which only Co-Simulation runs).
+    /// Number of continuous states seen from outside in their short form: the eight states
+    /// of the averaged model, then the quadratures. The long form adds the detailed forms'
+    /// states ([`Ieha::long_form`]).
     pub const CONTINUOUS_STATES: usize = state::COUNT + quadrature::COUNT;
+
+    /// Number of continuous states seen from outside in their long form: the short form's,
+    /// then the distributor's motion (2), the pump lines' contents (2) and every piston
+    /// chamber's content (pump.pistons), whatever the configuration.
+    pub fn long_continuous_states(&self) -> usize {
+        Self::CONTINUOUS_STATES + 4 + self.params.pump.pistons as usize
+    }
+
+    /// The states the long form adds, in order: each the index of the model's state it is,
+    /// or `None` where the configuration lacks it (it then reads 0 and has rate 0).
+    fn long_form(&self) -> impl Iterator<Item = Option<usize>> + use<> {
+        let layout = self.context.layout;
+        let spool = [Layout::SPOOL, Layout::SPOOL_RATE].map(|i| layout.dynamic_distributor.then_some(i));
+        let lines = [layout.line_a(), layout.line_b()].map(|i| layout.has_lines().then_some(i));
+        let first = layout.first_piston();
+        let pistons = (0..self.params.pump.pistons as usize).map(move |k| (layout.pistons > k).then_some(first + k));
+        spool.into_iter().chain(lines).chain(pistons)
+    }
 
     /// The continuous states seen from outside: the first eight states, then the
     /// quadratures, with the cylinder chambers as their pressures (the XML's cylinder.p_a
-    /// and cylinder.p_b) where the model integrates their liquid contents.
+    /// and cylinder.p_b) where the model integrates their liquid contents; then, if `out`
+    /// is as long as the long form, the states it adds.
     pub fn continuous_states(&self, out: &mut [f64]) {
         use state::*;
-        out[..COUNT].copy_from_slice(&self.x[..COUNT]);
-        (out[M_A], out[M_B]) = cylinder_pressures(&self.params, &self.x);
-        out[COUNT..].copy_from_slice(&self.q);
+        let (short, long) = out.split_at_mut(Self::CONTINUOUS_STATES);
+        short[..COUNT].copy_from_slice(&self.x[..COUNT]);
+        (short[M_A], short[M_B]) = cylinder_pressures(&self.params, &self.x);
+        short[COUNT..].copy_from_slice(&self.q);
+        for (value, index) in long.iter_mut().zip(self.long_form()) {
+            *value = index.map_or(0.0, |i| self.x[i]);
+        }
     }
 
-    /// Replaces the continuous states seen from outside (Model Exchange: the environment
-    /// integrates them); the chambers' pressures become the contents they imply at the
-    /// new rod position.
+    /// Replaces the continuous states seen from outside, in the short or the long form
+    /// (Model Exchange: the environment integrates them); the chambers' pressures become the
+    /// contents they imply at the new rod position. The long form's states the
+    /// configuration lacks are ignored.
     pub fn set_continuous_states(&mut self, all: &[f64]) {
         use state::*;
-        self.x[..COUNT].copy_from_slice(&all[..COUNT]);
+        let (short, long) = all.split_at(Self::CONTINUOUS_STATES);
+        self.x[..COUNT].copy_from_slice(&short[..COUNT]);
         let p = &self.params;
-        (self.x[M_A], self.x[M_B]) = p.cylinder.excess_contents(&p.fluid, all[Y], all[M_A], all[M_B]);
-        self.q.copy_from_slice(&all[COUNT..]);
+        (self.x[M_A], self.x[M_B]) = p.cylinder.excess_contents(&p.fluid, short[Y], short[M_A], short[M_B]);
+        self.q.copy_from_slice(&short[COUNT..]);
+        for (&value, index) in long.iter().zip(self.long_form()) {
+            if let Some(i) = index {
+                self.x[i] = value;
+            }
+        }
     }
 
     /// Whether the model can hold `all` as its continuous states seen from outside: `Err`
@@ -311,15 +341,20 @@ impl Ieha {
     }
 
     /// The time derivatives of the continuous states seen from outside at `t`, in any form
-    /// of the model.
+    /// of the model, in the short form or (`out` as long) the long one.
     pub fn derivatives(&self, t: f64, out: &mut [f64]) {
-        let (dx, dq) = out.split_at_mut(state::COUNT);
+        let (short, long) = out.split_at_mut(Self::CONTINUOUS_STATES);
+        let (dx, dq) = short.split_at_mut(state::COUNT);
         if self.x.len() == state::COUNT {
             self.rates_at(t, &self.x, &self.q, dx, dq);
+            long.iter_mut().for_each(|v| *v = 0.0);
         } else {
             let mut all = vec![0.0; self.x.len()];
             self.rates_at(t, &self.x, &self.q, &mut all, dq);
             dx.copy_from_slice(&all[..state::COUNT]);
+            for (rate, index) in long.iter_mut().zip(self.long_form()) {
+                *rate = index.map_or(0.0, |i| all[i]);
+            }
         }
         // The chambers in pressure form: dp/dt = (Q - h(p)*dV/dt)/(V*h'(p)).
         {
@@ -415,15 +450,20 @@ impl Ieha {
         }
     }
 
-    /// Typical magnitudes of the continuous states seen from outside.
+    /// Typical magnitudes of the continuous states seen from outside, in the short or the
+    /// long form (1 for the states the configuration lacks).
     pub fn state_scales(&self, out: &mut [f64]) {
-        let (sx, sq) = out.split_at_mut(state::COUNT);
+        let (short, long) = out.split_at_mut(Self::CONTINUOUS_STATES);
+        let (sx, sq) = short.split_at_mut(state::COUNT);
         let mut all = vec![0.0; self.x.len()];
         self.dynamics().scales(&self.x, &mut all);
         sx.copy_from_slice(&all[..state::COUNT]);
         // The chambers' pressures, 1 bar (the model's scale of their contents).
         (sx[state::M_A], sx[state::M_B]) = (1e5, 1e5);
         self.quadrature_scales(sq);
+        for (scale, index) in long.iter_mut().zip(self.long_form()) {
+            *scale = index.map_or(1.0, |i| all[i]);
+        }
     }
 
     /// Typical magnitudes of the quadratures: the gas volume of Rp for the fluid volumes,

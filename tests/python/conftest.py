@@ -14,7 +14,8 @@ The FMU under test is $IEHA_FMU, by default target/fmu/ieha.fmu of this checkout
                      (status, category, message) per instance); frees its slaves after the test
   make_module_slave  the same, freed after the module (for runs shared by several tests)
   fmu3_path          path of the FMI 3.0 FMU ($IEHA_FMU3, by default target/fmu/ieha-fmi3.fmu,
-                     also built by `cargo xtask fmu`), for test_fmi3.py
+                     also built by `cargo xtask fmu`), for test_fmi3*.py
+  fmu3_dir, md3      the FMI 3.0 FMU extracted once per session, and fmpy's ModelDescription of it
   monopod_fmu        path of the monopod FMU ($MONOPOD_FMU, by default target/fmu/monopod.fmu,
                      also built by `cargo xtask fmu`), for test_monopod*.py and test_libcosim.py
   monopod_ssp        path of the monopod system ($MONOPOD_SSP, by default target/fmu/monopod.ssp,
@@ -66,6 +67,16 @@ def built(path, what, variable):
 @pytest.fixture(scope="session")
 def fmu3_path():
     return built(fmi3_fmu_file(), "FMI 3.0 FMU", "IEHA_FMU3")
+
+
+@pytest.fixture(scope="session")
+def fmu3_dir(fmu3_path, tmp_path_factory):
+    return extract(str(fmu3_path), str(tmp_path_factory.mktemp("ieha_fmi3")))
+
+
+@pytest.fixture(scope="session")
+def md3(fmu3_dir):
+    return read_model_description(fmu3_dir)
 
 
 @pytest.fixture(scope="session")

@@ -128,7 +128,12 @@ def test_fmi3_gives_the_fmi2_numbers(me2, fmu3_path, tmp_path):
         m3.updateDiscreteStates()
         m3.enterContinuousTimeMode()
         m3.setTime(model_time := 2000 * 1e-7)
-        m3.fmi3SetContinuousStates(m3.component, (ctypes.c_double * n)(*x), n)
+        # FMI 3.0's states are FMI 2.0's, then the detailed forms' (held at 0 in the averaged model).
+        n3 = m3.getNumberOfContinuousStates()
+        held = (ctypes.c_double * n3)()
+        m3.getContinuousStates(held, n3)
+        x3 = list(x) + list(held)[n:]
+        m3.fmi3SetContinuousStates(m3.component, (ctypes.c_double * n3)(*x3), n3)
         model.setTime(model_time)
         for s in states:
             assert m3.getDirectionalDerivative(derivatives, [s], [1.0]) == model.getDirectionalDerivative(

@@ -3,15 +3,16 @@ value references, the same results bit for bit in Co-Simulation and Model Exchan
 library, one model), and FMI 3.0's own rules: its state machine, `time`, value counts, types
 without variables, instantiation arguments, FMU states and logging."""
 
-from ctypes import byref
+from ctypes import byref, c_double
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description, simulate_fmu
+from fmpy import simulate_fmu
 from fmpy.fmi3 import (FMU3Model, FMU3Slave, fmi3Boolean, fmi3ClockUpdateCallback, fmi3Float32, fmi3Float64,
                        fmi3IntermediateUpdateCallback, fmi3LockPreemptionCallback, fmi3LogMessageCallback,
                        fmi3UnlockPreemptionCallback, fmi3ValueReference)
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model
 from fmpy.validation import validate_fmu
 
 # FMI 3.0's name of each FMI 2.0 variable type.
@@ -19,16 +20,6 @@ TYPE_NAMES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Stri
 
 OUTPUTS = ["rod.position", "rod.velocity", "rod.force", "carriage.eccentricity", "pump.flow", "cylinder.p_a",
            "cylinder.p_b", "accumulator.pressure", "energy.shaft", "pump.piston_pressure"]
-
-
-@pytest.fixture(scope="module")
-def fmu3_dir(fmu3_path, tmp_path_factory):
-    return extract(str(fmu3_path), str(tmp_path_factory.mktemp("ieha_fmi3")))
-
-
-@pytest.fixture(scope="module")
-def md3(fmu3_dir):
-    return read_model_description(fmu3_dir)
 
 
 class Slave3:
@@ -74,10 +65,18 @@ def test_every_variable_is_in_both_fmus_with_its_value_reference(model_descripti
     fmi2 = {v.name: v for v in model_description.modelVariables}
     fmi3 = {v.name: v for v in md3.modelVariables}
     # What only FMI 3.0 declares: the independent variable, which FMI 2.0 leaves implicit,
-    # and the piston pressures as one array sized by the structural pump.pistons.
+    # the piston pressures as one array sized by the structural pump.pistons, and the
+    # detailed forms' states with their derivatives (Model Exchange).
     assert fmi3.pop("time").causality == "independent"
     pressures = fmi3.pop("pump.piston_pressures")
     assert [d.valueReference for d in pressures.dimensions] == [fmi2["pump.pistons"].valueReference]
+    pistons = fmi2["pump.pistons"].valueReference
+    for name, length in [("distributor.motion", 2), ("pump.line_contents", 2), ("pump.chamber_contents", pistons)]:
+        state, derivative = fmi3.pop(name), fmi3.pop(f"der({name})")
+        assert derivative.derivative is state and state.causality == derivative.causality == "local", name
+        for v in (state, derivative):
+            d = v.dimensions[0]
+            assert (d.valueReference if length == pistons else int(d.start)) == length, v.name
     assert sorted(fmi3) == sorted(fmi2)
     structural = {"pump.pistons": ("UInt64", "structuralParameter")}
     for name, v2 in fmi2.items():
@@ -107,20 +106,59 @@ def test_co_simulation_gives_the_fmi2_results_bit_for_bit(fmu_path, fmu3_path, c
     assert np.ptp(fmi3["carriage.eccentricity"]) > 0, "the spool step moved the carriage"
 
 
-def test_model_exchange_gives_the_fmi2_results_bit_for_bit(fmu_path, fmu3_path, md3):
-    """fmpy's CVODE on either FMU's Model Exchange interface: the same derivatives, so the same run."""
-    assert (md3.numberOfContinuousStates, md3.numberOfEventIndicators) == (13, 1)
+def test_model_exchange_gives_the_fmi2_derivatives_bit_for_bit(fmu_dir, model_description, fmu3_dir, md3):
+    """The same states give the same derivatives: FMI 3.0's vector is FMI 2.0's, then the
+    detailed forms' states, which the averaged model holds at 0."""
+    vr = {v.name: v.valueReference for v in md3.modelVariables}
+    fmi2 = FMU2Model(guid=model_description.guid, unzipDirectory=fmu_dir, modelIdentifier="ieha", instanceName="me2")
+    fmi3 = FMU3Model(guid=md3.guid, unzipDirectory=fmu3_dir, modelIdentifier="ieha", instanceName="me3")
+    fmi2.instantiate()
+    fmi3.instantiate()
+    try:
+        fmi2.setupExperiment(startTime=0.0)
+        for m, setter in [(fmi2, fmi2.setReal), (fmi3, fmi3.setFloat64)]:
+            setter([vr["spool.position"]], [-0.95 * 5e-4])
+            m.enterInitializationMode()
+            m.exitInitializationMode()
+        fmi2.enterContinuousTimeMode()
+        fmi3.updateDiscreteStates()
+        fmi3.enterContinuousTimeMode()
+        n2, n3 = model_description.numberOfContinuousStates, fmi3.getNumberOfContinuousStates()
+        assert (n2, n3, md3.numberOfContinuousStates) == (13, 37, 37)
+        x2, x3, dx2, dx3 = (c_double * n2)(), (c_double * n3)(), (c_double * n2)(), (c_double * n3)()
+        fmi3.getContinuousStates(x3, n3)
+        x3[4] = 1e-3  # the rod 1 mm out
+        x3[8] = 1e-6  # some liquid in Rp
+        x2[:] = x3[:n2]
+        fmi2.setTime(2e-3)
+        fmi3.setTime(2e-3)
+        fmi2.fmi2SetContinuousStates(fmi2.component, x2, n2)
+        fmi3.fmi3SetContinuousStates(fmi3.component, x3, n3)
+        fmi2.fmi2GetDerivatives(fmi2.component, dx2, n2)
+        fmi3.getContinuousStateDerivatives(dx3, n3)
+        assert list(dx3[:n2]) == list(dx2) and any(v != 0.0 for v in dx2)
+        assert list(dx3[n2:]) == [0.0] * (n3 - n2)
+    finally:
+        fmi2.freeInstance()
+        fmi3.freeInstance()
+
+
+def test_model_exchange_agrees_with_fmi2_within_cvodes_tolerance(fmu_path, fmu3_path):
+    """fmpy's CVODE on either FMU: the same derivatives, but FMI 3.0's held states enter
+    CVODE's error norm, so its steps differ; at rtol 1e-8 the runs differ by CVODE's global
+    error, about 2e-7 of each output's range here: 2e-6 bounds it ten times over."""
     outputs = ["rod.position", "carriage.eccentricity", "pump.flow", "cylinder.p_a", "accumulator.volume"]
     kwargs = dict(stop_time=0.05, output_interval=1e-3, start_values={"spool.position": -0.95 * 5e-4},
-                  output=outputs, fmi_type="ModelExchange", relative_tolerance=1e-6)
+                  output=outputs, fmi_type="ModelExchange", relative_tolerance=1e-8)
     fmi2 = simulate_fmu(str(fmu_path), **kwargs)
     fmi3 = simulate_fmu(str(fmu3_path), **kwargs)
     for name in outputs:
-        np.testing.assert_array_equal(fmi3[name], fmi2[name], err_msg=name)
+        np.testing.assert_allclose(fmi3[name], fmi2[name], rtol=0, atol=2e-6 * np.max(np.abs(fmi2[name])),
+                                   err_msg=name)
     assert fmi3["rod.position"][-1] > 1e-3, "the rod moved"
 
 
-def test_model_exchange_counts_its_states_and_refuses_what_it_cannot_run(fmu3_dir, md3):
+def test_model_exchange_instantiates_and_refuses_co_simulation_calls(fmu3_dir, md3):
     messages = []
 
     def record(_env, status, category, message):
@@ -129,15 +167,7 @@ def test_model_exchange_counts_its_states_and_refuses_what_it_cannot_run(fmu3_di
     model = FMU3Model(guid=md3.guid, unzipDirectory=fmu3_dir, modelIdentifier="ieha", instanceName="fmi3-me")
     model.instantiate(logMessage=record)
     try:
-        assert (model.getNumberOfContinuousStates(), model.getNumberOfEventIndicators()) == (13, 1)
-        vr = {v.name: v.valueReference for v in md3.modelVariables}
-        model.setInt32([vr["model.pump"]], [1])
-        model.enterInitializationMode()
-        with pytest.raises(FMICallException):
-            model.exitInitializationMode()
-        assert any(m.startswith("fmi3ExitInitializationMode: the model as configured cannot run under Model Exchange")
-                   for m in messages), messages
-        model.reset()
+        assert model.getNumberOfEventIndicators() == 1
         model.enterInitializationMode()
         model.exitInitializationMode()
         flags, reached = [fmi3Boolean() for _ in range(3)], fmi3Float64()
@@ -358,4 +388,4 @@ def test_structural_parameters_are_set_before_initialization_only(slave3):
     s.slave.enterInitializationMode()
     with pytest.raises(FMICallException):
         s.slave.setFloat64([vr["pump.piston_pressures"]], [0.0] * 20)
-    assert any("pump.piston_pressures is an output: it cannot be set" in m for m in s.errors())
+    assert any("pump.piston_pressures is computed by the model: it cannot be set" in m for m in s.errors())

@@ -53,18 +53,30 @@ pub struct Fmi3Only<'a> {
     /// The Integer parameters that are structural in FMI 3.0: UInt64, set in Configuration
     /// Mode, sizing arrays.
     pub structural: &'a [&'a str],
-    /// The array outputs, which FMI 2.0 cannot declare.
-    pub arrays: &'a [ArrayOutput<'a>],
+    /// The arrays, which FMI 2.0 cannot declare: outputs, and the states Model Exchange
+    /// adds with their derivatives (after FMI 2.0's, in this order).
+    pub arrays: &'a [Array<'a>],
 }
 
-/// A Float64 output array of one dimension, sized by a structural parameter.
-pub struct ArrayOutput<'a> {
+/// A continuous Float64 array of one dimension.
+pub struct Array<'a> {
     pub name: &'a str,
     pub value_reference: u32,
-    /// The structural parameter whose value is its length.
-    pub dimension: &'a str,
-    pub declared_type: &'a str,
+    pub length: Length<'a>,
+    /// `output`, or `local` for a state or a derivative.
+    pub causality: &'a str,
+    pub declared_type: Option<&'a str>,
+    /// The state array this one is the time derivative of, element by element.
+    pub derivative_of: Option<&'a str>,
     pub description: &'a str,
+}
+
+/// The length of an array.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Length<'a> {
+    /// The value of a structural parameter.
+    Structural(&'a str),
+    Fixed(usize),
 }
 
 /// The FMI 3.0 modelDescription.xml of the FMI 2.0 one `fmi2` (its GUID filled in, parsed as
@@ -89,8 +101,19 @@ pub fn model_description(fmi2: &str, md: &ModelDescription, only: &Fmi3Only) -> 
         if a.value_reference == TIME_VALUE_REFERENCE || seen.contains_key(&a.value_reference) {
             problems.push(format!("{}: value reference {} is taken", a.name, a.value_reference));
         }
-        if !only.structural.contains(&a.dimension) {
-            problems.push(format!("{}: its dimension {} is not a structural parameter", a.name, a.dimension));
+        if let Length::Structural(d) = a.length
+            && !only.structural.contains(&d)
+        {
+            problems.push(format!("{}: its dimension {d} is not a structural parameter", a.name));
+        }
+        if !matches!(a.causality, "output" | "local") {
+            problems.push(format!("{}: causality {} (an array is an output or a local)", a.name, a.causality));
+        }
+        if let Some(state) = a.derivative_of {
+            match only.arrays.iter().find(|s| s.name == state) {
+                Some(s) if s.length == a.length && s.derivative_of.is_none() => {}
+                _ => problems.push(format!("{}: {state} is no state array of its length", a.name)),
+            }
         }
     }
     let mut structural = BTreeMap::new();
@@ -128,7 +151,7 @@ pub fn model_description(fmi2: &str, md: &ModelDescription, only: &Fmi3Only) -> 
     if !problems.is_empty() {
         return Err(problems);
     }
-    let arrays = only.arrays.iter().map(|a| (a, structural.get(a.dimension).copied().unwrap_or_default())).collect();
+    let arrays = only.arrays.iter().collect();
     let translation = Translation { vars, indicators, model_exchange: md.model_exchange.is_some(), structural, arrays };
     translation.run(fmi2).map_err(|e| vec![e])
 }
@@ -143,8 +166,8 @@ struct Translation<'a> {
     model_exchange: bool,
     /// The structural parameters, by name, with their value references.
     structural: BTreeMap<String, u32>,
-    /// The array outputs, with the value reference of the parameter that sizes each.
-    arrays: Vec<(&'a ArrayOutput<'a>, u32)>,
+    /// The arrays FMI 3.0 adds.
+    arrays: Vec<&'a Array<'a>>,
 }
 
 /// Where the translation is in the source document.
@@ -275,7 +298,7 @@ impl Translation<'_> {
             "InitialUnknowns" => unknowns(place, "InitialUnknown"),
             "Unknown" => match place.unknowns {
                 Some(element) if self.listed(element, get("index").as_deref()) => {
-                    vec![start_of(element, &self.unknown(&attrs)?, true)]
+                    vec![start_of(element, &self.unknown(element, &attrs)?, true)]
                 }
                 _ => vec![],
             },
@@ -330,15 +353,48 @@ impl Translation<'_> {
         })
     }
 
-    /// An Unknown's attributes in FMI 3.0: value references for indices.
-    fn unknown(&self, attrs: &[(String, String)]) -> Result<Attributes, String> {
+    /// An array's variable element, with its Dimension.
+    fn array(&self, a: &Array) -> Vec<Event<'static>> {
+        let reference_of = |name: &str| self.arrays.iter().find(|s| s.name == name).map(|s| s.value_reference);
+        let (vr, derivative) = (a.value_reference.to_string(), a.derivative_of.and_then(reference_of));
+        let derivative = derivative.map(|d| d.to_string());
+        let mut attrs = owned(&[
+            ("name", a.name),
+            ("valueReference", &vr),
+            ("causality", a.causality),
+            ("variability", "continuous"),
+            ("initial", "calculated"),
+            ("description", a.description),
+        ]);
+        for (key, value) in [("declaredType", a.declared_type), ("derivative", derivative.as_deref())] {
+            if let Some(value) = value {
+                attrs.push((key.to_owned(), value.to_owned()));
+            }
+        }
+        let dimension = match a.length {
+            Length::Structural(p) => reference("Dimension", self.structural.get(p).copied().unwrap_or_default()),
+            Length::Fixed(n) => start_of("Dimension", &[("start".to_owned(), n.to_string())], true),
+        };
+        vec![start_of("Float64", &attrs, false), dimension, Event::End(BytesEnd::new("Float64"))]
+    }
+
+    /// An Unknown's attributes in FMI 3.0 as `element`: value references for indices. An
+    /// output's or a derivative's dependencies gain the state arrays FMI 3.0 adds, which
+    /// FMI 2.0's lists cannot name and the detailed forms' laws may read.
+    fn unknown(&self, element: &str, attrs: &[(String, String)]) -> Result<Attributes, String> {
         let mut out = Vec::new();
         for (key, value) in attrs {
             match key.as_str() {
                 "index" => out.insert(0, ("valueReference".to_owned(), self.reference_of(value)?)),
                 "dependencies" => {
-                    let refs: Result<Vec<_>, _> = value.split_whitespace().map(|i| self.reference_of(i)).collect();
-                    out.push((key.clone(), refs?.join(" ")));
+                    let mut refs =
+                        value.split_whitespace().map(|i| self.reference_of(i)).collect::<Result<Vec<_>, _>>()?;
+                    if matches!(element, "Output" | "ContinuousStateDerivative") && self.model_exchange {
+                        let states = self.arrays.iter().filter_map(|a| a.derivative_of);
+                        let of = |name| self.arrays.iter().find(|s| s.name == name).map(|s| s.value_reference);
+                        refs.extend(states.filter_map(of).map(|vr| vr.to_string()));
+                    }
+                    out.push((key.clone(), refs.join(" ")));
                 }
                 _ => out.push((key.clone(), value.clone())),
             }
@@ -352,37 +408,31 @@ impl Translation<'_> {
     fn end_of(&self, name: &str, place: &mut Place) -> Vec<Event<'static>> {
         match name {
             "SimpleType" => place.simple_type = None,
-            "Derivatives" => place.unknowns = None,
             "ScalarVariable" | "Real" | "Integer" | "Boolean" | "String" | "Unknown" => {}
             "ModelStructure" if self.model_exchange => {
                 let mut events: Vec<_> = self.indicators.iter().map(|vr| reference("EventIndicator", *vr)).collect();
                 events.push(Event::End(BytesEnd::new("ModelStructure")));
                 return events;
             }
-            // The arrays after the variables, outputs and initial unknowns FMI 2.0 declares.
+            // The arrays after the variables, outputs, derivatives and initial unknowns FMI 2.0
+            // declares.
             "ModelVariables" => {
                 let mut events = Vec::new();
-                for (a, dimension) in &self.arrays {
-                    let attrs = owned(&[
-                        ("name", a.name),
-                        ("valueReference", &a.value_reference.to_string()),
-                        ("causality", "output"),
-                        ("variability", "continuous"),
-                        ("initial", "calculated"),
-                        ("description", a.description),
-                        ("declaredType", a.declared_type),
-                    ]);
-                    events.push(start_of("Float64", &attrs, false));
-                    events.push(reference("Dimension", *dimension));
-                    events.push(Event::End(BytesEnd::new("Float64")));
+                for a in &self.arrays {
+                    events.extend(self.array(a));
                 }
                 events.push(Event::End(BytesEnd::new("ModelVariables")));
                 return events;
             }
-            "Outputs" | "InitialUnknowns" => {
-                let element = if name == "Outputs" { "Output" } else { "InitialUnknown" };
+            "Outputs" | "InitialUnknowns" | "Derivatives" => {
                 place.unknowns = None;
-                return self.arrays.iter().map(|(a, _)| reference(element, a.value_reference)).collect();
+                let (element, listed): (_, fn(&Array) -> bool) = match name {
+                    "Outputs" => ("Output", |a| a.causality == "output"),
+                    "Derivatives" => ("ContinuousStateDerivative", |a| a.derivative_of.is_some()),
+                    _ => ("InitialUnknown", |_| true),
+                };
+                let listed = |a: &&&Array| listed(a) && (self.model_exchange || a.causality == "output");
+                return self.arrays.iter().filter(listed).map(|a| reference(element, a.value_reference)).collect();
             }
             _ => return vec![Event::End(BytesEnd::new(name.to_owned()))],
         }

@@ -486,16 +486,6 @@ pub unsafe fn directional_derivative<M: Model>(
             let k = arg!(i, f, slice(knowns.0, knowns.1, "knowns[]"));
             let s = arg!(i, f, slice(seed.0, seed.1, "seed[]"));
             let o = arg!(i, f, slice_mut(out.0, out.1, "sensitivity[]"));
-            if s.len() != k.len() || o.len() != u.len() {
-                let message = format!(
-                    "{} seeds for {} knowns and {} sensitivities for {} unknowns: each variable is a scalar",
-                    s.len(),
-                    k.len(),
-                    o.len(),
-                    u.len()
-                );
-                return i.fail(f, &message);
-            }
             i.get_directional_derivative(u, k, s, o)
         })
     }

@@ -14,7 +14,7 @@ pub mod variables;
 
 pub use instance::{Instance, StepOutcome};
 pub use logger::{Category, Status};
-pub use state::{InstanceState, Interface};
+pub use state::{InstanceState, Interface, Standard};
 pub use variables::{Causality, Initial, Kind, Start, Variability, Variable};
 
 use serde::{Serialize, de::DeserializeOwned};
@@ -114,13 +114,14 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// it before the first read after each change in initialization mode.
     fn update_initial_values(&mut self, start_time: f64);
 
-    /// Whether the model, as its parameters configure it now, can run under `interface`; an
+    /// Whether the model, as its parameters configure it now, can run under `interface` of
+    /// `standard`; an
     /// `Err` names what to change. fmi2ExitInitializationMode calls it before
     /// [`Model::exit_initialization`] and refuses the call (fmi2Error, logged) on `Err`;
     /// fmi2DeSerializeFMUstate refuses the state of a running simulation that fails it. For
     /// a model whose Model Exchange interface (a fixed number of states) covers only some
     /// configurations. The default accepts every configuration under both interfaces.
-    fn check_interface(&self, _interface: Interface) -> Result<(), String> {
+    fn check_interface(&self, _interface: Interface, _standard: Standard) -> Result<(), String> {
         Ok(())
     }
 
@@ -184,7 +185,8 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// that depend on time explicitly; the derivatives and event indicators get it as an
     /// argument anyway.
     fn set_time(&mut self, _time: f64) {}
-    /// Model Exchange: the continuous states into `x` (`CONTINUOUS_STATES` long).
+    /// Model Exchange: the continuous states into `x` (`CONTINUOUS_STATES` long in FMI 2.0,
+    /// as [`Model::FMI3_STATE_VALUE_REFERENCES`] count in FMI 3.0).
     fn get_continuous_states(&self, _x: &mut [f64]) {}
     /// Model Exchange: value references of the continuous states, in their order; the layer
     /// names a state by its variable in messages (by its index where this is empty).
@@ -215,6 +217,12 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = false;
     /// Model Exchange: value references of the states' derivatives, in the states' order.
     const DERIVATIVE_VALUE_REFERENCES: &'static [u32] = &[];
+    /// FMI 3.0 Model Exchange: the states' variables, FMI 2.0's then arrays of
+    /// [`Model::ARRAYS`] (each element a state, sized by the structural parameters); the
+    /// model's state vector functions then get slices this long, FMI 2.0's states first.
+    const FMI3_STATE_VALUE_REFERENCES: &'static [u32] = Self::STATE_VALUE_REFERENCES;
+    /// FMI 3.0 Model Exchange: the derivatives' variables, in the same order.
+    const FMI3_DERIVATIVE_VALUE_REFERENCES: &'static [u32] = Self::DERIVATIVE_VALUE_REFERENCES;
     /// Model Exchange: the analytic Jacobian of the first `n` states' derivatives with
     /// respect to those states at `time`, row-major (`n * n` values), where the model has it;
     /// the layer differences the rest. `None`: all by differences.

@@ -409,7 +409,7 @@ pub unsafe fn count<M: Model>(
             if n.is_null() {
                 return i.fail_named(name, "the count's pointer is NULL");
             }
-            *n = if states { M::CONTINUOUS_STATES } else { M::EVENT_INDICATORS };
+            *n = if states { i.continuous_state_count() } else { M::EVENT_INDICATORS };
             Status::Ok
         })
     }

@@ -12,11 +12,19 @@ pub mod sys;
 /// does not declare; no variable of the model may have it.
 pub const TIME_VALUE_REFERENCE: u32 = 0;
 
-/// An FMI 3.0 array output of one dimension, sized by a structural parameter.
+/// An FMI 3.0 Float64 array of one dimension, computed by the model (an output, a state or
+/// a derivative).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArrayVariable {
     pub name: &'static str,
     pub value_reference: u32,
-    /// The value reference of the structural parameter whose value is its length.
-    pub dimension: u32,
+    pub length: ArrayLength,
+}
+
+/// The length of an array.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ArrayLength {
+    /// The value of the structural parameter with this value reference.
+    Structural(u32),
+    Fixed(usize),
 }

@@ -61,7 +61,7 @@ impl<M: Model> Instance<M> {
             return s;
         }
         let start = self.core.start_time;
-        if let Err(e) = self.core.model.check_interface(self.interface) {
+        if let Err(e) = self.core.model.check_interface(self.interface, self.standard) {
             return self.fail(f, &format!("the model as configured cannot run under {}: {e}", self.interface));
         }
         if let Err(e) = self.model_mut().exit_initialization(start) {

@@ -6,7 +6,7 @@
 use super::Instance;
 use crate::fmi2::Model;
 use crate::fmi2::logger::Status;
-use crate::fmi2::state::{Function, Interface};
+use crate::fmi2::state::{Function, Interface, Standard};
 use crate::fmi2::variables::{Causality, Kind, Variability};
 
 /// A variable of a directional derivative, by what it is to the model. Both variants hold a
@@ -31,13 +31,29 @@ impl Role {
 const DIFFERENCE_STEP: f64 = 1e-6;
 
 impl<M: Model> Instance<M> {
-    /// What `vr` is as an unknown (`known` false) or a known, or why it cannot be one.
+    /// What `vr` is as an unknown (`known` false) or a known, or why it cannot be one: one
+    /// role per value (an FMI 3.0 state array has one per element).
+    fn roles_of(&self, vr: u32, known: bool) -> Result<Vec<Role>, String> {
+        let me = self.interface == Interface::ModelExchange;
+        let list = match (self.standard, known) {
+            (Standard::Fmi2, true) => M::STATE_VALUE_REFERENCES,
+            (Standard::Fmi2, false) => M::DERIVATIVE_VALUE_REFERENCES,
+            (Standard::Fmi3, true) => M::FMI3_STATE_VALUE_REFERENCES,
+            (Standard::Fmi3, false) => M::FMI3_DERIVATIVE_VALUE_REFERENCES,
+        };
+        if let Some(positions) = self.state_positions(list, vr).filter(|_| me) {
+            return Ok(positions.map(Role::State).collect());
+        }
+        if let Some(a) = M::ARRAYS.iter().find(|a| a.value_reference == vr).filter(|_| self.standard == Standard::Fmi3)
+        {
+            return Err(format!("{} is an array that is no continuous state or derivative here", a.name));
+        }
+        self.role(vr, known).map(|r| vec![r])
+    }
+
+    /// What the scalar `vr` is as an unknown or a known, or why it cannot be one.
     fn role(&self, vr: u32, known: bool) -> Result<Role, String> {
         let me = self.interface == Interface::ModelExchange;
-        let list = if known { M::STATE_VALUE_REFERENCES } else { M::DERIVATIVE_VALUE_REFERENCES };
-        if let Some(i) = list.iter().position(|&s| s == vr).filter(|_| me) {
-            return Ok(Role::State(i));
-        }
         let wanted = if known { Causality::Input } else { Causality::Output };
         match self.lookup(Kind::Real, vr) {
             Some(v) if v.causality == wanted && v.variability == Variability::Continuous => Ok(Role::value(vr)),
@@ -72,12 +88,28 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.enter(f) {
             return s;
         }
-        let roles =
-            |i: &Self, vrs: &[u32], known: bool| vrs.iter().map(|&vr| i.role(vr, known)).collect::<Result<Vec<_>, _>>();
+        let roles = |i: &Self, vrs: &[u32], known: bool| -> Result<Vec<Role>, String> {
+            let mut all = Vec::new();
+            for &vr in vrs {
+                all.extend(i.roles_of(vr, known)?);
+            }
+            Ok(all)
+        };
         let (rows, columns) = match (roles(self, unknowns, false), roles(self, knowns, true)) {
             (Ok(r), Ok(c)) => (r, c),
             (Err(e), _) | (_, Err(e)) => return self.fail(f, &format!("{e}; nothing was computed")),
         };
+        if seed.len() != columns.len() || out.len() != rows.len() {
+            let message = format!(
+                "{} seeds for the {} values of the knowns and {} sensitivities for the {} values of the unknowns \
+                 (one per scalar, an array's length for an array)",
+                seed.len(),
+                columns.len(),
+                out.len(),
+                rows.len()
+            );
+            return self.fail(f, &message);
+        }
         if let Some(k) = seed.iter().position(|v| !v.is_finite()) {
             return self.fail(f, &format!("the seed of known {} is {}, not a finite number", knowns[k], seed[k]));
         }
@@ -122,8 +154,8 @@ impl<M: Model> Instance<M> {
     /// The central difference of `rows` along `seed` on `columns`, on two copies of the model.
     fn difference(&self, rows: &[Role], columns: &[Role], seed: &[f64]) -> Vec<f64> {
         let model = &self.core.model;
-        let mut states = vec![0.0; M::CONTINUOUS_STATES];
-        let mut nominals = vec![1.0; M::CONTINUOUS_STATES];
+        let n = self.continuous_state_count();
+        let (mut states, mut nominals) = (vec![0.0; n], vec![1.0; n]);
         if self.interface == Interface::ModelExchange {
             model.get_continuous_states(&mut states);
             model.get_nominal_states(&mut nominals);
@@ -154,7 +186,7 @@ impl<M: Model> Instance<M> {
                 copy.set_continuous_states(&moved);
             }
             copy.forget_kept_values();
-            let mut rates = vec![0.0; M::CONTINUOUS_STATES];
+            let mut rates = vec![0.0; n];
             if rows.iter().any(|r| matches!(r, Role::State(_))) {
                 copy.get_derivatives(self.core.time, &mut rates);
             }

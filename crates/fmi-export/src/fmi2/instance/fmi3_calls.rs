@@ -6,9 +6,9 @@
 use super::Instance;
 use crate::fmi2::Model;
 use crate::fmi2::logger::Status;
-use crate::fmi2::state::{Function, InstanceState};
+use crate::fmi2::state::{Function, InstanceState, Standard};
 use crate::fmi2::variables::Kind;
-use crate::fmi3::{ArrayVariable, TIME_VALUE_REFERENCE};
+use crate::fmi3::{ArrayLength, ArrayVariable, TIME_VALUE_REFERENCE};
 
 /// What fmi3DoStep returns beside its status.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -35,7 +35,48 @@ impl<M: Model> Instance<M> {
     }
 
     fn array_length(&self, a: &ArrayVariable) -> usize {
-        usize::try_from(self.core.model.get_integer(a.dimension)).unwrap_or(0)
+        match a.length {
+            ArrayLength::Structural(vr) => usize::try_from(self.core.model.get_integer(vr)).unwrap_or(0),
+            ArrayLength::Fixed(n) => n,
+        }
+    }
+
+    /// The number of continuous states: FMI 2.0's fixed count; in FMI 3.0 the values of the
+    /// state variables, an array's length for an array.
+    pub fn continuous_state_count(&self) -> usize {
+        match self.standard {
+            Standard::Fmi2 => M::CONTINUOUS_STATES,
+            Standard::Fmi3 => self.value_count(M::FMI3_STATE_VALUE_REFERENCES),
+        }
+    }
+
+    /// Continuous state `i` (of the state list `vrs`, an array's elements in turn, or of its
+    /// derivatives): its variable's value reference and, in an array, its element.
+    pub(super) fn state_element(&self, vrs: &[u32], i: usize) -> Option<(u32, Option<usize>)> {
+        let mut first = 0;
+        for &vr in vrs {
+            let array = Self::array(vr);
+            let n = array.map_or(1, |a| self.array_length(a));
+            if i < first + n {
+                return Some((vr, array.map(|_| i - first)));
+            }
+            first += n;
+        }
+        None
+    }
+
+    /// The positions in the state vector of the state (or derivative, `vrs` their list)
+    /// variable `vr`: one, or an array's.
+    pub(super) fn state_positions(&self, vrs: &[u32], vr: u32) -> Option<std::ops::Range<usize>> {
+        let mut first = 0;
+        for &s in vrs {
+            let n = Self::array(s).map_or(1, |a| self.array_length(a));
+            if s == vr {
+                return Some(first..first + n);
+            }
+            first += n;
+        }
+        None
     }
 
     /// nValues must be the number of values the value references have.
@@ -103,7 +144,7 @@ impl<M: Model> Instance<M> {
             _ if vr == TIME_VALUE_REFERENCE => Some(format!(
                 "value reference {TIME_VALUE_REFERENCE} is time, the independent variable: only fmi3DoStep advances it"
             )),
-            Some(a) => Some(format!("{} is an output: it cannot be set", a.name)),
+            Some(a) => Some(format!("{} is computed by the model: it cannot be set", a.name)),
             None => None,
         });
         if let Some(why) = refusal {

@@ -183,7 +183,7 @@ fn check_decoded<M: Model>(s: &Snapshot<M>, interface: Interface, standard: Stan
     }
     if initialized {
         s.model
-            .check_interface(interface)
+            .check_interface(interface, standard)
             .map_err(|e| format!("serialized FMU state cannot run under {interface}: {e}"))?;
     }
     let times = [s.time, s.start_time, s.last_successful_time, s.stop_time.unwrap_or(0.0)];

@@ -3,7 +3,7 @@
 
 use super::Instance;
 use crate::fmi2::logger::Status;
-use crate::fmi2::state::{Function, InstanceState, Interface};
+use crate::fmi2::state::{Function, InstanceState, Interface, Standard};
 use crate::fmi2::sys;
 use crate::fmi2::variables::Kind;
 use crate::fmi2::{Model, StateNote};
@@ -67,7 +67,7 @@ impl<M: Model> Instance<M> {
 
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Status {
         let f = Function::SetContinuousStates;
-        if let Err(s) = self.enter(f).and_then(|()| self.state_count(f, x.len(), M::CONTINUOUS_STATES)) {
+        if let Err(s) = self.enter(f).and_then(|()| self.state_count(f, x.len(), self.continuous_state_count())) {
             return s;
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
@@ -99,7 +99,7 @@ impl<M: Model> Instance<M> {
     /// shorter step, and returned as 0.
     pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Status {
         let f = Function::GetDerivatives;
-        if let Err(s) = self.enter(f).and_then(|()| self.state_count(f, dx.len(), M::CONTINUOUS_STATES)) {
+        if let Err(s) = self.enter(f).and_then(|()| self.state_count(f, dx.len(), self.continuous_state_count())) {
             return s;
         }
         self.core.model.get_derivatives(self.core.time, dx);
@@ -125,7 +125,7 @@ impl<M: Model> Instance<M> {
 
     /// fmi2GetContinuousStates and fmi2GetNominalsOfContinuousStates.
     pub fn get_states(&mut self, f: Function, x: &mut [f64]) -> Status {
-        if let Err(s) = self.enter(f).and_then(|()| self.state_count(f, x.len(), M::CONTINUOUS_STATES)) {
+        if let Err(s) = self.enter(f).and_then(|()| self.state_count(f, x.len(), self.continuous_state_count())) {
             return s;
         }
         if f == Function::GetNominalsOfContinuousStates {
@@ -173,11 +173,21 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// The name of continuous state `i`: its variable's, or its index if the model does not
-    /// say.
+    /// The name of continuous state `i`: its variable's (with the element of an array), or
+    /// its index if the model does not say.
     pub(super) fn state_name(&self, i: usize) -> String {
-        match M::STATE_VALUE_REFERENCES.get(i).and_then(|&vr| self.lookup(Kind::Real, vr)) {
-            Some(v) => v.name.to_string(),
+        let list = match self.standard {
+            Standard::Fmi2 => M::STATE_VALUE_REFERENCES,
+            Standard::Fmi3 => M::FMI3_STATE_VALUE_REFERENCES,
+        };
+        match self.state_element(list, i) {
+            Some((vr, Some(k))) => match M::ARRAYS.iter().find(|a| a.value_reference == vr) {
+                Some(a) => format!("{}[{k}]", a.name),
+                None => format!("state {i}"),
+            },
+            Some((vr, None)) => {
+                self.lookup(Kind::Real, vr).map_or_else(|| format!("state {i}"), |v| v.name.to_string())
+            }
             None => format!("state {i}"),
         }
     }
@@ -192,7 +202,7 @@ impl<M: Model> Instance<M> {
     /// naming the state furthest from its nominal, the likeliest cause.
     #[cold]
     pub(super) fn discard_non_finite(&mut self, f: Function, what: &str, value: f64) -> Status {
-        let n = M::CONTINUOUS_STATES;
+        let n = self.continuous_state_count();
         let (mut x, mut nominal) = (vec![0.0; n], vec![1.0; n]);
         self.core.model.get_continuous_states(&mut x);
         self.core.model.get_nominal_states(&mut nominal);
