@@ -327,6 +327,11 @@ impl fmi2::Model for IehaFmu {
         self.model.derivatives(time, dx);
     }
 
+    /// The per-piston pump's port ramps start and end at angles known in advance.
+    fn next_time_event(&self, time: f64) -> Option<f64> {
+        self.model.next_port_edge(time)
+    }
+
     /// The ideal distributor switches with the sign of E.
     fn get_event_indicators(&self, _time: f64, z: &mut [f64]) {
         z[0] = self.model.state()[state::E];

@@ -667,6 +667,26 @@ impl Ieha {
         rates
     }
 
+    /// The first time after `t` at which a piston's port ramp starts or ends (2.45)-(2.46),
+    /// with the per-piston pump: the port laws bend there, at angles known in advance,
+    /// theta_i = omega t + 2 pi i / N. `None` for the averaged pump or a shaft at rest.
+    pub fn next_port_edge(&self, t: f64) -> Option<f64> {
+        use std::f64::consts::TAU;
+        let (omega, n) = (self.params.pump.speed, self.context.layout.pistons);
+        if n == 0 || !(omega > 0.0 && t.is_finite()) {
+            return None;
+        }
+        // Closer than this [rad] is the edge just passed, seen through rounding.
+        const PASSED: f64 = 1e-9;
+        let shaft = (omega * t).rem_euclid(TAU);
+        let edges = self.params.pistons.ramp_edges();
+        let ahead = (0..n)
+            .flat_map(|i| edges.iter().map(move |phi| (phi - TAU * i as f64 / n as f64 - shaft).rem_euclid(TAU)))
+            .map(|delta| if delta < PASSED { delta + TAU } else { delta })
+            .fold(f64::INFINITY, f64::min);
+        ahead.is_finite().then(|| t + ahead / omega)
+    }
+
     /// The pressure of every piston's chamber at time `t` into `out` (`pump.pistons` long):
     /// the per-piston pump's chambers, or for the averaged pump the side each piston's port
     /// opens to, A while sin(theta_i) > 0 (2.43)-(2.46); the first is `piston_pressure`.

@@ -129,11 +129,17 @@ def test_setting_the_states_moves_the_detailed_ones(model):
 
 
 def run(fmu3_path, md, interface, start_values, stop_time):
+    """The outputs every 10 us; fmpy adds a row at each time event (the per-piston pump's port
+    edges), so of Model Exchange's rows the last one at each sample time is kept."""
     kwargs = dict(fmi_type=interface, start_values=start_values, stop_time=stop_time, output_interval=1e-5,
                   output=OUTPUTS)
     if interface == "ModelExchange":
         kwargs.update(model_description=md, relative_tolerance=1e-8)
-    return simulate_fmu(str(fmu3_path), **kwargs)
+    result = simulate_fmu(str(fmu3_path), **kwargs)
+    samples = np.round(result["time"] / 1e-5)
+    result = result[np.isclose(result["time"], samples * 1e-5, rtol=0, atol=1e-12)]
+    samples = np.round(result["time"] / 1e-5)
+    return result[np.append(samples[1:] != samples[:-1], True)]
 
 
 @pytest.mark.parametrize("pistons", [10, 20])
@@ -206,3 +212,33 @@ def test_directional_derivatives_take_the_state_arrays_whole(model):
     with pytest.raises(FMICallException):
         model.getDirectionalDerivative([rates], [chambers], [1.0], pistons)
     assert any("seeds for the 5 values of the knowns" in m for m in model.messages), model.messages
+
+
+def test_the_port_edges_are_time_events(model, md3):
+    """The per-piston pump's port ramps (2.45)-(2.46) start and end where sin(theta_i) is
+    +-k or +-f, k, f = (gap -+ port)/2, at theta_i = omega t + 2 pi i / N: known in advance,
+    so fmi3UpdateDiscreteStates gives the next one as the next time event."""
+    pistons = 7
+    initialized(model, **{"spool.position": SPOOL_STEP, "model.pump": 1, "pump.pistons": pistons})
+    value = {v.name: float(v.start) for v in md3.modelVariables if v.name in ("pump.speed", "pump.port_angle",
+                                                                              "pump.gap_angle")}
+    omega, port, gap = value["pump.speed"], value["pump.port_angle"], value["pump.gap_angle"]
+    ends = [0.5 * (gap - port), 0.5 * (gap + port)]
+    angles = {a % (2 * np.pi) for s in ends + [-e for e in ends] for a in (np.arcsin(s), np.pi - np.arcsin(s))}
+    edges = sorted((a - 2 * np.pi * i / pistons) % (2 * np.pi) / omega for a in angles for i in range(pistons))
+    edges = [e for e in edges if e > 1e-12] + [e + 2 * np.pi / omega for e in edges]
+    t = 0.0
+    for expected in edges[:12]:
+        model.enterEventMode()
+        *_, defined, next_time = model.updateDiscreteStates()
+        assert defined and next_time == pytest.approx(expected, rel=1e-12, abs=1e-15), (t, next_time)
+        t = next_time
+        model.enterContinuousTimeMode()
+        model.setTime(t)
+
+
+def test_the_averaged_model_has_no_time_events(model):
+    initialized(model, **{"spool.position": SPOOL_STEP})
+    model.enterEventMode()
+    *_, defined, _next_time = model.updateDiscreteStates()
+    assert not defined

@@ -90,6 +90,23 @@ impl PistonPump {
         (ramp(s), ramp(-s))
     }
 
+    /// The angles theta in [0, 2 pi) where a port's opening ramp (2.45)-(2.46) starts or ends,
+    /// sorted: where sin(theta) is one of the ramps' ends +-k, +-f.
+    pub fn ramp_edges(&self) -> Vec<f64> {
+        use std::f64::consts::{PI, TAU};
+        let k = 0.5 * (self.gap_angle - self.port_angle);
+        let f = 0.5 * (self.gap_angle + self.port_angle);
+        let mut edges = Vec::new();
+        for s in [k, f, -k, -f].into_iter().filter(|s| s.abs() <= 1.0) {
+            for theta in [s.asin(), PI - s.asin()] {
+                edges.push(theta.rem_euclid(TAU));
+            }
+        }
+        edges.sort_by(f64::total_cmp);
+        edges.dedup();
+        edges
+    }
+
     /// Chamber volume [m3] and its rate [m3/s] of a piston at (cos, sin) of its angle.
     #[inline]
     pub fn chamber(
@@ -128,6 +145,33 @@ pub fn port_flow(fluid: &Fluid, pump: &PistonPump, gain: f64, opening: f64, p_si
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The openings bend (their slope in theta jumps) at every ramp edge and nowhere between,
+    /// with a dead zone (gap wider than the port) and with an overlap (narrower).
+    #[test]
+    fn the_ramp_edges_are_where_the_openings_bend() {
+        for (port, gap) in [(0.2, 0.2), (0.2, 0.3), (0.3, 0.2)] {
+            let p = PistonPump { port_angle: port, gap_angle: gap, ..PistonPump::table_2_1() };
+            let slope = |theta: f64, side: f64| {
+                let h = 1e-7;
+                let (a0, b0) = p.openings((theta + side * h).sin());
+                let (a1, b1) = p.openings((theta + side * 2.0 * h).sin());
+                (side * (a1 - a0) / h, side * (b1 - b0) / h)
+            };
+            let bends = |theta: f64| {
+                let (before, after) = (slope(theta, -1.0), slope(theta, 1.0));
+                (before.0 - after.0).abs() > 1e-3 || (before.1 - after.1).abs() > 1e-3
+            };
+            let edges = p.ramp_edges();
+            assert_eq!(edges.len(), if port == gap { 6 } else { 8 }, "{port} {gap}: {edges:?}");
+            assert!(edges.iter().all(|&e| bends(e)), "{port} {gap}: {edges:?}");
+            let mut ends = edges.clone();
+            ends.push(edges[0] + std::f64::consts::TAU);
+            for w in ends.windows(2) {
+                assert!(!bends(0.5 * (w[0] + w[1])), "{port} {gap}: bends between {} and {}", w[0], w[1]);
+            }
+        }
+    }
 
     #[test]
     fn the_port_opens_to_a_on_the_first_half_and_to_b_on_the_second() {

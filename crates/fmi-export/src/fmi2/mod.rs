@@ -210,6 +210,11 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     }
     /// Model Exchange: the time derivatives of the states at `time`.
     fn get_derivatives(&self, _time: f64, _dx: &mut [f64]) {}
+    /// Model Exchange: the first time after `time` at which the equations change in a way
+    /// known in advance (a time event: fmi2NewDiscreteStates' nextEventTime), if any.
+    fn next_time_event(&self, _time: f64) -> Option<f64> {
+        None
+    }
     /// Model Exchange: the event indicators at `time`; an event is a change of sign.
     fn get_event_indicators(&self, _time: f64, _z: &mut [f64]) {}
     /// Whether the directional-derivative functions answer (providesDirectionalDerivative in

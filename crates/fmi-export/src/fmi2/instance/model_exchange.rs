@@ -21,13 +21,17 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    /// fmi2NewDiscreteStates: the model has no discrete states and no time events, so an
-    /// event iteration ends at once.
+    /// fmi2NewDiscreteStates: the model has no discrete states, so an event iteration ends
+    /// at once, with the model's next time event if it has one.
     pub fn new_discrete_states(&mut self, info: &mut sys::fmi2EventInfo) -> Status {
         if let Err(s) = self.enter(Function::NewDiscreteStates) {
             return s;
         }
         *info = sys::fmi2EventInfo::default();
+        let next = self.core.model.next_time_event(self.core.time).filter(|t| t.is_finite() && *t > self.core.time);
+        if let Some(t) = next {
+            (info.nextEventTimeDefined, info.nextEventTime) = (1, t);
+        }
         Status::Ok
     }
 
