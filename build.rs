@@ -106,7 +106,16 @@ const ARRAYS: [Array; 7] = [
         description: "Net flow into each piston chamber; FMI 3.0 only",
     },
 ];
-const FMI3_ONLY: Fmi3Only = Fmi3Only { event_indicators: &EVENT_INDICATORS, structural: &STRUCTURAL, arrays: &ARRAYS };
+/// What a multibody host couples to, readable at every internal step in Intermediate Update
+/// Mode: the rod's motion and force, the cylinder's pressures, the carriage and the flow.
+const INTERMEDIATE: [&str; 7] =
+    ["rod.position", "rod.velocity", "rod.force", "cylinder.p_a", "cylinder.p_b", "carriage.eccentricity", "pump.flow"];
+const FMI3_ONLY: Fmi3Only = Fmi3Only {
+    event_indicators: &EVENT_INDICATORS,
+    structural: &STRUCTURAL,
+    arrays: &ARRAYS,
+    intermediate: &INTERMEDIATE,
+};
 
 fn main() {
     println!("cargo:rerun-if-changed={SOURCE}");
@@ -446,6 +455,10 @@ fn fmi3_constants(md: &ModelDescription, extra: &mut String) {
     let structural: Vec<u32> = STRUCTURAL.iter().map(|n| reference(n)).collect();
     writeln!(extra, "/// FMI 3.0's structural parameters (UInt64 there), by value reference.").unwrap();
     writeln!(extra, "pub const STRUCTURAL_VALUE_REFERENCES: [u32; {}] = {structural:?};", structural.len()).unwrap();
+    let intermediate: Vec<u32> = INTERMEDIATE.iter().map(|n| reference(n)).collect();
+    writeln!(extra, "/// FMI 3.0's variables of Intermediate Update Mode, by value reference.").unwrap();
+    writeln!(extra, "pub const INTERMEDIATE_VALUE_REFERENCES: [u32; {}] = {intermediate:?};", intermediate.len())
+        .unwrap();
     writeln!(extra, "/// FMI 3.0's arrays.").unwrap();
     writeln!(extra, "pub const ARRAYS: [fmi_export::fmi3::ArrayVariable; {}] = [", ARRAYS.len()).unwrap();
     for a in &ARRAYS {

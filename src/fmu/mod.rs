@@ -223,6 +223,21 @@ impl fmi2::Model for IehaFmu {
         let n = j.nrows();
         Some((n, (0..n * n).map(|k| j[(k / n, k % n)]).collect()))
     }
+    const INTERMEDIATE_VARIABLES: &'static [u32] = &variables::INTERMEDIATE_VALUE_REFERENCES;
+
+    fn record_internal_steps(&mut self, on: bool) {
+        self.model.record_steps(on);
+    }
+
+    fn take_internal_steps(&mut self) -> Vec<(f64, Vec<f64>)> {
+        self.model.take_trail()
+    }
+
+    /// The model at the step's end, its outputs computed afresh there.
+    fn at_internal_step(&self, point: &(f64, Vec<f64>)) -> Self {
+        Self::with(self.model.at_step_end(point).unwrap_or_else(|| self.model.clone()))
+    }
+
     const STRUCTURAL_PARAMETERS: &'static [u32] = &variables::STRUCTURAL_VALUE_REFERENCES;
     const ARRAYS: &'static [fmi_export::fmi3::ArrayVariable] = &variables::ARRAYS;
 

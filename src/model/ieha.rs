@@ -500,6 +500,20 @@ impl Ieha {
         self.integrator.take_trail()
     }
 
+    /// A copy of the model at a recorded internal step's end (t, the state then the
+    /// quadratures), for the values there; `None` if it is not one of this layout's.
+    pub fn at_step_end(&self, (t, all): &(f64, Vec<f64>)) -> Option<Self> {
+        if all.len() != self.x.len() + self.q.len() {
+            return None;
+        }
+        let mut there = self.clone();
+        let (x, q) = all.split_at(self.x.len());
+        there.x.copy_from_slice(x);
+        there.q.copy_from_slice(q);
+        there.grid = self.grid.at(*t);
+        Some(there)
+    }
+
     /// Whether a communication step of `step` seconds spans at most
     /// [`MAX_GRID_INTERVALS`] intervals of the internal grid; `Err` says how many it spans and
     /// the longest step this grid takes in one call.

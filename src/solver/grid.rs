@@ -42,6 +42,11 @@ impl StepGrid {
         self.step
     }
 
+    /// The grid at `time`, the end of one of its internal steps (a recorded one).
+    pub fn at(&self, time: f64) -> Self {
+        Self { time, ..self.clone() }
+    }
+
     /// The internal steps (start time, size) that take the grid from its time to `t_end`,
     /// in order; `advance` applies them. Empty if `t_end` is not ahead of the grid time.
     pub fn steps_to(&self, t_end: f64) -> StepIter {

@@ -184,3 +184,88 @@ fn an_error_ends_in_terminated_where_only_reset_leads_on() {
     assert!(seen.iter().any(|m| m.contains("past the stopTime 0.001 s of fmi3EnterInitializationMode")), "{seen:?}");
     assert!(seen.iter().any(|m| m.starts_with("fmi3DoStep: illegal call sequence: not allowed in state Terminated")));
 }
+
+/// What the intermediate-update callback below does: the instance it reads (the handle as an
+/// address), whether it frees it there, and what it read: (time, rod.position, status).
+static INTERMEDIATE: Mutex<(usize, bool, Vec<(f64, f64, sys3::fmi3Status)>)> = Mutex::new((0, false, Vec::new()));
+
+unsafe extern "C" fn intermediate_update(
+    _environment: sys3::fmi3InstanceEnvironment,
+    time: f64,
+    _set_requested: bool,
+    _get_allowed: bool,
+    _finished: bool,
+    _can_return_early: bool,
+    _early_return_requested: *mut bool,
+    _early_return_time: *mut f64,
+) {
+    let mut seen = INTERMEDIATE.lock().unwrap_or_else(|e| e.into_inner());
+    let c = seen.0 as sys3::fmi3Instance;
+    let vr = [crate::dlopen::fmu().var("rod.position").vr];
+    let mut value = [f64::NAN];
+    // SAFETY: the instance of the step calling back; valid arrays.
+    let status = unsafe { lib3().fmi3GetFloat64(c, vr.as_ptr(), 1, value.as_mut_ptr(), 1) };
+    seen.2.push((time, value[0], status));
+    if seen.1 {
+        // SAFETY: FMI 3.0 does not allow it here; the FMU must survive it.
+        unsafe { lib3().fmi3FreeInstance(c) };
+    }
+}
+
+/// An instance with the callback above, asking for rod.position, at the spool step.
+fn instantiate_with_intermediate_update(name: &'static CStr, free_inside: bool) -> sys3::fmi3Instance {
+    let vr = [crate::dlopen::fmu().var("rod.position").vr];
+    // SAFETY: valid strings, array and callbacks.
+    let c = unsafe {
+        lib3().fmi3InstantiateCoSimulation(
+            name.as_ptr(),
+            fmu().guid.as_ptr(),
+            null(),
+            false,
+            false,
+            false,
+            false,
+            vr.as_ptr(),
+            1,
+            name.as_ptr() as *mut c_void,
+            Some(record),
+            Some(intermediate_update),
+        )
+    };
+    assert!(!c.is_null());
+    *INTERMEDIATE.lock().unwrap() = (c as usize, free_inside, Vec::new());
+    let spool = [crate::dlopen::fmu().var("spool.position").vr];
+    // SAFETY: a live instance, valid arrays.
+    unsafe {
+        assert_eq!(lib3().fmi3SetFloat64(c, spool.as_ptr(), 1, [-4.75e-4].as_ptr(), 1), OK);
+        assert_eq!(lib3().fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!(lib3().fmi3ExitInitializationMode(c), OK);
+    }
+    c
+}
+
+/// One test, since the callback's record is shared: the steps' internal points in order with
+/// the values read there, and an instance freed inside the callback (which FMI 3.0 forbids)
+/// ends the step with fmi3Error, never touched again.
+#[test]
+fn the_intermediate_update_reads_every_internal_step_and_survives_a_free_inside() {
+    let c = instantiate_with_intermediate_update(c"fmi3-intermediate", false);
+    assert_eq!(step3(c, 0.0, 1e-3), OK);
+    let seen = std::mem::take(&mut INTERMEDIATE.lock().unwrap().2);
+    assert!(seen.len() >= 2, "{seen:?}");
+    assert!(seen.windows(2).all(|w| w[0].0 < w[1].0) && seen.last().map(|p| p.0) == Some(1e-3), "{seen:?}");
+    assert!(seen.iter().all(|p| p.2 == OK && p.1.is_finite()), "{seen:?}");
+    let vr = [crate::dlopen::fmu().var("rod.position").vr];
+    let mut end = [f64::NAN];
+    // SAFETY: a live instance, valid arrays.
+    unsafe {
+        assert_eq!(lib3().fmi3GetFloat64(c, vr.as_ptr(), 1, end.as_mut_ptr(), 1), OK);
+        lib3().fmi3FreeInstance(c);
+    }
+    assert_eq!(seen.last().map(|p| p.1), Some(end[0]), "the last point is the step's end");
+
+    let c = instantiate_with_intermediate_update(c"fmi3-intermediate-freed", true);
+    assert_eq!(step3(c, 0.0, 1e-3), ERROR);
+    assert_eq!(INTERMEDIATE.lock().unwrap().2.len(), 1, "no callback after the free");
+    assert_eq!(step3(c, 1e-3, 1e-3), ERROR, "the freed handle is refused");
+}

@@ -56,6 +56,9 @@ pub struct Fmi3Only<'a> {
     /// The arrays, which FMI 2.0 cannot declare: outputs, and the states Model Exchange
     /// adds with their derivatives (after FMI 2.0's, in this order).
     pub arrays: &'a [Array<'a>],
+    /// The continuous outputs the importer may read in Intermediate Update Mode
+    /// (intermediateUpdate="true"); any makes Co-Simulation providesIntermediateUpdate.
+    pub intermediate: &'a [&'a str],
 }
 
 /// A continuous Float64 array of one dimension.
@@ -97,25 +100,7 @@ pub fn model_description(fmi2: &str, md: &ModelDescription, only: &Fmi3Only) -> 
             ));
         }
     }
-    for a in only.arrays {
-        if a.value_reference == TIME_VALUE_REFERENCE || seen.contains_key(&a.value_reference) {
-            problems.push(format!("{}: value reference {} is taken", a.name, a.value_reference));
-        }
-        if let Length::Structural(d) = a.length
-            && !only.structural.contains(&d)
-        {
-            problems.push(format!("{}: its dimension {d} is not a structural parameter", a.name));
-        }
-        if !matches!(a.causality, "output" | "local") {
-            problems.push(format!("{}: causality {} (an array is an output or a local)", a.name, a.causality));
-        }
-        if let Some(state) = a.derivative_of {
-            match only.arrays.iter().find(|s| s.name == state) {
-                Some(s) if s.length == a.length && s.derivative_of.is_none() => {}
-                _ => problems.push(format!("{}: {state} is no state array of its length", a.name)),
-            }
-        }
-    }
+    problems.extend(array_problems(only, &seen));
     let mut structural = BTreeMap::new();
     for name in only.structural {
         match vars.iter().find(|v| v.name == *name) {
@@ -132,6 +117,11 @@ pub fn model_description(fmi2: &str, md: &ModelDescription, only: &Fmi3Only) -> 
                 structural.insert(v.name.clone(), v.value_reference);
             }
             _ => problems.push(format!("structural parameter {name}: not a fixed Integer parameter")),
+        }
+    }
+    for name in only.intermediate {
+        if !vars.iter().any(|v| v.name == *name && v.causality == "output" && v.variability == "continuous") {
+            problems.push(format!("intermediate variable {name}: not a continuous output"));
         }
     }
     let mut indicators = Vec::new();
@@ -152,8 +142,40 @@ pub fn model_description(fmi2: &str, md: &ModelDescription, only: &Fmi3Only) -> 
         return Err(problems);
     }
     let arrays = only.arrays.iter().collect();
-    let translation = Translation { vars, indicators, model_exchange: md.model_exchange.is_some(), structural, arrays };
+    let translation = Translation {
+        vars,
+        indicators,
+        model_exchange: md.model_exchange.is_some(),
+        structural,
+        arrays,
+        intermediate: only.intermediate,
+    };
     translation.run(fmi2).map_err(|e| vec![e])
+}
+
+/// What is wrong with the arrays `only` declares, given the value references taken (`seen`).
+fn array_problems(only: &Fmi3Only, seen: &BTreeMap<u32, &String>) -> Vec<String> {
+    let mut problems = Vec::new();
+    for a in only.arrays {
+        if a.value_reference == TIME_VALUE_REFERENCE || seen.contains_key(&a.value_reference) {
+            problems.push(format!("{}: value reference {} is taken", a.name, a.value_reference));
+        }
+        if let Length::Structural(d) = a.length
+            && !only.structural.contains(&d)
+        {
+            problems.push(format!("{}: its dimension {d} is not a structural parameter", a.name));
+        }
+        if !matches!(a.causality, "output" | "local") {
+            problems.push(format!("{}: causality {} (an array is an output or a local)", a.name, a.causality));
+        }
+        if let Some(state) = a.derivative_of {
+            match only.arrays.iter().find(|s| s.name == state) {
+                Some(s) if s.length == a.length && s.derivative_of.is_none() => {}
+                _ => problems.push(format!("{}: {state} is no state array of its length", a.name)),
+            }
+        }
+    }
+    problems
 }
 
 /// What the translation needs of the whole document.
@@ -168,6 +190,8 @@ struct Translation<'a> {
     structural: BTreeMap<String, u32>,
     /// The arrays FMI 3.0 adds.
     arrays: Vec<&'a Array<'a>>,
+    /// The variables of Intermediate Update Mode, by name.
+    intermediate: &'a [&'a str],
 }
 
 /// Where the translation is in the source document.
@@ -266,7 +290,13 @@ impl Translation<'_> {
                 a.push(("needsCompletedIntegratorStep".into(), needs.to_string()));
                 vec![start_of("ModelExchange", &a, empty)]
             }
-            "CoSimulation" => vec![start_of("CoSimulation", &kept(&CO_SIMULATION_ATTRIBUTES), empty)],
+            "CoSimulation" => {
+                let mut a = kept(&CO_SIMULATION_ATTRIBUTES);
+                if !self.intermediate.is_empty() {
+                    a.push(("providesIntermediateUpdate".into(), "true".into()));
+                }
+                vec![start_of("CoSimulation", &a, empty)]
+            }
             "SimpleType" => {
                 place.simple_type = get("name");
                 vec![]
@@ -326,6 +356,9 @@ impl Translation<'_> {
         let mut merged = place.variable.take().ok_or("a type element outside a ScalarVariable")?;
         let name = merged.iter().find(|(k, _)| k == "name").map(|(_, v)| v.clone()).unwrap_or_default();
         let structural = self.structural.contains_key(&name);
+        if self.intermediate.contains(&name.as_str()) {
+            merged.push(("intermediateUpdate".into(), "true".into()));
+        }
         if structural {
             for (key, value) in merged.iter_mut() {
                 if key == "causality" {

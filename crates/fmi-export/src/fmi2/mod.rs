@@ -235,6 +235,23 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
         None
     }
 
+    /// FMI 3.0 Co-Simulation: the variables the importer may read in Intermediate Update
+    /// Mode (intermediateUpdate="true"), by value reference; empty: no intermediate update.
+    const INTERMEDIATE_VARIABLES: &'static [u32] = &[];
+    /// Intermediate update: from now on (`false`: no longer) the model keeps the end of every
+    /// accepted internal step of [`Model::do_step`].
+    fn record_internal_steps(&mut self, _on: bool) {}
+    /// The internal steps' ends kept since the last call, in time order: (time, the model's
+    /// state there, in a form [`Model::at_internal_step`] reads).
+    fn take_internal_steps(&mut self) -> Vec<(f64, Vec<f64>)> {
+        Vec::new()
+    }
+    /// A copy of the model at an internal step's end from [`Model::take_internal_steps`],
+    /// whose getters give the values there.
+    fn at_internal_step(&self, _point: &(f64, Vec<f64>)) -> Self {
+        self.clone()
+    }
+
     /// FMI 3.0: the Integer parameters that are structural there (UInt64, set in
     /// Configuration Mode), by value reference.
     const STRUCTURAL_PARAMETERS: &'static [u32] = &[];

@@ -46,6 +46,9 @@ pub enum InstanceState {
     Fatal,
     /// FMI 3.0: structural parameters may be set (after Instantiated, back to it).
     ConfigurationMode,
+    /// FMI 3.0 Co-Simulation: inside the importer's intermediate-update callback, during a
+    /// step; only the intermediate variables are read.
+    IntermediateUpdateMode,
 }
 
 /// The functions that act on an instance (fmi2GetTypesPlatform, fmi2GetVersion and
@@ -206,7 +209,7 @@ impl Function {
     pub fn allowed_in(self, state: InstanceState) -> bool {
         use Function::*;
         use InstanceState::*;
-        if state == Fatal {
+        if matches!(state, Fatal | IntermediateUpdateMode) {
             return false;
         }
         match self {

@@ -31,11 +31,11 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
     logging_on: sys::fmi3Boolean,
     event_mode_used: sys::fmi3Boolean,
     _early_return_allowed: sys::fmi3Boolean,
-    _required_intermediate: *const sys::fmi3ValueReference,
+    required_intermediate: *const sys::fmi3ValueReference,
     n_required_intermediate: usize,
     environment: sys::fmi3InstanceEnvironment,
     log_message: sys::fmi3LogMessageCallback,
-    _intermediate_update: sys::fmi3IntermediateUpdateCallback,
+    intermediate_update: sys::fmi3IntermediateUpdateCallback,
 ) -> sys::fmi3Instance {
     let result = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: C strings or NULL per the FMI contract.
@@ -48,16 +48,49 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
         if event_mode_used {
             return refused("eventModeUsed = true, but this FMU has no event mode (hasEventMode=\"false\")");
         }
-        if n_required_intermediate > 0 {
-            return refused(
-                "requiredIntermediateVariables given, but this FMU has no intermediate update (providesIntermediateUpdate=\"false\")",
-            );
+        // SAFETY: an array of that length or NULL per the FMI contract.
+        let required =
+            match unsafe { slice(required_intermediate, n_required_intermediate, "requiredIntermediateVariables") } {
+                Ok(required) => required,
+                Err(why) => return refused(&why),
+            };
+        if let Err(why) = intermediate_request::<M>(required, intermediate_update.is_some()) {
+            return refused(&why);
         }
-        Instance::<M>::instantiate_fmi3(Interface::CoSimulation, name, token, log_message, environment, logging_on)
+        let mut instance = Instance::<M>::instantiate_fmi3(
+            Interface::CoSimulation,
+            name,
+            token,
+            log_message,
+            environment,
+            logging_on,
+        )?;
+        if let Some(callback) = intermediate_update.filter(|_| !M::INTERMEDIATE_VARIABLES.is_empty()) {
+            instance.set_intermediate_update(callback, environment, required);
+        }
+        Some(instance)
     }));
     match result {
         Ok(Some(instance)) => Instance::into_component(instance),
         _ => std::ptr::null_mut(),
+    }
+}
+
+/// Whether the intermediate variables the importer asks for are this FMU's (intermediateUpdate
+/// = "true"), with the callback that reads them.
+fn intermediate_request<M: Model>(required: &[u32], callback: bool) -> Result<(), String> {
+    if !required.is_empty() && !callback {
+        return Err("requiredIntermediateVariables given without an intermediateUpdate callback".into());
+    }
+    match required.iter().find(|vr| !M::INTERMEDIATE_VARIABLES.contains(vr)) {
+        Some(vr) if M::INTERMEDIATE_VARIABLES.is_empty() => Err(format!(
+            "requiredIntermediateVariables holds value reference {vr}, but this FMU has no intermediate update \
+             (providesIntermediateUpdate=\"false\")"
+        )),
+        Some(vr) => Err(format!(
+            "requiredIntermediateVariables holds value reference {vr}, which is no variable with intermediateUpdate=\"true\""
+        )),
+        None => Ok(()),
     }
 }
 
@@ -153,7 +186,7 @@ pub unsafe fn get<M: Model, T>(
         with_in::<M>(FMI3, c, f, |i| {
             let vrs = arg!(i, f, slice(vr, n, "valueReferences[]"));
             let values = arg!(i, f, slice_mut(value, n_values, "values[]"));
-            if let Err(s) = i.check_value_count(f, vrs, n_values) {
+            if let Err(s) = i.check_value_count(f, vrs, n_values).and_then(|()| i.check_intermediate_access(f, vrs)) {
                 return s;
             }
             get(i, vrs, values)
@@ -285,7 +318,7 @@ pub unsafe fn do_step<M: Model>(
     let f = Function::DoStep;
     // SAFETY: forwarded contract.
     unsafe {
-        with_in::<M>(FMI3, c, f, |i| {
+        let status = with_in::<M>(FMI3, c, f, |i| {
             if event_handling_needed.is_null()
                 || terminate_simulation.is_null()
                 || early_return.is_null()
@@ -301,8 +334,65 @@ pub unsafe fn do_step<M: Model>(
             *early_return = outcome.early_return;
             *last_successful_time = outcome.last_successful_time;
             status
-        })
+        });
+        if status <= Status::Warning.raw() && !intermediate_updates::<M>(c) {
+            return Status::Error.raw();
+        }
+        status
     }
+}
+
+/// The importer's intermediate-update callback at the end of each internal step of the step
+/// just accepted, in time order, the instance in Intermediate Update Mode there (FMI 3.0
+/// section 4.2): accepted steps (intermediateStepFinished), the intermediate variables
+/// readable, no intermediate inputs, no early return (canReturnEarly false, so the importer's
+/// request is not read). No borrow of the instance is held while the callback runs. `false`
+/// if a call of the importer inside the callback failed: the step then returns fmi3Error.
+///
+/// # Safety
+/// As [`do_step`]; the callback is the importer's, called as the FMI contract says.
+unsafe fn intermediate_updates<M: Model>(c: sys::fmi3Instance) -> bool {
+    let f = Function::DoStep;
+    let mut taken = None;
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_in::<M>(FMI3, c, f, |i| {
+            taken = i.take_intermediate_points();
+            Status::Ok
+        })
+    };
+    let Some(reports) = taken else {
+        return true;
+    };
+    let (callback, environment) = (reports.callback, reports.environment);
+    for point in &reports.points {
+        let mut entered = false;
+        // SAFETY: forwarded contract; the borrow ends before the callback.
+        unsafe {
+            with_in::<M>(FMI3, c, f, |i| {
+                entered = i.enter_intermediate_update(point);
+                Status::Ok
+            })
+        };
+        if !entered {
+            return false;
+        }
+        let (mut early, mut early_time) = (false, point.0);
+        // SAFETY: the importer's callback with its own environment; the out-pointers are ours.
+        unsafe { callback(environment, point.0, false, true, true, false, &mut early, &mut early_time) };
+        let mut left = false;
+        // SAFETY: forwarded contract.
+        unsafe {
+            with_in::<M>(FMI3, c, f, |i| {
+                left = i.leave_intermediate_update();
+                Status::Ok
+            })
+        };
+        if !left {
+            return false;
+        }
+    }
+    true
 }
 
 /// # Safety

@@ -65,6 +65,11 @@ pub fn allowed_in(f: Function, state: InstanceState) -> bool {
     if state == Fatal {
         return false;
     }
+    // Inside the intermediate-update callback: gets of the intermediate variables only
+    // (FMI 3.0 section 4.2, Intermediate Update Mode; this FMU has no intermediate inputs).
+    if state == IntermediateUpdateMode {
+        return matches!(f, GetReal | GetInteger | GetBoolean | GetRealOutputDerivatives);
+    }
     // Step Mode, Event Mode and Continuous-Time Mode: the super state Initialized.
     let initialized = matches!(state, StepComplete | EventMode | ContinuousTimeMode);
     match f {

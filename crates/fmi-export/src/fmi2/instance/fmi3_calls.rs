@@ -279,7 +279,9 @@ impl<M: Model> Instance<M> {
     /// fmi3DoStep: the step, then what it returns beside the status. This FMU neither
     /// returns early nor has events, and never asks to end the simulation.
     pub fn do_step_fmi3(&mut self, current_time: f64, step: f64, outcome: &mut StepOutcome) -> Status {
+        self.record_for_intermediate_update();
         let status = self.do_step(current_time, step);
+        self.keep_for_intermediate_update(status);
         *outcome = StepOutcome { last_successful_time: self.core.last_successful_time, ..StepOutcome::default() };
         status
     }

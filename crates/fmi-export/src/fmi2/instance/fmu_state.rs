@@ -178,7 +178,7 @@ fn check_decoded<M: Model>(s: &Snapshot<M>, interface: Interface, standard: Stan
     }
     // fmi2GetFMUstate is allowed in neither, so no FMU state is ever taken there; a
     // forged one would leave the instance where not even fmi2Reset may be called.
-    if matches!(s.state, StepInProgress | Fatal) {
+    if matches!(s.state, StepInProgress | Fatal | IntermediateUpdateMode) {
         return Err(format!("serialized FMU state is in {:?}, a state no FMU state can be taken in", s.state));
     }
     if initialized {

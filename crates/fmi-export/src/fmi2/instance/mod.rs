@@ -14,10 +14,12 @@ mod directional;
 mod fmi3_calls;
 mod fmu_state;
 mod get_set;
+mod intermediate;
 mod model_exchange;
 mod registry;
 
 pub use fmi3_calls::StepOutcome;
+pub use intermediate::Callback as IntermediateCallback;
 
 use super::Model;
 use super::logger::{Category, Logger, Status};
@@ -50,6 +52,8 @@ pub struct Instance<M: Model> {
     /// Model Exchange: the importer set the continuous states since initialization, so a
     /// value that is not finite comes from them (fmi2Discard), not from the model.
     importer_states: bool,
+    /// FMI 3.0 Co-Simulation: the importer's intermediate-update callback, if it gave one.
+    intermediate: Option<intermediate::IntermediateUpdate<M>>,
 }
 
 impl<M: Model> Instance<M> {
@@ -161,6 +165,7 @@ impl<M: Model> Instance<M> {
             interface,
             standard,
             importer_states: false,
+            intermediate: None,
         })
     }
 
