@@ -40,8 +40,17 @@ fn messages_of(name: &str) -> Vec<String> {
 /// An FMI 3.0 Co-Simulation instance named `name`, logging into [`MESSAGES`] (the name is the
 /// environment pointer, so it lives as long as the program).
 fn instantiate3(name: &'static CStr) -> sys3::fmi3Instance {
+    instantiate3_with(name, &[], None)
+}
+
+/// [`instantiate3`] with intermediate variables and an intermediate-update callback.
+fn instantiate3_with(
+    name: &'static CStr,
+    required: &[u32],
+    intermediate: sys3::fmi3IntermediateUpdateCallback,
+) -> sys3::fmi3Instance {
     let environment = name.as_ptr() as *mut c_void;
-    // SAFETY: valid strings and callback; no intermediate variables.
+    // SAFETY: valid strings, array and callbacks.
     let c = unsafe {
         lib3().fmi3InstantiateCoSimulation(
             name.as_ptr(),
@@ -51,11 +60,11 @@ fn instantiate3(name: &'static CStr) -> sys3::fmi3Instance {
             false,
             false,
             false,
-            null(),
-            0,
+            if required.is_empty() { null() } else { required.as_ptr() },
+            required.len(),
             environment,
             Some(record),
-            None,
+            intermediate,
         )
     };
     assert!(!c.is_null(), "fmi3InstantiateCoSimulation({name:?}) returned NULL");
@@ -215,24 +224,7 @@ unsafe extern "C" fn intermediate_update(
 /// An instance with the callback above, asking for rod.position, at the spool step.
 fn instantiate_with_intermediate_update(name: &'static CStr, free_inside: bool) -> sys3::fmi3Instance {
     let vr = [crate::dlopen::fmu().var("rod.position").vr];
-    // SAFETY: valid strings, array and callbacks.
-    let c = unsafe {
-        lib3().fmi3InstantiateCoSimulation(
-            name.as_ptr(),
-            fmu().guid.as_ptr(),
-            null(),
-            false,
-            false,
-            false,
-            false,
-            vr.as_ptr(),
-            1,
-            name.as_ptr() as *mut c_void,
-            Some(record),
-            Some(intermediate_update),
-        )
-    };
-    assert!(!c.is_null());
+    let c = instantiate3_with(name, &vr, Some(intermediate_update));
     *INTERMEDIATE.lock().unwrap() = (c as usize, free_inside, Vec::new());
     let spool = [crate::dlopen::fmu().var("spool.position").vr];
     // SAFETY: a live instance, valid arrays.
