@@ -282,6 +282,26 @@ def test_without_logging_only_errors_reach_the_host(slave3):
     assert any(s == 1 and c == "logStatusWarning" and m.startswith("fmi3SetFloat64:") for s, c, m in loud.messages)
 
 
+def test_set_debug_logging_without_categories_switches_them_all(slave3):
+    """FMI 3.0 (2.3.1, fmi3SetDebugLogging): nCategories = 0 applies loggingOn to every
+    category, the status categories too; errors are logged whatever is switched."""
+    s = slave3(name="fmi3-switched")
+    s.slave.enterInitializationMode()
+    spool = (fmi3ValueReference * 1)(s.vr["spool.position"])
+
+    def beyond_the_stops():
+        assert s.slave.fmi3SetFloat64(s.slave.component, spool, 1, (fmi3Float64 * 1)(1.0e-3), 1) == 1
+        return [c for _, c, _ in s.messages]
+
+    assert s.slave.fmi3SetDebugLogging(s.slave.component, True, 0, None) == 0
+    assert "logStatusWarning" in beyond_the_stops()
+    s.messages.clear()
+    assert s.slave.fmi3SetDebugLogging(s.slave.component, False, 0, None) == 0
+    assert beyond_the_stops() == []
+    assert s.slave.dll.fmi3SetFloat64(s.slave.component, spool, 1, (fmi3Float64 * 1)(float("nan")), 1) == 3
+    assert [c for _, c, _ in s.messages] == ["logStatusError"]
+
+
 def test_instantiation_refuses_what_the_fmu_does_not_offer(fmu3_dir, md3):
     messages = []
 

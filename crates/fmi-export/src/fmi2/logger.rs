@@ -189,13 +189,15 @@ impl Logger {
         }
     }
 
-    /// fmi2SetDebugLogging: with no category names, switches every debug category; with
-    /// names, switches exactly those (status categories included). Unknown names are an
-    /// error and change nothing.
+    /// fmi2SetDebugLogging: with no category names, switches every debug category (FMI 3.0's
+    /// fmi3SetDebugLogging: every category, errors being logged anyway); with names, switches
+    /// exactly those (status categories included). Unknown names are an error and change
+    /// nothing.
     pub fn set_debug_logging(&mut self, on: bool, names: &[String]) -> Result<(), String> {
         if names.is_empty() {
+            let every = matches!(self.sink, Sink::Fmi3(_));
             for (name, enabled) in &mut self.categories {
-                if Category::ALL.iter().find(|c| c.name() == *name).is_none_or(|c| c.is_debug()) {
+                if every || Category::ALL.iter().find(|c| c.name() == *name).is_none_or(|c| c.is_debug()) {
                     *enabled = on;
                 }
             }
