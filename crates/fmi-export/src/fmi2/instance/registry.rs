@@ -57,9 +57,16 @@ pub fn contains(address: usize) -> bool {
     shard(address).contains(&address)
 }
 
-/// Forgets an instance about to be freed; false if it was not live (so it is freed once).
+/// Forgets an instance about to be freed; false if it was not live (so it is freed once). An
+/// emptied shard gives its memory back, so a library unloaded after its last instance is
+/// freed leaves nothing allocated.
 pub fn remove(address: usize) -> bool {
-    shard(address).remove(&address)
+    let mut live = shard(address);
+    let removed = live.remove(&address);
+    if live.is_empty() {
+        live.shrink_to_fit();
+    }
+    removed
 }
 
 #[cfg(test)]
@@ -75,6 +82,10 @@ mod tests {
         assert!(!contains(address + 8), "a neighbouring address is not live");
         assert!(remove(address));
         assert!(!contains(address));
+        // Another test's threads may share the shard; once it is empty it holds no memory.
+        let live = shard(address);
+        assert!(!live.is_empty() || live.capacity() == 0, "the emptied shard holds no memory");
+        drop(live);
         assert!(!remove(address), "a second removal finds nothing");
         // SAFETY: the box leaked above, freed once.
         drop(unsafe { Box::from_raw(address as *mut u64) });
