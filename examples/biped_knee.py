@@ -201,7 +201,8 @@ def run(fmu, cycles=4, storage=True, start_values=None, h=H, stop_time=None):
     slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
                       instanceName="knee")
     stop_time = cycles * cycle_time() if stop_time is None else stop_time
-    steps = int(round(stop_time / h))
+    # Whole steps that end by the stop time (a partial last step would pass it).
+    steps = int(math.floor(stop_time / h + 1e-9))
     try:
         slave.instantiate()
         slave.setupExperiment(startTime=0.0, stopTime=stop_time)

@@ -165,3 +165,10 @@ def test_storage_saves_no_shaft_energy_over_a_cycle(runs):
     # the oil, cancel only roughly), and the piston friction is most of it.
     assert abs(extra - ((s_diss - a_diss) + (s_hyd - a_hyd) + (s_gas - a_gas))) <= 0.1 * extra + 0.05
     assert s_fr - a_fr > 0.8 * extra
+
+
+def test_a_stop_time_off_the_step_grid_ends_on_the_last_whole_step(fmu_path):
+    """10.6 ms at 1 ms steps: ten whole steps; an eleventh would pass the stop time the FMU was
+    given (fmi2Error)."""
+    run = knee.run(fmu_path, stop_time=0.0106)
+    assert len(run["time"]) == 11 and run["time"][-1] == pytest.approx(0.010, abs=1e-12)
