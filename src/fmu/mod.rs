@@ -241,34 +241,13 @@ impl fmi2::Model for IehaFmu {
     const STRUCTURAL_PARAMETERS: &'static [u32] = &variables::STRUCTURAL_VALUE_REFERENCES;
     const ARRAYS: &'static [fmi_export::fmi3::ArrayVariable] = &variables::ARRAYS;
 
-    /// FMI 3.0's arrays: the pistons' pressures, and the states of the long form and their
-    /// derivatives, each its part of the whole.
+    /// The one output array, FMI 3.0's `pump.piston_pressures` (the layer reads the state
+    /// arrays from the long form of the states).
     fn get_array(&self, vr: u32, out: &mut [f64]) {
-        if variables::ARRAYS.iter().any(|a| a.value_reference == vr && a.name == "pump.piston_pressures") {
-            return self.model.piston_pressures_at(self.time(), out);
+        match variables::ARRAYS.iter().find(|a| a.value_reference == vr).map(|a| a.name) {
+            Some("pump.piston_pressures") => self.model.piston_pressures_at(self.time(), out),
+            _ => out.iter_mut().for_each(|v| *v = f64::NAN),
         }
-        let states = &variables::FMI3_STATE_VALUE_REFERENCES;
-        let (list, position) = match states.iter().position(|&s| s == vr) {
-            Some(k) => (states, k),
-            None => match variables::FMI3_DERIVATIVE_VALUE_REFERENCES.iter().position(|&d| d == vr) {
-                Some(k) => (&variables::FMI3_DERIVATIVE_VALUE_REFERENCES, k),
-                None => return out.iter_mut().for_each(|v| *v = f64::NAN),
-            },
-        };
-        let mut all = vec![0.0; self.model.long_continuous_states()];
-        if std::ptr::eq(list, states) {
-            self.get_continuous_states(&mut all);
-        } else {
-            self.get_derivatives(self.time(), &mut all);
-        }
-        // Every state before it is a scalar or an array of ARRAYS.
-        let length = |vr: u32| match variables::ARRAYS.iter().find(|a| a.value_reference == vr).map(|a| a.length) {
-            Some(fmi_export::fmi3::ArrayLength::Fixed(n)) => n,
-            Some(fmi_export::fmi3::ArrayLength::Structural(p)) => usize::try_from(self.get_integer(p)).unwrap_or(0),
-            None => 1,
-        };
-        let first: usize = list[..position].iter().map(|&vr| length(vr)).sum();
-        out.copy_from_slice(&all[first..first + out.len()]);
     }
 
     /// FMI 2.0's Model Exchange integrates the states its XML declares, those of the

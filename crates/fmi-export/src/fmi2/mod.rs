@@ -255,10 +255,12 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// FMI 3.0: the Integer parameters that are structural there (UInt64, set in
     /// Configuration Mode), by value reference.
     const STRUCTURAL_PARAMETERS: &'static [u32] = &[];
-    /// FMI 3.0: the array outputs, each as long as the value of its structural parameter.
+    /// FMI 3.0: the arrays, each as long as its length says (outputs, and the state arrays of
+    /// [`Model::FMI3_STATE_VALUE_REFERENCES`] with their derivatives, which the layer reads
+    /// from the state vector).
     const ARRAYS: &'static [crate::fmi3::ArrayVariable] = &[];
-    /// FMI 3.0: the values of the array output `vr` (one of [`Model::ARRAYS`]) into `out`,
-    /// which is as long as its structural parameter says.
+    /// FMI 3.0: the values of the array output `vr` (one of [`Model::ARRAYS`], no state or
+    /// derivative array) into `out`, which is as long as its length says.
     fn get_array(&self, _vr: u32, out: &mut [f64]) {
         out.iter_mut().for_each(|v| *v = f64::NAN);
     }

@@ -79,6 +79,25 @@ impl<M: Model> Instance<M> {
         None
     }
 
+    /// The values of array `vr`: a state array's part of the continuous states, a derivative
+    /// array's part of their derivatives, any other the model's.
+    fn array_values(&self, vr: u32, out: &mut [f64]) {
+        let model = &self.core.model;
+        for (list, rates) in [(M::FMI3_STATE_VALUE_REFERENCES, false), (M::FMI3_DERIVATIVE_VALUE_REFERENCES, true)] {
+            if let Some(positions) = self.state_positions(list, vr) {
+                let mut all = vec![0.0; self.continuous_state_count()];
+                if rates {
+                    model.get_derivatives(self.core.time, &mut all);
+                } else {
+                    model.get_continuous_states(&mut all);
+                }
+                out.copy_from_slice(&all[positions]);
+                return;
+            }
+        }
+        model.get_array(vr, out);
+    }
+
     /// nValues must be the number of values the value references have.
     pub fn check_value_count(&mut self, f: Function, vrs: &[u32], values: usize) -> Result<(), Status> {
         let expected = self.value_count(vrs);
@@ -122,7 +141,7 @@ impl<M: Model> Instance<M> {
                 at += 1;
             } else if let Some(a) = Self::array(vr) {
                 let n = self.array_length(a);
-                self.core.model.get_array(vr, &mut values[at..at + n]);
+                self.array_values(vr, &mut values[at..at + n]);
                 if let Some(k) = values[at..at + n].iter().position(|v| !v.is_finite()) {
                     values[at..at + n].iter_mut().for_each(|v| *v = 0.0);
                     let message = format!("internal error: {}[{k}] is not finite; 0 returned instead", a.name);
