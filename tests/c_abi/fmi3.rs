@@ -194,9 +194,18 @@ fn an_error_ends_in_terminated_where_only_reset_leads_on() {
     assert!(seen.iter().any(|m| m.starts_with("fmi3DoStep: illegal call sequence: not allowed in state Terminated")));
 }
 
-/// What the intermediate-update callback below does: the instance it reads (the handle as an
-/// address), whether it frees it there, and what it read: (time, rod.position, status).
-static INTERMEDIATE: Mutex<(usize, bool, Vec<(f64, f64, sys3::fmi3Status)>)> = Mutex::new((0, false, Vec::new()));
+/// What the intermediate-update callback below does.
+struct Intermediate {
+    /// The instance it reads, its handle as an address.
+    instance: usize,
+    /// Whether it frees the instance there.
+    free_inside: bool,
+    /// What it read: (time, rod.position, status).
+    seen: Vec<(f64, f64, sys3::fmi3Status)>,
+}
+
+static INTERMEDIATE: Mutex<Intermediate> =
+    Mutex::new(Intermediate { instance: 0, free_inside: false, seen: Vec::new() });
 
 unsafe extern "C" fn intermediate_update(
     _environment: sys3::fmi3InstanceEnvironment,
@@ -208,14 +217,14 @@ unsafe extern "C" fn intermediate_update(
     _early_return_requested: *mut bool,
     _early_return_time: *mut f64,
 ) {
-    let mut seen = INTERMEDIATE.lock().unwrap_or_else(|e| e.into_inner());
-    let c = seen.0 as sys3::fmi3Instance;
+    let mut state = INTERMEDIATE.lock().unwrap_or_else(|e| e.into_inner());
+    let c = state.instance as sys3::fmi3Instance;
     let vr = [crate::dlopen::fmu().var("rod.position").vr];
     let mut value = [f64::NAN];
     // SAFETY: the instance of the step calling back; valid arrays.
     let status = unsafe { lib3().fmi3GetFloat64(c, vr.as_ptr(), 1, value.as_mut_ptr(), 1) };
-    seen.2.push((time, value[0], status));
-    if seen.1 {
+    state.seen.push((time, value[0], status));
+    if state.free_inside {
         // SAFETY: FMI 3.0 does not allow it here; the FMU must survive it.
         unsafe { lib3().fmi3FreeInstance(c) };
     }
@@ -225,7 +234,7 @@ unsafe extern "C" fn intermediate_update(
 fn instantiate_with_intermediate_update(name: &'static CStr, free_inside: bool) -> sys3::fmi3Instance {
     let vr = [crate::dlopen::fmu().var("rod.position").vr];
     let c = instantiate3_with(name, &vr, Some(intermediate_update));
-    *INTERMEDIATE.lock().unwrap() = (c as usize, free_inside, Vec::new());
+    *INTERMEDIATE.lock().unwrap() = Intermediate { instance: c as usize, free_inside, seen: Vec::new() };
     let spool = [crate::dlopen::fmu().var("spool.position").vr];
     // SAFETY: a live instance, valid arrays.
     unsafe {
@@ -243,7 +252,7 @@ fn instantiate_with_intermediate_update(name: &'static CStr, free_inside: bool) 
 fn the_intermediate_update_reads_every_internal_step_and_survives_a_free_inside() {
     let c = instantiate_with_intermediate_update(c"fmi3-intermediate", false);
     assert_eq!(step3(c, 0.0, 1e-3), OK);
-    let seen = std::mem::take(&mut INTERMEDIATE.lock().unwrap().2);
+    let seen = std::mem::take(&mut INTERMEDIATE.lock().unwrap().seen);
     assert!(seen.len() >= 2, "{seen:?}");
     assert!(seen.windows(2).all(|w| w[0].0 < w[1].0) && seen.last().map(|p| p.0) == Some(1e-3), "{seen:?}");
     assert!(seen.iter().all(|p| p.2 == OK && p.1.is_finite()), "{seen:?}");
@@ -258,6 +267,6 @@ fn the_intermediate_update_reads_every_internal_step_and_survives_a_free_inside(
 
     let c = instantiate_with_intermediate_update(c"fmi3-intermediate-freed", true);
     assert_eq!(step3(c, 0.0, 1e-3), ERROR);
-    assert_eq!(INTERMEDIATE.lock().unwrap().2.len(), 1, "no callback after the free");
+    assert_eq!(INTERMEDIATE.lock().unwrap().seen.len(), 1, "no callback after the free");
     assert_eq!(step3(c, 1e-3, 1e-3), ERROR, "the freed handle is refused");
 }
