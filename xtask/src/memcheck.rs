@@ -45,11 +45,15 @@ const FUZZ_CALLS: &str = "20000";
 /// Radau integrations (SciPy through ctypes, on the reference's cdylib, which is not an FMU)
 /// would take minutes under valgrind. The MuJoCo examples' tests are left out too: MuJoCo's
 /// library is not ours, and its FMU calls (kinematic steps, FMU states, output derivatives)
-/// are those of the stepping, state and derivative tests.
+/// are those of the stepping, state and derivative tests. So are the FMI 3.0 Model Exchange
+/// runs of the detailed models against Co-Simulation (`test_cvode_on_*`: tens of thousands of
+/// derivative calls each, minutes under valgrind), whose calls the short tests of the same file
+/// make: the state arrays, their derivatives, the time events, the directional derivatives.
 const PYTEST_ARGS: &[&str] = &[
     "tests/python",
     "-k",
-    "not test_every_single_bit_flip_is_refused and not test_the_push_costs_the_shaft_what_the_docs_say",
+    "not test_every_single_bit_flip_is_refused and not test_the_push_costs_the_shaft_what_the_docs_say \
+     and not test_cvode_on_the",
     "--ignore=tests/python/test_libcosim.py",
     "--ignore=tests/python/test_libcosim_monopod.py",
     "--ignore=tests/python/test_scipy_reference.py",
