@@ -10,7 +10,9 @@
 //!                 target/release/deps/c_abi-<hash> --test-threads=1 --nocapture
 //!
 //!    Every error counts (the harness is ours too). The one test that starts a second
-//!    process (a serialized state restored there) runs that process natively.
+//!    process (a serialized state restored there) runs that process natively. Then
+//!    `tests/fmu_import.rs` (rust-fmi's importer, which loads and unloads the library per
+//!    test) the same way.
 //! 2. pytest on the fmpy tests (all but a few, see [`PYTEST_ARGS`]), under the same valgrind
 //!    options (without --error-exitcode) and `PYTHONMALLOC=malloc`. CPython and the
 //!    extension modules it loads have reports of their own, so only the errors and definite
@@ -159,11 +161,13 @@ pub fn run(fmu: &Path, venv: &Venv) -> Result<()> {
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let started = Instant::now();
     let (c_abi, calls) = attack_tests(fmu, &out)?;
+    let importer = importer_tests(fmu, &out)?;
     let (python, not_ours) = fmpy_tests(fmu, venv, &out)?;
 
     eprintln!("xtask: memcheck summary (valgrind, reports in {}):", out.display());
     eprintln!("xtask:   tests/c_abi, random calls: {}", calls.as_deref().unwrap_or("?"));
     eprintln!("xtask:   tests/c_abi: {}; {:.0} s", c_abi.report.describe(), c_abi.time.as_secs_f64());
+    eprintln!("xtask:   tests/fmu_import.rs: {}; {:.0} s", importer.report.describe(), importer.time.as_secs_f64());
     eprintln!(
         "xtask:   fmpy tests, errors involving {}: {}; {not_ours} reports of CPython and its \
          modules not counted; {:.0} s",
@@ -171,7 +175,7 @@ pub fn run(fmu: &Path, venv: &Venv) -> Result<()> {
         python.report.describe(),
         python.time.as_secs_f64()
     );
-    let problems = problems(&c_abi, calls.is_some(), &python);
+    let problems = problems(&c_abi, calls.is_some(), &importer, &python);
     if problems.is_empty() {
         eprintln!("xtask: memcheck clean in {:.0} s", started.elapsed().as_secs_f64());
         Ok(())
@@ -191,36 +195,55 @@ struct Run {
 /// their summary line reports.
 fn attack_tests(fmu: &Path, out: &Path) -> Result<(Run, Option<String>)> {
     let started = Instant::now();
-    let exe = c_abi_binary()?;
+    let exe = rust_test_binary("c_abi")?;
+    let (mut run, lines) = rust_tests(&exe, "c_abi.", fmu, out, &[("IEHA_FUZZ_CALLS", FUZZ_CALLS)])?;
+    run.time = started.elapsed();
+    // The test's own summary line says how many random calls it made.
+    let calls = lines.iter().find_map(|line| {
+        line.strip_prefix("random calls: ")
+            .filter(|count| count.as_bytes().first().is_some_and(u8::is_ascii_digit))
+            .map(str::to_string)
+    });
+    Ok((run, calls))
+}
+
+/// Part 1b: rust-fmi's importer on the packaged FMU (`tests/fmu_import.rs`: it loads and
+/// unloads the library once per test, and runs instances on two threads).
+fn importer_tests(fmu: &Path, out: &Path) -> Result<Run> {
+    let started = Instant::now();
+    let exe = rust_test_binary("fmu_import")?;
+    let (mut run, _) = rust_tests(&exe, "fmu_import.", fmu, out, &[])?;
+    run.time = started.elapsed();
+    Ok(run)
+}
+
+/// A Rust test binary under valgrind on the FMU, one test at a time, every report counted
+/// (the harness is ours too); its stderr lines, echoed.
+fn rust_tests(exe: &Path, prefix: &str, fmu: &Path, out: &Path, env: &[(&str, &str)]) -> Result<(Run, Vec<String>)> {
+    let started = Instant::now();
     let mut cmd = Command::new("valgrind");
     cmd.arg("--error-exitcode=1")
         .args(VALGRIND)
-        .arg(format!("--xml-file={}", out.join("c_abi.%p.xml").display()))
-        .arg(&exe)
+        .arg(format!("--xml-file={}", out.join(format!("{prefix}%p.xml")).display()))
+        .arg(exe)
         .args(["--test-threads=1", "--nocapture"])
         .env("IEHA_FMU", fmu)
-        .env("IEHA_FUZZ_CALLS", FUZZ_CALLS)
+        .envs(env.iter().copied())
         .current_dir(root())
         .stderr(Stdio::piped());
     eprintln!("xtask: running {cmd:?}");
     let mut child = cmd.spawn().map_err(|e| format!("cannot start valgrind: {e}"))?;
-    // The test's own summary line says how many random calls it made.
-    let mut calls = None;
+    let mut lines = Vec::new();
     for line in BufReader::new(child.stderr.take().expect("piped")).lines().map_while(|l| l.ok()) {
         eprintln!("{line}");
-        if let Some(count) = line.strip_prefix("random calls: ")
-            && count.as_bytes().first().is_some_and(u8::is_ascii_digit)
-        {
-            calls = Some(count.to_string());
-        }
+        lines.push(line);
     }
     let status = child.wait().map_err(|e| format!("valgrind: {e}"))?;
-    let time = started.elapsed();
     let mut report = Report::default();
-    for xml in reports(out, "c_abi.")? {
+    for xml in reports(out, prefix)? {
         report.add(&xml, &[]);
     }
-    Ok((Run { status, report, time }, calls))
+    Ok((Run { status, report, time: started.elapsed() }, lines))
 }
 
 /// Part 2: the fmpy tests, counting only the reports that involve [`OUR_BINARIES`]; also how
@@ -249,33 +272,29 @@ fn fmpy_tests(fmu: &Path, venv: &Venv, out: &Path) -> Result<(Run, usize)> {
 
 /// What fails the memcheck: a failing run, a missing random-calls line, a counted error or
 /// definite leak.
-fn problems(c_abi: &Run, calls_reported: bool, python: &Run) -> Vec<String> {
+fn problems(c_abi: &Run, calls_reported: bool, importer: &Run, python: &Run) -> Vec<String> {
     let mut problems = Vec::new();
-    if !c_abi.status.success() {
-        problems.push(format!("the attack tests under valgrind exited with {}", c_abi.status));
-    }
     if !calls_reported {
         problems.push("the random test did not report its calls".to_string());
     }
-    if c_abi.report.error_count() + c_abi.report.definite_leaks > 0 {
-        problems.push(format!("the attack tests: {}", c_abi.report.describe()));
-    }
-    if !python.status.success() {
-        problems.push(format!("the fmpy tests under valgrind exited with {}", python.status));
-    }
-    if python.report.error_count() + python.report.definite_leaks > 0 {
-        problems.push(format!("the fmpy tests: {}", python.report.describe()));
+    for (run, what) in [(c_abi, "the attack tests"), (importer, "the importer tests"), (python, "the fmpy tests")] {
+        if !run.status.success() {
+            problems.push(format!("{what} under valgrind exited with {}", run.status));
+        }
+        if run.report.error_count() + run.report.definite_leaks > 0 {
+            problems.push(format!("{what}: {}", run.report.describe()));
+        }
     }
     problems
 }
 
-/// The release build of tests/c_abi/ (the test target `c_abi`), from cargo's JSON messages.
-fn c_abi_binary() -> Result<PathBuf> {
-    cargo_json(&["test", "--release", "--test", "c_abi", "--no-run"])?
+/// The release build of the test target `name` (tests/NAME), from cargo's JSON messages.
+fn rust_test_binary(name: &str) -> Result<PathBuf> {
+    cargo_json(&["test", "--release", "--test", name, "--no-run"])?
         .iter()
-        .filter(|msg| msg["reason"] == "compiler-artifact" && msg["target"]["name"] == "c_abi")
+        .filter(|msg| msg["reason"] == "compiler-artifact" && msg["target"]["name"] == name)
         .find_map(|msg| msg["executable"].as_str().map(PathBuf::from))
-        .ok_or_else(|| "cargo did not report the c_abi test executable".into())
+        .ok_or_else(|| format!("cargo did not report the {name} test executable"))
 }
 
 /// The XML reports in `dir` whose names start with `prefix` (one per process).
