@@ -52,10 +52,15 @@ const COARSEN_BELOW: f64 = 0.1;
 /// a first-order embedded one falls about fourfold (SDIRK3's, second-order embedded, about
 /// eightfold). What does not fall is a layer the
 /// step cannot resolve (the ringing of a lightly damped stiff mode, re-excited by every
-/// step of a held input): the following intervals then accept at that level instead of
-/// refining down to ERROR_DEPTH for nothing, and go one level deeper again per interval
+/// step of a held input): the interval stops refining once [`FUTILE_HALVINGS`] halvings in
+/// a row were futile, and the following intervals accept at the level found futile instead
+/// of refining down to ERROR_DEPTH for nothing, going one level deeper again per interval
 /// without futility.
 const FUTILE_ABOVE: f64 = 0.5;
+/// Within an interval, a piece over the tolerance is accepted once this many halvings in a
+/// row on its way down were futile: one or two alone are common where a step meets a stiff
+/// mode (h*lambda about 1), where the estimate rises before it falls.
+const FUTILE_HALVINGS: u32 = 3;
 /// A piece whose error, predicted from the last piece accepted in the same interval at a
 /// deeper level (fourfold per level for SDIRK2: local error O(h^2) of the embedded
 /// first-order solution; eightfold for SDIRK3, [`Scheme::error_growth_per_doubling`]), is
@@ -63,6 +68,25 @@ const FUTILE_ABOVE: f64 = 0.5;
 /// otherwise tries every second half at its own level, twice or four times the size just
 /// accepted, and rejects it (or its Newton fails, the costliest outcome), for nothing.
 const PRESPLIT_ABOVE: f64 = 1.0;
+
+/// A piece's error estimate and, on its way down, how many halvings in a row up to it
+/// were futile ([`FUTILE_ABOVE`]); what a piece hands its halves.
+#[derive(Clone, Copy, Debug)]
+struct Descent {
+    error: f64,
+    futile_halvings: u32,
+}
+
+impl Descent {
+    /// A piece of error estimate `error` whose parent, if tried, was `parent`.
+    fn of(error: f64, parent: Option<Descent>) -> Descent {
+        let futile_halvings = match parent {
+            Some(parent) if error > FUTILE_ABOVE * parent.error => parent.futile_halvings + 1,
+            _ => 0,
+        };
+        Descent { error, futile_halvings }
+    }
+}
 
 /// Why an internal step could not be taken.
 #[derive(Clone, Debug, PartialEq)]
@@ -320,7 +344,7 @@ impl Integrator {
         let mut result = Ok(());
         let mark = self.trail_len();
         for k in 0..pieces {
-            result = self.piece(system, t + k as f64 * piece, x, q, piece, depth, accept).map(|_| ());
+            result = self.piece(system, t + k as f64 * piece, x, q, piece, depth, None, accept).map(|_| ());
             if result.is_err() {
                 break;
             }
@@ -348,9 +372,10 @@ impl Integrator {
         result
     }
 
-    /// One piece [t, t + h] at subdivision level `depth`, split into halves on failure.
-    /// The quadratures advance with accepted pieces only. Returns the largest error
-    /// estimate of the pieces accepted.
+    /// One piece [t, t + h] at subdivision level `depth`, split into halves on failure;
+    /// `parent`: the descent to the piece it halves, if that was tried. The
+    /// quadratures advance with accepted pieces only. Returns the largest error estimate of
+    /// the pieces accepted.
     #[allow(clippy::too_many_arguments)]
     fn piece<S: OdeSystem + ?Sized>(
         &mut self,
@@ -360,17 +385,28 @@ impl Integrator {
         q: &mut [f64],
         h: f64,
         depth: u32,
+        parent: Option<Descent>,
         accept: Accept<'_>,
     ) -> Result<f64, StepError> {
         if self.presplit(depth) {
-            return self.halves(system, t, x, q, h, depth, accept);
+            return self.halves(system, t, x, q, h, depth, None, accept);
         }
         let mut before = std::mem::take(&mut self.before[depth as usize]);
         before.clear();
         before.extend_from_slice(x);
         self.stats.pieces += 1;
         let result = match self.attempt(system, t, x, h, accept) {
-            Ok(error) if error <= 1.0 || depth >= self.error_depth => {
+            Ok(error)
+                if error <= 1.0
+                    || depth >= self.error_depth
+                    || Descent::of(error, parent).futile_halvings >= FUTILE_HALVINGS =>
+            {
+                if error > 1.0 && depth < self.error_depth {
+                    // Halving stopped helping: the rest of the interval accepts at this level.
+                    self.error_depth = depth;
+                    let parent = depth.saturating_sub(1);
+                    self.futile_at = Some(self.futile_at.map_or(parent, |d| d.min(parent)));
+                }
                 if error > 1.0 {
                     self.stats.over_tolerance += 1;
                 }
@@ -390,7 +426,8 @@ impl Integrator {
             outcome => {
                 self.stats.rejected += 1;
                 x.copy_from_slice(&before);
-                let halves = self.halves(system, t, x, q, h, depth, accept);
+                let descent = outcome.as_ref().ok().map(|&error| Descent::of(error, parent));
+                let halves = self.halves(system, t, x, q, h, depth, descent, accept);
                 if let (Ok(error), Ok(children)) = (&outcome, &halves)
                     && *children > FUTILE_ABOVE * error
                 {
@@ -424,11 +461,12 @@ impl Integrator {
         q: &mut [f64],
         h: f64,
         depth: u32,
+        parent: Option<Descent>,
         accept: Accept<'_>,
     ) -> Result<f64, StepError> {
         let half = 0.5 * h;
-        let first = self.piece(system, t, x, q, half, depth + 1, accept)?;
-        Ok(first.max(self.piece(system, t + half, x, q, half, depth + 1, accept)?))
+        let first = self.piece(system, t, x, q, half, depth + 1, parent, accept)?;
+        Ok(first.max(self.piece(system, t + half, x, q, half, depth + 1, parent, accept)?))
     }
 
     /// q += h * sum_i b_i g(t + c_i h, Y_i) over the stages of the step just taken: the
@@ -649,5 +687,49 @@ mod tests {
         assert!(controlled < fixed / 10.0, "error {controlled} vs fixed {fixed}");
         // After the layer the pieces grow again: far fewer than the deepest level throughout.
         assert!(stats.pieces < 40 * (1 << stats.deepest) / 4, "coarsens after the layer: {stats:?}");
+    }
+
+    /// A lightly damped stiff oscillator (11 kHz, damping ratio 0.008, like the carriage's
+    /// oil spring) whose forcing steps at 1 ms: a ringing no piece down to ERROR_DEPTH
+    /// resolves within the tolerance.
+    struct Ringing;
+
+    impl OdeSystem for Ringing {
+        fn dimension(&self) -> usize {
+            2
+        }
+        fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+            let (omega, zeta) = (RINGING_OMEGA, 0.008);
+            let force = if t > 1e-3 * (1.0 + 1e-9) { 1.0 } else { 0.0 };
+            dx[0] = x[1];
+            dx[1] = omega * omega * (force - x[0]) - 2.0 * zeta * omega * x[1];
+        }
+        fn scales(&self, _x: &[f64], scale: &mut [f64]) {
+            scale.copy_from_slice(&[1.0, RINGING_OMEGA]);
+        }
+    }
+
+    const RINGING_OMEGA: f64 = 7e4;
+
+    #[test]
+    fn refining_stops_within_the_interval_where_halving_stops_helping() {
+        let mut integrator = Integrator::new(Method::Sdirk2, 1e-3);
+        let mut x = [0.0, 0.0];
+        let mut pieces = Vec::new();
+        for k in 0..3 {
+            let before = integrator.stats();
+            integrator.step(&Ringing, k as f64 * 1e-3, &mut x, &mut [], 1e-3, true, &|_: &[f64]| Ok(())).unwrap();
+            let after = integrator.stats();
+            pieces.push((after.pieces - before.pieces, after.over_tolerance - before.over_tolerance));
+        }
+        // The interval of the step: the whole, then its first half, quarter and eighth, each
+        // over the tolerance and no better than the piece it halves; the eighth accepted and
+        // the rest of the interval in eighths, all over the tolerance (refining to
+        // ERROR_DEPTH took 70 pieces, every one of them over it). The next interval starts
+        // at the level found futile and accepts there.
+        assert_eq!(pieces[0], (1, 0), "{pieces:?}");
+        assert_eq!(pieces[1], (11, 8), "{pieces:?}");
+        assert_eq!(pieces[2].0, 1, "{pieces:?}");
+        assert!((x[0] - 1.0).abs() < 0.1, "settles towards the forcing: {x:?}");
     }
 }
