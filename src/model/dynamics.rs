@@ -358,6 +358,7 @@ impl OdeSystem for Dynamics<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::jacobian_check::assert_matches_central_differences;
 
     /// States that visit every branch: both distributor sides, open and closed valve edges,
     /// pressures in the laminar band and far from it, the stops, the wall, friction, storage
@@ -430,26 +431,14 @@ mod tests {
             assert!(d.jacobian(0.0, &x, &mut analytic));
             let mut scale = vec![0.0; n];
             d.scales(&x, &mut scale);
-            for col in 0..n {
-                let h = 1e-7 * scale[col];
-                let (mut xp, mut xm) = (x.clone(), x.clone());
-                xp[col] += h;
-                xm[col] -= h;
-                let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-                d.derivatives(0.0, &xp, &mut fp);
-                d.derivatives(0.0, &xm, &mut fm);
-                for row in 0..n {
-                    let fd = (fp[row] - fm[row]) / (2.0 * h);
-                    let a = analytic[(row, col)];
-                    // Entries are compared relative to the largest of their row (scaled by
-                    // the column's state scale), the size that matters in a Newton step.
-                    let row_size = (0..n).map(|c| analytic[(row, c)].abs() * scale[c]).fold(1e-300, f64::max);
-                    assert!(
-                        (a - fd).abs() * scale[col] <= 1e-5 * row_size,
-                        "probe {k}: d f{row} / d x{col}: analytic {a:e}, differences {fd:e}"
-                    );
-                }
-            }
+            let rates = |col: usize, delta: f64| {
+                let mut moved = x.clone();
+                moved[col] += delta;
+                let mut f = vec![0.0; n];
+                d.derivatives(0.0, &moved, &mut f);
+                f
+            };
+            assert_matches_central_differences(&analytic, &scale, rates, &format!("probe {k}"));
         }
     }
 

@@ -884,6 +884,7 @@ fn check_state(p: &Parameters, context: &Context, x: &[f64]) -> Result<(), Strin
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::jacobian_check::assert_matches_central_differences;
 
     /// The interface Jacobian against central differences of `Ieha::derivatives` in the
     /// interface's coordinates (states set with `set_continuous_states`), during a spool
@@ -891,7 +892,6 @@ mod tests {
     /// (scaled by the states' scales), as the dynamics' own analytic Jacobian is checked.
     #[test]
     fn the_interface_jacobian_matches_central_differences_of_the_interface_rates() {
-        let n = state::COUNT;
         for (k, (spool, storage, time)) in
             [(-4e-4, false, 5e-3), (3e-4, false, 2e-2), (-4e-4, true, 1e-2)].into_iter().enumerate()
         {
@@ -905,28 +905,16 @@ mod tests {
             model.continuous_states(&mut u);
             let mut scale = vec![0.0; Ieha::CONTINUOUS_STATES];
             model.state_scales(&mut scale);
-            for col in 0..n {
-                let h = 1e-7 * scale[col];
-                let rates = |delta: f64| {
-                    let mut m = model.clone();
-                    let mut v = u.clone();
-                    v[col] += delta;
-                    m.set_continuous_states(&v);
-                    let mut out = vec![0.0; Ieha::CONTINUOUS_STATES];
-                    m.derivatives(t, &mut out);
-                    out
-                };
-                let (fp, fm) = (rates(h), rates(-h));
-                for row in 0..n {
-                    let fd = (fp[row] - fm[row]) / (2.0 * h);
-                    let a = analytic[(row, col)];
-                    let row_size = (0..n).map(|c| analytic[(row, c)].abs() * scale[c]).fold(1e-300, f64::max);
-                    assert!(
-                        (a - fd).abs() * scale[col] <= 1e-5 * row_size,
-                        "case {k}: d f{row} / d u{col}: analytic {a:e}, differences {fd:e}"
-                    );
-                }
-            }
+            let rates = |col: usize, delta: f64| {
+                let mut m = model.clone();
+                let mut v = u.clone();
+                v[col] += delta;
+                m.set_continuous_states(&v);
+                let mut out = vec![0.0; Ieha::CONTINUOUS_STATES];
+                m.derivatives(t, &mut out);
+                out
+            };
+            assert_matches_central_differences(&analytic, &scale, rates, &format!("case {k}"));
         }
     }
 

@@ -25,6 +25,8 @@ pub mod fluid;
 pub mod hard_stop;
 pub mod ieha;
 pub mod inputs;
+#[cfg(test)]
+mod jacobian_check;
 pub mod load;
 pub mod params;
 pub mod pump;
