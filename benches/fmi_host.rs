@@ -216,20 +216,20 @@ impl Fmu {
     /// The 1 s sine run through the FMU: fmi2SetReal(spool) + fmi2DoStep + fmi2GetReal(10),
     /// and with `ramped` fmi2SetRealInputDerivatives(spool) before the step (the secant to the
     /// next sample, what a master that interpolates its signals gives).
-    /// The run's wall time and its slowest fmi2DoStep.
+    /// The run's wall time and the time of each fmi2DoStep.
     fn sine_run(
         &self,
         c: sys::fmi2Component,
         steps: usize,
         command: impl Fn(f64) -> f64,
         ramped: bool,
-    ) -> (Duration, Duration) {
+    ) -> (Duration, Vec<Duration>) {
         let (do_step, get_real, set_real) = (self.do_step.unwrap(), self.get_real.unwrap(), self.set_real.unwrap());
         let set_rate = self.set_input_derivatives.unwrap();
         let vr = self.spool.expect("the IEHA has spool.position");
         let mut values = [0.0; 10];
         let mut bad = 0;
-        let mut worst = Duration::ZERO;
+        let mut each = Vec::with_capacity(steps);
         let start = Instant::now();
         for k in 0..steps {
             let t = k as f64 * COMM;
@@ -243,14 +243,14 @@ impl Fmu {
                 }
                 let step_start = Instant::now();
                 bad += (do_step(c, t, COMM, 1) != sys::fmi2Status_fmi2OK) as usize;
-                worst = worst.max(step_start.elapsed());
+                each.push(step_start.elapsed());
                 bad += (get_real(c, self.outputs.as_ptr(), 10, values.as_mut_ptr()) != sys::fmi2Status_fmi2OK) as usize;
             }
         }
         let elapsed = start.elapsed();
         assert_eq!(bad, 0, "{}: a call of the sine run failed", self.label);
         black_box(values);
-        (elapsed, worst)
+        (elapsed, each)
     }
 
     fn free(&self, c: sys::fmi2Component) {
@@ -344,18 +344,32 @@ fn rlib_phases(reps: usize) -> ([Duration; 3], [u64; 3]) {
     (best, pieces)
 }
 
-/// A sine run on the model itself: its wall time, its slowest step and the counters.
+/// A sine run on the model itself: its wall time, the time of each step and the counters.
 struct SineRun {
     total: Duration,
-    worst: Duration,
+    each: Vec<Duration>,
     stats: ieha::solver::IntegratorStats,
+}
+
+/// The slowest step of runs that repeat the same steps (`each`: every run's step times),
+/// each step timed by the least of its runs: a step's work is the same in every run, and a
+/// neighbour's burst on the machine only adds to one run's time.
+fn slowest_step<'a>(each: impl IntoIterator<Item = &'a [Duration]>) -> Duration {
+    let mut least: Vec<Duration> = Vec::new();
+    for run in each {
+        if least.is_empty() {
+            least = run.to_vec();
+        }
+        least.iter_mut().zip(run).for_each(|(l, &d)| *l = (*l).min(d));
+    }
+    least.into_iter().max().unwrap_or_default()
 }
 
 /// The sine run on the model itself; `ramped`: the spool follows the secant to the next
 /// sample over each step (`Inputs::spool_rate`, what fmi2SetRealInputDerivatives sets).
 fn rlib_sine_run(params: &Parameters, steps: usize, ramped: bool) -> SineRun {
     let mut m = Ieha::new(params.clone(), 0.0);
-    let mut worst = Duration::ZERO;
+    let mut each = Vec::with_capacity(steps);
     let start = Instant::now();
     for k in 0..steps {
         let t = k as f64 * COMM;
@@ -366,20 +380,20 @@ fn rlib_sine_run(params: &Parameters, steps: usize, ramped: bool) -> SineRun {
         }
         let step_start = Instant::now();
         m.advance((k + 1) as f64 * COMM).expect("the rlib sine run");
-        worst = worst.max(step_start.elapsed());
+        each.push(step_start.elapsed());
         black_box(m.outputs());
     }
-    SineRun { total: start.elapsed(), worst, stats: m.solver_stats() }
+    SineRun { total: start.elapsed(), each, stats: m.solver_stats() }
 }
 
 /// The per-piston model (20 pistons) on the held sine: (best wall time, the least of the
-/// runs' slowest steps, the counters) over `reps` runs of `steps` steps.
+/// slowest step by [`slowest_step`], the counters) over `reps` runs of `steps` steps.
 fn per_piston_sine(reps: usize, steps: usize) -> (Duration, Duration, ieha::solver::IntegratorStats) {
     let mut params = Parameters::table_2_1();
     params.model.pump = ieha::model::params::PumpModel::Pistons;
     let runs: Vec<SineRun> = (0..reps).map(|_| rlib_sine_run(&params, steps, false)).collect();
     let best = runs.iter().map(|r| r.total).min().unwrap_or_default();
-    let worst = runs.iter().map(|r| r.worst).min().unwrap_or_default();
+    let worst = slowest_step(runs.iter().map(|r| r.each.as_slice()));
     (best, worst, runs[0].stats)
 }
 
@@ -558,6 +572,8 @@ fn full() {
     let sine_fixed_stats = rlib_sine_run(&sine_fixed, SINE_RUN, false).stats;
     let start = Instant::now();
     let mut reps = 0;
+    // Every held sine run's step times through the FMU, for its slowest step.
+    let mut sine_steps: Vec<Vec<Duration>> = Vec::new();
     let (min_reps, budget) = if quick { (3, Duration::ZERO) } else { (15, Duration::from_secs(10)) };
     while reps < min_reps || (reps < 200 && start.elapsed() < budget) {
         push("bare", bare_pairs(null.get_types_platform, FLOOR_PAIRS));
@@ -576,9 +592,9 @@ fn full() {
         push("rlib steady step", rlib.steady_step);
         push("rlib outputs", rlib.outputs);
         ieha.reset(ci, None).unwrap();
-        let (total, worst) = ieha.sine_run(ci, SINE_RUN, sine, false);
+        let (total, each) = ieha.sine_run(ci, SINE_RUN, sine, false);
         push("fmu sine", total);
-        push("fmu sine worst", worst);
+        sine_steps.push(each);
         ieha.reset(ci, None).unwrap();
         push("fmu sine ramped", ieha.sine_run(ci, SINE_RUN, sine, true).0);
         push("rlib sine", rlib_sine_run(&Parameters::table_2_1(), SINE_RUN, false).total);
@@ -612,7 +628,7 @@ fn full() {
     let (fmu_get_ns, fmu_get_med) = ns("fmu get", GETS);
     let (rlib_outputs_ns, _) = ns("rlib outputs", GETS);
     let (fmu_sine_ns, _) = ns("fmu sine", SINE_RUN);
-    let (fmu_sine_worst_ns, _) = ns("fmu sine worst", 1);
+    let fmu_sine_worst_ns = slowest_step(sine_steps.iter().map(Vec::as_slice)).as_nanos() as f64;
     let (rlib_sine_ns, _) = ns("rlib sine", SINE_RUN);
     let (fmu_sine_ramped_ns, _) = ns("fmu sine ramped", SINE_RUN);
     let (rlib_sine_ramped_ns, _) = ns("rlib sine ramped", SINE_RUN);
@@ -635,7 +651,7 @@ fn full() {
     let old_met = old_layer_ns <= 2.0 * floor_ns;
     let stats = |s: &ieha::solver::IntegratorStats| {
         format!(
-            "pieces {} (over tolerance at the deepest split {}), rejected {}, jac {}, rhs {}, newton failures {} (retried in halves)",
+            "pieces {} ({} accepted over the tolerance where halving went no further or was futile), rejected {}, jac {}, rhs {}, newton failures {} (retried in halves)",
             s.pieces,
             s.over_tolerance,
             s.rejected,
@@ -784,7 +800,7 @@ fn full() {
         )
         .value(fmu_sine_worst_ns / 1e3, "us")
         .target(format!("<= 100 us: {}", if fmu_sine_worst_ns <= 100e3 { "met" } else { "MISSED" }))
-        .note(format!("the least of the {reps} runs' slowest step; the mean step {} us", sig(fmu_sine_ns / 1e3))),
+        .note(format!("each step the least of its {reps} runs, the slowest of those; the mean step {} us", sig(fmu_sine_ns / 1e3))),
         Row::new("realtime", "2 Hz sine, 0.8 Emax, 1 s, Table 2.1", "rlib, solver.tolerance = 0 (fixed 1 ms grid), for comparison")
             .value(rtf(rlib_sine_fixed_ns), "x real time")
             .note(format!("accuracy not measured for the sine (no reference with a held input); {}", stats(&sine_fixed_stats))),
@@ -798,7 +814,7 @@ fn full() {
             if pistons_sine_worst <= Duration::from_millis(1) { "met" } else { "MISSED" }
         ))
         .note(format!(
-            "best of 3; the slowest step {} us (the least of the runs'), the mean {} us; accuracy not measured (no reference with a held input); {}",
+            "best of 3; the slowest step {} us (each step the least of its runs), the mean {} us; accuracy not measured (no reference with a held input); {}",
             sig(pistons_sine_worst.as_secs_f64() * 1e6),
             sig(pistons_sine.as_secs_f64() * 1e6 / SINE_RUN as f64),
             stats(&pistons_sine_stats)

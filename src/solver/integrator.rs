@@ -131,8 +131,9 @@ pub struct IntegratorStats {
     pub pieces: u64,
     pub rejected: u64,
     pub deepest: u32,
-    /// Pieces at the deepest level accepted although their error estimate exceeded the
-    /// tolerance (the limit of the subdivision, reported rather than failed).
+    /// Pieces accepted although their error estimate exceeded the tolerance: at the deepest
+    /// level the error control refines to, or where halving proved futile (reported rather
+    /// than failed).
     pub over_tolerance: u64,
 }
 
