@@ -217,6 +217,20 @@ class SlaveFactory:
             s.free()
 
 
+def closing_factory(make_one):
+    """A fixture's body: yields a factory of `make_one(**kwargs)` instances and closes every
+    one it made once the test is over."""
+    made = []
+
+    def make(**kwargs):
+        made.append(make_one(**kwargs))
+        return made[-1]
+
+    yield make
+    for instance in made:
+        instance.close()
+
+
 def assert_close(actual, expected, rel, what):
     assert math.isfinite(actual), f"{what}: {actual} is not finite"
     assert abs(actual - expected) <= rel * abs(expected), (

@@ -15,6 +15,8 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model
 from fmpy.validation import validate_fmu
 
+from ieha_support import closing_factory
+
 # FMI 3.0's name of each FMI 2.0 variable type.
 TYPE_NAMES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 
@@ -46,15 +48,7 @@ class Slave3:
 
 @pytest.fixture
 def slave3(fmu3_dir, md3):
-    made = []
-
-    def make(**kwargs):
-        made.append(Slave3(fmu3_dir, md3, **kwargs))
-        return made[-1]
-
-    yield make
-    for s in made:
-        s.close()
+    yield from closing_factory(lambda **kwargs: Slave3(fmu3_dir, md3, **kwargs))
 
 
 def test_the_fmi3_fmu_passes_fmpys_validation(fmu3_path):

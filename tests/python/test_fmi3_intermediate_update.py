@@ -11,6 +11,8 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 
+from ieha_support import closing_factory
+
 INTERMEDIATE = ["rod.position", "rod.velocity", "rod.force", "cylinder.p_a", "cylinder.p_b",
                 "carriage.eccentricity", "pump.flow"]
 SPOOL_STEP = -0.95 * 5e-4  # Fig. 2.9's step
@@ -55,15 +57,7 @@ class Recorder:
 
 @pytest.fixture
 def recorder(fmu3_dir, md3):
-    made = []
-
-    def make(**kwargs):
-        made.append(Recorder(fmu3_dir, md3, **kwargs))
-        return made[-1]
-
-    yield make
-    for r in made:
-        r.close()
+    yield from closing_factory(lambda **kwargs: Recorder(fmu3_dir, md3, **kwargs))
 
 
 def test_fmi3_declares_the_intermediate_variables(fmu3_dir, md3):
